@@ -1,0 +1,138 @@
+//! Throughput benchmarks (`sheetflow bench`): wall time of full fluid steps (predictor +
+//! projection) on standard grids, reported as one line each in the form of design.md §3.
+
+use std::time::Instant;
+
+use crate::fluid::pressure::SolverChoice;
+use crate::fluid::turbulence::Turbulence;
+use crate::fluid::{FluidModel, FluidParameters};
+use crate::grid::{BoundaryKind, Grid};
+
+/// One benchmark result.
+#[derive(Clone, Debug)]
+pub struct BenchResult {
+    pub name: String,
+    pub cells: [usize; 3],
+    pub label: String,
+    pub threads: usize,
+    pub steps: u64,
+    pub wall_seconds: f64,
+    pub mean_pressure_iterations: f64,
+}
+
+impl BenchResult {
+    /// Cell updates per second of wall time.
+    pub fn cell_steps_per_second(&self) -> f64 {
+        (self.cells.iter().product::<usize>() as f64) * self.steps as f64 / self.wall_seconds
+    }
+
+    /// The `NAME key=value ...` line.
+    pub fn line(&self) -> String {
+        format!(
+            "{} cells={}x{}x{} case={} threads={} steps={} wall_s={:.3} ms_per_step={:.3} \
+             pressure_iterations={:.1} cell_steps_per_s={:.4e}",
+            self.name,
+            self.cells[0],
+            self.cells[1],
+            self.cells[2],
+            self.label,
+            self.threads,
+            self.steps,
+            self.wall_seconds,
+            1e3 * self.wall_seconds / self.steps as f64,
+            self.mean_pressure_iterations,
+            self.cell_steps_per_second()
+        )
+    }
+}
+
+/// A sheared, perturbed channel flow on `cells` with porosity 1 or a bed-like variable porosity.
+fn benchmark_model(cells: [usize; 3], size: [f64; 3], variable_porosity: bool, faces: [BoundaryKind; 6]) -> FluidModel {
+    let grid = Grid::new(size, cells, faces);
+    let parameters = FluidParameters {
+        density: 998.0,
+        viscosity: 1e-3,
+        turbulence: Turbulence::None,
+        solver: SolverChoice::Auto,
+        pressure_tolerance: 1e-8,
+    };
+    let mut model = FluidModel::new(grid, parameters);
+    let [lx, ly, lz] = size;
+    let kx = std::f64::consts::TAU / lx;
+    let ky = std::f64::consts::TAU / ly;
+    if variable_porosity {
+        // A bed in the lower quarter whose solid fraction varies along x and y.
+        model.set_porosity(|x, y, z| {
+            let bed = 0.5 * (1.0 - ((z - 0.25 * lz) / (0.05 * lz)).tanh());
+            1.0 - 0.4 * bed * (1.0 + 0.25 * (kx * x).sin() * (ky * y).cos())
+        });
+    }
+    model
+        .set_velocity(|component, [x, y, z]| {
+            let shear = 0.1 * z / lz;
+            let wave = 0.01 * (kx * x).sin() * (ky * y).cos() * (std::f64::consts::PI * z / lz).sin();
+            match component {
+                0 => shear + wave,
+                1 => wave,
+                _ => 0.5 * wave,
+            }
+        })
+        .expect("the benchmark's initial projection converges");
+    model
+}
+
+/// Time `steps` fluid steps after two warm-up steps.
+fn time_steps(name: &str, label: &str, mut model: FluidModel, steps: u64) -> BenchResult {
+    let dt = 0.2 * model.grid.h[0] / 0.12;
+    for _ in 0..2 {
+        model.step(dt, 1e-3).expect("benchmark pressure solve converges");
+    }
+    let mut iterations = 0usize;
+    let start = Instant::now();
+    for _ in 0..steps {
+        model.step(dt, 1e-3).expect("benchmark pressure solve converges");
+        iterations += model.last_solve.iterations;
+    }
+    BenchResult {
+        name: name.to_string(),
+        cells: model.grid.n,
+        label: label.to_string(),
+        threads: rayon::current_num_threads(),
+        steps,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        mean_pressure_iterations: iterations as f64 / steps as f64,
+    }
+}
+
+/// The fluid benchmarks: 128x16x64 and 256x32x128 with eps = 1 and variable eps, and the
+/// 100 x 20 x 50 grid of the OpenFOAM peer case (walls on the 20-cell axis, periodic otherwise).
+pub fn fluid(report: &mut dyn FnMut(&BenchResult)) {
+    let wall = BoundaryKind::NoSlip { wall_velocity: [0.0; 3] };
+    let channel = [
+        BoundaryKind::Periodic,
+        BoundaryKind::Periodic,
+        BoundaryKind::FreeSlip,
+        BoundaryKind::FreeSlip,
+        wall,
+        BoundaryKind::Pressure,
+    ];
+    for (cells, steps) in [([128, 16, 64], 40), ([256, 32, 128], 8)] {
+        let size = [0.05, 0.05 * cells[1] as f64 / cells[0] as f64, 0.025];
+        for variable in [false, true] {
+            let label = if variable { "variable_eps" } else { "uniform_eps" };
+            let model = benchmark_model(cells, size, variable, channel);
+            report(&time_steps("fluid", label, model, steps));
+        }
+    }
+    // OpenFOAM's channel: 100 (x, cyclic) x 20 (wall-normal) x 50 (cyclic) cells.
+    let peer = [
+        BoundaryKind::Periodic,
+        BoundaryKind::Periodic,
+        BoundaryKind::Periodic,
+        BoundaryKind::Periodic,
+        wall,
+        wall,
+    ];
+    let model = benchmark_model([100, 50, 20], [0.1, 0.05, 0.02], false, peer);
+    report(&time_steps("fluid", "openfoam_channel_grid", model, 60));
+}

@@ -1,0 +1,151 @@
+//! Numbers derived from a case: cell sizes, time-step limits, Reynolds number, Stokes-layer
+//! thickness. Printed by `sheetflow check` and used for the initial automatic time step.
+//!
+//! - advective limit: `dt_adv = CFL / (U / min h)` for the velocity scale U;
+//! - viscous limit of the explicit Adams–Bashforth-2 stresses: `dt_visc = 1 / (4 nu sum_d 1/h_d^2)`
+//!   (AB2 is stable for real negative eigenvalues down to -1/dt; the largest of the discrete
+//!   Laplacian is `4 nu sum 1/h^2`);
+//! - Reynolds number `Re = U H / nu` with the water depth H = Lz;
+//! - Stokes-layer thickness `delta = sqrt(2 nu / omega)` for a periodic forcing.
+
+use super::schema::{Case, FaceCondition, ForcingKind, InitialVelocity, TimeStep};
+
+/// Derived numbers of a case.
+#[derive(Clone, Debug)]
+pub struct Derived {
+    /// Cell sizes (m).
+    pub cell_size: [f64; 3],
+    /// Number of cells.
+    pub cell_count: usize,
+    /// Velocity scale U (m/s) and where it comes from.
+    pub velocity_scale: f64,
+    pub velocity_source: String,
+    /// Kinematic viscosity (m^2/s).
+    pub nu: f64,
+    /// Advective limit at the case's CFL (s), infinite for a fluid at rest.
+    pub advective_dt: f64,
+    /// Viscous stability limit (s).
+    pub viscous_dt: f64,
+    /// The (initial) time step (s) and what sets it.
+    pub dt: f64,
+    pub dt_reason: String,
+    /// Reynolds number U Lz / nu.
+    pub reynolds: f64,
+    /// Stokes-layer thickness (m) for periodic forcing.
+    pub stokes_layer: Option<f64>,
+    /// Estimated memory of the fluid fields (bytes).
+    pub memory_bytes: f64,
+    /// Estimated number of fluid steps to the end time.
+    pub estimated_steps: f64,
+}
+
+/// Compute the derived numbers of a case whose keys are valid.
+pub fn derive(case: &Case) -> Derived {
+    let size = case.domain.size;
+    let cells = case.domain.cells;
+    let h: [f64; 3] = std::array::from_fn(|d| size[d] / cells[d] as f64);
+    let nu = case.fluid.viscosity / case.fluid.density;
+    let (velocity_scale, velocity_source) = velocity_scale(case, nu);
+    let min_h = h.iter().copied().fold(f64::INFINITY, f64::min);
+    let advective_dt = if velocity_scale > 0.0 {
+        case.time.cfl * min_h / velocity_scale
+    } else {
+        f64::INFINITY
+    };
+    let viscous_dt = 1.0 / (4.0 * nu * h.iter().map(|h| 1.0 / (h * h)).sum::<f64>());
+    let max_dt = case.time.max_dt.unwrap_or(case.time.end / 10.0);
+    let (dt, dt_reason) = match case.time.dt {
+        TimeStep::Fixed(dt) => (dt, "fixed by time.dt".to_string()),
+        TimeStep::Auto(_) => {
+            let candidates = [
+                (advective_dt, format!("advective CFL {} (adapted during the run)", case.time.cfl)),
+                (0.9 * viscous_dt, "viscous limit (0.9 x)".to_string()),
+                (max_dt, "time.max_dt".to_string()),
+            ];
+            candidates
+                .into_iter()
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .expect("three candidates")
+        }
+    };
+    let stokes_layer = match case.forcing.kind {
+        ForcingKind::Sinusoidal | ForcingKind::Stokes2 => case
+            .forcing
+            .period
+            .map(|period| (2.0 * nu / (std::f64::consts::TAU / period)).sqrt()),
+        _ => None,
+    };
+    let cell_count = cells.iter().product::<usize>();
+    let padded: f64 = cells.iter().map(|&n| (n + 2) as f64).product();
+    Derived {
+        cell_size: h,
+        cell_count,
+        velocity_scale,
+        velocity_source,
+        nu,
+        advective_dt,
+        viscous_dt,
+        dt,
+        dt_reason,
+        reynolds: velocity_scale * size[2] / nu,
+        stokes_layer,
+        // About 26 padded arrays of f64 (fields, AB2 history, work, solver vectors).
+        memory_bytes: 26.0 * 8.0 * padded,
+        estimated_steps: (case.time.end / dt).ceil(),
+    }
+}
+
+/// A velocity scale for the time-step estimate and the Reynolds number.
+fn velocity_scale(case: &Case, nu: f64) -> (f64, String) {
+    let mut scale = 0.0_f64;
+    let mut source = "fluid at rest".to_string();
+    let mut consider = |value: f64, what: String| {
+        if value.abs() > scale {
+            scale = value.abs();
+            source = what;
+        }
+    };
+    for (name, condition) in [("bottom", case.boundaries.bottom), ("top", case.boundaries.top)] {
+        if let FaceCondition::MovingWall(v) = condition {
+            consider(v[0].hypot(v[1]), format!("{name} wall velocity"));
+        }
+    }
+    match case.fluid.initial_velocity {
+        InitialVelocity::Uniform(u) => consider(u, "initial velocity".into()),
+        InitialVelocity::TaylorGreen(u) => consider(u, "Taylor-Green amplitude".into()),
+        _ => {}
+    }
+    let forcing = &case.forcing;
+    match forcing.kind {
+        ForcingKind::Sinusoidal => consider(forcing.amplitude.unwrap_or(0.0), "free-stream amplitude".into()),
+        ForcingKind::Stokes2 => consider(
+            forcing.u1.unwrap_or(0.0).abs() + forcing.u2.unwrap_or(0.0).abs(),
+            "free-stream amplitude U1 + U2".into(),
+        ),
+        _ => {}
+    }
+    let steady = forcing.mean_acceleration
+        + if forcing.kind == ForcingKind::Constant {
+            forcing.acceleration.unwrap_or(0.0)
+        } else {
+            0.0
+        };
+    if steady != 0.0 {
+        // Laminar centreline velocity of the driven layer, capped by a turbulent estimate of
+        // 20 friction velocities u* = sqrt(a H).
+        let depth = case.domain.size[2];
+        let closed_top = matches!(case.boundaries.top, FaceCondition::NoSlip | FaceCondition::MovingWall(_));
+        let laminar = if closed_top {
+            steady.abs() * depth * depth / (8.0 * nu)
+        } else {
+            steady.abs() * depth * depth / (2.0 * nu)
+        };
+        let turbulent = 20.0 * (steady.abs() * depth).sqrt();
+        if laminar <= turbulent {
+            consider(laminar, "laminar velocity of the body-force driven layer".into());
+        } else {
+            consider(turbulent, "20 u* of the body-force driven layer, u* = sqrt(a H)".into());
+        }
+    }
+    (scale, source)
+}

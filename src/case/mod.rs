@@ -1,0 +1,592 @@
+//! Case files: load (with `--set` overrides), validate, fill defaults, and turn a case into the
+//! objects a simulation is built from. Every message names the key, the value and what is
+//! allowed; TOML syntax and type errors carry the file's line and column.
+
+mod derived;
+pub mod schema;
+
+use std::path::{Path, PathBuf};
+
+pub use derived::{Derived, derive};
+pub use schema::Case;
+use schema::{
+    FaceCondition, ForcingKind, InitialVelocity, Porosity, PressureSolverName, TableColumnName,
+    TimeStep, TurbulenceName, Writer,
+};
+
+use crate::fluid::FluidParameters;
+use crate::fluid::pressure::SolverChoice;
+use crate::fluid::turbulence::Turbulence;
+use crate::forcing::{BodyForce, Forcing, ForcingTable, TableColumn};
+use crate::grid::{BoundaryKind, Grid};
+
+/// A case that could not be read or is not valid: one or more messages.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseError {
+    pub messages: Vec<String>,
+}
+
+impl CaseError {
+    fn one(message: impl Into<String>) -> CaseError {
+        CaseError {
+            messages: vec![message.into()],
+        }
+    }
+}
+
+impl std::fmt::Display for CaseError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (n, message) in self.messages.iter().enumerate() {
+            if n > 0 {
+                writeln!(f)?;
+            }
+            write!(f, "{message}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for CaseError {}
+
+/// A validated case with defaults filled, and where it came from.
+#[derive(Clone, Debug)]
+pub struct LoadedCase {
+    pub case: Case,
+    /// Directory of the case file: relative paths in the case are resolved against it.
+    pub directory: PathBuf,
+    /// File stem, the default output directory name.
+    pub stem: String,
+}
+
+/// Read, override, validate and resolve a case file.
+pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedCase, CaseError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|error| CaseError::one(format!("cannot read case file {}: {error}", path.display())))?;
+    let directory = path
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."));
+    let stem = path
+        .file_stem()
+        .map(|stem| stem.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "case".to_string());
+    let case = parse(&text, overrides, &path.display().to_string())?;
+    let case = resolve(case, &directory)?;
+    Ok(LoadedCase {
+        case,
+        directory,
+        stem,
+    })
+}
+
+/// Parse case text and apply `key.path=value` overrides (no validation of ranges).
+pub fn parse(text: &str, overrides: &[String], origin: &str) -> Result<Case, CaseError> {
+    if overrides.is_empty() {
+        return toml::from_str(text).map_err(|error| CaseError::one(format!("{origin}: {error}")));
+    }
+    let mut table: toml::Table =
+        toml::from_str(text).map_err(|error| CaseError::one(format!("{origin}: {error}")))?;
+    for assignment in overrides {
+        apply_override(&mut table, assignment)?;
+    }
+    table.try_into().map_err(|error| {
+        CaseError::one(format!("{origin} with --set {}: {error}", overrides.join(" --set ")))
+    })
+}
+
+/// Apply one `--set key.path=value`; the value is read as TOML, or as a bare string.
+fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), CaseError> {
+    let Some((path, raw)) = assignment.split_once('=') else {
+        return Err(CaseError::one(format!(
+            "--set {assignment}: expected key.path=value, e.g. --set time.end=20"
+        )));
+    };
+    let keys: Vec<&str> = path.trim().split('.').collect();
+    if keys.iter().any(|key| key.is_empty()) {
+        return Err(CaseError::one(format!("--set {assignment}: empty key in `{path}`")));
+    }
+    let raw = raw.trim();
+    let value = match toml::from_str::<toml::Table>(&format!("value = {raw}")) {
+        Ok(mut parsed) => parsed.remove("value").expect("the parsed table has the key"),
+        Err(_) => toml::Value::String(raw.to_string()),
+    };
+    let (last, parents) = keys.split_last().expect("keys is not empty");
+    let mut current = table;
+    for key in parents {
+        let entry = current
+            .entry(key.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        current = match entry {
+            toml::Value::Table(inner) => inner,
+            _ => {
+                return Err(CaseError::one(format!(
+                    "--set {assignment}: `{key}` is a value, not a table"
+                )));
+            }
+        };
+    }
+    current.insert(last.to_string(), value);
+    Ok(())
+}
+
+/// Collects validation messages.
+#[derive(Default)]
+struct Checks {
+    messages: Vec<String>,
+}
+
+impl Checks {
+    fn fail(&mut self, message: String) {
+        self.messages.push(message);
+    }
+    fn range(&mut self, key: &str, value: f64, low: f64, high: f64, low_open: bool) {
+        let below = if low_open { value <= low } else { value < low };
+        if !value.is_finite() || below || value > high {
+            let bracket = if low_open { "(" } else { "[" };
+            self.fail(format!(
+                "{key} = {value} is out of range: allowed {bracket}{low}, {high}]"
+            ));
+        }
+    }
+    fn require(&mut self, key: &str, value: Option<f64>, kind: &str) -> f64 {
+        match value {
+            Some(value) => value,
+            None => {
+                self.fail(format!("{key} is required for forcing.kind = \"{kind}\""));
+                f64::NAN
+            }
+        }
+    }
+}
+
+/// Validate and fill every default (so the resolved case re-runs as is).
+pub fn resolve(mut case: Case, directory: &Path) -> Result<Case, CaseError> {
+    let mut checks = Checks::default();
+    check_domain(&case, &mut checks);
+    check_boundaries(&case, &mut checks);
+    check_fluid(&case, &mut checks);
+    check_forcing(&mut case, directory, &mut checks);
+    check_time_and_output(&mut case, &mut checks);
+    if checks.messages.is_empty() {
+        check_stability(&case, &mut checks);
+    }
+    if checks.messages.is_empty() {
+        Ok(case)
+    } else {
+        Err(CaseError {
+            messages: checks.messages,
+        })
+    }
+}
+
+fn check_domain(case: &Case, checks: &mut Checks) {
+    for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+        checks.range(
+            &format!("domain.size[{axis}] ({name})"),
+            case.domain.size[axis],
+            0.0,
+            1000.0,
+            true,
+        );
+        let cells = case.domain.cells[axis];
+        if cells == 0 || cells > 100_000 {
+            checks.fail(format!(
+                "domain.cells[{axis}] ({name}) = {cells} is out of range: allowed 1 to 100000"
+            ));
+        }
+    }
+    let total: f64 = case.domain.cells.iter().map(|&n| n as f64).product();
+    if total > 2e8 {
+        checks.fail(format!(
+            "domain.cells = {:?} gives {total:.3e} cells: at most 2e8 fit this machine's memory",
+            case.domain.cells
+        ));
+    }
+}
+
+fn check_boundaries(case: &Case, checks: &mut Checks) {
+    let b = &case.boundaries;
+    for (key, condition) in [("x", b.x), ("y", b.y)] {
+        if !matches!(
+            condition,
+            FaceCondition::Periodic | FaceCondition::FreeSlip | FaceCondition::NoSlip
+        ) {
+            checks.fail(format!(
+                "boundaries.{key} = {}: the side faces take \"periodic\", \"free_slip\" or \"no_slip\"",
+                describe(condition)
+            ));
+        }
+    }
+    if matches!(b.bottom, FaceCondition::Periodic | FaceCondition::Pressure) {
+        checks.fail(format!(
+            "boundaries.bottom = {}: the bottom takes \"no_slip\", \"free_slip\" or {{ moving_wall = [ux, uy, 0] }}",
+            describe(b.bottom)
+        ));
+    }
+    if b.top == FaceCondition::Periodic {
+        checks.fail(
+            "boundaries.top = \"periodic\": the top takes \"pressure\", \"free_slip\", \"no_slip\" \
+             or { moving_wall = [ux, uy, 0] }"
+                .to_string(),
+        );
+    }
+    for (key, condition) in [("bottom", b.bottom), ("top", b.top)] {
+        if let FaceCondition::MovingWall(velocity) = condition {
+            if velocity.iter().any(|v| !v.is_finite()) {
+                checks.fail(format!("boundaries.{key}.moving_wall = {velocity:?}: not a finite velocity"));
+            } else if velocity[2] != 0.0 {
+                checks.fail(format!(
+                    "boundaries.{key}.moving_wall = {velocity:?}: a wall moves in its own plane, \
+                     so the normal (z) component must be 0"
+                ));
+            }
+        }
+    }
+}
+
+fn describe(condition: FaceCondition) -> String {
+    match condition {
+        FaceCondition::Periodic => "\"periodic\"".into(),
+        FaceCondition::FreeSlip => "\"free_slip\"".into(),
+        FaceCondition::NoSlip => "\"no_slip\"".into(),
+        FaceCondition::Pressure => "\"pressure\"".into(),
+        FaceCondition::MovingWall(v) => format!("{{ moving_wall = {v:?} }}"),
+    }
+}
+
+fn check_fluid(case: &Case, checks: &mut Checks) {
+    let fluid = &case.fluid;
+    checks.range("fluid.density", fluid.density, 0.0, 20000.0, true);
+    checks.range("fluid.viscosity", fluid.viscosity, 0.0, 1000.0, true);
+    checks.range("fluid.smagorinsky_constant", fluid.smagorinsky_constant, 0.0, 1.0, true);
+    checks.range("fluid.vreman_constant", fluid.vreman_constant, 0.0, 1.0, true);
+    checks.range("fluid.pressure_tolerance", fluid.pressure_tolerance, 1e-15, 1e-3, false);
+    match &fluid.porosity {
+        Porosity::Uniform(eps) => checks.range("fluid.porosity", *eps, 0.05, 1.0, false),
+        Porosity::Profile { profile } => {
+            if profile.is_empty() {
+                checks.fail("fluid.porosity.profile is empty: give at least one [z, eps] point".into());
+            }
+            for (n, [z, eps]) in profile.iter().enumerate() {
+                checks.range(&format!("fluid.porosity.profile[{n}] eps"), *eps, 0.05, 1.0, false);
+                if !z.is_finite() {
+                    checks.fail(format!("fluid.porosity.profile[{n}] z = {z}: not a finite height"));
+                }
+                if n > 0 && *z <= profile[n - 1][0] {
+                    checks.fail(format!(
+                        "fluid.porosity.profile[{n}] z = {z}: heights must increase (previous {})",
+                        profile[n - 1][0]
+                    ));
+                }
+            }
+        }
+    }
+    match fluid.initial_velocity {
+        InitialVelocity::Linear => {
+            if !matches!(case.boundaries.top, FaceCondition::MovingWall(_)) {
+                checks.fail(
+                    "fluid.initial_velocity = \"linear\" needs boundaries.top = { moving_wall = [...] }: \
+                     the profile runs from 0 at the bottom to the wall velocity"
+                        .into(),
+                );
+            }
+        }
+        InitialVelocity::Uniform(u) => {
+            if !u.is_finite() || u.abs() > 100.0 {
+                checks.fail(format!(
+                    "fluid.initial_velocity.uniform = {u} is out of range: allowed [-100, 100] m/s"
+                ));
+            }
+        }
+        InitialVelocity::TaylorGreen(amplitude) => {
+            if case.boundaries.x != FaceCondition::Periodic || case.boundaries.y != FaceCondition::Periodic {
+                checks.fail(
+                    "fluid.initial_velocity = { taylor_green = ... } needs boundaries.x and boundaries.y = \"periodic\""
+                        .into(),
+                );
+            }
+            checks.range("fluid.initial_velocity.taylor_green", amplitude.abs(), 0.0, 100.0, false);
+        }
+        InitialVelocity::FreeStream => {
+            if !matches!(case.forcing.kind, ForcingKind::Sinusoidal | ForcingKind::Stokes2)
+                && !(case.forcing.kind == ForcingKind::Table
+                    && case.forcing.column == Some(TableColumnName::Velocity))
+            {
+                checks.fail(
+                    "fluid.initial_velocity = \"free_stream\" needs a forcing with a free stream: \
+                     kind = \"sinusoidal\", \"stokes2\" or a \"table\" with column = \"velocity\""
+                        .into(),
+                );
+            }
+        }
+        InitialVelocity::Rest => {}
+    }
+}
+
+fn check_forcing(case: &mut Case, directory: &Path, checks: &mut Checks) {
+    let kind = case.forcing.kind;
+    let name = match kind {
+        ForcingKind::None => "none",
+        ForcingKind::Constant => "constant",
+        ForcingKind::Sinusoidal => "sinusoidal",
+        ForcingKind::Stokes2 => "stokes2",
+        ForcingKind::Table => "table",
+    };
+    let forcing = &mut case.forcing;
+    let present = [
+        ("acceleration", forcing.acceleration.is_some()),
+        ("amplitude", forcing.amplitude.is_some()),
+        ("u1", forcing.u1.is_some()),
+        ("u2", forcing.u2.is_some()),
+        ("period", forcing.period.is_some()),
+        ("phase", forcing.phase.is_some()),
+        ("file", forcing.file.is_some()),
+        ("column", forcing.column.is_some()),
+        ("repeat", forcing.repeat.is_some()),
+    ];
+    let allowed: &[&str] = match kind {
+        ForcingKind::None => &[],
+        ForcingKind::Constant => &["acceleration"],
+        ForcingKind::Sinusoidal => &["amplitude", "period", "phase"],
+        ForcingKind::Stokes2 => &["u1", "u2", "period", "phase"],
+        ForcingKind::Table => &["file", "column", "repeat"],
+    };
+    for (key, is_present) in present {
+        if is_present && !allowed.contains(&key) {
+            let list = if allowed.is_empty() {
+                "none besides mean_acceleration".to_string()
+            } else {
+                allowed.join(", ") + ", mean_acceleration"
+            };
+            checks.fail(format!(
+                "forcing.{key} does not apply to forcing.kind = \"{name}\" (its keys: {list})"
+            ));
+        }
+    }
+    checks.range("forcing.mean_acceleration", forcing.mean_acceleration.abs(), 0.0, 1000.0, false);
+    match kind {
+        ForcingKind::None => {}
+        ForcingKind::Constant => {
+            let a = checks.require("forcing.acceleration", forcing.acceleration, name);
+            if a.is_finite() {
+                checks.range("forcing.acceleration", a.abs(), 0.0, 1000.0, false);
+            }
+        }
+        ForcingKind::Sinusoidal | ForcingKind::Stokes2 => {
+            let amplitudes: Vec<(&str, Option<f64>)> = if kind == ForcingKind::Sinusoidal {
+                vec![("forcing.amplitude", forcing.amplitude)]
+            } else {
+                vec![("forcing.u1", forcing.u1), ("forcing.u2", forcing.u2)]
+            };
+            for (key, value) in amplitudes {
+                let value = checks.require(key, value, name);
+                if value.is_finite() {
+                    checks.range(key, value.abs(), 0.0, 100.0, false);
+                }
+            }
+            let period = checks.require("forcing.period", forcing.period, name);
+            if period.is_finite() {
+                checks.range("forcing.period", period, 0.0, 1e5, true);
+            }
+            let phase = *forcing.phase.get_or_insert(0.0);
+            checks.range("forcing.phase", phase, -360.0, 360.0, false);
+        }
+        ForcingKind::Table => {
+            forcing.column.get_or_insert(TableColumnName::Acceleration);
+            forcing.repeat.get_or_insert(false);
+            match &forcing.file {
+                None => checks.fail("forcing.file is required for forcing.kind = \"table\"".into()),
+                Some(file) => {
+                    if let Err(message) = read_table(forcing, directory) {
+                        checks.fail(format!("forcing.file = \"{file}\": {message}"));
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Read the forcing table named by the case.
+fn read_table(forcing: &schema::Forcing, directory: &Path) -> Result<ForcingTable, String> {
+    let file = forcing.file.as_deref().unwrap_or_default();
+    let path = directory.join(file);
+    let text = std::fs::read_to_string(&path)
+        .map_err(|error| format!("cannot read {}: {error}", path.display()))?;
+    let column = match forcing.column {
+        Some(TableColumnName::Velocity) => TableColumn::Velocity,
+        _ => TableColumn::Acceleration,
+    };
+    ForcingTable::parse(&text, column, forcing.repeat.unwrap_or(false))
+}
+
+fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
+    let end = case.time.end;
+    checks.range("time.end", end, 0.0, 1e7, true);
+    checks.range("time.cfl", case.time.cfl, 0.0, 1.0, true);
+    if let TimeStep::Fixed(dt) = case.time.dt {
+        if !dt.is_finite() || dt <= 0.0 {
+            checks.fail(format!("time.dt = {dt} is out of range: a positive number of seconds or \"auto\""));
+        } else if dt > end {
+            checks.fail(format!(
+                "time.dt = {dt} s is larger than time.end = {end} s: the run would not take a single step"
+            ));
+        }
+    }
+    let max_dt = *case.time.max_dt.get_or_insert(end / 10.0);
+    checks.range("time.max_dt", max_dt, 0.0, 1e6, true);
+    let every = *case.output.every.get_or_insert(end / 100.0);
+    checks.range("output.every", every, 0.0, 1e7, true);
+    if let Some(vtk_every) = case.output.vtk_every {
+        checks.range("output.vtk_every", vtk_every, 0.0, 1e7, true);
+        if !case.output.writers.contains(&Writer::Vtk) {
+            checks.fail(format!(
+                "output.vtk_every = {vtk_every} is set but output.writers = {:?} has no \"vtk\"",
+                case.output.writers
+            ));
+        }
+    }
+    let mut seen = Vec::new();
+    for writer in &case.output.writers {
+        if seen.contains(writer) {
+            checks.fail(format!("output.writers lists {writer:?} twice"));
+        }
+        seen.push(*writer);
+    }
+}
+
+/// Reject a fixed time step beyond the explicit viscous stability limit.
+fn check_stability(case: &Case, checks: &mut Checks) {
+    if let TimeStep::Fixed(dt) = case.time.dt {
+        let derived = derive(case);
+        if dt > derived.viscous_dt {
+            checks.fail(format!(
+                "time.dt = {dt} s exceeds the viscous stability limit {:.3e} s of this grid \
+                 (dt <= 1 / (4 nu sum 1/h^2)); use a smaller step or \"auto\"",
+                derived.viscous_dt
+            ));
+        }
+    }
+}
+
+/// The grid of a validated case.
+pub fn grid(case: &Case) -> Grid {
+    let b = &case.boundaries;
+    let side = |condition: FaceCondition| match condition {
+        FaceCondition::Periodic => BoundaryKind::Periodic,
+        FaceCondition::FreeSlip => BoundaryKind::FreeSlip,
+        FaceCondition::NoSlip => BoundaryKind::NoSlip {
+            wall_velocity: [0.0; 3],
+        },
+        FaceCondition::Pressure => BoundaryKind::Pressure,
+        FaceCondition::MovingWall(wall_velocity) => BoundaryKind::NoSlip { wall_velocity },
+    };
+    let faces = [
+        side(b.x),
+        side(b.x),
+        side(b.y),
+        side(b.y),
+        side(b.bottom),
+        side(b.top),
+    ];
+    Grid::new(case.domain.size, case.domain.cells, faces)
+}
+
+/// The fluid parameters of a validated case.
+pub fn fluid_parameters(case: &Case) -> FluidParameters {
+    let fluid = &case.fluid;
+    FluidParameters {
+        density: fluid.density,
+        viscosity: fluid.viscosity,
+        turbulence: match fluid.turbulence {
+            TurbulenceName::None => Turbulence::None,
+            TurbulenceName::Smagorinsky => Turbulence::Smagorinsky {
+                cs: fluid.smagorinsky_constant,
+            },
+            TurbulenceName::Vreman => Turbulence::Vreman {
+                c: fluid.vreman_constant,
+            },
+        },
+        solver: match fluid.pressure_solver {
+            PressureSolverName::Auto => SolverChoice::Auto,
+            PressureSolverName::CgJacobi => SolverChoice::JacobiCg,
+        },
+        pressure_tolerance: fluid.pressure_tolerance,
+    }
+}
+
+/// The body force of a validated case (reads a forcing table from `directory`).
+pub fn body_force(case: &Case, directory: &Path) -> Result<BodyForce, CaseError> {
+    let f = &case.forcing;
+    let phase = f.phase.unwrap_or(0.0).to_radians();
+    let forcing = match f.kind {
+        ForcingKind::None => Forcing::None,
+        ForcingKind::Constant => Forcing::Constant {
+            acceleration: f.acceleration.unwrap_or(0.0),
+        },
+        ForcingKind::Sinusoidal => Forcing::Sinusoidal {
+            amplitude: f.amplitude.unwrap_or(0.0),
+            period: f.period.unwrap_or(1.0),
+            phase,
+        },
+        ForcingKind::Stokes2 => Forcing::Stokes2 {
+            u1: f.u1.unwrap_or(0.0),
+            u2: f.u2.unwrap_or(0.0),
+            period: f.period.unwrap_or(1.0),
+            phase,
+        },
+        ForcingKind::Table => Forcing::Table(
+            read_table(f, directory)
+                .map_err(|message| CaseError::one(format!("forcing.file: {message}")))?,
+        ),
+    };
+    Ok(BodyForce {
+        forcing,
+        mean_acceleration: f.mean_acceleration,
+    })
+}
+
+/// Porosity at height z (m) from the case's uniform value or piecewise-linear profile
+/// (constant beyond its ends).
+pub fn porosity_at(porosity: &Porosity, z: f64) -> f64 {
+    match porosity {
+        Porosity::Uniform(eps) => *eps,
+        Porosity::Profile { profile } => {
+            let upper = profile.partition_point(|point| point[0] <= z);
+            if upper == 0 {
+                return profile[0][1];
+            }
+            if upper == profile.len() {
+                return profile[profile.len() - 1][1];
+            }
+            let [z0, e0] = profile[upper - 1];
+            let [z1, e1] = profile[upper];
+            e0 + (z - z0) / (z1 - z0) * (e1 - e0)
+        }
+    }
+}
+
+/// The resolved case as TOML text.
+pub fn to_toml(case: &Case) -> String {
+    toml::to_string(case).expect("a case always serialises")
+}
+
+/// Advice on a valid case that may not do what its author intends.
+pub fn warnings(case: &Case) -> Vec<String> {
+    let mut warnings = Vec::new();
+    let f = &case.forcing;
+    let start_velocity = match f.kind {
+        ForcingKind::Sinusoidal => f.amplitude.unwrap_or(0.0) * f.phase.unwrap_or(0.0).to_radians().cos(),
+        ForcingKind::Stokes2 => {
+            let phase = f.phase.unwrap_or(0.0).to_radians();
+            f.u1.unwrap_or(0.0) * phase.cos() + f.u2.unwrap_or(0.0) * (2.0 * phase).cos()
+        }
+        _ => 0.0,
+    };
+    if case.fluid.initial_velocity == InitialVelocity::Rest && start_velocity.abs() > 1e-12 {
+        warnings.push(format!(
+            "the free stream starts at U0(0) = {start_velocity} m/s but the fluid starts at rest: \
+             the difference stays as a mean current; set fluid.initial_velocity = \"free_stream\""
+        ));
+    }
+    warnings
+}

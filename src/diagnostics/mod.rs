@@ -1,0 +1,140 @@
+//! Flow diagnostics: plane averages, bulk velocity, kinetic energy, bed shear stress and the
+//! thesis's convergence rate (4.6.2). Sums are taken per z-plane and then in plane order, which
+//! keeps them independent of the thread count and ready to become an all-reduce.
+
+use rayon::prelude::*;
+
+use crate::fluid::FluidModel;
+
+/// Plane average over the interior of layer k of a padded field (its own staggered positions).
+pub fn plane_average(model: &FluidModel, field: &[f64], k: usize) -> f64 {
+    let grid = &model.grid;
+    let mut sum = 0.0;
+    for j in 1..=grid.n[1] {
+        for i in 1..=grid.n[0] {
+            sum += field[grid.idx(i, j, k)];
+        }
+    }
+    sum / (grid.n[0] * grid.n[1]) as f64
+}
+
+/// Plane-averaged profile of a padded field over the interior layers 1..=nz.
+pub fn profile(model: &FluidModel, field: &[f64]) -> Vec<f64> {
+    (1..model.grid.n[2] + 1)
+        .into_par_iter()
+        .with_min_len(model.grid.min_len(1))
+        .map(|k| plane_average(model, field, k))
+        .collect()
+}
+
+/// Plane-averaged superficial-weighted fluid velocity u(z) (m/s) at the cell-centre heights.
+pub fn velocity_profile(model: &FluidModel) -> Vec<f64> {
+    profile(model, &model.velocity[0])
+}
+
+/// Plane-averaged solid fraction c = 1 - eps at the cell-centre heights.
+pub fn solid_fraction_profile(model: &FluidModel) -> Vec<f64> {
+    profile(model, &model.porosity)
+        .into_iter()
+        .map(|eps| 1.0 - eps)
+        .collect()
+}
+
+/// Fluid-volume-weighted mean x-velocity sum(eps u) / sum(eps) over the x-faces (m/s).
+pub fn mean_velocity(model: &FluidModel) -> f64 {
+    let grid = &model.grid;
+    let sums: Vec<(f64, f64)> = (1..grid.n[2] + 1)
+        .into_par_iter()
+        .with_min_len(model.grid.min_len(1))
+        .map(|k| {
+            let mut weighted = 0.0;
+            let mut volume = 0.0;
+            for j in 1..=grid.n[1] {
+                for i in 1..=grid.n[0] {
+                    let n = grid.idx(i, j, k);
+                    weighted += model.porosity_face[0][n] * model.velocity[0][n];
+                    volume += model.porosity_face[0][n];
+                }
+            }
+            (weighted, volume)
+        })
+        .collect();
+    let (weighted, volume) = sums
+        .iter()
+        .fold((0.0, 0.0), |acc, s| (acc.0 + s.0, acc.1 + s.1));
+    weighted / volume
+}
+
+/// Kinetic energy of the fluid, (rho/2) sum eps u_d^2 V over all faces (J).
+pub fn kinetic_energy(model: &FluidModel) -> f64 {
+    let grid = &model.grid;
+    let density = model.parameters.density;
+    let volume = grid.cell_volume();
+    let per_plane: Vec<f64> = (1..grid.n[2] + 1)
+        .into_par_iter()
+        .with_min_len(model.grid.min_len(1))
+        .map(|k| {
+            let mut sum = 0.0;
+            for j in 1..=grid.n[1] {
+                for i in 1..=grid.n[0] {
+                    let n = grid.idx(i, j, k);
+                    for d in 0..3 {
+                        let u = model.velocity[d][n];
+                        sum += model.porosity_face[d][n] * u * u;
+                    }
+                }
+            }
+            sum
+        })
+        .collect();
+    0.5 * density * volume * per_plane.iter().sum::<f64>()
+}
+
+/// Speed |u| at each interior cell centre (compact), for the convergence rate.
+pub fn cell_speeds(model: &FluidModel) -> Vec<f64> {
+    let grid = &model.grid;
+    let mut speeds = Vec::with_capacity(grid.cell_count());
+    for k in 1..=grid.n[2] {
+        for j in 1..=grid.n[1] {
+            for i in 1..=grid.n[0] {
+                let n = grid.idx(i, j, k);
+                let mut squared = 0.0;
+                for d in 0..3 {
+                    let centred = 0.5 * (model.velocity[d][n] + model.velocity[d][n - grid.stride[d]]);
+                    squared += centred * centred;
+                }
+                speeds.push(squared.sqrt());
+            }
+        }
+    }
+    speeds
+}
+
+/// Thesis eq. of 4.6.2: sum_i | |u_i^n| - |u_i^(n-1)| | / number of cells (m/s per step).
+pub fn convergence_rate(previous_speeds: &[f64], speeds: &[f64]) -> f64 {
+    let sum: f64 = previous_speeds
+        .iter()
+        .zip(speeds)
+        .map(|(a, b)| (a - b).abs())
+        .sum();
+    sum / speeds.len() as f64
+}
+
+/// Plane-averaged fluid shear stress on the bottom wall, tau_b = mu du/dz at z = 0 (Pa), from
+/// the wall velocity and the first two cell centres by the second-order one-sided formula
+/// du/dz = (9 (u1 - U_w) - (u2 - U_w)) / (3 dz) (u = U_w + a z + b z^2 through z = dz/2, 3dz/2).
+pub fn bottom_shear_stress(model: &FluidModel) -> f64 {
+    let grid = &model.grid;
+    let wall_velocity = match grid.faces[4] {
+        crate::grid::BoundaryKind::NoSlip { wall_velocity } => wall_velocity[0],
+        _ => return 0.0,
+    };
+    let dz = grid.h[2];
+    let mu = model.parameters.viscosity;
+    let u1 = plane_average(model, &model.velocity[0], 1) - wall_velocity;
+    if grid.n[2] < 2 {
+        return mu * 2.0 * u1 / dz;
+    }
+    let u2 = plane_average(model, &model.velocity[0], 2) - wall_velocity;
+    mu * (9.0 * u1 - u2) / (3.0 * dz)
+}

@@ -1,0 +1,440 @@
+//! The fluid: volume-averaged incompressible Navier–Stokes on the staggered grid (physics.md §1).
+//!
+//! ```text
+//! d(eps)/dt + div(eps u) = 0
+//! d(eps u)/dt + div(eps u u) = -(eps/rho) grad p' + (1/rho) div(eps tau) + eps a(t) e_x - S_p/rho
+//! ```
+//!
+//! `p'` is the dynamic pressure, `p - p_hydrostatic`: with `-eps grad p_hydrostatic + eps rho g = 0`
+//! gravity leaves the fluid equations exactly, so water at rest stays at rest (thesis fig. 5.4);
+//! buoyancy reaches the grains through the hydrostatic gradient in the coupling.
+//!
+//! Time integration (one [`FluidModel::step`]): second-order Adams–Bashforth (variable step) for
+//! advection and viscous stresses, the forcing at mid-step, the previous pressure gradient in the
+//! predictor, and an incremental projection (Van Kan 1986):
+//!
+//! ```text
+//! u*      = u^n + dt [ AB2(H)/eps - grad p^(n-1/2)/rho + a(t^n + dt/2) ]
+//! div(eps grad phi) = (rho/dt) [ div(eps u*) + d(eps)/dt ]
+//! u^(n+1) = u* - (dt/rho) grad phi,      p^(n+1/2) = p^(n-1/2) + phi
+//! ```
+//!
+//! After the projection `div(eps u) + d(eps)/dt` vanishes to the accuracy of the Poisson solve
+//! (round-off for the direct spectral solver).
+
+pub mod boundary;
+pub mod momentum;
+pub mod pressure;
+pub mod turbulence;
+
+use rayon::prelude::*;
+
+use boundary::{FieldKind, fill_ghosts};
+use pressure::{PressureSolver, SolveFailure, SolveReport, SolverChoice};
+use turbulence::Turbulence;
+
+use crate::grid::Grid;
+
+/// Physical and numerical parameters of the fluid.
+#[derive(Clone, Debug)]
+pub struct FluidParameters {
+    /// Density rho (kg/m^3); water 998.
+    pub density: f64,
+    /// Dynamic viscosity mu (Pa s); water 1.0e-3.
+    pub viscosity: f64,
+    /// Sub-grid model.
+    pub turbulence: Turbulence,
+    /// Poisson solver choice.
+    pub solver: SolverChoice,
+    /// Relative residual at which the iterative pressure solve stops.
+    pub pressure_tolerance: f64,
+}
+
+impl FluidParameters {
+    /// Kinematic viscosity nu = mu / rho (m^2/s).
+    pub fn kinematic_viscosity(&self) -> f64 {
+        self.viscosity / self.density
+    }
+}
+
+/// Porosity on the faces: the average of the two neighbouring cell centres (padded layout).
+pub fn face_porosity(grid: &Grid, eps: &[f64]) -> [Vec<f64>; 3] {
+    std::array::from_fn(|axis| {
+        let s = grid.stride[axis];
+        (0..grid.len())
+            .map(|n| {
+                if n + s < eps.len() {
+                    0.5 * (eps[n] + eps[n + s])
+                } else {
+                    eps[n]
+                }
+            })
+            .collect()
+    })
+}
+
+/// The fluid model: grid, fields and the work arrays of the time step.
+pub struct FluidModel {
+    pub grid: Grid,
+    pub parameters: FluidParameters,
+    /// Face velocities u, v, w (m/s), padded.
+    pub velocity: [Vec<f64>; 3],
+    /// Dynamic pressure p' (Pa) at cell centres, padded.
+    pub pressure: Vec<f64>,
+    /// Porosity eps (-) at cell centres, padded.
+    pub porosity: Vec<f64>,
+    /// Porosity on the faces, padded.
+    pub porosity_face: [Vec<f64>; 3],
+    /// d(eps)/dt (1/s) at cell centres, compact (x fastest); set by whoever moves eps.
+    pub porosity_rate: Vec<f64>,
+    /// Sub-grid eddy viscosity nu_t (m^2/s) at cell centres, padded.
+    pub eddy_viscosity: Vec<f64>,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Number of steps taken.
+    pub steps: u64,
+    /// Diagnostics of the last pressure solve.
+    pub last_solve: SolveReport,
+    solver: PressureSolver,
+    tendency: [Vec<f64>; 3],
+    previous_tendency: [Vec<f64>; 3],
+    previous_dt: Option<f64>,
+    mass_flux: [Vec<f64>; 3],
+    diffusivity: Vec<f64>,
+    rhs: Vec<f64>,
+    correction: Vec<f64>,
+}
+
+impl FluidModel {
+    /// A fluid at rest with uniform porosity 1.
+    pub fn new(grid: Grid, parameters: FluidParameters) -> FluidModel {
+        let len = grid.len();
+        let cells = grid.cell_count();
+        let zeros = || vec![0.0; len];
+        let solver = PressureSolver::new(&grid, parameters.solver, parameters.pressure_tolerance);
+        let mut model = FluidModel {
+            velocity: [zeros(), zeros(), zeros()],
+            pressure: zeros(),
+            porosity: vec![1.0; len],
+            porosity_face: [zeros(), zeros(), zeros()],
+            porosity_rate: vec![0.0; cells],
+            eddy_viscosity: zeros(),
+            time: 0.0,
+            steps: 0,
+            last_solve: SolveReport::default(),
+            solver,
+            tendency: [zeros(), zeros(), zeros()],
+            previous_tendency: [zeros(), zeros(), zeros()],
+            previous_dt: None,
+            mass_flux: [zeros(), zeros(), zeros()],
+            diffusivity: zeros(),
+            rhs: vec![0.0; cells],
+            correction: zeros(),
+            grid,
+            parameters,
+        };
+        model.set_porosity(|_, _, _| 1.0);
+        model
+    }
+
+    /// Set the porosity from a function of the cell-centre position (m) and rebuild the
+    /// pressure solver's coefficients.
+    pub fn set_porosity(&mut self, eps: impl Fn(f64, f64, f64) -> f64) {
+        let grid = &self.grid;
+        for k in 1..=grid.n[2] {
+            for j in 1..=grid.n[1] {
+                for i in 1..=grid.n[0] {
+                    self.porosity[grid.idx(i, j, k)] =
+                        eps(grid.centre(0, i), grid.centre(1, j), grid.centre(2, k));
+                }
+            }
+        }
+        fill_ghosts(grid, &mut self.porosity, FieldKind::Scalar);
+        self.porosity_face = face_porosity(grid, &self.porosity);
+        self.solver
+            .update_porosity(grid, &self.porosity, &self.porosity_face);
+    }
+
+    /// Set every velocity component from a function of the face position (m) and fill ghosts.
+    pub fn set_velocity(
+        &mut self,
+        velocity: impl Fn(usize, [f64; 3]) -> f64,
+    ) -> Result<(), SolveFailure> {
+        let grid = self.grid.clone();
+        for (component, field) in self.velocity.iter_mut().enumerate() {
+            for k in 1..=grid.n[2] {
+                for j in 1..=grid.n[1] {
+                    for i in 1..=grid.n[0] {
+                        let mut position = [grid.centre(0, i), grid.centre(1, j), grid.centre(2, k)];
+                        position[component] += 0.5 * grid.h[component];
+                        field[grid.idx(i, j, k)] = velocity(component, position);
+                    }
+                }
+            }
+            fill_ghosts(&grid, field, FieldKind::Velocity(component));
+        }
+        self.project_initial_field()
+    }
+
+    /// Make an initial velocity field discretely divergence free (a projection with dt = 1 s).
+    fn project_initial_field(&mut self) -> Result<(), SolveFailure> {
+        self.compute_divergence_rhs(1.0);
+        self.solve_pressure_correction()?;
+        self.correct_velocity(1.0);
+        self.correction.iter_mut().for_each(|value| *value = 0.0);
+        Ok(())
+    }
+
+    /// Advance by `dt` (s) with the body-force acceleration `acceleration` (m/s^2) along x,
+    /// evaluated by the caller at mid-step.
+    pub fn step(&mut self, dt: f64, acceleration: f64) -> Result<(), SolveFailure> {
+        let grid = &self.grid;
+        let nu = self.parameters.kinematic_viscosity();
+        if self.parameters.turbulence != Turbulence::None {
+            turbulence::update_eddy_viscosity(
+                grid,
+                self.parameters.turbulence,
+                &self.velocity,
+                &mut self.eddy_viscosity,
+            );
+            fill_ghosts(grid, &mut self.eddy_viscosity, FieldKind::Scalar);
+        }
+        let plane = grid.plane_len();
+        self.diffusivity
+            .par_chunks_mut(plane)
+            .zip(self.porosity.par_chunks(plane).zip(self.eddy_viscosity.par_chunks(plane)))
+            .with_min_len(grid.min_len(1))
+            .for_each(|(d, (eps, nu_t))| {
+                for (d, (eps, nu_t)) in d.iter_mut().zip(eps.iter().zip(nu_t)) {
+                    *d = eps * (nu + nu_t);
+                }
+            });
+        for axis in 0..3 {
+            self.mass_flux[axis]
+                .par_chunks_mut(plane)
+                .zip(self.velocity[axis].par_chunks(plane).zip(self.porosity_face[axis].par_chunks(plane)))
+                .with_min_len(grid.min_len(1))
+                .for_each(|(m, (u, eps))| {
+                    for (m, (u, eps)) in m.iter_mut().zip(u.iter().zip(eps)) {
+                        *m = u * eps;
+                    }
+                });
+        }
+        let [tx, ty, tz] = &mut self.tendency;
+        momentum::tendency::<0>(grid, &self.velocity, &self.mass_flux, &self.diffusivity, tx);
+        momentum::tendency::<1>(grid, &self.velocity, &self.mass_flux, &self.diffusivity, ty);
+        momentum::tendency::<2>(grid, &self.velocity, &self.mass_flux, &self.diffusivity, tz);
+        let (current, previous) = match self.previous_dt {
+            Some(previous_dt) => {
+                let ratio = dt / previous_dt;
+                (1.0 + 0.5 * ratio, -0.5 * ratio)
+            }
+            None => (1.0, 0.0),
+        };
+        let density = self.parameters.density;
+        for axis in 0..3 {
+            let body_force = if axis == 0 { acceleration } else { 0.0 };
+            self.predict(axis, dt, current, previous, body_force, density);
+        }
+        std::mem::swap(&mut self.tendency, &mut self.previous_tendency);
+        self.previous_dt = Some(dt);
+        self.compute_divergence_rhs(dt);
+        let result = self.solve_pressure_correction();
+        self.correct_velocity(dt);
+        let plane = self.grid.plane_len();
+        let nz = self.grid.n[2];
+        self.pressure
+            .par_chunks_mut(plane)
+            .zip(self.correction.par_chunks(plane))
+            .with_min_len(self.grid.min_len(1))
+            .enumerate()
+            .filter(|(k, _)| *k >= 1 && *k <= nz)
+            .for_each(|(_, (p, phi))| p.iter_mut().zip(phi).for_each(|(p, phi)| *p += phi));
+        fill_ghosts(&self.grid, &mut self.pressure, FieldKind::Pressure);
+        self.time += dt;
+        self.steps += 1;
+        result
+    }
+
+    /// u* on the unknown faces of component `axis`.
+    fn predict(
+        &mut self,
+        axis: usize,
+        dt: f64,
+        current: f64,
+        previous: f64,
+        acceleration: f64,
+        density: f64,
+    ) {
+        let grid = &self.grid;
+        let stride = grid.stride[axis];
+        let inv_h = 1.0 / grid.h[axis];
+        let ranges: [(usize, usize); 3] = std::array::from_fn(|d| {
+            if d == axis {
+                grid.face_range(d)
+            } else {
+                (1, grid.n[d])
+            }
+        });
+        let plane = grid.plane_len();
+        let tendency = &self.tendency[axis];
+        let previous_tendency = &self.previous_tendency[axis];
+        let eps_face = &self.porosity_face[axis];
+        let pressure = &self.pressure;
+        self.velocity[axis]
+            .par_chunks_mut(plane)
+            .with_min_len(grid.min_len(1))
+            .enumerate()
+            .filter(|(k, _)| *k >= ranges[2].0 && *k <= ranges[2].1)
+            .for_each(|(k, values)| {
+                for j in ranges[1].0..=ranges[1].1 {
+                    for i in ranges[0].0..=ranges[0].1 {
+                        let n = grid.idx(i, j, k);
+                        let explicit =
+                            (current * tendency[n] + previous * previous_tendency[n]) / eps_face[n];
+                        let pressure_gradient = (pressure[n + stride] - pressure[n]) * inv_h;
+                        values[n - k * plane] +=
+                            dt * (explicit - pressure_gradient / density + acceleration);
+                    }
+                }
+            });
+        fill_ghosts(grid, &mut self.velocity[axis], FieldKind::Velocity(axis));
+    }
+
+    /// rhs = (rho/dt) [ div(eps u) + d(eps)/dt ] (compact).
+    fn compute_divergence_rhs(&mut self, dt: f64) {
+        let scale = self.parameters.density / dt;
+        let grid = &self.grid;
+        let velocity = &self.velocity;
+        let eps_face = &self.porosity_face;
+        let rate = &self.porosity_rate;
+        let [nx, ny, _] = grid.n;
+        self.rhs
+            .par_chunks_mut(nx * ny)
+            .with_min_len(grid.min_len(1))
+            .enumerate()
+            .for_each(|(k0, plane)| {
+                for j in 1..=ny {
+                    for i in 1..=nx {
+                        let n = grid.idx(i, j, k0 + 1);
+                        let c = (i - 1) + nx * (j - 1);
+                        let divergence = divergence_at(grid, velocity, eps_face, n);
+                        plane[c] = scale * (divergence + rate[c + k0 * nx * ny]);
+                    }
+                }
+            });
+    }
+
+    fn solve_pressure_correction(&mut self) -> Result<(), SolveFailure> {
+        let report = self.solver.solve(
+            &self.grid,
+            &self.porosity_face,
+            &self.rhs,
+            &mut self.correction,
+        )?;
+        fill_ghosts(&self.grid, &mut self.correction, FieldKind::Pressure);
+        self.last_solve = report;
+        Ok(())
+    }
+
+    /// u -= (dt/rho) grad phi on the unknown faces; refill ghosts.
+    fn correct_velocity(&mut self, dt: f64) {
+        let scale = dt / self.parameters.density;
+        let grid = &self.grid;
+        let plane = grid.plane_len();
+        for axis in 0..3 {
+            let stride = grid.stride[axis];
+            let inv_h = 1.0 / grid.h[axis];
+            let ranges: [(usize, usize); 3] = std::array::from_fn(|d| {
+                if d == axis {
+                    grid.face_range(d)
+                } else {
+                    (1, grid.n[d])
+                }
+            });
+            let phi = &self.correction;
+            self.velocity[axis]
+                .par_chunks_mut(plane)
+                .with_min_len(grid.min_len(1))
+                .enumerate()
+                .filter(|(k, _)| *k >= ranges[2].0 && *k <= ranges[2].1)
+                .for_each(|(k, values)| {
+                    for j in ranges[1].0..=ranges[1].1 {
+                        for i in ranges[0].0..=ranges[0].1 {
+                            let n = grid.idx(i, j, k);
+                            values[n - k * plane] -= scale * (phi[n + stride] - phi[n]) * inv_h;
+                        }
+                    }
+                });
+            fill_ghosts(grid, &mut self.velocity[axis], FieldKind::Velocity(axis));
+        }
+    }
+
+    /// Largest |div(eps u) + d(eps)/dt| over the cells (1/s).
+    pub fn max_divergence(&self) -> f64 {
+        let grid = &self.grid;
+        let [nx, ny, nz] = grid.n;
+        let per_plane: Vec<f64> = (1..nz + 1)
+            .into_par_iter()
+            .with_min_len(grid.min_len(1))
+            .map(|k| {
+                let mut worst: f64 = 0.0;
+                for j in 1..=ny {
+                    for i in 1..=nx {
+                        let n = grid.idx(i, j, k);
+                        let c = (i - 1) + nx * (j - 1) + nx * ny * (k - 1);
+                        let value = divergence_at(grid, &self.velocity, &self.porosity_face, n)
+                            + self.porosity_rate[c];
+                        worst = worst.max(value.abs());
+                    }
+                }
+                worst
+            })
+            .collect();
+        per_plane.into_iter().fold(0.0, f64::max)
+    }
+
+    /// Largest advective Courant number rate sum_d |u_d|/h_d over the cells (1/s).
+    pub fn max_advective_rate(&self) -> f64 {
+        let grid = &self.grid;
+        let [nx, ny, nz] = grid.n;
+        let per_plane: Vec<f64> = (1..nz + 1)
+            .into_par_iter()
+            .with_min_len(grid.min_len(1))
+            .map(|k| {
+                let mut worst: f64 = 0.0;
+                for j in 1..=ny {
+                    for i in 1..=nx {
+                        let n = grid.idx(i, j, k);
+                        let mut rate = 0.0;
+                        for d in 0..3 {
+                            let s = grid.stride[d];
+                            let speed = self.velocity[d][n].abs().max(self.velocity[d][n - s].abs());
+                            rate += speed / grid.h[d];
+                        }
+                        worst = worst.max(rate);
+                    }
+                }
+                worst
+            })
+            .collect();
+        per_plane.into_iter().fold(0.0, f64::max)
+    }
+
+    /// Largest kinematic viscosity nu + nu_t (m^2/s) over the cells.
+    pub fn max_total_viscosity(&self) -> f64 {
+        let nu = self.parameters.kinematic_viscosity();
+        nu + self.eddy_viscosity.iter().copied().fold(0.0, f64::max)
+    }
+}
+
+/// div(eps u) at the centre of padded cell n (1/s).
+fn divergence_at(grid: &Grid, velocity: &[Vec<f64>; 3], eps_face: &[Vec<f64>; 3], n: usize) -> f64 {
+    let mut divergence = 0.0;
+    for d in 0..3 {
+        let s = grid.stride[d];
+        divergence += (eps_face[d][n] * velocity[d][n] - eps_face[d][n - s] * velocity[d][n - s])
+            / grid.h[d];
+    }
+    divergence
+}

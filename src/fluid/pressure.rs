@@ -1,0 +1,777 @@
+//! Pressure projection: Poisson solvers for `div(eps grad phi) = f` on cell centres.
+//!
+//! Discretisation (second order, finite volume on the MAC grid):
+//!
+//! ```text
+//! (L phi)_c = sum_d [ eps_d+ (phi_c+d - phi_c) - eps_d- (phi_c - phi_c-d) ] / h_d^2
+//! ```
+//!
+//! with `eps_d±` the porosity on the two faces of the cell along axis d. Walls carry no flux
+//! (Neumann), a prescribed-pressure face has `phi = 0` on the face (Dirichlet), periodic faces wrap.
+//!
+//! Three solvers share this operator (design.md §2):
+//! - [`SpectralSolver`]: exact for a porosity that varies with z only. Real FFTs along periodic
+//!   axes and DCT-II along walled horizontal axes diagonalise the horizontal part; what is left is
+//!   one tridiagonal system in z per horizontal wavenumber (Thomas algorithm, pre-factorised).
+//! - PCG preconditioned by the spectral solver built on the plane-averaged porosity: for a
+//!   porosity that varies in x and y (particles), it converges in a few iterations and takes one
+//!   when eps = eps(z).
+//! - PCG with a Jacobi preconditioner: the fallback that needs nothing but the operator.
+//!
+//! Dot products are summed per z-plane and then in plane order, so results do not depend on the
+//! number of threads.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use realfft::num_complex::Complex;
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use rustdct::{DctPlanner, TransformType2And3};
+
+use super::boundary::{FieldKind, fill_ghosts};
+use crate::grid::{BoundaryKind, Grid};
+
+/// Which Poisson solver the projection uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolverChoice {
+    /// Direct spectral solve when eps is horizontally uniform, spectral-preconditioned CG otherwise.
+    Auto,
+    /// Jacobi-preconditioned CG, for any layout.
+    JacobiCg,
+}
+
+/// Result of one pressure solve.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SolveReport {
+    /// CG iterations used (0 for a direct spectral solve).
+    pub iterations: usize,
+    /// Final relative residual ||f - L phi|| / ||f||.
+    pub relative_residual: f64,
+}
+
+/// A pressure solve that did not reach its tolerance.
+#[derive(Clone, Debug)]
+pub struct SolveFailure {
+    pub iterations: usize,
+    pub relative_residual: f64,
+    pub tolerance: f64,
+}
+
+impl std::fmt::Display for SolveFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "pressure solver did not converge: relative residual {:.3e} after {} iterations \
+             (tolerance {:.1e}); the porosity field may be too rough or the time step too large",
+            self.relative_residual, self.iterations, self.tolerance
+        )
+    }
+}
+
+/// Apply `L phi` (with the coefficients `eps_face`) to the padded `phi`, whose ghosts are filled
+/// here; the result goes to the compact interior array `out` (x fastest).
+pub fn apply_operator(grid: &Grid, eps_face: &[Vec<f64>; 3], phi: &mut [f64], out: &mut [f64]) {
+    fill_ghosts(grid, phi, FieldKind::Pressure);
+    let [nx, ny, _] = grid.n;
+    let inv_h2 = grid.h.map(|h| 1.0 / (h * h));
+    let stride = grid.stride;
+    let phi = &*phi;
+    out.par_chunks_mut(nx * ny)
+        .with_min_len(grid.min_len(1))
+        .enumerate()
+        .for_each(|(k0, plane)| {
+            for j in 1..=ny {
+                for i in 1..=nx {
+                    let n = grid.idx(i, j, k0 + 1);
+                    let centre = phi[n];
+                    let mut sum = 0.0;
+                    for d in 0..3 {
+                        let s = stride[d];
+                        let coefficient = &eps_face[d];
+                        sum += (coefficient[n] * (phi[n + s] - centre)
+                            - coefficient[n - s] * (centre - phi[n - s]))
+                            * inv_h2[d];
+                    }
+                    plane[(i - 1) + nx * (j - 1)] = sum;
+                }
+            }
+        });
+}
+
+/// Deterministic dot product of two compact arrays: per-plane sums added in plane order.
+fn dot(plane_len: usize, min_len: usize, a: &[f64], b: &[f64]) -> f64 {
+    let partial: Vec<f64> = a
+        .par_chunks(plane_len)
+        .zip(b.par_chunks(plane_len))
+        .with_min_len(min_len)
+        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>())
+        .collect();
+    partial.iter().sum()
+}
+
+fn remove_mean(plane_len: usize, min_len: usize, a: &mut [f64]) {
+    let partial: Vec<f64> = a
+        .par_chunks(plane_len)
+        .with_min_len(min_len)
+        .map(|plane| plane.iter().sum::<f64>())
+        .collect();
+    let mean = partial.iter().sum::<f64>() / a.len() as f64;
+    a.par_iter_mut()
+        .with_min_len(min_len.saturating_mul(plane_len))
+        .for_each(|value| *value -= mean);
+}
+
+/// A 1-D real transform that diagonalises the second-difference operator along one horizontal
+/// axis: packed real FFT for a periodic axis, DCT-II for an axis closed by walls.
+enum LineTransform {
+    Identity,
+    Periodic {
+        forward: Arc<dyn RealToComplex<f64>>,
+        inverse: Arc<dyn ComplexToReal<f64>>,
+    },
+    Cosine(Arc<dyn TransformType2And3<f64>>),
+}
+
+struct AxisTransform {
+    transform: LineTransform,
+    n: usize,
+    /// Eigenvalue of -d²/dh² for each (packed) slot (1/m^2).
+    eigenvalues: Vec<f64>,
+    /// inverse(forward(x)) = scale * x.
+    scale: f64,
+}
+
+/// Per-thread scratch space of the line transforms.
+struct LineScratch {
+    line: Vec<f64>,
+    spectrum: Vec<Complex<f64>>,
+    work: Vec<Complex<f64>>,
+    real_work: Vec<f64>,
+}
+
+impl AxisTransform {
+    fn new(n: usize, h: f64, periodic: bool) -> AxisTransform {
+        let inv_h2 = 1.0 / (h * h);
+        if n == 1 {
+            return AxisTransform {
+                transform: LineTransform::Identity,
+                n,
+                eigenvalues: vec![0.0],
+                scale: 1.0,
+            };
+        }
+        if periodic {
+            let mut planner = RealFftPlanner::<f64>::new();
+            let eigenvalues = (0..n)
+                .map(|slot| {
+                    let mode = slot.div_ceil(2) as f64;
+                    2.0 * inv_h2 * (1.0 - (2.0 * std::f64::consts::PI * mode / n as f64).cos())
+                })
+                .collect();
+            AxisTransform {
+                transform: LineTransform::Periodic {
+                    forward: planner.plan_fft_forward(n),
+                    inverse: planner.plan_fft_inverse(n),
+                },
+                n,
+                eigenvalues,
+                scale: n as f64,
+            }
+        } else {
+            let eigenvalues = (0..n)
+                .map(|mode| {
+                    2.0 * inv_h2 * (1.0 - (std::f64::consts::PI * mode as f64 / n as f64).cos())
+                })
+                .collect();
+            AxisTransform {
+                transform: LineTransform::Cosine(DctPlanner::new().plan_dct2(n)),
+                n,
+                eigenvalues,
+                scale: n as f64 / 2.0,
+            }
+        }
+    }
+
+    fn scratch(&self) -> LineScratch {
+        let (work, real_work) = match &self.transform {
+            LineTransform::Identity => (0, 0),
+            LineTransform::Periodic { forward, inverse } => (
+                forward
+                    .get_scratch_len()
+                    .max(inverse.get_scratch_len()),
+                0,
+            ),
+            LineTransform::Cosine(dct) => (0, dct.get_scratch_len()),
+        };
+        LineScratch {
+            line: vec![0.0; self.n],
+            spectrum: vec![Complex::new(0.0, 0.0); self.n / 2 + 1],
+            work: vec![Complex::new(0.0, 0.0); work],
+            real_work: vec![0.0; real_work],
+        }
+    }
+
+    /// Transform `scratch.line` in place.
+    fn forward(&self, scratch: &mut LineScratch) {
+        match &self.transform {
+            LineTransform::Identity => {}
+            LineTransform::Periodic { forward, .. } => {
+                forward
+                    .process_with_scratch(&mut scratch.line, &mut scratch.spectrum, &mut scratch.work)
+                    .expect("real FFT buffers are sized by their plan");
+                let line = &mut scratch.line;
+                line[0] = scratch.spectrum[0].re;
+                for slot in 1..self.n {
+                    let mode = slot.div_ceil(2);
+                    line[slot] = if slot % 2 == 1 {
+                        scratch.spectrum[mode].re
+                    } else {
+                        scratch.spectrum[mode].im
+                    };
+                }
+            }
+            LineTransform::Cosine(dct) => {
+                dct.process_dct2_with_scratch(&mut scratch.line, &mut scratch.real_work)
+            }
+        }
+    }
+
+    /// Inverse-transform `scratch.line` in place (times `scale`).
+    fn inverse(&self, scratch: &mut LineScratch) {
+        match &self.transform {
+            LineTransform::Identity => {}
+            LineTransform::Periodic { inverse, .. } => {
+                let spectrum = &mut scratch.spectrum;
+                for value in spectrum.iter_mut() {
+                    *value = Complex::new(0.0, 0.0);
+                }
+                spectrum[0].re = scratch.line[0];
+                for slot in 1..self.n {
+                    let mode = slot.div_ceil(2);
+                    if slot % 2 == 1 {
+                        spectrum[mode].re = scratch.line[slot];
+                    } else {
+                        spectrum[mode].im = scratch.line[slot];
+                    }
+                }
+                inverse
+                    .process_with_scratch(spectrum, &mut scratch.line, &mut scratch.work)
+                    .expect("inverse real FFT buffers are sized by their plan");
+            }
+            LineTransform::Cosine(dct) => {
+                dct.process_dct3_with_scratch(&mut scratch.line, &mut scratch.real_work)
+            }
+        }
+    }
+}
+
+/// Direct solver of `L phi = f` for a porosity that depends on z only.
+pub struct SpectralSolver {
+    n: [usize; 3],
+    x: AxisTransform,
+    y: AxisTransform,
+    /// Thomas factors per horizontal slot, slot-major (`slot * nz + k`).
+    upper: Vec<f64>,
+    inverse_pivot: Vec<f64>,
+    /// Sub-diagonal coefficient of row k (slot independent).
+    lower: Vec<f64>,
+    /// True when slot 0 is singular (no Dirichlet face): its first unknown is pinned.
+    singular: bool,
+    /// Smallest number of planes (or columns) per parallel task.
+    min_len: usize,
+}
+
+impl SpectralSolver {
+    /// Build for the plane-averaged porosity: `horizontal[k]` at the centres of layer k and
+    /// `vertical[k]` on the face above layer k (k = 0..nz-1, compact).
+    pub fn new(grid: &Grid, horizontal: &[f64], vertical: &[f64]) -> SpectralSolver {
+        let [nx, ny, nz] = grid.n;
+        let x = AxisTransform::new(nx, grid.h[0], grid.is_periodic(0));
+        let y = AxisTransform::new(ny, grid.h[1], grid.is_periodic(1));
+        let inv_dz2 = 1.0 / (grid.h[2] * grid.h[2]);
+        let top = grid.faces[5];
+        // A prescribed pressure is only offered on the top face (see `case`).
+        let dirichlet_top = top == BoundaryKind::Pressure;
+        let singular = !dirichlet_top;
+        // Coefficients of (phi_{k-1} - phi_k) and (phi_{k+1} - phi_k).
+        let mut lower = vec![0.0; nz];
+        let mut above = vec![0.0; nz];
+        let mut boundary_diagonal = vec![0.0; nz];
+        for k in 0..nz {
+            if k > 0 {
+                lower[k] = vertical[k - 1] * inv_dz2;
+            }
+            if k + 1 < nz {
+                above[k] = vertical[k] * inv_dz2;
+            }
+        }
+        if dirichlet_top {
+            boundary_diagonal[nz - 1] -= 2.0 * vertical[nz - 1] * inv_dz2;
+        }
+        let slots = nx * ny;
+        let mut upper = vec![0.0; slots * nz];
+        let mut inverse_pivot = vec![0.0; slots * nz];
+        upper
+            .par_chunks_mut(nz)
+            .zip(inverse_pivot.par_chunks_mut(nz))
+            .with_min_len(grid.min_len(1))
+            .enumerate()
+            .for_each(|(slot, (upper, inverse_pivot))| {
+                let eigenvalue = x.eigenvalues[slot % nx] + y.eigenvalues[slot / nx];
+                let mut previous_upper = 0.0;
+                for k in 0..nz {
+                    let mut diagonal =
+                        -lower[k] - above[k] - eigenvalue * horizontal[k] + boundary_diagonal[k];
+                    let mut off = above[k];
+                    if singular && slot == 0 && k == 0 {
+                        diagonal = 1.0;
+                        off = 0.0;
+                    }
+                    let pivot = diagonal - lower[k] * previous_upper;
+                    inverse_pivot[k] = 1.0 / pivot;
+                    upper[k] = off / pivot;
+                    previous_upper = upper[k];
+                }
+            });
+        SpectralSolver {
+            n: grid.n,
+            x,
+            y,
+            upper,
+            inverse_pivot,
+            lower,
+            singular,
+            min_len: grid.min_len(1),
+        }
+    }
+
+    /// Solve `L phi = f` in place on the compact array (x fastest). For a singular problem the
+    /// mean of `f` is removed first and the mean of `phi` is zero on return.
+    pub fn solve(&self, data: &mut [f64], columns: &mut [f64]) {
+        let [nx, ny, nz] = self.n;
+        let plane = nx * ny;
+        let min_len = self.min_len;
+        if self.singular {
+            remove_mean(plane, min_len, data);
+        }
+        self.horizontal_transform(data, true);
+        // Transpose to slot-major columns, solve, transpose back.
+        columns
+            .par_chunks_mut(nz)
+            .with_min_len(min_len)
+            .enumerate()
+            .for_each(|(slot, column)| {
+                for k in 0..nz {
+                    column[k] = data[slot + plane * k];
+                }
+            });
+        let pinned = self.singular;
+        columns
+            .par_chunks_mut(nz)
+            .zip(self.upper.par_chunks(nz))
+            .zip(self.inverse_pivot.par_chunks(nz))
+            .with_min_len(min_len)
+            .enumerate()
+            .for_each(|(slot, ((column, upper), inverse_pivot))| {
+                if pinned && slot == 0 {
+                    column[0] = 0.0;
+                }
+                let mut previous = 0.0;
+                for k in 0..nz {
+                    let value = (column[k] - self.lower[k] * previous) * inverse_pivot[k];
+                    column[k] = value;
+                    previous = value;
+                }
+                for k in (0..nz.saturating_sub(1)).rev() {
+                    column[k] -= upper[k] * column[k + 1];
+                }
+            });
+        let scale = 1.0 / (self.x.scale * self.y.scale);
+        data.par_chunks_mut(plane)
+            .with_min_len(min_len)
+            .enumerate()
+            .for_each(|(k, plane_data)| {
+                for (slot, value) in plane_data.iter_mut().enumerate() {
+                    *value = columns[slot * nz + k] * scale;
+                }
+            });
+        self.horizontal_transform(data, false);
+        if self.singular {
+            remove_mean(plane, min_len, data);
+        }
+    }
+
+    fn horizontal_transform(&self, data: &mut [f64], forward: bool) {
+        let [nx, ny, _] = self.n;
+        data.par_chunks_mut(nx * ny).with_min_len(self.min_len).for_each_init(
+            || (self.x.scratch(), self.y.scratch()),
+            |(scratch_x, scratch_y), plane| {
+                for j in 0..ny {
+                    let row = &mut plane[j * nx..(j + 1) * nx];
+                    scratch_x.line.copy_from_slice(row);
+                    if forward {
+                        self.x.forward(scratch_x);
+                    } else {
+                        self.x.inverse(scratch_x);
+                    }
+                    row.copy_from_slice(&scratch_x.line);
+                }
+                if ny > 1 {
+                    for i in 0..nx {
+                        for j in 0..ny {
+                            scratch_y.line[j] = plane[i + nx * j];
+                        }
+                        if forward {
+                            self.y.forward(scratch_y);
+                        } else {
+                            self.y.inverse(scratch_y);
+                        }
+                        for j in 0..ny {
+                            plane[i + nx * j] = scratch_y.line[j];
+                        }
+                    }
+                }
+            },
+        );
+    }
+}
+
+/// The projection's Poisson solver with its work arrays.
+pub struct PressureSolver {
+    choice: SolverChoice,
+    tolerance: f64,
+    max_iterations: usize,
+    spectral: Option<SpectralSolver>,
+    /// True when eps is horizontally uniform, so the spectral solve is exact.
+    exact_spectral: bool,
+    jacobi: Vec<f64>,
+    singular: bool,
+    residual: Vec<f64>,
+    preconditioned: Vec<f64>,
+    direction: Vec<f64>,
+    direction_padded: Vec<f64>,
+    product: Vec<f64>,
+    columns: Vec<f64>,
+    /// Smallest number of planes, and of cells, per parallel task.
+    min_len: usize,
+    element_min_len: usize,
+}
+
+impl PressureSolver {
+    /// A solver for the grid; call [`PressureSolver::update_porosity`] before the first solve.
+    pub fn new(grid: &Grid, choice: SolverChoice, tolerance: f64) -> PressureSolver {
+        let cells = grid.cell_count();
+        let singular = !grid.faces.contains(&BoundaryKind::Pressure);
+        PressureSolver {
+            choice,
+            tolerance,
+            max_iterations: 2000,
+            spectral: None,
+            exact_spectral: false,
+            jacobi: vec![0.0; cells],
+            singular,
+            residual: vec![0.0; cells],
+            preconditioned: vec![0.0; cells],
+            direction: vec![0.0; cells],
+            direction_padded: vec![0.0; grid.len()],
+            product: vec![0.0; cells],
+            columns: vec![0.0; cells],
+            min_len: grid.min_len(1),
+            element_min_len: grid.min_len(grid.n[0] * grid.n[1]),
+        }
+    }
+
+    /// Rebuild the preconditioners after the porosity changed. `eps` is at cell centres (padded,
+    /// ghosts filled) and `eps_face` on the faces.
+    pub fn update_porosity(&mut self, grid: &Grid, eps: &[f64], eps_face: &[Vec<f64>; 3]) {
+        let [nx, ny, nz] = grid.n;
+        let plane_count = (nx * ny) as f64;
+        let mut horizontal = vec![0.0; nz];
+        let mut vertical = vec![0.0; nz];
+        let mut uniform = true;
+        for k in 1..=nz {
+            let first = eps[grid.idx(1, 1, k)];
+            let mut sum_centre = 0.0;
+            let mut sum_face = 0.0;
+            for j in 1..=ny {
+                for i in 1..=nx {
+                    let n = grid.idx(i, j, k);
+                    sum_centre += eps[n];
+                    sum_face += eps_face[2][n];
+                    uniform &= eps[n] == first;
+                }
+            }
+            horizontal[k - 1] = sum_centre / plane_count;
+            vertical[k - 1] = sum_face / plane_count;
+        }
+        self.exact_spectral = uniform;
+        self.spectral = match self.choice {
+            SolverChoice::Auto => Some(SpectralSolver::new(grid, &horizontal, &vertical)),
+            SolverChoice::JacobiCg => None,
+        };
+        self.jacobi = jacobi_diagonal(grid, eps_face);
+    }
+
+    /// Solve `L phi = rhs` (rhs compact, phi padded). `phi` is the initial guess on entry.
+    pub fn solve(
+        &mut self,
+        grid: &Grid,
+        eps_face: &[Vec<f64>; 3],
+        rhs: &[f64],
+        phi: &mut [f64],
+    ) -> Result<SolveReport, SolveFailure> {
+        let plane = grid.n[0] * grid.n[1];
+        let min_len = self.min_len;
+        let elements = self.element_min_len;
+        if self.exact_spectral
+            && let Some(spectral) = &self.spectral
+        {
+            self.residual.copy_from_slice(rhs);
+            spectral.solve(&mut self.residual, &mut self.columns);
+            scatter_interior(grid, &self.residual, phi);
+            return Ok(SolveReport::default());
+        }
+        // Preconditioned conjugate gradients on -L (positive semi-definite).
+        let mut rhs_norm = dot(plane, min_len, rhs, rhs).sqrt();
+        if rhs_norm == 0.0 {
+            phi.iter_mut().for_each(|value| *value = 0.0);
+            return Ok(SolveReport::default());
+        }
+        apply_operator(grid, eps_face, phi, &mut self.product);
+        self.residual
+            .par_iter_mut()
+            .zip(rhs.par_iter().zip(self.product.par_iter()))
+            .with_min_len(elements)
+            .for_each(|(r, (f, lphi))| *r = f - lphi);
+        if self.singular {
+            remove_mean(plane, min_len, &mut self.residual);
+            let mut consistent = rhs.to_vec();
+            remove_mean(plane, min_len, &mut consistent);
+            rhs_norm = dot(plane, min_len, &consistent, &consistent).sqrt().max(f64::MIN_POSITIVE);
+        }
+        self.precondition();
+        self.direction.copy_from_slice(&self.preconditioned);
+        let mut rho = dot(plane, min_len, &self.residual, &self.preconditioned);
+        let mut relative_residual = dot(plane, min_len, &self.residual, &self.residual).sqrt() / rhs_norm;
+        let mut iterations = 0;
+        while relative_residual > self.tolerance {
+            if iterations == self.max_iterations {
+                return Err(SolveFailure {
+                    iterations,
+                    relative_residual,
+                    tolerance: self.tolerance,
+                });
+            }
+            iterations += 1;
+            scatter_interior(grid, &self.direction, &mut self.direction_padded);
+            apply_operator(grid, eps_face, &mut self.direction_padded, &mut self.product);
+            // product = L p, so (-L p) . p = -product . p.
+            let curvature = -dot(plane, min_len, &self.product, &self.direction);
+            let alpha = rho / curvature;
+            let direction = &self.direction;
+            let product = &self.product;
+            phi_update(grid, phi, direction, alpha);
+            self.residual
+                .par_iter_mut()
+                .zip(product.par_iter())
+                .with_min_len(elements)
+                .for_each(|(r, lp)| *r += alpha * lp);
+            if self.singular {
+                remove_mean(plane, min_len, &mut self.residual);
+            }
+            relative_residual = dot(plane, min_len, &self.residual, &self.residual).sqrt() / rhs_norm;
+            self.precondition();
+            let rho_next = dot(plane, min_len, &self.residual, &self.preconditioned);
+            let beta = rho_next / rho;
+            rho = rho_next;
+            self.direction
+                .par_iter_mut()
+                .zip(self.preconditioned.par_iter())
+                .with_min_len(elements)
+                .for_each(|(p, z)| *p = z + beta * *p);
+        }
+        Ok(SolveReport {
+            iterations,
+            relative_residual,
+        })
+    }
+
+    /// preconditioned = M^-1 residual, with M an approximation of -L.
+    fn precondition(&mut self) {
+        let elements = self.element_min_len;
+        match &self.spectral {
+            Some(spectral) => {
+                self.preconditioned.copy_from_slice(&self.residual);
+                spectral.solve(&mut self.preconditioned, &mut self.columns);
+                self.preconditioned
+                    .par_iter_mut()
+                    .with_min_len(elements)
+                    .for_each(|value| *value = -*value);
+            }
+            None => {
+                self.preconditioned
+                    .par_iter_mut()
+                    .zip(self.residual.par_iter().zip(self.jacobi.par_iter()))
+                    .with_min_len(elements)
+                    .for_each(|(z, (r, d))| *z = r / d);
+            }
+        }
+    }
+}
+
+/// Copy a compact interior array into the interior of a padded one.
+pub fn scatter_interior(grid: &Grid, compact: &[f64], padded: &mut [f64]) {
+    let [nx, ny, _] = grid.n;
+    let plane = grid.plane_len();
+    padded
+        .par_chunks_mut(plane)
+        .with_min_len(grid.min_len(1))
+        .enumerate()
+        .filter(|(k, _)| *k >= 1 && *k <= grid.n[2])
+        .for_each(|(k, padded_plane)| {
+            for j in 1..=ny {
+                let start = (k - 1) * nx * ny + (j - 1) * nx;
+                let row = grid.idx(1, j, 0);
+                padded_plane[row..row + nx].copy_from_slice(&compact[start..start + nx]);
+            }
+        });
+}
+
+fn phi_update(grid: &Grid, phi: &mut [f64], direction: &[f64], alpha: f64) {
+    let [nx, ny, _] = grid.n;
+    let plane = grid.plane_len();
+    phi.par_chunks_mut(plane)
+        .with_min_len(grid.min_len(1))
+        .enumerate()
+        .filter(|(k, _)| *k >= 1 && *k <= grid.n[2])
+        .for_each(|(k, padded_plane)| {
+            for j in 1..=ny {
+                let start = (k - 1) * nx * ny + (j - 1) * nx;
+                let row = grid.idx(1, j, 0);
+                for i in 0..nx {
+                    padded_plane[row + i] += alpha * direction[start + i];
+                }
+            }
+        });
+}
+
+/// Diagonal of -L, cell by cell (compact).
+fn jacobi_diagonal(grid: &Grid, eps_face: &[Vec<f64>; 3]) -> Vec<f64> {
+    let [nx, ny, nz] = grid.n;
+    let mut diagonal = Vec::with_capacity(grid.cell_count());
+    for k in 1..=nz {
+        for j in 1..=ny {
+            for i in 1..=nx {
+                let n = grid.idx(i, j, k);
+                let index = [i, j, k];
+                let mut sum = 0.0;
+                for d in 0..3 {
+                    let weight = 1.0 / (grid.h[d] * grid.h[d]);
+                    for high in [false, true] {
+                        let face_index = if high { n } else { n - grid.stride[d] };
+                        let on_boundary = if high {
+                            index[d] == grid.n[d]
+                        } else {
+                            index[d] == 1
+                        };
+                        let kind = grid.faces[2 * d + high as usize];
+                        let factor = match (on_boundary, kind) {
+                            (false, _) | (true, BoundaryKind::Periodic) => 1.0,
+                            (true, BoundaryKind::Pressure) => 2.0,
+                            (true, _) => 0.0,
+                        };
+                        sum += factor * eps_face[d][face_index] * weight;
+                    }
+                }
+                diagonal.push(sum);
+            }
+        }
+    }
+    diagonal
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid_with(faces: [BoundaryKind; 6], cells: [usize; 3]) -> Grid {
+        Grid::new([0.3, 0.2, 0.25], cells, faces)
+    }
+
+    const WALL: BoundaryKind = BoundaryKind::NoSlip {
+        wall_velocity: [0.0; 3],
+    };
+
+    fn porosity(grid: &Grid, variable_xy: bool) -> (Vec<f64>, [Vec<f64>; 3]) {
+        let mut eps = vec![1.0; grid.len()];
+        for k in 1..=grid.n[2] {
+            for j in 1..=grid.n[1] {
+                for i in 1..=grid.n[0] {
+                    let z = grid.z_centre(k) / grid.size[2];
+                    let lateral = if variable_xy {
+                        0.1 * ((i * 7 + j * 3) % 5) as f64 / 5.0
+                    } else {
+                        0.0
+                    };
+                    eps[grid.idx(i, j, k)] = 0.5 + 0.4 * z + lateral;
+                }
+            }
+        }
+        fill_ghosts(grid, &mut eps, FieldKind::Scalar);
+        let faces = crate::fluid::face_porosity(grid, &eps);
+        (eps, faces)
+    }
+
+    fn check_solution(faces: [BoundaryKind; 6], cells: [usize; 3], variable: bool, choice: SolverChoice) {
+        let grid = grid_with(faces, cells);
+        let (eps, eps_face) = porosity(&grid, variable);
+        // A manufactured phi, its L phi as right-hand side, then solve and compare.
+        let mut exact = vec![0.0; grid.len()];
+        for (n, value) in exact.iter_mut().enumerate() {
+            *value = ((n * 37 % 101) as f64 / 101.0 - 0.5).sin();
+        }
+        let mut rhs = vec![0.0; grid.cell_count()];
+        apply_operator(&grid, &eps_face, &mut exact, &mut rhs);
+        let mut solver = PressureSolver::new(&grid, choice, 1e-12);
+        solver.update_porosity(&grid, &eps, &eps_face);
+        let mut phi = vec![0.0; grid.len()];
+        solver.solve(&grid, &eps_face, &rhs, &mut phi).unwrap();
+        let mut check = vec![0.0; grid.cell_count()];
+        apply_operator(&grid, &eps_face, &mut phi, &mut check);
+        let scale = rhs.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        let worst = check
+            .iter()
+            .zip(&rhs)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        // Singular problems keep only the mean-free part of the right-hand side.
+        let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
+        let bound = if solver.singular { mean.abs() + 1e-9 * scale } else { 1e-9 * scale };
+        assert!(worst <= bound, "{faces:?} {cells:?}: residual {worst:e} vs {bound:e}");
+    }
+
+    #[test]
+    fn spectral_solver_is_exact_for_every_layout() {
+        let layouts = [
+            [BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::Periodic, WALL, BoundaryKind::Pressure],
+            [BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::FreeSlip, BoundaryKind::FreeSlip, WALL, WALL],
+            [BoundaryKind::FreeSlip, BoundaryKind::FreeSlip, BoundaryKind::Periodic, BoundaryKind::Periodic, WALL, BoundaryKind::FreeSlip],
+            [WALL, WALL, WALL, WALL, WALL, BoundaryKind::Pressure],
+        ];
+        for faces in layouts {
+            for cells in [[8, 6, 5], [7, 1, 9], [1, 1, 12], [5, 4, 1]] {
+                check_solution(faces, cells, false, SolverChoice::Auto);
+            }
+        }
+    }
+
+    #[test]
+    fn preconditioned_and_jacobi_cg_solve_variable_porosity() {
+        let faces = [BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::FreeSlip, BoundaryKind::FreeSlip, WALL, BoundaryKind::Pressure];
+        check_solution(faces, [8, 6, 10], true, SolverChoice::Auto);
+        check_solution(faces, [8, 6, 10], true, SolverChoice::JacobiCg);
+        let closed = [BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::Periodic, WALL, WALL];
+        check_solution(closed, [8, 6, 10], true, SolverChoice::Auto);
+        check_solution(closed, [8, 6, 10], true, SolverChoice::JacobiCg);
+    }
+}

@@ -1,0 +1,165 @@
+//! Sub-grid turbulence: eddy viscosity `nu_t` (m^2/s) at cell centres.
+//!
+//! - Smagorinsky (1963): `nu_t = (C_s Delta)^2 |S|`, `|S| = sqrt(2 S_ij S_ij)`,
+//!   `S_ij = (du_i/dx_j + du_j/dx_i)/2`, `Delta = (dx dy dz)^(1/3)`.
+//! - Vreman (2004), Phys. Fluids 16:3670: `nu_t = c sqrt(B / (alpha_ij alpha_ij))` with
+//!   `alpha_ij = du_j/dx_i`, `beta_ij = sum_m Delta_m^2 alpha_mi alpha_mj` and
+//!   `B = b11 b22 - b12^2 + b11 b33 - b13^2 + b22 b33 - b23^2`; `c ~ 2.5 C_s^2` (0.07 for C_s = 0.17).
+//!   It vanishes in pure shear and near walls without damping functions.
+//!
+//! Gradients at the centre: normal derivatives from the two faces of the cell, cross derivatives
+//! by central differences of the cell-centred velocities.
+
+use rayon::prelude::*;
+
+use crate::grid::Grid;
+
+/// The sub-grid model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Turbulence {
+    /// No eddy viscosity.
+    None,
+    /// Smagorinsky with constant `C_s`.
+    Smagorinsky { cs: f64 },
+    /// Vreman with constant `c`.
+    Vreman { c: f64 },
+}
+
+/// Velocity gradient `g[i][j] = du_j/dx_i` at the centre of padded cell `n`.
+fn gradient_at(grid: &Grid, velocity: &[Vec<f64>; 3], n: usize) -> [[f64; 3]; 3] {
+    let s = grid.stride;
+    let h = grid.h;
+    let centred = |component: usize, m: usize| {
+        0.5 * (velocity[component][m] + velocity[component][m - s[component]])
+    };
+    let mut g = [[0.0; 3]; 3];
+    for (axis, row) in g.iter_mut().enumerate() {
+        for (component, entry) in row.iter_mut().enumerate() {
+            *entry = if axis == component {
+                (velocity[component][n] - velocity[component][n - s[axis]]) / h[axis]
+            } else {
+                (centred(component, n + s[axis]) - centred(component, n - s[axis]))
+                    / (2.0 * h[axis])
+            };
+        }
+    }
+    g
+}
+
+/// Eddy viscosity from a velocity gradient `g[i][j] = du_j/dx_i` on cells of size `h`.
+pub fn eddy_viscosity(model: Turbulence, g: &[[f64; 3]; 3], h: [f64; 3]) -> f64 {
+    match model {
+        Turbulence::None => 0.0,
+        Turbulence::Smagorinsky { cs } => {
+            let delta = (h[0] * h[1] * h[2]).cbrt();
+            let mut strain_squared = 0.0;
+            for i in 0..3 {
+                for j in 0..3 {
+                    let strain = 0.5 * (g[i][j] + g[j][i]);
+                    strain_squared += strain * strain;
+                }
+            }
+            (cs * delta).powi(2) * (2.0 * strain_squared).sqrt()
+        }
+        Turbulence::Vreman { c } => {
+            let mut alpha_squared = 0.0;
+            let mut beta = [[0.0; 3]; 3];
+            for i in 0..3 {
+                for j in 0..3 {
+                    alpha_squared += g[i][j] * g[i][j];
+                    for (m, row) in g.iter().enumerate() {
+                        beta[i][j] += h[m] * h[m] * row[i] * row[j];
+                    }
+                }
+            }
+            if alpha_squared == 0.0 {
+                return 0.0;
+            }
+            let b = beta[0][0] * beta[1][1] - beta[0][1].powi(2) + beta[0][0] * beta[2][2]
+                - beta[0][2].powi(2)
+                + beta[1][1] * beta[2][2]
+                - beta[1][2].powi(2);
+            c * (b.max(0.0) / alpha_squared).sqrt()
+        }
+    }
+}
+
+/// Fill `nu_t` at the interior cell centres from the (ghost-filled) velocity field.
+pub fn update_eddy_viscosity(
+    grid: &Grid,
+    model: Turbulence,
+    velocity: &[Vec<f64>; 3],
+    nu_t: &mut [f64],
+) {
+    let plane = grid.plane_len();
+    nu_t.par_chunks_mut(plane)
+        .with_min_len(grid.min_len(1))
+        .enumerate()
+        .filter(|(k, _)| *k >= 1 && *k <= grid.n[2])
+        .for_each(|(k, values)| {
+            for j in 1..=grid.n[1] {
+                for i in 1..=grid.n[0] {
+                    let n = grid.idx(i, j, k);
+                    let g = gradient_at(grid, velocity, n);
+                    values[n - k * plane] = eddy_viscosity(model, &g, grid.h);
+                }
+            }
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fluid::boundary::{FieldKind, fill_ghosts};
+    use crate::grid::BoundaryKind;
+
+    /// u = shear * z on a periodic-x, periodic-y grid with free-slip walls.
+    fn pure_shear(shear: f64) -> (Grid, [Vec<f64>; 3]) {
+        let faces = [
+            BoundaryKind::Periodic,
+            BoundaryKind::Periodic,
+            BoundaryKind::Periodic,
+            BoundaryKind::Periodic,
+            BoundaryKind::FreeSlip,
+            BoundaryKind::FreeSlip,
+        ];
+        let grid = Grid::new([0.01, 0.01, 0.02], [4, 4, 8], faces);
+        let mut velocity = [vec![0.0; grid.len()], vec![0.0; grid.len()], vec![0.0; grid.len()]];
+        for k in 0..grid.n[2] + 2 {
+            for j in 0..grid.n[1] + 2 {
+                for i in 0..grid.n[0] + 2 {
+                    velocity[0][grid.idx(i, j, k)] = shear * grid.z_centre(k);
+                }
+            }
+        }
+        for (component, field) in velocity.iter_mut().enumerate().skip(1) {
+            fill_ghosts(&grid, field, FieldKind::Velocity(component));
+        }
+        (grid, velocity)
+    }
+
+    #[test]
+    fn vreman_vanishes_and_smagorinsky_is_exact_in_pure_shear() {
+        let shear = 3.7;
+        let (grid, velocity) = pure_shear(shear);
+        let cs = 0.17;
+        let mut nu_t = vec![0.0; grid.len()];
+        update_eddy_viscosity(&grid, Turbulence::Vreman { c: 0.07 }, &velocity, &mut nu_t);
+        let interior = grid.idx(2, 2, 4);
+        assert_eq!(nu_t[interior], 0.0);
+        update_eddy_viscosity(&grid, Turbulence::Smagorinsky { cs }, &velocity, &mut nu_t);
+        let delta = (grid.h[0] * grid.h[1] * grid.h[2]).cbrt();
+        let expected = (cs * delta).powi(2) * shear;
+        assert!((nu_t[interior] - expected).abs() < 1e-12 * expected);
+    }
+
+    #[test]
+    fn vreman_is_positive_in_three_dimensional_flow() {
+        let g = [[0.1, 0.5, -0.3], [0.2, -0.4, 0.7], [0.6, 0.1, 0.3]];
+        let nu = eddy_viscosity(Turbulence::Vreman { c: 0.07 }, &g, [1e-3; 3]);
+        assert!(nu > 0.0);
+        // Vreman's bound: nu_t <= c * Delta^2 * |alpha| (B <= beta-trace^2 / 3 ... loosely).
+        let norm: f64 = g.iter().flatten().map(|x| x * x).sum::<f64>().sqrt();
+        assert!(nu <= 0.07 * 1e-6 * norm);
+    }
+}

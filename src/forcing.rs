@@ -1,0 +1,270 @@
+//! Forcing: the horizontal body force per unit mass `a(t)` (m/s^2) that stands for the
+//! wave/current pressure gradient, `a = -(1/rho) dp_driving/dx` (physics.md §1, thesis 4.4).
+//!
+//! For a free stream `U0(t)` outside the boundary layer (an oscillatory flow tunnel),
+//! `a(t) = dU0/dt`; a constant `mean_acceleration` adds a current. Kinds:
+//! - constant: `a = a0`;
+//! - sinusoidal: `U0 = U1 cos(w t + phase)`, `a = -U1 w sin(w t + phase)`, `w = 2 pi / T`;
+//! - second-order Stokes: `U0 = U1 cos(w t + phase) + U2 cos(2 (w t + phase))` (skewed waves,
+//!   net onshore transport when U2 > 0);
+//! - table: piecewise-linear `a(t)`, or `U0(t)` whose slope is `a`, optionally repeated.
+
+/// What a forcing table's second column holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TableColumn {
+    /// a(t) in m/s^2.
+    Acceleration,
+    /// U0(t) in m/s.
+    Velocity,
+}
+
+/// A time series read from a file: strictly increasing `times` (s) and `values`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ForcingTable {
+    pub times: Vec<f64>,
+    pub values: Vec<f64>,
+    pub column: TableColumn,
+    /// Repeat the table with period `last time - first time`.
+    pub repeat: bool,
+}
+
+/// The body-force law a(t).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Forcing {
+    None,
+    Constant { acceleration: f64 },
+    Sinusoidal { amplitude: f64, period: f64, phase: f64 },
+    Stokes2 { u1: f64, u2: f64, period: f64, phase: f64 },
+    Table(ForcingTable),
+}
+
+/// A forcing law plus a constant current term.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BodyForce {
+    pub forcing: Forcing,
+    /// Added to a(t) (m/s^2).
+    pub mean_acceleration: f64,
+}
+
+impl BodyForce {
+    /// a(t) (m/s^2).
+    pub fn acceleration(&self, t: f64) -> f64 {
+        let base = match &self.forcing {
+            Forcing::None => 0.0,
+            Forcing::Constant { acceleration } => *acceleration,
+            Forcing::Sinusoidal {
+                amplitude,
+                period,
+                phase,
+            } => {
+                let omega = std::f64::consts::TAU / period;
+                -amplitude * omega * (omega * t + phase).sin()
+            }
+            Forcing::Stokes2 {
+                u1,
+                u2,
+                period,
+                phase,
+            } => {
+                let omega = std::f64::consts::TAU / period;
+                let angle = omega * t + phase;
+                -u1 * omega * angle.sin() - 2.0 * u2 * omega * (2.0 * angle).sin()
+            }
+            Forcing::Table(table) => table.acceleration(t),
+        };
+        base + self.mean_acceleration
+    }
+
+    /// The free-stream velocity U0(t) (m/s) of the oscillatory part, where the kind defines one.
+    pub fn free_stream(&self, t: f64) -> Option<f64> {
+        match &self.forcing {
+            Forcing::Sinusoidal {
+                amplitude,
+                period,
+                phase,
+            } => Some(amplitude * (std::f64::consts::TAU / period * t + phase).cos()),
+            Forcing::Stokes2 {
+                u1,
+                u2,
+                period,
+                phase,
+            } => {
+                let angle = std::f64::consts::TAU / period * t + phase;
+                Some(u1 * angle.cos() + u2 * (2.0 * angle).cos())
+            }
+            Forcing::Table(table) if table.column == TableColumn::Velocity => {
+                Some(table.interpolate(t))
+            }
+            _ => None,
+        }
+    }
+
+    /// Period of a periodic forcing (s).
+    pub fn period(&self) -> Option<f64> {
+        match &self.forcing {
+            Forcing::Sinusoidal { period, .. } | Forcing::Stokes2 { period, .. } => Some(*period),
+            Forcing::Table(table) if table.repeat => Some(table.span()),
+            _ => None,
+        }
+    }
+
+    /// Largest |U0| over one period or the table (m/s), for time-step estimates.
+    pub fn free_stream_amplitude(&self) -> Option<f64> {
+        match &self.forcing {
+            Forcing::Sinusoidal { amplitude, .. } => Some(amplitude.abs()),
+            Forcing::Stokes2 { u1, u2, .. } => Some(u1.abs() + u2.abs()),
+            Forcing::Table(table) if table.column == TableColumn::Velocity => {
+                Some(table.values.iter().fold(0.0_f64, |m, v| m.max(v.abs())))
+            }
+            _ => None,
+        }
+    }
+}
+
+impl ForcingTable {
+    fn span(&self) -> f64 {
+        self.times[self.times.len() - 1] - self.times[0]
+    }
+
+    /// Map t into the table's range (wrapping when repeated, clamping otherwise).
+    fn local_time(&self, t: f64) -> f64 {
+        let first = self.times[0];
+        if self.repeat {
+            first + (t - first).rem_euclid(self.span())
+        } else {
+            t.clamp(first, self.times[self.times.len() - 1])
+        }
+    }
+
+    /// Index of the segment [times[i], times[i+1]] holding t.
+    fn segment(&self, t: f64) -> usize {
+        let upper = self.times.partition_point(|&time| time <= t);
+        upper.clamp(1, self.times.len() - 1) - 1
+    }
+
+    /// Linear interpolation of the values at t.
+    pub fn interpolate(&self, t: f64) -> f64 {
+        let t = self.local_time(t);
+        let i = self.segment(t);
+        let fraction = (t - self.times[i]) / (self.times[i + 1] - self.times[i]);
+        self.values[i] + fraction * (self.values[i + 1] - self.values[i])
+    }
+
+    /// a(t): the interpolated value, or the slope of the velocity table.
+    pub fn acceleration(&self, t: f64) -> f64 {
+        match self.column {
+            TableColumn::Acceleration => self.interpolate(t),
+            TableColumn::Velocity => {
+                let local = self.local_time(t);
+                if !self.repeat && (t < self.times[0] || t > self.times[self.times.len() - 1]) {
+                    return 0.0;
+                }
+                let i = self.segment(local);
+                (self.values[i + 1] - self.values[i]) / (self.times[i + 1] - self.times[i])
+            }
+        }
+    }
+
+    /// Parse a two-column text table (`time value` per line, separated by commas or spaces;
+    /// `#` starts a comment). Errors name the line.
+    pub fn parse(text: &str, column: TableColumn, repeat: bool) -> Result<ForcingTable, String> {
+        let mut times = Vec::new();
+        let mut values = Vec::new();
+        for (number, line) in text.lines().enumerate() {
+            let content = line.split('#').next().unwrap_or("").trim();
+            if content.is_empty() {
+                continue;
+            }
+            let fields: Vec<&str> = content
+                .split(|c: char| c == ',' || c.is_whitespace())
+                .filter(|field| !field.is_empty())
+                .collect();
+            let parsed: Vec<f64> = fields.iter().filter_map(|f| f.parse().ok()).collect();
+            if fields.len() != 2 || parsed.len() != 2 || parsed.iter().any(|v| !v.is_finite()) {
+                if times.is_empty() && parsed.is_empty() {
+                    continue; // a header line
+                }
+                return Err(format!(
+                    "line {}: expected two finite numbers `time value`, found `{content}`",
+                    number + 1
+                ));
+            }
+            if let Some(&last) = times.last()
+                && parsed[0] <= last
+            {
+                return Err(format!(
+                    "line {}: time {} does not increase (previous {last})",
+                    number + 1,
+                    parsed[0]
+                ));
+            }
+            times.push(parsed[0]);
+            values.push(parsed[1]);
+        }
+        if times.len() < 2 {
+            return Err(format!(
+                "a forcing table needs at least two rows, found {}",
+                times.len()
+            ));
+        }
+        Ok(ForcingTable {
+            times,
+            values,
+            column,
+            repeat,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sinusoidal_acceleration_is_the_derivative_of_the_free_stream() {
+        for forcing in [
+            Forcing::Sinusoidal {
+                amplitude: 1.5,
+                period: 5.0,
+                phase: 0.3,
+            },
+            Forcing::Stokes2 {
+                u1: 1.2,
+                u2: 0.3,
+                period: 5.0,
+                phase: 0.0,
+            },
+        ] {
+            let body = BodyForce {
+                forcing,
+                mean_acceleration: 0.0,
+            };
+            for t in [0.0, 0.7, 2.1, 4.4] {
+                let h = 1e-5;
+                let derivative =
+                    (body.free_stream(t + h).unwrap() - body.free_stream(t - h).unwrap()) / (2.0 * h);
+                assert!((derivative - body.acceleration(t)).abs() < 1e-7);
+            }
+        }
+    }
+
+    #[test]
+    fn velocity_table_slope_and_repeat() {
+        let table =
+            ForcingTable::parse("# t U0\n0, 0\n1, 2\n2 0\n", TableColumn::Velocity, true).unwrap();
+        assert_eq!(table.acceleration(0.5), 2.0);
+        assert_eq!(table.acceleration(1.5), -2.0);
+        assert_eq!(table.acceleration(2.5), 2.0);
+        assert!((table.interpolate(3.25) - 1.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn table_errors_name_the_line() {
+        let error = ForcingTable::parse("0 1\n1 x\n", TableColumn::Acceleration, false).unwrap_err();
+        assert!(error.contains("line 2"), "{error}");
+        let error = ForcingTable::parse("0 1\n0 2\n", TableColumn::Acceleration, false).unwrap_err();
+        assert!(error.contains("does not increase"), "{error}");
+        let error = ForcingTable::parse("0 1\n", TableColumn::Acceleration, false).unwrap_err();
+        assert!(error.contains("at least two"), "{error}");
+    }
+}

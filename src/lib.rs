@@ -1,0 +1,16 @@
+//! sheetflow: a CFD–DEM solver for sand transport in sheet flow.
+//!
+//! Layout (design.md §2): `case` reads and validates case files; `grid` is the staggered grid
+//! and its flag matrix; `fluid` the volume-averaged incompressible flow solver; `forcing` the
+//! driving body force a(t); `diagnostics` the derived flow quantities; `output` the file
+//! writers; `simulation` the time loop that joins them; `bench` the throughput benchmarks.
+//! Physics modules do no I/O and know no clock.
+
+pub mod bench;
+pub mod case;
+pub mod diagnostics;
+pub mod fluid;
+pub mod forcing;
+pub mod grid;
+pub mod output;
+pub mod simulation;

@@ -1,0 +1,199 @@
+//! The `sheetflow` command line (design.md §3): run, check, bench.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use sheetflow::case::{self, LoadedCase};
+use sheetflow::simulation::{Progress, Simulation};
+
+#[derive(Parser)]
+#[command(name = "sheetflow", version, about = "CFD-DEM solver for sand transport in sheet flow")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case.
+    Run {
+        /// The case file (TOML).
+        case: PathBuf,
+        /// Output directory (default runs/<case file stem>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a case value, e.g. --set time.end=20 (repeatable).
+        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+        overrides: Vec<String>,
+        /// Number of threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Validate a case; print the resolved case and the derived numbers.
+    Check {
+        case: PathBuf,
+        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+        overrides: Vec<String>,
+    },
+    /// Throughput benchmarks: fluid.
+    Bench {
+        /// Which benchmark (default: all).
+        name: Option<String>,
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run {
+            case,
+            out,
+            overrides,
+            threads,
+        } => set_threads(threads).and_then(|_| run(&case, out, &overrides)),
+        Command::Check { case, overrides } => check(&case, &overrides),
+        Command::Bench { name, threads } => set_threads(threads).and_then(|_| bench(name.as_deref())),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("error: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn set_threads(threads: Option<usize>) -> Result<(), String> {
+    if let Some(threads) = threads {
+        if threads == 0 {
+            return Err("--threads must be at least 1".into());
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build_global()
+            .map_err(|error| format!("cannot start {threads} threads: {error}"))?;
+    }
+    Ok(())
+}
+
+fn load(path: &Path, overrides: &[String]) -> Result<LoadedCase, String> {
+    case::load(path, overrides).map_err(|error| {
+        let lines: Vec<String> = error.messages.iter().map(|m| format!("  {m}")).collect();
+        format!("invalid case {}:\n{}", path.display(), lines.join("\n"))
+    })
+}
+
+fn run(path: &Path, out: Option<PathBuf>, overrides: &[String]) -> Result<(), String> {
+    let loaded = load(path, overrides)?;
+    let directory = out.unwrap_or_else(|| Path::new("runs").join(&loaded.stem));
+    let derived = case::derive(&loaded.case);
+    for warning in case::warnings(&loaded.case) {
+        eprintln!("warning: {warning}");
+    }
+    let mut simulation =
+        Simulation::from_case(&loaded, Some(&directory)).map_err(|error| error.to_string())?;
+    eprintln!(
+        "sheetflow {}: {} cells, initial dt {:.3e} s ({}), end {} s, output in {}",
+        env!("CARGO_PKG_VERSION"),
+        derived.cell_count,
+        derived.dt,
+        derived.dt_reason,
+        loaded.case.time.end,
+        directory.display()
+    );
+    let terminal = std::io::stderr().is_terminal();
+    let bar = terminal.then(|| {
+        let bar = ProgressBar::new(1000);
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} [{elapsed_precise}, ETA {eta}]")
+                .expect("the template is valid"),
+        );
+        bar
+    });
+    let mut last_line = std::time::Instant::now();
+    let mut report = |progress: &Progress| {
+        let message = format!(
+            "t = {:.4} / {} s, {} steps, {:.3e} cell-steps/s",
+            progress.time, progress.end_time, progress.steps, progress.cell_steps_per_second
+        );
+        match &bar {
+            Some(bar) => {
+                bar.set_position((1000.0 * progress.time / progress.end_time) as u64);
+                bar.set_message(message);
+            }
+            None => {
+                if last_line.elapsed().as_secs_f64() >= 10.0 {
+                    last_line = std::time::Instant::now();
+                    eprintln!("{message}, wall {:.1} s", progress.wall_seconds);
+                }
+            }
+        }
+    };
+    let summary = simulation.run(&mut report);
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    let summary = summary.map_err(|error| format!("run stopped: {error}"))?;
+    eprintln!(
+        "done: {} steps in {:.2} s wall ({:.3e} cell-steps/s); output in {}",
+        summary.steps,
+        summary.wall_seconds,
+        summary.cell_steps_per_second,
+        directory.display()
+    );
+    Ok(())
+}
+
+fn check(path: &Path, overrides: &[String]) -> Result<(), String> {
+    let loaded = load(path, overrides)?;
+    let case = &loaded.case;
+    let derived = case::derive(case);
+    println!("# resolved case ({}), every default filled in", path.display());
+    println!("{}", case::to_toml(case));
+    println!("# derived numbers");
+    let h = derived.cell_size;
+    println!("cells            = {} ({} x {} x {})", derived.cell_count, case.domain.cells[0], case.domain.cells[1], case.domain.cells[2]);
+    println!("cell size (m)    = {:.4e} x {:.4e} x {:.4e}", h[0], h[1], h[2]);
+    println!("kinematic nu     = {:.4e} m^2/s", derived.nu);
+    println!("velocity scale   = {:.4e} m/s ({})", derived.velocity_scale, derived.velocity_source);
+    println!("Reynolds number  = {:.4e} (U Lz / nu)", derived.reynolds);
+    println!("advective dt     = {:.4e} s at CFL {}", derived.advective_dt, case.time.cfl);
+    println!("viscous limit dt = {:.4e} s", derived.viscous_dt);
+    println!("time step        = {:.4e} s, set by {}", derived.dt, derived.dt_reason);
+    println!("steps to end     = {:.0} (estimate)", derived.estimated_steps);
+    if let Some(delta) = derived.stokes_layer {
+        println!(
+            "Stokes layer     = {:.4e} m = sqrt(2 nu / omega), {:.1} cells across",
+            delta,
+            delta / h[2]
+        );
+    }
+    println!("memory (fluid)   = {:.1} MiB", derived.memory_bytes / 1048576.0);
+    println!("flag matrix (x-z section at the first y row, top first):");
+    let grid = case::grid(case);
+    if grid.n[0] <= 60 && grid.n[2] <= 60 {
+        print!("{}", grid.flag_cross_section_xz(1));
+    } else {
+        println!("  (grid too large to print; faces: {:?})", grid.faces.map(|face| face.flag()));
+    }
+    for warning in case::warnings(case) {
+        println!("warning: {warning}");
+    }
+    Ok(())
+}
+
+fn bench(name: Option<&str>) -> Result<(), String> {
+    match name {
+        None | Some("fluid") => {
+            sheetflow::bench::fluid(&mut |result| println!("{}", result.line()));
+            Ok(())
+        }
+        Some(other) => Err(format!("unknown benchmark `{other}`: available: fluid")),
+    }
+}

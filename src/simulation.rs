@@ -1,0 +1,417 @@
+//! The simulation: owns a model, the time-step policy, the stop time and the output writers,
+//! and runs the time loop (design.md §1; Oceananigans' `Simulation` is the pattern). The model
+//! does no I/O; everything written to disk is written here, through `output`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use crate::case::schema::{InitialVelocity, TimeStep, Writer};
+use crate::case::{self, CaseError, LoadedCase};
+use crate::diagnostics;
+use crate::fluid::FluidModel;
+use crate::fluid::pressure::SolveFailure;
+use crate::forcing::BodyForce;
+use crate::output::netcdf::{self, ProfileVariable};
+use crate::output::vtk::{self, CellArray};
+use crate::output::{CsvSeries, write_atomic};
+
+/// How the fluid time step is chosen.
+#[derive(Clone, Copy, Debug)]
+pub enum StepPolicy {
+    /// A fixed step (s).
+    Fixed(f64),
+    /// The largest step under the advective CFL number, 0.9 times the viscous limit, `max_dt`,
+    /// and 1.2 times the previous step.
+    Auto { cfl: f64, max_dt: f64 },
+}
+
+/// Why a run stopped early.
+#[derive(Debug)]
+pub enum RunError {
+    /// The pressure solve failed.
+    Pressure(SolveFailure),
+    /// The state became unusable (NaN, CFL breach).
+    Unstable(String),
+    /// An output file could not be written.
+    Output(String),
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Pressure(failure) => write!(f, "{failure}"),
+            RunError::Unstable(message) | RunError::Output(message) => write!(f, "{message}"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// Progress of a run, for a progress bar or log lines.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    pub time: f64,
+    pub end_time: f64,
+    pub steps: u64,
+    pub wall_seconds: f64,
+    pub cell_steps_per_second: f64,
+}
+
+/// What a finished run reports.
+#[derive(Clone, Copy, Debug)]
+pub struct RunSummary {
+    pub steps: u64,
+    pub wall_seconds: f64,
+    pub cell_steps_per_second: f64,
+}
+
+/// Output settings of a simulation.
+pub struct OutputPlan {
+    pub directory: PathBuf,
+    pub every: f64,
+    pub writers: Vec<Writer>,
+    pub vtk_every: f64,
+    /// The resolved case text, written as `case.toml`.
+    pub resolved_case: String,
+}
+
+/// Output state between writes.
+struct Writers {
+    plan: OutputPlan,
+    series: CsvSeries,
+    has_free_stream: bool,
+    profile_times: Vec<f64>,
+    profile_rows: [Vec<Vec<f64>>; 3],
+    vtk_entries: Vec<(f64, String)>,
+    next_output: f64,
+    next_vtk: f64,
+}
+
+/// A model, its forcing, its clock policy and its outputs.
+pub struct Simulation {
+    pub model: FluidModel,
+    pub body_force: BodyForce,
+    pub end_time: f64,
+    pub policy: StepPolicy,
+    writers: Option<Writers>,
+    previous_dt: Option<f64>,
+}
+
+impl Simulation {
+    /// A simulation without outputs.
+    pub fn new(model: FluidModel, body_force: BodyForce, end_time: f64, policy: StepPolicy) -> Simulation {
+        Simulation {
+            model,
+            body_force,
+            end_time,
+            policy,
+            writers: None,
+            previous_dt: None,
+        }
+    }
+
+    /// Build the simulation of a loaded case, writing into `directory` (None: no output).
+    pub fn from_case(loaded: &LoadedCase, directory: Option<&Path>) -> Result<Simulation, CaseError> {
+        let spec = &loaded.case;
+        let grid = case::grid(spec);
+        let body_force = case::body_force(spec, &loaded.directory)?;
+        let mut model = FluidModel::new(grid, case::fluid_parameters(spec));
+        let porosity = spec.fluid.porosity.clone();
+        model.set_porosity(|_, _, z| case::porosity_at(&porosity, z));
+        let size = spec.domain.size;
+        let initial = spec.fluid.initial_velocity;
+        let top_velocity = match spec.boundaries.top {
+            case::schema::FaceCondition::MovingWall(v) => v,
+            _ => [0.0; 3],
+        };
+        let free_stream = body_force.free_stream(0.0).unwrap_or(0.0);
+        model
+            .set_velocity(|component, [x, y, z]| match initial {
+                InitialVelocity::Rest => 0.0,
+                InitialVelocity::Linear => top_velocity[component] * z / size[2],
+                InitialVelocity::FreeStream => if component == 0 { free_stream } else { 0.0 },
+                InitialVelocity::Uniform(u) => if component == 0 { u } else { 0.0 },
+                InitialVelocity::TaylorGreen(amplitude) => {
+                    let kx = std::f64::consts::TAU / size[0];
+                    let ky = std::f64::consts::TAU / size[1];
+                    match component {
+                        0 => amplitude * (kx * x).sin() * (ky * y).cos(),
+                        1 => -amplitude * kx / ky * (kx * x).cos() * (ky * y).sin(),
+                        _ => 0.0,
+                    }
+                }
+            })
+            .map_err(|failure| CaseError {
+                messages: vec![format!("initial velocity: {failure}")],
+            })?;
+        let policy = match spec.time.dt {
+            TimeStep::Fixed(dt) => StepPolicy::Fixed(dt),
+            TimeStep::Auto(_) => StepPolicy::Auto {
+                cfl: spec.time.cfl,
+                max_dt: spec.time.max_dt.unwrap_or(spec.time.end / 10.0),
+            },
+        };
+        let mut simulation = Simulation::new(model, body_force, spec.time.end, policy);
+        if let Some(directory) = directory {
+            let every = spec.output.every.unwrap_or(spec.time.end / 100.0);
+            simulation.set_output(OutputPlan {
+                directory: directory.to_path_buf(),
+                every,
+                writers: spec.output.writers.clone(),
+                vtk_every: spec.output.vtk_every.unwrap_or(every),
+                resolved_case: case::to_toml(spec),
+            });
+        }
+        Ok(simulation)
+    }
+
+    /// Attach output writers.
+    pub fn set_output(&mut self, plan: OutputPlan) {
+        let has_free_stream = self.body_force.free_stream(0.0).is_some();
+        let mut header = vec!["time", "step", "dt", "u_mean"];
+        if has_free_stream {
+            header.push("u_free_stream");
+        }
+        header.extend([
+            "max_divergence",
+            "kinetic_energy",
+            "convergence_rate",
+            "tau_bottom",
+            "cfl",
+            "pressure_iterations",
+            "wall_time",
+        ]);
+        self.writers = Some(Writers {
+            plan,
+            series: CsvSeries::new(&header),
+            has_free_stream,
+            profile_times: Vec::new(),
+            profile_rows: [Vec::new(), Vec::new(), Vec::new()],
+            vtk_entries: Vec::new(),
+            next_output: 0.0,
+            next_vtk: 0.0,
+        });
+    }
+
+    /// The next step size at the current state.
+    fn choose_dt(&self) -> f64 {
+        match self.policy {
+            StepPolicy::Fixed(dt) => dt,
+            StepPolicy::Auto { cfl, max_dt } => {
+                let grid = &self.model.grid;
+                let rate = self.model.max_advective_rate();
+                let advective = if rate > 0.0 { cfl / rate } else { f64::INFINITY };
+                let inverse_h2: f64 = grid.h.iter().map(|h| 1.0 / (h * h)).sum();
+                let viscous = 0.9 / (4.0 * self.model.max_total_viscosity() * inverse_h2);
+                let growth = self.previous_dt.map_or(f64::INFINITY, |dt| 1.2 * dt);
+                advective.min(viscous).min(max_dt).min(growth)
+            }
+        }
+    }
+
+    /// Advance one step of at most `dt_limit` (s), landing on `target` when it is within reach.
+    pub fn step_towards(&mut self, target: f64) -> Result<f64, RunError> {
+        let mut dt = self.choose_dt();
+        let remaining = target - self.model.time;
+        if remaining <= dt * (1.0 + 1e-9) {
+            dt = remaining;
+        }
+        let acceleration = self.body_force.acceleration(self.model.time + 0.5 * dt);
+        self.model.step(dt, acceleration).map_err(RunError::Pressure)?;
+        self.previous_dt = Some(dt);
+        Ok(dt)
+    }
+
+    /// Run to `end_time`, writing outputs; `report` is called about once a second of wall time.
+    pub fn run(&mut self, report: &mut dyn FnMut(&Progress)) -> Result<RunSummary, RunError> {
+        let start = Instant::now();
+        let start_steps = self.model.steps;
+        let cells = self.model.grid.cell_count() as f64;
+        if let Some(writers) = &self.writers {
+            std::fs::create_dir_all(&writers.plan.directory).map_err(|error| {
+                RunError::Output(format!(
+                    "cannot create output directory {}: {error}",
+                    writers.plan.directory.display()
+                ))
+            })?;
+            write_atomic(
+                &writers.plan.directory.join("case.toml"),
+                writers.plan.resolved_case.as_bytes(),
+            )
+            .map_err(|error| RunError::Output(format!("cannot write case.toml: {error}")))?;
+            self.write_outputs(0.0, f64::NAN, 0.0)?;
+        }
+        let mut last_report = Instant::now();
+        let tolerance = 1e-12 * self.end_time.max(1.0);
+        while self.model.time < self.end_time - tolerance {
+            let target = match &self.writers {
+                Some(writers) => writers.next_output.min(writers.next_vtk).min(self.end_time),
+                None => self.end_time,
+            };
+            let output_due = self.writers.is_some() && {
+                let dt = self.choose_dt();
+                target - self.model.time <= dt * (1.0 + 1e-9)
+            };
+            let previous_speeds = if output_due {
+                Some(diagnostics::cell_speeds(&self.model))
+            } else {
+                None
+            };
+            let dt = self.step_towards(target)?;
+            self.guard(dt)?;
+            if let Some(previous) = previous_speeds {
+                let rate = diagnostics::convergence_rate(&previous, &diagnostics::cell_speeds(&self.model));
+                self.write_outputs(dt, rate, start.elapsed().as_secs_f64())?;
+            }
+            if last_report.elapsed().as_secs_f64() >= 1.0 {
+                last_report = Instant::now();
+                let wall = start.elapsed().as_secs_f64();
+                report(&Progress {
+                    time: self.model.time,
+                    end_time: self.end_time,
+                    steps: self.model.steps,
+                    wall_seconds: wall,
+                    cell_steps_per_second: (self.model.steps - start_steps) as f64 * cells / wall,
+                });
+            }
+        }
+        let wall_seconds = start.elapsed().as_secs_f64();
+        let steps = self.model.steps - start_steps;
+        Ok(RunSummary {
+            steps,
+            wall_seconds,
+            cell_steps_per_second: steps as f64 * cells / wall_seconds.max(1e-9),
+        })
+    }
+
+    /// Stop on a non-finite state or an advective Courant number above 1.
+    fn guard(&self, dt: f64) -> Result<(), RunError> {
+        let rate = self.model.max_advective_rate();
+        if !rate.is_finite() {
+            return Err(RunError::Unstable(format!(
+                "the velocity became NaN or infinite at t = {:.6} s (step {}); reduce time.dt or time.cfl",
+                self.model.time, self.model.steps
+            )));
+        }
+        if rate * dt > 1.0 {
+            return Err(RunError::Unstable(format!(
+                "advective Courant number {:.2} > 1 at t = {:.6} s (step {}, dt = {dt:.3e} s); \
+                 use time.dt = \"auto\" or a smaller step",
+                rate * dt,
+                self.model.time,
+                self.model.steps
+            )));
+        }
+        Ok(())
+    }
+
+    /// Write the outputs that are due at the current time.
+    fn write_outputs(&mut self, dt: f64, convergence_rate: f64, wall: f64) -> Result<(), RunError> {
+        let model = &self.model;
+        let time = model.time;
+        let Some(writers) = &mut self.writers else {
+            return Ok(());
+        };
+        let io_error = |what: &str, error: std::io::Error| RunError::Output(format!("cannot write {what}: {error}"));
+        let directory = writers.plan.directory.clone();
+        let slack = 1e-9 * writers.plan.every;
+        if time >= writers.next_output - slack {
+            while writers.next_output <= time + slack {
+                writers.next_output += writers.plan.every;
+            }
+            if writers.plan.writers.contains(&Writer::Series) {
+                let mut row = vec![time, model.steps as f64, dt, diagnostics::mean_velocity(model)];
+                if writers.has_free_stream {
+                    row.push(self.body_force.free_stream(time).unwrap_or(f64::NAN));
+                }
+                row.extend([
+                    model.max_divergence(),
+                    diagnostics::kinetic_energy(model),
+                    convergence_rate,
+                    diagnostics::bottom_shear_stress(model),
+                    model.max_advective_rate() * dt,
+                    model.last_solve.iterations as f64,
+                    wall,
+                ]);
+                writers
+                    .series
+                    .append(&directory.join("series.csv"), &row)
+                    .map_err(|error| io_error("series.csv", error))?;
+            }
+            if writers.plan.writers.contains(&Writer::Profiles) {
+                writers.profile_times.push(time);
+                writers.profile_rows[0].push(diagnostics::velocity_profile(model));
+                writers.profile_rows[1].push(diagnostics::profile(model, &model.pressure));
+                writers.profile_rows[2].push(diagnostics::solid_fraction_profile(model));
+                let heights: Vec<f64> = (1..=model.grid.n[2]).map(|k| model.grid.z_centre(k)).collect();
+                let meta = [
+                    ("u", "m s-1", "plane-averaged fluid x-velocity"),
+                    ("p", "Pa", "plane-averaged dynamic pressure p - p_hydrostatic"),
+                    ("c", "1", "plane-averaged solid volume fraction 1 - eps"),
+                ];
+                let variables: Vec<ProfileVariable> = meta
+                    .iter()
+                    .zip(&writers.profile_rows)
+                    .map(|((name, units, long_name), rows)| ProfileVariable {
+                        name: name.to_string(),
+                        units: units.to_string(),
+                        long_name: long_name.to_string(),
+                        rows: rows.clone(),
+                    })
+                    .collect();
+                let bytes = netcdf::encode("sheetflow plane-averaged profiles", &writers.profile_times, &heights, &variables);
+                write_atomic(&directory.join("profiles.nc"), &bytes)
+                    .map_err(|error| io_error("profiles.nc", error))?;
+            }
+        }
+        let vtk_slack = 1e-9 * writers.plan.vtk_every;
+        if writers.plan.writers.contains(&Writer::Vtk) && time >= writers.next_vtk - vtk_slack {
+            while writers.next_vtk <= time + vtk_slack {
+                writers.next_vtk += writers.plan.vtk_every;
+            }
+            let vtk_directory = directory.join("vtk");
+            std::fs::create_dir_all(&vtk_directory).map_err(|error| io_error("vtk/", error))?;
+            let name = format!("fluid_{:06}.vti", writers.vtk_entries.len());
+            let bytes = fluid_image(model);
+            write_atomic(&vtk_directory.join(&name), &bytes).map_err(|error| io_error(&name, error))?;
+            writers.vtk_entries.push((time, name));
+            write_atomic(&vtk_directory.join("fluid.pvd"), &vtk::encode_collection(&writers.vtk_entries))
+                .map_err(|error| io_error("fluid.pvd", error))?;
+        }
+        if writers.plan.writers.contains(&Writer::Vtk) && writers.next_vtk == 0.0 {
+            writers.next_vtk = writers.plan.vtk_every;
+        } else if !writers.plan.writers.contains(&Writer::Vtk) {
+            writers.next_vtk = f64::INFINITY;
+        }
+        Ok(())
+    }
+}
+
+/// The fluid fields at the cell centres as a VTK image.
+fn fluid_image(model: &FluidModel) -> Vec<u8> {
+    let grid = &model.grid;
+    let mut velocity = Vec::with_capacity(3 * grid.cell_count());
+    let mut pressure = Vec::with_capacity(grid.cell_count());
+    let mut porosity = Vec::with_capacity(grid.cell_count());
+    let mut eddy = Vec::with_capacity(grid.cell_count());
+    for k in 1..=grid.n[2] {
+        for j in 1..=grid.n[1] {
+            for i in 1..=grid.n[0] {
+                let n = grid.idx(i, j, k);
+                for d in 0..3 {
+                    velocity.push(0.5 * (model.velocity[d][n] + model.velocity[d][n - grid.stride[d]]));
+                }
+                pressure.push(model.pressure[n]);
+                porosity.push(model.porosity[n]);
+                eddy.push(model.eddy_viscosity[n]);
+            }
+        }
+    }
+    let arrays = [
+        CellArray { name: "u", components: 3, values: velocity },
+        CellArray { name: "p", components: 1, values: pressure },
+        CellArray { name: "eps", components: 1, values: porosity },
+        CellArray { name: "nu_t", components: 1, values: eddy },
+    ];
+    vtk::encode_image(grid.n, grid.h, &arrays)
+}

@@ -1,0 +1,321 @@
+//! Validation of the flow solver against exact solutions (physics.md §6, issue 2).
+
+mod common;
+
+use common::{advance_to, simulation};
+use sheetflow::diagnostics;
+use sheetflow::simulation::StepPolicy;
+
+/// Thesis eq. C.3: v_x/v0 at eta = distance from the moving plate / b and tau = nu t / b^2.
+fn couette_exact(eta: f64, tau: f64) -> f64 {
+    let mut phi = 1.0 - eta;
+    for n in 1..=2000 {
+        let n = n as f64;
+        let term = 2.0 / (n * std::f64::consts::PI)
+            * (-n * n * std::f64::consts::PI.powi(2) * tau).exp()
+            * (n * std::f64::consts::PI * eta).sin();
+        phi -= term;
+    }
+    phi
+}
+
+fn couette_case(nx: usize, nz: usize, dt: f64) -> String {
+    format!(
+        r#"
+        [domain]
+        size = [0.02, 0.0012, 0.02]
+        cells = [{nx}, 1, {nz}]
+        [boundaries]
+        x = "periodic"
+        y = "free_slip"
+        bottom = "no_slip"
+        top = {{ moving_wall = [0.05, 0.0, 0.0] }}
+        [time]
+        end = 400.0
+        dt = {dt}
+        "#
+    )
+}
+
+/// Largest |u - exact| / v0 over the cell centres at the simulation's current time.
+fn couette_error(simulation: &sheetflow::simulation::Simulation) -> f64 {
+    let model = &simulation.model;
+    let b = model.grid.size[2];
+    let nu = model.parameters.kinematic_viscosity();
+    let tau = nu * model.time / (b * b);
+    diagnostics::velocity_profile(model)
+        .iter()
+        .enumerate()
+        .map(|(k, u)| {
+            let eta = (b - model.grid.z_centre(k + 1)) / b;
+            (u / 0.05 - couette_exact(eta, tau)).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn couette_startup_matches_the_series_on_the_thesis_grid() {
+    // The thesis grid has 50 cells in z (and 50 identical columns in x: the flow does not depend
+    // on x, so two columns give the same discrete solution at a 25th of the cost). dt = 1e-4 s
+    // as in the thesis up to tau = 0.2, then 1e-3 s (nu dt / dz^2 = 0.006) up to tau = 1.
+    let mut simulation = simulation(&couette_case(2, 50, 1e-4));
+    let b2_over_nu = 0.02 * 0.02 / simulation.model.parameters.kinematic_viscosity();
+    for tau in [0.01, 0.05, 0.2, 1.0] {
+        if tau == 1.0 {
+            simulation.policy = StepPolicy::Fixed(1e-3);
+        }
+        advance_to(&mut simulation, tau * b2_over_nu);
+        let error = couette_error(&simulation);
+        println!("tau = {tau}: max error {:.3e} v0", error);
+        assert!(error < 0.01, "tau = {tau}: error {error} v0");
+    }
+}
+
+#[test]
+fn couette_converges_at_second_order() {
+    let mut errors = Vec::new();
+    for nz in [25, 50, 100] {
+        let mut simulation = simulation(&couette_case(1, nz, 5e-5));
+        let b2_over_nu = 0.02 * 0.02 / simulation.model.parameters.kinematic_viscosity();
+        advance_to(&mut simulation, 0.05 * b2_over_nu);
+        errors.push(couette_error(&simulation));
+    }
+    let ratios = [errors[0] / errors[1], errors[1] / errors[2]];
+    println!("errors {errors:?}, ratios {ratios:?}");
+    for ratio in ratios {
+        assert!((3.5..4.5).contains(&ratio), "error ratio {ratio} (errors {errors:?})");
+    }
+}
+
+#[test]
+fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
+    // U0 = U cos(w t), T = 2 s: delta = sqrt(2 nu / w) = 0.80 mm; 16 delta deep, delta / 10 cells.
+    let period = 2.0;
+    let amplitude = 0.1;
+    let nu = 1.0e-3 / 998.0;
+    let omega = std::f64::consts::TAU / period;
+    let delta = (2.0 * nu / omega).sqrt();
+    let depth = 16.0 * delta;
+    let text = format!(
+        r#"
+        [domain]
+        size = [0.002, 0.002, {depth}]
+        cells = [1, 1, 160]
+        [boundaries]
+        x = "periodic"
+        y = "periodic"
+        bottom = "no_slip"
+        top = "free_slip"
+        [fluid]
+        initial_velocity = "free_stream"
+        [forcing]
+        kind = "sinusoidal"
+        amplitude = {amplitude}
+        period = {period}
+        [time]
+        end = 8.0
+        dt = {dt}
+        "#,
+        dt = period / 4000.0
+    );
+    let mut simulation = simulation(&text);
+    advance_to(&mut simulation, 3.0 * period);
+    // Fourier coefficients over the fourth period (trapezoid rule over the steps).
+    let nz = simulation.model.grid.n[2];
+    let mut velocity_coefficient = vec![(0.0, 0.0); nz];
+    let mut stress_coefficient = (0.0, 0.0);
+    let steps = 4000;
+    let dt = period / steps as f64;
+    let mut accumulate = |simulation: &sheetflow::simulation::Simulation, weight: f64| {
+        let phase = omega * simulation.model.time;
+        let profile = diagnostics::velocity_profile(&simulation.model);
+        for (coefficient, u) in velocity_coefficient.iter_mut().zip(&profile) {
+            coefficient.0 += weight * u * phase.cos();
+            coefficient.1 -= weight * u * phase.sin();
+        }
+        let tau = diagnostics::bottom_shear_stress(&simulation.model);
+        stress_coefficient.0 += weight * tau * phase.cos();
+        stress_coefficient.1 -= weight * tau * phase.sin();
+    };
+    for step in 0..=steps {
+        let weight = if step == 0 || step == steps { 0.5 } else { 1.0 } * dt * 2.0 / period;
+        accumulate(&simulation, weight);
+        if step < steps {
+            simulation.step_towards(3.0 * period + (step + 1) as f64 * dt).unwrap();
+        }
+    }
+    // Exact complex amplitude U (1 - exp(-(1 + i) z / delta)).
+    let mut worst: f64 = 0.0;
+    for (k, coefficient) in velocity_coefficient.iter().enumerate() {
+        let z = simulation.model.grid.z_centre(k + 1);
+        if z > 5.0 * delta {
+            break;
+        }
+        let decay = (-z / delta).exp();
+        let exact = (
+            amplitude * (1.0 - decay * (z / delta).cos()),
+            amplitude * decay * (z / delta).sin(),
+        );
+        let error = ((coefficient.0 - exact.0).powi(2) + (coefficient.1 - exact.1).powi(2)).sqrt();
+        worst = worst.max(error / amplitude);
+    }
+    println!("largest complex-amplitude error over 0 < z < 5 delta: {worst:.3e} U");
+    assert!(worst < 0.02, "velocity amplitude/phase error {worst} U");
+    let lead = stress_coefficient.1.atan2(stress_coefficient.0).to_degrees();
+    let magnitude = stress_coefficient.0.hypot(stress_coefficient.1);
+    let exact_magnitude = 2.0_f64.sqrt() * 998.0 * nu * amplitude / delta;
+    println!("bed shear stress leads by {lead:.3} deg, amplitude ratio {:.4}", magnitude / exact_magnitude);
+    assert!((lead - 45.0).abs() < 2.0, "bed shear stress leads by {lead} deg");
+    assert!((magnitude / exact_magnitude - 1.0).abs() < 0.02);
+}
+
+fn channel_case(top: &str, porosity: &str) -> String {
+    format!(
+        r#"
+        [domain]
+        size = [0.005, 0.005, 0.005]
+        cells = [1, 1, 40]
+        [boundaries]
+        x = "periodic"
+        y = "periodic"
+        bottom = "no_slip"
+        top = "{top}"
+        [fluid]
+        porosity = {porosity}
+        [forcing]
+        kind = "constant"
+        acceleration = 1.0e-3
+        [time]
+        end = 150.0
+        "#
+    )
+}
+
+#[test]
+fn body_force_channel_gives_poiseuille_and_half_parabola() {
+    let a = 1.0e-3;
+    for top in ["no_slip", "free_slip"] {
+        let mut simulation = simulation(&channel_case(top, "1.0"));
+        advance_to(&mut simulation, 150.0);
+        let model = &simulation.model;
+        let nu = model.parameters.kinematic_viscosity();
+        let h = model.grid.size[2];
+        let exact = |z: f64| match top {
+            "no_slip" => a / (2.0 * nu) * z * (h - z),
+            _ => a / nu * (h * z - 0.5 * z * z),
+        };
+        let peak = if top == "no_slip" { exact(0.5 * h) } else { exact(h) };
+        let worst = diagnostics::velocity_profile(model)
+            .iter()
+            .enumerate()
+            .map(|(k, u)| (u - exact(model.grid.z_centre(k + 1))).abs() / peak)
+            .fold(0.0, f64::max);
+        println!("{top}: largest error {worst:.3e} of the peak velocity");
+        assert!(worst < 0.005, "{top}: error {worst}");
+    }
+}
+
+#[test]
+fn porosity_profile_channel_matches_the_one_dimensional_solution() {
+    // eps(z) from a smooth bed profile, sampled finely for the case file.
+    let h = 0.005;
+    let eps = |z: f64| 0.7 + 0.3 * (0.5 * (1.0 + ((z - 0.4 * h) / (0.1 * h)).tanh()));
+    let points: Vec<String> = (0..=200)
+        .map(|n| {
+            let z = h * n as f64 / 200.0;
+            format!("[{z}, {}]", eps(z))
+        })
+        .collect();
+    let porosity = format!("{{ profile = [{}] }}", points.join(", "));
+    let mut simulation = simulation(&channel_case("free_slip", &porosity));
+    advance_to(&mut simulation, 150.0);
+    let model = &simulation.model;
+    let a = 1.0e-3;
+    let nu = model.parameters.kinematic_viscosity();
+    // Independent solution of d/dz(eps mu du/dz) = -eps rho a with u(0) = 0 and zero stress at
+    // the top: du/dz = (a / nu) (1/eps(z)) int_z^H eps, integrated by the trapezoid rule.
+    let samples = 100_000;
+    let dz = h / samples as f64;
+    let mut above = vec![0.0; samples + 1];
+    for n in (0..samples).rev() {
+        let z = n as f64 * dz;
+        above[n] = above[n + 1] + 0.5 * dz * (eps(z) + eps(z + dz));
+    }
+    let gradient = |n: usize| a / nu * above[n] / eps(n as f64 * dz);
+    let mut exact = vec![0.0; samples + 1];
+    for n in 1..=samples {
+        exact[n] = exact[n - 1] + 0.5 * dz * (gradient(n - 1) + gradient(n));
+    }
+    let peak = exact[samples];
+    let worst = diagnostics::velocity_profile(model)
+        .iter()
+        .enumerate()
+        .map(|(k, u)| {
+            let z = model.grid.z_centre(k + 1);
+            let reference = exact[(z / dz).round() as usize];
+            (u - reference).abs() / peak
+        })
+        .fold(0.0, f64::max);
+    println!("porosity channel: largest error {worst:.3e} of the peak velocity");
+    assert!(worst < 0.005, "error {worst}");
+}
+
+#[test]
+fn taylor_green_vortex_decays_at_the_exact_rate() {
+    let length = 0.01;
+    let text = format!(
+        r#"
+        [domain]
+        size = [{length}, {length}, 0.001]
+        cells = [32, 32, 1]
+        [boundaries]
+        x = "periodic"
+        y = "periodic"
+        bottom = "free_slip"
+        top = "free_slip"
+        [fluid]
+        initial_velocity = {{ taylor_green = 1.0e-3 }}
+        [time]
+        end = 1.0
+        "#
+    );
+    let mut simulation = simulation(&text);
+    let nu = simulation.model.parameters.kinematic_viscosity();
+    let k = std::f64::consts::TAU / length;
+    let initial = diagnostics::kinetic_energy(&simulation.model);
+    let end = 1.0 / (4.0 * nu * k * k);
+    advance_to(&mut simulation, end);
+    let ratio = diagnostics::kinetic_energy(&simulation.model) / initial;
+    let exact = (-4.0 * nu * k * k * end).exp();
+    println!("Taylor-Green: E/E0 = {ratio:.6}, exact {exact:.6}");
+    assert!((ratio / exact - 1.0).abs() < 0.01);
+}
+
+#[test]
+fn still_water_stays_still_for_every_top_boundary() {
+    for top in ["\"pressure\"", "\"free_slip\"", "\"no_slip\""] {
+        let text = format!(
+            r#"
+            [domain]
+            size = [0.01, 0.004, 0.01]
+            cells = [16, 4, 16]
+            [boundaries]
+            top = {top}
+            [fluid]
+            porosity = {{ profile = [[0.0, 0.4], [0.004, 0.4], [0.005, 1.0]] }}
+            [time]
+            end = 1.0
+            dt = 1.0e-3
+            "#
+        );
+        let mut simulation = simulation(&text);
+        advance_to(&mut simulation, 0.2);
+        let model = &simulation.model;
+        let fastest = model
+            .velocity
+            .iter()
+            .flat_map(|component| component.iter())
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        assert!(fastest < 1e-12, "top {top}: |u| reached {fastest:e}");
+    }
+}
