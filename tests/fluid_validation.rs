@@ -96,11 +96,12 @@ fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
     let omega = std::f64::consts::TAU / period;
     let delta = (2.0 * nu / omega).sqrt();
     let depth = 16.0 * delta;
+    let nz = 160;
     let text = format!(
         r#"
         [domain]
         size = [0.002, 0.002, {depth}]
-        cells = [1, 1, 160]
+        cells = [1, 1, {nz}]
         [boundaries]
         x = "periodic"
         y = "periodic"

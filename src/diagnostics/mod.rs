@@ -120,21 +120,18 @@ pub fn convergence_rate(previous_speeds: &[f64], speeds: &[f64]) -> f64 {
     sum / speeds.len() as f64
 }
 
-/// Plane-averaged fluid shear stress on the bottom wall, tau_b = mu du/dz at z = 0 (Pa), from
-/// the wall velocity and the first two cell centres by the second-order one-sided formula
-/// du/dz = (9 (u1 - U_w) - (u2 - U_w)) / (3 dz) (u = U_w + a z + b z^2 through z = dz/2, 3dz/2).
+/// Plane-averaged fluid shear stress on the bottom wall (Pa): the viscous flux the solver applies
+/// there, tau_b = mu (u_1 - u_ghost) / dz = 2 mu (u_1 - U_w) / dz. It is the stress of the
+/// discrete momentum balance of the column, and like the column's momentum it is second-order
+/// accurate (a one-sided fit of u near the wall converges only at first order, because the
+/// near-wall velocities carry an O(dz^2) error that the fit divides by dz).
 pub fn bottom_shear_stress(model: &FluidModel) -> f64 {
     let grid = &model.grid;
     let wall_velocity = match grid.faces[4] {
         crate::grid::BoundaryKind::NoSlip { wall_velocity } => wall_velocity[0],
         _ => return 0.0,
     };
-    let dz = grid.h[2];
-    let mu = model.parameters.viscosity;
-    let u1 = plane_average(model, &model.velocity[0], 1) - wall_velocity;
-    if grid.n[2] < 2 {
-        return mu * 2.0 * u1 / dz;
-    }
-    let u2 = plane_average(model, &model.velocity[0], 2) - wall_velocity;
-    mu * (9.0 * u1 - u2) / (3.0 * dz)
+    let first = plane_average(model, &model.velocity[0], 1) - wall_velocity;
+    let viscosity = model.parameters.viscosity + model.parameters.density * plane_average(model, &model.eddy_viscosity, 1);
+    2.0 * viscosity * first / grid.h[2]
 }

@@ -531,7 +531,8 @@ impl PressureSolver {
             scatter_interior(grid, &self.residual, phi);
             return Ok(SolveReport::default());
         }
-        // Preconditioned conjugate gradients on -L (positive semi-definite).
+        // Preconditioned conjugate gradients on A = -L (positive semi-definite) with b = -f:
+        // residual r = b - A phi = L phi - f, search direction updates with q = A p = -L p.
         let mut rhs_norm = dot(plane, min_len, rhs, rhs).sqrt();
         if rhs_norm == 0.0 {
             phi.iter_mut().for_each(|value| *value = 0.0);
@@ -542,7 +543,7 @@ impl PressureSolver {
             .par_iter_mut()
             .zip(rhs.par_iter().zip(self.product.par_iter()))
             .with_min_len(elements)
-            .for_each(|(r, (f, lphi))| *r = f - lphi);
+            .for_each(|(r, (f, lphi))| *r = lphi - f);
         if self.singular {
             remove_mean(plane, min_len, &mut self.residual);
             let mut consistent = rhs.to_vec();
