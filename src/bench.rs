@@ -47,7 +47,12 @@ impl BenchResult {
 }
 
 /// A sheared, perturbed channel flow on `cells` with porosity 1 or a bed-like variable porosity.
-fn benchmark_model(cells: [usize; 3], size: [f64; 3], variable_porosity: bool, faces: [BoundaryKind; 6]) -> FluidModel {
+fn benchmark_model(
+    cells: [usize; 3],
+    size: [f64; 3],
+    variable_porosity: bool,
+    faces: [BoundaryKind; 6],
+) -> FluidModel {
     let grid = Grid::new(size, cells, faces);
     let parameters = FluidParameters {
         density: 998.0,
@@ -70,7 +75,8 @@ fn benchmark_model(cells: [usize; 3], size: [f64; 3], variable_porosity: bool, f
     model
         .set_velocity(|component, [x, y, z]| {
             let shear = 0.1 * z / lz;
-            let wave = 0.01 * (kx * x).sin() * (ky * y).cos() * (std::f64::consts::PI * z / lz).sin();
+            let wave =
+                0.01 * (kx * x).sin() * (ky * y).cos() * (std::f64::consts::PI * z / lz).sin();
             match component {
                 0 => shear + wave,
                 1 => wave,
@@ -85,12 +91,16 @@ fn benchmark_model(cells: [usize; 3], size: [f64; 3], variable_porosity: bool, f
 fn time_steps(name: &str, label: &str, mut model: FluidModel, steps: u64) -> BenchResult {
     let dt = 0.2 * model.grid.h[0] / 0.12;
     for _ in 0..2 {
-        model.step(dt, 1e-3).expect("benchmark pressure solve converges");
+        model
+            .step(dt, 1e-3)
+            .expect("benchmark pressure solve converges");
     }
     let mut iterations = 0usize;
     let start = Instant::now();
     for _ in 0..steps {
-        model.step(dt, 1e-3).expect("benchmark pressure solve converges");
+        model
+            .step(dt, 1e-3)
+            .expect("benchmark pressure solve converges");
         iterations += model.last_solve.iterations;
     }
     BenchResult {
@@ -107,7 +117,9 @@ fn time_steps(name: &str, label: &str, mut model: FluidModel, steps: u64) -> Ben
 /// The fluid benchmarks: 128x16x64 and 256x32x128 with eps = 1 and variable eps, and the
 /// 100 x 20 x 50 grid of the OpenFOAM peer case (walls on the 20-cell axis, periodic otherwise).
 pub fn fluid(report: &mut dyn FnMut(&BenchResult)) {
-    let wall = BoundaryKind::NoSlip { wall_velocity: [0.0; 3] };
+    let wall = BoundaryKind::NoSlip {
+        wall_velocity: [0.0; 3],
+    };
     let channel = [
         BoundaryKind::Periodic,
         BoundaryKind::Periodic,
@@ -119,7 +131,11 @@ pub fn fluid(report: &mut dyn FnMut(&BenchResult)) {
     for (cells, steps) in [([128, 16, 64], 40), ([256, 32, 128], 8)] {
         let size = [0.05, 0.05 * cells[1] as f64 / cells[0] as f64, 0.025];
         for variable in [false, true] {
-            let label = if variable { "variable_eps" } else { "uniform_eps" };
+            let label = if variable {
+                "variable_eps"
+            } else {
+                "uniform_eps"
+            };
             let model = benchmark_model(cells, size, variable, channel);
             report(&time_steps("fluid", label, model, steps));
         }

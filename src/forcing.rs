@@ -32,9 +32,20 @@ pub struct ForcingTable {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Forcing {
     None,
-    Constant { acceleration: f64 },
-    Sinusoidal { amplitude: f64, period: f64, phase: f64 },
-    Stokes2 { u1: f64, u2: f64, period: f64, phase: f64 },
+    Constant {
+        acceleration: f64,
+    },
+    Sinusoidal {
+        amplitude: f64,
+        period: f64,
+        phase: f64,
+    },
+    Stokes2 {
+        u1: f64,
+        u2: f64,
+        period: f64,
+        phase: f64,
+    },
     Table(ForcingTable),
 }
 
@@ -241,8 +252,9 @@ mod tests {
             };
             for t in [0.0, 0.7, 2.1, 4.4] {
                 let h = 1e-5;
-                let derivative =
-                    (body.free_stream(t + h).unwrap() - body.free_stream(t - h).unwrap()) / (2.0 * h);
+                let derivative = (body.free_stream(t + h).unwrap()
+                    - body.free_stream(t - h).unwrap())
+                    / (2.0 * h);
                 assert!((derivative - body.acceleration(t)).abs() < 1e-7);
             }
         }
@@ -260,9 +272,11 @@ mod tests {
 
     #[test]
     fn table_errors_name_the_line() {
-        let error = ForcingTable::parse("0 1\n1 x\n", TableColumn::Acceleration, false).unwrap_err();
+        let error =
+            ForcingTable::parse("0 1\n1 x\n", TableColumn::Acceleration, false).unwrap_err();
         assert!(error.contains("line 2"), "{error}");
-        let error = ForcingTable::parse("0 1\n0 2\n", TableColumn::Acceleration, false).unwrap_err();
+        let error =
+            ForcingTable::parse("0 1\n0 2\n", TableColumn::Acceleration, false).unwrap_err();
         assert!(error.contains("does not increase"), "{error}");
         let error = ForcingTable::parse("0 1\n", TableColumn::Acceleration, false).unwrap_err();
         assert!(error.contains("at least two"), "{error}");

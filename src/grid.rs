@@ -186,6 +186,18 @@ impl Grid {
         (1, hi)
     }
 
+    /// Padded index ranges (inclusive) along x, y, z of the face unknowns of velocity
+    /// component `axis`: its own axis as in [`Grid::face_range`], all interior cells otherwise.
+    pub fn unknown_ranges(&self, axis: usize) -> [(usize, usize); 3] {
+        std::array::from_fn(|d| {
+            if d == axis {
+                self.face_range(d)
+            } else {
+                (1, self.n[d])
+            }
+        })
+    }
+
     /// Height of the centre of padded cell layer `k` (m).
     pub fn z_centre(&self, k: usize) -> f64 {
         (k as f64 - 0.5) * self.h[2]

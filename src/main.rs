@@ -11,7 +11,11 @@ use sheetflow::case::{self, LoadedCase};
 use sheetflow::simulation::{Progress, Simulation};
 
 #[derive(Parser)]
-#[command(name = "sheetflow", version, about = "CFD-DEM solver for sand transport in sheet flow")]
+#[command(
+    name = "sheetflow",
+    version,
+    about = "CFD-DEM solver for sand transport in sheet flow"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -58,7 +62,9 @@ fn main() -> ExitCode {
             threads,
         } => set_threads(threads).and_then(|_| run(&case, out, &overrides)),
         Command::Check { case, overrides } => check(&case, &overrides),
-        Command::Bench { name, threads } => set_threads(threads).and_then(|_| bench(name.as_deref())),
+        Command::Bench { name, threads } => {
+            set_threads(threads).and_then(|_| bench(name.as_deref()))
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -111,8 +117,10 @@ fn run(path: &Path, out: Option<PathBuf>, overrides: &[String]) -> Result<(), St
     let bar = terminal.then(|| {
         let bar = ProgressBar::new(1000);
         bar.set_style(
-            ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} [{elapsed_precise}, ETA {eta}]")
-                .expect("the template is valid"),
+            ProgressStyle::with_template(
+                "{bar:40} {percent:>3}% {msg} [{elapsed_precise}, ETA {eta}]",
+            )
+            .expect("the template is valid"),
         );
         bar
     });
@@ -154,19 +162,40 @@ fn check(path: &Path, overrides: &[String]) -> Result<(), String> {
     let loaded = load(path, overrides)?;
     let case = &loaded.case;
     let derived = case::derive(case);
-    println!("# resolved case ({}), every default filled in", path.display());
+    println!(
+        "# resolved case ({}), every default filled in",
+        path.display()
+    );
     println!("{}", case::to_toml(case));
     println!("# derived numbers");
     let h = derived.cell_size;
-    println!("cells            = {} ({} x {} x {})", derived.cell_count, case.domain.cells[0], case.domain.cells[1], case.domain.cells[2]);
-    println!("cell size (m)    = {:.4e} x {:.4e} x {:.4e}", h[0], h[1], h[2]);
+    println!(
+        "cells            = {} ({} x {} x {})",
+        derived.cell_count, case.domain.cells[0], case.domain.cells[1], case.domain.cells[2]
+    );
+    println!(
+        "cell size (m)    = {:.4e} x {:.4e} x {:.4e}",
+        h[0], h[1], h[2]
+    );
     println!("kinematic nu     = {:.4e} m^2/s", derived.nu);
-    println!("velocity scale   = {:.4e} m/s ({})", derived.velocity_scale, derived.velocity_source);
+    println!(
+        "velocity scale   = {:.4e} m/s ({})",
+        derived.velocity_scale, derived.velocity_source
+    );
     println!("Reynolds number  = {:.4e} (U Lz / nu)", derived.reynolds);
-    println!("advective dt     = {:.4e} s at CFL {}", derived.advective_dt, case.time.cfl);
+    println!(
+        "advective dt     = {:.4e} s at CFL {}",
+        derived.advective_dt, case.time.cfl
+    );
     println!("viscous limit dt = {:.4e} s", derived.viscous_dt);
-    println!("time step        = {:.4e} s, set by {}", derived.dt, derived.dt_reason);
-    println!("steps to end     = {:.0} (estimate)", derived.estimated_steps);
+    println!(
+        "time step        = {:.4e} s, set by {}",
+        derived.dt, derived.dt_reason
+    );
+    println!(
+        "steps to end     = {:.0} (estimate)",
+        derived.estimated_steps
+    );
     if let Some(delta) = derived.stokes_layer {
         println!(
             "Stokes layer     = {:.4e} m = sqrt(2 nu / omega), {:.1} cells across",
@@ -174,13 +203,19 @@ fn check(path: &Path, overrides: &[String]) -> Result<(), String> {
             delta / h[2]
         );
     }
-    println!("memory (fluid)   = {:.1} MiB", derived.memory_bytes / 1048576.0);
+    println!(
+        "memory (fluid)   = {:.1} MiB",
+        derived.memory_bytes / 1048576.0
+    );
     println!("flag matrix (x-z section at the first y row, top first):");
     let grid = case::grid(case);
     if grid.n[0] <= 60 && grid.n[2] <= 60 {
         print!("{}", grid.flag_cross_section_xz(1));
     } else {
-        println!("  (grid too large to print; faces: {:?})", grid.faces.map(|face| face.flag()));
+        println!(
+            "  (grid too large to print; faces: {:?})",
+            grid.faces.map(|face| face.flag())
+        );
     }
     for warning in case::warnings(case) {
         println!("warning: {warning}");

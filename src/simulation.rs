@@ -99,7 +99,12 @@ pub struct Simulation {
 
 impl Simulation {
     /// A simulation without outputs.
-    pub fn new(model: FluidModel, body_force: BodyForce, end_time: f64, policy: StepPolicy) -> Simulation {
+    pub fn new(
+        model: FluidModel,
+        body_force: BodyForce,
+        end_time: f64,
+        policy: StepPolicy,
+    ) -> Simulation {
         Simulation {
             model,
             body_force,
@@ -111,7 +116,10 @@ impl Simulation {
     }
 
     /// Build the simulation of a loaded case, writing into `directory` (None: no output).
-    pub fn from_case(loaded: &LoadedCase, directory: Option<&Path>) -> Result<Simulation, CaseError> {
+    pub fn from_case(
+        loaded: &LoadedCase,
+        directory: Option<&Path>,
+    ) -> Result<Simulation, CaseError> {
         let spec = &loaded.case;
         let grid = case::grid(spec);
         let body_force = case::body_force(spec, &loaded.directory)?;
@@ -129,8 +137,20 @@ impl Simulation {
             .set_velocity(|component, [x, y, z]| match initial {
                 InitialVelocity::Rest => 0.0,
                 InitialVelocity::Linear => top_velocity[component] * z / size[2],
-                InitialVelocity::FreeStream => if component == 0 { free_stream } else { 0.0 },
-                InitialVelocity::Uniform(u) => if component == 0 { u } else { 0.0 },
+                InitialVelocity::FreeStream => {
+                    if component == 0 {
+                        free_stream
+                    } else {
+                        0.0
+                    }
+                }
+                InitialVelocity::Uniform(u) => {
+                    if component == 0 {
+                        u
+                    } else {
+                        0.0
+                    }
+                }
                 InitialVelocity::TaylorGreen(amplitude) => {
                     let kx = std::f64::consts::TAU / size[0];
                     let ky = std::f64::consts::TAU / size[1];
@@ -200,7 +220,11 @@ impl Simulation {
             StepPolicy::Auto { cfl, max_dt } => {
                 let grid = &self.model.grid;
                 let rate = self.model.max_advective_rate();
-                let advective = if rate > 0.0 { cfl / rate } else { f64::INFINITY };
+                let advective = if rate > 0.0 {
+                    cfl / rate
+                } else {
+                    f64::INFINITY
+                };
                 let inverse_h2: f64 = grid.h.iter().map(|h| 1.0 / (h * h)).sum();
                 let viscous = 0.9 / (4.0 * self.model.max_total_viscosity() * inverse_h2);
                 let growth = self.previous_dt.map_or(f64::INFINITY, |dt| 1.2 * dt);
@@ -217,7 +241,9 @@ impl Simulation {
             dt = remaining;
         }
         let acceleration = self.body_force.acceleration(self.model.time + 0.5 * dt);
-        self.model.step(dt, acceleration).map_err(RunError::Pressure)?;
+        self.model
+            .step(dt, acceleration)
+            .map_err(RunError::Pressure)?;
         self.previous_dt = Some(dt);
         Ok(dt)
     }
@@ -260,7 +286,10 @@ impl Simulation {
             let dt = self.step_towards(target)?;
             self.guard(dt)?;
             if let Some(previous) = previous_speeds {
-                let rate = diagnostics::convergence_rate(&previous, &diagnostics::cell_speeds(&self.model));
+                let rate = diagnostics::convergence_rate(
+                    &previous,
+                    &diagnostics::cell_speeds(&self.model),
+                );
                 self.write_outputs(dt, rate, start.elapsed().as_secs_f64())?;
             }
             if last_report.elapsed().as_secs_f64() >= 1.0 {
@@ -312,7 +341,9 @@ impl Simulation {
         let Some(writers) = &mut self.writers else {
             return Ok(());
         };
-        let io_error = |what: &str, error: std::io::Error| RunError::Output(format!("cannot write {what}: {error}"));
+        let io_error = |what: &str, error: std::io::Error| {
+            RunError::Output(format!("cannot write {what}: {error}"))
+        };
         let directory = writers.plan.directory.clone();
         let slack = 1e-9 * writers.plan.every;
         if time >= writers.next_output - slack {
@@ -320,7 +351,12 @@ impl Simulation {
                 writers.next_output += writers.plan.every;
             }
             if writers.plan.writers.contains(&Writer::Series) {
-                let mut row = vec![time, model.steps as f64, dt, diagnostics::mean_velocity(model)];
+                let mut row = vec![
+                    time,
+                    model.steps as f64,
+                    dt,
+                    diagnostics::mean_velocity(model),
+                ];
                 if writers.has_free_stream {
                     row.push(self.body_force.free_stream(time).unwrap_or(f64::NAN));
                 }
@@ -343,10 +379,16 @@ impl Simulation {
                 writers.profile_rows[0].push(diagnostics::velocity_profile(model));
                 writers.profile_rows[1].push(diagnostics::profile(model, &model.pressure));
                 writers.profile_rows[2].push(diagnostics::solid_fraction_profile(model));
-                let heights: Vec<f64> = (1..=model.grid.n[2]).map(|k| model.grid.z_centre(k)).collect();
+                let heights: Vec<f64> = (1..=model.grid.n[2])
+                    .map(|k| model.grid.z_centre(k))
+                    .collect();
                 let meta = [
                     ("u", "m s-1", "plane-averaged fluid x-velocity"),
-                    ("p", "Pa", "plane-averaged dynamic pressure p - p_hydrostatic"),
+                    (
+                        "p",
+                        "Pa",
+                        "plane-averaged dynamic pressure p - p_hydrostatic",
+                    ),
                     ("c", "1", "plane-averaged solid volume fraction 1 - eps"),
                 ];
                 let variables: Vec<ProfileVariable> = meta
@@ -359,7 +401,12 @@ impl Simulation {
                         rows: rows.clone(),
                     })
                     .collect();
-                let bytes = netcdf::encode("sheetflow plane-averaged profiles", &writers.profile_times, &heights, &variables);
+                let bytes = netcdf::encode(
+                    "sheetflow plane-averaged profiles",
+                    &writers.profile_times,
+                    &heights,
+                    &variables,
+                );
                 write_atomic(&directory.join("profiles.nc"), &bytes)
                     .map_err(|error| io_error("profiles.nc", error))?;
             }
@@ -373,10 +420,14 @@ impl Simulation {
             std::fs::create_dir_all(&vtk_directory).map_err(|error| io_error("vtk/", error))?;
             let name = format!("fluid_{:06}.vti", writers.vtk_entries.len());
             let bytes = fluid_image(model);
-            write_atomic(&vtk_directory.join(&name), &bytes).map_err(|error| io_error(&name, error))?;
+            write_atomic(&vtk_directory.join(&name), &bytes)
+                .map_err(|error| io_error(&name, error))?;
             writers.vtk_entries.push((time, name));
-            write_atomic(&vtk_directory.join("fluid.pvd"), &vtk::encode_collection(&writers.vtk_entries))
-                .map_err(|error| io_error("fluid.pvd", error))?;
+            write_atomic(
+                &vtk_directory.join("fluid.pvd"),
+                &vtk::encode_collection(&writers.vtk_entries),
+            )
+            .map_err(|error| io_error("fluid.pvd", error))?;
         }
         if writers.plan.writers.contains(&Writer::Vtk) && writers.next_vtk == 0.0 {
             writers.next_vtk = writers.plan.vtk_every;
@@ -399,7 +450,8 @@ fn fluid_image(model: &FluidModel) -> Vec<u8> {
             for i in 1..=grid.n[0] {
                 let n = grid.idx(i, j, k);
                 for d in 0..3 {
-                    velocity.push(0.5 * (model.velocity[d][n] + model.velocity[d][n - grid.stride[d]]));
+                    velocity
+                        .push(0.5 * (model.velocity[d][n] + model.velocity[d][n - grid.stride[d]]));
                 }
                 pressure.push(model.pressure[n]);
                 porosity.push(model.porosity[n]);
@@ -408,10 +460,26 @@ fn fluid_image(model: &FluidModel) -> Vec<u8> {
         }
     }
     let arrays = [
-        CellArray { name: "u", components: 3, values: velocity },
-        CellArray { name: "p", components: 1, values: pressure },
-        CellArray { name: "eps", components: 1, values: porosity },
-        CellArray { name: "nu_t", components: 1, values: eddy },
+        CellArray {
+            name: "u",
+            components: 3,
+            values: velocity,
+        },
+        CellArray {
+            name: "p",
+            components: 1,
+            values: pressure,
+        },
+        CellArray {
+            name: "eps",
+            components: 1,
+            values: porosity,
+        },
+        CellArray {
+            name: "nu_t",
+            components: 1,
+            values: eddy,
+        },
     ];
     vtk::encode_image(grid.n, grid.h, &arrays)
 }

@@ -31,7 +31,8 @@ writers = ["series", "profiles", "vtk"]
 "#;
 
 fn scratch(name: &str) -> PathBuf {
-    let directory = std::env::temp_dir().join(format!("sheetflow-cli-{}-{name}", std::process::id()));
+    let directory =
+        std::env::temp_dir().join(format!("sheetflow-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&directory);
     std::fs::create_dir_all(&directory).unwrap();
     directory
@@ -44,7 +45,10 @@ fn write_case(directory: &Path, text: &str) -> PathBuf {
 }
 
 fn sheetflow(args: &[&str]) -> Output {
-    Command::new(BINARY).args(args).output().expect("the binary runs")
+    Command::new(BINARY)
+        .args(args)
+        .output()
+        .expect("the binary runs")
 }
 
 /// Replace the first occurrence of `from` in the good case.
@@ -56,52 +60,170 @@ fn variant(from: &str, to: &str) -> String {
 #[test]
 fn bad_case_files_fail_with_a_clear_message_and_no_panic() {
     let cases: Vec<(&str, String, &str)> = vec![
-        ("unknown key", variant("[time]\n", "[time]\nende = 3.0\n"), "unknown field `ende`"),
-        ("unknown table", format!("{GOOD}\n[fluids]\ndensity = 1000.0\n"), "unknown field `fluids`"),
-        ("wrong type", variant("cells = [8, 2, 8]", "cells = [8, \"two\", 8]"), "cells"),
-        ("negative viscosity", format!("{GOOD}\n[fluid]\nviscosity = -1.0e-3\n"), "fluid.viscosity = -0.001"),
-        ("zero cells", variant("cells = [8, 2, 8]", "cells = [8, 0, 8]"), "domain.cells[1] (y) = 0"),
-        ("negative cells", variant("cells = [8, 2, 8]", "cells = [8, -2, 8]"), "cells"),
-        ("zero size", variant("size = [0.01, 0.002, 0.01]", "size = [0.01, 0.0, 0.01]"), "domain.size[1] (y) = 0"),
+        (
+            "unknown key",
+            variant("[time]\n", "[time]\nende = 3.0\n"),
+            "unknown field `ende`",
+        ),
+        (
+            "unknown table",
+            format!("{GOOD}\n[fluids]\ndensity = 1000.0\n"),
+            "unknown field `fluids`",
+        ),
+        (
+            "wrong type",
+            variant("cells = [8, 2, 8]", "cells = [8, \"two\", 8]"),
+            "cells",
+        ),
+        (
+            "negative viscosity",
+            format!("{GOOD}\n[fluid]\nviscosity = -1.0e-3\n"),
+            "fluid.viscosity = -0.001",
+        ),
+        (
+            "zero cells",
+            variant("cells = [8, 2, 8]", "cells = [8, 0, 8]"),
+            "domain.cells[1] (y) = 0",
+        ),
+        (
+            "negative cells",
+            variant("cells = [8, 2, 8]", "cells = [8, -2, 8]"),
+            "cells",
+        ),
+        (
+            "zero size",
+            variant("size = [0.01, 0.002, 0.01]", "size = [0.01, 0.0, 0.01]"),
+            "domain.size[1] (y) = 0",
+        ),
         (
             "moving wall normal velocity",
-            variant("top = \"free_slip\"", "top = { moving_wall = [0.05, 0.0, 0.1] }"),
+            variant(
+                "top = \"free_slip\"",
+                "top = { moving_wall = [0.05, 0.0, 0.1] }",
+            ),
             "normal (z) component must be 0",
         ),
-        ("dt larger than end", variant("dt = 0.005", "dt = 1.0"), "larger than time.end"),
-        ("dt beyond viscous limit", variant("end = 0.05\ndt = 0.005", "end = 50.0\ndt = 5.0"), "viscous stability limit"),
-        ("unknown boundary", variant("x = \"periodic\"", "x = \"wrap\""), "unknown variant `wrap`"),
-        ("pressure on a side", variant("x = \"periodic\"", "x = \"pressure\""), "boundaries.x"),
-        ("periodic bottom", variant("bottom = \"no_slip\"", "bottom = \"periodic\""), "boundaries.bottom"),
-        ("missing forcing key", variant("acceleration = 0.001", ""), "forcing.acceleration is required"),
-        ("key of another kind", variant("acceleration = 0.001", "acceleration = 0.001\nperiod = 5.0"), "forcing.period does not apply"),
-        ("sinusoid without period", variant("kind = \"constant\"\nacceleration = 0.001", "kind = \"sinusoidal\"\namplitude = 1.0"), "forcing.period is required"),
-        ("missing table file", variant("kind = \"constant\"\nacceleration = 0.001", "kind = \"table\"\nfile = \"nowhere.csv\""), "cannot read"),
-        ("bad time step word", variant("dt = 0.005", "dt = \"fast\""), "a time step in seconds or \"auto\""),
-        ("cfl out of range", variant("dt = 0.005", "dt = \"auto\"\ncfl = 3.0"), "time.cfl = 3"),
-        ("porosity out of range", format!("{GOOD}\n[fluid]\nporosity = 1.5\n"), "fluid.porosity = 1.5"),
+        (
+            "dt larger than end",
+            variant("dt = 0.005", "dt = 1.0"),
+            "larger than time.end",
+        ),
+        (
+            "dt beyond viscous limit",
+            variant("end = 0.05\ndt = 0.005", "end = 50.0\ndt = 5.0"),
+            "viscous stability limit",
+        ),
+        (
+            "unknown boundary",
+            variant("x = \"periodic\"", "x = \"wrap\""),
+            "unknown variant `wrap`",
+        ),
+        (
+            "pressure on a side",
+            variant("x = \"periodic\"", "x = \"pressure\""),
+            "boundaries.x",
+        ),
+        (
+            "periodic bottom",
+            variant("bottom = \"no_slip\"", "bottom = \"periodic\""),
+            "boundaries.bottom",
+        ),
+        (
+            "missing forcing key",
+            variant("acceleration = 0.001", ""),
+            "forcing.acceleration is required",
+        ),
+        (
+            "key of another kind",
+            variant("acceleration = 0.001", "acceleration = 0.001\nperiod = 5.0"),
+            "forcing.period does not apply",
+        ),
+        (
+            "sinusoid without period",
+            variant(
+                "kind = \"constant\"\nacceleration = 0.001",
+                "kind = \"sinusoidal\"\namplitude = 1.0",
+            ),
+            "forcing.period is required",
+        ),
+        (
+            "missing table file",
+            variant(
+                "kind = \"constant\"\nacceleration = 0.001",
+                "kind = \"table\"\nfile = \"nowhere.csv\"",
+            ),
+            "cannot read",
+        ),
+        (
+            "bad time step word",
+            variant("dt = 0.005", "dt = \"fast\""),
+            "a time step in seconds or \"auto\"",
+        ),
+        (
+            "cfl out of range",
+            variant("dt = 0.005", "dt = \"auto\"\ncfl = 3.0"),
+            "time.cfl = 3",
+        ),
+        (
+            "porosity out of range",
+            format!("{GOOD}\n[fluid]\nporosity = 1.5\n"),
+            "fluid.porosity = 1.5",
+        ),
         (
             "porosity profile not increasing",
             format!("{GOOD}\n[fluid]\nporosity = {{ profile = [[0.002, 0.5], [0.001, 1.0]] }}\n"),
             "heights must increase",
         ),
-        ("vtk_every without vtk", variant("writers = [\"series\", \"profiles\", \"vtk\"]", "writers = [\"series\"]\nvtk_every = 0.01"), "has no \"vtk\""),
-        ("unknown writer", variant("\"vtk\"]", "\"movie\"]"), "unknown variant `movie`"),
-        ("linear start without moving wall", format!("{GOOD}\n[fluid]\ninitial_velocity = \"linear\"\n"), "needs boundaries.top"),
+        (
+            "vtk_every without vtk",
+            variant(
+                "writers = [\"series\", \"profiles\", \"vtk\"]",
+                "writers = [\"series\"]\nvtk_every = 0.01",
+            ),
+            "has no \"vtk\"",
+        ),
+        (
+            "unknown writer",
+            variant("\"vtk\"]", "\"movie\"]"),
+            "unknown variant `movie`",
+        ),
+        (
+            "linear start without moving wall",
+            format!("{GOOD}\n[fluid]\ninitial_velocity = \"linear\"\n"),
+            "needs boundaries.top",
+        ),
         ("TOML syntax", variant("[time]", "[time"), "line"),
-        ("missing required table", GOOD.replace("[time]\nend = 0.05\ndt = 0.005\n", ""), "missing field `time`"),
+        (
+            "missing required table",
+            GOOD.replace("[time]\nend = 0.05\ndt = 0.005\n", ""),
+            "missing field `time`",
+        ),
     ];
     assert!(cases.len() >= 20);
     let directory = scratch("bad");
     for (what, text, expected) in &cases {
         let path = write_case(&directory, text);
         for command in ["check", "run"] {
-            let output = sheetflow(&[command, path.to_str().unwrap(), "--out", directory.join("out").to_str().unwrap()][..if command == "check" { 2 } else { 4 }]);
+            let output = sheetflow(
+                &[
+                    command,
+                    path.to_str().unwrap(),
+                    "--out",
+                    directory.join("out").to_str().unwrap(),
+                ][..if command == "check" { 2 } else { 4 }],
+            );
             let stderr = String::from_utf8_lossy(&output.stderr);
             assert!(!output.status.success(), "{what}: `{command}` succeeded");
-            assert_ne!(output.status.code(), Some(101), "{what}: `{command}` panicked: {stderr}");
+            assert_ne!(
+                output.status.code(),
+                Some(101),
+                "{what}: `{command}` panicked: {stderr}"
+            );
             assert!(!stderr.contains("panicked"), "{what}: {stderr}");
-            assert!(stderr.contains(expected), "{what}: expected `{expected}` in:\n{stderr}");
+            assert!(
+                stderr.contains(expected),
+                "{what}: expected `{expected}` in:\n{stderr}"
+            );
         }
     }
 }
@@ -111,9 +233,20 @@ fn set_overrides_are_validated_like_the_file() {
     let directory = scratch("set");
     let path = write_case(&directory, GOOD);
     let path = path.to_str().unwrap();
-    let output = sheetflow(&["check", path, "--set", "time.end=0.2", "--set", "fluid.turbulence=vreman"]);
+    let output = sheetflow(&[
+        "check",
+        path,
+        "--set",
+        "time.end=0.2",
+        "--set",
+        "fluid.turbulence=vreman",
+    ]);
     let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     assert!(stdout.contains("end = 0.2"), "{stdout}");
     assert!(stdout.contains("turbulence = \"vreman\""), "{stdout}");
     for (assignment, expected) in [
@@ -126,21 +259,45 @@ fn set_overrides_are_validated_like_the_file() {
         let output = sheetflow(&["check", path, "--set", assignment]);
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert!(!output.status.success(), "--set {assignment} accepted");
-        assert!(stderr.contains(expected), "--set {assignment}: expected `{expected}` in {stderr}");
+        assert!(
+            stderr.contains(expected),
+            "--set {assignment}: expected `{expected}` in {stderr}"
+        );
     }
 }
 
 #[test]
 fn check_prints_derived_numbers() {
     let directory = scratch("check");
-    let text = variant("kind = \"constant\"\nacceleration = 0.001", "kind = \"sinusoidal\"\namplitude = 0.5\nperiod = 5.0")
-        .replace("[time]", "[fluid]\ninitial_velocity = \"free_stream\"\n\n[time]");
+    let text = variant(
+        "kind = \"constant\"\nacceleration = 0.001",
+        "kind = \"sinusoidal\"\namplitude = 0.5\nperiod = 5.0",
+    )
+    .replace(
+        "[time]",
+        "[fluid]\ninitial_velocity = \"free_stream\"\n\n[time]",
+    );
     let path = write_case(&directory, &text);
     let output = sheetflow(&["check", path.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-    for expected in ["cell size (m)", "time step", "viscous limit", "Reynolds number", "Stokes layer", "phase = 0.0", "7 2 2"] {
-        assert!(stdout.contains(expected), "`{expected}` missing from:\n{stdout}");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for expected in [
+        "cell size (m)",
+        "time step",
+        "viscous limit",
+        "Reynolds number",
+        "Stokes layer",
+        "phase = 0.0",
+        "7 2 2",
+    ] {
+        assert!(
+            stdout.contains(expected),
+            "`{expected}` missing from:\n{stdout}"
+        );
     }
 }
 
@@ -149,17 +306,34 @@ fn run_writes_the_output_directory_and_the_resolved_case_reruns() {
     let directory = scratch("run");
     let path = write_case(&directory, GOOD);
     let out = directory.join("out");
-    let output = sheetflow(&["run", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let output = sheetflow(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     // series.csv: header and one row per output time (t = 0, 0.01, ..., 0.05).
     let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
     let mut lines = series.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(header[0], "time");
-    for column in ["u_mean", "max_divergence", "kinetic_energy", "convergence_rate", "wall_time"] {
+    for column in [
+        "u_mean",
+        "max_divergence",
+        "kinetic_energy",
+        "convergence_rate",
+        "wall_time",
+    ] {
         assert!(header.contains(&column), "{column} missing from {header:?}");
     }
-    let times: Vec<f64> = lines.map(|line| line.split(',').next().unwrap().parse().unwrap()).collect();
+    let times: Vec<f64> = lines
+        .map(|line| line.split(',').next().unwrap().parse().unwrap())
+        .collect();
     assert_eq!(times.len(), 6, "{series}");
     assert!((times[5] - 0.05).abs() < 1e-12);
     // profiles.nc: read back with an independent NetCDF-3 reader.
@@ -183,7 +357,11 @@ fn run_writes_the_output_directory_and_the_resolved_case_reruns() {
     // The resolved case runs as it is.
     let resolved = out.join("case.toml");
     let again = sheetflow(&["check", resolved.to_str().unwrap()]);
-    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
     // No temporary file is left behind.
     let leftovers: Vec<_> = std::fs::read_dir(&out)
         .unwrap()

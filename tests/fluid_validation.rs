@@ -83,7 +83,10 @@ fn couette_converges_at_second_order() {
     let ratios = [errors[0] / errors[1], errors[1] / errors[2]];
     println!("errors {errors:?}, ratios {ratios:?}");
     for ratio in ratios {
-        assert!((3.5..4.5).contains(&ratio), "error ratio {ratio} (errors {errors:?})");
+        assert!(
+            (3.5..4.5).contains(&ratio),
+            "error ratio {ratio} (errors {errors:?})"
+        );
     }
 }
 
@@ -142,7 +145,9 @@ fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
         let weight = if step == 0 || step == steps { 0.5 } else { 1.0 } * dt * 2.0 / period;
         accumulate(&simulation, weight);
         if step < steps {
-            simulation.step_towards(3.0 * period + (step + 1) as f64 * dt).unwrap();
+            simulation
+                .step_towards(3.0 * period + (step + 1) as f64 * dt)
+                .unwrap();
         }
     }
     // Exact complex amplitude U (1 - exp(-(1 + i) z / delta)).
@@ -162,11 +167,20 @@ fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
     }
     println!("largest complex-amplitude error over 0 < z < 5 delta: {worst:.3e} U");
     assert!(worst < 0.02, "velocity amplitude/phase error {worst} U");
-    let lead = stress_coefficient.1.atan2(stress_coefficient.0).to_degrees();
+    let lead = stress_coefficient
+        .1
+        .atan2(stress_coefficient.0)
+        .to_degrees();
     let magnitude = stress_coefficient.0.hypot(stress_coefficient.1);
     let exact_magnitude = 2.0_f64.sqrt() * 998.0 * nu * amplitude / delta;
-    println!("bed shear stress leads by {lead:.3} deg, amplitude ratio {:.4}", magnitude / exact_magnitude);
-    assert!((lead - 45.0).abs() < 2.0, "bed shear stress leads by {lead} deg");
+    println!(
+        "bed shear stress leads by {lead:.3} deg, amplitude ratio {:.4}",
+        magnitude / exact_magnitude
+    );
+    assert!(
+        (lead - 45.0).abs() < 2.0,
+        "bed shear stress leads by {lead} deg"
+    );
     assert!((magnitude / exact_magnitude - 1.0).abs() < 0.02);
 }
 
@@ -205,7 +219,11 @@ fn body_force_channel_gives_poiseuille_and_half_parabola() {
             "no_slip" => a / (2.0 * nu) * z * (h - z),
             _ => a / nu * (h * z - 0.5 * z * z),
         };
-        let peak = if top == "no_slip" { exact(0.5 * h) } else { exact(h) };
+        let peak = if top == "no_slip" {
+            exact(0.5 * h)
+        } else {
+            exact(h)
+        };
         let worst = diagnostics::velocity_profile(model)
             .iter()
             .enumerate()
@@ -318,5 +336,22 @@ fn still_water_stays_still_for_every_top_boundary() {
             .flat_map(|component| component.iter())
             .fold(0.0_f64, |m, v| m.max(v.abs()));
         assert!(fastest < 1e-12, "top {top}: |u| reached {fastest:e}");
+    }
+}
+
+/// The thesis case file itself (50 x 1 x 50 cells, dt = 1e-4 s) to tau = 1: 4e6 steps, about
+/// 15 minutes. Run with `cargo test --release -- --ignored`.
+#[test]
+#[ignore]
+fn couette_thesis_case_file_to_tau_one() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/couette.toml");
+    let loaded = sheetflow::case::load(&path, &["time.end=400.0".to_string()]).unwrap();
+    let mut simulation = sheetflow::simulation::Simulation::from_case(&loaded, None).unwrap();
+    let b2_over_nu = 0.02 * 0.02 / simulation.model.parameters.kinematic_viscosity();
+    for tau in [0.01, 0.05, 0.2, 1.0] {
+        advance_to(&mut simulation, tau * b2_over_nu);
+        let error = couette_error(&simulation);
+        println!("thesis case, tau = {tau}: max error {error:.3e} v0");
+        assert!(error < 0.01, "tau = {tau}: error {error} v0");
     }
 }

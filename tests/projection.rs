@@ -12,7 +12,9 @@ fn model(top: BoundaryKind, solver: SolverChoice, tolerance: f64) -> FluidModel 
         BoundaryKind::Periodic,
         BoundaryKind::FreeSlip,
         BoundaryKind::FreeSlip,
-        BoundaryKind::NoSlip { wall_velocity: [0.0; 3] },
+        BoundaryKind::NoSlip {
+            wall_velocity: [0.0; 3],
+        },
         top,
     ];
     let grid = Grid::new([0.02, 0.01, 0.01], [16, 8, 12], faces);
@@ -41,11 +43,18 @@ fn projection_is_exact_with_a_porosity_profile() {
         let mut model = model(top, SolverChoice::Auto, 1e-10);
         model.set_porosity(|_, _, z| 0.4 + 0.6 * (z / 0.01));
         model.set_velocity(rough).unwrap();
-        assert!(model.max_divergence() < 1e-13 * DIVERGENCE_SCALE * 1e3, "{}", model.max_divergence());
+        assert!(
+            model.max_divergence() < 1e-13 * DIVERGENCE_SCALE * 1e3,
+            "{}",
+            model.max_divergence()
+        );
         for _ in 0..5 {
             model.step(1e-3, 0.01).unwrap();
             let divergence = model.max_divergence();
-            assert!(divergence < 1e-12 * DIVERGENCE_SCALE, "{top:?}: divergence {divergence:e}");
+            assert!(
+                divergence < 1e-12 * DIVERGENCE_SCALE,
+                "{top:?}: divergence {divergence:e}"
+            );
             assert_eq!(model.last_solve.iterations, 0, "direct solve expected");
         }
     }
@@ -62,11 +71,18 @@ fn projection_with_three_dimensional_porosity_reaches_the_tolerance() {
         for _ in 0..3 {
             model.step(1e-3, 0.01).unwrap();
             let divergence = model.max_divergence();
-            assert!(divergence < 1e-9 * DIVERGENCE_SCALE, "{solver:?}: divergence {divergence:e}");
+            assert!(
+                divergence < 1e-9 * DIVERGENCE_SCALE,
+                "{solver:?}: divergence {divergence:e}"
+            );
         }
         println!("{solver:?}: {} iterations", model.last_solve.iterations);
         if solver == SolverChoice::Auto {
-            assert!(model.last_solve.iterations <= 20, "spectral PCG took {}", model.last_solve.iterations);
+            assert!(
+                model.last_solve.iterations <= 20,
+                "spectral PCG took {}",
+                model.last_solve.iterations
+            );
         }
     }
 }
@@ -75,7 +91,10 @@ fn projection_with_three_dimensional_porosity_reaches_the_tolerance() {
 fn porosity_rate_enters_the_continuity_equation() {
     // A uniformly compacting column: d(eps)/dt = -r must be balanced by div(eps u) = r.
     let mut model = model(BoundaryKind::Pressure, SolverChoice::Auto, 1e-10);
-    model.porosity_rate.iter_mut().for_each(|rate| *rate = -0.01);
+    model
+        .porosity_rate
+        .iter_mut()
+        .for_each(|rate| *rate = -0.01);
     model.step(1e-3, 0.0).unwrap();
     assert!(model.max_divergence() < 1e-12, "{}", model.max_divergence());
     // The water leaves through the open top at rate r times the depth.

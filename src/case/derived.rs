@@ -58,7 +58,10 @@ pub fn derive(case: &Case) -> Derived {
         TimeStep::Fixed(dt) => (dt, "fixed by time.dt".to_string()),
         TimeStep::Auto(_) => {
             let candidates = [
-                (advective_dt, format!("advective CFL {} (adapted during the run)", case.time.cfl)),
+                (
+                    advective_dt,
+                    format!("advective CFL {} (adapted during the run)", case.time.cfl),
+                ),
                 (0.9 * viscous_dt, "viscous limit (0.9 x)".to_string()),
                 (max_dt, "time.max_dt".to_string()),
             ];
@@ -105,7 +108,10 @@ fn velocity_scale(case: &Case, nu: f64) -> (f64, String) {
             source = what;
         }
     };
-    for (name, condition) in [("bottom", case.boundaries.bottom), ("top", case.boundaries.top)] {
+    for (name, condition) in [
+        ("bottom", case.boundaries.bottom),
+        ("top", case.boundaries.top),
+    ] {
         if let FaceCondition::MovingWall(v) = condition {
             consider(v[0].hypot(v[1]), format!("{name} wall velocity"));
         }
@@ -117,7 +123,10 @@ fn velocity_scale(case: &Case, nu: f64) -> (f64, String) {
     }
     let forcing = &case.forcing;
     match forcing.kind {
-        ForcingKind::Sinusoidal => consider(forcing.amplitude.unwrap_or(0.0), "free-stream amplitude".into()),
+        ForcingKind::Sinusoidal => consider(
+            forcing.amplitude.unwrap_or(0.0),
+            "free-stream amplitude".into(),
+        ),
         ForcingKind::Stokes2 => consider(
             forcing.u1.unwrap_or(0.0).abs() + forcing.u2.unwrap_or(0.0).abs(),
             "free-stream amplitude U1 + U2".into(),
@@ -134,7 +143,10 @@ fn velocity_scale(case: &Case, nu: f64) -> (f64, String) {
         // Laminar centreline velocity of the driven layer, capped by a turbulent estimate of
         // 20 friction velocities u* = sqrt(a H).
         let depth = case.domain.size[2];
-        let closed_top = matches!(case.boundaries.top, FaceCondition::NoSlip | FaceCondition::MovingWall(_));
+        let closed_top = matches!(
+            case.boundaries.top,
+            FaceCondition::NoSlip | FaceCondition::MovingWall(_)
+        );
         let laminar = if closed_top {
             steady.abs() * depth * depth / (8.0 * nu)
         } else {
@@ -142,9 +154,15 @@ fn velocity_scale(case: &Case, nu: f64) -> (f64, String) {
         };
         let turbulent = 20.0 * (steady.abs() * depth).sqrt();
         if laminar <= turbulent {
-            consider(laminar, "laminar velocity of the body-force driven layer".into());
+            consider(
+                laminar,
+                "laminar velocity of the body-force driven layer".into(),
+            );
         } else {
-            consider(turbulent, "20 u* of the body-force driven layer, u* = sqrt(a H)".into());
+            consider(
+                turbulent,
+                "20 u* of the body-force driven layer, u* = sqrt(a H)".into(),
+            );
         }
     }
     (scale, source)

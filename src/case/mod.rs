@@ -60,8 +60,9 @@ pub struct LoadedCase {
 
 /// Read, override, validate and resolve a case file.
 pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedCase, CaseError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|error| CaseError::one(format!("cannot read case file {}: {error}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|error| {
+        CaseError::one(format!("cannot read case file {}: {error}", path.display()))
+    })?;
     let directory = path
         .parent()
         .map(Path::to_path_buf)
@@ -90,7 +91,10 @@ pub fn parse(text: &str, overrides: &[String], origin: &str) -> Result<Case, Cas
         apply_override(&mut table, assignment)?;
     }
     table.try_into().map_err(|error| {
-        CaseError::one(format!("{origin} with --set {}: {error}", overrides.join(" --set ")))
+        CaseError::one(format!(
+            "{origin} with --set {}: {error}",
+            overrides.join(" --set ")
+        ))
     })
 }
 
@@ -103,11 +107,15 @@ fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), CaseE
     };
     let keys: Vec<&str> = path.trim().split('.').collect();
     if keys.iter().any(|key| key.is_empty()) {
-        return Err(CaseError::one(format!("--set {assignment}: empty key in `{path}`")));
+        return Err(CaseError::one(format!(
+            "--set {assignment}: empty key in `{path}`"
+        )));
     }
     let raw = raw.trim();
     let value = match toml::from_str::<toml::Table>(&format!("value = {raw}")) {
-        Ok(mut parsed) => parsed.remove("value").expect("the parsed table has the key"),
+        Ok(mut parsed) => parsed
+            .remove("value")
+            .expect("the parsed table has the key"),
         Err(_) => toml::Value::String(raw.to_string()),
     };
     let (last, parents) = keys.split_last().expect("keys is not empty");
@@ -233,7 +241,9 @@ fn check_boundaries(case: &Case, checks: &mut Checks) {
     for (key, condition) in [("bottom", b.bottom), ("top", b.top)] {
         if let FaceCondition::MovingWall(velocity) = condition {
             if velocity.iter().any(|v| !v.is_finite()) {
-                checks.fail(format!("boundaries.{key}.moving_wall = {velocity:?}: not a finite velocity"));
+                checks.fail(format!(
+                    "boundaries.{key}.moving_wall = {velocity:?}: not a finite velocity"
+                ));
             } else if velocity[2] != 0.0 {
                 checks.fail(format!(
                     "boundaries.{key}.moving_wall = {velocity:?}: a wall moves in its own plane, \
@@ -258,19 +268,47 @@ fn check_fluid(case: &Case, checks: &mut Checks) {
     let fluid = &case.fluid;
     checks.range("fluid.density", fluid.density, 0.0, 20000.0, true);
     checks.range("fluid.viscosity", fluid.viscosity, 0.0, 1000.0, true);
-    checks.range("fluid.smagorinsky_constant", fluid.smagorinsky_constant, 0.0, 1.0, true);
-    checks.range("fluid.vreman_constant", fluid.vreman_constant, 0.0, 1.0, true);
-    checks.range("fluid.pressure_tolerance", fluid.pressure_tolerance, 1e-15, 1e-3, false);
+    checks.range(
+        "fluid.smagorinsky_constant",
+        fluid.smagorinsky_constant,
+        0.0,
+        1.0,
+        true,
+    );
+    checks.range(
+        "fluid.vreman_constant",
+        fluid.vreman_constant,
+        0.0,
+        1.0,
+        true,
+    );
+    checks.range(
+        "fluid.pressure_tolerance",
+        fluid.pressure_tolerance,
+        1e-15,
+        1e-3,
+        false,
+    );
     match &fluid.porosity {
         Porosity::Uniform(eps) => checks.range("fluid.porosity", *eps, 0.05, 1.0, false),
         Porosity::Profile { profile } => {
             if profile.is_empty() {
-                checks.fail("fluid.porosity.profile is empty: give at least one [z, eps] point".into());
+                checks.fail(
+                    "fluid.porosity.profile is empty: give at least one [z, eps] point".into(),
+                );
             }
             for (n, [z, eps]) in profile.iter().enumerate() {
-                checks.range(&format!("fluid.porosity.profile[{n}] eps"), *eps, 0.05, 1.0, false);
+                checks.range(
+                    &format!("fluid.porosity.profile[{n}] eps"),
+                    *eps,
+                    0.05,
+                    1.0,
+                    false,
+                );
                 if !z.is_finite() {
-                    checks.fail(format!("fluid.porosity.profile[{n}] z = {z}: not a finite height"));
+                    checks.fail(format!(
+                        "fluid.porosity.profile[{n}] z = {z}: not a finite height"
+                    ));
                 }
                 if n > 0 && *z <= profile[n - 1][0] {
                     checks.fail(format!(
@@ -299,19 +337,29 @@ fn check_fluid(case: &Case, checks: &mut Checks) {
             }
         }
         InitialVelocity::TaylorGreen(amplitude) => {
-            if case.boundaries.x != FaceCondition::Periodic || case.boundaries.y != FaceCondition::Periodic {
+            if case.boundaries.x != FaceCondition::Periodic
+                || case.boundaries.y != FaceCondition::Periodic
+            {
                 checks.fail(
                     "fluid.initial_velocity = { taylor_green = ... } needs boundaries.x and boundaries.y = \"periodic\""
                         .into(),
                 );
             }
-            checks.range("fluid.initial_velocity.taylor_green", amplitude.abs(), 0.0, 100.0, false);
+            checks.range(
+                "fluid.initial_velocity.taylor_green",
+                amplitude.abs(),
+                0.0,
+                100.0,
+                false,
+            );
         }
         InitialVelocity::FreeStream => {
-            if !matches!(case.forcing.kind, ForcingKind::Sinusoidal | ForcingKind::Stokes2)
-                && !(case.forcing.kind == ForcingKind::Table
-                    && case.forcing.column == Some(TableColumnName::Velocity))
-            {
+            let has_free_stream = match case.forcing.kind {
+                ForcingKind::Sinusoidal | ForcingKind::Stokes2 => true,
+                ForcingKind::Table => case.forcing.column == Some(TableColumnName::Velocity),
+                ForcingKind::None | ForcingKind::Constant => false,
+            };
+            if !has_free_stream {
                 checks.fail(
                     "fluid.initial_velocity = \"free_stream\" needs a forcing with a free stream: \
                      kind = \"sinusoidal\", \"stokes2\" or a \"table\" with column = \"velocity\""
@@ -363,7 +411,13 @@ fn check_forcing(case: &mut Case, directory: &Path, checks: &mut Checks) {
             ));
         }
     }
-    checks.range("forcing.mean_acceleration", forcing.mean_acceleration.abs(), 0.0, 1000.0, false);
+    checks.range(
+        "forcing.mean_acceleration",
+        forcing.mean_acceleration.abs(),
+        0.0,
+        1000.0,
+        false,
+    );
     match kind {
         ForcingKind::None => {}
         ForcingKind::Constant => {
@@ -425,7 +479,9 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
     checks.range("time.cfl", case.time.cfl, 0.0, 1.0, true);
     if let TimeStep::Fixed(dt) = case.time.dt {
         if !dt.is_finite() || dt <= 0.0 {
-            checks.fail(format!("time.dt = {dt} is out of range: a positive number of seconds or \"auto\""));
+            checks.fail(format!(
+                "time.dt = {dt} is out of range: a positive number of seconds or \"auto\""
+            ));
         } else if dt > end {
             checks.fail(format!(
                 "time.dt = {dt} s is larger than time.end = {end} s: the run would not take a single step"
@@ -575,7 +631,9 @@ pub fn warnings(case: &Case) -> Vec<String> {
     let mut warnings = Vec::new();
     let f = &case.forcing;
     let start_velocity = match f.kind {
-        ForcingKind::Sinusoidal => f.amplitude.unwrap_or(0.0) * f.phase.unwrap_or(0.0).to_radians().cos(),
+        ForcingKind::Sinusoidal => {
+            f.amplitude.unwrap_or(0.0) * f.phase.unwrap_or(0.0).to_radians().cos()
+        }
         ForcingKind::Stokes2 => {
             let phase = f.phase.unwrap_or(0.0).to_radians();
             f.u1.unwrap_or(0.0) * phase.cos() + f.u2.unwrap_or(0.0) * (2.0 * phase).cos()

@@ -100,7 +100,8 @@ pub fn cell_speeds(model: &FluidModel) -> Vec<f64> {
                 let n = grid.idx(i, j, k);
                 let mut squared = 0.0;
                 for d in 0..3 {
-                    let centred = 0.5 * (model.velocity[d][n] + model.velocity[d][n - grid.stride[d]]);
+                    let centred =
+                        0.5 * (model.velocity[d][n] + model.velocity[d][n - grid.stride[d]]);
                     squared += centred * centred;
                 }
                 speeds.push(squared.sqrt());
@@ -132,6 +133,7 @@ pub fn bottom_shear_stress(model: &FluidModel) -> f64 {
         _ => return 0.0,
     };
     let first = plane_average(model, &model.velocity[0], 1) - wall_velocity;
-    let viscosity = model.parameters.viscosity + model.parameters.density * plane_average(model, &model.eddy_viscosity, 1);
+    let viscosity = model.parameters.viscosity
+        + model.parameters.density * plane_average(model, &model.eddy_viscosity, 1);
     2.0 * viscosity * first / grid.h[2]
 }

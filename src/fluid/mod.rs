@@ -165,7 +165,8 @@ impl FluidModel {
             for k in 1..=grid.n[2] {
                 for j in 1..=grid.n[1] {
                     for i in 1..=grid.n[0] {
-                        let mut position = [grid.centre(0, i), grid.centre(1, j), grid.centre(2, k)];
+                        let mut position =
+                            [grid.centre(0, i), grid.centre(1, j), grid.centre(2, k)];
                         position[component] += 0.5 * grid.h[component];
                         field[grid.idx(i, j, k)] = velocity(component, position);
                     }
@@ -202,7 +203,11 @@ impl FluidModel {
         let plane = grid.plane_len();
         self.diffusivity
             .par_chunks_mut(plane)
-            .zip(self.porosity.par_chunks(plane).zip(self.eddy_viscosity.par_chunks(plane)))
+            .zip(
+                self.porosity
+                    .par_chunks(plane)
+                    .zip(self.eddy_viscosity.par_chunks(plane)),
+            )
             .with_min_len(grid.min_len(1))
             .for_each(|(d, (eps, nu_t))| {
                 for (d, (eps, nu_t)) in d.iter_mut().zip(eps.iter().zip(nu_t)) {
@@ -212,7 +217,11 @@ impl FluidModel {
         for axis in 0..3 {
             self.mass_flux[axis]
                 .par_chunks_mut(plane)
-                .zip(self.velocity[axis].par_chunks(plane).zip(self.porosity_face[axis].par_chunks(plane)))
+                .zip(
+                    self.velocity[axis]
+                        .par_chunks(plane)
+                        .zip(self.porosity_face[axis].par_chunks(plane)),
+                )
                 .with_min_len(grid.min_len(1))
                 .for_each(|(m, (u, eps))| {
                     for (m, (u, eps)) in m.iter_mut().zip(u.iter().zip(eps)) {
@@ -269,35 +278,15 @@ impl FluidModel {
         let grid = &self.grid;
         let stride = grid.stride[axis];
         let inv_h = 1.0 / grid.h[axis];
-        let ranges: [(usize, usize); 3] = std::array::from_fn(|d| {
-            if d == axis {
-                grid.face_range(d)
-            } else {
-                (1, grid.n[d])
-            }
-        });
-        let plane = grid.plane_len();
         let tendency = &self.tendency[axis];
         let previous_tendency = &self.previous_tendency[axis];
         let eps_face = &self.porosity_face[axis];
         let pressure = &self.pressure;
-        self.velocity[axis]
-            .par_chunks_mut(plane)
-            .with_min_len(grid.min_len(1))
-            .enumerate()
-            .filter(|(k, _)| *k >= ranges[2].0 && *k <= ranges[2].1)
-            .for_each(|(k, values)| {
-                for j in ranges[1].0..=ranges[1].1 {
-                    for i in ranges[0].0..=ranges[0].1 {
-                        let n = grid.idx(i, j, k);
-                        let explicit =
-                            (current * tendency[n] + previous * previous_tendency[n]) / eps_face[n];
-                        let pressure_gradient = (pressure[n + stride] - pressure[n]) * inv_h;
-                        values[n - k * plane] +=
-                            dt * (explicit - pressure_gradient / density + acceleration);
-                    }
-                }
-            });
+        update_unknown_faces(grid, axis, &mut self.velocity[axis], |n, value| {
+            let explicit = (current * tendency[n] + previous * previous_tendency[n]) / eps_face[n];
+            let pressure_gradient = (pressure[n + stride] - pressure[n]) * inv_h;
+            *value += dt * (explicit - pressure_gradient / density + acceleration);
+        });
         fill_ghosts(grid, &mut self.velocity[axis], FieldKind::Velocity(axis));
     }
 
@@ -341,62 +330,42 @@ impl FluidModel {
     fn correct_velocity(&mut self, dt: f64) {
         let scale = dt / self.parameters.density;
         let grid = &self.grid;
-        let plane = grid.plane_len();
         for axis in 0..3 {
             let stride = grid.stride[axis];
             let inv_h = 1.0 / grid.h[axis];
-            let ranges: [(usize, usize); 3] = std::array::from_fn(|d| {
-                if d == axis {
-                    grid.face_range(d)
-                } else {
-                    (1, grid.n[d])
-                }
-            });
             let phi = &self.correction;
-            self.velocity[axis]
-                .par_chunks_mut(plane)
-                .with_min_len(grid.min_len(1))
-                .enumerate()
-                .filter(|(k, _)| *k >= ranges[2].0 && *k <= ranges[2].1)
-                .for_each(|(k, values)| {
-                    for j in ranges[1].0..=ranges[1].1 {
-                        for i in ranges[0].0..=ranges[0].1 {
-                            let n = grid.idx(i, j, k);
-                            values[n - k * plane] -= scale * (phi[n + stride] - phi[n]) * inv_h;
-                        }
-                    }
-                });
+            update_unknown_faces(grid, axis, &mut self.velocity[axis], |n, value| {
+                *value -= scale * (phi[n + stride] - phi[n]) * inv_h;
+            });
             fill_ghosts(grid, &mut self.velocity[axis], FieldKind::Velocity(axis));
         }
     }
 
     /// Largest |div(eps u) + d(eps)/dt| over the cells (1/s).
     pub fn max_divergence(&self) -> f64 {
-        let grid = &self.grid;
-        let [nx, ny, nz] = grid.n;
-        let per_plane: Vec<f64> = (1..nz + 1)
-            .into_par_iter()
-            .with_min_len(grid.min_len(1))
-            .map(|k| {
-                let mut worst: f64 = 0.0;
-                for j in 1..=ny {
-                    for i in 1..=nx {
-                        let n = grid.idx(i, j, k);
-                        let c = (i - 1) + nx * (j - 1) + nx * ny * (k - 1);
-                        let value = divergence_at(grid, &self.velocity, &self.porosity_face, n)
-                            + self.porosity_rate[c];
-                        worst = worst.max(value.abs());
-                    }
-                }
-                worst
-            })
-            .collect();
-        per_plane.into_iter().fold(0.0, f64::max)
+        self.max_over_cells(|n, compact| {
+            (divergence_at(&self.grid, &self.velocity, &self.porosity_face, n)
+                + self.porosity_rate[compact])
+                .abs()
+        })
     }
 
     /// Largest advective Courant number rate sum_d |u_d|/h_d over the cells (1/s).
     pub fn max_advective_rate(&self) -> f64 {
         let grid = &self.grid;
+        self.max_over_cells(|n, _| {
+            (0..3)
+                .map(|d| {
+                    let face_speed = self.velocity[d][n].abs();
+                    face_speed.max(self.velocity[d][n - grid.stride[d]].abs()) / grid.h[d]
+                })
+                .sum()
+        })
+    }
+
+    /// Maximum of `value(padded index, compact index)` over the interior cells.
+    fn max_over_cells(&self, value: impl Fn(usize, usize) -> f64 + Sync) -> f64 {
+        let grid = &self.grid;
         let [nx, ny, nz] = grid.n;
         let per_plane: Vec<f64> = (1..nz + 1)
             .into_par_iter()
@@ -405,14 +374,8 @@ impl FluidModel {
                 let mut worst: f64 = 0.0;
                 for j in 1..=ny {
                     for i in 1..=nx {
-                        let n = grid.idx(i, j, k);
-                        let mut rate = 0.0;
-                        for d in 0..3 {
-                            let s = grid.stride[d];
-                            let speed = self.velocity[d][n].abs().max(self.velocity[d][n - s].abs());
-                            rate += speed / grid.h[d];
-                        }
-                        worst = worst.max(rate);
+                        let compact = (i - 1) + nx * (j - 1) + nx * ny * (k - 1);
+                        worst = worst.max(value(grid.idx(i, j, k), compact));
                     }
                 }
                 worst
@@ -428,13 +391,37 @@ impl FluidModel {
     }
 }
 
+/// Apply `update(padded index, value)` to every face unknown of velocity component `axis`.
+fn update_unknown_faces(
+    grid: &Grid,
+    axis: usize,
+    field: &mut [f64],
+    update: impl Fn(usize, &mut f64) + Sync,
+) {
+    let ranges = grid.unknown_ranges(axis);
+    let plane = grid.plane_len();
+    field
+        .par_chunks_mut(plane)
+        .with_min_len(grid.min_len(1))
+        .enumerate()
+        .filter(|(k, _)| *k >= ranges[2].0 && *k <= ranges[2].1)
+        .for_each(|(k, values)| {
+            for j in ranges[1].0..=ranges[1].1 {
+                for i in ranges[0].0..=ranges[0].1 {
+                    let n = grid.idx(i, j, k);
+                    update(n, &mut values[n - k * plane]);
+                }
+            }
+        });
+}
+
 /// div(eps u) at the centre of padded cell n (1/s).
 fn divergence_at(grid: &Grid, velocity: &[Vec<f64>; 3], eps_face: &[Vec<f64>; 3], n: usize) -> f64 {
     let mut divergence = 0.0;
     for d in 0..3 {
         let s = grid.stride[d];
-        divergence += (eps_face[d][n] * velocity[d][n] - eps_face[d][n - s] * velocity[d][n - s])
-            / grid.h[d];
+        divergence +=
+            (eps_face[d][n] * velocity[d][n] - eps_face[d][n - s] * velocity[d][n - s]) / grid.h[d];
     }
     divergence
 }

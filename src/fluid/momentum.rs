@@ -27,13 +27,7 @@ pub fn tendency<const Q: usize>(
 ) {
     let stride = grid.stride;
     let inv_h = grid.h.map(|h| 1.0 / h);
-    let ranges: [(usize, usize); 3] = std::array::from_fn(|axis| {
-        if axis == Q {
-            grid.face_range(axis)
-        } else {
-            (1, grid.n[axis])
-        }
-    });
+    let ranges = grid.unknown_ranges(Q);
     let (k_lo, k_hi) = ranges[2];
     let q = &velocity[Q];
     let mass_q = &mass_flux[Q];
@@ -50,9 +44,12 @@ pub fn tendency<const Q: usize>(
                         let sd = stride[d];
                         let (advective_plus, advective_minus, viscous_plus, viscous_minus);
                         if d == Q {
-                            advective_plus = 0.25 * (mass_q[n] + mass_q[n + sd]) * (q[n] + q[n + sd]);
-                            advective_minus = 0.25 * (mass_q[n - sd] + mass_q[n]) * (q[n - sd] + q[n]);
-                            viscous_plus = 2.0 * diffusivity[n + sd] * (q[n + sd] - q[n]) * inv_h[d];
+                            advective_plus =
+                                0.25 * (mass_q[n] + mass_q[n + sd]) * (q[n] + q[n + sd]);
+                            advective_minus =
+                                0.25 * (mass_q[n - sd] + mass_q[n]) * (q[n - sd] + q[n]);
+                            viscous_plus =
+                                2.0 * diffusivity[n + sd] * (q[n + sd] - q[n]) * inv_h[d];
                             viscous_minus = 2.0 * diffusivity[n] * (q[n] - q[n - sd]) * inv_h[d];
                         } else {
                             let sq = stride[Q];

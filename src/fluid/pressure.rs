@@ -195,12 +195,9 @@ impl AxisTransform {
     fn scratch(&self) -> LineScratch {
         let (work, real_work) = match &self.transform {
             LineTransform::Identity => (0, 0),
-            LineTransform::Periodic { forward, inverse } => (
-                forward
-                    .get_scratch_len()
-                    .max(inverse.get_scratch_len()),
-                0,
-            ),
+            LineTransform::Periodic { forward, inverse } => {
+                (forward.get_scratch_len().max(inverse.get_scratch_len()), 0)
+            }
             LineTransform::Cosine(dct) => (0, dct.get_scratch_len()),
         };
         LineScratch {
@@ -217,13 +214,16 @@ impl AxisTransform {
             LineTransform::Identity => {}
             LineTransform::Periodic { forward, .. } => {
                 forward
-                    .process_with_scratch(&mut scratch.line, &mut scratch.spectrum, &mut scratch.work)
+                    .process_with_scratch(
+                        &mut scratch.line,
+                        &mut scratch.spectrum,
+                        &mut scratch.work,
+                    )
                     .expect("real FFT buffers are sized by their plan");
-                let line = &mut scratch.line;
-                line[0] = scratch.spectrum[0].re;
-                for slot in 1..self.n {
+                // Packed order: [re 0, re 1, im 1, re 2, im 2, ..., (re n/2 for even n)].
+                for (slot, value) in scratch.line.iter_mut().enumerate() {
                     let mode = slot.div_ceil(2);
-                    line[slot] = if slot % 2 == 1 {
+                    *value = if slot % 2 == 1 || slot == 0 {
                         scratch.spectrum[mode].re
                     } else {
                         scratch.spectrum[mode].im
@@ -403,36 +403,38 @@ impl SpectralSolver {
 
     fn horizontal_transform(&self, data: &mut [f64], forward: bool) {
         let [nx, ny, _] = self.n;
-        data.par_chunks_mut(nx * ny).with_min_len(self.min_len).for_each_init(
-            || (self.x.scratch(), self.y.scratch()),
-            |(scratch_x, scratch_y), plane| {
-                for j in 0..ny {
-                    let row = &mut plane[j * nx..(j + 1) * nx];
-                    scratch_x.line.copy_from_slice(row);
-                    if forward {
-                        self.x.forward(scratch_x);
-                    } else {
-                        self.x.inverse(scratch_x);
-                    }
-                    row.copy_from_slice(&scratch_x.line);
-                }
-                if ny > 1 {
-                    for i in 0..nx {
-                        for j in 0..ny {
-                            scratch_y.line[j] = plane[i + nx * j];
-                        }
+        data.par_chunks_mut(nx * ny)
+            .with_min_len(self.min_len)
+            .for_each_init(
+                || (self.x.scratch(), self.y.scratch()),
+                |(scratch_x, scratch_y), plane| {
+                    for j in 0..ny {
+                        let row = &mut plane[j * nx..(j + 1) * nx];
+                        scratch_x.line.copy_from_slice(row);
                         if forward {
-                            self.y.forward(scratch_y);
+                            self.x.forward(scratch_x);
                         } else {
-                            self.y.inverse(scratch_y);
+                            self.x.inverse(scratch_x);
                         }
-                        for j in 0..ny {
-                            plane[i + nx * j] = scratch_y.line[j];
+                        row.copy_from_slice(&scratch_x.line);
+                    }
+                    if ny > 1 {
+                        for i in 0..nx {
+                            for j in 0..ny {
+                                scratch_y.line[j] = plane[i + nx * j];
+                            }
+                            if forward {
+                                self.y.forward(scratch_y);
+                            } else {
+                                self.y.inverse(scratch_y);
+                            }
+                            for j in 0..ny {
+                                plane[i + nx * j] = scratch_y.line[j];
+                            }
                         }
                     }
-                }
-            },
-        );
+                },
+            );
     }
 }
 
@@ -548,12 +550,15 @@ impl PressureSolver {
             remove_mean(plane, min_len, &mut self.residual);
             let mut consistent = rhs.to_vec();
             remove_mean(plane, min_len, &mut consistent);
-            rhs_norm = dot(plane, min_len, &consistent, &consistent).sqrt().max(f64::MIN_POSITIVE);
+            rhs_norm = dot(plane, min_len, &consistent, &consistent)
+                .sqrt()
+                .max(f64::MIN_POSITIVE);
         }
         self.precondition();
         self.direction.copy_from_slice(&self.preconditioned);
         let mut rho = dot(plane, min_len, &self.residual, &self.preconditioned);
-        let mut relative_residual = dot(plane, min_len, &self.residual, &self.residual).sqrt() / rhs_norm;
+        let mut relative_residual =
+            dot(plane, min_len, &self.residual, &self.residual).sqrt() / rhs_norm;
         let mut iterations = 0;
         while relative_residual > self.tolerance {
             if iterations == self.max_iterations {
@@ -565,7 +570,12 @@ impl PressureSolver {
             }
             iterations += 1;
             scatter_interior(grid, &self.direction, &mut self.direction_padded);
-            apply_operator(grid, eps_face, &mut self.direction_padded, &mut self.product);
+            apply_operator(
+                grid,
+                eps_face,
+                &mut self.direction_padded,
+                &mut self.product,
+            );
             // product = L p, so (-L p) . p = -product . p.
             let curvature = -dot(plane, min_len, &self.product, &self.direction);
             let alpha = rho / curvature;
@@ -580,7 +590,8 @@ impl PressureSolver {
             if self.singular {
                 remove_mean(plane, min_len, &mut self.residual);
             }
-            relative_residual = dot(plane, min_len, &self.residual, &self.residual).sqrt() / rhs_norm;
+            relative_residual =
+                dot(plane, min_len, &self.residual, &self.residual).sqrt() / rhs_norm;
             self.precondition();
             let rho_next = dot(plane, min_len, &self.residual, &self.preconditioned);
             let beta = rho_next / rho;
@@ -622,36 +633,41 @@ impl PressureSolver {
 
 /// Copy a compact interior array into the interior of a padded one.
 pub fn scatter_interior(grid: &Grid, compact: &[f64], padded: &mut [f64]) {
-    let [nx, ny, _] = grid.n;
-    let plane = grid.plane_len();
-    padded
-        .par_chunks_mut(plane)
-        .with_min_len(grid.min_len(1))
-        .enumerate()
-        .filter(|(k, _)| *k >= 1 && *k <= grid.n[2])
-        .for_each(|(k, padded_plane)| {
-            for j in 1..=ny {
-                let start = (k - 1) * nx * ny + (j - 1) * nx;
-                let row = grid.idx(1, j, 0);
-                padded_plane[row..row + nx].copy_from_slice(&compact[start..start + nx]);
-            }
-        });
+    for_each_interior_row(grid, compact, padded, |source, target| {
+        target.copy_from_slice(source)
+    });
 }
 
+/// phi += alpha * direction over the interior (phi padded, direction compact).
 fn phi_update(grid: &Grid, phi: &mut [f64], direction: &[f64], alpha: f64) {
-    let [nx, ny, _] = grid.n;
-    let plane = grid.plane_len();
-    phi.par_chunks_mut(plane)
+    for_each_interior_row(grid, direction, phi, |source, target| {
+        for (target, source) in target.iter_mut().zip(source) {
+            *target += alpha * source;
+        }
+    });
+}
+
+/// Apply `operation(compact row, padded row)` to every interior x-row.
+fn for_each_interior_row(
+    grid: &Grid,
+    compact: &[f64],
+    padded: &mut [f64],
+    operation: impl Fn(&[f64], &mut [f64]) + Sync,
+) {
+    let [nx, ny, nz] = grid.n;
+    padded
+        .par_chunks_mut(grid.plane_len())
         .with_min_len(grid.min_len(1))
         .enumerate()
-        .filter(|(k, _)| *k >= 1 && *k <= grid.n[2])
+        .filter(|(k, _)| *k >= 1 && *k <= nz)
         .for_each(|(k, padded_plane)| {
             for j in 1..=ny {
                 let start = (k - 1) * nx * ny + (j - 1) * nx;
                 let row = grid.idx(1, j, 0);
-                for i in 0..nx {
-                    padded_plane[row + i] += alpha * direction[start + i];
-                }
+                operation(
+                    &compact[start..start + nx],
+                    &mut padded_plane[row..row + nx],
+                );
             }
         });
 }
@@ -723,7 +739,12 @@ mod tests {
         (eps, faces)
     }
 
-    fn check_solution(faces: [BoundaryKind; 6], cells: [usize; 3], variable: bool, choice: SolverChoice) {
+    fn check_solution(
+        faces: [BoundaryKind; 6],
+        cells: [usize; 3],
+        variable: bool,
+        choice: SolverChoice,
+    ) {
         let grid = grid_with(faces, cells);
         let (eps, eps_face) = porosity(&grid, variable);
         // A manufactured phi, its L phi as right-hand side, then solve and compare.
@@ -747,16 +768,44 @@ mod tests {
             .fold(0.0, f64::max);
         // Singular problems keep only the mean-free part of the right-hand side.
         let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
-        let bound = if solver.singular { mean.abs() + 1e-9 * scale } else { 1e-9 * scale };
-        assert!(worst <= bound, "{faces:?} {cells:?}: residual {worst:e} vs {bound:e}");
+        let bound = if solver.singular {
+            mean.abs() + 1e-9 * scale
+        } else {
+            1e-9 * scale
+        };
+        assert!(
+            worst <= bound,
+            "{faces:?} {cells:?}: residual {worst:e} vs {bound:e}"
+        );
     }
 
     #[test]
     fn spectral_solver_is_exact_for_every_layout() {
         let layouts = [
-            [BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::Periodic, WALL, BoundaryKind::Pressure],
-            [BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::FreeSlip, BoundaryKind::FreeSlip, WALL, WALL],
-            [BoundaryKind::FreeSlip, BoundaryKind::FreeSlip, BoundaryKind::Periodic, BoundaryKind::Periodic, WALL, BoundaryKind::FreeSlip],
+            [
+                BoundaryKind::Periodic,
+                BoundaryKind::Periodic,
+                BoundaryKind::Periodic,
+                BoundaryKind::Periodic,
+                WALL,
+                BoundaryKind::Pressure,
+            ],
+            [
+                BoundaryKind::Periodic,
+                BoundaryKind::Periodic,
+                BoundaryKind::FreeSlip,
+                BoundaryKind::FreeSlip,
+                WALL,
+                WALL,
+            ],
+            [
+                BoundaryKind::FreeSlip,
+                BoundaryKind::FreeSlip,
+                BoundaryKind::Periodic,
+                BoundaryKind::Periodic,
+                WALL,
+                BoundaryKind::FreeSlip,
+            ],
             [WALL, WALL, WALL, WALL, WALL, BoundaryKind::Pressure],
         ];
         for faces in layouts {
@@ -768,10 +817,24 @@ mod tests {
 
     #[test]
     fn preconditioned_and_jacobi_cg_solve_variable_porosity() {
-        let faces = [BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::FreeSlip, BoundaryKind::FreeSlip, WALL, BoundaryKind::Pressure];
+        let faces = [
+            BoundaryKind::Periodic,
+            BoundaryKind::Periodic,
+            BoundaryKind::FreeSlip,
+            BoundaryKind::FreeSlip,
+            WALL,
+            BoundaryKind::Pressure,
+        ];
         check_solution(faces, [8, 6, 10], true, SolverChoice::Auto);
         check_solution(faces, [8, 6, 10], true, SolverChoice::JacobiCg);
-        let closed = [BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::Periodic, WALL, WALL];
+        let closed = [
+            BoundaryKind::Periodic,
+            BoundaryKind::Periodic,
+            BoundaryKind::Periodic,
+            BoundaryKind::Periodic,
+            WALL,
+            WALL,
+        ];
         check_solution(closed, [8, 6, 10], true, SolverChoice::Auto);
         check_solution(closed, [8, 6, 10], true, SolverChoice::JacobiCg);
     }

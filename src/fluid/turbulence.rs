@@ -53,9 +53,9 @@ pub fn eddy_viscosity(model: Turbulence, g: &[[f64; 3]; 3], h: [f64; 3]) -> f64 
         Turbulence::Smagorinsky { cs } => {
             let delta = (h[0] * h[1] * h[2]).cbrt();
             let mut strain_squared = 0.0;
-            for i in 0..3 {
-                for j in 0..3 {
-                    let strain = 0.5 * (g[i][j] + g[j][i]);
+            for (i, row) in g.iter().enumerate() {
+                for (j, value) in row.iter().enumerate() {
+                    let strain = 0.5 * (value + g[j][i]);
                     strain_squared += strain * strain;
                 }
             }
@@ -124,7 +124,11 @@ mod tests {
             BoundaryKind::FreeSlip,
         ];
         let grid = Grid::new([0.01, 0.01, 0.02], [4, 4, 8], faces);
-        let mut velocity = [vec![0.0; grid.len()], vec![0.0; grid.len()], vec![0.0; grid.len()]];
+        let mut velocity = [
+            vec![0.0; grid.len()],
+            vec![0.0; grid.len()],
+            vec![0.0; grid.len()],
+        ];
         for k in 0..grid.n[2] + 2 {
             for j in 0..grid.n[1] + 2 {
                 for i in 0..grid.n[0] + 2 {

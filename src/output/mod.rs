@@ -39,7 +39,11 @@ impl CsvSeries {
 
     /// Append a row and rewrite the file.
     pub fn append(&mut self, path: &Path, row: &[f64]) -> std::io::Result<()> {
-        assert_eq!(row.len(), self.columns, "a series row has one value per column");
+        assert_eq!(
+            row.len(),
+            self.columns,
+            "a series row has one value per column"
+        );
         let cells: Vec<String> = row.iter().map(|value| format!("{value:.10e}")).collect();
         self.text.push_str(&cells.join(","));
         self.text.push('\n');

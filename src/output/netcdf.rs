@@ -25,7 +25,7 @@ fn put_u32(out: &mut Vec<u8>, value: u32) {
 fn put_name(out: &mut Vec<u8>, name: &str) {
     put_u32(out, name.len() as u32);
     out.extend_from_slice(name.as_bytes());
-    while out.len() % 4 != 0 {
+    while !out.len().is_multiple_of(4) {
         out.push(0);
     }
 }
@@ -69,7 +69,10 @@ pub fn encode(
         VariableHeader {
             name: "z",
             dimensions: vec![1],
-            attributes: vec![("units", "m"), ("long_name", "height of the cell centres above the bottom")],
+            attributes: vec![
+                ("units", "m"),
+                ("long_name", "height of the cell centres above the bottom"),
+            ],
             values: heights.to_vec(),
         },
     ];
@@ -77,7 +80,10 @@ pub fn encode(
         headers.push(VariableHeader {
             name: &variable.name,
             dimensions: vec![0, 1],
-            attributes: vec![("units", &variable.units), ("long_name", &variable.long_name)],
+            attributes: vec![
+                ("units", &variable.units),
+                ("long_name", &variable.long_name),
+            ],
             values: variable.rows.iter().flatten().copied().collect(),
         });
     }
