@@ -99,7 +99,6 @@ pub struct FluidModel {
     tendency: [Vec<f64>; 3],
     previous_tendency: [Vec<f64>; 3],
     previous_dt: Option<f64>,
-    mass_flux: [Vec<f64>; 3],
     diffusivity: Vec<f64>,
     rhs: Vec<f64>,
     correction: Vec<f64>,
@@ -126,7 +125,6 @@ impl FluidModel {
             tendency: [zeros(), zeros(), zeros()],
             previous_tendency: [zeros(), zeros(), zeros()],
             previous_dt: None,
-            mass_flux: [zeros(), zeros(), zeros()],
             diffusivity: zeros(),
             rhs: vec![0.0; cells],
             correction: zeros(),
@@ -214,25 +212,11 @@ impl FluidModel {
                     *d = eps * (nu + nu_t);
                 }
             });
-        for axis in 0..3 {
-            self.mass_flux[axis]
-                .par_chunks_mut(plane)
-                .zip(
-                    self.velocity[axis]
-                        .par_chunks(plane)
-                        .zip(self.porosity_face[axis].par_chunks(plane)),
-                )
-                .with_min_len(grid.min_len(1))
-                .for_each(|(m, (u, eps))| {
-                    for (m, (u, eps)) in m.iter_mut().zip(u.iter().zip(eps)) {
-                        *m = u * eps;
-                    }
-                });
-        }
         let [tx, ty, tz] = &mut self.tendency;
-        momentum::tendency::<0>(grid, &self.velocity, &self.mass_flux, &self.diffusivity, tx);
-        momentum::tendency::<1>(grid, &self.velocity, &self.mass_flux, &self.diffusivity, ty);
-        momentum::tendency::<2>(grid, &self.velocity, &self.mass_flux, &self.diffusivity, tz);
+        let (velocity, eps_face) = (&self.velocity, &self.porosity_face);
+        momentum::tendency::<0>(grid, velocity, eps_face, &self.diffusivity, tx);
+        momentum::tendency::<1>(grid, velocity, eps_face, &self.diffusivity, ty);
+        momentum::tendency::<2>(grid, velocity, eps_face, &self.diffusivity, tz);
         let (current, previous) = match self.previous_dt {
             Some(previous_dt) => {
                 let ratio = dt / previous_dt;

@@ -10,77 +10,162 @@
 //! viscous flux uses the full stress `nu_e (du_q/dx_d + du_d/dx_q)` with `eps nu_e` averaged to
 //! the cell edges from the four neighbouring centres. `nu_e = nu + nu_t` is the kinematic
 //! viscosity plus the sub-grid eddy viscosity.
+//!
+//! The kernel works on whole x-rows through slices shifted by the stencil offsets, so the inner
+//! loops carry no bounds checks and vectorise.
 
 use rayon::prelude::*;
 
 use crate::grid::Grid;
 
-/// Tendency `H_q` of velocity component `Q` on its face unknowns. All inputs are padded arrays
-/// with ghosts filled: velocity, mass flux `eps_face * velocity`, and `diffusivity = eps * nu_e`
-/// at the cell centres. Entries of `out` outside the unknown faces are left untouched.
+/// `len` values of `field` starting at `start + offset`.
+#[inline(always)]
+fn shifted(field: &[f64], start: usize, offset: isize, len: usize) -> &[f64] {
+    let begin = start.wrapping_add_signed(offset);
+    &field[begin..begin + len]
+}
+
+/// Tendency `H_q` of velocity component `Q` on its face unknowns. Inputs are padded arrays with
+/// ghosts filled: the velocity, the porosity on the faces, and `diffusivity = eps * nu_e` at the
+/// cell centres. Entries of `out` outside the unknown faces are left untouched.
 pub fn tendency<const Q: usize>(
     grid: &Grid,
     velocity: &[Vec<f64>; 3],
-    mass_flux: &[Vec<f64>; 3],
+    porosity_face: &[Vec<f64>; 3],
     diffusivity: &[f64],
     out: &mut [f64],
 ) {
-    let stride = grid.stride;
-    let inv_h = grid.h.map(|h| 1.0 / h);
     let ranges = grid.unknown_ranges(Q);
     let (k_lo, k_hi) = ranges[2];
-    let q = &velocity[Q];
-    let mass_q = &mass_flux[Q];
-    out.par_chunks_mut(grid.plane_len())
+    let (i_lo, i_hi) = ranges[0];
+    let len = i_hi + 1 - i_lo;
+    let plane = grid.plane_len();
+    out.par_chunks_mut(plane)
         .with_min_len(grid.min_len(1))
         .enumerate()
         .filter(|(k, _)| *k >= k_lo && *k <= k_hi)
-        .for_each(|(k, plane)| {
+        .for_each(|(k, out_plane)| {
             for j in ranges[1].0..=ranges[1].1 {
-                for i in ranges[0].0..=ranges[0].1 {
-                    let n = grid.idx(i, j, k);
-                    let mut sum = 0.0;
-                    for d in 0..3 {
-                        let sd = stride[d];
-                        let (advective_plus, advective_minus, viscous_plus, viscous_minus);
-                        if d == Q {
-                            advective_plus =
-                                0.25 * (mass_q[n] + mass_q[n + sd]) * (q[n] + q[n + sd]);
-                            advective_minus =
-                                0.25 * (mass_q[n - sd] + mass_q[n]) * (q[n - sd] + q[n]);
-                            viscous_plus =
-                                2.0 * diffusivity[n + sd] * (q[n + sd] - q[n]) * inv_h[d];
-                            viscous_minus = 2.0 * diffusivity[n] * (q[n] - q[n - sd]) * inv_h[d];
-                        } else {
-                            let sq = stride[Q];
-                            let mass_d = &mass_flux[d];
-                            let velocity_d = &velocity[d];
-                            advective_plus =
-                                0.25 * (mass_d[n] + mass_d[n + sq]) * (q[n] + q[n + sd]);
-                            advective_minus =
-                                0.25 * (mass_d[n - sd] + mass_d[n - sd + sq]) * (q[n - sd] + q[n]);
-                            let edge_plus = 0.25
-                                * (diffusivity[n]
-                                    + diffusivity[n + sq]
-                                    + diffusivity[n + sd]
-                                    + diffusivity[n + sq + sd]);
-                            let edge_minus = 0.25
-                                * (diffusivity[n - sd]
-                                    + diffusivity[n - sd + sq]
-                                    + diffusivity[n]
-                                    + diffusivity[n + sq]);
-                            viscous_plus = edge_plus
-                                * ((q[n + sd] - q[n]) * inv_h[d]
-                                    + (velocity_d[n + sq] - velocity_d[n]) * inv_h[Q]);
-                            viscous_minus = edge_minus
-                                * ((q[n] - q[n - sd]) * inv_h[d]
-                                    + (velocity_d[n - sd + sq] - velocity_d[n - sd]) * inv_h[Q]);
-                        }
-                        sum += (viscous_plus - viscous_minus - advective_plus + advective_minus)
-                            * inv_h[d];
+                let start = grid.idx(i_lo, j, k);
+                let row = &mut out_plane[start - k * plane..start - k * plane + len];
+                row.fill(0.0);
+                for d in 0..3 {
+                    if d == Q {
+                        along_component::<Q>(
+                            grid,
+                            velocity,
+                            porosity_face,
+                            diffusivity,
+                            start,
+                            row,
+                        );
+                    } else {
+                        across_component::<Q>(
+                            grid,
+                            d,
+                            velocity,
+                            porosity_face,
+                            diffusivity,
+                            start,
+                            row,
+                        );
                     }
-                    plane[n - k * grid.plane_len()] = sum;
                 }
             }
         });
+}
+
+/// Fluxes along the component's own axis, through the cell centres on both sides of the face.
+#[inline(always)]
+fn along_component<const Q: usize>(
+    grid: &Grid,
+    velocity: &[Vec<f64>; 3],
+    porosity_face: &[Vec<f64>; 3],
+    diffusivity: &[f64],
+    start: usize,
+    row: &mut [f64],
+) {
+    let len = row.len();
+    let s = grid.stride[Q] as isize;
+    let inv_h = 1.0 / grid.h[Q];
+    let q = &velocity[Q];
+    let eps = &porosity_face[Q];
+    let (q0, qp, qm) = (
+        shifted(q, start, 0, len),
+        shifted(q, start, s, len),
+        shifted(q, start, -s, len),
+    );
+    let (e0, ep, em) = (
+        shifted(eps, start, 0, len),
+        shifted(eps, start, s, len),
+        shifted(eps, start, -s, len),
+    );
+    let (d_plus, d_minus) = (
+        shifted(diffusivity, start, s, len),
+        shifted(diffusivity, start, 0, len),
+    );
+    for i in 0..len {
+        let (m0, mp, mm) = (e0[i] * q0[i], ep[i] * qp[i], em[i] * qm[i]);
+        let advective_plus = 0.25 * (m0 + mp) * (q0[i] + qp[i]);
+        let advective_minus = 0.25 * (mm + m0) * (qm[i] + q0[i]);
+        let viscous_plus = 2.0 * d_plus[i] * (qp[i] - q0[i]) * inv_h;
+        let viscous_minus = 2.0 * d_minus[i] * (q0[i] - qm[i]) * inv_h;
+        row[i] += (viscous_plus - viscous_minus - advective_plus + advective_minus) * inv_h;
+    }
+}
+
+/// Fluxes along another axis `d`, through the cell edges on both sides of the face.
+#[inline(always)]
+fn across_component<const Q: usize>(
+    grid: &Grid,
+    d: usize,
+    velocity: &[Vec<f64>; 3],
+    porosity_face: &[Vec<f64>; 3],
+    diffusivity: &[f64],
+    start: usize,
+    row: &mut [f64],
+) {
+    let len = row.len();
+    let sd = grid.stride[d] as isize;
+    let sq = grid.stride[Q] as isize;
+    let inv_hd = 1.0 / grid.h[d];
+    let inv_hq = 1.0 / grid.h[Q];
+    let q = &velocity[Q];
+    let (q0, qp, qm) = (
+        shifted(q, start, 0, len),
+        shifted(q, start, sd, len),
+        shifted(q, start, -sd, len),
+    );
+    // The d-velocity on the faces of the two cells beside the Q-face, above and below.
+    let vd = &velocity[d];
+    let ed = &porosity_face[d];
+    let (v0, vq, vm, vmq) = (
+        shifted(vd, start, 0, len),
+        shifted(vd, start, sq, len),
+        shifted(vd, start, -sd, len),
+        shifted(vd, start, sq - sd, len),
+    );
+    let (e0, eq, em, emq) = (
+        shifted(ed, start, 0, len),
+        shifted(ed, start, sq, len),
+        shifted(ed, start, -sd, len),
+        shifted(ed, start, sq - sd, len),
+    );
+    let (c0, cq, cd, cqd, cm, cmq) = (
+        shifted(diffusivity, start, 0, len),
+        shifted(diffusivity, start, sq, len),
+        shifted(diffusivity, start, sd, len),
+        shifted(diffusivity, start, sq + sd, len),
+        shifted(diffusivity, start, -sd, len),
+        shifted(diffusivity, start, sq - sd, len),
+    );
+    for i in 0..len {
+        let advective_plus = 0.25 * (e0[i] * v0[i] + eq[i] * vq[i]) * (q0[i] + qp[i]);
+        let advective_minus = 0.25 * (em[i] * vm[i] + emq[i] * vmq[i]) * (qm[i] + q0[i]);
+        let edge_plus = 0.25 * (c0[i] + cq[i] + cd[i] + cqd[i]);
+        let edge_minus = 0.25 * (cm[i] + cmq[i] + c0[i] + cq[i]);
+        let viscous_plus = edge_plus * ((qp[i] - q0[i]) * inv_hd + (vq[i] - v0[i]) * inv_hq);
+        let viscous_minus = edge_minus * ((q0[i] - qm[i]) * inv_hd + (vmq[i] - vm[i]) * inv_hq);
+        row[i] += (viscous_plus - viscous_minus - advective_plus + advective_minus) * inv_hd;
+    }
 }

@@ -308,31 +308,34 @@ impl SpectralSolver {
         if dirichlet_top {
             boundary_diagonal[nz - 1] -= 2.0 * vertical[nz - 1] * inv_dz2;
         }
+        // Thomas factors, plane-major (k * slots + slot) so that the sweeps run over contiguous
+        // planes: pivot_k = diagonal_k - lower_k upper_(k-1), upper_k = above_k / pivot_k.
         let slots = nx * ny;
+        let eigenvalues: Vec<f64> = (0..slots)
+            .map(|slot| x.eigenvalues[slot % nx] + y.eigenvalues[slot / nx])
+            .collect();
         let mut upper = vec![0.0; slots * nz];
         let mut inverse_pivot = vec![0.0; slots * nz];
-        upper
-            .par_chunks_mut(nz)
-            .zip(inverse_pivot.par_chunks_mut(nz))
-            .with_min_len(grid.min_len(1))
-            .enumerate()
-            .for_each(|(slot, (upper, inverse_pivot))| {
-                let eigenvalue = x.eigenvalues[slot % nx] + y.eigenvalues[slot / nx];
-                let mut previous_upper = 0.0;
-                for k in 0..nz {
-                    let mut diagonal =
-                        -lower[k] - above[k] - eigenvalue * horizontal[k] + boundary_diagonal[k];
-                    let mut off = above[k];
-                    if singular && slot == 0 && k == 0 {
-                        diagonal = 1.0;
-                        off = 0.0;
-                    }
-                    let pivot = diagonal - lower[k] * previous_upper;
-                    inverse_pivot[k] = 1.0 / pivot;
-                    upper[k] = off / pivot;
-                    previous_upper = upper[k];
+        for k in 0..nz {
+            for slot in 0..slots {
+                let previous_upper = if k > 0 {
+                    upper[(k - 1) * slots + slot]
+                } else {
+                    0.0
+                };
+                let mut diagonal =
+                    -lower[k] - above[k] - eigenvalues[slot] * horizontal[k] + boundary_diagonal[k];
+                let mut off = above[k];
+                if singular && slot == 0 && k == 0 {
+                    // Pin the first unknown of the singular mode: phi = 0 there.
+                    diagonal = 1.0;
+                    off = 0.0;
                 }
-            });
+                let pivot = diagonal - lower[k] * previous_upper;
+                inverse_pivot[k * slots + slot] = 1.0 / pivot;
+                upper[k * slots + slot] = off / pivot;
+            }
+        }
         SpectralSolver {
             n: grid.n,
             x,
@@ -347,54 +350,58 @@ impl SpectralSolver {
 
     /// Solve `L phi = f` in place on the compact array (x fastest). For a singular problem the
     /// mean of `f` is removed first and the mean of `phi` is zero on return.
-    pub fn solve(&self, data: &mut [f64], columns: &mut [f64]) {
+    pub fn solve(&self, data: &mut [f64]) {
         let [nx, ny, nz] = self.n;
         let plane = nx * ny;
         let min_len = self.min_len;
+        let slot_min_len = min_len.saturating_mul(nx);
         if self.singular {
             remove_mean(plane, min_len, data);
         }
         self.horizontal_transform(data, true);
-        // Transpose to slot-major columns, solve, transpose back.
-        columns
-            .par_chunks_mut(nz)
-            .with_min_len(min_len)
-            .enumerate()
-            .for_each(|(slot, column)| {
-                for k in 0..nz {
-                    column[k] = data[slot + plane * k];
-                }
-            });
-        let pinned = self.singular;
-        columns
-            .par_chunks_mut(nz)
-            .zip(self.upper.par_chunks(nz))
-            .zip(self.inverse_pivot.par_chunks(nz))
-            .with_min_len(min_len)
-            .enumerate()
-            .for_each(|(slot, ((column, upper), inverse_pivot))| {
-                if pinned && slot == 0 {
-                    column[0] = 0.0;
-                }
-                let mut previous = 0.0;
-                for k in 0..nz {
-                    let value = (column[k] - self.lower[k] * previous) * inverse_pivot[k];
-                    column[k] = value;
-                    previous = value;
-                }
-                for k in (0..nz.saturating_sub(1)).rev() {
-                    column[k] -= upper[k] * column[k + 1];
-                }
-            });
+        if self.singular {
+            data[0] = 0.0;
+        }
+        // Forward sweep, plane by plane, with the transforms' scale folded in.
         let scale = 1.0 / (self.x.scale * self.y.scale);
-        data.par_chunks_mut(plane)
-            .with_min_len(min_len)
-            .enumerate()
-            .for_each(|(k, plane_data)| {
-                for (slot, value) in plane_data.iter_mut().enumerate() {
-                    *value = columns[slot * nz + k] * scale;
-                }
-            });
+        for k in 0..nz {
+            let (below, rest) = data.split_at_mut(k * plane);
+            let current = &mut rest[..plane];
+            let previous = if k > 0 {
+                &below[(k - 1) * plane..]
+            } else {
+                &below[..0]
+            };
+            let lower = self.lower[k];
+            let inverse_pivot = &self.inverse_pivot[k * plane..(k + 1) * plane];
+            current
+                .par_chunks_mut(nx)
+                .zip(inverse_pivot.par_chunks(nx))
+                .enumerate()
+                .with_min_len(slot_min_len)
+                .for_each(|(row, (values, inverse))| {
+                    for (i, (value, inverse)) in values.iter_mut().zip(inverse).enumerate() {
+                        let previous_value = if k > 0 { previous[row * nx + i] } else { 0.0 };
+                        *value = (scale * *value - lower * previous_value) * inverse;
+                    }
+                });
+        }
+        // Backward sweep.
+        for k in (0..nz.saturating_sub(1)).rev() {
+            let (head, tail) = data.split_at_mut((k + 1) * plane);
+            let current = &mut head[k * plane..];
+            let next = &tail[..plane];
+            let upper = &self.upper[k * plane..(k + 1) * plane];
+            current
+                .par_chunks_mut(nx)
+                .zip(upper.par_chunks(nx).zip(next.par_chunks(nx)))
+                .with_min_len(slot_min_len)
+                .for_each(|(values, (upper, next))| {
+                    for ((value, upper), next) in values.iter_mut().zip(upper).zip(next) {
+                        *value -= upper * next;
+                    }
+                });
+        }
         self.horizontal_transform(data, false);
         if self.singular {
             remove_mean(plane, min_len, data);
@@ -453,7 +460,6 @@ pub struct PressureSolver {
     direction: Vec<f64>,
     direction_padded: Vec<f64>,
     product: Vec<f64>,
-    columns: Vec<f64>,
     /// Smallest number of planes, and of cells, per parallel task.
     min_len: usize,
     element_min_len: usize,
@@ -477,7 +483,6 @@ impl PressureSolver {
             direction: vec![0.0; cells],
             direction_padded: vec![0.0; grid.len()],
             product: vec![0.0; cells],
-            columns: vec![0.0; cells],
             min_len: grid.min_len(1),
             element_min_len: grid.min_len(grid.n[0] * grid.n[1]),
         }
@@ -529,7 +534,7 @@ impl PressureSolver {
             && let Some(spectral) = &self.spectral
         {
             self.residual.copy_from_slice(rhs);
-            spectral.solve(&mut self.residual, &mut self.columns);
+            spectral.solve(&mut self.residual);
             scatter_interior(grid, &self.residual, phi);
             return Ok(SolveReport::default());
         }
@@ -614,7 +619,7 @@ impl PressureSolver {
         match &self.spectral {
             Some(spectral) => {
                 self.preconditioned.copy_from_slice(&self.residual);
-                spectral.solve(&mut self.preconditioned, &mut self.columns);
+                spectral.solve(&mut self.preconditioned);
                 self.preconditioned
                     .par_iter_mut()
                     .with_min_len(elements)
