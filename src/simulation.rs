@@ -95,6 +95,7 @@ pub struct Simulation {
     pub policy: StepPolicy,
     writers: Option<Writers>,
     previous_dt: Option<f64>,
+    advective_rate: Option<f64>,
 }
 
 impl Simulation {
@@ -112,6 +113,7 @@ impl Simulation {
             policy,
             writers: None,
             previous_dt: None,
+            advective_rate: None,
         }
     }
 
@@ -201,6 +203,7 @@ impl Simulation {
             "pressure_iterations",
             "wall_time",
         ]);
+        let wants_vtk = plan.writers.contains(&Writer::Vtk);
         self.writers = Some(Writers {
             plan,
             series: CsvSeries::new(&header),
@@ -209,17 +212,24 @@ impl Simulation {
             profile_rows: [Vec::new(), Vec::new(), Vec::new()],
             vtk_entries: Vec::new(),
             next_output: 0.0,
-            next_vtk: 0.0,
+            next_vtk: if wants_vtk { 0.0 } else { f64::INFINITY },
         });
     }
 
+    /// The largest advective rate sum_d |u_d|/h_d of the current state (1/s), cached per step.
+    fn advective_rate(&mut self) -> f64 {
+        *self
+            .advective_rate
+            .get_or_insert_with(|| self.model.max_advective_rate())
+    }
+
     /// The next step size at the current state.
-    fn choose_dt(&self) -> f64 {
+    fn choose_dt(&mut self) -> f64 {
         match self.policy {
             StepPolicy::Fixed(dt) => dt,
             StepPolicy::Auto { cfl, max_dt } => {
+                let rate = self.advective_rate();
                 let grid = &self.model.grid;
-                let rate = self.model.max_advective_rate();
                 let advective = if rate > 0.0 {
                     cfl / rate
                 } else {
@@ -233,18 +243,29 @@ impl Simulation {
         }
     }
 
-    /// Advance one step of at most `dt_limit` (s), landing on `target` when it is within reach.
-    pub fn step_towards(&mut self, target: f64) -> Result<f64, RunError> {
-        let mut dt = self.choose_dt();
+    /// The step that the next call of [`Simulation::step_towards`] takes towards `target`.
+    fn next_dt(&mut self, target: f64) -> f64 {
+        let dt = self.choose_dt();
         let remaining = target - self.model.time;
         if remaining <= dt * (1.0 + 1e-9) {
-            dt = remaining;
+            remaining
+        } else {
+            dt
         }
+    }
+
+    /// Advance one step, landing on `target` (s) when it is within reach; stop on a non-finite
+    /// state or an advective Courant number above 1.
+    pub fn step_towards(&mut self, target: f64) -> Result<f64, RunError> {
+        let dt = self.next_dt(target);
         let acceleration = self.body_force.acceleration(self.model.time + 0.5 * dt);
         self.model
             .step(dt, acceleration)
             .map_err(RunError::Pressure)?;
         self.previous_dt = Some(dt);
+        let rate = self.model.max_advective_rate();
+        self.advective_rate = Some(rate);
+        self.guard(rate, dt)?;
         Ok(dt)
     }
 
@@ -274,17 +295,14 @@ impl Simulation {
                 Some(writers) => writers.next_output.min(writers.next_vtk).min(self.end_time),
                 None => self.end_time,
             };
-            let output_due = self.writers.is_some() && {
-                let dt = self.choose_dt();
-                target - self.model.time <= dt * (1.0 + 1e-9)
-            };
+            let output_due =
+                self.writers.is_some() && self.next_dt(target) >= target - self.model.time;
             let previous_speeds = if output_due {
                 Some(diagnostics::cell_speeds(&self.model))
             } else {
                 None
             };
             let dt = self.step_towards(target)?;
-            self.guard(dt)?;
             if let Some(previous) = previous_speeds {
                 let rate = diagnostics::convergence_rate(
                     &previous,
@@ -314,8 +332,7 @@ impl Simulation {
     }
 
     /// Stop on a non-finite state or an advective Courant number above 1.
-    fn guard(&self, dt: f64) -> Result<(), RunError> {
-        let rate = self.model.max_advective_rate();
+    fn guard(&self, rate: f64, dt: f64) -> Result<(), RunError> {
         if !rate.is_finite() {
             return Err(RunError::Unstable(format!(
                 "the velocity became NaN or infinite at t = {:.6} s (step {}); reduce time.dt or time.cfl",
@@ -428,11 +445,6 @@ impl Simulation {
                 &vtk::encode_collection(&writers.vtk_entries),
             )
             .map_err(|error| io_error("fluid.pvd", error))?;
-        }
-        if writers.plan.writers.contains(&Writer::Vtk) && writers.next_vtk == 0.0 {
-            writers.next_vtk = writers.plan.vtk_every;
-        } else if !writers.plan.writers.contains(&Writer::Vtk) {
-            writers.next_vtk = f64::INFINITY;
         }
         Ok(())
     }
