@@ -13,4 +13,5 @@ pub mod fluid;
 pub mod forcing;
 pub mod grid;
 pub mod output;
+pub mod particles;
 pub mod simulation;

@@ -1,0 +1,317 @@
+//! Bed generation: grain sizes, random non-overlapping insertion, a lattice start, a rough layer
+//! of fixed grains, settling, and the particle file a later case can start from.
+
+use super::contact::{dot, sub};
+use super::{ParticleBox, Particles};
+
+/// A small deterministic random generator (SplitMix64, Steele et al. 2014): the same seed gives
+/// the same bed on every machine and thread count.
+#[derive(Clone, Debug)]
+pub struct Random {
+    state: u64,
+}
+
+impl Random {
+    pub fn new(seed: u64) -> Random {
+        Random { state: seed }
+    }
+
+    /// Next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Standard normal (Box–Muller).
+    pub fn normal(&mut self) -> f64 {
+        let u = 1.0 - self.uniform();
+        let v = self.uniform();
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+}
+
+/// Grain-size distribution (diameters in m).
+#[derive(Clone, Debug, PartialEq)]
+pub enum SizeDistribution {
+    /// All grains of one diameter.
+    Uniform(f64),
+    /// Log-normal with median `d50` and geometric standard deviation `sigma_g` (>= 1), clipped to
+    /// [d50 / sigma_g^2, d50 sigma_g^2].
+    LogNormal { d50: f64, sigma_g: f64 },
+    /// Rosin–Rammler: passing fraction 1 - exp(-(D/D63)^n) with D63 = d50 / ln(2)^(1/n), clipped
+    /// to [d50/3, 3 d50].
+    RosinRammler { d50: f64, spread: f64 },
+}
+
+impl SizeDistribution {
+    /// Draw one diameter.
+    pub fn sample(&self, random: &mut Random) -> f64 {
+        match *self {
+            SizeDistribution::Uniform(d) => d,
+            SizeDistribution::LogNormal { d50, sigma_g } => {
+                let d = d50 * (sigma_g.ln() * random.normal()).exp();
+                d.clamp(d50 / sigma_g.powi(2), d50 * sigma_g.powi(2))
+            }
+            SizeDistribution::RosinRammler { d50, spread } => {
+                let d63 = d50 / std::f64::consts::LN_2.powf(1.0 / spread);
+                let u = random.uniform();
+                let d = d63 * (-(1.0 - u).ln()).powf(1.0 / spread);
+                d.clamp(d50 / 3.0, 3.0 * d50)
+            }
+        }
+    }
+
+    /// Largest diameter the distribution can give.
+    pub fn max_diameter(&self) -> f64 {
+        match *self {
+            SizeDistribution::Uniform(d) => d,
+            SizeDistribution::LogNormal { d50, sigma_g } => d50 * sigma_g.powi(2),
+            SizeDistribution::RosinRammler { d50, .. } => 3.0 * d50,
+        }
+    }
+}
+
+/// Random sequential addition of `count` grains with centres in z in [z_low, z_high], without
+/// overlaps (minimum image in periodic x, y). Fails when the region is too full.
+pub fn random_insertion(
+    particles: &mut Particles,
+    domain: &ParticleBox,
+    sizes: &SizeDistribution,
+    density: f64,
+    count: usize,
+    z_range: [f64; 2],
+    random: &mut Random,
+) -> Result<(), String> {
+    let max_d = sizes.max_diameter();
+    let cell = max_d * 1.0001;
+    let counts = [
+        ((domain.size[0] / cell).floor() as usize).max(1),
+        ((domain.size[1] / cell).floor() as usize).max(1),
+        (((z_range[1] - z_range[0]) / cell).floor() as usize + 1).max(1),
+    ];
+    let cell_size = [
+        domain.size[0] / counts[0] as f64,
+        domain.size[1] / counts[1] as f64,
+        cell,
+    ];
+    let mut grid: Vec<Vec<usize>> = vec![Vec::new(); counts[0] * counts[1] * counts[2]];
+    // Existing grains (e.g. a fixed layer) take part in the overlap check.
+    let locate = |p: [f64; 3]| -> [usize; 3] {
+        [
+            ((p[0] / cell_size[0]) as usize).min(counts[0] - 1),
+            ((p[1] / cell_size[1]) as usize).min(counts[1] - 1),
+            (((p[2] - z_range[0]).max(0.0) / cell_size[2]) as usize).min(counts[2] - 1),
+        ]
+    };
+    for i in 0..particles.len() {
+        let c = locate(particles.position[i]);
+        grid[c[0] + counts[0] * (c[1] + counts[1] * c[2])].push(i);
+    }
+    let mut next_id = particles.id.iter().copied().max().map_or(0, |id| id + 1);
+    let mut attempts = 0usize;
+    let mut inserted = 0usize;
+    while inserted < count {
+        attempts += 1;
+        if attempts > 1000 * count + 10_000 {
+            return Err(format!(
+                "random insertion placed {inserted} of {count} grains: the insertion region is too full; \
+                 make it taller or use fewer grains"
+            ));
+        }
+        let diameter = sizes.sample(random);
+        let p = [
+            random.uniform() * domain.size[0],
+            random.uniform() * domain.size[1],
+            z_range[0] + random.uniform() * (z_range[1] - z_range[0]),
+        ];
+        let c = locate(p);
+        let mut free = true;
+        'search: for dz in -1..=1isize {
+            for dy in -1..=1isize {
+                for dx in -1..=1isize {
+                    let neighbour = [c[0] as isize + dx, c[1] as isize + dy, c[2] as isize + dz];
+                    let mut index = [0usize; 3];
+                    for d in 0..3 {
+                        let n = counts[d] as isize;
+                        let value = neighbour[d];
+                        index[d] = if d < 2 && domain.periodic[d] {
+                            value.rem_euclid(n) as usize
+                        } else if value < 0 || value >= n {
+                            continue;
+                        } else {
+                            value as usize
+                        };
+                    }
+                    for &j in &grid[index[0] + counts[0] * (index[1] + counts[1] * index[2])] {
+                        let r = domain.minimum_image(sub(particles.position[j], p));
+                        let reach = 0.5 * diameter + particles.radius[j];
+                        if dot(r, r) < reach * reach {
+                            free = false;
+                            break 'search;
+                        }
+                    }
+                }
+            }
+        }
+        if free {
+            grid[c[0] + counts[0] * (c[1] + counts[1] * c[2])].push(particles.len());
+            particles.push(next_id, p, diameter, density, false);
+            next_id += 1;
+            inserted += 1;
+        }
+    }
+    Ok(())
+}
+
+/// The thesis's "neatly ordered" start (fig. 5.6a): a simple cubic lattice of spacing
+/// `spacing` (m) from z = `z_low` up, filling x and y, until `count` grains are placed.
+pub fn lattice(
+    particles: &mut Particles,
+    domain: &ParticleBox,
+    diameter: f64,
+    density: f64,
+    count: usize,
+    spacing: f64,
+    z_low: f64,
+) -> Result<(), String> {
+    let nx = (domain.size[0] / spacing).floor() as usize;
+    let ny = (domain.size[1] / spacing).floor() as usize;
+    if nx == 0 || ny == 0 || spacing < diameter {
+        return Err(format!(
+            "a lattice of spacing {spacing} m does not fit the box or is tighter than the diameter {diameter} m"
+        ));
+    }
+    let dx = domain.size[0] / nx as f64;
+    let dy = domain.size[1] / ny as f64;
+    let mut next_id = particles.id.iter().copied().max().map_or(0, |id| id + 1);
+    for n in 0..count {
+        let (i, j, k) = (n % nx, (n / nx) % ny, n / (nx * ny));
+        let p = [(i as f64 + 0.5) * dx, (j as f64 + 0.5) * dy, z_low + 0.5 * diameter + k as f64 * spacing];
+        particles.push(next_id, p, diameter, density, false);
+        next_id += 1;
+    }
+    Ok(())
+}
+
+/// One layer of fixed grains of `diameter` on the bottom (z = radius): a hexagonal (triangular)
+/// lattice stretched slightly to fit the periodic box, or a random layer.
+pub fn rough_layer(
+    particles: &mut Particles,
+    domain: &ParticleBox,
+    diameter: f64,
+    density: f64,
+    hexagonal: bool,
+    random: &mut Random,
+) {
+    let z = domain.bottom.map_or(0.0, |wall| wall.height) + 0.5 * diameter;
+    let mut next_id = particles.id.iter().copied().max().map_or(0, |id| id + 1);
+    if hexagonal {
+        let nx = ((domain.size[0] / diameter).floor() as usize).max(1);
+        let row = diameter * 3.0_f64.sqrt() / 2.0;
+        // An even number of rows keeps the stagger periodic in y.
+        let ny = (((domain.size[1] / row).floor() as usize) / 2 * 2).max(2);
+        let dx = domain.size[0] / nx as f64;
+        let dy = domain.size[1] / ny as f64;
+        for j in 0..ny {
+            for i in 0..nx {
+                let shift = if j % 2 == 1 { 0.5 * dx } else { 0.0 };
+                let p = [(i as f64 + 0.5) * dx + shift, (j as f64 + 0.5) * dy, z];
+                particles.push(next_id, domain.wrap(p), diameter, density, true);
+                next_id += 1;
+            }
+        }
+    } else {
+        // Random sequential addition in the plane up to a planar coverage near 0.5.
+        let target = (0.5 * domain.size[0] * domain.size[1] / (std::f64::consts::PI * diameter * diameter / 4.0)) as usize;
+        let first = particles.len();
+        let mut attempts = 0;
+        while particles.len() - first < target && attempts < 200 * target {
+            attempts += 1;
+            let p = [random.uniform() * domain.size[0], random.uniform() * domain.size[1], z];
+            let free = (first..particles.len()).all(|j| {
+                let r = domain.minimum_image(sub(particles.position[j], p));
+                dot(r, r) >= diameter * diameter
+            });
+            if free {
+                particles.push(next_id, p, diameter, density, true);
+                next_id += 1;
+            }
+        }
+    }
+}
+
+/// Column names of the particle file.
+pub const PARTICLE_FILE_HEADER: &str = "id,x,y,z,diameter,density,fixed,vx,vy,vz,wx,wy,wz";
+
+/// The particle file: one CSV row per grain.
+pub fn write_particle_file(particles: &Particles) -> String {
+    let mut text = String::from(PARTICLE_FILE_HEADER);
+    text.push('\n');
+    for i in 0..particles.len() {
+        let [x, y, z] = particles.position[i];
+        let [vx, vy, vz] = particles.velocity[i];
+        let [wx, wy, wz] = particles.angular_velocity[i];
+        let diameter = 2.0 * particles.radius[i];
+        let density = particles.mass[i] / (std::f64::consts::PI / 6.0 * diameter.powi(3));
+        text.push_str(&format!(
+            "{},{x:.17e},{y:.17e},{z:.17e},{diameter:.17e},{density:.17e},{},{vx:.17e},{vy:.17e},{vz:.17e},{wx:.17e},{wy:.17e},{wz:.17e}\n",
+            particles.id[i],
+            particles.fixed[i] as u8
+        ));
+    }
+    text
+}
+
+/// Read a particle file; errors name the line and the column.
+pub fn read_particle_file(text: &str) -> Result<Particles, String> {
+    let mut lines = text.lines().enumerate();
+    match lines.next() {
+        Some((_, header)) if header.trim() == PARTICLE_FILE_HEADER => {}
+        _ => return Err(format!("line 1: expected the header `{PARTICLE_FILE_HEADER}`")),
+    }
+    let columns: Vec<&str> = PARTICLE_FILE_HEADER.split(',').collect();
+    let mut particles = Particles::default();
+    let mut ids = std::collections::HashSet::new();
+    for (number, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != columns.len() {
+            return Err(format!("line {}: {} values, expected {}", number + 1, fields.len(), columns.len()));
+        }
+        let id: u64 = fields[0]
+            .parse()
+            .map_err(|_| format!("line {}: id `{}` is not a non-negative integer", number + 1, fields[0]))?;
+        if !ids.insert(id) {
+            return Err(format!("line {}: id {id} appears twice", number + 1));
+        }
+        let mut values = [0.0; 13];
+        for (c, field) in fields.iter().enumerate().skip(1) {
+            values[c] = field
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("line {}: {} = `{field}` is not a finite number", number + 1, columns[c]))?;
+        }
+        if values[4] <= 0.0 || values[5] <= 0.0 {
+            return Err(format!("line {}: diameter and density must be positive", number + 1));
+        }
+        if values[6] != 0.0 && values[6] != 1.0 {
+            return Err(format!("line {}: fixed must be 0 or 1", number + 1));
+        }
+        particles.push(id, [values[1], values[2], values[3]], values[4], values[5], values[6] == 1.0);
+        let last = particles.len() - 1;
+        particles.velocity[last] = [values[7], values[8], values[9]];
+        particles.angular_velocity[last] = [values[10], values[11], values[12]];
+    }
+    Ok(particles)
+}

@@ -1,0 +1,335 @@
+//! Contact laws of the soft-sphere DEM (physics.md §2; thesis 4.2), as small sub-models behind
+//! the [`ContactLaw`] trait and chosen by name (`linear`, `hertz_mindlin`).
+//!
+//! Conventions: `n` is the unit normal from particle a to particle b (or to the wall),
+//! `delta_n > 0` the overlap, `v` the velocity of a's contact point relative to b's,
+//! `v = (v_a - v_b) + (R_a w_a + R_b w_b) x n`, split into `v_n = (v . n) n` and `v_t`. The law
+//! returns the force on a; b receives its negative. The tangential spring stretch `delta_t` is the
+//! contact history: it is rotated into the current tangent plane (keeping its length) and
+//! integrated from `v_t`; when the Coulomb limit is reached the force is capped at
+//! `mu |F_n|` and the stretch rescaled to match it (Cundall & Strack 1979; LAMMPS `hooke/history`).
+
+/// What a contact law sees of one contact.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactGeometry {
+    /// Unit normal from a to b.
+    pub normal: [f64; 3],
+    /// Overlap delta_n (m), positive.
+    pub overlap: f64,
+    /// Velocity of a's contact point relative to b's (m/s).
+    pub relative_velocity: [f64; 3],
+    /// Effective mass m_a m_b / (m_a + m_b) (kg); m_a against a wall or a fixed grain.
+    pub effective_mass: f64,
+    /// Effective radius R_a R_b / (R_a + R_b) (m); R_a against a wall.
+    pub effective_radius: f64,
+}
+
+/// Force of one contact on particle a.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactForce {
+    /// Total contact force on a (N).
+    pub total: [f64; 3],
+    /// Its tangential part (N), which makes the torque R_a n x F_t.
+    pub tangential: [f64; 3],
+}
+
+/// A contact law: forces from the geometry, updating the tangential history.
+pub trait ContactLaw: Sync + Send {
+    /// The force on a; `history` is the tangential stretch delta_t (m), updated in place.
+    fn force(&self, contact: &ContactGeometry, history: &mut [f64; 3], dt: f64) -> ContactForce;
+    /// Duration of a binary collision (s) for these effective properties, at an impact speed
+    /// `impact_speed` (m/s) where the law is nonlinear.
+    fn contact_time(&self, effective_mass: f64, effective_radius: f64, impact_speed: f64) -> f64;
+}
+
+#[inline(always)]
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline(always)]
+pub(crate) fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+
+#[inline(always)]
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[inline(always)]
+pub(crate) fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+#[inline(always)]
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// `|ln e| / sqrt(pi^2 + ln^2 e)`: the damping ratio of a linear spring-dashpot that rebounds
+/// with restitution e.
+pub fn damping_ratio(restitution: f64) -> f64 {
+    if restitution >= 1.0 {
+        return 0.0;
+    }
+    let log = restitution.ln();
+    -log / (std::f64::consts::PI.powi(2) + log * log).sqrt()
+}
+
+/// Shared tangential part of both laws: rotate the history into the tangent plane, integrate it,
+/// apply the spring-dashpot and the Coulomb slider. `stiffness` and `damping` are k_t and eta_t.
+#[inline(always)]
+fn tangential_force(
+    contact: &ContactGeometry,
+    history: &mut [f64; 3],
+    dt: f64,
+    stiffness: f64,
+    damping: f64,
+    normal_force: f64,
+    friction: f64,
+) -> [f64; 3] {
+    let n = contact.normal;
+    let v = contact.relative_velocity;
+    let tangential_velocity = sub(v, scale(n, dot(v, n)));
+    // Rotate the stretch into the current tangent plane, keeping its length.
+    let old_length_squared = dot(*history, *history);
+    if old_length_squared > 0.0 {
+        let projected = sub(*history, scale(n, dot(*history, n)));
+        let new_length_squared = dot(projected, projected);
+        *history = if new_length_squared > 0.0 {
+            scale(projected, (old_length_squared / new_length_squared).sqrt())
+        } else {
+            [0.0; 3]
+        };
+    }
+    *history = add(*history, scale(tangential_velocity, dt));
+    let mut force = sub(scale(*history, -stiffness), scale(tangential_velocity, damping));
+    let limit = friction * normal_force.abs();
+    let magnitude_squared = dot(force, force);
+    if magnitude_squared > limit * limit {
+        let magnitude = magnitude_squared.sqrt();
+        force = scale(force, limit / magnitude);
+        // Sliding: the spring carries what the slider allows (minus the dashpot's share).
+        if stiffness > 0.0 {
+            *history = scale(add(force, scale(tangential_velocity, damping)), -1.0 / stiffness);
+        }
+    }
+    force
+}
+
+/// Linear spring-dashpot with a Coulomb slider (Hoomans 1999, Van der Hoef 2006):
+/// `F_n = -k_n delta_n n - eta_n v_n`, `F_t = -k_t delta_t - eta_t v_t` capped at `mu |F_n|`,
+/// `eta_n = 2 sqrt(m_eff k_n) beta(e)`, `eta_t = 2 sqrt(2/7 m_eff k_t) beta(e_t)`,
+/// contact time `t_c = pi / sqrt(k_n/m_eff - (eta_n / 2 m_eff)^2)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearSpringDashpot {
+    /// Normal stiffness k_n (N/m).
+    pub normal_stiffness: f64,
+    /// Tangential stiffness k_t (N/m); 2/7 k_n gives equal normal and tangential periods.
+    pub tangential_stiffness: f64,
+    /// Normal restitution coefficient e in (0, 1].
+    pub restitution: f64,
+    /// Tangential restitution coefficient e_t in (0, 1].
+    pub tangential_restitution: f64,
+    /// Coulomb friction coefficient mu.
+    pub friction: f64,
+}
+
+impl ContactLaw for LinearSpringDashpot {
+    #[inline(always)]
+    fn force(&self, contact: &ContactGeometry, history: &mut [f64; 3], dt: f64) -> ContactForce {
+        let n = contact.normal;
+        let v = contact.relative_velocity;
+        let m = contact.effective_mass;
+        let normal_damping = 2.0 * (m * self.normal_stiffness).sqrt() * damping_ratio(self.restitution);
+        let tangential_damping = 2.0
+            * (2.0 / 7.0 * m * self.tangential_stiffness).sqrt()
+            * damping_ratio(self.tangential_restitution);
+        let normal_speed = dot(v, n);
+        // Signed magnitude along -n (positive = repulsive).
+        let normal_force = self.normal_stiffness * contact.overlap + normal_damping * normal_speed;
+        let tangential = tangential_force(
+            contact,
+            history,
+            dt,
+            self.tangential_stiffness,
+            tangential_damping,
+            normal_force,
+            self.friction,
+        );
+        ContactForce {
+            total: add(scale(n, -normal_force), tangential),
+            tangential,
+        }
+    }
+
+    fn contact_time(&self, effective_mass: f64, _effective_radius: f64, _impact_speed: f64) -> f64 {
+        let damping = 2.0 * (effective_mass * self.normal_stiffness).sqrt() * damping_ratio(self.restitution);
+        std::f64::consts::PI
+            / (self.normal_stiffness / effective_mass - (damping / (2.0 * effective_mass)).powi(2)).sqrt()
+    }
+}
+
+/// Hertz–Mindlin without micro-slip (Tsuji et al. 1992; Di Renzo & Di Maio 2004):
+/// `F_n = (4/3) E* sqrt(R* delta_n) delta_n + 2 sqrt(5/6) beta(e) sqrt(S_n m*) v_n`,
+/// `S_n = 2 E* sqrt(R* delta_n)`, tangential stiffness `S_t = 8 G* sqrt(R* delta_n)` with the
+/// same damping form, Coulomb cap `mu |F_n|`. `E* = E / (2 (1 - nu^2))`, `G* = E / (4 (2 - nu) (1 + nu))`
+/// for identical materials.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HertzMindlin {
+    /// Young's modulus E (Pa).
+    pub young_modulus: f64,
+    /// Poisson's ratio nu.
+    pub poisson_ratio: f64,
+    /// Normal restitution coefficient e in (0, 1].
+    pub restitution: f64,
+    /// Coulomb friction coefficient mu.
+    pub friction: f64,
+}
+
+impl HertzMindlin {
+    fn effective_young(&self) -> f64 {
+        self.young_modulus / (2.0 * (1.0 - self.poisson_ratio.powi(2)))
+    }
+    fn effective_shear(&self) -> f64 {
+        self.young_modulus / (4.0 * (2.0 - self.poisson_ratio) * (1.0 + self.poisson_ratio))
+    }
+}
+
+impl ContactLaw for HertzMindlin {
+    #[inline(always)]
+    fn force(&self, contact: &ContactGeometry, history: &mut [f64; 3], dt: f64) -> ContactForce {
+        let n = contact.normal;
+        let v = contact.relative_velocity;
+        let m = contact.effective_mass;
+        let contact_radius = (contact.effective_radius * contact.overlap).sqrt();
+        let normal_stiffness = 2.0 * self.effective_young() * contact_radius;
+        let tangential_stiffness = 8.0 * self.effective_shear() * contact_radius;
+        let beta = damping_ratio(self.restitution);
+        let factor = 2.0 * (5.0_f64 / 6.0).sqrt() * beta;
+        let normal_damping = factor * (normal_stiffness * m).sqrt();
+        let tangential_damping = factor * (tangential_stiffness * m).sqrt();
+        let normal_force = 2.0 / 3.0 * normal_stiffness * contact.overlap + normal_damping * dot(v, n);
+        let tangential = tangential_force(
+            contact,
+            history,
+            dt,
+            tangential_stiffness,
+            tangential_damping,
+            normal_force,
+            self.friction,
+        );
+        ContactForce {
+            total: add(scale(n, -normal_force), tangential),
+            tangential,
+        }
+    }
+
+    fn contact_time(&self, effective_mass: f64, effective_radius: f64, impact_speed: f64) -> f64 {
+        // Elastic Hertz impact: t_c = 2.868 (m*^2 / (R* E*^2 v))^(1/5).
+        2.868
+            * (effective_mass.powi(2)
+                / (effective_radius * self.effective_young().powi(2) * impact_speed.max(1e-6)))
+            .powf(0.2)
+    }
+}
+
+/// The contact laws available by name.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ContactModel {
+    Linear(LinearSpringDashpot),
+    HertzMindlin(HertzMindlin),
+}
+
+impl ContactModel {
+    /// Contact time for the given effective properties (s).
+    pub fn contact_time(&self, effective_mass: f64, effective_radius: f64, impact_speed: f64) -> f64 {
+        match self {
+            ContactModel::Linear(law) => law.contact_time(effective_mass, effective_radius, impact_speed),
+            ContactModel::HertzMindlin(law) => law.contact_time(effective_mass, effective_radius, impact_speed),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn linear() -> LinearSpringDashpot {
+        LinearSpringDashpot {
+            normal_stiffness: 10.0,
+            tangential_stiffness: 10.0 * 2.0 / 7.0,
+            restitution: 0.9,
+            tangential_restitution: 0.9,
+            friction: 0.4,
+        }
+    }
+
+    #[test]
+    fn damping_matches_the_lammps_peer_parameters() {
+        // shared/peers/lammps/params.lmp: beta = 0.033518 for e = 0.9, t_c = 7.4054e-5 s.
+        assert!((damping_ratio(0.9) - 0.033518).abs() < 1e-6);
+        let mass = 2650.0 * std::f64::consts::PI * 2e-4_f64.powi(3) / 6.0;
+        let t_c = linear().contact_time(mass / 2.0, 5e-5, 0.0);
+        assert!((t_c - 7.4054e-5).abs() < 1e-8, "t_c = {t_c}");
+    }
+
+    #[test]
+    fn golden_values_of_one_contact() {
+        // Regression values worked out by hand from the formulas above.
+        let contact = ContactGeometry {
+            normal: [0.0, 0.0, 1.0],
+            overlap: 1e-6,
+            relative_velocity: [0.01, 0.0, 0.02],
+            effective_mass: 5.55e-9,
+            effective_radius: 5e-5,
+        };
+        let mut history = [0.0; 3];
+        let force = linear().force(&contact, &mut history, 1e-6);
+        let eta_n = 2.0 * (5.55e-9_f64 * 10.0).sqrt() * damping_ratio(0.9);
+        let expected_normal = -(10.0 * 1e-6 + eta_n * 0.02);
+        assert!((force.total[2] - expected_normal).abs() < 1e-18);
+        let kt = 20.0 / 7.0;
+        let eta_t = 2.0 * (2.0 / 7.0 * 5.55e-9 * kt).sqrt() * damping_ratio(0.9);
+        let expected_tangential = -(kt * 1e-8 + eta_t * 0.01);
+        assert!((force.tangential[0] - expected_tangential).abs() < 1e-18);
+        assert_eq!(history, [1e-8, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn coulomb_cap_and_rescaled_history() {
+        let contact = ContactGeometry {
+            normal: [0.0, 0.0, 1.0],
+            overlap: 1e-6,
+            relative_velocity: [0.0; 3],
+            effective_mass: 5.55e-9,
+            effective_radius: 5e-5,
+        };
+        let mut history = [1e-5, 0.0, 0.0];
+        let force = linear().force(&contact, &mut history, 1e-6);
+        let limit = 0.4 * 10.0 * 1e-6;
+        assert!((force.tangential[0] + limit).abs() < 1e-18);
+        assert!((history[0] - limit / (20.0 / 7.0)).abs() < 1e-18);
+    }
+
+    #[test]
+    fn history_is_rotated_into_the_tangent_plane_keeping_its_length() {
+        let tilt = 0.1_f64;
+        let contact = ContactGeometry {
+            normal: [tilt.sin(), 0.0, tilt.cos()],
+            overlap: 1e-6,
+            relative_velocity: [0.0; 3],
+            effective_mass: 5.55e-9,
+            effective_radius: 5e-5,
+        };
+        let mut history = [1e-9, 0.0, 0.0];
+        linear().force(&contact, &mut history, 1e-6);
+        assert!(dot(history, contact.normal).abs() < 1e-24);
+        assert!((dot(history, history).sqrt() - 1e-9).abs() < 1e-22);
+    }
+}

@@ -1,0 +1,471 @@
+//! The particles: soft-sphere DEM (physics.md §2; thesis 4.2).
+//!
+//! ```text
+//! m_a dv_a/dt = sum_b (F_ab,n + F_ab,t) + m_a g + F_ext,a
+//! I_a dw_a/dt = sum_b R_a n_ab x F_ab,t,        I_a = (2/5) m_a R_a^2
+//! ```
+//!
+//! integrated by velocity Verlet (half kick, drift, forces, half kick), which is second order and
+//! symplectic for the conservative part. Fixed grains (a rough bed) never move and act on the
+//! others like walls (infinite mass). Flat walls at the bottom and top of the box use the same
+//! contact law with `R_b -> infinity`. x and y may be periodic (minimum image).
+//!
+//! Storage is structure-of-arrays; particles are addressed by a stable `id`, array positions are
+//! never reordered after creation.
+
+pub mod bed;
+pub mod contact;
+pub mod neighbours;
+
+use rayon::prelude::*;
+
+use contact::{ContactForce, ContactGeometry, ContactLaw, ContactModel, add, cross, dot, scale, sub};
+use neighbours::{CHUNK, NeighbourList};
+
+/// Structure-of-arrays particle storage.
+#[derive(Clone, Debug, Default)]
+pub struct Particles {
+    /// Stable identifier.
+    pub id: Vec<u64>,
+    /// Centre position (m).
+    pub position: Vec<[f64; 3]>,
+    /// Velocity (m/s).
+    pub velocity: Vec<[f64; 3]>,
+    /// Angular velocity (rad/s).
+    pub angular_velocity: Vec<[f64; 3]>,
+    /// Force of the last evaluation (N).
+    pub force: Vec<[f64; 3]>,
+    /// Torque of the last evaluation (N m).
+    pub torque: Vec<[f64; 3]>,
+    /// Radius (m).
+    pub radius: Vec<f64>,
+    /// Mass (kg).
+    pub mass: Vec<f64>,
+    /// Moment of inertia (2/5) m R^2 (kg m^2).
+    pub inertia: Vec<f64>,
+    /// Immobile grain (rough bed).
+    pub fixed: Vec<bool>,
+}
+
+impl Particles {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.id.len()
+    }
+
+    /// True when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.id.is_empty()
+    }
+
+    /// Add a sphere of `diameter` (m) and `density` (kg/m^3) at rest at `position`.
+    pub fn push(&mut self, id: u64, position: [f64; 3], diameter: f64, density: f64, fixed: bool) {
+        let radius = 0.5 * diameter;
+        let mass = density * std::f64::consts::PI / 6.0 * diameter.powi(3);
+        self.id.push(id);
+        self.position.push(position);
+        self.velocity.push([0.0; 3]);
+        self.angular_velocity.push([0.0; 3]);
+        self.force.push([0.0; 3]);
+        self.torque.push([0.0; 3]);
+        self.radius.push(radius);
+        self.mass.push(mass);
+        self.inertia.push(0.4 * mass * radius * radius);
+        self.fixed.push(fixed);
+    }
+
+    /// Number of mobile (not fixed) particles.
+    pub fn mobile_count(&self) -> usize {
+        self.fixed.iter().filter(|fixed| !**fixed).count()
+    }
+
+    /// Translational plus rotational kinetic energy of the mobile particles (J).
+    pub fn kinetic_energy(&self) -> f64 {
+        (0..self.len())
+            .filter(|&i| !self.fixed[i])
+            .map(|i| {
+                0.5 * self.mass[i] * dot(self.velocity[i], self.velocity[i])
+                    + 0.5 * self.inertia[i] * dot(self.angular_velocity[i], self.angular_velocity[i])
+            })
+            .sum()
+    }
+
+    /// Total linear momentum of the mobile particles (kg m/s).
+    pub fn momentum(&self) -> [f64; 3] {
+        (0..self.len())
+            .filter(|&i| !self.fixed[i])
+            .fold([0.0; 3], |sum, i| add(sum, scale(self.velocity[i], self.mass[i])))
+    }
+
+    /// Bytes held per particle by this storage.
+    pub fn bytes_per_particle() -> usize {
+        8 + 5 * 24 + 3 * 8 + 1
+    }
+}
+
+/// A flat wall: the plane z = `height` moving in its own plane with `velocity`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wall {
+    pub height: f64,
+    pub velocity: [f64; 3],
+}
+
+/// The box the particles live in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParticleBox {
+    /// [Lx, Ly, Lz] (m).
+    pub size: [f64; 3],
+    /// Periodic x and y.
+    pub periodic: [bool; 2],
+    /// Wall below the particles (normal +z), usually at z = 0.
+    pub bottom: Option<Wall>,
+    /// Wall above the particles (normal -z).
+    pub top: Option<Wall>,
+}
+
+impl ParticleBox {
+    /// Minimum-image form of a separation vector.
+    #[inline(always)]
+    pub fn minimum_image(&self, mut r: [f64; 3]) -> [f64; 3] {
+        for d in 0..2 {
+            if self.periodic[d] {
+                let length = self.size[d];
+                if r[d] > 0.5 * length {
+                    r[d] -= length;
+                } else if r[d] < -0.5 * length {
+                    r[d] += length;
+                }
+            }
+        }
+        r
+    }
+
+    /// Map a position back into [0, L) along periodic axes.
+    #[inline(always)]
+    pub fn wrap(&self, mut p: [f64; 3]) -> [f64; 3] {
+        for d in 0..2 {
+            if self.periodic[d] {
+                let length = self.size[d];
+                if p[d] >= length {
+                    p[d] -= length;
+                } else if p[d] < 0.0 {
+                    p[d] += length;
+                }
+            }
+        }
+        p
+    }
+}
+
+/// Contact statistics of one force evaluation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactStatistics {
+    /// Particle-particle contacts (each pair once) and particle-wall contacts.
+    pub pair_contacts: usize,
+    pub wall_contacts: usize,
+    /// Largest overlap divided by the smaller diameter of the pair.
+    pub max_relative_overlap: f64,
+    /// Net force of the walls on the particles (N), e.g. the weight the bottom wall carries.
+    pub wall_force: [f64; 3],
+}
+
+impl ContactStatistics {
+    fn merge(self, other: ContactStatistics) -> ContactStatistics {
+        ContactStatistics {
+            pair_contacts: self.pair_contacts + other.pair_contacts,
+            wall_contacts: self.wall_contacts + other.wall_contacts,
+            max_relative_overlap: self.max_relative_overlap.max(other.max_relative_overlap),
+            wall_force: add(self.wall_force, other.wall_force),
+        }
+    }
+}
+
+/// The DEM model: particles, box, contact law, neighbour list and body forces.
+pub struct DemModel {
+    pub particles: Particles,
+    pub domain: ParticleBox,
+    pub law: ContactModel,
+    /// Law of particle-wall contacts; the particle law unless a case gives the walls their own.
+    pub wall_law: ContactModel,
+    pub neighbours: NeighbourList,
+    /// Gravity (m/s^2).
+    pub gravity: [f64; 3],
+    /// Extra body force per unit mass on mobile particles (m/s^2), e.g. a driving pressure gradient.
+    pub body_acceleration: [f64; 3],
+    /// Linear drag rate (1/s) applied to mobile particles, used only to settle beds faster.
+    pub settling_damping: f64,
+    /// Simulated time (s) and steps taken.
+    pub time: f64,
+    pub steps: u64,
+    /// Statistics of the last force evaluation.
+    pub statistics: ContactStatistics,
+    /// Wall tangential histories, per particle: [bottom, top].
+    wall_history: Vec<[[f64; 3]; 2]>,
+    /// Forces and torques of the previous evaluation, for the corrector.
+    previous_force: Vec<[f64; 3]>,
+    previous_torque: Vec<[f64; 3]>,
+    forces_current: bool,
+}
+
+impl DemModel {
+    /// A model over `particles`; the neighbour list is built on the first step.
+    pub fn new(particles: Particles, domain: ParticleBox, law: ContactModel, skin: f64) -> DemModel {
+        let count = particles.len();
+        DemModel {
+            particles,
+            domain,
+            law,
+            wall_law: law,
+            neighbours: NeighbourList::new(skin),
+            gravity: [0.0, 0.0, -9.81],
+            body_acceleration: [0.0; 3],
+            settling_damping: 0.0,
+            time: 0.0,
+            steps: 0,
+            statistics: ContactStatistics::default(),
+            wall_history: vec![[[0.0; 3]; 2]; count],
+            previous_force: vec![[0.0; 3]; count],
+            previous_torque: vec![[0.0; 3]; count],
+            forces_current: false,
+        }
+    }
+
+    /// The shortest binary contact time among the particles (s), at `impact_speed` (m/s).
+    pub fn contact_time(&self, impact_speed: f64) -> f64 {
+        let (mut mass, mut radius) = (f64::INFINITY, f64::INFINITY);
+        for i in 0..self.particles.len() {
+            mass = mass.min(self.particles.mass[i]);
+            radius = radius.min(self.particles.radius[i]);
+        }
+        self.law.contact_time(0.5 * mass, 0.5 * radius, impact_speed)
+    }
+
+    /// One velocity-Verlet step of `dt` (s). The dashpots need the velocity at the new time,
+    /// which plain velocity Verlet only has half a step late (a first-order error in the
+    /// restitution); the forces are therefore evaluated with the predicted velocity
+    /// `v* = v(t + dt/2) + (dt/2) F(t)/m` and the final kick corrects it with the new forces
+    /// (Groot & Warren 1997, lambda = 1/2). Conservative forces are unaffected.
+    pub fn step(&mut self, dt: f64) {
+        if !self.forces_current {
+            self.rebuild_if_needed();
+            self.compute_forces(0.0);
+        }
+        self.half_kick(dt, 1.0);
+        self.drift(dt);
+        self.half_kick(dt, 1.0);
+        self.rebuild_if_needed();
+        std::mem::swap(&mut self.particles.force, &mut self.previous_force);
+        std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
+        self.compute_forces(dt);
+        // v = v* + (dt/2) (F_new - F_old) / m.
+        self.correct(dt);
+        self.time += dt;
+        self.steps += 1;
+    }
+
+    fn rebuild_if_needed(&mut self) {
+        if self.neighbours.needs_rebuild(&self.particles, &self.domain) {
+            self.neighbours.build(&self.particles, &self.domain);
+        }
+    }
+
+    /// v += (dt/2) F/m and w += (dt/2) T/I for the mobile particles; `sign` = -1 undoes a kick.
+    fn half_kick(&mut self, dt: f64, sign: f64) {
+        let p = &mut self.particles;
+        kick(&mut p.velocity, &mut p.angular_velocity, &p.force, &p.torque, &p.mass, &p.inertia, &p.fixed, sign * 0.5 * dt);
+    }
+
+    /// The final kick: v += (dt/2) (F_new - F_old)/m, and likewise for the spin.
+    fn correct(&mut self, dt: f64) {
+        let p = &mut self.particles;
+        let half = 0.5 * dt;
+        kick(&mut p.velocity, &mut p.angular_velocity, &p.force, &p.torque, &p.mass, &p.inertia, &p.fixed, half);
+        kick(
+            &mut p.velocity,
+            &mut p.angular_velocity,
+            &self.previous_force,
+            &self.previous_torque,
+            &p.mass,
+            &p.inertia,
+            &p.fixed,
+            -half,
+        );
+    }
+
+    fn drift(&mut self, dt: f64) {
+        let domain = &self.domain;
+        let p = &mut self.particles;
+        p.position
+            .par_iter_mut()
+            .zip(p.velocity.par_iter().zip(p.fixed.par_iter()))
+            .with_min_len(CHUNK)
+            .for_each(|(x, (v, fixed))| {
+                if !fixed {
+                    *x = domain.wrap(add(*x, scale(*v, dt)));
+                }
+            });
+    }
+
+    /// Contact, wall and body forces on every mobile particle; `dt` integrates the histories.
+    fn compute_forces(&mut self, dt: f64) {
+        self.statistics = match (self.law, self.wall_law) {
+            (ContactModel::Linear(law), ContactModel::Linear(wall)) => self.forces_with(&law, &wall, dt),
+            (ContactModel::Linear(law), ContactModel::HertzMindlin(wall)) => self.forces_with(&law, &wall, dt),
+            (ContactModel::HertzMindlin(law), ContactModel::Linear(wall)) => self.forces_with(&law, &wall, dt),
+            (ContactModel::HertzMindlin(law), ContactModel::HertzMindlin(wall)) => {
+                self.forces_with(&law, &wall, dt)
+            }
+        };
+        self.forces_current = true;
+    }
+
+    fn forces_with<L: ContactLaw, W: ContactLaw>(&mut self, law: &L, wall_law: &W, dt: f64) -> ContactStatistics {
+        let mut force = std::mem::take(&mut self.particles.force);
+        let mut torque = std::mem::take(&mut self.particles.torque);
+        let particles = &self.particles;
+        let domain = &self.domain;
+        let gravity = self.gravity;
+        let body = self.body_acceleration;
+        let damping = self.settling_damping;
+        let statistics = force
+            .par_chunks_mut(CHUNK)
+            .zip(torque.par_chunks_mut(CHUNK))
+            .zip(self.neighbours.chunks.par_iter_mut())
+            .zip(self.wall_history.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(chunk, (((force, torque), list), wall_history))| {
+                let mut statistics = ContactStatistics::default();
+                for local in 0..force.len() {
+                    let i = chunk * CHUNK + local;
+                    if particles.fixed[i] {
+                        force[local] = [0.0; 3];
+                        torque[local] = [0.0; 3];
+                        continue;
+                    }
+                    let mass = particles.mass[i];
+                    let mut f = scale(add(gravity, body), mass);
+                    if damping > 0.0 {
+                        f = sub(f, scale(particles.velocity[i], damping * mass));
+                    }
+                    let mut t = [0.0; 3];
+                    let range = list.offsets[local]..list.offsets[local + 1];
+                    for (&j, history) in list.neighbours[range.clone()].iter().zip(&mut list.history[range]) {
+                        let j = j as usize;
+                        if let Some(contact) = pair_contact(particles, domain, i, j) {
+                            let ContactForce { total, tangential } = law.force(&contact, history, dt);
+                            f = add(f, total);
+                            t = add(t, scale(cross(contact.normal, tangential), particles.radius[i]));
+                            if i < j || particles.fixed[j] {
+                                statistics.pair_contacts += 1;
+                            }
+                            let smaller = particles.radius[i].min(particles.radius[j]);
+                            statistics.max_relative_overlap =
+                                statistics.max_relative_overlap.max(contact.overlap / (2.0 * smaller));
+                        } else {
+                            *history = [0.0; 3];
+                        }
+                    }
+                    for (side, wall) in [domain.bottom, domain.top].into_iter().enumerate() {
+                        let history = &mut wall_history[local][side];
+                        match wall.and_then(|wall| wall_contact(particles, i, &wall, side == 1)) {
+                            Some(contact) => {
+                                let ContactForce { total, tangential } = wall_law.force(&contact, history, dt);
+                                f = add(f, total);
+                                t = add(t, scale(cross(contact.normal, tangential), particles.radius[i]));
+                                statistics.wall_contacts += 1;
+                                statistics.wall_force = add(statistics.wall_force, total);
+                                statistics.max_relative_overlap = statistics
+                                    .max_relative_overlap
+                                    .max(contact.overlap / (2.0 * particles.radius[i]));
+                            }
+                            None => *history = [0.0; 3],
+                        }
+                    }
+                    force[local] = f;
+                    torque[local] = t;
+                }
+                statistics
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            .fold(ContactStatistics::default(), ContactStatistics::merge);
+        self.particles.force = force;
+        self.particles.torque = torque;
+        statistics
+    }
+}
+
+/// v += h F/m, w += h T/I on the mobile particles.
+#[allow(clippy::too_many_arguments)]
+fn kick(
+    velocity: &mut [[f64; 3]],
+    angular_velocity: &mut [[f64; 3]],
+    force: &[[f64; 3]],
+    torque: &[[f64; 3]],
+    mass: &[f64],
+    inertia: &[f64],
+    fixed: &[bool],
+    h: f64,
+) {
+    velocity
+        .par_iter_mut()
+        .zip(angular_velocity.par_iter_mut())
+        .zip(force.par_iter().zip(torque.par_iter()))
+        .zip(mass.par_iter().zip(inertia.par_iter().zip(fixed.par_iter())))
+        .with_min_len(CHUNK)
+        .for_each(|(((v, w), (f, t)), (m, (inertia, fixed)))| {
+            if !fixed {
+                *v = add(*v, scale(*f, h / m));
+                *w = add(*w, scale(*t, h / inertia));
+            }
+        });
+}
+
+/// Geometry of the contact of i with j, if they overlap.
+#[inline(always)]
+fn pair_contact(particles: &Particles, domain: &ParticleBox, i: usize, j: usize) -> Option<ContactGeometry> {
+    let r = domain.minimum_image(sub(particles.position[j], particles.position[i]));
+    let reach = particles.radius[i] + particles.radius[j];
+    let distance_squared = dot(r, r);
+    if distance_squared >= reach * reach {
+        return None;
+    }
+    let distance = distance_squared.sqrt();
+    let normal = scale(r, 1.0 / distance);
+    let (ri, rj) = (particles.radius[i], particles.radius[j]);
+    let spin = add(scale(particles.angular_velocity[i], ri), scale(particles.angular_velocity[j], rj));
+    let relative_velocity = add(sub(particles.velocity[i], particles.velocity[j]), cross(spin, normal));
+    let (mi, mj) = (particles.mass[i], particles.mass[j]);
+    let effective_mass = if particles.fixed[j] { mi } else { mi * mj / (mi + mj) };
+    Some(ContactGeometry {
+        normal,
+        overlap: reach - distance,
+        relative_velocity,
+        effective_mass,
+        effective_radius: ri * rj / (ri + rj),
+    })
+}
+
+/// Geometry of the contact of i with a wall below (`above = false`) or above it.
+#[inline(always)]
+fn wall_contact(particles: &Particles, i: usize, wall: &Wall, above: bool) -> Option<ContactGeometry> {
+    let radius = particles.radius[i];
+    let z = particles.position[i][2];
+    let (gap, normal) = if above {
+        (wall.height - z, [0.0, 0.0, 1.0])
+    } else {
+        (z - wall.height, [0.0, 0.0, -1.0])
+    };
+    if gap >= radius {
+        return None;
+    }
+    let spin = scale(particles.angular_velocity[i], radius);
+    let relative_velocity = add(sub(particles.velocity[i], wall.velocity), cross(spin, normal));
+    Some(ContactGeometry {
+        normal,
+        overlap: radius - gap,
+        relative_velocity,
+        effective_mass: particles.mass[i],
+        effective_radius: radius,
+    })
+}

@@ -1,0 +1,306 @@
+//! DEM contact benchmarks: Chung & Ooi (2011) tests 1–4, momentum conservation, periodic
+//! contacts, and the tangential history on a slope (physics.md §2, §6).
+
+use sheetflow::particles::contact::{ContactModel, HertzMindlin, LinearSpringDashpot};
+use sheetflow::particles::{DemModel, ParticleBox, Particles, Wall};
+
+const DIAMETER: f64 = 2e-3;
+const DENSITY: f64 = 2500.0;
+
+fn linear(restitution: f64, friction: f64) -> ContactModel {
+    ContactModel::Linear(LinearSpringDashpot {
+        normal_stiffness: 1e4,
+        tangential_stiffness: 1e4 * 2.0 / 7.0,
+        restitution,
+        tangential_restitution: 1.0,
+        friction,
+    })
+}
+
+fn open_box(bottom_wall: bool) -> ParticleBox {
+    ParticleBox {
+        size: [0.05, 0.05, 0.05],
+        periodic: [true, true],
+        bottom: bottom_wall.then_some(Wall {
+            height: 0.0,
+            velocity: [0.0; 3],
+        }),
+        top: None,
+    }
+}
+
+fn mass() -> f64 {
+    DENSITY * std::f64::consts::PI / 6.0 * DIAMETER.powi(3)
+}
+
+/// Run until the particles separate again; returns the model and the contact duration measured
+/// from the linearly interpolated zero crossings of the overlap.
+fn collide(mut model: DemModel, dt: f64, overlap: impl Fn(&DemModel) -> f64) -> (DemModel, f64) {
+    let mut previous = overlap(&model);
+    let (mut start, mut end) = (None, None);
+    for _ in 0..1_000_000 {
+        model.step(dt);
+        let current = overlap(&model);
+        let t = model.time;
+        if previous <= 0.0 && current > 0.0 && start.is_none() {
+            start = Some(t - dt * current / (current - previous));
+        }
+        if previous > 0.0 && current <= 0.0 && start.is_some() {
+            end = Some(t - dt * current / (current - previous));
+            break;
+        }
+        previous = current;
+    }
+    (model, end.expect("contact ended") - start.expect("contact started"))
+}
+
+#[test]
+fn normal_impacts_recover_restitution_and_contact_time() {
+    for restitution in [0.3, 0.7, 0.97, 1.0] {
+        let law = linear(restitution, 0.3);
+        // Sphere on a wall (Chung & Ooi test 1) and two equal spheres head on (tests 2-3).
+        for pair in [false, true] {
+            let mut particles = Particles::default();
+            let v0 = 0.2;
+            particles.push(0, [0.01, 0.01, 0.5 * DIAMETER + 1e-5], DIAMETER, DENSITY, false);
+            particles.velocity[0] = [0.0, 0.0, -v0];
+            if pair {
+                particles.position[0][2] = 0.02;
+                particles.push(1, [0.01, 0.01, 0.02 - DIAMETER - 2e-5], DIAMETER, DENSITY, false);
+                particles.velocity[1] = [0.0, 0.0, v0];
+            }
+            let mut model = DemModel::new(particles, open_box(!pair), law, 0.1 * DIAMETER);
+            model.gravity = [0.0; 3];
+            let effective_mass = if pair { 0.5 * mass() } else { mass() };
+            let contact_time = law.contact_time(effective_mass, 0.0, 0.0);
+            let overlap = move |m: &DemModel| {
+                let p = &m.particles;
+                if pair {
+                    DIAMETER - (p.position[0][2] - p.position[1][2])
+                } else {
+                    0.5 * DIAMETER - p.position[0][2]
+                }
+            };
+            let energy_before = model.particles.kinetic_energy();
+            let (model, duration) = collide(model, contact_time / 200.0, overlap);
+            let rebound = model.particles.velocity[0][2] / v0;
+            println!("e = {restitution}, pair = {pair}: rebound {rebound:.6}, duration {duration:.6e} (t_c {contact_time:.6e})");
+            assert!((rebound / restitution - 1.0).abs() < 0.005, "rebound {rebound}");
+            assert!((duration / contact_time - 1.0).abs() < 0.01, "duration {duration}");
+            if restitution == 1.0 {
+                let energy_after = model.particles.kinetic_energy();
+                assert!((energy_after / energy_before - 1.0).abs() < 1e-6, "{energy_after} vs {energy_before}");
+            }
+        }
+    }
+}
+
+#[test]
+fn hertz_mindlin_elastic_impact_conserves_energy_and_matches_hertz_duration() {
+    let law = ContactModel::HertzMindlin(HertzMindlin {
+        young_modulus: 1e8,
+        poisson_ratio: 0.3,
+        restitution: 1.0,
+        friction: 0.3,
+    });
+    let v0 = 0.2;
+    let mut particles = Particles::default();
+    particles.push(0, [0.01, 0.01, 0.5 * DIAMETER + 1e-5], DIAMETER, DENSITY, false);
+    particles.velocity[0] = [0.0, 0.0, -v0];
+    let mut model = DemModel::new(particles, open_box(true), law, 0.1 * DIAMETER);
+    model.gravity = [0.0; 3];
+    let contact_time = law.contact_time(mass(), 0.5 * DIAMETER, v0);
+    let (model, duration) = collide(model, contact_time / 400.0, |m| 0.5 * DIAMETER - m.particles.position[0][2]);
+    let rebound = model.particles.velocity[0][2] / v0;
+    println!("Hertz: rebound {rebound}, duration {duration:e} vs {contact_time:e}");
+    assert!((rebound - 1.0).abs() < 1e-6);
+    assert!((duration / contact_time - 1.0).abs() < 0.01);
+}
+
+/// Oblique impact on a wall at `angle` (degrees from the normal): (tangential restitution of the
+/// centre velocity, rebound spin R w).
+fn oblique_impact_with(angle: f64, law: ContactModel) -> (f64, f64, f64) {
+    let speed = 3.9;
+    let theta = angle.to_radians();
+    let mut particles = Particles::default();
+    particles.push(0, [0.01, 0.01, 0.5 * DIAMETER + 1e-6], DIAMETER, DENSITY, false);
+    particles.velocity[0] = [speed * theta.sin(), 0.0, -speed * theta.cos()];
+    let mut model = DemModel::new(particles, open_box(true), law, 0.1 * DIAMETER);
+    model.gravity = [0.0; 3];
+    let contact_time = law.contact_time(mass(), 0.5 * DIAMETER, speed);
+    let (model, _) = collide(model, contact_time / 200.0, |m| 0.5 * DIAMETER - m.particles.position[0][2]);
+    let v = model.particles.velocity[0];
+    let spin = model.particles.angular_velocity[0][1] * 0.5 * DIAMETER;
+    let normal_speed = speed * theta.cos();
+    (v[0] / (speed * theta.sin()), spin, normal_speed)
+}
+
+/// Chung & Ooi's test 4 material (alumina, E = 380 GPa, nu = 0.23) with e = 0.98, mu = 0.092.
+fn alumina() -> ContactModel {
+    ContactModel::HertzMindlin(HertzMindlin {
+        young_modulus: 3.8e11,
+        poisson_ratio: 0.23,
+        restitution: 0.98,
+        friction: 0.092,
+    })
+}
+
+#[test]
+fn oblique_impact_matches_rigid_body_sliding_theory() {
+    let restitution: f64 = 0.98;
+    let friction: f64 = 0.092;
+    let threshold = 3.5 * friction * (1.0 + restitution);
+    let sliding_spin = |normal_speed: f64| 2.5 * friction * (1.0 + restitution) * normal_speed;
+    for (name, law) in [("linear", linear(restitution, friction)), ("hertz_mindlin", alumina())] {
+        for angle in [45.0_f64, 60.0, 75.0] {
+            let tan = angle.to_radians().tan();
+            assert!(tan > 1.2 * threshold);
+            let (tangential_restitution, spin, normal_speed) = oblique_impact_with(angle, law);
+            let expected_restitution = 1.0 - friction * (1.0 + restitution) / tan;
+            println!(
+                "{name} {angle} deg: e_t {tangential_restitution:.5} vs {expected_restitution:.5}, \
+                 spin {spin:.5} vs {:.5}",
+                sliding_spin(normal_speed)
+            );
+            assert!((tangential_restitution / expected_restitution - 1.0).abs() < 0.01);
+            assert!((spin / sliding_spin(normal_speed) - 1.0).abs() < 0.01);
+        }
+    }
+    // The transition (Hertz–Mindlin, as in Chung & Ooi): just above tan = 3.5 mu (1 + e) the grain
+    // still slides throughout; at 0.7 of it the slip stops during the contact and the spin falls
+    // short of the sliding value. (The linear law with k_t = 2/7 k_n, whose tangential and normal
+    // periods are equal, keeps sliding down to about 0.6 of the threshold: tangential compliance.)
+    let above = threshold * 1.05;
+    let (_, spin, normal_speed) = oblique_impact_with(above.atan().to_degrees(), alumina());
+    assert!((spin / sliding_spin(normal_speed) - 1.0).abs() < 0.01, "above: {spin}");
+    let below = threshold * 0.7;
+    let (_, spin, normal_speed) = oblique_impact_with(below.atan().to_degrees(), alumina());
+    println!("below the transition: spin / sliding spin = {:.4}", spin / sliding_spin(normal_speed));
+    assert!(spin < 0.95 * sliding_spin(normal_speed), "below: {spin}");
+}
+
+#[test]
+fn momentum_is_conserved_in_a_periodic_cluster() {
+    let mut particles = Particles::default();
+    let mut random = sheetflow::particles::bed::Random::new(7);
+    let domain = ParticleBox {
+        size: [0.012, 0.012, 0.05],
+        periodic: [true, true],
+        bottom: None,
+        top: None,
+    };
+    sheetflow::particles::bed::random_insertion(
+        &mut particles,
+        &domain,
+        &sheetflow::particles::bed::SizeDistribution::LogNormal { d50: DIAMETER, sigma_g: 1.2 },
+        DENSITY,
+        150,
+        [0.002, 0.01],
+        &mut random,
+    )
+    .unwrap();
+    for v in particles.velocity.iter_mut() {
+        *v = [random.uniform() - 0.5, random.uniform() - 0.5, random.uniform() - 0.5];
+    }
+    let mut model = DemModel::new(particles, domain, linear(0.7, 0.4), 0.1 * DIAMETER);
+    model.gravity = [0.0; 3];
+    let before = model.particles.momentum();
+    let scale: f64 = model.particles.mass.iter().sum::<f64>() * 0.5;
+    let dt = model.contact_time(0.0) / 30.0;
+    let mut contacts = 0;
+    for _ in 0..4000 {
+        model.step(dt);
+        contacts += model.statistics.pair_contacts;
+    }
+    let after = model.particles.momentum();
+    assert!(contacts > 1000, "the cluster must collide ({contacts} contacts)");
+    for d in 0..3 {
+        assert!((after[d] - before[d]).abs() < 1e-13 * scale, "momentum {d}: {} -> {}", before[d], after[d]);
+    }
+}
+
+#[test]
+fn a_pair_across_the_periodic_boundary_feels_the_interior_force() {
+    let domain = ParticleBox {
+        size: [0.01, 0.01, 0.05],
+        periodic: [true, true],
+        bottom: None,
+        top: None,
+    };
+    let make = |x0: f64| {
+        let mut particles = Particles::default();
+        particles.push(0, [x0, 0.005, 0.01], DIAMETER, DENSITY, false);
+        let x1 = (x0 + 0.99 * DIAMETER).rem_euclid(0.01);
+        particles.push(1, [x1, 0.0052, 0.0101], DIAMETER, DENSITY, false);
+        particles.velocity[0] = [0.1, 0.02, 0.0];
+        particles.angular_velocity[1] = [3.0, -1.0, 2.0];
+        let mut model = DemModel::new(particles, domain.clone(), linear(0.7, 0.4), 0.1 * DIAMETER);
+        model.gravity = [0.0; 3];
+        for _ in 0..20 {
+            model.step(1e-6);
+        }
+        model.particles.force.clone()
+    };
+    let interior = make(0.004);
+    let across = make(0.0095);
+    for i in 0..2 {
+        for d in 0..3 {
+            let scale = interior[i].iter().map(|f| f.abs()).fold(0.0, f64::max);
+            assert!(scale > 0.0);
+            assert!((interior[i][d] - across[i][d]).abs() < 1e-6 * scale, "{interior:?} vs {across:?}");
+        }
+    }
+    // Newton's third law to the last bit.
+    for d in 0..3 {
+        assert_eq!(across[0][d], -across[1][d]);
+    }
+}
+
+/// A grain that cannot roll (its inertia is made enormous) resting on a flat wall, with gravity
+/// tilted by `slope` degrees: returns its displacement along the slope after `duration` seconds of
+/// resting, and its acceleration.
+fn grain_on_slope(slope: f64, duration: f64) -> (f64, f64) {
+    let friction = 0.4;
+    let law = linear(0.5, friction);
+    let mut particles = Particles::default();
+    particles.push(0, [0.01, 0.01, 0.5 * DIAMETER], DIAMETER, DENSITY, false);
+    particles.inertia[0] = 1e30;
+    let mut model = DemModel::new(particles, open_box(true), law, 0.1 * DIAMETER);
+    let dt = model.contact_time(0.0) / 40.0;
+    // Settle without tilt, then tilt gravity.
+    for _ in 0..4000 {
+        model.step(dt);
+    }
+    let alpha = slope.to_radians();
+    model.gravity = [9.81 * alpha.sin(), 0.0, -9.81 * alpha.cos()];
+    let x0 = model.particles.position[0][0];
+    let steps = (duration / dt) as usize;
+    for _ in 0..steps / 2 {
+        model.step(dt);
+    }
+    let v_half = model.particles.velocity[0][0];
+    let t_half = model.time;
+    for _ in steps / 2..steps {
+        model.step(dt);
+    }
+    let acceleration = (model.particles.velocity[0][0] - v_half) / (model.time - t_half);
+    let distance = model.particles.position[0][0] - x0;
+    let wrapped = distance - 0.05 * (distance / 0.05).round();
+    (wrapped, acceleration)
+}
+
+#[test]
+fn tangential_history_holds_a_grain_below_the_friction_angle_and_lets_it_slide_above() {
+    let friction_angle = 0.4_f64.atan().to_degrees();
+    let (creep, _) = grain_on_slope(0.8 * friction_angle, 0.05);
+    println!("below the friction angle: moved {creep:e} m");
+    assert!(creep.abs() < 1e-3 * DIAMETER, "creep {creep}");
+    for slope in [30.0_f64, 40.0] {
+        assert!(slope > friction_angle);
+        let (_, acceleration) = grain_on_slope(slope, 0.05);
+        let alpha = slope.to_radians();
+        let expected = 9.81 * (alpha.sin() - 0.4 * alpha.cos());
+        println!("{slope} deg: acceleration {acceleration:.5} vs {expected:.5}");
+        assert!((acceleration / expected - 1.0).abs() < 0.01);
+    }
+}
