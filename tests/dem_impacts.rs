@@ -51,7 +51,10 @@ fn collide(mut model: DemModel, dt: f64, overlap: impl Fn(&DemModel) -> f64) -> 
         }
         previous = current;
     }
-    (model, end.expect("contact ended") - start.expect("contact started"))
+    (
+        model,
+        end.expect("contact ended") - start.expect("contact started"),
+    )
 }
 
 #[test]
@@ -62,11 +65,23 @@ fn normal_impacts_recover_restitution_and_contact_time() {
         for pair in [false, true] {
             let mut particles = Particles::default();
             let v0 = 0.2;
-            particles.push(0, [0.01, 0.01, 0.5 * DIAMETER + 1e-5], DIAMETER, DENSITY, false);
+            particles.push(
+                0,
+                [0.01, 0.01, 0.5 * DIAMETER + 1e-5],
+                DIAMETER,
+                DENSITY,
+                false,
+            );
             particles.velocity[0] = [0.0, 0.0, -v0];
             if pair {
                 particles.position[0][2] = 0.02;
-                particles.push(1, [0.01, 0.01, 0.02 - DIAMETER - 2e-5], DIAMETER, DENSITY, false);
+                particles.push(
+                    1,
+                    [0.01, 0.01, 0.02 - DIAMETER - 2e-5],
+                    DIAMETER,
+                    DENSITY,
+                    false,
+                );
                 particles.velocity[1] = [0.0, 0.0, v0];
             }
             let mut model = DemModel::new(particles, open_box(!pair), law, 0.1 * DIAMETER);
@@ -84,12 +99,23 @@ fn normal_impacts_recover_restitution_and_contact_time() {
             let energy_before = model.particles.kinetic_energy();
             let (model, duration) = collide(model, contact_time / 200.0, overlap);
             let rebound = model.particles.velocity[0][2] / v0;
-            println!("e = {restitution}, pair = {pair}: rebound {rebound:.6}, duration {duration:.6e} (t_c {contact_time:.6e})");
-            assert!((rebound / restitution - 1.0).abs() < 0.005, "rebound {rebound}");
-            assert!((duration / contact_time - 1.0).abs() < 0.01, "duration {duration}");
+            println!(
+                "e = {restitution}, pair = {pair}: rebound {rebound:.6}, duration {duration:.6e} (t_c {contact_time:.6e})"
+            );
+            assert!(
+                (rebound / restitution - 1.0).abs() < 0.005,
+                "rebound {rebound}"
+            );
+            assert!(
+                (duration / contact_time - 1.0).abs() < 0.01,
+                "duration {duration}"
+            );
             if restitution == 1.0 {
                 let energy_after = model.particles.kinetic_energy();
-                assert!((energy_after / energy_before - 1.0).abs() < 1e-6, "{energy_after} vs {energy_before}");
+                assert!(
+                    (energy_after / energy_before - 1.0).abs() < 1e-6,
+                    "{energy_after} vs {energy_before}"
+                );
             }
         }
     }
@@ -105,12 +131,20 @@ fn hertz_mindlin_elastic_impact_conserves_energy_and_matches_hertz_duration() {
     });
     let v0 = 0.2;
     let mut particles = Particles::default();
-    particles.push(0, [0.01, 0.01, 0.5 * DIAMETER + 1e-5], DIAMETER, DENSITY, false);
+    particles.push(
+        0,
+        [0.01, 0.01, 0.5 * DIAMETER + 1e-5],
+        DIAMETER,
+        DENSITY,
+        false,
+    );
     particles.velocity[0] = [0.0, 0.0, -v0];
     let mut model = DemModel::new(particles, open_box(true), law, 0.1 * DIAMETER);
     model.gravity = [0.0; 3];
     let contact_time = law.contact_time(mass(), 0.5 * DIAMETER, v0);
-    let (model, duration) = collide(model, contact_time / 400.0, |m| 0.5 * DIAMETER - m.particles.position[0][2]);
+    let (model, duration) = collide(model, contact_time / 400.0, |m| {
+        0.5 * DIAMETER - m.particles.position[0][2]
+    });
     let rebound = model.particles.velocity[0][2] / v0;
     println!("Hertz: rebound {rebound}, duration {duration:e} vs {contact_time:e}");
     assert!((rebound - 1.0).abs() < 1e-6);
@@ -123,12 +157,20 @@ fn oblique_impact_with(angle: f64, law: ContactModel) -> (f64, f64, f64) {
     let speed = 3.9;
     let theta = angle.to_radians();
     let mut particles = Particles::default();
-    particles.push(0, [0.01, 0.01, 0.5 * DIAMETER + 1e-6], DIAMETER, DENSITY, false);
+    particles.push(
+        0,
+        [0.01, 0.01, 0.5 * DIAMETER + 1e-6],
+        DIAMETER,
+        DENSITY,
+        false,
+    );
     particles.velocity[0] = [speed * theta.sin(), 0.0, -speed * theta.cos()];
     let mut model = DemModel::new(particles, open_box(true), law, 0.1 * DIAMETER);
     model.gravity = [0.0; 3];
     let contact_time = law.contact_time(mass(), 0.5 * DIAMETER, speed);
-    let (model, _) = collide(model, contact_time / 200.0, |m| 0.5 * DIAMETER - m.particles.position[0][2]);
+    let (model, _) = collide(model, contact_time / 200.0, |m| {
+        0.5 * DIAMETER - m.particles.position[0][2]
+    });
     let v = model.particles.velocity[0];
     let spin = model.particles.angular_velocity[0][1] * 0.5 * DIAMETER;
     let normal_speed = speed * theta.cos();
@@ -151,7 +193,10 @@ fn oblique_impact_matches_rigid_body_sliding_theory() {
     let friction: f64 = 0.092;
     let threshold = 3.5 * friction * (1.0 + restitution);
     let sliding_spin = |normal_speed: f64| 2.5 * friction * (1.0 + restitution) * normal_speed;
-    for (name, law) in [("linear", linear(restitution, friction)), ("hertz_mindlin", alumina())] {
+    for (name, law) in [
+        ("linear", linear(restitution, friction)),
+        ("hertz_mindlin", alumina()),
+    ] {
         for angle in [45.0_f64, 60.0, 75.0] {
             let tan = angle.to_radians().tan();
             assert!(tan > 1.2 * threshold);
@@ -172,10 +217,16 @@ fn oblique_impact_matches_rigid_body_sliding_theory() {
     // periods are equal, keeps sliding down to about 0.6 of the threshold: tangential compliance.)
     let above = threshold * 1.05;
     let (_, spin, normal_speed) = oblique_impact_with(above.atan().to_degrees(), alumina());
-    assert!((spin / sliding_spin(normal_speed) - 1.0).abs() < 0.01, "above: {spin}");
+    assert!(
+        (spin / sliding_spin(normal_speed) - 1.0).abs() < 0.01,
+        "above: {spin}"
+    );
     let below = threshold * 0.7;
     let (_, spin, normal_speed) = oblique_impact_with(below.atan().to_degrees(), alumina());
-    println!("below the transition: spin / sliding spin = {:.4}", spin / sliding_spin(normal_speed));
+    println!(
+        "below the transition: spin / sliding spin = {:.4}",
+        spin / sliding_spin(normal_speed)
+    );
     assert!(spin < 0.95 * sliding_spin(normal_speed), "below: {spin}");
 }
 
@@ -192,7 +243,10 @@ fn momentum_is_conserved_in_a_periodic_cluster() {
     sheetflow::particles::bed::random_insertion(
         &mut particles,
         &domain,
-        &sheetflow::particles::bed::SizeDistribution::LogNormal { d50: DIAMETER, sigma_g: 1.2 },
+        &sheetflow::particles::bed::SizeDistribution::LogNormal {
+            d50: DIAMETER,
+            sigma_g: 1.2,
+        },
         DENSITY,
         150,
         [0.002, 0.01],
@@ -200,7 +254,11 @@ fn momentum_is_conserved_in_a_periodic_cluster() {
     )
     .unwrap();
     for v in particles.velocity.iter_mut() {
-        *v = [random.uniform() - 0.5, random.uniform() - 0.5, random.uniform() - 0.5];
+        *v = [
+            random.uniform() - 0.5,
+            random.uniform() - 0.5,
+            random.uniform() - 0.5,
+        ];
     }
     let mut model = DemModel::new(particles, domain, linear(0.7, 0.4), 0.1 * DIAMETER);
     model.gravity = [0.0; 3];
@@ -213,9 +271,17 @@ fn momentum_is_conserved_in_a_periodic_cluster() {
         contacts += model.statistics.pair_contacts;
     }
     let after = model.particles.momentum();
-    assert!(contacts > 1000, "the cluster must collide ({contacts} contacts)");
+    assert!(
+        contacts > 1000,
+        "the cluster must collide ({contacts} contacts)"
+    );
     for d in 0..3 {
-        assert!((after[d] - before[d]).abs() < 1e-13 * scale, "momentum {d}: {} -> {}", before[d], after[d]);
+        assert!(
+            (after[d] - before[d]).abs() < 1e-13 * scale,
+            "momentum {d}: {} -> {}",
+            before[d],
+            after[d]
+        );
     }
 }
 
@@ -247,13 +313,14 @@ fn a_pair_across_the_periodic_boundary_feels_the_interior_force() {
         for d in 0..3 {
             let scale = interior[i].iter().map(|f| f.abs()).fold(0.0, f64::max);
             assert!(scale > 0.0);
-            assert!((interior[i][d] - across[i][d]).abs() < 1e-6 * scale, "{interior:?} vs {across:?}");
+            assert!(
+                (interior[i][d] - across[i][d]).abs() < 1e-6 * scale,
+                "{interior:?} vs {across:?}"
+            );
         }
     }
     // Newton's third law to the last bit.
-    for d in 0..3 {
-        assert_eq!(across[0][d], -across[1][d]);
-    }
+    assert_eq!(across[0], across[1].map(|f| -f));
 }
 
 /// A grain that cannot roll (its inertia is made enormous) resting on a flat wall, with gravity

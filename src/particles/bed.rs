@@ -191,12 +191,15 @@ pub fn lattice(
     }
     let dx = domain.size[0] / nx as f64;
     let dy = domain.size[1] / ny as f64;
-    let mut next_id = particles.id.iter().copied().max().map_or(0, |id| id + 1);
+    let first_id = particles.id.iter().copied().max().map_or(0, |id| id + 1);
     for n in 0..count {
         let (i, j, k) = (n % nx, (n / nx) % ny, n / (nx * ny));
-        let p = [(i as f64 + 0.5) * dx, (j as f64 + 0.5) * dy, z_low + 0.5 * diameter + k as f64 * spacing];
-        particles.push(next_id, p, diameter, density, false);
-        next_id += 1;
+        let p = [
+            (i as f64 + 0.5) * dx,
+            (j as f64 + 0.5) * dy,
+            z_low + 0.5 * diameter + k as f64 * spacing,
+        ];
+        particles.push(first_id + n as u64, p, diameter, density, false);
     }
     Ok(())
 }
@@ -230,12 +233,17 @@ pub fn rough_layer(
         }
     } else {
         // Random sequential addition in the plane up to a planar coverage near 0.5.
-        let target = (0.5 * domain.size[0] * domain.size[1] / (std::f64::consts::PI * diameter * diameter / 4.0)) as usize;
+        let target = (0.5 * domain.size[0] * domain.size[1]
+            / (std::f64::consts::PI * diameter * diameter / 4.0)) as usize;
         let first = particles.len();
         let mut attempts = 0;
         while particles.len() - first < target && attempts < 200 * target {
             attempts += 1;
-            let p = [random.uniform() * domain.size[0], random.uniform() * domain.size[1], z];
+            let p = [
+                random.uniform() * domain.size[0],
+                random.uniform() * domain.size[1],
+                z,
+            ];
             let free = (first..particles.len()).all(|j| {
                 let r = domain.minimum_image(sub(particles.position[j], p));
                 dot(r, r) >= diameter * diameter
@@ -275,7 +283,11 @@ pub fn read_particle_file(text: &str) -> Result<Particles, String> {
     let mut lines = text.lines().enumerate();
     match lines.next() {
         Some((_, header)) if header.trim() == PARTICLE_FILE_HEADER => {}
-        _ => return Err(format!("line 1: expected the header `{PARTICLE_FILE_HEADER}`")),
+        _ => {
+            return Err(format!(
+                "line 1: expected the header `{PARTICLE_FILE_HEADER}`"
+            ));
+        }
     }
     let columns: Vec<&str> = PARTICLE_FILE_HEADER.split(',').collect();
     let mut particles = Particles::default();
@@ -286,11 +298,20 @@ pub fn read_particle_file(text: &str) -> Result<Particles, String> {
         }
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
         if fields.len() != columns.len() {
-            return Err(format!("line {}: {} values, expected {}", number + 1, fields.len(), columns.len()));
+            return Err(format!(
+                "line {}: {} values, expected {}",
+                number + 1,
+                fields.len(),
+                columns.len()
+            ));
         }
-        let id: u64 = fields[0]
-            .parse()
-            .map_err(|_| format!("line {}: id `{}` is not a non-negative integer", number + 1, fields[0]))?;
+        let id: u64 = fields[0].parse().map_err(|_| {
+            format!(
+                "line {}: id `{}` is not a non-negative integer",
+                number + 1,
+                fields[0]
+            )
+        })?;
         if !ids.insert(id) {
             return Err(format!("line {}: id {id} appears twice", number + 1));
         }
@@ -300,18 +321,111 @@ pub fn read_particle_file(text: &str) -> Result<Particles, String> {
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| format!("line {}: {} = `{field}` is not a finite number", number + 1, columns[c]))?;
+                .ok_or_else(|| {
+                    format!(
+                        "line {}: {} = `{field}` is not a finite number",
+                        number + 1,
+                        columns[c]
+                    )
+                })?;
         }
         if values[4] <= 0.0 || values[5] <= 0.0 {
-            return Err(format!("line {}: diameter and density must be positive", number + 1));
+            return Err(format!(
+                "line {}: diameter and density must be positive",
+                number + 1
+            ));
         }
         if values[6] != 0.0 && values[6] != 1.0 {
             return Err(format!("line {}: fixed must be 0 or 1", number + 1));
         }
-        particles.push(id, [values[1], values[2], values[3]], values[4], values[5], values[6] == 1.0);
+        particles.push(
+            id,
+            [values[1], values[2], values[3]],
+            values[4],
+            values[5],
+            values[6] == 1.0,
+        );
         let last = particles.len() - 1;
         particles.velocity[last] = [values[7], values[8], values[9]];
         particles.angular_velocity[last] = [values[10], values[11], values[12]];
     }
     Ok(particles)
+}
+
+/// How a settling stage ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SettleReport {
+    /// Simulated settling time (s) and DEM steps.
+    pub time: f64,
+    pub steps: u64,
+    /// Kinetic energy per mobile grain over m g D at the end (the stop criterion).
+    pub relative_kinetic_energy: f64,
+    /// True when the criterion was met before `max_time`.
+    pub converged: bool,
+}
+
+/// Let the bed settle under gravity until the kinetic energy per mobile grain falls below
+/// `tolerance` times m g D (mean mass and diameter) — checked every 100 steps after at least
+/// `min_time` — or until `max_time`. The model's `settling_damping` (a linear drag standing in
+/// for the water) is applied meanwhile and switched off at the end.
+pub fn settle(
+    model: &mut super::DemModel,
+    dt: f64,
+    damping: f64,
+    tolerance: f64,
+    min_time: f64,
+    max_time: f64,
+) -> SettleReport {
+    let particles = &model.particles;
+    let mobile = particles.mobile_count().max(1) as f64;
+    let mean_mass: f64 = (0..particles.len())
+        .filter(|&i| !particles.fixed[i])
+        .map(|i| particles.mass[i])
+        .sum::<f64>()
+        / mobile;
+    let mean_diameter: f64 = (0..particles.len())
+        .filter(|&i| !particles.fixed[i])
+        .map(|i| 2.0 * particles.radius[i])
+        .sum::<f64>()
+        / mobile;
+    let g = dot(model.gravity, model.gravity).sqrt();
+    let scale = mean_mass * g * mean_diameter;
+    let start_time = model.time;
+    let start_steps = model.steps;
+    model.settling_damping = damping;
+    let mut relative = f64::INFINITY;
+    let mut converged = false;
+    while model.time - start_time < max_time {
+        for _ in 0..100 {
+            model.step(dt);
+        }
+        relative = model.particles.kinetic_energy() / mobile / scale;
+        if model.time - start_time >= min_time && relative < tolerance {
+            converged = true;
+            break;
+        }
+    }
+    model.settling_damping = 0.0;
+    SettleReport {
+        time: model.time - start_time,
+        steps: model.steps - start_steps,
+        relative_kinetic_energy: relative,
+        converged,
+    }
+}
+
+/// Volume fraction of grains between heights z_low and z_high over the whole box cross-section
+/// (exact sphere-slab intersections).
+pub fn solid_fraction(particles: &Particles, domain: &ParticleBox, z_low: f64, z_high: f64) -> f64 {
+    let mut volume = 0.0;
+    for i in 0..particles.len() {
+        let (zc, r) = (particles.position[i][2], particles.radius[i]);
+        let a = (z_low - zc).max(-r);
+        let b = (z_high - zc).min(r);
+        if b > a {
+            // int_a^b pi (r^2 - s^2) ds
+            volume += std::f64::consts::PI * (r * r * (b - a) - (b.powi(3) - a.powi(3)) / 3.0);
+        }
+    }
+    volume / (domain.size[0] * domain.size[1] * (z_high - z_low))
 }

@@ -108,7 +108,10 @@ fn tangential_force(
         };
     }
     *history = add(*history, scale(tangential_velocity, dt));
-    let mut force = sub(scale(*history, -stiffness), scale(tangential_velocity, damping));
+    let mut force = sub(
+        scale(*history, -stiffness),
+        scale(tangential_velocity, damping),
+    );
     let limit = friction * normal_force.abs();
     let magnitude_squared = dot(force, force);
     if magnitude_squared > limit * limit {
@@ -116,7 +119,10 @@ fn tangential_force(
         force = scale(force, limit / magnitude);
         // Sliding: the spring carries what the slider allows (minus the dashpot's share).
         if stiffness > 0.0 {
-            *history = scale(add(force, scale(tangential_velocity, damping)), -1.0 / stiffness);
+            *history = scale(
+                add(force, scale(tangential_velocity, damping)),
+                -1.0 / stiffness,
+            );
         }
     }
     force
@@ -146,7 +152,8 @@ impl ContactLaw for LinearSpringDashpot {
         let n = contact.normal;
         let v = contact.relative_velocity;
         let m = contact.effective_mass;
-        let normal_damping = 2.0 * (m * self.normal_stiffness).sqrt() * damping_ratio(self.restitution);
+        let normal_damping =
+            2.0 * (m * self.normal_stiffness).sqrt() * damping_ratio(self.restitution);
         let tangential_damping = 2.0
             * (2.0 / 7.0 * m * self.tangential_stiffness).sqrt()
             * damping_ratio(self.tangential_restitution);
@@ -169,9 +176,11 @@ impl ContactLaw for LinearSpringDashpot {
     }
 
     fn contact_time(&self, effective_mass: f64, _effective_radius: f64, _impact_speed: f64) -> f64 {
-        let damping = 2.0 * (effective_mass * self.normal_stiffness).sqrt() * damping_ratio(self.restitution);
+        let damping =
+            2.0 * (effective_mass * self.normal_stiffness).sqrt() * damping_ratio(self.restitution);
         std::f64::consts::PI
-            / (self.normal_stiffness / effective_mass - (damping / (2.0 * effective_mass)).powi(2)).sqrt()
+            / (self.normal_stiffness / effective_mass - (damping / (2.0 * effective_mass)).powi(2))
+                .sqrt()
     }
 }
 
@@ -214,7 +223,8 @@ impl ContactLaw for HertzMindlin {
         let factor = 2.0 * (5.0_f64 / 6.0).sqrt() * beta;
         let normal_damping = factor * (normal_stiffness * m).sqrt();
         let tangential_damping = factor * (tangential_stiffness * m).sqrt();
-        let normal_force = 2.0 / 3.0 * normal_stiffness * contact.overlap + normal_damping * dot(v, n);
+        let normal_force =
+            2.0 / 3.0 * normal_stiffness * contact.overlap + normal_damping * dot(v, n);
         let tangential = tangential_force(
             contact,
             history,
@@ -248,10 +258,19 @@ pub enum ContactModel {
 
 impl ContactModel {
     /// Contact time for the given effective properties (s).
-    pub fn contact_time(&self, effective_mass: f64, effective_radius: f64, impact_speed: f64) -> f64 {
+    pub fn contact_time(
+        &self,
+        effective_mass: f64,
+        effective_radius: f64,
+        impact_speed: f64,
+    ) -> f64 {
         match self {
-            ContactModel::Linear(law) => law.contact_time(effective_mass, effective_radius, impact_speed),
-            ContactModel::HertzMindlin(law) => law.contact_time(effective_mass, effective_radius, impact_speed),
+            ContactModel::Linear(law) => {
+                law.contact_time(effective_mass, effective_radius, impact_speed)
+            }
+            ContactModel::HertzMindlin(law) => {
+                law.contact_time(effective_mass, effective_radius, impact_speed)
+            }
         }
     }
 }
@@ -294,7 +313,7 @@ mod tests {
         let eta_n = 2.0 * (5.55e-9_f64 * 10.0).sqrt() * damping_ratio(0.9);
         let expected_normal = -(10.0 * 1e-6 + eta_n * 0.02);
         assert!((force.total[2] - expected_normal).abs() < 1e-18);
-        let kt = 20.0 / 7.0;
+        let kt: f64 = 20.0 / 7.0;
         let eta_t = 2.0 * (2.0 / 7.0 * 5.55e-9 * kt).sqrt() * damping_ratio(0.9);
         let expected_tangential = -(kt * 1e-8 + eta_t * 0.01);
         assert!((force.tangential[0] - expected_tangential).abs() < 1e-18);

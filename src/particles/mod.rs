@@ -19,7 +19,9 @@ pub mod neighbours;
 
 use rayon::prelude::*;
 
-use contact::{ContactForce, ContactGeometry, ContactLaw, ContactModel, add, cross, dot, scale, sub};
+use contact::{
+    ContactForce, ContactGeometry, ContactLaw, ContactModel, add, cross, dot, scale, sub,
+};
 use neighbours::{CHUNK, NeighbourList};
 
 /// Structure-of-arrays particle storage.
@@ -85,7 +87,9 @@ impl Particles {
             .filter(|&i| !self.fixed[i])
             .map(|i| {
                 0.5 * self.mass[i] * dot(self.velocity[i], self.velocity[i])
-                    + 0.5 * self.inertia[i] * dot(self.angular_velocity[i], self.angular_velocity[i])
+                    + 0.5
+                        * self.inertia[i]
+                        * dot(self.angular_velocity[i], self.angular_velocity[i])
             })
             .sum()
     }
@@ -94,7 +98,9 @@ impl Particles {
     pub fn momentum(&self) -> [f64; 3] {
         (0..self.len())
             .filter(|&i| !self.fixed[i])
-            .fold([0.0; 3], |sum, i| add(sum, scale(self.velocity[i], self.mass[i])))
+            .fold([0.0; 3], |sum, i| {
+                add(sum, scale(self.velocity[i], self.mass[i]))
+            })
     }
 
     /// Bytes held per particle by this storage.
@@ -127,13 +133,13 @@ impl ParticleBox {
     /// Minimum-image form of a separation vector.
     #[inline(always)]
     pub fn minimum_image(&self, mut r: [f64; 3]) -> [f64; 3] {
-        for d in 0..2 {
+        for (d, value) in r.iter_mut().enumerate().take(2) {
             if self.periodic[d] {
                 let length = self.size[d];
-                if r[d] > 0.5 * length {
-                    r[d] -= length;
-                } else if r[d] < -0.5 * length {
-                    r[d] += length;
+                if *value > 0.5 * length {
+                    *value -= length;
+                } else if *value < -0.5 * length {
+                    *value += length;
                 }
             }
         }
@@ -143,13 +149,13 @@ impl ParticleBox {
     /// Map a position back into [0, L) along periodic axes.
     #[inline(always)]
     pub fn wrap(&self, mut p: [f64; 3]) -> [f64; 3] {
-        for d in 0..2 {
+        for (d, value) in p.iter_mut().enumerate().take(2) {
             if self.periodic[d] {
                 let length = self.size[d];
-                if p[d] >= length {
-                    p[d] -= length;
-                } else if p[d] < 0.0 {
-                    p[d] += length;
+                if *value >= length {
+                    *value -= length;
+                } else if *value < 0.0 {
+                    *value += length;
                 }
             }
         }
@@ -192,7 +198,8 @@ pub struct DemModel {
     pub gravity: [f64; 3],
     /// Extra body force per unit mass on mobile particles (m/s^2), e.g. a driving pressure gradient.
     pub body_acceleration: [f64; 3],
-    /// Linear drag rate (1/s) applied to mobile particles, used only to settle beds faster.
+    /// Linear drag rate (1/s) on the velocity and spin of mobile particles, used only to settle
+    /// beds faster (a stand-in for the water; zero in physical runs).
     pub settling_damping: f64,
     /// Simulated time (s) and steps taken.
     pub time: f64,
@@ -209,7 +216,12 @@ pub struct DemModel {
 
 impl DemModel {
     /// A model over `particles`; the neighbour list is built on the first step.
-    pub fn new(particles: Particles, domain: ParticleBox, law: ContactModel, skin: f64) -> DemModel {
+    pub fn new(
+        particles: Particles,
+        domain: ParticleBox,
+        law: ContactModel,
+        skin: f64,
+    ) -> DemModel {
         let count = particles.len();
         DemModel {
             particles,
@@ -237,7 +249,8 @@ impl DemModel {
             mass = mass.min(self.particles.mass[i]);
             radius = radius.min(self.particles.radius[i]);
         }
-        self.law.contact_time(0.5 * mass, 0.5 * radius, impact_speed)
+        self.law
+            .contact_time(0.5 * mass, 0.5 * radius, impact_speed)
     }
 
     /// One velocity-Verlet step of `dt` (s). The dashpots need the velocity at the new time,
@@ -272,14 +285,32 @@ impl DemModel {
     /// v += (dt/2) F/m and w += (dt/2) T/I for the mobile particles; `sign` = -1 undoes a kick.
     fn half_kick(&mut self, dt: f64, sign: f64) {
         let p = &mut self.particles;
-        kick(&mut p.velocity, &mut p.angular_velocity, &p.force, &p.torque, &p.mass, &p.inertia, &p.fixed, sign * 0.5 * dt);
+        kick(
+            &mut p.velocity,
+            &mut p.angular_velocity,
+            &p.force,
+            &p.torque,
+            &p.mass,
+            &p.inertia,
+            &p.fixed,
+            sign * 0.5 * dt,
+        );
     }
 
     /// The final kick: v += (dt/2) (F_new - F_old)/m, and likewise for the spin.
     fn correct(&mut self, dt: f64) {
         let p = &mut self.particles;
         let half = 0.5 * dt;
-        kick(&mut p.velocity, &mut p.angular_velocity, &p.force, &p.torque, &p.mass, &p.inertia, &p.fixed, half);
+        kick(
+            &mut p.velocity,
+            &mut p.angular_velocity,
+            &p.force,
+            &p.torque,
+            &p.mass,
+            &p.inertia,
+            &p.fixed,
+            half,
+        );
         kick(
             &mut p.velocity,
             &mut p.angular_velocity,
@@ -309,9 +340,15 @@ impl DemModel {
     /// Contact, wall and body forces on every mobile particle; `dt` integrates the histories.
     fn compute_forces(&mut self, dt: f64) {
         self.statistics = match (self.law, self.wall_law) {
-            (ContactModel::Linear(law), ContactModel::Linear(wall)) => self.forces_with(&law, &wall, dt),
-            (ContactModel::Linear(law), ContactModel::HertzMindlin(wall)) => self.forces_with(&law, &wall, dt),
-            (ContactModel::HertzMindlin(law), ContactModel::Linear(wall)) => self.forces_with(&law, &wall, dt),
+            (ContactModel::Linear(law), ContactModel::Linear(wall)) => {
+                self.forces_with(&law, &wall, dt)
+            }
+            (ContactModel::Linear(law), ContactModel::HertzMindlin(wall)) => {
+                self.forces_with(&law, &wall, dt)
+            }
+            (ContactModel::HertzMindlin(law), ContactModel::Linear(wall)) => {
+                self.forces_with(&law, &wall, dt)
+            }
             (ContactModel::HertzMindlin(law), ContactModel::HertzMindlin(wall)) => {
                 self.forces_with(&law, &wall, dt)
             }
@@ -319,7 +356,12 @@ impl DemModel {
         self.forces_current = true;
     }
 
-    fn forces_with<L: ContactLaw, W: ContactLaw>(&mut self, law: &L, wall_law: &W, dt: f64) -> ContactStatistics {
+    fn forces_with<L: ContactLaw, W: ContactLaw>(
+        &mut self,
+        law: &L,
+        wall_law: &W,
+        dt: f64,
+    ) -> ContactStatistics {
         let mut force = std::mem::take(&mut self.particles.force);
         let mut torque = std::mem::take(&mut self.particles.torque);
         let particles = &self.particles;
@@ -347,20 +389,35 @@ impl DemModel {
                     if damping > 0.0 {
                         f = sub(f, scale(particles.velocity[i], damping * mass));
                     }
-                    let mut t = [0.0; 3];
+                    let mut t = if damping > 0.0 {
+                        scale(
+                            particles.angular_velocity[i],
+                            -damping * particles.inertia[i],
+                        )
+                    } else {
+                        [0.0; 3]
+                    };
                     let range = list.offsets[local]..list.offsets[local + 1];
-                    for (&j, history) in list.neighbours[range.clone()].iter().zip(&mut list.history[range]) {
+                    for (&j, history) in list.neighbours[range.clone()]
+                        .iter()
+                        .zip(&mut list.history[range])
+                    {
                         let j = j as usize;
                         if let Some(contact) = pair_contact(particles, domain, i, j) {
-                            let ContactForce { total, tangential } = law.force(&contact, history, dt);
+                            let ContactForce { total, tangential } =
+                                law.force(&contact, history, dt);
                             f = add(f, total);
-                            t = add(t, scale(cross(contact.normal, tangential), particles.radius[i]));
+                            t = add(
+                                t,
+                                scale(cross(contact.normal, tangential), particles.radius[i]),
+                            );
                             if i < j || particles.fixed[j] {
                                 statistics.pair_contacts += 1;
                             }
                             let smaller = particles.radius[i].min(particles.radius[j]);
-                            statistics.max_relative_overlap =
-                                statistics.max_relative_overlap.max(contact.overlap / (2.0 * smaller));
+                            statistics.max_relative_overlap = statistics
+                                .max_relative_overlap
+                                .max(contact.overlap / (2.0 * smaller));
                         } else {
                             *history = [0.0; 3];
                         }
@@ -369,9 +426,13 @@ impl DemModel {
                         let history = &mut wall_history[local][side];
                         match wall.and_then(|wall| wall_contact(particles, i, &wall, side == 1)) {
                             Some(contact) => {
-                                let ContactForce { total, tangential } = wall_law.force(&contact, history, dt);
+                                let ContactForce { total, tangential } =
+                                    wall_law.force(&contact, history, dt);
                                 f = add(f, total);
-                                t = add(t, scale(cross(contact.normal, tangential), particles.radius[i]));
+                                t = add(
+                                    t,
+                                    scale(cross(contact.normal, tangential), particles.radius[i]),
+                                );
                                 statistics.wall_contacts += 1;
                                 statistics.wall_force = add(statistics.wall_force, total);
                                 statistics.max_relative_overlap = statistics
@@ -411,7 +472,10 @@ fn kick(
         .par_iter_mut()
         .zip(angular_velocity.par_iter_mut())
         .zip(force.par_iter().zip(torque.par_iter()))
-        .zip(mass.par_iter().zip(inertia.par_iter().zip(fixed.par_iter())))
+        .zip(
+            mass.par_iter()
+                .zip(inertia.par_iter().zip(fixed.par_iter())),
+        )
         .with_min_len(CHUNK)
         .for_each(|(((v, w), (f, t)), (m, (inertia, fixed)))| {
             if !fixed {
@@ -423,7 +487,12 @@ fn kick(
 
 /// Geometry of the contact of i with j, if they overlap.
 #[inline(always)]
-fn pair_contact(particles: &Particles, domain: &ParticleBox, i: usize, j: usize) -> Option<ContactGeometry> {
+fn pair_contact(
+    particles: &Particles,
+    domain: &ParticleBox,
+    i: usize,
+    j: usize,
+) -> Option<ContactGeometry> {
     let r = domain.minimum_image(sub(particles.position[j], particles.position[i]));
     let reach = particles.radius[i] + particles.radius[j];
     let distance_squared = dot(r, r);
@@ -433,10 +502,20 @@ fn pair_contact(particles: &Particles, domain: &ParticleBox, i: usize, j: usize)
     let distance = distance_squared.sqrt();
     let normal = scale(r, 1.0 / distance);
     let (ri, rj) = (particles.radius[i], particles.radius[j]);
-    let spin = add(scale(particles.angular_velocity[i], ri), scale(particles.angular_velocity[j], rj));
-    let relative_velocity = add(sub(particles.velocity[i], particles.velocity[j]), cross(spin, normal));
+    let spin = add(
+        scale(particles.angular_velocity[i], ri),
+        scale(particles.angular_velocity[j], rj),
+    );
+    let relative_velocity = add(
+        sub(particles.velocity[i], particles.velocity[j]),
+        cross(spin, normal),
+    );
     let (mi, mj) = (particles.mass[i], particles.mass[j]);
-    let effective_mass = if particles.fixed[j] { mi } else { mi * mj / (mi + mj) };
+    let effective_mass = if particles.fixed[j] {
+        mi
+    } else {
+        mi * mj / (mi + mj)
+    };
     Some(ContactGeometry {
         normal,
         overlap: reach - distance,
@@ -448,7 +527,12 @@ fn pair_contact(particles: &Particles, domain: &ParticleBox, i: usize, j: usize)
 
 /// Geometry of the contact of i with a wall below (`above = false`) or above it.
 #[inline(always)]
-fn wall_contact(particles: &Particles, i: usize, wall: &Wall, above: bool) -> Option<ContactGeometry> {
+fn wall_contact(
+    particles: &Particles,
+    i: usize,
+    wall: &Wall,
+    above: bool,
+) -> Option<ContactGeometry> {
     let radius = particles.radius[i];
     let z = particles.position[i][2];
     let (gap, normal) = if above {
@@ -460,7 +544,10 @@ fn wall_contact(particles: &Particles, i: usize, wall: &Wall, above: bool) -> Op
         return None;
     }
     let spin = scale(particles.angular_velocity[i], radius);
-    let relative_velocity = add(sub(particles.velocity[i], wall.velocity), cross(spin, normal));
+    let relative_velocity = add(
+        sub(particles.velocity[i], wall.velocity),
+        cross(spin, normal),
+    );
     Some(ContactGeometry {
         normal,
         overlap: radius - gap,

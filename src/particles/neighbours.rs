@@ -15,7 +15,7 @@
 
 use rayon::prelude::*;
 
-use super::{Particles, ParticleBox};
+use super::{ParticleBox, Particles};
 
 /// Particles per chunk of the list.
 pub const CHUNK: usize = 512;
@@ -194,7 +194,11 @@ impl NeighbourList {
     pub fn memory_bytes(&self) -> usize {
         self.chunks
             .iter()
-            .map(|chunk| chunk.offsets.capacity() * 8 + chunk.neighbours.capacity() * 4 + chunk.history.capacity() * 24)
+            .map(|chunk| {
+                chunk.offsets.capacity() * 8
+                    + chunk.neighbours.capacity() * 4
+                    + chunk.history.capacity() * 24
+            })
             .sum::<usize>()
             + self.reference.capacity() * 24
     }
@@ -211,7 +215,8 @@ fn collect_neighbours(
     found: &mut Vec<u32>,
 ) {
     let p = particles.position[i];
-    let at: [usize; 3] = std::array::from_fn(|d| CellGrid::coordinate(cells.count, cells.size, p, d));
+    let at: [usize; 3] =
+        std::array::from_fn(|d| CellGrid::coordinate(cells.count, cells.size, p, d));
     let xs = cells.neighbour_coordinates(at[0], 0, domain.periodic[0]);
     let ys = cells.neighbour_coordinates(at[1], 1, domain.periodic[1]);
     let zs = cells.neighbour_coordinates(at[2], 2, false);
@@ -226,7 +231,8 @@ fn collect_neighbours(
                     if j_index == i || (fixed && particles.fixed[j_index]) {
                         continue;
                     }
-                    let r = domain.minimum_image(super::contact::sub(particles.position[j_index], p));
+                    let r =
+                        domain.minimum_image(super::contact::sub(particles.position[j_index], p));
                     let reach = radius + particles.radius[j_index] + skin;
                     if super::contact::dot(r, r) < reach * reach {
                         found.push(j);

@@ -1,0 +1,205 @@
+//! Settled beds (physics.md §2): packing, the weight on the floor, a rough bed that does not
+//! slide as a block, and results independent of threads and of neighbour-list rebuilds.
+
+use sheetflow::particles::bed::{self, Random, SizeDistribution};
+use sheetflow::particles::contact::{ContactModel, LinearSpringDashpot};
+use sheetflow::particles::{DemModel, ParticleBox, Particles, Wall};
+
+const DIAMETER: f64 = 2e-4;
+const DENSITY: f64 = 2650.0;
+
+fn law(friction: f64) -> ContactModel {
+    // The peer benchmark's parameters (shared/peers/lammps/params.lmp).
+    ContactModel::Linear(LinearSpringDashpot {
+        normal_stiffness: 10.0,
+        tangential_stiffness: 10.0 * 2.0 / 7.0,
+        restitution: 0.9,
+        tangential_restitution: 0.9,
+        friction,
+    })
+}
+
+fn domain(width: f64) -> ParticleBox {
+    ParticleBox {
+        size: [width, width, 0.01],
+        periodic: [true, true],
+        bottom: Some(Wall {
+            height: 0.0,
+            velocity: [0.0; 3],
+        }),
+        top: None,
+    }
+}
+
+/// `count` grains poured into a periodic box of `width`, on a rough layer when asked.
+fn poured_bed(count: usize, width: f64, friction: f64, rough: bool, skin: f64) -> DemModel {
+    let domain = domain(width);
+    let mut particles = Particles::default();
+    let mut random = Random::new(20261213);
+    if rough {
+        bed::rough_layer(
+            &mut particles,
+            &domain,
+            DIAMETER,
+            DENSITY,
+            true,
+            &mut random,
+        );
+    }
+    let height = count as f64 * DIAMETER.powi(3) / (width * width) * 2.5 + 4.0 * DIAMETER;
+    bed::random_insertion(
+        &mut particles,
+        &domain,
+        &SizeDistribution::Uniform(DIAMETER),
+        DENSITY,
+        count,
+        [1.5 * DIAMETER, 1.5 * DIAMETER + height],
+        &mut random,
+    )
+    .unwrap();
+    DemModel::new(particles, domain, law(friction), skin)
+}
+
+fn settle(model: &mut DemModel) -> bed::SettleReport {
+    let dt = model.contact_time(0.0) / 20.0;
+    bed::settle(model, dt, 200.0, 1e-8, 0.02, 0.5)
+}
+
+fn top_of_bed(model: &DemModel) -> f64 {
+    let p = &model.particles;
+    let mut heights: Vec<f64> = (0..p.len())
+        .filter(|&i| !p.fixed[i])
+        .map(|i| p.position[i][2])
+        .collect();
+    heights.sort_by(f64::total_cmp);
+    // The height below which 95 % of the grains lie: robust to a few loose grains on top.
+    heights[(0.95 * heights.len() as f64) as usize]
+}
+
+/// Solid fraction in the bulk of a bed, away from the floor and the free surface.
+fn bulk_solid_fraction(model: &DemModel) -> f64 {
+    let top = top_of_bed(model);
+    bed::solid_fraction(
+        &model.particles,
+        &model.domain,
+        2.0 * DIAMETER,
+        top - 2.0 * DIAMETER,
+    )
+}
+
+#[test]
+fn a_settled_frictional_bed_packs_loosely_and_the_floor_carries_its_weight() {
+    let mut model = poured_bed(1000, 10.0 * DIAMETER, 0.4, false, 0.1 * DIAMETER);
+    let report = settle(&mut model);
+    assert!(report.converged, "{report:?}");
+    let fraction = bulk_solid_fraction(&model);
+    let weight: f64 = model.particles.mass.iter().sum::<f64>() * 9.81;
+    let carried = model.statistics.wall_force[2];
+    println!(
+        "mu = 0.4: solid fraction {fraction:.4}, floor carries {:.5} of the weight ({} steps, {:.3} s)",
+        carried / weight,
+        report.steps,
+        report.time
+    );
+    assert!(
+        (0.57..0.62).contains(&fraction),
+        "solid fraction {fraction}"
+    );
+    assert!(
+        (carried / weight - 1.0).abs() < 0.005,
+        "floor carries {carried} of {weight}"
+    );
+}
+
+#[test]
+fn a_frictionless_bed_packs_near_random_close_packing() {
+    // Frictionless grains keep rearranging slowly at the free surface, so the kinetic energy
+    // criterion is not waited for: the bulk is compact after 0.15 s.
+    let mut model = poured_bed(1000, 10.0 * DIAMETER, 0.0, false, 0.1 * DIAMETER);
+    let dt = model.contact_time(0.0) / 20.0;
+    model.settling_damping = 200.0;
+    while model.time < 0.15 {
+        model.step(dt);
+    }
+    let fraction = bulk_solid_fraction(&model);
+    println!("mu = 0: solid fraction {fraction:.4}");
+    assert!(
+        (0.62..0.65).contains(&fraction),
+        "solid fraction {fraction}"
+    );
+}
+
+#[test]
+fn a_bed_on_fixed_grains_does_not_slide_as_a_block() {
+    // Settle a bed on a rough layer, then push it with a horizontal body force of 0.2 g (below
+    // the friction limit) and compare with the same bed on a smooth, frictionless floor.
+    let mut rough = poured_bed(700, 10.0 * DIAMETER, 0.4, true, 0.1 * DIAMETER);
+    settle(&mut rough);
+    let mut smooth = poured_bed(700, 10.0 * DIAMETER, 0.4, false, 0.1 * DIAMETER);
+    settle(&mut smooth);
+    smooth.wall_law = law(0.0);
+    let push = 0.2 * 9.81;
+    let duration = 0.02;
+    for model in [&mut rough, &mut smooth] {
+        model.body_acceleration = [push, 0.0, 0.0];
+        let start = model.time;
+        let dt = model.contact_time(0.0) / 20.0;
+        while model.time - start < duration {
+            model.step(dt);
+        }
+    }
+    let (rough_velocity, smooth_velocity) = (mean_velocity(&rough), mean_velocity(&smooth));
+    println!(
+        "after the push: rough bed {rough_velocity:.3e} m/s, smooth floor {smooth_velocity:.3e} m/s"
+    );
+    assert!(
+        smooth_velocity > 0.5 * push * duration,
+        "the block should slide on the smooth floor"
+    );
+    assert!(
+        rough_velocity.abs() < 0.01 * smooth_velocity,
+        "the rough bed slid: {rough_velocity}"
+    );
+}
+
+/// Mean x-velocity of the mobile grains (m/s).
+fn mean_velocity(model: &DemModel) -> f64 {
+    let p = &model.particles;
+    let mobile: Vec<usize> = (0..p.len()).filter(|&i| !p.fixed[i]).collect();
+    mobile.iter().map(|&i| p.velocity[i][0]).sum::<f64>() / mobile.len() as f64
+}
+
+fn settled_positions(threads: usize, skin: f64) -> Vec<[f64; 3]> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut model = poured_bed(1200, 10.0 * DIAMETER, 0.4, true, skin);
+        let dt = model.contact_time(0.0) / 20.0;
+        model.settling_damping = 100.0;
+        for _ in 0..3000 {
+            model.step(dt);
+        }
+        println!(
+            "threads {threads}, skin {skin:e}: {} list builds",
+            model.neighbours.builds
+        );
+        model.particles.position
+    })
+}
+
+#[test]
+fn results_do_not_depend_on_threads_or_list_rebuilds() {
+    let reference = settled_positions(1, 0.1 * DIAMETER);
+    assert_eq!(
+        reference,
+        settled_positions(2, 0.1 * DIAMETER),
+        "1 vs 2 threads"
+    );
+    assert_eq!(
+        reference,
+        settled_positions(2, 0.02 * DIAMETER),
+        "skin 0.1 D vs 0.02 D"
+    );
+}
