@@ -7,6 +7,9 @@ use crate::fluid::pressure::SolverChoice;
 use crate::fluid::turbulence::Turbulence;
 use crate::fluid::{FluidModel, FluidParameters};
 use crate::grid::{BoundaryKind, Grid};
+use crate::particles::bed::{self, Random, SizeDistribution};
+use crate::particles::contact::{ContactModel, LinearSpringDashpot};
+use crate::particles::{DemModel, ParticleBox, Particles, Wall};
 
 /// One benchmark result.
 #[derive(Clone, Debug)]
@@ -28,6 +31,17 @@ impl BenchResult {
 
     /// The `NAME key=value ...` line.
     pub fn line(&self) -> String {
+        if self.name == "dem" {
+            return format!(
+                "dem particles={} {} threads={} steps={} wall_s={:.3} particle_steps_per_s={:.4e}",
+                self.cells[0],
+                self.label,
+                self.threads,
+                self.steps,
+                self.wall_seconds,
+                self.cells[0] as f64 * self.steps as f64 / self.wall_seconds
+            );
+        }
         format!(
             "{} cells={}x{}x{} case={} threads={} steps={} wall_s={:.3} ms_per_step={:.3} \
              pressure_iterations={:.1} cell_steps_per_s={:.4e}",
@@ -151,4 +165,121 @@ pub fn fluid(report: &mut dyn FnMut(&BenchResult)) {
     ];
     let model = benchmark_model([100, 50, 20], [0.1, 0.05, 0.02], false, peer);
     report(&time_steps("fluid", "openfoam_channel_grid", model, 60));
+}
+
+/// The peer benchmark's grains and contact law (shared/peers/lammps/params.lmp): 0.2 mm quartz,
+/// kn = 10 N/m, kt = 2/7 kn, e = 0.9, mu = 0.4.
+fn peer_law() -> ContactModel {
+    ContactModel::Linear(LinearSpringDashpot::new(
+        10.0,
+        10.0 * 2.0 / 7.0,
+        0.9,
+        0.9,
+        0.4,
+    ))
+}
+
+const PEER_DIAMETER: f64 = 2e-4;
+const PEER_DENSITY: f64 = 2650.0;
+
+/// A settled bed of 10^4 grains on a 5 mm x 2.5 mm periodic floor (the peer bed's areal density).
+fn settled_tile() -> DemModel {
+    let domain = ParticleBox {
+        size: [5e-3, 2.5e-3, 0.02],
+        periodic: [true, true],
+        bottom: Some(Wall {
+            height: 0.0,
+            velocity: [0.0; 3],
+        }),
+        top: None,
+    };
+    let mut particles = Particles::default();
+    let mut random = Random::new(4928459);
+    bed::random_insertion(
+        &mut particles,
+        &domain,
+        &SizeDistribution::Uniform(PEER_DIAMETER),
+        PEER_DENSITY,
+        10_000,
+        [1.1e-4, 9e-3],
+        &mut random,
+    )
+    .expect("the peer insertion region holds 10^4 grains");
+    particles.sort_spatially(2.0 * PEER_DIAMETER);
+    let mut model = DemModel::new(particles, domain, peer_law(), 0.1 * PEER_DIAMETER);
+    let dt = model.contact_time(0.0) / 10.0;
+    bed::settle(&mut model, dt, 60.0, 1e-5, 0.04, 0.2);
+    model
+}
+
+/// Copy a bed `tiles[0] x tiles[1]` times over the floor.
+fn tile(model: &DemModel, tiles: [usize; 2]) -> DemModel {
+    let source = &model.particles;
+    let mut particles = Particles::default();
+    let size = model.domain.size;
+    let mut id = 0;
+    for ty in 0..tiles[1] {
+        for tx in 0..tiles[0] {
+            for i in 0..source.len() {
+                let [x, y, z] = source.position[i];
+                let position = [x + tx as f64 * size[0], y + ty as f64 * size[1], z];
+                particles.push(
+                    id,
+                    position,
+                    2.0 * source.radius[i],
+                    PEER_DENSITY,
+                    source.fixed[i],
+                );
+                id += 1;
+            }
+        }
+    }
+    let mut domain = model.domain.clone();
+    domain.size = [
+        size[0] * tiles[0] as f64,
+        size[1] * tiles[1] as f64,
+        size[2],
+    ];
+    particles.sort_spatially(2.0 * PEER_DIAMETER);
+    DemModel::new(particles, domain, model.law, model.neighbours.skin)
+}
+
+/// The DEM benchmark: a settled dense bed of 10^4, 10^5 and 10^6 grains (0.2 mm, periodic x
+/// and y, the peer parameters, dt = t_c/50), timed over steps after a warm-up.
+pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
+    let tile_bed = settled_tile();
+    for (tiles, steps) in [([1, 1], 1000), ([2, 5], 200), ([10, 10], 30)] {
+        let mut model = tile(&tile_bed, tiles);
+        if model.particles.len() > largest {
+            break;
+        }
+        let dt = model.contact_time(0.0) / 50.0;
+        for _ in 0..50 {
+            model.step(dt);
+        }
+        let builds = model.neighbours.builds;
+        let start = Instant::now();
+        for _ in 0..steps {
+            model.step(dt);
+        }
+        let wall_seconds = start.elapsed().as_secs_f64();
+        let count = model.particles.len();
+        let bytes = Particles::bytes_per_particle() * count
+            + model.neighbours.memory_bytes()
+            + 24 * 5 * count;
+        report(&BenchResult {
+            name: "dem".into(),
+            cells: [count, 1, 1],
+            label: format!(
+                "settled_bed contacts_per_particle={:.2} rebuilds={} bytes_per_particle={}",
+                2.0 * model.statistics.pair_contacts as f64 / count as f64,
+                model.neighbours.builds - builds,
+                bytes / count
+            ),
+            threads: rayon::current_num_threads(),
+            steps,
+            wall_seconds,
+            mean_pressure_iterations: 0.0,
+        });
+    }
 }

@@ -43,7 +43,7 @@ enum Command {
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         overrides: Vec<String>,
     },
-    /// Throughput benchmarks: fluid.
+    /// Throughput benchmarks: fluid, dem (default: both).
     Bench {
         /// Which benchmark (default: all).
         name: Option<String>,
@@ -113,6 +113,28 @@ fn run(path: &Path, out: Option<PathBuf>, overrides: &[String]) -> Result<(), St
         loaded.case.time.end,
         directory.display()
     );
+    if let Some(dem) = &simulation.dem {
+        eprintln!(
+            "particles: {} ({} fixed), DEM step {:.3e} s",
+            dem.particles.len(),
+            dem.particles.len() - dem.particles.mobile_count(),
+            simulation.dem_dt
+        );
+    }
+    if let Some(report) = simulation
+        .settle()
+        .map_err(|error| format!("settling stopped: {error}"))?
+    {
+        let state = if report.converged {
+            "settled"
+        } else {
+            "NOT settled (settle.max_time reached)"
+        };
+        eprintln!(
+            "settle: {state} after {:.4} s ({} DEM steps), kinetic energy {:.2e} m g D per grain",
+            report.time, report.steps, report.relative_kinetic_energy
+        );
+    }
     let terminal = std::io::stderr().is_terminal();
     let bar = terminal.then(|| {
         let bar = ProgressBar::new(1000);
@@ -207,6 +229,7 @@ fn check(path: &Path, overrides: &[String]) -> Result<(), String> {
         "memory (fluid)   = {:.1} MiB",
         derived.memory_bytes / 1048576.0
     );
+    print_particles(&loaded)?;
     println!("flag matrix (x-z section at the first y row, top first):");
     let grid = case::grid(case);
     if grid.n[0] <= 60 && grid.n[2] <= 60 {
@@ -223,12 +246,63 @@ fn check(path: &Path, overrides: &[String]) -> Result<(), String> {
     Ok(())
 }
 
+/// The particle part of `check`: counts, contact time, DEM step, sub-steps, overlap.
+fn print_particles(loaded: &LoadedCase) -> Result<(), String> {
+    let case = &loaded.case;
+    if case.particles.is_none() {
+        return Ok(());
+    }
+    let dem = case::dem::dem_model(case, &loaded.directory)
+        .map_err(|error| error.to_string())?
+        .expect("the case has particles");
+    let contact_time = case::dem::contact_time(case);
+    let dem_dt = case::dem::dem_dt(case);
+    let derived = case::derive(case);
+    println!(
+        "particles        = {} ({} mobile, {} fixed)",
+        dem.particles.len(),
+        dem.particles.mobile_count(),
+        dem.particles.len() - dem.particles.mobile_count()
+    );
+    println!("contact time     = {contact_time:.4e} s (two median grains)");
+    println!(
+        "DEM step         = {dem_dt:.4e} s = t_c / {:.1}",
+        contact_time / dem_dt
+    );
+    println!(
+        "DEM sub-steps    = {:.0} per fluid step (initial)",
+        (derived.dt / dem_dt).ceil()
+    );
+    if let Some(overlap) = case::dem::expected_overlap(case) {
+        println!(
+            "expected overlap = {:.3} % of D at contact.impact_speed",
+            100.0 * overlap
+        );
+    }
+    println!(
+        "memory (DEM)     = {:.1} MiB (about 600 bytes per grain)",
+        600.0 * dem.particles.len() as f64 / 1048576.0
+    );
+    Ok(())
+}
+
 fn bench(name: Option<&str>) -> Result<(), String> {
     match name {
-        None | Some("fluid") => {
+        None => {
+            sheetflow::bench::fluid(&mut |result| println!("{}", result.line()));
+            sheetflow::bench::dem(&mut |result| println!("{}", result.line()), usize::MAX);
+            Ok(())
+        }
+        Some("fluid") => {
             sheetflow::bench::fluid(&mut |result| println!("{}", result.line()));
             Ok(())
         }
-        Some(other) => Err(format!("unknown benchmark `{other}`: available: fluid")),
+        Some("dem") => {
+            sheetflow::bench::dem(&mut |result| println!("{}", result.line()), usize::MAX);
+            Ok(())
+        }
+        Some(other) => Err(format!(
+            "unknown benchmark `{other}`: available: fluid, dem"
+        )),
     }
 }

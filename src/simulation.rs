@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::case::schema::{InitialVelocity, TimeStep, Writer};
+use crate::case::schema::{InitialVelocity, SettleSpec, TimeStep, Writer};
 use crate::case::{self, CaseError, LoadedCase};
 use crate::diagnostics;
 use crate::fluid::FluidModel;
@@ -14,6 +14,11 @@ use crate::forcing::BodyForce;
 use crate::output::netcdf::{self, ProfileVariable};
 use crate::output::vtk::{self, CellArray};
 use crate::output::{CsvSeries, write_atomic};
+use crate::particles::DemModel;
+use crate::particles::bed::{self, SettleReport};
+
+/// Largest overlap of two grains, as a fraction of the diameter, before a run is stopped.
+pub const MAX_OVERLAP: f64 = 0.05;
 
 /// How the fluid time step is chosen.
 #[derive(Clone, Copy, Debug)]
@@ -83,6 +88,7 @@ struct Writers {
     profile_times: Vec<f64>,
     profile_rows: [Vec<Vec<f64>>; 3],
     vtk_entries: Vec<(f64, String)>,
+    particle_vtk_entries: Vec<(f64, String)>,
     next_output: f64,
     next_vtk: f64,
 }
@@ -90,6 +96,12 @@ struct Writers {
 /// A model, its forcing, its clock policy and its outputs.
 pub struct Simulation {
     pub model: FluidModel,
+    /// The particles, when the case has any (not yet coupled to the fluid: issue 4).
+    pub dem: Option<DemModel>,
+    /// DEM step (s): the fluid step is split into whole DEM sub-steps no longer than this.
+    pub dem_dt: f64,
+    /// Settling stage to run before the time loop.
+    pub settle_spec: Option<SettleSpec>,
     pub body_force: BodyForce,
     pub end_time: f64,
     pub policy: StepPolicy,
@@ -108,6 +120,9 @@ impl Simulation {
     ) -> Simulation {
         Simulation {
             model,
+            dem: None,
+            dem_dt: f64::INFINITY,
+            settle_spec: None,
             body_force,
             end_time,
             policy,
@@ -174,6 +189,11 @@ impl Simulation {
             },
         };
         let mut simulation = Simulation::new(model, body_force, spec.time.end, policy);
+        simulation.dem = case::dem::dem_model(spec, &loaded.directory)?;
+        if simulation.dem.is_some() {
+            simulation.dem_dt = case::dem::dem_dt(spec);
+            simulation.settle_spec = spec.settle.clone();
+        }
         if let Some(directory) = directory {
             let every = spec.output.every.unwrap_or(spec.time.end / 100.0);
             simulation.set_output(OutputPlan {
@@ -194,6 +214,14 @@ impl Simulation {
         if has_free_stream {
             header.push("u_free_stream");
         }
+        if self.dem.is_some() {
+            header.extend([
+                "particle_ke",
+                "max_overlap",
+                "contacts",
+                "coordination_number",
+            ]);
+        }
         header.extend([
             "max_divergence",
             "kinetic_energy",
@@ -211,6 +239,7 @@ impl Simulation {
             profile_times: Vec::new(),
             profile_rows: [Vec::new(), Vec::new(), Vec::new()],
             vtk_entries: Vec::new(),
+            particle_vtk_entries: Vec::new(),
             next_output: 0.0,
             next_vtk: if wants_vtk { 0.0 } else { f64::INFINITY },
         });
@@ -266,7 +295,75 @@ impl Simulation {
         let rate = self.model.max_advective_rate();
         self.advective_rate = Some(rate);
         self.guard(rate, dt)?;
+        self.advance_particles(dt)?;
         Ok(dt)
+    }
+
+    /// Sub-step the particles over one fluid step of `dt` (s).
+    fn advance_particles(&mut self, dt: f64) -> Result<(), RunError> {
+        let Some(dem) = &mut self.dem else {
+            return Ok(());
+        };
+        let substeps = (dt / self.dem_dt * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+        let h = dt / substeps as f64;
+        for _ in 0..substeps {
+            dem.step(h);
+        }
+        let overlap = dem.statistics.max_relative_overlap;
+        if !overlap.is_finite()
+            || dem
+                .particles
+                .position
+                .iter()
+                .flatten()
+                .any(|x| !x.is_finite())
+        {
+            return Err(RunError::Unstable(format!(
+                "a particle position became NaN at t = {:.6} s; the DEM step {h:.3e} s is too large for the contact law",
+                self.model.time
+            )));
+        }
+        if overlap > MAX_OVERLAP {
+            return Err(RunError::Unstable(format!(
+                "grains overlap by {:.1} % of their diameter at t = {:.6} s (limit {:.0} %): the contact is too soft \
+                 for the load (raise contact.normal_stiffness or lower contact.target_overlap) or the DEM step too \
+                 large (time.dem_dt)",
+                100.0 * overlap,
+                self.model.time,
+                100.0 * MAX_OVERLAP
+            )));
+        }
+        Ok(())
+    }
+
+    /// Run the settling stage, if the case has one: the particles settle under gravity (DEM
+    /// only) and the bed is written as a particle file into the output directory.
+    pub fn settle(&mut self) -> Result<Option<SettleReport>, RunError> {
+        let (Some(dem), Some(spec)) = (&mut self.dem, &self.settle_spec) else {
+            return Ok(None);
+        };
+        let report = bed::settle(
+            dem,
+            self.dem_dt,
+            spec.damping,
+            spec.tolerance,
+            spec.min_time,
+            spec.max_time,
+        );
+        dem.time = 0.0;
+        if let Some(writers) = &self.writers {
+            std::fs::create_dir_all(&writers.plan.directory).map_err(|error| {
+                RunError::Output(format!(
+                    "cannot create {}: {error}",
+                    writers.plan.directory.display()
+                ))
+            })?;
+            let path = writers.plan.directory.join(&spec.output);
+            write_atomic(&path, bed::write_particle_file(&dem.particles).as_bytes()).map_err(
+                |error| RunError::Output(format!("cannot write {}: {error}", path.display())),
+            )?;
+        }
+        Ok(Some(report))
     }
 
     /// Run to `end_time`, writing outputs; `report` is called about once a second of wall time.
@@ -322,6 +419,12 @@ impl Simulation {
                 });
             }
         }
+        if let (Some(dem), Some(writers)) = (&self.dem, &self.writers) {
+            let path = writers.plan.directory.join("particles_final.csv");
+            write_atomic(&path, bed::write_particle_file(&dem.particles).as_bytes()).map_err(
+                |error| RunError::Output(format!("cannot write particles_final.csv: {error}")),
+            )?;
+        }
         let wall_seconds = start.elapsed().as_secs_f64();
         let steps = self.model.steps - start_steps;
         Ok(RunSummary {
@@ -376,6 +479,16 @@ impl Simulation {
                 ];
                 if writers.has_free_stream {
                     row.push(self.body_force.free_stream(time).unwrap_or(f64::NAN));
+                }
+                if let Some(dem) = &self.dem {
+                    let statistics = dem.statistics;
+                    let mobile = dem.particles.mobile_count().max(1) as f64;
+                    row.extend([
+                        dem.particles.kinetic_energy(),
+                        statistics.max_relative_overlap,
+                        (statistics.pair_contacts + statistics.wall_contacts) as f64,
+                        2.0 * statistics.pair_contacts as f64 / mobile,
+                    ]);
                 }
                 row.extend([
                     model.max_divergence(),
@@ -440,6 +553,17 @@ impl Simulation {
             write_atomic(&vtk_directory.join(&name), &bytes)
                 .map_err(|error| io_error(&name, error))?;
             writers.vtk_entries.push((time, name));
+            if let Some(dem) = &self.dem {
+                let name = format!("particles_{:06}.vtu", writers.particle_vtk_entries.len());
+                write_atomic(&vtk_directory.join(&name), &particle_points(dem))
+                    .map_err(|error| io_error(&name, error))?;
+                writers.particle_vtk_entries.push((time, name));
+                write_atomic(
+                    &vtk_directory.join("particles.pvd"),
+                    &vtk::encode_collection(&writers.particle_vtk_entries),
+                )
+                .map_err(|error| io_error("particles.pvd", error))?;
+            }
             write_atomic(
                 &vtk_directory.join("fluid.pvd"),
                 &vtk::encode_collection(&writers.vtk_entries),
@@ -448,6 +572,37 @@ impl Simulation {
         }
         Ok(())
     }
+}
+
+/// The particles as VTK points: id, diameter, velocity, angular velocity, fixed.
+fn particle_points(dem: &DemModel) -> Vec<u8> {
+    let p = &dem.particles;
+    let arrays = [
+        vtk::PointArray::Integer {
+            name: "id",
+            values: p.id.iter().map(|&id| id as i64).collect(),
+        },
+        vtk::PointArray::Float {
+            name: "diameter",
+            components: 1,
+            values: p.radius.iter().map(|r| 2.0 * r).collect(),
+        },
+        vtk::PointArray::Float {
+            name: "velocity",
+            components: 3,
+            values: p.velocity.iter().flatten().copied().collect(),
+        },
+        vtk::PointArray::Float {
+            name: "angular_velocity",
+            components: 3,
+            values: p.angular_velocity.iter().flatten().copied().collect(),
+        },
+        vtk::PointArray::Integer {
+            name: "fixed",
+            values: p.fixed.iter().map(|&f| f as i64).collect(),
+        },
+    ];
+    vtk::encode_particles(&p.position, &arrays)
 }
 
 /// The fluid fields at the cell centres as a VTK image.

@@ -10,13 +10,13 @@ const DENSITY: f64 = 2650.0;
 
 fn law(friction: f64) -> ContactModel {
     // The peer benchmark's parameters (shared/peers/lammps/params.lmp).
-    ContactModel::Linear(LinearSpringDashpot {
-        normal_stiffness: 10.0,
-        tangential_stiffness: 10.0 * 2.0 / 7.0,
-        restitution: 0.9,
-        tangential_restitution: 0.9,
+    ContactModel::Linear(LinearSpringDashpot::new(
+        10.0,
+        10.0 * 2.0 / 7.0,
+        0.9,
+        0.9,
         friction,
-    })
+    ))
 }
 
 fn domain(width: f64) -> ParticleBox {

@@ -8,13 +8,13 @@ const DIAMETER: f64 = 2e-3;
 const DENSITY: f64 = 2500.0;
 
 fn linear(restitution: f64, friction: f64) -> ContactModel {
-    ContactModel::Linear(LinearSpringDashpot {
-        normal_stiffness: 1e4,
-        tangential_stiffness: 1e4 * 2.0 / 7.0,
+    ContactModel::Linear(LinearSpringDashpot::new(
+        1e4,
+        1e4 * 2.0 / 7.0,
         restitution,
-        tangential_restitution: 1.0,
+        1.0,
         friction,
-    })
+    ))
 }
 
 fn open_box(bottom_wall: bool) -> ParticleBox {

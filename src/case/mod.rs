@@ -2,6 +2,7 @@
 //! objects a simulation is built from. Every message names the key, the value and what is
 //! allowed; TOML syntax and type errors carry the file's line and column.
 
+pub mod dem;
 mod derived;
 pub mod schema;
 
@@ -177,6 +178,12 @@ pub fn resolve(mut case: Case, directory: &Path) -> Result<Case, CaseError> {
     check_time_and_output(&mut case, &mut checks);
     if checks.messages.is_empty() {
         check_stability(&case, &mut checks);
+    }
+    if checks.messages.is_empty() {
+        dem::check(&case, directory, &mut checks);
+        if case.particles.is_some() && case.contact.is_none() {
+            case.contact = Some(dem::default_contact());
+        }
     }
     if checks.messages.is_empty() {
         Ok(case)

@@ -15,6 +15,12 @@ pub struct Case {
     pub fluid: Fluid,
     #[serde(default)]
     pub forcing: Forcing,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub particles: Option<ParticlesSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact: Option<ContactSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle: Option<SettleSpec>,
     pub time: Time,
     #[serde(default)]
     pub output: Output,
@@ -317,6 +323,16 @@ pub struct Time {
     /// Upper bound of the automatic step (s); default end / 10.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_dt: Option<f64>,
+    /// DEM step (s) or "auto" (default): `dem_fraction` of the contact time.
+    #[serde(default = "auto_step")]
+    pub dem_dt: TimeStep,
+    /// Fraction of the contact time for the automatic DEM step, (0, 0.2]; default 0.05 (t_c/20).
+    #[serde(default = "dem_fraction")]
+    pub dem_fraction: f64,
+}
+
+fn dem_fraction() -> f64 {
+    0.05
 }
 
 fn auto_step() -> TimeStep {
@@ -362,4 +378,195 @@ impl Default for Output {
             vtk_every: None,
         }
     }
+}
+
+/// Grain-size distribution in the case file.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub enum SizeDistributionSpec {
+    /// Log-normal with median d50 (m) and geometric standard deviation sigma_g (>= 1).
+    LogNormal { d50: f64, sigma_g: f64 },
+    /// Rosin–Rammler with median d50 (m) and spread exponent n.
+    RosinRammler { d50: f64, spread: f64 },
+}
+
+/// How mobile grains are placed.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Packing {
+    /// Random non-overlapping insertion.
+    Random,
+    /// The thesis's "neatly ordered" simple cubic lattice (fig. 5.6a).
+    Lattice,
+}
+
+/// The layer of fixed grains on the bottom.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum RoughBed {
+    None,
+    Hexagonal,
+    Random,
+}
+
+/// `[particles]`: the grains and how the bed is made.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ParticlesSpec {
+    /// Diameter of monodisperse grains (m), (0, 0.1]; or give `size_distribution`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diameter: Option<f64>,
+    /// A size distribution instead of `diameter`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size_distribution: Option<SizeDistributionSpec>,
+    /// Grain density (kg/m^3), (0, 30000]; default 2650 (quartz).
+    #[serde(default = "quartz_density")]
+    pub density: f64,
+    /// Number of mobile grains to place; or give `file`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub count: Option<usize>,
+    /// Start from this particle file (relative to the case file) instead of placing grains.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// "random" (default) or "lattice".
+    #[serde(default = "random_packing")]
+    pub packing: Packing,
+    /// Heights between which grain centres are placed [z_low, z_high] (m); default from 1.5 D
+    /// above the floor (and rough layer) to the top of the box.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub insert_between: Option<[f64; 2]>,
+    /// Centre spacing of the lattice start, in diameters, [1, 3]; default 1.05.
+    #[serde(default = "lattice_spacing")]
+    pub lattice_spacing: f64,
+    /// Fixed bottom layer: "none" (default), "hexagonal" or "random".
+    #[serde(default = "no_rough_bed")]
+    pub rough_bed: RoughBed,
+    /// Diameter of the fixed grains (m); default the (median) grain diameter.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rough_bed_diameter: Option<f64>,
+    /// Seed of the random placement; default 1.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Verlet skin in diameters, (0, 2]; default 0.1.
+    #[serde(default = "default_skin")]
+    pub skin: f64,
+}
+
+fn quartz_density() -> f64 {
+    2650.0
+}
+fn random_packing() -> Packing {
+    Packing::Random
+}
+fn lattice_spacing() -> f64 {
+    1.05
+}
+fn no_rough_bed() -> RoughBed {
+    RoughBed::None
+}
+fn default_seed() -> u64 {
+    1
+}
+fn default_skin() -> f64 {
+    0.1
+}
+
+/// Contact law name.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactLawName {
+    Linear,
+    HertzMindlin,
+}
+
+/// `[contact]`: the contact law and its parameters.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    /// "linear" (default) or "hertz_mindlin".
+    #[serde(default = "linear_law")]
+    pub law: ContactLawName,
+    /// linear: normal stiffness k_n (N/m), (0, 1e9]; or give `target_overlap`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_stiffness: Option<f64>,
+    /// linear: k_n from the largest overlap (fraction of D, (0, 0.1]) of a head-on impact at
+    /// `impact_speed`: k_n = m_eff (impact_speed / (target_overlap D))^2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_overlap: Option<f64>,
+    /// Impact speed for `target_overlap` (m/s), (0, 100]; default 0.5.
+    #[serde(default = "impact_speed")]
+    pub impact_speed: f64,
+    /// linear: tangential stiffness k_t (N/m); default 2/7 k_n.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tangential_stiffness: Option<f64>,
+    /// hertz_mindlin: Young's modulus (Pa) and Poisson's ratio.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub young_modulus: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poisson_ratio: Option<f64>,
+    /// Normal restitution e, (0, 1]; default 0.97 (thesis table 4.1).
+    #[serde(default = "thesis_restitution")]
+    pub restitution: f64,
+    /// Tangential restitution e_t, (0, 1]; default 0.33 (thesis table 4.1).
+    #[serde(default = "thesis_tangential_restitution")]
+    pub tangential_restitution: f64,
+    /// Coulomb friction mu, [0, 10]; default 0.1 (thesis table 4.1).
+    #[serde(default = "thesis_friction")]
+    pub friction: f64,
+    /// Friction against the flat walls, [0, 10]; default `friction`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_friction: Option<f64>,
+}
+
+fn linear_law() -> ContactLawName {
+    ContactLawName::Linear
+}
+fn impact_speed() -> f64 {
+    0.5
+}
+fn thesis_restitution() -> f64 {
+    0.97
+}
+fn thesis_tangential_restitution() -> f64 {
+    0.33
+}
+fn thesis_friction() -> f64 {
+    0.1
+}
+
+/// `[settle]`: an optional DEM-only stage before the run, in which the bed settles under gravity.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SettleSpec {
+    /// Linear drag rate (1/s) standing in for the water while settling, [0, 1e5]; default 100.
+    #[serde(default = "settle_damping")]
+    pub damping: f64,
+    /// Stop when the kinetic energy per grain is below this times m g D, (0, 1]; default 1e-6.
+    #[serde(default = "settle_tolerance")]
+    pub tolerance: f64,
+    /// Settle at least this long (s); default 0.05.
+    #[serde(default = "settle_min_time")]
+    pub min_time: f64,
+    /// Give up (with a warning) after this long (s); default 2.
+    #[serde(default = "settle_max_time")]
+    pub max_time: f64,
+    /// File name of the settled bed in the output directory; default "settled_bed.csv".
+    #[serde(default = "settle_output")]
+    pub output: String,
+}
+
+fn settle_damping() -> f64 {
+    100.0
+}
+fn settle_tolerance() -> f64 {
+    1e-6
+}
+fn settle_min_time() -> f64 {
+    0.05
+}
+fn settle_max_time() -> f64 {
+    2.0
+}
+fn settle_output() -> String {
+    "settled_bed.csv".into()
 }

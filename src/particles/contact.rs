@@ -134,16 +134,35 @@ fn tangential_force(
 /// contact time `t_c = pi / sqrt(k_n/m_eff - (eta_n / 2 m_eff)^2)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinearSpringDashpot {
-    /// Normal stiffness k_n (N/m).
-    pub normal_stiffness: f64,
-    /// Tangential stiffness k_t (N/m); 2/7 k_n gives equal normal and tangential periods.
-    pub tangential_stiffness: f64,
-    /// Normal restitution coefficient e in (0, 1].
-    pub restitution: f64,
-    /// Tangential restitution coefficient e_t in (0, 1].
-    pub tangential_restitution: f64,
-    /// Coulomb friction coefficient mu.
-    pub friction: f64,
+    normal_stiffness: f64,
+    tangential_stiffness: f64,
+    friction: f64,
+    /// 2 beta(e) sqrt(k_n) and 2 beta(e_t) sqrt(2/7 k_t): the dashpots per sqrt(m_eff).
+    normal_damping: f64,
+    tangential_damping: f64,
+}
+
+impl LinearSpringDashpot {
+    /// A law with normal stiffness k_n (N/m), tangential stiffness k_t (N/m; 2/7 k_n gives equal
+    /// normal and tangential periods), restitution e and tangential restitution e_t in (0, 1],
+    /// and friction coefficient mu.
+    pub fn new(
+        normal_stiffness: f64,
+        tangential_stiffness: f64,
+        restitution: f64,
+        tangential_restitution: f64,
+        friction: f64,
+    ) -> LinearSpringDashpot {
+        LinearSpringDashpot {
+            normal_stiffness,
+            tangential_stiffness,
+            friction,
+            normal_damping: 2.0 * damping_ratio(restitution) * normal_stiffness.sqrt(),
+            tangential_damping: 2.0
+                * (2.0 / 7.0 * tangential_stiffness).sqrt()
+                * damping_ratio(tangential_restitution),
+        }
+    }
 }
 
 impl ContactLaw for LinearSpringDashpot {
@@ -151,12 +170,9 @@ impl ContactLaw for LinearSpringDashpot {
     fn force(&self, contact: &ContactGeometry, history: &mut [f64; 3], dt: f64) -> ContactForce {
         let n = contact.normal;
         let v = contact.relative_velocity;
-        let m = contact.effective_mass;
-        let normal_damping =
-            2.0 * (m * self.normal_stiffness).sqrt() * damping_ratio(self.restitution);
-        let tangential_damping = 2.0
-            * (2.0 / 7.0 * m * self.tangential_stiffness).sqrt()
-            * damping_ratio(self.tangential_restitution);
+        let root_mass = contact.effective_mass.sqrt();
+        let normal_damping = self.normal_damping * root_mass;
+        let tangential_damping = self.tangential_damping * root_mass;
         let normal_speed = dot(v, n);
         // Signed magnitude along -n (positive = repulsive).
         let normal_force = self.normal_stiffness * contact.overlap + normal_damping * normal_speed;
@@ -176,8 +192,7 @@ impl ContactLaw for LinearSpringDashpot {
     }
 
     fn contact_time(&self, effective_mass: f64, _effective_radius: f64, _impact_speed: f64) -> f64 {
-        let damping =
-            2.0 * (effective_mass * self.normal_stiffness).sqrt() * damping_ratio(self.restitution);
+        let damping = self.normal_damping * effective_mass.sqrt();
         std::f64::consts::PI
             / (self.normal_stiffness / effective_mass - (damping / (2.0 * effective_mass)).powi(2))
                 .sqrt()
@@ -280,13 +295,7 @@ mod tests {
     use super::*;
 
     fn linear() -> LinearSpringDashpot {
-        LinearSpringDashpot {
-            normal_stiffness: 10.0,
-            tangential_stiffness: 10.0 * 2.0 / 7.0,
-            restitution: 0.9,
-            tangential_restitution: 0.9,
-            friction: 0.4,
-        }
+        LinearSpringDashpot::new(10.0, 10.0 * 2.0 / 7.0, 0.9, 0.9, 0.4)
     }
 
     #[test]

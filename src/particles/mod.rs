@@ -103,6 +103,31 @@ impl Particles {
             })
     }
 
+    /// Reorder the arrays so that grains close in space are close in memory: by cells of size
+    /// `cell` (m), z fastest, then x, then y (a bed is thin in z). Call before a model is built
+    /// (contact histories refer to array positions).
+    pub fn sort_spatially(&mut self, cell: f64) {
+        let key = |p: [f64; 3]| {
+            let c = p.map(|x| (x / cell).floor().max(0.0) as u64);
+            (c[1] << 42) | (c[0] << 21) | c[2]
+        };
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.sort_by_key(|&i| (key(self.position[i]), self.id[i]));
+        fn permute<T: Copy>(values: &mut Vec<T>, order: &[usize]) {
+            *values = order.iter().map(|&i| values[i]).collect();
+        }
+        permute(&mut self.id, &order);
+        permute(&mut self.position, &order);
+        permute(&mut self.velocity, &order);
+        permute(&mut self.angular_velocity, &order);
+        permute(&mut self.force, &order);
+        permute(&mut self.torque, &order);
+        permute(&mut self.radius, &order);
+        permute(&mut self.mass, &order);
+        permute(&mut self.inertia, &order);
+        permute(&mut self.fixed, &order);
+    }
+
     /// Bytes held per particle by this storage.
     pub fn bytes_per_particle() -> usize {
         8 + 5 * 24 + 3 * 8 + 1
@@ -263,14 +288,11 @@ impl DemModel {
             self.rebuild_if_needed();
             self.compute_forces(0.0);
         }
-        self.half_kick(dt, 1.0);
-        self.drift(dt);
-        self.half_kick(dt, 1.0);
+        self.kick_drift_predict(dt);
         self.rebuild_if_needed();
         std::mem::swap(&mut self.particles.force, &mut self.previous_force);
         std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
         self.compute_forces(dt);
-        // v = v* + (dt/2) (F_new - F_old) / m.
         self.correct(dt);
         self.time += dt;
         self.steps += 1;
@@ -282,59 +304,60 @@ impl DemModel {
         }
     }
 
-    /// v += (dt/2) F/m and w += (dt/2) T/I for the mobile particles; `sign` = -1 undoes a kick.
-    fn half_kick(&mut self, dt: f64, sign: f64) {
+    /// In one pass: v(t + dt/2) = v + (dt/2) F/m, x += dt v(t + dt/2), and the predicted
+    /// v* = v(t + dt/2) + (dt/2) F/m (likewise for the spin, without a position).
+    fn kick_drift_predict(&mut self, dt: f64) {
+        let domain = &self.domain;
         let p = &mut self.particles;
-        kick(
-            &mut p.velocity,
-            &mut p.angular_velocity,
-            &p.force,
-            &p.torque,
-            &p.mass,
-            &p.inertia,
-            &p.fixed,
-            sign * 0.5 * dt,
-        );
+        let half = 0.5 * dt;
+        p.position
+            .par_iter_mut()
+            .zip(
+                p.velocity
+                    .par_iter_mut()
+                    .zip(p.angular_velocity.par_iter_mut()),
+            )
+            .zip(p.force.par_iter().zip(p.torque.par_iter()))
+            .zip(
+                p.mass
+                    .par_iter()
+                    .zip(p.inertia.par_iter().zip(p.fixed.par_iter())),
+            )
+            .with_min_len(CHUNK)
+            .for_each(|(((x, (v, w)), (f, t)), (m, (inertia, fixed)))| {
+                if !fixed {
+                    let dv = scale(*f, half / m);
+                    let half_step = add(*v, dv);
+                    *x = domain.wrap(add(*x, scale(half_step, dt)));
+                    *v = add(half_step, dv);
+                    *w = add(*w, scale(*t, dt / inertia));
+                }
+            });
     }
 
-    /// The final kick: v += (dt/2) (F_new - F_old)/m, and likewise for the spin.
+    /// The final kick: v = v* + (dt/2) (F_new - F_old)/m, and likewise for the spin.
     fn correct(&mut self, dt: f64) {
         let p = &mut self.particles;
         let half = 0.5 * dt;
-        kick(
-            &mut p.velocity,
-            &mut p.angular_velocity,
-            &p.force,
-            &p.torque,
-            &p.mass,
-            &p.inertia,
-            &p.fixed,
-            half,
-        );
-        kick(
-            &mut p.velocity,
-            &mut p.angular_velocity,
-            &self.previous_force,
-            &self.previous_torque,
-            &p.mass,
-            &p.inertia,
-            &p.fixed,
-            -half,
-        );
-    }
-
-    fn drift(&mut self, dt: f64) {
-        let domain = &self.domain;
-        let p = &mut self.particles;
-        p.position
+        p.velocity
             .par_iter_mut()
-            .zip(p.velocity.par_iter().zip(p.fixed.par_iter()))
+            .zip(p.angular_velocity.par_iter_mut())
+            .zip(p.force.par_iter().zip(self.previous_force.par_iter()))
+            .zip(p.torque.par_iter().zip(self.previous_torque.par_iter()))
+            .zip(
+                p.mass
+                    .par_iter()
+                    .zip(p.inertia.par_iter().zip(p.fixed.par_iter())),
+            )
             .with_min_len(CHUNK)
-            .for_each(|(x, (v, fixed))| {
-                if !fixed {
-                    *x = domain.wrap(add(*x, scale(*v, dt)));
-                }
-            });
+            .for_each(
+                |((((v, w), (f, f_old)), (t, t_old)), (m, (inertia, fixed)))| {
+                    if !fixed {
+                        *v = add(*v, scale(sub(*f, *f_old), half / m));
+                        *w = add(*w, scale(sub(*t, *t_old), half / inertia));
+                    }
+                },
+            );
     }
 
     /// Contact, wall and body forces on every mobile particle; `dt` integrates the histories.
@@ -414,11 +437,14 @@ impl DemModel {
                             if i < j || particles.fixed[j] {
                                 statistics.pair_contacts += 1;
                             }
-                            let smaller = particles.radius[i].min(particles.radius[j]);
-                            statistics.max_relative_overlap = statistics
-                                .max_relative_overlap
-                                .max(contact.overlap / (2.0 * smaller));
-                        } else {
+                            let smaller_diameter =
+                                2.0 * particles.radius[i].min(particles.radius[j]);
+                            if contact.overlap > statistics.max_relative_overlap * smaller_diameter
+                            {
+                                statistics.max_relative_overlap =
+                                    contact.overlap / smaller_diameter;
+                            }
+                        } else if *history != [0.0; 3] {
                             *history = [0.0; 3];
                         }
                     }
@@ -454,35 +480,6 @@ impl DemModel {
         self.particles.torque = torque;
         statistics
     }
-}
-
-/// v += h F/m, w += h T/I on the mobile particles.
-#[allow(clippy::too_many_arguments)]
-fn kick(
-    velocity: &mut [[f64; 3]],
-    angular_velocity: &mut [[f64; 3]],
-    force: &[[f64; 3]],
-    torque: &[[f64; 3]],
-    mass: &[f64],
-    inertia: &[f64],
-    fixed: &[bool],
-    h: f64,
-) {
-    velocity
-        .par_iter_mut()
-        .zip(angular_velocity.par_iter_mut())
-        .zip(force.par_iter().zip(torque.par_iter()))
-        .zip(
-            mass.par_iter()
-                .zip(inertia.par_iter().zip(fixed.par_iter())),
-        )
-        .with_min_len(CHUNK)
-        .for_each(|(((v, w), (f, t)), (m, (inertia, fixed)))| {
-            if !fixed {
-                *v = add(*v, scale(*f, h / m));
-                *w = add(*w, scale(*t, h / inertia));
-            }
-        });
 }
 
 /// Geometry of the contact of i with j, if they overlap.

@@ -1,0 +1,448 @@
+//! The particle part of a case: validation of `[particles]`, `[contact]`, `[settle]` and the DEM
+//! time step, and the DEM model they describe.
+
+use std::path::Path;
+
+use super::schema::{
+    Case, ContactLawName, ContactSpec, FaceCondition, Packing, ParticlesSpec, RoughBed,
+    SizeDistributionSpec, TimeStep,
+};
+use super::{CaseError, Checks};
+use crate::particles::bed::{self, Random, SizeDistribution};
+use crate::particles::contact::{ContactModel, HertzMindlin, LinearSpringDashpot};
+use crate::particles::{DemModel, ParticleBox, Particles, Wall};
+
+/// Thesis table 4.1 normal stiffness (N/m), the default of the linear law.
+const THESIS_NORMAL_STIFFNESS: f64 = 5000.0;
+
+/// The median (or only) diameter of the grains (m).
+pub fn median_diameter(spec: &ParticlesSpec) -> f64 {
+    match (spec.diameter, spec.size_distribution) {
+        (Some(d), _) => d,
+        (None, Some(SizeDistributionSpec::LogNormal { d50, .. }))
+        | (None, Some(SizeDistributionSpec::RosinRammler { d50, .. })) => d50,
+        (None, None) => f64::NAN,
+    }
+}
+
+fn size_distribution(spec: &ParticlesSpec) -> SizeDistribution {
+    match (spec.diameter, spec.size_distribution) {
+        (Some(d), _) => SizeDistribution::Uniform(d),
+        (None, Some(SizeDistributionSpec::LogNormal { d50, sigma_g })) => {
+            SizeDistribution::LogNormal { d50, sigma_g }
+        }
+        (None, Some(SizeDistributionSpec::RosinRammler { d50, spread })) => {
+            SizeDistribution::RosinRammler { d50, spread }
+        }
+        (None, None) => SizeDistribution::Uniform(f64::NAN),
+    }
+}
+
+/// Check the particle tables of a case whose other tables are valid.
+pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
+    let Some(spec) = &case.particles else {
+        for (present, key) in [
+            (case.contact.is_some(), "[contact]"),
+            (case.settle.is_some(), "[settle]"),
+        ] {
+            if present {
+                checks.fail(format!("{key} is given but there is no [particles] table"));
+            }
+        }
+        return;
+    };
+    match (spec.diameter, spec.size_distribution) {
+        (Some(d), None) => checks.range("particles.diameter", d, 0.0, 0.1, true),
+        (None, Some(SizeDistributionSpec::LogNormal { d50, sigma_g })) => {
+            checks.range(
+                "particles.size_distribution.log_normal.d50",
+                d50,
+                0.0,
+                0.1,
+                true,
+            );
+            checks.range(
+                "particles.size_distribution.log_normal.sigma_g",
+                sigma_g,
+                1.0,
+                3.0,
+                false,
+            );
+        }
+        (None, Some(SizeDistributionSpec::RosinRammler { d50, spread })) => {
+            checks.range(
+                "particles.size_distribution.rosin_rammler.d50",
+                d50,
+                0.0,
+                0.1,
+                true,
+            );
+            checks.range(
+                "particles.size_distribution.rosin_rammler.spread",
+                spread,
+                0.5,
+                20.0,
+                false,
+            );
+        }
+        (Some(_), Some(_)) => checks.fail(
+            "particles.diameter and particles.size_distribution exclude each other: give one"
+                .into(),
+        ),
+        (None, None) => checks.fail("[particles] needs a diameter or a size_distribution".into()),
+    }
+    checks.range("particles.density", spec.density, 0.0, 30000.0, true);
+    if case.boundaries.x != FaceCondition::Periodic {
+        checks.fail(
+            "[particles] needs boundaries.x = \"periodic\": grains leave and re-enter through x"
+                .into(),
+        );
+    }
+    if !matches!(
+        case.boundaries.y,
+        FaceCondition::Periodic | FaceCondition::FreeSlip
+    ) {
+        checks.fail(
+            "[particles] needs boundaries.y = \"periodic\" or \"free_slip\" (grains are periodic in y either way, \
+             as in the thesis); side walls for grains are not available"
+                .into(),
+        );
+    }
+    checks.range(
+        "particles.lattice_spacing",
+        spec.lattice_spacing,
+        1.0,
+        3.0,
+        false,
+    );
+    checks.range("particles.skin", spec.skin, 0.0, 2.0, true);
+    match (spec.count, &spec.file) {
+        (Some(count), None) => {
+            if count > 20_000_000 {
+                checks.fail(format!(
+                    "particles.count = {count} is out of range: allowed 0 to 2e7"
+                ));
+            }
+        }
+        (None, Some(file)) => {
+            if let Err(message) = read_file(directory, file) {
+                checks.fail(format!("particles.file = \"{file}\": {message}"));
+            }
+        }
+        (Some(_), Some(_)) => {
+            checks.fail("particles.count and particles.file exclude each other: give one".into())
+        }
+        (None, None) => checks.fail(
+            "[particles] needs a count (grains to place) or a file (a bed to start from)".into(),
+        ),
+    }
+    if spec.file.is_some() && spec.packing == Packing::Lattice {
+        checks.fail(
+            "particles.packing = \"lattice\" places grains; it does not apply with particles.file"
+                .into(),
+        );
+    }
+    if spec.packing == Packing::Lattice && spec.size_distribution.is_some() {
+        checks.fail(
+            "particles.packing = \"lattice\" needs monodisperse grains (particles.diameter)".into(),
+        );
+    }
+    if let Some(d) = spec.rough_bed_diameter {
+        checks.range("particles.rough_bed_diameter", d, 0.0, 0.1, true);
+    }
+    let diameter = median_diameter(spec);
+    if !checks.messages.is_empty() || !diameter.is_finite() {
+        return;
+    }
+    let largest = size_distribution(spec).max_diameter();
+    let size = case.domain.size;
+    if let Some([low, high]) = spec.insert_between
+        && !(0.0 <= low && low < high && high <= size[2])
+    {
+        checks.fail(format!(
+            "particles.insert_between = [{low}, {high}]: needs 0 <= z_low < z_high <= domain height {}",
+            size[2]
+        ));
+    }
+    for (axis, name) in [(0, "x"), (1, "y")] {
+        if size[axis] < 3.0 * (largest * (1.0 + spec.skin)) {
+            checks.fail(format!(
+                "domain.size[{axis}] ({name}) = {} m is less than three of the largest grains ({largest} m): \
+                 the periodic minimum image needs a wider box",
+                size[axis]
+            ));
+        }
+    }
+    if size[2] < 2.0 * largest {
+        checks.fail(format!(
+            "domain.size[2] (z) = {} m cannot hold grains of {largest} m",
+            size[2]
+        ));
+    }
+    let contact = case.contact.clone().unwrap_or_else(default_contact);
+    check_contact(&contact, checks);
+    if let Some(settle) = &case.settle {
+        checks.range("settle.damping", settle.damping, 0.0, 1e5, false);
+        checks.range("settle.tolerance", settle.tolerance, 0.0, 1.0, true);
+        checks.range("settle.min_time", settle.min_time, 0.0, 1e4, false);
+        checks.range("settle.max_time", settle.max_time, 0.0, 1e4, true);
+        if settle.output.is_empty() || settle.output.contains(['/', '\\']) {
+            checks.fail(format!(
+                "settle.output = \"{}\": a plain file name is expected",
+                settle.output
+            ));
+        }
+    }
+    checks.range("time.dem_fraction", case.time.dem_fraction, 0.0, 0.2, true);
+    if checks.messages.is_empty()
+        && let TimeStep::Fixed(dt) = case.time.dem_dt
+    {
+        let contact_time = contact_time(case);
+        if !(dt > 0.0 && dt <= 0.2 * contact_time) {
+            checks.fail(format!(
+                "time.dem_dt = {dt} s is too large for this contact law: the contact time is {contact_time:.3e} s \
+                 and a stable, accurate DEM step is at most t_c/5 (t_c/20 to t_c/50 is usual); use \"auto\""
+            ));
+        }
+    }
+}
+
+/// The thesis's contact parameters (table 4.1), used when a case has particles but no [contact].
+pub fn default_contact() -> ContactSpec {
+    toml::from_str("").expect("an empty [contact] table takes every default")
+}
+
+fn check_contact(contact: &ContactSpec, checks: &mut Checks) {
+    checks.range("contact.restitution", contact.restitution, 0.0, 1.0, true);
+    checks.range(
+        "contact.tangential_restitution",
+        contact.tangential_restitution,
+        0.0,
+        1.0,
+        true,
+    );
+    checks.range("contact.friction", contact.friction, 0.0, 10.0, false);
+    checks.range(
+        "contact.impact_speed",
+        contact.impact_speed,
+        0.0,
+        100.0,
+        true,
+    );
+    if let Some(mu) = contact.wall_friction {
+        checks.range("contact.wall_friction", mu, 0.0, 10.0, false);
+    }
+    let linear_keys = [
+        ("normal_stiffness", contact.normal_stiffness.is_some()),
+        ("target_overlap", contact.target_overlap.is_some()),
+        (
+            "tangential_stiffness",
+            contact.tangential_stiffness.is_some(),
+        ),
+    ];
+    let hertz_keys = [
+        ("young_modulus", contact.young_modulus.is_some()),
+        ("poisson_ratio", contact.poisson_ratio.is_some()),
+    ];
+    match contact.law {
+        ContactLawName::Linear => {
+            for (key, present) in hertz_keys {
+                if present {
+                    checks.fail(format!(
+                        "contact.{key} does not apply to contact.law = \"linear\""
+                    ));
+                }
+            }
+            match (contact.normal_stiffness, contact.target_overlap) {
+                (Some(_), Some(_)) => checks.fail(
+                    "contact.normal_stiffness and contact.target_overlap exclude each other: give one".into(),
+                ),
+                (Some(k), None) => checks.range("contact.normal_stiffness", k, 0.0, 1e9, true),
+                (None, Some(overlap)) => checks.range("contact.target_overlap", overlap, 0.0, 0.1, true),
+                (None, None) => {}
+            }
+            if let Some(k) = contact.tangential_stiffness {
+                checks.range("contact.tangential_stiffness", k, 0.0, 1e9, false);
+            }
+        }
+        ContactLawName::HertzMindlin => {
+            for (key, present) in linear_keys {
+                if present {
+                    checks.fail(format!(
+                        "contact.{key} does not apply to contact.law = \"hertz_mindlin\""
+                    ));
+                }
+            }
+            match (contact.young_modulus, contact.poisson_ratio) {
+                (Some(e), Some(nu)) => {
+                    checks.range("contact.young_modulus", e, 0.0, 1e13, true);
+                    checks.range("contact.poisson_ratio", nu, 0.0, 0.5, false);
+                }
+                _ => checks.fail("contact.law = \"hertz_mindlin\" needs contact.young_modulus and contact.poisson_ratio".into()),
+            }
+        }
+    }
+}
+
+fn read_file(directory: &Path, file: &str) -> Result<Particles, String> {
+    let path = directory.join(file);
+    let text = std::fs::read_to_string(&path)
+        .map_err(|error| format!("cannot read {}: {error}", path.display()))?;
+    bed::read_particle_file(&text)
+}
+
+/// Mass of a grain of the median diameter (kg).
+fn median_mass(spec: &ParticlesSpec) -> f64 {
+    spec.density * std::f64::consts::PI / 6.0 * median_diameter(spec).powi(3)
+}
+
+/// The linear normal stiffness of a case (N/m): given, from the target overlap, or the thesis's.
+fn normal_stiffness(contact: &ContactSpec, spec: &ParticlesSpec) -> f64 {
+    match (contact.normal_stiffness, contact.target_overlap) {
+        (Some(k), _) => k,
+        (None, Some(overlap)) => {
+            let effective_mass = 0.5 * median_mass(spec);
+            effective_mass * (contact.impact_speed / (overlap * median_diameter(spec))).powi(2)
+        }
+        (None, None) => THESIS_NORMAL_STIFFNESS,
+    }
+}
+
+/// The contact laws (particles, walls) of a valid case with particles.
+pub fn contact_models(case: &Case) -> (ContactModel, ContactModel) {
+    let spec = case.particles.as_ref().expect("a case with particles");
+    let contact = case.contact.clone().unwrap_or_else(default_contact);
+    let law = |friction: f64| match contact.law {
+        ContactLawName::Linear => {
+            let kn = normal_stiffness(&contact, spec);
+            ContactModel::Linear(LinearSpringDashpot::new(
+                kn,
+                contact.tangential_stiffness.unwrap_or(2.0 / 7.0 * kn),
+                contact.restitution,
+                contact.tangential_restitution,
+                friction,
+            ))
+        }
+        ContactLawName::HertzMindlin => ContactModel::HertzMindlin(HertzMindlin {
+            young_modulus: contact.young_modulus.unwrap_or(f64::NAN),
+            poisson_ratio: contact.poisson_ratio.unwrap_or(f64::NAN),
+            restitution: contact.restitution,
+            friction,
+        }),
+    };
+    (
+        law(contact.friction),
+        law(contact.wall_friction.unwrap_or(contact.friction)),
+    )
+}
+
+/// Contact time of two median grains at the case's impact speed (s).
+pub fn contact_time(case: &Case) -> f64 {
+    let spec = case.particles.as_ref().expect("a case with particles");
+    let (law, _) = contact_models(case);
+    let speed = case.contact.as_ref().map_or(0.5, |c| c.impact_speed);
+    law.contact_time(0.5 * median_mass(spec), 0.25 * median_diameter(spec), speed)
+}
+
+/// The DEM step of a valid case with particles (s).
+pub fn dem_dt(case: &Case) -> f64 {
+    match case.time.dem_dt {
+        TimeStep::Fixed(dt) => dt,
+        TimeStep::Auto(_) => case.time.dem_fraction * contact_time(case),
+    }
+}
+
+/// Largest overlap of a head-on impact of two median grains at the impact speed, over D
+/// (linear law: v sqrt(m_eff / k_n) without damping).
+pub fn expected_overlap(case: &Case) -> Option<f64> {
+    let spec = case.particles.as_ref()?;
+    let contact = case.contact.clone().unwrap_or_else(default_contact);
+    if contact.law != ContactLawName::Linear {
+        return None;
+    }
+    let kn = normal_stiffness(&contact, spec);
+    Some(contact.impact_speed * (0.5 * median_mass(spec) / kn).sqrt() / median_diameter(spec))
+}
+
+/// The particle box of a case: periodic in x and y (also behind a free-slip fluid side, as in
+/// the thesis 4.4.1), flat walls at the bottom and at a closed top.
+pub fn particle_box(case: &Case) -> ParticleBox {
+    let wall = |condition: FaceCondition, height: f64| match condition {
+        FaceCondition::NoSlip | FaceCondition::FreeSlip => Some(Wall {
+            height,
+            velocity: [0.0; 3],
+        }),
+        FaceCondition::MovingWall(velocity) => Some(Wall { height, velocity }),
+        FaceCondition::Pressure | FaceCondition::Periodic => None,
+    };
+    ParticleBox {
+        size: case.domain.size,
+        periodic: [true, true],
+        bottom: wall(case.boundaries.bottom, 0.0),
+        top: wall(case.boundaries.top, case.domain.size[2]),
+    }
+}
+
+/// The DEM model of a valid case, or None without particles.
+pub fn dem_model(case: &Case, directory: &Path) -> Result<Option<DemModel>, CaseError> {
+    let Some(spec) = &case.particles else {
+        return Ok(None);
+    };
+    let domain = particle_box(case);
+    let diameter = median_diameter(spec);
+    let fail = |message: String| CaseError {
+        messages: vec![message],
+    };
+    let mut particles = match &spec.file {
+        Some(file) => read_file(directory, file)
+            .map_err(|message| fail(format!("particles.file: {message}")))?,
+        None => Particles::default(),
+    };
+    let mut random = Random::new(spec.seed);
+    let floor = if spec.rough_bed != RoughBed::None {
+        let rough_diameter = spec.rough_bed_diameter.unwrap_or(diameter);
+        bed::rough_layer(
+            &mut particles,
+            &domain,
+            rough_diameter,
+            spec.density,
+            spec.rough_bed == RoughBed::Hexagonal,
+            &mut random,
+        );
+        rough_diameter
+    } else {
+        0.0
+    };
+    if let Some(count) = spec.count {
+        let largest = size_distribution(spec).max_diameter();
+        let [low, high] = spec
+            .insert_between
+            .unwrap_or([floor + 0.75 * largest, case.domain.size[2] - 0.55 * largest]);
+        match spec.packing {
+            Packing::Random => bed::random_insertion(
+                &mut particles,
+                &domain,
+                &size_distribution(spec),
+                spec.density,
+                count,
+                [low, high],
+                &mut random,
+            ),
+            Packing::Lattice => bed::lattice(
+                &mut particles,
+                &domain,
+                diameter,
+                spec.density,
+                count,
+                spec.lattice_spacing * diameter,
+                low - 0.5 * diameter,
+            ),
+        }
+        .map_err(|message| fail(format!("[particles]: {message}")))?;
+    }
+    particles.sort_spatially(2.0 * diameter);
+    let (law, wall_law) = contact_models(case);
+    let mut model = DemModel::new(particles, domain, law, spec.skin * diameter);
+    model.wall_law = wall_law;
+    Ok(Some(model))
+}
