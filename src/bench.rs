@@ -201,7 +201,7 @@ fn settled_tile() -> DemModel {
         &SizeDistribution::Uniform(PEER_DIAMETER),
         PEER_DENSITY,
         10_000,
-        [1.1e-4, 9e-3],
+        [1.1e-4, 10e-3],
         &mut random,
     )
     .expect("the peer insertion region holds 10^4 grains");

@@ -379,6 +379,11 @@ impl DemModel {
         self.forces_current = true;
     }
 
+    /// The force loop over chunks of [`CHUNK`] grains, in parallel. Each chunk first sets its
+    /// grains' body forces, then walks its pairs in order, adding +F to the owner and -F to the
+    /// partner — directly when the partner is in the chunk, through the chunk's `foreign` list
+    /// otherwise, which is applied afterwards in chunk order. Every grain therefore sums the same
+    /// contributions in the same order whatever the thread count.
     fn forces_with<L: ContactLaw, W: ContactLaw>(
         &mut self,
         law: &L,
@@ -392,61 +397,73 @@ impl DemModel {
         let gravity = self.gravity;
         let body = self.body_acceleration;
         let damping = self.settling_damping;
-        let statistics = force
+        let statistics: Vec<ContactStatistics> = force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
             .zip(self.neighbours.chunks.par_iter_mut())
             .zip(self.wall_history.par_chunks_mut(CHUNK))
             .enumerate()
             .map(|(chunk, (((force, torque), list), wall_history))| {
+                let first = chunk * CHUNK;
                 let mut statistics = ContactStatistics::default();
-                for local in 0..force.len() {
-                    let i = chunk * CHUNK + local;
-                    if particles.fixed[i] {
-                        force[local] = [0.0; 3];
-                        torque[local] = [0.0; 3];
-                        continue;
-                    }
+                for (local, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+                    let i = first + local;
                     let mass = particles.mass[i];
-                    let mut f = scale(add(gravity, body), mass);
-                    if damping > 0.0 {
-                        f = sub(f, scale(particles.velocity[i], damping * mass));
-                    }
-                    let mut t = if damping > 0.0 {
-                        scale(
-                            particles.angular_velocity[i],
-                            -damping * particles.inertia[i],
+                    (*f, *t) = if particles.fixed[i] {
+                        ([0.0; 3], [0.0; 3])
+                    } else if damping > 0.0 {
+                        (
+                            sub(
+                                scale(add(gravity, body), mass),
+                                scale(particles.velocity[i], damping * mass),
+                            ),
+                            scale(
+                                particles.angular_velocity[i],
+                                -damping * particles.inertia[i],
+                            ),
                         )
                     } else {
-                        [0.0; 3]
+                        (scale(add(gravity, body), mass), [0.0; 3])
                     };
+                }
+                list.foreign.clear();
+                for local in 0..force.len() {
+                    let i = first + local;
                     let range = list.offsets[local]..list.offsets[local + 1];
                     for (&j, history) in list.neighbours[range.clone()]
                         .iter()
                         .zip(&mut list.history[range])
                     {
                         let j = j as usize;
-                        if let Some(contact) = pair_contact(particles, domain, i, j) {
-                            let ContactForce { total, tangential } =
-                                law.force(&contact, history, dt);
-                            f = add(f, total);
-                            t = add(
-                                t,
-                                scale(cross(contact.normal, tangential), particles.radius[i]),
-                            );
-                            if i < j || particles.fixed[j] {
-                                statistics.pair_contacts += 1;
+                        let Some(contact) = pair_contact(particles, domain, i, j) else {
+                            if *history != [0.0; 3] {
+                                *history = [0.0; 3];
                             }
-                            let smaller_diameter =
-                                2.0 * particles.radius[i].min(particles.radius[j]);
-                            if contact.overlap > statistics.max_relative_overlap * smaller_diameter
-                            {
-                                statistics.max_relative_overlap =
-                                    contact.overlap / smaller_diameter;
-                            }
-                        } else if *history != [0.0; 3] {
-                            *history = [0.0; 3];
+                            continue;
+                        };
+                        let ContactForce { total, tangential } = law.force(&contact, history, dt);
+                        let spin = cross(contact.normal, tangential);
+                        force[local] = add(force[local], total);
+                        torque[local] = add(torque[local], scale(spin, particles.radius[i]));
+                        let partner_torque = scale(spin, particles.radius[j]);
+                        if (first..first + force.len()).contains(&j) {
+                            force[j - first] = sub(force[j - first], total);
+                            torque[j - first] = add(torque[j - first], partner_torque);
+                        } else {
+                            list.foreign.push(neighbours::ForeignContribution {
+                                particle: j as u32,
+                                force: scale(total, -1.0),
+                                torque: partner_torque,
+                            });
                         }
+                        statistics.pair_contacts += 1;
+                        let smaller_diameter = 2.0 * particles.radius[i].min(particles.radius[j]);
+                        if contact.overlap > statistics.max_relative_overlap * smaller_diameter {
+                            statistics.max_relative_overlap = contact.overlap / smaller_diameter;
+                        }
+                    }
+                    if particles.fixed[i] {
+                        continue;
                     }
                     for (side, wall) in [domain.bottom, domain.top].into_iter().enumerate() {
                         let history = &mut wall_history[local][side];
@@ -454,9 +471,9 @@ impl DemModel {
                             Some(contact) => {
                                 let ContactForce { total, tangential } =
                                     wall_law.force(&contact, history, dt);
-                                f = add(f, total);
-                                t = add(
-                                    t,
+                                force[local] = add(force[local], total);
+                                torque[local] = add(
+                                    torque[local],
                                     scale(cross(contact.normal, tangential), particles.radius[i]),
                                 );
                                 statistics.wall_contacts += 1;
@@ -465,20 +482,35 @@ impl DemModel {
                                     .max_relative_overlap
                                     .max(contact.overlap / (2.0 * particles.radius[i]));
                             }
-                            None => *history = [0.0; 3],
+                            None => {
+                                if *history != [0.0; 3] {
+                                    *history = [0.0; 3];
+                                }
+                            }
                         }
                     }
-                    force[local] = f;
-                    torque[local] = t;
                 }
                 statistics
             })
-            .collect::<Vec<_>>()
-            .into_iter()
-            .fold(ContactStatistics::default(), ContactStatistics::merge);
+            .collect();
+        for chunk in &self.neighbours.chunks {
+            for contribution in &chunk.foreign {
+                let j = contribution.particle as usize;
+                force[j] = add(force[j], contribution.force);
+                torque[j] = add(torque[j], contribution.torque);
+            }
+        }
+        for (i, fixed) in particles.fixed.iter().enumerate() {
+            if *fixed {
+                force[i] = [0.0; 3];
+                torque[i] = [0.0; 3];
+            }
+        }
         self.particles.force = force;
         self.particles.torque = torque;
         statistics
+            .into_iter()
+            .fold(ContactStatistics::default(), ContactStatistics::merge)
     }
 }
 
@@ -508,10 +540,10 @@ fn pair_contact(
         cross(spin, normal),
     );
     let (mi, mj) = (particles.mass[i], particles.mass[j]);
-    let effective_mass = if particles.fixed[j] {
-        mi
-    } else {
-        mi * mj / (mi + mj)
+    let effective_mass = match (particles.fixed[i], particles.fixed[j]) {
+        (false, true) => mi,
+        (true, false) => mj,
+        _ => mi * mj / (mi + mj),
     };
     Some(ContactGeometry {
         normal,

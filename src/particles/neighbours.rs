@@ -2,11 +2,11 @@
 //! `R_i + R_j + skin`; it is rebuilt when some particle has moved more than half the skin since
 //! the last build, so no contact is missed in between. Cost is linear in N.
 //!
-//! The list is "full" (pair i-j appears for i and for j): each particle sums its own forces,
-//! which parallelises without write conflicts and gives Newton's third law to the last bit
-//! (both directions evaluate the same odd function of the same numbers). Each particle's
-//! neighbours are sorted by particle id, so the summation order — and therefore every result —
-//! does not depend on the thread count or on how often the list is rebuilt.
+//! The list is a half list: a pair appears once, under the grain with the smaller id (its
+//! owner), and the force loop applies +F to the owner and -F to the partner — Newton's third law
+//! by construction. Each owner's partners are sorted by id, so the order in which contributions
+//! are summed depends only on which pairs touch, not on the thread count or on how often the
+//! list is rebuilt (see `DemModel::forces_with`).
 //!
 //! The tangential history of each directed pair lives beside the neighbour entry; a rebuild merges
 //! the old and new sorted lists and carries the history of pairs that are still listed. The list
@@ -27,8 +27,19 @@ pub struct NeighbourChunk {
     pub offsets: Vec<usize>,
     /// Neighbour particle indices, sorted by particle id for each particle.
     pub neighbours: Vec<u32>,
-    /// Tangential stretch delta_t (m) of each directed pair.
+    /// Tangential stretch delta_t (m) of each pair, as seen from its owner.
     pub history: Vec<[f64; 3]>,
+    /// Forces and torques of this chunk's pairs on partners outside the chunk, applied after
+    /// the parallel loop in chunk order (kept here to reuse the allocation).
+    pub foreign: Vec<ForeignContribution>,
+}
+
+/// A pair force on a partner grain that lives in another chunk.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ForeignContribution {
+    pub particle: u32,
+    pub force: [f64; 3],
+    pub torque: [f64; 3],
 }
 
 /// Verlet list with skin.
@@ -162,6 +173,7 @@ impl NeighbourList {
                     offsets: Vec::with_capacity(last - first + 1),
                     neighbours: Vec::new(),
                     history: Vec::new(),
+                    foreign: Vec::new(),
                 };
                 built.offsets.push(0);
                 let mut found: Vec<u32> = Vec::new();
@@ -204,8 +216,8 @@ impl NeighbourList {
     }
 }
 
-/// Append the neighbours of particle i (within R_i + R_j + skin) to `found`; pairs of two fixed
-/// grains are left out, since they never move.
+/// Append the partners of particle i — neighbours within R_i + R_j + skin with a larger id — to
+/// `found`; pairs of two fixed grains are left out, since they never move.
 fn collect_neighbours(
     particles: &Particles,
     domain: &ParticleBox,
@@ -228,7 +240,9 @@ fn collect_neighbours(
                 let c = cx + cells.count[0] * (cy + cells.count[1] * cz);
                 for &j in &cells.order[cells.start[c]..cells.start[c + 1]] {
                     let j_index = j as usize;
-                    if j_index == i || (fixed && particles.fixed[j_index]) {
+                    if particles.id[j_index] <= particles.id[i]
+                        || (fixed && particles.fixed[j_index])
+                    {
                         continue;
                     }
                     let r =
