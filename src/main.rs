@@ -60,11 +60,9 @@ fn main() -> ExitCode {
             out,
             overrides,
             threads,
-        } => set_threads(threads).and_then(|_| run(&case, out, &overrides)),
+        } => on_threads(threads, || run(&case, out, &overrides)),
         Command::Check { case, overrides } => check(&case, &overrides),
-        Command::Bench { name, threads } => {
-            set_threads(threads).and_then(|_| bench(name.as_deref()))
-        }
+        Command::Bench { name, threads } => on_threads(threads, || bench(name.as_deref())),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -75,17 +73,23 @@ fn main() -> ExitCode {
     }
 }
 
-fn set_threads(threads: Option<usize>) -> Result<(), String> {
+/// Run `work` on a pool of `threads` workers (default: one per core). The work itself runs on
+/// a worker, so parallel loops start without handing the job to another thread first.
+fn on_threads(
+    threads: Option<usize>,
+    work: impl FnOnce() -> Result<(), String> + Send,
+) -> Result<(), String> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(threads) = threads {
         if threads == 0 {
             return Err("--threads must be at least 1".into());
         }
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build_global()
-            .map_err(|error| format!("cannot start {threads} threads: {error}"))?;
+        builder = builder.num_threads(threads);
     }
-    Ok(())
+    let pool = builder
+        .build()
+        .map_err(|error| format!("cannot start the worker threads: {error}"))?;
+    pool.install(work)
 }
 
 fn load(path: &Path, overrides: &[String]) -> Result<LoadedCase, String> {
@@ -280,8 +284,8 @@ fn print_particles(loaded: &LoadedCase) -> Result<(), String> {
         );
     }
     println!(
-        "memory (DEM)     = {:.1} MiB (about 600 bytes per grain)",
-        600.0 * dem.particles.len() as f64 / 1048576.0
+        "memory (DEM)     = {:.1} MiB (about 450 bytes per grain)",
+        450.0 * dem.particles.len() as f64 / 1048576.0
     );
     Ok(())
 }

@@ -17,23 +17,25 @@ const THESIS_NORMAL_STIFFNESS: f64 = 5000.0;
 
 /// The median (or only) diameter of the grains (m).
 pub fn median_diameter(spec: &ParticlesSpec) -> f64 {
-    match (spec.diameter, spec.size_distribution) {
+    match (spec.diameter, &spec.size_distribution) {
         (Some(d), _) => d,
         (None, Some(SizeDistributionSpec::LogNormal { d50, .. }))
-        | (None, Some(SizeDistributionSpec::RosinRammler { d50, .. })) => d50,
+        | (None, Some(SizeDistributionSpec::RosinRammler { d50, .. })) => *d50,
+        (None, Some(SizeDistributionSpec::List(_))) => size_distribution(spec).median(),
         (None, None) => f64::NAN,
     }
 }
 
 fn size_distribution(spec: &ParticlesSpec) -> SizeDistribution {
-    match (spec.diameter, spec.size_distribution) {
+    match (spec.diameter, spec.size_distribution.as_ref()) {
         (Some(d), _) => SizeDistribution::Uniform(d),
-        (None, Some(SizeDistributionSpec::LogNormal { d50, sigma_g })) => {
+        (None, Some(&SizeDistributionSpec::LogNormal { d50, sigma_g })) => {
             SizeDistribution::LogNormal { d50, sigma_g }
         }
-        (None, Some(SizeDistributionSpec::RosinRammler { d50, spread })) => {
+        (None, Some(&SizeDistributionSpec::RosinRammler { d50, spread })) => {
             SizeDistribution::RosinRammler { d50, spread }
         }
+        (None, Some(SizeDistributionSpec::List(list))) => SizeDistribution::list(list),
         (None, None) => SizeDistribution::Uniform(f64::NAN),
     }
 }
@@ -51,8 +53,32 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
         }
         return;
     };
-    match (spec.diameter, spec.size_distribution) {
+    match (spec.diameter, spec.size_distribution.clone()) {
         (Some(d), None) => checks.range("particles.diameter", d, 0.0, 0.1, true),
+        (None, Some(SizeDistributionSpec::List(list))) => {
+            if list.is_empty() {
+                checks.fail(
+                    "particles.size_distribution.list is empty: give [diameter, fraction] pairs"
+                        .into(),
+                );
+            }
+            for (n, [diameter, fraction]) in list.iter().enumerate() {
+                checks.range(
+                    &format!("particles.size_distribution.list[{n}] diameter"),
+                    *diameter,
+                    0.0,
+                    0.1,
+                    true,
+                );
+                checks.range(
+                    &format!("particles.size_distribution.list[{n}] fraction"),
+                    *fraction,
+                    0.0,
+                    1e6,
+                    true,
+                );
+            }
+        }
         (None, Some(SizeDistributionSpec::LogNormal { d50, sigma_g })) => {
             checks.range(
                 "particles.size_distribution.log_normal.d50",

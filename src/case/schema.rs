@@ -381,9 +381,11 @@ impl Default for Output {
 }
 
 /// Grain-size distribution in the case file.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(rename_all = "snake_case")]
 pub enum SizeDistributionSpec {
+    /// A list of [diameter (m), number fraction] pairs; the fractions are normalised.
+    List(Vec<[f64; 2]>),
     /// Log-normal with median d50 (m) and geometric standard deviation sigma_g (>= 1).
     LogNormal { d50: f64, sigma_g: f64 },
     /// Rosin–Rammler with median d50 (m) and spread exponent n.

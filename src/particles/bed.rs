@@ -49,12 +49,69 @@ pub enum SizeDistribution {
     /// Rosin–Rammler: passing fraction 1 - exp(-(D/D63)^n) with D63 = d50 / ln(2)^(1/n), clipped
     /// to [d50/3, 3 d50].
     RosinRammler { d50: f64, spread: f64 },
+    /// Listed diameters with the cumulative number fraction up to each (ending at 1).
+    Discrete {
+        diameters: Vec<f64>,
+        cumulative: Vec<f64>,
+    },
 }
 
 impl SizeDistribution {
+    /// A discrete distribution from [diameter, number fraction] pairs (fractions normalised).
+    pub fn list(pairs: &[[f64; 2]]) -> SizeDistribution {
+        let total: f64 = pairs.iter().map(|pair| pair[1]).sum();
+        let mut running = 0.0;
+        let cumulative = pairs
+            .iter()
+            .map(|pair| {
+                running += pair[1] / total;
+                running
+            })
+            .collect();
+        SizeDistribution::Discrete {
+            diameters: pairs.iter().map(|pair| pair[0]).collect(),
+            cumulative,
+        }
+    }
+
+    /// Median diameter by number (m).
+    pub fn median(&self) -> f64 {
+        match self {
+            SizeDistribution::Uniform(d) => *d,
+            SizeDistribution::LogNormal { d50, .. }
+            | SizeDistribution::RosinRammler { d50, .. } => *d50,
+            SizeDistribution::Discrete {
+                diameters,
+                cumulative,
+            } => {
+                let mut order: Vec<usize> = (0..diameters.len()).collect();
+                order.sort_by(|&a, &b| diameters[a].total_cmp(&diameters[b]));
+                let mut running = 0.0;
+                for &i in &order {
+                    let fraction = cumulative[i] - if i > 0 { cumulative[i - 1] } else { 0.0 };
+                    running += fraction;
+                    if running >= 0.5 {
+                        return diameters[i];
+                    }
+                }
+                diameters[order[order.len() - 1]]
+            }
+        }
+    }
+
     /// Draw one diameter.
     pub fn sample(&self, random: &mut Random) -> f64 {
         match *self {
+            SizeDistribution::Discrete {
+                ref diameters,
+                ref cumulative,
+            } => {
+                let u = random.uniform();
+                let index = cumulative
+                    .partition_point(|&c| c <= u)
+                    .min(diameters.len() - 1);
+                diameters[index]
+            }
             SizeDistribution::Uniform(d) => d,
             SizeDistribution::LogNormal { d50, sigma_g } => {
                 let d = d50 * (sigma_g.ln() * random.normal()).exp();
@@ -72,6 +129,9 @@ impl SizeDistribution {
     /// Largest diameter the distribution can give.
     pub fn max_diameter(&self) -> f64 {
         match *self {
+            SizeDistribution::Discrete { ref diameters, .. } => {
+                diameters.iter().copied().fold(0.0, f64::max)
+            }
             SizeDistribution::Uniform(d) => d,
             SizeDistribution::LogNormal { d50, sigma_g } => d50 * sigma_g.powi(2),
             SizeDistribution::RosinRammler { d50, .. } => 3.0 * d50,
@@ -428,4 +488,60 @@ pub fn solid_fraction(particles: &Particles, domain: &ParticleBox, z_low: f64, z
         }
     }
     volume / (domain.size[0] * domain.size[1] * (z_high - z_low))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_follow_their_distribution() {
+        let mut random = Random::new(3);
+        let list = SizeDistribution::list(&[[1e-4, 1.0], [3e-4, 3.0]]);
+        let draws: Vec<f64> = (0..20000).map(|_| list.sample(&mut random)).collect();
+        let fine = draws.iter().filter(|&&d| d == 1e-4).count() as f64 / draws.len() as f64;
+        assert!((fine - 0.25).abs() < 0.01, "fraction of fine grains {fine}");
+        assert_eq!(list.median(), 3e-4);
+        assert_eq!(list.max_diameter(), 3e-4);
+        let lognormal = SizeDistribution::LogNormal {
+            d50: 2e-4,
+            sigma_g: 1.3,
+        };
+        let mut draws: Vec<f64> = (0..20001).map(|_| lognormal.sample(&mut random)).collect();
+        draws.sort_by(f64::total_cmp);
+        assert!(
+            (draws[10000] / 2e-4 - 1.0).abs() < 0.02,
+            "median {}",
+            draws[10000]
+        );
+        let rosin = SizeDistribution::RosinRammler {
+            d50: 2e-4,
+            spread: 3.0,
+        };
+        let mut draws: Vec<f64> = (0..20001).map(|_| rosin.sample(&mut random)).collect();
+        draws.sort_by(f64::total_cmp);
+        assert!(
+            (draws[10000] / 2e-4 - 1.0).abs() < 0.02,
+            "median {}",
+            draws[10000]
+        );
+    }
+
+    #[test]
+    fn particle_files_round_trip() {
+        let mut particles = Particles::default();
+        particles.push(7, [1e-3, 2e-3, 3e-3], 2e-4, 2650.0, false);
+        particles.push(9, [4e-3, 5e-3, 1e-4], 3e-4, 2500.0, true);
+        particles.velocity[0] = [0.1, -0.2, 0.3];
+        particles.angular_velocity[1] = [1.0, 2.0, -3.0];
+        let again = read_particle_file(&write_particle_file(&particles)).unwrap();
+        assert_eq!(again.id, particles.id);
+        assert_eq!(again.position, particles.position);
+        assert_eq!(again.velocity, particles.velocity);
+        assert_eq!(again.angular_velocity, particles.angular_velocity);
+        assert_eq!(again.fixed, particles.fixed);
+        for i in 0..2 {
+            assert!((again.mass[i] / particles.mass[i] - 1.0).abs() < 1e-14);
+        }
+    }
 }
