@@ -1,10 +1,9 @@
 //! The command line: bad case files fail cleanly with a message naming the key, `--set`
 //! overrides, `check`, and the output directory of design.md §3.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-const BINARY: &str = env!("CARGO_BIN_EXE_sheetflow");
+use common::{sheetflow, write_case};
 
 const GOOD: &str = r#"
 [domain]
@@ -29,27 +28,6 @@ dt = 0.005
 every = 0.01
 writers = ["series", "profiles", "vtk"]
 "#;
-
-fn scratch(name: &str) -> PathBuf {
-    let directory =
-        std::env::temp_dir().join(format!("sheetflow-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&directory);
-    std::fs::create_dir_all(&directory).unwrap();
-    directory
-}
-
-fn write_case(directory: &Path, text: &str) -> PathBuf {
-    let path = directory.join("case.toml");
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-fn sheetflow(args: &[&str]) -> Output {
-    Command::new(BINARY)
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
 
 /// Replace the first occurrence of `from` in the good case.
 fn variant(from: &str, to: &str) -> String {
@@ -200,7 +178,7 @@ fn bad_case_files_fail_with_a_clear_message_and_no_panic() {
         ),
     ];
     assert!(cases.len() >= 20);
-    let directory = scratch("bad");
+    let directory = common::scratch("cli", "bad");
     for (what, text, expected) in &cases {
         let path = write_case(&directory, text);
         for command in ["check", "run"] {
@@ -230,7 +208,7 @@ fn bad_case_files_fail_with_a_clear_message_and_no_panic() {
 
 #[test]
 fn set_overrides_are_validated_like_the_file() {
-    let directory = scratch("set");
+    let directory = common::scratch("cli", "set");
     let path = write_case(&directory, GOOD);
     let path = path.to_str().unwrap();
     let output = sheetflow(&[
@@ -268,7 +246,7 @@ fn set_overrides_are_validated_like_the_file() {
 
 #[test]
 fn check_prints_derived_numbers() {
-    let directory = scratch("check");
+    let directory = common::scratch("cli", "check");
     let text = variant(
         "kind = \"constant\"\nacceleration = 0.001",
         "kind = \"sinusoidal\"\namplitude = 0.5\nperiod = 5.0",
@@ -303,7 +281,7 @@ fn check_prints_derived_numbers() {
 
 #[test]
 fn run_writes_the_output_directory_and_the_resolved_case_reruns() {
-    let directory = scratch("run");
+    let directory = common::scratch("cli", "run");
     let path = write_case(&directory, GOOD);
     let out = directory.join("out");
     let output = sheetflow(&[

@@ -1,10 +1,9 @@
 //! Particle cases through the command line: settling stage, particle files, outputs, and
 //! malformed particle input.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-const BINARY: &str = env!("CARGO_BIN_EXE_sheetflow");
+use common::{sheetflow, write_case};
 
 /// 150 grains of 0.5 mm on a lattice in a 5 x 5 mm box, settled, then run briefly.
 const SETTLING: &str = r#"
@@ -45,27 +44,6 @@ every = 0.001
 writers = ["series", "vtk"]
 "#;
 
-fn scratch(name: &str) -> PathBuf {
-    let directory =
-        std::env::temp_dir().join(format!("sheetflow-particles-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&directory);
-    std::fs::create_dir_all(&directory).unwrap();
-    directory
-}
-
-fn write_case(directory: &Path, text: &str) -> PathBuf {
-    let path = directory.join("case.toml");
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-fn sheetflow(args: &[&str]) -> Output {
-    Command::new(BINARY)
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
 fn variant(from: &str, to: &str) -> String {
     assert!(SETTLING.contains(from), "{from} not in the case");
     SETTLING.replacen(from, to, 1)
@@ -73,7 +51,7 @@ fn variant(from: &str, to: &str) -> String {
 
 #[test]
 fn a_settling_case_writes_a_reusable_bed_and_particle_outputs() {
-    let directory = scratch("settle");
+    let directory = common::scratch("particles", "settle");
     let path = write_case(&directory, SETTLING);
     let out = directory.join("out");
     let output = sheetflow(&[
@@ -164,7 +142,7 @@ fn a_settling_case_writes_a_reusable_bed_and_particle_outputs() {
 
 #[test]
 fn malformed_particle_input_fails_with_a_clear_message() {
-    let directory = scratch("bad");
+    let directory = common::scratch("particles", "bad");
     std::fs::write(directory.join("short.csv"), "id,x,y,z\n1,0,0,0\n").unwrap();
     let header = sheetflow::particles::bed::PARTICLE_FILE_HEADER;
     std::fs::write(

@@ -81,10 +81,11 @@ pub fn damping_ratio(restitution: f64) -> f64 {
     -log / (std::f64::consts::PI.powi(2) + log * log).sqrt()
 }
 
-/// Shared tangential part of both laws: rotate the history into the tangent plane, integrate it,
-/// apply the spring-dashpot and the Coulomb slider. `stiffness` and `damping` are k_t and eta_t.
+/// Shared by both laws: rotate the history into the tangent plane, integrate it, apply the
+/// tangential spring-dashpot (`stiffness` k_t, `damping` eta_t) and the Coulomb slider, and add
+/// the normal force `normal_force` (signed, positive repulsive) along -n.
 #[inline(always)]
-fn tangential_force(
+fn contact_force(
     contact: &ContactGeometry,
     history: &mut [f64; 3],
     dt: f64,
@@ -92,7 +93,7 @@ fn tangential_force(
     damping: f64,
     normal_force: f64,
     friction: f64,
-) -> [f64; 3] {
+) -> ContactForce {
     let n = contact.normal;
     let v = contact.relative_velocity;
     let tangential_velocity = sub(v, scale(n, dot(v, n)));
@@ -125,7 +126,10 @@ fn tangential_force(
             );
         }
     }
-    force
+    ContactForce {
+        total: add(scale(n, -normal_force), force),
+        tangential: force,
+    }
 }
 
 /// Linear spring-dashpot with a Coulomb slider (Hoomans 1999, Van der Hoef 2006):
@@ -176,7 +180,7 @@ impl ContactLaw for LinearSpringDashpot {
         let normal_speed = dot(v, n);
         // Signed magnitude along -n (positive = repulsive).
         let normal_force = self.normal_stiffness * contact.overlap + normal_damping * normal_speed;
-        let tangential = tangential_force(
+        contact_force(
             contact,
             history,
             dt,
@@ -184,11 +188,7 @@ impl ContactLaw for LinearSpringDashpot {
             tangential_damping,
             normal_force,
             self.friction,
-        );
-        ContactForce {
-            total: add(scale(n, -normal_force), tangential),
-            tangential,
-        }
+        )
     }
 
     fn contact_time(&self, effective_mass: f64, _effective_radius: f64, _impact_speed: f64) -> f64 {
@@ -240,7 +240,7 @@ impl ContactLaw for HertzMindlin {
         let tangential_damping = factor * (tangential_stiffness * m).sqrt();
         let normal_force =
             2.0 / 3.0 * normal_stiffness * contact.overlap + normal_damping * dot(v, n);
-        let tangential = tangential_force(
+        contact_force(
             contact,
             history,
             dt,
@@ -248,11 +248,7 @@ impl ContactLaw for HertzMindlin {
             tangential_damping,
             normal_force,
             self.friction,
-        );
-        ContactForce {
-            total: add(scale(n, -normal_force), tangential),
-            tangential,
-        }
+        )
     }
 
     fn contact_time(&self, effective_mass: f64, effective_radius: f64, impact_speed: f64) -> f64 {

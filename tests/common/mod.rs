@@ -24,3 +24,27 @@ pub fn advance_to(simulation: &mut Simulation, time: f64) {
         simulation.step_towards(time).expect("step succeeds");
     }
 }
+
+/// A fresh scratch directory for one test.
+pub fn scratch(prefix: &str, name: &str) -> std::path::PathBuf {
+    let directory =
+        std::env::temp_dir().join(format!("sheetflow-{prefix}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&directory);
+    std::fs::create_dir_all(&directory).unwrap();
+    directory
+}
+
+/// Write `text` as `case.toml` in `directory`.
+pub fn write_case(directory: &Path, text: &str) -> std::path::PathBuf {
+    let path = directory.join("case.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Run the sheetflow binary.
+pub fn sheetflow(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_sheetflow"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
