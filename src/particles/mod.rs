@@ -426,14 +426,17 @@ impl DemModel {
                         (scale(add(gravity, body), mass), [0.0; 3])
                     };
                 }
-                list.foreign.clear();
+                for bucket in list.foreign.iter_mut() {
+                    bucket.clear();
+                }
                 for local in 0..force.len() {
                     let i = first + local;
                     let range = list.offsets[local]..list.offsets[local + 1];
-                    for (&j, history) in list.neighbours[range.clone()]
+                    let entries = list.neighbours[range.clone()]
                         .iter()
-                        .zip(&mut list.history[range])
-                    {
+                        .zip(&list.bucket[range.clone()])
+                        .zip(&mut list.history[range]);
+                    for ((&j, &bucket), history) in entries {
                         let j = j as usize;
                         let Some(contact) = pair_contact(particles, domain, i, j) else {
                             if *history != [0.0; 3] {
@@ -446,11 +449,11 @@ impl DemModel {
                         force[local] = add(force[local], total);
                         torque[local] = add(torque[local], scale(spin, particles.radius[i]));
                         let partner_torque = scale(spin, particles.radius[j]);
-                        if (first..first + force.len()).contains(&j) {
+                        if bucket == neighbours::SAME_CHUNK {
                             force[j - first] = sub(force[j - first], total);
                             torque[j - first] = add(torque[j - first], partner_torque);
                         } else {
-                            list.foreign.push(neighbours::ForeignContribution {
+                            list.foreign[bucket as usize].push(neighbours::ForeignContribution {
                                 particle: j as u32,
                                 force: scale(total, -1.0),
                                 torque: partner_torque,
@@ -493,19 +496,29 @@ impl DemModel {
                 statistics
             })
             .collect();
-        for chunk in &self.neighbours.chunks {
-            for contribution in &chunk.foreign {
-                let j = contribution.particle as usize;
-                force[j] = add(force[j], contribution.force);
-                torque[j] = add(torque[j], contribution.torque);
-            }
-        }
-        for (i, fixed) in particles.fixed.iter().enumerate() {
-            if *fixed {
-                force[i] = [0.0; 3];
-                torque[i] = [0.0; 3];
-            }
-        }
+        // Cross-chunk contributions, each chunk in parallel, its sources in order.
+        let chunks = &self.neighbours.chunks;
+        force
+            .par_chunks_mut(CHUNK)
+            .zip(torque.par_chunks_mut(CHUNK))
+            .zip(self.neighbours.incoming.par_iter())
+            .enumerate()
+            .for_each(|(target, ((force, torque), incoming))| {
+                let first = target * CHUNK;
+                for &(source, bucket) in incoming {
+                    for contribution in &chunks[source as usize].foreign[bucket as usize] {
+                        let local = contribution.particle as usize - first;
+                        force[local] = add(force[local], contribution.force);
+                        torque[local] = add(torque[local], contribution.torque);
+                    }
+                }
+                for (local, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+                    if particles.fixed[first + local] {
+                        *f = [0.0; 3];
+                        *t = [0.0; 3];
+                    }
+                }
+            });
         self.particles.force = force;
         self.particles.torque = torque;
         statistics
