@@ -426,17 +426,14 @@ impl DemModel {
                         (scale(add(gravity, body), mass), [0.0; 3])
                     };
                 }
-                for bucket in list.foreign.iter_mut() {
-                    bucket.clear();
-                }
+                list.foreign.clear();
                 for local in 0..force.len() {
                     let i = first + local;
                     let range = list.offsets[local]..list.offsets[local + 1];
-                    let entries = list.neighbours[range.clone()]
+                    for (&j, history) in list.neighbours[range.clone()]
                         .iter()
-                        .zip(&list.bucket[range.clone()])
-                        .zip(&mut list.history[range]);
-                    for ((&j, &bucket), history) in entries {
+                        .zip(&mut list.history[range])
+                    {
                         let j = j as usize;
                         let Some(contact) = pair_contact(particles, domain, i, j) else {
                             if *history != [0.0; 3] {
@@ -449,11 +446,11 @@ impl DemModel {
                         force[local] = add(force[local], total);
                         torque[local] = add(torque[local], scale(spin, particles.radius[i]));
                         let partner_torque = scale(spin, particles.radius[j]);
-                        if bucket == neighbours::SAME_CHUNK {
+                        if (first..first + force.len()).contains(&j) {
                             force[j - first] = sub(force[j - first], total);
                             torque[j - first] = add(torque[j - first], partner_torque);
                         } else {
-                            list.foreign[bucket as usize].push(neighbours::ForeignContribution {
+                            list.foreign.push(neighbours::ForeignContribution {
                                 particle: j as u32,
                                 force: scale(total, -1.0),
                                 torque: partner_torque,
@@ -496,29 +493,19 @@ impl DemModel {
                 statistics
             })
             .collect();
-        // Cross-chunk contributions, each chunk in parallel, its sources in order.
-        let chunks = &self.neighbours.chunks;
-        force
-            .par_chunks_mut(CHUNK)
-            .zip(torque.par_chunks_mut(CHUNK))
-            .zip(self.neighbours.incoming.par_iter())
-            .enumerate()
-            .for_each(|(target, ((force, torque), incoming))| {
-                let first = target * CHUNK;
-                for &(source, bucket) in incoming {
-                    for contribution in &chunks[source as usize].foreign[bucket as usize] {
-                        let local = contribution.particle as usize - first;
-                        force[local] = add(force[local], contribution.force);
-                        torque[local] = add(torque[local], contribution.torque);
-                    }
-                }
-                for (local, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-                    if particles.fixed[first + local] {
-                        *f = [0.0; 3];
-                        *t = [0.0; 3];
-                    }
-                }
-            });
+        for chunk in &self.neighbours.chunks {
+            for contribution in &chunk.foreign {
+                let j = contribution.particle as usize;
+                force[j] = add(force[j], contribution.force);
+                torque[j] = add(torque[j], contribution.torque);
+            }
+        }
+        for (i, fixed) in particles.fixed.iter().enumerate() {
+            if *fixed {
+                force[i] = [0.0; 3];
+                torque[i] = [0.0; 3];
+            }
+        }
         self.particles.force = force;
         self.particles.torque = torque;
         statistics

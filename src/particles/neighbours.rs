@@ -8,11 +8,10 @@
 //! are summed depends only on which pairs touch, not on the thread count or on how often the
 //! list is rebuilt (see `DemModel::forces_with`).
 //!
-//! The tangential history of each pair lives beside the neighbour entry; a rebuild merges the
-//! old and new sorted lists and carries the history of pairs that are still listed. The list is
-//! stored in chunks of [`CHUNK`] particles so that the force loop can take each chunk's history
-//! mutably in parallel; a pair whose partner lives in another chunk sends its force through a
-//! bucket for that chunk, and `incoming` tells each chunk which buckets to add.
+//! The tangential history of each directed pair lives beside the neighbour entry; a rebuild merges
+//! the old and new sorted lists and carries the history of pairs that are still listed. The list
+//! is stored in chunks of [`CHUNK`] particles so that the force loop can take each chunk's
+//! history mutably in parallel.
 
 use rayon::prelude::*;
 
@@ -30,17 +29,10 @@ pub struct NeighbourChunk {
     pub neighbours: Vec<u32>,
     /// Tangential stretch delta_t (m) of each pair, as seen from its owner.
     pub history: Vec<[f64; 3]>,
-    /// For each neighbour entry: the index into `foreign` of its partner's chunk, or
-    /// [`SAME_CHUNK`] when the partner is in this chunk.
-    pub bucket: Vec<u16>,
-    /// The other chunks this chunk's partners live in, and per such chunk the forces and torques
-    /// of this chunk's pairs on them (refilled each force evaluation, allocation kept).
-    pub targets: Vec<u32>,
-    pub foreign: Vec<Vec<ForeignContribution>>,
+    /// Forces and torques of this chunk's pairs on partners outside the chunk, applied after
+    /// the parallel loop in chunk order (kept here to reuse the allocation).
+    pub foreign: Vec<ForeignContribution>,
 }
-
-/// Bucket of a neighbour entry whose partner lives in the owner's chunk.
-pub const SAME_CHUNK: u16 = u16::MAX;
 
 /// A pair force on a partner grain that lives in another chunk.
 #[derive(Clone, Copy, Debug, Default)]
@@ -56,8 +48,6 @@ pub struct NeighbourList {
     /// Skin distance (m).
     pub skin: f64,
     pub chunks: Vec<NeighbourChunk>,
-    /// For each chunk, the (source chunk, bucket) pairs whose forces land on it, in source order.
-    pub incoming: Vec<Vec<(u32, u16)>>,
     /// Positions at the last build (m), for the displacement check.
     reference: Vec<[f64; 3]>,
     /// Number of builds so far.
@@ -143,7 +133,6 @@ impl NeighbourList {
         NeighbourList {
             skin,
             chunks: Vec::new(),
-            incoming: Vec::new(),
             reference: Vec::new(),
             builds: 0,
         }
@@ -184,8 +173,6 @@ impl NeighbourList {
                     offsets: Vec::with_capacity(last - first + 1),
                     neighbours: Vec::new(),
                     history: Vec::new(),
-                    bucket: Vec::new(),
-                    targets: Vec::new(),
                     foreign: Vec::new(),
                 };
                 built.offsets.push(0);
@@ -203,32 +190,9 @@ impl NeighbourList {
                     built.neighbours.extend_from_slice(&found);
                     built.offsets.push(built.neighbours.len());
                 }
-                for &j in &built.neighbours {
-                    let target = (j as usize / CHUNK) as u32;
-                    let bucket = if target as usize == chunk {
-                        SAME_CHUNK
-                    } else {
-                        match built.targets.iter().position(|&t| t == target) {
-                            Some(index) => index as u16,
-                            None => {
-                                built.targets.push(target);
-                                (built.targets.len() - 1) as u16
-                            }
-                        }
-                    };
-                    built.bucket.push(bucket);
-                }
-                built.foreign = vec![Vec::new(); built.targets.len()];
                 built
             })
             .collect();
-        // Who sends to whom: for each chunk, the (source chunk, bucket) pairs in source order.
-        self.incoming = vec![Vec::new(); self.chunks.len()];
-        for (source, chunk) in self.chunks.iter().enumerate() {
-            for (bucket, &target) in chunk.targets.iter().enumerate() {
-                self.incoming[target as usize].push((source as u32, bucket as u16));
-            }
-        }
         self.reference = particles.position.clone();
         self.builds += 1;
     }
