@@ -271,7 +271,7 @@ pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
             name: "dem".into(),
             cells: [count, 1, 1],
             label: format!(
-                "settled_bed contacts_per_particle={:.2} rebuilds={} bytes_per_particle={}",
+                "case=settled_bed contacts_per_particle={:.2} rebuilds={} bytes_per_particle={}",
                 2.0 * model.statistics.pair_contacts as f64 / count as f64,
                 model.neighbours.builds - builds,
                 bytes / count
