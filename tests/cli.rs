@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{sheetflow, write_case};
+use common::{sheetflow, sheetflow_ok, write_case};
 
 const GOOD: &str = r#"
 [domain]
@@ -211,7 +211,7 @@ fn set_overrides_are_validated_like_the_file() {
     let directory = common::scratch("cli", "set");
     let path = write_case(&directory, GOOD);
     let path = path.to_str().unwrap();
-    let output = sheetflow(&[
+    let stdout = sheetflow_ok(&[
         "check",
         path,
         "--set",
@@ -219,12 +219,6 @@ fn set_overrides_are_validated_like_the_file() {
         "--set",
         "fluid.turbulence=vreman",
     ]);
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
     assert!(stdout.contains("end = 0.2"), "{stdout}");
     assert!(stdout.contains("turbulence = \"vreman\""), "{stdout}");
     for (assignment, expected) in [
@@ -256,13 +250,7 @@ fn check_prints_derived_numbers() {
         "[fluid]\ninitial_velocity = \"free_stream\"\n\n[time]",
     );
     let path = write_case(&directory, &text);
-    let output = sheetflow(&["check", path.to_str().unwrap()]);
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let stdout = sheetflow_ok(&["check", path.to_str().unwrap()]);
     for expected in [
         "cell size (m)",
         "time step",

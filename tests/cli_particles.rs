@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{sheetflow, write_case};
+use common::{sheetflow, sheetflow_ok, write_case};
 
 /// 150 grains of 0.5 mm on a lattice in a 5 x 5 mm box, settled, then run briefly.
 const SETTLING: &str = r#"
@@ -112,17 +112,11 @@ fn a_settling_case_writes_a_reusable_bed_and_particle_outputs() {
             "file = \"bed.csv\"",
         )
         .replace(
-            "[settle]\ndamping = 200.0\ntolerance = 1e-4\nmin_time = 0.01\nmax_time = 0.1\n",
+            "[settle]\ndamping = 200.0\ntolerance = 1e-2\nmin_time = 0.01\nmax_time = 0.1\n",
             "",
         );
     let path = write_case(&restart, &text);
-    let output = sheetflow(&["check", path.to_str().unwrap()]);
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let stdout = sheetflow_ok(&["check", path.to_str().unwrap()]);
     assert!(
         stdout.contains(&format!(
             "particles        = {} (150 mobile, {fixed} fixed)",

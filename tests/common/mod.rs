@@ -48,3 +48,14 @@ pub fn sheetflow(args: &[&str]) -> std::process::Output {
         .output()
         .expect("the binary runs")
 }
+
+/// Run the sheetflow binary, expect success, and return its standard output.
+pub fn sheetflow_ok(args: &[&str]) -> String {
+    let output = sheetflow(args);
+    assert!(
+        output.status.success(),
+        "sheetflow {args:?} failed:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
