@@ -8,7 +8,7 @@
 //! are summed depends only on which pairs touch, not on the thread count or on how often the
 //! list is rebuilt (see `DemModel::forces_with`).
 //!
-//! The tangential history of each directed pair lives beside the neighbour entry; a rebuild merges
+//! The tangential history of each pair lives beside its neighbour entry; a rebuild merges
 //! the old and new sorted lists and carries the history of pairs that are still listed. The list
 //! is stored in chunks of [`CHUNK`] particles so that the force loop can take each chunk's
 //! history mutably in parallel.
@@ -197,7 +197,7 @@ impl NeighbourList {
         self.builds += 1;
     }
 
-    /// Total number of listed directed pairs.
+    /// Total number of listed pairs.
     pub fn pair_count(&self) -> usize {
         self.chunks.iter().map(|chunk| chunk.neighbours.len()).sum()
     }
