@@ -340,7 +340,7 @@ fn still_water_stays_still_for_every_top_boundary() {
 }
 
 /// The thesis case file itself (50 x 1 x 50 cells, dt = 1e-4 s) to tau = 1: 4e6 steps, about
-/// 15 minutes. Run with `cargo test --release -- --ignored`.
+/// 40 minutes. Run with `cargo test --release -- --ignored`.
 #[test]
 #[ignore]
 fn couette_thesis_case_file_to_tau_one() {
