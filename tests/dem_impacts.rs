@@ -33,6 +33,27 @@ fn mass() -> f64 {
     DENSITY * std::f64::consts::PI / 6.0 * DIAMETER.powi(3)
 }
 
+/// One grain `gap` (m) above the floor, moving with `velocity` (m/s), without gravity.
+fn grain_above_floor(velocity: [f64; 3], gap: f64, law: ContactModel) -> DemModel {
+    let mut particles = Particles::default();
+    particles.push(
+        0,
+        [0.01, 0.01, 0.5 * DIAMETER + gap],
+        DIAMETER,
+        DENSITY,
+        false,
+    );
+    particles.velocity[0] = velocity;
+    let mut model = DemModel::new(particles, open_box(true), law, 0.1 * DIAMETER);
+    model.gravity = [0.0; 3];
+    model
+}
+
+/// Overlap of grain 0 with the floor (m).
+fn floor_overlap(model: &DemModel) -> f64 {
+    0.5 * DIAMETER - model.particles.position[0][2]
+}
+
 /// Run until the particles separate again; returns the model and the contact duration measured
 /// from the linearly interpolated zero crossings of the overlap.
 fn collide(mut model: DemModel, dt: f64, overlap: impl Fn(&DemModel) -> f64) -> (DemModel, f64) {
@@ -130,21 +151,9 @@ fn hertz_mindlin_elastic_impact_conserves_energy_and_matches_hertz_duration() {
         friction: 0.3,
     });
     let v0 = 0.2;
-    let mut particles = Particles::default();
-    particles.push(
-        0,
-        [0.01, 0.01, 0.5 * DIAMETER + 1e-5],
-        DIAMETER,
-        DENSITY,
-        false,
-    );
-    particles.velocity[0] = [0.0, 0.0, -v0];
-    let mut model = DemModel::new(particles, open_box(true), law, 0.1 * DIAMETER);
-    model.gravity = [0.0; 3];
+    let model = grain_above_floor([0.0, 0.0, -v0], 1e-5, law);
     let contact_time = law.contact_time(mass(), 0.5 * DIAMETER, v0);
-    let (model, duration) = collide(model, contact_time / 400.0, |m| {
-        0.5 * DIAMETER - m.particles.position[0][2]
-    });
+    let (model, duration) = collide(model, contact_time / 400.0, floor_overlap);
     let rebound = model.particles.velocity[0][2] / v0;
     println!("Hertz: rebound {rebound}, duration {duration:e} vs {contact_time:e}");
     assert!((rebound - 1.0).abs() < 1e-6);
@@ -156,21 +165,9 @@ fn hertz_mindlin_elastic_impact_conserves_energy_and_matches_hertz_duration() {
 fn oblique_impact_with(angle: f64, law: ContactModel) -> (f64, f64, f64) {
     let speed = 3.9;
     let theta = angle.to_radians();
-    let mut particles = Particles::default();
-    particles.push(
-        0,
-        [0.01, 0.01, 0.5 * DIAMETER + 1e-6],
-        DIAMETER,
-        DENSITY,
-        false,
-    );
-    particles.velocity[0] = [speed * theta.sin(), 0.0, -speed * theta.cos()];
-    let mut model = DemModel::new(particles, open_box(true), law, 0.1 * DIAMETER);
-    model.gravity = [0.0; 3];
+    let model = grain_above_floor([speed * theta.sin(), 0.0, -speed * theta.cos()], 1e-6, law);
     let contact_time = law.contact_time(mass(), 0.5 * DIAMETER, speed);
-    let (model, _) = collide(model, contact_time / 200.0, |m| {
-        0.5 * DIAMETER - m.particles.position[0][2]
-    });
+    let (model, _) = collide(model, contact_time / 200.0, floor_overlap);
     let v = model.particles.velocity[0];
     let spin = model.particles.angular_velocity[0][1] * 0.5 * DIAMETER;
     let normal_speed = speed * theta.cos();
