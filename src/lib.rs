@@ -8,6 +8,7 @@
 
 pub mod bench;
 pub mod case;
+pub mod coupling;
 pub mod diagnostics;
 pub mod fluid;
 pub mod forcing;

@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use crate::case::schema::{InitialVelocity, SettleSpec, TimeStep, Writer};
 use crate::case::{self, CaseError, LoadedCase};
+use crate::coupling::Coupling;
 use crate::diagnostics;
 use crate::fluid::FluidModel;
 use crate::fluid::pressure::SolveFailure;
@@ -96,8 +97,10 @@ struct Writers {
 /// A model, its forcing, its clock policy and its outputs.
 pub struct Simulation {
     pub model: FluidModel,
-    /// The particles, when the case has any (not yet coupled to the fluid: issue 4).
+    /// The particles, when the case has any.
     pub dem: Option<DemModel>,
+    /// The coupling of particles and fluid, when the case has a `[coupling]`.
+    pub coupling: Option<Coupling>,
     /// DEM step (s): the fluid step is split into whole DEM sub-steps no longer than this.
     pub dem_dt: f64,
     /// Settling stage to run before the time loop.
@@ -121,6 +124,7 @@ impl Simulation {
         Simulation {
             model,
             dem: None,
+            coupling: None,
             dem_dt: f64::INFINITY,
             settle_spec: None,
             body_force,
@@ -193,6 +197,8 @@ impl Simulation {
         if simulation.dem.is_some() {
             simulation.dem_dt = case::dem::dem_dt(spec);
             simulation.settle_spec = spec.settle.clone();
+            simulation.coupling = case::coupling::coupling_parameters(spec)
+                .map(|parameters| Coupling::new(&simulation.model.grid, parameters));
         }
         if let Some(directory) = directory {
             let every = spec.output.every.unwrap_or(spec.time.end / 100.0);
@@ -288,6 +294,9 @@ impl Simulation {
     pub fn step_towards(&mut self, target: f64) -> Result<f64, RunError> {
         let dt = self.next_dt(target);
         let acceleration = self.body_force.acceleration(self.model.time + 0.5 * dt);
+        if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
+            coupling.before_fluid_step(&mut self.model, dem, dt, self.previous_dt);
+        }
         self.model
             .step(dt, acceleration)
             .map_err(RunError::Pressure)?;
@@ -295,7 +304,14 @@ impl Simulation {
         let rate = self.model.max_advective_rate();
         self.advective_rate = Some(rate);
         self.guard(rate, dt)?;
+        if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
+            let gravity = dem.gravity;
+            coupling.after_fluid_step(&self.model, dem, acceleration, gravity, dt);
+        }
         self.advance_particles(dt)?;
+        if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
+            coupling.after_particles(&self.model, dem, dt);
+        }
         Ok(dt)
     }
 

@@ -2,6 +2,7 @@
 //! objects a simulation is built from. Every message names the key, the value and what is
 //! allowed; TOML syntax and type errors carry the file's line and column.
 
+pub mod coupling;
 pub mod dem;
 mod derived;
 pub mod schema;
@@ -181,6 +182,9 @@ pub fn resolve(mut case: Case, directory: &Path) -> Result<Case, CaseError> {
     }
     if checks.messages.is_empty() {
         dem::check(&case, directory, &mut checks);
+        if checks.messages.is_empty() {
+            coupling::check(&case, &mut checks);
+        }
         if case.particles.is_some() && case.contact.is_none() {
             case.contact = Some(dem::default_contact());
         }
@@ -653,5 +657,6 @@ pub fn warnings(case: &Case) -> Vec<String> {
              the difference stays as a mean current; set fluid.initial_velocity = \"free_stream\""
         ));
     }
+    warnings.extend(coupling::warnings(case));
     warnings
 }

@@ -21,6 +21,8 @@ pub struct Case {
     pub contact: Option<ContactSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settle: Option<SettleSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling: Option<CouplingSpec>,
     pub time: Time,
     #[serde(default)]
     pub output: Output,
@@ -571,4 +573,80 @@ fn settle_max_time() -> f64 {
 }
 fn settle_output() -> String {
     "settled_bed.csv".into()
+}
+
+/// Drag law names (`[coupling] drag`).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum DragName {
+    KochHill,
+    ErgunWenYu,
+    DiFelice,
+    Beetstra,
+    SchillerNaumann,
+}
+
+/// Coupling modes (`[coupling] mode`).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum CouplingModeName {
+    /// Fluid acts on the particles, not back.
+    OneWay,
+    /// Both ways, grain volume in the fluid.
+    FourWay,
+}
+
+/// `[coupling]`: fluid-particle coupling (physics.md §3). Without this table particles and fluid
+/// do not interact.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CouplingSpec {
+    /// Drag law: "koch_hill" (default), "ergun_wen_yu", "di_felice", "beetstra", "schiller_naumann".
+    #[serde(default = "koch_hill")]
+    pub drag: DragName,
+    /// "four_way" (default) or "one_way".
+    #[serde(default = "four_way")]
+    pub mode: CouplingModeName,
+    /// Half-width of the porosity kernel in median grain diameters, [0, 10]; the kernel is never
+    /// narrower than one cell (trilinear). Default 3.
+    #[serde(default = "kernel_width")]
+    pub kernel_width: f64,
+    /// Smallest porosity the fluid sees, (0, 0.9]; default 0.25.
+    #[serde(default = "min_porosity")]
+    pub min_porosity: f64,
+    /// Added-mass coefficient C_M, [0, 2]; 0 switches it off; default 0.5 (a sphere).
+    #[serde(default = "added_mass")]
+    pub added_mass: f64,
+    /// Saffman–Mei shear lift; default false.
+    #[serde(default)]
+    pub lift: bool,
+}
+
+impl Default for CouplingSpec {
+    fn default() -> Self {
+        CouplingSpec {
+            drag: koch_hill(),
+            mode: four_way(),
+            kernel_width: kernel_width(),
+            min_porosity: min_porosity(),
+            added_mass: added_mass(),
+            lift: false,
+        }
+    }
+}
+
+fn koch_hill() -> DragName {
+    DragName::KochHill
+}
+fn four_way() -> CouplingModeName {
+    CouplingModeName::FourWay
+}
+fn kernel_width() -> f64 {
+    3.0
+}
+fn min_porosity() -> f64 {
+    0.25
+}
+fn added_mass() -> f64 {
+    0.5
 }

@@ -19,6 +19,12 @@
 //! u^(n+1) = u* - (dt/rho) grad phi,      p^(n+1/2) = p^(n-1/2) + phi
 //! ```
 //!
+//! With particles (issue 4) the predictor also carries the momentum exchange of the coupling,
+//! `rho eps (u* - u^n)/dt = ... - K u* + S` per face, with the drag coefficient K on the diagonal
+//! (semi-implicit, physics.md §7) and the explicit source S; see [`Exchange`]. When the porosity
+//! changes, the face velocities are rescaled so that `eps u` — the fluid momentum per volume —
+//! is unchanged: together with the conservative advection this is `d(eps u)/dt + div(eps u u)`.
+//!
 //! After the projection `div(eps u) + d(eps)/dt` vanishes to the accuracy of the Poisson solve
 //! (round-off for the direct spectral solver).
 
@@ -73,6 +79,29 @@ pub fn face_porosity(grid: &Grid, eps: &[f64]) -> [Vec<f64>; 3] {
     })
 }
 
+/// Momentum exchange with the particles, per face (padded arrays, one per velocity component).
+#[derive(Clone, Debug)]
+pub struct Exchange {
+    /// Implicit drag coefficient K (kg m^-3 s^-1): the force density is `-K u`.
+    pub coefficient: [Vec<f64>; 3],
+    /// Explicit force density S (N m^-3).
+    pub source: [Vec<f64>; 3],
+    /// The force density `S - K u*` the last step applied (N m^-3).
+    pub applied: [Vec<f64>; 3],
+}
+
+impl Exchange {
+    /// No exchange on `grid`.
+    pub fn zero(grid: &Grid) -> Exchange {
+        let zeros = || std::array::from_fn(|_| vec![0.0; grid.len()]);
+        Exchange {
+            coefficient: zeros(),
+            source: zeros(),
+            applied: zeros(),
+        }
+    }
+}
+
 /// The fluid model: grid, fields and the work arrays of the time step.
 pub struct FluidModel {
     pub grid: Grid,
@@ -95,6 +124,8 @@ pub struct FluidModel {
     pub steps: u64,
     /// Diagnostics of the last pressure solve.
     pub last_solve: SolveReport,
+    /// Momentum exchange with particles; None for a particle-free fluid.
+    pub exchange: Option<Exchange>,
     solver: PressureSolver,
     tendency: [Vec<f64>; 3],
     previous_tendency: [Vec<f64>; 3],
@@ -121,6 +152,7 @@ impl FluidModel {
             time: 0.0,
             steps: 0,
             last_solve: SolveReport::default(),
+            exchange: None,
             solver,
             tendency: [zeros(), zeros(), zeros()],
             previous_tendency: [zeros(), zeros(), zeros()],
@@ -149,6 +181,24 @@ impl FluidModel {
         }
         fill_ghosts(grid, &mut self.porosity, FieldKind::Scalar);
         self.porosity_face = face_porosity(grid, &self.porosity);
+        self.solver
+            .update_porosity(grid, &self.porosity, &self.porosity_face);
+    }
+
+    /// Replace the porosity by `cell` (padded, ghosts filled) and `face` (padded), with the rate
+    /// d(eps)/dt `rate` (compact), keeping the fluid momentum `eps u` of every face unknown.
+    pub fn update_porosity(&mut self, cell: &[f64], face: &[Vec<f64>; 3], rate: &[f64]) {
+        let grid = &self.grid;
+        for axis in 0..3 {
+            let (old, new) = (&self.porosity_face[axis], &face[axis]);
+            update_unknown_faces(grid, axis, &mut self.velocity[axis], |n, value| {
+                *value *= old[n] / new[n];
+            });
+            fill_ghosts(grid, &mut self.velocity[axis], FieldKind::Velocity(axis));
+            self.porosity_face[axis].copy_from_slice(new);
+        }
+        self.porosity.copy_from_slice(cell);
+        self.porosity_rate.copy_from_slice(rate);
         self.solver
             .update_porosity(grid, &self.porosity, &self.porosity_face);
     }
@@ -266,11 +316,33 @@ impl FluidModel {
         let previous_tendency = &self.previous_tendency[axis];
         let eps_face = &self.porosity_face[axis];
         let pressure = &self.pressure;
-        update_unknown_faces(grid, axis, &mut self.velocity[axis], |n, value| {
-            let explicit = (current * tendency[n] + previous * previous_tendency[n]) / eps_face[n];
-            let pressure_gradient = (pressure[n + stride] - pressure[n]) * inv_h;
-            *value += dt * (explicit - pressure_gradient / density + acceleration);
-        });
+        let velocity = &mut self.velocity[axis];
+        match &mut self.exchange {
+            None => update_unknown_faces(grid, axis, velocity, |n, value| {
+                let explicit =
+                    (current * tendency[n] + previous * previous_tendency[n]) / eps_face[n];
+                let pressure_gradient = (pressure[n + stride] - pressure[n]) * inv_h;
+                *value += dt * (explicit - pressure_gradient / density + acceleration);
+            }),
+            Some(exchange) => {
+                let (coefficient, source) = (&exchange.coefficient[axis], &exchange.source[axis]);
+                update_unknown_faces(grid, axis, velocity, |n, value| {
+                    let explicit =
+                        (current * tendency[n] + previous * previous_tendency[n]) / eps_face[n];
+                    let pressure_gradient = (pressure[n + stride] - pressure[n]) * inv_h;
+                    let inertia = density * eps_face[n];
+                    *value = (*value
+                        + dt * (explicit - pressure_gradient / density
+                            + acceleration
+                            + source[n] / inertia))
+                        / (1.0 + dt * coefficient[n] / inertia);
+                });
+                let velocity = &*velocity;
+                update_unknown_faces(grid, axis, &mut exchange.applied[axis], |n, value| {
+                    *value = source[n] - coefficient[n] * velocity[n];
+                });
+            }
+        }
         fill_ghosts(grid, &mut self.velocity[axis], FieldKind::Velocity(axis));
     }
 

@@ -211,6 +211,45 @@ impl ContactStatistics {
     }
 }
 
+/// Forces of the fluid on the grains (issue 4; physics.md §3), set by the coupling once per fluid
+/// step and held over its DEM sub-steps. The drag is re-evaluated at every force evaluation
+/// with the grain's current velocity, `K_a (u_a - v_a)`; the rest is constant.
+#[derive(Clone, Debug, Default)]
+pub struct FluidLoad {
+    /// Forces whose reaction is not exchanged through the coupling (N): buoyancy, the driving
+    /// pressure gradient and the dynamic pressure gradient (model A, physics.md §7).
+    pub external: Vec<[f64; 3]>,
+    /// Velocity-independent exchange forces (N): shear lift, the fluid-acceleration part of the
+    /// added mass.
+    pub exchange: Vec<[f64; 3]>,
+    /// Drag coefficient K_a (kg/s).
+    pub drag_coefficient: Vec<f64>,
+    /// Fluid velocity at the grain (m/s).
+    pub fluid_velocity: Vec<[f64; 3]>,
+    /// Added mass C_M rho V_a (kg), carried with the grain (zero when switched off).
+    pub added_mass: Vec<f64>,
+    /// Exchange force of the last evaluation, drag included (N).
+    pub exchange_force: Vec<[f64; 3]>,
+    /// Impulse of the exchange forces as the integrator delivered it since the last
+    /// [`DemModel::take_exchange_impulse`] (N s).
+    pub exchange_impulse: Vec<[f64; 3]>,
+}
+
+impl FluidLoad {
+    /// A load of zero on `count` grains.
+    pub fn zero(count: usize) -> FluidLoad {
+        FluidLoad {
+            external: vec![[0.0; 3]; count],
+            exchange: vec![[0.0; 3]; count],
+            drag_coefficient: vec![0.0; count],
+            fluid_velocity: vec![[0.0; 3]; count],
+            added_mass: vec![0.0; count],
+            exchange_force: vec![[0.0; 3]; count],
+            exchange_impulse: vec![[0.0; 3]; count],
+        }
+    }
+}
+
 /// The DEM model: particles, box, contact law, neighbour list and body forces.
 pub struct DemModel {
     pub particles: Particles,
@@ -231,6 +270,10 @@ pub struct DemModel {
     pub steps: u64,
     /// Statistics of the last force evaluation.
     pub statistics: ContactStatistics,
+    /// Forces of the fluid, when coupled.
+    pub fluid: Option<FluidLoad>,
+    /// 1 / (m + added mass) of mobile grains, 0 for fixed ones (1/kg).
+    inverse_mass: Vec<f64>,
     /// Wall tangential histories, per particle: [bottom, top].
     wall_history: Vec<[[f64; 3]; 2]>,
     /// Forces and torques of the previous evaluation, for the corrector.
@@ -248,7 +291,7 @@ impl DemModel {
         skin: f64,
     ) -> DemModel {
         let count = particles.len();
-        DemModel {
+        let mut model = DemModel {
             particles,
             domain,
             law,
@@ -260,10 +303,81 @@ impl DemModel {
             time: 0.0,
             steps: 0,
             statistics: ContactStatistics::default(),
+            fluid: None,
+            inverse_mass: Vec::new(),
             wall_history: vec![[[0.0; 3]; 2]; count],
             previous_force: vec![[0.0; 3]; count],
             previous_torque: vec![[0.0; 3]; count],
             forces_current: false,
+        };
+        model.update_inverse_mass();
+        model
+    }
+
+    /// Set the fluid load (its arrays sized to the particles); the forces are re-evaluated
+    /// before the next step.
+    pub fn set_fluid_load(&mut self, load: FluidLoad) {
+        self.fluid = Some(load);
+        self.update_inverse_mass();
+        self.forces_current = false;
+    }
+
+    /// The exchange impulse delivered since the last call (N s per grain), and reset it.
+    pub fn take_exchange_impulse(&mut self) -> Vec<[f64; 3]> {
+        match &mut self.fluid {
+            Some(load) => {
+                let zero = vec![[0.0; 3]; load.exchange_impulse.len()];
+                std::mem::replace(&mut load.exchange_impulse, zero)
+            }
+            None => vec![[0.0; 3]; self.particles.len()],
+        }
+    }
+
+    fn update_inverse_mass(&mut self) {
+        let p = &self.particles;
+        self.inverse_mass = (0..p.len())
+            .map(|i| {
+                let added = self.fluid.as_ref().map_or(0.0, |load| load.added_mass[i]);
+                if p.fixed[i] {
+                    0.0
+                } else {
+                    1.0 / (p.mass[i] + added)
+                }
+            })
+            .collect();
+    }
+
+    /// Add half a step's worth of the current exchange force to the delivered impulse.
+    fn accumulate_exchange_impulse(&mut self, dt: f64) {
+        if let Some(load) = &mut self.fluid {
+            let half = 0.5 * dt;
+            load.exchange_impulse
+                .par_iter_mut()
+                .zip(load.exchange_force.par_iter())
+                .with_min_len(CHUNK)
+                .for_each(|(impulse, force)| *impulse = add(*impulse, scale(*force, half)));
+        }
+    }
+
+    /// Evaluate the exchange force `exchange + K (u - v)` of every grain at its current velocity.
+    fn evaluate_exchange_force(&mut self) {
+        let velocity = &self.particles.velocity;
+        if let Some(load) = &mut self.fluid {
+            let FluidLoad {
+                exchange,
+                drag_coefficient,
+                fluid_velocity,
+                exchange_force,
+                ..
+            } = load;
+            exchange_force
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(CHUNK)
+                .for_each(|(i, force)| {
+                    let slip = sub(fluid_velocity[i], velocity[i]);
+                    *force = add(exchange[i], scale(slip, drag_coefficient[i]));
+                });
         }
     }
 
@@ -288,11 +402,13 @@ impl DemModel {
             self.rebuild_if_needed();
             self.compute_forces(0.0);
         }
+        self.accumulate_exchange_impulse(dt);
         self.kick_drift_predict(dt);
         self.rebuild_if_needed();
         std::mem::swap(&mut self.particles.force, &mut self.previous_force);
         std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
         self.compute_forces(dt);
+        self.accumulate_exchange_impulse(dt);
         self.correct(dt);
         self.time += dt;
         self.steps += 1;
@@ -319,14 +435,14 @@ impl DemModel {
             )
             .zip(p.force.par_iter().zip(p.torque.par_iter()))
             .zip(
-                p.mass
+                self.inverse_mass
                     .par_iter()
                     .zip(p.inertia.par_iter().zip(p.fixed.par_iter())),
             )
             .with_min_len(CHUNK)
-            .for_each(|(((x, (v, w)), (f, t)), (m, (inertia, fixed)))| {
+            .for_each(|(((x, (v, w)), (f, t)), (inverse_mass, (inertia, fixed)))| {
                 if !fixed {
-                    let dv = scale(*f, half / m);
+                    let dv = scale(*f, half * inverse_mass);
                     let half_step = add(*v, dv);
                     *x = domain.wrap(add(*x, scale(half_step, dt)));
                     *v = add(half_step, dv);
@@ -345,15 +461,15 @@ impl DemModel {
             .zip(p.force.par_iter().zip(self.previous_force.par_iter()))
             .zip(p.torque.par_iter().zip(self.previous_torque.par_iter()))
             .zip(
-                p.mass
+                self.inverse_mass
                     .par_iter()
                     .zip(p.inertia.par_iter().zip(p.fixed.par_iter())),
             )
             .with_min_len(CHUNK)
             .for_each(
-                |((((v, w), (f, f_old)), (t, t_old)), (m, (inertia, fixed)))| {
+                |((((v, w), (f, f_old)), (t, t_old)), (inverse_mass, (inertia, fixed)))| {
                     if !fixed {
-                        *v = add(*v, scale(sub(*f, *f_old), half / m));
+                        *v = add(*v, scale(sub(*f, *f_old), half * inverse_mass));
                         *w = add(*w, scale(sub(*t, *t_old), half / inertia));
                     }
                 },
@@ -362,6 +478,7 @@ impl DemModel {
 
     /// Contact, wall and body forces on every mobile particle; `dt` integrates the histories.
     fn compute_forces(&mut self, dt: f64) {
+        self.evaluate_exchange_force();
         self.statistics = match (self.law, self.wall_law) {
             (ContactModel::Linear(law), ContactModel::Linear(wall)) => {
                 self.forces_with(&law, &wall, dt)
@@ -397,6 +514,7 @@ impl DemModel {
         let gravity = self.gravity;
         let body = self.body_acceleration;
         let damping = self.settling_damping;
+        let fluid = self.fluid.as_ref();
         let statistics: Vec<ContactStatistics> = force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
@@ -425,6 +543,9 @@ impl DemModel {
                     } else {
                         (scale(add(gravity, body), mass), [0.0; 3])
                     };
+                    if let (Some(load), false) = (fluid, particles.fixed[i]) {
+                        *f = add(*f, add(load.external[i], load.exchange_force[i]));
+                    }
                 }
                 list.foreign.clear();
                 for local in 0..force.len() {

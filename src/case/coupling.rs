@@ -1,0 +1,92 @@
+//! The `[coupling]` table: validation and the coupling parameters of a case.
+
+use super::Checks;
+use super::dem::median_diameter;
+use super::schema::{Case, CouplingModeName, DragName};
+use crate::coupling::drag::DragModel;
+use crate::coupling::kernel::Kernel;
+use crate::coupling::{CouplingMode, CouplingParameters};
+
+pub(super) fn check(case: &Case, checks: &mut Checks) {
+    let Some(coupling) = &case.coupling else {
+        return;
+    };
+    let Some(particles) = &case.particles else {
+        checks.fail("[coupling] is given but there is no [particles] table".into());
+        return;
+    };
+    checks.range(
+        "coupling.kernel_width",
+        coupling.kernel_width,
+        0.0,
+        10.0,
+        false,
+    );
+    checks.range(
+        "coupling.min_porosity",
+        coupling.min_porosity,
+        0.0,
+        0.9,
+        true,
+    );
+    checks.range("coupling.added_mass", coupling.added_mass, 0.0, 2.0, false);
+    let width = coupling.kernel_width * median_diameter(particles);
+    let h = case.domain.size.iter().zip(&case.domain.cells);
+    for (axis, (size, cells)) in h.enumerate() {
+        let cell = size / *cells as f64;
+        if width / cell > Kernel::max_half_width_cells() {
+            checks.fail(format!(
+                "coupling.kernel_width = {} diameters is {:.1} cells along axis {axis}: at most {} \
+                 cells are supported; use coarser cells or a narrower kernel",
+                coupling.kernel_width,
+                width / cell,
+                Kernel::max_half_width_cells()
+            ));
+        }
+    }
+}
+
+/// The coupling parameters of a valid case, or None when it has no `[coupling]`.
+pub fn coupling_parameters(case: &Case) -> Option<CouplingParameters> {
+    let coupling = case.coupling.as_ref()?;
+    let diameter = median_diameter(case.particles.as_ref()?);
+    Some(CouplingParameters {
+        drag: match coupling.drag {
+            DragName::KochHill => DragModel::KochHill,
+            DragName::ErgunWenYu => DragModel::ErgunWenYu,
+            DragName::DiFelice => DragModel::DiFelice,
+            DragName::Beetstra => DragModel::Beetstra,
+            DragName::SchillerNaumann => DragModel::SchillerNaumann,
+        },
+        mode: match coupling.mode {
+            CouplingModeName::OneWay => CouplingMode::OneWay,
+            CouplingModeName::FourWay => CouplingMode::FourWay,
+        },
+        kernel_width: coupling.kernel_width * diameter,
+        min_porosity: coupling.min_porosity,
+        added_mass: coupling.added_mass,
+        lift: coupling.lift,
+    })
+}
+
+/// Advice: cells finer than two diameters make the self-induced velocity error grow
+/// (physics.md §7).
+pub(super) fn warnings(case: &Case) -> Vec<String> {
+    let (Some(_), Some(particles)) = (&case.coupling, &case.particles) else {
+        return Vec::new();
+    };
+    let diameter = median_diameter(particles);
+    let smallest = (0..3)
+        .map(|d| case.domain.size[d] / case.domain.cells[d] as f64)
+        .fold(f64::INFINITY, f64::min);
+    if smallest < 2.0 * diameter {
+        vec![format!(
+            "cells of {smallest:.3e} m are finer than 2 grain diameters ({:.3e} m): the fluid \
+             velocity at a grain then contains much of its own disturbance and the drag is \
+             underestimated; cells of 3-4 D are best",
+            2.0 * diameter
+        )]
+    } else {
+        Vec::new()
+    }
+}

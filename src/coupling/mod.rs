@@ -1,0 +1,446 @@
+//! Four-way coupling of the fluid and the particles (physics.md §3; thesis 4.3). The only module
+//! that knows both phases.
+//!
+//! Forces of the fluid on grain a, with `u`, `grad p'` and `curl u` brought to the grain by the
+//! kernel (see [`kernel`]):
+//!
+//! ```text
+//! F_d  = K_a (u - v_a),   K_a = V_a beta / (1 - eps)                  drag (see [`drag`])
+//! F_p  = -V_a grad p' - rho V_a g + rho V_a a(t) e_x                   pressure gradient: dynamic,
+//!                                                                      hydrostatic (buoyancy), driving
+//! F_am = C_M rho V_a (du/dt - dv_a/dt)                                 added mass (C_M = 0.5)
+//! F_l  = Saffman–Mei shear lift                                        (see [`lift`])
+//! ```
+//!
+//! The fluid sees `-eps grad p'` in its own equation (model A, physics.md §7) and the reaction of
+//! drag, added mass and lift: `-(1/V_cell) sum_a w_a F_a`. One fluid step of `dt` goes:
+//!
+//! 1. [`Coupling::before_fluid_step`]: at the grain positions `x_a^n`, spread the grain volumes
+//!    into the porosity of cells and faces (d eps/dt from two fields built alike), evaluate `K_a`
+//!    from the slip at t^n, and hand the fluid the drag on the diagonal — `-K (u - U_s)` per face,
+//!    `K = sum_a w K_a / V_cell`, `U_s` the K-weighted grain velocity — semi-implicitly, as CFDEM
+//!    and MFiX do, so the stiff drag of a dense bed does not limit the step;
+//! 2. the fluid step;
+//! 3. [`Coupling::after_fluid_step`]: interpolate u^(n+1), grad p'^(n+1/2), du/dt and the vorticity
+//!    to the grains (same weights) and set their load for the DEM sub-steps;
+//! 4. the DEM sub-steps, which re-evaluate the drag with each grain's current velocity and record
+//!    the impulse the integrator actually delivers;
+//! 5. [`Coupling::after_particles`]: the fluid owes the particles' exchange impulse minus what its
+//!    semi-implicit drag already took; the difference is paid in the next fluid step.
+//!
+//! So momentum is conserved to round-off: fluid + particles + the impulse still owed changes only
+//! by the external forces, and the debt is one step's transient of the drag. The pressure-gradient
+//! pair cancels exactly too, because the fluid's face porosity is built with the very weights that
+//! interpolate `grad p'` to the grains (as long as no cell is clamped at `min_porosity`).
+//!
+//! In one-way mode the fluid keeps eps = 1 and feels nothing; the grains see the kernel porosity.
+
+pub mod drag;
+pub mod kernel;
+pub mod lift;
+
+use rayon::prelude::*;
+
+use crate::fluid::boundary::{FieldKind, fill_ghosts};
+use crate::fluid::{Exchange, FluidModel};
+use crate::grid::Grid;
+use crate::particles::{DemModel, FluidLoad};
+use drag::{DragInput, DragModel};
+use kernel::Kernel;
+
+/// Which way the phases act on each other.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CouplingMode {
+    /// Fluid acts on particles only (diagnosis).
+    OneWay,
+    /// Both ways, with the grains' volume in the fluid (default).
+    FourWay,
+}
+
+/// Parameters of the coupling (`[coupling]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CouplingParameters {
+    /// Drag law.
+    pub drag: DragModel,
+    /// One-way or four-way.
+    pub mode: CouplingMode,
+    /// Kernel half-width (m); at least one cell is always used.
+    pub kernel_width: f64,
+    /// Smallest porosity the fluid sees (-), (0, 1); default 0.25.
+    pub min_porosity: f64,
+    /// Added-mass coefficient C_M (-), 0 switches it off; default 0.5 (a sphere).
+    pub added_mass: f64,
+    /// Saffman–Mei shear lift on or off.
+    pub lift: bool,
+}
+
+/// The coupling state between fluid steps.
+pub struct Coupling {
+    pub parameters: CouplingParameters,
+    pub kernel: Kernel,
+    /// Exchange impulse the fluid still owes, per face (N s), padded per component.
+    owed: [Vec<f64>; 3],
+    /// Grain positions of the current fluid step's weights (m).
+    anchor: Vec<[f64; 3]>,
+    /// Fluid velocity at the grains before the fluid step (m/s).
+    fluid_velocity_before: Vec<[f64; 3]>,
+    /// Grain velocities when the sub-steps began (m/s), for the added-mass reaction.
+    velocity_before: Vec<[f64; 3]>,
+    /// Local porosity at each grain (-).
+    grain_porosity: Vec<f64>,
+    /// Porosity of the previous step (padded cells), for d eps/dt.
+    previous_porosity: Option<Vec<f64>>,
+    /// Cells clamped at `min_porosity` in the last porosity build.
+    pub clamped_cells: usize,
+}
+
+/// Volume of a sphere of radius r.
+fn sphere_volume(radius: f64) -> f64 {
+    4.0 / 3.0 * std::f64::consts::PI * radius.powi(3)
+}
+
+impl Coupling {
+    /// A coupling over `grid`.
+    pub fn new(grid: &Grid, parameters: CouplingParameters) -> Coupling {
+        let kernel = Kernel::new(grid, parameters.kernel_width);
+        let zeros = || std::array::from_fn(|_| vec![0.0; grid.len()]);
+        Coupling {
+            parameters,
+            kernel,
+            owed: zeros(),
+            anchor: Vec::new(),
+            fluid_velocity_before: Vec::new(),
+            velocity_before: Vec::new(),
+            grain_porosity: Vec::new(),
+            previous_porosity: None,
+            clamped_cells: 0,
+        }
+    }
+
+    fn four_way(&self) -> bool {
+        self.parameters.mode == CouplingMode::FourWay
+    }
+
+    /// The solid volume fraction of cells (None) or of the faces normal to an axis, padded,
+    /// from the grains at `positions`, before clamping.
+    fn solid_fraction(
+        &self,
+        grid: &Grid,
+        dem: &DemModel,
+        positions: &[[f64; 3]],
+        face_axis: Option<usize>,
+    ) -> Vec<f64> {
+        let mut solid = vec![0.0; grid.len()];
+        let cell_volume = grid.cell_volume();
+        for (position, radius) in positions.iter().zip(&dem.particles.radius) {
+            let volume = sphere_volume(*radius) / cell_volume;
+            self.kernel
+                .for_each_node(grid, *position, face_axis, |n, weight| {
+                    solid[n] += volume * weight
+                });
+        }
+        solid
+    }
+
+    /// Porosity of cells and faces from the grains at the anchor positions, clamped at
+    /// `min_porosity`, and the number of cells clamped.
+    fn porosity(&self, grid: &Grid, dem: &DemModel) -> (Vec<f64>, [Vec<f64>; 3], usize) {
+        let min = self.parameters.min_porosity;
+        let to_porosity = |solid: Vec<f64>| -> Vec<f64> {
+            let mut eps: Vec<f64> = solid.into_iter().map(|phi| (1.0 - phi).max(min)).collect();
+            fill_ghosts(grid, &mut eps, FieldKind::Scalar);
+            eps
+        };
+        let solid = self.solid_fraction(grid, dem, &self.anchor, None);
+        let clamped = compact(grid, |n| solid[n]).iter().filter(|phi| 1.0 - **phi < min).count();
+        let cell = to_porosity(solid);
+        let face = std::array::from_fn(|axis| {
+            to_porosity(self.solid_fraction(grid, dem, &self.anchor, Some(axis)))
+        });
+        (cell, face, clamped)
+    }
+
+    /// Step 1: porosity into the fluid (four-way), drag coefficients, the fluid's exchange.
+    /// `previous_dt` is the length of the previous fluid step (the interval over which the grains
+    /// moved the porosity), `dt` the coming one.
+    pub fn before_fluid_step(
+        &mut self,
+        fluid: &mut FluidModel,
+        dem: &mut DemModel,
+        dt: f64,
+        previous_dt: Option<f64>,
+    ) {
+        let grid = fluid.grid.clone();
+        self.anchor.clone_from(&dem.particles.position);
+        let (cell, face, clamped) = self.porosity(&grid, dem);
+        self.clamped_cells = clamped;
+        if self.four_way() {
+            let rate = match (&self.previous_porosity, previous_dt) {
+                (Some(previous), Some(interval)) => compact(&grid, |n| {
+                    (cell[n] - previous[n]) / interval
+                }),
+                _ => vec![0.0; grid.cell_count()],
+            };
+            fluid.update_porosity(&cell, &face, &rate);
+        }
+        let kernel = &self.kernel;
+        let positions = &self.anchor;
+        self.grain_porosity = positions
+            .par_iter()
+            .map(|&x| kernel.interpolate(&grid, &cell, x, None).min(1.0))
+            .collect();
+        self.fluid_velocity_before = interpolate_velocity(kernel, &grid, fluid, positions);
+        self.previous_porosity = Some(cell);
+        let load = self.drag_coefficients(fluid, dem);
+        if self.four_way() {
+            let exchange = self.fluid_exchange(&grid, dem, &load, dt);
+            fluid.exchange = Some(exchange);
+        }
+        dem.set_fluid_load(load);
+    }
+
+    /// `K_a` of every grain from the slip at the start of the step, in a fresh load.
+    fn drag_coefficients(&self, fluid: &FluidModel, dem: &DemModel) -> FluidLoad {
+        let particles = &dem.particles;
+        let mut load = match &dem.fluid {
+            Some(previous) if previous.drag_coefficient.len() == particles.len() => {
+                previous.clone()
+            }
+            _ => FluidLoad::zero(particles.len()),
+        };
+        let (density, viscosity) = (fluid.parameters.density, fluid.parameters.viscosity);
+        let law = self.parameters.drag;
+        load.drag_coefficient
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, coefficient)| {
+                let slip = sub(self.fluid_velocity_before[i], particles.velocity[i]);
+                *coefficient = law.coefficient(&DragInput {
+                    porosity: self.grain_porosity[i],
+                    slip: norm(slip),
+                    diameter: 2.0 * particles.radius[i],
+                    density,
+                    viscosity,
+                });
+            });
+        load
+    }
+
+    /// The fluid's semi-implicit drag and the debt of the previous step, per face.
+    fn fluid_exchange(&mut self, grid: &Grid, dem: &DemModel, load: &FluidLoad, dt: f64) -> Exchange {
+        let mut exchange = Exchange::zero(grid);
+        let cell_volume = grid.cell_volume();
+        for (i, position) in self.anchor.iter().enumerate() {
+            let coefficient = load.drag_coefficient[i] / cell_volume;
+            let velocity = dem.particles.velocity[i];
+            for axis in 0..3 {
+                let (k, s) = (&mut exchange.coefficient[axis], &mut exchange.source[axis]);
+                self.kernel
+                    .for_each_node(grid, *position, Some(axis), |n, weight| {
+                        k[n] += weight * coefficient;
+                        s[n] += weight * coefficient * velocity[axis];
+                    });
+            }
+        }
+        for axis in 0..3 {
+            for (source, owed) in exchange.source[axis].iter_mut().zip(&mut self.owed[axis]) {
+                *source += *owed / (cell_volume * dt);
+                *owed = 0.0;
+            }
+        }
+        exchange
+    }
+
+    /// Step 3: the fluid at the grains after the fluid step of `dt` (s), driven by `acceleration`
+    /// (m/s^2 along x): the grains' load for the sub-steps.
+    pub fn after_fluid_step(
+        &mut self,
+        fluid: &FluidModel,
+        dem: &mut DemModel,
+        acceleration: f64,
+        gravity: [f64; 3],
+        dt: f64,
+    ) {
+        let grid = &fluid.grid;
+        let kernel = &self.kernel;
+        let positions = &self.anchor;
+        let density = fluid.parameters.density;
+        let viscosity = fluid.parameters.viscosity;
+        let fluid_velocity = interpolate_velocity(kernel, grid, fluid, positions);
+        let pressure_gradient = pressure_gradient_at(kernel, grid, fluid, positions);
+        let curl = self.parameters.lift.then(|| vorticity(grid, &fluid.velocity));
+        let mut load = dem.fluid.take().unwrap_or_else(|| FluidLoad::zero(positions.len()));
+        let particles = &dem.particles;
+        let added_mass_coefficient = self.parameters.added_mass;
+        let before = &self.fluid_velocity_before;
+        load.external
+            .par_iter_mut()
+            .zip(load.exchange.par_iter_mut())
+            .zip(load.added_mass.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, ((external, exchange), added_mass))| {
+                let volume = sphere_volume(particles.radius[i]);
+                // -V grad p' - rho V g + rho V a e_x
+                let mut force = scale(pressure_gradient[i], -volume);
+                force = sub(force, scale(gravity, density * volume));
+                force[0] += density * volume * acceleration;
+                *external = force;
+                *added_mass = added_mass_coefficient * density * volume;
+                let fluid_acceleration = scale(sub(fluid_velocity[i], before[i]), 1.0 / dt);
+                let mut exchange_force = scale(fluid_acceleration, *added_mass);
+                if let Some(curl) = &curl {
+                    let omega: [f64; 3] = std::array::from_fn(|d| {
+                        kernel.interpolate(grid, &curl[d], positions[i], None)
+                    });
+                    let slip = sub(fluid_velocity[i], particles.velocity[i]);
+                    let lift = lift::saffman_mei(
+                        2.0 * particles.radius[i],
+                        slip,
+                        omega,
+                        density,
+                        viscosity,
+                    );
+                    exchange_force = add(exchange_force, lift);
+                }
+                *exchange = exchange_force;
+            });
+        load.fluid_velocity = fluid_velocity;
+        self.velocity_before.clone_from(&particles.velocity);
+        dem.set_fluid_load(load);
+    }
+
+    /// Step 5: after the sub-steps, book the exchange impulse the fluid owes (four-way).
+    pub fn after_particles(&mut self, fluid: &FluidModel, dem: &mut DemModel, dt: f64) {
+        let mut impulse = dem.take_exchange_impulse();
+        if let Some(load) = &dem.fluid {
+            for (i, impulse) in impulse.iter_mut().enumerate() {
+                let change = sub(dem.particles.velocity[i], self.velocity_before[i]);
+                *impulse = sub(*impulse, scale(change, load.added_mass[i]));
+            }
+        }
+        if !self.four_way() {
+            return;
+        }
+        let grid = &fluid.grid;
+        let cell_volume = grid.cell_volume();
+        let Some(exchange) = &fluid.exchange else {
+            return;
+        };
+        for axis in 0..3 {
+            let owed = &mut self.owed[axis];
+            for (owed, applied) in owed.iter_mut().zip(&exchange.applied[axis]) {
+                *owed -= dt * cell_volume * applied;
+            }
+            for (position, impulse) in self.anchor.iter().zip(&impulse) {
+                self.kernel
+                    .for_each_node(grid, *position, Some(axis), |n, weight| {
+                        owed[n] -= weight * impulse[axis]
+                    });
+            }
+        }
+    }
+
+    /// Total x, y, z momentum the fluid still owes the particles (N s).
+    pub fn owed_momentum(&self) -> [f64; 3] {
+        std::array::from_fn(|axis| self.owed[axis].iter().sum())
+    }
+}
+
+/// Apply `value(padded index)` over the interior cells, x fastest, into a compact array.
+fn compact(grid: &Grid, value: impl Fn(usize) -> f64) -> Vec<f64> {
+    let mut out = Vec::with_capacity(grid.cell_count());
+    for k in 1..=grid.n[2] {
+        for j in 1..=grid.n[1] {
+            for i in 1..=grid.n[0] {
+                out.push(value(grid.idx(i, j, k)));
+            }
+        }
+    }
+    out
+}
+
+/// The fluid velocity at each position: every component from its own faces.
+fn interpolate_velocity(
+    kernel: &Kernel,
+    grid: &Grid,
+    fluid: &FluidModel,
+    positions: &[[f64; 3]],
+) -> Vec<[f64; 3]> {
+    positions
+        .par_iter()
+        .map(|&x| {
+            std::array::from_fn(|axis| kernel.interpolate(grid, &fluid.velocity[axis], x, Some(axis)))
+        })
+        .collect()
+}
+
+/// grad p' at each position: each component is the face difference of the pressure on the
+/// faces normal to it, interpolated with those faces' weights.
+fn pressure_gradient_at(
+    kernel: &Kernel,
+    grid: &Grid,
+    fluid: &FluidModel,
+    positions: &[[f64; 3]],
+) -> Vec<[f64; 3]> {
+    let pressure = &fluid.pressure;
+    let gradients: [Vec<f64>; 3] = std::array::from_fn(|axis| {
+        let stride = grid.stride[axis];
+        let inv_h = 1.0 / grid.h[axis];
+        (0..grid.len())
+            .map(|n| {
+                if n + stride < pressure.len() {
+                    (pressure[n + stride] - pressure[n]) * inv_h
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    });
+    positions
+        .par_iter()
+        .map(|&x| std::array::from_fn(|axis| kernel.interpolate(grid, &gradients[axis], x, Some(axis))))
+        .collect()
+}
+
+/// curl u at the cell centres (padded; interior filled), from central differences of the
+/// cell-centred velocities.
+pub fn vorticity(grid: &Grid, velocity: &[Vec<f64>; 3]) -> [Vec<f64>; 3] {
+    let centred: [Vec<f64>; 3] = std::array::from_fn(|axis| {
+        let s = grid.stride[axis];
+        (0..grid.len())
+            .map(|n| if n >= s { 0.5 * (velocity[axis][n] + velocity[axis][n - s]) } else { 0.0 })
+            .collect()
+    });
+    let mut out: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; grid.len()]);
+    let derivative = |component: usize, along: usize, n: usize| {
+        let s = grid.stride[along];
+        (centred[component][n + s] - centred[component][n - s]) / (2.0 * grid.h[along])
+    };
+    for k in 1..=grid.n[2] {
+        for j in 1..=grid.n[1] {
+            for i in 1..=grid.n[0] {
+                let n = grid.idx(i, j, k);
+                out[0][n] = derivative(2, 1, n) - derivative(1, 2, n);
+                out[1][n] = derivative(0, 2, n) - derivative(2, 0, n);
+                out[2][n] = derivative(1, 0, n) - derivative(0, 1, n);
+            }
+        }
+    }
+    out
+}
+
+fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
