@@ -358,6 +358,16 @@ impl Simulation {
         let (Some(dem), Some(spec)) = (&mut self.dem, &self.settle_spec) else {
             return Ok(None);
         };
+        // Coupled grains settle under their buoyant weight, so the bed is at rest in water.
+        let body_acceleration = dem.body_acceleration;
+        if self.coupling.is_some() {
+            let p = &dem.particles;
+            let volume: f64 = p.radius.iter().map(|r| r.powi(3)).sum::<f64>() * 4.0 / 3.0
+                * std::f64::consts::PI;
+            let grain_density = p.mass.iter().sum::<f64>() / volume;
+            let buoyancy = self.model.parameters.density / grain_density;
+            dem.body_acceleration = [0, 1, 2].map(|d| body_acceleration[d] - buoyancy * dem.gravity[d]);
+        }
         let report = bed::settle(
             dem,
             self.dem_dt,
@@ -366,6 +376,7 @@ impl Simulation {
             spec.min_time,
             spec.max_time,
         );
+        dem.body_acceleration = body_acceleration;
         dem.time = 0.0;
         if let Some(writers) = &self.writers {
             std::fs::create_dir_all(&writers.plan.directory).map_err(|error| {

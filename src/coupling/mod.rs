@@ -243,9 +243,9 @@ impl Coupling {
             }
         }
         for axis in 0..3 {
-            for (source, owed) in exchange.source[axis].iter_mut().zip(&mut self.owed[axis]) {
+            // The debt is paid through `applied`, which after_particles books against it.
+            for (source, owed) in exchange.source[axis].iter_mut().zip(&self.owed[axis]) {
                 *source += *owed / (cell_volume * dt);
-                *owed = 0.0;
             }
         }
         exchange

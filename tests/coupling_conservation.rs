@@ -1,0 +1,176 @@
+//! Conservation and rest with four-way coupling (issue 4):
+//! - in a box periodic in x and y with free-slip lids, the x and y momentum of fluid plus grains
+//!   (plus the exchange impulse the fluid still owes, one step's worth) changes only by the
+//!   driving force `rho a V_box`, to 1e-10 relative;
+//! - a bed settled in still water stays at rest.
+
+mod common;
+
+use sheetflow::simulation::Simulation;
+
+/// x, y momentum of the fluid (sum over the face unknowns of rho eps u V_cell) (kg m/s).
+fn fluid_momentum(simulation: &Simulation, axis: usize) -> f64 {
+    let model = &simulation.model;
+    let grid = &model.grid;
+    let volume = grid.cell_volume() * model.parameters.density;
+    let mut sum = 0.0;
+    for k in 1..=grid.n[2] {
+        for j in 1..=grid.n[1] {
+            for i in 1..=grid.n[0] {
+                let n = grid.idx(i, j, k);
+                sum += volume * model.porosity_face[axis][n] * model.velocity[axis][n];
+            }
+        }
+    }
+    sum
+}
+
+fn particle_momentum(simulation: &Simulation, axis: usize) -> f64 {
+    simulation.dem.as_ref().unwrap().particles.momentum()[axis]
+}
+
+fn owed(simulation: &Simulation, axis: usize) -> f64 {
+    simulation.coupling.as_ref().unwrap().owed_momentum()[axis]
+}
+
+/// 64 grains of 0.3 mm on a jittered lattice in mid-water, moving in all directions.
+fn grain_file(name: &str) -> std::path::PathBuf {
+    let directory = common::scratch("conservation", name);
+    let path = directory.join("grains.csv");
+    let mut text = String::from("id,x,y,z,diameter,density,fixed,vx,vy,vz,wx,wy,wz\n");
+    let mut id = 0;
+    for k in 0..4 {
+        for j in 0..4 {
+            for i in 0..4 {
+                let phase = id as f64;
+                let x = 0.6e-3 + 1.2e-3 * i as f64 + 1e-4 * phase.sin();
+                let y = 0.6e-3 + 1.2e-3 * j as f64 + 1e-4 * phase.cos();
+                // Layers 0.05 mm apart, alternate layers approaching: they collide.
+                let z = 3.0e-3 + 0.35e-3 * k as f64;
+                let approach = if k % 2 == 0 { 0.02 } else { -0.02 };
+                let v = [0.05 * (1.3 * phase).sin(), 0.03 * (0.7 * phase).cos(), approach];
+                text.push_str(&format!(
+                    "{id},{x},{y},{z},3e-4,2650,0,{},{},{},0,0,0\n",
+                    v[0], v[1], v[2]
+                ));
+                id += 1;
+            }
+        }
+    }
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn momentum_of_fluid_and_grains_changes_only_by_the_driving_force() {
+    let file = grain_file("momentum");
+    let acceleration = 0.5;
+    let text = format!(
+        r#"
+[domain]
+size = [4.8e-3, 4.8e-3, 9.6e-3]
+cells = [4, 4, 8]
+[boundaries]
+x = "periodic"
+y = "periodic"
+bottom = "free_slip"
+top = "free_slip"
+[forcing]
+kind = "constant"
+acceleration = {acceleration}
+[particles]
+diameter = 3e-4
+file = "{}"
+[contact]
+friction = 0.3
+[coupling]
+drag = "koch_hill"
+added_mass = 0.5
+lift = true
+kernel_width = 0.0
+[time]
+end = 0.02
+dt = 5e-4
+"#,
+        file.display()
+    );
+    let mut simulation = common::simulation(&text);
+    let size = [4.8e-3, 4.8e-3, 9.6e-3];
+    let box_volume = size[0] * size[1] * size[2];
+    let driving = simulation.model.parameters.density * acceleration * box_volume;
+    let total = |s: &Simulation, axis| fluid_momentum(s, axis) + particle_momentum(s, axis);
+    let start = [total(&simulation, 0), total(&simulation, 1)];
+    let mut scale: f64 = 0.0;
+    let mut contacts = 0;
+    for step in 1..=40 {
+        simulation.step_towards(0.02).unwrap();
+        contacts = contacts.max(simulation.dem.as_ref().unwrap().statistics.pair_contacts);
+        let time = simulation.model.time;
+        for axis in 0..2 {
+            let fluid = fluid_momentum(&simulation, axis);
+            let particles = particle_momentum(&simulation, axis);
+            scale = scale.max(fluid.abs()).max(particles.abs());
+            let expected = start[axis] + if axis == 0 { driving * time } else { 0.0 };
+            let measured = fluid + particles + owed(&simulation, axis);
+            let error = (measured - expected).abs() / scale;
+            assert!(
+                error < 1e-10,
+                "step {step}, axis {axis}: momentum off by {error:.3e} of {scale:.3e} kg m/s"
+            );
+        }
+    }
+    // The grains and the fluid really exchanged momentum.
+    let particles = particle_momentum(&simulation, 0);
+    assert!(particles.abs() > 1e-3 * scale, "{particles} vs {scale}");
+    assert!(contacts > 0, "the grains never collided");
+}
+
+#[test]
+fn a_bed_settled_in_still_water_stays_at_rest() {
+    let text = r#"
+[domain]
+size = [8e-3, 8e-3, 1.6e-2]
+cells = [4, 4, 8]
+[boundaries]
+x = "periodic"
+y = "periodic"
+bottom = "no_slip"
+top = "pressure"
+[particles]
+diameter = 5e-4
+count = 200
+insert_between = [4e-4, 6e-3]
+rough_bed = "hexagonal"
+[settle]
+damping = 200.0
+tolerance = 1e-8
+min_time = 0.03
+max_time = 0.5
+[coupling]
+[time]
+end = 0.05
+dt = 1e-3
+"#;
+    let mut simulation = common::simulation(text);
+    simulation.settle().unwrap();
+    let settled = simulation.dem.as_ref().unwrap().particles.position.clone();
+    common::advance_to(&mut simulation, 0.05);
+    let model = &simulation.model;
+    let fastest_fluid = model
+        .velocity
+        .iter()
+        .flatten()
+        .fold(0.0f64, |max, u| max.max(u.abs()));
+    let dem = simulation.dem.as_ref().unwrap();
+    let largest_drift = dem
+        .particles
+        .position
+        .iter()
+        .zip(&settled)
+        .map(|(p, q)| (0..3).map(|d| (p[d] - q[d]).powi(2)).sum::<f64>().sqrt())
+        .fold(0.0f64, f64::max);
+    println!("fluid speed {fastest_fluid:.3e} m/s, largest grain drift {largest_drift:.3e} m");
+    assert!(fastest_fluid < 1e-6, "fluid speed {fastest_fluid:.3e} m/s");
+    assert!(largest_drift < 1e-3 * 5e-4, "grain drift {largest_drift:.3e} m");
+}
+

@@ -1,0 +1,106 @@
+//! A single quartz grain released in still water reaches its terminal velocity (physics.md §6):
+//! `w^2 = 4 (s - 1) g D / (3 C_d(Re))`, Schiller–Naumann `C_d = 24/Re (1 + 0.15 Re^0.687)`,
+//! solved here by fixed-point iteration. One-way coupling must match within 0.5 %; four-way
+//! coupling on cells of 3.5 D within 3 % (the fluid velocity at the grain then contains part of
+//! its own wake: the self-induced velocity error of physics.md §7).
+
+mod common;
+
+const RHO: f64 = 998.0;
+const MU: f64 = 1.0e-3;
+const RHO_S: f64 = 2650.0;
+
+/// Terminal settling velocity (m/s) by Schiller–Naumann.
+fn terminal_velocity(diameter: f64) -> f64 {
+    let s = RHO_S / RHO;
+    let mut w: f64 = 0.01;
+    for _ in 0..200 {
+        let reynolds = RHO * w * diameter / MU;
+        let drag_coefficient = 24.0 / reynolds * (1.0 + 0.15 * reynolds.powf(0.687));
+        w = (4.0 * (s - 1.0) * 9.81 * diameter / (3.0 * drag_coefficient)).sqrt();
+    }
+    w
+}
+
+/// Settle one grain of `diameter` (m) and return its vertical velocity at the end (m/s).
+fn settle(diameter: f64, mode: &str, name: &str, end: f64, dt: f64) -> f64 {
+    let cell = 4.0 * diameter;
+    let size = [16.0 * cell, 16.0 * cell, 48.0 * cell];
+    let directory = common::scratch("settling", name);
+    let file = directory.join("grain.csv");
+    std::fs::write(
+        &file,
+        format!(
+            "id,x,y,z,diameter,density,fixed,vx,vy,vz,wx,wy,wz\n0,{},{},{},{diameter},{RHO_S},0,0,0,0,0,0,0\n",
+            0.5 * size[0] + 0.3 * cell,
+            0.5 * size[1] + 0.2 * cell,
+            0.85 * size[2]
+        ),
+    )
+    .unwrap();
+    let text = format!(
+        r#"
+[domain]
+size = [{}, {}, {}]
+cells = [16, 16, 48]
+[boundaries]
+x = "periodic"
+y = "periodic"
+bottom = "no_slip"
+top = "no_slip"
+[fluid]
+density = {RHO}
+viscosity = {MU}
+[particles]
+diameter = {diameter}
+file = "{}"
+[coupling]
+drag = "schiller_naumann"
+mode = "{mode}"
+kernel_width = 0.0
+[time]
+end = {end}
+dt = {dt}
+"#,
+        size[0],
+        size[1],
+        size[2],
+        file.display(),
+    );
+    let mut simulation = common::simulation(&text);
+    common::advance_to(&mut simulation, end);
+    let dem = simulation.dem.as_ref().unwrap();
+    -dem.particles.velocity[0][2]
+}
+
+fn check(diameter: f64, mode: &str, tolerance: f64, end: f64, dt: f64) {
+    let expected = terminal_velocity(diameter);
+    let name = format!("{mode}-{diameter}");
+    let measured = settle(diameter, mode, &name, end, dt);
+    let error = (measured - expected) / expected;
+    println!(
+        "D = {diameter} m, {mode}: w = {measured:.6} m/s, Schiller–Naumann {expected:.6} m/s, error {:.3} %",
+        100.0 * error
+    );
+    assert!(error.abs() < tolerance, "error {:.3} %", 100.0 * error);
+}
+
+#[test]
+fn fine_sand_grain_one_way() {
+    check(2e-4, "one_way", 0.005, 0.08, 2e-4);
+}
+
+#[test]
+fn fine_sand_grain_four_way() {
+    check(2e-4, "four_way", 0.03, 0.08, 2e-4);
+}
+
+#[test]
+fn medium_sand_grain_one_way() {
+    check(5e-4, "one_way", 0.005, 0.25, 5e-4);
+}
+
+#[test]
+fn medium_sand_grain_four_way() {
+    check(5e-4, "four_way", 0.03, 0.25, 5e-4);
+}
