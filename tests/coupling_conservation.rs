@@ -43,8 +43,8 @@ fn grain_file(name: &str) -> std::path::PathBuf {
         for j in 0..4 {
             for i in 0..4 {
                 let phase = id as f64;
-                let x = 0.6e-3 + 1.2e-3 * i as f64 + 1e-4 * phase.sin();
-                let y = 0.6e-3 + 1.2e-3 * j as f64 + 1e-4 * phase.cos();
+                let x = 0.6e-3 + 1.2e-3 * i as f64 + 2e-5 * phase.sin();
+                let y = 0.6e-3 + 1.2e-3 * j as f64 + 2e-5 * phase.cos();
                 // Layers 0.05 mm apart, alternate layers approaching: they collide.
                 let z = 3.0e-3 + 0.35e-3 * k as f64;
                 let approach = if k % 2 == 0 { 0.02 } else { -0.02 };
@@ -101,10 +101,17 @@ dt = 5e-4
     let total = |s: &Simulation, axis| fluid_momentum(s, axis) + particle_momentum(s, axis);
     let start = [total(&simulation, 0), total(&simulation, 1)];
     let mut scale: f64 = 0.0;
-    let mut contacts = 0;
+    // Grain 0 (bottom layer, moving up) and grain 16 above it (moving down) must bounce.
+    let index = |s: &Simulation, id: u64| {
+        let ids = &s.dem.as_ref().unwrap().particles.id;
+        ids.iter().position(|&i| i == id).unwrap()
+    };
+    let (lower, upper) = (index(&simulation, 0), index(&simulation, 16));
+    let mut bounced = false;
     for step in 1..=40 {
         simulation.step_towards(0.02).unwrap();
-        contacts = contacts.max(simulation.dem.as_ref().unwrap().statistics.pair_contacts);
+        let velocity = &simulation.dem.as_ref().unwrap().particles.velocity;
+        bounced |= velocity[upper][2] > velocity[lower][2];
         let time = simulation.model.time;
         for axis in 0..2 {
             let fluid = fluid_momentum(&simulation, axis);
@@ -122,7 +129,7 @@ dt = 5e-4
     // The grains and the fluid really exchanged momentum.
     let particles = particle_momentum(&simulation, 0);
     assert!(particles.abs() > 1e-3 * scale, "{particles} vs {scale}");
-    assert!(contacts > 0, "the grains never collided");
+    assert!(bounced, "the grains never collided");
 }
 
 #[test]
