@@ -211,6 +211,9 @@ impl ContactStatistics {
     }
 }
 
+/// Below this many grains the DEM loops run on the calling thread.
+pub const SERIAL_PARTICLES: usize = 2048;
+
 /// Forces of the fluid on the grains (issue 4; physics.md §3), set by the coupling once per fluid
 /// step and held over its DEM sub-steps. The drag is re-evaluated at every force evaluation
 /// with the grain's current velocity, `K_a (u_a - v_a)`; the rest is constant.
@@ -333,6 +336,16 @@ impl DemModel {
         }
     }
 
+    /// Smallest number of grains one parallel task takes: [`CHUNK`], or all of them below
+    /// [`SERIAL_PARTICLES`], where waking worker threads costs more than the work they share.
+    fn min_len(&self) -> usize {
+        if self.particles.len() < SERIAL_PARTICLES {
+            usize::MAX
+        } else {
+            CHUNK
+        }
+    }
+
     fn update_inverse_mass(&mut self) {
         let p = &self.particles;
         self.inverse_mass = (0..p.len())
@@ -349,18 +362,20 @@ impl DemModel {
 
     /// Add half a step's worth of the current exchange force to the delivered impulse.
     fn accumulate_exchange_impulse(&mut self, dt: f64) {
+        let min_len = self.min_len();
         if let Some(load) = &mut self.fluid {
             let half = 0.5 * dt;
             load.exchange_impulse
                 .par_iter_mut()
                 .zip(load.exchange_force.par_iter())
-                .with_min_len(CHUNK)
+                .with_min_len(min_len)
                 .for_each(|(impulse, force)| *impulse = add(*impulse, scale(*force, half)));
         }
     }
 
     /// Evaluate the exchange force `exchange + K (u - v)` of every grain at its current velocity.
     fn evaluate_exchange_force(&mut self) {
+        let min_len = self.min_len();
         let velocity = &self.particles.velocity;
         if let Some(load) = &mut self.fluid {
             let FluidLoad {
@@ -373,7 +388,7 @@ impl DemModel {
             exchange_force
                 .par_iter_mut()
                 .enumerate()
-                .with_min_len(CHUNK)
+                .with_min_len(min_len)
                 .for_each(|(i, force)| {
                     let slip = sub(fluid_velocity[i], velocity[i]);
                     *force = add(exchange[i], scale(slip, drag_coefficient[i]));
@@ -423,6 +438,7 @@ impl DemModel {
     /// In one pass: v(t + dt/2) = v + (dt/2) F/m, x += dt v(t + dt/2), and the predicted
     /// v* = v(t + dt/2) + (dt/2) F/m (likewise for the spin, without a position).
     fn kick_drift_predict(&mut self, dt: f64) {
+        let min_len = self.min_len();
         let domain = &self.domain;
         let p = &mut self.particles;
         let half = 0.5 * dt;
@@ -439,7 +455,7 @@ impl DemModel {
                     .par_iter()
                     .zip(p.inertia.par_iter().zip(p.fixed.par_iter())),
             )
-            .with_min_len(CHUNK)
+            .with_min_len(min_len)
             .for_each(|(((x, (v, w)), (f, t)), (inverse_mass, (inertia, fixed)))| {
                 if !fixed {
                     let dv = scale(*f, half * inverse_mass);
@@ -453,6 +469,7 @@ impl DemModel {
 
     /// The final kick: v = v* + (dt/2) (F_new - F_old)/m, and likewise for the spin.
     fn correct(&mut self, dt: f64) {
+        let min_len = self.min_len();
         let p = &mut self.particles;
         let half = 0.5 * dt;
         p.velocity
@@ -465,7 +482,7 @@ impl DemModel {
                     .par_iter()
                     .zip(p.inertia.par_iter().zip(p.fixed.par_iter())),
             )
-            .with_min_len(CHUNK)
+            .with_min_len(min_len)
             .for_each(
                 |((((v, w), (f, f_old)), (t, t_old)), (inverse_mass, (inertia, fixed)))| {
                     if !fixed {
@@ -515,12 +532,18 @@ impl DemModel {
         let body = self.body_acceleration;
         let damping = self.settling_damping;
         let fluid = self.fluid.as_ref();
+        let chunks_per_task = if self.particles.len() < SERIAL_PARTICLES {
+            usize::MAX
+        } else {
+            1
+        };
         let statistics: Vec<ContactStatistics> = force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
             .zip(self.neighbours.chunks.par_iter_mut())
             .zip(self.wall_history.par_chunks_mut(CHUNK))
             .enumerate()
+            .with_min_len(chunks_per_task)
             .map(|(chunk, (((force, torque), list), wall_history))| {
                 let first = chunk * CHUNK;
                 let mut statistics = ContactStatistics::default();

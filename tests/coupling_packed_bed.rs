@@ -1,0 +1,145 @@
+//! Flow through a fixed packed bed (solid fraction about 0.6) driven by a pressure gradient
+//! `-dp/dx = rho a`: at steady state the fluid's momentum balance is `eps (-dp/dx) = beta u`
+//! (model A: the grains also carry `(1 - eps)(-dp/dx)` through the pressure-gradient force), so
+//! `-dp/dx = n K(eps, u) u / eps` with n grains per volume. The measured pressure drop per
+//! length must match the drag law's own prediction at the measured velocity within 5 %, and for
+//! `ergun_wen_yu` Ergun's equation
+//! `-dp/dx = 150 mu (1 - eps)^2 U / (eps^3 D^2) + 1.75 rho (1 - eps) U^2 / (eps^3 D)`,
+//! U = eps u the superficial velocity.
+//!
+//! The grains sit on a cubic lattice of spacing 0.955 D (fixed grains may overlap), two lattice
+//! spacings per cell, so the trilinear kernel gives a uniform porosity.
+
+mod common;
+
+use sheetflow::coupling::drag::{DragInput, DragModel};
+
+const D: f64 = 5e-4;
+const RHO: f64 = 998.0;
+const MU: f64 = 1e-3;
+
+fn lattice_file(name: &str, spacing: f64, counts: [usize; 3]) -> std::path::PathBuf {
+    let directory = common::scratch("packed", name);
+    let path = directory.join("bed.csv");
+    let mut text = String::from("id,x,y,z,diameter,density,fixed,vx,vy,vz,wx,wy,wz\n");
+    let mut id = 0;
+    for k in 0..counts[2] {
+        for j in 0..counts[1] {
+            for i in 0..counts[0] {
+                let [x, y, z] = [i, j, k].map(|c| (c as f64 + 0.5) * spacing);
+                text.push_str(&format!("{id},{x},{y},{z},{D},2650,1,0,0,0,0,0,0\n"));
+                id += 1;
+            }
+        }
+    }
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Run to steady state; return (porosity, interstitial velocity) measured in the bed.
+fn steady_flow(drag: &str, acceleration: f64) -> (f64, f64) {
+    let spacing = 0.955 * D;
+    let counts = [16, 8, 8];
+    let size = counts.map(|c| c as f64 * spacing);
+    let file = lattice_file(&format!("{drag}-{acceleration}"), spacing, counts);
+    let text = format!(
+        r#"
+[domain]
+size = [{}, {}, {}]
+cells = [8, 4, 4]
+[boundaries]
+x = "periodic"
+y = "periodic"
+bottom = "free_slip"
+top = "free_slip"
+[fluid]
+density = {RHO}
+viscosity = {MU}
+[forcing]
+kind = "constant"
+acceleration = {acceleration}
+[particles]
+diameter = {D}
+file = "{}"
+[coupling]
+drag = "{drag}"
+kernel_width = 0.0
+min_porosity = 0.1
+[time]
+end = 0.01
+dt = 2e-4
+"#,
+        size[0],
+        size[1],
+        size[2],
+        file.display()
+    );
+    let mut simulation = common::simulation(&text);
+    common::advance_to(&mut simulation, 0.01);
+    let model = &simulation.model;
+    let grid = &model.grid;
+    let (mut eps, mut u, mut count) = (0.0, 0.0, 0.0);
+    for k in 1..=grid.n[2] {
+        for j in 1..=grid.n[1] {
+            for i in 1..=grid.n[0] {
+                let n = grid.idx(i, j, k);
+                eps += model.porosity[n];
+                u += model.velocity[0][n];
+                count += 1.0;
+            }
+        }
+    }
+    let spread = (0..grid.len())
+        .filter(|&n| model.porosity[n] < 1.0)
+        .map(|n| (model.porosity[n] - eps / count).abs())
+        .fold(0.0f64, f64::max);
+    assert!(spread < 1e-9, "porosity not uniform: {spread}");
+    (eps / count, u / count)
+}
+
+fn law_prediction(drag: DragModel, eps: f64, u: f64) -> f64 {
+    let coefficient = drag.coefficient(&DragInput {
+        porosity: eps,
+        slip: u.abs(),
+        diameter: D,
+        density: RHO,
+        viscosity: MU,
+    });
+    let grains_per_volume = (1.0 - eps) / (std::f64::consts::PI / 6.0 * D.powi(3));
+    grains_per_volume * coefficient * u / eps
+}
+
+fn ergun(eps: f64, superficial: f64) -> f64 {
+    150.0 * MU * (1.0 - eps).powi(2) * superficial / (eps.powi(3) * D * D)
+        + 1.75 * RHO * (1.0 - eps) * superficial.powi(2) / (eps.powi(3) * D)
+}
+
+#[test]
+fn pressure_drop_matches_each_drag_law_and_ergun() {
+    for (drag, acceleration) in [
+        ("koch_hill", 20.0),
+        ("koch_hill", 400.0),
+        ("ergun_wen_yu", 20.0),
+        ("ergun_wen_yu", 400.0),
+        ("beetstra", 100.0),
+        ("di_felice", 100.0),
+    ] {
+        let (eps, u) = steady_flow(drag, acceleration);
+        let imposed = RHO * acceleration;
+        let law = DragModel::from_name(drag).unwrap();
+        let predicted = law_prediction(law, eps, u);
+        let error = (predicted - imposed) / imposed;
+        println!(
+            "{drag}: eps = {eps:.4}, u = {u:.4e} m/s, Re = {:.2}: -dp/dx = {imposed:.1} Pa/m, law {predicted:.1} Pa/m ({:+.2} %)",
+            RHO * u * D / MU,
+            100.0 * error
+        );
+        assert!((0.35..0.45).contains(&eps), "porosity {eps}");
+        assert!(error.abs() < 0.05, "{drag}: {:.2} %", 100.0 * error);
+        if drag == "ergun_wen_yu" {
+            let error = (ergun(eps, eps * u) - imposed) / imposed;
+            println!("  Ergun: {:.1} Pa/m ({:+.2} %)", ergun(eps, eps * u), 100.0 * error);
+            assert!(error.abs() < 0.05, "Ergun: {:.2} %", 100.0 * error);
+        }
+    }
+}
