@@ -287,7 +287,39 @@ fn print_particles(loaded: &LoadedCase) -> Result<(), String> {
         "memory (DEM)     = {:.1} MiB (about 450 bytes per grain)",
         450.0 * dem.particles.len() as f64 / 1048576.0
     );
+    print_coupling(case);
     Ok(())
+}
+
+/// The coupling part of `check`: mode, drag law, kernel, and the particle response time the
+/// fluid step must resolve.
+fn print_coupling(case: &case::Case) {
+    let Some(parameters) = case::coupling::coupling_parameters(case) else {
+        println!("coupling         = none: particles and fluid do not interact (no [coupling])");
+        return;
+    };
+    let spec = case.particles.as_ref().expect("coupling needs particles");
+    let diameter = case::dem::median_diameter(spec);
+    let grid = case::grid(case);
+    let half_width: Vec<String> = (0..3)
+        .map(|d| format!("{:.2}", grid.h[d].max(parameters.kernel_width) / grid.h[d]))
+        .collect();
+    println!(
+        "coupling         = {:?}, drag {:?}, added mass C_M = {}, lift {}",
+        parameters.mode, parameters.drag, parameters.added_mass, parameters.lift
+    );
+    println!(
+        "kernel           = hat, half-width [{}] cells, cells = [{:.2}, {:.2}, {:.2}] D",
+        half_width.join(", "),
+        grid.h[0] / diameter,
+        grid.h[1] / diameter,
+        grid.h[2] / diameter
+    );
+    let viscosity = case.fluid.viscosity;
+    println!(
+        "response time    = {:.3e} s = rho_s D^2 / (18 mu) (Stokes)",
+        spec.density * diameter * diameter / (18.0 * viscosity)
+    );
 }
 
 fn bench(name: Option<&str>) -> Result<(), String> {

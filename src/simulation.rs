@@ -18,6 +18,24 @@ use crate::output::{CsvSeries, write_atomic};
 use crate::particles::DemModel;
 use crate::particles::bed::{self, SettleReport};
 
+/// Names, units and descriptions of the variables of `profiles.nc`, in writing order: the
+/// first three always; `u_s` and `flux` with particles.
+const PROFILE_VARIABLES: [(&str, &str, &str); 5] = [
+    ("u", "m s-1", "plane-averaged fluid x-velocity"),
+    (
+        "p",
+        "Pa",
+        "plane-averaged dynamic pressure p - p_hydrostatic",
+    ),
+    ("c", "1", "plane-averaged solid volume fraction"),
+    (
+        "u_s",
+        "m s-1",
+        "plane-averaged particle x-velocity (volume-weighted)",
+    ),
+    ("flux", "m s-1", "sediment flux density c * u_s"),
+];
+
 /// Largest overlap of two grains, as a fraction of the diameter, before a run is stopped.
 pub const MAX_OVERLAP: f64 = 0.05;
 
@@ -87,7 +105,8 @@ struct Writers {
     series: CsvSeries,
     has_free_stream: bool,
     profile_times: Vec<f64>,
-    profile_rows: [Vec<Vec<f64>>; 3],
+    /// Rows (one per output time) of each profile variable, in the order of `profile_variables`.
+    profile_rows: Vec<Vec<Vec<f64>>>,
     vtk_entries: Vec<(f64, String)>,
     particle_vtk_entries: Vec<(f64, String)>,
     next_output: f64,
@@ -222,6 +241,8 @@ impl Simulation {
         }
         if self.dem.is_some() {
             header.extend([
+                "u_s_mean",
+                "w_s_mean",
                 "particle_ke",
                 "max_overlap",
                 "contacts",
@@ -243,7 +264,7 @@ impl Simulation {
             series: CsvSeries::new(&header),
             has_free_stream,
             profile_times: Vec::new(),
-            profile_rows: [Vec::new(), Vec::new(), Vec::new()],
+            profile_rows: Vec::new(),
             vtk_entries: Vec::new(),
             particle_vtk_entries: Vec::new(),
             next_output: 0.0,
@@ -362,11 +383,12 @@ impl Simulation {
         let body_acceleration = dem.body_acceleration;
         if self.coupling.is_some() {
             let p = &dem.particles;
-            let volume: f64 = p.radius.iter().map(|r| r.powi(3)).sum::<f64>() * 4.0 / 3.0
-                * std::f64::consts::PI;
+            let volume: f64 =
+                p.radius.iter().map(|r| r.powi(3)).sum::<f64>() * 4.0 / 3.0 * std::f64::consts::PI;
             let grain_density = p.mass.iter().sum::<f64>() / volume;
             let buoyancy = self.model.parameters.density / grain_density;
-            dem.body_acceleration = [0, 1, 2].map(|d| body_acceleration[d] - buoyancy * dem.gravity[d]);
+            dem.body_acceleration =
+                [0, 1, 2].map(|d| body_acceleration[d] - buoyancy * dem.gravity[d]);
         }
         let report = bed::settle(
             dem,
@@ -510,7 +532,10 @@ impl Simulation {
                 if let Some(dem) = &self.dem {
                     let statistics = dem.statistics;
                     let mobile = dem.particles.mobile_count().max(1) as f64;
+                    let mean = dem.particles.mean_mobile_velocity();
                     row.extend([
+                        mean[0],
+                        mean[2],
                         dem.particles.kinetic_energy(),
                         statistics.max_relative_overlap,
                         (statistics.pair_contacts + statistics.wall_contacts) as f64,
@@ -533,22 +558,26 @@ impl Simulation {
             }
             if writers.plan.writers.contains(&Writer::Profiles) {
                 writers.profile_times.push(time);
-                writers.profile_rows[0].push(diagnostics::velocity_profile(model));
-                writers.profile_rows[1].push(diagnostics::profile(model, &model.pressure));
-                writers.profile_rows[2].push(diagnostics::solid_fraction_profile(model));
+                let mut rows = vec![
+                    diagnostics::velocity_profile(model),
+                    diagnostics::profile(model, &model.pressure),
+                ];
+                match &self.dem {
+                    Some(dem) => {
+                        let (c, u_s) = diagnostics::particle_profiles(&model.grid, &dem.particles);
+                        let flux = c.iter().zip(&u_s).map(|(c, u)| c * u).collect();
+                        rows.extend([c, u_s, flux]);
+                    }
+                    None => rows.push(diagnostics::solid_fraction_profile(model)),
+                }
+                writers.profile_rows.resize(rows.len(), Vec::new());
+                for (variable, row) in writers.profile_rows.iter_mut().zip(rows) {
+                    variable.push(row);
+                }
                 let heights: Vec<f64> = (1..=model.grid.n[2])
                     .map(|k| model.grid.z_centre(k))
                     .collect();
-                let meta = [
-                    ("u", "m s-1", "plane-averaged fluid x-velocity"),
-                    (
-                        "p",
-                        "Pa",
-                        "plane-averaged dynamic pressure p - p_hydrostatic",
-                    ),
-                    ("c", "1", "plane-averaged solid volume fraction 1 - eps"),
-                ];
-                let variables: Vec<ProfileVariable> = meta
+                let variables: Vec<ProfileVariable> = PROFILE_VARIABLES
                     .iter()
                     .zip(&writers.profile_rows)
                     .map(|((name, units, long_name), rows)| ProfileVariable {
@@ -604,7 +633,7 @@ impl Simulation {
 /// The particles as VTK points: id, diameter, velocity, angular velocity, fixed.
 fn particle_points(dem: &DemModel) -> Vec<u8> {
     let p = &dem.particles;
-    let arrays = [
+    let mut arrays = vec![
         vtk::PointArray::Integer {
             name: "id",
             values: p.id.iter().map(|&id| id as i64).collect(),
@@ -629,6 +658,18 @@ fn particle_points(dem: &DemModel) -> Vec<u8> {
             values: p.fixed.iter().map(|&f| f as i64).collect(),
         },
     ];
+    if let Some(load) = &dem.fluid {
+        arrays.push(vtk::PointArray::Float {
+            name: "fluid_force",
+            components: 3,
+            values: load
+                .external
+                .iter()
+                .zip(&load.exchange_force)
+                .flat_map(|(a, b)| [a[0] + b[0], a[1] + b[1], a[2] + b[2]])
+                .collect(),
+        });
+    }
     vtk::encode_particles(&p.position, &arrays)
 }
 

@@ -48,7 +48,11 @@ fn grain_file(name: &str) -> std::path::PathBuf {
                 // Layers 0.05 mm apart, alternate layers approaching: they collide.
                 let z = 3.0e-3 + 0.35e-3 * k as f64;
                 let approach = if k % 2 == 0 { 0.02 } else { -0.02 };
-                let v = [0.05 * (1.3 * phase).sin(), 0.03 * (0.7 * phase).cos(), approach];
+                let v = [
+                    0.05 * (1.3 * phase).sin(),
+                    0.03 * (0.7 * phase).cos(),
+                    approach,
+                ];
                 text.push_str(&format!(
                     "{id},{x},{y},{z},3e-4,2650,0,{},{},{},0,0,0\n",
                     v[0], v[1], v[2]
@@ -113,11 +117,11 @@ dt = 5e-4
         let velocity = &simulation.dem.as_ref().unwrap().particles.velocity;
         bounced |= velocity[upper][2] > velocity[lower][2];
         let time = simulation.model.time;
-        for axis in 0..2 {
+        for (axis, start) in start.iter().enumerate() {
             let fluid = fluid_momentum(&simulation, axis);
             let particles = particle_momentum(&simulation, axis);
             scale = scale.max(fluid.abs()).max(particles.abs());
-            let expected = start[axis] + if axis == 0 { driving * time } else { 0.0 };
+            let expected = start + if axis == 0 { driving * time } else { 0.0 };
             let measured = fluid + particles + owed(&simulation, axis);
             let error = (measured - expected).abs() / scale;
             assert!(
@@ -178,6 +182,8 @@ dt = 1e-3
         .fold(0.0f64, f64::max);
     println!("fluid speed {fastest_fluid:.3e} m/s, largest grain drift {largest_drift:.3e} m");
     assert!(fastest_fluid < 1e-6, "fluid speed {fastest_fluid:.3e} m/s");
-    assert!(largest_drift < 1e-3 * 5e-4, "grain drift {largest_drift:.3e} m");
+    assert!(
+        largest_drift < 1e-3 * 5e-4,
+        "grain drift {largest_drift:.3e} m"
+    );
 }
-

@@ -138,7 +138,11 @@ fn pressure_drop_matches_each_drag_law_and_ergun() {
         assert!(error.abs() < 0.05, "{drag}: {:.2} %", 100.0 * error);
         if drag == "ergun_wen_yu" {
             let error = (ergun(eps, eps * u) - imposed) / imposed;
-            println!("  Ergun: {:.1} Pa/m ({:+.2} %)", ergun(eps, eps * u), 100.0 * error);
+            println!(
+                "  Ergun: {:.1} Pa/m ({:+.2} %)",
+                ergun(eps, eps * u),
+                100.0 * error
+            );
             assert!(error.abs() < 0.05, "Ergun: {:.2} %", 100.0 * error);
         }
     }

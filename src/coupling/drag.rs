@@ -249,7 +249,7 @@ mod tests {
 
     #[test]
     fn every_law_but_di_felice_tends_to_stokes_drag() {
-        let dilute = input(1.0 - 1e-12, 1e-9);
+        let dilute = input(1.0 - 1e-12, 1e-12);
         for name in DragModel::NAMES {
             let law = DragModel::from_name(name).unwrap();
             let ratio = law.coefficient(&dilute) / dilute.stokes();
@@ -258,23 +258,29 @@ mod tests {
             } else {
                 1.0
             };
-            assert!(relative(ratio, expected) < 1e-4, "{name}: K/K_Stokes = {ratio}");
+            assert!(
+                relative(ratio, expected) < 1e-4,
+                "{name}: K/K_Stokes = {ratio}"
+            );
         }
     }
 
-    /// Koch–Hill by hand at eps = 0.6 and 0.9, slip 0.01 m/s (Re = 2, Re_p = eps Re):
-    /// eps = 0.6: phi = 0.4 (dense branch) F0 = 4/0.064 = 62.5, F3 = 0.0673 + 0.0848 + 0.0232/0.07776
-    /// = 0.45045..., K/K_St = 0.36 (62.5 + 0.5 F3 1.2).
+    /// Koch–Hill by hand at eps = 0.55 and 0.9, slip 0.01 m/s (Re = 2, Re_p = eps Re):
+    /// eps = 0.55: phi = 0.45 (dense branch) F0 = 4.5/0.55^3 = 27.0473, F3 = 0.0673 + 0.0954 +
+    /// 0.0232/0.55^5 = 0.62367, K/K_St = 0.3025 (F0 + 0.5 F3 1.1).
     /// eps = 0.9: phi = 0.1, F0 = (1 + 3 sqrt(0.05) + (135/64)(0.1 ln 0.1) + 1.614) /
     /// (1 + 0.0681 - 0.0848 + 0.00816), F3 = 0.0673 + 0.0212 + 0.0232/0.59049.
     #[test]
     fn koch_hill_matches_hand_values() {
-        let dense = input(0.6, 0.01);
-        let f3 = 0.0673 + 0.212 * 0.4 + 0.0232 / 0.6f64.powi(5);
-        let expected = 0.36 * (62.5 + 0.5 * f3 * 1.2);
+        let dense = input(0.55, 0.01);
+        let f3 = 0.0673 + 0.212 * 0.45 + 0.0232 / 0.55f64.powi(5);
+        let expected = 0.3025 * (4.5 / 0.55f64.powi(3) + 0.5 * f3 * 1.1);
         let ratio = KochHill.coefficient(&dense) / dense.stokes();
         assert!(relative(ratio, expected) < 1e-12, "{ratio} vs {expected}");
-        assert!(relative(expected, 22.5973) < 1e-5, "hand value {expected}");
+        assert!(relative(expected, 8.28558) < 1e-5, "hand value {expected}");
+        // The two branches of F0 meet at phi = 0.4 (within 2 %).
+        let (below, above) = (KochHill::f0(0.4 - 1e-12), KochHill::f0(0.4 + 1e-12));
+        assert!(relative(below, above) < 0.02, "{below} vs {above}");
 
         let loose = input(0.9, 0.01);
         let f0 = (1.0 + 3.0 * 0.05f64.sqrt() + 135.0 / 64.0 * (0.1 * 0.1f64.ln()) + 1.614)

@@ -240,7 +240,11 @@ mod tests {
         assert!(by_index[1] > by_index[2] && by_index[2] > 0.0);
         assert!(by_index[3] == 0.0 && by_index[0] == 0.0);
         let weights = kernel.axis_weights(0, 0.99, Staggering::Face);
-        assert!(weights.index[..weights.count].iter().all(|&m| (1..=10).contains(&m)));
+        assert!(
+            weights.index[..weights.count]
+                .iter()
+                .all(|&m| (1..=10).contains(&m))
+        );
         assert!(weights.index[..weights.count].contains(&1));
     }
 }

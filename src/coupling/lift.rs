@@ -34,9 +34,9 @@ pub fn saffman_mei(
     } else {
         0.0524 * (beta * particle_reynolds).sqrt()
     };
-    let magnitude =
-        1.615 * diameter * diameter * (density * viscosity).sqrt() / vorticity_norm.sqrt()
-            * correction;
+    let magnitude = 1.615 * diameter * diameter * (density * viscosity).sqrt()
+        / vorticity_norm.sqrt()
+        * correction;
     let direction = [
         slip[1] * vorticity[2] - slip[2] * vorticity[1],
         slip[2] * vorticity[0] - slip[0] * vorticity[2],
@@ -66,17 +66,25 @@ mod tests {
         // Mei's correction at Re_p = 1e-3, beta = 0.5 * 1 / 1e-3 = 500 is
         // (1 - 0.3314 sqrt 500) e^-1e-4 + 0.3314 sqrt 500 = 1 + 1e-4 (0.3314 sqrt 500 - 1).
         let beta: f64 = 500.0;
-        let correction =
-            (1.0 - 0.3314 * beta.sqrt()) * (-1e-4f64).exp() + 0.3314 * beta.sqrt();
+        let correction = (1.0 - 0.3314 * beta.sqrt()) * (-1e-4f64).exp() + 0.3314 * beta.sqrt();
         assert!((correction - 1.0).abs() < 1e-3);
         assert!(force[0] == 0.0 && force[1] == 0.0);
-        assert!((force[2] / (saffman * correction) - 1.0).abs() < 1e-12, "{force:?}");
+        assert!(
+            (force[2] / (saffman * correction) - 1.0).abs() < 1e-12,
+            "{force:?}"
+        );
     }
 
     #[test]
     fn no_shear_or_no_slip_gives_no_lift() {
-        assert_eq!(saffman_mei(2e-4, [0.1, 0.0, 0.0], [0.0; 3], 1000.0, 1e-3), [0.0; 3]);
-        assert_eq!(saffman_mei(2e-4, [0.0; 3], [0.0, 5.0, 0.0], 1000.0, 1e-3), [0.0; 3]);
+        assert_eq!(
+            saffman_mei(2e-4, [0.1, 0.0, 0.0], [0.0; 3], 1000.0, 1e-3),
+            [0.0; 3]
+        );
+        assert_eq!(
+            saffman_mei(2e-4, [0.0; 3], [0.0, 5.0, 0.0], 1000.0, 1e-3),
+            [0.0; 3]
+        );
     }
 
     /// Above Re_p = 40: f = 0.0524 sqrt(beta Re_p).
@@ -88,6 +96,9 @@ mod tests {
         let beta: f64 = re_s / (2.0 * re_p);
         let expected =
             1.615 * d * d * (rho * mu).sqrt() / 10f64.sqrt() * 0.0524 * (beta * re_p).sqrt() * 0.5;
-        assert!((force[2] / expected - 1.0).abs() < 1e-12, "{force:?} {expected}");
+        assert!(
+            (force[2] / expected - 1.0).abs() < 1e-12,
+            "{force:?} {expected}"
+        );
     }
 }

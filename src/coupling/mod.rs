@@ -152,7 +152,10 @@ impl Coupling {
             eps
         };
         let solid = self.solid_fraction(grid, dem, &self.anchor, None);
-        let clamped = compact(grid, |n| solid[n]).iter().filter(|phi| 1.0 - **phi < min).count();
+        let clamped = compact(grid, |n| solid[n])
+            .iter()
+            .filter(|phi| 1.0 - **phi < min)
+            .count();
         let cell = to_porosity(solid);
         let face = std::array::from_fn(|axis| {
             to_porosity(self.solid_fraction(grid, dem, &self.anchor, Some(axis)))
@@ -176,9 +179,9 @@ impl Coupling {
         self.clamped_cells = clamped;
         if self.four_way() {
             let rate = match (&self.previous_porosity, previous_dt) {
-                (Some(previous), Some(interval)) => compact(&grid, |n| {
-                    (cell[n] - previous[n]) / interval
-                }),
+                (Some(previous), Some(interval)) => {
+                    compact(&grid, |n| (cell[n] - previous[n]) / interval)
+                }
                 _ => vec![0.0; grid.cell_count()],
             };
             fluid.update_porosity(&cell, &face, &rate);
@@ -227,14 +230,20 @@ impl Coupling {
     }
 
     /// The fluid's semi-implicit drag and the debt of the previous step, per face.
-    fn fluid_exchange(&mut self, grid: &Grid, dem: &DemModel, load: &FluidLoad, dt: f64) -> Exchange {
+    fn fluid_exchange(
+        &mut self,
+        grid: &Grid,
+        dem: &DemModel,
+        load: &FluidLoad,
+        dt: f64,
+    ) -> Exchange {
         let mut exchange = Exchange::zero(grid);
         let cell_volume = grid.cell_volume();
         for (i, position) in self.anchor.iter().enumerate() {
             let coefficient = load.drag_coefficient[i] / cell_volume;
             let velocity = dem.particles.velocity[i];
-            for axis in 0..3 {
-                let (k, s) = (&mut exchange.coefficient[axis], &mut exchange.source[axis]);
+            let faces = exchange.coefficient.iter_mut().zip(&mut exchange.source);
+            for (axis, (k, s)) in faces.enumerate() {
                 self.kernel
                     .for_each_node(grid, *position, Some(axis), |n, weight| {
                         k[n] += weight * coefficient;
@@ -268,8 +277,14 @@ impl Coupling {
         let viscosity = fluid.parameters.viscosity;
         let fluid_velocity = interpolate_velocity(kernel, grid, fluid, positions);
         let pressure_gradient = pressure_gradient_at(kernel, grid, fluid, positions);
-        let curl = self.parameters.lift.then(|| vorticity(grid, &fluid.velocity));
-        let mut load = dem.fluid.take().unwrap_or_else(|| FluidLoad::zero(positions.len()));
+        let curl = self
+            .parameters
+            .lift
+            .then(|| vorticity(grid, &fluid.velocity));
+        let mut load = dem
+            .fluid
+            .take()
+            .unwrap_or_else(|| FluidLoad::zero(positions.len()));
         let particles = &dem.particles;
         let added_mass_coefficient = self.parameters.added_mass;
         let before = &self.fluid_velocity_before;
@@ -369,7 +384,9 @@ fn interpolate_velocity(
     positions
         .par_iter()
         .map(|&x| {
-            std::array::from_fn(|axis| kernel.interpolate(grid, &fluid.velocity[axis], x, Some(axis)))
+            std::array::from_fn(|axis| {
+                kernel.interpolate(grid, &fluid.velocity[axis], x, Some(axis))
+            })
         })
         .collect()
 }
@@ -398,7 +415,9 @@ fn pressure_gradient_at(
     });
     positions
         .par_iter()
-        .map(|&x| std::array::from_fn(|axis| kernel.interpolate(grid, &gradients[axis], x, Some(axis))))
+        .map(|&x| {
+            std::array::from_fn(|axis| kernel.interpolate(grid, &gradients[axis], x, Some(axis)))
+        })
         .collect()
 }
 
@@ -408,7 +427,13 @@ pub fn vorticity(grid: &Grid, velocity: &[Vec<f64>; 3]) -> [Vec<f64>; 3] {
     let centred: [Vec<f64>; 3] = std::array::from_fn(|axis| {
         let s = grid.stride[axis];
         (0..grid.len())
-            .map(|n| if n >= s { 0.5 * (velocity[axis][n] + velocity[axis][n - s]) } else { 0.0 })
+            .map(|n| {
+                if n >= s {
+                    0.5 * (velocity[axis][n] + velocity[axis][n - s])
+                } else {
+                    0.0
+                }
+            })
             .collect()
     });
     let mut out: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; grid.len()]);

@@ -189,8 +189,8 @@ impl FluidModel {
     /// d(eps)/dt `rate` (compact), keeping the fluid momentum `eps u` of every face unknown.
     pub fn update_porosity(&mut self, cell: &[f64], face: &[Vec<f64>; 3], rate: &[f64]) {
         let grid = &self.grid;
-        for axis in 0..3 {
-            let (old, new) = (&self.porosity_face[axis], &face[axis]);
+        for (axis, new) in face.iter().enumerate() {
+            let old = &self.porosity_face[axis];
             update_unknown_faces(grid, axis, &mut self.velocity[axis], |n, value| {
                 *value *= old[n] / new[n];
             });

@@ -94,6 +94,16 @@ impl Particles {
             .sum()
     }
 
+    /// Mean velocity of the mobile particles (m/s); zero without any.
+    pub fn mean_mobile_velocity(&self) -> [f64; 3] {
+        let mobile = self.mobile_count().max(1) as f64;
+        (0..self.len())
+            .filter(|&i| !self.fixed[i])
+            .fold([0.0; 3], |sum, i| {
+                add(sum, scale(self.velocity[i], 1.0 / mobile))
+            })
+    }
+
     /// Total linear momentum of the mobile particles (kg m/s).
     pub fn momentum(&self) -> [f64; 3] {
         (0..self.len())
@@ -456,15 +466,17 @@ impl DemModel {
                     .zip(p.inertia.par_iter().zip(p.fixed.par_iter())),
             )
             .with_min_len(min_len)
-            .for_each(|(((x, (v, w)), (f, t)), (inverse_mass, (inertia, fixed)))| {
-                if !fixed {
-                    let dv = scale(*f, half * inverse_mass);
-                    let half_step = add(*v, dv);
-                    *x = domain.wrap(add(*x, scale(half_step, dt)));
-                    *v = add(half_step, dv);
-                    *w = add(*w, scale(*t, dt / inertia));
-                }
-            });
+            .for_each(
+                |(((x, (v, w)), (f, t)), (inverse_mass, (inertia, fixed)))| {
+                    if !fixed {
+                        let dv = scale(*f, half * inverse_mass);
+                        let half_step = add(*v, dv);
+                        *x = domain.wrap(add(*x, scale(half_step, dt)));
+                        *v = add(half_step, dv);
+                        *w = add(*w, scale(*t, dt / inertia));
+                    }
+                },
+            );
     }
 
     /// The final kick: v = v* + (dt/2) (F_new - F_old)/m, and likewise for the spin.
