@@ -11,6 +11,8 @@
 //! `Re_s = rho |w| D^2 / mu`, `beta = Re_s / (2 Re_p)`. Saffman's theory holds for
 //! `Re_p << sqrt(Re_s) << 1`; Mei's fit extends it to Re_p of about 100.
 
+use crate::particles::contact::{cross, dot, scale};
+
 /// Saffman–Mei lift force (N) on a sphere of diameter `diameter` (m) with slip `slip = u - v`
 /// (m/s) in a fluid of density `density` (kg/m^3), viscosity `viscosity` (Pa s) and vorticity
 /// `vorticity` (1/s).
@@ -37,16 +39,11 @@ pub fn saffman_mei(
     let magnitude = 1.615 * diameter * diameter * (density * viscosity).sqrt()
         / vorticity_norm.sqrt()
         * correction;
-    let direction = [
-        slip[1] * vorticity[2] - slip[2] * vorticity[1],
-        slip[2] * vorticity[0] - slip[0] * vorticity[2],
-        slip[0] * vorticity[1] - slip[1] * vorticity[0],
-    ];
-    direction.map(|component| magnitude * component)
+    scale(cross(slip, vorticity), magnitude)
 }
 
 fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+    dot(a, a).sqrt()
 }
 
 #[cfg(test)]

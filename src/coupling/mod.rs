@@ -44,6 +44,7 @@ use rayon::prelude::*;
 use crate::fluid::boundary::{FieldKind, fill_ghosts};
 use crate::fluid::{Exchange, FluidModel};
 use crate::grid::Grid;
+use crate::particles::contact::{add, dot, scale, sub};
 use crate::particles::{DemModel, FluidLoad};
 use drag::{DragInput, DragModel};
 use kernel::Kernel;
@@ -454,18 +455,6 @@ pub fn vorticity(grid: &Grid, velocity: &[Vec<f64>; 3]) -> [Vec<f64>; 3] {
     out
 }
 
-fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-
 fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+    dot(a, a).sqrt()
 }
