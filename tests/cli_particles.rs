@@ -249,6 +249,36 @@ fn malformed_particle_input_fails_with_a_clear_message() {
             variant("rough_bed = \"hexagonal\"", "rough_bed = \"square\""),
             "unknown variant `square`",
         ),
+        (
+            "unknown drag law",
+            variant("[time]", "[coupling]\ndrag = \"stokes\"\n[time]"),
+            "unknown variant `stokes`",
+        ),
+        (
+            "coupling without particles",
+            SETTLING.split("[particles]").next().unwrap().to_string()
+                + "[coupling]\n[time]\nend = 0.002\n",
+            "[coupling] is given but there is no [particles] table",
+        ),
+        (
+            "minimum porosity",
+            variant("[time]", "[coupling]\nmin_porosity = 0.95\n[time]"),
+            "coupling.min_porosity = 0.95 is out of range",
+        ),
+        (
+            "kernel too wide",
+            variant("[time]", "[coupling]\n[time]").replacen(
+                "cells = [5, 5, 8]",
+                "cells = [50, 50, 80]",
+                1,
+            ),
+            "at most 7 cells are supported",
+        ),
+        (
+            "unknown coupling key",
+            variant("[time]", "[coupling]\nsubsteps = 10\n[time]"),
+            "unknown field `substeps`",
+        ),
     ];
     for (what, text, expected) in &cases {
         let path = write_case(&directory, text);
