@@ -275,6 +275,11 @@ fn malformed_particle_input_fails_with_a_clear_message() {
             "at most 7 cells are supported",
         ),
         (
+            "inflow needs an outlet",
+            variant("bottom = \"no_slip\"", "bottom = { inflow = 0.01 }"),
+            "needs boundaries.top = \"pressure\"",
+        ),
+        (
             "unknown coupling key",
             variant("[time]", "[coupling]\nsubsteps = 10\n[time]"),
             "unknown field `substeps`",

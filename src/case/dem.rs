@@ -394,7 +394,7 @@ pub fn expected_overlap(case: &Case) -> Option<f64> {
 /// the thesis 4.4.1), flat walls at the bottom and at a closed top.
 pub fn particle_box(case: &Case) -> ParticleBox {
     let wall = |condition: FaceCondition, height: f64| match condition {
-        FaceCondition::NoSlip | FaceCondition::FreeSlip => Some(Wall {
+        FaceCondition::NoSlip | FaceCondition::FreeSlip | FaceCondition::Inflow(_) => Some(Wall {
             height,
             velocity: [0.0; 3],
         }),

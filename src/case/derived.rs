@@ -115,6 +115,9 @@ fn velocity_scale(case: &Case, nu: f64) -> (f64, String) {
         if let FaceCondition::MovingWall(v) = condition {
             consider(v[0].hypot(v[1]), format!("{name} wall velocity"));
         }
+        if let FaceCondition::Inflow(w) = condition {
+            consider(w.abs(), format!("{name} inflow velocity"));
+        }
     }
     match case.fluid.initial_velocity {
         InitialVelocity::Uniform(u) => consider(u, "initial velocity".into()),

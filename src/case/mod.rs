@@ -238,9 +238,23 @@ fn check_boundaries(case: &Case, checks: &mut Checks) {
     }
     if matches!(b.bottom, FaceCondition::Periodic | FaceCondition::Pressure) {
         checks.fail(format!(
-            "boundaries.bottom = {}: the bottom takes \"no_slip\", \"free_slip\" or {{ moving_wall = [ux, uy, 0] }}",
+            "boundaries.bottom = {}: the bottom takes \"no_slip\", \"free_slip\", \
+             {{ moving_wall = [ux, uy, 0] }} or {{ inflow = w }}",
             describe(b.bottom)
         ));
+    }
+    if let FaceCondition::Inflow(velocity) = b.bottom {
+        checks.range("boundaries.bottom.inflow", velocity, -100.0, 100.0, false);
+        if b.top != FaceCondition::Pressure {
+            checks.fail(format!(
+                "boundaries.bottom = {{ inflow = {velocity} }} needs boundaries.top = \"pressure\" \
+                 for the water to leave (top is {})",
+                describe(b.top)
+            ));
+        }
+    }
+    if let FaceCondition::Inflow(_) = b.top {
+        checks.fail("boundaries.top = { inflow = ... }: only the bottom takes an inflow".into());
     }
     if b.top == FaceCondition::Periodic {
         checks.fail(
@@ -272,6 +286,7 @@ fn describe(condition: FaceCondition) -> String {
         FaceCondition::NoSlip => "\"no_slip\"".into(),
         FaceCondition::Pressure => "\"pressure\"".into(),
         FaceCondition::MovingWall(v) => format!("{{ moving_wall = {v:?} }}"),
+        FaceCondition::Inflow(w) => format!("{{ inflow = {w} }}"),
     }
 }
 
@@ -546,6 +561,9 @@ pub fn grid(case: &Case) -> Grid {
         },
         FaceCondition::Pressure => BoundaryKind::Pressure,
         FaceCondition::MovingWall(wall_velocity) => BoundaryKind::NoSlip { wall_velocity },
+        FaceCondition::Inflow(w) => BoundaryKind::NoSlip {
+            wall_velocity: [0.0, 0.0, w],
+        },
     };
     let faces = [
         side(b.x),

@@ -48,6 +48,9 @@ pub enum FaceCondition {
     Pressure,
     /// A no-slip wall moving in its own plane with velocity [ux, uy, uz] (m/s).
     MovingWall([f64; 3]),
+    /// Bottom only: a porous distributor plate through which water enters upward with this
+    /// superficial velocity (m/s), no slip along it; grains see a flat wall. Needs a pressure top.
+    Inflow(f64),
 }
 
 /// `[boundaries]`: x and y apply to both faces of the axis.
@@ -60,7 +63,8 @@ pub struct Boundaries {
     /// y faces: "periodic", "free_slip" (default) or "no_slip".
     #[serde(default = "free_slip")]
     pub y: FaceCondition,
-    /// Bottom: "no_slip" (default), "free_slip" or { moving_wall = [ux, uy, 0] }.
+    /// Bottom: "no_slip" (default), "free_slip", { moving_wall = [ux, uy, 0] } or
+    /// { inflow = w } (a fluidised bed's distributor).
     #[serde(default = "no_slip")]
     pub bottom: FaceCondition,
     /// Top: "pressure" (default), "free_slip", "no_slip" or { moving_wall = [ux, uy, 0] }.

@@ -9,7 +9,9 @@
 //! its volume. Nodes are cell centres or the faces normal to an axis (the staggered velocity
 //! points). Along periodic axes the nodes wrap; at walls the part of the kernel beyond the wall is
 //! mirrored back into the domain (a grain touching the floor keeps all its volume in the first
-//! cells, physics.md §7).
+//! cells, physics.md §7). The velocity on a wall face is prescribed, not solved for, so what
+//! would land on a wall face goes to the first face inside instead: every grain's reaction
+//! reaches the fluid, and the grain volume on the solved faces is the grains' volume.
 
 use crate::grid::Grid;
 
@@ -41,6 +43,8 @@ pub struct Kernel {
     n: [usize; 3],
     h: [f64; 3],
     periodic: [bool; 3],
+    /// Low and high faces of each axis are walls (prescribed normal velocity).
+    wall: [[bool; 2]; 3],
 }
 
 impl Kernel {
@@ -51,6 +55,7 @@ impl Kernel {
             n: grid.n,
             h: grid.h,
             periodic: std::array::from_fn(|d| grid.is_periodic(d)),
+            wall: std::array::from_fn(|d| [0, 1].map(|side| grid.faces[2 * d + side].is_wall())),
         }
     }
 
@@ -124,7 +129,12 @@ impl Kernel {
         };
         match staggering {
             Staggering::Centre => folded.clamp(1, n) as usize,
-            Staggering::Face => folded.clamp(0, n) as usize,
+            Staggering::Face => {
+                let [low_wall, high_wall] = self.wall[axis];
+                let low = if low_wall { 1 } else { 0 };
+                let high = if high_wall { n - 1 } else { n };
+                folded.clamp(low, high.max(low)) as usize
+            }
         }
     }
 

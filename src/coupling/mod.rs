@@ -159,7 +159,9 @@ impl Coupling {
             .count();
         let cell = to_porosity(solid);
         let face = std::array::from_fn(|axis| {
-            to_porosity(self.solid_fraction(grid, dem, &self.anchor, Some(axis)))
+            let mut face = to_porosity(self.solid_fraction(grid, dem, &self.anchor, Some(axis)));
+            clear_wall_faces(grid, &mut face, axis);
+            face
         });
         (cell, face, clamped)
     }
@@ -359,6 +361,22 @@ impl Coupling {
     /// Total x, y, z momentum the fluid still owes the particles (N s).
     pub fn owed_momentum(&self) -> [f64; 3] {
         std::array::from_fn(|axis| self.owed[axis].iter().sum())
+    }
+}
+
+/// Faces on a wall carry clear water (eps = 1): the flux through a distributor plate is the
+/// superficial inflow velocity, and no grain volume sits in a wall.
+fn clear_wall_faces(grid: &Grid, face: &mut [f64], axis: usize) {
+    let stride = grid.stride[axis];
+    for (high, layer) in [(false, 0), (true, grid.n[axis])] {
+        if !grid.faces[2 * axis + high as usize].is_wall() {
+            continue;
+        }
+        for (n, value) in face.iter_mut().enumerate() {
+            if (n / stride) % (grid.n[axis] + 2) == layer {
+                *value = 1.0;
+            }
+        }
     }
 }
 

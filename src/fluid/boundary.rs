@@ -47,9 +47,11 @@ fn fill_axis(grid: &Grid, field: &mut [f64], kind: FieldKind, axis: usize) {
                 };
                 match kind {
                     FieldKind::Velocity(component) if component == axis => {
-                        // Normal velocity: zero on the wall face, odd reflection beyond it.
+                        // Normal velocity: the wall's (zero, or an inflow through a porous
+                        // plate) on the wall face, odd reflection beyond it.
                         let wall_face = if high { n } else { 0 };
-                        set_slab(grid, field, axis, wall_face, 0.0);
+                        let normal = wall_velocity.map_or(0.0, |velocity| velocity[axis]);
+                        set_slab(grid, field, axis, wall_face, normal);
                         if high {
                             copy_slab(grid, field, axis, n + 1, n - 1, |value| -value);
                         }

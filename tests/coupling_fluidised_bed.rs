@@ -1,0 +1,128 @@
+//! A fluidised bed (issue 4): water enters through the porous floor (`bottom = { inflow = U }`)
+//! above the minimum fluidisation velocity and leaves through the pressure top. At steady state
+//! the bed floats: the floor carries (almost) none of its weight, and the dynamic-pressure drop
+//! across the bed carries its buoyant weight, `dp = (rho_s - rho) g (1 - eps) H = W' / A`.
+//!
+//! The lower pressure tap is the first cell centre (z = h/2), the upper one the top face
+//! (p' = 0); the floor's contact load (a few per cent: grains touching the plate) is subtracted.
+
+mod common;
+
+use sheetflow::simulation::Simulation;
+
+const D: f64 = 5e-4;
+const RHO: f64 = 998.0;
+const RHO_S: f64 = 2650.0;
+
+fn case(inflow: f64) -> String {
+    format!(
+        r#"
+[domain]
+size = [4e-3, 4e-3, 2.4e-2]
+cells = [2, 2, 12]
+[boundaries]
+x = "periodic"
+y = "periodic"
+bottom = {{ inflow = {inflow} }}
+top = "pressure"
+[fluid]
+density = {RHO}
+viscosity = 1e-3
+[particles]
+diameter = {D}
+density = {RHO_S}
+count = 600
+insert_between = [3e-4, 9e-3]
+[contact]
+normal_stiffness = 50.0
+restitution = 0.9
+tangential_restitution = 0.9
+friction = 0.3
+[settle]
+damping = 100.0
+tolerance = 1e-4
+min_time = 0.02
+max_time = 0.3
+[coupling]
+drag = "koch_hill"
+kernel_width = 0.0
+[time]
+end = 0.6
+dt = 5e-4
+"#
+    )
+}
+
+/// Plane average of the dynamic pressure in layer k.
+fn plane_pressure(simulation: &Simulation, k: usize) -> f64 {
+    sheetflow::diagnostics::plane_average(&simulation.model, &simulation.model.pressure, k)
+}
+
+#[test]
+fn clear_water_enters_and_leaves_uniformly() {
+    let text = r#"
+[domain]
+size = [4e-3, 4e-3, 2.4e-2]
+cells = [2, 2, 12]
+[boundaries]
+x = "periodic"
+y = "periodic"
+bottom = { inflow = 0.01 }
+top = "pressure"
+[time]
+end = 0.05
+dt = 1e-3
+"#;
+    let mut simulation = common::simulation(text);
+    common::advance_to(&mut simulation, 0.05);
+    let model = &simulation.model;
+    let grid = &model.grid;
+    for k in 1..=grid.n[2] {
+        let w = model.velocity[2][grid.idx(1, 1, k)];
+        assert!((w - 0.01).abs() < 1e-12, "w = {w} at face {k}");
+    }
+    assert!(model.max_divergence() < 1e-10);
+}
+
+#[test]
+fn a_fluidised_bed_carries_its_buoyant_weight() {
+    let inflow = 0.015;
+    let mut simulation = common::simulation(&case(inflow));
+    simulation.settle().unwrap();
+    let (samples, start) = (20, 0.4);
+    let mut drop = 0.0;
+    let mut floor_load = 0.0;
+    for sample in 0..samples {
+        let time = start + (0.6 - start) * (sample + 1) as f64 / samples as f64;
+        common::advance_to(&mut simulation, time);
+        let nz = simulation.model.grid.n[2];
+        drop += (plane_pressure(&simulation, 1) + plane_pressure(&simulation, nz)) / samples as f64;
+        floor_load += simulation.dem.as_ref().unwrap().statistics.wall_force[2] / samples as f64;
+    }
+    let dem = simulation.dem.as_ref().unwrap();
+    let grid = &simulation.model.grid;
+    let area = grid.size[0] * grid.size[1];
+    let p = &dem.particles;
+    let weight: f64 = (0..p.len())
+        .map(|i| {
+            let volume = 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
+            (p.mass[i] - RHO * volume) * 9.81
+        })
+        .sum();
+    let top = p.position.iter().map(|x| x[2]).fold(0.0, f64::max);
+    let carried = weight - floor_load;
+    println!(
+        "inflow {inflow} m/s: dp = {drop:.3} Pa, (W' - floor load)/A = {:.3} Pa (ratio {:.4}); \
+         floor carries {:.2} % of W'; bed top {top:.4} m",
+        carried / area,
+        drop * area / carried,
+        100.0 * floor_load / weight
+    );
+    assert!(floor_load.abs() < 0.05 * weight, "the bed is not fluidised");
+    let error = drop * area / carried - 1.0;
+    assert!(
+        error.abs() < 0.02,
+        "pressure drop off by {:.2} %",
+        100.0 * error
+    );
+}
