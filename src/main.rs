@@ -305,8 +305,15 @@ fn print_coupling(case: &case::Case) {
         .map(|d| format!("{:.2}", grid.h[d].max(parameters.kernel_width) / grid.h[d]))
         .collect();
     println!(
-        "coupling         = {:?}, drag {:?}, added mass C_M = {}, lift {}",
-        parameters.mode, parameters.drag, parameters.added_mass, parameters.lift
+        "coupling         = {:?}, drag {:?}, added mass C_M = {}, lift {}, lubrication {}",
+        parameters.mode,
+        parameters.drag,
+        parameters.added_mass,
+        parameters.lift,
+        case::coupling::lubrication(case).map_or("off".to_string(), |lubrication| format!(
+            "for gaps below {:.2e} m",
+            lubrication.max_gap
+        ))
     );
     println!(
         "kernel           = hat, half-width [{}] cells, cells = [{:.2}, {:.2}, {:.2}] D",

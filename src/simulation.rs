@@ -218,6 +218,9 @@ impl Simulation {
             simulation.settle_spec = spec.settle.clone();
             simulation.coupling = case::coupling::coupling_parameters(spec)
                 .map(|parameters| Coupling::new(&simulation.model.grid, parameters));
+            if let Some(dem) = &mut simulation.dem {
+                dem.lubrication = case::coupling::lubrication(spec);
+            }
         }
         if let Some(directory) = directory {
             let every = spec.output.every.unwrap_or(spec.time.end / 100.0);

@@ -280,6 +280,14 @@ fn malformed_particle_input_fails_with_a_clear_message() {
             "needs boundaries.top = \"pressure\"",
         ),
         (
+            "lubrication beyond the skin",
+            variant(
+                "[time]",
+                "[coupling]\nlubrication = true\nlubrication_max_gap = 0.5\n[time]",
+            ),
+            "coupling.lubrication_max_gap = 0.5 is out of range: allowed (0, 0.1]",
+        ),
+        (
             "unknown coupling key",
             variant("[time]", "[coupling]\nsubsteps = 10\n[time]"),
             "unknown field `substeps`",

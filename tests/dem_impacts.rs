@@ -368,3 +368,67 @@ fn tangential_history_holds_a_grain_below_the_friction_angle_and_lets_it_slide_a
         assert!((acceleration / expected - 1.0).abs() < 0.01);
     }
 }
+
+/// Two 0.2 mm grains approach head-on in water with the lubrication force only: with
+/// `u` the approach speed and `h` the gap, `(m/2) du/dt = -6 pi mu R*^2 u / h` and `dh/dt = -u`
+/// give `u(h) = u0 - 6 pi mu R*^2 / (m/2) ln(h0 / h)`. The grains must follow it within 1 %
+/// down to a fifth of the cut-off gap, with their total momentum unchanged.
+#[test]
+fn lubrication_slows_an_approach_as_the_thin_film_theory_says() {
+    use sheetflow::particles::Lubrication;
+    let diameter = 2e-4;
+    let mut particles = Particles::default();
+    let max_gap = 0.05 * diameter;
+    let centre = [0.01, 0.01, 0.01];
+    particles.push(0, centre, diameter, 2650.0, false);
+    particles.push(
+        1,
+        [centre[0] + diameter + max_gap, centre[1], centre[2]],
+        diameter,
+        2650.0,
+        false,
+    );
+    let approach = 0.05;
+    particles.velocity[0] = [0.5 * approach, 0.0, 0.0];
+    particles.velocity[1] = [-0.5 * approach, 0.0, 0.0];
+    let mass = particles.mass[0];
+    let mut model = DemModel::new(particles, open_box(false), linear(0.9, 0.0), 0.1 * diameter);
+    model.gravity = [0.0; 3];
+    let viscosity = 1e-3;
+    model.lubrication = Some(Lubrication {
+        viscosity,
+        min_gap: 1e-3 * diameter,
+        max_gap,
+    });
+    let rate = 6.0 * std::f64::consts::PI * viscosity * (0.25 * diameter).powi(2) / (0.5 * mass);
+    let gap = |model: &DemModel| {
+        let p = &model.particles.position;
+        p[1][0] - p[0][0] - diameter
+    };
+    let mut checked = 0;
+    for _ in 0..20_000 {
+        model.step(1e-8);
+        let h = gap(&model);
+        let v = &model.particles.velocity;
+        let speed = v[0][0] - v[1][0];
+        let theory = approach - rate * (max_gap / h).ln();
+        let momentum = mass * (v[0][0] + v[1][0]);
+        assert!(
+            momentum.abs() < 1e-15 * mass * approach,
+            "momentum {momentum:e}"
+        );
+        assert!(
+            ((speed - theory) / theory).abs() < 0.01,
+            "gap {h:.3e} m: approach {speed:.5} m/s, theory {theory:.5} m/s"
+        );
+        checked += 1;
+        if h < 0.2 * max_gap {
+            break;
+        }
+    }
+    assert!(
+        gap(&model) < 0.2 * max_gap,
+        "the grains never got close: {checked} steps"
+    );
+    println!("checked {checked} steps down to gap {:.3e} m", gap(&model));
+}

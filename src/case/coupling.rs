@@ -6,6 +6,7 @@ use super::schema::{Case, CouplingModeName, DragName};
 use crate::coupling::drag::DragModel;
 use crate::coupling::kernel::Kernel;
 use crate::coupling::{CouplingMode, CouplingParameters};
+use crate::particles::Lubrication;
 
 pub(super) fn check(case: &Case, checks: &mut Checks) {
     let Some(coupling) = &case.coupling else {
@@ -30,6 +31,20 @@ pub(super) fn check(case: &Case, checks: &mut Checks) {
         true,
     );
     checks.range("coupling.added_mass", coupling.added_mass, 0.0, 2.0, false);
+    checks.range(
+        "coupling.lubrication_max_gap",
+        coupling.lubrication_max_gap,
+        0.0,
+        particles.skin,
+        true,
+    );
+    checks.range(
+        "coupling.lubrication_min_gap",
+        coupling.lubrication_min_gap,
+        0.0,
+        coupling.lubrication_max_gap,
+        true,
+    );
     let width = coupling.kernel_width * median_diameter(particles);
     let h = case.domain.size.iter().zip(&case.domain.cells);
     for (axis, (size, cells)) in h.enumerate() {
@@ -66,6 +81,20 @@ pub fn coupling_parameters(case: &Case) -> Option<CouplingParameters> {
         min_porosity: coupling.min_porosity,
         added_mass: coupling.added_mass,
         lift: coupling.lift,
+    })
+}
+
+/// The lubrication force of a valid case, or None when it is off.
+pub fn lubrication(case: &Case) -> Option<Lubrication> {
+    let coupling = case
+        .coupling
+        .as_ref()
+        .filter(|coupling| coupling.lubrication)?;
+    let diameter = median_diameter(case.particles.as_ref()?);
+    Some(Lubrication {
+        viscosity: case.fluid.viscosity,
+        min_gap: coupling.lubrication_min_gap * diameter,
+        max_gap: coupling.lubrication_max_gap * diameter,
     })
 }
 

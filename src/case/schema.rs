@@ -624,6 +624,17 @@ pub struct CouplingSpec {
     /// Saffman–Mei shear lift; default false.
     #[serde(default)]
     pub lift: bool,
+    /// Normal lubrication between close grains (squeeze film); default false.
+    #[serde(default)]
+    pub lubrication: bool,
+    /// Smallest gap of the lubrication force in median diameters (surface roughness),
+    /// (0, lubrication_max_gap); default 0.001.
+    #[serde(default = "lubrication_min_gap")]
+    pub lubrication_min_gap: f64,
+    /// Gap beyond which lubrication vanishes, in median diameters, (0, particles.skin];
+    /// default 0.05.
+    #[serde(default = "lubrication_max_gap")]
+    pub lubrication_max_gap: f64,
 }
 
 impl Default for CouplingSpec {
@@ -635,6 +646,9 @@ impl Default for CouplingSpec {
             min_porosity: min_porosity(),
             added_mass: added_mass(),
             lift: false,
+            lubrication: false,
+            lubrication_min_gap: lubrication_min_gap(),
+            lubrication_max_gap: lubrication_max_gap(),
         }
     }
 }
@@ -653,4 +667,10 @@ fn min_porosity() -> f64 {
 }
 fn added_mass() -> f64 {
     0.5
+}
+fn lubrication_min_gap() -> f64 {
+    0.001
+}
+fn lubrication_max_gap() -> f64 {
+    0.05
 }

@@ -263,6 +263,54 @@ impl FluidLoad {
     }
 }
 
+/// Normal lubrication between two close grains that do not touch (Reynolds' thin-film limit for
+/// two spheres; Kim & Karrila 1991, §9.3): with the gap h = |r| - R_a - R_b and the approach
+/// speed v_n = (v_a - v_b) . n (n from a to b),
+///
+/// ```text
+/// F_a = -6 pi mu R*^2 v_n / max(h, h_min) n,   R* = R_a R_b / (R_a + R_b),   for h < h_max
+/// ```
+///
+/// The fluid solver resolves the flow between grains down to a cell; this adds the squeeze-film
+/// force it cannot. `h_min` stands for surface roughness (the force stays finite at contact) and
+/// `h_max` must not exceed the neighbour-list skin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lubrication {
+    /// Fluid dynamic viscosity mu (Pa s).
+    pub viscosity: f64,
+    /// Smallest gap the force is evaluated at (m).
+    pub min_gap: f64,
+    /// Gap beyond which there is no lubrication force (m).
+    pub max_gap: f64,
+}
+
+impl Lubrication {
+    /// The force on grain i from grain j, if their gap is below the cut-off.
+    #[inline(always)]
+    fn force(
+        &self,
+        particles: &Particles,
+        domain: &ParticleBox,
+        i: usize,
+        j: usize,
+    ) -> Option<[f64; 3]> {
+        let r = domain.minimum_image(sub(particles.position[j], particles.position[i]));
+        let (ri, rj) = (particles.radius[i], particles.radius[j]);
+        let distance = dot(r, r).sqrt();
+        let gap = distance - ri - rj;
+        if gap >= self.max_gap || gap <= 0.0 {
+            return None;
+        }
+        let normal = scale(r, 1.0 / distance);
+        let approach = dot(sub(particles.velocity[i], particles.velocity[j]), normal);
+        let effective_radius = ri * rj / (ri + rj);
+        let magnitude =
+            6.0 * std::f64::consts::PI * self.viscosity * effective_radius.powi(2) * approach
+                / gap.max(self.min_gap);
+        Some(scale(normal, -magnitude))
+    }
+}
+
 /// The DEM model: particles, box, contact law, neighbour list and body forces.
 pub struct DemModel {
     pub particles: Particles,
@@ -285,6 +333,8 @@ pub struct DemModel {
     pub statistics: ContactStatistics,
     /// Forces of the fluid, when coupled.
     pub fluid: Option<FluidLoad>,
+    /// Normal lubrication between close grains, when switched on.
+    pub lubrication: Option<Lubrication>,
     /// 1 / (m + added mass) of mobile grains, 0 for fixed ones (1/kg).
     inverse_mass: Vec<f64>,
     /// Wall tangential histories, per particle: [bottom, top].
@@ -317,6 +367,7 @@ impl DemModel {
             steps: 0,
             statistics: ContactStatistics::default(),
             fluid: None,
+            lubrication: None,
             inverse_mass: Vec::new(),
             wall_history: vec![[[0.0; 3]; 2]; count],
             previous_force: vec![[0.0; 3]; count],
@@ -544,6 +595,7 @@ impl DemModel {
         let body = self.body_acceleration;
         let damping = self.settling_damping;
         let fluid = self.fluid.as_ref();
+        let lubrication = self.lubrication.as_ref();
         let chunks_per_task = if self.particles.len() < SERIAL_PARTICLES {
             usize::MAX
         } else {
@@ -594,6 +646,20 @@ impl DemModel {
                         let Some(contact) = pair_contact(particles, domain, i, j) else {
                             if *history != [0.0; 3] {
                                 *history = [0.0; 3];
+                            }
+                            if let Some(total) = lubrication
+                                .and_then(|lubrication| lubrication.force(particles, domain, i, j))
+                            {
+                                force[local] = add(force[local], total);
+                                if (first..first + force.len()).contains(&j) {
+                                    force[j - first] = sub(force[j - first], total);
+                                } else {
+                                    list.foreign.push(neighbours::ForeignContribution {
+                                        particle: j as u32,
+                                        force: scale(total, -1.0),
+                                        torque: [0.0; 3],
+                                    });
+                                }
                             }
                             continue;
                         };
