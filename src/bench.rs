@@ -3,13 +3,17 @@
 
 use std::time::Instant;
 
+use crate::coupling::drag::DragModel;
+use crate::coupling::{Coupling, CouplingMode, CouplingParameters};
 use crate::fluid::pressure::SolverChoice;
 use crate::fluid::turbulence::Turbulence;
 use crate::fluid::{FluidModel, FluidParameters};
+use crate::forcing::{BodyForce, Forcing};
 use crate::grid::{BoundaryKind, Grid};
 use crate::particles::bed::{self, Random, SizeDistribution};
 use crate::particles::contact::{ContactModel, LinearSpringDashpot};
 use crate::particles::{DemModel, ParticleBox, Particles, Wall};
+use crate::simulation::{Simulation, StepPolicy};
 
 /// One benchmark result.
 #[derive(Clone, Debug)]
@@ -21,6 +25,9 @@ pub struct BenchResult {
     pub steps: u64,
     pub wall_seconds: f64,
     pub mean_pressure_iterations: f64,
+    /// Grains (0 for a fluid benchmark) and DEM steps taken over the timed interval.
+    pub particles: usize,
+    pub particle_steps: f64,
 }
 
 impl BenchResult {
@@ -34,12 +41,29 @@ impl BenchResult {
         if self.name == "dem" {
             return format!(
                 "dem particles={} {} threads={} steps={} wall_s={:.3} particle_steps_per_s={:.4e}",
-                self.cells[0],
+                self.particles,
                 self.label,
                 self.threads,
                 self.steps,
                 self.wall_seconds,
-                self.cells[0] as f64 * self.steps as f64 / self.wall_seconds
+                self.particle_steps / self.wall_seconds
+            );
+        }
+        if self.name == "coupled" {
+            return format!(
+                "coupled particles={} cells={}x{}x{} {} threads={} steps={} wall_s={:.3} \
+                 ms_per_step={:.3} cell_steps_per_s={:.4e} particle_steps_per_s={:.4e}",
+                self.particles,
+                self.cells[0],
+                self.cells[1],
+                self.cells[2],
+                self.label,
+                self.threads,
+                self.steps,
+                self.wall_seconds,
+                1e3 * self.wall_seconds / self.steps as f64,
+                self.cell_steps_per_second(),
+                self.particle_steps / self.wall_seconds
             );
         }
         format!(
@@ -125,6 +149,8 @@ fn time_steps(name: &str, label: &str, mut model: FluidModel, steps: u64) -> Ben
         steps,
         wall_seconds: start.elapsed().as_secs_f64(),
         mean_pressure_iterations: iterations as f64 / steps as f64,
+        particles: 0,
+        particle_steps: 0.0,
     }
 }
 
@@ -270,6 +296,8 @@ pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
         report(&BenchResult {
             name: "dem".into(),
             cells: [count, 1, 1],
+            particles: count,
+            particle_steps: (count as u64 * steps) as f64,
             label: format!(
                 "case=settled_bed contacts_per_particle={:.2} rebuilds={} bytes_per_particle={}",
                 2.0 * model.statistics.pair_contacts as f64 / count as f64,
@@ -282,4 +310,87 @@ pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
             mean_pressure_iterations: 0.0,
         });
     }
+}
+
+/// The coupled benchmark: the settled 10^4-grain peer bed (0.2 mm, 5 x 2.5 mm floor) in water,
+/// 20 mm deep on cells of 0.5 mm (2.5 D, 10 x 5 x 40), four-way coupled with Koch–Hill drag and
+/// driven by a = 1 m/s^2; fluid step 1e-4 s, DEM step t_c/50. Reports the fluid step's wall time
+/// with everything in it (porosity, exchange, projection, DEM sub-steps) and the DEM
+/// particle-steps per second of wall time.
+pub fn coupled(report: &mut dyn FnMut(&BenchResult)) {
+    let dem = settled_tile();
+    let wall = BoundaryKind::NoSlip {
+        wall_velocity: [0.0; 3],
+    };
+    let periodic = BoundaryKind::Periodic;
+    let grid = Grid::new(
+        dem.domain.size,
+        [10, 5, 40],
+        [
+            periodic,
+            periodic,
+            periodic,
+            periodic,
+            wall,
+            BoundaryKind::Pressure,
+        ],
+    );
+    let fluid = FluidModel::new(
+        grid.clone(),
+        FluidParameters {
+            density: 998.0,
+            viscosity: 1e-3,
+            turbulence: Turbulence::None,
+            solver: SolverChoice::Auto,
+            pressure_tolerance: 1e-8,
+        },
+    );
+    let body_force = BodyForce {
+        forcing: Forcing::Constant { acceleration: 1.0 },
+        mean_acceleration: 0.0,
+    };
+    let dt = 1e-4;
+    let mut simulation = Simulation::new(fluid, body_force, 1.0, StepPolicy::Fixed(dt));
+    simulation.dem_dt = dem.contact_time(0.0) / 50.0;
+    let count = dem.particles.len();
+    simulation.dem = Some(dem);
+    simulation.coupling = Some(Coupling::new(
+        &grid,
+        CouplingParameters {
+            drag: DragModel::KochHill,
+            mode: CouplingMode::FourWay,
+            kernel_width: 0.0,
+            min_porosity: 0.25,
+            added_mass: 0.5,
+            lift: false,
+        },
+    ));
+    let step = |simulation: &mut Simulation| {
+        let target = simulation.model.time + dt;
+        simulation
+            .step_towards(target)
+            .expect("the coupled benchmark steps");
+    };
+    for _ in 0..3 {
+        step(&mut simulation);
+    }
+    let dem_steps = |simulation: &Simulation| simulation.dem.as_ref().map_or(0, |dem| dem.steps);
+    let (steps, first) = (20, dem_steps(&simulation));
+    let start = Instant::now();
+    for _ in 0..steps {
+        step(&mut simulation);
+    }
+    let wall_seconds = start.elapsed().as_secs_f64();
+    let substeps = (dem_steps(&simulation) - first) / steps;
+    report(&BenchResult {
+        name: "coupled".into(),
+        cells: grid.n,
+        label: format!("case=settled_bed_in_water dem_substeps={substeps}"),
+        threads: rayon::current_num_threads(),
+        steps,
+        wall_seconds,
+        mean_pressure_iterations: 0.0,
+        particles: count,
+        particle_steps: (count as u64 * substeps * steps) as f64,
+    });
 }

@@ -334,6 +334,7 @@ fn bench(name: Option<&str>) -> Result<(), String> {
         None => {
             sheetflow::bench::fluid(&mut |result| println!("{}", result.line()));
             sheetflow::bench::dem(&mut |result| println!("{}", result.line()), usize::MAX);
+            sheetflow::bench::coupled(&mut |result| println!("{}", result.line()));
             Ok(())
         }
         Some("fluid") => {
@@ -344,8 +345,12 @@ fn bench(name: Option<&str>) -> Result<(), String> {
             sheetflow::bench::dem(&mut |result| println!("{}", result.line()), usize::MAX);
             Ok(())
         }
+        Some("coupled") => {
+            sheetflow::bench::coupled(&mut |result| println!("{}", result.line()));
+            Ok(())
+        }
         Some(other) => Err(format!(
-            "unknown benchmark `{other}`: available: fluid, dem"
+            "unknown benchmark `{other}`: available: fluid, dem, coupled"
         )),
     }
 }

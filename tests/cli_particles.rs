@@ -272,7 +272,7 @@ fn malformed_particle_input_fails_with_a_clear_message() {
                 "cells = [50, 50, 80]",
                 1,
             ),
-            "at most 7 cells are supported",
+            "at most 3 cells are supported",
         ),
         (
             "inflow needs an outlet",

@@ -15,8 +15,8 @@
 
 use crate::grid::Grid;
 
-/// Most nodes a kernel covers along one axis (half-width up to 7 cells).
-pub const MAX_NODES: usize = 16;
+/// Most nodes a kernel covers along one axis (half-width up to 3 cells).
+pub const MAX_NODES: usize = 8;
 
 /// Where the nodes of a field sit along one axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -67,25 +67,23 @@ impl Kernel {
     /// Weights of a grain at coordinate `x` (m) along `axis` for nodes of `staggering`.
     pub fn axis_weights(&self, axis: usize, x: f64, staggering: Staggering) -> AxisWeights {
         let (h, b) = (self.h[axis], self.half_width[axis]);
+        let (inverse_h, inverse_b) = (1.0 / h, 1.0 / b);
         let offset = match staggering {
             Staggering::Centre => 0.5,
             Staggering::Face => 0.0,
         };
         // Node m sits at (m - offset) h; the kernel covers |x - node| < b.
-        let first = ((x - b) / h + offset).floor() as i64 + 1;
-        let last = ((x + b) / h + offset).ceil() as i64 - 1;
+        let first = ((x - b) * inverse_h + offset).floor() as i64 + 1;
+        let last = ((x + b) * inverse_h + offset).ceil() as i64 - 1;
         let mut out = AxisWeights {
             index: [0; MAX_NODES],
             weight: [0.0; MAX_NODES],
             count: 0,
         };
         let mut total = 0.0;
-        for m in first..=last {
-            if out.count == MAX_NODES {
-                break;
-            }
+        for m in first..=last.min(first + MAX_NODES as i64 - 1) {
             let node = (m as f64 - offset) * h;
-            let weight = 1.0 - ((x - node) / b).abs();
+            let weight = 1.0 - ((x - node) * inverse_b).abs();
             if weight <= 0.0 {
                 continue;
             }
@@ -94,18 +92,27 @@ impl Kernel {
             out.count += 1;
             total += weight;
         }
+        let scale = 1.0 / total;
         for weight in &mut out.weight[..out.count] {
-            *weight /= total;
+            *weight *= scale;
         }
         out
     }
 
     /// The padded index of node m inside the domain: wrapped along periodic axes, mirrored at
-    /// walls (clamped if a kernel wider than the domain reaches past the far wall).
+    /// walls (clamped if a kernel wider than the domain reaches past the far wall); nodes on a
+    /// wall face move to the first face inside.
     fn fold(&self, axis: usize, m: i64, staggering: Staggering) -> usize {
         let n = self.n[axis] as i64;
         if self.periodic[axis] {
-            return ((m - 1).rem_euclid(n) + 1) as usize;
+            let mut m = m;
+            while m < 1 {
+                m += n;
+            }
+            while m > n {
+                m -= n;
+            }
+            return m as usize;
         }
         let folded = match staggering {
             Staggering::Centre => {
@@ -138,46 +145,55 @@ impl Kernel {
         }
     }
 
-    /// The 3-D weights of a grain at `position` for a field whose nodes are faces along
-    /// `face_axis` (None: cell centres): call `visit(padded index, weight)` for each node.
+    /// The 1-D weights of a grain at `position` along every axis, for centres and for faces.
+    pub fn stencil(&self, position: [f64; 3]) -> Stencil {
+        Stencil {
+            centre: std::array::from_fn(|d| self.axis_weights(d, position[d], Staggering::Centre)),
+            face: std::array::from_fn(|d| self.axis_weights(d, position[d], Staggering::Face)),
+        }
+    }
+}
+
+/// The weights of one grain for all four staggered node sets (cell centres and the faces
+/// normal to x, y, z), computed once and used for as many fields as needed.
+#[derive(Clone, Copy, Debug)]
+pub struct Stencil {
+    centre: [AxisWeights; 3],
+    face: [AxisWeights; 3],
+}
+
+impl Stencil {
+    /// Call `visit(padded index, weight)` for the nodes of the field whose nodes are the faces
+    /// normal to `face_axis` (None: cell centres).
+    #[inline]
     pub fn for_each_node(
         &self,
         grid: &Grid,
-        position: [f64; 3],
         face_axis: Option<usize>,
         mut visit: impl FnMut(usize, f64),
     ) {
-        let axes: [AxisWeights; 3] = std::array::from_fn(|d| {
-            let staggering = if face_axis == Some(d) {
-                Staggering::Face
+        let axes: [&AxisWeights; 3] = std::array::from_fn(|d| {
+            if face_axis == Some(d) {
+                &self.face[d]
             } else {
-                Staggering::Centre
-            };
-            self.axis_weights(d, position[d], staggering)
+                &self.centre[d]
+            }
         });
         for c in 0..axes[2].count {
             for b in 0..axes[1].count {
                 let weight_yz = axes[2].weight[c] * axes[1].weight[b];
+                let row = grid.idx(0, axes[1].index[b], axes[2].index[c]);
                 for a in 0..axes[0].count {
-                    let n = grid.idx(axes[0].index[a], axes[1].index[b], axes[2].index[c]);
-                    visit(n, weight_yz * axes[0].weight[a]);
+                    visit(row + axes[0].index[a], weight_yz * axes[0].weight[a]);
                 }
             }
         }
     }
 
-    /// The kernel average of a padded field at `position`.
-    pub fn interpolate(
-        &self,
-        grid: &Grid,
-        field: &[f64],
-        position: [f64; 3],
-        face_axis: Option<usize>,
-    ) -> f64 {
+    /// The kernel average of a padded field.
+    pub fn interpolate(&self, grid: &Grid, field: &[f64], face_axis: Option<usize>) -> f64 {
         let mut sum = 0.0;
-        self.for_each_node(grid, position, face_axis, |n, weight| {
-            sum += weight * field[n]
-        });
+        self.for_each_node(grid, face_axis, |n, weight| sum += weight * field[n]);
         sum
     }
 }
@@ -208,7 +224,9 @@ mod tests {
                 let z = step as f64 / 96.0;
                 for face_axis in [None, Some(0), Some(2)] {
                     let mut total = 0.0;
-                    kernel.for_each_node(&grid, [0.37, 0.01, z], face_axis, |_, w| total += w);
+                    kernel
+                        .stencil([0.37, 0.01, z])
+                        .for_each_node(&grid, face_axis, |_, w| total += w);
                     assert!((total - 1.0).abs() < 1e-14, "width {width} z {z}: {total}");
                 }
             }
@@ -232,7 +250,9 @@ mod tests {
                 }
             }
         }
-        let value = kernel.interpolate(&grid, &field, [0.5, 0.2, 0.47], None);
+        let value = kernel
+            .stencil([0.5, 0.2, 0.47])
+            .interpolate(&grid, &field, None);
         assert!((value - 1.41).abs() < 1e-12, "{value}");
     }
 

@@ -47,7 +47,7 @@ use crate::grid::Grid;
 use crate::particles::contact::{add, dot, scale, sub};
 use crate::particles::{DemModel, FluidLoad};
 use drag::{DragInput, DragModel};
-use kernel::Kernel;
+use kernel::{Kernel, Stencil};
 
 /// Which way the phases act on each other.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -122,23 +122,18 @@ impl Coupling {
         self.parameters.mode == CouplingMode::FourWay
     }
 
-    /// The solid volume fraction of cells (None) or of the faces normal to an axis, padded,
-    /// from the grains at `positions`, before clamping.
-    fn solid_fraction(
-        &self,
-        grid: &Grid,
-        dem: &DemModel,
-        positions: &[[f64; 3]],
-        face_axis: Option<usize>,
-    ) -> Vec<f64> {
-        let mut solid = vec![0.0; grid.len()];
+    /// The solid volume fraction of the cells and of the faces normal to x, y, z (padded), from
+    /// the grains at the anchor positions, before clamping.
+    fn solid_fractions(&self, grid: &Grid, dem: &DemModel) -> [Vec<f64>; 4] {
+        let mut solid: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; grid.len()]);
         let cell_volume = grid.cell_volume();
-        for (position, radius) in positions.iter().zip(&dem.particles.radius) {
+        for (position, radius) in self.anchor.iter().zip(&dem.particles.radius) {
             let volume = sphere_volume(*radius) / cell_volume;
-            self.kernel
-                .for_each_node(grid, *position, face_axis, |n, weight| {
-                    solid[n] += volume * weight
-                });
+            let stencil = self.kernel.stencil(*position);
+            for (set, field) in solid.iter_mut().enumerate() {
+                let face_axis = set.checked_sub(1);
+                stencil.for_each_node(grid, face_axis, |n, weight| field[n] += volume * weight);
+            }
         }
         solid
     }
@@ -152,17 +147,16 @@ impl Coupling {
             fill_ghosts(grid, &mut eps, FieldKind::Scalar);
             eps
         };
-        let solid = self.solid_fraction(grid, dem, &self.anchor, None);
-        let clamped = compact(grid, |n| solid[n])
+        let [cells, x, y, z] = self.solid_fractions(grid, dem);
+        let clamped = compact(grid, |n| cells[n])
             .iter()
             .filter(|phi| 1.0 - **phi < min)
             .count();
-        let cell = to_porosity(solid);
-        let face = std::array::from_fn(|axis| {
-            let mut face = to_porosity(self.solid_fraction(grid, dem, &self.anchor, Some(axis)));
-            clear_wall_faces(grid, &mut face, axis);
-            face
-        });
+        let cell = to_porosity(cells);
+        let mut face = [x, y, z].map(to_porosity);
+        for (axis, face) in face.iter_mut().enumerate() {
+            clear_wall_faces(grid, face, axis);
+        }
         (cell, face, clamped)
     }
 
@@ -190,12 +184,16 @@ impl Coupling {
             fluid.update_porosity(&cell, &face, &rate);
         }
         let kernel = &self.kernel;
-        let positions = &self.anchor;
-        self.grain_porosity = positions
+        let at_grains: Vec<(f64, [f64; 3])> = self
+            .anchor
             .par_iter()
-            .map(|&x| kernel.interpolate(&grid, &cell, x, None).min(1.0))
+            .map(|&x| {
+                let stencil = kernel.stencil(x);
+                let eps = stencil.interpolate(&grid, &cell, None).min(1.0);
+                (eps, fluid_velocity_at(&stencil, &grid, fluid))
+            })
             .collect();
-        self.fluid_velocity_before = interpolate_velocity(kernel, &grid, fluid, positions);
+        (self.grain_porosity, self.fluid_velocity_before) = at_grains.into_iter().unzip();
         self.previous_porosity = Some(cell);
         let load = self.drag_coefficients(fluid, dem);
         if self.four_way() {
@@ -245,13 +243,13 @@ impl Coupling {
         for (i, position) in self.anchor.iter().enumerate() {
             let coefficient = load.drag_coefficient[i] / cell_volume;
             let velocity = dem.particles.velocity[i];
+            let stencil = self.kernel.stencil(*position);
             let faces = exchange.coefficient.iter_mut().zip(&mut exchange.source);
             for (axis, (k, s)) in faces.enumerate() {
-                self.kernel
-                    .for_each_node(grid, *position, Some(axis), |n, weight| {
-                        k[n] += weight * coefficient;
-                        s[n] += weight * coefficient * velocity[axis];
-                    });
+                stencil.for_each_node(grid, Some(axis), |n, weight| {
+                    k[n] += weight * coefficient;
+                    s[n] += weight * coefficient * velocity[axis];
+                });
             }
         }
         for axis in 0..3 {
@@ -278,8 +276,7 @@ impl Coupling {
         let positions = &self.anchor;
         let density = fluid.parameters.density;
         let viscosity = fluid.parameters.viscosity;
-        let fluid_velocity = interpolate_velocity(kernel, grid, fluid, positions);
-        let pressure_gradient = pressure_gradient_at(kernel, grid, fluid, positions);
+        let gradients = pressure_gradients(grid, &fluid.pressure);
         let curl = self
             .parameters
             .lift
@@ -295,34 +292,40 @@ impl Coupling {
             .par_iter_mut()
             .zip(load.exchange.par_iter_mut())
             .zip(load.added_mass.par_iter_mut())
+            .zip(load.fluid_velocity.par_iter_mut())
             .enumerate()
-            .for_each(|(i, ((external, exchange), added_mass))| {
-                let volume = sphere_volume(particles.radius[i]);
-                // -V grad p' - rho V g + rho V a e_x
-                let mut force = scale(pressure_gradient[i], -volume);
-                force = sub(force, scale(gravity, density * volume));
-                force[0] += density * volume * acceleration;
-                *external = force;
-                *added_mass = added_mass_coefficient * density * volume;
-                let fluid_acceleration = scale(sub(fluid_velocity[i], before[i]), 1.0 / dt);
-                let mut exchange_force = scale(fluid_acceleration, *added_mass);
-                if let Some(curl) = &curl {
-                    let omega: [f64; 3] = std::array::from_fn(|d| {
-                        kernel.interpolate(grid, &curl[d], positions[i], None)
+            .for_each(
+                |(i, (((external, exchange), added_mass), fluid_velocity))| {
+                    let stencil = kernel.stencil(positions[i]);
+                    *fluid_velocity = fluid_velocity_at(&stencil, grid, fluid);
+                    let pressure_gradient: [f64; 3] = std::array::from_fn(|axis| {
+                        stencil.interpolate(grid, &gradients[axis], Some(axis))
                     });
-                    let slip = sub(fluid_velocity[i], particles.velocity[i]);
-                    let lift = lift::saffman_mei(
-                        2.0 * particles.radius[i],
-                        slip,
-                        omega,
-                        density,
-                        viscosity,
-                    );
-                    exchange_force = add(exchange_force, lift);
-                }
-                *exchange = exchange_force;
-            });
-        load.fluid_velocity = fluid_velocity;
+                    let volume = sphere_volume(particles.radius[i]);
+                    // -V grad p' - rho V g + rho V a e_x
+                    let mut force = scale(pressure_gradient, -volume);
+                    force = sub(force, scale(gravity, density * volume));
+                    force[0] += density * volume * acceleration;
+                    *external = force;
+                    *added_mass = added_mass_coefficient * density * volume;
+                    let fluid_acceleration = scale(sub(*fluid_velocity, before[i]), 1.0 / dt);
+                    let mut exchange_force = scale(fluid_acceleration, *added_mass);
+                    if let Some(curl) = &curl {
+                        let omega: [f64; 3] =
+                            std::array::from_fn(|d| stencil.interpolate(grid, &curl[d], None));
+                        let slip = sub(*fluid_velocity, particles.velocity[i]);
+                        let lift = lift::saffman_mei(
+                            2.0 * particles.radius[i],
+                            slip,
+                            omega,
+                            density,
+                            viscosity,
+                        );
+                        exchange_force = add(exchange_force, lift);
+                    }
+                    *exchange = exchange_force;
+                },
+            );
         self.velocity_before.clone_from(&particles.velocity);
         dem.set_fluid_load(load);
     }
@@ -344,16 +347,17 @@ impl Coupling {
         let Some(exchange) = &fluid.exchange else {
             return;
         };
-        for axis in 0..3 {
-            let owed = &mut self.owed[axis];
-            for (owed, applied) in owed.iter_mut().zip(&exchange.applied[axis]) {
+        for (owed, applied) in self.owed.iter_mut().zip(&exchange.applied) {
+            for (owed, applied) in owed.iter_mut().zip(applied) {
                 *owed -= dt * cell_volume * applied;
             }
-            for (position, impulse) in self.anchor.iter().zip(&impulse) {
-                self.kernel
-                    .for_each_node(grid, *position, Some(axis), |n, weight| {
-                        owed[n] -= weight * impulse[axis]
-                    });
+        }
+        for (position, impulse) in self.anchor.iter().zip(&impulse) {
+            let stencil = self.kernel.stencil(*position);
+            for (axis, owed) in self.owed.iter_mut().enumerate() {
+                stencil.for_each_node(grid, Some(axis), |n, weight| {
+                    owed[n] -= weight * impulse[axis]
+                });
             }
         }
     }
@@ -393,33 +397,15 @@ fn compact(grid: &Grid, value: impl Fn(usize) -> f64) -> Vec<f64> {
     out
 }
 
-/// The fluid velocity at each position: every component from its own faces.
-fn interpolate_velocity(
-    kernel: &Kernel,
-    grid: &Grid,
-    fluid: &FluidModel,
-    positions: &[[f64; 3]],
-) -> Vec<[f64; 3]> {
-    positions
-        .par_iter()
-        .map(|&x| {
-            std::array::from_fn(|axis| {
-                kernel.interpolate(grid, &fluid.velocity[axis], x, Some(axis))
-            })
-        })
-        .collect()
+/// The fluid velocity at a grain: every component from its own faces.
+fn fluid_velocity_at(stencil: &Stencil, grid: &Grid, fluid: &FluidModel) -> [f64; 3] {
+    std::array::from_fn(|axis| stencil.interpolate(grid, &fluid.velocity[axis], Some(axis)))
 }
 
-/// grad p' at each position: each component is the face difference of the pressure on the
-/// faces normal to it, interpolated with those faces' weights.
-fn pressure_gradient_at(
-    kernel: &Kernel,
-    grid: &Grid,
-    fluid: &FluidModel,
-    positions: &[[f64; 3]],
-) -> Vec<[f64; 3]> {
-    let pressure = &fluid.pressure;
-    let gradients: [Vec<f64>; 3] = std::array::from_fn(|axis| {
+/// grad p' on the faces (padded, one array per component): the face difference of the
+/// pressure, as the fluid's predictor and projection use it.
+fn pressure_gradients(grid: &Grid, pressure: &[f64]) -> [Vec<f64>; 3] {
+    std::array::from_fn(|axis| {
         let stride = grid.stride[axis];
         let inv_h = 1.0 / grid.h[axis];
         (0..grid.len())
@@ -431,13 +417,7 @@ fn pressure_gradient_at(
                 }
             })
             .collect()
-    });
-    positions
-        .par_iter()
-        .map(|&x| {
-            std::array::from_fn(|axis| kernel.interpolate(grid, &gradients[axis], x, Some(axis)))
-        })
-        .collect()
+    })
 }
 
 /// curl u at the cell centres (padded; interior filled), from central differences of the
