@@ -336,3 +336,24 @@ fn run_writes_the_output_directory_and_the_resolved_case_reruns() {
         .collect();
     assert!(leftovers.is_empty());
 }
+
+/// Every ready case in `cases/` is valid: `sheetflow check` accepts it.
+#[test]
+fn every_ready_case_passes_check() {
+    let directory = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&directory).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|extension| extension == "toml") {
+            let output = common::sheetflow(&["check", path.to_str().unwrap()]);
+            assert!(
+                output.status.success(),
+                "{}: {}",
+                path.display(),
+                String::from_utf8_lossy(&output.stderr)
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 9, "only {checked} cases found");
+}
