@@ -344,7 +344,10 @@ fn every_ready_case_passes_check() {
     let mut checked = 0;
     for entry in std::fs::read_dir(&directory).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|extension| extension == "toml") {
+        if path
+            .extension()
+            .is_some_and(|extension| extension == "toml")
+        {
             let output = common::sheetflow(&["check", path.to_str().unwrap()]);
             assert!(
                 output.status.success(),

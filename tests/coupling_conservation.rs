@@ -187,3 +187,48 @@ dt = 1e-3
         "grain drift {largest_drift:.3e} m"
     );
 }
+
+/// A coupled run gives bit-identical grains and fluid on 1 and 2 threads (the spreading is
+/// serial and in grain order, interpolation is per grain, the DEM and the fluid reductions are
+/// ordered). 2500 grains and 32 x 32 x 16 cells: large enough for the parallel paths.
+#[test]
+fn coupled_results_do_not_depend_on_the_thread_count() {
+    let text = r#"
+[domain]
+size = [9.6e-3, 9.6e-3, 4.8e-3]
+cells = [32, 32, 16]
+[boundaries]
+x = "periodic"
+y = "periodic"
+bottom = "no_slip"
+top = "pressure"
+[forcing]
+kind = "constant"
+acceleration = 0.5
+[particles]
+diameter = 3e-4
+count = 2500
+insert_between = [5e-4, 4.3e-3]
+[coupling]
+lift = true
+lubrication = true
+[time]
+end = 5e-4
+dt = 1e-4
+"#;
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut simulation = common::simulation(text);
+            common::advance_to(&mut simulation, 5e-4);
+            let dem = simulation.dem.unwrap();
+            (dem.particles.position, simulation.model.velocity)
+        })
+    };
+    let (one, two) = (run(1), run(2));
+    assert!(one.0.len() > sheetflow::particles::SERIAL_PARTICLES);
+    assert!(one == two, "1 and 2 threads differ");
+}
