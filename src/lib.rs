@@ -12,6 +12,7 @@ pub mod coupling;
 pub mod diagnostics;
 pub mod fluid;
 pub mod forcing;
+pub mod formulae;
 pub mod grid;
 pub mod output;
 pub mod particles;

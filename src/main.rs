@@ -1,4 +1,6 @@
-//! The `sheetflow` command line (design.md §3): run, check, bench.
+//! The `sheetflow` command line (design.md §3): run, check, bench, formula.
+
+mod formula_command;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -43,7 +45,16 @@ enum Command {
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         overrides: Vec<String>,
     },
-    /// Throughput benchmarks: fluid, dem (default: both).
+    /// Evaluate a transport formula, threshold or settling velocity, e.g.
+    /// `sheetflow formula meyer_peter_muller --theta 0.1:1.5:8` (`sheetflow formula list`).
+    Formula {
+        /// The formula's name.
+        name: String,
+        /// --key value pairs; one value may be a range low:high:count.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        arguments: Vec<String>,
+    },
+    /// Throughput benchmarks: fluid, dem, coupled (default: all).
     Bench {
         /// Which benchmark (default: all).
         name: Option<String>,
@@ -63,6 +74,13 @@ fn main() -> ExitCode {
         } => on_threads(threads, || run(&case, out, &overrides)),
         Command::Check { case, overrides } => check(&case, &overrides),
         Command::Bench { name, threads } => on_threads(threads, || bench(name.as_deref())),
+        Command::Formula { name, arguments } => {
+            formula_command::formula(&name, &arguments).map(|lines| {
+                for line in lines {
+                    println!("{line}");
+                }
+            })
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

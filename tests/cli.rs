@@ -360,3 +360,61 @@ fn every_ready_case_passes_check() {
     }
     assert!(checked >= 9, "only {checked} cases found");
 }
+
+#[test]
+fn formula_prints_values_tables_and_clear_errors() {
+    let stdout = sheetflow_ok(&["formula", "meyer_peter_muller", "--theta", "1"]);
+    assert!(stdout.contains("theta=1 phi=7.442680e0"), "{stdout}");
+    let table = sheetflow_ok(&[
+        "formula",
+        "ribberink",
+        "--theta",
+        "0.02:1.5:5",
+        "--theta_cr",
+        "0.05",
+    ]);
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 5, "{table}");
+    assert!(lines[0].contains("theta=0.02") && lines[0].contains("phi=0.000000e0"));
+    assert!(lines[4].contains("theta=1.5"));
+    let listing = sheetflow_ok(&["formula", "list"]);
+    assert!(listing.contains("dibajnia_watanabe") && listing.contains("phase_lag"));
+    for (arguments, expected) in [
+        (
+            vec!["formula", "stokes_drag"],
+            "unknown formula `stokes_drag`",
+        ),
+        (
+            vec!["formula", "wilson", "--thet", "1"],
+            "wilson takes no --thet",
+        ),
+        (
+            vec!["formula", "wilson", "--theta"],
+            "--theta needs a value",
+        ),
+        (
+            vec!["formula", "wilson", "--theta", "abc"],
+            "`abc` is not a finite number",
+        ),
+        (
+            vec!["formula", "wilson", "--theta", "0:1:1"],
+            "must be 2 to 10000",
+        ),
+        (
+            vec!["formula", "swart", "--ks", "-1"],
+            "--ks = -1: must be positive",
+        ),
+        (
+            vec!["formula", "wilson", "--rho_s", "900"],
+            "--rho_s must exceed --rho",
+        ),
+    ] {
+        let output = sheetflow(&arguments);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{arguments:?} accepted");
+        assert!(
+            stderr.contains(expected),
+            "{arguments:?}: expected `{expected}` in {stderr}"
+        );
+    }
+}
