@@ -8,7 +8,7 @@ use std::time::Instant;
 use crate::case::schema::{InitialVelocity, SettleSpec, TimeStep, Writer};
 use crate::case::{self, CaseError, LoadedCase};
 use crate::coupling::Coupling;
-use crate::diagnostics;
+use crate::diagnostics::{self, sediment};
 use crate::fluid::FluidModel;
 use crate::fluid::pressure::SolveFailure;
 use crate::forcing::BodyForce;
@@ -19,8 +19,8 @@ use crate::particles::DemModel;
 use crate::particles::bed::{self, SettleReport};
 
 /// Names, units and descriptions of the variables of `profiles.nc`, in writing order: the
-/// first three always; `u_s` and `flux` with particles.
-const PROFILE_VARIABLES: [(&str, &str, &str); 5] = [
+/// first three always; `u_s`, `flux` and `temperature` with particles.
+const PROFILE_VARIABLES: [(&str, &str, &str); 6] = [
     ("u", "m s-1", "plane-averaged fluid x-velocity"),
     (
         "p",
@@ -34,6 +34,11 @@ const PROFILE_VARIABLES: [(&str, &str, &str); 5] = [
         "plane-averaged particle x-velocity (volume-weighted)",
     ),
     ("flux", "m s-1", "sediment flux density c * u_s"),
+    (
+        "temperature",
+        "m2 s-2",
+        "granular temperature (velocity variance / 3)",
+    ),
 ];
 
 /// Largest overlap of two grains, as a fraction of the diameter, before a run is stopped.
@@ -104,6 +109,8 @@ struct Writers {
     plan: OutputPlan,
     series: CsvSeries,
     has_free_stream: bool,
+    /// Column state of the last output, for the momentum-balance bed shear stress.
+    column: ColumnState,
     profile_times: Vec<f64>,
     /// Rows (one per output time) of each profile variable, in the order of `profile_variables`.
     profile_rows: Vec<Vec<Vec<f64>>>,
@@ -244,6 +251,14 @@ impl Simulation {
         }
         if self.dem.is_some() {
             header.extend([
+                "q_s",
+                "phi",
+                "tau_column",
+                "theta",
+                "still_bed",
+                "sheet_top",
+                "delta_s",
+                "erosion_depth",
                 "u_s_mean",
                 "w_s_mean",
                 "particle_ke",
@@ -266,6 +281,7 @@ impl Simulation {
             plan,
             series: CsvSeries::new(&header),
             has_free_stream,
+            column: ColumnState::default(),
             profile_times: Vec::new(),
             profile_rows: Vec::new(),
             vtk_entries: Vec::new(),
@@ -536,6 +552,13 @@ impl Simulation {
                     let statistics = dem.statistics;
                     let mobile = dem.particles.mobile_count().max(1) as f64;
                     let mean = dem.particles.mean_mobile_velocity();
+                    row.extend(sediment_row(
+                        model,
+                        dem,
+                        self.coupling.as_ref(),
+                        &self.body_force,
+                        &mut writers.column,
+                    ));
                     row.extend([
                         mean[0],
                         mean[2],
@@ -567,9 +590,13 @@ impl Simulation {
                 ];
                 match &self.dem {
                     Some(dem) => {
-                        let (c, u_s) = diagnostics::particle_profiles(&model.grid, &dem.particles);
-                        let flux = c.iter().zip(&u_s).map(|(c, u)| c * u).collect();
-                        rows.extend([c, u_s, flux]);
+                        let grains = sediment::grain_profiles(&model.grid, &dem.particles);
+                        rows.extend([
+                            grains.concentration,
+                            grains.velocity,
+                            grains.flux,
+                            grains.temperature,
+                        ]);
                     }
                     None => rows.push(diagnostics::solid_fraction_profile(model)),
                 }
@@ -631,6 +658,92 @@ impl Simulation {
         }
         Ok(())
     }
+}
+
+/// What the sediment diagnostics keep between outputs.
+#[derive(Clone, Copy, Debug, Default)]
+struct ColumnState {
+    /// Time (s) and x momentum of fluid and mobile grains (kg m/s) at the last output.
+    previous: Option<(f64, f64)>,
+    /// Still-bed level at the first output (m), the reference of the erosion depth.
+    initial_still_bed: Option<f64>,
+}
+
+/// The sediment columns of `series.csv`: q_s, Phi, tau_column, theta, still bed, sheet top,
+/// delta_s, erosion depth (physics.md §4). `tau_column` is the bed shear stress from the
+/// column's momentum balance, `(driving force - dP_x/dt) / A` over the interval since the last
+/// output, with P_x the x momentum of the fluid, the mobile grains and the exchange still owed,
+/// and the driving force `rho a (V_box - V_fixed)` (the mean of a(t) over the interval): the
+/// stress the floor and the fixed grains exert on everything that moves.
+fn sediment_row(
+    model: &FluidModel,
+    dem: &DemModel,
+    coupling: Option<&Coupling>,
+    body_force: &BodyForce,
+    column: &mut ColumnState,
+) -> [f64; 8] {
+    let grid = &model.grid;
+    let particles = &dem.particles;
+    let area = grid.size[0] * grid.size[1];
+    let q_s = sediment::transport_rate(particles, area);
+    let mut diameters: Vec<f64> = (0..particles.len())
+        .filter(|&i| !particles.fixed[i])
+        .map(|i| 2.0 * particles.radius[i])
+        .collect();
+    diameters.sort_by(f64::total_cmp);
+    let d50 = diameters
+        .get(diameters.len() / 2)
+        .copied()
+        .unwrap_or(f64::NAN);
+    let volume_of = |i: usize| 4.0 / 3.0 * std::f64::consts::PI * particles.radius[i].powi(3);
+    let (mobile_mass, mobile_volume, fixed_volume) =
+        (0..particles.len()).fold((0.0, 0.0, 0.0), |(m, v, f), i| {
+            if particles.fixed[i] {
+                (m, v, f + volume_of(i))
+            } else {
+                (m + particles.mass[i], v + volume_of(i), f)
+            }
+        });
+    let rho = model.parameters.density;
+    let reduced_density = mobile_mass / mobile_volume - rho;
+    let gravity = dem.gravity[2].abs();
+    let phi = q_s / (reduced_density / rho * gravity * d50.powi(3)).sqrt();
+    let momentum = diagnostics::fluid_momentum(model)
+        + particles.momentum()[0]
+        + coupling.map_or(0.0, |coupling| coupling.owed_momentum()[0]);
+    let time = model.time;
+    let tau_column = match column.previous {
+        Some((start, previous)) if time > start => {
+            let samples = 16;
+            let mean_acceleration = (0..samples)
+                .map(|s| {
+                    body_force
+                        .acceleration(start + (s as f64 + 0.5) / samples as f64 * (time - start))
+                })
+                .sum::<f64>()
+                / samples as f64;
+            let driving = rho
+                * mean_acceleration
+                * (grid.size[0] * grid.size[1] * grid.size[2] - fixed_volume);
+            (driving - (momentum - previous) / (time - start)) / area
+        }
+        _ => f64::NAN,
+    };
+    column.previous = Some((time, momentum));
+    let theta = tau_column / (reduced_density * gravity * d50);
+    let heights: Vec<f64> = (1..=grid.n[2]).map(|k| grid.z_centre(k)).collect();
+    let levels = sediment::sheet_levels(&heights, &sediment::grain_profiles(grid, particles));
+    let initial = *column.initial_still_bed.get_or_insert(levels.still_bed);
+    [
+        q_s,
+        phi,
+        tau_column,
+        theta,
+        levels.still_bed,
+        levels.sheet_top,
+        levels.thickness(),
+        initial - levels.still_bed,
+    ]
 }
 
 /// The particles as VTK points: id, diameter, velocity, angular velocity, fixed.

@@ -2,11 +2,9 @@
 //! thesis's convergence rate (4.6.2). Sums are taken per z-plane and then in plane order, which
 //! keeps them independent of the thread count and ready to become an all-reduce.
 
-use rayon::prelude::*;
+pub mod sediment;
 
-use crate::coupling::kernel::{Kernel, Staggering};
-use crate::grid::Grid;
-use crate::particles::Particles;
+use rayon::prelude::*;
 
 use crate::fluid::FluidModel;
 
@@ -44,32 +42,20 @@ pub fn solid_fraction_profile(model: &FluidModel) -> Vec<f64> {
         .collect()
 }
 
-/// Plane-averaged solid fraction `c` and grain x-velocity `u_s` (volume-weighted) per cell layer,
-/// from the grains themselves: each grain's volume goes to the layers by the 1-D hat kernel of
-/// one cell (mirrored at walls, as the porosity kernel), so `sum_k c_k V_layer` is the grain
-/// volume. `u_s` is zero in layers without grains.
-pub fn particle_profiles(grid: &Grid, particles: &Particles) -> (Vec<f64>, Vec<f64>) {
-    let kernel = Kernel::new(grid, 0.0);
-    let nz = grid.n[2];
-    let mut volume = vec![0.0; nz];
-    let mut momentum = vec![0.0; nz];
-    for i in 0..particles.len() {
-        let grain_volume = 4.0 / 3.0 * std::f64::consts::PI * particles.radius[i].powi(3);
-        let weights = kernel.axis_weights(2, particles.position[i][2], Staggering::Centre);
-        for c in 0..weights.count {
-            let k = weights.index[c] - 1;
-            volume[k] += weights.weight[c] * grain_volume;
-            momentum[k] += weights.weight[c] * grain_volume * particles.velocity[i][0];
+/// x momentum of the fluid, `sum rho eps u V_cell` over the x-face unknowns (kg m/s).
+pub fn fluid_momentum(model: &FluidModel) -> f64 {
+    let grid = &model.grid;
+    let ranges = grid.unknown_ranges(0);
+    let mut sum = 0.0;
+    for k in ranges[2].0..=ranges[2].1 {
+        for j in ranges[1].0..=ranges[1].1 {
+            for i in ranges[0].0..=ranges[0].1 {
+                let n = grid.idx(i, j, k);
+                sum += model.porosity_face[0][n] * model.velocity[0][n];
+            }
         }
     }
-    let layer_volume = grid.size[0] * grid.size[1] * grid.h[2];
-    let c = volume.iter().map(|v| v / layer_volume).collect();
-    let u_s = volume
-        .iter()
-        .zip(&momentum)
-        .map(|(v, m)| if *v > 0.0 { m / v } else { 0.0 })
-        .collect();
-    (c, u_s)
+    sum * model.parameters.density * grid.cell_volume()
 }
 
 /// Fluid-volume-weighted mean x-velocity sum(eps u) / sum(eps) over the x-faces (m/s).
