@@ -8,6 +8,7 @@ use std::time::Instant;
 use crate::case::schema::{InitialVelocity, SettleSpec, TimeStep, Writer};
 use crate::case::{self, CaseError, LoadedCase};
 use crate::coupling::Coupling;
+use crate::diagnostics::phase::{PeriodIntegrals, PeriodSummary, PhaseAverager};
 use crate::diagnostics::{self, sediment};
 use crate::fluid::FluidModel;
 use crate::fluid::pressure::SolveFailure;
@@ -15,8 +16,8 @@ use crate::forcing::BodyForce;
 use crate::output::netcdf::{self, ProfileVariable};
 use crate::output::vtk::{self, CellArray};
 use crate::output::{CsvSeries, write_atomic};
-use crate::particles::DemModel;
 use crate::particles::bed::{self, SettleReport};
+use crate::particles::{DemModel, Particles};
 
 /// Names, units and descriptions of the variables of `profiles.nc`, in writing order: the
 /// first three always; `u_s`, `flux` and `temperature` with particles.
@@ -100,6 +101,9 @@ pub struct OutputPlan {
     pub every: f64,
     pub writers: Vec<Writer>,
     pub vtk_every: f64,
+    /// Phase bins and spin-up periods of the phase averages (periodic forcing with particles).
+    pub phase_bins: usize,
+    pub spin_up_periods: f64,
     /// The resolved case text, written as `case.toml`.
     pub resolved_case: String,
 }
@@ -111,6 +115,10 @@ struct Writers {
     has_free_stream: bool,
     /// Column state of the last output, for the momentum-balance bed shear stress.
     column: ColumnState,
+    /// Phase-binned profiles (periodic forcing with particles).
+    phase_average: Option<PhaseAverager>,
+    /// Rows of `periods.csv`.
+    periods: CsvSeries,
     profile_times: Vec<f64>,
     /// Rows (one per output time) of each profile variable, in the order of `profile_variables`.
     profile_rows: Vec<Vec<Vec<f64>>>,
@@ -127,6 +135,10 @@ pub struct Simulation {
     pub dem: Option<DemModel>,
     /// The coupling of particles and fluid, when the case has a `[coupling]`.
     pub coupling: Option<Coupling>,
+    /// Per-period integrals of a periodic forcing with particles.
+    pub period_integrals: Option<PeriodIntegrals>,
+    /// The completed periods.
+    pub period_summaries: Vec<PeriodSummary>,
     /// DEM step (s): the fluid step is split into whole DEM sub-steps no longer than this.
     pub dem_dt: f64,
     /// Settling stage to run before the time loop.
@@ -151,6 +163,8 @@ impl Simulation {
             model,
             dem: None,
             coupling: None,
+            period_integrals: None,
+            period_summaries: Vec::new(),
             dem_dt: f64::INFINITY,
             settle_spec: None,
             body_force,
@@ -228,6 +242,7 @@ impl Simulation {
             if let Some(dem) = &mut simulation.dem {
                 dem.lubrication = case::coupling::lubrication(spec);
             }
+            simulation.period_integrals = simulation.body_force.period().map(PeriodIntegrals::new);
         }
         if let Some(directory) = directory {
             let every = spec.output.every.unwrap_or(spec.time.end / 100.0);
@@ -236,6 +251,8 @@ impl Simulation {
                 every,
                 writers: spec.output.writers.clone(),
                 vtk_every: spec.output.vtk_every.unwrap_or(every),
+                phase_bins: spec.output.phase_bins,
+                spin_up_periods: spec.output.spin_up_periods,
                 resolved_case: case::to_toml(spec),
             });
         }
@@ -277,11 +294,29 @@ impl Simulation {
             "wall_time",
         ]);
         let wants_vtk = plan.writers.contains(&Writer::Vtk);
+        let phase_average = match (self.body_force.period(), &self.dem) {
+            (Some(period), Some(_)) => Some(PhaseAverager::new(
+                period,
+                plan.phase_bins,
+                plan.spin_up_periods * period,
+            )),
+            _ => None,
+        };
         self.writers = Some(Writers {
             plan,
             series: CsvSeries::new(&header),
             has_free_stream,
             column: ColumnState::default(),
+            phase_average,
+            periods: CsvSeries::new(&[
+                "period",
+                "time_end",
+                "net_q_s",
+                "net_phi",
+                "q_s_lag_degrees",
+                "max_delta_s",
+                "max_erosion_depth",
+            ]),
             profile_times: Vec::new(),
             profile_rows: Vec::new(),
             vtk_entries: Vec::new(),
@@ -352,7 +387,41 @@ impl Simulation {
         if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
             coupling.after_particles(&self.model, dem, dt);
         }
+        self.integrate_period(dt)?;
         Ok(dt)
+    }
+
+    /// Book the step into the period integrals; a completed period goes to `periods.csv`.
+    fn integrate_period(&mut self, dt: f64) -> Result<(), RunError> {
+        let (Some(integrals), Some(dem)) = (&mut self.period_integrals, &self.dem) else {
+            return Ok(());
+        };
+        let grid = &self.model.grid;
+        let transport = sediment::transport_rate(&dem.particles, grid.size[0] * grid.size[1]);
+        let time = self.model.time;
+        let free_stream = self.body_force.free_stream(time - 0.5 * dt).unwrap_or(0.0);
+        let Some(summary) = integrals.step(time, dt, transport, free_stream) else {
+            return Ok(());
+        };
+        self.period_summaries.push(summary);
+        if let Some(writers) = &mut self.writers {
+            let scale = transport_scale(&self.model, dem);
+            let row = [
+                summary.index as f64,
+                time,
+                summary.net_transport,
+                summary.net_transport / scale,
+                summary.transport_lag_degrees,
+                summary.max_thickness,
+                summary.max_erosion,
+            ];
+            let path = writers.plan.directory.join("periods.csv");
+            writers
+                .periods
+                .append(&path, &row)
+                .map_err(|error| RunError::Output(format!("cannot write periods.csv: {error}")))?;
+        }
+        Ok(())
     }
 
     /// Sub-step the particles over one fluid step of `dt` (s).
@@ -552,13 +621,17 @@ impl Simulation {
                     let statistics = dem.statistics;
                     let mobile = dem.particles.mobile_count().max(1) as f64;
                     let mean = dem.particles.mean_mobile_velocity();
-                    row.extend(sediment_row(
+                    let sediment_columns = sediment_row(
                         model,
                         dem,
                         self.coupling.as_ref(),
                         &self.body_force,
                         &mut writers.column,
-                    ));
+                    );
+                    if let Some(integrals) = &mut self.period_integrals {
+                        integrals.observe_levels(sediment_columns[6], sediment_columns[7]);
+                    }
+                    row.extend(sediment_columns);
                     row.extend([
                         mean[0],
                         mean[2],
@@ -625,6 +698,40 @@ impl Simulation {
                 );
                 write_atomic(&directory.join("profiles.nc"), &bytes)
                     .map_err(|error| io_error("profiles.nc", error))?;
+                if let Some(averager) = &mut writers.phase_average {
+                    let latest: Vec<Vec<f64>> = writers
+                        .profile_rows
+                        .iter()
+                        .map(|rows| rows.last().cloned().unwrap_or_default())
+                        .collect();
+                    averager.add(time, &latest);
+                    let averages = averager.averages(latest.len(), heights.len());
+                    let variables: Vec<ProfileVariable> = PROFILE_VARIABLES
+                        .iter()
+                        .zip(averages)
+                        .map(|((name, units, long_name), rows)| ProfileVariable {
+                            name: name.to_string(),
+                            units: units.to_string(),
+                            long_name: format!("phase-averaged {long_name}"),
+                            rows,
+                        })
+                        .collect();
+                    let phases = averager.phases();
+                    let axis = netcdf::Axis {
+                        name: "phase",
+                        units: "degree",
+                        long_name: "phase of the forcing period (bin centre)",
+                        values: &phases,
+                    };
+                    let bytes = netcdf::encode_on(
+                        "sheetflow phase-averaged profiles",
+                        &axis,
+                        &heights,
+                        &variables,
+                    );
+                    write_atomic(&directory.join("phase_averages.nc"), &bytes)
+                        .map_err(|error| io_error("phase_averages.nc", error))?;
+                }
             }
         }
         let vtk_slack = 1e-9 * writers.plan.vtk_every;
@@ -660,6 +767,36 @@ impl Simulation {
     }
 }
 
+/// sqrt((s - 1) g D50^3) of the mobile grains (m^2/s): q_s = Phi times this.
+fn transport_scale(model: &FluidModel, dem: &DemModel) -> f64 {
+    let (d50, grain_density) = mobile_grain_size_and_density(&dem.particles);
+    let rho = model.parameters.density;
+    ((grain_density - rho) / rho * dem.gravity[2].abs() * d50.powi(3)).sqrt()
+}
+
+/// Median diameter (m) and mean density (kg/m^3) of the mobile grains.
+fn mobile_grain_size_and_density(particles: &Particles) -> (f64, f64) {
+    let mut diameters: Vec<f64> = (0..particles.len())
+        .filter(|&i| !particles.fixed[i])
+        .map(|i| 2.0 * particles.radius[i])
+        .collect();
+    diameters.sort_by(f64::total_cmp);
+    let d50 = diameters
+        .get(diameters.len() / 2)
+        .copied()
+        .unwrap_or(f64::NAN);
+    let (mass, volume) =
+        (0..particles.len())
+            .filter(|&i| !particles.fixed[i])
+            .fold((0.0, 0.0), |(m, v), i| {
+                (
+                    m + particles.mass[i],
+                    v + 4.0 / 3.0 * std::f64::consts::PI * particles.radius[i].powi(3),
+                )
+            });
+    (d50, mass / volume)
+}
+
 /// What the sediment diagnostics keep between outputs.
 #[derive(Clone, Copy, Debug, Default)]
 struct ColumnState {
@@ -686,28 +823,15 @@ fn sediment_row(
     let particles = &dem.particles;
     let area = grid.size[0] * grid.size[1];
     let q_s = sediment::transport_rate(particles, area);
-    let mut diameters: Vec<f64> = (0..particles.len())
-        .filter(|&i| !particles.fixed[i])
-        .map(|i| 2.0 * particles.radius[i])
-        .collect();
-    diameters.sort_by(f64::total_cmp);
-    let d50 = diameters
-        .get(diameters.len() / 2)
-        .copied()
-        .unwrap_or(f64::NAN);
-    let volume_of = |i: usize| 4.0 / 3.0 * std::f64::consts::PI * particles.radius[i].powi(3);
-    let (mobile_mass, mobile_volume, fixed_volume) =
-        (0..particles.len()).fold((0.0, 0.0, 0.0), |(m, v, f), i| {
-            if particles.fixed[i] {
-                (m, v, f + volume_of(i))
-            } else {
-                (m + particles.mass[i], v + volume_of(i), f)
-            }
-        });
+    let (d50, grain_density) = mobile_grain_size_and_density(particles);
+    let fixed_volume: f64 = (0..particles.len())
+        .filter(|&i| particles.fixed[i])
+        .map(|i| 4.0 / 3.0 * std::f64::consts::PI * particles.radius[i].powi(3))
+        .sum();
     let rho = model.parameters.density;
-    let reduced_density = mobile_mass / mobile_volume - rho;
+    let reduced_density = grain_density - rho;
     let gravity = dem.gravity[2].abs();
-    let phi = q_s / (reduced_density / rho * gravity * d50.powi(3)).sqrt();
+    let phi = q_s / transport_scale(model, dem);
     let momentum = diagnostics::fluid_momentum(model)
         + particles.momentum()[0]
         + coupling.map_or(0.0, |coupling| coupling.owed_momentum()[0]);

@@ -518,6 +518,20 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
     checks.range("time.max_dt", max_dt, 0.0, 1e6, true);
     let every = *case.output.every.get_or_insert(end / 100.0);
     checks.range("output.every", every, 0.0, 1e7, true);
+    checks.range(
+        "output.phase_bins",
+        case.output.phase_bins as f64,
+        2.0,
+        360.0,
+        false,
+    );
+    checks.range(
+        "output.spin_up_periods",
+        case.output.spin_up_periods,
+        0.0,
+        1000.0,
+        false,
+    );
     if let Some(vtk_every) = case.output.vtk_every {
         checks.range("output.vtk_every", vtk_every, 0.0, 1e7, true);
         if !case.output.writers.contains(&Writer::Vtk) {

@@ -370,6 +370,19 @@ pub struct Output {
     /// Interval of VTK output (s); default `every`. Needs "vtk" in writers.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vtk_every: Option<f64>,
+    /// Periodic forcing with particles: phase bins of `phase_averages.nc`, [2, 360]; default 12.
+    #[serde(default = "phase_bins")]
+    pub phase_bins: usize,
+    /// Periods of spin-up before phase averaging starts, [0, 1000]; default 1.
+    #[serde(default = "spin_up_periods")]
+    pub spin_up_periods: f64,
+}
+
+fn phase_bins() -> usize {
+    12
+}
+fn spin_up_periods() -> f64 {
+    1.0
 }
 
 fn default_writers() -> Vec<Writer> {
@@ -382,6 +395,8 @@ impl Default for Output {
             every: None,
             writers: default_writers(),
             vtk_every: None,
+            phase_bins: phase_bins(),
+            spin_up_periods: spin_up_periods(),
         }
     }
 }

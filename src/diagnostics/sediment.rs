@@ -10,9 +10,10 @@
 //!
 //! with w_k the one-cell hat in z of the porosity kernel (mirrored at walls), so every grain's
 //! volume is counted once. Levels (linear interpolation between layer centres):
-//! - still-bed level z_b: going up from the floor, the first height where the grains move
-//!   (|u_s| > 5 % of max(max |u_s|, 1 cm/s)) or the bed thins (c < c_max / 2); at rest this is
-//!   the bed surface, in sheet flow it lies below it;
+//! - still-bed level z_b: going up from the densest layer, the first height where the grains
+//!   move (|u_s| > 5 % of max(max |u_s|, 1 cm/s)) or the bed thins (c < c_max / 2); at rest this
+//!   is the bed surface, in sheet flow it lies below it, and when even the densest layer moves
+//!   (the whole bed is sheet flow) it is that layer's centre;
 //! - top of the sheet layer z_t: the highest height where c = 8 % (Dohmen-Janssen 1999);
 //! - sheet-layer thickness delta_s = z_t - z_b; erosion depth d_c = z_b(t = 0) - z_b(t).
 
@@ -134,21 +135,23 @@ pub fn sheet_levels(heights: &[f64], profiles: &GrainProfiles) -> SheetLevels {
     let reference = speed.iter().copied().fold(MIN_REFERENCE_SPEED, f64::max);
     let moving = MOVING_FRACTION * reference;
     let dense = 0.5 * c_max;
-    let mut still_bed = f64::NAN;
-    // The floor layers may be below c_max / 2 (a rough layer); start at the densest layer.
+    // The floor layers may be below c_max / 2 (a rough layer); start at the densest layer. If
+    // even that one moves, the whole bed is in motion and the still bed is the densest layer.
     let densest = c.iter().position(|&value| value == c_max).unwrap_or(0);
-    for k in densest.max(1)..c.len() {
-        if speed[k] > moving {
-            still_bed = crossing(heights, &speed, k, moving);
-            break;
-        }
-        if c[k] < dense {
-            still_bed = crossing(heights, c, k, dense);
-            break;
-        }
-    }
-    if still_bed.is_nan() && speed[densest] > moving {
+    let mut still_bed = f64::NAN;
+    if speed[densest] > moving {
         still_bed = heights[densest];
+    } else {
+        for k in densest + 1..c.len() {
+            if speed[k] > moving {
+                still_bed = crossing(heights, &speed, k, moving);
+                break;
+            }
+            if c[k] < dense {
+                still_bed = crossing(heights, c, k, dense);
+                break;
+            }
+        }
     }
     let sheet_top = (1..c.len())
         .rev()
@@ -282,5 +285,11 @@ mod tests {
         };
         let levels = sheet_levels(&heights, &resting);
         assert!((levels.still_bed - 3e-3).abs() < 1e-9, "{levels:?}");
+        // A bed moving all through: the still bed is the densest (first) layer.
+        let sliding = GrainProfiles {
+            velocity: vec![0.5; 50],
+            ..resting
+        };
+        assert_eq!(sheet_levels(&heights, &sliding).still_bed, heights[0]);
     }
 }

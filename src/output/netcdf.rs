@@ -59,11 +59,36 @@ pub fn encode(
     heights: &[f64],
     variables: &[ProfileVariable],
 ) -> Vec<u8> {
+    let time = Axis {
+        name: "time",
+        units: "s",
+        long_name: "simulated time",
+        values: times,
+    };
+    encode_on(title, &time, heights, variables)
+}
+
+/// The first dimension of a profile file: its name, units, description and values.
+pub struct Axis<'a> {
+    pub name: &'a str,
+    pub units: &'a str,
+    pub long_name: &'a str,
+    pub values: &'a [f64],
+}
+
+/// As [`encode`], with `axis` in place of time (e.g. the phase of phase-averaged profiles).
+pub fn encode_on(
+    title: &str,
+    axis: &Axis,
+    heights: &[f64],
+    variables: &[ProfileVariable],
+) -> Vec<u8> {
+    let times = axis.values;
     let mut headers = vec![
         VariableHeader {
-            name: "time",
+            name: axis.name,
             dimensions: vec![0],
-            attributes: vec![("units", "s"), ("long_name", "simulated time")],
+            attributes: vec![("units", axis.units), ("long_name", axis.long_name)],
             values: times.to_vec(),
         },
         VariableHeader {
@@ -93,7 +118,7 @@ pub fn encode(
         put_u32(&mut out, 0); // numrecs: no record dimension
         put_u32(&mut out, NC_DIMENSION);
         put_u32(&mut out, 2);
-        put_name(&mut out, "time");
+        put_name(&mut out, axis.name);
         put_u32(&mut out, times.len() as u32);
         put_name(&mut out, "z");
         put_u32(&mut out, heights.len() as u32);
