@@ -9,10 +9,12 @@ use crate::case::schema::{InitialVelocity, SettleSpec, TimeStep, Writer};
 use crate::case::{self, CaseError, LoadedCase};
 use crate::coupling::Coupling;
 use crate::diagnostics::phase::{PeriodIntegrals, PeriodSummary, PhaseAverager};
+use crate::diagnostics::summary::{FreeStream, SedimentSample, Summary};
 use crate::diagnostics::{self, sediment};
 use crate::fluid::FluidModel;
 use crate::fluid::pressure::SolveFailure;
-use crate::forcing::BodyForce;
+use crate::forcing::{BodyForce, Forcing};
+use crate::formulae::Sediment;
 use crate::output::netcdf::{self, ProfileVariable};
 use crate::output::vtk::{self, CellArray};
 use crate::output::{CsvSeries, write_atomic};
@@ -119,6 +121,8 @@ struct Writers {
     phase_average: Option<PhaseAverager>,
     /// Rows of `periods.csv`.
     periods: CsvSeries,
+    /// The sediment diagnostics of every output, for the run summary.
+    sediment_samples: Vec<SedimentSample>,
     profile_times: Vec<f64>,
     /// Rows (one per output time) of each profile variable, in the order of `profile_variables`.
     profile_rows: Vec<Vec<Vec<f64>>>,
@@ -308,6 +312,7 @@ impl Simulation {
             has_free_stream,
             column: ColumnState::default(),
             phase_average,
+            sediment_samples: Vec::new(),
             periods: CsvSeries::new(&[
                 "period",
                 "time_end",
@@ -507,6 +512,7 @@ impl Simulation {
     pub fn run(&mut self, report: &mut dyn FnMut(&Progress)) -> Result<RunSummary, RunError> {
         let start = Instant::now();
         let start_steps = self.model.steps;
+        let start_dem_steps = self.dem.as_ref().map_or(0, |dem| dem.steps);
         let cells = self.model.grid.cell_count() as f64;
         if let Some(writers) = &self.writers {
             std::fs::create_dir_all(&writers.plan.directory).map_err(|error| {
@@ -563,12 +569,75 @@ impl Simulation {
             )?;
         }
         let wall_seconds = start.elapsed().as_secs_f64();
+        let dem_steps = self.dem.as_ref().map_or(0, |dem| dem.steps) - start_dem_steps;
+        self.write_summary(wall_seconds, dem_steps)?;
         let steps = self.model.steps - start_steps;
         Ok(RunSummary {
             steps,
             wall_seconds,
             cell_steps_per_second: steps as f64 * cells / wall_seconds.max(1e-9),
         })
+    }
+
+    /// Write `summary.md` and `summary.json` for a run with particles and outputs.
+    fn write_summary(&self, wall_seconds: f64, dem_steps: u64) -> Result<(), RunError> {
+        let (Some(dem), Some(writers)) = (&self.dem, &self.writers) else {
+            return Ok(());
+        };
+        let particles = &dem.particles;
+        let (d50, grain_density) = mobile_grain_size_and_density(particles);
+        let mut diameters: Vec<f64> = (0..particles.len())
+            .filter(|&i| !particles.fixed[i])
+            .map(|i| 2.0 * particles.radius[i])
+            .collect();
+        diameters.sort_by(f64::total_cmp);
+        let d90 = diameters
+            .get((0.9 * diameters.len() as f64) as usize)
+            .copied()
+            .unwrap_or(d50);
+        let sediment = Sediment {
+            d50,
+            d90,
+            grain_density,
+            fluid_density: self.model.parameters.density,
+            kinematic_viscosity: self.model.parameters.kinematic_viscosity(),
+            gravity: dem.gravity[2].abs(),
+        };
+        let free_stream = match self.body_force.forcing {
+            Forcing::Sinusoidal {
+                amplitude, period, ..
+            } => Some(FreeStream {
+                mean: 0.0,
+                u1: amplitude,
+                u2: 0.0,
+                period,
+            }),
+            Forcing::Stokes2 { u1, u2, period, .. } => Some(FreeStream {
+                mean: 0.0,
+                u1,
+                u2,
+                period,
+            }),
+            _ => None,
+        };
+        let summary = Summary::new(
+            sediment,
+            &writers.sediment_samples,
+            &self.period_summaries,
+            writers.plan.spin_up_periods,
+            free_stream,
+            wall_seconds,
+            dem_steps as f64 * particles.len() as f64 / wall_seconds.max(1e-9),
+        );
+        let directory = &writers.plan.directory;
+        for (name, text) in [
+            ("summary.md", summary.markdown()),
+            ("summary.json", summary.json()),
+        ] {
+            write_atomic(&directory.join(name), text.as_bytes())
+                .map_err(|error| RunError::Output(format!("cannot write {name}: {error}")))?;
+        }
+        Ok(())
     }
 
     /// Stop on a non-finite state or an advective Courant number above 1.
@@ -631,6 +700,13 @@ impl Simulation {
                     if let Some(integrals) = &mut self.period_integrals {
                         integrals.observe_levels(sediment_columns[6], sediment_columns[7]);
                     }
+                    writers.sediment_samples.push(SedimentSample {
+                        time,
+                        transport: sediment_columns[0],
+                        shields: sediment_columns[3],
+                        thickness: sediment_columns[6],
+                        erosion: sediment_columns[7],
+                    });
                     row.extend(sediment_columns);
                     row.extend([
                         mean[0],

@@ -108,4 +108,22 @@ fn an_oscillatory_run_writes_periods_and_phase_averages() {
     let u = file.read_var_f64("u").unwrap();
     // Phase 45 degrees flows forward, 225 degrees backward (the free stream is 0.3 cos(w t)).
     assert!(u[5] > 0.0 && u[2 * 6 + 5] < 0.0, "{u:?}");
+
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    for expected in [
+        "Ribberink (1998) quasi-steady",
+        "Dibajnia & Watanabe",
+        "**measured**",
+        "2 periods after 1 of spin-up",
+    ] {
+        assert!(
+            summary.contains(expected),
+            "summary.md lacks `{expected}`:\n{summary}"
+        );
+    }
+    let json = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(
+        json.contains("\"q_s\": ") && json.contains("\"particle_steps_per_second\": "),
+        "{json}"
+    );
 }

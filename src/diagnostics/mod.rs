@@ -4,6 +4,7 @@
 
 pub mod phase;
 pub mod sediment;
+pub mod summary;
 
 use rayon::prelude::*;
 

@@ -1,0 +1,289 @@
+//! The run summary (issue 5): the regime of a sheet-flow run, its measured transport beside the
+//! transport formulae for the same conditions, the sheet-layer levels, and its cost; written as
+//! `summary.md` and `summary.json` at the end of a run with particles.
+
+use crate::formulae::oscillatory::{self, WaveCycle};
+use crate::formulae::{Sediment, steady, threshold};
+
+use super::phase::PeriodSummary;
+
+/// One output time's sediment diagnostics (the sediment columns of series.csv).
+#[derive(Clone, Copy, Debug)]
+pub struct SedimentSample {
+    pub time: f64,
+    pub transport: f64,
+    pub shields: f64,
+    pub thickness: f64,
+    pub erosion: f64,
+}
+
+/// The free stream of a periodic run, for the wave formulae: U0 + U1 cos + U2 cos 2.
+#[derive(Clone, Copy, Debug)]
+pub struct FreeStream {
+    pub mean: f64,
+    pub u1: f64,
+    pub u2: f64,
+    pub period: f64,
+}
+
+/// Everything the summary reports.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    pub sediment: Sediment,
+    pub dimensionless_diameter: f64,
+    pub critical_shields: f64,
+    pub settling_velocity: f64,
+    /// Mean Shields number over the averaging window (steady) or its largest |theta| (waves).
+    pub shields: f64,
+    /// How `shields` was obtained, in words.
+    pub shields_source: &'static str,
+    /// Settling velocity over the friction velocity sqrt(tau/rho).
+    pub settling_over_friction: f64,
+    /// Measured net transport rate (m^2/s) and Einstein number.
+    pub transport: f64,
+    pub einstein: f64,
+    /// Formula name and its Einstein number for the same conditions.
+    pub formulae: Vec<(&'static str, f64)>,
+    pub mean_thickness: f64,
+    pub max_erosion: f64,
+    /// What the averages cover, in words.
+    pub window: String,
+    pub wall_seconds: f64,
+    pub particle_steps_per_second: f64,
+}
+
+fn mean(values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, count) = values
+        .filter(|v| v.is_finite())
+        .fold((0.0, 0usize), |(s, c), v| (s + v, c + 1));
+    if count == 0 {
+        f64::NAN
+    } else {
+        sum / count as f64
+    }
+}
+
+impl Summary {
+    /// The summary of a run: `samples` at the output times, completed `periods` (periodic
+    /// forcing, after `spin_up` periods), the free stream of a wave run, and the cost.
+    pub fn new(
+        sediment: Sediment,
+        samples: &[SedimentSample],
+        periods: &[PeriodSummary],
+        spin_up: f64,
+        free_stream: Option<FreeStream>,
+        wall_seconds: f64,
+        particle_steps_per_second: f64,
+    ) -> Summary {
+        let critical = threshold::critical_shields(&sediment);
+        let settling = threshold::settling_velocity_soulsby(&sediment);
+        let scale = sediment.transport_scale();
+        let end = samples.last().map_or(0.0, |s| s.time);
+        let (window, transport, shields, shields_source, formulae) = match free_stream {
+            Some(stream) => {
+                let counted: Vec<&PeriodSummary> = periods
+                    .iter()
+                    .filter(|p| p.index as f64 >= spin_up.floor())
+                    .collect();
+                let transport = mean(counted.iter().map(|p| p.net_transport));
+                let cycle =
+                    WaveCycle::stokes2(stream.mean, stream.u1, stream.u2, stream.period, 2000);
+                let (friction_factor, _) = oscillatory::friction(&sediment, &cycle);
+                let ribberink = oscillatory::ribberink_wave(&sediment, &cycle, critical);
+                let lag = oscillatory::phase_lag_factor(
+                    stream.mean,
+                    cycle.amplitude(),
+                    oscillatory::phase_lag_parameter(
+                        &sediment,
+                        friction_factor,
+                        cycle.amplitude(),
+                        stream.period,
+                        settling,
+                    ),
+                );
+                let peak = cycle
+                    .velocity
+                    .iter()
+                    .map(|u| oscillatory::wave_shields(&sediment, friction_factor, *u).abs())
+                    .fold(0.0, f64::max);
+                (
+                    format!("{} periods after {spin_up} of spin-up", counted.len()),
+                    transport,
+                    peak,
+                    "peak skin-friction theta' of the free stream (Swart f_w)",
+                    vec![
+                        ("Ribberink (1998) quasi-steady", ribberink),
+                        ("Ribberink with Dohmen-Janssen phase lag", ribberink * lag),
+                        (
+                            "Madsen & Grant (1976)",
+                            oscillatory::madsen_grant(&sediment, &cycle, friction_factor, settling)
+                                / scale,
+                        ),
+                        (
+                            "Bailard (1981)",
+                            oscillatory::bailard(&sediment, &cycle, friction_factor, settling)
+                                / scale,
+                        ),
+                        (
+                            "Dibajnia & Watanabe (1992)",
+                            oscillatory::dibajnia_watanabe(&sediment, &cycle, settling) / scale,
+                        ),
+                    ],
+                )
+            }
+            None => {
+                let window: Vec<&SedimentSample> =
+                    samples.iter().filter(|s| s.time >= 0.5 * end).collect();
+                let transport = mean(window.iter().map(|s| s.transport));
+                let shields = mean(window.iter().map(|s| s.shields));
+                (
+                    format!("the second half of the run ({} outputs)", window.len()),
+                    transport,
+                    shields,
+                    "mean theta from the column momentum balance",
+                    vec![
+                        (
+                            "Meyer-Peter & Mueller (1948)",
+                            steady::meyer_peter_muller(shields),
+                        ),
+                        ("Wong & Parker (2006)", steady::wong_parker(shields)),
+                        ("Wilson (1987)", steady::wilson(shields)),
+                        (
+                            "Ribberink (1998) steady",
+                            steady::ribberink_steady(shields, critical),
+                        ),
+                    ],
+                )
+            }
+        };
+        let friction_velocity = (shields.abs() * sediment.reduced_gravity() * sediment.d50).sqrt();
+        Summary {
+            dimensionless_diameter: sediment.dimensionless_diameter(),
+            critical_shields: critical,
+            settling_velocity: settling,
+            shields,
+            shields_source,
+            settling_over_friction: settling / friction_velocity,
+            transport,
+            einstein: transport / scale,
+            formulae,
+            mean_thickness: mean(
+                samples
+                    .iter()
+                    .filter(|s| s.time >= 0.5 * end)
+                    .map(|s| s.thickness),
+            ),
+            max_erosion: samples
+                .iter()
+                .map(|s| s.erosion)
+                .filter(|e| e.is_finite())
+                .fold(f64::NAN, f64::max),
+            window,
+            wall_seconds,
+            particle_steps_per_second,
+            sediment,
+        }
+    }
+
+    /// `summary.md`.
+    pub fn markdown(&self) -> String {
+        let mut text = String::from(
+            "# sheetflow run summary\n\n## Regime\n\n| quantity | value |\n|---|---|\n",
+        );
+        let shields = format!("Shields number: {}", self.shields_source);
+        let rows = [
+            ("D50 (m)", self.sediment.d50),
+            ("grain density (kg/m^3)", self.sediment.grain_density),
+            ("D* (-)", self.dimensionless_diameter),
+            (
+                "critical Shields number (Soulsby & Whitehouse)",
+                self.critical_shields,
+            ),
+            (shields.as_str(), self.shields),
+            (
+                "settling velocity w_s (m/s, Soulsby)",
+                self.settling_velocity,
+            ),
+            ("w_s / u*", self.settling_over_friction),
+        ];
+        for (name, value) in rows {
+            text.push_str(&format!("| {name} | {value:.4e} |\n"));
+        }
+        text.push_str(&format!(
+            "\n## Transport ({})\n\n| | Phi | q_s (m^2/s) |\n|---|---|---|\n| **measured** | {:.4} | {:.4e} |\n",
+            self.window, self.einstein, self.transport
+        ));
+        let scale = self.sediment.transport_scale();
+        for (name, phi) in &self.formulae {
+            text.push_str(&format!("| {name} | {phi:.4} | {:.4e} |\n", phi * scale));
+        }
+        text.push_str(&format!(
+            "\n## Sheet layer\n\n- mean sheet-layer thickness delta_s: {:.4e} m\n- largest erosion depth d_c: {:.4e} m\n\n## Cost\n\n- wall time: {:.1} s\n- DEM particle-steps per second: {:.3e}\n",
+            self.mean_thickness, self.max_erosion, self.wall_seconds, self.particle_steps_per_second
+        ));
+        text
+    }
+
+    /// `summary.json` (numbers that are not finite are written as null).
+    pub fn json(&self) -> String {
+        let number = |value: f64| {
+            if value.is_finite() {
+                format!("{value:e}")
+            } else {
+                "null".into()
+            }
+        };
+        let formulae: Vec<String> = self
+            .formulae
+            .iter()
+            .map(|(name, phi)| format!("    {{\"name\": \"{name}\", \"phi\": {}}}", number(*phi)))
+            .collect();
+        format!(
+            "{{\n  \"d50\": {},\n  \"grain_density\": {},\n  \"d_star\": {},\n  \"critical_shields\": {},\n  \"shields\": {},\n  \"settling_velocity\": {},\n  \"settling_over_friction_velocity\": {},\n  \"window\": \"{}\",\n  \"q_s\": {},\n  \"phi\": {},\n  \"formulae\": [\n{}\n  ],\n  \"mean_delta_s\": {},\n  \"max_erosion_depth\": {},\n  \"wall_seconds\": {},\n  \"particle_steps_per_second\": {}\n}}\n",
+            number(self.sediment.d50),
+            number(self.sediment.grain_density),
+            number(self.dimensionless_diameter),
+            number(self.critical_shields),
+            number(self.shields),
+            number(self.settling_velocity),
+            number(self.settling_over_friction),
+            self.window,
+            number(self.transport),
+            number(self.einstein),
+            formulae.join(",\n"),
+            number(self.mean_thickness),
+            number(self.max_erosion),
+            number(self.wall_seconds),
+            number(self.particle_steps_per_second),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn steady_summary_sets_the_measured_transport_beside_the_formulae() {
+        let sediment = Sediment::quartz_in_water(2.5e-4);
+        let samples: Vec<SedimentSample> = (0..10)
+            .map(|i| SedimentSample {
+                time: i as f64 * 0.1,
+                transport: if i < 5 { 0.0 } else { 2e-5 },
+                shields: if i < 5 { f64::NAN } else { 1.0 },
+                thickness: 1e-3,
+                erosion: 1e-4 * i as f64,
+            })
+            .collect();
+        let summary = Summary::new(sediment, &samples, &[], 0.0, None, 12.0, 5e6);
+        assert!((summary.transport - 2e-5).abs() < 1e-18);
+        assert!((summary.shields - 1.0).abs() < 1e-15);
+        assert_eq!(summary.formulae[0].1, steady::meyer_peter_muller(1.0));
+        assert!((summary.max_erosion - 9e-4).abs() < 1e-18);
+        let markdown = summary.markdown();
+        assert!(markdown.contains("Meyer-Peter") && markdown.contains("**measured**"));
+        let json = summary.json();
+        assert!(json.contains("\"phi\": ") && json.contains("\"formulae\": ["));
+        assert_eq!(json.matches('{').count(), json.matches('}').count());
+    }
+}
