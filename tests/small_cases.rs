@@ -1,0 +1,100 @@
+//! Every case under `cases/small/` (the minute-scale versions of the ready sheet-flow cases) runs
+//! through the command line and writes its output files, and the files open: the series and
+//! period tables parse, the NetCDF files read back, the VTK files are VTK XML (issue 5).
+
+mod common;
+
+use common::sheetflow_ok;
+
+fn check_outputs(case: &std::path::Path, out: &std::path::Path) {
+    let name = case.display();
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let rows: Vec<&str> = series.lines().collect();
+    assert!(rows.len() > 2, "{name}: series.csv has {} rows", rows.len());
+    for row in &rows[1..] {
+        for value in row.split(',') {
+            let value: f64 = value
+                .parse()
+                .unwrap_or_else(|_| panic!("{name}: `{value}` in series.csv"));
+            assert!(!value.is_infinite(), "{name}: infinite value in series.csv");
+        }
+    }
+    let mut profiles = netcdf3::FileReader::open(out.join("profiles.nc")).unwrap();
+    for variable in ["u", "p", "c", "u_s", "flux", "temperature"] {
+        let values = profiles.read_var_f64(variable).unwrap();
+        assert!(
+            values.iter().all(|v| v.is_finite()),
+            "{name}: {variable} not finite"
+        );
+    }
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(summary.contains("**measured**"), "{name}: summary.md");
+    assert!(out.join("summary.json").exists() && out.join("settled_bed.csv").exists());
+    let text = std::fs::read_to_string(case).unwrap();
+    if text.contains("kind = \"sinusoidal\"") || text.contains("kind = \"stokes2\"") {
+        let periods = std::fs::read_to_string(out.join("periods.csv")).unwrap();
+        assert!(
+            periods.lines().count() >= 2,
+            "{name}: periods.csv\n{periods}"
+        );
+        let mut phases = netcdf3::FileReader::open(out.join("phase_averages.nc")).unwrap();
+        assert!(!phases.read_var_f64("phase").unwrap().is_empty());
+        assert!(
+            phases
+                .read_var_f64("c")
+                .unwrap()
+                .iter()
+                .all(|v| v.is_finite())
+        );
+    }
+    let vtk = out.join("vtk");
+    if vtk.exists() {
+        for collection in ["fluid.pvd", "particles.pvd"] {
+            let text = std::fs::read_to_string(vtk.join(collection)).unwrap();
+            assert!(
+                text.contains("<VTKFile") && text.contains("<Collection"),
+                "{name}: {collection}"
+            );
+        }
+        let first = std::fs::read(vtk.join("particles_000000.vtu")).unwrap();
+        let head = String::from_utf8_lossy(&first[..first.len().min(400)]).into_owned();
+        assert!(
+            head.contains("<VTKFile") && head.contains("UnstructuredGrid"),
+            "{name}: {head}"
+        );
+    }
+}
+
+#[test]
+fn every_small_case_runs_and_writes_readable_outputs() {
+    let directory = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/small");
+    let mut cases: Vec<_> = std::fs::read_dir(&directory)
+        .unwrap()
+        .map(|entry| entry.unwrap().path())
+        .filter(|path| {
+            path.extension()
+                .is_some_and(|extension| extension == "toml")
+        })
+        .collect();
+    cases.sort();
+    assert!(cases.len() >= 5, "{cases:?}");
+    for case in &cases {
+        let stem = case.file_stem().unwrap().to_string_lossy().into_owned();
+        // Each small case has its full version with the same file name.
+        assert!(
+            directory
+                .join("..")
+                .join(case.file_name().unwrap())
+                .exists(),
+            "{stem}"
+        );
+        let out = common::scratch("small", &stem);
+        sheetflow_ok(&[
+            "run",
+            case.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        check_outputs(case, &out);
+    }
+}
