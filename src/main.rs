@@ -54,6 +54,11 @@ enum Command {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         arguments: Vec<String>,
     },
+    /// Remake the PNG figures of a run directory in DIR/plots/.
+    Plot {
+        /// A directory written by `sheetflow run`.
+        directory: PathBuf,
+    },
     /// Throughput benchmarks: fluid, dem, coupled (default: all).
     Bench {
         /// Which benchmark (default: all).
@@ -74,6 +79,13 @@ fn main() -> ExitCode {
         } => on_threads(threads, || run(&case, out, &overrides)),
         Command::Check { case, overrides } => check(&case, &overrides),
         Command::Bench { name, threads } => on_threads(threads, || bench(name.as_deref())),
+        Command::Plot { directory } => {
+            sheetflow::output::figures::plot_run(&directory).map(|written| {
+                for path in written {
+                    println!("{}", path.display());
+                }
+            })
+        }
         Command::Formula { name, arguments } => {
             formula_command::formula(&name, &arguments).map(|lines| {
                 for line in lines {

@@ -571,6 +571,11 @@ impl Simulation {
         let wall_seconds = start.elapsed().as_secs_f64();
         let dem_steps = self.dem.as_ref().map_or(0, |dem| dem.steps) - start_dem_steps;
         self.write_summary(wall_seconds, dem_steps)?;
+        if let Some(writers) = &self.writers
+            && writers.plan.writers.contains(&Writer::Plots)
+        {
+            crate::output::figures::plot_run(&writers.plan.directory).map_err(RunError::Output)?;
+        }
         let steps = self.model.steps - start_steps;
         Ok(RunSummary {
             steps,

@@ -1,6 +1,7 @@
 //! Every case under `cases/small/` (the minute-scale versions of the ready sheet-flow cases) runs
 //! through the command line and writes its output files, and the files open: the series and
-//! period tables parse, the NetCDF files read back, the VTK files are VTK XML (issue 5).
+//! period tables parse, the NetCDF files read back, the VTK files are VTK XML, the PNG figures
+//! decode (issue 5).
 
 mod common;
 
@@ -45,6 +46,26 @@ fn check_outputs(case: &std::path::Path, out: &std::path::Path) {
                 .unwrap()
                 .iter()
                 .all(|v| v.is_finite())
+        );
+    }
+    for figure in [
+        "transport",
+        "shields",
+        "sheet_layer",
+        "concentration",
+        "velocity",
+        "particles",
+    ] {
+        let path = out.join("plots").join(format!("{figure}.png"));
+        let bytes =
+            std::fs::read(&path).unwrap_or_else(|_| panic!("{name}: no {}", path.display()));
+        let reader = png::Decoder::new(std::io::Cursor::new(bytes))
+            .read_info()
+            .unwrap();
+        assert_eq!(
+            (reader.info().width, reader.info().height),
+            (800, 560),
+            "{name}: {figure}"
         );
     }
     let vtk = out.join("vtk");

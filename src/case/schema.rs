@@ -355,6 +355,8 @@ pub enum Writer {
     Series,
     Profiles,
     Vtk,
+    /// PNG figures in `plots/` at the end of the run (see `sheetflow plot`).
+    Plots,
 }
 
 /// `[output]`.

@@ -1,7 +1,9 @@
 //! Output files (design.md §3): every file is written to a temporary name in the same
 //! directory and renamed, so a crash never leaves a truncated file.
 
+pub mod figures;
 pub mod netcdf;
+pub mod plot;
 pub mod vtk;
 
 use std::io::Write;

@@ -1,0 +1,228 @@
+//! The standard figures of a run directory (issue 5), as PNG files in `DIR/plots/`, made from
+//! the run's own output files (so `sheetflow plot DIR` remakes them at any time):
+//!
+//! - `transport.png`: transport rate q_s(t);
+//! - `shields.png`: Shields number theta(t) with the free stream U0(t) where there is one;
+//! - `concentration.png`: c(z) at up to six phases (phase_averages.nc) or times (profiles.nc),
+//!   logarithmic in c;
+//! - `velocity.png`: fluid u(z) and grain u_s(z) at the same phases or times;
+//! - `sheet_layer.png`: still-bed level, top of the sheet layer and delta_s against time;
+//! - `particles.png`: side view (x-z) of the final grains, coloured by their x-velocity.
+
+use std::path::{Path, PathBuf};
+
+use super::plot::{LinePlot, Series};
+use super::write_atomic;
+
+/// A CSV table: header and rows of numbers.
+struct Table {
+    header: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    fn read(path: &Path) -> Result<Table, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|error| format!("cannot read {}: {error}", path.display()))?;
+        let mut lines = text.lines();
+        let header = lines
+            .next()
+            .ok_or_else(|| format!("{} is empty", path.display()))?
+            .split(',')
+            .map(str::to_string)
+            .collect();
+        let rows = lines
+            .map(|line| {
+                line.split(',')
+                    .map(|value| value.parse().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect();
+        Ok(Table { header, rows })
+    }
+
+    fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let index = self.header.iter().position(|h| h == name)?;
+        Some(
+            self.rows
+                .iter()
+                .map(|row| row.get(index).copied().unwrap_or(f64::NAN))
+                .collect(),
+        )
+    }
+
+    /// (time, column) pairs.
+    fn against_time(&self, name: &str) -> Option<Vec<(f64, f64)>> {
+        let time = self.column("time")?;
+        Some(time.into_iter().zip(self.column(name)?).collect())
+    }
+}
+
+/// Profiles of one file: the first-axis values and, per variable, rows of values over z.
+struct Profiles {
+    axis: Vec<f64>,
+    z: Vec<f64>,
+    axis_name: &'static str,
+    file: netcdf3::FileReader,
+}
+
+impl Profiles {
+    fn open(path: &Path, axis_name: &'static str) -> Option<Profiles> {
+        let mut file = netcdf3::FileReader::open(path).ok()?;
+        let axis = file.read_var_f64(axis_name).ok()?;
+        let z = file.read_var_f64("z").ok()?;
+        Some(Profiles {
+            axis,
+            z,
+            axis_name,
+            file,
+        })
+    }
+
+    /// Up to `count` evenly spread rows of `variable` as (value, z) series.
+    fn series(&mut self, variable: &str, count: usize, label: &str) -> Vec<Series> {
+        let Ok(values) = self.file.read_var_f64(variable) else {
+            return Vec::new();
+        };
+        let layers = self.z.len();
+        let rows = self.axis.len();
+        let step = rows.div_ceil(count.max(1)).max(1);
+        (0..rows)
+            .step_by(step)
+            .map(|row| Series {
+                label: format!("{label} {}={:.3}", self.axis_name, self.axis[row]),
+                points: (0..layers)
+                    .map(|k| (values[row * layers + k], self.z[k]))
+                    .collect(),
+            })
+            .collect()
+    }
+}
+
+fn write(
+    directory: &Path,
+    name: &str,
+    plot: LinePlot,
+    written: &mut Vec<PathBuf>,
+) -> Result<(), String> {
+    let path = directory.join(name);
+    write_atomic(&path, &plot.render())
+        .map_err(|error| format!("cannot write {}: {error}", path.display()))?;
+    written.push(path);
+    Ok(())
+}
+
+/// Make the figures of the run in `run` (a directory written by `sheetflow run`); returns the
+/// files written. Figures whose data the run does not have are left out.
+pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, String> {
+    let series = Table::read(&run.join("series.csv"))?;
+    let plots = run.join("plots");
+    std::fs::create_dir_all(&plots)
+        .map_err(|error| format!("cannot create {}: {error}", plots.display()))?;
+    let mut written = Vec::new();
+    let time_plot = |title: &str, y_label: &str, columns: &[(&str, &str)]| {
+        let series: Vec<Series> = columns
+            .iter()
+            .filter_map(|(column, label)| {
+                series.against_time(column).map(|points| Series {
+                    label: label.to_string(),
+                    points,
+                })
+            })
+            .collect();
+        (!series.is_empty()).then(|| LinePlot {
+            title: title.into(),
+            x_label: "t (s)".into(),
+            y_label: y_label.into(),
+            series,
+            log_x: false,
+            dots: false,
+        })
+    };
+    if let Some(plot) = time_plot("transport rate", "q_s (m^2/s)", &[("q_s", "q_s")]) {
+        write(&plots, "transport.png", plot, &mut written)?;
+    }
+    if let Some(plot) = time_plot(
+        "Shields number",
+        "theta (-), U0 (m/s)",
+        &[("theta", "theta"), ("u_free_stream", "U0")],
+    ) {
+        write(&plots, "shields.png", plot, &mut written)?;
+    }
+    if let Some(plot) = time_plot(
+        "sheet layer",
+        "z (m)",
+        &[
+            ("still_bed", "still bed"),
+            ("sheet_top", "top (c = 8 %)"),
+            ("delta_s", "delta_s"),
+        ],
+    ) {
+        write(&plots, "sheet_layer.png", plot, &mut written)?;
+    }
+    let profiles = Profiles::open(&run.join("phase_averages.nc"), "phase")
+        .or_else(|| Profiles::open(&run.join("profiles.nc"), "time"));
+    if let Some(mut profiles) = profiles {
+        let concentration = profiles.series("c", 6, "c");
+        if !concentration.is_empty() {
+            let plot = LinePlot {
+                title: "solid fraction".into(),
+                x_label: "c (-), logarithmic".into(),
+                y_label: "z (m)".into(),
+                series: concentration,
+                log_x: true,
+                dots: false,
+            };
+            write(&plots, "concentration.png", plot, &mut written)?;
+        }
+        let mut velocity = profiles.series("u", 3, "u");
+        velocity.extend(profiles.series("u_s", 3, "u_s"));
+        if !velocity.is_empty() {
+            let plot = LinePlot {
+                title: "fluid and grain velocity".into(),
+                x_label: "u, u_s (m/s)".into(),
+                y_label: "z (m)".into(),
+                series: velocity,
+                log_x: false,
+                dots: false,
+            };
+            write(&plots, "velocity.png", plot, &mut written)?;
+        }
+    }
+    if let Ok(text) = std::fs::read_to_string(run.join("particles_final.csv")) {
+        let particles = crate::particles::bed::read_particle_file(&text)?;
+        let speeds: Vec<f64> = particles.velocity.iter().map(|v| v[0]).collect();
+        let (low, high) = speeds
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                (l.min(*v), h.max(*v))
+            });
+        let classes = 5;
+        let width = ((high - low) / classes as f64).max(1e-12);
+        let mut series: Vec<Series> = (0..classes)
+            .map(|c| Series {
+                label: format!(
+                    "u_s {:.3} to {:.3}",
+                    low + c as f64 * width,
+                    low + (c + 1) as f64 * width
+                ),
+                points: Vec::new(),
+            })
+            .collect();
+        for (position, speed) in particles.position.iter().zip(&speeds) {
+            let class = (((speed - low) / width) as usize).min(classes - 1);
+            series[class].points.push((position[0], position[2]));
+        }
+        series.retain(|s| !s.points.is_empty());
+        let plot = LinePlot {
+            title: "grains, side view".into(),
+            x_label: "x (m)".into(),
+            y_label: "z (m)".into(),
+            series,
+            log_x: false,
+            dots: true,
+        };
+        write(&plots, "particles.png", plot, &mut written)?;
+    }
+    Ok(written)
+}
