@@ -28,7 +28,10 @@ fn run(acceleration: f64) -> Simulation {
 
 fn transport(simulation: &Simulation) -> f64 {
     let grid = &simulation.model.grid;
-    sediment::transport_rate(&simulation.dem.as_ref().unwrap().particles, grid.size[0] * grid.size[1])
+    sediment::transport_rate(
+        &simulation.dem.as_ref().unwrap().particles,
+        grid.size[0] * grid.size[1],
+    )
 }
 
 #[test]
@@ -39,7 +42,10 @@ fn below_the_threshold_nothing_moves_above_it_the_bed_is_sheared_not_slid() {
     let (q_calm, q_driven) = (transport(&calm), transport(&driven));
     println!("q_s below threshold {q_calm:.3e} m^2/s, above {q_driven:.3e} m^2/s");
     assert!(q_driven > 1e-6, "no transport at theta = 1: {q_driven:e}");
-    assert!(q_calm.abs() < 1e-4 * q_driven, "the bed moved below the threshold: {q_calm:e}");
+    assert!(
+        q_calm.abs() < 1e-4 * q_driven,
+        "the bed moved below the threshold: {q_calm:e}"
+    );
     let fastest_calm = calm
         .dem
         .as_ref()
@@ -49,7 +55,10 @@ fn below_the_threshold_nothing_moves_above_it_the_bed_is_sheared_not_slid() {
         .iter()
         .map(|v| v[0].abs())
         .fold(0.0, f64::max);
-    assert!(fastest_calm < 1e-4, "a grain moves at {fastest_calm:e} m/s below the threshold");
+    assert!(
+        fastest_calm < 1e-4,
+        "a grain moves at {fastest_calm:e} m/s below the threshold"
+    );
     // The sheared bed: grains in the lowest mobile layers much slower than at the bed top.
     let dem = driven.dem.as_ref().unwrap();
     let p = &dem.particles;
@@ -60,7 +69,61 @@ fn below_the_threshold_nothing_moves_above_it_the_bed_is_sheared_not_slid() {
     mobile.sort_by(|a, b| a.0.total_cmp(&b.0));
     let fifth = mobile.len() / 5;
     let mean = |slice: &[(f64, f64)]| slice.iter().map(|g| g.1).sum::<f64>() / slice.len() as f64;
-    let (bottom, top) = (mean(&mobile[..fifth]), mean(&mobile[mobile.len() - fifth..]));
+    let (bottom, top) = (
+        mean(&mobile[..fifth]),
+        mean(&mobile[mobile.len() - fifth..]),
+    );
     println!("mean grain velocity: lowest fifth {bottom:.4} m/s, highest fifth {top:.4} m/s");
-    assert!(top > 0.0 && bottom < 0.25 * top, "the bed slides as a block: {bottom} vs {top}");
+    assert!(
+        top > 0.0 && bottom < 0.25 * top,
+        "the bed slides as a block: {bottom} vs {top}"
+    );
+}
+
+/// Shields sweep of the small steady case (issue 5): for driving forces standing for theta = 0.1
+/// to 1.5, the measured column-balance theta and the Einstein number (means over the second half
+/// of 1 s runs) beside Meyer-Peter & Mueller, Wong & Parker, Wilson and Ribberink. Prints a
+/// table; run with `cargo test --release --test sheet_flow_threshold -- --ignored --nocapture`
+/// (about two minutes).
+#[test]
+#[ignore]
+fn shields_sweep_of_the_small_steady_case() {
+    use sheetflow::formulae::{Sediment, steady, threshold};
+    let sediment = Sediment::quartz_in_water(5e-4);
+    let critical = threshold::critical_shields(&sediment);
+    println!("target  theta   Phi      MPM      W&P      Wilson   Ribberink");
+    for target in [0.1, 0.3, 0.5, 0.8, 1.0, 1.5] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/small/steady_sheetflow.toml");
+        let overrides = [
+            format!("forcing.acceleration={}", 0.8 * target),
+            "time.end=1.0".to_string(),
+        ];
+        let loaded = case::load(&path, &overrides).unwrap();
+        let directory =
+            std::env::temp_dir().join(format!("sheetflow-sweep-{}-{target}", std::process::id()));
+        let mut simulation = Simulation::from_case(&loaded, Some(&directory)).unwrap();
+        simulation.settle().unwrap();
+        simulation.run(&mut |_| {}).unwrap();
+        let series = std::fs::read_to_string(directory.join("series.csv")).unwrap();
+        let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+        let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+        let (time, theta, phi) = (column("time"), column("theta"), column("phi"));
+        let rows: Vec<Vec<f64>> = series
+            .lines()
+            .skip(1)
+            .map(|line| line.split(',').map(|v| v.parse().unwrap()).collect())
+            .filter(|row: &Vec<f64>| row[time] >= 0.5 && row[theta].is_finite())
+            .collect();
+        let mean =
+            |index: usize| rows.iter().map(|row| row[index]).sum::<f64>() / rows.len() as f64;
+        let (theta, phi) = (mean(theta), mean(phi));
+        println!(
+            "{target:<7} {theta:<7.3} {phi:<8.4} {:<8.4} {:<8.4} {:<8.4} {:<8.4}",
+            steady::meyer_peter_muller(theta),
+            steady::wong_parker(theta),
+            steady::wilson(theta),
+            steady::ribberink_steady(theta, critical)
+        );
+        assert!(phi.is_finite());
+    }
 }
