@@ -8,7 +8,7 @@ use std::time::Instant;
 use crate::case::schema::{InitialVelocity, SettleSpec, TimeStep, Writer};
 use crate::case::{self, CaseError, LoadedCase};
 use crate::coupling::Coupling;
-use crate::diagnostics::phase::{PeriodIntegrals, PeriodSummary, PhaseAverager};
+use crate::diagnostics::phase::{ConcentrationLag, PeriodIntegrals, PeriodSummary, PhaseAverager};
 use crate::diagnostics::summary::{FreeStream, SedimentSample, Summary};
 use crate::diagnostics::{self, sediment};
 use crate::fluid::FluidModel;
@@ -117,8 +117,9 @@ struct Writers {
     has_free_stream: bool,
     /// Column state of the last output, for the momentum-balance bed shear stress.
     column: ColumnState,
-    /// Phase-binned profiles (periodic forcing with particles).
+    /// Phase-binned profiles and the lag of c(z) (periodic forcing with particles).
     phase_average: Option<PhaseAverager>,
+    concentration_lag: Option<ConcentrationLag>,
     /// Rows of `periods.csv`.
     periods: CsvSeries,
     /// The sediment diagnostics of every output, for the run summary.
@@ -306,7 +307,11 @@ impl Simulation {
             )),
             _ => None,
         };
+        let concentration_lag = phase_average
+            .as_ref()
+            .map(|averager| ConcentrationLag::new(averager.period, averager.start));
         self.writers = Some(Writers {
+            concentration_lag,
             plan,
             series: CsvSeries::new(&header),
             has_free_stream,
@@ -635,6 +640,17 @@ impl Simulation {
             dem_steps as f64 * particles.len() as f64 / wall_seconds.max(1e-9),
         );
         let directory = &writers.plan.directory;
+        if let Some(lag) = &writers.concentration_lag {
+            let mut table = CsvSeries::new(&["z", "c_mean", "c_lag_degrees"]);
+            let path = directory.join("phase_lags.csv");
+            for (k, (mean, lag)) in lag.lags().into_iter().enumerate() {
+                table
+                    .append(&path, &[self.model.grid.z_centre(k + 1), mean, lag])
+                    .map_err(|error| {
+                        RunError::Output(format!("cannot write phase_lags.csv: {error}"))
+                    })?;
+            }
+        }
         for (name, text) in [
             ("summary.md", summary.markdown()),
             ("summary.json", summary.json()),
@@ -786,6 +802,12 @@ impl Simulation {
                         .map(|rows| rows.last().cloned().unwrap_or_default())
                         .collect();
                     averager.add(time, &latest);
+                    if let (Some(lag), Some(concentration)) =
+                        (&mut writers.concentration_lag, latest.get(2))
+                    {
+                        let free_stream = self.body_force.free_stream(time).unwrap_or(0.0);
+                        lag.add(time, concentration, free_stream);
+                    }
                     let averages = averager.averages(latest.len(), heights.len());
                     let variables: Vec<ProfileVariable> = PROFILE_VARIABLES
                         .iter()

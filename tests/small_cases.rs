@@ -38,6 +38,8 @@ fn check_outputs(case: &std::path::Path, out: &std::path::Path) {
             periods.lines().count() >= 2,
             "{name}: periods.csv\n{periods}"
         );
+        let lags = std::fs::read_to_string(out.join("phase_lags.csv")).unwrap();
+        assert!(lags.starts_with("z,c_mean,c_lag_degrees"), "{name}: {lags}");
         let mut phases = netcdf3::FileReader::open(out.join("phase_averages.nc")).unwrap();
         assert!(!phases.read_var_f64("phase").unwrap().is_empty());
         assert!(

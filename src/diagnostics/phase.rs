@@ -9,6 +9,11 @@
 //!
 //! For a quasi-steady response q_s ~ |U| U the lag is zero; sediment that stays in suspension
 //! after the flow reverses makes it positive (q_s lags).
+//!
+//! The concentration answers the flow's magnitude, twice per period, so its lag at each height
+//! is taken from the second harmonics: `lag_c(z) = [arg(C2(z)) - arg(S2)] / 2` with
+//! `C2 = sum c(z, t) exp(2 i w t)` and `S2 = sum U0(t)^2 exp(2 i w t)` over the outputs after the
+//! spin-up (degrees of the wave period; positive: c peaks after |U0|).
 
 use std::f64::consts::TAU;
 
@@ -174,6 +179,79 @@ impl PeriodIntegrals {
     }
 }
 
+/// Second-harmonic sums of the concentration profile and of U0^2, for the lag of c(z).
+#[derive(Clone, Debug)]
+pub struct ConcentrationLag {
+    pub period: f64,
+    pub start: f64,
+    concentration: Vec<[f64; 2]>,
+    mean: Vec<f64>,
+    stream: [f64; 2],
+    samples: usize,
+}
+
+impl ConcentrationLag {
+    pub fn new(period: f64, start: f64) -> ConcentrationLag {
+        ConcentrationLag {
+            period,
+            start,
+            concentration: Vec::new(),
+            mean: Vec::new(),
+            stream: [0.0; 2],
+            samples: 0,
+        }
+    }
+
+    /// Add the concentration profile `c` and the free stream `u0` at `time` (outputs are
+    /// assumed evenly spaced); ignored before the start.
+    pub fn add(&mut self, time: f64, concentration: &[f64], free_stream: f64) {
+        if time < self.start {
+            return;
+        }
+        if self.concentration.is_empty() {
+            self.concentration = vec![[0.0; 2]; concentration.len()];
+            self.mean = vec![0.0; concentration.len()];
+        }
+        let angle = 2.0 * TAU * time / self.period;
+        let (cos, sin) = (angle.cos(), angle.sin());
+        for ((sum, mean), c) in self
+            .concentration
+            .iter_mut()
+            .zip(&mut self.mean)
+            .zip(concentration)
+        {
+            sum[0] += c * cos;
+            sum[1] += c * sin;
+            *mean += c;
+        }
+        let square = free_stream * free_stream;
+        self.stream[0] += square * cos;
+        self.stream[1] += square * sin;
+        self.samples += 1;
+    }
+
+    /// Per layer: the mean concentration and its lag behind |U0| (degrees of the period,
+    /// in (-90, 90]); NaN where there are no grains.
+    pub fn lags(&self) -> Vec<(f64, f64)> {
+        let stream = self.stream[1].atan2(self.stream[0]);
+        self.concentration
+            .iter()
+            .zip(&self.mean)
+            .map(|(sum, mean)| {
+                let mut lag = (sum[1].atan2(sum[0]) - stream).to_degrees();
+                while lag <= -180.0 {
+                    lag += 360.0;
+                }
+                while lag > 180.0 {
+                    lag -= 360.0;
+                }
+                let mean = mean / self.samples as f64;
+                (mean, if mean > 1e-9 { 0.5 * lag } else { f64::NAN })
+            })
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -206,6 +284,22 @@ mod tests {
         }
         assert_eq!(summaries[0].max_thickness, 2e-3);
         assert!(summaries[1].max_thickness.is_nan());
+    }
+
+    #[test]
+    fn the_concentration_lag_is_recovered_from_a_synthetic_response() {
+        // U0 = cos(w t); c = 0.1 + 0.05 cos(2 (w t - 20 deg)) peaks 20 degrees after |U0|.
+        let period = 4.0;
+        let mut lag = ConcentrationLag::new(period, 4.0);
+        for i in 0..400 {
+            let time = i as f64 * 0.02;
+            let phase = TAU * time / period;
+            let c = 0.1 + 0.05 * (2.0 * (phase - 20f64.to_radians())).cos();
+            lag.add(time, &[c, 0.0], phase.cos());
+        }
+        let lags = lag.lags();
+        assert!((lags[0].0 - 0.1).abs() < 1e-12, "{lags:?}");
+        assert!((lags[0].1 - 20.0).abs() < 1e-9, "{lags:?}");
     }
 
     #[test]
