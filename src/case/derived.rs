@@ -55,7 +55,7 @@ pub fn derive(case: &Case) -> Derived {
     let viscous_dt = 1.0 / (4.0 * nu * h.iter().map(|h| 1.0 / (h * h)).sum::<f64>());
     let max_dt = case.time.max_dt.unwrap_or(case.time.end / 10.0);
     let (dt, dt_reason) = match case.time.dt {
-        TimeStep::Fixed(dt) => (dt, "fixed by time.dt".to_string()),
+        TimeStep::Fixed(dt) => (dt, "time.dt".to_string()),
         TimeStep::Auto(_) => {
             let candidates = [
                 (
