@@ -596,15 +596,7 @@ impl Simulation {
         };
         let particles = &dem.particles;
         let (d50, grain_density) = mobile_grain_size_and_density(particles);
-        let mut diameters: Vec<f64> = (0..particles.len())
-            .filter(|&i| !particles.fixed[i])
-            .map(|i| 2.0 * particles.radius[i])
-            .collect();
-        diameters.sort_by(f64::total_cmp);
-        let d90 = diameters
-            .get((0.9 * diameters.len() as f64) as usize)
-            .copied()
-            .unwrap_or(d50);
+        let d90 = mobile_diameter_percentile(particles, 0.9);
         let sediment = Sediment {
             d50,
             d90,
@@ -879,15 +871,6 @@ fn transport_scale(model: &FluidModel, dem: &DemModel) -> f64 {
 
 /// Median diameter (m) and mean density (kg/m^3) of the mobile grains.
 fn mobile_grain_size_and_density(particles: &Particles) -> (f64, f64) {
-    let mut diameters: Vec<f64> = (0..particles.len())
-        .filter(|&i| !particles.fixed[i])
-        .map(|i| 2.0 * particles.radius[i])
-        .collect();
-    diameters.sort_by(f64::total_cmp);
-    let d50 = diameters
-        .get(diameters.len() / 2)
-        .copied()
-        .unwrap_or(f64::NAN);
     let (mass, volume) =
         (0..particles.len())
             .filter(|&i| !particles.fixed[i])
@@ -897,7 +880,20 @@ fn mobile_grain_size_and_density(particles: &Particles) -> (f64, f64) {
                     v + 4.0 / 3.0 * std::f64::consts::PI * particles.radius[i].powi(3),
                 )
             });
-    (d50, mass / volume)
+    (mobile_diameter_percentile(particles, 0.5), mass / volume)
+}
+
+/// The diameter (m) below which the fraction `fraction` of the mobile grains lie, by count
+/// (NaN without mobile grains).
+fn mobile_diameter_percentile(particles: &Particles, fraction: f64) -> f64 {
+    let mut diameters: Vec<f64> = (0..particles.len())
+        .filter(|&i| !particles.fixed[i])
+        .map(|i| 2.0 * particles.radius[i])
+        .collect();
+    diameters.sort_by(f64::total_cmp);
+    let index =
+        ((fraction * diameters.len() as f64) as usize).min(diameters.len().saturating_sub(1));
+    diameters.get(index).copied().unwrap_or(f64::NAN)
 }
 
 /// What the sediment diagnostics keep between outputs.

@@ -22,14 +22,7 @@ const MU: f64 = 1e-3;
 const RHO_S: f64 = 2650.0;
 
 fn terminal_velocity() -> f64 {
-    let s = RHO_S / RHO;
-    let mut w: f64 = 0.01;
-    for _ in 0..200 {
-        let reynolds = RHO * w * D / MU;
-        let drag_coefficient = 24.0 / reynolds * (1.0 + 0.15 * reynolds.powf(0.687));
-        w = (4.0 * (s - 1.0) * 9.81 * D / (3.0 * drag_coefficient)).sqrt();
-    }
-    w
+    common::schiller_naumann_terminal_velocity(D, RHO_S, RHO, MU)
 }
 
 /// Mean settling velocity (m/s, positive down) of the grains in the middle of the box.

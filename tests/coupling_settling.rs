@@ -12,14 +12,7 @@ const RHO_S: f64 = 2650.0;
 
 /// Terminal settling velocity (m/s) by Schiller–Naumann.
 fn terminal_velocity(diameter: f64) -> f64 {
-    let s = RHO_S / RHO;
-    let mut w: f64 = 0.01;
-    for _ in 0..200 {
-        let reynolds = RHO * w * diameter / MU;
-        let drag_coefficient = 24.0 / reynolds * (1.0 + 0.15 * reynolds.powf(0.687));
-        w = (4.0 * (s - 1.0) * 9.81 * diameter / (3.0 * drag_coefficient)).sqrt();
-    }
-    w
+    common::schiller_naumann_terminal_velocity(diameter, RHO_S, RHO, MU)
 }
 
 /// Settle one grain of `diameter` (m) and return its vertical velocity at the end (m/s).

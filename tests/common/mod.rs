@@ -59,3 +59,22 @@ pub fn sheetflow_ok(args: &[&str]) -> String {
     );
     String::from_utf8_lossy(&output.stdout).into_owned()
 }
+
+/// Terminal settling velocity (m/s) of a sphere of `diameter` (m) and density `grain_density`
+/// in a fluid of `density` and dynamic viscosity `viscosity`, by Schiller–Naumann
+/// (physics.md §6), solved by fixed-point iteration independently of the library's drag laws.
+pub fn schiller_naumann_terminal_velocity(
+    diameter: f64,
+    grain_density: f64,
+    density: f64,
+    viscosity: f64,
+) -> f64 {
+    let s = grain_density / density;
+    let mut w: f64 = 0.01;
+    for _ in 0..200 {
+        let reynolds = density * w * diameter / viscosity;
+        let drag_coefficient = 24.0 / reynolds * (1.0 + 0.15 * reynolds.powf(0.687));
+        w = (4.0 * (s - 1.0) * 9.81 * diameter / (3.0 * drag_coefficient)).sqrt();
+    }
+    w
+}
