@@ -195,9 +195,14 @@ fn restarts_with_changed_physics_or_damaged_checkpoints_are_refused() {
     std::fs::write(&latest, &bytes[..bytes.len() / 3]).unwrap();
     assert!(restart(&[]).contains("is truncated"));
     let mut future = bytes.clone();
-    future[16] = 2;
+    let next_version = sheetflow::output::checkpoint::FORMAT_VERSION + 1;
+    future[16..20].copy_from_slice(&next_version.to_le_bytes());
     std::fs::write(&latest, &future).unwrap();
-    assert!(restart(&[]).contains("checkpoint format version 2"));
+    let message = restart(&[]);
+    assert!(
+        message.contains(&format!("checkpoint format version {next_version}")),
+        "{message}"
+    );
     std::fs::write(&latest, b"not a checkpoint").unwrap();
     assert!(restart(&[]).contains("not a sheetflow checkpoint"));
     std::fs::remove_dir_all(run.join("checkpoint")).unwrap();

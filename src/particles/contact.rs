@@ -85,32 +85,26 @@ pub fn damping_ratio(restitution: f64) -> f64 {
 
 /// Shared by both laws: rotate the history into the tangent plane, integrate it, apply the
 /// tangential spring-dashpot (`stiffness` k_t, `damping` eta_t) and the Coulomb slider, and add
-/// the normal force `normal_force` (signed, positive repulsive) along -n.
+/// the normal force `normal_force` (signed, positive repulsive) along -n. `normal_speed` is
+/// v . n.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn contact_force(
     contact: &ContactGeometry,
     history: &mut [f64; 3],
     dt: f64,
     stiffness: f64,
     damping: f64,
+    normal_speed: f64,
     normal_force: f64,
     friction: f64,
 ) -> ContactForce {
     let n = contact.normal;
-    let v = contact.relative_velocity;
-    let tangential_velocity = sub(v, scale(n, dot(v, n)));
-    // Rotate the stretch into the current tangent plane, keeping its length.
-    let old_length_squared = dot(*history, *history);
-    if old_length_squared > 0.0 {
-        let projected = sub(*history, scale(n, dot(*history, n)));
-        let new_length_squared = dot(projected, projected);
-        *history = if new_length_squared > 0.0 {
-            scale(projected, (old_length_squared / new_length_squared).sqrt())
-        } else {
-            [0.0; 3]
-        };
-    }
-    *history = add(*history, scale(tangential_velocity, dt));
+    let tangential_velocity = sub(contact.relative_velocity, scale(n, normal_speed));
+    *history = add(
+        rotate_into_plane(*history, n),
+        scale(tangential_velocity, dt),
+    );
     let mut force = sub(
         scale(*history, -stiffness),
         scale(tangential_velocity, damping),
@@ -131,6 +125,33 @@ fn contact_force(
     ContactForce {
         total: add(scale(n, -normal_force), force),
         tangential: force,
+    }
+}
+
+/// The stretch delta_t turned into the plane normal to the unit vector n, keeping its length:
+/// the projection p = delta_t - (delta_t . n) n scaled by |delta_t| / |p| = (1 - x)^(-1/2),
+/// x = (delta_t . n)^2 / |delta_t|^2. The normal turns little in one step, so x is tiny: below
+/// 1e-4 the series 1 + x/2 + 3x^2/8 + 5x^3/16 is exact to round-off (the next term,
+/// 35/128 x^4, is below 3e-17) and saves a square root and a division.
+#[inline(always)]
+pub(crate) fn rotate_into_plane(stretch: [f64; 3], n: [f64; 3]) -> [f64; 3] {
+    let along = dot(stretch, n);
+    let along_squared = along * along;
+    if along_squared == 0.0 {
+        return stretch;
+    }
+    let length_squared = dot(stretch, stretch);
+    let projected = sub(stretch, scale(n, along));
+    if along_squared <= 1e-4 * length_squared {
+        let x = along_squared / length_squared;
+        scale(projected, 1.0 + x * (0.5 + x * (0.375 + x * 0.3125)))
+    } else {
+        let projected_squared = dot(projected, projected);
+        if projected_squared > 0.0 {
+            scale(projected, (length_squared / projected_squared).sqrt())
+        } else {
+            [0.0; 3]
+        }
     }
 }
 
@@ -188,6 +209,7 @@ impl ContactLaw for LinearSpringDashpot {
             dt,
             self.tangential_stiffness,
             tangential_damping,
+            normal_speed,
             normal_force,
             self.friction,
         )
@@ -240,14 +262,16 @@ impl ContactLaw for HertzMindlin {
         let factor = 2.0 * (5.0_f64 / 6.0).sqrt() * beta;
         let normal_damping = factor * (normal_stiffness * m).sqrt();
         let tangential_damping = factor * (tangential_stiffness * m).sqrt();
+        let normal_speed = dot(v, n);
         let normal_force =
-            2.0 / 3.0 * normal_stiffness * contact.overlap + normal_damping * dot(v, n);
+            2.0 / 3.0 * normal_stiffness * contact.overlap + normal_damping * normal_speed;
         contact_force(
             contact,
             history,
             dt,
             tangential_stiffness,
             tangential_damping,
+            normal_speed,
             normal_force,
             self.friction,
         )

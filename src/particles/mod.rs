@@ -24,7 +24,7 @@ use rayon::prelude::*;
 use contact::{
     ContactForce, ContactGeometry, ContactLaw, ContactModel, add, cross, dot, scale, sub,
 };
-use neighbours::{CHUNK, NeighbourList};
+use neighbours::{CHUNK, NeighbourChunk, NeighbourList, PairLoad};
 
 /// Structure-of-arrays particle storage.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -213,6 +213,17 @@ pub struct ContactStatistics {
 }
 
 impl ContactStatistics {
+    /// Count a particle-particle contact of `overlap` between grains whose smaller radius is
+    /// `smaller_radius`.
+    #[inline(always)]
+    fn count_pair(&mut self, overlap: f64, smaller_radius: f64) {
+        self.pair_contacts += 1;
+        let smaller_diameter = 2.0 * smaller_radius;
+        if overlap > self.max_relative_overlap * smaller_diameter {
+            self.max_relative_overlap = overlap / smaller_diameter;
+        }
+    }
+
     fn merge(self, other: ContactStatistics) -> ContactStatistics {
         ContactStatistics {
             pair_contacts: self.pair_contacts + other.pair_contacts,
@@ -482,8 +493,10 @@ impl DemModel {
             self.compute_forces(0.0);
         }
         self.accumulate_exchange_impulse(dt);
-        self.kick_drift_predict(dt);
-        self.rebuild_if_needed();
+        let moved = self.kick_drift_predict(dt);
+        if self.neighbours.moved_too_far(moved) {
+            self.neighbours.build(&self.particles, &self.domain);
+        }
         std::mem::swap(&mut self.particles.force, &mut self.previous_force);
         std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
         self.compute_forces(dt);
@@ -500,14 +513,21 @@ impl DemModel {
     }
 
     /// In one pass: v(t + dt/2) = v + (dt/2) F/m, x += dt v(t + dt/2), and the predicted
-    /// v* = v(t + dt/2) + (dt/2) F/m (likewise for the spin, without a position).
-    fn kick_drift_predict(&mut self, dt: f64) {
+    /// v* = v(t + dt/2) + (dt/2) F/m (likewise for the spin, without a position). Returns the
+    /// largest squared displacement of a grain since the last list build (m^2; infinite before
+    /// the first).
+    fn kick_drift_predict(&mut self, dt: f64) -> f64 {
         let min_len = self.min_len();
         let domain = &self.domain;
         let p = &mut self.particles;
+        let reference = self.neighbours.reference_positions();
+        if reference.len() != p.len() {
+            return f64::INFINITY;
+        }
         let half = 0.5 * dt;
         p.position
             .par_iter_mut()
+            .zip(reference.par_iter())
             .zip(
                 p.velocity
                     .par_iter_mut()
@@ -520,17 +540,20 @@ impl DemModel {
                     .zip(p.inertia.par_iter().zip(p.fixed.par_iter())),
             )
             .with_min_len(min_len)
-            .for_each(
-                |(((x, (v, w)), (f, t)), (inverse_mass, (inertia, fixed)))| {
-                    if !fixed {
-                        let dv = scale(*f, half * inverse_mass);
-                        let half_step = add(*v, dv);
-                        *x = domain.wrap(add(*x, scale(half_step, dt)));
-                        *v = add(half_step, dv);
-                        *w = add(*w, scale(*t, dt / inertia));
+            .map(
+                |((((x, x_built), (v, w)), (f, t)), (inverse_mass, (inertia, fixed)))| {
+                    if *fixed {
+                        return 0.0;
                     }
+                    let dv = scale(*f, half * inverse_mass);
+                    let half_step = add(*v, dv);
+                    *x = domain.wrap(add(*x, scale(half_step, dt)));
+                    *v = add(half_step, dv);
+                    *w = add(*w, scale(*t, dt / inertia));
+                    neighbours::displacement_squared(domain, *x, *x_built)
                 },
-            );
+            )
+            .reduce(|| 0.0, f64::max)
     }
 
     /// The final kick: v = v* + (dt/2) (F_new - F_old)/m, and likewise for the spin.
@@ -581,28 +604,34 @@ impl DemModel {
 
     /// The force loop over chunks of [`CHUNK`] grains, in parallel. Each chunk first sets its
     /// grains' body forces, then walks its pairs in order, adding +F to the owner and -F to the
-    /// partner — directly when the partner is in the chunk, through the chunk's `foreign` list
-    /// otherwise, which is applied afterwards in chunk order. Every grain therefore sums the same
-    /// contributions in the same order whatever the thread count.
+    /// partner — directly when the partner is in the chunk, otherwise into the pair's slot of
+    /// the chunk's `partner_loads`, which a second parallel pass adds to the partners in chunk
+    /// and slot order. Every grain therefore sums the same contributions in the same order
+    /// whatever the thread count.
     fn forces_with<L: ContactLaw, W: ContactLaw>(
         &mut self,
         law: &L,
         wall_law: &W,
         dt: f64,
     ) -> ContactStatistics {
+        self.neighbours.ensure_partner_index();
         let mut force = std::mem::take(&mut self.particles.force);
         let mut torque = std::mem::take(&mut self.particles.torque);
-        let particles = &self.particles;
-        let domain = &self.domain;
-        let gravity = self.gravity;
-        let body = self.body_acceleration;
-        let damping = self.settling_damping;
-        let fluid = self.fluid.as_ref();
-        let lubrication = self.lubrication.as_ref();
         let chunks_per_task = if self.particles.len() < SERIAL_PARTICLES {
             usize::MAX
         } else {
             1
+        };
+        let force_loop = ForceLoop {
+            particles: &self.particles,
+            domain: &self.domain,
+            body_acceleration: add(self.gravity, self.body_acceleration),
+            settling_damping: self.settling_damping,
+            fluid: self.fluid.as_ref(),
+            lubrication: self.lubrication.as_ref(),
+            law,
+            wall_law,
+            dt,
         };
         let statistics: Vec<ContactStatistics> = force
             .par_chunks_mut(CHUNK)
@@ -612,125 +641,32 @@ impl DemModel {
             .enumerate()
             .with_min_len(chunks_per_task)
             .map(|(chunk, (((force, torque), list), wall_history))| {
-                let first = chunk * CHUNK;
-                let mut statistics = ContactStatistics::default();
-                for (local, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-                    let i = first + local;
-                    let mass = particles.mass[i];
-                    (*f, *t) = if particles.fixed[i] {
-                        ([0.0; 3], [0.0; 3])
-                    } else if damping > 0.0 {
-                        (
-                            sub(
-                                scale(add(gravity, body), mass),
-                                scale(particles.velocity[i], damping * mass),
-                            ),
-                            scale(
-                                particles.angular_velocity[i],
-                                -damping * particles.inertia[i],
-                            ),
-                        )
-                    } else {
-                        (scale(add(gravity, body), mass), [0.0; 3])
-                    };
-                    if let (Some(load), false) = (fluid, particles.fixed[i]) {
-                        *f = add(*f, add(load.external[i], load.exchange_force[i]));
-                    }
-                }
-                list.foreign.clear();
-                for local in 0..force.len() {
-                    let i = first + local;
-                    let range = list.offsets[local]..list.offsets[local + 1];
-                    for (&j, history) in list.neighbours[range.clone()]
-                        .iter()
-                        .zip(&mut list.history[range])
-                    {
-                        let j = j as usize;
-                        let Some(contact) = pair_contact(particles, domain, i, j) else {
-                            if *history != [0.0; 3] {
-                                *history = [0.0; 3];
-                            }
-                            if let Some(total) = lubrication
-                                .and_then(|lubrication| lubrication.force(particles, domain, i, j))
-                            {
-                                force[local] = add(force[local], total);
-                                if (first..first + force.len()).contains(&j) {
-                                    force[j - first] = sub(force[j - first], total);
-                                } else {
-                                    list.foreign.push(neighbours::ForeignContribution {
-                                        particle: j as u32,
-                                        force: scale(total, -1.0),
-                                        torque: [0.0; 3],
-                                    });
-                                }
-                            }
-                            continue;
-                        };
-                        let ContactForce { total, tangential } = law.force(&contact, history, dt);
-                        let spin = cross(contact.normal, tangential);
-                        force[local] = add(force[local], total);
-                        torque[local] = add(torque[local], scale(spin, particles.radius[i]));
-                        let partner_torque = scale(spin, particles.radius[j]);
-                        if (first..first + force.len()).contains(&j) {
-                            force[j - first] = sub(force[j - first], total);
-                            torque[j - first] = add(torque[j - first], partner_torque);
-                        } else {
-                            list.foreign.push(neighbours::ForeignContribution {
-                                particle: j as u32,
-                                force: scale(total, -1.0),
-                                torque: partner_torque,
-                            });
-                        }
-                        statistics.pair_contacts += 1;
-                        let smaller_diameter = 2.0 * particles.radius[i].min(particles.radius[j]);
-                        if contact.overlap > statistics.max_relative_overlap * smaller_diameter {
-                            statistics.max_relative_overlap = contact.overlap / smaller_diameter;
-                        }
-                    }
-                    if particles.fixed[i] {
-                        continue;
-                    }
-                    for (side, wall) in [domain.bottom, domain.top].into_iter().enumerate() {
-                        let history = &mut wall_history[local][side];
-                        match wall.and_then(|wall| wall_contact(particles, i, &wall, side == 1)) {
-                            Some(contact) => {
-                                let ContactForce { total, tangential } =
-                                    wall_law.force(&contact, history, dt);
-                                force[local] = add(force[local], total);
-                                torque[local] = add(
-                                    torque[local],
-                                    scale(cross(contact.normal, tangential), particles.radius[i]),
-                                );
-                                statistics.wall_contacts += 1;
-                                statistics.wall_force = add(statistics.wall_force, total);
-                                statistics.max_relative_overlap = statistics
-                                    .max_relative_overlap
-                                    .max(contact.overlap / (2.0 * particles.radius[i]));
-                            }
-                            None => {
-                                if *history != [0.0; 3] {
-                                    *history = [0.0; 3];
-                                }
-                            }
-                        }
-                    }
-                }
-                statistics
+                force_loop.chunk(chunk * CHUNK, force, torque, list, wall_history)
             })
             .collect();
-        for chunk in &self.neighbours.chunks {
-            for contribution in &chunk.foreign {
-                let j = contribution.particle as usize;
-                force[j] = add(force[j], contribution.force);
-                torque[j] = add(torque[j], contribution.torque);
-            }
-        }
-        for (i, fixed) in particles.fixed.iter().enumerate() {
-            if *fixed {
-                force[i] = [0.0; 3];
-                torque[i] = [0.0; 3];
-            }
-        }
+        let chunks = &self.neighbours.chunks;
+        let fixed = &self.particles.fixed;
+        force
+            .par_chunks_mut(CHUNK)
+            .zip(torque.par_chunks_mut(CHUNK))
+            .zip(self.neighbours.incoming_loads().par_iter())
+            .enumerate()
+            .with_min_len(chunks_per_task)
+            .for_each(|(chunk, ((force, torque), incoming))| {
+                for load in incoming {
+                    let value = &chunks[load.source as usize].partner_loads[load.slot as usize];
+                    let local = load.particle as usize;
+                    force[local] = add(force[local], value.force);
+                    torque[local] = add(torque[local], value.torque);
+                }
+                let first = chunk * CHUNK;
+                for (local, fixed) in fixed[first..first + force.len()].iter().enumerate() {
+                    if *fixed {
+                        force[local] = [0.0; 3];
+                        torque[local] = [0.0; 3];
+                    }
+                }
+            });
         self.particles.force = force;
         self.particles.torque = torque;
         statistics
@@ -739,7 +675,168 @@ impl DemModel {
     }
 }
 
-/// Geometry of the contact of i with j, if they overlap.
+/// What one evaluation of the force loop reads: the grains, the box, the body forces and the
+/// contact laws.
+struct ForceLoop<'a, L, W> {
+    particles: &'a Particles,
+    domain: &'a ParticleBox,
+    /// Gravity plus the extra body force per unit mass (m/s^2).
+    body_acceleration: [f64; 3],
+    settling_damping: f64,
+    fluid: Option<&'a FluidLoad>,
+    lubrication: Option<&'a Lubrication>,
+    law: &'a L,
+    wall_law: &'a W,
+    dt: f64,
+}
+
+impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
+    /// Body force and torque on grain i: gravity and the extra body force, the settling
+    /// damping, the fluid's forces; zero on a fixed grain.
+    #[inline(always)]
+    fn body_force(&self, i: usize) -> ([f64; 3], [f64; 3]) {
+        let particles = self.particles;
+        if particles.fixed[i] {
+            return ([0.0; 3], [0.0; 3]);
+        }
+        let mass = particles.mass[i];
+        let damping = self.settling_damping;
+        let (mut force, torque) = if damping > 0.0 {
+            (
+                sub(
+                    scale(self.body_acceleration, mass),
+                    scale(particles.velocity[i], damping * mass),
+                ),
+                scale(
+                    particles.angular_velocity[i],
+                    -damping * particles.inertia[i],
+                ),
+            )
+        } else {
+            (scale(self.body_acceleration, mass), [0.0; 3])
+        };
+        if let Some(load) = self.fluid {
+            force = add(force, add(load.external[i], load.exchange_force[i]));
+        }
+        (force, torque)
+    }
+
+    /// Forces on the grains `first..first + force.len()` of one chunk: body forces, then the
+    /// chunk's pairs in list order, then the walls.
+    fn chunk(
+        &self,
+        first: usize,
+        force: &mut [[f64; 3]],
+        torque: &mut [[f64; 3]],
+        list: &mut NeighbourChunk,
+        wall_history: &mut [[[f64; 3]; 2]],
+    ) -> ContactStatistics {
+        let particles = self.particles;
+        for (local, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+            (*f, *t) = self.body_force(first + local);
+        }
+        let mut statistics = ContactStatistics::default();
+        let NeighbourChunk {
+            offsets,
+            neighbours,
+            history,
+            partner_loads,
+        } = list;
+        let count = force.len();
+        let mut slot = 0;
+        for local in 0..count {
+            let i = first + local;
+            let owner = Grain::of(particles, i);
+            let mut owner_force = force[local];
+            let mut owner_torque = torque[local];
+            let range = offsets[local]..offsets[local + 1];
+            for (&j, pair_history) in neighbours[range.clone()].iter().zip(&mut history[range]) {
+                let j = j as usize;
+                let load = match pair_contact(particles, self.domain, &owner, j) {
+                    Some(contact) => {
+                        let ContactForce { total, tangential } =
+                            self.law.force(&contact, pair_history, self.dt);
+                        let spin = cross(contact.normal, tangential);
+                        owner_force = add(owner_force, total);
+                        owner_torque = add(owner_torque, scale(spin, owner.radius));
+                        let partner_radius = particles.radius[j];
+                        statistics.count_pair(contact.overlap, owner.radius.min(partner_radius));
+                        Some(PairLoad {
+                            force: scale(total, -1.0),
+                            torque: scale(spin, partner_radius),
+                        })
+                    }
+                    None => {
+                        if *pair_history != [0.0; 3] {
+                            *pair_history = [0.0; 3];
+                        }
+                        self.lubrication
+                            .and_then(|lubrication| lubrication.force(particles, self.domain, i, j))
+                            .map(|total| {
+                                owner_force = add(owner_force, total);
+                                PairLoad {
+                                    force: scale(total, -1.0),
+                                    torque: [0.0; 3],
+                                }
+                            })
+                    }
+                };
+                let partner = j.wrapping_sub(first);
+                if partner < count {
+                    if let Some(load) = load {
+                        force[partner] = add(force[partner], load.force);
+                        torque[partner] = add(torque[partner], load.torque);
+                    }
+                } else {
+                    partner_loads[slot] = load.unwrap_or_default();
+                    slot += 1;
+                }
+            }
+            if !owner.fixed {
+                let (total_force, total_torque) = (&mut owner_force, &mut owner_torque);
+                let history = &mut wall_history[local];
+                self.walls(&owner, history, total_force, total_torque, &mut statistics);
+            }
+            force[local] = owner_force;
+            torque[local] = owner_torque;
+        }
+        statistics
+    }
+
+    /// The contacts of a mobile grain with the bottom and top walls.
+    fn walls(
+        &self,
+        owner: &Grain,
+        history: &mut [[f64; 3]; 2],
+        force: &mut [f64; 3],
+        torque: &mut [f64; 3],
+        statistics: &mut ContactStatistics,
+    ) {
+        let walls = [self.domain.bottom, self.domain.top];
+        for (side, (wall, history)) in walls.iter().zip(history).enumerate() {
+            let Some(wall) = wall else { continue };
+            let Some(contact) = wall_contact(owner, wall, side == 1) else {
+                if *history != [0.0; 3] {
+                    *history = [0.0; 3];
+                }
+                continue;
+            };
+            let ContactForce { total, tangential } =
+                self.wall_law.force(&contact, history, self.dt);
+            *force = add(*force, total);
+            *torque = add(
+                *torque,
+                scale(cross(contact.normal, tangential), owner.radius),
+            );
+            statistics.wall_contacts += 1;
+            statistics.wall_force = add(statistics.wall_force, total);
+            statistics.max_relative_overlap = statistics
+                .max_relative_overlap
+                .max(contact.overlap / (2.0 * owner.radius));
+        }
+    }
+}
+
 /// The deepest contact of a state: the ids of the two grains (`None` for a wall) and the overlap
 /// over the smaller diameter.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -765,7 +862,9 @@ impl DemModel {
                 let i = chunk_index * neighbours::CHUNK + local;
                 for &j in &chunk.neighbours[chunk.offsets[local]..chunk.offsets[local + 1]] {
                     let j = j as usize;
-                    if let Some(contact) = pair_contact(particles, &self.domain, i, j) {
+                    if let Some(contact) =
+                        pair_contact(particles, &self.domain, &Grain::of(particles, i), j)
+                    {
                         consider(DeepestOverlap {
                             first: particles.id[i],
                             second: Some(particles.id[j]),
@@ -782,7 +881,7 @@ impl DemModel {
                 .enumerate()
             {
                 if let Some(contact) =
-                    wall.and_then(|wall| wall_contact(particles, i, &wall, side == 1))
+                    wall.and_then(|wall| wall_contact(&Grain::of(particles, i), &wall, side == 1))
                 {
                     consider(DeepestOverlap {
                         first: particles.id[i],
@@ -865,55 +964,80 @@ impl DemModel {
     }
 }
 
+/// A grain's side of its contacts, read once for all of its pairs.
+struct Grain {
+    position: [f64; 3],
+    velocity: [f64; 3],
+    /// R w: the velocity of the surface about the centre per unit normal (m/s).
+    surface_spin: [f64; 3],
+    radius: f64,
+    mass: f64,
+    fixed: bool,
+}
+
+impl Grain {
+    #[inline(always)]
+    fn of(particles: &Particles, i: usize) -> Grain {
+        let radius = particles.radius[i];
+        Grain {
+            position: particles.position[i],
+            velocity: particles.velocity[i],
+            surface_spin: scale(particles.angular_velocity[i], radius),
+            radius,
+            mass: particles.mass[i],
+            fixed: particles.fixed[i],
+        }
+    }
+}
+
+impl Grain {
+    /// Effective mass of a contact with grain j (kg): m_a m_j / (m_a + m_j), or the mobile
+    /// grain's mass when the other one is fixed.
+    #[inline(always)]
+    fn effective_mass_with(&self, particles: &Particles, j: usize) -> f64 {
+        let (mi, mj) = (self.mass, particles.mass[j]);
+        match (self.fixed, particles.fixed[j]) {
+            (false, true) => mi,
+            (true, false) => mj,
+            _ => mi * mj / (mi + mj),
+        }
+    }
+}
+
+/// Geometry of the contact of grain `a` with grain j, if they overlap.
 #[inline(always)]
 fn pair_contact(
     particles: &Particles,
     domain: &ParticleBox,
-    i: usize,
+    a: &Grain,
     j: usize,
 ) -> Option<ContactGeometry> {
-    let r = domain.minimum_image(sub(particles.position[j], particles.position[i]));
-    let reach = particles.radius[i] + particles.radius[j];
+    let r = domain.minimum_image(sub(particles.position[j], a.position));
+    let rj = particles.radius[j];
+    let reach = a.radius + rj;
     let distance_squared = dot(r, r);
     if distance_squared >= reach * reach {
         return None;
     }
     let distance = distance_squared.sqrt();
     let normal = scale(r, 1.0 / distance);
-    let (ri, rj) = (particles.radius[i], particles.radius[j]);
-    let spin = add(
-        scale(particles.angular_velocity[i], ri),
-        scale(particles.angular_velocity[j], rj),
-    );
-    let relative_velocity = add(
-        sub(particles.velocity[i], particles.velocity[j]),
-        cross(spin, normal),
-    );
-    let (mi, mj) = (particles.mass[i], particles.mass[j]);
-    let effective_mass = match (particles.fixed[i], particles.fixed[j]) {
-        (false, true) => mi,
-        (true, false) => mj,
-        _ => mi * mj / (mi + mj),
-    };
+    let spin = add(a.surface_spin, scale(particles.angular_velocity[j], rj));
+    let relative_velocity = add(sub(a.velocity, particles.velocity[j]), cross(spin, normal));
+    let effective_mass = a.effective_mass_with(particles, j);
     Some(ContactGeometry {
         normal,
         overlap: reach - distance,
         relative_velocity,
         effective_mass,
-        effective_radius: ri * rj / (ri + rj),
+        effective_radius: a.radius * rj / (a.radius + rj),
     })
 }
 
-/// Geometry of the contact of i with a wall below (`above = false`) or above it.
+/// Geometry of the contact of grain `a` with a wall below (`above = false`) or above it.
 #[inline(always)]
-fn wall_contact(
-    particles: &Particles,
-    i: usize,
-    wall: &Wall,
-    above: bool,
-) -> Option<ContactGeometry> {
-    let radius = particles.radius[i];
-    let z = particles.position[i][2];
+fn wall_contact(a: &Grain, wall: &Wall, above: bool) -> Option<ContactGeometry> {
+    let radius = a.radius;
+    let z = a.position[2];
     let (gap, normal) = if above {
         (wall.height - z, [0.0, 0.0, 1.0])
     } else {
@@ -922,16 +1046,15 @@ fn wall_contact(
     if gap >= radius {
         return None;
     }
-    let spin = scale(particles.angular_velocity[i], radius);
     let relative_velocity = add(
-        sub(particles.velocity[i], wall.velocity),
-        cross(spin, normal),
+        sub(a.velocity, wall.velocity),
+        cross(a.surface_spin, normal),
     );
     Some(ContactGeometry {
         normal,
         overlap: radius - gap,
         relative_velocity,
-        effective_mass: particles.mass[i],
+        effective_mass: a.mass,
         effective_radius: radius,
     })
 }

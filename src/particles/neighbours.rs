@@ -11,7 +11,8 @@
 //! The tangential history of each pair lives beside its neighbour entry; a rebuild merges
 //! the old and new sorted lists and carries the history of pairs that are still listed. The list
 //! is stored in chunks of [`CHUNK`] particles so that the force loop can take each chunk's
-//! history mutably in parallel.
+//! history mutably in parallel; a pair whose partner lives in another chunk has a slot for its
+//! load on the partner, and an index says, per chunk, where its grains find such loads.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -30,17 +31,27 @@ pub struct NeighbourChunk {
     pub neighbours: Vec<u32>,
     /// Tangential stretch delta_t (m) of each pair, as seen from its owner.
     pub history: Vec<[f64; 3]>,
-    /// Forces and torques of this chunk's pairs on partners outside the chunk, applied after
-    /// the parallel loop in chunk order (kept here to reuse the allocation).
-    pub foreign: Vec<ForeignContribution>,
+    /// The load of each listed pair whose partner lives in another chunk, in list order (zero
+    /// when the pair does not touch): written by the force loop, added to the partners after it.
+    #[serde(skip)]
+    pub partner_loads: Vec<PairLoad>,
 }
 
-/// A pair force on a partner grain that lives in another chunk.
-#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
-pub struct ForeignContribution {
-    pub particle: u32,
+/// The force and torque of one pair on its partner grain.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PairLoad {
     pub force: [f64; 3],
     pub torque: [f64; 3],
+}
+
+/// Where a grain finds one of its loads from a pair owned by another chunk.
+#[derive(Clone, Copy, Debug)]
+pub struct IncomingLoad {
+    /// The owner's chunk and the slot in its `partner_loads`.
+    pub source: u32,
+    pub slot: u32,
+    /// The partner, as an index within its own chunk.
+    pub particle: u32,
 }
 
 /// Verlet list with skin.
@@ -53,6 +64,10 @@ pub struct NeighbourList {
     reference: Vec<[f64; 3]>,
     /// Number of builds so far.
     pub builds: u64,
+    /// Per chunk, its grains' loads from pairs owned by other chunks, in (source chunk, slot)
+    /// order: derived from the list (rebuilt after a checkpoint is read).
+    #[serde(skip)]
+    incoming: Vec<Vec<IncomingLoad>>,
 }
 
 impl NeighbourList {
@@ -87,13 +102,18 @@ impl NeighbourList {
     }
 }
 
-/// Uniform cells over the box, each at least one cut-off wide.
+/// Uniform cells over the box, each at least one cut-off wide, with the grains copied in cell
+/// order so that scanning a cell reads contiguous memory.
 struct CellGrid {
     count: [usize; 3],
     size: [f64; 3],
-    /// Particles of cell c: `order[start[c]..start[c + 1]]`.
+    /// The grains of cell c are the sorted slots `start[c]..start[c + 1]`.
     start: Vec<usize>,
-    order: Vec<u32>,
+    /// Per sorted slot: the grain's index, id, centre and radius ([x, y, z, R], m), fixed flag.
+    particle: Vec<u32>,
+    id: Vec<u64>,
+    sphere: Vec<[f64; 4]>,
+    fixed: Vec<bool>,
 }
 
 impl CellGrid {
@@ -116,22 +136,32 @@ impl CellGrid {
             start[c + 1] += start[c];
         }
         let mut fill = start.clone();
-        let mut order = vec![0u32; particles.len()];
-        for (i, &c) in cell_of.iter().enumerate() {
-            order[fill[c]] = i as u32;
-            fill[c] += 1;
-        }
-        CellGrid {
+        let n = particles.len();
+        let mut grid = CellGrid {
             count,
             size,
             start,
-            order,
+            particle: vec![0; n],
+            id: vec![0; n],
+            sphere: vec![[0.0; 4]; n],
+            fixed: vec![false; n],
+        };
+        for (i, &c) in cell_of.iter().enumerate() {
+            let slot = fill[c];
+            fill[c] += 1;
+            let [x, y, z] = particles.position[i];
+            grid.particle[slot] = i as u32;
+            grid.id[slot] = particles.id[i];
+            grid.sphere[slot] = [x, y, z, particles.radius[i]];
+            grid.fixed[slot] = particles.fixed[i];
         }
+        grid
     }
 
+    /// The cell coordinate along axis d: floor(p / size) clamped into the grid (the cast
+    /// truncates towards zero and sends negative values and NaN to 0, which the clamp wants).
     fn coordinate(count: [usize; 3], size: [f64; 3], p: [f64; 3], d: usize) -> usize {
-        let c = (p[d] / size[d]).floor();
-        (c.max(0.0) as usize).min(count[d] - 1)
+        ((p[d] / size[d]) as usize).min(count[d] - 1)
     }
 
     fn index(count: [usize; 3], size: [f64; 3], p: [f64; 3]) -> usize {
@@ -139,10 +169,12 @@ impl CellGrid {
         c[0] + count[0] * (c[1] + count[1] * c[2])
     }
 
-    /// Distinct neighbouring cell coordinates along axis d (wrapping when periodic).
-    fn neighbour_coordinates(&self, at: usize, d: usize, periodic: bool) -> Vec<usize> {
+    /// Distinct neighbouring cell coordinates along axis d (wrapping when periodic): the first
+    /// `len` entries of the array.
+    fn neighbour_coordinates(&self, at: usize, d: usize, periodic: bool) -> ([usize; 3], usize) {
         let n = self.count[d] as isize;
-        let mut out = Vec::with_capacity(3);
+        let mut out = [0; 3];
+        let mut len = 0;
         for offset in -1..=1isize {
             let c = at as isize + offset;
             let c = if periodic {
@@ -152,11 +184,33 @@ impl CellGrid {
             } else {
                 c
             };
-            if !out.contains(&(c as usize)) {
-                out.push(c as usize);
+            if !out[..len].contains(&(c as usize)) {
+                out[len] = c as usize;
+                len += 1;
             }
         }
-        out
+        (out, len)
+    }
+
+    /// The neighbouring cells of cell coordinate `at` along x as runs of consecutive
+    /// coordinates (first, last): one run, or two where a periodic x wraps.
+    fn x_runs(&self, at: usize, periodic: bool) -> ([(usize, usize); 2], usize) {
+        let n = self.count[0];
+        let (low, high) = (at.saturating_sub(1), (at + 1).min(n - 1));
+        if !periodic || n <= 3 {
+            return if periodic {
+                ([(0, n - 1), (0, 0)], 1)
+            } else {
+                ([(low, high), (0, 0)], 1)
+            };
+        }
+        if at == 0 {
+            ([(0, 1), (n - 1, n - 1)], 2)
+        } else if at == n - 1 {
+            ([(n - 2, n - 1), (0, 0)], 2)
+        } else {
+            ([(low, high), (0, 0)], 1)
+        }
     }
 }
 
@@ -168,6 +222,7 @@ impl NeighbourList {
             chunks: Vec::new(),
             reference: Vec::new(),
             builds: 0,
+            incoming: Vec::new(),
         }
     }
 
@@ -176,16 +231,25 @@ impl NeighbourList {
         if self.reference.len() != particles.len() {
             return true;
         }
-        let limit = 0.25 * self.skin * self.skin;
-        particles
+        let largest = particles
             .position
             .par_iter()
             .zip(self.reference.par_iter())
             .with_min_len(4096)
-            .any(|(p, q)| {
-                let r = domain.minimum_image(super::contact::sub(*p, *q));
-                super::contact::dot(r, r) > limit
-            })
+            .map(|(p, q)| displacement_squared(domain, *p, *q))
+            .reduce(|| 0.0, f64::max);
+        self.moved_too_far(largest)
+    }
+
+    /// True when a largest squared displacement since the last build (m^2) exceeds half the
+    /// skin, squared.
+    pub fn moved_too_far(&self, largest_displacement_squared: f64) -> bool {
+        largest_displacement_squared > 0.25 * self.skin * self.skin
+    }
+
+    /// The positions at the last build (empty before the first).
+    pub fn reference_positions(&self) -> &[[f64; 3]] {
+        &self.reference
     }
 
     /// Build the list, carrying over the history of pairs that stay listed.
@@ -206,21 +270,24 @@ impl NeighbourList {
                     offsets: Vec::with_capacity(last - first + 1),
                     neighbours: Vec::new(),
                     history: Vec::new(),
-                    foreign: Vec::new(),
+                    partner_loads: Vec::new(),
                 };
                 built.offsets.push(0);
-                let mut found: Vec<u32> = Vec::new();
+                let mut found: Vec<(u64, u32)> = Vec::new();
+                let mut partners: Vec<u32> = Vec::new();
                 for i in first..last {
                     found.clear();
                     collect_neighbours(particles, domain, &cells, i, skin, &mut found);
-                    found.sort_unstable_by_key(|&j| particles.id[j as usize]);
+                    found.sort_unstable();
+                    partners.clear();
+                    partners.extend(found.iter().map(|&(_, j)| j));
                     let old_list = old.map(|old| {
                         let local = i - first;
                         let range = old.offsets[local]..old.offsets[local + 1];
                         (&old.neighbours[range.clone()], &old.history[range])
                     });
-                    carry_history(particles, &found, old_list, &mut built.history);
-                    built.neighbours.extend_from_slice(&found);
+                    carry_history(particles, &partners, old_list, &mut built.history);
+                    built.neighbours.extend_from_slice(&partners);
                     built.offsets.push(built.neighbours.len());
                 }
                 built
@@ -228,6 +295,45 @@ impl NeighbourList {
             .collect();
         self.reference = particles.position.clone();
         self.builds += 1;
+        self.index_partner_loads();
+    }
+
+    /// Index the pairs whose partner lives in another chunk, unless done since the last build
+    /// (a list read from a checkpoint comes without the index).
+    pub fn ensure_partner_index(&mut self) {
+        if self.incoming.len() != self.chunks.len() {
+            self.index_partner_loads();
+        }
+    }
+
+    /// Per chunk, the loads its grains receive from pairs owned by other chunks.
+    pub fn incoming_loads(&self) -> &[Vec<IncomingLoad>] {
+        &self.incoming
+    }
+
+    /// Give every cross-chunk pair a slot in its owner chunk's `partner_loads` (in list order)
+    /// and list, per partner chunk, where its grains find those loads (in owner-chunk, then
+    /// slot order, the order in which they are added).
+    fn index_partner_loads(&mut self) {
+        let mut incoming = vec![Vec::new(); self.chunks.len()];
+        for (source, chunk) in self.chunks.iter_mut().enumerate() {
+            let first = source * CHUNK;
+            let count = chunk.offsets.len().saturating_sub(1);
+            let mut slot = 0;
+            for &j in &chunk.neighbours {
+                let j = j as usize;
+                if j.wrapping_sub(first) >= count {
+                    incoming[j / CHUNK].push(IncomingLoad {
+                        source: source as u32,
+                        slot,
+                        particle: (j % CHUNK) as u32,
+                    });
+                    slot += 1;
+                }
+            }
+            chunk.partner_loads = vec![PairLoad::default(); slot as usize];
+        }
+        self.incoming = incoming;
     }
 
     /// Total number of listed pairs.
@@ -243,51 +349,69 @@ impl NeighbourList {
                 chunk.offsets.capacity() * 8
                     + chunk.neighbours.capacity() * 4
                     + chunk.history.capacity() * 24
+                    + chunk.partner_loads.capacity() * 48
             })
             .sum::<usize>()
+            + self
+                .incoming
+                .iter()
+                .map(|loads| loads.capacity() * 12)
+                .sum::<usize>()
             + self.reference.capacity() * 24
     }
 }
 
+/// Squared minimum-image distance between a position and its reference (m^2).
+#[inline(always)]
+pub fn displacement_squared(domain: &ParticleBox, position: [f64; 3], reference: [f64; 3]) -> f64 {
+    let r = domain.minimum_image(super::contact::sub(position, reference));
+    super::contact::dot(r, r)
+}
+
 /// Append the partners of particle i — neighbours within R_i + R_j + skin with a larger id — to
-/// `found`; pairs of two fixed grains are left out, since they never move.
+/// `found` as (id, index); pairs of two fixed grains are left out, since they never move.
 fn collect_neighbours(
     particles: &Particles,
     domain: &ParticleBox,
     cells: &CellGrid,
     i: usize,
     skin: f64,
-    found: &mut Vec<u32>,
+    found: &mut Vec<(u64, u32)>,
 ) {
     let p = particles.position[i];
     let at: [usize; 3] =
         std::array::from_fn(|d| CellGrid::coordinate(cells.count, cells.size, p, d));
-    let xs = cells.neighbour_coordinates(at[0], 0, domain.periodic[0]);
-    let ys = cells.neighbour_coordinates(at[1], 1, domain.periodic[1]);
-    let zs = cells.neighbour_coordinates(at[2], 2, false);
-    let radius = particles.radius[i];
+    let (x_runs, run_count) = cells.x_runs(at[0], domain.periodic[0]);
+    let (ys, y_count) = cells.neighbour_coordinates(at[1], 1, domain.periodic[1]);
+    let (zs, z_count) = cells.neighbour_coordinates(at[2], 2, false);
+    let reach_from_i = particles.radius[i] + skin;
+    let id = particles.id[i];
     let fixed = particles.fixed[i];
-    for &cz in &zs {
-        for &cy in &ys {
-            for &cx in &xs {
-                let c = cx + cells.count[0] * (cy + cells.count[1] * cz);
-                for &j in &cells.order[cells.start[c]..cells.start[c + 1]] {
-                    let j_index = j as usize;
-                    if particles.id[j_index] <= particles.id[i]
-                        || (fixed && particles.fixed[j_index])
-                    {
-                        continue;
-                    }
-                    let r =
-                        domain.minimum_image(super::contact::sub(particles.position[j_index], p));
-                    let reach = radius + particles.radius[j_index] + skin;
-                    if super::contact::dot(r, r) < reach * reach {
-                        found.push(j);
-                    }
+    // Every candidate is written and kept only if it qualifies: the tests are unpredictable
+    // branches otherwise.
+    let mut kept = found.len();
+    for &cz in &zs[..z_count] {
+        for &cy in &ys[..y_count] {
+            let row = cells.count[0] * (cy + cells.count[1] * cz);
+            for &(first, last) in &x_runs[..run_count] {
+                let slots = cells.start[row + first]..cells.start[row + last + 1];
+                if found.len() < kept + slots.len() {
+                    found.resize(kept + slots.len(), (0, 0));
+                }
+                for slot in slots {
+                    let [x, y, z, radius] = cells.sphere[slot];
+                    let r = domain.minimum_image(super::contact::sub([x, y, z], p));
+                    let reach = reach_from_i + radius;
+                    let partner = (cells.id[slot] > id)
+                        & !(fixed & cells.fixed[slot])
+                        & (super::contact::dot(r, r) < reach * reach);
+                    found[kept] = (cells.id[slot], cells.particle[slot]);
+                    kept += partner as usize;
                 }
             }
         }
     }
+    found.truncate(kept);
 }
 
 /// Push the history of each new neighbour: the old value where the pair was listed before
@@ -312,6 +436,98 @@ fn carry_history(
             history.push(old_history[k]);
         } else {
             history.push([0.0; 3]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::particles::bed::Random;
+
+    /// The pairs (smaller id, larger id) within R_i + R_j + skin by brute force over all pairs,
+    /// nearest periodic image, two fixed grains excepted.
+    fn pairs_by_brute_force(
+        particles: &Particles,
+        domain: &ParticleBox,
+        skin: f64,
+    ) -> Vec<(u64, u64)> {
+        let mut pairs = Vec::new();
+        for i in 0..particles.len() {
+            for j in 0..particles.len() {
+                let (a, b) = (particles.id[i], particles.id[j]);
+                if a >= b || (particles.fixed[i] && particles.fixed[j]) {
+                    continue;
+                }
+                let r = displacement_squared(domain, particles.position[j], particles.position[i]);
+                let reach = particles.radius[i] + particles.radius[j] + skin;
+                if r < reach * reach {
+                    pairs.push((a, b));
+                }
+            }
+        }
+        pairs.sort_unstable();
+        pairs
+    }
+
+    /// Grains of two sizes scattered through boxes of 1 to 7 cells along x and y (periodic or
+    /// not, so every way the cell stencil wraps is met), some fixed, with shuffled ids: the list
+    /// holds exactly the pairs the brute-force search finds, each once under the smaller id and
+    /// sorted by partner id.
+    #[test]
+    fn the_list_holds_exactly_the_pairs_within_reach() {
+        let mut random = Random::new(17);
+        let skin = 2e-5;
+        for cells in [1, 2, 3, 4, 5, 7] {
+            for periodic in [true, false] {
+                let cutoff = 2.0 * 1.5e-4 + skin;
+                let size = [
+                    cells as f64 * cutoff * 1.01,
+                    cells as f64 * cutoff * 1.02,
+                    1.5e-3,
+                ];
+                let domain = ParticleBox {
+                    size,
+                    periodic: [periodic, periodic],
+                    bottom: None,
+                    top: None,
+                };
+                let mut particles = Particles::default();
+                let count = 40 * cells * cells;
+                for k in 0..count {
+                    let position = [
+                        random.uniform() * size[0],
+                        random.uniform() * size[1],
+                        random.uniform() * size[2],
+                    ];
+                    let diameter = if k % 3 == 0 { 3e-4 } else { 2e-4 };
+                    let id = (k as u64 * 7919) % count as u64;
+                    particles.push(id, position, diameter, 2650.0, k % 5 == 0);
+                }
+                let mut list = NeighbourList::new(skin);
+                list.build(&particles, &domain);
+                let mut listed = Vec::new();
+                for (chunk_index, chunk) in list.chunks.iter().enumerate() {
+                    for local in 0..chunk.offsets.len() - 1 {
+                        let i = chunk_index * CHUNK + local;
+                        let partners =
+                            &chunk.neighbours[chunk.offsets[local]..chunk.offsets[local + 1]];
+                        let ids: Vec<u64> =
+                            partners.iter().map(|&j| particles.id[j as usize]).collect();
+                        assert!(
+                            ids.windows(2).all(|pair| pair[0] < pair[1]),
+                            "partners not sorted by id"
+                        );
+                        listed.extend(ids.iter().map(|&id| (particles.id[i], id)));
+                    }
+                }
+                listed.sort_unstable();
+                assert_eq!(
+                    listed,
+                    pairs_by_brute_force(&particles, &domain, skin),
+                    "{cells} cells, periodic {periodic}"
+                );
+            }
         }
     }
 }
