@@ -271,7 +271,9 @@ pub fn tile(model: &DemModel, tiles: [usize; 2]) -> DemModel {
 }
 
 /// The DEM benchmark: a settled dense bed of 10^4, 10^5 and 10^6 grains (0.2 mm, periodic x
-/// and y, the peer parameters, dt = t_c/50), timed over steps after a warm-up.
+/// and y, the peer parameters, dt = t_c/50), timed over steps after a warm-up; then the cost of
+/// one neighbour-list build, which sets the cost of runs whose grains move fast (sheet flow
+/// rebuilds every few steps).
 pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
     let tile_bed = settled_tile();
     for (tiles, steps) in [([1, 1], 1000), ([2, 5], 200), ([10, 10], 30)] {
@@ -290,6 +292,12 @@ pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
         }
         let wall_seconds = start.elapsed().as_secs_f64();
         let count = model.particles.len();
+        let builds_timed = 3;
+        let start = Instant::now();
+        for _ in 0..builds_timed {
+            model.neighbours.build(&model.particles, &model.domain);
+        }
+        let build_seconds = start.elapsed().as_secs_f64() / builds_timed as f64;
         let bytes = Particles::bytes_per_particle() * count
             + model.neighbours.memory_bytes()
             + 24 * 5 * count;
@@ -299,10 +307,12 @@ pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
             particles: count,
             particle_steps: (count as u64 * steps) as f64,
             label: format!(
-                "case=settled_bed contacts_per_particle={:.2} rebuilds={} bytes_per_particle={}",
+                "case=settled_bed contacts_per_particle={:.2} rebuilds={} bytes_per_particle={} \
+                 list_build_ns_per_particle={:.0}",
                 2.0 * model.statistics.pair_contacts as f64 / count as f64,
-                model.neighbours.builds - builds,
-                bytes / count
+                model.neighbours.builds - builds - builds_timed,
+                bytes / count,
+                1e9 * build_seconds / count as f64
             ),
             threads: rayon::current_num_threads(),
             steps,

@@ -686,6 +686,9 @@ impl Simulation {
         if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
             coupling.after_particles(&self.model, dem, dt);
         }
+        if let Some(dem) = &mut self.dem {
+            dem.sort_spatially_if_due();
+        }
         self.integrate_period(dt)?;
         Ok(dt)
     }

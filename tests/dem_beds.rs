@@ -203,3 +203,68 @@ fn results_do_not_depend_on_threads_or_list_rebuilds() {
         "skin 0.1 D vs 0.02 D"
     );
 }
+
+/// The tangential histories of all listed pairs, keyed by the pair's ids (owner first).
+fn histories_by_id(model: &DemModel) -> std::collections::BTreeMap<(u64, u64), [f64; 3]> {
+    let p = &model.particles;
+    let mut out = std::collections::BTreeMap::new();
+    for (index, chunk) in model.neighbours.chunks.iter().enumerate() {
+        for local in 0..chunk.offsets.len() - 1 {
+            let owner = p.id[index * sheetflow::particles::neighbours::CHUNK + local];
+            for k in chunk.offsets[local]..chunk.offsets[local + 1] {
+                let partner = p.id[chunk.neighbours[k] as usize];
+                out.insert((owner, partner), chunk.history[k]);
+            }
+        }
+    }
+    out
+}
+
+/// Positions by id.
+fn positions_by_id(model: &DemModel) -> std::collections::BTreeMap<u64, [f64; 3]> {
+    let p = &model.particles;
+    (0..p.len()).map(|i| (p.id[i], p.position[i])).collect()
+}
+
+/// Sorting the grains in memory in the middle of a run (as long runs do every
+/// `SORT_INTERVAL` steps) is a relabelling only: every listed pair keeps its owner and its
+/// contact history exactly, and the run goes on along the same trajectory — 500 steps later
+/// every grain is where the unsorted run puts it to within 1e-9 D (the sums over a grain's
+/// contacts are taken in another order, so the last bits differ).
+#[test]
+fn a_spatial_sort_keeps_every_history_and_the_trajectory() {
+    let mut model = poured_bed(3000, 12.0 * DIAMETER, 0.4, true, 0.1 * DIAMETER);
+    let dt = model.contact_time(0.0) / 20.0;
+    model.settling_damping = 50.0;
+    for _ in 0..8000 {
+        model.step(dt);
+    }
+    let mut sorted = model.clone();
+    sorted.sort_spatially();
+    let moved = (0..model.particles.len())
+        .filter(|&i| model.particles.id[i] != sorted.particles.id[i])
+        .count();
+    assert!(moved > 2000, "the sort moved only {moved} grains");
+    let histories = histories_by_id(&model);
+    let in_contact = histories.values().filter(|h| **h != [0.0; 3]).count();
+    println!("{in_contact} pairs with a history");
+    assert!(in_contact > 1000, "{in_contact} pairs with a history");
+    assert_eq!(histories, histories_by_id(&sorted));
+    for _ in 0..500 {
+        model.step(dt);
+        sorted.step(dt);
+    }
+    let (a, b) = (positions_by_id(&model), positions_by_id(&sorted));
+    let largest = a
+        .iter()
+        .map(|(id, p)| {
+            let q = b[id];
+            (0..3).map(|d| (p[d] - q[d]).abs()).fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    println!(
+        "largest difference after 500 steps: {:.3e} D",
+        largest / DIAMETER
+    );
+    assert!(largest < 1e-9 * DIAMETER, "{:.3e} D", largest / DIAMETER);
+}

@@ -117,33 +117,47 @@ impl Particles {
 
     /// Reorder the arrays so that grains close in space are close in memory: by cells of size
     /// `cell` (m), z fastest, then x, then y (a bed is thin in z). Call before a model is built
-    /// (contact histories refer to array positions).
+    /// (contact histories refer to array positions); a model sorts itself with
+    /// [`DemModel::sort_spatially`].
     pub fn sort_spatially(&mut self, cell: f64) {
+        let order = self.spatial_order(cell);
+        self.permute(&order);
+    }
+
+    /// The order of [`Particles::sort_spatially`]: `order[new] = old`, ties broken by id.
+    pub fn spatial_order(&self, cell: f64) -> Vec<usize> {
         let key = |p: [f64; 3]| {
             let c = p.map(|x| (x / cell).floor().max(0.0) as u64);
             (c[1] << 42) | (c[0] << 21) | c[2]
         };
         let mut order: Vec<usize> = (0..self.len()).collect();
         order.sort_by_key(|&i| (key(self.position[i]), self.id[i]));
-        fn permute<T: Copy>(values: &mut Vec<T>, order: &[usize]) {
-            *values = order.iter().map(|&i| values[i]).collect();
-        }
-        permute(&mut self.id, &order);
-        permute(&mut self.position, &order);
-        permute(&mut self.velocity, &order);
-        permute(&mut self.angular_velocity, &order);
-        permute(&mut self.force, &order);
-        permute(&mut self.torque, &order);
-        permute(&mut self.radius, &order);
-        permute(&mut self.mass, &order);
-        permute(&mut self.inertia, &order);
-        permute(&mut self.fixed, &order);
+        order
+    }
+
+    /// Put grain `order[new]` at position `new` of every array.
+    pub fn permute(&mut self, order: &[usize]) {
+        permute(&mut self.id, order);
+        permute(&mut self.position, order);
+        permute(&mut self.velocity, order);
+        permute(&mut self.angular_velocity, order);
+        permute(&mut self.force, order);
+        permute(&mut self.torque, order);
+        permute(&mut self.radius, order);
+        permute(&mut self.mass, order);
+        permute(&mut self.inertia, order);
+        permute(&mut self.fixed, order);
     }
 
     /// Bytes held per particle by this storage.
     pub fn bytes_per_particle() -> usize {
         8 + 5 * 24 + 3 * 8 + 1
     }
+}
+
+/// Put `values[order[new]]` at `new`.
+fn permute<T: Copy>(values: &mut Vec<T>, order: &[usize]) {
+    *values = order.iter().map(|&i| values[i]).collect();
 }
 
 /// A flat wall: the plane z = `height` moving in its own plane with `velocity`.
@@ -233,6 +247,9 @@ impl ContactStatistics {
         }
     }
 }
+
+/// DEM steps between spatial sorts of the grains ([`DemModel::sort_spatially_if_due`]).
+pub const SORT_INTERVAL: u64 = 1000;
 
 /// Below this many grains the DEM loops run on the calling thread.
 pub const SERIAL_PARTICLES: usize = 2048;
@@ -357,6 +374,8 @@ pub struct DemModel {
     previous_force: Vec<[f64; 3]>,
     previous_torque: Vec<[f64; 3]>,
     forces_current: bool,
+    /// The step count at the last [`DemModel::sort_spatially`].
+    sorted_at_step: u64,
 }
 
 impl DemModel {
@@ -387,9 +406,47 @@ impl DemModel {
             previous_force: vec![[0.0; 3]; count],
             previous_torque: vec![[0.0; 3]; count],
             forces_current: false,
+            sorted_at_step: 0,
         };
         model.update_inverse_mass();
         model
+    }
+
+    /// Reorder the grains so that grains close in space are close in memory again, keeping
+    /// ids, contact histories and the neighbour list (a permutation of every per-grain array).
+    /// Grains that travel far — a sheet layer crosses the box many times — otherwise scatter
+    /// over memory until nearly every contact misses the cache (LAMMPS sorts atoms every
+    /// 1000 steps for the same reason). The physics is unchanged; sums over grains change in
+    /// the last bits only. Call between fluid steps when coupled (the coupling's per-grain
+    /// arrays of a fluid step follow the grains' order).
+    pub fn sort_spatially(&mut self) {
+        let diameter = 2.0 * self.particles.radius.iter().copied().fold(0.0, f64::max);
+        let order = self
+            .particles
+            .spatial_order(diameter.max(f64::MIN_POSITIVE));
+        self.particles.permute(&order);
+        permute(&mut self.inverse_mass, &order);
+        permute(&mut self.wall_history, &order);
+        permute(&mut self.previous_force, &order);
+        permute(&mut self.previous_torque, &order);
+        if let Some(load) = &mut self.fluid {
+            permute(&mut load.external, &order);
+            permute(&mut load.exchange, &order);
+            permute(&mut load.drag_coefficient, &order);
+            permute(&mut load.fluid_velocity, &order);
+            permute(&mut load.added_mass, &order);
+            permute(&mut load.exchange_force, &order);
+            permute(&mut load.exchange_impulse, &order);
+        }
+        self.neighbours.permute(&order);
+        self.sorted_at_step = self.steps;
+    }
+
+    /// [`DemModel::sort_spatially`] when [`SORT_INTERVAL`] steps have passed since the last sort.
+    pub fn sort_spatially_if_due(&mut self) {
+        if self.steps >= self.sorted_at_step + SORT_INTERVAL {
+            self.sort_spatially();
+        }
     }
 
     /// Set the fluid load (its arrays sized to the particles); the forces are re-evaluated

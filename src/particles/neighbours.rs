@@ -298,6 +298,45 @@ impl NeighbourList {
         self.index_partner_loads();
     }
 
+    /// Follow a reordering of the grains (`order[new] = old`): the same pairs with the same
+    /// owners and histories, in the new numbering.
+    pub fn permute(&mut self, order: &[usize]) {
+        if self.chunks.is_empty() {
+            return;
+        }
+        let count = order.len();
+        let mut new_index = vec![0u32; count];
+        for (new, &old) in order.iter().enumerate() {
+            new_index[old] = new as u32;
+        }
+        let old_chunks = std::mem::take(&mut self.chunks);
+        self.chunks = (0..count.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|chunk| {
+                let grains = &order[chunk * CHUNK..(chunk * CHUNK + CHUNK).min(count)];
+                let mut permuted = NeighbourChunk {
+                    offsets: Vec::with_capacity(grains.len() + 1),
+                    ..NeighbourChunk::default()
+                };
+                permuted.offsets.push(0);
+                for &old in grains {
+                    let source = &old_chunks[old / CHUNK];
+                    let local = old % CHUNK;
+                    let range = source.offsets[local]..source.offsets[local + 1];
+                    let partners = &source.neighbours[range.clone()];
+                    permuted
+                        .neighbours
+                        .extend(partners.iter().map(|&j| new_index[j as usize]));
+                    permuted.history.extend_from_slice(&source.history[range]);
+                    permuted.offsets.push(permuted.neighbours.len());
+                }
+                permuted
+            })
+            .collect();
+        self.reference = order.iter().map(|&old| self.reference[old]).collect();
+        self.index_partner_loads();
+    }
+
     /// Index the pairs whose partner lives in another chunk, unless done since the last build
     /// (a list read from a checkpoint comes without the index).
     pub fn ensure_partner_index(&mut self) {
