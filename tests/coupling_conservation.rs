@@ -110,10 +110,11 @@ dt = 5e-4
         let ids = &s.dem.as_ref().unwrap().particles.id;
         ids.iter().position(|&i| i == id).unwrap()
     };
-    let (lower, upper) = (index(&simulation, 0), index(&simulation, 16));
     let mut bounced = false;
     for step in 1..=40 {
         simulation.step_towards(0.02).unwrap();
+        // Looked up by id at every step: the grains are re-sorted in memory now and then.
+        let (lower, upper) = (index(&simulation, 0), index(&simulation, 16));
         let velocity = &simulation.dem.as_ref().unwrap().particles.velocity;
         bounced |= velocity[upper][2] > velocity[lower][2];
         let time = simulation.model.time;
@@ -164,7 +165,17 @@ dt = 1e-3
 "#;
     let mut simulation = common::simulation(text);
     simulation.settle().unwrap();
-    let settled = simulation.dem.as_ref().unwrap().particles.position.clone();
+    let by_id = |particles: &sheetflow::particles::Particles| {
+        let mut positions: Vec<(u64, [f64; 3])> = particles
+            .id
+            .iter()
+            .copied()
+            .zip(particles.position.iter().copied())
+            .collect();
+        positions.sort_by_key(|(id, _)| *id);
+        positions
+    };
+    let settled = by_id(&simulation.dem.as_ref().unwrap().particles);
     common::advance_to(&mut simulation, 0.05);
     let model = &simulation.model;
     let fastest_fluid = model
@@ -173,12 +184,10 @@ dt = 1e-3
         .flatten()
         .fold(0.0f64, |max, u| max.max(u.abs()));
     let dem = simulation.dem.as_ref().unwrap();
-    let largest_drift = dem
-        .particles
-        .position
+    let largest_drift = by_id(&dem.particles)
         .iter()
         .zip(&settled)
-        .map(|(p, q)| (0..3).map(|d| (p[d] - q[d]).powi(2)).sum::<f64>().sqrt())
+        .map(|((_, p), (_, q))| (0..3).map(|d| (p[d] - q[d]).powi(2)).sum::<f64>().sqrt())
         .fold(0.0f64, f64::max);
     println!("fluid speed {fastest_fluid:.3e} m/s, largest grain drift {largest_drift:.3e} m");
     assert!(fastest_fluid < 1e-6, "fluid speed {fastest_fluid:.3e} m/s");

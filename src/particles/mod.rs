@@ -10,8 +10,9 @@
 //! others like walls (infinite mass). Flat walls at the bottom and top of the box use the same
 //! contact law with `R_b -> infinity`. x and y may be periodic (minimum image).
 //!
-//! Storage is structure-of-arrays; particles are addressed by a stable `id`, array positions are
-//! never reordered after creation.
+//! Storage is structure-of-arrays; particles are addressed by a stable `id`. A simulation
+//! re-sorts the arrays in space every [`SORT_INTERVAL`] DEM steps (between fluid steps; see
+//! [`DemModel::sort_spatially`]), so an array index names a grain only until the next sort.
 
 use serde::{Deserialize, Serialize};
 
