@@ -506,29 +506,6 @@ impl DemModel {
         }
     }
 
-    /// Evaluate the exchange force `exchange + K (u - v)` of every grain at its current velocity.
-    fn evaluate_exchange_force(&mut self) {
-        let min_len = self.min_len();
-        let velocity = &self.particles.velocity;
-        if let Some(load) = &mut self.fluid {
-            let FluidLoad {
-                exchange,
-                drag_coefficient,
-                fluid_velocity,
-                exchange_force,
-                ..
-            } = load;
-            exchange_force
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(min_len)
-                .for_each(|(i, force)| {
-                    let slip = sub(fluid_velocity[i], velocity[i]);
-                    *force = add(exchange[i], scale(slip, drag_coefficient[i]));
-                });
-        }
-    }
-
     /// The shortest binary contact time among the particles (s), at `impact_speed` (m/s).
     pub fn contact_time(&self, impact_speed: f64) -> f64 {
         let (mut mass, mut radius) = (f64::INFINITY, f64::INFINITY);
@@ -558,7 +535,6 @@ impl DemModel {
         std::mem::swap(&mut self.particles.force, &mut self.previous_force);
         std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
         self.compute_forces(dt);
-        self.accumulate_exchange_impulse(dt);
         self.correct(dt);
         self.time += dt;
         self.steps += 1;
@@ -640,9 +616,9 @@ impl DemModel {
             );
     }
 
-    /// Contact, wall and body forces on every mobile particle; `dt` integrates the histories.
+    /// Contact, wall and body forces on every mobile particle; `dt` integrates the histories
+    /// and books the exchange impulse of the step's second half.
     fn compute_forces(&mut self, dt: f64) {
-        self.evaluate_exchange_force();
         self.statistics = match (self.law, self.wall_law) {
             (ContactModel::Linear(law), ContactModel::Linear(wall)) => {
                 self.forces_with(&law, &wall, dt)
@@ -680,12 +656,32 @@ impl DemModel {
         } else {
             1
         };
+        let chunk_count = self.neighbours.chunks.len();
+        // The fluid's inputs are read; its exchange force and delivered impulse are written per
+        // chunk, in the same pass.
+        let (fluid, exchange_outputs): (Option<FluidInputs>, Vec<Option<ExchangeOutputs>>) =
+            match &mut self.fluid {
+                Some(load) => (
+                    Some(FluidInputs {
+                        external: &load.external,
+                        exchange: &load.exchange,
+                        drag_coefficient: &load.drag_coefficient,
+                        fluid_velocity: &load.fluid_velocity,
+                    }),
+                    load.exchange_force
+                        .chunks_mut(CHUNK)
+                        .zip(load.exchange_impulse.chunks_mut(CHUNK))
+                        .map(|(force, impulse)| Some(ExchangeOutputs { force, impulse }))
+                        .collect(),
+                ),
+                None => (None, (0..chunk_count).map(|_| None).collect()),
+            };
         let force_loop = ForceLoop {
             particles: &self.particles,
             domain: &self.domain,
             body_acceleration: add(self.gravity, self.body_acceleration),
             settling_damping: self.settling_damping,
-            fluid: self.fluid.as_ref(),
+            fluid,
             lubrication: self.lubrication.as_ref(),
             law,
             wall_law,
@@ -696,11 +692,20 @@ impl DemModel {
             .zip(torque.par_chunks_mut(CHUNK))
             .zip(self.neighbours.chunks.par_iter_mut())
             .zip(self.wall_history.par_chunks_mut(CHUNK))
+            .zip(exchange_outputs.into_par_iter())
             .enumerate()
             .with_min_len(chunks_per_task)
-            .map(|(chunk, (((force, torque), list), wall_history))| {
-                force_loop.chunk(chunk * CHUNK, force, torque, list, wall_history)
-            })
+            .map(
+                |(chunk, ((((force, torque), list), wall_history), exchange))| {
+                    let mut outputs = ChunkOutputs {
+                        force,
+                        torque,
+                        wall_history,
+                        exchange,
+                    };
+                    force_loop.chunk(chunk * CHUNK, list, &mut outputs)
+                },
+            )
             .collect();
         let chunks = &self.neighbours.chunks;
         let fixed = &self.particles.fixed;
@@ -741,18 +746,71 @@ struct ForceLoop<'a, L, W> {
     /// Gravity plus the extra body force per unit mass (m/s^2).
     body_acceleration: [f64; 3],
     settling_damping: f64,
-    fluid: Option<&'a FluidLoad>,
+    fluid: Option<FluidInputs<'a>>,
     lubrication: Option<&'a Lubrication>,
     law: &'a L,
     wall_law: &'a W,
     dt: f64,
 }
 
+/// What the force loop reads of the fluid's load (see [`FluidLoad`]).
+struct FluidInputs<'a> {
+    external: &'a [[f64; 3]],
+    exchange: &'a [[f64; 3]],
+    drag_coefficient: &'a [f64],
+    fluid_velocity: &'a [[f64; 3]],
+}
+
+/// One chunk's part of the fluid load that the force loop writes: the exchange force at the
+/// current velocity and the impulse delivered so far.
+struct ExchangeOutputs<'a> {
+    force: &'a mut [[f64; 3]],
+    impulse: &'a mut [[f64; 3]],
+}
+
+/// What the force loop writes for one chunk of grains.
+struct ChunkOutputs<'a> {
+    force: &'a mut [[f64; 3]],
+    torque: &'a mut [[f64; 3]],
+    wall_history: &'a mut [[[f64; 3]; 2]],
+    exchange: Option<ExchangeOutputs<'a>>,
+}
+
 impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
-    /// Body force and torque on grain i: gravity and the extra body force, the settling
-    /// damping, the fluid's forces; zero on a fixed grain.
+    /// The exchange force `exchange + K (u - v)` on grain i at its current velocity (N).
     #[inline(always)]
-    fn body_force(&self, i: usize) -> ([f64; 3], [f64; 3]) {
+    fn exchange_force(&self, fluid: &FluidInputs, i: usize) -> [f64; 3] {
+        let slip = sub(fluid.fluid_velocity[i], self.particles.velocity[i]);
+        add(fluid.exchange[i], scale(slip, fluid.drag_coefficient[i]))
+    }
+
+    /// Set the body forces of the chunk's grains, and with a fluid their exchange forces, whose
+    /// impulse over the second half of the step (`dt / 2`) is booked as delivered.
+    fn set_body_forces(&self, first: usize, out: &mut ChunkOutputs) {
+        let half_step = 0.5 * self.dt;
+        for local in 0..out.force.len() {
+            let i = first + local;
+            let exchange_force = match (&self.fluid, &mut out.exchange) {
+                (Some(fluid), Some(exchange)) => {
+                    let force = self.exchange_force(fluid, i);
+                    exchange.force[local] = force;
+                    if half_step > 0.0 {
+                        exchange.impulse[local] =
+                            add(exchange.impulse[local], scale(force, half_step));
+                    }
+                    force
+                }
+                _ => [0.0; 3],
+            };
+            (out.force[local], out.torque[local]) = self.body_force(i, exchange_force);
+        }
+    }
+
+    /// Body force and torque on grain i: gravity and the extra body force, the settling
+    /// damping, the fluid's forces (`exchange_force` with the external ones); zero on a fixed
+    /// grain.
+    #[inline(always)]
+    fn body_force(&self, i: usize, exchange_force: [f64; 3]) -> ([f64; 3], [f64; 3]) {
         let particles = self.particles;
         if particles.fixed[i] {
             return ([0.0; 3], [0.0; 3]);
@@ -773,8 +831,8 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
         } else {
             (scale(self.body_acceleration, mass), [0.0; 3])
         };
-        if let Some(load) = self.fluid {
-            force = add(force, add(load.external[i], load.exchange_force[i]));
+        if let Some(fluid) = &self.fluid {
+            force = add(force, add(fluid.external[i], exchange_force));
         }
         (force, torque)
     }
@@ -784,15 +842,17 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
     fn chunk(
         &self,
         first: usize,
-        force: &mut [[f64; 3]],
-        torque: &mut [[f64; 3]],
         list: &mut NeighbourChunk,
-        wall_history: &mut [[[f64; 3]; 2]],
+        out: &mut ChunkOutputs,
     ) -> ContactStatistics {
         let particles = self.particles;
-        for (local, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-            (*f, *t) = self.body_force(first + local);
-        }
+        self.set_body_forces(first, out);
+        let ChunkOutputs {
+            force,
+            torque,
+            wall_history,
+            ..
+        } = out;
         let mut statistics = ContactStatistics::default();
         let NeighbourChunk {
             offsets,
