@@ -1,26 +1,46 @@
 #!/usr/bin/env bash
 # DEM throughput side by side: LAMMPS on the peers' dense bed (../shared/peers/lammps), then
-# `sheetflow bench dem`, one after the other on the same machine (issue 3).
-# Needs: apt-get install -y lammps python3. Usage: bash benches/compare_lammps.sh [workdir]
-# Check `uptime` first: other jobs on the 2 cores spoil the figures; repeat runs scatter ~15 %.
+# `sheetflow bench dem`, one after the other on the same machine (issue 3), REPS times in turn.
+# Needs: apt-get install -y lammps python3. Usage: REPS=3 bash benches/compare_lammps.sh [workdir]
+# This VM's timings scatter by up to 30 % from run to run (other guests on the host), so each
+# program is run REPS times, interleaved, and the best and the median rate of each are printed.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 peers="$here/../shared/peers"
 work=${1:-/tmp/sheetflow_vs_lammps}
+reps=${REPS:-3}
 mkdir -p "$work"
 cp "$peers"/lammps/*.lmp "$work"/
+cd "$here"
+cargo build --release --quiet
+sheetflow="$here/target/release/sheetflow"
 cd "$work"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
-rate() { grep "^Loop time" "$1" | tail -1 | awk '{printf "%.3e particle-steps/s (%s procs, %s steps, %s atoms)\n", $9*$12/$4, $6, $9, $12}'; }
+lammps_rate() { grep "^Loop time" "$1" | tail -1 | awk '{printf "%.4e\n", $9*$12/$4}'; }
 if [ ! -f bed.restart ]; then
   python3 "$peers/gen_init.py" 20000 init.data
   lmp -in in.settle.lmp -log log.settle > /dev/null
 fi
-lmp -in in.bench.lmp -var nrun 3000 -log log.np1 > /dev/null
-echo "lammps np=1: $(rate log.np1)"
-mpirun -np 2 --bind-to core lmp -in in.bench.lmp -var nrun 3000 -log log.np2 > /dev/null 2>&1 \
-  && echo "lammps np=2: $(rate log.np2)"
-cd "$here"
-cargo build --release --quiet
-./target/release/sheetflow bench dem --threads 1
-./target/release/sheetflow bench dem --threads 2
+: > rates.txt
+for rep in $(seq "$reps"); do
+  lmp -in in.bench.lmp -var nrun 3000 -log log.np1 > /dev/null
+  echo "lammps_1 $(lammps_rate log.np1)" >> rates.txt
+  mpirun -np 2 --bind-to core lmp -in in.bench.lmp -var nrun 3000 -log log.np2 > /dev/null 2>&1 \
+    && echo "lammps_2 $(lammps_rate log.np2)" >> rates.txt
+  for threads in 1 2; do
+    "$sheetflow" bench dem --threads "$threads" | tee -a bench_dem.txt | awk -v t="$threads" \
+      '{for (i = 1; i <= NF; i++) { split($i, kv, "="); v[kv[1]] = kv[2] }
+        print "sheetflow_" t "_" v["particles"], v["particle_steps_per_s"]}' >> rates.txt
+  done
+done
+echo "particle-steps/s over $reps runs (LAMMPS: 20000 grains; sheetflow: 10^4, 10^5, 10^6):"
+sort -k1,1 -k2,2g rates.txt | awk '
+  { rates[$1] = rates[$1] " " $2; count[$1]++ }
+  END { for (name in rates) { n = split(substr(rates[name], 2), r, " ");
+          printf "%-26s best %.3e  median %.3e  (%d runs)\n", name, r[n], r[int((n + 1) / 2)], n } }' \
+  | sort
+best() { grep "^$1 " rates.txt | sort -k2,2g | tail -1 | awk '{print $2}'; }
+for threads in 1 2; do
+  awk -v s="$(best sheetflow_${threads}_10000)" -v l="$(best lammps_${threads})" -v t="$threads" \
+    'BEGIN { printf "best sheetflow / best LAMMPS, %s thread(s)/rank(s): %.2f\n", t, s / l }'
+done

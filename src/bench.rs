@@ -276,7 +276,8 @@ pub fn tile(model: &DemModel, tiles: [usize; 2]) -> DemModel {
 /// rebuilds every few steps).
 pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
     let tile_bed = settled_tile();
-    for (tiles, steps) in [([1, 1], 1000), ([2, 5], 200), ([10, 10], 30)] {
+    // 3000 steps on the 10^4 bed, as the LAMMPS peer input times.
+    for (tiles, steps) in [([1, 1], 3000), ([2, 5], 300), ([10, 10], 30)] {
         let mut model = tile(&tile_bed, tiles);
         if model.particles.len() > largest {
             break;
