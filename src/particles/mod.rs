@@ -525,7 +525,7 @@ impl DemModel {
     pub fn step(&mut self, dt: f64) {
         if !self.forces_current {
             self.rebuild_if_needed();
-            self.compute_forces(0.0);
+            self.compute_forces(0.0, false);
         }
         self.accumulate_exchange_impulse(dt);
         let moved = self.kick_drift_predict(dt);
@@ -534,8 +534,7 @@ impl DemModel {
         }
         std::mem::swap(&mut self.particles.force, &mut self.previous_force);
         std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
-        self.compute_forces(dt);
-        self.correct(dt);
+        self.compute_forces(dt, true);
         self.time += dt;
         self.steps += 1;
     }
@@ -590,47 +589,22 @@ impl DemModel {
             .reduce(|| 0.0, f64::max)
     }
 
-    /// The final kick: v = v* + (dt/2) (F_new - F_old)/m, and likewise for the spin.
-    fn correct(&mut self, dt: f64) {
-        let min_len = self.min_len();
-        let p = &mut self.particles;
-        let half = 0.5 * dt;
-        p.velocity
-            .par_iter_mut()
-            .zip(p.angular_velocity.par_iter_mut())
-            .zip(p.force.par_iter().zip(self.previous_force.par_iter()))
-            .zip(p.torque.par_iter().zip(self.previous_torque.par_iter()))
-            .zip(
-                self.inverse_mass
-                    .par_iter()
-                    .zip(p.inertia.par_iter().zip(p.fixed.par_iter())),
-            )
-            .with_min_len(min_len)
-            .for_each(
-                |((((v, w), (f, f_old)), (t, t_old)), (inverse_mass, (inertia, fixed)))| {
-                    if !fixed {
-                        *v = add(*v, scale(sub(*f, *f_old), half * inverse_mass));
-                        *w = add(*w, scale(sub(*t, *t_old), half / inertia));
-                    }
-                },
-            );
-    }
-
     /// Contact, wall and body forces on every mobile particle; `dt` integrates the histories
-    /// and books the exchange impulse of the step's second half.
-    fn compute_forces(&mut self, dt: f64) {
+    /// and books the exchange impulse of the step's second half. With `correct`, the same pass
+    /// ends the step with the final kick v = v* + (dt/2) (F_new - F_old)/m (likewise the spin).
+    fn compute_forces(&mut self, dt: f64, correct: bool) {
         self.statistics = match (self.law, self.wall_law) {
             (ContactModel::Linear(law), ContactModel::Linear(wall)) => {
-                self.forces_with(&law, &wall, dt)
+                self.forces_with(&law, &wall, dt, correct)
             }
             (ContactModel::Linear(law), ContactModel::HertzMindlin(wall)) => {
-                self.forces_with(&law, &wall, dt)
+                self.forces_with(&law, &wall, dt, correct)
             }
             (ContactModel::HertzMindlin(law), ContactModel::Linear(wall)) => {
-                self.forces_with(&law, &wall, dt)
+                self.forces_with(&law, &wall, dt, correct)
             }
             (ContactModel::HertzMindlin(law), ContactModel::HertzMindlin(wall)) => {
-                self.forces_with(&law, &wall, dt)
+                self.forces_with(&law, &wall, dt, correct)
             }
         };
         self.forces_current = true;
@@ -647,6 +621,7 @@ impl DemModel {
         law: &L,
         wall_law: &W,
         dt: f64,
+        correct: bool,
     ) -> ContactStatistics {
         self.neighbours.ensure_partner_index();
         let mut force = std::mem::take(&mut self.particles.force);
@@ -708,14 +683,20 @@ impl DemModel {
             )
             .collect();
         let chunks = &self.neighbours.chunks;
-        let fixed = &self.particles.fixed;
+        let particles = &mut self.particles;
+        let fixed = &particles.fixed;
+        let (inverse_mass, inertia) = (&self.inverse_mass, &particles.inertia);
+        let (previous_force, previous_torque) = (&self.previous_force, &self.previous_torque);
+        let half_step = 0.5 * dt;
         force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
             .zip(self.neighbours.incoming_loads().par_iter())
+            .zip(particles.velocity.par_chunks_mut(CHUNK))
+            .zip(particles.angular_velocity.par_chunks_mut(CHUNK))
             .enumerate()
             .with_min_len(chunks_per_task)
-            .for_each(|(chunk, ((force, torque), incoming))| {
+            .for_each(|(chunk, ((((force, torque), incoming), velocity), spin))| {
                 for load in incoming {
                     let value = &chunks[load.source as usize].partner_loads[load.slot as usize];
                     let local = load.particle as usize;
@@ -724,9 +705,18 @@ impl DemModel {
                 }
                 let first = chunk * CHUNK;
                 for (local, fixed) in fixed[first..first + force.len()].iter().enumerate() {
+                    let i = first + local;
                     if *fixed {
                         force[local] = [0.0; 3];
                         torque[local] = [0.0; 3];
+                    } else if correct {
+                        // The final kick: v = v* + (dt/2) (F_new - F_old)/m, likewise the spin.
+                        let change = sub(force[local], previous_force[i]);
+                        let factor = half_step * inverse_mass[i];
+                        velocity[local] = add(velocity[local], scale(change, factor));
+                        let change = sub(torque[local], previous_torque[i]);
+                        let factor = half_step / inertia[i];
+                        spin[local] = add(spin[local], scale(change, factor));
                     }
                 }
             });
