@@ -469,16 +469,6 @@ impl DemModel {
         }
     }
 
-    /// Smallest number of grains one parallel task takes: [`CHUNK`], or all of them below
-    /// [`SERIAL_PARTICLES`], where waking worker threads costs more than the work they share.
-    fn min_len(&self) -> usize {
-        if self.particles.len() < SERIAL_PARTICLES {
-            usize::MAX
-        } else {
-            CHUNK
-        }
-    }
-
     fn update_inverse_mass(&mut self) {
         let p = &self.particles;
         self.inverse_mass = (0..p.len())
@@ -491,19 +481,6 @@ impl DemModel {
                 }
             })
             .collect();
-    }
-
-    /// Add half a step's worth of the current exchange force to the delivered impulse.
-    fn accumulate_exchange_impulse(&mut self, dt: f64) {
-        let min_len = self.min_len();
-        if let Some(load) = &mut self.fluid {
-            let half = 0.5 * dt;
-            load.exchange_impulse
-                .par_iter_mut()
-                .zip(load.exchange_force.par_iter())
-                .with_min_len(min_len)
-                .for_each(|(impulse, force)| *impulse = add(*impulse, scale(*force, half)));
-        }
     }
 
     /// The shortest binary contact time among the particles (s), at `impact_speed` (m/s).
@@ -527,7 +504,6 @@ impl DemModel {
             self.rebuild_if_needed();
             self.compute_forces(0.0, false);
         }
-        self.accumulate_exchange_impulse(dt);
         let moved = self.kick_drift_predict(dt);
         if self.neighbours.moved_too_far(moved) {
             self.neighbours.build(&self.particles, &self.domain);
@@ -546,47 +522,73 @@ impl DemModel {
     }
 
     /// In one pass: v(t + dt/2) = v + (dt/2) F/m, x += dt v(t + dt/2), and the predicted
-    /// v* = v(t + dt/2) + (dt/2) F/m (likewise for the spin, without a position). Returns the
+    /// v* = v(t + dt/2) + (dt/2) F/m (likewise for the spin, without a position); with a fluid,
+    /// the exchange impulse of the step's first half is booked as delivered. Returns the
     /// largest squared displacement of a grain since the last list build (m^2; infinite before
     /// the first).
     fn kick_drift_predict(&mut self, dt: f64) -> f64 {
-        let min_len = self.min_len();
-        let domain = &self.domain;
-        let p = &mut self.particles;
-        let reference = self.neighbours.reference_positions();
-        if reference.len() != p.len() {
-            return f64::INFINITY;
-        }
+        let chunks_per_task = self.chunks_per_task();
+        let chunk_count = self.particles.len().div_ceil(CHUNK);
         let half = 0.5 * dt;
+        let impulses: Vec<ChunkImpulse> = match &mut self.fluid {
+            Some(load) => load
+                .exchange_impulse
+                .chunks_mut(CHUNK)
+                .zip(load.exchange_force.chunks(CHUNK))
+                .map(Some)
+                .collect(),
+            None => (0..chunk_count).map(|_| None).collect(),
+        };
+        let domain = &self.domain;
+        let reference = self.neighbours.reference_positions();
+        let p = &mut self.particles;
+        let (force, torque, fixed) = (&p.force, &p.torque, &p.fixed);
+        let (inverse_mass, inertia) = (&self.inverse_mass, &p.inertia);
         p.position
-            .par_iter_mut()
-            .zip(reference.par_iter())
-            .zip(
-                p.velocity
-                    .par_iter_mut()
-                    .zip(p.angular_velocity.par_iter_mut()),
-            )
-            .zip(p.force.par_iter().zip(p.torque.par_iter()))
-            .zip(
-                self.inverse_mass
-                    .par_iter()
-                    .zip(p.inertia.par_iter().zip(p.fixed.par_iter())),
-            )
-            .with_min_len(min_len)
-            .map(
-                |((((x, x_built), (v, w)), (f, t)), (inverse_mass, (inertia, fixed)))| {
-                    if *fixed {
-                        return 0.0;
+            .par_chunks_mut(CHUNK)
+            .zip(p.velocity.par_chunks_mut(CHUNK))
+            .zip(p.angular_velocity.par_chunks_mut(CHUNK))
+            .zip(impulses.into_par_iter())
+            .enumerate()
+            .with_min_len(chunks_per_task)
+            .map(|(chunk, (((position, velocity), spin), impulse))| {
+                if let Some((impulse, exchange_force)) = impulse {
+                    for (impulse, force) in impulse.iter_mut().zip(exchange_force) {
+                        *impulse = add(*impulse, scale(*force, half));
                     }
-                    let dv = scale(*f, half * inverse_mass);
+                }
+                let first = chunk * CHUNK;
+                let mut largest: f64 = 0.0;
+                for local in 0..position.len() {
+                    let i = first + local;
+                    if fixed[i] {
+                        continue;
+                    }
+                    let (x, v, w) = (&mut position[local], &mut velocity[local], &mut spin[local]);
+                    let dv = scale(force[i], half * inverse_mass[i]);
                     let half_step = add(*v, dv);
                     *x = domain.wrap(add(*x, scale(half_step, dt)));
                     *v = add(half_step, dv);
-                    *w = add(*w, scale(*t, dt / inertia));
-                    neighbours::displacement_squared(domain, *x, *x_built)
-                },
-            )
+                    *w = add(*w, scale(torque[i], dt / inertia[i]));
+                    largest = largest.max(match reference.get(i) {
+                        Some(built) => neighbours::displacement_squared(domain, *x, *built),
+                        None => f64::INFINITY,
+                    });
+                }
+                largest
+            })
             .reduce(|| 0.0, f64::max)
+    }
+
+    /// Chunks per parallel task of the per-grain passes: all of them below
+    /// [`SERIAL_PARTICLES`] (waking worker threads costs more than the work they share), one
+    /// otherwise.
+    fn chunks_per_task(&self) -> usize {
+        if self.particles.len() < SERIAL_PARTICLES {
+            usize::MAX
+        } else {
+            1
+        }
     }
 
     /// Contact, wall and body forces on every mobile particle; `dt` integrates the histories
@@ -626,11 +628,7 @@ impl DemModel {
         self.neighbours.ensure_partner_index();
         let mut force = std::mem::take(&mut self.particles.force);
         let mut torque = std::mem::take(&mut self.particles.torque);
-        let chunks_per_task = if self.particles.len() < SERIAL_PARTICLES {
-            usize::MAX
-        } else {
-            1
-        };
+        let chunks_per_task = self.chunks_per_task();
         let chunk_count = self.neighbours.chunks.len();
         // The fluid's inputs are read; its exchange force and delivered impulse are written per
         // chunk, in the same pass.
@@ -742,6 +740,9 @@ struct ForceLoop<'a, L, W> {
     wall_law: &'a W,
     dt: f64,
 }
+
+/// One chunk's delivered exchange impulse and the exchange force that adds to it, when coupled.
+type ChunkImpulse<'a> = Option<(&'a mut [[f64; 3]], &'a [[f64; 3]])>;
 
 /// What the force loop reads of the fluid's load (see [`FluidLoad`]).
 struct FluidInputs<'a> {
