@@ -209,7 +209,7 @@ const PEER_DIAMETER: f64 = 2e-4;
 const PEER_DENSITY: f64 = 2650.0;
 
 /// A settled bed of 10^4 grains on a 5 mm x 2.5 mm periodic floor (the peer bed's areal density).
-pub fn settled_tile() -> DemModel {
+fn settled_tile() -> DemModel {
     let domain = ParticleBox {
         size: [5e-3, 2.5e-3, 0.02],
         periodic: [true, true],
@@ -239,7 +239,7 @@ pub fn settled_tile() -> DemModel {
 }
 
 /// Copy a bed `tiles[0] x tiles[1]` times over the floor.
-pub fn tile(model: &DemModel, tiles: [usize; 2]) -> DemModel {
+fn tile(model: &DemModel, tiles: [usize; 2]) -> DemModel {
     let source = &model.particles;
     let mut particles = Particles::default();
     let size = model.domain.size;

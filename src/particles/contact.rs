@@ -367,6 +367,38 @@ mod tests {
         assert!((history[0] - limit / (20.0 / 7.0)).abs() < 1e-18);
     }
 
+    /// Both branches of the rotation, by the series (small turns, x <= 1e-4) and by
+    /// the exact (1 - x)^(-1/2): the result lies in the tangent plane and keeps the stretch's
+    /// length to round-off, and at the threshold the two agree to round-off.
+    #[test]
+    fn rotation_by_series_and_exactly_agree_and_keep_the_length() {
+        // In the plane z = 0, so x = 0.9 sin^2(tilt): the series up to a tilt of 0.0105 rad.
+        let stretch = [3e-9, -1e-9, 0.0];
+        let length = dot(stretch, stretch).sqrt();
+        for tilt in [1e-7_f64, 1e-4, 3e-3, 1.05e-2, 1.06e-2, 0.1, 1.0] {
+            let n = [tilt.sin(), 0.0, tilt.cos()];
+            let rotated = rotate_into_plane(stretch, n);
+            assert!(
+                dot(rotated, n).abs() < 1e-15 * length,
+                "tilt {tilt}: out of plane"
+            );
+            let new_length = dot(rotated, rotated).sqrt();
+            assert!(
+                (new_length - length).abs() < 4e-16 * length,
+                "tilt {tilt}: length {new_length:e} vs {length:e}"
+            );
+            let along = dot(stretch, n);
+            let projected = sub(stretch, scale(n, along));
+            let exact = scale(projected, length / dot(projected, projected).sqrt());
+            for d in 0..3 {
+                assert!(
+                    (rotated[d] - exact[d]).abs() < 4e-16 * length,
+                    "tilt {tilt}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn history_is_rotated_into_the_tangent_plane_keeping_its_length() {
         let tilt = 0.1_f64;

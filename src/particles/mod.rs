@@ -280,6 +280,17 @@ pub struct FluidLoad {
 }
 
 impl FluidLoad {
+    /// Put grain `order[new]`'s load at position `new` of every array.
+    fn permute(&mut self, order: &[usize]) {
+        permute(&mut self.external, order);
+        permute(&mut self.exchange, order);
+        permute(&mut self.drag_coefficient, order);
+        permute(&mut self.fluid_velocity, order);
+        permute(&mut self.added_mass, order);
+        permute(&mut self.exchange_force, order);
+        permute(&mut self.exchange_impulse, order);
+    }
+
     /// A load of zero on `count` grains.
     pub fn zero(count: usize) -> FluidLoad {
         FluidLoad {
@@ -431,13 +442,7 @@ impl DemModel {
         permute(&mut self.previous_force, &order);
         permute(&mut self.previous_torque, &order);
         if let Some(load) = &mut self.fluid {
-            permute(&mut load.external, &order);
-            permute(&mut load.exchange, &order);
-            permute(&mut load.drag_coefficient, &order);
-            permute(&mut load.fluid_velocity, &order);
-            permute(&mut load.added_mass, &order);
-            permute(&mut load.exchange_force, &order);
-            permute(&mut load.exchange_impulse, &order);
+            load.permute(&order);
         }
         self.neighbours.permute(&order);
         self.sorted_at_step = self.steps;

@@ -197,12 +197,12 @@ impl CellGrid {
     fn x_runs(&self, at: usize, periodic: bool) -> ([(usize, usize); 2], usize) {
         let n = self.count[0];
         let (low, high) = (at.saturating_sub(1), (at + 1).min(n - 1));
-        if !periodic || n <= 3 {
-            return if periodic {
-                ([(0, n - 1), (0, 0)], 1)
-            } else {
-                ([(low, high), (0, 0)], 1)
-            };
+        if !periodic {
+            return ([(low, high), (0, 0)], 1);
+        }
+        if n <= 3 {
+            // Every cell neighbours every other.
+            return ([(0, n - 1), (0, 0)], 1);
         }
         if at == 0 {
             ([(0, 1), (n - 1, n - 1)], 2)
