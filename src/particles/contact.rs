@@ -37,7 +37,9 @@ pub struct ContactForce {
 
 /// A contact law: forces from the geometry, updating the tangential history.
 pub trait ContactLaw: Sync + Send {
-    /// The force on a; `history` is the tangential stretch delta_t (m), updated in place.
+    /// The force on a; `history` is the tangential stretch delta_t (m), already turned into the
+    /// current tangent plane by the caller ([`rotate_into_plane`]; a wall's plane never turns),
+    /// integrated and capped in place.
     fn force(&self, contact: &ContactGeometry, history: &mut [f64; 3], dt: f64) -> ContactForce;
     /// Duration of a binary collision (s) for these effective properties, at an impact speed
     /// `impact_speed` (m/s) where the law is nonlinear.
@@ -83,7 +85,7 @@ pub fn damping_ratio(restitution: f64) -> f64 {
     -log / (std::f64::consts::PI.powi(2) + log * log).sqrt()
 }
 
-/// Shared by both laws: rotate the history into the tangent plane, integrate it, apply the
+/// Shared by both laws: integrate the (rotated) history, apply the
 /// tangential spring-dashpot (`stiffness` k_t, `damping` eta_t) and the Coulomb slider, and add
 /// the normal force `normal_force` (signed, positive repulsive) along -n. `normal_speed` is
 /// v . n.
@@ -101,27 +103,24 @@ fn contact_force(
 ) -> ContactForce {
     let n = contact.normal;
     let tangential_velocity = sub(contact.relative_velocity, scale(n, normal_speed));
-    *history = add(
-        rotate_into_plane(*history, n),
-        scale(tangential_velocity, dt),
-    );
-    let mut force = sub(
+    *history = add(*history, scale(tangential_velocity, dt));
+    let force = sub(
         scale(*history, -stiffness),
         scale(tangential_velocity, damping),
     );
+    // Sliding: the force is capped at the slider's limit and the spring carries what the
+    // slider allows (minus the dashpot's share). Both branches are evaluated and one is
+    // selected, so that the law runs over vector lanes without branches (see `pairs`).
     let limit = friction * normal_force.abs();
     let magnitude_squared = dot(force, force);
-    if magnitude_squared > limit * limit {
-        let magnitude = magnitude_squared.sqrt();
-        force = scale(force, limit / magnitude);
-        // Sliding: the spring carries what the slider allows (minus the dashpot's share).
-        if stiffness > 0.0 {
-            *history = scale(
-                add(force, scale(tangential_velocity, damping)),
-                -1.0 / stiffness,
-            );
-        }
-    }
+    let sliding = magnitude_squared > limit * limit;
+    let capped = scale(force, limit / magnitude_squared.sqrt());
+    let slipped_history = scale(
+        add(capped, scale(tangential_velocity, damping)),
+        -1.0 / stiffness,
+    );
+    *history = select(sliding && stiffness > 0.0, slipped_history, *history);
+    let force = select(sliding, capped, force);
     ContactForce {
         total: add(scale(n, -normal_force), force),
         tangential: force,
@@ -133,26 +132,42 @@ fn contact_force(
 /// x = (delta_t . n)^2 / |delta_t|^2. The normal turns little in one step, so x is tiny: below
 /// 1e-4 the series 1 + x/2 + 3x^2/8 + 5x^3/16 is exact to round-off (the next term,
 /// 35/128 x^4, is below 3e-17) and saves a square root and a division.
+pub fn rotate_into_plane(stretch: [f64; 3], n: [f64; 3]) -> [f64; 3] {
+    let (by_series, series_holds) = rotate_by_series(stretch, n);
+    if series_holds {
+        return by_series;
+    }
+    let projected = sub(stretch, scale(n, dot(stretch, n)));
+    let projected_squared = dot(projected, projected);
+    if projected_squared > 0.0 {
+        scale(
+            projected,
+            (dot(stretch, stretch) / projected_squared).sqrt(),
+        )
+    } else {
+        [0.0; 3]
+    }
+}
+
+/// [`rotate_into_plane`] by the series alone, without branches (so that it runs over vector
+/// lanes), and whether the series holds there (x <= 1e-4; a stretch with nothing along n is
+/// returned as it is).
 #[inline(always)]
-pub(crate) fn rotate_into_plane(stretch: [f64; 3], n: [f64; 3]) -> [f64; 3] {
+pub(crate) fn rotate_by_series(stretch: [f64; 3], n: [f64; 3]) -> ([f64; 3], bool) {
     let along = dot(stretch, n);
     let along_squared = along * along;
-    if along_squared == 0.0 {
-        return stretch;
-    }
     let length_squared = dot(stretch, stretch);
     let projected = sub(stretch, scale(n, along));
-    if along_squared <= 1e-4 * length_squared {
-        let x = along_squared / length_squared;
-        scale(projected, 1.0 + x * (0.5 + x * (0.375 + x * 0.3125)))
-    } else {
-        let projected_squared = dot(projected, projected);
-        if projected_squared > 0.0 {
-            scale(projected, (length_squared / projected_squared).sqrt())
-        } else {
-            [0.0; 3]
-        }
-    }
+    let x = along_squared / length_squared;
+    let series = scale(projected, 1.0 + x * (0.5 + x * (0.375 + x * 0.3125)));
+    let rotated = select(along_squared == 0.0, stretch, series);
+    (rotated, along_squared <= 1e-4 * length_squared)
+}
+
+/// `a` where `condition` holds, else `b` (both already evaluated: the compiler emits a blend).
+#[inline(always)]
+pub(crate) fn select(condition: bool, a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    if condition { a } else { b }
 }
 
 /// Linear spring-dashpot with a Coulomb slider (Hoomans 1999, Van der Hoef 2006):
@@ -409,7 +424,7 @@ mod tests {
             effective_mass: 5.55e-9,
             effective_radius: 5e-5,
         };
-        let mut history = [1e-9, 0.0, 0.0];
+        let mut history = rotate_into_plane([1e-9, 0.0, 0.0], contact.normal);
         linear().force(&contact, &mut history, 1e-6);
         assert!(dot(history, contact.normal).abs() < 1e-24);
         assert!((dot(history, history).sqrt() - 1e-9).abs() < 1e-22);

@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 pub mod bed;
 pub mod contact;
 pub mod neighbours;
+mod pairs;
 
 use rayon::prelude::*;
 
@@ -26,6 +27,7 @@ use contact::{
     ContactForce, ContactGeometry, ContactLaw, ContactModel, add, cross, dot, scale, sub,
 };
 use neighbours::{CHUNK, NeighbourChunk, NeighbourList, PairLoad};
+use pairs::{BATCH, PairBatch};
 
 /// Structure-of-arrays particle storage.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -228,17 +230,6 @@ pub struct ContactStatistics {
 }
 
 impl ContactStatistics {
-    /// Count a particle-particle contact of `overlap` between grains whose smaller radius is
-    /// `smaller_radius`.
-    #[inline(always)]
-    fn count_pair(&mut self, overlap: f64, smaller_radius: f64) {
-        self.pair_contacts += 1;
-        let smaller_diameter = 2.0 * smaller_radius;
-        if overlap > self.max_relative_overlap * smaller_diameter {
-            self.max_relative_overlap = overlap / smaller_diameter;
-        }
-    }
-
     fn merge(self, other: ContactStatistics) -> ContactStatistics {
         ContactStatistics {
             pair_contacts: self.pair_contacts + other.pair_contacts,
@@ -772,6 +763,18 @@ struct ChunkOutputs<'a> {
     exchange: Option<ExchangeOutputs<'a>>,
 }
 
+/// The running sums of the force loop over one chunk: the grain whose pairs are being added
+/// (an index within the chunk) with its force and torque so far, the next slot of
+/// `partner_loads`, and the contact statistics.
+struct ChunkSum {
+    first: usize,
+    owner: usize,
+    owner_force: [f64; 3],
+    owner_torque: [f64; 3],
+    slot: usize,
+    statistics: ContactStatistics,
+}
+
 impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
     /// The exchange force `exchange + K (u - v)` on grain i at its current velocity (N).
     #[inline(always)]
@@ -834,90 +837,171 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
     }
 
     /// Forces on the grains `first..first + force.len()` of one chunk: body forces, then the
-    /// chunk's pairs in list order, then the walls.
+    /// chunk's pairs in list order (evaluated a batch at a time, see [`pairs`]), each grain's
+    /// walls after its own pairs.
     fn chunk(
         &self,
         first: usize,
         list: &mut NeighbourChunk,
         out: &mut ChunkOutputs,
     ) -> ContactStatistics {
-        let particles = self.particles;
         self.set_body_forces(first, out);
-        let ChunkOutputs {
-            force,
-            torque,
-            wall_history,
-            ..
-        } = out;
-        let mut statistics = ContactStatistics::default();
+        let mut sum = ChunkSum {
+            first,
+            owner: 0,
+            owner_force: out.force[0],
+            owner_torque: out.torque[0],
+            slot: 0,
+            statistics: ContactStatistics::default(),
+        };
         let NeighbourChunk {
             offsets,
             neighbours,
             history,
             partner_loads,
         } = list;
-        let count = force.len();
-        let mut slot = 0;
-        for local in 0..count {
-            let i = first + local;
-            let owner = Grain::of(particles, i);
-            let mut owner_force = force[local];
-            let mut owner_torque = torque[local];
-            let range = offsets[local]..offsets[local + 1];
-            for (&j, pair_history) in neighbours[range.clone()].iter().zip(&mut history[range]) {
-                let j = j as usize;
-                let load = match pair_contact(particles, self.domain, &owner, j) {
-                    Some(contact) => {
-                        let ContactForce { total, tangential } =
-                            self.law.force(&contact, pair_history, self.dt);
-                        let spin = cross(contact.normal, tangential);
-                        owner_force = add(owner_force, total);
-                        owner_torque = add(owner_torque, scale(spin, owner.radius));
-                        let partner_radius = particles.radius[j];
-                        statistics.count_pair(contact.overlap, owner.radius.min(partner_radius));
-                        Some(PairLoad {
-                            force: scale(total, -1.0),
-                            torque: scale(spin, partner_radius),
-                        })
-                    }
-                    None => {
-                        if *pair_history != [0.0; 3] {
-                            *pair_history = [0.0; 3];
-                        }
-                        self.lubrication
-                            .and_then(|lubrication| lubrication.force(particles, self.domain, i, j))
-                            .map(|total| {
-                                owner_force = add(owner_force, total);
-                                PairLoad {
-                                    force: scale(total, -1.0),
-                                    torque: [0.0; 3],
-                                }
-                            })
-                    }
-                };
-                let partner = j.wrapping_sub(first);
-                if partner < count {
-                    if let Some(load) = load {
-                        force[partner] = add(force[partner], load.force);
-                        torque[partner] = add(torque[partner], load.torque);
-                    }
-                } else {
-                    partner_loads[slot] = load.unwrap_or_default();
-                    slot += 1;
+        let mut batch = PairBatch::new();
+        let mut start = 0;
+        for local in 0..out.force.len() {
+            let owner = Grain::of(self.particles, first + local);
+            for &partner in &neighbours[offsets[local]..offsets[local + 1]] {
+                batch.gather(self.particles, local, &owner, partner as usize);
+                if batch.is_full() {
+                    let pairs = start..start + batch.len;
+                    let lists = (&neighbours[pairs.clone()], &mut history[pairs]);
+                    self.add_batch(&mut batch, lists, partner_loads, out, &mut sum);
+                    start += BATCH;
                 }
             }
-            if !owner.fixed {
-                let (total_force, total_torque) = (&mut owner_force, &mut owner_torque);
-                let history = &mut wall_history[local];
-                self.walls(&owner, history, total_force, total_torque, &mut statistics);
-            }
-            force[local] = owner_force;
-            torque[local] = owner_torque;
         }
-        statistics
+        let pairs = start..start + batch.len;
+        let lists = (&neighbours[pairs.clone()], &mut history[pairs]);
+        self.add_batch(&mut batch, lists, partner_loads, out, &mut sum);
+        self.close_remaining(&mut sum, out);
+        sum.statistics
+    }
+
+    /// Evaluate a batch of the chunk's pairs (`partners` and `history` are the batch's part of
+    /// the chunk's list) and add their loads in list order: to the owner's running sum, and to
+    /// the partner directly when it is in the chunk, otherwise into the pair's slot of
+    /// `partner_loads`. A pair that does not touch adds zero (no branch to mispredict). The
+    /// sums live in local variables (registers) while the batch is added.
+    fn add_batch(
+        &self,
+        batch: &mut PairBatch,
+        (partners, history): (&[u32], &mut [[f64; 3]]),
+        partner_loads: &mut [PairLoad],
+        out: &mut ChunkOutputs,
+        sum: &mut ChunkSum,
+    ) {
+        if batch.len == 0 {
+            return;
+        }
+        batch.evaluate(self.law, self.domain, self.dt, history);
+        let count = out.force.len();
+        let first = sum.first;
+        let (mut owner, mut owner_force, mut owner_torque) =
+            (sum.owner, sum.owner_force, sum.owner_torque);
+        let (mut slot, mut statistics) = (sum.slot, sum.statistics);
+        for (lane, &partner) in partners.iter().enumerate() {
+            while owner < batch.owner[lane] as usize {
+                let (force, torque) = (owner_force, owner_torque);
+                (out.force[owner], out.torque[owner]) =
+                    self.with_walls(first, owner, force, torque, out, &mut statistics);
+                owner += 1;
+                (owner_force, owner_torque) = (out.force[owner], out.torque[owner]);
+            }
+            let (mut force, owner_torque_lane, mut partner_torque) = batch.loads_of(lane);
+            let touching = batch.touching[lane];
+            statistics.pair_contacts += touching as usize;
+            statistics.max_relative_overlap = statistics
+                .max_relative_overlap
+                .max(batch.relative_overlap[lane]);
+            if !touching && let Some(lubrication) = self.lubrication {
+                force = lubrication
+                    .force(self.particles, self.domain, first + owner, partner as usize)
+                    .unwrap_or_default();
+                partner_torque = [0.0; 3];
+            }
+            owner_force = add(owner_force, force);
+            owner_torque = add(owner_torque, owner_torque_lane);
+            let load = PairLoad {
+                force: scale(force, -1.0),
+                torque: partner_torque,
+            };
+            let local = (partner as usize).wrapping_sub(first);
+            if local < count {
+                out.force[local] = add(out.force[local], load.force);
+                out.torque[local] = add(out.torque[local], load.torque);
+            } else {
+                partner_loads[slot] = load;
+                slot += 1;
+            }
+        }
+        (sum.owner, sum.owner_force, sum.owner_torque) = (owner, owner_force, owner_torque);
+        (sum.slot, sum.statistics) = (slot, statistics);
+        batch.len = 0;
+    }
+
+    /// Close the sums of the chunk's remaining grains, from the current owner on.
+    fn close_remaining(&self, sum: &mut ChunkSum, out: &mut ChunkOutputs) {
+        let (force, torque) = (sum.owner_force, sum.owner_torque);
+        let first = sum.first;
+        (out.force[sum.owner], out.torque[sum.owner]) =
+            self.with_walls(first, sum.owner, force, torque, out, &mut sum.statistics);
+        for local in sum.owner + 1..out.force.len() {
+            let (force, torque) = (out.force[local], out.torque[local]);
+            (out.force[local], out.torque[local]) =
+                self.with_walls(first, local, force, torque, out, &mut sum.statistics);
+        }
+    }
+
+    /// The final force and torque of grain `first + local` from its pair sums: its wall
+    /// contacts added, if it is mobile and near a wall.
+    #[inline(always)]
+    fn with_walls(
+        &self,
+        first: usize,
+        local: usize,
+        force: [f64; 3],
+        torque: [f64; 3],
+        out: &mut ChunkOutputs,
+        statistics: &mut ContactStatistics,
+    ) -> ([f64; 3], [f64; 3]) {
+        let i = first + local;
+        let history = &mut out.wall_history[local];
+        if self.particles.fixed[i] || !self.near_a_wall(i, history) {
+            return (force, torque);
+        }
+        // Copies, so that the sums' own variables stay in registers.
+        let (mut force, mut torque, mut counted) = (force, torque, *statistics);
+        let owner = Grain::of(self.particles, i);
+        self.walls(&owner, history, &mut force, &mut torque, &mut counted);
+        *statistics = counted;
+        (force, torque)
+    }
+
+    /// Whether grain i may touch a wall, or still has a wall history to clear.
+    #[inline(always)]
+    fn near_a_wall(&self, i: usize, history: &[[f64; 3]; 2]) -> bool {
+        let (z, radius) = (self.particles.position[i][2], self.particles.radius[i]);
+        let touches = |wall: Option<Wall>, above: bool| {
+            wall.is_some_and(|wall| {
+                let gap = if above {
+                    wall.height - z
+                } else {
+                    z - wall.height
+                };
+                gap < radius
+            })
+        };
+        touches(self.domain.bottom, false)
+            || touches(self.domain.top, true)
+            || *history != [[0.0; 3]; 2]
     }
 
     /// The contacts of a mobile grain with the bottom and top walls.
+    #[inline(never)]
     fn walls(
         &self,
         owner: &Grain,

@@ -1,0 +1,292 @@
+//! Particle–particle contacts evaluated a batch of pairs at a time.
+//!
+//! One pair at a time, the contact law leaves the CPU's vector units idle and costs a
+//! mispredicted branch on many pairs (touching or not is close to a coin toss in a dense bed).
+//! The force loop therefore takes a chunk's pairs [`BATCH`] at a time: it gathers their inputs
+//! into one array per component ([`PairBatch::gather`]), runs the contact geometry and the
+//! contact law over all lanes with selects in place of branches ([`PairBatch::evaluate`], a
+//! loop the compiler turns into vector instructions: 2 lanes with SSE2, 4 with AVX2, 8 with
+//! AVX-512, the widest the CPU has chosen at run time), and then adds the loads to the grains in
+//! list order, as before. Each lane performs exactly the operations of the one-pair form (IEEE
+//! add, multiply, divide and square root; nothing fused or reordered), so the forces do not
+//! depend on the vector width.
+
+use super::contact::{
+    ContactForce, ContactGeometry, ContactLaw, add, cross, dot, rotate_by_series,
+    rotate_into_plane, scale, select,
+};
+use super::{Grain, ParticleBox, Particles};
+
+/// Pairs per batch: enough lanes for the widest vectors several times over, few enough that a
+/// batch stays in the L1 cache (about 13 kB).
+pub const BATCH: usize = 64;
+
+/// The inputs and results of one batch of pairs `a`-`b` (lane k is the batch's k-th pair).
+pub struct PairBatch {
+    /// Pairs in the batch (the lanes beyond are stale and ignored).
+    pub len: usize,
+    /// The owner a, as an index within its chunk.
+    pub owner: [u32; BATCH],
+    /// x_b - x_a before the minimum image (m).
+    separation: [[f64; BATCH]; 3],
+    /// v_a - v_b (m/s).
+    velocity_difference: [[f64; BATCH]; 3],
+    /// R_a w_a + R_b w_b (m/s).
+    surface_spin: [[f64; BATCH]; 3],
+    owner_radius: [f64; BATCH],
+    partner_radius: [f64; BATCH],
+    owner_mass: [f64; BATCH],
+    partner_mass: [f64; BATCH],
+    owner_fixed: [bool; BATCH],
+    partner_fixed: [bool; BATCH],
+    /// Tangential stretch (m): read before, the updated one after (zero if not touching).
+    history: [[f64; BATCH]; 3],
+    /// The geometry: unit normal, overlap (m), contact-point velocity (m/s), effective mass
+    /// (kg), and whether the series turned the history.
+    normal: [[f64; BATCH]; 3],
+    overlap: [f64; BATCH],
+    relative_velocity: [[f64; BATCH]; 3],
+    effective_mass: [f64; BATCH],
+    series_holds: [bool; BATCH],
+    /// Results: touching or not, the overlap over the smaller diameter (zero when not
+    /// touching), the force on a (N) and the torques of the tangential force on a and on b
+    /// (N m), all zero when not touching.
+    pub touching: [bool; BATCH],
+    pub relative_overlap: [f64; BATCH],
+    pub force: [[f64; BATCH]; 3],
+    pub owner_torque: [[f64; BATCH]; 3],
+    pub partner_torque: [[f64; BATCH]; 3],
+}
+
+impl PairBatch {
+    pub fn new() -> PairBatch {
+        PairBatch {
+            len: 0,
+            owner: [0; BATCH],
+            separation: [[0.0; BATCH]; 3],
+            velocity_difference: [[0.0; BATCH]; 3],
+            surface_spin: [[0.0; BATCH]; 3],
+            owner_radius: [0.0; BATCH],
+            partner_radius: [0.0; BATCH],
+            owner_mass: [0.0; BATCH],
+            partner_mass: [0.0; BATCH],
+            owner_fixed: [false; BATCH],
+            partner_fixed: [false; BATCH],
+            history: [[0.0; BATCH]; 3],
+            normal: [[0.0; BATCH]; 3],
+            overlap: [0.0; BATCH],
+            relative_velocity: [[0.0; BATCH]; 3],
+            effective_mass: [0.0; BATCH],
+            series_holds: [true; BATCH],
+            touching: [false; BATCH],
+            relative_overlap: [0.0; BATCH],
+            force: [[0.0; BATCH]; 3],
+            owner_torque: [[0.0; BATCH]; 3],
+            partner_torque: [[0.0; BATCH]; 3],
+        }
+    }
+
+    /// Append the pair of `owner` (`local` within its chunk) with grain `partner`.
+    #[inline(always)]
+    pub fn gather(&mut self, particles: &Particles, local: usize, owner: &Grain, partner: usize) {
+        let lane = self.len;
+        let partner_radius = particles.radius[partner];
+        let separation = super::contact::sub(particles.position[partner], owner.position);
+        let velocity_difference = super::contact::sub(owner.velocity, particles.velocity[partner]);
+        let surface_spin = add(
+            owner.surface_spin,
+            scale(particles.angular_velocity[partner], partner_radius),
+        );
+        for axis in 0..3 {
+            self.separation[axis][lane] = separation[axis];
+            self.velocity_difference[axis][lane] = velocity_difference[axis];
+            self.surface_spin[axis][lane] = surface_spin[axis];
+        }
+        self.owner[lane] = local as u32;
+        self.owner_radius[lane] = owner.radius;
+        self.partner_radius[lane] = partner_radius;
+        self.owner_mass[lane] = owner.mass;
+        self.partner_mass[lane] = particles.mass[partner];
+        self.owner_fixed[lane] = owner.fixed;
+        self.partner_fixed[lane] = particles.fixed[partner];
+        self.len += 1;
+    }
+
+    pub fn is_full(&self) -> bool {
+        self.len == BATCH
+    }
+
+    /// The force on a and the torques on a and b of lane k after [`PairBatch::evaluate`].
+    #[inline(always)]
+    pub fn loads_of(&self, lane: usize) -> ([f64; 3], [f64; 3], [f64; 3]) {
+        (
+            lane_of(&self.force, lane),
+            lane_of(&self.owner_torque, lane),
+            lane_of(&self.partner_torque, lane),
+        )
+    }
+
+    /// Geometry and law of every lane, with the widest vector instructions this CPU has;
+    /// `history` holds the pairs' tangential stretches (m), updated in place (zero when not
+    /// touching).
+    pub fn evaluate<L: ContactLaw>(
+        &mut self,
+        law: &L,
+        domain: &ParticleBox,
+        dt: f64,
+        history: &mut [[f64; 3]],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F.
+                return unsafe { self.evaluate_avx512(law, domain, dt, history) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2.
+                return unsafe { self.evaluate_avx2(law, domain, dt, history) };
+            }
+        }
+        self.evaluate_lanes(law, domain, dt, history)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn evaluate_avx512<L: ContactLaw>(
+        &mut self,
+        law: &L,
+        domain: &ParticleBox,
+        dt: f64,
+        history: &mut [[f64; 3]],
+    ) {
+        self.evaluate_lanes(law, domain, dt, history)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn evaluate_avx2<L: ContactLaw>(
+        &mut self,
+        law: &L,
+        domain: &ParticleBox,
+        dt: f64,
+        history: &mut [[f64; 3]],
+    ) {
+        self.evaluate_lanes(law, domain, dt, history)
+    }
+
+    /// The lane loop: the contact geometry of `pair_contact` and the law, for all lanes.
+    #[inline(always)]
+    fn evaluate_lanes<L: ContactLaw>(
+        &mut self,
+        law: &L,
+        domain: &ParticleBox,
+        dt: f64,
+        history: &mut [[f64; 3]],
+    ) {
+        for (lane, history) in history.iter_mut().enumerate().take(self.len) {
+            self.history[0][lane] = history[0];
+            self.history[1][lane] = history[1];
+            self.history[2][lane] = history[2];
+        }
+        self.evaluate_all_lanes(law, domain, dt);
+        for (lane, history) in history.iter_mut().enumerate().take(self.len) {
+            *history = lane_of(&self.history, lane);
+        }
+    }
+
+    /// The lane loops proper, over every lane (stale lanes included: a fixed trip count): the
+    /// geometry with the histories turned into the tangent planes by the series, the exact
+    /// turn for the (rare) lanes where the series does not hold, then the law.
+    #[inline(always)]
+    fn evaluate_all_lanes<L: ContactLaw>(&mut self, law: &L, domain: &ParticleBox, dt: f64) {
+        for lane in 0..BATCH {
+            self.geometry(domain, lane);
+        }
+        for lane in 0..self.len {
+            if !self.series_holds[lane] {
+                let normal = lane_of(&self.normal, lane);
+                let turned = rotate_into_plane(lane_of(&self.history, lane), normal);
+                set_lane(&mut self.history, lane, turned);
+            }
+        }
+        for lane in 0..BATCH {
+            self.law(law, dt, lane);
+        }
+    }
+
+    /// The contact geometry of lane k (as `pair_contact` has it), its history turned into the
+    /// tangent plane by the series.
+    #[inline(always)]
+    fn geometry(&mut self, domain: &ParticleBox, lane: usize) {
+        let r = domain.minimum_image(lane_of(&self.separation, lane));
+        let (owner_radius, partner_radius) = (self.owner_radius[lane], self.partner_radius[lane]);
+        let reach = owner_radius + partner_radius;
+        let distance_squared = dot(r, r);
+        let distance = distance_squared.sqrt();
+        let normal = scale(r, 1.0 / distance);
+        let spin = lane_of(&self.surface_spin, lane);
+        let relative_velocity = add(
+            lane_of(&self.velocity_difference, lane),
+            cross(spin, normal),
+        );
+        let (owner_mass, partner_mass) = (self.owner_mass[lane], self.partner_mass[lane]);
+        let both_mobile = owner_mass * partner_mass / (owner_mass + partner_mass);
+        self.effective_mass[lane] = match (self.owner_fixed[lane], self.partner_fixed[lane]) {
+            (false, true) => owner_mass,
+            (true, false) => partner_mass,
+            _ => both_mobile,
+        };
+        let (turned, series_holds) = rotate_by_series(lane_of(&self.history, lane), normal);
+        set_lane(&mut self.history, lane, turned);
+        set_lane(&mut self.normal, lane, normal);
+        set_lane(&mut self.relative_velocity, lane, relative_velocity);
+        self.series_holds[lane] = series_holds;
+        self.touching[lane] = distance_squared < reach * reach;
+        self.overlap[lane] = reach - distance;
+    }
+
+    /// The contact law of lane k, its loads, and its history (zero when not touching).
+    #[inline(always)]
+    fn law<L: ContactLaw>(&mut self, law: &L, dt: f64, lane: usize) {
+        let (owner_radius, partner_radius) = (self.owner_radius[lane], self.partner_radius[lane]);
+        let normal = lane_of(&self.normal, lane);
+        let contact = ContactGeometry {
+            normal,
+            overlap: self.overlap[lane],
+            relative_velocity: lane_of(&self.relative_velocity, lane),
+            effective_mass: self.effective_mass[lane],
+            effective_radius: owner_radius * partner_radius / (owner_radius + partner_radius),
+        };
+        let mut stretch = lane_of(&self.history, lane);
+        let ContactForce { total, tangential } = law.force(&contact, &mut stretch, dt);
+        // A pair that does not touch has no history and no load.
+        let touching = self.touching[lane];
+        let spin = select(touching, cross(normal, tangential), [0.0; 3]);
+        set_lane(&mut self.history, lane, select(touching, stretch, [0.0; 3]));
+        set_lane(&mut self.force, lane, select(touching, total, [0.0; 3]));
+        set_lane(&mut self.owner_torque, lane, scale(spin, owner_radius));
+        set_lane(&mut self.partner_torque, lane, scale(spin, partner_radius));
+        let smaller_radius = if owner_radius < partner_radius {
+            owner_radius
+        } else {
+            partner_radius
+        };
+        self.relative_overlap[lane] = if touching {
+            contact.overlap / (2.0 * smaller_radius)
+        } else {
+            0.0
+        };
+    }
+}
+
+#[inline(always)]
+fn set_lane(values: &mut [[f64; BATCH]; 3], lane: usize, value: [f64; 3]) {
+    for (axis, component) in value.into_iter().enumerate() {
+        values[axis][lane] = component;
+    }
+}
+
+#[inline(always)]
+fn lane_of(values: &[[f64; BATCH]; 3], lane: usize) -> [f64; 3] {
+    [values[0][lane], values[1][lane], values[2][lane]]
+}
