@@ -236,8 +236,14 @@ impl PairBatch {
             (true, false) => partner_mass,
             _ => both_mobile,
         };
-        let (turned, series_holds) = rotate_by_series(lane_of(&self.history, lane), normal);
-        set_lane(&mut self.history, lane, turned);
+        // Where the series does not hold, the stretch is kept for the exact turn.
+        let stretch = lane_of(&self.history, lane);
+        let (turned, series_holds) = rotate_by_series(stretch, normal);
+        set_lane(
+            &mut self.history,
+            lane,
+            select(series_holds, turned, stretch),
+        );
         set_lane(&mut self.normal, lane, normal);
         set_lane(&mut self.relative_velocity, lane, relative_velocity);
         self.series_holds[lane] = series_holds;
@@ -289,4 +295,122 @@ fn set_lane(values: &mut [[f64; BATCH]; 3], lane: usize, value: [f64; 3]) {
 #[inline(always)]
 fn lane_of(values: &[[f64; BATCH]; 3], lane: usize) -> [f64; 3] {
     [values[0][lane], values[1][lane], values[2][lane]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Grain, Wall, pair_contact};
+    use super::*;
+    use crate::particles::bed::Random;
+    use crate::particles::contact::{HertzMindlin, LinearSpringDashpot, rotate_into_plane};
+
+    /// Pairs (2k, 2k + 1) near contact, some across the periodic x boundary, some with a fixed
+    /// grain, with histories from none to far out of the tangent plane.
+    fn pairs_near_contact(count: usize) -> (Particles, ParticleBox, Vec<[f64; 3]>) {
+        let domain = ParticleBox {
+            size: [2e-3, 2e-3, 2e-2],
+            periodic: [true, true],
+            bottom: Some(Wall {
+                height: 0.0,
+                velocity: [0.0; 3],
+            }),
+            top: None,
+        };
+        let mut random = Random::new(17);
+        let mut particles = Particles::default();
+        let mut histories = Vec::new();
+        let mut uniform = |low: f64, high: f64| low + (high - low) * random.uniform();
+        for k in 0..count {
+            let (da, db) = (uniform(1.5e-4, 2.5e-4), uniform(1.5e-4, 2.5e-4));
+            let a = [uniform(0.0, 2e-3), uniform(0.0, 2e-3), uniform(1e-3, 1e-2)];
+            let direction = [uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0)];
+            let length = dot(direction, direction).sqrt();
+            let distance = uniform(0.95, 1.02) * 0.5 * (da + db);
+            let b = domain.wrap(add(a, scale(direction, distance / length)));
+            particles.push(2 * k as u64, a, da, 2650.0, k % 7 == 3);
+            particles.push(2 * k as u64 + 1, b, db, 2650.0, k % 11 == 5);
+            for grain in [2 * k, 2 * k + 1] {
+                particles.velocity[grain] = [uniform(-0.1, 0.1), uniform(-0.1, 0.1), 0.0];
+                particles.angular_velocity[grain] = [uniform(-99.0, 99.0), 0.0, uniform(-9.0, 9.0)];
+            }
+            let tilt = [0.0, 1e-6, 1e-3, 0.1, 1.0][k % 5];
+            histories.push([uniform(-1e-7, 1e-7), uniform(-1e-7, 1e-7), tilt * 1e-7]);
+        }
+        (particles, domain, histories)
+    }
+
+    /// The batch gives, bit for bit, what `pair_contact`, `rotate_into_plane` and the law give
+    /// one pair at a time: same operations, whatever the vector width (the widest this CPU has,
+    /// or with `portable` the baseline one).
+    fn batch_matches_one_pair_at_a_time<L: ContactLaw>(law: &L, portable: bool) {
+        let count = 2 * BATCH + 13;
+        let (particles, domain, histories) = pairs_near_contact(count);
+        let dt = 1e-6;
+        let mut batch = PairBatch::new();
+        let (mut touching, mut cases) = (0, 0);
+        for first in (0..count).step_by(BATCH) {
+            let pairs = first..(first + BATCH).min(count);
+            for k in pairs.clone() {
+                batch.gather(&particles, k, &Grain::of(&particles, 2 * k), 2 * k + 1);
+            }
+            let mut history = histories[pairs.clone()].to_vec();
+            if portable {
+                batch.evaluate_lanes(law, &domain, dt, &mut history);
+            } else {
+                batch.evaluate(law, &domain, dt, &mut history);
+            }
+            for (lane, k) in pairs.enumerate() {
+                let owner = Grain::of(&particles, 2 * k);
+                let (force, owner_torque, partner_torque) = batch.loads_of(lane);
+                cases += 1;
+                match pair_contact(&particles, &domain, &owner, 2 * k + 1) {
+                    Some(contact) => {
+                        touching += 1;
+                        let mut stretch = rotate_into_plane(histories[k], contact.normal);
+                        let expected = law.force(&contact, &mut stretch, dt);
+                        let spin = cross(contact.normal, expected.tangential);
+                        assert!(batch.touching[lane], "pair {k}");
+                        assert_eq!(force, expected.total, "pair {k}");
+                        assert_eq!(owner_torque, scale(spin, owner.radius), "pair {k}");
+                        let partner_radius = particles.radius[2 * k + 1];
+                        assert_eq!(partner_torque, scale(spin, partner_radius), "pair {k}");
+                        assert_eq!(history[lane], stretch, "pair {k}");
+                        let smaller = owner.radius.min(partner_radius);
+                        let relative = contact.overlap / (2.0 * smaller);
+                        assert_eq!(batch.relative_overlap[lane], relative, "pair {k}");
+                    }
+                    None => {
+                        assert!(!batch.touching[lane], "pair {k}");
+                        assert_eq!((force, owner_torque), ([0.0; 3], [0.0; 3]), "pair {k}");
+                        assert_eq!(history[lane], [0.0; 3], "pair {k}");
+                    }
+                }
+            }
+            batch.len = 0;
+        }
+        // Both outcomes, in fair numbers.
+        assert!(
+            touching > cases / 4 && touching < 3 * cases / 4,
+            "{touching} of {cases}"
+        );
+    }
+
+    #[test]
+    fn a_batch_of_linear_contacts_matches_one_pair_at_a_time() {
+        let law = LinearSpringDashpot::new(10.0, 20.0 / 7.0, 0.9, 0.9, 0.4);
+        batch_matches_one_pair_at_a_time(&law, false);
+        batch_matches_one_pair_at_a_time(&law, true);
+    }
+
+    #[test]
+    fn a_batch_of_hertz_mindlin_contacts_matches_one_pair_at_a_time() {
+        let law = HertzMindlin {
+            young_modulus: 1e7,
+            poisson_ratio: 0.25,
+            restitution: 0.9,
+            friction: 0.4,
+        };
+        batch_matches_one_pair_at_a_time(&law, false);
+        batch_matches_one_pair_at_a_time(&law, true);
+    }
 }
