@@ -231,7 +231,7 @@ fn settled_tile() -> DemModel {
         &mut random,
     )
     .expect("the peer insertion region holds 10^4 grains");
-    particles.sort_spatially(2.0 * PEER_DIAMETER);
+    particles.sort_spatially(PEER_DIAMETER);
     let mut model = DemModel::new(particles, domain, peer_law(), 0.1 * PEER_DIAMETER);
     let dt = model.contact_time(0.0) / 10.0;
     bed::settle(&mut model, dt, 60.0, 1e-5, 0.04, 0.2);
@@ -266,7 +266,7 @@ fn tile(model: &DemModel, tiles: [usize; 2]) -> DemModel {
         size[1] * tiles[1] as f64,
         size[2],
     ];
-    particles.sort_spatially(2.0 * PEER_DIAMETER);
+    particles.sort_spatially(PEER_DIAMETER);
     DemModel::new(particles, domain, model.law, model.neighbours.skin)
 }
 

@@ -119,7 +119,9 @@ impl Particles {
     }
 
     /// Reorder the arrays so that grains close in space are close in memory: by cells of size
-    /// `cell` (m), z fastest, then x, then y (a bed is thin in z). Call before a model is built
+    /// `cell` (m) in Morton (Z-) order, which makes any run of consecutive grains — a chunk of
+    /// the force loop — a compact block, so that few of its pairs reach into other chunks
+    /// (a quarter in a dense bed, against a half for columns sorted row by row). Call before a model is built
     /// (contact histories refer to array positions); a model sorts itself with
     /// [`DemModel::sort_spatially`].
     pub fn sort_spatially(&mut self, cell: f64) {
@@ -130,8 +132,8 @@ impl Particles {
     /// The order of [`Particles::sort_spatially`]: `order[new] = old`, ties broken by id.
     pub fn spatial_order(&self, cell: f64) -> Vec<usize> {
         let key = |p: [f64; 3]| {
-            let c = p.map(|x| (x / cell).floor().max(0.0) as u64);
-            (c[1] << 42) | (c[0] << 21) | c[2]
+            let [x, y, z] = p.map(|x| spread_bits((x / cell).floor().max(0.0) as u64));
+            x | (y << 1) | (z << 2)
         };
         let mut order: Vec<usize> = (0..self.len()).collect();
         order.sort_by_key(|&i| (key(self.position[i]), self.id[i]));
@@ -159,6 +161,18 @@ impl Particles {
 }
 
 /// Put `values[order[new]]` at `new`.
+/// The 21 low bits of `x` moved to every third bit (bit k to bit 3k): interleaving three such
+/// values gives the Morton key of a cell.
+fn spread_bits(x: u64) -> u64 {
+    let mut x = x & 0x1f_ffff;
+    x = (x | x << 32) & 0x001f_0000_0000_ffff;
+    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
+}
+
 fn permute<T: Copy>(values: &mut Vec<T>, order: &[usize]) {
     *values = order.iter().map(|&i| values[i]).collect();
 }
@@ -1255,4 +1269,17 @@ fn wall_contact(a: &Grain, wall: &Wall, above: bool) -> Option<ContactGeometry> 
         effective_mass: a.mass,
         effective_radius: radius,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::spread_bits;
+
+    #[test]
+    fn spread_bits_moves_bit_k_to_bit_3k() {
+        for x in [0_u64, 1, 0b101, 0x1f_ffff, 0x12_3456, 0xff_ffff] {
+            let expected = (0..21).fold(0, |spread, k| spread | ((x >> k) & 1) << (3 * k));
+            assert_eq!(spread_bits(x), expected, "x = {x:#x}");
+        }
+    }
 }
