@@ -33,7 +33,7 @@ for rep in $(seq "$reps"); do
         print "sheetflow_" t "_" v["particles"], v["particle_steps_per_s"]}' >> rates.txt
   done
 done
-echo "particle-steps/s over $reps runs (LAMMPS: 20000 grains; sheetflow: 10^4, 10^5, 10^6):"
+echo "particle-steps/s over $reps runs (LAMMPS: 20000 grains; sheetflow: 10^4, 2x10^4, 10^5, 10^6):"
 sort -k1,1 -k2,2g rates.txt | awk '
   { rates[$1] = rates[$1] " " $2; count[$1]++ }
   END { for (name in rates) { n = split(substr(rates[name], 2), r, " ");
@@ -41,6 +41,9 @@ sort -k1,1 -k2,2g rates.txt | awk '
   | sort
 best() { grep "^$1 " rates.txt | sort -k2,2g | tail -1 | awk '{print $2}'; }
 for threads in 1 2; do
-  awk -v s="$(best sheetflow_${threads}_10000)" -v l="$(best lammps_${threads})" -v t="$threads" \
-    'BEGIN { printf "best sheetflow / best LAMMPS, %s thread(s)/rank(s): %.2f\n", t, s / l }'
+  for grains in 20000 10000; do
+    awk -v s="$(best sheetflow_${threads}_${grains})" -v l="$(best lammps_${threads})" \
+      -v t="$threads" -v n="$grains" \
+      'BEGIN { printf "best sheetflow (%s grains) / best LAMMPS, %s thread(s)/rank(s): %.2f\n", n, t, s / l }'
+  done
 done

@@ -270,14 +270,21 @@ fn tile(model: &DemModel, tiles: [usize; 2]) -> DemModel {
     DemModel::new(particles, domain, model.law, model.neighbours.skin)
 }
 
-/// The DEM benchmark: a settled dense bed of 10^4, 10^5 and 10^6 grains (0.2 mm, periodic x
-/// and y, the peer parameters, dt = t_c/50), timed over steps after a warm-up; then the cost of
+/// The DEM benchmark: a settled dense bed of 10^4, 2 x 10^4 (the size of the LAMMPS peer bed),
+/// 10^5 and 10^6 grains (0.2 mm, periodic x and y, the peer parameters, dt = t_c/50), timed over
+/// steps after a warm-up; then the cost of
 /// one neighbour-list build, which sets the cost of runs whose grains move fast (sheet flow
 /// rebuilds every few steps).
 pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
     let tile_bed = settled_tile();
-    // 3000 steps on the 10^4 bed, as the LAMMPS peer input times.
-    for (tiles, steps) in [([1, 1], 3000), ([2, 5], 300), ([10, 10], 30)] {
+    // 3000 steps on the 10^4 bed and on two of its tiles — the LAMMPS peer bed's 20 000 grains
+    // on 5 x 5 mm — as the peer input times.
+    for (tiles, steps) in [
+        ([1, 1], 3000),
+        ([1, 2], 3000),
+        ([2, 5], 300),
+        ([10, 10], 30),
+    ] {
         let mut model = tile(&tile_bed, tiles);
         if model.particles.len() > largest {
             break;

@@ -174,7 +174,7 @@ impl PairBatch {
         self.evaluate_lanes(law, domain, dt, history)
     }
 
-    /// The lane loop: the contact geometry of `pair_contact` and the law, for all lanes.
+    /// The histories copied into the lanes, the lane loops, and the histories copied back.
     #[inline(always)]
     fn evaluate_lanes<L: ContactLaw>(
         &mut self,
