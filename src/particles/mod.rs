@@ -678,15 +678,17 @@ impl DemModel {
             .zip(exchange_outputs.into_par_iter())
             .enumerate()
             .with_min_len(chunks_per_task)
-            .map(
-                |(chunk, ((((force, torque), list), wall_history), exchange))| {
+            // One pair batch per parallel task, not per chunk (it is 18 kB to set up).
+            .map_init(
+                PairBatch::new,
+                |batch, (chunk, ((((force, torque), list), wall_history), exchange))| {
                     let mut outputs = ChunkOutputs {
                         force,
                         torque,
                         wall_history,
                         exchange,
                     };
-                    force_loop.chunk(chunk * CHUNK, list, &mut outputs)
+                    force_loop.chunk(chunk * CHUNK, list, batch, &mut outputs)
                 },
             )
             .collect();
@@ -857,6 +859,7 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
         &self,
         first: usize,
         list: &mut NeighbourChunk,
+        batch: &mut PairBatch,
         out: &mut ChunkOutputs,
     ) -> ContactStatistics {
         self.set_body_forces(first, out);
@@ -874,7 +877,6 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
             history,
             partner_loads,
         } = list;
-        let mut batch = PairBatch::new();
         let mut start = 0;
         for local in 0..out.force.len() {
             let owner = Grain::of(self.particles, first + local);
@@ -883,14 +885,14 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
                 if batch.is_full() {
                     let pairs = start..start + batch.len;
                     let lists = (&neighbours[pairs.clone()], &mut history[pairs]);
-                    self.add_batch(&mut batch, lists, partner_loads, out, &mut sum);
+                    self.add_batch(batch, lists, partner_loads, out, &mut sum);
                     start += BATCH;
                 }
             }
         }
         let pairs = start..start + batch.len;
         let lists = (&neighbours[pairs.clone()], &mut history[pairs]);
-        self.add_batch(&mut batch, lists, partner_loads, out, &mut sum);
+        self.add_batch(batch, lists, partner_loads, out, &mut sum);
         self.close_remaining(&mut sum, out);
         sum.statistics
     }

@@ -18,7 +18,7 @@ use super::contact::{
 use super::{Grain, ParticleBox, Particles};
 
 /// Pairs per batch: enough lanes for the widest vectors several times over, few enough that a
-/// batch stays in the L1 cache (about 13 kB).
+/// batch stays in the L1 cache (about 18 kB).
 pub const BATCH: usize = 64;
 
 /// The inputs and results of one batch of pairs `a`-`b` (lane k is the batch's k-th pair).
