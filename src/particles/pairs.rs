@@ -13,7 +13,7 @@
 
 use super::contact::{
     ContactForce, ContactGeometry, ContactLaw, add, cross, dot, rotate_by_series,
-    rotate_into_plane, scale, select,
+    rotate_into_plane, scale, select, sub,
 };
 use super::{Grain, ParticleBox, Particles};
 
@@ -91,8 +91,8 @@ impl PairBatch {
     pub fn gather(&mut self, particles: &Particles, local: usize, owner: &Grain, partner: usize) {
         let lane = self.len;
         let partner_radius = particles.radius[partner];
-        let separation = super::contact::sub(particles.position[partner], owner.position);
-        let velocity_difference = super::contact::sub(owner.velocity, particles.velocity[partner]);
+        let separation = sub(particles.position[partner], owner.position);
+        let velocity_difference = sub(owner.velocity, particles.velocity[partner]);
         let surface_spin = add(
             owner.surface_spin,
             scale(particles.angular_velocity[partner], partner_radius),
@@ -183,10 +183,8 @@ impl PairBatch {
         dt: f64,
         history: &mut [[f64; 3]],
     ) {
-        for (lane, history) in history.iter_mut().enumerate().take(self.len) {
-            self.history[0][lane] = history[0];
-            self.history[1][lane] = history[1];
-            self.history[2][lane] = history[2];
+        for (lane, history) in history.iter().enumerate().take(self.len) {
+            set_lane(&mut self.history, lane, *history);
         }
         self.evaluate_all_lanes(law, domain, dt);
         for (lane, history) in history.iter_mut().enumerate().take(self.len) {
