@@ -120,9 +120,9 @@ impl Particles {
 
     /// Reorder the arrays so that grains close in space are close in memory: by cells of size
     /// `cell` (m) in Morton (Z-) order, which makes any run of consecutive grains — a chunk of
-    /// the force loop — a compact block, so that few of its pairs reach into other chunks
-    /// (a quarter in a dense bed, against a half for columns sorted row by row). Call before a model is built
-    /// (contact histories refer to array positions); a model sorts itself with
+    /// the force loop — a compact block, so that few of its pairs reach into other chunks (a
+    /// quarter in a dense bed, against a half for columns sorted row by row). Call before a
+    /// model is built (contact histories refer to array positions); a model sorts itself with
     /// [`DemModel::sort_spatially`].
     pub fn sort_spatially(&mut self, cell: f64) {
         let order = self.spatial_order(cell);
@@ -160,7 +160,6 @@ impl Particles {
     }
 }
 
-/// Put `values[order[new]]` at `new`.
 /// The 21 low bits of `x` moved to every third bit (bit k to bit 3k): interleaving three such
 /// values gives the Morton key of a cell.
 fn spread_bits(x: u64) -> u64 {
@@ -173,6 +172,7 @@ fn spread_bits(x: u64) -> u64 {
     x
 }
 
+/// Put `values[order[new]]` at `new`.
 fn permute<T: Copy>(values: &mut Vec<T>, order: &[usize]) {
     *values = order.iter().map(|&i| values[i]).collect();
 }
@@ -1002,14 +1002,7 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
     fn near_a_wall(&self, i: usize, history: &[[f64; 3]; 2]) -> bool {
         let (z, radius) = (self.particles.position[i][2], self.particles.radius[i]);
         let touches = |wall: Option<Wall>, above: bool| {
-            wall.is_some_and(|wall| {
-                let gap = if above {
-                    wall.height - z
-                } else {
-                    z - wall.height
-                };
-                gap < radius
-            })
+            wall.is_some_and(|wall| wall_gap(z, &wall, above) < radius)
         };
         touches(self.domain.bottom, false)
             || touches(self.domain.top, true)
@@ -1251,11 +1244,11 @@ fn pair_contact(
 #[inline(always)]
 fn wall_contact(a: &Grain, wall: &Wall, above: bool) -> Option<ContactGeometry> {
     let radius = a.radius;
-    let z = a.position[2];
-    let (gap, normal) = if above {
-        (wall.height - z, [0.0, 0.0, 1.0])
+    let gap = wall_gap(a.position[2], wall, above);
+    let normal = if above {
+        [0.0, 0.0, 1.0]
     } else {
-        (z - wall.height, [0.0, 0.0, -1.0])
+        [0.0, 0.0, -1.0]
     };
     if gap >= radius {
         return None;
@@ -1271,6 +1264,16 @@ fn wall_contact(a: &Grain, wall: &Wall, above: bool) -> Option<ContactGeometry> 
         effective_mass: a.mass,
         effective_radius: radius,
     })
+}
+
+/// Distance (m) from the centre height `z` to a wall below (`above = false`) or above it.
+#[inline(always)]
+fn wall_gap(z: f64, wall: &Wall, above: bool) -> f64 {
+    if above {
+        wall.height - z
+    } else {
+        z - wall.height
+    }
 }
 
 #[cfg(test)]
