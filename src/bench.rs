@@ -366,6 +366,7 @@ pub fn coupled(report: &mut dyn FnMut(&BenchResult)) {
     let body_force = BodyForce {
         forcing: Forcing::Constant { acceleration: 1.0 },
         mean_acceleration: 0.0,
+        slope: 0.0,
     };
     let dt = 1e-4;
     let mut simulation = Simulation::new(fluid, body_force, 1.0, StepPolicy::Fixed(dt));

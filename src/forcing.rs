@@ -8,6 +8,15 @@
 //! - second-order Stokes: `U0 = U1 cos(w t + phase) + U2 cos(2 (w t + phase))` (skewed waves,
 //!   net onshore transport when U2 > 0);
 //! - table: piecewise-linear `a(t)`, or `U0(t)` whose slope is `a`, optionally repeated.
+//!
+//! A bed slope S = sin(alpha) tilts gravity to `g (S, 0, -sqrt(1 - S^2))`. Its along-slope part
+//! is not a pressure gradient: it pulls the fluid with `g S` per unit mass and each grain with
+//! its own weight `m g S`, so [`BodyForce::fluid_acceleration`] adds it for the fluid while the
+//! grains' pressure-gradient force sees only `a(t)` (an open channel on an incline, Maurin et
+//! al. 2015; SedFoam's `tilt`).
+
+/// Magnitude of gravity (m/s^2).
+pub const GRAVITY: f64 = 9.81;
 
 /// What a forcing table's second column holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,12 +58,23 @@ pub enum Forcing {
     Table(ForcingTable),
 }
 
+/// The gravity vector (m/s^2) over a bed of slope S = sin(alpha): `g (S, 0, -sqrt(1 - S^2))`.
+pub fn tilted_gravity(slope: f64) -> [f64; 3] {
+    [
+        GRAVITY * slope,
+        0.0,
+        -GRAVITY * (1.0 - slope * slope).sqrt(),
+    ]
+}
+
 /// A forcing law plus a constant current term.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BodyForce {
     pub forcing: Forcing,
     /// Added to a(t) (m/s^2).
     pub mean_acceleration: f64,
+    /// Bed slope S = sin(alpha) (-); 0 on a level bed.
+    pub slope: f64,
 }
 
 impl BodyForce {
@@ -84,6 +104,12 @@ impl BodyForce {
             Forcing::Table(table) => table.acceleration(t),
         };
         base + self.mean_acceleration
+    }
+
+    /// Body force per unit mass on the fluid along x (m/s^2): the driving pressure gradient
+    /// a(t) plus the along-slope gravity.
+    pub fn fluid_acceleration(&self, t: f64) -> f64 {
+        self.acceleration(t) + tilted_gravity(self.slope)[0]
     }
 
     /// The free-stream velocity U0(t) (m/s) of the oscillatory part, where the kind defines one.
@@ -249,6 +275,7 @@ mod tests {
             let body = BodyForce {
                 forcing,
                 mean_acceleration: 0.0,
+                slope: 0.0,
             };
             for t in [0.0, 0.7, 2.1, 4.4] {
                 let h = 1e-5;

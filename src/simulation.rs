@@ -667,20 +667,23 @@ impl Simulation {
     /// state or an advective Courant number above 1.
     pub fn step_towards(&mut self, target: f64) -> Result<f64, RunError> {
         let dt = self.next_dt(target);
-        let acceleration = self.body_force.acceleration(self.model.time + 0.5 * dt);
+        let midpoint = self.model.time + 0.5 * dt;
+        let acceleration = self.body_force.acceleration(midpoint);
         if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
             coupling.before_fluid_step(&mut self.model, dem, dt, self.previous_dt);
         }
         self.model
-            .step(dt, acceleration)
+            .step(dt, self.body_force.fluid_acceleration(midpoint))
             .map_err(RunError::Pressure)?;
         self.previous_dt = Some(dt);
         let rate = self.model.max_advective_rate();
         self.advective_rate = Some(rate);
         self.guard(rate, dt)?;
         if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
-            let gravity = dem.gravity;
-            coupling.after_fluid_step(&self.model, dem, acceleration, gravity, dt);
+            // The hydrostatic pressure balances gravity's bed-normal part only: along a slope
+            // the weight is not a pressure gradient (the grains feel it through dem.gravity).
+            let hydrostatic = [0.0, 0.0, dem.gravity[2]];
+            coupling.after_fluid_step(&self.model, dem, acceleration, hydrostatic, dt);
         }
         self.advance_particles(dt)?;
         if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
@@ -1288,6 +1291,9 @@ fn mean_acceleration(body_force: &BodyForce, start: f64, end: f64) -> f64 {
 ///   Reynolds) shear stress at the initial still-bed level z_b: the bed shear stress of the
 ///   momentum-integral method of the tunnel experiments (Jensen et al. 1989; Dohmen-Janssen 1999),
 ///   and the one `theta` uses.
+///
+/// On a slope both add the along-slope weight of what lies above: `g S (rho V_fluid + M_grains)
+/// / A`.
 fn sediment_row(
     model: &FluidModel,
     dem: &DemModel,
@@ -1320,16 +1326,30 @@ fn sediment_row(
             coupling.owed_momentum_above(grid, reference)
         });
     let time = model.time;
+    let box_volume = area * grid.size[2];
+    // Along a slope each phase is pulled by its own weight: fluid mass plus grain mass.
+    let slope_gravity = dem.gravity[0];
+    let mobile_mass: f64 = (0..particles.len())
+        .filter(|&i| !particles.fixed[i])
+        .map(|i| particles.mass[i])
+        .sum();
+    let mobile_volume = sediment::grain_mass_and_volume_above(particles, f64::NEG_INFINITY).1;
+    let weight =
+        slope_gravity * (rho * (box_volume - fixed_volume - mobile_volume) + mobile_mass) / area;
+    let (mass_above, volume_above) = sediment::grain_mass_and_volume_above(particles, reference);
+    let weight_above = slope_gravity
+        * (rho * ((grid.size[2] - reference) * area - volume_above) + mass_above)
+        / area;
     let (tau_column, tau_bed) = match column.previous {
         Some((start, previous, previous_above)) if time > start => {
             let acceleration = mean_acceleration(body_force, start, time);
-            let box_volume = area * grid.size[2];
             let interval = time - start;
             (
                 (rho * acceleration * (box_volume - fixed_volume)
                     - (momentum - previous) / interval)
-                    / area,
-                rho * acceleration * (grid.size[2] - reference)
+                    / area
+                    + weight,
+                rho * acceleration * (grid.size[2] - reference) + weight_above
                     - (momentum_above - previous_above) / interval / area,
             )
         }

@@ -470,5 +470,6 @@ pub fn dem_model(case: &Case, directory: &Path) -> Result<Option<DemModel>, Case
     let (law, wall_law) = contact_models(case);
     let mut model = DemModel::new(particles, domain, law, spec.skin * diameter);
     model.wall_law = wall_law;
+    model.gravity = crate::forcing::tilted_gravity(case.forcing.slope);
     Ok(Some(model))
 }

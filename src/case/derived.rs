@@ -137,6 +137,7 @@ fn velocity_scale(case: &Case, nu: f64) -> (f64, String) {
         _ => {}
     }
     let steady = forcing.mean_acceleration
+        + crate::forcing::tilted_gravity(forcing.slope)[0]
         + if forcing.kind == ForcingKind::Constant {
             forcing.acceleration.unwrap_or(0.0)
         } else {

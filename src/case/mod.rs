@@ -558,9 +558,9 @@ fn check_forcing(case: &mut Case, directory: &Path, checks: &mut Checks) {
     for (key, is_present) in present {
         if is_present && !allowed.contains(&key) {
             let list = if allowed.is_empty() {
-                "none besides mean_acceleration".to_string()
+                "none besides mean_acceleration, slope".to_string()
             } else {
-                allowed.join(", ") + ", mean_acceleration"
+                allowed.join(", ") + ", mean_acceleration, slope"
             };
             checks.fail(format!(
                 "forcing.{key} does not apply to forcing.kind = \"{name}\" (its keys: {list})"
@@ -574,6 +574,7 @@ fn check_forcing(case: &mut Case, directory: &Path, checks: &mut Checks) {
         1000.0,
         false,
     );
+    checks.range("forcing.slope", forcing.slope, -0.5, 0.5, false);
     match kind {
         ForcingKind::None => {}
         ForcingKind::Constant => {
@@ -793,6 +794,7 @@ pub fn body_force(case: &Case, directory: &Path) -> Result<BodyForce, CaseError>
     Ok(BodyForce {
         forcing,
         mean_acceleration: f.mean_acceleration,
+        slope: f.slope,
     })
 }
 

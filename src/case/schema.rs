@@ -284,6 +284,12 @@ pub struct Forcing {
     /// Constant acceleration added to any kind, driving a mean current (m/s^2); default 0.
     #[serde(default)]
     pub mean_acceleration: f64,
+    /// Bed slope S = sin(alpha), [-0.5, 0.5]; default 0. Tilts gravity to
+    /// g (S, 0, -sqrt(1 - S^2)): the weight of fluid and grains drives the flow down the slope
+    /// (an open channel on an incline). Unlike the pressure-gradient forcing above, which pushes
+    /// every volume with rho a, the slope pulls each phase with its own density.
+    #[serde(default)]
+    pub slope: f64,
 }
 
 fn no_forcing() -> ForcingKind {
@@ -304,6 +310,7 @@ impl Default for Forcing {
             column: None,
             repeat: None,
             mean_acceleration: 0.0,
+            slope: 0.0,
         }
     }
 }

@@ -43,7 +43,7 @@ pub struct GrainProfiles {
     pub temperature: Vec<f64>,
 }
 
-fn volume(radius: f64) -> f64 {
+fn volume_of(radius: f64) -> f64 {
     4.0 / 3.0 * std::f64::consts::PI * radius.powi(3)
 }
 
@@ -55,7 +55,7 @@ pub fn grain_profiles(grid: &Grid, particles: &Particles) -> GrainProfiles {
     let mut momentum = vec![[0.0; 3]; nz];
     let mut energy = vec![0.0; nz];
     for i in 0..particles.len() {
-        let grain = volume(particles.radius[i]);
+        let grain = volume_of(particles.radius[i]);
         let v = particles.velocity[i];
         let layers = kernel.axis_weights(2, particles.position[i][2], Staggering::Centre);
         for c in 0..layers.count {
@@ -92,24 +92,40 @@ pub fn grain_profiles(grid: &Grid, particles: &Particles) -> GrainProfiles {
 /// Transport rate q_s (m^2/s) over a floor of `area` (m^2): all grains, fixed ones at rest.
 pub fn transport_rate(particles: &Particles, area: f64) -> f64 {
     (0..particles.len())
-        .map(|i| volume(particles.radius[i]) * particles.velocity[i][0])
+        .map(|i| volume_of(particles.radius[i]) * particles.velocity[i][0])
         .sum::<f64>()
         / area
 }
 
+/// Fraction of grain `i`'s volume above the height `z` (m): `h^2 (3 R - h) / (4 R^3)` for a
+/// cap of height `h`.
+fn fraction_above(particles: &Particles, i: usize, z: f64) -> f64 {
+    let r = particles.radius[i];
+    let cap = (particles.position[i][2] + r - z).clamp(0.0, 2.0 * r);
+    cap * cap * (3.0 * r - cap) / (4.0 * r * r * r)
+}
+
 /// x momentum (kg m/s) of the mobile grains' volume above the height `z` (m): each grain counts
-/// with the fraction of its sphere above the plane, `h^2 (3 R - h) / (4 R^3)` for a cap of
-/// height `h`.
+/// with the fraction of its sphere above the plane.
 pub fn grain_momentum_above(particles: &Particles, z: f64) -> f64 {
     (0..particles.len())
         .filter(|&i| !particles.fixed[i])
-        .map(|i| {
-            let r = particles.radius[i];
-            let cap = (particles.position[i][2] + r - z).clamp(0.0, 2.0 * r);
-            let fraction = cap * cap * (3.0 * r - cap) / (4.0 * r * r * r);
-            fraction * particles.mass[i] * particles.velocity[i][0]
-        })
+        .map(|i| fraction_above(particles, i, z) * particles.mass[i] * particles.velocity[i][0])
         .sum()
+}
+
+/// Mass (kg) and volume (m^3) of the mobile grains above the height `z` (m), each grain
+/// counted with the fraction of its sphere above the plane.
+pub fn grain_mass_and_volume_above(particles: &Particles, z: f64) -> (f64, f64) {
+    (0..particles.len())
+        .filter(|&i| !particles.fixed[i])
+        .fold((0.0, 0.0), |(mass, volume), i| {
+            let fraction = fraction_above(particles, i, z);
+            (
+                mass + fraction * particles.mass[i],
+                volume + fraction * volume_of(particles.radius[i]),
+            )
+        })
 }
 
 /// Levels of the sheet-flow layer (m); NaN where a level does not exist.

@@ -69,12 +69,23 @@ pub fn schiller_naumann_terminal_velocity(
     density: f64,
     viscosity: f64,
 ) -> f64 {
+    schiller_naumann_terminal_velocity_under(9.81, diameter, grain_density, density, viscosity)
+}
+
+/// The same under gravity `g` (m/s^2).
+pub fn schiller_naumann_terminal_velocity_under(
+    g: f64,
+    diameter: f64,
+    grain_density: f64,
+    density: f64,
+    viscosity: f64,
+) -> f64 {
     let s = grain_density / density;
     let mut w: f64 = 0.01;
     for _ in 0..200 {
         let reynolds = density * w * diameter / viscosity;
         let drag_coefficient = 24.0 / reynolds * (1.0 + 0.15 * reynolds.powf(0.687));
-        w = (4.0 * (s - 1.0) * 9.81 * diameter / (3.0 * drag_coefficient)).sqrt();
+        w = (4.0 * (s - 1.0) * g * diameter / (3.0 * drag_coefficient)).sqrt();
     }
     w
 }

@@ -1,0 +1,106 @@
+//! Tilted gravity (`forcing.slope`): over a bed of slope S = sin(alpha) the weight of each phase
+//! drives it, not a pressure gradient. In a box far from its walls the water accelerates as
+//! `g S t`, and a grain released in it is pulled along the slope by its own weight `m g S`, so
+//! it keeps pace with the water (in the water's frame the along-slope pull vanishes) while it
+//! settles under `g cos(alpha)` at its Schiller–Naumann terminal velocity. The same push given as
+//! a driving pressure gradient `a = g S` acts on the grain with `rho V a` only, and the grain
+//! lags the water by about `(1 - rho / rho_s) a tau_p`: the test tells the two apart.
+
+mod common;
+
+const RHO: f64 = 998.0;
+const MU: f64 = 1.0e-3;
+const RHO_S: f64 = 2650.0;
+const DIAMETER: f64 = 5e-4;
+const SLOPE: f64 = 0.05;
+const END: f64 = 0.25;
+
+/// Release one grain in a tall periodic box driven by `forcing` (TOML lines); return the grain's
+/// velocity (m/s) at the end.
+fn release(forcing: &str, name: &str) -> [f64; 3] {
+    let cell = 4.0 * DIAMETER;
+    let size = [16.0 * cell, 16.0 * cell, 48.0 * cell];
+    let directory = common::scratch("slope", name);
+    let file = directory.join("grain.csv");
+    std::fs::write(
+        &file,
+        format!(
+            "id,x,y,z,diameter,density,fixed,vx,vy,vz,wx,wy,wz\n0,{},{},{},{DIAMETER},{RHO_S},0,0,0,0,0,0,0\n",
+            0.5 * size[0] + 0.3 * cell,
+            0.5 * size[1] + 0.2 * cell,
+            0.85 * size[2]
+        ),
+    )
+    .unwrap();
+    let text = format!(
+        r#"
+[domain]
+size = [{}, {}, {}]
+cells = [16, 16, 48]
+[boundaries]
+x = "periodic"
+y = "periodic"
+bottom = "no_slip"
+top = "no_slip"
+[fluid]
+density = {RHO}
+viscosity = {MU}
+[forcing]
+{forcing}
+[particles]
+diameter = {DIAMETER}
+file = "{}"
+[coupling]
+drag = "schiller_naumann"
+mode = "one_way"
+kernel_width = 0.0
+[time]
+end = {END}
+dt = 5e-4
+"#,
+        size[0],
+        size[1],
+        size[2],
+        file.display(),
+    );
+    let mut simulation = common::simulation(&text);
+    common::advance_to(&mut simulation, END);
+    simulation.dem.as_ref().unwrap().particles.velocity[0]
+}
+
+#[test]
+fn a_grain_on_a_slope_keeps_pace_with_the_water_and_settles_under_the_normal_gravity() {
+    let velocity = release(&format!("slope = {SLOPE}"), "tilted");
+    let water = 9.81 * SLOPE * END;
+    let cosine = (1.0 - SLOPE * SLOPE).sqrt();
+    let terminal =
+        common::schiller_naumann_terminal_velocity_under(9.81 * cosine, DIAMETER, RHO_S, RHO, MU);
+    println!(
+        "slope: v_x = {:.6} m/s against g S t = {water:.6}; w = {:.6} against {terminal:.6}",
+        velocity[0], -velocity[2]
+    );
+    assert!(
+        (velocity[0] / water - 1.0).abs() < 5e-3,
+        "v_x = {}",
+        velocity[0]
+    );
+    assert!(
+        (-velocity[2] / terminal - 1.0).abs() < 5e-3,
+        "w = {}",
+        -velocity[2]
+    );
+}
+
+#[test]
+fn the_same_push_as_a_pressure_gradient_leaves_the_grain_behind() {
+    let velocity = release(
+        &format!("kind = \"constant\"\nacceleration = {}", 9.81 * SLOPE),
+        "pressure",
+    );
+    let water = 9.81 * SLOPE * END;
+    println!(
+        "pressure gradient: v_x = {:.6} m/s against the water's {water:.6}",
+        velocity[0]
+    );
+    assert!(velocity[0] < 0.98 * water, "v_x = {}", velocity[0]);
+}
