@@ -14,6 +14,15 @@
 //! its own weight `m g S`, so [`BodyForce::fluid_acceleration`] adds it for the fluid while the
 //! grains' pressure-gradient force sees only `a(t)` (an open channel on an incline, Maurin et
 //! al. 2015; SedFoam's `tilt`).
+//!
+//! A held mean current: [`CurrentControl`] adds to a(t) the mean pressure gradient that keeps
+//! the current in the column, `u_lid(t) - U0(t)` (the plane-averaged velocity of the top fluid
+//! layer less the oscillatory free stream), at a target `U_c`, as the recirculation of a
+//! tunnel does: a proportional-integral law with time scale `tau`,
+//! `a_c = 2 e / tau + (1 / tau^2) int e dt`, `e = U_c - (u_lid - U0)`, critically damped for a
+//! current that responds to its forcing like `du/dt = a_c`.
+
+use serde::{Deserialize, Serialize};
 
 /// Magnitude of gravity (m/s^2).
 pub const GRAVITY: f64 = 9.81;
@@ -65,6 +74,46 @@ pub fn tilted_gravity(slope: f64) -> [f64; 3] {
         0.0,
         -GRAVITY * (1.0 - slope * slope).sqrt(),
     ]
+}
+
+/// The controller of a held mean current (its state is part of a checkpoint).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CurrentControl {
+    /// Target current U_c (m/s).
+    pub target: f64,
+    /// Response time tau (s).
+    pub time_scale: f64,
+    /// Integral of the error, int e dt (m).
+    integral: f64,
+    /// Integral of the applied acceleration, int a_c dt (m/s).
+    impulse: f64,
+}
+
+impl CurrentControl {
+    pub fn new(target: f64, time_scale: f64) -> CurrentControl {
+        CurrentControl {
+            target,
+            time_scale,
+            integral: 0.0,
+            impulse: 0.0,
+        }
+    }
+
+    /// The acceleration (m/s^2) to apply over the next step of `dt` (s) when the current is
+    /// `current` (m/s) at its start; books the step.
+    pub fn advance(&mut self, current: f64, dt: f64) -> f64 {
+        let error = self.target - current;
+        let tau = self.time_scale;
+        let acceleration = 2.0 * error / tau + self.integral / (tau * tau);
+        self.integral += error * dt;
+        self.impulse += acceleration * dt;
+        acceleration
+    }
+
+    /// The applied acceleration integrated over the run so far (m/s).
+    pub fn impulse(&self) -> f64 {
+        self.impulse
+    }
 }
 
 /// A forcing law plus a constant current term.
@@ -307,5 +356,21 @@ mod tests {
         assert!(error.contains("does not increase"), "{error}");
         let error = ForcingTable::parse("0 1\n", TableColumn::Acceleration, false).unwrap_err();
         assert!(error.contains("at least two"), "{error}");
+    }
+
+    /// A current with linear friction, du/dt = a_c - u / T_f, settles on its target with the
+    /// controller holding exactly the acceleration that friction takes (U_c / T_f).
+    #[test]
+    fn the_current_control_settles_on_its_target_against_friction() {
+        let (target, friction_time, dt) = (0.25, 3.0, 1e-3);
+        let mut control = CurrentControl::new(target, 2.0);
+        let mut current = 0.0;
+        let mut last = 0.0;
+        for _ in 0..40_000 {
+            last = control.advance(current, dt);
+            current += dt * (last - current / friction_time);
+        }
+        assert!((current - target).abs() < 1e-4, "{current}");
+        assert!((last - target / friction_time).abs() < 1e-4, "{last}");
     }
 }

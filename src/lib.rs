@@ -17,6 +17,7 @@ pub mod grid;
 pub mod output;
 pub mod particles;
 pub mod simulation;
+pub mod validation;
 
 /// Program name, version and the git commit it was built from (`build.rs`), as written into
 /// checkpoints and `provenance.toml`.

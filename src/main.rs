@@ -1,6 +1,7 @@
-//! The `sheetflow` command line (design.md §3): run, check, bench, formula.
+//! The `sheetflow` command line (design.md §3): run, check, bench, formula, validate.
 
 mod formula_command;
+mod validate_command;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -66,6 +67,38 @@ enum Command {
         /// A directory written by `sheetflow run`.
         directory: PathBuf,
     },
+    /// Validation against measurements: `validate --list`, `validate NAME`, `validate --all`.
+    Validate {
+        /// A case of the set, or a tunnel / erosion condition by its name (e.g. B8, I1).
+        name: Option<String>,
+        /// List the cases with their references, checks and tolerances.
+        #[arg(long)]
+        list: bool,
+        /// Run every case of the set into DIR/NAME/ and write RESULTS.md.
+        #[arg(long)]
+        all: bool,
+        /// The small, minute-scale versions of the steady cases.
+        #[arg(long)]
+        quick: bool,
+        /// Only compare an existing run with the measurements (no run).
+        #[arg(long = "report")]
+        report_only: bool,
+        /// Continue the run from its checkpoint in DIR before comparing.
+        #[arg(long)]
+        restart: bool,
+        /// Output directory (default runs/validation/NAME, or runs/validation for --all).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Directory of the measured data (default ../shared).
+        #[arg(long)]
+        data: Option<PathBuf>,
+        /// Where --all writes RESULTS.md, summary.json and figures/ (default: the output
+        /// directory).
+        #[arg(long)]
+        results: Option<PathBuf>,
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Throughput benchmarks: fluid, dem, coupled (default: all).
     Bench {
         /// Which benchmark (default: all).
@@ -98,6 +131,42 @@ fn main() -> ExitCode {
             restart,
         } => on_threads(threads, || run(&case, out, &overrides, restart)),
         Command::Check { case, overrides } => check(&case, &overrides).map_err(Failure::from),
+        Command::Validate {
+            name,
+            list,
+            all,
+            quick,
+            report_only,
+            restart,
+            out,
+            data,
+            results,
+            threads,
+        } => {
+            let request = validate_command::Request {
+                name,
+                list,
+                all,
+                quick,
+                report_only,
+                restart,
+                out,
+                data,
+                results,
+            };
+            on_threads(threads, || {
+                let runner = |case: &Path, directory: &Path, restart: bool| {
+                    run(
+                        case,
+                        Some(directory.to_path_buf()),
+                        &[],
+                        restart.then(|| directory.to_path_buf()),
+                    )
+                    .map_err(|failure| failure.message)
+                };
+                validate_command::validate(&request, &runner).map_err(Failure::from)
+            })
+        }
         Command::Bench { name, threads } => {
             on_threads(threads, || bench(name.as_deref()).map_err(Failure::from))
         }

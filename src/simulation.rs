@@ -17,7 +17,7 @@ use crate::diagnostics::summary::{FreeStream, SedimentSample, Summary};
 use crate::diagnostics::{self, sediment};
 use crate::fluid::pressure::SolveFailure;
 use crate::fluid::{FluidModel, FluidState};
-use crate::forcing::{BodyForce, Forcing};
+use crate::forcing::{BodyForce, CurrentControl, Forcing};
 use crate::formulae::Sediment;
 use crate::output::netcdf::{self, ProfileVariable};
 use crate::output::vtk::{self, CellArray};
@@ -195,6 +195,7 @@ pub struct SimulationState {
     period_summaries: Vec<PeriodSummary>,
     previous_dt: Option<f64>,
     advective_rate: Option<f64>,
+    current: Option<CurrentControl>,
     writers: Option<Writers>,
 }
 
@@ -224,6 +225,8 @@ pub struct Simulation {
     /// Settling stage to run before the time loop.
     pub settle_spec: Option<SettleSpec>,
     pub body_force: BodyForce,
+    /// The controller of a held mean current, when the case has `forcing.current`.
+    pub current: Option<CurrentControl>,
     pub end_time: f64,
     pub policy: StepPolicy,
     writers: Option<Writers>,
@@ -259,6 +262,7 @@ impl Simulation {
             dem_dt: f64::INFINITY,
             settle_spec: None,
             body_force,
+            current: None,
             end_time,
             policy,
             writers: None,
@@ -291,6 +295,7 @@ impl Simulation {
             _ => [0.0; 3],
         };
         let free_stream = body_force.free_stream(0.0).unwrap_or(0.0);
+        let kappa = spec.fluid.von_karman_constant;
         model
             .set_velocity(|component, [x, y, z]| match initial {
                 InitialVelocity::Rest => 0.0,
@@ -305,6 +310,17 @@ impl Simulation {
                 InitialVelocity::Uniform(u) => {
                     if component == 0 {
                         u
+                    } else {
+                        0.0
+                    }
+                }
+                InitialVelocity::LogLaw {
+                    friction_velocity,
+                    bed,
+                    roughness,
+                } => {
+                    if component == 0 && z - bed > roughness {
+                        friction_velocity / kappa * ((z - bed) / roughness).ln()
                     } else {
                         0.0
                     }
@@ -330,6 +346,7 @@ impl Simulation {
             },
         };
         let mut simulation = Simulation::new(model, body_force, spec.time.end, policy);
+        simulation.current = case::current_control(spec);
         simulation.dem = case::dem::dem_model(spec, &loaded.directory)?;
         if simulation.dem.is_some() {
             simulation.dem_dt = case::dem::dem_dt(spec);
@@ -365,6 +382,9 @@ impl Simulation {
         let mut header = vec!["time", "step", "dt", "u_mean"];
         if has_free_stream {
             header.push("u_free_stream");
+        }
+        if self.current.is_some() {
+            header.extend(["u_current", "a_current"]);
         }
         if self.dem.is_some() {
             header.extend([
@@ -451,6 +471,7 @@ impl Simulation {
             period_summaries: self.period_summaries.clone(),
             previous_dt: self.previous_dt,
             advective_rate: self.advective_rate,
+            current: self.current.clone(),
             writers: self.writers.clone(),
         }
     }
@@ -488,6 +509,10 @@ impl Simulation {
         self.period_summaries = state.period_summaries;
         self.previous_dt = state.previous_dt;
         self.advective_rate = state.advective_rate;
+        if self.current.is_some() != state.current.is_some() {
+            return Err("the checkpoint and the case disagree on a held current".into());
+        }
+        self.current = state.current;
         if let (Some(writers), Some(mut saved)) = (&mut self.writers, state.writers) {
             saved.plan = std::mem::take(&mut writers.plan);
             saved.next_checkpoint = match saved.plan.checkpoint_every {
@@ -668,12 +693,19 @@ impl Simulation {
     pub fn step_towards(&mut self, target: f64) -> Result<f64, RunError> {
         let dt = self.next_dt(target);
         let midpoint = self.model.time + 0.5 * dt;
-        let acceleration = self.body_force.acceleration(midpoint);
+        let held_current = match &mut self.current {
+            Some(control) => control.advance(measured_current(&self.model, &self.body_force), dt),
+            None => 0.0,
+        };
+        let acceleration = self.body_force.acceleration(midpoint) + held_current;
         if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
             coupling.before_fluid_step(&mut self.model, dem, dt, self.previous_dt);
         }
         self.model
-            .step(dt, self.body_force.fluid_acceleration(midpoint))
+            .step(
+                dt,
+                self.body_force.fluid_acceleration(midpoint) + held_current,
+            )
             .map_err(RunError::Pressure)?;
         self.previous_dt = Some(dt);
         let rate = self.model.max_advective_rate();
@@ -1051,6 +1083,10 @@ impl Simulation {
                 if writers.has_free_stream {
                     row.push(self.body_force.free_stream(time).unwrap_or(f64::NAN));
                 }
+                if let Some(control) = &self.current {
+                    row.push(measured_current(model, &self.body_force));
+                    row.push(writers.column.current_acceleration(time, control.impulse()));
+                }
                 if let Some(dem) = &self.dem {
                     let statistics = dem.statistics;
                     let mobile = dem.particles.mobile_count().max(1) as f64;
@@ -1060,6 +1096,7 @@ impl Simulation {
                         dem,
                         self.coupling.as_ref(),
                         &self.body_force,
+                        self.current.as_ref().map_or(0.0, CurrentControl::impulse),
                         &mut writers.column,
                     );
                     if let Some(integrals) = &mut self.period_integrals {
@@ -1225,6 +1262,13 @@ fn next_multiple(interval: f64, time: f64) -> f64 {
     n * interval
 }
 
+/// The current in the column (m/s): the plane-averaged velocity of the top fluid layer less
+/// the free stream U0(t).
+fn measured_current(model: &FluidModel, body_force: &BodyForce) -> f64 {
+    let lid = diagnostics::plane_average(model, &model.velocity[0], model.grid.n[2]);
+    lid - body_force.free_stream(model.time).unwrap_or(0.0)
+}
+
 /// sqrt((s - 1) g D50^3) of the mobile grains (m^2/s): q_s = Phi times this.
 fn transport_scale(model: &FluidModel, dem: &DemModel) -> f64 {
     let (d50, grain_density) = mobile_grain_size_and_density(&dem.particles);
@@ -1263,11 +1307,27 @@ fn mobile_diameter_percentile(particles: &Particles, fraction: f64) -> f64 {
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
 struct ColumnState {
     /// Time (s) and x momentum (kg m/s) at the last output: of fluid, mobile grains and owed
-    /// exchange in the whole column, and of the part above the reference level.
-    previous: Option<(f64, f64, f64)>,
+    /// exchange in the whole column, and of the part above the reference level; and the
+    /// integrated acceleration of a held current (m/s).
+    previous: Option<(f64, f64, f64, f64)>,
     /// Still-bed level at the first output (m): the reference of the erosion depth and the level
     /// at which `tau_bed` is taken.
     initial_still_bed: Option<f64>,
+    /// Time (s) and integrated acceleration (m/s) of a held current at the last output.
+    current_impulse: Option<(f64, f64)>,
+}
+
+impl ColumnState {
+    /// Mean acceleration (m/s^2) of a held current since the last output (its latest value at
+    /// the first one); books `impulse` at `time`.
+    fn current_acceleration(&mut self, time: f64, impulse: f64) -> f64 {
+        let mean = match self.current_impulse {
+            Some((start, previous)) if time > start => (impulse - previous) / (time - start),
+            _ => f64::NAN,
+        };
+        self.current_impulse = Some((time, impulse));
+        mean
+    }
 }
 
 /// Mean of the body-force acceleration over [start, end] (m/s^2), by the midpoint rule.
@@ -1299,6 +1359,7 @@ fn sediment_row(
     dem: &DemModel,
     coupling: Option<&Coupling>,
     body_force: &BodyForce,
+    current_impulse: f64,
     column: &mut ColumnState,
 ) -> [f64; 9] {
     let grid = &model.grid;
@@ -1341,8 +1402,9 @@ fn sediment_row(
         * (rho * ((grid.size[2] - reference) * area - volume_above) + mass_above)
         / area;
     let (tau_column, tau_bed) = match column.previous {
-        Some((start, previous, previous_above)) if time > start => {
-            let acceleration = mean_acceleration(body_force, start, time);
+        Some((start, previous, previous_above, previous_impulse)) if time > start => {
+            let acceleration = mean_acceleration(body_force, start, time)
+                + (current_impulse - previous_impulse) / (time - start);
             let interval = time - start;
             (
                 (rho * acceleration * (box_volume - fixed_volume)
@@ -1355,7 +1417,7 @@ fn sediment_row(
         }
         _ => (f64::NAN, f64::NAN),
     };
-    column.previous = Some((time, momentum, momentum_above));
+    column.previous = Some((time, momentum, momentum_above, current_impulse));
     let theta = tau_bed / (reduced_density * gravity * d50);
     [
         q_s,

@@ -122,6 +122,15 @@ fn velocity_scale(case: &Case, nu: f64) -> (f64, String) {
     match case.fluid.initial_velocity {
         InitialVelocity::Uniform(u) => consider(u, "initial velocity".into()),
         InitialVelocity::TaylorGreen(u) => consider(u, "Taylor-Green amplitude".into()),
+        InitialVelocity::LogLaw {
+            friction_velocity,
+            bed,
+            roughness,
+        } => consider(
+            friction_velocity / case.fluid.von_karman_constant
+                * ((case.domain.size[2] - bed).max(roughness) / roughness).ln(),
+            "log-law velocity at the top".into(),
+        ),
         _ => {}
     }
     let forcing = &case.forcing;
@@ -135,6 +144,19 @@ fn velocity_scale(case: &Case, nu: f64) -> (f64, String) {
             "free-stream amplitude U1 + U2".into(),
         ),
         _ => {}
+    }
+    if let Some(current) = forcing.current {
+        let amplitude = match forcing.kind {
+            ForcingKind::Sinusoidal => forcing.amplitude.unwrap_or(0.0).abs(),
+            ForcingKind::Stokes2 => {
+                forcing.u1.unwrap_or(0.0).abs() + forcing.u2.unwrap_or(0.0).abs()
+            }
+            _ => 0.0,
+        };
+        consider(
+            current.abs() + amplitude,
+            "held current plus the free-stream amplitude".into(),
+        );
     }
     let steady = forcing.mean_acceleration
         + crate::forcing::tilted_gravity(forcing.slope)[0]

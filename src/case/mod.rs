@@ -476,6 +476,34 @@ fn check_fluid(case: &Case, checks: &mut Checks) {
         }
     }
     match fluid.initial_velocity {
+        InitialVelocity::LogLaw {
+            friction_velocity,
+            bed,
+            roughness,
+        } => {
+            let height = case.domain.size[2];
+            checks.range(
+                "fluid.initial_velocity.log_law.friction_velocity",
+                friction_velocity,
+                0.0,
+                10.0,
+                false,
+            );
+            checks.range(
+                "fluid.initial_velocity.log_law.bed",
+                bed,
+                0.0,
+                height,
+                false,
+            );
+            checks.range(
+                "fluid.initial_velocity.log_law.roughness",
+                roughness,
+                0.0,
+                height,
+                true,
+            );
+        }
         InitialVelocity::Linear => {
             if !matches!(case.boundaries.top, FaceCondition::MovingWall(_)) {
                 checks.fail(
@@ -558,9 +586,9 @@ fn check_forcing(case: &mut Case, directory: &Path, checks: &mut Checks) {
     for (key, is_present) in present {
         if is_present && !allowed.contains(&key) {
             let list = if allowed.is_empty() {
-                "none besides mean_acceleration, slope".to_string()
+                "none besides mean_acceleration, slope, current".to_string()
             } else {
-                allowed.join(", ") + ", mean_acceleration, slope"
+                allowed.join(", ") + ", mean_acceleration, slope, current"
             };
             checks.fail(format!(
                 "forcing.{key} does not apply to forcing.kind = \"{name}\" (its keys: {list})"
@@ -575,6 +603,25 @@ fn check_forcing(case: &mut Case, directory: &Path, checks: &mut Checks) {
         false,
     );
     checks.range("forcing.slope", forcing.slope, -0.5, 0.5, false);
+    if let Some(current) = forcing.current {
+        checks.range("forcing.current", current, -10.0, 10.0, false);
+    }
+    if let Some(scale) = forcing.current_time_scale {
+        checks.range("forcing.current_time_scale", scale, 0.0, 1e4, true);
+        if forcing.current.is_none() {
+            checks.fail("forcing.current_time_scale needs forcing.current".into());
+        }
+    }
+    let open_top = matches!(
+        case.boundaries.top,
+        FaceCondition::FreeSlip | FaceCondition::Pressure
+    );
+    if forcing.current.is_some() && !open_top {
+        checks.fail(format!(
+            "forcing.current holds the velocity under an open lid: boundaries.top must be \"free_slip\" or \"pressure\", not {:?}",
+            case.boundaries.top
+        ));
+    }
     match kind {
         ForcingKind::None => {}
         ForcingKind::Constant => {
@@ -796,6 +843,19 @@ pub fn body_force(case: &Case, directory: &Path) -> Result<BodyForce, CaseError>
         mean_acceleration: f.mean_acceleration,
         slope: f.slope,
     })
+}
+
+/// The controller of the case's held mean current, if it has one.
+pub fn current_control(case: &Case) -> Option<crate::forcing::CurrentControl> {
+    let f = &case.forcing;
+    let target = f.current?;
+    let period = matches!(f.kind, ForcingKind::Sinusoidal | ForcingKind::Stokes2)
+        .then_some(f.period)
+        .flatten();
+    let time_scale = f
+        .current_time_scale
+        .unwrap_or_else(|| period.map_or(1.0, |period| 0.5 * period));
+    Some(crate::forcing::CurrentControl::new(target, time_scale))
 }
 
 /// Porosity at height z (m) from the case's uniform value or piecewise-linear profile

@@ -120,6 +120,15 @@ pub enum InitialVelocity {
     Uniform(f64),
     /// 2-D Taylor–Green vortex in the x-y plane with this amplitude (m/s): one vortex pair per box.
     TaylorGreen(f64),
+    /// The rough-wall log law `u = (u* / kappa) ln((z - bed) / roughness)` above the height
+    /// `bed` (m), 0 below `bed + roughness`: a driven flow that starts near its steady state.
+    /// `friction_velocity` u* (m/s), [0, 10]; `roughness` z0 (m), (0, size z]; kappa is
+    /// `fluid.von_karman_constant`.
+    LogLaw {
+        friction_velocity: f64,
+        bed: f64,
+        roughness: f64,
+    },
 }
 
 /// Porosity eps while no particles set it: uniform, or a profile eps(z).
@@ -290,6 +299,15 @@ pub struct Forcing {
     /// every volume with rho a, the slope pulls each phase with its own density.
     #[serde(default)]
     pub slope: f64,
+    /// A mean current U_c (m/s), [-10, 10], held by a controlled mean pressure gradient: the
+    /// velocity of the top fluid layer less the free stream U0(t) is kept at this value (a
+    /// tunnel's recirculation). Needs a free-slip or pressure top. Default: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub current: Option<f64>,
+    /// Response time of the current control (s), (0, 1e4]; default half the forcing's period,
+    /// or 1 s without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub current_time_scale: Option<f64>,
 }
 
 fn no_forcing() -> ForcingKind {
@@ -311,6 +329,8 @@ impl Default for Forcing {
             repeat: None,
             mean_acceleration: 0.0,
             slope: 0.0,
+            current: None,
+            current_time_scale: None,
         }
     }
 }

@@ -137,6 +137,7 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, String> {
             series,
             log_x: false,
             dots: false,
+            measured: Vec::new(),
         })
     };
     if let Some(plot) = time_plot("transport rate", "q_s (m^2/s)", &[("q_s", "q_s")]) {
@@ -172,6 +173,7 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, String> {
                 series: concentration,
                 log_x: true,
                 dots: false,
+                measured: Vec::new(),
             };
             write(&plots, "concentration.png", plot, &mut written)?;
         }
@@ -185,6 +187,7 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, String> {
                 series: velocity,
                 log_x: false,
                 dots: false,
+                measured: Vec::new(),
             };
             write(&plots, "velocity.png", plot, &mut written)?;
         }
@@ -221,6 +224,7 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, String> {
             series,
             log_x: false,
             dots: true,
+            measured: Vec::new(),
         };
         write(&plots, "particles.png", plot, &mut written)?;
     }

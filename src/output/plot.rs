@@ -130,6 +130,8 @@ pub struct LinePlot {
     pub series: Vec<Series>,
     pub log_x: bool,
     pub dots: bool,
+    /// Measured points, drawn as dots over the lines (each with its legend entry).
+    pub measured: Vec<Series>,
 }
 
 /// About five round tick values covering [low, high].
@@ -173,6 +175,7 @@ impl LinePlot {
         let finite: Vec<(f64, f64)> = self
             .series
             .iter()
+            .chain(&self.measured)
             .flat_map(|s| s.points.iter().copied())
             .filter(|(x, y)| x.is_finite() && y.is_finite() && (!self.log_x || *x > 0.0))
             .map(|(x, y)| (transform_x(x), y))
@@ -268,15 +271,17 @@ impl LinePlot {
             true,
         );
         // Series and legend.
-        for (index, series) in self.series.iter().enumerate() {
+        let measured_from = self.series.len();
+        for (index, series) in self.series.iter().chain(&self.measured).enumerate() {
             let colour = PALETTE[index % PALETTE.len()];
+            let dots = self.dots || index >= measured_from;
             let points: Vec<(f64, f64)> = series
                 .points
                 .iter()
                 .filter(|(x, y)| x.is_finite() && y.is_finite() && (!self.log_x || *x > 0.0))
                 .map(|&(x, y)| to_pixel(transform_x(x), y))
                 .collect();
-            if self.dots {
+            if dots {
                 for &(x, y) in &points {
                     canvas.dot(x, y, 3, colour);
                 }
@@ -327,6 +332,7 @@ mod tests {
             }],
             log_x: false,
             dots: false,
+            measured: Vec::new(),
         };
         let bytes = plot.render();
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");

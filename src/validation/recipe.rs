@@ -1,0 +1,352 @@
+//! The one recipe that turns a validation condition into a case file.
+//!
+//! From the source come only the physics: grain diameter and density, fluid, forcing (a
+//! steady drive, a slope, or a free stream matched to the measured velocities) and the
+//! restitution and friction where the source states them. Everything else is this recipe, the
+//! same for every condition (no per-condition tuning):
+//!
+//! | what | recipe |
+//! |---|---|
+//! | plan of the column | `PLAN_GRAINS` = 16 x 8 grain diameters, periodic in x and y (`--quick`: 8 x 4) |
+//! | cells | 4 D across; vertically D x clamp(round(delta_s / 10 D), 1, 4), so at least about ten cells span the expected sheet layer |
+//! | porosity kernel | one cell (`kernel_width = 0`) |
+//! | expected sheet layer and erosion | Dohmen-Janssen et al. (2001) eqs. 4-7: delta_s = 13 theta D and d_c = 4.5 theta D (35 and 7.8 for D < 0.2 mm) |
+//! | mobile bed | max(10 D, 3 d_c + 6 D) deep, at a packing of 0.6, on a hexagonal rough layer of fixed grains, poured and settled |
+//! | contacts | linear spring-dashpot, k_n from an overlap of 2 % of D (`target_overlap`) at an impact speed of max(0.3 m/s, 5 u*), u* = sqrt(theta (s - 1) g D); k_t = 2/7 k_n; restitution 0.9 and friction 0.4 unless the source gives them |
+//! | start | steady runs: the log law of u* over the bed (z0 = 2.5 D / 30), so the flow does not jolt the bed; oscillatory runs: at rest, at the free stream's zero up-crossing |
+//! | drag | Di Felice (1994), valid from Stokes flow to Re_p of 10^4 (the validation spans Re_p = 5 to 500) |
+//! | turbulence | mixing length, free-slip lid |
+//! | time steps | fluid: CFL 0.4, at most 2e-4 s; DEM: t_c / 50 |
+//! | oscillatory runs | one period of spin-up, then `PERIODS` periods compared |
+//! | water above the bed in a tunnel column | max(20 mm, 2 delta_w), delta_w = 0.09 k_s (a / k_s)^0.82 the wave boundary layer (Fredsoe 1984 fit), k_s = 2.5 D, a = U_1 T / 2 pi |
+
+/// Plan of the column in grain diameters (x, y).
+pub const PLAN_GRAINS: [f64; 2] = [16.0, 8.0];
+/// Plan of the `--quick` columns in grain diameters.
+pub const QUICK_PLAN_GRAINS: [f64; 2] = [8.0, 4.0];
+/// Horizontal cell size in grain diameters.
+pub const HORIZONTAL_CELL_GRAINS: f64 = 4.0;
+/// Bulk solid fraction of the poured bed, for the grain count.
+pub const BED_PACKING: f64 = 0.6;
+/// Contact overlap (fraction of D) at the impact speed, which sets k_n.
+pub const TARGET_OVERLAP: f64 = 0.02;
+/// Smallest impact speed of the target overlap (m/s).
+pub const MIN_IMPACT_SPEED: f64 = 0.3;
+/// Impact speed of the target overlap in friction velocities.
+pub const IMPACT_FRICTION_VELOCITIES: f64 = 5.0;
+/// Periods compared after the one period of spin-up.
+pub const PERIODS: usize = 3;
+
+/// The grains and fluid of a condition.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    /// Grain diameter D (m).
+    pub diameter: f64,
+    /// Grain density (kg/m^3).
+    pub grain_density: f64,
+    /// Fluid density (kg/m^3) and dynamic viscosity (Pa s).
+    pub fluid_density: f64,
+    pub viscosity: f64,
+    /// Normal restitution and friction coefficient of the contacts.
+    pub restitution: f64,
+    pub friction: f64,
+}
+
+/// How the flow is driven.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Drive {
+    /// A driving pressure gradient `acceleration` = -(1/rho) dp/dx (m/s^2).
+    PressureGradient { acceleration: f64 },
+    /// Gravity tilted by the slope S = sin(alpha).
+    Slope { slope: f64 },
+    /// Free stream U = current + U1 cos(w t + phase) + U2 cos(2 (w t + phase)) (m/s, s).
+    Oscillatory {
+        u1: f64,
+        u2: f64,
+        period: f64,
+        current: f64,
+    },
+}
+
+/// A validation column: material, drive, expected regime and run length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Column {
+    pub material: Material,
+    pub drive: Drive,
+    /// Shields number the source gives (peak for waves), for the expected sheet layer.
+    pub shields: f64,
+    /// Water depth above the bed (m); None: the tunnel recipe.
+    pub water_depth: Option<f64>,
+    /// Start a steady run at the log law of the friction velocity (otherwise at rest).
+    pub log_law_start: bool,
+    /// End of a steady run (s); oscillatory runs last 1 + PERIODS periods.
+    pub end: f64,
+    /// `--quick`: the small plan.
+    pub quick: bool,
+}
+
+/// Expected sheet-layer thickness delta_s and erosion depth d_c (m) at Shields number `theta`
+/// (Dohmen-Janssen et al. 2001, eqs. 4-7).
+pub fn expected_sheet_and_erosion(diameter: f64, theta: f64) -> (f64, f64) {
+    let fine = diameter < 2e-4;
+    let (sheet, erosion) = if fine { (35.0, 7.8) } else { (13.0, 4.5) };
+    (sheet * theta * diameter, erosion * theta * diameter)
+}
+
+/// Depth of the mobile bed (m).
+pub fn bed_depth(diameter: f64, theta: f64) -> f64 {
+    let (_, erosion) = expected_sheet_and_erosion(diameter, theta);
+    (10.0 * diameter).max(3.0 * erosion + 6.0 * diameter)
+}
+
+/// Vertical cell size (m).
+pub fn vertical_cell(diameter: f64, theta: f64) -> f64 {
+    let (sheet, _) = expected_sheet_and_erosion(diameter, theta);
+    diameter * (sheet / (10.0 * diameter)).round().clamp(1.0, 4.0)
+}
+
+/// Wave boundary-layer thickness (m) for orbital amplitude `excursion` (m) over grains of
+/// `diameter` (Fredsoe 1984 fit, k_s = 2.5 D).
+pub fn wave_boundary_layer(excursion: f64, diameter: f64) -> f64 {
+    let roughness = 2.5 * diameter;
+    0.09 * roughness * (excursion / roughness).powf(0.82)
+}
+
+/// Second-order Stokes amplitudes (U1, U2) whose largest and smallest velocities are `u_on`
+/// (> 0) and `u_off` (< 0): the largest is U1 + U2 at the crest; the smallest is U2 - U1 while
+/// U2 <= U1 / 4 and -U1^2 / (8 U2) - U2 beyond (the trough splits in two).
+pub fn stokes2_matched(u_on: f64, u_off: f64) -> (f64, f64) {
+    let trough = |u2: f64| {
+        let u1 = u_on - u2;
+        if u2 <= 0.25 * u1 {
+            u2 - u1
+        } else {
+            -u1 * u1 / (8.0 * u2) - u2
+        }
+    };
+    // The trough rises monotonically with U2 from -u_on at U2 = 0; bisect.
+    let (mut low, mut high) = (0.0, 0.5 * u_on);
+    for _ in 0..200 {
+        let middle = 0.5 * (low + high);
+        if trough(middle) < u_off {
+            low = middle;
+        } else {
+            high = middle;
+        }
+    }
+    let u2 = 0.5 * (low + high);
+    (u_on - u2, u2)
+}
+
+/// Phase (degrees) at which the free stream U1 cos(p) + U2 cos(2 p) is zero and rising, so a
+/// run starting from rest starts at that phase.
+pub fn upcrossing_phase(u1: f64, u2: f64) -> f64 {
+    let cosine = if u2.abs() < 1e-12 {
+        0.0
+    } else {
+        (-u1 + (u1 * u1 + 8.0 * u2 * u2).sqrt()) / (4.0 * u2)
+    };
+    -cosine.acos().to_degrees()
+}
+
+/// Number of mobile grains of a bed `depth` deep over `area`.
+pub fn grain_count(diameter: f64, depth: f64, area: f64) -> usize {
+    let grain = std::f64::consts::PI / 6.0 * diameter.powi(3);
+    (BED_PACKING * depth * area / grain).round() as usize
+}
+
+impl Column {
+    /// Friction velocity sqrt(theta (s - 1) g D) of the source's Shields number (m/s).
+    pub fn friction_velocity(&self) -> f64 {
+        let m = &self.material;
+        let reduced = (m.grain_density / m.fluid_density - 1.0) * crate::forcing::GRAVITY;
+        (self.shields * reduced * m.diameter).sqrt()
+    }
+
+    fn plan(&self) -> [f64; 2] {
+        let grains = if self.quick {
+            QUICK_PLAN_GRAINS
+        } else {
+            PLAN_GRAINS
+        };
+        grains.map(|g| g * self.material.diameter)
+    }
+
+    /// Water depth above the bed (m).
+    pub fn water(&self) -> f64 {
+        match (self.water_depth, self.drive) {
+            (Some(depth), _) => depth,
+            (None, Drive::Oscillatory { u1, u2, period, .. }) => {
+                let excursion = (u1 + u2) * period / std::f64::consts::TAU;
+                (2.0 * wave_boundary_layer(excursion, self.material.diameter)).max(0.02)
+            }
+            (None, _) => 0.02,
+        }
+    }
+
+    /// End time (s).
+    pub fn end_time(&self) -> f64 {
+        match self.drive {
+            Drive::Oscillatory { period, .. } => (1 + PERIODS) as f64 * period,
+            _ => self.end,
+        }
+    }
+
+    /// The case file text.
+    pub fn case_text(&self, title: &str) -> String {
+        let m = &self.material;
+        let d = m.diameter;
+        let plan = self.plan();
+        let bed = bed_depth(d, self.shields);
+        let dz = vertical_cell(d, self.shields);
+        let rough = d;
+        let bed_top = rough + bed;
+        let height_raw = bed_top + self.water();
+        let layers = (height_raw / dz).ceil() as usize;
+        let height = layers as f64 * dz;
+        let cells =
+            plan.map(|size| ((size / (HORIZONTAL_CELL_GRAINS * d)).round() as usize).max(1));
+        let count = grain_count(d, bed, plan[0] * plan[1]);
+        let end = self.end_time();
+        let (forcing, output) = self.forcing_and_output(end);
+        let initial = if self.log_law_start {
+            format!(
+                "initial_velocity = {{ log_law = {{ friction_velocity = {}, bed = {bed_top}, roughness = {} }} }}\n",
+                self.friction_velocity(),
+                2.5 * d / 30.0
+            )
+        } else {
+            String::new()
+        };
+        let impact_speed =
+            (IMPACT_FRICTION_VELOCITIES * self.friction_velocity()).max(MIN_IMPACT_SPEED);
+        // Grains are poured from just above the rough layer up to twice the bed's depth.
+        let insert = [rough + 0.75 * d, (rough + 2.0 * bed).min(height - 0.6 * d)];
+        format!(
+            "# {title}\n# Built by `sheetflow validate` from the validation recipe \
+             (src/validation/recipe.rs); every number below comes from the source's conditions \
+             or from that recipe.\n\n\
+             [domain]\nsize = [{}, {}, {height}]\ncells = [{}, {}, {layers}]\n\n\
+             [boundaries]\nx = \"periodic\"\ny = \"periodic\"\nbottom = \"no_slip\"\ntop = \"free_slip\"\n\n\
+             [fluid]\ndensity = {}\nviscosity = {}\nturbulence = \"mixing_length\"\n{initial}\n\
+             {forcing}\n\
+             [particles]\ndiameter = {d}\ndensity = {}\ncount = {count}\ninsert_between = [{}, {}]\n\
+             rough_bed = \"hexagonal\"\nskin = 0.25\n\n\
+             [contact]\ntarget_overlap = {TARGET_OVERLAP}\nimpact_speed = {impact_speed}\n\
+             restitution = {}\ntangential_restitution = {}\nfriction = {}\n\n\
+             [settle]\ndamping = 100.0\ntolerance = 1e-4\nmin_time = 0.02\nmax_time = 2.0\n\n\
+             [coupling]\ndrag = \"di_felice\"\nkernel_width = 0.0\n\n\
+             [time]\nend = {end}\ndt = \"auto\"\ncfl = 0.4\nmax_dt = 2.0e-4\n\n\
+             {output}",
+            plan[0],
+            plan[1],
+            cells[0],
+            cells[1],
+            m.fluid_density,
+            m.viscosity,
+            m.grain_density,
+            insert[0],
+            insert[1],
+            m.restitution,
+            m.restitution,
+            m.friction,
+        )
+    }
+
+    fn forcing_and_output(&self, end: f64) -> (String, String) {
+        let writers = "writers = [\"series\", \"profiles\", \"vtk\", \"plots\", \"checkpoint\"]";
+        match self.drive {
+            Drive::PressureGradient { acceleration } => (
+                format!("[forcing]\nkind = \"constant\"\nacceleration = {acceleration}\n"),
+                format!(
+                    "[output]\nevery = {}\n{writers}\nvtk_every = {}\n",
+                    end / 400.0,
+                    end / 160.0
+                ),
+            ),
+            Drive::Slope { slope } => (
+                format!("[forcing]\nslope = {slope}\n"),
+                format!(
+                    "[output]\nevery = {}\n{writers}\nvtk_every = {}\n",
+                    end / 400.0,
+                    end / 160.0
+                ),
+            ),
+            Drive::Oscillatory {
+                u1,
+                u2,
+                period,
+                current,
+            } => {
+                let phase = upcrossing_phase(u1, u2);
+                let current = if current == 0.0 {
+                    String::new()
+                } else {
+                    format!("current = {current}\n")
+                };
+                (
+                    format!(
+                        "[forcing]\nkind = \"stokes2\"\nu1 = {u1}\nu2 = {u2}\nperiod = {period}\nphase = {phase}\n{current}"
+                    ),
+                    format!(
+                        "[output]\nevery = {}\n{writers}\nvtk_every = {}\nphase_bins = 12\nspin_up_periods = 1.0\n",
+                        period / 72.0,
+                        period / 12.0
+                    ),
+                )
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matched_stokes_amplitudes_reproduce_the_measured_extremes() {
+        // B8 of Ribberink & Al-Salem (1994): u_on = 1.27, u_off = -0.74 m/s. U2 > U1/4, so the
+        // trough is split and the naive (u_on - u_off) / 2 would miss u_off.
+        for (u_on, u_off) in [(1.27, -0.74), (1.23, -0.71), (1.0, -1.0), (1.4, -0.84)] {
+            let (u1, u2) = stokes2_matched(u_on, u_off);
+            let samples: Vec<f64> = (0..100_000)
+                .map(|k| {
+                    let p = std::f64::consts::TAU * k as f64 / 100_000.0;
+                    u1 * p.cos() + u2 * (2.0 * p).cos()
+                })
+                .collect();
+            let max = samples.iter().copied().fold(f64::MIN, f64::max);
+            let min = samples.iter().copied().fold(f64::MAX, f64::min);
+            assert!((max - u_on).abs() < 1e-9, "{u_on}: max {max}");
+            assert!((min - u_off).abs() < 1e-6, "{u_off}: min {min}");
+        }
+        let (u1, u2) = stokes2_matched(1.0, -1.0);
+        assert!((u1 - 1.0).abs() < 1e-9 && u2.abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_run_starts_where_the_free_stream_is_zero_and_rising() {
+        let (u1, u2) = stokes2_matched(1.27, -0.74);
+        let phase = upcrossing_phase(u1, u2).to_radians();
+        let velocity = |p: f64| u1 * p.cos() + u2 * (2.0 * p).cos();
+        assert!(velocity(phase).abs() < 1e-12);
+        assert!(velocity(phase + 1e-3) > 0.0);
+        assert!((upcrossing_phase(1.0, 0.0) + 90.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_recipe_scales_with_the_grain_and_the_shields_number() {
+        // 0.21 mm at theta = 1.9: delta_s = 24.7 D (two-diameter cells), d_c = 8.55 D, bed
+        // 3 d_c + 6 D = 31.65 D deep.
+        let d = 2.1e-4;
+        assert!((bed_depth(d, 1.9) / d - 31.65).abs() < 1e-9);
+        assert!((vertical_cell(d, 1.9) / d - 2.0).abs() < 1e-12);
+        // 3 mm at theta = 0.44: 3 x 1.98 D + 6 D = 11.94 D and one-diameter cells; at
+        // theta = 0.2 the 10 D floor.
+        assert!((bed_depth(3e-3, 0.44) / 3e-3 - 11.94).abs() < 1e-9);
+        assert!((bed_depth(3e-3, 0.2) / 3e-3 - 10.0).abs() < 1e-12);
+        assert!((vertical_cell(3e-3, 0.44) / 3e-3 - 1.0).abs() < 1e-12);
+        // 0.6 of a 16 x 8 D plan, 10 D deep: 768 D^3 of solid, 1467 spheres.
+        assert_eq!(grain_count(1e-3, 1e-2, 16e-3 * 8e-3), 1467);
+    }
+}

@@ -1,0 +1,841 @@
+//! Comparing a finished run with its measurements: the checks, `validation.md`,
+//! `validation.json` and the overlay figures (`plots/validation_*.png`), and the summary of a
+//! whole set (`RESULTS.md`, `summary.json`, `figures/validation_summary.png`).
+//!
+//! Averaging windows: a steady run is averaged over its second half; an oscillatory run over
+//! the periods after the first (spin-up).
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::data::{self, Table};
+use super::metrics::{self, PeriodLevels};
+use super::profiles::{self, FineProfiles};
+use super::recipe::{Drive, PERIODS};
+use super::{Check, Kind, MovingReference, ProfileReference, ValidationCase};
+use crate::output::plot::{LinePlot, Series};
+use crate::output::write_atomic;
+
+/// Slab height of the grain-resolved profiles, in grain diameters.
+pub const PROFILE_SLAB_GRAINS: f64 = 0.25;
+
+/// One judged check.
+#[derive(Clone, Debug, Serialize)]
+pub struct CheckResult {
+    pub key: String,
+    pub what: String,
+    pub unit: String,
+    pub measured: f64,
+    pub model: f64,
+    /// (model - measured) / |measured|; NaN for a measured 0.
+    pub relative_error: f64,
+    pub tolerance: String,
+    pub pass: bool,
+}
+
+/// A run set beside its measurements.
+#[derive(Clone, Debug, Serialize)]
+pub struct Evaluation {
+    pub name: String,
+    pub title: String,
+    pub reference: String,
+    pub conditions: Vec<String>,
+    pub checks: Vec<CheckResult>,
+    /// Further numbers and findings, one per line.
+    pub notes: Vec<String>,
+    pub grains: usize,
+    pub simulated_seconds: f64,
+    pub wall_seconds: f64,
+    pub machine: String,
+    pub program: String,
+    /// Figures, relative to the run directory.
+    pub figures: Vec<String>,
+}
+
+impl Evaluation {
+    pub fn passed(&self) -> bool {
+        self.checks.iter().all(|check| check.pass)
+    }
+}
+
+fn judge(check: &Check, measured: f64, model: f64) -> CheckResult {
+    CheckResult {
+        key: check.key.to_string(),
+        what: check.what.clone(),
+        unit: check.unit.to_string(),
+        measured,
+        model,
+        relative_error: if measured == 0.0 {
+            f64::NAN
+        } else {
+            (model - measured) / measured.abs()
+        },
+        tolerance: check.tolerance.describe(check.unit),
+        pass: check.tolerance.passes(measured, model),
+    }
+}
+
+/// The CPU model and core count of this machine.
+pub fn machine() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|text| {
+            text.lines()
+                .find(|line| line.starts_with("model name"))
+                .and_then(|line| line.split(':').nth(1))
+                .map(|name| name.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(0, usize::from);
+    let vector = if cfg!(target_arch = "x86_64") {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            ", AVX-512"
+        } else if std::arch::is_x86_feature_detected!("avx2") {
+            ", AVX2"
+        } else {
+            ""
+        }
+    } else {
+        ""
+    };
+    format!("{model} ({cores} cores{vector})")
+}
+
+fn read_table(path: &Path) -> Result<Table, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|error| format!("cannot read {}: {error}", path.display()))?;
+    Table::parse(&text, &path.display().to_string())
+}
+
+/// The run's outputs that every family reads.
+struct Run {
+    directory: PathBuf,
+    series: Table,
+    case: crate::case::Case,
+}
+
+impl Run {
+    fn open(directory: &Path) -> Result<Run, String> {
+        let series = read_table(&directory.join("series.csv"))?;
+        let case_path = directory.join("case.toml");
+        let text = std::fs::read_to_string(&case_path)
+            .map_err(|error| format!("cannot read {}: {error}", case_path.display()))?;
+        let case = crate::case::parse(&text, &[], &case_path.display().to_string())
+            .map_err(|error| error.messages.join("; "))?;
+        Ok(Run {
+            directory: directory.to_path_buf(),
+            series,
+            case,
+        })
+    }
+
+    fn column(&self, name: &str) -> Result<Vec<f64>, String> {
+        self.series.numbers(name)
+    }
+
+    fn end(&self) -> f64 {
+        self.column("time")
+            .ok()
+            .and_then(|times| times.last().copied())
+            .unwrap_or(f64::NAN)
+    }
+
+    fn grains(&self) -> usize {
+        let path = self.directory.join("particles_final.csv");
+        std::fs::read_to_string(path).map_or(0, |text| text.lines().count().saturating_sub(1))
+    }
+
+    /// Time mean over [start, end] of the plane-averaged `variable` of profiles.nc, with the
+    /// cell-centre heights: (z, mean).
+    fn mean_profile(
+        &self,
+        variable: &str,
+        [start, end]: [f64; 2],
+    ) -> Result<(Vec<f64>, Vec<f64>), String> {
+        let path = self.directory.join("profiles.nc");
+        let mut file = netcdf3::FileReader::open(&path)
+            .map_err(|error| format!("cannot open {}: {error:?}", path.display()))?;
+        let mut read = |name: &str| {
+            file.read_var_f64(name)
+                .map_err(|error| format!("{}: no variable {name}: {error:?}", path.display()))
+        };
+        let times = read("time")?;
+        let z = read("z")?;
+        let values = read(variable)?;
+        let rows: Vec<usize> = (0..times.len())
+            .filter(|&r| times[r] >= start - 1e-9 && times[r] <= end + 1e-9)
+            .collect();
+        let layers = z.len();
+        let mean = (0..layers)
+            .map(|k| rows.iter().map(|r| values[r * layers + k]).sum::<f64>() / rows.len() as f64)
+            .collect();
+        Ok((z, mean))
+    }
+}
+
+/// Compare the run in `run` with the measurements of `case` (data from `data`); writes
+/// `validation.md`, `validation.json` and the figures into `run`.
+pub fn evaluate(case: &ValidationCase, run: &Path, data: &Path) -> Result<Evaluation, String> {
+    let outputs = Run::open(run)?;
+    let mut evaluation = Evaluation {
+        name: case.name.clone(),
+        title: case.title.clone(),
+        reference: case.reference.clone(),
+        conditions: case.conditions.clone(),
+        checks: Vec::new(),
+        notes: Vec::new(),
+        grains: outputs.grains(),
+        simulated_seconds: outputs.end(),
+        wall_seconds: outputs
+            .column("wall_time")
+            .ok()
+            .and_then(|wall| wall.last().copied())
+            .unwrap_or(f64::NAN),
+        machine: machine(),
+        program: crate::PROGRAM.to_string(),
+        figures: Vec::new(),
+    };
+    let complete = outputs.end() >= case.column.end_time() * (1.0 - 1e-9);
+    if !complete {
+        evaluation.notes.push(format!(
+            "INCOMPLETE: the run reached t = {:.3} s of {} s; the numbers below use what there is",
+            outputs.end(),
+            case.column.end_time()
+        ));
+    }
+    std::fs::create_dir_all(run.join("plots"))
+        .map_err(|error| format!("cannot create {}/plots: {error}", run.display()))?;
+    match &case.kind {
+        Kind::Steady(reference) => steady(case, reference, &outputs, data, &mut evaluation)?,
+        Kind::Tunnel {
+            closed_1dv,
+            open_1dv,
+        } => tunnel(case, [*closed_1dv, *open_1dv], &outputs, &mut evaluation)?,
+        Kind::Erosion => erosion(case, &outputs, &mut evaluation)?,
+    }
+    write_reports(&evaluation, run)?;
+    Ok(evaluation)
+}
+
+fn check<'a>(case: &'a ValidationCase, key: &str) -> Option<&'a Check> {
+    case.checks.iter().find(|check| check.key == key)
+}
+
+/// The profile numbers of one side (model or measurement), from the same definitions: the
+/// still-bed level of the grain velocity and the top of the sheet layer (phi = 0.08).
+struct ProfileNumbers {
+    still_bed: f64,
+    sheet_top: f64,
+}
+
+fn profile_numbers(
+    phi_z: &[f64],
+    phi: &[f64],
+    velocity_z: &[f64],
+    velocity: &[f64],
+    reference_speed: f64,
+) -> ProfileNumbers {
+    ProfileNumbers {
+        still_bed: metrics::still_bed_level(velocity_z, velocity, reference_speed),
+        sheet_top: metrics::highest_crossing(
+            phi_z,
+            phi,
+            crate::diagnostics::sediment::SHEET_TOP_CONCENTRATION,
+        ),
+    }
+}
+
+fn steady(
+    case: &ValidationCase,
+    reference: &ProfileReference,
+    run: &Run,
+    data: &Path,
+    evaluation: &mut Evaluation,
+) -> Result<(), String> {
+    let diameter = case.column.material.diameter;
+    let end = run.end();
+    let window = [0.5 * case.column.end_time().min(end), end];
+    evaluation.notes.push(format!(
+        "averaged over t = {:.2} to {:.2} s",
+        window[0], window[1]
+    ));
+    let times = run.column("time")?;
+    let q_star = metrics::time_mean(&times, &run.column("phi")?, window);
+    let theta = metrics::time_mean(&times, &run.column("theta")?, window);
+    evaluation.notes.push(format!(
+        "model: bed Shields number theta = {theta:.3} (tau_bed at the initial still bed), q* = {q_star:.3}"
+    ));
+    // Measured profile.
+    let table = data::read(data, &reference.source)?;
+    let measured_z: Vec<f64> = table
+        .numbers(reference.z)?
+        .iter()
+        .map(|z| z * reference.z_scale)
+        .collect();
+    let measured_phi = table.numbers(reference.phi)?;
+    let (grain_source, grain_z, grain_u, _) = &reference.velocities[0];
+    let grains = data::read(data, grain_source)?;
+    let grain_z: Vec<f64> = grains
+        .numbers(grain_z)?
+        .iter()
+        .map(|z| z * reference.z_scale)
+        .collect();
+    let grain_u = grains.numbers(grain_u)?;
+    let measured = profile_numbers(
+        &measured_z,
+        &measured_phi,
+        &grain_z,
+        &grain_u,
+        metrics::largest(&grain_u),
+    );
+    // Model profile, grain-resolved.
+    let size = run.case.domain.size;
+    let fine = profiles::averaged_profiles(
+        &run.directory,
+        PROFILE_SLAB_GRAINS * diameter,
+        size,
+        window[0],
+        window[1],
+    )?;
+    let model_speed = match reference.moving_reference {
+        MovingReference::Grains => metrics::largest(&fine.grain_velocity),
+        MovingReference::FluidAbove => metrics::largest(&run.mean_profile("u", window)?.1),
+    };
+    let model = profile_numbers(
+        &fine.z,
+        &fine.phi,
+        &fine.z,
+        &fine.grain_velocity,
+        model_speed,
+    );
+    let model_height = (model.sheet_top - model.still_bed) * 1e3;
+    let measured_height = (measured.sheet_top - measured.still_bed) * 1e3;
+    evaluation.notes.push(format!(
+        "still-bed level (grain velocity at {:.0} % of its largest): model z = {:.2} mm, measured z = {:.2} mm in the source's axis; heights are compared from there up",
+        100.0 * metrics::MOVING_FRACTION,
+        model.still_bed * 1e3,
+        measured.still_bed * 1e3
+    ));
+    evaluation.notes.push(format!(
+        "phi = 0.08 lies {model_height:.2} mm (model) and {measured_height:.2} mm (measured, same definition) above the still bed; {} snapshots averaged",
+        fine.snapshots
+    ));
+    let shifted_model: Vec<f64> = fine.z.iter().map(|z| z - model.still_bed).collect();
+    let shifted_measured: Vec<f64> = measured_z.iter().map(|z| z - measured.still_bed).collect();
+    let (rms, count) = metrics::rms_difference(
+        &shifted_measured,
+        &measured_phi,
+        &shifted_model,
+        &fine.phi,
+        [0.0, measured.sheet_top - measured.still_bed],
+    );
+    evaluation.notes.push(format!(
+        "RMS of phi(z) - phi_measured(z) over the sheet layer: {rms:.4} at {count} measured heights"
+    ));
+    if let Some(check) = check(case, "q_star") {
+        evaluation.checks.push(judge(check, check.measured, q_star));
+    }
+    if let Some(check) = check(case, "z_phi_008") {
+        evaluation.notes.push(format!(
+            "the source states z(phi = 0.08) = {} mm above its z = 0; the check uses the same still-bed definition on both profiles",
+            check.measured
+        ));
+        evaluation
+            .checks
+            .push(judge(check, measured_height, model_height));
+    }
+    if let Some(check) = check(case, "phi_rms") {
+        evaluation.checks.push(judge(check, 0.0, rms));
+    }
+    steady_figures(
+        reference,
+        data,
+        run,
+        &fine,
+        [&measured, &model],
+        window,
+        evaluation,
+    )
+}
+
+fn steady_figures(
+    reference: &ProfileReference,
+    data: &Path,
+    run: &Run,
+    fine: &FineProfiles,
+    [measured, model]: [&ProfileNumbers; 2],
+    window: [f64; 2],
+    evaluation: &mut Evaluation,
+) -> Result<(), String> {
+    let table = data::read(data, &reference.source)?;
+    let measured_z = table.numbers(reference.z)?;
+    let measured_phi = table.numbers(reference.phi)?;
+    let millimetres_above = |z: f64, top: f64| (z - top) * 1e3;
+    let phi_plot = LinePlot {
+        title: format!("{}: solid fraction", evaluation.name),
+        x_label: "phi (-)".into(),
+        y_label: "z above the still bed (mm)".into(),
+        series: vec![Series {
+            label: "sheetflow".into(),
+            points: fine
+                .z
+                .iter()
+                .zip(&fine.phi)
+                .map(|(z, phi)| (*phi, millimetres_above(*z, model.still_bed)))
+                .collect(),
+        }],
+        log_x: false,
+        dots: false,
+        measured: vec![Series {
+            label: "measured".into(),
+            points: measured_z
+                .iter()
+                .zip(&measured_phi)
+                .map(|(z, phi)| {
+                    (
+                        *phi,
+                        millimetres_above(z * reference.z_scale, measured.still_bed),
+                    )
+                })
+                .collect(),
+        }],
+    };
+    let (fluid_z, fluid_u) = run.mean_profile("u", window)?;
+    let mut velocity_measured = Vec::new();
+    for (source, z_column, u_column, label) in &reference.velocities {
+        let table = data::read(data, source)?;
+        let z = table.numbers(z_column)?;
+        let u = table.numbers(u_column)?;
+        velocity_measured.push(Series {
+            label: (*label).to_string(),
+            points: z
+                .iter()
+                .zip(&u)
+                .map(|(z, u)| {
+                    (
+                        *u,
+                        millimetres_above(z * reference.z_scale, measured.still_bed),
+                    )
+                })
+                .collect(),
+        });
+    }
+    let velocity_plot = LinePlot {
+        title: format!("{}: velocity", evaluation.name),
+        x_label: "u (m/s)".into(),
+        y_label: "z above the still bed (mm)".into(),
+        series: vec![
+            Series {
+                label: "sheetflow fluid".into(),
+                points: fluid_z
+                    .iter()
+                    .zip(&fluid_u)
+                    .map(|(z, u)| (*u, millimetres_above(*z, model.still_bed)))
+                    .collect(),
+            },
+            Series {
+                label: "sheetflow grains".into(),
+                points: fine
+                    .z
+                    .iter()
+                    .zip(&fine.grain_velocity)
+                    .filter(|(_, u)| u.is_finite())
+                    .map(|(z, u)| (*u, millimetres_above(*z, model.still_bed)))
+                    .collect(),
+            },
+        ],
+        log_x: false,
+        dots: false,
+        measured: velocity_measured,
+    };
+    write_figure(&run.directory, "validation_phi.png", &phi_plot, evaluation)?;
+    write_figure(
+        &run.directory,
+        "validation_velocity.png",
+        &velocity_plot,
+        evaluation,
+    )
+}
+
+fn write_figure(
+    run: &Path,
+    name: &str,
+    plot: &LinePlot,
+    evaluation: &mut Evaluation,
+) -> Result<(), String> {
+    let relative = format!("plots/{name}");
+    let path = run.join(&relative);
+    write_atomic(&path, &plot.render())
+        .map_err(|error| format!("cannot write {}: {error}", path.display()))?;
+    evaluation.figures.push(relative);
+    Ok(())
+}
+
+/// Period of an oscillatory case (s).
+fn period_of(case: &ValidationCase) -> Result<f64, String> {
+    match case.column.drive {
+        Drive::Oscillatory { period, .. } => Ok(period),
+        _ => Err(format!("{} is not an oscillatory case", case.name)),
+    }
+}
+
+/// The still-bed levels of the compared periods.
+fn compared_levels(run: &Run, period: f64) -> Result<Vec<PeriodLevels>, String> {
+    Ok(metrics::period_levels(
+        &run.column("time")?,
+        &run.column("still_bed")?,
+        &run.column("u_free_stream")?,
+        period,
+        period,
+    ))
+}
+
+fn tunnel(
+    case: &ValidationCase,
+    [closed_1dv, open_1dv]: [f64; 2],
+    run: &Run,
+    evaluation: &mut Evaluation,
+) -> Result<(), String> {
+    let period = period_of(case)?;
+    let periods = read_table(&run.directory.join("periods.csv"))?;
+    let index = periods.numbers("period")?;
+    let net = periods.numbers("net_q_s")?;
+    let compared: Vec<(f64, f64)> = index
+        .iter()
+        .zip(&net)
+        .filter(|(i, _)| **i >= 1.0)
+        .map(|(i, q)| (*i, q * 1e6))
+        .collect();
+    for (i, q) in index.iter().zip(&net) {
+        evaluation.notes.push(format!(
+            "period {i:.0}{}: net transport {:+.2} x 1e-6 m^2/s",
+            if *i < 1.0 { " (spin-up)" } else { "" },
+            q * 1e6
+        ));
+    }
+    let model = compared.iter().map(|(_, q)| q).sum::<f64>() / compared.len() as f64;
+    if compared.len() < PERIODS {
+        evaluation.notes.push(format!(
+            "only {} of the {PERIODS} compared periods are complete",
+            compared.len()
+        ));
+    }
+    evaluation.notes.push(format!(
+        "the source's 1DV model: {closed_1dv:+.1} (closed tunnel), {open_1dv:+.1} (with free-surface effects) x 1e-6 m^2/s"
+    ));
+    if let Ok(current) = run.column("u_current") {
+        let times = run.column("time")?;
+        evaluation.notes.push(format!(
+            "held current under the lid: {:.4} m/s on average over the compared periods",
+            metrics::time_mean(&times, &current, [period, run.end()])
+        ));
+    }
+    levels_notes(run, period, evaluation)?;
+    if let Some(check) = check(case, "net_transport") {
+        evaluation.checks.push(judge(check, check.measured, model));
+        let measured = check.measured;
+        let last = compared.last().map_or(1.0, |(i, _)| *i);
+        let line = |label: &str, value: f64| Series {
+            label: label.to_string(),
+            points: vec![(0.5, value), (last + 0.5, value)],
+        };
+        let plot = LinePlot {
+            title: format!("{}: net transport per period", evaluation.name),
+            x_label: "period".into(),
+            y_label: "<q_s> (1e-6 m^2/s)".into(),
+            series: vec![
+                line("measured", measured),
+                line("1DV closed (source)", closed_1dv),
+                line("1DV open (source)", open_1dv),
+            ],
+            log_x: false,
+            dots: false,
+            measured: vec![Series {
+                label: "sheetflow, per period".into(),
+                points: compared,
+            }],
+        };
+        write_figure(
+            &run.directory,
+            "validation_net_transport.png",
+            &plot,
+            evaluation,
+        )?;
+    }
+    phase_figure(run, period, evaluation)
+}
+
+/// Notes on the still-bed levels, erosion depth and sheet thickness at crest and trough.
+fn levels_notes(run: &Run, period: f64, evaluation: &mut Evaluation) -> Result<(), String> {
+    let levels = compared_levels(run, period)?;
+    let times = run.column("time")?;
+    let thickness = run.column("delta_s")?;
+    let at = |t: f64| metrics::interpolate(&times, &thickness, t);
+    for (k, level) in levels.iter().enumerate() {
+        evaluation.notes.push(format!(
+            "period {}: erosion depth {:.2} mm at the crest, {:.2} mm at the trough; delta_s {:.2} mm at the crest, {:.2} mm at the trough",
+            k + 1,
+            level.crest_erosion() * 1e3,
+            level.trough_erosion() * 1e3,
+            at(level.crest_time) * 1e3,
+            at(level.trough_time) * 1e3
+        ));
+    }
+    Ok(())
+}
+
+/// Phase-averaged q_s(t) beside the free stream, over the periods after the first.
+fn phase_figure(run: &Run, period: f64, evaluation: &mut Evaluation) -> Result<(), String> {
+    let times = run.column("time")?;
+    let transport = run.column("q_s")?;
+    let free_stream = run.column("u_free_stream")?;
+    let bins = 24;
+    let mut sums = vec![[0.0; 3]; bins];
+    for ((t, q), u) in times.iter().zip(&transport).zip(&free_stream) {
+        if *t < period || !q.is_finite() {
+            continue;
+        }
+        let bin = (((t / period).fract() * bins as f64) as usize).min(bins - 1);
+        sums[bin][0] += q;
+        sums[bin][1] += u;
+        sums[bin][2] += 1.0;
+    }
+    let phase = |b: usize| 360.0 * (b as f64 + 0.5) / bins as f64;
+    let plot = LinePlot {
+        title: format!("{}: phase-averaged transport", evaluation.name),
+        x_label: "phase (degrees from the start)".into(),
+        y_label: "q_s (1e-5 m^2/s), U0 (m/s)".into(),
+        series: vec![
+            Series {
+                label: "q_s (1e-5 m^2/s)".into(),
+                points: (0..bins)
+                    .filter(|&b| sums[b][2] > 0.0)
+                    .map(|b| (phase(b), 1e5 * sums[b][0] / sums[b][2]))
+                    .collect(),
+            },
+            Series {
+                label: "free stream U0 (m/s)".into(),
+                points: (0..bins)
+                    .filter(|&b| sums[b][2] > 0.0)
+                    .map(|b| (phase(b), sums[b][1] / sums[b][2]))
+                    .collect(),
+            },
+        ],
+        log_x: false,
+        dots: false,
+        measured: Vec::new(),
+    };
+    write_figure(&run.directory, "validation_phase.png", &plot, evaluation)
+}
+
+fn erosion(case: &ValidationCase, run: &Run, evaluation: &mut Evaluation) -> Result<(), String> {
+    let period = period_of(case)?;
+    let levels = compared_levels(run, period)?;
+    levels_notes(run, period, evaluation)?;
+    let mean = |values: Vec<f64>| values.iter().sum::<f64>() / values.len() as f64;
+    let erosion = mean(levels.iter().map(PeriodLevels::crest_erosion).collect()) * 1e3;
+    if let Some(check) = check(case, "erosion_depth") {
+        evaluation
+            .checks
+            .push(judge(check, check.measured, erosion));
+    }
+    if let Some(check) = check(case, "sheet_thickness") {
+        let (z, c) = run.mean_profile("c", [period, run.end()])?;
+        let top = metrics::highest_crossing(
+            &z,
+            &c,
+            crate::diagnostics::sediment::SHEET_TOP_CONCENTRATION,
+        );
+        let crest_bed = mean(levels.iter().map(|level| level.crest).collect());
+        evaluation.notes.push(format!(
+            "time-mean c = 0.08 at z = {:.2} mm; still bed at the crest z = {:.2} mm",
+            top * 1e3,
+            crest_bed * 1e3
+        ));
+        evaluation
+            .checks
+            .push(judge(check, check.measured, (top - crest_bed) * 1e3));
+    }
+    phase_figure(run, period, evaluation)
+}
+
+fn format_value(value: f64) -> String {
+    if !value.is_finite() {
+        "-".into()
+    } else if value != 0.0 && (value.abs() >= 1e4 || value.abs() < 1e-2) {
+        format!("{value:.3e}")
+    } else {
+        format!("{value:.3}")
+    }
+}
+
+fn percent(value: f64) -> String {
+    if value.is_finite() {
+        format!("{:+.0} %", 100.0 * value)
+    } else {
+        "-".into()
+    }
+}
+
+/// `validation.md` of one case.
+pub fn markdown(evaluation: &Evaluation) -> String {
+    let mut text = format!(
+        "# {}\n\n{}\n\n## Conditions\n\n",
+        evaluation.title, evaluation.reference
+    );
+    for line in &evaluation.conditions {
+        text.push_str(&format!("- {line}\n"));
+    }
+    text.push_str("\n## Checks\n\n| check | unit | measured | model | error | tolerance | result |\n|---|---|---|---|---|---|---|\n");
+    for check in &evaluation.checks {
+        text.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} |\n",
+            check.what,
+            check.unit,
+            format_value(check.measured),
+            format_value(check.model),
+            percent(check.relative_error),
+            check.tolerance,
+            if check.pass { "pass" } else { "FAIL" }
+        ));
+    }
+    text.push_str("\n## Notes\n\n");
+    for line in &evaluation.notes {
+        text.push_str(&format!("- {line}\n"));
+    }
+    text.push_str(&format!(
+        "\n## Run\n\n- {} grains, {:.2} s simulated in {:.0} s of wall time\n- {}\n- {}\n\n",
+        evaluation.grains,
+        evaluation.simulated_seconds,
+        evaluation.wall_seconds,
+        evaluation.machine,
+        evaluation.program
+    ));
+    for figure in &evaluation.figures {
+        text.push_str(&format!("![{figure}]({figure})\n"));
+    }
+    text
+}
+
+fn write_reports(evaluation: &Evaluation, run: &Path) -> Result<(), String> {
+    let json = serde_json::to_string_pretty(evaluation)
+        .map_err(|error| format!("cannot encode validation.json: {error}"))?;
+    for (name, bytes) in [
+        ("validation.md", markdown(evaluation).into_bytes()),
+        ("validation.json", json.into_bytes()),
+    ] {
+        let path = run.join(name);
+        write_atomic(&path, &bytes)
+            .map_err(|error| format!("cannot write {}: {error}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// `RESULTS.md`, `summary.json` and `figures/` of a set of evaluations, into `directory`;
+/// each case's figures are copied as `figures/<case>_<figure>.png`.
+pub fn write_summary(
+    evaluations: &[(Evaluation, PathBuf)],
+    failures: &[(String, String)],
+    directory: &Path,
+) -> Result<(), String> {
+    let figures = directory.join("figures");
+    std::fs::create_dir_all(&figures)
+        .map_err(|error| format!("cannot create {}: {error}", figures.display()))?;
+    let mut text = String::from(
+        "# Validation results\n\nMade by `sheetflow validate --all` (see the README, section \
+         Validation); every case is built by one recipe (`src/validation/recipe.rs`), with no \
+         parameter tuned per case. A case that misses its tolerance stays here as a FAIL, with \
+         what was found about why in its notes.\n\n| case | check | measured | model | error | \
+         tolerance | result | grains | wall time (s) |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut ratio_points = Vec::new();
+    for (evaluation, _) in evaluations {
+        for check in &evaluation.checks {
+            text.push_str(&format!(
+                "| {} | {} ({}) | {} | {} | {} | {} | {} | {} | {:.0} |\n",
+                evaluation.name,
+                check.key,
+                check.unit,
+                format_value(check.measured),
+                format_value(check.model),
+                percent(check.relative_error),
+                check.tolerance,
+                if check.pass { "pass" } else { "FAIL" },
+                evaluation.grains,
+                evaluation.wall_seconds
+            ));
+            if check.measured != 0.0 {
+                ratio_points.push((
+                    ratio_points.len() as f64 + 1.0,
+                    check.model / check.measured,
+                ));
+            }
+        }
+    }
+    for (name, error) in failures {
+        text.push_str(&format!(
+            "| {name} | did not run: {error} | | | | | FAIL | | |\n"
+        ));
+    }
+    text.push_str("\nMachine and program of each run:\n\n");
+    for (evaluation, _) in evaluations {
+        text.push_str(&format!(
+            "- {}: {}; {}\n",
+            evaluation.name, evaluation.machine, evaluation.program
+        ));
+    }
+    text.push_str("\n## Notes per case\n");
+    for (evaluation, run) in evaluations {
+        text.push_str(&format!(
+            "\n### {}\n\n{}\n\n",
+            evaluation.name, evaluation.title
+        ));
+        for line in &evaluation.notes {
+            text.push_str(&format!("- {line}\n"));
+        }
+        text.push('\n');
+        for figure in &evaluation.figures {
+            let name = Path::new(figure)
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let copy = format!("figures/{}_{name}", evaluation.name);
+            std::fs::copy(run.join(figure), directory.join(&copy))
+                .map_err(|error| format!("cannot copy {figure}: {error}"))?;
+            text.push_str(&format!("![{copy}]({copy})\n"));
+        }
+    }
+    let count = ratio_points.len() as f64;
+    let band = |label: &str, value: f64| Series {
+        label: label.to_string(),
+        points: vec![(0.5, value), (count + 0.5, value)],
+    };
+    let plot = LinePlot {
+        title: "model / measured, every check".into(),
+        x_label: "check (in the order of the table)".into(),
+        y_label: "model / measured".into(),
+        series: vec![band("1", 1.0), band("0.7", 0.7), band("1.3", 1.3)],
+        log_x: false,
+        dots: false,
+        measured: vec![Series {
+            label: "sheetflow".into(),
+            points: ratio_points,
+        }],
+    };
+    write_atomic(&figures.join("validation_summary.png"), &plot.render())
+        .map_err(|error| format!("cannot write the summary figure: {error}"))?;
+    text.push_str("\n![figures/validation_summary.png](figures/validation_summary.png)\n");
+    let json =
+        serde_json::to_string_pretty(&evaluations.iter().map(|(e, _)| e).collect::<Vec<_>>())
+            .map_err(|error| format!("cannot encode summary.json: {error}"))?;
+    for (name, bytes) in [
+        ("RESULTS.md", text.into_bytes()),
+        ("summary.json", json.into_bytes()),
+    ] {
+        let path = directory.join(name);
+        write_atomic(&path, &bytes)
+            .map_err(|error| format!("cannot write {}: {error}", path.display()))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,44 @@
+//! A held mean current (`forcing.current`): in a clear open channel with a mixing-length closure
+//! the controller finds the mean pressure gradient that holds the velocity under the lid at its
+//! target, and at the steady state that gradient carries the wall stress, rho a H = tau_wall
+//! (the column's momentum balance).
+
+mod common;
+
+#[test]
+fn the_controller_holds_the_current_and_the_gradient_carries_the_wall_stress() {
+    let depth = 0.02;
+    let text = format!(
+        r#"
+[domain]
+size = [0.01, 0.005, {depth}]
+cells = [2, 1, 40]
+[boundaries]
+x = "periodic"
+y = "periodic"
+bottom = "no_slip"
+top = "free_slip"
+[fluid]
+turbulence = "mixing_length"
+[forcing]
+current = 0.3
+current_time_scale = 0.25
+[time]
+end = 4.0
+dt = "auto"
+max_dt = 2e-3
+"#
+    );
+    let mut simulation = common::simulation(&text);
+    common::advance_to(&mut simulation, 3.0);
+    let impulse = simulation.current.as_ref().unwrap().impulse();
+    common::advance_to(&mut simulation, 4.0);
+    let acceleration = simulation.current.as_ref().unwrap().impulse() - impulse;
+    let model = &simulation.model;
+    let lid = sheetflow::diagnostics::plane_average(model, &model.velocity[0], model.grid.n[2]);
+    let wall = sheetflow::diagnostics::bottom_shear_stress(model);
+    let carried = model.parameters.density * acceleration * depth;
+    println!("lid {lid:.5} m/s; rho a H = {carried:.5} Pa, wall stress {wall:.5} Pa");
+    assert!((lid - 0.3).abs() < 1e-3 * 0.3, "lid velocity {lid}");
+    assert!((carried / wall - 1.0).abs() < 0.01, "{carried} vs {wall}");
+}

@@ -1,0 +1,92 @@
+//! `sheetflow validate --quick`: the minute-scale versions of the steady validation cases run
+//! through the CLI. The full-size runs and their comparison with the measurements are in
+//! `validation/RESULTS.md` (`sheetflow validate --all`); here the bounds are looser, for a
+//! column of 8 x 4 grains averaged over a second or two:
+//!
+//! - Revil-Baudard et al. (2015), 3 mm PMMA: the bed Shields number within 0.35-0.65 of the
+//!   source's 0.44 (the driving gradient sets it), and q* between 0.5 and 3, the bedload band
+//!   of Wong & Parker (1.2 at theta = 0.5) within a factor 2.5; the measured 5.1 includes the
+//!   suspension that the run does not carry yet (RESULTS.md).
+//! - YADE turbulent bedload, 6 mm glass on a 5 % slope: theta within 0.45-0.75 of the
+//!   reference's 0.6, and q* within 50 % of its 2.34.
+//!
+//! With the measured data at hand (`../shared`, the default data directory) the test also
+//! reads `validation.json` back and checks that every check and figure is there; without it,
+//! the case file is built by the library and run with `sheetflow run`, and only the run's own
+//! numbers are checked.
+
+mod common;
+
+use std::path::Path;
+
+use sheetflow::validation::{self, data, metrics};
+
+fn model_numbers(directory: &Path, end: f64) -> (f64, f64) {
+    let text = std::fs::read_to_string(directory.join("series.csv")).unwrap();
+    let series = data::Table::parse(&text, "series.csv").unwrap();
+    let times = series.numbers("time").unwrap();
+    let window = [0.5 * end, end];
+    (
+        metrics::time_mean(&times, &series.numbers("theta").unwrap(), window),
+        metrics::time_mean(&times, &series.numbers("phi").unwrap(), window),
+    )
+}
+
+/// Run the quick case `name`; returns the run directory.
+fn run_quick(name: &str) -> std::path::PathBuf {
+    let directory = common::scratch("validation", name);
+    let data = data::data_directory(None);
+    let case = validation::find(name, true, &data).unwrap();
+    let have_data = case
+        .sources
+        .iter()
+        .all(|source| data::read(&data, source).is_ok());
+    let out = directory.to_str().unwrap();
+    if have_data {
+        common::sheetflow_ok(&["validate", name, "--quick", "--out", out]);
+        let json = std::fs::read_to_string(directory.join("validation.json")).unwrap();
+        let evaluation: serde_json::Value = serde_json::from_str(&json).unwrap();
+        let checks = evaluation["checks"].as_array().unwrap();
+        assert_eq!(checks.len(), case.checks.len(), "{json}");
+        for check in checks {
+            assert!(
+                check["model"].as_f64().is_some_and(f64::is_finite),
+                "{check}"
+            );
+        }
+        for figure in evaluation["figures"].as_array().unwrap() {
+            assert!(
+                directory.join(figure.as_str().unwrap()).is_file(),
+                "{figure}"
+            );
+        }
+        assert!(directory.join("validation.md").is_file());
+    } else {
+        eprintln!(
+            "no validation data in {}: running the case alone",
+            data.display()
+        );
+        let path = directory.join(format!("{name}.toml"));
+        std::fs::write(&path, case.column.case_text(&case.title)).unwrap();
+        common::sheetflow_ok(&["run", path.to_str().unwrap(), "--out", out]);
+    }
+    directory
+}
+
+#[test]
+fn quick_revil_baudard_is_bedload_at_the_source_shields_number() {
+    let directory = run_quick("revil_baudard_2015");
+    let (theta, q_star) = model_numbers(&directory, 3.0);
+    println!("quick Revil-Baudard: theta = {theta:.3}, q* = {q_star:.3}");
+    assert!((0.35..0.65).contains(&theta), "theta = {theta}");
+    assert!((0.5..3.0).contains(&q_star), "q* = {q_star}");
+}
+
+#[test]
+fn quick_yade_bedload_carries_the_reference_transport() {
+    let directory = run_quick("bedload_turb_dem");
+    let (theta, q_star) = model_numbers(&directory, 4.0);
+    println!("quick YADE bedload: theta = {theta:.3}, q* = {q_star:.3}");
+    assert!((0.45..0.75).contains(&theta), "theta = {theta}");
+    assert!((q_star / 2.34 - 1.0).abs() < 0.5, "q* = {q_star}");
+}
