@@ -382,6 +382,7 @@ pub fn coupled(report: &mut dyn FnMut(&BenchResult)) {
             min_porosity: 0.25,
             added_mass: 0.5,
             lift: false,
+            drag_factor: 1.0,
         },
     ));
     let step = |simulation: &mut Simulation| {

@@ -15,8 +15,23 @@ fn terminal_velocity(diameter: f64) -> f64 {
     common::schiller_naumann_terminal_velocity(diameter, RHO_S, RHO, MU)
 }
 
-/// Settle one grain of `diameter` (m) and return its vertical velocity at the end (m/s).
+/// Settle one quartz grain of `diameter` (m) under Schiller–Naumann drag and return its vertical
+/// velocity at the end (m/s).
 fn settle(diameter: f64, mode: &str, name: &str, end: f64, dt: f64) -> f64 {
+    let drag = "drag = \"schiller_naumann\"";
+    settle_with(diameter, RHO_S, drag, mode, name, end, dt)
+}
+
+/// Settle one grain of `diameter` (m) and `density` with the `[coupling]` drag lines `drag`.
+fn settle_with(
+    diameter: f64,
+    density: f64,
+    drag: &str,
+    mode: &str,
+    name: &str,
+    end: f64,
+    dt: f64,
+) -> f64 {
     let cell = 4.0 * diameter;
     let size = [16.0 * cell, 16.0 * cell, 48.0 * cell];
     let directory = common::scratch("settling", name);
@@ -24,7 +39,7 @@ fn settle(diameter: f64, mode: &str, name: &str, end: f64, dt: f64) -> f64 {
     std::fs::write(
         &file,
         format!(
-            "id,x,y,z,diameter,density,fixed,vx,vy,vz,wx,wy,wz\n0,{},{},{},{diameter},{RHO_S},0,0,0,0,0,0,0\n",
+            "id,x,y,z,diameter,density,fixed,vx,vy,vz,wx,wy,wz\n0,{},{},{},{diameter},{density},0,0,0,0,0,0,0\n",
             0.5 * size[0] + 0.3 * cell,
             0.5 * size[1] + 0.2 * cell,
             0.85 * size[2]
@@ -48,7 +63,7 @@ viscosity = {MU}
 diameter = {diameter}
 file = "{}"
 [coupling]
-drag = "schiller_naumann"
+{drag}
 mode = "{mode}"
 kernel_width = 0.0
 [time]
@@ -96,4 +111,33 @@ fn medium_sand_grain_one_way() {
 #[test]
 fn medium_sand_grain_four_way() {
     check(5e-4, "four_way", 0.03, 0.25, 5e-4);
+}
+
+/// Non-spherical grains: with the drag factor that `sheetflow validate` derives from a measured
+/// settling velocity (3 mm PMMA of Revil-Baudard et al. 2015, 0.056-0.059 m/s), one grain in
+/// still water settles at that velocity (four-way, cells of 4 D: within 3 %, as above), while
+/// the sphere alone settles at about 0.1 m/s.
+#[test]
+fn a_pmma_grain_with_its_drag_factor_settles_at_the_measured_velocity() {
+    let data = sheetflow::validation::data::data_directory(None);
+    let case = sheetflow::validation::find("revil_baudard_2015", false, &data).unwrap();
+    let material = case.column.material;
+    let measured = material.settling_velocity.unwrap();
+    let factor = material.drag_factor();
+    let drag = format!("drag = \"di_felice\"\ndrag_factor = {factor}");
+    let settled = settle_with(3e-3, 1190.0, &drag, "four_way", "pmma", 0.6, 1e-3);
+    let sphere = settle_with(
+        3e-3,
+        1190.0,
+        "drag = \"di_felice\"",
+        "four_way",
+        "sphere",
+        0.6,
+        1e-3,
+    );
+    println!(
+        "PMMA: factor {factor:.3}, w = {settled:.5} m/s (measured {measured}); sphere {sphere:.5}"
+    );
+    assert!((settled / measured - 1.0).abs() < 0.03, "w = {settled}");
+    assert!(sphere > 1.4 * measured, "sphere w = {sphere}");
 }

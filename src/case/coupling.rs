@@ -24,6 +24,13 @@ pub(super) fn check(case: &Case, checks: &mut Checks) {
         false,
     );
     checks.range(
+        "coupling.drag_factor",
+        coupling.drag_factor,
+        0.0,
+        20.0,
+        true,
+    );
+    checks.range(
         "coupling.min_porosity",
         coupling.min_porosity,
         0.0,
@@ -81,6 +88,7 @@ pub fn coupling_parameters(case: &Case) -> Option<CouplingParameters> {
         min_porosity: coupling.min_porosity,
         added_mass: coupling.added_mass,
         lift: coupling.lift,
+        drag_factor: coupling.drag_factor,
     })
 }
 
@@ -99,7 +107,8 @@ pub fn lubrication(case: &Case) -> Option<Lubrication> {
 }
 
 /// Advice: cells finer than two diameters make the self-induced velocity error grow
-/// (physics.md §7).
+/// (physics.md §7). What counts is the volume a grain's force is spread over, so the size
+/// compared is the side of a cube of one cell's volume (flat cells of 1 D x 4 D x 4 D are fine).
 pub(super) fn warnings(case: &Case) -> Vec<String> {
     let (Some(_), Some(particles)) = (&case.coupling, &case.particles) else {
         return Vec::new();
@@ -107,10 +116,11 @@ pub(super) fn warnings(case: &Case) -> Vec<String> {
     let diameter = median_diameter(particles);
     let smallest = (0..3)
         .map(|d| case.domain.size[d] / case.domain.cells[d] as f64)
-        .fold(f64::INFINITY, f64::min);
+        .product::<f64>()
+        .cbrt();
     if smallest < 2.0 * diameter {
         vec![format!(
-            "cells of {smallest:.3e} m are finer than 2 grain diameters ({:.3e} m): the fluid \
+            "cells of {smallest:.3e} m (cube root of the cell volume) are finer than 2 grain diameters ({:.3e} m): the fluid \
              velocity at a grain then contains much of its own disturbance and the drag is \
              underestimated; cells of 3-4 D are best",
             2.0 * diameter

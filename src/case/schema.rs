@@ -693,6 +693,11 @@ pub struct CouplingSpec {
     /// Saffman–Mei shear lift; default false.
     #[serde(default)]
     pub lift: bool,
+    /// Factor on the drag law's force, (0, 20]; default 1 (spheres). For non-spherical grains
+    /// whose settling velocity is measured: the factor that makes a single grain settle at it
+    /// (`sheetflow validate` derives it so where a source states w_s).
+    #[serde(default = "unit_factor")]
+    pub drag_factor: f64,
     /// Normal lubrication between close grains (squeeze film); default false.
     #[serde(default)]
     pub lubrication: bool,
@@ -715,6 +720,7 @@ impl Default for CouplingSpec {
             min_porosity: min_porosity(),
             added_mass: added_mass(),
             lift: false,
+            drag_factor: unit_factor(),
             lubrication: false,
             lubrication_min_gap: lubrication_min_gap(),
             lubrication_max_gap: lubrication_max_gap(),
@@ -727,6 +733,9 @@ fn koch_hill() -> DragName {
 }
 fn four_way() -> CouplingModeName {
     CouplingModeName::FourWay
+}
+fn unit_factor() -> f64 {
+    1.0
 }
 fn kernel_width() -> f64 {
     3.0

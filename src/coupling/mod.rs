@@ -74,6 +74,8 @@ pub struct CouplingParameters {
     pub added_mass: f64,
     /// Saffman–Mei shear lift on or off.
     pub lift: bool,
+    /// Factor on the drag law's force (1 for spheres).
+    pub drag_factor: f64,
 }
 
 /// The coupling state between fluid steps.
@@ -275,18 +277,20 @@ impl Coupling {
         };
         let (density, viscosity) = (fluid.parameters.density, fluid.parameters.viscosity);
         let law = self.parameters.drag;
+        let factor = self.parameters.drag_factor;
         load.drag_coefficient
             .par_iter_mut()
             .enumerate()
             .for_each(|(i, coefficient)| {
                 let slip = sub(self.fluid_velocity_before[i], particles.velocity[i]);
-                *coefficient = law.coefficient(&DragInput {
-                    porosity: self.grain_porosity[i],
-                    slip: norm(slip),
-                    diameter: 2.0 * particles.radius[i],
-                    density,
-                    viscosity,
-                });
+                *coefficient = factor
+                    * law.coefficient(&DragInput {
+                        porosity: self.grain_porosity[i],
+                        slip: norm(slip),
+                        diameter: 2.0 * particles.radius[i],
+                        density,
+                        viscosity,
+                    });
             });
         load
     }

@@ -120,6 +120,12 @@ pub const EROSION_TABLE: Source = Source {
     origin: "Dohmen-Janssen, Hassan & Ribberink (2001), J. Geophys. Res. 106(C11), Table 2",
     columns: "condition, bed, D50_mm, T_s, u_a_m_s, u_m_m_s, theta_w, d_c_mm",
 };
+/// Dohmen-Janssen et al. (2001) Table 1, the sands.
+pub const SANDS_TABLE: Source = Source {
+    file: "validation/dohmen-janssen-2001-erosion-depth/dohmen-janssen2001_table1_sands.csv",
+    origin: "Dohmen-Janssen, Hassan & Ribberink (2001), J. Geophys. Res. 106(C11), Table 1",
+    columns: "D50_mm, ws_mm_s",
+};
 /// Dohmen-Janssen et al. (2001), sheet-flow thickness list of section 3.2.
 pub const THICKNESS_TABLE: Source = Source {
     file: "validation/dohmen-janssen-2001-erosion-depth/dohmen-janssen2001_sheet_flow_thickness.csv",
@@ -182,6 +188,7 @@ fn revil_baudard_2015(quick: bool) -> ValidationCase {
                 viscosity: WATER * NU_WATER,
                 restitution: 0.9,
                 friction: 0.4,
+                settling_velocity: Some(0.0575),
             },
             drive: Drive::PressureGradient {
                 acceleration: 0.018639,
@@ -233,6 +240,7 @@ fn bedload_turb_dem(quick: bool) -> ValidationCase {
                 viscosity: WATER * NU_WATER,
                 restitution: 0.7,
                 friction: 0.4,
+                settling_velocity: None,
             },
             drive: Drive::Slope { slope: 0.05 },
             shields: 0.6,
@@ -287,6 +295,7 @@ fn maurin_2016(quick: bool) -> ValidationCase {
                 viscosity: WATER * NU_WATER,
                 restitution: 0.5,
                 friction: 0.4,
+                settling_velocity: None,
             },
             drive: Drive::Slope { slope: 0.05 },
             shields: 0.468,
@@ -473,6 +482,7 @@ pub fn tunnel_case(row: &TunnelRow) -> ValidationCase {
                 viscosity: WATER * NU_WATER,
                 restitution: 0.9,
                 friction: 0.4,
+                settling_velocity: None,
             },
             drive: Drive::Oscillatory {
                 u1,
@@ -504,6 +514,8 @@ pub struct ErosionRow {
     pub theta_w: f64,
     pub erosion_mm: f64,
     pub thickness_mm: Option<f64>,
+    /// Measured settling velocity of the sand (m/s), from the source's sand table.
+    pub settling_velocity: Option<f64>,
 }
 
 impl ErosionRow {
@@ -511,6 +523,7 @@ impl ErosionRow {
     pub fn from_tables(
         conditions: &Table,
         thickness: &Table,
+        sands: &Table,
         condition: &str,
     ) -> Result<Option<ErosionRow>, String> {
         let Some(row) = conditions.row_where("condition", condition)? else {
@@ -523,7 +536,13 @@ impl ErosionRow {
             Some(row) => Some(row.number("delta_s_mm")?),
             None => None,
         };
+        let d50 = row.text("D50_mm")?;
+        let settling_velocity = match sands.row_where("D50_mm", d50)? {
+            Some(sand) => Some(sand.number("ws_mm_s")? / 1000.0),
+            None => None,
+        };
         Ok(Some(ErosionRow {
+            settling_velocity,
             condition: condition.to_string(),
             d50_mm: row.number("D50_mm")?,
             period: row.number("T_s")?,
@@ -548,6 +567,7 @@ pub fn named_erosion_rows() -> Vec<ErosionRow> {
             theta_w,
             erosion_mm,
             thickness_mm,
+            settling_velocity: Some(if d50_mm == 0.32 { 0.0429 } else { 0.026 }),
         }
     };
     vec![
@@ -587,9 +607,13 @@ pub fn erosion_case(row: &ErosionRow) -> ValidationCase {
         reference: "Dohmen-Janssen, C.M., Hassan, W.N., Ribberink, J.S. (2001). Mobile-bed \
                     effects in oscillatory sheet flow. J. Geophys. Res. 106(C11), 27103-27115."
             .into(),
-        sources: vec![EROSION_TABLE, THICKNESS_TABLE],
+        sources: vec![EROSION_TABLE, THICKNESS_TABLE, SANDS_TABLE],
         conditions: vec![
-            format!("quartz D50 = {} mm, rho_s = 2650 kg/m^3", row.d50_mm),
+            format!(
+                "quartz D50 = {} mm, rho_s = 2650 kg/m^3, measured settling velocity {} m/s (the drag is scaled to it)",
+                row.d50_mm,
+                row.settling_velocity.map_or("-".into(), |w| w.to_string())
+            ),
             format!(
                 "sine u_a = {} m/s, T = {} s, plus a current u_m = {} m/s; theta_w = {}",
                 row.amplitude, row.period, row.current, row.theta_w
@@ -604,6 +628,7 @@ pub fn erosion_case(row: &ErosionRow) -> ValidationCase {
                 viscosity: WATER * NU_WATER,
                 restitution: 0.9,
                 friction: 0.4,
+                settling_velocity: row.settling_velocity,
             },
             drive: Drive::Oscillatory {
                 u1: row.amplitude,
@@ -656,12 +681,13 @@ pub fn find(name: &str, quick: bool, data: &std::path::Path) -> Result<Validatio
     }
     let erosion = data::read(data, &EROSION_TABLE)?;
     let thickness = data::read(data, &THICKNESS_TABLE)?;
+    let sands = data::read(data, &SANDS_TABLE)?;
     let condition = erosion
         .texts("condition")?
         .into_iter()
         .find(|c| c.to_uppercase() == upper);
     if let Some(condition) = &condition
-        && let Some(row) = ErosionRow::from_tables(&erosion, &thickness, condition)?
+        && let Some(row) = ErosionRow::from_tables(&erosion, &thickness, &sands, condition)?
     {
         return Ok(erosion_case(&row));
     }
@@ -775,8 +801,10 @@ mod tests {
         }
         let erosion = data::read(&data, &EROSION_TABLE).unwrap();
         let thickness = data::read(&data, &THICKNESS_TABLE).unwrap();
+        let sands = data::read(&data, &SANDS_TABLE).unwrap();
         for row in named_erosion_rows() {
-            let read = ErosionRow::from_tables(&erosion, &thickness, &row.condition).unwrap();
+            let read =
+                ErosionRow::from_tables(&erosion, &thickness, &sands, &row.condition).unwrap();
             assert_eq!(read, Some(row));
         }
         assert!(

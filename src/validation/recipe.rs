@@ -14,7 +14,7 @@
 //! | mobile bed | max(10 D, 3 d_c + 6 D) deep, at a packing of 0.6, on a hexagonal rough layer of fixed grains, poured and settled |
 //! | contacts | linear spring-dashpot, k_n from an overlap of 2 % of D (`target_overlap`) at an impact speed of max(0.3 m/s, 5 u*), u* = sqrt(theta (s - 1) g D); k_t = 2/7 k_n; restitution 0.9 and friction 0.4 unless the source gives them |
 //! | start | steady runs: the log law of u* over the bed (z0 = 2.5 D / 30), so the flow does not jolt the bed; oscillatory runs: at rest, at the free stream's zero up-crossing |
-//! | drag | Di Felice (1994), valid from Stokes flow to Re_p of 10^4 (the validation spans Re_p = 5 to 500) |
+//! | drag | Di Felice (1994), valid from Stokes flow to Re_p of 10^4 (the validation spans Re_p = 5 to 500); where the source measured the settling velocity w_s of its (non-spherical) grains, the drag is scaled by the factor that makes one grain settle at w_s in still water (`coupling.drag_factor`), as SedFoam's shape factor does |
 //! | turbulence | mixing length, free-slip lid |
 //! | time steps | fluid: CFL 0.4, at most 2e-4 s; DEM: t_c / 50 |
 //! | oscillatory runs | one period of spin-up, then `PERIODS` periods compared |
@@ -50,6 +50,30 @@ pub struct Material {
     /// Normal restitution and friction coefficient of the contacts.
     pub restitution: f64,
     pub friction: f64,
+    /// Measured settling velocity of one grain in still water (m/s), where the source gives it.
+    pub settling_velocity: Option<f64>,
+}
+
+impl Material {
+    /// The factor on the Di Felice drag that makes one grain settle at the measured velocity:
+    /// its buoyant weight over the drag at that velocity in clear water (1 without one).
+    pub fn drag_factor(&self) -> f64 {
+        let Some(velocity) = self.settling_velocity else {
+            return 1.0;
+        };
+        let volume = std::f64::consts::PI / 6.0 * self.diameter.powi(3);
+        let weight = (self.grain_density - self.fluid_density) * crate::forcing::GRAVITY * volume;
+        let drag = crate::coupling::drag::DragModel::DiFelice.coefficient(
+            &crate::coupling::drag::DragInput {
+                porosity: 1.0,
+                slip: velocity,
+                diameter: self.diameter,
+                density: self.fluid_density,
+                viscosity: self.viscosity,
+            },
+        ) * velocity;
+        weight / drag
+    }
 }
 
 /// How the flow is driven.
@@ -235,7 +259,7 @@ impl Column {
              [contact]\ntarget_overlap = {TARGET_OVERLAP}\nimpact_speed = {impact_speed}\n\
              restitution = {}\ntangential_restitution = {}\nfriction = {}\n\n\
              [settle]\ndamping = 100.0\ntolerance = 1e-4\nmin_time = 0.02\nmax_time = 2.0\n\n\
-             [coupling]\ndrag = \"di_felice\"\nkernel_width = 0.0\n\n\
+             [coupling]\ndrag = \"di_felice\"\nkernel_width = 0.0\ndrag_factor = {}\n\n\
              [time]\nend = {end}\ndt = \"auto\"\ncfl = 0.4\nmax_dt = 2.0e-4\n\n\
              {output}",
             plan[0],
@@ -250,6 +274,7 @@ impl Column {
             m.restitution,
             m.restitution,
             m.friction,
+            m.drag_factor(),
         )
     }
 
