@@ -383,6 +383,7 @@ pub fn coupled(report: &mut dyn FnMut(&BenchResult)) {
             added_mass: 0.5,
             lift: false,
             drag_factor: 1.0,
+            dispersion_seed: None,
         },
     ));
     let step = |simulation: &mut Simulation| {

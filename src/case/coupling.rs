@@ -2,7 +2,7 @@
 
 use super::Checks;
 use super::dem::median_diameter;
-use super::schema::{Case, CouplingModeName, DragName};
+use super::schema::{Case, CouplingModeName, DragName, TurbulenceName};
 use crate::coupling::drag::DragModel;
 use crate::coupling::kernel::Kernel;
 use crate::coupling::{CouplingMode, CouplingParameters};
@@ -23,6 +23,11 @@ pub(super) fn check(case: &Case, checks: &mut Checks) {
         10.0,
         false,
     );
+    if coupling.turbulent_dispersion && case.fluid.turbulence == TurbulenceName::None {
+        checks.fail(
+            "coupling.turbulent_dispersion needs an eddy-viscosity closure: fluid.turbulence = \"mixing_length\", \"smagorinsky\" or \"vreman\"".into(),
+        );
+    }
     checks.range(
         "coupling.drag_factor",
         coupling.drag_factor,
@@ -89,6 +94,9 @@ pub fn coupling_parameters(case: &Case) -> Option<CouplingParameters> {
         added_mass: coupling.added_mass,
         lift: coupling.lift,
         drag_factor: coupling.drag_factor,
+        dispersion_seed: coupling
+            .turbulent_dispersion
+            .then(|| case.particles.as_ref().map_or(1, |p| p.seed)),
     })
 }
 

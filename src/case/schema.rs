@@ -698,6 +698,11 @@ pub struct CouplingSpec {
     /// (`sheetflow validate` derives it so where a source states w_s).
     #[serde(default = "unit_factor")]
     pub drag_factor: f64,
+    /// Turbulent dispersion: each grain's drag sees a random walk of the fluid velocity with
+    /// the closure's Reynolds stress and eddy diffusivity (`coupling::dispersion`; draws seeded
+    /// by `particles.seed`); needs a `fluid.turbulence` closure; default false.
+    #[serde(default)]
+    pub turbulent_dispersion: bool,
     /// Normal lubrication between close grains (squeeze film); default false.
     #[serde(default)]
     pub lubrication: bool,
@@ -721,6 +726,7 @@ impl Default for CouplingSpec {
             added_mass: added_mass(),
             lift: false,
             drag_factor: unit_factor(),
+            turbulent_dispersion: false,
             lubrication: false,
             lubrication_min_gap: lubrication_min_gap(),
             lubrication_max_gap: lubrication_max_gap(),

@@ -35,6 +35,7 @@
 //!
 //! In one-way mode the fluid keeps eps = 1 and feels nothing; the grains see the kernel porosity.
 
+pub mod dispersion;
 pub mod drag;
 pub mod kernel;
 pub mod lift;
@@ -76,6 +77,8 @@ pub struct CouplingParameters {
     pub lift: bool,
     /// Factor on the drag law's force (1 for spheres).
     pub drag_factor: f64,
+    /// Seed of the turbulent dispersion's random walk, when it is on (`dispersion`).
+    pub dispersion_seed: Option<u64>,
 }
 
 /// The coupling state between fluid steps.
@@ -278,11 +281,13 @@ impl Coupling {
         let (density, viscosity) = (fluid.parameters.density, fluid.parameters.viscosity);
         let law = self.parameters.drag;
         let factor = self.parameters.drag_factor;
+        let turbulence = &load.turbulent_velocity;
         load.drag_coefficient
             .par_iter_mut()
             .enumerate()
             .for_each(|(i, coefficient)| {
-                let slip = sub(self.fluid_velocity_before[i], particles.velocity[i]);
+                let seen = add(self.fluid_velocity_before[i], turbulence[i]);
+                let slip = sub(seen, particles.velocity[i]);
                 *coefficient = factor
                     * law.coefficient(&DragInput {
                         porosity: self.grain_porosity[i],
@@ -351,8 +356,13 @@ impl Coupling {
             .take()
             .unwrap_or_else(|| FluidLoad::zero(positions.len()));
         let particles = &dem.particles;
+        if let Some(seed) = self.parameters.dispersion_seed {
+            let profile = dispersion::EddyProfile::of(fluid);
+            dispersion::renew(&mut load, particles, &profile, fluid.time, seed);
+        }
         let added_mass_coefficient = self.parameters.added_mass;
         let before = &self.fluid_velocity_before;
+        let turbulence = &load.turbulent_velocity;
         load.external
             .par_iter_mut()
             .zip(load.exchange.par_iter_mut())
@@ -389,6 +399,8 @@ impl Coupling {
                         exchange_force = add(exchange_force, lift);
                     }
                     *exchange = exchange_force;
+                    // The drag of the sub-steps sees the turbulent fluctuation too.
+                    *fluid_velocity = add(*fluid_velocity, turbulence[i]);
                 },
             );
         self.velocity_before.clone_from(&particles.velocity);

@@ -282,6 +282,11 @@ pub struct FluidLoad {
     /// Impulse of the exchange forces as the integrator delivered it since the last
     /// [`DemModel::take_exchange_impulse`] (N s).
     pub exchange_impulse: Vec<[f64; 3]>,
+    /// Turbulent fluctuation of the fluid velocity the grain's drag sees (m/s), the time its
+    /// eddy ends (s) and how many eddies it has drawn (`coupling::dispersion`).
+    pub turbulent_velocity: Vec<[f64; 3]>,
+    pub eddy_end: Vec<f64>,
+    pub eddy_count: Vec<u64>,
 }
 
 impl FluidLoad {
@@ -294,6 +299,9 @@ impl FluidLoad {
         permute(&mut self.added_mass, order);
         permute(&mut self.exchange_force, order);
         permute(&mut self.exchange_impulse, order);
+        permute(&mut self.turbulent_velocity, order);
+        permute(&mut self.eddy_end, order);
+        permute(&mut self.eddy_count, order);
     }
 
     /// A load of zero on `count` grains.
@@ -306,6 +314,9 @@ impl FluidLoad {
             added_mass: vec![0.0; count],
             exchange_force: vec![[0.0; 3]; count],
             exchange_impulse: vec![[0.0; 3]; count],
+            turbulent_velocity: vec![[0.0; 3]; count],
+            eddy_end: vec![0.0; count],
+            eddy_count: vec![0; count],
         }
     }
 }
@@ -1132,6 +1143,9 @@ impl DemModel {
                 ("fluid added_mass", load.added_mass.len()),
                 ("fluid exchange_force", load.exchange_force.len()),
                 ("fluid exchange_impulse", load.exchange_impulse.len()),
+                ("fluid turbulent_velocity", load.turbulent_velocity.len()),
+                ("fluid eddy_end", load.eddy_end.len()),
+                ("fluid eddy_count", load.eddy_count.len()),
             ]);
         }
         if let Some((name, length)) = lengths.iter().find(|(_, length)| *length != n) {
