@@ -67,10 +67,34 @@ fn grain_file(name: &str) -> std::path::PathBuf {
 
 #[test]
 fn momentum_of_fluid_and_grains_changes_only_by_the_driving_force() {
-    let file = grain_file("momentum");
+    momentum_is_conserved("", "", "momentum");
+}
+
+/// The same with an eddy viscosity and turbulent dispersion, in a sheared start (a log law
+/// between the free-slip walls, so no wall takes momentum): the drag's reaction, random
+/// fluctuation included, goes to the fluid, so the balance still holds to round-off.
+#[test]
+fn momentum_is_conserved_with_turbulent_dispersion() {
+    let simulation = momentum_is_conserved(
+        "[fluid]\nturbulence = \"smagorinsky\"\ninitial_velocity = { log_law = { friction_velocity = 0.02, bed = 0.0, roughness = 1e-5 } }\n",
+        "turbulent_dispersion = true\n",
+        "dispersion",
+    );
+    let load = simulation.dem.as_ref().unwrap().fluid.as_ref().unwrap();
+    let largest = load
+        .turbulent_velocity
+        .iter()
+        .map(|v| v[2].abs())
+        .fold(0.0, f64::max);
+    assert!(largest > 1e-4, "the walk never moved: {largest}");
+}
+
+fn momentum_is_conserved(fluid: &str, coupling: &str, name: &str) -> Simulation {
+    let file = grain_file(name);
     let acceleration = 0.5;
     let text = format!(
         r#"
+{fluid}
 [domain]
 size = [4.8e-3, 4.8e-3, 9.6e-3]
 cells = [4, 4, 8]
@@ -92,6 +116,7 @@ drag = "koch_hill"
 added_mass = 0.5
 lift = true
 kernel_width = 0.0
+{coupling}
 [time]
 end = 0.02
 dt = 5e-4
@@ -135,6 +160,7 @@ dt = 5e-4
     let particles = particle_momentum(&simulation, 0);
     assert!(particles.abs() > 1e-3 * scale, "{particles} vs {scale}");
     assert!(bounced, "the grains never collided");
+    simulation
 }
 
 #[test]
@@ -199,10 +225,13 @@ dt = 1e-3
 
 /// A coupled run gives bit-identical grains and fluid on 1 and 2 threads (the spreading is
 /// serial and in grain order, interpolation is per grain, the DEM and the fluid reductions are
-/// ordered). 2500 grains and 32 x 32 x 16 cells: large enough for the parallel paths.
+/// ordered; the random walk's draws hash the grain's id). 2500 grains and 32 x 32 x 16 cells:
+/// large enough for the parallel paths.
 #[test]
 fn coupled_results_do_not_depend_on_the_thread_count() {
     let text = r#"
+[fluid]
+turbulence = "smagorinsky"
 [domain]
 size = [9.6e-3, 9.6e-3, 4.8e-3]
 cells = [32, 32, 16]
@@ -221,6 +250,7 @@ insert_between = [5e-4, 4.3e-3]
 [coupling]
 lift = true
 lubrication = true
+turbulent_dispersion = true
 [time]
 end = 5e-4
 dt = 1e-4

@@ -68,19 +68,51 @@ fn assert_same_outputs(a: &Path, b: &Path) {
 
 #[test]
 fn a_run_split_by_a_restart_writes_what_the_whole_run_writes() {
-    let directory = scratch("restart", "split");
+    split_run_equals_whole_run("split", &[]);
+}
+
+/// The random walk of turbulent dispersion (per-grain eddies) and the controller of a held
+/// current carry their state through a checkpoint too.
+#[test]
+fn a_split_run_with_dispersion_and_a_held_current_is_the_whole_run() {
+    split_run_equals_whole_run(
+        "dispersion",
+        &[
+            "--set",
+            "coupling.turbulent_dispersion=true",
+            "--set",
+            "forcing.current=0.1",
+        ],
+    );
+}
+
+fn split_run_equals_whole_run(name: &str, physics: &[&str]) {
+    let directory = scratch("restart", name);
     let (whole, split) = (directory.join("whole"), directory.join("split"));
     let case = small_oscillatory();
-    sheetflow_ok(&["run", &case, "--out", whole.to_str().unwrap()]);
-    sheetflow_ok(&[
+    let with = |arguments: &[&str]| -> Vec<String> {
+        arguments
+            .iter()
+            .chain(physics)
+            .map(|a| a.to_string())
+            .collect()
+    };
+    let run = |arguments: Vec<String>| {
+        let arguments: Vec<&str> = arguments.iter().map(String::as_str).collect();
+        sheetflow_ok(&arguments);
+    };
+    run(with(&["run", &case, "--out", whole.to_str().unwrap()]));
+    run(with(&[
         "run",
         &case,
         "--set",
         "time.end=0.15",
         "--out",
         split.to_str().unwrap(),
-    ]);
-    let output = sheetflow(&["run", &case, "--restart", split.to_str().unwrap()]);
+    ]));
+    let arguments = with(&["run", &case, "--restart", split.to_str().unwrap()]);
+    let arguments: Vec<&str> = arguments.iter().map(String::as_str).collect();
+    let output = sheetflow(&arguments);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "{stderr}");
     assert!(

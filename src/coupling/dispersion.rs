@@ -14,6 +14,11 @@
 //! T_e(z)   = 2 nu_t(z) / R(z)          eddy lifetime (s), at most MAX_LIFETIME
 //! ```
 //!
+//! With the mixing-length closure, nu_t is that of the plane-averaged flow,
+//! `nu_t = l^2 |dU/dz|` with the closure's `l(z)` of the plane-averaged porosity: the cells'
+//! own eddy viscosities also carry the grains' wakes (gradients across a cell), which are no
+//! Reynolds stress of the mean flow.
+//!
 //! A walk that holds a velocity of variance `sigma^2` for `T_e` spreads tracers with the
 //! diffusivity `sigma^2 T_e / 2 = nu_t`: the closure's own eddy diffusivity (tested). The draws
 //! are a hash of the particle seed, the grain's id and its eddy count, so runs are reproducible
@@ -23,6 +28,7 @@
 use rayon::prelude::*;
 
 use crate::fluid::FluidModel;
+use crate::fluid::turbulence::{Turbulence, column_mixing_lengths};
 use crate::particles::{FluidLoad, Particles};
 
 /// Longest eddy lifetime (s), where the mean shear vanishes (at a free-slip lid).
@@ -43,14 +49,10 @@ impl EddyProfile {
     /// The profile from plane averages of the eddy viscosity `nu_t` (m^2/s) and the velocity `u`
     /// (m/s) on layers `dz` (m) apart at heights `z`.
     pub fn from_profiles(z: Vec<f64>, nu_t: &[f64], u: &[f64], dz: f64) -> EddyProfile {
-        let layers = z.len();
-        let shear = |k: usize| {
-            let (below, above) = (k.saturating_sub(1), (k + 1).min(layers - 1));
-            (u[above] - u[below]) / ((above - below).max(1) as f64 * dz)
-        };
-        let (sigma, lifetime) = (0..layers)
+        let shear = shear_profile(u, dz);
+        let (sigma, lifetime) = (0..z.len())
             .map(|k| {
-                let stress = nu_t[k] * shear(k).abs();
+                let stress = nu_t[k] * shear[k].abs();
                 let lifetime = if stress > 0.0 {
                     (2.0 * nu_t[k] / stress).min(MAX_LIFETIME)
                 } else {
@@ -66,8 +68,20 @@ impl EddyProfile {
     pub fn of(fluid: &FluidModel) -> EddyProfile {
         let grid = &fluid.grid;
         let z = (1..=grid.n[2]).map(|k| grid.z_centre(k)).collect();
-        let nu_t = crate::diagnostics::profile(fluid, &fluid.eddy_viscosity);
         let u = crate::diagnostics::velocity_profile(fluid);
+        let nu_t = match fluid.parameters.turbulence {
+            Turbulence::MixingLength { kappa } => {
+                let porosity = crate::diagnostics::profile(fluid, &fluid.porosity);
+                let lengths = column_mixing_lengths(&porosity, grid.h[2], kappa);
+                let shear = shear_profile(&u, grid.h[2]);
+                lengths
+                    .iter()
+                    .zip(&shear)
+                    .map(|(l, s)| l * l * s.abs())
+                    .collect()
+            }
+            _ => crate::diagnostics::profile(fluid, &fluid.eddy_viscosity),
+        };
         EddyProfile::from_profiles(z, &nu_t, &u, grid.h[2])
     }
 
@@ -86,6 +100,17 @@ impl EddyProfile {
             |values: &[f64]| values[upper - 1] + weight * (values[upper] - values[upper - 1]);
         (blend(&self.sigma), blend(&self.lifetime))
     }
+}
+
+/// dU/dz (1/s) of a profile on layers `dz` (m) apart: central differences, one-sided at the ends.
+fn shear_profile(u: &[f64], dz: f64) -> Vec<f64> {
+    let layers = u.len();
+    (0..layers)
+        .map(|k| {
+            let (below, above) = (k.saturating_sub(1), (k + 1).min(layers - 1));
+            (u[above] - u[below]) / ((above - below).max(1) as f64 * dz)
+        })
+        .collect()
 }
 
 /// SplitMix64 (Steele, Lea & Flood 2014): a 64-bit mix of a counter.

@@ -141,23 +141,35 @@ fn fluid_weight(porosity: f64) -> f64 {
     (1.0 - (1.0 - porosity) / PACKED_SOLID_FRACTION).clamp(0.0, 1.0)
 }
 
+/// Mixing lengths `l = kappa zeta sqrt(1 - zeta / h)` (m) of a column of cells `dz` (m) high
+/// with the porosities `porosity` (bottom first): `zeta` is counted through the fluid part of
+/// the column (cells weighted by `1 - c / c_max`), `h` is the column's fluid depth.
+pub fn column_mixing_lengths(porosity: &[f64], dz: f64, kappa: f64) -> Vec<f64> {
+    let depth: f64 = porosity.iter().map(|&eps| fluid_weight(eps) * dz).sum();
+    let mut below = 0.0;
+    porosity
+        .iter()
+        .map(|&eps| {
+            let weight = fluid_weight(eps);
+            let zeta = below + 0.5 * weight * dz;
+            below += weight * dz;
+            if depth > 0.0 {
+                kappa * zeta * (1.0 - zeta / depth).max(0.0).sqrt()
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
 /// Multiply `|S|` in `nu_t` by `l^2`, `l = kappa zeta sqrt(1 - zeta / h)`, column by column.
 fn apply_mixing_length(grid: &Grid, kappa: f64, porosity: &[f64], nu_t: &mut [f64]) {
-    let dz = grid.h[2];
     for j in 1..=grid.n[1] {
         for i in 1..=grid.n[0] {
-            let column = (1..=grid.n[2]).map(|k| grid.idx(i, j, k));
-            let depth: f64 = column.clone().map(|n| fluid_weight(porosity[n]) * dz).sum();
-            let mut below = 0.0;
-            for n in column {
-                let weight = fluid_weight(porosity[n]);
-                let zeta = below + 0.5 * weight * dz;
-                below += weight * dz;
-                let length = if depth > 0.0 {
-                    kappa * zeta * (1.0 - zeta / depth).max(0.0).sqrt()
-                } else {
-                    0.0
-                };
+            let column: Vec<usize> = (1..=grid.n[2]).map(|k| grid.idx(i, j, k)).collect();
+            let eps: Vec<f64> = column.iter().map(|&n| porosity[n]).collect();
+            let lengths = column_mixing_lengths(&eps, grid.h[2], kappa);
+            for (n, length) in column.into_iter().zip(lengths) {
                 nu_t[n] *= length * length;
             }
         }

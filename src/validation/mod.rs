@@ -223,7 +223,7 @@ fn bedload_turb_dem(quick: bool) -> ValidationCase {
         conditions: vec![
             "glass spheres D = 6 mm, rho_s = 2500 kg/m^3, friction 0.4, restitution 0.7".into(),
             "slope S = 0.05 driving both phases by gravity; domain 0.183 m high, free surface".into(),
-            "theta about 0.6 (depends on the bed level chosen); the run averages over 15-30 s".into(),
+            "theta about 0.6 (depends on the bed level chosen); the run averages over 10-20 s".into(),
         ],
         checks: vec![Check {
             key: "q_star",
@@ -247,7 +247,7 @@ fn bedload_turb_dem(quick: bool) -> ValidationCase {
             // 0.183 m in all, less the rough layer and the 12.4 D bed of the reference.
             water_depth: Some(0.183 - 13.4 * 6.0e-3),
             log_law_start: true,
-            end: if quick { 4.0 } else { 30.0 },
+            end: if quick { 4.0 } else { 20.0 },
             quick,
         },
         kind: Kind::Steady(ProfileReference {
@@ -278,7 +278,7 @@ fn maurin_2016(quick: bool) -> ValidationCase {
             "spheres D = 6 mm, rho_s = 2500 kg/m^3, friction 0.4, restitution 0.5".into(),
             "slope 0.05, bed 10 D under 17.5 D of water; theta = 0.468 (max Reynolds stress)"
                 .into(),
-            "the run averages over 15-30 s".into(),
+            "the run averages over 10-20 s".into(),
         ],
         checks: vec![Check {
             key: "q_star",
@@ -301,7 +301,7 @@ fn maurin_2016(quick: bool) -> ValidationCase {
             shields: 0.468,
             water_depth: Some(17.5 * 6.0e-3),
             log_law_start: true,
-            end: if quick { 4.0 } else { 30.0 },
+            end: if quick { 4.0 } else { 20.0 },
             quick,
         },
         kind: Kind::Steady(ProfileReference {

@@ -9,13 +9,13 @@
 //! |---|---|
 //! | plan of the column | `PLAN_GRAINS` = 16 x 8 grain diameters, periodic in x and y (`--quick`: 8 x 4) |
 //! | cells | 4 D across; vertically D x clamp(round(delta_s / 10 D), 1, 4), so at least about ten cells span the expected sheet layer |
-//! | porosity kernel | one cell (`kernel_width = 0`) |
+//! | porosity kernel | hat of half-width 2 D (at least a cell): narrower kernels on cells of 1 D let d(eps)/dt drive metre-per-second vertical velocities in the bed as grains cross the thin cells |
 //! | expected sheet layer and erosion | Dohmen-Janssen et al. (2001) eqs. 4-7: delta_s = 13 theta D and d_c = 4.5 theta D (35 and 7.8 for D < 0.2 mm) |
 //! | mobile bed | max(10 D, 3 d_c + 6 D) deep, at a packing of 0.6, on a hexagonal rough layer of fixed grains, poured and settled |
 //! | contacts | linear spring-dashpot, k_n from an overlap of 2 % of D (`target_overlap`) at an impact speed of max(0.3 m/s, 5 u*), u* = sqrt(theta (s - 1) g D); k_t = 2/7 k_n; restitution 0.9 and friction 0.4 unless the source gives them |
 //! | start | steady runs: the log law of u* over the bed (z0 = 2.5 D / 30), so the flow does not jolt the bed; oscillatory runs: at rest, at the free stream's zero up-crossing |
 //! | drag | Di Felice (1994), valid from Stokes flow to Re_p of 10^4 (the validation spans Re_p = 5 to 500); where the source measured the settling velocity w_s of its (non-spherical) grains, the drag is scaled by the factor that makes one grain settle at w_s in still water (`coupling.drag_factor`), as SedFoam's shape factor does |
-//! | turbulence | mixing length, free-slip lid |
+//! | turbulence | mixing length, free-slip lid; turbulent dispersion of the grains by the closure's random walk (`coupling.turbulent_dispersion`) |
 //! | time steps | fluid: CFL 0.4, at most 2e-4 s; DEM: t_c / 50 |
 //! | oscillatory runs | one period of spin-up, then `PERIODS` periods compared |
 //! | water above the bed in a tunnel column | max(20 mm, 2 delta_w), delta_w = 0.09 k_s (a / k_s)^0.82 the wave boundary layer (Fredsoe 1984 fit), k_s = 2.5 D, a = U_1 T / 2 pi |
@@ -259,7 +259,7 @@ impl Column {
              [contact]\ntarget_overlap = {TARGET_OVERLAP}\nimpact_speed = {impact_speed}\n\
              restitution = {}\ntangential_restitution = {}\nfriction = {}\n\n\
              [settle]\ndamping = 100.0\ntolerance = 1e-4\nmin_time = 0.02\nmax_time = 2.0\n\n\
-             [coupling]\ndrag = \"di_felice\"\nkernel_width = 0.0\ndrag_factor = {}\n\n\
+             [coupling]\ndrag = \"di_felice\"\nkernel_width = 2.0\ndrag_factor = {}\nturbulent_dispersion = true\n\n\
              [time]\nend = {end}\ndt = \"auto\"\ncfl = 0.4\nmax_dt = 2.0e-4\n\n\
              {output}",
             plan[0],
