@@ -123,6 +123,12 @@ fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), Strin
     Ok(())
 }
 
+/// A number with at most four significant decimals, trailing zeros dropped.
+fn short(value: f64) -> String {
+    let text = format!("{value:.4}");
+    text.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 fn print_list() {
     println!("# validation cases: name | what | checks (measured, tolerance)");
     for case in validation::registry(false) {
@@ -133,7 +139,7 @@ fn print_list() {
                 format!(
                     "{} = {} {} ({})",
                     check.key,
-                    check.measured,
+                    short(check.measured),
                     check.unit,
                     check.tolerance.describe(check.unit)
                 )

@@ -198,6 +198,9 @@ pub enum Tolerance {
     RelativeOrAbsolute { relative: f64, absolute: f64 },
     /// Same sign as the measurement and within the relative bound.
     SignAndRelative(f64),
+    /// Inside the band [low, high] widened by the fraction `margin` on both sides (a value
+    /// between two formulae).
+    Band { low: f64, high: f64, margin: f64 },
 }
 
 impl Tolerance {
@@ -214,6 +217,9 @@ impl Tolerance {
             }
             Tolerance::SignAndRelative(fraction) => {
                 model.signum() == measured.signum() && error <= fraction * measured.abs()
+            }
+            Tolerance::Band { low, high, margin } => {
+                model >= (1.0 - margin) * low && model <= (1.0 + margin) * high
             }
         }
     }
@@ -234,6 +240,10 @@ impl Tolerance {
             Tolerance::SignAndRelative(fraction) => {
                 format!("right sign and within {:.0} %", 100.0 * fraction)
             }
+            Tolerance::Band { low, high, margin } => format!(
+                "within {low:.3}-{high:.3}{unit} widened by {:.0} %",
+                100.0 * margin
+            ),
         }
     }
 }
@@ -335,5 +345,12 @@ mod tests {
         assert!(!Tolerance::SignAndRelative(0.3).passes(38.9, -38.9));
         assert!(Tolerance::SignAndRelative(0.3).passes(38.9, 45.0));
         assert!(!Tolerance::Absolute(6e-3).passes(0.0164, f64::NAN));
+        let band = Tolerance::Band {
+            low: 2.0,
+            high: 4.0,
+            margin: 0.3,
+        };
+        assert!(band.passes(3.0, 1.5) && band.passes(3.0, 5.1));
+        assert!(!band.passes(3.0, 1.3) && !band.passes(3.0, 5.3));
     }
 }

@@ -12,7 +12,9 @@
 //!   the Einstein number q*, the level where phi = 0.08 and phi(z);
 //! - oscillatory-tunnel net transport: any tunnel row of Kranenburg et al. (2013) Table 1, by
 //!   its condition name;
-//! - erosion depth and sheet-flow thickness: any row of Dohmen-Janssen et al. (2001) Table 2.
+//! - erosion depth and sheet-flow thickness: any row of Dohmen-Janssen et al. (2001) Table 2;
+//! - steady bedload into sheet flow: a sweep of the Shields number from 0.1 to 2 beside the
+//!   Meyer-Peter & Mueller to Wong & Parker band (no data file).
 
 pub mod data;
 pub mod metrics;
@@ -71,6 +73,9 @@ pub enum Kind {
     Tunnel { closed_1dv: f64, open_1dv: f64 },
     /// Erosion depth and sheet-flow thickness.
     Erosion,
+    /// Steady transport beside the band of two bedload formulae at the run's own Shields
+    /// number: Wong & Parker (2006) below, Meyer-Peter & Mueller (1948) above.
+    Band,
 }
 
 /// A validation case.
@@ -646,6 +651,64 @@ pub fn erosion_case(row: &ErosionRow) -> ValidationCase {
     }
 }
 
+/// Shields numbers of the steady sweep from bedload into sheet flow.
+pub const SWEEP_SHIELDS: [f64; 4] = [0.1, 0.3, 1.0, 2.0];
+
+/// One point of the steady sweep: 0.25 mm quartz under 40 D of water, driven by the pressure
+/// gradient that gives the bed the Shields number `theta` (rho a H = theta (rho_s - rho) g D).
+pub fn sweep_case(theta: f64, quick: bool) -> ValidationCase {
+    let diameter = 2.5e-4;
+    let depth = 40.0 * diameter;
+    let reduced = (QUARTZ - WATER) * crate::forcing::GRAVITY * diameter;
+    let acceleration = theta * reduced / (WATER * depth);
+    let (wong_parker, mpm) = (
+        crate::formulae::steady::wong_parker(theta),
+        crate::formulae::steady::meyer_peter_muller(theta),
+    );
+    ValidationCase {
+        name: format!("shields_{}", format!("{theta:.1}").replace('.', "_")),
+        title: format!(
+            "Steady bedload into sheet flow, 0.25 mm quartz at theta = {theta} (the Meyer-Peter & Mueller to Wong & Parker band)"
+        ),
+        reference: "Meyer-Peter, E., Mueller, R. (1948), Proc. 2nd IAHR Congress, Stockholm;                     Wong, M., Parker, G. (2006), J. Hydraul. Eng. 132(11), 1159-1168."
+            .into(),
+        sources: Vec::new(),
+        conditions: vec![
+            format!("quartz D = 0.25 mm under 40 D = 10 mm of water, driven at a = {acceleration:.4} m/s^2"),
+            "the band is evaluated at the run's own bed Shields number (tau_bed at the initial still bed), averaged over the second half of the run (1.5-3 s; --quick: 0.25-0.5 s)".into(),
+        ],
+        checks: vec![Check {
+            key: "phi_band",
+            what: "Einstein number Phi = q_s / sqrt((s - 1) g D^3) in the Wong & Parker to Meyer-Peter & Mueller band".into(),
+            unit: "",
+            measured: (wong_parker * mpm).sqrt(),
+            tolerance: Tolerance::Band {
+                low: wong_parker,
+                high: mpm,
+                margin: 0.3,
+            },
+        }],
+        column: Column {
+            material: Material {
+                diameter,
+                grain_density: QUARTZ,
+                fluid_density: WATER,
+                viscosity: WATER * NU_WATER,
+                restitution: 0.9,
+                friction: 0.4,
+                settling_velocity: None,
+            },
+            drive: Drive::PressureGradient { acceleration },
+            shields: theta,
+            water_depth: Some(depth),
+            log_law_start: true,
+            end: if quick { 0.5 } else { 3.0 },
+            quick,
+        },
+        kind: Kind::Band,
+    }
+}
+
 /// Every case of the validation set (`--quick`: the small versions of the steady ones).
 pub fn registry(quick: bool) -> Vec<ValidationCase> {
     let mut cases = vec![
@@ -653,6 +716,7 @@ pub fn registry(quick: bool) -> Vec<ValidationCase> {
         bedload_turb_dem(quick),
         maurin_2016(quick),
     ];
+    cases.extend(SWEEP_SHIELDS.iter().map(|&theta| sweep_case(theta, quick)));
     cases.extend(named_tunnel_rows().iter().map(tunnel_case));
     cases.extend(named_erosion_rows().iter().map(erosion_case));
     cases
@@ -664,7 +728,7 @@ pub fn find(name: &str, quick: bool, data: &std::path::Path) -> Result<Validatio
     let lower = name.to_lowercase();
     let steady = registry(quick)
         .into_iter()
-        .find(|case| case.name == lower && matches!(case.kind, Kind::Steady(_)));
+        .find(|case| case.name == lower && matches!(case.kind, Kind::Steady(_) | Kind::Band));
     if let Some(case) = steady {
         return Ok(case);
     }

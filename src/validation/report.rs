@@ -213,6 +213,7 @@ pub fn evaluate(case: &ValidationCase, run: &Path, data: &Path) -> Result<Evalua
             open_1dv,
         } => tunnel(case, [*closed_1dv, *open_1dv], &outputs, &mut evaluation)?,
         Kind::Erosion => erosion(case, &outputs, &mut evaluation)?,
+        Kind::Band => band(case, &outputs, &mut evaluation)?,
     }
     write_reports(&evaluation, run)?;
     Ok(evaluation)
@@ -627,6 +628,37 @@ fn phase_figure(run: &Run, period: f64, evaluation: &mut Evaluation) -> Result<(
         measured: Vec::new(),
     };
     write_figure(&run.directory, "validation_phase.png", &plot, evaluation)
+}
+
+/// Phi beside the Wong & Parker to Meyer-Peter & Mueller band at the run's mean Shields number.
+fn band(case: &ValidationCase, run: &Run, evaluation: &mut Evaluation) -> Result<(), String> {
+    let end = run.end();
+    let window = [0.5 * case.column.end_time().min(end), end];
+    let times = run.column("time")?;
+    let phi = metrics::time_mean(&times, &run.column("phi")?, window);
+    let theta = metrics::time_mean(&times, &run.column("theta")?, window);
+    let (low, high) = (
+        crate::formulae::steady::wong_parker(theta),
+        crate::formulae::steady::meyer_peter_muller(theta),
+    );
+    evaluation.notes.push(format!(
+        "averaged over t = {:.2} to {:.2} s: theta = {theta:.3} (target {}), Phi = {phi:.3}; Wong & Parker {low:.3}, Meyer-Peter & Mueller {high:.3} at that theta",
+        window[0], window[1], case.column.shields
+    ));
+    let check = case.checks.first().ok_or("a band case has its check")?;
+    let at_theta = super::Check {
+        measured: (low * high).sqrt(),
+        tolerance: metrics::Tolerance::Band {
+            low,
+            high,
+            margin: 0.3,
+        },
+        ..check.clone()
+    };
+    evaluation
+        .checks
+        .push(judge(&at_theta, at_theta.measured, phi));
+    Ok(())
 }
 
 fn erosion(case: &ValidationCase, run: &Run, evaluation: &mut Evaluation) -> Result<(), String> {
