@@ -871,3 +871,108 @@ pub fn write_summary(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::netcdf::{ProfileVariable, encode};
+
+    /// A run directory with a known answer: a free stream U = U1 sin(w t) of period T, a still
+    /// bed that drops 2 mm at every crest and 1 mm at every trough, a sheet top held 5 mm above
+    /// the crest's still bed in the time mean, and net transports per period given.
+    fn synthetic_run(case: &ValidationCase, directory: &Path, net: &[f64]) {
+        std::fs::create_dir_all(directory).unwrap();
+        std::fs::write(
+            directory.join("case.toml"),
+            case.column.case_text(&case.title),
+        )
+        .unwrap();
+        let period = period_of(case).unwrap();
+        let end = case.column.end_time();
+        let samples = (end / period * 72.0).round() as usize;
+        let mut series =
+            String::from("time,u_free_stream,q_s,phi,theta,still_bed,delta_s,wall_time\n");
+        for k in 0..=samples {
+            let t = k as f64 * end / samples as f64;
+            let u = (std::f64::consts::TAU * t / period).sin();
+            let bed = 0.01 - if u > 0.0 { 0.002 * u } else { -0.001 * u };
+            series.push_str(&format!("{t},{u},{},1,1,{bed},0.004,{t}\n", 1e-5 * u));
+        }
+        std::fs::write(directory.join("series.csv"), series).unwrap();
+        let mut periods = String::from(
+            "period,time_end,net_q_s,net_phi,q_s_lag_degrees,max_delta_s,max_erosion_depth\n",
+        );
+        for (index, q) in net.iter().enumerate() {
+            periods.push_str(&format!(
+                "{index},{},{q},0,0,0,0\n",
+                (index + 1) as f64 * period
+            ));
+        }
+        std::fs::write(directory.join("periods.csv"), periods).unwrap();
+        // Time-mean c(z) = 0.6 (1 - z / 0.016) on 1 mm layers: c = 0.08 at z = 13.87 mm, 5.87
+        // mm above the crest's still bed at 8 mm.
+        let z: Vec<f64> = (0..30).map(|k| (k as f64 + 0.5) * 1e-3).collect();
+        let c: Vec<f64> = z
+            .iter()
+            .map(|z| (0.6 * (1.0 - z / 0.016)).max(0.0))
+            .collect();
+        let rows = vec![c.clone(), c];
+        let variables = [ProfileVariable {
+            name: "c".into(),
+            units: "1".into(),
+            long_name: "solid volume fraction".into(),
+            rows,
+        }];
+        let bytes = encode("synthetic", &[0.0, end], &z, &variables);
+        std::fs::write(directory.join("profiles.nc"), bytes).unwrap();
+    }
+
+    #[test]
+    fn a_tunnel_run_is_judged_on_the_periods_after_the_spin_up() {
+        let case = super::super::tunnel_case(&super::super::named_tunnel_rows()[0]);
+        let directory =
+            std::env::temp_dir().join(format!("sheetflow-report-tunnel-{}", std::process::id()));
+        // Spin-up period 0 is left out: the mean of 40, 36 and 44 (x 1e-6 m^2/s) is 40.
+        synthetic_run(&case, &directory, &[-90e-6, 40e-6, 36e-6, 44e-6]);
+        let evaluation = evaluate(&case, &directory, Path::new("/nonexistent")).unwrap();
+        let check = &evaluation.checks[0];
+        assert!((check.model - 40.0).abs() < 1e-9, "{}", check.model);
+        assert!(check.pass, "40 against the measured 38.9");
+        assert!(directory.join("validation.md").is_file());
+        assert!(
+            directory
+                .join("plots/validation_net_transport.png")
+                .is_file()
+        );
+        let crest = evaluation
+            .notes
+            .iter()
+            .find(|note| note.starts_with("period 1: erosion"))
+            .unwrap();
+        assert!(
+            crest.contains("2.00 mm at the crest, 1.00 mm at the trough"),
+            "{crest}"
+        );
+        std::fs::remove_dir_all(&directory).unwrap();
+    }
+
+    #[test]
+    fn an_erosion_run_gives_the_crest_erosion_and_the_sheet_thickness() {
+        let case = super::super::erosion_case(&super::super::named_erosion_rows()[0]);
+        let directory =
+            std::env::temp_dir().join(format!("sheetflow-report-erosion-{}", std::process::id()));
+        synthetic_run(&case, &directory, &[]);
+        let evaluation = evaluate(&case, &directory, Path::new("/nonexistent")).unwrap();
+        let erosion = &evaluation.checks[0];
+        assert!((erosion.model - 2.0).abs() < 1e-3, "{}", erosion.model);
+        assert!(erosion.pass);
+        let thickness = &evaluation.checks[1];
+        let expected = 0.016e3 * (1.0 - 0.08 / 0.6) - 8.0;
+        assert!(
+            (thickness.model - expected).abs() < 1e-3,
+            "{} vs {expected}",
+            thickness.model
+        );
+        std::fs::remove_dir_all(&directory).unwrap();
+    }
+}
