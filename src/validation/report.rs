@@ -102,6 +102,35 @@ pub fn machine() -> String {
     format!("{model} ({cores} cores{vector})")
 }
 
+/// The program (version and commit) and threads of the run's invocations, from its
+/// `provenance.toml`; this program where there is none.
+fn run_program(run: &Path) -> String {
+    let Ok(text) = std::fs::read_to_string(run.join("provenance.toml")) else {
+        return crate::PROGRAM.to_string();
+    };
+    let value = |line: &str, key: &str| {
+        line.strip_prefix(key).map(|rest| {
+            rest.trim_start_matches([' ', '='])
+                .trim_matches('"')
+                .to_string()
+        })
+    };
+    let mut runs = Vec::new();
+    let mut program = String::new();
+    for line in text.lines() {
+        if let Some(found) = value(line, "program") {
+            program = found;
+        } else if let Some(threads) = value(line, "threads") {
+            runs.push(format!("{program}, {threads} thread(s)"));
+        }
+    }
+    if runs.is_empty() {
+        crate::PROGRAM.to_string()
+    } else {
+        runs.join("; then ")
+    }
+}
+
 fn read_table(path: &Path) -> Result<Table, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|error| format!("cannot read {}: {error}", path.display()))?;
@@ -193,7 +222,7 @@ pub fn evaluate(case: &ValidationCase, run: &Path, data: &Path) -> Result<Evalua
             .and_then(|wall| wall.last().copied())
             .unwrap_or(f64::NAN),
         machine: machine(),
-        program: crate::PROGRAM.to_string(),
+        program: run_program(run),
         figures: Vec::new(),
     };
     let complete = outputs.end() >= case.column.end_time() * (1.0 - 1e-9);
@@ -419,6 +448,8 @@ fn steady_figures(
                         millimetres_above(z * reference.z_scale, measured.still_bed),
                     )
                 })
+                // A DEM profile writes 0 where it has no grains: above the bed that is no datum.
+                .filter(|(u, height)| *u != 0.0 || *height <= 0.0)
                 .collect(),
         });
     }
