@@ -172,7 +172,7 @@ fn revil_baudard_2015(quick: bool) -> ValidationCase {
             },
             Check {
                 key: "z_phi_008",
-                what: "height of phi = 0.08 above the packed bed".into(),
+                what: "height of phi = 0.08 above the still bed".into(),
                 unit: "mm",
                 measured: 16.4,
                 tolerance: Tolerance::Absolute(2.0 * diameter * 1e3),

@@ -342,8 +342,12 @@ fn steady(
     let model_height = (model.sheet_top - model.still_bed) * 1e3;
     let measured_height = (measured.sheet_top - measured.still_bed) * 1e3;
     evaluation.notes.push(format!(
-        "still-bed level (grain velocity at {:.0} % of its largest): model z = {:.2} mm, measured z = {:.2} mm in the source's axis; heights are compared from there up",
+        "still-bed level (where the grain velocity reaches {:.0} % of the largest {} velocity): model z = {:.2} mm, measured z = {:.2} mm in the source's axis; heights are compared from there up",
         100.0 * metrics::MOVING_FRACTION,
+        match reference.moving_reference {
+            MovingReference::Grains => "grain",
+            MovingReference::FluidAbove => "fluid",
+        },
         model.still_bed * 1e3,
         measured.still_bed * 1e3
     ));
