@@ -106,6 +106,10 @@ fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), Strin
     let mut failures = Vec::new();
     for case in validation::registry(request.quick) {
         let directory = root.join(directory_name(&case, request.quick));
+        if request.report_only && !directory.join("series.csv").is_file() {
+            failures.push((case.name.clone(), "not run yet".to_string()));
+            continue;
+        }
         match run_and_evaluate(&case, &directory, data, request, run) {
             Ok(evaluation) => {
                 print_evaluation(&evaluation, &directory);

@@ -51,6 +51,8 @@ pub struct Evaluation {
     pub program: String,
     /// Figures, relative to the run directory.
     pub figures: Vec<String>,
+    /// Whether the run reached its end time.
+    pub complete: bool,
 }
 
 impl Evaluation {
@@ -224,9 +226,9 @@ pub fn evaluate(case: &ValidationCase, run: &Path, data: &Path) -> Result<Evalua
         machine: machine(),
         program: run_program(run),
         figures: Vec::new(),
+        complete: outputs.end() >= case.column.end_time() * (1.0 - 1e-9),
     };
-    let complete = outputs.end() >= case.column.end_time() * (1.0 - 1e-9);
-    if !complete {
+    if !evaluation.complete {
         evaluation.notes.push(format!(
             "INCOMPLETE: the run reached t = {:.3} s of {} s; the numbers below use what there is",
             outputs.end(),
@@ -819,16 +821,25 @@ pub fn write_summary(
     let mut ratio_points = Vec::new();
     for (evaluation, _) in evaluations {
         for check in &evaluation.checks {
+            let unit = if check.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", check.unit)
+            };
+            let result = match (check.pass, evaluation.complete) {
+                (true, true) => "pass",
+                (false, true) => "FAIL",
+                (true, false) => "pass (run incomplete)",
+                (false, false) => "FAIL (run incomplete)",
+            };
             text.push_str(&format!(
-                "| {} | {} ({}) | {} | {} | {} | {} | {} | {} | {:.0} |\n",
+                "| {} | {}{unit} | {} | {} | {} | {} | {result} | {} | {:.0} |\n",
                 evaluation.name,
                 check.key,
-                check.unit,
                 format_value(check.measured),
                 format_value(check.model),
                 percent(check.relative_error),
                 check.tolerance,
-                if check.pass { "pass" } else { "FAIL" },
                 evaluation.grains,
                 evaluation.wall_seconds
             ));
@@ -841,9 +852,7 @@ pub fn write_summary(
         }
     }
     for (name, error) in failures {
-        text.push_str(&format!(
-            "| {name} | did not run: {error} | | | | | FAIL | | |\n"
-        ));
+        text.push_str(&format!("| {name} | {error} | | | | | not run | | |\n"));
     }
     text.push_str("\nMachine and program of each run:\n\n");
     for (evaluation, _) in evaluations {
