@@ -122,7 +122,7 @@ fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), Strin
         }
     }
     let results = request.results.clone().unwrap_or(root);
-    report::write_summary(&evaluations, &failures, &results)?;
+    validation::summary::write_summary(&evaluations, &failures, &results)?;
     println!("summary: {}", results.join("RESULTS.md").display());
     Ok(())
 }

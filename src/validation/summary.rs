@@ -1,0 +1,195 @@
+//! The written reports: `validation.md` and `validation.json` of one case, and `RESULTS.md`,
+//! `summary.json` and `figures/validation_summary.png` of a set of cases.
+
+use std::path::{Path, PathBuf};
+
+use super::report::Evaluation;
+use crate::output::plot::{LinePlot, Series};
+use crate::output::write_atomic;
+
+fn format_value(value: f64) -> String {
+    if !value.is_finite() {
+        "-".into()
+    } else if value != 0.0 && (value.abs() >= 1e4 || value.abs() < 1e-2) {
+        format!("{value:.3e}")
+    } else {
+        format!("{value:.3}")
+    }
+}
+
+fn percent(value: f64) -> String {
+    if value.is_finite() {
+        format!("{:+.0} %", 100.0 * value)
+    } else {
+        "-".into()
+    }
+}
+
+/// `validation.md` of one case.
+pub fn markdown(evaluation: &Evaluation) -> String {
+    let mut text = format!(
+        "# {}\n\n{}\n\n## Conditions\n\n",
+        evaluation.title, evaluation.reference
+    );
+    for line in &evaluation.conditions {
+        text.push_str(&format!("- {line}\n"));
+    }
+    text.push_str("\n## Checks\n\n| check | unit | measured | model | error | tolerance | result |\n|---|---|---|---|---|---|---|\n");
+    for check in &evaluation.checks {
+        text.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} |\n",
+            check.what,
+            check.unit,
+            format_value(check.measured),
+            format_value(check.model),
+            percent(check.relative_error),
+            check.tolerance,
+            if check.pass { "pass" } else { "FAIL" }
+        ));
+    }
+    text.push_str("\n## Notes\n\n");
+    for line in &evaluation.notes {
+        text.push_str(&format!("- {line}\n"));
+    }
+    text.push_str(&format!(
+        "\n## Run\n\n- {} grains, {:.2} s simulated in {:.0} s of wall time\n- {}\n- {}\n\n",
+        evaluation.grains,
+        evaluation.simulated_seconds,
+        evaluation.wall_seconds,
+        evaluation.machine,
+        evaluation.program
+    ));
+    for figure in &evaluation.figures {
+        text.push_str(&format!("![{figure}]({figure})\n"));
+    }
+    text
+}
+
+pub(super) fn write_reports(evaluation: &Evaluation, run: &Path) -> Result<(), String> {
+    let json = serde_json::to_string_pretty(evaluation)
+        .map_err(|error| format!("cannot encode validation.json: {error}"))?;
+    for (name, bytes) in [
+        ("validation.md", markdown(evaluation).into_bytes()),
+        ("validation.json", json.into_bytes()),
+    ] {
+        let path = run.join(name);
+        write_atomic(&path, &bytes)
+            .map_err(|error| format!("cannot write {}: {error}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// `RESULTS.md`, `summary.json` and `figures/` of a set of evaluations, into `directory`;
+/// each case's figures are copied as `figures/<case>_<figure>.png`.
+pub fn write_summary(
+    evaluations: &[(Evaluation, PathBuf)],
+    failures: &[(String, String)],
+    directory: &Path,
+) -> Result<(), String> {
+    let figures = directory.join("figures");
+    std::fs::create_dir_all(&figures)
+        .map_err(|error| format!("cannot create {}: {error}", figures.display()))?;
+    let mut text = String::from(
+        "# Validation results\n\nMade by `sheetflow validate --all` (see the README, section \
+         Validation); every case is built by one recipe (`src/validation/recipe.rs`), with no \
+         parameter tuned per case. A case that misses its tolerance stays here as a FAIL, with \
+         what was found about why in its notes.\n\n| case | check | measured | model | error | \
+         tolerance | result | grains | wall time (s) |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut ratio_points = Vec::new();
+    for (evaluation, _) in evaluations {
+        for check in &evaluation.checks {
+            let unit = if check.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", check.unit)
+            };
+            let result = match (check.pass, evaluation.complete) {
+                (true, true) => "pass",
+                (false, true) => "FAIL",
+                (true, false) => "pass (run incomplete)",
+                (false, false) => "FAIL (run incomplete)",
+            };
+            text.push_str(&format!(
+                "| {} | {}{unit} | {} | {} | {} | {} | {result} | {} | {:.0} |\n",
+                evaluation.name,
+                check.key,
+                format_value(check.measured),
+                format_value(check.model),
+                percent(check.relative_error),
+                check.tolerance,
+                evaluation.grains,
+                evaluation.wall_seconds
+            ));
+            if check.measured != 0.0 {
+                ratio_points.push((
+                    ratio_points.len() as f64 + 1.0,
+                    check.model / check.measured,
+                ));
+            }
+        }
+    }
+    for (name, error) in failures {
+        text.push_str(&format!("| {name} | {error} | | | | | not run | | |\n"));
+    }
+    text.push_str("\nMachine and program of each run:\n\n");
+    for (evaluation, _) in evaluations {
+        text.push_str(&format!(
+            "- {}: {}; {}\n",
+            evaluation.name, evaluation.machine, evaluation.program
+        ));
+    }
+    text.push_str("\n## Notes per case\n");
+    for (evaluation, run) in evaluations {
+        text.push_str(&format!(
+            "\n### {}\n\n{}\n\n",
+            evaluation.name, evaluation.title
+        ));
+        for line in &evaluation.notes {
+            text.push_str(&format!("- {line}\n"));
+        }
+        text.push('\n');
+        for figure in &evaluation.figures {
+            let name = Path::new(figure)
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let copy = format!("figures/{}_{name}", evaluation.name);
+            std::fs::copy(run.join(figure), directory.join(&copy))
+                .map_err(|error| format!("cannot copy {figure}: {error}"))?;
+            text.push_str(&format!("![{copy}]({copy})\n"));
+        }
+    }
+    let count = ratio_points.len() as f64;
+    let band = |label: &str, value: f64| Series {
+        label: label.to_string(),
+        points: vec![(0.5, value), (count + 0.5, value)],
+    };
+    let plot = LinePlot {
+        title: "model / measured, every check".into(),
+        x_label: "check (in the order of the table)".into(),
+        y_label: "model / measured".into(),
+        series: vec![band("1", 1.0), band("0.7", 0.7), band("1.3", 1.3)],
+        log_x: false,
+        dots: false,
+        measured: vec![Series {
+            label: "sheetflow".into(),
+            points: ratio_points,
+        }],
+    };
+    write_atomic(&figures.join("validation_summary.png"), &plot.render())
+        .map_err(|error| format!("cannot write the summary figure: {error}"))?;
+    text.push_str("\n![figures/validation_summary.png](figures/validation_summary.png)\n");
+    let json =
+        serde_json::to_string_pretty(&evaluations.iter().map(|(e, _)| e).collect::<Vec<_>>())
+            .map_err(|error| format!("cannot encode summary.json: {error}"))?;
+    for (name, bytes) in [
+        ("RESULTS.md", text.into_bytes()),
+        ("summary.json", json.into_bytes()),
+    ] {
+        let path = directory.join(name);
+        write_atomic(&path, &bytes)
+            .map_err(|error| format!("cannot write {}: {error}", path.display()))?;
+    }
+    Ok(())
+}
