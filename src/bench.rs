@@ -1,5 +1,5 @@
 //! Throughput benchmarks (`sheetflow bench`): wall time of full fluid steps (predictor +
-//! projection) on standard grids, reported as one line each in the form of design.md §3.
+//! projection) on standard grids, reported as one line each in the form of docs/design.md §3.
 
 use std::time::Instant;
 

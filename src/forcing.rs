@@ -1,5 +1,5 @@
 //! Forcing: the horizontal body force per unit mass `a(t)` (m/s^2) that stands for the
-//! wave/current pressure gradient, `a = -(1/rho) dp_driving/dx` (physics.md §1, thesis 4.4).
+//! wave/current pressure gradient, `a = -(1/rho) dp_driving/dx` (docs/theory.md §1, thesis 4.4).
 //!
 //! For a free stream `U0(t)` outside the boundary layer (an oscillatory flow tunnel),
 //! `a(t) = dU0/dt`; a constant `mean_acceleration` adds a current. Kinds:

@@ -1,6 +1,6 @@
 //! sheetflow: a CFD–DEM solver for sand transport in sheet flow.
 //!
-//! Layout (design.md §2): `case` reads and validates case files; `grid` is the staggered grid
+//! Layout (docs/design.md §2): `case` reads and validates case files; `grid` is the staggered grid
 //! and its flag matrix; `fluid` the volume-averaged incompressible flow solver; `forcing` the
 //! driving body force a(t); `diagnostics` the derived flow quantities; `output` the file
 //! writers; `simulation` the time loop that joins them; `bench` the throughput benchmarks.

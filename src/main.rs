@@ -1,4 +1,4 @@
-//! The `sheetflow` command line (design.md §3): run, check, bench, formula, validate.
+//! The `sheetflow` command line (docs/design.md §3): run, check, bench, formula, validate.
 
 mod formula_command;
 mod validate_command;

@@ -1,5 +1,5 @@
 //! The simulation: owns a model, the time-step policy, the stop time and the output writers,
-//! and runs the time loop (design.md §1; Oceananigans' `Simulation` is the pattern). The model
+//! and runs the time loop (docs/design.md §1; Oceananigans' `Simulation` is the pattern). The model
 //! does no I/O; everything written to disk is written here, through `output`.
 
 use std::path::{Path, PathBuf};
@@ -1340,7 +1340,7 @@ fn mean_acceleration(body_force: &BodyForce, start: f64, end: f64) -> f64 {
 }
 
 /// The sediment columns of `series.csv`: q_s, Phi, tau_column, tau_bed, theta, still bed, sheet
-/// top, delta_s, erosion depth (physics.md §4). Both stresses come from momentum balances over
+/// top, delta_s, erosion depth (docs/theory.md §4). Both stresses come from momentum balances over
 /// the interval since the last output, with P_x the x momentum of fluid, mobile grains and the
 /// exchange still owed, and the driving pressure gradient `rho a` acting on fluid and grains
 /// alike (model A):

@@ -1,5 +1,5 @@
 //! The command line: bad case files fail cleanly with a message naming the key, `--set`
-//! overrides, `check`, and the output directory of design.md §3.
+//! overrides, `check`, and the output directory of docs/design.md §3.
 
 mod common;
 

@@ -1,8 +1,8 @@
-//! A single quartz grain released in still water reaches its terminal velocity (physics.md §6):
+//! A single quartz grain released in still water reaches its terminal velocity (docs/theory.md §6):
 //! `w^2 = 4 (s - 1) g D / (3 C_d(Re))`, Schiller–Naumann `C_d = 24/Re (1 + 0.15 Re^0.687)`,
 //! solved here by fixed-point iteration. One-way coupling must match within 0.5 %; four-way
 //! coupling on cells of 3.5 D within 3 % (the fluid velocity at the grain then contains part of
-//! its own wake: the self-induced velocity error of physics.md §7).
+//! its own wake: the self-induced velocity error of docs/theory.md §7).
 
 mod common;
 

@@ -1,4 +1,4 @@
-//! Settled beds (physics.md §2): packing, the weight on the floor, a rough bed that does not
+//! Settled beds (docs/theory.md §2): packing, the weight on the floor, a rough bed that does not
 //! slide as a block, and results independent of threads and of neighbour-list rebuilds.
 
 use sheetflow::particles::bed::{self, Random, SizeDistribution};

@@ -1,5 +1,5 @@
 //! DEM contact benchmarks: Chung & Ooi (2011) tests 1–4, momentum conservation, periodic
-//! contacts, and the tangential history on a slope (physics.md §2, §6).
+//! contacts, and the tangential history on a slope (docs/theory.md §2, §6).
 
 use sheetflow::particles::contact::{ContactModel, HertzMindlin, LinearSpringDashpot};
 use sheetflow::particles::{DemModel, ParticleBox, Particles, Wall};

@@ -115,7 +115,7 @@ pub fn lubrication(case: &Case) -> Option<Lubrication> {
 }
 
 /// Advice: cells finer than two diameters make the self-induced velocity error grow
-/// (physics.md §7). What counts is the volume a grain's force is spread over, so the size
+/// (docs/theory.md §7). What counts is the volume a grain's force is spread over, so the size
 /// compared is the side of a cube of one cell's volume (flat cells of 1 D x 4 D x 4 D are fine).
 pub(super) fn warnings(case: &Case) -> Vec<String> {
     let (Some(_), Some(particles)) = (&case.coupling, &case.particles) else {

@@ -1,4 +1,4 @@
-//! The case file schema (design.md §3): every table and key, its unit, default and range.
+//! The case file schema (docs/design.md §3): every table and key, its unit, default and range.
 //! Unknown keys are rejected by serde (`deny_unknown_fields`); ranges and combinations are
 //! checked in `validate`.
 
@@ -669,7 +669,7 @@ pub enum CouplingModeName {
     FourWay,
 }
 
-/// `[coupling]`: fluid-particle coupling (physics.md §3). Without this table particles and fluid
+/// `[coupling]`: fluid-particle coupling (docs/theory.md §3). Without this table particles and fluid
 /// do not interact.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]

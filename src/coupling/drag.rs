@@ -1,4 +1,4 @@
-//! Drag laws (physics.md §3), behind the [`DragLaw`] trait and chosen by name.
+//! Drag laws (docs/theory.md §3), behind the [`DragLaw`] trait and chosen by name.
 //!
 //! Every law returns the drag coefficient `K_a` (kg/s) of one grain, so that the drag on it is
 //!
@@ -63,7 +63,7 @@ pub fn schiller_naumann_cd_re(reynolds: f64) -> f64 {
 }
 
 /// Koch & Hill (2001) with the coefficients of Van der Hoef et al. (2005), as the thesis uses
-/// it (physics.md §3): with `phi = 1 - eps` and `Re_p = eps rho |u - v| D / mu`,
+/// it (docs/theory.md §3): with `phi = 1 - eps` and `Re_p = eps rho |u - v| D / mu`,
 /// `beta = 18 mu eps^2 phi / D^2 (F0(phi) + 0.5 F3(phi) Re_p)`,
 /// `F0 = (1 + 3 sqrt(phi/2) + (135/64) phi ln phi + 16.14 phi) / (1 + 0.681 phi - 8.48 phi^2 + 8.16 phi^3)`
 /// for phi < 0.4, `F0 = 10 phi / eps^3` above, `F3 = 0.0673 + 0.212 phi + 0.0232 / eps^5`.

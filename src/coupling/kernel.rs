@@ -1,4 +1,4 @@
-//! The particle-grid kernel (physics.md §3 "Porosity"; design.md §2): the weights that build the
+//! The particle-grid kernel (docs/theory.md §3 "Porosity"; docs/design.md §2): the weights that build the
 //! porosity from grain volumes, spread the grains' reaction onto the fluid, and interpolate the
 //! fluid to the grains — one set of weights for all three, so that what is spread is what is
 //! interpolated.
@@ -9,7 +9,7 @@
 //! its volume. Nodes are cell centres or the faces normal to an axis (the staggered velocity
 //! points). Along periodic axes the nodes wrap; at walls the part of the kernel beyond the wall is
 //! mirrored back into the domain (a grain touching the floor keeps all its volume in the first
-//! cells, physics.md §7). The velocity on a wall face is prescribed, not solved for, so what
+//! cells, docs/theory.md §7). The velocity on a wall face is prescribed, not solved for, so what
 //! would land on a wall face goes to the first face inside instead: every grain's reaction
 //! reaches the fluid, and the grain volume on the solved faces is the grains' volume.
 

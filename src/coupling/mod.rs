@@ -1,4 +1,4 @@
-//! Four-way coupling of the fluid and the particles (physics.md §3; thesis 4.3). The only module
+//! Four-way coupling of the fluid and the particles (docs/theory.md §3; thesis 4.3). The only module
 //! that knows both phases.
 //!
 //! Forces of the fluid on grain a, with `u`, `grad p'` and `curl u` brought to the grain by the
@@ -12,7 +12,7 @@
 //! F_l  = Saffman–Mei shear lift                                        (see [`lift`])
 //! ```
 //!
-//! The fluid sees `-eps grad p'` in its own equation (model A, physics.md §7) and the reaction of
+//! The fluid sees `-eps grad p'` in its own equation (model A, docs/theory.md §7) and the reaction of
 //! drag, added mass and lift: `-(1/V_cell) sum_a w_a F_a`. One fluid step of `dt` goes:
 //!
 //! 1. [`Coupling::before_fluid_step`]: at the grain positions `x_a^n`, spread the grain volumes

@@ -1,4 +1,4 @@
-//! Diagnostics of periodic (wave) forcing of period T (physics.md §4): profiles averaged over
+//! Diagnostics of periodic (wave) forcing of period T (docs/theory.md §4): profiles averaged over
 //! phase bins after a spin-up, and per period the net transport rate and the phase lag of the
 //! transport rate behind the free stream.
 //!

@@ -1,4 +1,4 @@
-//! Sediment diagnostics (physics.md §4; thesis chapter 2): transport rate, per-layer profiles of
+//! Sediment diagnostics (docs/theory.md §4; thesis chapter 2): transport rate, per-layer profiles of
 //! the grains, and the levels of the sheet-flow layer.
 //!
 //! ```text

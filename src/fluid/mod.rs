@@ -1,4 +1,4 @@
-//! The fluid: volume-averaged incompressible Navier–Stokes on the staggered grid (physics.md §1).
+//! The fluid: volume-averaged incompressible Navier–Stokes on the staggered grid (docs/theory.md §1).
 //!
 //! ```text
 //! d(eps)/dt + div(eps u) = 0
@@ -21,7 +21,7 @@
 //!
 //! With particles (issue 4) the predictor also carries the momentum exchange of the coupling,
 //! `rho eps (u* - u^n)/dt = ... - K u* + S` per face, with the drag coefficient K on the diagonal
-//! (semi-implicit, physics.md §7) and the explicit source S; see [`Exchange`]. When the porosity
+//! (semi-implicit, docs/theory.md §7) and the explicit source S; see [`Exchange`]. When the porosity
 //! changes, the face velocities are rescaled so that `eps u` — the fluid momentum per volume —
 //! is unchanged: together with the conservative advection this is `d(eps u)/dt + div(eps u u)`.
 //!

@@ -1,4 +1,4 @@
-//! Momentum tendencies of the volume-averaged equations (physics.md §1), per unit density:
+//! Momentum tendencies of the volume-averaged equations (docs/theory.md §1), per unit density:
 //!
 //! ```text
 //! H_q = -div(eps u u_q) + div(eps nu_e (grad u_q + d u / d x_q))      (m/s^2 times eps)

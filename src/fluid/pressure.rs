@@ -9,7 +9,7 @@
 //! with `eps_d±` the porosity on the two faces of the cell along axis d. Walls carry no flux
 //! (Neumann), a prescribed-pressure face has `phi = 0` on the face (Dirichlet), periodic faces wrap.
 //!
-//! Three solvers share this operator (design.md §2):
+//! Three solvers share this operator (docs/design.md §2):
 //! - [`SpectralSolver`]: exact for a porosity that varies with z only. Real FFTs along periodic
 //!   axes and DCT-II along walled horizontal axes diagonalise the horizontal part; what is left is
 //!   one tridiagonal system in z per horizontal wavenumber (Thomas algorithm, pre-factorised).

@@ -15,7 +15,7 @@
 //!   open channel (no-slip bottom, free-slip top) driven by a body force the stress is
 //!   `rho u*^2 (1 - z/h)` and this length gives the log law `du/dz = u* / (kappa z)` over the whole
 //!   depth (Nezu & Rodi 1986's parabolic `nu_t = kappa u* z (1 - z/h)`); in the 1DV sheet-flow
-//!   models of physics.md 5 it is `nu_e = (kappa z)^2 |du/dz|`. It needs a wall at the bottom and an
+//!   models of docs/theory.md 5 it is `nu_e = (kappa z)^2 |du/dz|`. It needs a wall at the bottom and an
 //!   open (free-slip or pressure) top; each column (i, j) has its own `zeta`.
 //!
 //! Gradients at the centre: normal derivatives from the two faces of the cell, cross derivatives

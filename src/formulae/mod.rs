@@ -1,4 +1,4 @@
-//! Conventional sediment-transport formulae (physics.md §5; thesis appendix A), to set beside
+//! Conventional sediment-transport formulae (docs/theory.md §5; thesis appendix A), to set beside
 //! the DPM's results. Pure functions of SI inputs; each states its source, parameters and range
 //! of validity. Transport rates are volumes per unit width and time (m^2/s); Einstein numbers
 //! are `Phi = q_s / sqrt((s - 1) g D50^3)`.

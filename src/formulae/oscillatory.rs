@@ -1,4 +1,4 @@
-//! Transport formulae for oscillatory flow (thesis A.1.2–A.1.3; physics.md §5), driven by the
+//! Transport formulae for oscillatory flow (thesis A.1.2–A.1.3; docs/theory.md §5), driven by the
 //! near-bed free-stream velocity over one wave period, [`WaveCycle`]. Net rates are averages over
 //! the period, positive along +x (onshore for a crest along +x).
 

@@ -1,5 +1,5 @@
 //! Transport formulae for steady flow, as Einstein numbers `Phi(theta)` (thesis A.1.1;
-//! physics.md §5). The sign follows the flow (theta < 0: transport against x); below the
+//! docs/theory.md §5). The sign follows the flow (theta < 0: transport against x); below the
 //! threshold there is none.
 
 use super::excess_shields_power;

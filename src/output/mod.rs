@@ -1,4 +1,4 @@
-//! Output files (design.md §3): every file is written to a temporary name in the same
+//! Output files (docs/design.md §3): every file is written to a temporary name in the same
 //! directory and renamed, so a crash never leaves a truncated file.
 
 use serde::{Deserialize, Serialize};

@@ -1,4 +1,4 @@
-//! Contact laws of the soft-sphere DEM (physics.md §2; thesis 4.2), as small sub-models behind
+//! Contact laws of the soft-sphere DEM (docs/theory.md §2; thesis 4.2), as small sub-models behind
 //! the [`ContactLaw`] trait and chosen by name (`linear`, `hertz_mindlin`).
 //!
 //! Conventions: `n` is the unit normal from particle a to particle b (or to the wall),

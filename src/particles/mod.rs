@@ -1,4 +1,4 @@
-//! The particles: soft-sphere DEM (physics.md §2; thesis 4.2).
+//! The particles: soft-sphere DEM (docs/theory.md §2; thesis 4.2).
 //!
 //! ```text
 //! m_a dv_a/dt = sum_b (F_ab,n + F_ab,t) + m_a g + F_ext,a
@@ -260,13 +260,13 @@ pub const SORT_INTERVAL: u64 = 1000;
 /// Below this many grains the DEM loops run on the calling thread.
 pub const SERIAL_PARTICLES: usize = 2048;
 
-/// Forces of the fluid on the grains (issue 4; physics.md §3), set by the coupling once per fluid
+/// Forces of the fluid on the grains (issue 4; docs/theory.md §3), set by the coupling once per fluid
 /// step and held over its DEM sub-steps. The drag is re-evaluated at every force evaluation
 /// with the grain's current velocity, `K_a (u_a - v_a)`; the rest is constant.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct FluidLoad {
     /// Forces whose reaction is not exchanged through the coupling (N): buoyancy, the driving
-    /// pressure gradient and the dynamic pressure gradient (model A, physics.md §7).
+    /// pressure gradient and the dynamic pressure gradient (model A, docs/theory.md §7).
     pub external: Vec<[f64; 3]>,
     /// Velocity-independent exchange forces (N): shear lift, the fluid-acceleration part of the
     /// added mass.

@@ -62,7 +62,7 @@ pub fn sheetflow_ok(args: &[&str]) -> String {
 
 /// Terminal settling velocity (m/s) of a sphere of `diameter` (m) and density `grain_density`
 /// in a fluid of `density` and dynamic viscosity `viscosity`, by Schiller–Naumann
-/// (physics.md §6), solved by fixed-point iteration independently of the library's drag laws.
+/// (docs/theory.md §6), solved by fixed-point iteration independently of the library's drag laws.
 pub fn schiller_naumann_terminal_velocity(
     diameter: f64,
     grain_density: f64,
