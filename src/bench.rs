@@ -11,9 +11,10 @@ use crate::fluid::{FluidModel, FluidParameters};
 use crate::forcing::{BodyForce, Forcing};
 use crate::grid::{BoundaryKind, Grid};
 use crate::particles::bed::{self, Random, SizeDistribution};
+use crate::particles::contact::dot;
 use crate::particles::contact::{ContactModel, LinearSpringDashpot};
-use crate::particles::{DemModel, ParticleBox, Particles, Wall};
-use crate::simulation::{Simulation, StepPolicy};
+use crate::particles::{DemModel, DemTimes, ParticleBox, Particles, Wall};
+use crate::simulation::{Simulation, StepPolicy, StepTimes};
 
 /// One benchmark result.
 #[derive(Clone, Debug)]
@@ -42,6 +43,21 @@ impl BenchResult {
             return format!(
                 "dem particles={} {} threads={} steps={} wall_s={:.3} particle_steps_per_s={:.4e}",
                 self.particles,
+                self.label,
+                self.threads,
+                self.steps,
+                self.wall_seconds,
+                self.particle_steps / self.wall_seconds
+            );
+        }
+        if self.name == "sheetflow" {
+            return format!(
+                "sheetflow particles={} cells={}x{}x{} {} threads={} steps={} wall_s={:.3} \
+                 particle_steps_per_s={:.4e}",
+                self.particles,
+                self.cells[0],
+                self.cells[1],
+                self.cells[2],
                 self.label,
                 self.threads,
                 self.steps,
@@ -80,6 +96,51 @@ impl BenchResult {
             1e3 * self.wall_seconds / self.steps as f64,
             self.mean_pressure_iterations,
             self.cell_steps_per_second()
+        )
+    }
+}
+
+/// The share of a timed interval's wall time in each phase of the coupled step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PhaseShares {
+    pub list_build: f64,
+    pub pair_forces: f64,
+    pub integration: f64,
+    /// The rest: the coupling and the fluid (of a DEM-only run, the bookkeeping between steps).
+    pub other: f64,
+}
+
+impl PhaseShares {
+    /// The shares of a coupled run between two readings of its times (s), over `wall_seconds`.
+    pub fn coupled(
+        before: (&DemTimes, &StepTimes),
+        after: (&DemTimes, &StepTimes),
+        wall_seconds: f64,
+    ) -> (PhaseShares, f64, f64) {
+        let dem = PhaseShares::between(before.0, after.0, wall_seconds);
+        let fluid = (after.1.fluid - before.1.fluid) / wall_seconds;
+        let coupling = (after.1.coupling - before.1.coupling) / wall_seconds;
+        (dem, coupling, fluid)
+    }
+
+    /// The shares between two readings of a model's [`DemTimes`] over `wall_seconds` (s).
+    pub fn between(before: &DemTimes, after: &DemTimes, wall_seconds: f64) -> PhaseShares {
+        let list_build = (after.list_build - before.list_build) / wall_seconds;
+        let pair_forces = (after.pair_forces - before.pair_forces) / wall_seconds;
+        let integration = (after.integration - before.integration) / wall_seconds;
+        PhaseShares {
+            list_build,
+            pair_forces,
+            integration,
+            other: 1.0 - list_build - pair_forces - integration,
+        }
+    }
+
+    /// `share_list_build=... share_pair_forces=... share_integration=... share_other=...`.
+    fn dem_fields(&self) -> String {
+        format!(
+            "share_list_build={:.3} share_pair_forces={:.3} share_integration={:.3} share_other={:.3}",
+            self.list_build, self.pair_forces, self.integration, self.other
         )
     }
 }
@@ -294,11 +355,13 @@ pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
             model.step(dt);
         }
         let builds = model.neighbours.builds;
+        let times_before = model.times;
         let start = Instant::now();
         for _ in 0..steps {
             model.step(dt);
         }
         let wall_seconds = start.elapsed().as_secs_f64();
+        let shares = PhaseShares::between(&times_before, &model.times, wall_seconds);
         let count = model.particles.len();
         let builds_timed = 3;
         let start = Instant::now();
@@ -315,12 +378,14 @@ pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
             particles: count,
             particle_steps: (count as u64 * steps) as f64,
             label: format!(
-                "case=settled_bed contacts_per_particle={:.2} rebuilds={} bytes_per_particle={} \
-                 list_build_ns_per_particle={:.0}",
+                "case=settled_bed contacts_per_particle={:.2} listed_pairs_per_particle={:.2} \
+                 rebuilds={} bytes_per_particle={} list_build_ns_per_particle={:.0} {}",
                 2.0 * model.statistics.pair_contacts as f64 / count as f64,
+                model.neighbours.pair_count() as f64 / count as f64,
                 model.neighbours.builds - builds - builds_timed,
                 bytes / count,
-                1e9 * build_seconds / count as f64
+                1e9 * build_seconds / count as f64,
+                shares.dem_fields()
             ),
             threads: rayon::current_num_threads(),
             steps,
@@ -414,4 +479,178 @@ pub fn coupled(report: &mut dyn FnMut(&BenchResult)) {
         particles: count,
         particle_steps: (count as u64 * substeps * steps) as f64,
     });
+}
+
+/// The sheet-flow benchmark: the settled 10^4-grain bed of [`coupled`] with contacts as stiff as
+/// the sheet-flow cases' (k_n = 50 N/m, e = 0.9, mu = 0.4, a Verlet skin of 0.25 D, DEM step
+/// t_c/20), under 20 mm of water on cells of 2.5 D with the mixing-length closure and a
+/// free-slip lid, timed twice over the same number of fluid steps:
+///
+/// - `state=rest`: bed and water at rest;
+/// - `state=crest`: the crest of the oscillatory case (U0 = 1.5 m/s, zero acceleration): the
+///   water at 1.5 m/s above the bed, falling linearly to rest 15 D below its top, and the grains
+///   of that sheet moving with the water plus a random 0.1 m/s in each direction (the top
+///   layer at up to 1.5 m/s over a bed at rest).
+///
+/// Each line gives the coupled particle-steps per second, the list builds per 1000 DEM steps
+/// and the share of the wall time in each phase; the crest line also its rate over the rest's.
+pub fn sheetflow(report: &mut dyn FnMut(&BenchResult)) {
+    let tile = settled_tile();
+    let mut rest_rate = None;
+    for crest in [false, true] {
+        let mut simulation = sheetflow_simulation(&tile, crest);
+        let dt = 1e-4;
+        let step = |simulation: &mut Simulation| {
+            let target = simulation.model.time + dt;
+            simulation
+                .step_towards(target)
+                .expect("the sheet-flow benchmark steps");
+        };
+        for _ in 0..2 {
+            step(&mut simulation);
+        }
+        let dem = |simulation: &Simulation| {
+            let dem = simulation.dem.as_ref().expect("the benchmark has grains");
+            (dem.steps, dem.neighbours.builds, dem.times)
+        };
+        let (steps_before, builds_before, dem_before) = dem(&simulation);
+        let step_times_before = simulation.times;
+        let fluid_steps = 20;
+        let start = Instant::now();
+        for _ in 0..fluid_steps {
+            step(&mut simulation);
+        }
+        let wall_seconds = start.elapsed().as_secs_f64();
+        let (steps_after, builds_after, dem_after) = dem(&simulation);
+        let (shares, coupling, fluid) = PhaseShares::coupled(
+            (&dem_before, &step_times_before),
+            (&dem_after, &simulation.times),
+            wall_seconds,
+        );
+        let dem_steps = steps_after - steps_before;
+        let count = simulation.dem.as_ref().map_or(0, |dem| dem.particles.len());
+        let rate = (count as u64 * dem_steps) as f64 / wall_seconds;
+        let fastest = simulation.dem.as_ref().map_or(0.0, |dem| {
+            dem.particles
+                .velocity
+                .iter()
+                .map(|v| dot(*v, *v).sqrt())
+                .fold(0.0, f64::max)
+        });
+        let versus_rest = match rest_rate {
+            Some(rest) => format!(" rate_over_rest={:.2}", rate / rest),
+            None => String::new(),
+        };
+        rest_rate.get_or_insert(rate);
+        report(&BenchResult {
+            name: "sheetflow".into(),
+            cells: simulation.model.grid.n,
+            label: format!(
+                "state={} fastest_grain_m_per_s={fastest:.2} dem_steps={dem_steps} \
+                 list_builds_per_1000_steps={:.1} share_list_build={:.3} share_pair_forces={:.3} \
+                 share_integration={:.3} share_coupling={coupling:.3} share_fluid={fluid:.3}{versus_rest}",
+                if crest { "crest" } else { "rest" },
+                1000.0 * (builds_after - builds_before) as f64 / dem_steps as f64,
+                shares.list_build,
+                shares.pair_forces,
+                shares.integration,
+            ),
+            threads: rayon::current_num_threads(),
+            steps: fluid_steps,
+            wall_seconds,
+            mean_pressure_iterations: 0.0,
+            particles: count,
+            particle_steps: rate * wall_seconds,
+        });
+    }
+}
+
+/// The sheet-flow benchmark's coupled simulation over the settled `tile`, at rest or at the
+/// crest (see [`sheetflow`]).
+fn sheetflow_simulation(tile: &DemModel, crest: bool) -> Simulation {
+    let law = ContactModel::Linear(LinearSpringDashpot::new(
+        50.0,
+        50.0 * 2.0 / 7.0,
+        0.9,
+        0.9,
+        0.4,
+    ));
+    let mut dem = DemModel::new(
+        tile.particles.clone(),
+        tile.domain.clone(),
+        law,
+        0.25 * PEER_DIAMETER,
+    );
+    let size = [dem.domain.size[0], dem.domain.size[1], 0.02];
+    let free_stream = 1.5;
+    let mut heights: Vec<f64> = dem.particles.position.iter().map(|p| p[2]).collect();
+    heights.sort_by(f64::total_cmp);
+    let bed_top = heights[heights.len() * 98 / 100];
+    let sheet_bottom = bed_top - 15.0 * PEER_DIAMETER;
+    let profile =
+        move |z: f64| free_stream * ((z - sheet_bottom) / (bed_top - sheet_bottom)).clamp(0.0, 1.0);
+    if crest {
+        let mut random = Random::new(20261216);
+        let particles = &mut dem.particles;
+        for i in 0..particles.len() {
+            let z = particles.position[i][2];
+            if z > sheet_bottom {
+                let mut fluctuation = || 0.1 * (2.0 * random.uniform() - 1.0);
+                particles.velocity[i] = [profile(z) + fluctuation(), fluctuation(), fluctuation()];
+            }
+        }
+    }
+    let wall = BoundaryKind::NoSlip {
+        wall_velocity: [0.0; 3],
+    };
+    let periodic = BoundaryKind::Periodic;
+    let grid = Grid::new(
+        size,
+        [10, 5, 40],
+        [
+            periodic,
+            periodic,
+            periodic,
+            periodic,
+            wall,
+            BoundaryKind::FreeSlip,
+        ],
+    );
+    let mut fluid = FluidModel::new(
+        grid.clone(),
+        FluidParameters {
+            density: 998.0,
+            viscosity: 1e-3,
+            turbulence: Turbulence::MixingLength { kappa: 0.41 },
+            solver: SolverChoice::Auto,
+            pressure_tolerance: 1e-8,
+        },
+    );
+    if crest {
+        fluid
+            .set_velocity(|component, [_, _, z]| if component == 0 { profile(z) } else { 0.0 })
+            .expect("the benchmark's initial projection converges");
+    }
+    let body_force = BodyForce {
+        forcing: Forcing::Constant { acceleration: 0.0 },
+        mean_acceleration: 0.0,
+        slope: 0.0,
+    };
+    let mut simulation = Simulation::new(fluid, body_force, 1.0, StepPolicy::Fixed(1e-4));
+    simulation.dem_dt = dem.contact_time(0.0) / 20.0;
+    simulation.dem = Some(dem);
+    simulation.coupling = Some(Coupling::new(
+        &grid,
+        CouplingParameters {
+            drag: DragModel::KochHill,
+            mode: CouplingMode::FourWay,
+            kernel_width: 0.0,
+            min_porosity: 0.25,
+            added_mass: 0.5,
+            lift: false,
+            drag_factor: 1.0,
+            dispersion_seed: None,
+        },
+    ));
+    simulation
 }

@@ -99,12 +99,15 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
-    /// Throughput benchmarks: fluid, dem, coupled (default: all).
+    /// Throughput benchmarks: fluid, dem, coupled, sheetflow (default: all).
     Bench {
         /// Which benchmark (default: all).
         name: Option<String>,
         #[arg(long)]
         threads: Option<usize>,
+        /// Largest bed `bench dem` times (default: all, up to 10^6 grains).
+        #[arg(long)]
+        max_particles: Option<usize>,
     },
 }
 
@@ -167,9 +170,13 @@ fn main() -> ExitCode {
                 validate_command::validate(&request, &runner).map_err(Failure::from)
             })
         }
-        Command::Bench { name, threads } => {
-            on_threads(threads, || bench(name.as_deref()).map_err(Failure::from))
-        }
+        Command::Bench {
+            name,
+            threads,
+            max_particles,
+        } => on_threads(threads, || {
+            bench(name.as_deref(), max_particles.unwrap_or(usize::MAX)).map_err(Failure::from)
+        }),
         Command::Plot { directory } => sheetflow::output::figures::plot_run(&directory)
             .map(|written| {
                 for path in written {
@@ -554,12 +561,17 @@ fn print_coupling(case: &case::Case) {
     );
 }
 
-fn bench(name: Option<&str>) -> Result<(), String> {
+fn bench(name: Option<&str>, largest: usize) -> Result<(), String> {
     match name {
         None => {
             sheetflow::bench::fluid(&mut |result| println!("{}", result.line()));
-            sheetflow::bench::dem(&mut |result| println!("{}", result.line()), usize::MAX);
+            sheetflow::bench::dem(&mut |result| println!("{}", result.line()), largest);
             sheetflow::bench::coupled(&mut |result| println!("{}", result.line()));
+            sheetflow::bench::sheetflow(&mut |result| println!("{}", result.line()));
+            Ok(())
+        }
+        Some("sheetflow") => {
+            sheetflow::bench::sheetflow(&mut |result| println!("{}", result.line()));
             Ok(())
         }
         Some("fluid") => {
@@ -567,7 +579,7 @@ fn bench(name: Option<&str>) -> Result<(), String> {
             Ok(())
         }
         Some("dem") => {
-            sheetflow::bench::dem(&mut |result| println!("{}", result.line()), usize::MAX);
+            sheetflow::bench::dem(&mut |result| println!("{}", result.line()), largest);
             Ok(())
         }
         Some("coupled") => {
@@ -575,7 +587,7 @@ fn bench(name: Option<&str>) -> Result<(), String> {
             Ok(())
         }
         Some(other) => Err(format!(
-            "unknown benchmark `{other}`: available: fluid, dem, coupled"
+            "unknown benchmark `{other}`: available: fluid, dem, coupled, sheetflow"
         )),
     }
 }

@@ -243,6 +243,16 @@ pub struct Simulation {
     /// When the last good state was taken, and how long to wait for the next one.
     last_snapshot: Option<Instant>,
     snapshot_interval: Duration,
+    /// Wall time spent in the fluid step and in the coupling since the simulation was made (s);
+    /// the DEM's phases are in `dem.times`.
+    pub times: StepTimes,
+}
+
+/// Wall time of the fluid and the coupling phases of the time loop (s).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepTimes {
+    pub fluid: f64,
+    pub coupling: f64,
 }
 
 impl Simulation {
@@ -274,6 +284,7 @@ impl Simulation {
             last_good: None,
             last_snapshot: None,
             snapshot_interval: Duration::ZERO,
+            times: StepTimes::default(),
         }
     }
 
@@ -698,9 +709,11 @@ impl Simulation {
             None => 0.0,
         };
         let acceleration = self.body_force.acceleration(midpoint) + held_current;
+        let start = Instant::now();
         if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
             coupling.before_fluid_step(&mut self.model, dem, dt, self.previous_dt);
         }
+        let fluid_start = Instant::now();
         self.model
             .step(
                 dt,
@@ -711,16 +724,23 @@ impl Simulation {
         let rate = self.model.max_advective_rate();
         self.advective_rate = Some(rate);
         self.guard(rate, dt)?;
+        let fluid_end = Instant::now();
+        self.times.fluid += (fluid_end - fluid_start).as_secs_f64();
         if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
             // The hydrostatic pressure balances gravity's bed-normal part only: along a slope
             // the weight is not a pressure gradient (the grains feel it through dem.gravity).
             let hydrostatic = [0.0, 0.0, dem.gravity[2]];
             coupling.after_fluid_step(&self.model, dem, acceleration, hydrostatic, dt);
         }
+        let particles_start = Instant::now();
+        self.times.coupling +=
+            (fluid_start - start).as_secs_f64() + (particles_start - fluid_end).as_secs_f64();
         self.advance_particles(dt)?;
+        let particles_end = Instant::now();
         if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
             coupling.after_particles(&self.model, dem, dt);
         }
+        self.times.coupling += particles_end.elapsed().as_secs_f64();
         if let Some(dem) = &mut self.dem {
             dem.sort_spatially_if_due();
         }

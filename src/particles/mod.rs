@@ -20,6 +20,9 @@ pub mod bed;
 pub mod contact;
 pub mod neighbours;
 mod pairs;
+pub mod skin;
+
+use std::time::Instant;
 
 use rayon::prelude::*;
 
@@ -27,7 +30,8 @@ use contact::{
     ContactForce, ContactGeometry, ContactLaw, ContactModel, add, cross, dot, scale, sub,
 };
 use neighbours::{CHUNK, NeighbourChunk, NeighbourList, PairLoad};
-use pairs::{BATCH, PairBatch};
+use pairs::PairBatch;
+use skin::SlabDisplacements;
 
 /// Structure-of-arrays particle storage.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -254,6 +258,16 @@ impl ContactStatistics {
     }
 }
 
+/// Wall time the model has spent in each phase of its steps (s), for the benchmarks' breakdown:
+/// neighbour-list builds, the pair and wall force loop, and the integration passes (the kicks,
+/// the drift, the rebuild test and the gathering of loads across chunks).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DemTimes {
+    pub list_build: f64,
+    pub pair_forces: f64,
+    pub integration: f64,
+}
+
 /// DEM steps between spatial sorts of the grains ([`DemModel::sort_spatially_if_due`]).
 pub const SORT_INTERVAL: u64 = 1000;
 
@@ -404,6 +418,15 @@ pub struct DemModel {
     forces_current: bool,
     /// The step count at the last [`DemModel::sort_spatially`].
     sorted_at_step: u64,
+    /// The rebuild test's per-chunk record of displacements and its slab centres (`skin`):
+    /// scratch, remade when missing.
+    #[serde(skip)]
+    slab_scratch: Vec<SlabDisplacements>,
+    #[serde(skip)]
+    slab_centres: Vec<[f64; 3]>,
+    /// Wall time per phase since the model was made or read (s).
+    #[serde(skip)]
+    pub times: DemTimes,
 }
 
 impl DemModel {
@@ -435,6 +458,9 @@ impl DemModel {
             previous_torque: vec![[0.0; 3]; count],
             forces_current: false,
             sorted_at_step: 0,
+            slab_scratch: Vec::new(),
+            slab_centres: Vec::new(),
+            times: DemTimes::default(),
         };
         model.update_inverse_mass();
         model
@@ -525,9 +551,12 @@ impl DemModel {
             self.rebuild_if_needed();
             self.compute_forces(0.0, false);
         }
-        let moved = self.kick_drift_predict(dt);
-        if self.neighbours.moved_too_far(moved) {
-            self.neighbours.build(&self.particles, &self.domain);
+        let start = Instant::now();
+        self.kick_drift_predict(dt);
+        let stale = self.list_is_stale();
+        self.times.integration += start.elapsed().as_secs_f64();
+        if stale {
+            self.build_list();
         }
         std::mem::swap(&mut self.particles.force, &mut self.previous_force);
         std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
@@ -537,17 +566,81 @@ impl DemModel {
     }
 
     fn rebuild_if_needed(&mut self) {
-        if self.neighbours.needs_rebuild(&self.particles, &self.domain) {
-            self.neighbours.build(&self.particles, &self.domain);
+        if self.neighbours.reference_positions().len() != self.particles.len() {
+            self.build_list();
+            return;
         }
+        self.prepare_slab_scratch();
+        let domain = &self.domain;
+        let (position, reference) = (
+            &self.particles.position,
+            self.neighbours.reference_positions(),
+        );
+        let centres = &self.slab_centres;
+        self.slab_scratch
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(chunk, slabs)| {
+                slabs.clear();
+                let grains = chunk * CHUNK..((chunk + 1) * CHUNK).min(position.len());
+                for i in grains {
+                    let d = skin::displacement(domain, position[i], reference[i]);
+                    slabs.add(position[i][2], d, centres);
+                }
+            });
+        if self.list_is_stale() {
+            self.build_list();
+        }
+    }
+
+    /// Build the neighbour list; the rebuild test starts again from zero displacements.
+    fn build_list(&mut self) {
+        let start = Instant::now();
+        self.neighbours.build(&self.particles, &self.domain);
+        self.times.list_build += start.elapsed().as_secs_f64();
+        self.slab_centres
+            .iter_mut()
+            .for_each(|centre| *centre = [0.0; 3]);
+    }
+
+    /// Make the rebuild test's scratch fit the grains: one record per chunk, slabs one list
+    /// cut-off (2 R_max + skin) high.
+    fn prepare_slab_scratch(&mut self) {
+        let chunks = self.particles.len().div_ceil(CHUNK);
+        if self.slab_scratch.len() == chunks && !self.slab_centres.is_empty() {
+            return;
+        }
+        let largest_radius = self.particles.radius.iter().copied().fold(0.0, f64::max);
+        let height = (2.0 * largest_radius + self.neighbours.skin).max(f64::MIN_POSITIVE);
+        let slabs = SlabDisplacements::new(self.domain.size[2], height);
+        self.slab_centres = vec![[0.0; 3]; slabs.len()];
+        self.slab_scratch = vec![slabs; chunks];
+    }
+
+    /// Whether some pair may have moved more than the skin since the last build, by the chunks'
+    /// records of this step (`skin`); the slab centres move to this step's box middles.
+    fn list_is_stale(&mut self) -> bool {
+        if self.neighbours.reference_positions().len() != self.particles.len() {
+            return true;
+        }
+        let Some((total, rest)) = self.slab_scratch.split_first_mut() else {
+            return false;
+        };
+        for slabs in rest.iter() {
+            total.merge(slabs);
+        }
+        let stale = total.may_exceed(self.neighbours.skin, &self.slab_centres);
+        total.box_middles(&mut self.slab_centres);
+        stale
     }
 
     /// In one pass: v(t + dt/2) = v + (dt/2) F/m, x += dt v(t + dt/2), and the predicted
     /// v* = v(t + dt/2) + (dt/2) F/m (likewise for the spin, without a position); with a fluid,
-    /// the exchange impulse of the step's first half is booked as delivered. Returns the
-    /// largest squared displacement of a grain since the last list build (m^2; infinite before
-    /// the first).
-    fn kick_drift_predict(&mut self, dt: f64) -> f64 {
+    /// the exchange impulse of the step's first half is booked as delivered. Each chunk records
+    /// its grains' displacements since the last list build for the rebuild test (`skin`; fixed
+    /// grains count with zero).
+    fn kick_drift_predict(&mut self, dt: f64) {
+        self.prepare_slab_scratch();
         let chunks_per_task = self.chunks_per_task();
         let chunk_count = self.particles.len().div_ceil(CHUNK);
         let half = 0.5 * dt;
@@ -562,6 +655,7 @@ impl DemModel {
         };
         let domain = &self.domain;
         let reference = self.neighbours.reference_positions();
+        let centres = &self.slab_centres;
         let p = &mut self.particles;
         let (force, torque, fixed) = (&p.force, &p.torque, &p.fixed);
         let (inverse_mass, inertia) = (&self.inverse_mass, &p.inertia);
@@ -570,35 +664,35 @@ impl DemModel {
             .zip(p.velocity.par_chunks_mut(CHUNK))
             .zip(p.angular_velocity.par_chunks_mut(CHUNK))
             .zip(impulses.into_par_iter())
+            .zip(self.slab_scratch.par_iter_mut())
             .enumerate()
             .with_min_len(chunks_per_task)
-            .map(|(chunk, (((position, velocity), spin), impulse))| {
-                if let Some((impulse, exchange_force)) = impulse {
-                    for (impulse, force) in impulse.iter_mut().zip(exchange_force) {
-                        *impulse = add(*impulse, scale(*force, half));
+            .for_each(
+                |(chunk, ((((position, velocity), spin), impulse), slabs))| {
+                    if let Some((impulse, exchange_force)) = impulse {
+                        for (impulse, force) in impulse.iter_mut().zip(exchange_force) {
+                            *impulse = add(*impulse, scale(*force, half));
+                        }
                     }
-                }
-                let first = chunk * CHUNK;
-                let mut largest: f64 = 0.0;
-                for local in 0..position.len() {
-                    let i = first + local;
-                    if fixed[i] {
-                        continue;
+                    slabs.clear();
+                    let first = chunk * CHUNK;
+                    for local in 0..position.len() {
+                        let i = first + local;
+                        let x = &mut position[local];
+                        if !fixed[i] {
+                            let (v, w) = (&mut velocity[local], &mut spin[local]);
+                            let dv = scale(force[i], half * inverse_mass[i]);
+                            let half_step = add(*v, dv);
+                            *x = domain.wrap(add(*x, scale(half_step, dt)));
+                            *v = add(half_step, dv);
+                            *w = add(*w, scale(torque[i], dt / inertia[i]));
+                        }
+                        if let Some(built) = reference.get(i) {
+                            slabs.add(x[2], skin::displacement(domain, *x, *built), centres);
+                        }
                     }
-                    let (x, v, w) = (&mut position[local], &mut velocity[local], &mut spin[local]);
-                    let dv = scale(force[i], half * inverse_mass[i]);
-                    let half_step = add(*v, dv);
-                    *x = domain.wrap(add(*x, scale(half_step, dt)));
-                    *v = add(half_step, dv);
-                    *w = add(*w, scale(torque[i], dt / inertia[i]));
-                    largest = largest.max(match reference.get(i) {
-                        Some(built) => neighbours::displacement_squared(domain, *x, *built),
-                        None => f64::INFINITY,
-                    });
-                }
-                largest
-            })
-            .reduce(|| 0.0, f64::max)
+                },
+            );
     }
 
     /// Chunks per parallel task of the per-grain passes: all of them below
@@ -681,6 +775,7 @@ impl DemModel {
             wall_law,
             dt,
         };
+        let start = Instant::now();
         let statistics: Vec<ContactStatistics> = force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
@@ -703,6 +798,8 @@ impl DemModel {
                 },
             )
             .collect();
+        let middle = Instant::now();
+        self.times.pair_forces += (middle - start).as_secs_f64();
         let chunks = &self.neighbours.chunks;
         let particles = &mut self.particles;
         let fixed = &particles.fixed;
@@ -741,6 +838,7 @@ impl DemModel {
                     }
                 }
             });
+        self.times.integration += middle.elapsed().as_secs_f64();
         self.particles.force = force;
         self.particles.torque = torque;
         statistics
@@ -791,14 +889,12 @@ struct ChunkOutputs<'a> {
 }
 
 /// The running sums of the force loop over one chunk: the grain whose pairs are being added
-/// (an index within the chunk) with its force and torque so far, the next slot of
-/// `partner_loads`, and the contact statistics.
+/// (an index within the chunk) with its force and torque so far, and the contact statistics.
 struct ChunkSum {
     first: usize,
     owner: usize,
     owner_force: [f64; 3],
     owner_torque: [f64; 3],
-    slot: usize,
     statistics: ContactStatistics,
 }
 
@@ -864,8 +960,8 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
     }
 
     /// Forces on the grains `first..first + force.len()` of one chunk: body forces, then the
-    /// chunk's pairs in list order (evaluated a batch at a time, see [`pairs`]), each grain's
-    /// walls after its own pairs.
+    /// chunk's pairs in list order (those close enough to touch, or to lubricate, evaluated a
+    /// batch at a time, see [`pairs`]), each grain's walls after its own pairs.
     fn chunk(
         &self,
         first: usize,
@@ -879,7 +975,6 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
             owner: 0,
             owner_force: out.force[0],
             owner_torque: out.torque[0],
-            slot: 0,
             statistics: ContactStatistics::default(),
         };
         let NeighbourChunk {
@@ -888,35 +983,43 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
             history,
             partner_loads,
         } = list;
-        let mut start = 0;
-        for local in 0..out.force.len() {
+        // Pairs that do not touch leave their slot at zero.
+        partner_loads.fill(PairLoad::default());
+        let count = out.force.len();
+        let gap = self
+            .lubrication
+            .map_or(0.0, |lubrication| lubrication.max_gap);
+        let mut slot = 0;
+        for local in 0..count {
             let owner = Grain::of(self.particles, first + local);
-            for &partner in &neighbours[offsets[local]..offsets[local + 1]] {
-                batch.gather(self.particles, local, &owner, partner as usize);
+            for pair in offsets[local]..offsets[local + 1] {
+                let partner = neighbours[pair] as usize;
+                batch.offer(
+                    self.particles,
+                    self.domain,
+                    (local, &owner),
+                    (partner, pair, slot),
+                    (gap, &mut history[pair]),
+                );
+                slot += (partner.wrapping_sub(first) >= count) as usize;
                 if batch.is_full() {
-                    let pairs = start..start + batch.len;
-                    let lists = (&neighbours[pairs.clone()], &mut history[pairs]);
-                    self.add_batch(batch, lists, partner_loads, out, &mut sum);
-                    start += BATCH;
+                    self.add_batch(batch, history, partner_loads, out, &mut sum);
                 }
             }
         }
-        let pairs = start..start + batch.len;
-        let lists = (&neighbours[pairs.clone()], &mut history[pairs]);
-        self.add_batch(batch, lists, partner_loads, out, &mut sum);
+        self.add_batch(batch, history, partner_loads, out, &mut sum);
         self.close_remaining(&mut sum, out);
         sum.statistics
     }
 
-    /// Evaluate a batch of the chunk's pairs (`partners` and `history` are the batch's part of
-    /// the chunk's list) and add their loads in list order: to the owner's running sum, and to
-    /// the partner directly when it is in the chunk, otherwise into the pair's slot of
-    /// `partner_loads`. A pair that does not touch adds zero (no branch to mispredict). The
-    /// sums live in local variables (registers) while the batch is added.
+    /// Evaluate a batch of the chunk's pairs and add their loads in list order: to the owner's
+    /// running sum, and to the partner directly when it is in the chunk, otherwise into the
+    /// pair's slot of `partner_loads`; the pairs' new stretches go back into the chunk's
+    /// `history`. The sums live in local variables (registers) while the batch is added.
     fn add_batch(
         &self,
         batch: &mut PairBatch,
-        (partners, history): (&[u32], &mut [[f64; 3]]),
+        history: &mut [[f64; 3]],
         partner_loads: &mut [PairLoad],
         out: &mut ChunkOutputs,
         sum: &mut ChunkSum,
@@ -924,13 +1027,14 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
         if batch.len == 0 {
             return;
         }
-        batch.evaluate(self.law, self.domain, self.dt, history);
-        let count = out.force.len();
         let first = sum.first;
+        batch.gather(self.particles, first);
+        batch.evaluate(self.law, self.dt);
+        let count = out.force.len();
         let (mut owner, mut owner_force, mut owner_torque) =
             (sum.owner, sum.owner_force, sum.owner_torque);
-        let (mut slot, mut statistics) = (sum.slot, sum.statistics);
-        for (lane, &partner) in partners.iter().enumerate() {
+        let mut statistics = sum.statistics;
+        for lane in 0..batch.len {
             while owner < batch.owner[lane] as usize {
                 let (force, torque) = (owner_force, owner_torque);
                 (out.force[owner], out.torque[owner]) =
@@ -938,6 +1042,7 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
                 owner += 1;
                 (owner_force, owner_torque) = (out.force[owner], out.torque[owner]);
             }
+            let partner = batch.partner[lane] as usize;
             let (mut force, owner_torque_lane, mut partner_torque) = batch.loads_of(lane);
             let touching = batch.touching[lane];
             statistics.pair_contacts += touching as usize;
@@ -946,27 +1051,27 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
                 .max(batch.relative_overlap[lane]);
             if !touching && let Some(lubrication) = self.lubrication {
                 force = lubrication
-                    .force(self.particles, self.domain, first + owner, partner as usize)
+                    .force(self.particles, self.domain, first + owner, partner)
                     .unwrap_or_default();
                 partner_torque = [0.0; 3];
             }
+            history[batch.pair[lane] as usize] = batch.history_of(lane);
             owner_force = add(owner_force, force);
             owner_torque = add(owner_torque, owner_torque_lane);
             let load = PairLoad {
                 force: scale(force, -1.0),
                 torque: partner_torque,
             };
-            let local = (partner as usize).wrapping_sub(first);
+            let local = partner.wrapping_sub(first);
             if local < count {
                 out.force[local] = add(out.force[local], load.force);
                 out.torque[local] = add(out.torque[local], load.torque);
             } else {
-                partner_loads[slot] = load;
-                slot += 1;
+                partner_loads[batch.slot[lane] as usize] = load;
             }
         }
         (sum.owner, sum.owner_force, sum.owner_torque) = (owner, owner_force, owner_torque);
-        (sum.slot, sum.statistics) = (slot, statistics);
+        sum.statistics = statistics;
         batch.len = 0;
     }
 

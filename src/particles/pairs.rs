@@ -2,8 +2,11 @@
 //!
 //! One pair at a time, the contact law leaves the CPU's vector units idle and costs a
 //! mispredicted branch on many pairs (touching or not is close to a coin toss in a dense bed).
-//! The force loop therefore takes a chunk's pairs [`BATCH`] at a time: it gathers their inputs
-//! into one array per component ([`PairBatch::gather`]), runs the contact geometry and the
+//! The force loop therefore first sifts a chunk's listed pairs by distance: a pair farther
+//! apart than touching (or than the lubrication range) contributes nothing, so only the others
+//! enter a batch ([`PairBatch::offer`], without a branch: every pair is written and kept or
+//! overwritten). A full batch of [`BATCH`] pairs gathers the rest of its inputs into one array
+//! per component ([`PairBatch::gather`]), runs the contact geometry and the
 //! contact law over all lanes with selects in place of branches ([`PairBatch::evaluate`], a
 //! loop the compiler turns into vector instructions: 2 lanes with SSE2, 4 with AVX2, 8 with
 //! AVX-512, the widest the CPU has chosen at run time), and then adds the loads to the grains in
@@ -27,7 +30,12 @@ pub struct PairBatch {
     pub len: usize,
     /// The owner a, as an index within its chunk.
     pub owner: [u32; BATCH],
-    /// x_b - x_a before the minimum image (m).
+    /// The partner b (a grain index), the pair's place in its chunk's list, and its slot in
+    /// the chunk's `partner_loads` (meaningful when b lives in another chunk).
+    pub partner: [u32; BATCH],
+    pub pair: [u32; BATCH],
+    pub slot: [u32; BATCH],
+    /// x_b - x_a, nearest periodic image (m).
     separation: [[f64; BATCH]; 3],
     /// v_a - v_b (m/s).
     velocity_difference: [[f64; BATCH]; 3],
@@ -63,6 +71,9 @@ impl PairBatch {
         PairBatch {
             len: 0,
             owner: [0; BATCH],
+            partner: [0; BATCH],
+            pair: [0; BATCH],
+            slot: [0; BATCH],
             separation: [[0.0; BATCH]; 3],
             velocity_difference: [[0.0; BATCH]; 3],
             surface_spin: [[0.0; BATCH]; 3],
@@ -86,30 +97,66 @@ impl PairBatch {
         }
     }
 
-    /// Append the pair of `owner` (`local` within its chunk) with grain `partner`.
+    /// Offer the pair of `owner` (`local` within its chunk) with grain `partner`, the
+    /// `pair`-th of the chunk's list and owning `slot` of its cross-chunk loads: it is written
+    /// into the next lane and kept when its centres are closer than `R_a + R_b + gap` (`gap`
+    /// zero without lubrication), else overwritten by the next offer. The test is the one the
+    /// geometry makes, so a pair that is not kept does not touch. The pair's tangential stretch
+    /// moves from `history` into the lane (the list keeps zero, which stays for a pair that is
+    /// not kept; [`PairBatch::history_of`] gives the kept ones' new value).
     #[inline(always)]
-    pub fn gather(&mut self, particles: &Particles, local: usize, owner: &Grain, partner: usize) {
+    pub fn offer(
+        &mut self,
+        particles: &Particles,
+        domain: &ParticleBox,
+        (local, owner): (usize, &Grain),
+        (partner, pair, slot): (usize, usize, usize),
+        (gap, history): (f64, &mut [f64; 3]),
+    ) {
         let lane = self.len;
-        let partner_radius = particles.radius[partner];
-        let separation = sub(particles.position[partner], owner.position);
-        let velocity_difference = sub(owner.velocity, particles.velocity[partner]);
-        let surface_spin = add(
-            owner.surface_spin,
-            scale(particles.angular_velocity[partner], partner_radius),
-        );
-        for axis in 0..3 {
-            self.separation[axis][lane] = separation[axis];
-            self.velocity_difference[axis][lane] = velocity_difference[axis];
-            self.surface_spin[axis][lane] = surface_spin[axis];
-        }
+        let separation = domain.minimum_image(sub(particles.position[partner], owner.position));
+        let reach = owner.radius + particles.radius[partner] + gap;
+        set_lane(&mut self.separation, lane, separation);
+        set_lane(&mut self.history, lane, *history);
+        *history = [0.0; 3];
         self.owner[lane] = local as u32;
-        self.owner_radius[lane] = owner.radius;
-        self.partner_radius[lane] = partner_radius;
-        self.owner_mass[lane] = owner.mass;
-        self.partner_mass[lane] = particles.mass[partner];
-        self.owner_fixed[lane] = owner.fixed;
-        self.partner_fixed[lane] = particles.fixed[partner];
-        self.len += 1;
+        self.partner[lane] = partner as u32;
+        self.pair[lane] = pair as u32;
+        self.slot[lane] = slot as u32;
+        self.len += (dot(separation, separation) < reach * reach) as usize;
+    }
+
+    /// The rest of the kept lanes' inputs: both grains' velocities, spins, radii, masses and
+    /// fixed flags (the chunk's grains begin at `first`).
+    #[inline(always)]
+    pub fn gather(&mut self, particles: &Particles, first: usize) {
+        for lane in 0..self.len {
+            let (owner, partner) = (
+                first + self.owner[lane] as usize,
+                self.partner[lane] as usize,
+            );
+            let (owner_radius, partner_radius) =
+                (particles.radius[owner], particles.radius[partner]);
+            let velocity_difference = sub(particles.velocity[owner], particles.velocity[partner]);
+            let surface_spin = add(
+                scale(particles.angular_velocity[owner], owner_radius),
+                scale(particles.angular_velocity[partner], partner_radius),
+            );
+            set_lane(&mut self.velocity_difference, lane, velocity_difference);
+            set_lane(&mut self.surface_spin, lane, surface_spin);
+            self.owner_radius[lane] = owner_radius;
+            self.partner_radius[lane] = partner_radius;
+            self.owner_mass[lane] = particles.mass[owner];
+            self.partner_mass[lane] = particles.mass[partner];
+            self.owner_fixed[lane] = particles.fixed[owner];
+            self.partner_fixed[lane] = particles.fixed[partner];
+        }
+    }
+
+    /// The updated tangential stretch of lane k (m; zero when not touching).
+    #[inline(always)]
+    pub fn history_of(&self, lane: usize) -> [f64; 3] {
+        lane_of(&self.history, lane)
     }
 
     pub fn is_full(&self) -> bool {
@@ -126,79 +173,42 @@ impl PairBatch {
         )
     }
 
-    /// Geometry and law of every lane, with the widest vector instructions this CPU has;
-    /// `history` holds the pairs' tangential stretches (m), updated in place (zero when not
-    /// touching).
-    pub fn evaluate<L: ContactLaw>(
-        &mut self,
-        law: &L,
-        domain: &ParticleBox,
-        dt: f64,
-        history: &mut [[f64; 3]],
-    ) {
+    /// Geometry and law of every lane, with the widest vector instructions this CPU has; the
+    /// lanes' tangential stretches (m) are updated in place (zero when not touching).
+    pub fn evaluate<L: ContactLaw>(&mut self, law: &L, dt: f64) {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU has AVX-512F.
-                return unsafe { self.evaluate_avx512(law, domain, dt, history) };
+                return unsafe { self.evaluate_avx512(law, dt) };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU has AVX2.
-                return unsafe { self.evaluate_avx2(law, domain, dt, history) };
+                return unsafe { self.evaluate_avx2(law, dt) };
             }
         }
-        self.evaluate_lanes(law, domain, dt, history)
+        self.evaluate_lanes(law, dt)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    fn evaluate_avx512<L: ContactLaw>(
-        &mut self,
-        law: &L,
-        domain: &ParticleBox,
-        dt: f64,
-        history: &mut [[f64; 3]],
-    ) {
-        self.evaluate_lanes(law, domain, dt, history)
+    fn evaluate_avx512<L: ContactLaw>(&mut self, law: &L, dt: f64) {
+        self.evaluate_lanes(law, dt)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn evaluate_avx2<L: ContactLaw>(
-        &mut self,
-        law: &L,
-        domain: &ParticleBox,
-        dt: f64,
-        history: &mut [[f64; 3]],
-    ) {
-        self.evaluate_lanes(law, domain, dt, history)
-    }
-
-    /// The histories copied into the lanes, the lane loops, and the histories copied back.
-    #[inline(always)]
-    fn evaluate_lanes<L: ContactLaw>(
-        &mut self,
-        law: &L,
-        domain: &ParticleBox,
-        dt: f64,
-        history: &mut [[f64; 3]],
-    ) {
-        for (lane, history) in history.iter().enumerate().take(self.len) {
-            set_lane(&mut self.history, lane, *history);
-        }
-        self.evaluate_all_lanes(law, domain, dt);
-        for (lane, history) in history.iter_mut().enumerate().take(self.len) {
-            *history = lane_of(&self.history, lane);
-        }
+    fn evaluate_avx2<L: ContactLaw>(&mut self, law: &L, dt: f64) {
+        self.evaluate_lanes(law, dt)
     }
 
     /// The lane loops proper, over every lane (stale lanes included: a fixed trip count): the
     /// geometry with the histories turned into the tangent planes by the series, the exact
     /// turn for the (rare) lanes where the series does not hold, then the law.
     #[inline(always)]
-    fn evaluate_all_lanes<L: ContactLaw>(&mut self, law: &L, domain: &ParticleBox, dt: f64) {
+    fn evaluate_lanes<L: ContactLaw>(&mut self, law: &L, dt: f64) {
         for lane in 0..BATCH {
-            self.geometry(domain, lane);
+            self.geometry(lane);
         }
         for lane in 0..self.len {
             if !self.series_holds[lane] {
@@ -215,8 +225,8 @@ impl PairBatch {
     /// The contact geometry of lane k (as `pair_contact` has it), its history turned into the
     /// tangent plane by the series.
     #[inline(always)]
-    fn geometry(&mut self, domain: &ParticleBox, lane: usize) {
-        let r = domain.minimum_image(lane_of(&self.separation, lane));
+    fn geometry(&mut self, lane: usize) {
+        let r = lane_of(&self.separation, lane);
         let (owner_radius, partner_radius) = (self.owner_radius[lane], self.partner_radius[lane]);
         let reach = owner_radius + partner_radius;
         let distance_squared = dot(r, r);
@@ -348,15 +358,29 @@ mod tests {
         let (mut touching, mut cases) = (0, 0);
         for first in (0..count).step_by(BATCH) {
             let pairs = first..(first + BATCH).min(count);
+            // A gap that keeps every pair, so that lanes that do not touch are checked too.
+            let mut list_history = histories.clone();
             for k in pairs.clone() {
-                batch.gather(&particles, k, &Grain::of(&particles, 2 * k), 2 * k + 1);
+                let owner = (2 * k, &Grain::of(&particles, 2 * k));
+                let partner = (2 * k + 1, k, 0);
+                batch.offer(
+                    &particles,
+                    &domain,
+                    owner,
+                    partner,
+                    (1.0, &mut list_history[k]),
+                );
+                assert_eq!(list_history[k], [0.0; 3]);
             }
-            let mut history = histories[pairs.clone()].to_vec();
+            assert_eq!(batch.len, pairs.len());
+            batch.gather(&particles, 0);
             if portable {
-                batch.evaluate_lanes(law, &domain, dt, &mut history);
+                batch.evaluate_lanes(law, dt);
             } else {
-                batch.evaluate(law, &domain, dt, &mut history);
+                batch.evaluate(law, dt);
             }
+            let history: Vec<[f64; 3]> =
+                (0..batch.len).map(|lane| batch.history_of(lane)).collect();
             for (lane, k) in pairs.enumerate() {
                 let owner = Grain::of(&particles, 2 * k);
                 let (force, owner_torque, partner_torque) = batch.loads_of(lane);
@@ -391,6 +415,41 @@ mod tests {
             touching > cases / 4 && touching < 3 * cases / 4,
             "{touching} of {cases}"
         );
+    }
+
+    /// Without a gap, a batch keeps exactly the pairs that touch, in the order offered, and
+    /// leaves zero in the list's history of every pair it was offered.
+    #[test]
+    fn offers_keep_exactly_the_touching_pairs() {
+        let count = 3 * BATCH;
+        let (particles, domain, mut histories) = pairs_near_contact(count);
+        let mut batch = PairBatch::new();
+        let mut kept = Vec::new();
+        for k in 0..count {
+            let owner = (2 * k, &Grain::of(&particles, 2 * k));
+            let before = batch.len;
+            let stretch = histories[k];
+            batch.offer(
+                &particles,
+                &domain,
+                owner,
+                (2 * k + 1, k, 0),
+                (0.0, &mut histories[k]),
+            );
+            let touches = pair_contact(&particles, &domain, owner.1, 2 * k + 1).is_some();
+            assert_eq!(batch.len - before, touches as usize, "pair {k}");
+            assert_eq!(*history, [0.0; 3]);
+            if touches {
+                assert_eq!(batch.history_of(before), stretch);
+                kept.push(k as u32);
+            }
+            if batch.is_full() {
+                assert_eq!(&batch.pair[..], &kept[..BATCH]);
+                kept.drain(..BATCH);
+                batch.len = 0;
+            }
+        }
+        assert_eq!(&batch.pair[..batch.len], &kept[..]);
     }
 
     #[test]
