@@ -425,16 +425,16 @@ mod tests {
         let (particles, domain, mut histories) = pairs_near_contact(count);
         let mut batch = PairBatch::new();
         let mut kept = Vec::new();
-        for k in 0..count {
+        for (k, history) in histories.iter_mut().enumerate() {
             let owner = (2 * k, &Grain::of(&particles, 2 * k));
             let before = batch.len;
-            let stretch = histories[k];
+            let stretch = *history;
             batch.offer(
                 &particles,
                 &domain,
                 owner,
                 (2 * k + 1, k, 0),
-                (0.0, &mut histories[k]),
+                (0.0, &mut *history),
             );
             let touches = pair_contact(&particles, &domain, owner.1, 2 * k + 1).is_some();
             assert_eq!(batch.len - before, touches as usize, "pair {k}");
