@@ -89,6 +89,9 @@ pub struct Coupling {
     owed: [Vec<f64>; 3],
     /// Grain positions of the current fluid step's weights (m).
     anchor: Vec<[f64; 3]>,
+    /// The kernel's weights at each anchor, computed once per fluid step for the five passes
+    /// that use them (derived from `anchor`; empty until needed).
+    stencils: Vec<Stencil>,
     /// Fluid velocity at the grains before the fluid step (m/s).
     fluid_velocity_before: Vec<[f64; 3]>,
     /// Grain velocities when the sub-steps began (m/s), for the added-mass reaction.
@@ -159,6 +162,7 @@ impl Coupling {
         }
         self.owed = state.owed;
         self.anchor = state.anchor;
+        self.stencils.clear();
         self.fluid_velocity_before = state.fluid_velocity_before;
         self.velocity_before = state.velocity_before;
         self.grain_porosity = state.grain_porosity;
@@ -176,6 +180,7 @@ impl Coupling {
             kernel,
             owed: zeros(),
             anchor: Vec::new(),
+            stencils: Vec::new(),
             fluid_velocity_before: Vec::new(),
             velocity_before: Vec::new(),
             grain_porosity: Vec::new(),
@@ -193,15 +198,22 @@ impl Coupling {
     fn solid_fractions(&self, grid: &Grid, dem: &DemModel) -> [Vec<f64>; 4] {
         let mut solid: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; grid.len()]);
         let cell_volume = grid.cell_volume();
-        for (position, radius) in self.anchor.iter().zip(&dem.particles.radius) {
+        for (stencil, radius) in self.stencils.iter().zip(&dem.particles.radius) {
             let volume = sphere_volume(*radius) / cell_volume;
-            let stencil = self.kernel.stencil(*position);
             for (set, field) in solid.iter_mut().enumerate() {
                 let face_axis = set.checked_sub(1);
                 stencil.for_each_node(grid, face_axis, |n, weight| field[n] += volume * weight);
             }
         }
         solid
+    }
+
+    /// The kernel's weights at the anchor positions, unless they are there already.
+    fn update_stencils(&mut self) {
+        if self.stencils.len() != self.anchor.len() {
+            let kernel = &self.kernel;
+            self.stencils = self.anchor.par_iter().map(|x| kernel.stencil(*x)).collect();
+        }
     }
 
     /// Porosity of cells and faces from the grains at the anchor positions, clamped at
@@ -238,6 +250,8 @@ impl Coupling {
     ) {
         let grid = fluid.grid.clone();
         self.anchor.clone_from(&dem.particles.position);
+        self.stencils.clear();
+        self.update_stencils();
         let (cell, face, clamped) = self.porosity(&grid, dem);
         self.clamped_cells = clamped;
         if self.four_way() {
@@ -249,14 +263,12 @@ impl Coupling {
             };
             fluid.update_porosity(&cell, &face, &rate);
         }
-        let kernel = &self.kernel;
         let at_grains: Vec<(f64, [f64; 3])> = self
-            .anchor
+            .stencils
             .par_iter()
-            .map(|&x| {
-                let stencil = kernel.stencil(x);
+            .map(|stencil| {
                 let eps = stencil.interpolate(&grid, &cell, None).min(1.0);
-                (eps, fluid_velocity_at(&stencil, &grid, fluid))
+                (eps, fluid_velocity_at(stencil, &grid, fluid))
             })
             .collect();
         (self.grain_porosity, self.fluid_velocity_before) = at_grains.into_iter().unzip();
@@ -310,10 +322,9 @@ impl Coupling {
     ) -> Exchange {
         let mut exchange = Exchange::zero(grid);
         let cell_volume = grid.cell_volume();
-        for (i, position) in self.anchor.iter().enumerate() {
+        for (i, stencil) in self.stencils.iter().enumerate() {
             let coefficient = load.drag_coefficient[i] / cell_volume;
             let velocity = dem.particles.velocity[i];
-            let stencil = self.kernel.stencil(*position);
             let faces = exchange.coefficient.iter_mut().zip(&mut exchange.source);
             for (axis, (k, s)) in faces.enumerate() {
                 stencil.for_each_node(grid, Some(axis), |n, weight| {
@@ -341,8 +352,9 @@ impl Coupling {
         gravity: [f64; 3],
         dt: f64,
     ) {
+        self.update_stencils();
         let grid = &fluid.grid;
-        let kernel = &self.kernel;
+        let stencils = &self.stencils;
         let positions = &self.anchor;
         let density = fluid.parameters.density;
         let viscosity = fluid.parameters.viscosity;
@@ -371,8 +383,8 @@ impl Coupling {
             .enumerate()
             .for_each(
                 |(i, (((external, exchange), added_mass), fluid_velocity))| {
-                    let stencil = kernel.stencil(positions[i]);
-                    *fluid_velocity = fluid_velocity_at(&stencil, grid, fluid);
+                    let stencil = &stencils[i];
+                    *fluid_velocity = fluid_velocity_at(stencil, grid, fluid);
                     let pressure_gradient: [f64; 3] = std::array::from_fn(|axis| {
                         stencil.interpolate(grid, &gradients[axis], Some(axis))
                     });
@@ -429,8 +441,8 @@ impl Coupling {
                 *owed -= dt * cell_volume * applied;
             }
         }
-        for (position, impulse) in self.anchor.iter().zip(&impulse) {
-            let stencil = self.kernel.stencil(*position);
+        self.update_stencils();
+        for (stencil, impulse) in self.stencils.iter().zip(&impulse) {
             for (axis, owed) in self.owed.iter_mut().enumerate() {
                 stencil.for_each_node(grid, Some(axis), |n, weight| {
                     owed[n] -= weight * impulse[axis]
