@@ -23,7 +23,7 @@ use crate::output::netcdf::{self, ProfileVariable};
 use crate::output::vtk::{self, CellArray};
 use crate::output::{CsvSeries, checkpoint, write_atomic};
 use crate::particles::bed::{self, SettleReport};
-use crate::particles::{DemModel, Particles};
+use crate::particles::{DemModel, DemTimes, Particles};
 
 /// Names, units and descriptions of the variables of `profiles.nc`, in writing order: the
 /// first three always; `u_s`, `flux` and `temperature` with particles.
@@ -253,6 +253,31 @@ pub struct Simulation {
 pub struct StepTimes {
     pub fluid: f64,
     pub coupling: f64,
+}
+
+/// The wall time spent so far in each phase of a run (s): the DEM's and the time loop's.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhaseTimes {
+    pub dem: DemTimes,
+    pub step: StepTimes,
+}
+
+impl PhaseTimes {
+    /// The seconds spent in each phase since `start`, by name, the outputs and everything else
+    /// last (what is left of `wall_seconds`).
+    pub fn since(&self, start: &PhaseTimes, wall_seconds: f64) -> Vec<(&'static str, f64)> {
+        let phases = [
+            ("list_build", self.dem.list_build - start.dem.list_build),
+            ("pair_forces", self.dem.pair_forces - start.dem.pair_forces),
+            ("integration", self.dem.integration - start.dem.integration),
+            ("coupling", self.step.coupling - start.step.coupling),
+            ("fluid", self.step.fluid - start.step.fluid),
+        ];
+        let counted: f64 = phases.iter().map(|(_, seconds)| seconds).sum();
+        let mut all = phases.to_vec();
+        all.push(("outputs_and_rest", (wall_seconds - counted).max(0.0)));
+        all
+    }
 }
 
 impl Simulation {
@@ -748,6 +773,17 @@ impl Simulation {
         Ok(dt)
     }
 
+    /// The wall time spent so far in each phase.
+    pub fn phase_times(&self) -> PhaseTimes {
+        PhaseTimes {
+            dem: self
+                .dem
+                .as_ref()
+                .map_or_else(DemTimes::default, |dem| dem.times),
+            step: self.times,
+        }
+    }
+
     /// Book the step into the period integrals; a completed period goes to `periods.csv`.
     fn integrate_period(&mut self, dt: f64) -> Result<(), RunError> {
         let (Some(integrals), Some(dem)) = (&mut self.period_integrals, &self.dem) else {
@@ -886,6 +922,7 @@ impl Simulation {
         let start = Instant::now();
         let start_steps = self.model.steps;
         let start_dem_steps = self.dem.as_ref().map_or(0, |dem| dem.steps);
+        let start_times = self.phase_times();
         let cells = self.model.grid.cell_count() as f64;
         if let Some(writers) = &self.writers {
             std::fs::create_dir_all(&writers.plan.directory).map_err(|error| {
@@ -960,7 +997,8 @@ impl Simulation {
         }
         let wall_seconds = start.elapsed().as_secs_f64();
         let dem_steps = self.dem.as_ref().map_or(0, |dem| dem.steps) - start_dem_steps;
-        if let Err(error) = self.write_final_outputs(wall_seconds, dem_steps) {
+        let phases = self.phase_times().since(&start_times, wall_seconds);
+        if let Err(error) = self.write_final_outputs(wall_seconds, dem_steps, &phases) {
             return Err(self.fail(error));
         }
         let steps = self.model.steps - start_steps;
@@ -972,14 +1010,19 @@ impl Simulation {
     }
 
     /// The files written once at the end: the final particles, the summary and the plots.
-    fn write_final_outputs(&self, wall_seconds: f64, dem_steps: u64) -> Result<(), RunError> {
+    fn write_final_outputs(
+        &self,
+        wall_seconds: f64,
+        dem_steps: u64,
+        phases: &[(&'static str, f64)],
+    ) -> Result<(), RunError> {
         if let (Some(dem), Some(writers)) = (&self.dem, &self.writers) {
             let path = writers.plan.directory.join("particles_final.csv");
             write_atomic(&path, bed::write_particle_file(&dem.particles).as_bytes()).map_err(
                 |error| RunError::Output(format!("cannot write particles_final.csv: {error}")),
             )?;
         }
-        self.write_summary(wall_seconds, dem_steps)?;
+        self.write_summary(wall_seconds, dem_steps, phases)?;
         if let Some(writers) = &self.writers
             && writers.plan.writers.contains(&Writer::Plots)
         {
@@ -989,7 +1032,12 @@ impl Simulation {
     }
 
     /// Write `summary.md` and `summary.json` for a run with particles and outputs.
-    fn write_summary(&self, wall_seconds: f64, dem_steps: u64) -> Result<(), RunError> {
+    fn write_summary(
+        &self,
+        wall_seconds: f64,
+        dem_steps: u64,
+        phases: &[(&'static str, f64)],
+    ) -> Result<(), RunError> {
         let (Some(dem), Some(writers)) = (&self.dem, &self.writers) else {
             return Ok(());
         };
@@ -1021,7 +1069,7 @@ impl Simulation {
             }),
             _ => None,
         };
-        let summary = Summary::new(
+        let mut summary = Summary::new(
             sediment,
             &writers.sediment_samples,
             &self.period_summaries,
@@ -1030,6 +1078,7 @@ impl Simulation {
             wall_seconds,
             dem_steps as f64 * particles.len() as f64 / wall_seconds.max(1e-9),
         );
+        summary.phase_seconds = phases.to_vec();
         let directory = &writers.plan.directory;
         if let Some(lag) = &writers.concentration_lag {
             let mut table = CsvSeries::new(&["z", "c_mean", "c_lag_degrees"]);

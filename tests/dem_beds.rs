@@ -268,3 +268,92 @@ fn a_spatial_sort_keeps_every_history_and_the_trajectory() {
     );
     assert!(largest < 1e-9 * DIAMETER, "{:.3e} D", largest / DIAMETER);
 }
+
+/// A settled bed whose top 5 D are sheared: the grains there move along x at up to 1 m/s
+/// (linearly from rest), as the sheet layer of a wave crest does.
+fn sheared_bed() -> DemModel {
+    let mut model = poured_bed(3000, 12.0 * DIAMETER, 0.4, true, 0.2 * DIAMETER);
+    let dt = model.contact_time(0.0) / 20.0;
+    bed::settle(&mut model, dt, 200.0, 1e-6, 0.02, 0.2);
+    let shear_bottom = top_of_bed(&model) - 5.0 * DIAMETER;
+    let p = &mut model.particles;
+    for i in 0..p.len() {
+        let height = p.position[i][2] - shear_bottom;
+        if !p.fixed[i] && height > 0.0 {
+            p.velocity[i][0] = (height / (5.0 * DIAMETER)).min(1.0);
+        }
+    }
+    model
+}
+
+/// `steps` DEM steps of `model` with a fresh Verlet list of `skin` (m) on `threads` threads:
+/// the final positions, the list builds, and how many builds the classic test (one grain
+/// moved half the skin) would have made on the same trajectory.
+fn shear(model: &DemModel, skin: f64, threads: usize, steps: usize) -> (Vec<[f64; 3]>, u64, u64) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut model = model.clone();
+        model.neighbours = sheetflow::particles::neighbours::NeighbourList::new(skin);
+        let dt = model.contact_time(0.0) / 20.0;
+        let mut classic_reference = model.particles.position.clone();
+        let mut classic_builds = 1;
+        for _ in 0..steps {
+            model.step(dt);
+            let moved = model
+                .particles
+                .position
+                .iter()
+                .zip(&classic_reference)
+                .map(|(p, q)| {
+                    let d = sheetflow::particles::skin::displacement(&model.domain, *p, *q);
+                    d.iter().map(|x| x * x).sum::<f64>()
+                })
+                .fold(0.0, f64::max);
+            if moved > 0.25 * skin * skin {
+                classic_reference.clone_from(&model.particles.position);
+                classic_builds += 1;
+            }
+        }
+        (
+            model.particles.position,
+            model.neighbours.builds,
+            classic_builds,
+        )
+    })
+}
+
+/// The rebuild test by slabs (`particles::skin`) never misses a contact: a sheared bed follows,
+/// bit for bit, the trajectory it follows with a list five times as wide, on one thread and on
+/// two (3000 grains: the force loop runs in parallel). In the shear it rebuilds at most half as
+/// often as the classic test would. (The bound is rigorous, so it leaves a margin: loosened
+/// threefold it lets contacts be missed here and this test fails; the unit tests of
+/// `particles::skin` check the bound itself pair by pair.)
+#[test]
+fn a_sheared_bed_misses_no_contact_and_rebuilds_less_than_the_classic_test() {
+    let model = sheared_bed();
+    let steps = 400;
+    let (narrow, builds, classic_builds) = shear(&model, 0.2 * DIAMETER, 1, steps);
+    println!("skin 0.2 D: {builds} list builds; the classic test: {classic_builds}");
+    assert!(
+        builds >= 5,
+        "{builds} builds: the test does not exercise the rebuilds"
+    );
+    assert!(2 * builds <= classic_builds, "{builds} vs {classic_builds}");
+    let (wide, wide_builds, _) = shear(&model, 1.0 * DIAMETER, 1, steps);
+    println!("skin 1 D: {wide_builds} list builds");
+    let differing = |other: &[[f64; 3]]| narrow.iter().zip(other).filter(|(a, b)| a != b).count();
+    assert_eq!(
+        differing(&wide),
+        0,
+        "grains off the trajectory: skin 0.2 D vs 1 D"
+    );
+    let (two_threads, _, _) = shear(&model, 0.2 * DIAMETER, 2, steps);
+    assert_eq!(
+        differing(&two_threads),
+        0,
+        "grains off the trajectory: 1 vs 2 threads"
+    );
+}

@@ -51,6 +51,8 @@ pub struct Summary {
     pub window: String,
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
+    /// Wall time of the run by phase (s), by name (empty when not measured).
+    pub phase_seconds: Vec<(&'static str, f64)>,
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
@@ -182,6 +184,7 @@ impl Summary {
             window,
             wall_seconds,
             particle_steps_per_second,
+            phase_seconds: Vec::new(),
             sediment,
         }
     }
@@ -222,6 +225,17 @@ impl Summary {
             "\n## Sheet layer\n\n- mean sheet-layer thickness delta_s: {:.4e} m\n- largest erosion depth d_c: {:.4e} m\n\n## Cost\n\n- wall time: {:.1} s\n- DEM particle-steps per second: {:.3e}\n",
             self.mean_thickness, self.max_erosion, self.wall_seconds, self.particle_steps_per_second
         ));
+        if !self.phase_seconds.is_empty() {
+            let phases: Vec<String> = self
+                .phase_seconds
+                .iter()
+                .map(|(name, seconds)| {
+                    let share = 100.0 * seconds / self.wall_seconds.max(1e-9);
+                    format!("{name} {seconds:.1} s ({share:.0} %)")
+                })
+                .collect();
+            text.push_str(&format!("- wall time by phase: {}\n", phases.join(", ")));
+        }
         text
     }
 
@@ -239,8 +253,13 @@ impl Summary {
             .iter()
             .map(|(name, phi)| format!("    {{\"name\": \"{name}\", \"phi\": {}}}", number(*phi)))
             .collect();
+        let phases: Vec<String> = self
+            .phase_seconds
+            .iter()
+            .map(|(name, seconds)| format!("\"{name}\": {}", number(*seconds)))
+            .collect();
         format!(
-            "{{\n  \"d50\": {},\n  \"grain_density\": {},\n  \"d_star\": {},\n  \"critical_shields\": {},\n  \"shields\": {},\n  \"settling_velocity\": {},\n  \"settling_over_friction_velocity\": {},\n  \"window\": \"{}\",\n  \"q_s\": {},\n  \"phi\": {},\n  \"formulae\": [\n{}\n  ],\n  \"mean_delta_s\": {},\n  \"max_erosion_depth\": {},\n  \"wall_seconds\": {},\n  \"particle_steps_per_second\": {}\n}}\n",
+            "{{\n  \"d50\": {},\n  \"grain_density\": {},\n  \"d_star\": {},\n  \"critical_shields\": {},\n  \"shields\": {},\n  \"settling_velocity\": {},\n  \"settling_over_friction_velocity\": {},\n  \"window\": \"{}\",\n  \"q_s\": {},\n  \"phi\": {},\n  \"formulae\": [\n{}\n  ],\n  \"mean_delta_s\": {},\n  \"max_erosion_depth\": {},\n  \"wall_seconds\": {},\n  \"particle_steps_per_second\": {},\n  \"phase_seconds\": {{{}}}\n}}\n",
             number(self.sediment.d50),
             number(self.sediment.grain_density),
             number(self.dimensionless_diameter),
@@ -256,6 +275,7 @@ impl Summary {
             number(self.max_erosion),
             number(self.wall_seconds),
             number(self.particle_steps_per_second),
+            phases.join(", "),
         )
     }
 }
