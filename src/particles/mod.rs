@@ -983,52 +983,72 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
             history,
             partner_loads,
         } = list;
-        // Pairs that do not touch leave their slot at zero.
+        // Pairs that do not touch leave their slot and their history at zero.
         partner_loads.fill(PairLoad::default());
         let count = out.force.len();
         let gap = self
             .lubrication
             .map_or(0.0, |lubrication| lubrication.max_gap);
+        let position = &self.particles.position;
         let mut slot = 0;
+        let mut offered = 0;
         for local in 0..count {
-            let owner = Grain::of(self.particles, first + local);
+            let [x, y, z] = position[first + local];
+            let owner = (local, [x, y, z, self.particles.radius[first + local]]);
             for pair in offsets[local]..offsets[local + 1] {
                 let partner = neighbours[pair] as usize;
                 batch.offer(
                     self.particles,
                     self.domain,
-                    (local, &owner),
+                    owner,
                     (partner, pair, slot),
-                    (gap, &mut history[pair]),
+                    gap,
                 );
                 slot += (partner.wrapping_sub(first) >= count) as usize;
                 if batch.is_full() {
-                    self.add_batch(batch, history, partner_loads, out, &mut sum);
+                    offered = self.add_batch(
+                        batch,
+                        (history, offered..pair + 1),
+                        partner_loads,
+                        out,
+                        &mut sum,
+                    );
                 }
             }
         }
-        self.add_batch(batch, history, partner_loads, out, &mut sum);
+        let listed = neighbours.len();
+        self.add_batch(
+            batch,
+            (history, offered..listed),
+            partner_loads,
+            out,
+            &mut sum,
+        );
         self.close_remaining(&mut sum, out);
         sum.statistics
     }
 
     /// Evaluate a batch of the chunk's pairs and add their loads in list order: to the owner's
     /// running sum, and to the partner directly when it is in the chunk, otherwise into the
-    /// pair's slot of `partner_loads`; the pairs' new stretches go back into the chunk's
-    /// `history`. The sums live in local variables (registers) while the batch is added.
+    /// pair's slot of `partner_loads`. `offered` are the list's pairs offered since the last
+    /// batch: their histories are zeroed once the batch has read its own, and the kept pairs'
+    /// new stretches written back. The sums live in local variables (registers) while the
+    /// batch is added. Returns the end of `offered`.
     fn add_batch(
         &self,
         batch: &mut PairBatch,
-        history: &mut [[f64; 3]],
+        (history, offered): (&mut [[f64; 3]], std::ops::Range<usize>),
         partner_loads: &mut [PairLoad],
         out: &mut ChunkOutputs,
         sum: &mut ChunkSum,
-    ) {
-        if batch.len == 0 {
-            return;
-        }
+    ) -> usize {
         let first = sum.first;
-        batch.gather(self.particles, first);
+        batch.gather(self.particles, first, history);
+        let end = offered.end;
+        history[offered].fill([0.0; 3]);
+        if batch.len == 0 {
+            return end;
+        }
         batch.evaluate(self.law, self.dt);
         let count = out.force.len();
         let (mut owner, mut owner_force, mut owner_torque) =
@@ -1073,6 +1093,7 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
         (sum.owner, sum.owner_force, sum.owner_torque) = (owner, owner_force, owner_torque);
         sum.statistics = statistics;
         batch.len = 0;
+        end
     }
 
     /// Close the sums of the chunk's remaining grains, from the current owner on.

@@ -5,7 +5,8 @@
 //! The force loop therefore first sifts a chunk's listed pairs by distance: a pair farther
 //! apart than touching (or than the lubrication range) contributes nothing, so only the others
 //! enter a batch ([`PairBatch::offer`], without a branch: every pair is written and kept or
-//! overwritten). A full batch of [`BATCH`] pairs gathers the rest of its inputs into one array
+//! overwritten; the history of a pair not kept is zeroed with the others of its stretch of the
+//! list). A full batch of [`BATCH`] pairs gathers the rest of its inputs into one array
 //! per component ([`PairBatch::gather`]), runs the contact geometry and the
 //! contact law over all lanes with selects in place of branches ([`PairBatch::evaluate`], a
 //! loop the compiler turns into vector instructions: 2 lanes with SSE2, 4 with AVX2, 8 with
@@ -18,7 +19,7 @@ use super::contact::{
     ContactForce, ContactGeometry, ContactLaw, add, cross, dot, rotate_by_series,
     rotate_into_plane, scale, select, sub,
 };
-use super::{Grain, ParticleBox, Particles};
+use super::{ParticleBox, Particles};
 
 /// Pairs per batch: enough lanes for the widest vectors several times over, few enough that a
 /// batch stays in the L1 cache (about 18 kB).
@@ -97,28 +98,25 @@ impl PairBatch {
         }
     }
 
-    /// Offer the pair of `owner` (`local` within its chunk) with grain `partner`, the
-    /// `pair`-th of the chunk's list and owning `slot` of its cross-chunk loads: it is written
-    /// into the next lane and kept when its centres are closer than `R_a + R_b + gap` (`gap`
-    /// zero without lubrication), else overwritten by the next offer. The test is the one the
-    /// geometry makes, so a pair that is not kept does not touch. The pair's tangential stretch
-    /// moves from `history` into the lane (the list keeps zero, which stays for a pair that is
-    /// not kept; [`PairBatch::history_of`] gives the kept ones' new value).
+    /// Offer the pair of the grain at `owner_sphere` (centre and radius, m; `local` within its
+    /// chunk) with grain `partner`, the `pair`-th of the chunk's list and owning `slot` of its
+    /// cross-chunk loads: it is written into the next lane and kept when its centres are closer
+    /// than `R_a + R_b + gap` (`gap` zero without lubrication), else overwritten by the next
+    /// offer. The test is the one the geometry makes, so a pair that is not kept does not touch.
     #[inline(always)]
     pub fn offer(
         &mut self,
         particles: &Particles,
         domain: &ParticleBox,
-        (local, owner): (usize, &Grain),
+        (local, owner_sphere): (usize, [f64; 4]),
         (partner, pair, slot): (usize, usize, usize),
-        (gap, history): (f64, &mut [f64; 3]),
+        gap: f64,
     ) {
         let lane = self.len;
-        let separation = domain.minimum_image(sub(particles.position[partner], owner.position));
-        let reach = owner.radius + particles.radius[partner] + gap;
+        let [x, y, z, owner_radius] = owner_sphere;
+        let separation = domain.minimum_image(sub(particles.position[partner], [x, y, z]));
+        let reach = owner_radius + particles.radius[partner] + gap;
         set_lane(&mut self.separation, lane, separation);
-        set_lane(&mut self.history, lane, *history);
-        *history = [0.0; 3];
         self.owner[lane] = local as u32;
         self.partner[lane] = partner as u32;
         self.pair[lane] = pair as u32;
@@ -127,9 +125,10 @@ impl PairBatch {
     }
 
     /// The rest of the kept lanes' inputs: both grains' velocities, spins, radii, masses and
-    /// fixed flags (the chunk's grains begin at `first`).
+    /// fixed flags (the chunk's grains begin at `first`), and the pairs' tangential stretches
+    /// from the chunk's `history`.
     #[inline(always)]
-    pub fn gather(&mut self, particles: &Particles, first: usize) {
+    pub fn gather(&mut self, particles: &Particles, first: usize, history: &[[f64; 3]]) {
         for lane in 0..self.len {
             let (owner, partner) = (
                 first + self.owner[lane] as usize,
@@ -144,6 +143,7 @@ impl PairBatch {
             );
             set_lane(&mut self.velocity_difference, lane, velocity_difference);
             set_lane(&mut self.surface_spin, lane, surface_spin);
+            set_lane(&mut self.history, lane, history[self.pair[lane] as usize]);
             self.owner_radius[lane] = owner_radius;
             self.partner_radius[lane] = partner_radius;
             self.owner_mass[lane] = particles.mass[owner];
@@ -359,21 +359,12 @@ mod tests {
         for first in (0..count).step_by(BATCH) {
             let pairs = first..(first + BATCH).min(count);
             // A gap that keeps every pair, so that lanes that do not touch are checked too.
-            let mut list_history = histories.clone();
             for k in pairs.clone() {
-                let owner = (2 * k, &Grain::of(&particles, 2 * k));
-                let partner = (2 * k + 1, k, 0);
-                batch.offer(
-                    &particles,
-                    &domain,
-                    owner,
-                    partner,
-                    (1.0, &mut list_history[k]),
-                );
-                assert_eq!(list_history[k], [0.0; 3]);
+                let owner = (2 * k, sphere(&particles, 2 * k));
+                batch.offer(&particles, &domain, owner, (2 * k + 1, k, 0), 1.0);
             }
             assert_eq!(batch.len, pairs.len());
-            batch.gather(&particles, 0);
+            batch.gather(&particles, 0, &histories);
             if portable {
                 batch.evaluate_lanes(law, dt);
             } else {
@@ -417,30 +408,26 @@ mod tests {
         );
     }
 
-    /// Without a gap, a batch keeps exactly the pairs that touch, in the order offered, and
-    /// leaves zero in the list's history of every pair it was offered.
+    /// Without a gap, a batch keeps exactly the pairs that touch, in the order offered.
     #[test]
     fn offers_keep_exactly_the_touching_pairs() {
         let count = 3 * BATCH;
-        let (particles, domain, mut histories) = pairs_near_contact(count);
+        let (particles, domain, _) = pairs_near_contact(count);
         let mut batch = PairBatch::new();
         let mut kept = Vec::new();
-        for (k, history) in histories.iter_mut().enumerate() {
-            let owner = (2 * k, &Grain::of(&particles, 2 * k));
+        for k in 0..count {
             let before = batch.len;
-            let stretch = *history;
             batch.offer(
                 &particles,
                 &domain,
-                owner,
+                (2 * k, sphere(&particles, 2 * k)),
                 (2 * k + 1, k, 0),
-                (0.0, &mut *history),
+                0.0,
             );
-            let touches = pair_contact(&particles, &domain, owner.1, 2 * k + 1).is_some();
+            let owner = Grain::of(&particles, 2 * k);
+            let touches = pair_contact(&particles, &domain, &owner, 2 * k + 1).is_some();
             assert_eq!(batch.len - before, touches as usize, "pair {k}");
-            assert_eq!(*history, [0.0; 3]);
             if touches {
-                assert_eq!(batch.history_of(before), stretch);
                 kept.push(k as u32);
             }
             if batch.is_full() {
@@ -450,6 +437,12 @@ mod tests {
             }
         }
         assert_eq!(&batch.pair[..batch.len], &kept[..]);
+    }
+
+    /// Grain i's centre and radius.
+    fn sphere(particles: &Particles, i: usize) -> [f64; 4] {
+        let [x, y, z] = particles.position[i];
+        [x, y, z, particles.radius[i]]
     }
 
     #[test]
