@@ -995,8 +995,9 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
         for local in 0..count {
             let [x, y, z] = position[first + local];
             let owner = (local, [x, y, z, self.particles.radius[first + local]]);
-            for pair in offsets[local]..offsets[local + 1] {
-                let partner = neighbours[pair] as usize;
+            let pairs = offsets[local]..offsets[local + 1];
+            for (pair, &partner) in pairs.clone().zip(&neighbours[pairs]) {
+                let partner = partner as usize;
                 batch.offer(
                     self.particles,
                     self.domain,
