@@ -198,13 +198,17 @@ impl Coupling {
     fn solid_fractions(&self, grid: &Grid, dem: &DemModel) -> [Vec<f64>; 4] {
         let mut solid: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; grid.len()]);
         let cell_volume = grid.cell_volume();
-        for (stencil, radius) in self.stencils.iter().zip(&dem.particles.radius) {
-            let volume = sphere_volume(*radius) / cell_volume;
-            for (set, field) in solid.iter_mut().enumerate() {
-                let face_axis = set.checked_sub(1);
+        let stencils = &self.stencils;
+        let radius = &dem.particles.radius;
+        // One field per task, each summed over the grains in their order: the same sums on
+        // any number of threads.
+        solid.par_iter_mut().enumerate().for_each(|(set, field)| {
+            let face_axis = set.checked_sub(1);
+            for (stencil, radius) in stencils.iter().zip(radius) {
+                let volume = sphere_volume(*radius) / cell_volume;
                 stencil.for_each_node(grid, face_axis, |n, weight| field[n] += volume * weight);
             }
-        }
+        });
         solid
     }
 
@@ -322,17 +326,20 @@ impl Coupling {
     ) -> Exchange {
         let mut exchange = Exchange::zero(grid);
         let cell_volume = grid.cell_volume();
-        for (i, stencil) in self.stencils.iter().enumerate() {
-            let coefficient = load.drag_coefficient[i] / cell_volume;
-            let velocity = dem.particles.velocity[i];
-            let faces = exchange.coefficient.iter_mut().zip(&mut exchange.source);
-            for (axis, (k, s)) in faces.enumerate() {
+        let stencils = &self.stencils;
+        let velocity = &dem.particles.velocity;
+        // One axis per task, each summed over the grains in their order (see solid_fractions).
+        let faces = exchange.coefficient.par_iter_mut().zip(&mut exchange.source);
+        faces.enumerate().for_each(|(axis, (k, s))| {
+            for (i, stencil) in stencils.iter().enumerate() {
+                let coefficient = load.drag_coefficient[i] / cell_volume;
+                let velocity = velocity[i][axis];
                 stencil.for_each_node(grid, Some(axis), |n, weight| {
                     k[n] += weight * coefficient;
-                    s[n] += weight * coefficient * velocity[axis];
+                    s[n] += weight * coefficient * velocity;
                 });
             }
-        }
+        });
         for axis in 0..3 {
             // The debt is paid through `applied`, which after_particles books against it.
             for (source, owed) in exchange.source[axis].iter_mut().zip(&self.owed[axis]) {
@@ -442,13 +449,15 @@ impl Coupling {
             }
         }
         self.update_stencils();
-        for (stencil, impulse) in self.stencils.iter().zip(&impulse) {
-            for (axis, owed) in self.owed.iter_mut().enumerate() {
+        let stencils = &self.stencils;
+        // One axis per task, each summed over the grains in their order (see solid_fractions).
+        self.owed.par_iter_mut().enumerate().for_each(|(axis, owed)| {
+            for (stencil, impulse) in stencils.iter().zip(&impulse) {
                 stencil.for_each_node(grid, Some(axis), |n, weight| {
                     owed[n] -= weight * impulse[axis]
                 });
             }
-        }
+        });
     }
 
     /// Total x, y, z momentum the fluid still owes the particles (N s).
