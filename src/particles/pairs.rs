@@ -178,7 +178,7 @@ impl PairBatch {
     pub fn evaluate<L: ContactLaw>(&mut self, law: &L, dt: f64) {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
+            if std::arch::is_x86_feature_detected!("avx512f") && !avx512_declined() {
                 // SAFETY: the CPU has AVX-512F.
                 return unsafe { self.evaluate_avx512(law, dt) };
             }
@@ -291,6 +291,15 @@ impl PairBatch {
             0.0
         };
     }
+}
+
+/// True when the environment variable `SHEETFLOW_NO_AVX512` is set: the lanes then run on
+/// AVX2 even where the CPU has AVX-512, so that one machine can time both paths (the forces are
+/// the same bit for bit; see the module's doc).
+#[cfg(target_arch = "x86_64")]
+fn avx512_declined() -> bool {
+    static DECLINED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *DECLINED.get_or_init(|| std::env::var_os("SHEETFLOW_NO_AVX512").is_some())
 }
 
 #[inline(always)]
