@@ -351,15 +351,11 @@ pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
             break;
         }
         let dt = model.contact_time(0.0) / 50.0;
-        for _ in 0..50 {
-            model.step(dt);
-        }
+        model.advance(dt, 50);
         let builds = model.neighbours.builds;
         let times_before = model.times;
         let start = Instant::now();
-        for _ in 0..steps {
-            model.step(dt);
-        }
+        model.advance(dt, steps);
         let wall_seconds = start.elapsed().as_secs_f64();
         let shares = PhaseShares::between(&times_before, &model.times, wall_seconds);
         let count = model.particles.len();

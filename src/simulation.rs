@@ -824,9 +824,7 @@ impl Simulation {
         };
         let substeps = (dt / self.dem_dt * (1.0 - 1e-12)).ceil().max(1.0) as u64;
         let h = dt / substeps as f64;
-        for _ in 0..substeps {
-            dem.step(h);
-        }
+        dem.advance(h, substeps);
         let open_top = self.coupling.as_ref().map(|_| self.model.grid.size[2]);
         if let Some((index, position)) = dem.escaped_grain(open_top) {
             let velocity = dem.particles.velocity[index];

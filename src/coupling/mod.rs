@@ -329,7 +329,10 @@ impl Coupling {
         let stencils = &self.stencils;
         let velocity = &dem.particles.velocity;
         // One axis per task, each summed over the grains in their order (see solid_fractions).
-        let faces = exchange.coefficient.par_iter_mut().zip(&mut exchange.source);
+        let faces = exchange
+            .coefficient
+            .par_iter_mut()
+            .zip(&mut exchange.source);
         faces.enumerate().for_each(|(axis, (k, s))| {
             for (i, stencil) in stencils.iter().enumerate() {
                 let coefficient = load.drag_coefficient[i] / cell_volume;
@@ -451,13 +454,16 @@ impl Coupling {
         self.update_stencils();
         let stencils = &self.stencils;
         // One axis per task, each summed over the grains in their order (see solid_fractions).
-        self.owed.par_iter_mut().enumerate().for_each(|(axis, owed)| {
-            for (stencil, impulse) in stencils.iter().zip(&impulse) {
-                stencil.for_each_node(grid, Some(axis), |n, weight| {
-                    owed[n] -= weight * impulse[axis]
-                });
-            }
-        });
+        self.owed
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(axis, owed)| {
+                for (stencil, impulse) in stencils.iter().zip(&impulse) {
+                    stencil.for_each_node(grid, Some(axis), |n, weight| {
+                        owed[n] -= weight * impulse[axis]
+                    });
+                }
+            });
     }
 
     /// Total x, y, z momentum the fluid still owes the particles (N s).

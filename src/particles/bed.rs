@@ -456,9 +456,7 @@ pub fn settle(
     let mut relative = f64::INFINITY;
     let mut converged = false;
     while model.time - start_time < max_time {
-        for _ in 0..100 {
-            model.step(dt);
-        }
+        model.advance(dt, 100);
         relative = model.particles.kinetic_energy() / mobile / scale;
         if model.time - start_time >= min_time && relative < tolerance {
             converged = true;

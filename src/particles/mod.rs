@@ -547,22 +547,41 @@ impl DemModel {
     /// `v* = v(t + dt/2) + (dt/2) F(t)/m` and the final kick corrects it with the new forces
     /// (Groot & Warren 1997, lambda = 1/2). Conservative forces are unaffected.
     pub fn step(&mut self, dt: f64) {
-        if !self.forces_current {
-            self.rebuild_if_needed();
-            self.compute_forces(0.0, false);
+        self.advance(dt, 1);
+    }
+
+    /// `count` steps of `dt` (s), as `count` calls of [`DemModel::step`] take them, bit for bit;
+    /// between two steps one pass over the grains ends the first (the final kick) and begins
+    /// the next (kick, drift, prediction), where separate steps make two.
+    pub fn advance(&mut self, dt: f64, count: u64) {
+        for step in 0..count {
+            if step == 0 {
+                if !self.forces_current {
+                    self.rebuild_if_needed();
+                    self.compute_forces(0.0, Ending::Plain);
+                }
+                let start = Instant::now();
+                self.kick_drift_predict(dt);
+                self.times.integration += start.elapsed().as_secs_f64();
+            }
+            let start = Instant::now();
+            let stale = self.list_is_stale();
+            self.times.integration += start.elapsed().as_secs_f64();
+            if stale {
+                self.build_list();
+            }
+            std::mem::swap(&mut self.particles.force, &mut self.previous_force);
+            std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
+            let ending = if step + 1 < count {
+                self.prepare_slab_scratch();
+                Ending::KickAndBeginNext
+            } else {
+                Ending::Kick
+            };
+            self.compute_forces(dt, ending);
+            self.time += dt;
+            self.steps += 1;
         }
-        let start = Instant::now();
-        self.kick_drift_predict(dt);
-        let stale = self.list_is_stale();
-        self.times.integration += start.elapsed().as_secs_f64();
-        if stale {
-            self.build_list();
-        }
-        std::mem::swap(&mut self.particles.force, &mut self.previous_force);
-        std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
-        self.compute_forces(dt, true);
-        self.time += dt;
-        self.steps += 1;
     }
 
     fn rebuild_if_needed(&mut self) {
@@ -707,21 +726,21 @@ impl DemModel {
     }
 
     /// Contact, wall and body forces on every mobile particle; `dt` integrates the histories
-    /// and books the exchange impulse of the step's second half. With `correct`, the same pass
-    /// ends the step with the final kick v = v* + (dt/2) (F_new - F_old)/m (likewise the spin).
-    fn compute_forces(&mut self, dt: f64, correct: bool) {
+    /// and books the exchange impulse of the step's second half. The pass that gathers the
+    /// loads across chunks then ends the step as `ending` says.
+    fn compute_forces(&mut self, dt: f64, ending: Ending) {
         self.statistics = match (self.law, self.wall_law) {
             (ContactModel::Linear(law), ContactModel::Linear(wall)) => {
-                self.forces_with(&law, &wall, dt, correct)
+                self.forces_with(&law, &wall, dt, ending)
             }
             (ContactModel::Linear(law), ContactModel::HertzMindlin(wall)) => {
-                self.forces_with(&law, &wall, dt, correct)
+                self.forces_with(&law, &wall, dt, ending)
             }
             (ContactModel::HertzMindlin(law), ContactModel::Linear(wall)) => {
-                self.forces_with(&law, &wall, dt, correct)
+                self.forces_with(&law, &wall, dt, ending)
             }
             (ContactModel::HertzMindlin(law), ContactModel::HertzMindlin(wall)) => {
-                self.forces_with(&law, &wall, dt, correct)
+                self.forces_with(&law, &wall, dt, ending)
             }
         };
         self.forces_current = true;
@@ -738,7 +757,7 @@ impl DemModel {
         law: &L,
         wall_law: &W,
         dt: f64,
-        correct: bool,
+        ending: Ending,
     ) -> ContactStatistics {
         self.neighbours.ensure_partner_index();
         let mut force = std::mem::take(&mut self.particles.force);
@@ -800,44 +819,96 @@ impl DemModel {
             .collect();
         let middle = Instant::now();
         self.times.pair_forces += (middle - start).as_secs_f64();
+        self.prepare_slab_scratch();
+        let (correct, begin_next) = (ending != Ending::Plain, ending == Ending::KickAndBeginNext);
+        // The next step's first half of the exchange impulse, booked when it begins here.
+        let impulses: Vec<ChunkImpulse> = match (&mut self.fluid, begin_next) {
+            (Some(load), true) => load
+                .exchange_impulse
+                .chunks_mut(CHUNK)
+                .zip(load.exchange_force.chunks(CHUNK))
+                .map(Some)
+                .collect(),
+            _ => (0..chunk_count).map(|_| None).collect(),
+        };
         let chunks = &self.neighbours.chunks;
-        let particles = &mut self.particles;
-        let fixed = &particles.fixed;
-        let (inverse_mass, inertia) = (&self.inverse_mass, &particles.inertia);
+        let (domain, centres) = (&self.domain, &self.slab_centres);
+        let reference = self.neighbours.reference_positions();
+        let Particles {
+            position,
+            velocity,
+            angular_velocity,
+            fixed,
+            inertia,
+            ..
+        } = &mut self.particles;
+        let (fixed, inertia, inverse_mass) = (&*fixed, &*inertia, &self.inverse_mass);
         let (previous_force, previous_torque) = (&self.previous_force, &self.previous_torque);
         let half_step = 0.5 * dt;
         force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
             .zip(self.neighbours.incoming_loads().par_iter())
-            .zip(particles.velocity.par_chunks_mut(CHUNK))
-            .zip(particles.angular_velocity.par_chunks_mut(CHUNK))
+            .zip(velocity.par_chunks_mut(CHUNK))
+            .zip(angular_velocity.par_chunks_mut(CHUNK))
+            .zip(position.par_chunks_mut(CHUNK))
+            .zip(impulses.into_par_iter())
+            .zip(self.slab_scratch.par_iter_mut())
             .enumerate()
             .with_min_len(chunks_per_task)
-            .for_each(|(chunk, ((((force, torque), incoming), velocity), spin))| {
-                for load in incoming {
-                    let value = &chunks[load.source as usize].partner_loads[load.slot as usize];
-                    let local = load.particle as usize;
-                    force[local] = add(force[local], value.force);
-                    torque[local] = add(torque[local], value.torque);
-                }
-                let first = chunk * CHUNK;
-                for (local, fixed) in fixed[first..first + force.len()].iter().enumerate() {
-                    let i = first + local;
-                    if *fixed {
-                        force[local] = [0.0; 3];
-                        torque[local] = [0.0; 3];
-                    } else if correct {
-                        // The final kick: v = v* + (dt/2) (F_new - F_old)/m, likewise the spin.
-                        let change = sub(force[local], previous_force[i]);
-                        let factor = half_step * inverse_mass[i];
-                        velocity[local] = add(velocity[local], scale(change, factor));
-                        let change = sub(torque[local], previous_torque[i]);
-                        let factor = half_step / inertia[i];
-                        spin[local] = add(spin[local], scale(change, factor));
+            .for_each(
+                |(
+                    chunk,
+                    (((((((force, torque), incoming), velocity), spin), position), impulse), slabs),
+                )| {
+                    for load in incoming {
+                        let value = &chunks[load.source as usize].partner_loads[load.slot as usize];
+                        let local = load.particle as usize;
+                        force[local] = add(force[local], value.force);
+                        torque[local] = add(torque[local], value.torque);
                     }
-                }
-            });
+                    if let Some((impulse, exchange_force)) = impulse {
+                        for (impulse, force) in impulse.iter_mut().zip(exchange_force) {
+                            *impulse = add(*impulse, scale(*force, half_step));
+                        }
+                    }
+                    if begin_next {
+                        slabs.clear();
+                    }
+                    let first = chunk * CHUNK;
+                    for (local, fixed) in fixed[first..first + force.len()].iter().enumerate() {
+                        let i = first + local;
+                        let (v, w) = (&mut velocity[local], &mut spin[local]);
+                        if *fixed {
+                            force[local] = [0.0; 3];
+                            torque[local] = [0.0; 3];
+                        } else if correct {
+                            // The final kick: v = v* + (dt/2) (F_new - F_old)/m, likewise the spin.
+                            let change = sub(force[local], previous_force[i]);
+                            let factor = half_step * inverse_mass[i];
+                            *v = add(*v, scale(change, factor));
+                            let change = sub(torque[local], previous_torque[i]);
+                            let factor = half_step / inertia[i];
+                            *w = add(*w, scale(change, factor));
+                            if begin_next {
+                                let loads = (force[local], torque[local]);
+                                let x = &mut position[local];
+                                predict(
+                                    domain,
+                                    dt,
+                                    (x, v, w),
+                                    loads,
+                                    (inverse_mass[i], inertia[i]),
+                                );
+                            }
+                        }
+                        if begin_next && let Some(built) = reference.get(i) {
+                            let x = position[local];
+                            slabs.add(x[2], skin::displacement(domain, x, *built), centres);
+                        }
+                    }
+                },
+            );
         self.times.integration += middle.elapsed().as_secs_f64();
         self.particles.force = force;
         self.particles.torque = torque;
@@ -845,6 +916,37 @@ impl DemModel {
             .into_iter()
             .fold(ContactStatistics::default(), ContactStatistics::merge)
     }
+}
+
+/// How the pass that gathers the loads across chunks ends a force evaluation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Ending {
+    /// Forces only (the evaluation before the first step).
+    Plain,
+    /// The step's final kick v = v* + (dt/2) (F_new - F_old)/m (likewise the spin).
+    Kick,
+    /// The final kick, then the next step's kick, drift and prediction ([`predict`]) and its
+    /// record for the rebuild test, in the same pass.
+    KickAndBeginNext,
+}
+
+/// The first part of a velocity-Verlet step for one mobile grain under `loads` (force N,
+/// torque N m) with (1 / mass, inertia) (1/kg, kg m^2): v(t + dt/2) = v + (dt/2) F/m,
+/// x += dt v(t + dt/2) (wrapped into the box), and the predicted v* = v(t + dt/2) + (dt/2) F/m;
+/// w += dt T/I.
+#[inline(always)]
+fn predict(
+    domain: &ParticleBox,
+    dt: f64,
+    (x, v, w): (&mut [f64; 3], &mut [f64; 3], &mut [f64; 3]),
+    (force, torque): ([f64; 3], [f64; 3]),
+    (inverse_mass, inertia): (f64, f64),
+) {
+    let dv = scale(force, 0.5 * dt * inverse_mass);
+    let half_step = add(*v, dv);
+    *x = domain.wrap(add(*x, scale(half_step, dt)));
+    *v = add(half_step, dv);
+    *w = add(*w, scale(torque, dt / inertia));
 }
 
 /// What one evaluation of the force loop reads: the grains, the box, the body forces and the
