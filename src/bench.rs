@@ -13,8 +13,8 @@ use crate::grid::{BoundaryKind, Grid};
 use crate::particles::bed::{self, Random, SizeDistribution};
 use crate::particles::contact::dot;
 use crate::particles::contact::{ContactModel, LinearSpringDashpot};
-use crate::particles::{DemModel, DemTimes, ParticleBox, Particles, Wall};
-use crate::simulation::{Simulation, StepPolicy, StepTimes};
+use crate::particles::{DemModel, ParticleBox, Particles, Wall};
+use crate::simulation::{PhaseTimes, Simulation, StepPolicy, StepTimes};
 
 /// One benchmark result.
 #[derive(Clone, Debug)]
@@ -100,49 +100,14 @@ impl BenchResult {
     }
 }
 
-/// The share of a timed interval's wall time in each phase of the coupled step.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct PhaseShares {
-    pub list_build: f64,
-    pub pair_forces: f64,
-    pub integration: f64,
-    /// The rest: the coupling and the fluid (of a DEM-only run, the bookkeeping between steps).
-    pub other: f64,
-}
-
-impl PhaseShares {
-    /// The shares of a coupled run between two readings of its times (s), over `wall_seconds`.
-    pub fn coupled(
-        before: (&DemTimes, &StepTimes),
-        after: (&DemTimes, &StepTimes),
-        wall_seconds: f64,
-    ) -> (PhaseShares, f64, f64) {
-        let dem = PhaseShares::between(before.0, after.0, wall_seconds);
-        let fluid = (after.1.fluid - before.1.fluid) / wall_seconds;
-        let coupling = (after.1.coupling - before.1.coupling) / wall_seconds;
-        (dem, coupling, fluid)
-    }
-
-    /// The shares between two readings of a model's [`DemTimes`] over `wall_seconds` (s).
-    pub fn between(before: &DemTimes, after: &DemTimes, wall_seconds: f64) -> PhaseShares {
-        let list_build = (after.list_build - before.list_build) / wall_seconds;
-        let pair_forces = (after.pair_forces - before.pair_forces) / wall_seconds;
-        let integration = (after.integration - before.integration) / wall_seconds;
-        PhaseShares {
-            list_build,
-            pair_forces,
-            integration,
-            other: 1.0 - list_build - pair_forces - integration,
-        }
-    }
-
-    /// `share_list_build=... share_pair_forces=... share_integration=... share_other=...`.
-    fn dem_fields(&self) -> String {
-        format!(
-            "share_list_build={:.3} share_pair_forces={:.3} share_integration={:.3} share_other={:.3}",
-            self.list_build, self.pair_forces, self.integration, self.other
-        )
-    }
+/// `share_NAME=...` for each phase of [`PhaseTimes::since`]: its share of `wall_seconds`.
+fn share_fields(before: &PhaseTimes, after: &PhaseTimes, wall_seconds: f64) -> String {
+    let phases = after.since(before, wall_seconds);
+    let fields: Vec<String> = phases
+        .iter()
+        .map(|(name, seconds)| format!("share_{name}={:.3}", seconds / wall_seconds))
+        .collect();
+    fields.join(" ")
 }
 
 /// A sheared, perturbed channel flow on `cells` with porosity 1 or a bed-like variable porosity.
@@ -353,11 +318,15 @@ pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
         let dt = model.contact_time(0.0) / 50.0;
         model.advance(dt, 50);
         let builds = model.neighbours.builds;
-        let times_before = model.times;
+        let times = |model: &DemModel| PhaseTimes {
+            dem: model.times,
+            step: StepTimes::default(),
+        };
+        let times_before = times(&model);
         let start = Instant::now();
         model.advance(dt, steps);
         let wall_seconds = start.elapsed().as_secs_f64();
-        let shares = PhaseShares::between(&times_before, &model.times, wall_seconds);
+        let shares = share_fields(&times_before, &times(&model), wall_seconds);
         let count = model.particles.len();
         let builds_timed = 3;
         let start = Instant::now();
@@ -381,7 +350,7 @@ pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
                 model.neighbours.builds - builds - builds_timed,
                 bytes / count,
                 1e9 * build_seconds / count as f64,
-                shares.dem_fields()
+                shares
             ),
             threads: rayon::current_num_threads(),
             steps,
@@ -424,29 +393,9 @@ pub fn coupled(report: &mut dyn FnMut(&BenchResult)) {
             pressure_tolerance: 1e-8,
         },
     );
-    let body_force = BodyForce {
-        forcing: Forcing::Constant { acceleration: 1.0 },
-        mean_acceleration: 0.0,
-        slope: 0.0,
-    };
-    let dt = 1e-4;
-    let mut simulation = Simulation::new(fluid, body_force, 1.0, StepPolicy::Fixed(dt));
-    simulation.dem_dt = dem.contact_time(0.0) / 50.0;
+    let dt = COUPLED_FLUID_STEP;
     let count = dem.particles.len();
-    simulation.dem = Some(dem);
-    simulation.coupling = Some(Coupling::new(
-        &grid,
-        CouplingParameters {
-            drag: DragModel::KochHill,
-            mode: CouplingMode::FourWay,
-            kernel_width: 0.0,
-            min_porosity: 0.25,
-            added_mass: 0.5,
-            lift: false,
-            drag_factor: 1.0,
-            dispersion_seed: None,
-        },
-    ));
+    let mut simulation = coupled_simulation(fluid, dem, 1.0, 1.0 / 50.0);
     let step = |simulation: &mut Simulation| {
         let target = simulation.model.time + dt;
         simulation
@@ -495,7 +444,7 @@ pub fn sheetflow(report: &mut dyn FnMut(&BenchResult)) {
     let mut rest_rate = None;
     for crest in [false, true] {
         let mut simulation = sheetflow_simulation(&tile, crest);
-        let dt = 1e-4;
+        let dt = COUPLED_FLUID_STEP;
         let step = |simulation: &mut Simulation| {
             let target = simulation.model.time + dt;
             simulation
@@ -507,22 +456,18 @@ pub fn sheetflow(report: &mut dyn FnMut(&BenchResult)) {
         }
         let dem = |simulation: &Simulation| {
             let dem = simulation.dem.as_ref().expect("the benchmark has grains");
-            (dem.steps, dem.neighbours.builds, dem.times)
+            (dem.steps, dem.neighbours.builds)
         };
-        let (steps_before, builds_before, dem_before) = dem(&simulation);
-        let step_times_before = simulation.times;
+        let (steps_before, builds_before) = dem(&simulation);
+        let times_before = simulation.phase_times();
         let fluid_steps = 20;
         let start = Instant::now();
         for _ in 0..fluid_steps {
             step(&mut simulation);
         }
         let wall_seconds = start.elapsed().as_secs_f64();
-        let (steps_after, builds_after, dem_after) = dem(&simulation);
-        let (shares, coupling, fluid) = PhaseShares::coupled(
-            (&dem_before, &step_times_before),
-            (&dem_after, &simulation.times),
-            wall_seconds,
-        );
+        let (steps_after, builds_after) = dem(&simulation);
+        let shares = share_fields(&times_before, &simulation.phase_times(), wall_seconds);
         let dem_steps = steps_after - steps_before;
         let count = simulation.dem.as_ref().map_or(0, |dem| dem.particles.len());
         let rate = (count as u64 * dem_steps) as f64 / wall_seconds;
@@ -543,13 +488,9 @@ pub fn sheetflow(report: &mut dyn FnMut(&BenchResult)) {
             cells: simulation.model.grid.n,
             label: format!(
                 "state={} fastest_grain_m_per_s={fastest:.2} dem_steps={dem_steps} \
-                 list_builds_per_1000_steps={:.1} share_list_build={:.3} share_pair_forces={:.3} \
-                 share_integration={:.3} share_coupling={coupling:.3} share_fluid={fluid:.3}{versus_rest}",
+                 list_builds_per_1000_steps={:.1} {shares}{versus_rest}",
                 if crest { "crest" } else { "rest" },
                 1000.0 * (builds_after - builds_before) as f64 / dem_steps as f64,
-                shares.list_build,
-                shares.pair_forces,
-                shares.integration,
             ),
             threads: rayon::current_num_threads(),
             steps: fluid_steps,
@@ -627,13 +568,30 @@ fn sheetflow_simulation(tile: &DemModel, crest: bool) -> Simulation {
             .set_velocity(|component, [_, _, z]| if component == 0 { profile(z) } else { 0.0 })
             .expect("the benchmark's initial projection converges");
     }
+    coupled_simulation(fluid, dem, 0.0, 1.0 / 20.0)
+}
+
+/// Fluid step of the coupled benchmarks (s).
+const COUPLED_FLUID_STEP: f64 = 1e-4;
+
+/// `dem` four-way coupled (Koch–Hill drag, a one-cell kernel, added mass 0.5) to `fluid`,
+/// driven by `acceleration` (m/s^2 along x), with fluid steps of [`COUPLED_FLUID_STEP`] and DEM
+/// steps of `dem_fraction` of the contact time.
+fn coupled_simulation(
+    fluid: FluidModel,
+    dem: DemModel,
+    acceleration: f64,
+    dem_fraction: f64,
+) -> Simulation {
+    let grid = fluid.grid.clone();
     let body_force = BodyForce {
-        forcing: Forcing::Constant { acceleration: 0.0 },
+        forcing: Forcing::Constant { acceleration },
         mean_acceleration: 0.0,
         slope: 0.0,
     };
-    let mut simulation = Simulation::new(fluid, body_force, 1.0, StepPolicy::Fixed(1e-4));
-    simulation.dem_dt = dem.contact_time(0.0) / 20.0;
+    let policy = StepPolicy::Fixed(COUPLED_FLUID_STEP);
+    let mut simulation = Simulation::new(fluid, body_force, 1.0, policy);
+    simulation.dem_dt = dem_fraction * dem.contact_time(0.0);
     simulation.dem = Some(dem);
     simulation.coupling = Some(Coupling::new(
         &grid,

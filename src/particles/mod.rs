@@ -573,7 +573,6 @@ impl DemModel {
             std::mem::swap(&mut self.particles.force, &mut self.previous_force);
             std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
             let ending = if step + 1 < count {
-                self.prepare_slab_scratch();
                 Ending::KickAndBeginNext
             } else {
                 Ending::Kick
@@ -661,55 +660,38 @@ impl DemModel {
     fn kick_drift_predict(&mut self, dt: f64) {
         self.prepare_slab_scratch();
         let chunks_per_task = self.chunks_per_task();
-        let chunk_count = self.particles.len().div_ceil(CHUNK);
-        let half = 0.5 * dt;
-        let impulses: Vec<ChunkImpulse> = match &mut self.fluid {
-            Some(load) => load
-                .exchange_impulse
-                .chunks_mut(CHUNK)
-                .zip(load.exchange_force.chunks(CHUNK))
-                .map(Some)
-                .collect(),
-            None => (0..chunk_count).map(|_| None).collect(),
-        };
-        let domain = &self.domain;
-        let reference = self.neighbours.reference_positions();
-        let centres = &self.slab_centres;
+        let impulses = chunk_impulses(&mut self.fluid, self.particles.len(), true);
         let p = &mut self.particles;
-        let (force, torque, fixed) = (&p.force, &p.torque, &p.fixed);
-        let (inverse_mass, inertia) = (&self.inverse_mass, &p.inertia);
+        let start = StepStart {
+            domain: &self.domain,
+            dt,
+            fixed: &p.fixed,
+            inverse_mass: &self.inverse_mass,
+            inertia: &p.inertia,
+            reference: self.neighbours.reference_positions(),
+            centres: &self.slab_centres,
+        };
         p.position
             .par_chunks_mut(CHUNK)
             .zip(p.velocity.par_chunks_mut(CHUNK))
             .zip(p.angular_velocity.par_chunks_mut(CHUNK))
-            .zip(impulses.into_par_iter())
-            .zip(self.slab_scratch.par_iter_mut())
+            .zip(p.force.par_chunks(CHUNK).zip(p.torque.par_chunks(CHUNK)))
+            .zip(
+                impulses
+                    .into_par_iter()
+                    .zip(self.slab_scratch.par_iter_mut()),
+            )
             .enumerate()
             .with_min_len(chunks_per_task)
             .for_each(
-                |(chunk, ((((position, velocity), spin), impulse), slabs))| {
-                    if let Some((impulse, exchange_force)) = impulse {
-                        for (impulse, force) in impulse.iter_mut().zip(exchange_force) {
-                            *impulse = add(*impulse, scale(*force, half));
-                        }
-                    }
-                    slabs.clear();
-                    let first = chunk * CHUNK;
-                    for local in 0..position.len() {
-                        let i = first + local;
-                        let x = &mut position[local];
-                        if !fixed[i] {
-                            let (v, w) = (&mut velocity[local], &mut spin[local]);
-                            let dv = scale(force[i], half * inverse_mass[i]);
-                            let half_step = add(*v, dv);
-                            *x = domain.wrap(add(*x, scale(half_step, dt)));
-                            *v = add(half_step, dv);
-                            *w = add(*w, scale(torque[i], dt / inertia[i]));
-                        }
-                        if let Some(built) = reference.get(i) {
-                            slabs.add(x[2], skin::displacement(domain, *x, *built), centres);
-                        }
-                    }
+                |(chunk, ((((position, velocity), spin), loads), (impulse, slabs)))| {
+                    start.chunk(
+                        chunk * CHUNK,
+                        (position, velocity, spin),
+                        loads,
+                        impulse,
+                        slabs,
+                    );
                 },
             );
     }
@@ -821,19 +803,8 @@ impl DemModel {
         self.times.pair_forces += (middle - start).as_secs_f64();
         self.prepare_slab_scratch();
         let (correct, begin_next) = (ending != Ending::Plain, ending == Ending::KickAndBeginNext);
-        // The next step's first half of the exchange impulse, booked when it begins here.
-        let impulses: Vec<ChunkImpulse> = match (&mut self.fluid, begin_next) {
-            (Some(load), true) => load
-                .exchange_impulse
-                .chunks_mut(CHUNK)
-                .zip(load.exchange_force.chunks(CHUNK))
-                .map(Some)
-                .collect(),
-            _ => (0..chunk_count).map(|_| None).collect(),
-        };
+        let impulses = chunk_impulses(&mut self.fluid, self.particles.len(), begin_next);
         let chunks = &self.neighbours.chunks;
-        let (domain, centres) = (&self.domain, &self.slab_centres);
-        let reference = self.neighbours.reference_positions();
         let Particles {
             position,
             velocity,
@@ -842,7 +813,15 @@ impl DemModel {
             inertia,
             ..
         } = &mut self.particles;
-        let (fixed, inertia, inverse_mass) = (&*fixed, &*inertia, &self.inverse_mass);
+        let start = StepStart {
+            domain: &self.domain,
+            dt,
+            fixed,
+            inverse_mass: &self.inverse_mass,
+            inertia,
+            reference: self.neighbours.reference_positions(),
+            centres: &self.slab_centres,
+        };
         let (previous_force, previous_torque) = (&self.previous_force, &self.previous_torque);
         let half_step = 0.5 * dt;
         force
@@ -852,60 +831,42 @@ impl DemModel {
             .zip(velocity.par_chunks_mut(CHUNK))
             .zip(angular_velocity.par_chunks_mut(CHUNK))
             .zip(position.par_chunks_mut(CHUNK))
-            .zip(impulses.into_par_iter())
-            .zip(self.slab_scratch.par_iter_mut())
+            .zip(
+                impulses
+                    .into_par_iter()
+                    .zip(self.slab_scratch.par_iter_mut()),
+            )
             .enumerate()
             .with_min_len(chunks_per_task)
             .for_each(
-                |(
-                    chunk,
-                    (((((((force, torque), incoming), velocity), spin), position), impulse), slabs),
-                )| {
+                |(chunk, ((((((force, torque), incoming), velocity), spin), position), next))| {
                     for load in incoming {
                         let value = &chunks[load.source as usize].partner_loads[load.slot as usize];
                         let local = load.particle as usize;
                         force[local] = add(force[local], value.force);
                         torque[local] = add(torque[local], value.torque);
                     }
-                    if let Some((impulse, exchange_force)) = impulse {
-                        for (impulse, force) in impulse.iter_mut().zip(exchange_force) {
-                            *impulse = add(*impulse, scale(*force, half_step));
-                        }
-                    }
-                    if begin_next {
-                        slabs.clear();
-                    }
                     let first = chunk * CHUNK;
-                    for (local, fixed) in fixed[first..first + force.len()].iter().enumerate() {
+                    for (local, fixed) in start.fixed[first..first + force.len()].iter().enumerate()
+                    {
                         let i = first + local;
-                        let (v, w) = (&mut velocity[local], &mut spin[local]);
                         if *fixed {
                             force[local] = [0.0; 3];
                             torque[local] = [0.0; 3];
                         } else if correct {
                             // The final kick: v = v* + (dt/2) (F_new - F_old)/m, likewise the spin.
                             let change = sub(force[local], previous_force[i]);
-                            let factor = half_step * inverse_mass[i];
-                            *v = add(*v, scale(change, factor));
+                            let factor = half_step * start.inverse_mass[i];
+                            velocity[local] = add(velocity[local], scale(change, factor));
                             let change = sub(torque[local], previous_torque[i]);
-                            let factor = half_step / inertia[i];
-                            *w = add(*w, scale(change, factor));
-                            if begin_next {
-                                let loads = (force[local], torque[local]);
-                                let x = &mut position[local];
-                                predict(
-                                    domain,
-                                    dt,
-                                    (x, v, w),
-                                    loads,
-                                    (inverse_mass[i], inertia[i]),
-                                );
-                            }
+                            let factor = half_step / start.inertia[i];
+                            spin[local] = add(spin[local], scale(change, factor));
                         }
-                        if begin_next && let Some(built) = reference.get(i) {
-                            let x = position[local];
-                            slabs.add(x[2], skin::displacement(domain, x, *built), centres);
-                        }
+                    }
+                    if begin_next {
+                        let (impulse, slabs) = next;
+                        let grains = (position, velocity, spin);
+                        start.chunk(first, grains, (force, torque), impulse, slabs);
                     }
                 },
             );
@@ -925,28 +886,79 @@ enum Ending {
     Plain,
     /// The step's final kick v = v* + (dt/2) (F_new - F_old)/m (likewise the spin).
     Kick,
-    /// The final kick, then the next step's kick, drift and prediction ([`predict`]) and its
-    /// record for the rebuild test, in the same pass.
+    /// The final kick, then the next step's kick, drift and prediction and its record for the
+    /// rebuild test ([`StepStart::chunk`]), in the same pass.
     KickAndBeginNext,
 }
 
-/// The first part of a velocity-Verlet step for one mobile grain under `loads` (force N,
-/// torque N m) with (1 / mass, inertia) (1/kg, kg m^2): v(t + dt/2) = v + (dt/2) F/m,
-/// x += dt v(t + dt/2) (wrapped into the box), and the predicted v* = v(t + dt/2) + (dt/2) F/m;
-/// w += dt T/I.
-#[inline(always)]
-fn predict(
-    domain: &ParticleBox,
+/// What the first part of a velocity-Verlet step reads for every grain: the box and the step
+/// (s), the fixed flags, 1 / (mass + added mass) (1/kg), the moments of inertia (kg m^2), and the
+/// list's reference positions and slab centres for the rebuild test (`skin`).
+struct StepStart<'a> {
+    domain: &'a ParticleBox,
     dt: f64,
-    (x, v, w): (&mut [f64; 3], &mut [f64; 3], &mut [f64; 3]),
-    (force, torque): ([f64; 3], [f64; 3]),
-    (inverse_mass, inertia): (f64, f64),
-) {
-    let dv = scale(force, 0.5 * dt * inverse_mass);
-    let half_step = add(*v, dv);
-    *x = domain.wrap(add(*x, scale(half_step, dt)));
-    *v = add(half_step, dv);
-    *w = add(*w, scale(torque, dt / inertia));
+    fixed: &'a [bool],
+    inverse_mass: &'a [f64],
+    inertia: &'a [f64],
+    reference: &'a [[f64; 3]],
+    centres: &'a [[f64; 3]],
+}
+
+impl StepStart<'_> {
+    /// Begin the step for the chunk of grains from `first`, under the chunk's `loads` (force N,
+    /// torque N m): book the first half of the exchange impulse, then for every mobile grain
+    /// v(t + dt/2) = v + (dt/2) F/m, x += dt v(t + dt/2) (wrapped into the box), the predicted
+    /// v* = v(t + dt/2) + (dt/2) F/m and w += dt T/I; record every grain's displacement since
+    /// the last list build (fixed grains with zero).
+    fn chunk(
+        &self,
+        first: usize,
+        (position, velocity, spin): (&mut [[f64; 3]], &mut [[f64; 3]], &mut [[f64; 3]]),
+        (force, torque): (&[[f64; 3]], &[[f64; 3]]),
+        impulse: ChunkImpulse,
+        slabs: &mut SlabDisplacements,
+    ) {
+        let (domain, dt, half) = (self.domain, self.dt, 0.5 * self.dt);
+        if let Some((impulse, exchange_force)) = impulse {
+            for (impulse, force) in impulse.iter_mut().zip(exchange_force) {
+                *impulse = add(*impulse, scale(*force, half));
+            }
+        }
+        slabs.clear();
+        for local in 0..position.len() {
+            let i = first + local;
+            let x = &mut position[local];
+            if !self.fixed[i] {
+                let (v, w) = (&mut velocity[local], &mut spin[local]);
+                let dv = scale(force[local], half * self.inverse_mass[i]);
+                let half_step = add(*v, dv);
+                *x = domain.wrap(add(*x, scale(half_step, dt)));
+                *v = add(half_step, dv);
+                *w = add(*w, scale(torque[local], dt / self.inertia[i]));
+            }
+            if let Some(built) = self.reference.get(i) {
+                slabs.add(x[2], skin::displacement(domain, *x, *built), self.centres);
+            }
+        }
+    }
+}
+
+/// Per chunk of `count` grains, its part of the fluid load's delivered exchange impulse and the
+/// exchange force that adds to it, when there is a fluid and `book` is set (None otherwise).
+fn chunk_impulses(
+    fluid: &mut Option<FluidLoad>,
+    count: usize,
+    book: bool,
+) -> Vec<ChunkImpulse<'_>> {
+    match (fluid, book) {
+        (Some(load), true) => load
+            .exchange_impulse
+            .chunks_mut(CHUNK)
+            .zip(load.exchange_force.chunks(CHUNK))
+            .map(Some)
+            .collect(),
+        _ => (0..count.div_ceil(CHUNK)).map(|_| None).collect(),
+    }
 }
 
 /// What one evaluation of the force loop reads: the grains, the box, the body forces and the

@@ -1,6 +1,6 @@
 //! Neighbour search: a cell list builds a Verlet list of every particle's neighbours within
-//! `R_i + R_j + skin`; it is rebuilt when some particle has moved more than half the skin since
-//! the last build, so no contact is missed in between. Cost is linear in N.
+//! `R_i + R_j + skin`; the model rebuilds it before any pair that was left out could touch (the
+//! test is in `skin`), so no contact is missed in between. Cost is linear in N.
 //!
 //! The list is a half list: a pair appears once, under the grain with the smaller id (its
 //! owner), and the force loop applies +F to the owner and -F to the partner — Newton's third law
@@ -226,27 +226,6 @@ impl NeighbourList {
         }
     }
 
-    /// True when some particle moved more than half the skin since the last build.
-    pub fn needs_rebuild(&self, particles: &Particles, domain: &ParticleBox) -> bool {
-        if self.reference.len() != particles.len() {
-            return true;
-        }
-        let largest = particles
-            .position
-            .par_iter()
-            .zip(self.reference.par_iter())
-            .with_min_len(4096)
-            .map(|(p, q)| displacement_squared(domain, *p, *q))
-            .reduce(|| 0.0, f64::max);
-        self.moved_too_far(largest)
-    }
-
-    /// True when a largest squared displacement since the last build (m^2) exceeds half the
-    /// skin, squared.
-    pub fn moved_too_far(&self, largest_displacement_squared: f64) -> bool {
-        largest_displacement_squared > 0.25 * self.skin * self.skin
-    }
-
     /// The positions at the last build (empty before the first).
     pub fn reference_positions(&self) -> &[[f64; 3]] {
         &self.reference
@@ -400,13 +379,6 @@ impl NeighbourList {
     }
 }
 
-/// Squared minimum-image distance between a position and its reference (m^2).
-#[inline(always)]
-pub fn displacement_squared(domain: &ParticleBox, position: [f64; 3], reference: [f64; 3]) -> f64 {
-    let r = domain.minimum_image(super::contact::sub(position, reference));
-    super::contact::dot(r, r)
-}
-
 /// Append the partners of particle i — neighbours within R_i + R_j + skin with a larger id — to
 /// `found` as (id, index); pairs of two fixed grains are left out, since they never move.
 fn collect_neighbours(
@@ -498,7 +470,12 @@ mod tests {
                 if a >= b || (particles.fixed[i] && particles.fixed[j]) {
                     continue;
                 }
-                let r = displacement_squared(domain, particles.position[j], particles.position[i]);
+                let r = super::super::skin::displacement(
+                    domain,
+                    particles.position[j],
+                    particles.position[i],
+                );
+                let r = super::super::contact::dot(r, r);
                 let reach = particles.radius[i] + particles.radius[j] + skin;
                 if r < reach * reach {
                     pairs.push((a, b));
