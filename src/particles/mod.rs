@@ -891,6 +891,9 @@ enum Ending {
     KickAndBeginNext,
 }
 
+/// One chunk's positions (m), velocities (m/s) and spins (rad/s).
+type ChunkMotion<'a> = (&'a mut [[f64; 3]], &'a mut [[f64; 3]], &'a mut [[f64; 3]]);
+
 /// What the first part of a velocity-Verlet step reads for every grain: the box and the step
 /// (s), the fixed flags, 1 / (mass + added mass) (1/kg), the moments of inertia (kg m^2), and the
 /// list's reference positions and slab centres for the rebuild test (`skin`).
@@ -913,7 +916,7 @@ impl StepStart<'_> {
     fn chunk(
         &self,
         first: usize,
-        (position, velocity, spin): (&mut [[f64; 3]], &mut [[f64; 3]], &mut [[f64; 3]]),
+        (position, velocity, spin): ChunkMotion,
         (force, torque): (&[[f64; 3]], &[[f64; 3]]),
         impulse: ChunkImpulse,
         slabs: &mut SlabDisplacements,
