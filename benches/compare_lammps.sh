@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # DEM throughput side by side: LAMMPS on the peers' dense bed (../shared/peers/lammps), then
-# `sheetflow bench dem`, one after the other on the same machine (issue 3), REPS times in turn.
+# `sheetflow bench dem`, one after the other on the same machine, REPS times in turn.
 # Needs: apt-get install -y lammps python3. Usage: REPS=3 bash benches/compare_lammps.sh [workdir]
 # This VM's timings scatter by up to 30 % from run to run (other guests on the host), so each
 # program is run REPS times, interleaved, and the best and the median rate of each are printed.

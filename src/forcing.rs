@@ -222,7 +222,7 @@ impl ForcingTable {
         }
     }
 
-    /// Index of the segment [times[i], times[i+1]] holding t.
+    /// Index of the segment `[times[i], times[i+1]]` holding t.
     fn segment(&self, t: f64) -> usize {
         let upper = self.times.partition_point(|&time| time <= t);
         upper.clamp(1, self.times.len() - 1) - 1

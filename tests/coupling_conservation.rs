@@ -1,4 +1,4 @@
-//! Conservation and rest with four-way coupling (issue 4):
+//! Conservation and rest with four-way coupling:
 //! - in a box periodic in x and y with free-slip lids, the x and y momentum of fluid plus grains
 //!   (plus the exchange impulse the fluid still owes, one step's worth) changes only by the
 //!   driving force `rho a V_box`, to 1e-10 relative;

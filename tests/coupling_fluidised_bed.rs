@@ -1,4 +1,4 @@
-//! A fluidised bed (issue 4): water enters through the porous floor (`bottom = { inflow = U }`)
+//! A fluidised bed: water enters through the porous floor (`bottom = { inflow = U }`)
 //! above the minimum fluidisation velocity and leaves through the pressure top. At steady state
 //! the bed floats: the floor carries (almost) none of its weight, and the dynamic-pressure drop
 //! across the bed carries its buoyant weight, `dp = (rho_s - rho) g (1 - eps) H = W' / A`.

@@ -1,4 +1,4 @@
-//! Hindered settling (issue 4): a homogeneous suspension of 0.2 mm quartz at solid fraction phi
+//! Hindered settling: a homogeneous suspension of 0.2 mm quartz at solid fraction phi
 //! in a box periodic in x and y settles, away from its top and bottom fronts, at
 //! Richardson & Zaki's (1954) velocity `w = w0 eps^n` relative to the box (zero net volume
 //! flux), with w0 the Schiller–Naumann terminal velocity and their

@@ -1,4 +1,4 @@
-//! Validation of the flow solver against exact solutions (docs/theory.md §6, issue 2).
+//! Validation of the flow solver against exact solutions (docs/theory.md §6).
 
 mod common;
 

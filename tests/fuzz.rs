@@ -1,4 +1,4 @@
-//! Fuzzing of every user-facing reader (issue 6): case files (with `--set` overrides), particle
+//! Fuzzing of every user-facing reader: case files (with `--set` overrides), particle
 //! files, forcing tables and checkpoints are mutated at random (a fixed seed, so a failure
 //! repeats) and fed to the readers, which must return a value or an error and never panic.
 //! The seeds are the ready cases and the inputs in `tests/fuzz_corpus/`. CI runs a few thousand

@@ -1,4 +1,4 @@
-//! Stability guards (issue 6): deliberately broken runs stop with a diagnosis that names the
+//! Stability guards: deliberately broken runs stop with a diagnosis that names the
 //! cause, where and when, write a checkpoint of the last good state, and exit non-zero.
 
 mod common;

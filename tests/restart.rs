@@ -1,4 +1,4 @@
-//! Checkpoint and restart (issue 6): a coupled sheet-flow run that is stopped and continued from
+//! Checkpoint and restart: a coupled sheet-flow run that is stopped and continued from
 //! its checkpoint, by an end time or by SIGINT, writes the same outputs, bit for bit, as the run
 //! that went through; changed cases and damaged checkpoints are refused with the reason.
 

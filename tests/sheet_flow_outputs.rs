@@ -1,6 +1,6 @@
 //! A small oscillatory coupled run through the command line writes the sediment diagnostics:
 //! the sediment columns of series.csv, one row of periods.csv per completed period, and
-//! phase-averaged profiles in phase_averages.nc (issue 5, docs/theory.md §4).
+//! phase-averaged profiles in phase_averages.nc (docs/theory.md §4).
 
 mod common;
 

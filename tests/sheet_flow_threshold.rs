@@ -1,5 +1,5 @@
 //! The small steady sheet-flow case (cases/small/steady_sheetflow.toml: 0.5 mm grains on a rough
-//! layer) below and above the threshold of motion (issue 5; thesis 5.2): at a tenth of the
+//! layer) below and above the threshold of motion (thesis 5.2): at a tenth of the
 //! critical Shields number the bed stays put; at a driving force for theta = 1 the grains are
 //! transported, and the rough layer holds the bottom of the bed, which is sheared rather than
 //! slid as a block (the thesis's failure on a smooth floor).
@@ -80,7 +80,7 @@ fn below_the_threshold_nothing_moves_above_it_the_bed_is_sheared_not_slid() {
     );
 }
 
-/// Shields sweep of the steady case at the small case's grain size (issue 5): the small steady
+/// Shields sweep of the steady case at the small case's grain size: the small steady
 /// case with a bed ten grains deep (1200 grains of 0.5 mm, 20 mm column, 14 mm of water above the
 /// bed), for driving forces standing for theta = 0.1 to 1.5, run for 3 s from rest to a steady
 /// flow. Prints the measured column-balance theta and the Einstein number (means over the last

@@ -1,7 +1,7 @@
 //! Every case under `cases/small/` (the minute-scale versions of the ready sheet-flow cases) runs
 //! through the command line and writes its output files, and the files open: the series and
 //! period tables parse, the NetCDF files read back, the VTK files are VTK XML, the PNG figures
-//! decode (issue 5).
+//! decode.
 
 mod common;
 

@@ -233,7 +233,7 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
     }
 }
 
-/// The thesis's contact parameters (table 4.1), used when a case has particles but no [contact].
+/// The thesis's contact parameters (table 4.1), used when a case has particles but no `[contact]`.
 pub fn default_contact() -> ContactSpec {
     toml::from_str("").expect("an empty [contact] table takes every default")
 }

@@ -25,7 +25,7 @@ pub struct PhaseAverager {
     pub bins: usize,
     /// Time (s) after which samples count.
     pub start: f64,
-    /// sums[bin][variable][layer]
+    /// `sums[bin][variable][layer]`
     sums: Vec<Vec<Vec<f64>>>,
     counts: Vec<usize>,
 }
@@ -72,7 +72,7 @@ impl PhaseAverager {
             .collect()
     }
 
-    /// Averages [variable][bin][layer]; NaN in bins without samples.
+    /// Averages `[variable][bin][layer]`; NaN in bins without samples.
     pub fn averages(&self, variables: usize, layers: usize) -> Vec<Vec<Vec<f64>>> {
         (0..variables)
             .map(|v| {

@@ -1,4 +1,4 @@
-//! The run summary (issue 5): the regime of a sheet-flow run, its measured transport beside the
+//! The run summary: the regime of a sheet-flow run, its measured transport beside the
 //! transport formulae for the same conditions, the sheet-layer levels, and its cost; written as
 //! `summary.md` and `summary.json` at the end of a run with particles.
 

@@ -19,7 +19,7 @@
 //! u^(n+1) = u* - (dt/rho) grad phi,      p^(n+1/2) = p^(n-1/2) + phi
 //! ```
 //!
-//! With particles (issue 4) the predictor also carries the momentum exchange of the coupling,
+//! With particles the predictor also carries the momentum exchange of the coupling,
 //! `rho eps (u* - u^n)/dt = ... - K u* + S` per face, with the drag coefficient K on the diagonal
 //! (semi-implicit, docs/theory.md §7) and the explicit source S; see [`Exchange`]. When the porosity
 //! changes, the face velocities are rescaled so that `eps u` — the fluid momentum per volume —

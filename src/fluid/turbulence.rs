@@ -76,7 +76,7 @@ fn strain_rate(g: &[[f64; 3]; 3]) -> f64 {
 }
 
 /// Eddy viscosity from a velocity gradient `g[i][j] = du_j/dx_i` on cells of size `h`; for the
-/// mixing length this is `|S|`, to be multiplied by `l^2` (see [`apply_mixing_length`]).
+/// mixing length this is `|S|`, to be multiplied by `l^2` (see `apply_mixing_length`).
 pub fn eddy_viscosity(model: Turbulence, g: &[[f64; 3]; 3], h: [f64; 3]) -> f64 {
     match model {
         Turbulence::None => 0.0,

@@ -1,4 +1,4 @@
-//! The standard figures of a run directory (issue 5), as PNG files in `DIR/plots/`, made from
+//! The standard figures of a run directory, as PNG files in `DIR/plots/`, made from
 //! the run's own output files (so `sheetflow plot DIR` remakes them at any time):
 //!
 //! - `transport.png`: transport rate q_s(t);

@@ -1,4 +1,4 @@
-//! PNG plots of the standard diagnostics (issue 5): line plots with axes, ticks, labels and a
+//! PNG plots of the standard diagnostics: line plots with axes, ticks, labels and a
 //! legend, optionally with a logarithmic x axis, and scatter plots coloured by a value. Drawn
 //! into an RGB raster with an 8x8 bitmap font and encoded by the `png` crate.
 

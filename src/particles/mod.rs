@@ -274,7 +274,7 @@ pub const SORT_INTERVAL: u64 = 1000;
 /// Below this many grains the DEM loops run on the calling thread.
 pub const SERIAL_PARTICLES: usize = 2048;
 
-/// Forces of the fluid on the grains (issue 4; docs/theory.md §3), set by the coupling once per fluid
+/// Forces of the fluid on the grains (docs/theory.md §3), set by the coupling once per fluid
 /// step and held over its DEM sub-steps. The drag is re-evaluated at every force evaluation
 /// with the grain's current velocity, `K_a (u_a - v_a)`; the rest is constant.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
