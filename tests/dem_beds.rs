@@ -65,26 +65,9 @@ fn settle(model: &mut DemModel) -> bed::SettleReport {
     bed::settle(model, dt, 200.0, 1e-8, 0.02, 0.5)
 }
 
-fn top_of_bed(model: &DemModel) -> f64 {
-    let p = &model.particles;
-    let mut heights: Vec<f64> = (0..p.len())
-        .filter(|&i| !p.fixed[i])
-        .map(|i| p.position[i][2])
-        .collect();
-    heights.sort_by(f64::total_cmp);
-    // The height below which 95 % of the grains lie: robust to a few loose grains on top.
-    heights[(0.95 * heights.len() as f64) as usize]
-}
-
 /// Solid fraction in the bulk of a bed, away from the floor and the free surface.
 fn bulk_solid_fraction(model: &DemModel) -> f64 {
-    let top = top_of_bed(model);
-    bed::solid_fraction(
-        &model.particles,
-        &model.domain,
-        2.0 * DIAMETER,
-        top - 2.0 * DIAMETER,
-    )
+    bed::packing(&model.particles, &model.domain).bulk_solid_fraction
 }
 
 #[test]
@@ -275,7 +258,7 @@ fn sheared_bed() -> DemModel {
     let mut model = poured_bed(3000, 12.0 * DIAMETER, 0.4, true, 0.2 * DIAMETER);
     let dt = model.contact_time(0.0) / 20.0;
     bed::settle(&mut model, dt, 200.0, 1e-6, 0.02, 0.2);
-    let shear_bottom = top_of_bed(&model) - 5.0 * DIAMETER;
+    let shear_bottom = bed::packing(&model.particles, &model.domain).top - 5.0 * DIAMETER;
     let p = &mut model.particles;
     for i in 0..p.len() {
         let height = p.position[i][2] - shear_bottom;

@@ -457,11 +457,14 @@ pub fn dem_model(case: &Case, directory: &Path) -> Result<Option<DemModel>, Case
             Packing::Lattice => bed::lattice(
                 &mut particles,
                 &domain,
-                diameter,
-                spec.density,
-                count,
-                spec.lattice_spacing * diameter,
-                low - 0.5 * diameter,
+                &bed::LatticeStart {
+                    diameter,
+                    density: spec.density,
+                    count,
+                    spacing: spec.lattice_spacing * diameter,
+                    z_low: low - 0.5 * diameter,
+                },
+                &mut random,
             ),
         }
         .map_err(|message| fail(format!("[particles]: {message}")))?;

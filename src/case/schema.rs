@@ -473,7 +473,10 @@ pub enum SizeDistributionSpec {
 pub enum Packing {
     /// Random non-overlapping insertion.
     Random,
-    /// The thesis's "neatly ordered" simple cubic lattice (fig. 5.6a).
+    /// The thesis's "neatly ordered" simple cubic lattice (fig. 5.6a), each layer shifted and
+    /// each grain displaced at random so that no columns form (`particles::bed::lattice`).
+    /// Monodisperse grains of low friction settle from it into a dense ordered packing (solid
+    /// fraction about 0.70 for the thesis's grains); "random" gives a random packing.
     Lattice,
 }
 

@@ -231,17 +231,45 @@ pub fn random_insertion(
     Ok(())
 }
 
-/// The thesis's "neatly ordered" start (fig. 5.6a): a simple cubic lattice of spacing
-/// `spacing` (m) from z = `z_low` up, filling x and y, until `count` grains are placed.
+/// The thesis's "neatly ordered" start (fig. 5.6a): grains of one size on a simple cubic
+/// lattice, filling x and y layer by layer from `z_low` up.
+#[derive(Clone, Debug)]
+pub struct LatticeStart {
+    /// Grain diameter (m).
+    pub diameter: f64,
+    /// Grain density (kg/m^3).
+    pub density: f64,
+    /// Number of grains.
+    pub count: usize,
+    /// Lattice spacing (m), at least the diameter.
+    pub spacing: f64,
+    /// Bottom of the lowest layer (m).
+    pub z_low: f64,
+}
+
+/// Places a [`LatticeStart`], perturbed so that the grains do not fall into columns.
+///
+/// A perfect lattice falls straight down into columns of grains standing exactly on top of one
+/// another: an unstable equilibrium at a solid fraction near 0.45 that a kinetic-energy settling
+/// criterion accepts, and that collapses once the bed is driven. So the layers are two spacings
+/// apart and each grain is raised by a random fraction of a spacing (grains of adjacent layers
+/// stay at least one spacing apart in z); each layer is shifted as a whole by a random offset
+/// along every periodic axis; and each grain by a random horizontal offset of at most
+/// `(spacing - diameter) / 2` (two sites of a layer are at least `spacing` apart, so no two
+/// grains overlap). The draws come from `random`, so the same seed gives the same start.
 pub fn lattice(
     particles: &mut Particles,
     domain: &ParticleBox,
-    diameter: f64,
-    density: f64,
-    count: usize,
-    spacing: f64,
-    z_low: f64,
+    start: &LatticeStart,
+    random: &mut Random,
 ) -> Result<(), String> {
+    let LatticeStart {
+        diameter,
+        density,
+        count,
+        spacing,
+        z_low,
+    } = *start;
     let nx = (domain.size[0] / spacing).floor() as usize;
     let ny = (domain.size[1] / spacing).floor() as usize;
     if nx == 0 || ny == 0 || spacing < diameter {
@@ -249,19 +277,47 @@ pub fn lattice(
             "a lattice of spacing {spacing} m does not fit the box or is tighter than the diameter {diameter} m"
         ));
     }
-    let dx = domain.size[0] / nx as f64;
-    let dy = domain.size[1] / ny as f64;
+    let site_spacing = [domain.size[0] / nx as f64, domain.size[1] / ny as f64];
+    let jitter = 0.5 * (spacing - diameter);
     let first_id = particles.id.iter().copied().max().map_or(0, |id| id + 1);
+    let mut layer_shift = [0.0; 2];
     for n in 0..count {
         let (i, j, k) = (n % nx, (n / nx) % ny, n / (nx * ny));
-        let p = [
-            (i as f64 + 0.5) * dx,
-            (j as f64 + 0.5) * dy,
-            z_low + 0.5 * diameter + k as f64 * spacing,
+        if n % (nx * ny) == 0 {
+            for axis in 0..2 {
+                layer_shift[axis] = if domain.periodic[axis] {
+                    random.uniform() * site_spacing[axis]
+                } else {
+                    0.0
+                };
+            }
+        }
+        let offset = random_in_disk(random, jitter);
+        let site = [
+            (i as f64 + 0.5) * site_spacing[0] + layer_shift[0] + offset[0],
+            (j as f64 + 0.5) * site_spacing[1] + layer_shift[1] + offset[1],
+            z_low + 0.5 * diameter + (2 * k) as f64 * spacing + random.uniform() * spacing,
         ];
-        particles.push(first_id + n as u64, p, diameter, density, false);
+        particles.push(
+            first_id + n as u64,
+            domain.wrap(site),
+            diameter,
+            density,
+            false,
+        );
     }
     Ok(())
+}
+
+/// A point drawn uniformly inside a horizontal disk of `radius` about the origin (rejection
+/// sampling).
+fn random_in_disk(random: &mut Random, radius: f64) -> [f64; 2] {
+    loop {
+        let point = [(); 2].map(|_| 2.0 * random.uniform() - 1.0);
+        if point[0] * point[0] + point[1] * point[1] <= 1.0 {
+            return point.map(|c| c * radius);
+        }
+    }
 }
 
 /// One layer of fixed grains of `diameter` on the bottom (z = radius): a hexagonal (triangular)
@@ -488,6 +544,54 @@ pub fn solid_fraction(particles: &Particles, domain: &ParticleBox, z_low: f64, z
     volume / (domain.size[0] * domain.size[1] * (z_high - z_low))
 }
 
+/// The packing of a settled bed, from its mobile grains.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BedPacking {
+    /// Height below which 95 % of the mobile grain centres lie (m): the bed top, robust to a
+    /// few loose grains above it.
+    pub top: f64,
+    /// Lowest point of any mobile grain (m): the floor, or the top of a rough layer.
+    pub bottom: f64,
+    /// Solid fraction of the bulk, from 2 median diameters above `bottom` to 2 below `top`;
+    /// NaN when the bed is too thin to have a bulk.
+    pub bulk_solid_fraction: f64,
+}
+
+/// Measures the packing of the bed of mobile grains in `particles` (see [`BedPacking`]).
+pub fn packing(particles: &Particles, domain: &ParticleBox) -> BedPacking {
+    let mobile: Vec<usize> = (0..particles.len())
+        .filter(|&i| !particles.fixed[i])
+        .collect();
+    if mobile.is_empty() {
+        return BedPacking {
+            top: f64::NAN,
+            bottom: f64::NAN,
+            bulk_solid_fraction: f64::NAN,
+        };
+    }
+    let mut heights: Vec<f64> = mobile.iter().map(|&i| particles.position[i][2]).collect();
+    heights.sort_by(f64::total_cmp);
+    let top = heights[(0.95 * heights.len() as f64) as usize];
+    let bottom = mobile
+        .iter()
+        .map(|&i| particles.position[i][2] - particles.radius[i])
+        .fold(f64::INFINITY, f64::min);
+    let mut diameters: Vec<f64> = mobile.iter().map(|&i| 2.0 * particles.radius[i]).collect();
+    diameters.sort_by(f64::total_cmp);
+    let median = diameters[diameters.len() / 2];
+    let (low, high) = (bottom + 2.0 * median, top - 2.0 * median);
+    let bulk_solid_fraction = if high > low {
+        solid_fraction(particles, domain, low, high)
+    } else {
+        f64::NAN
+    };
+    BedPacking {
+        top,
+        bottom,
+        bulk_solid_fraction,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -541,5 +645,56 @@ mod tests {
         for i in 0..2 {
             assert!((again.mass[i] / particles.mass[i] - 1.0).abs() < 1e-14);
         }
+    }
+
+    #[test]
+    fn the_lattice_start_has_no_overlaps_and_no_columns() {
+        let domain = ParticleBox {
+            size: [0.01, 0.004, 0.05],
+            periodic: [true, true],
+            bottom: None,
+            top: None,
+        };
+        let diameter = 5e-4;
+        let start = LatticeStart {
+            diameter,
+            density: 2650.0,
+            count: 1000,
+            spacing: 1.05 * diameter,
+            z_low: 0.0,
+        };
+        let mut particles = Particles::default();
+        lattice(&mut particles, &domain, &start, &mut Random::new(7)).unwrap();
+        assert_eq!(particles.len(), 1000);
+        let mut closest_overlap = f64::INFINITY;
+        let mut stacked = 0;
+        for a in 0..particles.len() {
+            let mut below_closest = f64::INFINITY;
+            for b in 0..particles.len() {
+                if a == b {
+                    continue;
+                }
+                let d = domain.minimum_image(sub(particles.position[a], particles.position[b]));
+                closest_overlap = closest_overlap.min(dot(d, d).sqrt() - diameter);
+                if d[2] > 0.5 * diameter && d[2] < 3.0 * diameter {
+                    below_closest = below_closest.min((d[0] * d[0] + d[1] * d[1]).sqrt());
+                }
+            }
+            // A grain directly above another (within 0.05 D) would stand on it as a column.
+            if below_closest < 0.05 * diameter {
+                stacked += 1;
+            }
+        }
+        assert!(
+            closest_overlap >= 0.0,
+            "grains overlap by {}",
+            -closest_overlap
+        );
+        // Layer shifts uniform over a site: about pi (0.05 D)^2 / (1.05 D)^2 = 0.7 % land on a
+        // grain below by chance; an unshifted lattice stacks every grain above the first layer.
+        assert!(
+            stacked < 30,
+            "{stacked} of 1000 grains stand on the grain below"
+        );
     }
 }
