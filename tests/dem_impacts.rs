@@ -78,6 +78,49 @@ fn collide(mut model: DemModel, dt: f64, overlap: impl Fn(&DemModel) -> f64) -> 
     )
 }
 
+/// Duration of a linear spring-dashpot impact, from the damped oscillator: half a period of
+/// m x'' + eta x' + k x = 0 with the damping that gives restitution e,
+/// t_c = sqrt(m/k) sqrt(pi^2 + ln^2 e) (Schäfer, Dippel & Wolf 1996, eq. 12).
+fn linear_contact_time(effective_mass: f64, stiffness: f64, restitution: f64) -> f64 {
+    (effective_mass / stiffness).sqrt()
+        * (std::f64::consts::PI.powi(2) + restitution.ln().powi(2)).sqrt()
+}
+
+/// Hertz's elastic impact of a sphere (effective mass m, radius R) on a half-space, worked out
+/// by hand from energy conservation (Johnson 1985, §11.4): the overlap peaks at
+/// delta_max = (15 m v^2 / (16 E* sqrt(R)))^(2/5) and the contact lasts
+/// t_c = 2 (delta_max / v) I, I = int_0^1 dx / sqrt(1 - x^(5/2)) = 1.4716 (evaluated here by
+/// x = 1 - u^2, which removes the end-point singularity). Returns (delta_max, t_c).
+fn hertz_impact(mass: f64, radius: f64, effective_young: f64, speed: f64) -> (f64, f64) {
+    let max_overlap =
+        (15.0 * mass * speed * speed / (16.0 * effective_young * radius.sqrt())).powf(0.4);
+    let steps = 2000;
+    let integrand = |u: f64| {
+        if u == 0.0 {
+            2.0 / 2.5_f64.sqrt()
+        } else {
+            2.0 * u / (1.0 - (1.0 - u * u).powf(2.5)).sqrt()
+        }
+    };
+    let h = 1.0 / steps as f64;
+    let simpson: f64 = (0..=steps)
+        .map(|n| {
+            let weight = if n == 0 || n == steps {
+                1.0
+            } else if n % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            weight * integrand(n as f64 * h)
+        })
+        .sum::<f64>()
+        * h
+        / 3.0;
+    assert!((simpson - 1.4716).abs() < 1e-4, "I = {simpson}");
+    (max_overlap, 2.0 * max_overlap / speed * simpson)
+}
+
 #[test]
 fn normal_impacts_recover_restitution_and_contact_time() {
     for restitution in [0.3, 0.7, 0.97, 1.0] {
@@ -108,7 +151,7 @@ fn normal_impacts_recover_restitution_and_contact_time() {
             let mut model = DemModel::new(particles, open_box(!pair), law, 0.1 * DIAMETER);
             model.gravity = [0.0; 3];
             let effective_mass = if pair { 0.5 * mass() } else { mass() };
-            let contact_time = law.contact_time(effective_mass, 0.0, 0.0);
+            let contact_time = linear_contact_time(effective_mass, 1e4, restitution);
             let overlap = move |m: &DemModel| {
                 let p = &m.particles;
                 if pair {
@@ -123,12 +166,13 @@ fn normal_impacts_recover_restitution_and_contact_time() {
             println!(
                 "e = {restitution}, pair = {pair}: rebound {rebound:.6}, duration {duration:.6e} (t_c {contact_time:.6e})"
             );
+            // Measured within 1.3e-4 (rebound) and 4e-5 (duration) at 200 steps per contact.
             assert!(
-                (rebound / restitution - 1.0).abs() < 0.005,
+                (rebound / restitution - 1.0).abs() < 1e-3,
                 "rebound {rebound}"
             );
             assert!(
-                (duration / contact_time - 1.0).abs() < 0.01,
+                (duration / contact_time - 1.0).abs() < 1e-3,
                 "duration {duration}"
             );
             if restitution == 1.0 {
@@ -143,21 +187,104 @@ fn normal_impacts_recover_restitution_and_contact_time() {
 }
 
 #[test]
-fn hertz_mindlin_elastic_impact_conserves_energy_and_matches_hertz_duration() {
+fn hertz_mindlin_elastic_impact_conserves_energy_and_matches_hertz_theory() {
+    let (young_modulus, poisson_ratio) = (1e8, 0.3);
     let law = ContactModel::HertzMindlin(HertzMindlin {
-        young_modulus: 1e8,
-        poisson_ratio: 0.3,
+        young_modulus,
+        poisson_ratio,
         restitution: 1.0,
         friction: 0.3,
     });
     let v0 = 0.2;
+    // Wall and grain of the same material: 1/E* = 2 (1 - nu^2) / E.
+    let effective_young = young_modulus / (2.0 * (1.0 - poisson_ratio * poisson_ratio));
+    let (max_overlap, contact_time) = hertz_impact(mass(), 0.5 * DIAMETER, effective_young, v0);
     let model = grain_above_floor([0.0, 0.0, -v0], 1e-5, law);
-    let contact_time = law.contact_time(mass(), 0.5 * DIAMETER, v0);
-    let (model, duration) = collide(model, contact_time / 400.0, floor_overlap);
+    let dt = contact_time / 400.0;
+    let mut probe = model.clone();
+    let mut deepest: f64 = 0.0;
+    while probe.particles.velocity[0][2] < 0.0 {
+        probe.step(dt);
+        deepest = deepest.max(floor_overlap(&probe));
+    }
+    let (model, duration) = collide(model, dt, floor_overlap);
     let rebound = model.particles.velocity[0][2] / v0;
-    println!("Hertz: rebound {rebound}, duration {duration:e} vs {contact_time:e}");
+    println!(
+        "Hertz: rebound {rebound}, duration {duration:e} vs {contact_time:e}, \
+         deepest overlap {deepest:e} vs {max_overlap:e}"
+    );
+    // Measured within 4e-6 of both, at 400 steps per contact.
     assert!((rebound - 1.0).abs() < 1e-6);
-    assert!((duration / contact_time - 1.0).abs() < 0.01);
+    assert!((duration / contact_time - 1.0).abs() < 1e-3);
+    assert!((deepest / max_overlap - 1.0).abs() < 1e-3);
+}
+
+/// Hertz–Mindlin with damping: the damping 2 sqrt(5/6) beta(e) sqrt(S_n m*) of Tsuji et al.
+/// (1992) makes the restitution independent of the impact speed (the damped Hertz oscillator
+/// is self-similar in the impact speed), and with the linear law's beta(e) the rebound is e.
+#[test]
+fn hertz_mindlin_restitution_follows_e_at_every_speed() {
+    for restitution in [0.5, 0.8, 0.95] {
+        let law = ContactModel::HertzMindlin(HertzMindlin {
+            young_modulus: 1e8,
+            poisson_ratio: 0.3,
+            restitution,
+            friction: 0.3,
+        });
+        let mut rebounds = Vec::new();
+        for v0 in [0.05, 0.2, 1.0] {
+            let model = grain_above_floor([0.0, 0.0, -v0], 1e-6, law);
+            let contact_time = law.contact_time(mass(), 0.5 * DIAMETER, v0);
+            let (model, _) = collide(model, contact_time / 400.0, floor_overlap);
+            rebounds.push(model.particles.velocity[0][2] / v0);
+        }
+        println!("Hertz e = {restitution}: rebounds {rebounds:?}");
+        for rebound in &rebounds {
+            assert!(
+                (rebound / rebounds[0] - 1.0).abs() < 1e-3,
+                "e = {restitution}: rebound depends on the speed: {rebounds:?}"
+            );
+            // Measured within 2e-4 of e.
+            assert!(
+                (rebound / restitution - 1.0).abs() < 2e-3,
+                "e = {restitution}: rebound {rebound}"
+            );
+        }
+    }
+}
+
+/// A rough-sphere impact (Walton 1993; Schäfer et al. 1996): with friction too large to slide
+/// and k_t = 2/7 k_n and e_t = e_n, the tangential spring of the contact point completes its half
+/// period exactly as the normal contact ends, so the contact point's tangential velocity
+/// reverses with the tangential restitution, v_c' = -e_t v_c. For a grain without spin the
+/// tangential impulse then leaves its centre with v_x' = v_x (1 - (2/7)(1 + e_t)).
+#[test]
+fn tangential_restitution_reverses_the_contact_point_velocity() {
+    for restitution in [0.5, 0.8] {
+        let law = ContactModel::Linear(LinearSpringDashpot::new(
+            1e4,
+            1e4 * 2.0 / 7.0,
+            restitution,
+            restitution,
+            10.0,
+        ));
+        let (tangential, normal) = (0.1, 0.2);
+        let model = grain_above_floor([tangential, 0.0, -normal], 1e-6, law);
+        let dt = linear_contact_time(mass(), 1e4, restitution) / 400.0;
+        let (model, _) = collide(model, dt, floor_overlap);
+        let v = model.particles.velocity[0];
+        let w = model.particles.angular_velocity[0];
+        // The contact point is at -R z: its velocity along x is v_x - R w_y.
+        let contact_point = v[0] - 0.5 * DIAMETER * w[1];
+        let (ratio, centre) = (
+            contact_point / tangential,
+            v[0] / (tangential * (1.0 - 2.0 / 7.0 * (1.0 + restitution))),
+        );
+        println!("e_t = {restitution}: v_c'/v_c = {ratio:.5}, v_x'/theory = {centre:.5}");
+        assert!((ratio + restitution).abs() < 0.01 * restitution, "{ratio}");
+        assert!((centre - 1.0).abs() < 0.01, "{centre}");
+        assert!((v[2] / normal - restitution).abs() < 0.005 * restitution);
+    }
 }
 
 /// Oblique impact on a wall at `angle` (degrees from the normal): (tangential restitution of the

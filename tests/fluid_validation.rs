@@ -358,8 +358,11 @@ fn couette_thesis_case_file_to_tau_one() {
 
 /// A clear open channel (no-slip bottom, free-slip lid at h = 20 mm) driven by a = 0.2 m/s^2
 /// with the mixing-length closure. At steady state the wall carries the driving force,
-/// tau_b = rho a h (u* = 63 mm/s), and the closure's length kappa z sqrt(1 - z/h) makes the
-/// profile logarithmic over the whole depth: u(z2) - u(z1) = (u*/kappa) ln(z2/z1).
+/// tau_b = rho a h (u* = 63 mm/s): a momentum balance that holds whatever the closure. What the
+/// closure decides: its length kappa z sqrt(1 - z/h) under the stress tau = rho u*^2 (1 - z/h)
+/// gives du/dz = u*/(kappa z), a profile logarithmic over the whole depth,
+/// u(z2) - u(z1) = (u*/kappa) ln(z2/z1), and the parabolic eddy viscosity
+/// nu_t = kappa u* z (1 - z/h).
 #[test]
 fn mixing_length_open_channel_gives_the_log_law_and_carries_the_driving_force() {
     let (depth, acceleration, kappa) = (0.02, 0.2, 0.41);
@@ -407,5 +410,25 @@ fn mixing_length_open_channel_gives_the_log_law_and_carries_the_driving_force() 
         );
         worst = worst.max(error.abs());
     }
-    assert!(worst < 0.02, "log-law slope off by {worst}");
+    // Measured 1.1 % at worst (the pair nearest the wall, where the cells are coarsest against
+    // z); the README states that figure.
+    assert!(worst < 0.015, "log-law slope off by {worst}");
+    let mut worst_viscosity: f64 = 0.0;
+    for k in [8, 20, 32] {
+        let zk = z(k);
+        let expected = kappa * friction_velocity * zk * (1.0 - zk / depth);
+        let measured = model.eddy_viscosity[model.grid.idx(1, 1, k + 1)];
+        let error = measured / expected - 1.0;
+        println!(
+            "z {:.2} mm: nu_t {measured:.4e} m^2/s, parabola {expected:.4e} ({:+.2} %)",
+            1e3 * zk,
+            100.0 * error
+        );
+        worst_viscosity = worst_viscosity.max(error.abs());
+    }
+    // Measured 0.6 % at worst.
+    assert!(
+        worst_viscosity < 0.01,
+        "eddy viscosity off the parabola by {worst_viscosity}"
+    );
 }
