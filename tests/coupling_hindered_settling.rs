@@ -3,7 +3,7 @@
 //! Richardson & Zaki's (1954) velocity `w = w0 eps^n` relative to the box (zero net volume
 //! flux), with w0 the Schiller–Naumann terminal velocity and their
 //! `n = 4.45 Re_t^-0.1` (1 < Re_t < 500, no wall correction; Re_t = w0 D / nu = 5 here, n = 3.79).
-//! Required: within 15 %, which Di Felice's law (fitted to fluidisation and sedimentation data)
+//! Required: within 10 %, the scatter of the correlation itself, which Di Felice's law (fitted to fluidisation and sedimentation data)
 //! meets. Koch–Hill and Beetstra, fits to lattice-Boltzmann drag on *fixed* random arrays, predict
 //! 17–44 % slower settling than Richardson–Zaki at phi = 0.05–0.3 (mobile grains feel less drag
 //! than fixed arrays); for Koch–Hill the test checks instead that the simulated suspension settles
@@ -80,6 +80,10 @@ dt = 2.5e-4
     sum / samples
 }
 
+/// How far measured hindered settling scatters about Richardson & Zaki's correlation: about
+/// 10 % (Garside & Al-Dibouni 1977); the runs here fall 4-9 % below it.
+const RICHARDSON_ZAKI_SCATTER: f64 = 0.10;
+
 fn richardson_zaki(solid_fraction: f64) -> f64 {
     let w0 = terminal_velocity();
     let exponent = 4.45 * (RHO * w0 * D / MU).powf(-0.1);
@@ -133,7 +137,7 @@ fn dilute_suspensions_settle_at_the_richardson_zaki_velocity() {
             "di_felice",
             richardson_zaki(solid_fraction),
             "Richardson-Zaki",
-            0.15,
+            RICHARDSON_ZAKI_SCATTER,
         );
     }
 }
@@ -146,7 +150,7 @@ fn dense_suspensions_settle_at_the_richardson_zaki_velocity() {
             "di_felice",
             richardson_zaki(solid_fraction),
             "Richardson-Zaki",
-            0.15,
+            RICHARDSON_ZAKI_SCATTER,
         );
     }
 }

@@ -136,7 +136,10 @@ fn pressure_drop_matches_each_drag_law_and_ergun() {
         );
         // Eight grains of volume (pi/6) D^3 in every (2 x 0.955 D)^3 cell, whatever the kernel.
         let exact = 1.0 - std::f64::consts::PI / 6.0 / 0.955_f64.powi(3);
-        assert!((eps - exact).abs() < 1e-9, "porosity {eps}, exactly {exact}");
+        assert!(
+            (eps - exact).abs() < 1e-9,
+            "porosity {eps}, exactly {exact}"
+        );
         assert!(error.abs() < 0.05, "{drag}: {:.2} %", 100.0 * error);
         if drag == "ergun_wen_yu" {
             let error = (ergun(eps, eps * u) - imposed) / imposed;

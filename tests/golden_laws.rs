@@ -63,7 +63,11 @@ fn check_rows(name: &str, rows: &[(String, Vec<f64>)], inputs: usize) {
     );
     for ((label, values), (stored_label, stored_values)) in rows.iter().zip(&stored) {
         assert_eq!(label, stored_label, "{name}: row order");
-        assert_eq!(values[..inputs], stored_values[..inputs], "{name} {label}: inputs");
+        assert_eq!(
+            values[..inputs],
+            stored_values[..inputs],
+            "{name} {label}: inputs"
+        );
         let scale = stored_values[inputs..]
             .iter()
             .fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
@@ -187,7 +191,16 @@ fn koch_hill_is_carman_kozeny_in_a_dense_bed_at_low_reynolds_number() {
 type ContactInputs = [f64; 8];
 
 fn contact_row(law: &dyn ContactLaw, inputs: ContactInputs) -> Vec<f64> {
-    let [overlap, tilt, vx, vz, effective_mass, effective_radius, stretch, dt] = inputs;
+    let [
+        overlap,
+        tilt,
+        vx,
+        vz,
+        effective_mass,
+        effective_radius,
+        stretch,
+        dt,
+    ] = inputs;
     let geometry = ContactGeometry {
         normal: [tilt.sin(), 0.0, tilt.cos()],
         overlap,
