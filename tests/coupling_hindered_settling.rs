@@ -3,8 +3,8 @@
 //! Richardson & Zaki's (1954) velocity `w = w0 eps^n` relative to the box (zero net volume
 //! flux), with w0 the Schiller–Naumann terminal velocity and their
 //! `n = 4.45 Re_t^-0.1` (1 < Re_t < 500, no wall correction; Re_t = w0 D / nu = 5 here, n = 3.79).
-//! Required: within 10 %, the scatter of the correlation itself, which Di Felice's law (fitted to fluidisation and sedimentation data)
-//! meets. Koch–Hill and Beetstra, fits to lattice-Boltzmann drag on *fixed* random arrays, predict
+//! Required: within 10 %, the scatter of the correlation itself, which Di Felice's law (fitted
+//! to fluidisation and sedimentation data) meets. Koch–Hill and Beetstra, fits to lattice-Boltzmann drag on *fixed* random arrays, predict
 //! 17–44 % slower settling than Richardson–Zaki at phi = 0.05–0.3 (mobile grains feel less drag
 //! than fixed arrays); for Koch–Hill the test checks instead that the simulated suspension settles
 //! at the law's own homogeneous prediction: `K(eps, s) s = eps (rho_s - rho) g V` (the dynamic
