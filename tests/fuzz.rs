@@ -162,7 +162,14 @@ fn case_files_and_overrides_never_panic() {
             }
         });
     }
-    println!("{accepted} mutated cases were valid");
+    let rounds = rounds(3000);
+    println!("{accepted} of {rounds} mutated cases were valid");
+    // The mutations must reach both sides of the validation: a fuzzer whose every input fails
+    // to parse never reaches the deeper checks, one whose every input passes tests nothing.
+    assert!(
+        accepted > rounds / 100 && accepted < rounds * 9 / 10,
+        "{accepted} of {rounds} mutated cases were valid"
+    );
 }
 
 #[test]
@@ -171,10 +178,11 @@ fn particle_files_and_forcing_tables_never_panic() {
     let particles = std::fs::read_to_string(corpus.join("particles.csv")).unwrap();
     let table = std::fs::read_to_string(corpus.join("forcing_table.csv")).unwrap();
     let mut random = Random(0xbead_f00d);
+    let (mut particle_files, mut tables) = (0, 0);
     for _ in 0..rounds(3000) {
         let mutated = mutate(&particles, &mut random);
         no_panic("the particle-file reader", &mutated, || {
-            let _ = bed::read_particle_file(&mutated);
+            particle_files += usize::from(bed::read_particle_file(&mutated).is_ok());
         });
         let mutated = mutate(&table, &mut random);
         let column = if random.below(2) == 0 {
@@ -184,8 +192,19 @@ fn particle_files_and_forcing_tables_never_panic() {
         };
         let repeat = random.below(2) == 0;
         no_panic("the forcing-table reader", &mutated, || {
-            let _ = ForcingTable::parse(&mutated, column, repeat);
+            tables += usize::from(ForcingTable::parse(&mutated, column, repeat).is_ok());
         });
+    }
+    let rounds = rounds(3000);
+    println!("valid: {particle_files} particle files, {tables} forcing tables of {rounds}");
+    for (what, valid) in [
+        ("particle files", particle_files),
+        ("forcing tables", tables),
+    ] {
+        assert!(
+            valid > rounds / 100 && valid < rounds * 9 / 10,
+            "{valid} of {rounds} mutated {what} were valid"
+        );
     }
 }
 
@@ -199,7 +218,7 @@ fn checkpoints_never_panic_even_with_a_valid_checksum() {
     let bytes = checkpoint::encode(&simulation.state());
     let payload = checkpoint::payload(&bytes).to_vec();
     let mut random = Random(0x0dd_ba11);
-    let mut restored = 0;
+    let (mut decoded, mut restored, mut corrupt_frames_accepted) = (0, 0, 0);
     for round in 0..rounds(300) {
         let mut damaged = payload.clone();
         for _ in 0..1 + random.below(4) {
@@ -225,6 +244,8 @@ fn checkpoints_never_panic_even_with_a_valid_checksum() {
         };
         no_panic("the checkpoint reader", &format!("round {round}"), || {
             if let Ok(state) = checkpoint::decode::<SimulationState>(&file, "fuzz") {
+                decoded += 1;
+                corrupt_frames_accepted += usize::from(round % 10 == 0);
                 let mut target = Simulation::from_case(&loaded, None).unwrap();
                 if target.restore(state).is_ok() {
                     restored += 1;
@@ -232,5 +253,12 @@ fn checkpoints_never_panic_even_with_a_valid_checksum() {
             }
         });
     }
-    println!("{restored} damaged checkpoints restored");
+    println!("{decoded} damaged checkpoints decoded, {restored} restored");
+    // A flipped bit under the original checksum must always be caught.
+    assert_eq!(
+        corrupt_frames_accepted, 0,
+        "a corrupt frame passed its checksum"
+    );
+    // The reframed damage must reach the decoder's deeper paths at least sometimes.
+    assert!(decoded > 0, "no damaged checkpoint ever decoded");
 }
