@@ -109,6 +109,7 @@ acceleration = {acceleration}
 [particles]
 diameter = 3e-4
 file = "{}"
+diameter = 3e-4
 [contact]
 friction = 0.3
 [coupling]
@@ -223,13 +224,48 @@ dt = 1e-3
     );
 }
 
+/// 2500 grains of 0.3 mm on a lattice 1.02 D apart near the floor of a 9.6 mm box, each with a
+/// random velocity of up to 0.05 m/s along every axis: they collide within the first step.
+fn colliding_grains_file() -> std::path::PathBuf {
+    let diameter = 3e-4;
+    let spacing = 1.02 * diameter;
+    let per_row = (9.6e-3 / spacing) as usize;
+    let mut state: u64 = 12345;
+    let mut uniform = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut text = String::from("id,x,y,z,diameter,density,fixed,vx,vy,vz,wx,wy,wz\n");
+    for id in 0..2500 {
+        let (i, j, k) = (
+            id % per_row,
+            (id / per_row) % per_row,
+            id / (per_row * per_row),
+        );
+        let [x, y] = [i, j].map(|c| (c as f64 + 0.5) * spacing);
+        let z = 1.6e-4 + k as f64 * spacing;
+        let [vx, vy, vz] = [(); 3].map(|_| 0.1 * uniform() - 0.05);
+        text.push_str(&format!(
+            "{id},{x},{y},{z},{diameter},2650,0,{vx},{vy},{vz},0,0,0\n"
+        ));
+    }
+    let path = common::scratch("threads", "grains").join("grains.csv");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 /// A coupled run gives bit-identical grains and fluid on 1 and 2 threads (the spreading is
 /// serial and in grain order, interpolation is per grain, the DEM and the fluid reductions are
-/// ordered; the random walk's draws hash the grain's id). 2500 grains and 32 x 32 x 16 cells:
-/// large enough for the parallel paths.
+/// ordered; the random walk's draws hash the grain's id). 2500 colliding grains and
+/// 32 x 32 x 16 cells: large enough for the parallel paths, with about 50 contacts at the end
+/// of each fluid step.
 #[test]
 fn coupled_results_do_not_depend_on_the_thread_count() {
-    let text = r#"
+    let grains = colliding_grains_file();
+    let text = format!(
+        r#"
 [fluid]
 turbulence = "smagorinsky"
 [domain]
@@ -244,9 +280,8 @@ top = "pressure"
 kind = "constant"
 acceleration = 0.5
 [particles]
+file = "{}"
 diameter = 3e-4
-count = 2500
-insert_between = [5e-4, 4.3e-3]
 [coupling]
 lift = true
 lubrication = true
@@ -254,20 +289,28 @@ turbulent_dispersion = true
 [time]
 end = 5e-4
 dt = 1e-4
-"#;
+"#,
+        grains.display()
+    );
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap();
         pool.install(|| {
-            let mut simulation = common::simulation(text);
-            common::advance_to(&mut simulation, 5e-4);
+            let mut simulation = common::simulation(&text);
+            let mut contacts = 0;
+            while simulation.model.time < 5e-4 - 1e-12 {
+                simulation.step_towards(5e-4).expect("step succeeds");
+                contacts += simulation.dem.as_ref().unwrap().statistics.pair_contacts;
+            }
             let dem = simulation.dem.unwrap();
-            (dem.particles.position, simulation.model.velocity)
+            (dem.particles.position, simulation.model.velocity, contacts)
         })
     };
     let (one, two) = (run(1), run(2));
+    println!("pair contacts summed over the fluid steps: {}", one.2);
     assert!(one.0.len() > sheetflow::particles::SERIAL_PARTICLES);
+    assert!(one.2 > 100, "only {} contacts", one.2);
     assert!(one == two, "1 and 2 threads differ");
 }

@@ -158,7 +158,9 @@ fn settled_positions(threads: usize, skin: f64) -> Vec<[f64; 3]> {
         .build()
         .unwrap();
     pool.install(|| {
-        let mut model = poured_bed(1200, 10.0 * DIAMETER, 0.4, true, skin);
+        // More grains than SERIAL_PARTICLES, so that 2 threads take the parallel paths.
+        let mut model = poured_bed(2500, 12.0 * DIAMETER, 0.4, true, skin);
+        assert!(model.particles.len() > sheetflow::particles::SERIAL_PARTICLES);
         let dt = model.contact_time(0.0) / 20.0;
         model.settling_damping = 100.0;
         for _ in 0..3000 {
