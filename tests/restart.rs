@@ -1,6 +1,8 @@
 //! Checkpoint and restart: a coupled sheet-flow run that is stopped and continued from
 //! its checkpoint, by an end time or by SIGINT, writes the same outputs, bit for bit, as the run
-//! that went through; changed cases and damaged checkpoints are refused with the reason.
+//! that went through; changed cases and damaged checkpoints are refused with the reason. SIGTERM
+//! stops a run as SIGINT does, a second signal ends it at once, a run killed hard continues from
+//! its wall-clock checkpoint, and a run that would fill the disk is refused before it starts.
 
 mod common;
 
@@ -239,5 +241,171 @@ fn restarts_with_changed_physics_or_damaged_checkpoints_are_refused() {
     assert!(restart(&[]).contains("not a sheetflow checkpoint"));
     std::fs::remove_dir_all(run.join("checkpoint")).unwrap();
     assert!(restart(&[]).contains("cannot read the checkpoint"));
+    std::fs::remove_dir_all(&directory).unwrap();
+}
+
+/// Sends `signal` (a `kill` name such as "TERM") to the process.
+fn send(signal: &str, child: &std::process::Child) {
+    let status = std::process::Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+/// Waits until `file` in `directory` exists and has more than `lines` lines.
+fn wait_for(directory: &Path, file: &str, lines: usize) {
+    let started = Instant::now();
+    while std::fs::read_to_string(directory.join(file)).map_or(0, |text| text.lines().count())
+        <= lines
+    {
+        assert!(started.elapsed() < Duration::from_secs(120), "no {file}");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// SIGTERM (what a batch scheduler sends at the end of a job) stops the run as SIGINT does:
+/// a checkpoint, the restart command, exit status 128 + 15.
+#[test]
+fn sigterm_checkpoints_and_stops() {
+    let directory = scratch("restart", "sigterm");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_sheetflow"))
+        .args([
+            "run",
+            &small_oscillatory(),
+            "--set",
+            "time.end=0.8",
+            "--out",
+        ])
+        .arg(&directory)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for(&directory, "series.csv", 6);
+    send("TERM", &child);
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(143), "{stderr}");
+    assert!(
+        stderr.contains("interrupted by SIGTERM at t = "),
+        "{stderr}"
+    );
+    assert!(directory.join("checkpoint/state.bin").exists());
+    std::fs::remove_dir_all(&directory).unwrap();
+}
+
+/// A second signal ends the process at once, without waiting for the step to end: on a grid
+/// whose every step takes about a second, the first SIGINT is still waiting for its step when
+/// the second arrives 0.1 s later.
+#[test]
+fn a_second_signal_ends_the_run_at_once() {
+    let directory = scratch("restart", "second-signal");
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/channel.toml");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_sheetflow"))
+        .arg("run")
+        .arg(&case)
+        .args([
+            "--set",
+            "domain.cells=[256, 128, 128]",
+            "--set",
+            "output.every=1e-4",
+            "--set",
+            "time.dt=1e-4",
+            "--threads",
+            "1",
+            "--out",
+        ])
+        .arg(&directory)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for(&directory, "series.csv", 1);
+    let started = Instant::now();
+    send("INT", &child);
+    std::thread::sleep(Duration::from_millis(100));
+    send("INT", &child);
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    println!(
+        "stopped {:.2} s after the first signal",
+        started.elapsed().as_secs_f64()
+    );
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    assert!(
+        !stderr.contains("interrupted by SIGINT"),
+        "the run stopped gracefully, not at once: {stderr}"
+    );
+    std::fs::remove_dir_all(&directory).unwrap();
+}
+
+/// A run killed hard (SIGKILL, no chance to write anything) continues from the checkpoint it
+/// wrote by wall-clock time (`output.checkpoint_wall_minutes`), with no checkpoint due by
+/// simulated time.
+#[test]
+fn a_killed_run_continues_from_its_wall_clock_checkpoint() {
+    let directory = scratch("restart", "wall-clock");
+    let case = small_oscillatory();
+    let overrides = [
+        "--set",
+        "time.end=0.8",
+        "--set",
+        "output.checkpoint_wall_minutes=0.002",
+    ];
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_sheetflow"))
+        .arg("run")
+        .arg(&case)
+        .args(overrides)
+        .arg("--out")
+        .arg(&directory)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let state = directory.join("checkpoint/state.bin");
+    wait_for(&directory, "series.csv", 6);
+    let started = Instant::now();
+    while !state.exists() {
+        assert!(started.elapsed() < Duration::from_secs(60), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // Let the checkpoint's atomic rename finish, then kill.
+    std::thread::sleep(Duration::from_millis(50));
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(
+        status.code(),
+        None,
+        "the run ended by itself before the kill"
+    );
+    let mut args = vec!["run", &case];
+    args.extend(overrides);
+    args.extend(["--restart", directory.to_str().unwrap()]);
+    sheetflow_ok(&args);
+    assert!(directory.join("summary.json").exists());
+    std::fs::remove_dir_all(&directory).unwrap();
+}
+
+/// The disk-space check: a run that would write more than the disk holds is refused before it
+/// starts, with the sizes and what to change.
+#[test]
+fn a_run_that_would_fill_the_disk_is_refused_before_it_starts() {
+    let directory = scratch("restart", "disk");
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/channel.toml");
+    // 10^8 VTK frames of 5000 cells: about 5e13 bytes.
+    let output = sheetflow(&[
+        "run",
+        case.to_str().unwrap(),
+        "--set",
+        "time.end=100",
+        "--set",
+        "output.writers=[\"vtk\"]",
+        "--set",
+        "output.vtk_every=1e-6",
+        "--out",
+        directory.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "{stderr}");
+    assert!(stderr.contains("MB are free there"), "{stderr}");
+    assert!(!directory.join("series.csv").exists());
     std::fs::remove_dir_all(&directory).unwrap();
 }
