@@ -14,7 +14,7 @@
 
 mod common;
 
-use sheetflow::coupling::drag::{DragInput, DragModel};
+use sheetflow::coupling::drag::DragInput;
 
 const D: f64 = 2e-4;
 const RHO: f64 = 998.0;
@@ -92,7 +92,7 @@ fn richardson_zaki(solid_fraction: f64) -> f64 {
 
 /// The homogeneous settling velocity a drag law predicts (m/s), by bisection on the slip.
 fn law_prediction(drag: &str, solid_fraction: f64) -> f64 {
-    let law = DragModel::from_name(drag).unwrap();
+    let law = common::drag_model(drag);
     let eps = 1.0 - solid_fraction;
     let volume = std::f64::consts::PI / 6.0 * D.powi(3);
     let weight = eps * (RHO_S - RHO) * 9.81 * volume;

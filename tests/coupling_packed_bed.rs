@@ -126,7 +126,7 @@ fn pressure_drop_matches_each_drag_law_and_ergun() {
     ] {
         let (eps, u) = steady_flow(drag, acceleration);
         let imposed = RHO * acceleration;
-        let law = DragModel::from_name(drag).unwrap();
+        let law = common::drag_model(drag);
         let predicted = law_prediction(law, eps, u);
         let error = (predicted - imposed) / imposed;
         println!(

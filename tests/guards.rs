@@ -210,7 +210,7 @@ fn a_pressure_solve_that_cannot_converge_is_diagnosed() {
     // the conjugate-gradient solver must iterate on: it cannot converge.
     let mut parameters = case::fluid_parameters(&loaded.case);
     parameters.pressure_tolerance = 0.0;
-    parameters.solver = SolverChoice::JacobiCg;
+    parameters.solver = SolverChoice::CgJacobi;
     let mut model = FluidModel::new(simulation.model.grid.clone(), parameters);
     model.set_porosity(|x, y, z| 0.6 + 0.3 * (3e3 * x).sin() * (2e3 * y).cos() * (1e3 * z).sin());
     simulation.model = model;

@@ -62,7 +62,7 @@ fn projection_is_exact_with_a_porosity_profile() {
 
 #[test]
 fn projection_with_three_dimensional_porosity_reaches_the_tolerance() {
-    for solver in [SolverChoice::Auto, SolverChoice::JacobiCg] {
+    for solver in [SolverChoice::Auto, SolverChoice::CgJacobi] {
         let mut model = model(BoundaryKind::Pressure, solver, 1e-12);
         model.set_porosity(|x, y, z| {
             0.5 + 0.4 * (z / 0.01) + 0.08 * (600.0 * x).sin() * (900.0 * y).cos()

@@ -2,10 +2,9 @@
 
 use super::Checks;
 use super::dem::median_diameter;
-use super::schema::{Case, CouplingModeName, DragName, TurbulenceName};
-use crate::coupling::drag::DragModel;
+use super::schema::{Case, TurbulenceName};
 use crate::coupling::kernel::Kernel;
-use crate::coupling::{CouplingMode, CouplingParameters};
+use crate::coupling::CouplingParameters;
 use crate::particles::Lubrication;
 
 pub(super) fn check(case: &Case, checks: &mut Checks) {
@@ -78,17 +77,8 @@ pub fn coupling_parameters(case: &Case) -> Option<CouplingParameters> {
     let coupling = case.coupling.as_ref()?;
     let diameter = median_diameter(case.particles.as_ref()?);
     Some(CouplingParameters {
-        drag: match coupling.drag {
-            DragName::KochHill => DragModel::KochHill,
-            DragName::ErgunWenYu => DragModel::ErgunWenYu,
-            DragName::DiFelice => DragModel::DiFelice,
-            DragName::Beetstra => DragModel::Beetstra,
-            DragName::SchillerNaumann => DragModel::SchillerNaumann,
-        },
-        mode: match coupling.mode {
-            CouplingModeName::OneWay => CouplingMode::OneWay,
-            CouplingModeName::FourWay => CouplingMode::FourWay,
-        },
+        drag: coupling.drag,
+        mode: coupling.mode,
         kernel_width: coupling.kernel_width * diameter,
         min_porosity: coupling.min_porosity,
         added_mass: coupling.added_mass,

@@ -12,12 +12,11 @@ use std::path::{Path, PathBuf};
 pub use derived::{Derived, derive};
 pub use schema::Case;
 use schema::{
-    FaceCondition, ForcingKind, InitialVelocity, Porosity, PressureSolverName, TableColumnName,
+    FaceCondition, ForcingKind, InitialVelocity, Porosity, TableColumnName,
     TimeStep, TurbulenceName, Writer,
 };
 
 use crate::fluid::FluidParameters;
-use crate::fluid::pressure::SolverChoice;
 use crate::fluid::turbulence::Turbulence;
 use crate::forcing::{BodyForce, Forcing, ForcingTable, TableColumn};
 use crate::grid::{BoundaryKind, Grid};
@@ -805,10 +804,7 @@ pub fn fluid_parameters(case: &Case) -> FluidParameters {
                 kappa: fluid.von_karman_constant,
             },
         },
-        solver: match fluid.pressure_solver {
-            PressureSolverName::Auto => SolverChoice::Auto,
-            PressureSolverName::CgJacobi => SolverChoice::JacobiCg,
-        },
+        solver: fluid.pressure_solver,
         pressure_tolerance: fluid.pressure_tolerance,
     }
 }

@@ -4,6 +4,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::coupling::CouplingMode;
+use crate::coupling::drag::DragModel;
+use crate::fluid::pressure::SolverChoice;
+
 /// A whole case file.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -142,16 +146,6 @@ pub enum Porosity {
     Profile { profile: Vec<[f64; 2]> },
 }
 
-/// Pressure solver name.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum PressureSolverName {
-    /// Spectral (FFT/DCT + tridiagonal) direct solve, PCG with it as preconditioner when eps varies.
-    Auto,
-    /// Jacobi-preconditioned conjugate gradients (fallback).
-    CgJacobi,
-}
-
 /// `[fluid]`.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -183,7 +177,7 @@ pub struct Fluid {
     pub porosity: Porosity,
     /// "auto" (default) or "cg_jacobi".
     #[serde(default = "auto_solver")]
-    pub pressure_solver: PressureSolverName,
+    pub pressure_solver: SolverChoice,
     /// Relative residual of the iterative pressure solve, [1e-15, 1e-3]; default 1e-10.
     #[serde(default = "pressure_tolerance")]
     pub pressure_tolerance: f64,
@@ -213,8 +207,8 @@ fn rest() -> InitialVelocity {
 fn clear_fluid() -> Porosity {
     Porosity::Uniform(1.0)
 }
-fn auto_solver() -> PressureSolverName {
-    PressureSolverName::Auto
+fn auto_solver() -> SolverChoice {
+    SolverChoice::Auto
 }
 fn pressure_tolerance() -> f64 {
     1e-10
@@ -651,27 +645,6 @@ fn settle_output() -> String {
     "settled_bed.csv".into()
 }
 
-/// Drag law names (`[coupling] drag`).
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum DragName {
-    KochHill,
-    ErgunWenYu,
-    DiFelice,
-    Beetstra,
-    SchillerNaumann,
-}
-
-/// Coupling modes (`[coupling] mode`).
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum CouplingModeName {
-    /// Fluid acts on the particles, not back.
-    OneWay,
-    /// Both ways, grain volume in the fluid.
-    FourWay,
-}
-
 /// `[coupling]`: fluid-particle coupling (docs/theory.md §3). Without this table particles and fluid
 /// do not interact.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -679,10 +652,10 @@ pub enum CouplingModeName {
 pub struct CouplingSpec {
     /// Drag law: "koch_hill" (default), "ergun_wen_yu", "di_felice", "beetstra", "schiller_naumann".
     #[serde(default = "koch_hill")]
-    pub drag: DragName,
+    pub drag: DragModel,
     /// "four_way" (default) or "one_way".
     #[serde(default = "four_way")]
-    pub mode: CouplingModeName,
+    pub mode: CouplingMode,
     /// Half-width of the porosity kernel in median grain diameters, [0, 10]; the kernel is never
     /// narrower than one cell (trilinear). Default 3.
     #[serde(default = "kernel_width")]
@@ -737,11 +710,11 @@ impl Default for CouplingSpec {
     }
 }
 
-fn koch_hill() -> DragName {
-    DragName::KochHill
+fn koch_hill() -> DragModel {
+    DragModel::KochHill
 }
-fn four_way() -> CouplingModeName {
-    CouplingModeName::FourWay
+fn four_way() -> CouplingMode {
+    CouplingMode::FourWay
 }
 fn unit_factor() -> f64 {
     1.0

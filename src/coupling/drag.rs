@@ -15,6 +15,8 @@
 
 use std::f64::consts::PI;
 
+use serde::{Deserialize, Serialize};
+
 /// What a drag law sees of one grain.
 #[derive(Clone, Copy, Debug)]
 pub struct DragInput {
@@ -184,8 +186,12 @@ impl DragLaw for SchillerNaumann {
     }
 }
 
-/// The drag laws by name (`[coupling] drag`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The drag laws, read from a case file's `[coupling] drag` by their snake_case names
+/// ("koch_hill", "ergun_wen_yu", "di_felice", "beetstra", "schiller_naumann"). A new law is
+/// its [`DragLaw`] type, a variant here, its arm in [`DragModel::coefficient`] and its entry
+/// in [`DragModel::ALL`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum DragModel {
     KochHill,
     ErgunWenYu,
@@ -195,26 +201,14 @@ pub enum DragModel {
 }
 
 impl DragModel {
-    /// Names accepted in case files.
-    pub const NAMES: [&'static str; 5] = [
-        "koch_hill",
-        "ergun_wen_yu",
-        "di_felice",
-        "beetstra",
-        "schiller_naumann",
+    /// Every law, for listings and tests.
+    pub const ALL: [DragModel; 5] = [
+        DragModel::KochHill,
+        DragModel::ErgunWenYu,
+        DragModel::DiFelice,
+        DragModel::Beetstra,
+        DragModel::SchillerNaumann,
     ];
-
-    /// The law of a name, if there is one.
-    pub fn from_name(name: &str) -> Option<DragModel> {
-        Some(match name {
-            "koch_hill" => DragModel::KochHill,
-            "ergun_wen_yu" => DragModel::ErgunWenYu,
-            "di_felice" => DragModel::DiFelice,
-            "beetstra" => DragModel::Beetstra,
-            "schiller_naumann" => DragModel::SchillerNaumann,
-            _ => return None,
-        })
-    }
 
     /// `K_a` (kg/s) of this law.
     pub fn coefficient(self, input: &DragInput) -> f64 {
@@ -250,8 +244,7 @@ mod tests {
     #[test]
     fn every_law_but_di_felice_tends_to_stokes_drag() {
         let dilute = input(1.0 - 1e-12, 1e-12);
-        for name in DragModel::NAMES {
-            let law = DragModel::from_name(name).unwrap();
+        for law in DragModel::ALL {
             let ratio = law.coefficient(&dilute) / dilute.stokes();
             let expected = if law == DragModel::DiFelice {
                 23.04 / 24.0
@@ -260,7 +253,7 @@ mod tests {
             };
             assert!(
                 relative(ratio, expected) < 1e-4,
-                "{name}: K/K_Stokes = {ratio}"
+                "{law:?}: K/K_Stokes = {ratio}"
             );
         }
     }

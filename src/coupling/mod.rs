@@ -51,12 +51,13 @@ use crate::particles::{DemModel, FluidLoad};
 use drag::{DragInput, DragModel};
 use kernel::{Kernel, Stencil};
 
-/// Which way the phases act on each other.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which way the phases act on each other (`[coupling] mode` in a case file).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum CouplingMode {
-    /// Fluid acts on particles only (diagnosis).
+    /// "one_way": the fluid acts on the particles, not back (diagnosis).
     OneWay,
-    /// Both ways, with the grains' volume in the fluid (default).
+    /// "four_way": both ways, with the grains' volume in the fluid (default).
     FourWay,
 }
 

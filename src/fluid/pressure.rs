@@ -32,13 +32,15 @@ use rustdct::{DctPlanner, TransformType2And3};
 use super::boundary::{FieldKind, fill_ghosts};
 use crate::grid::{BoundaryKind, Grid};
 
-/// Which Poisson solver the projection uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which Poisson solver the projection uses (`fluid.pressure_solver` in a case file).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum SolverChoice {
-    /// Direct spectral solve when eps is horizontally uniform, spectral-preconditioned CG otherwise.
+    /// "auto": direct spectral solve when eps is horizontally uniform, spectral-preconditioned
+    /// CG otherwise.
     Auto,
-    /// Jacobi-preconditioned CG, for any layout.
-    JacobiCg,
+    /// "cg_jacobi": Jacobi-preconditioned CG, for any layout (the fallback).
+    CgJacobi,
 }
 
 /// Result of one pressure solve.
@@ -515,7 +517,7 @@ impl PressureSolver {
         self.exact_spectral = uniform;
         self.spectral = match self.choice {
             SolverChoice::Auto => Some(SpectralSolver::new(grid, &horizontal, &vertical)),
-            SolverChoice::JacobiCg => None,
+            SolverChoice::CgJacobi => None,
         };
         self.jacobi = jacobi_diagonal(grid, eps_face);
     }
@@ -842,7 +844,7 @@ mod tests {
             BoundaryKind::Pressure,
         ];
         check_solution(faces, [8, 6, 10], true, SolverChoice::Auto);
-        check_solution(faces, [8, 6, 10], true, SolverChoice::JacobiCg);
+        check_solution(faces, [8, 6, 10], true, SolverChoice::CgJacobi);
         let closed = [
             BoundaryKind::Periodic,
             BoundaryKind::Periodic,
@@ -852,6 +854,6 @@ mod tests {
             WALL,
         ];
         check_solution(closed, [8, 6, 10], true, SolverChoice::Auto);
-        check_solution(closed, [8, 6, 10], true, SolverChoice::JacobiCg);
+        check_solution(closed, [8, 6, 10], true, SolverChoice::CgJacobi);
     }
 }

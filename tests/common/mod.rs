@@ -89,3 +89,10 @@ pub fn schiller_naumann_terminal_velocity_under(
     }
     w
 }
+
+/// The drag law of a case-file name ("koch_hill", ...), as a case file reads it.
+pub fn drag_model(name: &str) -> sheetflow::coupling::drag::DragModel {
+    toml::Value::String(name.into())
+        .try_into()
+        .unwrap_or_else(|error| panic!("no drag law {name}: {error}"))
+}
