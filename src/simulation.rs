@@ -21,7 +21,7 @@ use crate::forcing::{BodyForce, CurrentControl, Forcing};
 use crate::formulae::Sediment;
 use crate::output::netcdf::{self, ProfileVariable};
 use crate::output::vtk::{self, CellArray};
-use crate::output::{CsvSeries, checkpoint, write_atomic};
+use crate::output::{Column, CsvSeries, checkpoint, write_atomic};
 use crate::particles::bed::{self, SettleReport};
 use crate::particles::{DemModel, DemTimes, Particles};
 
@@ -415,41 +415,6 @@ impl Simulation {
     /// Attach output writers.
     pub fn set_output(&mut self, plan: OutputPlan) {
         let has_free_stream = self.body_force.free_stream(0.0).is_some();
-        let mut header = vec!["time", "step", "dt", "u_mean"];
-        if has_free_stream {
-            header.push("u_free_stream");
-        }
-        if self.current.is_some() {
-            header.extend(["u_current", "a_current"]);
-        }
-        if self.dem.is_some() {
-            header.extend([
-                "q_s",
-                "phi",
-                "tau_column",
-                "tau_bed",
-                "theta",
-                "still_bed",
-                "sheet_top",
-                "delta_s",
-                "erosion_depth",
-                "u_s_mean",
-                "w_s_mean",
-                "particle_ke",
-                "max_overlap",
-                "contacts",
-                "coordination_number",
-            ]);
-        }
-        header.extend([
-            "max_divergence",
-            "kinetic_energy",
-            "convergence_rate",
-            "tau_bottom",
-            "cfl",
-            "pressure_iterations",
-            "wall_time",
-        ]);
         let wants_vtk = plan.writers.contains(&Writer::Vtk);
         let phase_average = match (self.body_force.period(), &self.dem) {
             (Some(period), Some(_)) => Some(PhaseAverager::new(
@@ -465,20 +430,12 @@ impl Simulation {
         self.writers = Some(Writers {
             concentration_lag,
             plan,
-            series: CsvSeries::new(&header),
+            series: CsvSeries::default(),
             has_free_stream,
             column: ColumnState::default(),
             phase_average,
             sediment_samples: Vec::new(),
-            periods: CsvSeries::new(&[
-                "period",
-                "time_end",
-                "net_q_s",
-                "net_phi",
-                "q_s_lag_degrees",
-                "max_delta_s",
-                "max_erosion_depth",
-            ]),
+            periods: CsvSeries::default(),
             profile_times: Vec::new(),
             profile_rows: Vec::new(),
             vtk_entries: Vec::new(),
@@ -800,13 +757,13 @@ impl Simulation {
         if let Some(writers) = &mut self.writers {
             let scale = transport_scale(&self.model, dem);
             let row = [
-                summary.index as f64,
-                time,
-                summary.net_transport,
-                summary.net_transport / scale,
-                summary.transport_lag_degrees,
-                summary.max_thickness,
-                summary.max_erosion,
+                Column::new("period", "-", summary.index as f64),
+                Column::new("time_end", "s", time),
+                Column::new("net_q_s", "m^2/s", summary.net_transport),
+                Column::new("net_phi", "-", summary.net_transport / scale),
+                Column::new("q_s_lag_degrees", "degree", summary.transport_lag_degrees),
+                Column::new("max_delta_s", "m", summary.max_thickness),
+                Column::new("max_erosion_depth", "m", summary.max_erosion),
             ];
             let path = writers.plan.directory.join("periods.csv");
             writers
@@ -1079,14 +1036,17 @@ impl Simulation {
         summary.phase_seconds = phases.to_vec();
         let directory = &writers.plan.directory;
         if let Some(lag) = &writers.concentration_lag {
-            let mut table = CsvSeries::new(&["z", "c_mean", "c_lag_degrees"]);
+            let mut table = CsvSeries::default();
             let path = directory.join("phase_lags.csv");
             for (k, (mean, lag)) in lag.lags().into_iter().enumerate() {
-                table
-                    .append(&path, &[self.model.grid.z_centre(k + 1), mean, lag])
-                    .map_err(|error| {
-                        RunError::Output(format!("cannot write phase_lags.csv: {error}"))
-                    })?;
+                let row = [
+                    Column::new("z", "m", self.model.grid.z_centre(k + 1)),
+                    Column::new("c_mean", "-", mean),
+                    Column::new("c_lag_degrees", "degree", lag),
+                ];
+                table.append(&path, &row).map_err(|error| {
+                    RunError::Output(format!("cannot write phase_lags.csv: {error}"))
+                })?;
             }
         }
         for (name, text) in [
@@ -1142,23 +1102,31 @@ impl Simulation {
             writers.next_output = next_multiple(writers.plan.every, time + slack);
             if writers.plan.writers.contains(&Writer::Series) {
                 let mut row = vec![
-                    time,
-                    model.steps as f64,
-                    dt,
-                    diagnostics::mean_velocity(model),
+                    Column::new("time", "s", time),
+                    Column::new("step", "-", model.steps as f64),
+                    Column::new("dt", "s", dt),
+                    Column::new("u_mean", "m/s", diagnostics::mean_velocity(model)),
                 ];
                 if writers.has_free_stream {
-                    row.push(self.body_force.free_stream(time).unwrap_or(f64::NAN));
+                    let free_stream = self.body_force.free_stream(time).unwrap_or(f64::NAN);
+                    row.push(Column::new("u_free_stream", "m/s", free_stream));
                 }
                 if let Some(control) = &self.current {
-                    row.push(measured_current(model, &self.body_force));
-                    row.push(writers.column.current_acceleration(time, control.impulse()));
+                    let acceleration = writers.column.current_acceleration(time, control.impulse());
+                    row.extend([
+                        Column::new(
+                            "u_current",
+                            "m/s",
+                            measured_current(model, &self.body_force),
+                        ),
+                        Column::new("a_current", "m/s^2", acceleration),
+                    ]);
                 }
                 if let Some(dem) = &self.dem {
                     let statistics = dem.statistics;
                     let mobile = dem.particles.mobile_count().max(1) as f64;
                     let mean = dem.particles.mean_mobile_velocity();
-                    let sediment_columns = sediment_row(
+                    let sediment = sediment_row(
                         model,
                         dem,
                         self.coupling.as_ref(),
@@ -1167,33 +1135,42 @@ impl Simulation {
                         &mut writers.column,
                     );
                     if let Some(integrals) = &mut self.period_integrals {
-                        integrals.observe_levels(sediment_columns[7], sediment_columns[8]);
+                        integrals.observe_levels(sediment.thickness, sediment.erosion_depth);
                     }
                     writers.sediment_samples.push(SedimentSample {
                         time,
-                        transport: sediment_columns[0],
-                        shields: sediment_columns[4],
-                        thickness: sediment_columns[7],
-                        erosion: sediment_columns[8],
+                        transport: sediment.transport,
+                        shields: sediment.shields,
+                        thickness: sediment.thickness,
+                        erosion: sediment.erosion_depth,
                     });
-                    row.extend(sediment_columns);
+                    let contacts = statistics.pair_contacts + statistics.wall_contacts;
+                    row.extend(sediment.columns());
                     row.extend([
-                        mean[0],
-                        mean[2],
-                        dem.particles.kinetic_energy(),
-                        statistics.max_relative_overlap,
-                        (statistics.pair_contacts + statistics.wall_contacts) as f64,
-                        2.0 * statistics.pair_contacts as f64 / mobile,
+                        Column::new("u_s_mean", "m/s", mean[0]),
+                        Column::new("w_s_mean", "m/s", mean[2]),
+                        Column::new("particle_ke", "J", dem.particles.kinetic_energy()),
+                        Column::new("max_overlap", "-", statistics.max_relative_overlap),
+                        Column::new("contacts", "-", contacts as f64),
+                        Column::new(
+                            "coordination_number",
+                            "-",
+                            2.0 * statistics.pair_contacts as f64 / mobile,
+                        ),
                     ]);
                 }
                 row.extend([
-                    model.max_divergence(),
-                    diagnostics::kinetic_energy(model),
-                    convergence_rate,
-                    diagnostics::bottom_shear_stress(model),
-                    model.max_advective_rate() * dt,
-                    model.last_solve.iterations as f64,
-                    wall,
+                    Column::new("max_divergence", "1/s", model.max_divergence()),
+                    Column::new("kinetic_energy", "J", diagnostics::kinetic_energy(model)),
+                    Column::new("convergence_rate", "m/s", convergence_rate),
+                    Column::new("tau_bottom", "Pa", diagnostics::bottom_shear_stress(model)),
+                    Column::new("cfl", "-", model.max_advective_rate() * dt),
+                    Column::new(
+                        "pressure_iterations",
+                        "-",
+                        model.last_solve.iterations as f64,
+                    ),
+                    Column::new("wall_time", "s", wall),
                 ]);
                 writers
                     .series
@@ -1406,7 +1383,7 @@ fn mean_acceleration(body_force: &BodyForce, start: f64, end: f64) -> f64 {
         / samples as f64
 }
 
-/// The sediment columns of `series.csv`: q_s, Phi, tau_column, tau_bed, theta, still bed, sheet
+/// The sediment diagnostics of `series.csv`: q_s, Phi, tau_column, tau_bed, theta, still bed, sheet
 /// top, delta_s, erosion depth (docs/theory.md §4). Both stresses come from momentum balances over
 /// the interval since the last output, with P_x the x momentum of fluid, mobile grains and the
 /// exchange still owed, and the driving pressure gradient `rho a` acting on fluid and grains
@@ -1428,7 +1405,7 @@ fn sediment_row(
     body_force: &BodyForce,
     current_impulse: f64,
     column: &mut ColumnState,
-) -> [f64; 9] {
+) -> SedimentRow {
     let grid = &model.grid;
     let particles = &dem.particles;
     let area = grid.size[0] * grid.size[1];
@@ -1485,18 +1462,55 @@ fn sediment_row(
         _ => (f64::NAN, f64::NAN),
     };
     column.previous = Some((time, momentum, momentum_above, current_impulse));
-    let theta = tau_bed / (reduced_density * gravity * d50);
-    [
-        q_s,
-        phi,
+    SedimentRow {
+        transport: q_s,
+        einstein_number: phi,
         tau_column,
         tau_bed,
-        theta,
-        levels.still_bed,
-        levels.sheet_top,
-        levels.thickness(),
-        reference - levels.still_bed,
-    ]
+        shields: tau_bed / (reduced_density * gravity * d50),
+        still_bed: levels.still_bed,
+        sheet_top: levels.sheet_top,
+        thickness: levels.thickness(),
+        erosion_depth: reference - levels.still_bed,
+    }
+}
+
+/// The sediment diagnostics of one output of `series.csv` (docs/theory.md §4).
+struct SedimentRow {
+    /// Volumetric transport rate q_s (m^2/s).
+    transport: f64,
+    /// Einstein number Phi = q_s / sqrt((s - 1) g D^3) (-).
+    einstein_number: f64,
+    /// Stress on the floor under everything that moves (Pa).
+    tau_column: f64,
+    /// Stress at the initial still-bed level (Pa).
+    tau_bed: f64,
+    /// Shields number from `tau_bed` (-).
+    shields: f64,
+    /// Still-bed level (m).
+    still_bed: f64,
+    /// Top of the sheet layer (m).
+    sheet_top: f64,
+    /// Sheet-layer thickness delta_s (m).
+    thickness: f64,
+    /// Erosion depth below the initial still bed (m).
+    erosion_depth: f64,
+}
+
+impl SedimentRow {
+    fn columns(&self) -> [Column; 9] {
+        [
+            Column::new("q_s", "m^2/s", self.transport),
+            Column::new("phi", "-", self.einstein_number),
+            Column::new("tau_column", "Pa", self.tau_column),
+            Column::new("tau_bed", "Pa", self.tau_bed),
+            Column::new("theta", "-", self.shields),
+            Column::new("still_bed", "m", self.still_bed),
+            Column::new("sheet_top", "m", self.sheet_top),
+            Column::new("delta_s", "m", self.thickness),
+            Column::new("erosion_depth", "m", self.erosion_depth),
+        ]
+    }
 }
 
 /// The particles as VTK points: id, diameter, velocity, angular velocity, fixed.

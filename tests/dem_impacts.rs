@@ -1,7 +1,7 @@
 //! DEM contact benchmarks: Chung & Ooi (2011) tests 1–4, momentum conservation, periodic
 //! contacts, and the tangential history on a slope (docs/theory.md §2, §6).
 
-use sheetflow::particles::contact::{ContactModel, HertzMindlin, LinearSpringDashpot};
+use sheetflow::particles::contact::{ContactLaw, ContactModel, HertzMindlin, LinearSpringDashpot};
 use sheetflow::particles::{DemModel, ParticleBox, Particles, Wall};
 
 const DIAMETER: f64 = 2e-3;

@@ -3,8 +3,8 @@
 use super::Checks;
 use super::dem::median_diameter;
 use super::schema::{Case, TurbulenceName};
-use crate::coupling::kernel::Kernel;
 use crate::coupling::CouplingParameters;
+use crate::coupling::kernel::Kernel;
 use crate::particles::Lubrication;
 
 pub(super) fn check(case: &Case, checks: &mut Checks) {

@@ -9,7 +9,7 @@ use super::schema::{
 };
 use super::{CaseError, Checks};
 use crate::particles::bed::{self, Random, SizeDistribution};
-use crate::particles::contact::{ContactModel, HertzMindlin, LinearSpringDashpot};
+use crate::particles::contact::{ContactLaw, ContactModel, HertzMindlin, LinearSpringDashpot};
 use crate::particles::{DemModel, ParticleBox, Particles, Wall};
 
 /// Thesis table 4.1 normal stiffness (N/m), the default of the linear law.

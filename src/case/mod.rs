@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 pub use derived::{Derived, derive};
 pub use schema::Case;
 use schema::{
-    FaceCondition, ForcingKind, InitialVelocity, Porosity, TableColumnName,
-    TimeStep, TurbulenceName, Writer,
+    FaceCondition, ForcingKind, InitialVelocity, Porosity, TableColumnName, TimeStep,
+    TurbulenceName, Writer,
 };
 
 use crate::fluid::FluidParameters;

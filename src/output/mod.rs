@@ -99,30 +99,52 @@ pub fn record_provenance(
     write_atomic(&path, text.as_bytes())
 }
 
-/// A CSV table with a fixed header, rewritten atomically on each `append`.
-#[derive(Clone, Serialize, Deserialize)]
+/// One value of a CSV row, with the name and unit of its column: a writer declares each
+/// column once, where it computes the value, and the header comes from the names.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Column {
+    /// Column name in the header.
+    pub name: &'static str,
+    /// Unit of the value ("-" for a pure number).
+    pub unit: &'static str,
+    pub value: f64,
+}
+
+impl Column {
+    pub const fn new(name: &'static str, unit: &'static str, value: f64) -> Column {
+        Column { name, unit, value }
+    }
+}
+
+/// A CSV table rewritten atomically on each appended row. Its header is the first row's column
+/// names; every later row must have the same columns.
+#[derive(Clone, Default, Serialize, Deserialize)]
 pub struct CsvSeries {
     text: String,
     columns: usize,
 }
 
 impl CsvSeries {
-    /// A table with these column names.
-    pub fn new(header: &[&str]) -> CsvSeries {
-        CsvSeries {
-            text: header.join(",") + "\n",
-            columns: header.len(),
-        }
-    }
-
     /// Append a row and rewrite the file.
-    pub fn append(&mut self, path: &Path, row: &[f64]) -> std::io::Result<()> {
-        assert_eq!(
-            row.len(),
-            self.columns,
-            "a series row has one value per column"
-        );
-        let cells: Vec<String> = row.iter().map(|value| format!("{value:.10e}")).collect();
+    pub fn append(&mut self, path: &Path, row: &[Column]) -> std::io::Result<()> {
+        let header = row
+            .iter()
+            .map(|column| column.name)
+            .collect::<Vec<_>>()
+            .join(",");
+        if self.text.is_empty() {
+            self.text = header + "\n";
+            self.columns = row.len();
+        } else {
+            assert!(
+                row.len() == self.columns && self.text.lines().next() == Some(header.as_str()),
+                "a series row has the columns of the header"
+            );
+        }
+        let cells: Vec<String> = row
+            .iter()
+            .map(|column| format!("{:.10e}", column.value))
+            .collect();
         self.text.push_str(&cells.join(","));
         self.text.push('\n');
         write_atomic(path, self.text.as_bytes())

@@ -301,7 +301,10 @@ impl ContactLaw for HertzMindlin {
     }
 }
 
-/// The contact laws available by name.
+/// The contact laws available by name. A new law is its [`ContactLaw`] type, a variant here,
+/// its arm in [`ContactModel::law`], and its arm in the force loop's one match on the grains'
+/// law (`DemModel::compute_forces`, which hands the law to the loop by type so that the pair
+/// kernel is compiled for it); the walls' law is called through [`ContactModel::law`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum ContactModel {
     Linear(LinearSpringDashpot),
@@ -309,21 +312,23 @@ pub enum ContactModel {
 }
 
 impl ContactModel {
-    /// Contact time for the given effective properties (s).
-    pub fn contact_time(
-        &self,
-        effective_mass: f64,
-        effective_radius: f64,
-        impact_speed: f64,
-    ) -> f64 {
+    /// The law itself.
+    pub fn law(&self) -> &dyn ContactLaw {
         match self {
-            ContactModel::Linear(law) => {
-                law.contact_time(effective_mass, effective_radius, impact_speed)
-            }
-            ContactModel::HertzMindlin(law) => {
-                law.contact_time(effective_mass, effective_radius, impact_speed)
-            }
+            ContactModel::Linear(law) => law,
+            ContactModel::HertzMindlin(law) => law,
         }
+    }
+}
+
+impl ContactLaw for ContactModel {
+    fn force(&self, contact: &ContactGeometry, history: &mut [f64; 3], dt: f64) -> ContactForce {
+        self.law().force(contact, history, dt)
+    }
+
+    fn contact_time(&self, effective_mass: f64, effective_radius: f64, impact_speed: f64) -> f64 {
+        self.law()
+            .contact_time(effective_mass, effective_radius, impact_speed)
     }
 }
 

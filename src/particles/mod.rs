@@ -711,19 +711,12 @@ impl DemModel {
     /// and books the exchange impulse of the step's second half. The pass that gathers the
     /// loads across chunks then ends the step as `ending` says.
     fn compute_forces(&mut self, dt: f64, ending: Ending) {
-        self.statistics = match (self.law, self.wall_law) {
-            (ContactModel::Linear(law), ContactModel::Linear(wall)) => {
-                self.forces_with(&law, &wall, dt, ending)
-            }
-            (ContactModel::Linear(law), ContactModel::HertzMindlin(wall)) => {
-                self.forces_with(&law, &wall, dt, ending)
-            }
-            (ContactModel::HertzMindlin(law), ContactModel::Linear(wall)) => {
-                self.forces_with(&law, &wall, dt, ending)
-            }
-            (ContactModel::HertzMindlin(law), ContactModel::HertzMindlin(wall)) => {
-                self.forces_with(&law, &wall, dt, ending)
-            }
+        // The grains' law by type, for the pair kernel; the walls' law through its enum (a
+        // few contacts per step, where a match costs nothing).
+        let wall_law = self.wall_law;
+        self.statistics = match self.law {
+            ContactModel::Linear(law) => self.forces_with(&law, &wall_law, dt, ending),
+            ContactModel::HertzMindlin(law) => self.forces_with(&law, &wall_law, dt, ending),
         };
         self.forces_current = true;
     }
