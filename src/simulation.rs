@@ -13,7 +13,7 @@ use crate::case::schema::{InitialVelocity, SettleSpec, TimeStep, Writer};
 use crate::case::{self, CaseError, LoadedCase};
 use crate::coupling::{Coupling, CouplingState};
 use crate::diagnostics::phase::{ConcentrationLag, PeriodIntegrals, PeriodSummary, PhaseAverager};
-use crate::diagnostics::summary::{FreeStream, SedimentSample, Summary};
+use crate::diagnostics::summary::{FlowSummary, FreeStream, SedimentSample, Summary};
 use crate::diagnostics::{self, sediment};
 use crate::fluid::pressure::SolveFailure;
 use crate::fluid::{FluidModel, FluidState};
@@ -951,12 +951,16 @@ impl Simulation {
             self.write_checkpoint()?;
         }
         let wall_seconds = start.elapsed().as_secs_f64();
-        let dem_steps = self.dem.as_ref().map_or(0, |dem| dem.steps) - start_dem_steps;
-        let phases = self.phase_times().since(&start_times, wall_seconds);
-        if let Err(error) = self.write_final_outputs(wall_seconds, dem_steps, &phases) {
+        let steps = self.model.steps - start_steps;
+        let cost = RunCost {
+            wall_seconds,
+            fluid_steps: steps,
+            dem_steps: self.dem.as_ref().map_or(0, |dem| dem.steps) - start_dem_steps,
+            phases: self.phase_times().since(&start_times, wall_seconds),
+        };
+        if let Err(error) = self.write_final_outputs(&cost) {
             return Err(self.fail(error));
         }
-        let steps = self.model.steps - start_steps;
         Ok(RunSummary {
             steps,
             wall_seconds,
@@ -965,19 +969,14 @@ impl Simulation {
     }
 
     /// The files written once at the end: the final particles, the summary and the plots.
-    fn write_final_outputs(
-        &self,
-        wall_seconds: f64,
-        dem_steps: u64,
-        phases: &[(&'static str, f64)],
-    ) -> Result<(), RunError> {
+    fn write_final_outputs(&self, cost: &RunCost) -> Result<(), RunError> {
         if let (Some(dem), Some(writers)) = (&self.dem, &self.writers) {
             let path = writers.plan.directory.join("particles_final.csv");
             write_atomic(&path, bed::write_particle_file(&dem.particles).as_bytes()).map_err(
                 |error| RunError::Output(format!("cannot write particles_final.csv: {error}")),
             )?;
         }
-        self.write_summary(wall_seconds, dem_steps, phases)?;
+        self.write_summary(cost)?;
         if let Some(writers) = &self.writers
             && writers.plan.writers.contains(&Writer::Plots)
         {
@@ -986,16 +985,34 @@ impl Simulation {
         Ok(())
     }
 
-    /// Write `summary.md` and `summary.json` for a run with particles and outputs.
-    fn write_summary(
-        &self,
-        wall_seconds: f64,
-        dem_steps: u64,
-        phases: &[(&'static str, f64)],
-    ) -> Result<(), RunError> {
-        let (Some(dem), Some(writers)) = (&self.dem, &self.writers) else {
+    /// Write `summary.md` and `summary.json` for a run with outputs: the sheet-flow summary
+    /// with particles, the flow summary without.
+    fn write_summary(&self, cost: &RunCost) -> Result<(), RunError> {
+        let Some(writers) = &self.writers else {
             return Ok(());
         };
+        let Some(dem) = &self.dem else {
+            let model = &self.model;
+            let summary = FlowSummary {
+                time: model.time,
+                bulk_velocity: diagnostics::mean_velocity(model),
+                wall_stress: diagnostics::bottom_shear_stress(model),
+                density: model.parameters.density,
+                kinematic_viscosity: model.parameters.kinematic_viscosity(),
+                depth: model.grid.size[2],
+                max_divergence: model.max_divergence(),
+                wall_seconds: cost.wall_seconds,
+                cell_steps_per_second: cost.fluid_steps as f64 * model.grid.cell_count() as f64
+                    / cost.wall_seconds.max(1e-9),
+                phase_seconds: cost.phases.clone(),
+            };
+            return write_summary_files(
+                &writers.plan.directory,
+                summary.markdown(),
+                summary.json(),
+            );
+        };
+        let (wall_seconds, dem_steps) = (cost.wall_seconds, cost.dem_steps);
         let particles = &dem.particles;
         let (d50, grain_density) = mobile_grain_size_and_density(particles);
         let d90 = mobile_diameter_percentile(particles, 0.9);
@@ -1033,7 +1050,7 @@ impl Simulation {
             wall_seconds,
             dem_steps as f64 * particles.len() as f64 / wall_seconds.max(1e-9),
         );
-        summary.phase_seconds = phases.to_vec();
+        summary.phase_seconds = cost.phases.clone();
         let directory = &writers.plan.directory;
         if let Some(lag) = &writers.concentration_lag {
             let mut table = CsvSeries::default();
@@ -1049,14 +1066,7 @@ impl Simulation {
                 })?;
             }
         }
-        for (name, text) in [
-            ("summary.md", summary.markdown()),
-            ("summary.json", summary.json()),
-        ] {
-            write_atomic(&directory.join(name), text.as_bytes())
-                .map_err(|error| RunError::Output(format!("cannot write {name}: {error}")))?;
-        }
-        Ok(())
+        write_summary_files(directory, summary.markdown(), summary.json())
     }
 
     /// Stop on a non-finite state or an advective Courant number above 1.
@@ -1372,6 +1382,24 @@ impl ColumnState {
         self.current_impulse = Some((time, impulse));
         mean
     }
+}
+
+/// What a run cost, for its summary.
+struct RunCost {
+    wall_seconds: f64,
+    fluid_steps: u64,
+    dem_steps: u64,
+    /// Wall time by phase (s), as `PhaseTimes::since` names them.
+    phases: Vec<(&'static str, f64)>,
+}
+
+/// Writes `summary.md` and `summary.json` into `directory`.
+fn write_summary_files(directory: &Path, markdown: String, json: String) -> Result<(), RunError> {
+    for (name, text) in [("summary.md", markdown), ("summary.json", json)] {
+        write_atomic(&directory.join(name), text.as_bytes())
+            .map_err(|error| RunError::Output(format!("cannot write {name}: {error}")))?;
+    }
+    Ok(())
 }
 
 /// Mean of the body-force acceleration over [start, end] (m/s^2), by the midpoint rule.

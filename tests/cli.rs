@@ -320,6 +320,22 @@ fn run_writes_the_output_directory_and_the_resolved_case_reruns() {
     let pvd = std::fs::read_to_string(out.join("vtk/fluid.pvd")).unwrap();
     assert_eq!(pvd.matches("<DataSet").count(), 6, "{pvd}");
     assert!(out.join("vtk/fluid_000005.vti").exists());
+    // A fluid-only run ends with its summary (the flow regime) and, when asked, its plots.
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"friction_reynolds\""), "{summary}");
+    assert!(out.join("summary.md").exists());
+    let with_plots = directory.join("with_plots");
+    sheetflow_ok(&[
+        "run",
+        path.to_str().unwrap(),
+        "--set",
+        "output.writers=[\"series\", \"profiles\", \"plots\"]",
+        "--out",
+        with_plots.to_str().unwrap(),
+    ]);
+    for plot in ["mean_flow.png", "velocity.png"] {
+        assert!(with_plots.join("plots").join(plot).exists(), "{plot}");
+    }
     // The resolved case runs as it is.
     let resolved = out.join("case.toml");
     let again = sheetflow(&["check", resolved.to_str().unwrap()]);

@@ -400,7 +400,7 @@ pub struct Output {
     /// Interval of series and profile output (s); default end / 100.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub every: Option<f64>,
-    /// Writers; default ["series", "profiles", "checkpoint"].
+    /// Writers; default ["series", "profiles", "plots", "checkpoint"].
     #[serde(default = "default_writers")]
     pub writers: Vec<Writer>,
     /// Interval of VTK output (s); default `every`. Needs "vtk" in writers.
@@ -432,7 +432,12 @@ fn spin_up_periods() -> f64 {
 }
 
 fn default_writers() -> Vec<Writer> {
-    vec![Writer::Series, Writer::Profiles, Writer::Checkpoint]
+    vec![
+        Writer::Series,
+        Writer::Profiles,
+        Writer::Plots,
+        Writer::Checkpoint,
+    ]
 }
 
 impl Default for Output {

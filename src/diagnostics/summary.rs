@@ -1,6 +1,7 @@
-//! The run summary: the regime of a sheet-flow run, its measured transport beside the
-//! transport formulae for the same conditions, the sheet-layer levels, and its cost; written as
-//! `summary.md` and `summary.json` at the end of a run with particles.
+//! The run summary, written as `summary.md` and `summary.json` at the end of every run: for a
+//! sheet-flow run the regime, its measured transport beside the transport formulae for the same
+//! conditions, the sheet-layer levels, and its cost ([`Summary`]); for a run without grains the
+//! flow regime and the cost ([`FlowSummary`]).
 
 use crate::formulae::oscillatory::{self, WaveCycle};
 use crate::formulae::{Sediment, steady, threshold};
@@ -225,38 +226,17 @@ impl Summary {
             "\n## Sheet layer\n\n- mean sheet-layer thickness delta_s: {:.4e} m\n- largest erosion depth d_c: {:.4e} m\n\n## Cost\n\n- wall time: {:.1} s\n- DEM particle-steps per second: {:.3e}\n",
             self.mean_thickness, self.max_erosion, self.wall_seconds, self.particle_steps_per_second
         ));
-        if !self.phase_seconds.is_empty() {
-            let phases: Vec<String> = self
-                .phase_seconds
-                .iter()
-                .map(|(name, seconds)| {
-                    let share = 100.0 * seconds / self.wall_seconds.max(1e-9);
-                    format!("{name} {seconds:.1} s ({share:.0} %)")
-                })
-                .collect();
-            text.push_str(&format!("- wall time by phase: {}\n", phases.join(", ")));
-        }
+        text.push_str(&phase_line(&self.phase_seconds, self.wall_seconds));
         text
     }
 
     /// `summary.json` (numbers that are not finite are written as null).
     pub fn json(&self) -> String {
-        let number = |value: f64| {
-            if value.is_finite() {
-                format!("{value:e}")
-            } else {
-                "null".into()
-            }
-        };
+        let number = json_number;
         let formulae: Vec<String> = self
             .formulae
             .iter()
             .map(|(name, phi)| format!("    {{\"name\": \"{name}\", \"phi\": {}}}", number(*phi)))
-            .collect();
-        let phases: Vec<String> = self
-            .phase_seconds
-            .iter()
-            .map(|(name, seconds)| format!("\"{name}\": {}", number(*seconds)))
             .collect();
         format!(
             "{{\n  \"d50\": {},\n  \"grain_density\": {},\n  \"d_star\": {},\n  \"critical_shields\": {},\n  \"shields\": {},\n  \"settling_velocity\": {},\n  \"settling_over_friction_velocity\": {},\n  \"window\": \"{}\",\n  \"q_s\": {},\n  \"phi\": {},\n  \"formulae\": [\n{}\n  ],\n  \"mean_delta_s\": {},\n  \"max_erosion_depth\": {},\n  \"wall_seconds\": {},\n  \"particle_steps_per_second\": {},\n  \"phase_seconds\": {{{}}}\n}}\n",
@@ -275,14 +255,187 @@ impl Summary {
             number(self.max_erosion),
             number(self.wall_seconds),
             number(self.particle_steps_per_second),
-            phases.join(", "),
+            phase_fields(&self.phase_seconds),
         )
     }
+}
+
+/// The summary of a run without grains: the flow at its end and the cost of the run.
+#[derive(Clone, Debug)]
+pub struct FlowSummary {
+    /// Simulated time at the end (s).
+    pub time: f64,
+    /// Volume-mean velocity along x (m/s).
+    pub bulk_velocity: f64,
+    /// Shear stress on the bottom wall (Pa).
+    pub wall_stress: f64,
+    /// Fluid density (kg/m^3).
+    pub density: f64,
+    /// Kinematic viscosity (m^2/s).
+    pub kinematic_viscosity: f64,
+    /// Height of the domain (m).
+    pub depth: f64,
+    /// Largest |div(eps u) + d(eps)/dt| (1/s): the projection's residual.
+    pub max_divergence: f64,
+    /// Wall time of the run (s).
+    pub wall_seconds: f64,
+    /// Fluid cell-steps per second of wall time.
+    pub cell_steps_per_second: f64,
+    /// Wall time by phase (s), named as in [`Summary::phase_seconds`].
+    pub phase_seconds: Vec<(&'static str, f64)>,
+}
+
+impl FlowSummary {
+    /// u* = sqrt(|tau_w| / rho) (m/s).
+    pub fn friction_velocity(&self) -> f64 {
+        (self.wall_stress.abs() / self.density).sqrt()
+    }
+
+    /// The (name, value) rows of the regime: bulk and friction Reynolds numbers over the depth.
+    fn regime(&self) -> [(&'static str, &'static str, f64); 7] {
+        let reynolds = |velocity: f64| velocity.abs() * self.depth / self.kinematic_viscosity;
+        [
+            ("time", "time (s)", self.time),
+            ("bulk_velocity", "bulk velocity U (m/s)", self.bulk_velocity),
+            (
+                "wall_stress",
+                "bottom wall stress tau_w (Pa)",
+                self.wall_stress,
+            ),
+            (
+                "friction_velocity",
+                "friction velocity u* (m/s)",
+                self.friction_velocity(),
+            ),
+            (
+                "bulk_reynolds",
+                "bulk Reynolds number U H / nu",
+                reynolds(self.bulk_velocity),
+            ),
+            (
+                "friction_reynolds",
+                "friction Reynolds number u* H / nu",
+                reynolds(self.friction_velocity()),
+            ),
+            (
+                "max_divergence",
+                "largest divergence (1/s)",
+                self.max_divergence,
+            ),
+        ]
+    }
+
+    /// `summary.md`.
+    pub fn markdown(&self) -> String {
+        let mut text = String::from(
+            "# sheetflow run summary\n\n## Flow at the end\n\n| quantity | value |\n|---|---|\n",
+        );
+        for (_, name, value) in self.regime() {
+            text.push_str(&format!("| {name} | {value:.4e} |\n"));
+        }
+        text.push_str(&format!(
+            "\n## Cost\n\n- wall time: {:.1} s\n- fluid cell-steps per second: {:.3e}\n",
+            self.wall_seconds, self.cell_steps_per_second
+        ));
+        text.push_str(&phase_line(&self.phase_seconds, self.wall_seconds));
+        text
+    }
+
+    /// `summary.json` (numbers that are not finite are written as null).
+    pub fn json(&self) -> String {
+        let mut fields: Vec<String> = self
+            .regime()
+            .iter()
+            .map(|(key, _, value)| format!("  \"{key}\": {}", json_number(*value)))
+            .collect();
+        fields.push(format!(
+            "  \"wall_seconds\": {}",
+            json_number(self.wall_seconds)
+        ));
+        fields.push(format!(
+            "  \"cell_steps_per_second\": {}",
+            json_number(self.cell_steps_per_second)
+        ));
+        fields.push(format!(
+            "  \"phase_seconds\": {{{}}}",
+            phase_fields(&self.phase_seconds)
+        ));
+        format!("{{\n{}\n}}\n", fields.join(",\n"))
+    }
+}
+
+/// A JSON number, or null where it is not finite.
+fn json_number(value: f64) -> String {
+    if value.is_finite() {
+        format!("{value:e}")
+    } else {
+        "null".into()
+    }
+}
+
+/// `"name": seconds` pairs of the wall time by phase.
+fn phase_fields(phases: &[(&'static str, f64)]) -> String {
+    phases
+        .iter()
+        .map(|(name, seconds)| format!("\"{name}\": {}", json_number(*seconds)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The markdown line of the wall time by phase, with each phase's share; empty without phases.
+fn phase_line(phases: &[(&'static str, f64)], wall_seconds: f64) -> String {
+    if phases.is_empty() {
+        return String::new();
+    }
+    let phases: Vec<String> = phases
+        .iter()
+        .map(|(name, seconds)| {
+            let share = 100.0 * seconds / wall_seconds.max(1e-9);
+            format!("{name} {seconds:.1} s ({share:.0} %)")
+        })
+        .collect();
+    format!("- wall time by phase: {}\n", phases.join(", "))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn flow_summary_gives_the_reynolds_numbers_of_its_flow() {
+        let summary = FlowSummary {
+            time: 10.0,
+            bulk_velocity: 0.2,
+            wall_stress: 0.4,
+            density: 1000.0,
+            kinematic_viscosity: 1e-6,
+            depth: 0.05,
+            max_divergence: 1e-12,
+            wall_seconds: 3.0,
+            cell_steps_per_second: 1e7,
+            phase_seconds: vec![("fluid", 2.5), ("outputs_and_rest", 0.5)],
+        };
+        // u* = sqrt(0.4 / 1000) = 0.02 m/s; Re = 0.2 * 0.05 / 1e-6 = 1e4; Re_tau = 1000.
+        assert!((summary.friction_velocity() - 0.02).abs() < 1e-15);
+        let value = |key: &str| {
+            summary
+                .regime()
+                .iter()
+                .find(|(k, _, _)| *k == key)
+                .map(|(_, _, v)| *v)
+                .unwrap()
+        };
+        assert!((value("bulk_reynolds") / 1e4 - 1.0).abs() < 1e-12);
+        assert!((value("friction_reynolds") / 1e3 - 1.0).abs() < 1e-12);
+        let json = summary.json();
+        assert!(json.contains("\"bulk_reynolds\": 1.0"), "{json}");
+        assert_eq!(json.matches('{').count(), json.matches('}').count());
+        let markdown = summary.markdown();
+        assert!(
+            markdown.contains("friction Reynolds number")
+                && markdown.contains("fluid 2.5 s (83 %)")
+        );
+    }
 
     #[test]
     fn steady_summary_sets_the_measured_transport_beside_the_formulae() {

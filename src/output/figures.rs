@@ -1,6 +1,8 @@
 //! The standard figures of a run directory, as PNG files in `DIR/plots/`, made from
 //! the run's own output files (so `sheetflow plot DIR` remakes them at any time):
 //!
+//! - `mean_flow.png`: the volume-mean fluid velocity u(t), with the free stream U0(t) where
+//!   there is one;
 //! - `transport.png`: transport rate q_s(t);
 //! - `shields.png`: Shields number theta(t) with the free stream U0(t) where there is one;
 //! - `concentration.png`: c(z) at up to six phases (phase_averages.nc) or times (profiles.nc),
@@ -140,6 +142,13 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, String> {
             measured: Vec::new(),
         })
     };
+    if let Some(plot) = time_plot(
+        "mean flow",
+        "u (m/s)",
+        &[("u_mean", "mean u"), ("u_free_stream", "U0")],
+    ) {
+        write(&plots, "mean_flow.png", plot, &mut written)?;
+    }
     if let Some(plot) = time_plot("transport rate", "q_s (m^2/s)", &[("q_s", "q_s")]) {
         write(&plots, "transport.png", plot, &mut written)?;
     }
@@ -165,7 +174,11 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, String> {
         .or_else(|| Profiles::open(&run.join("profiles.nc"), "time"));
     if let Some(mut profiles) = profiles {
         let concentration = profiles.series("c", 6, "c");
-        if !concentration.is_empty() {
+        // A clear fluid has no solid fraction to draw on a logarithmic axis.
+        let has_grains = concentration
+            .iter()
+            .any(|series| series.points.iter().any(|&(c, _)| c > 0.0));
+        if has_grains {
             let plot = LinePlot {
                 title: "solid fraction".into(),
                 x_label: "c (-), logarithmic".into(),
