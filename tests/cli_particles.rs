@@ -200,6 +200,30 @@ fn malformed_particle_input_fails_with_a_clear_message() {
             "does not apply to contact.law = \"linear\"",
         ),
         (
+            "rolling law without its coefficient",
+            variant(
+                "normal_stiffness = 5000.0",
+                "normal_stiffness = 5000.0\nlaw = \"linear_rolling\"",
+            ),
+            "needs contact.rolling_friction",
+        ),
+        (
+            "rolling coefficient out of range",
+            variant(
+                "normal_stiffness = 5000.0",
+                "normal_stiffness = 5000.0\nlaw = \"linear_rolling\"\nrolling_friction = 2.0",
+            ),
+            "contact.rolling_friction = 2",
+        ),
+        (
+            "rolling coefficient on the linear law",
+            variant(
+                "normal_stiffness = 5000.0",
+                "normal_stiffness = 5000.0\nrolling_friction = 0.1",
+            ),
+            "contact.rolling_friction does not apply to contact.law = \"linear\"",
+        ),
+        (
             "restitution",
             variant("restitution = 0.9\n", "restitution = 1.5\n"),
             "contact.restitution = 1.5",
@@ -308,4 +332,29 @@ fn malformed_particle_input_fails_with_a_clear_message() {
             "{what}: expected `{expected}` in:\n{stderr}"
         );
     }
+}
+
+/// A case with the rolling-resistance law runs, and its resolved case names the law and its
+/// coefficient.
+#[test]
+fn a_case_with_rolling_friction_runs() {
+    let directory = common::scratch("particles", "rolling");
+    let text = variant(
+        "normal_stiffness = 5000.0",
+        "normal_stiffness = 5000.0\nlaw = \"linear_rolling\"\nrolling_friction = 0.1",
+    );
+    let path = common::write_case(&directory, &text);
+    let out = directory.join("out");
+    common::sheetflow_ok(&[
+        "run",
+        path.to_str().unwrap(),
+        "--set",
+        "time.end=0.001",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let resolved = std::fs::read_to_string(out.join("case.toml")).unwrap();
+    assert!(resolved.contains("law = \"linear_rolling\""), "{resolved}");
+    assert!(resolved.contains("rolling_friction = 0.1"), "{resolved}");
+    std::fs::remove_dir_all(&directory).unwrap();
 }

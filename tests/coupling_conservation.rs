@@ -109,7 +109,6 @@ acceleration = {acceleration}
 [particles]
 diameter = 3e-4
 file = "{}"
-diameter = 3e-4
 [contact]
 friction = 0.3
 [coupling]

@@ -1,7 +1,9 @@
 //! DEM contact benchmarks: Chung & Ooi (2011) tests 1–4, momentum conservation, periodic
 //! contacts, and the tangential history on a slope (docs/theory.md §2, §6).
 
-use sheetflow::particles::contact::{ContactLaw, ContactModel, HertzMindlin, LinearSpringDashpot};
+use sheetflow::particles::contact::{
+    ContactLaw, ContactModel, HertzMindlin, LinearRolling, LinearSpringDashpot,
+};
 use sheetflow::particles::{DemModel, ParticleBox, Particles, Wall};
 
 const DIAMETER: f64 = 2e-3;
@@ -558,4 +560,55 @@ fn lubrication_slows_an_approach_as_the_thin_film_theory_says() {
         "the grains never got close: {checked} steps"
     );
     println!("checked {checked} steps down to gap {:.3e} m", gap(&model));
+}
+
+/// Rolling resistance (`linear_rolling`): a grain rolling without slip on the floor under its
+/// weight feels the torque M_r = mu_r R m g against its spin. With m dv/dt = F_t,
+/// I dw/dt = -R F_t - M_r, v = R w and I = (2/5) m R^2, it decelerates at (5/7) mu_r g; without
+/// rolling friction it keeps rolling. An oblique impact with mu_r = 0 is the linear law's to
+/// the bit.
+#[test]
+fn rolling_friction_decelerates_a_rolling_grain_at_five_sevenths_mu_r_g() {
+    let linear = LinearSpringDashpot::new(1e4, 1e4 * 2.0 / 7.0, 0.5, 0.5, 0.5);
+    let (speed, duration, gravity) = (0.1, 0.02, 9.81);
+    for rolling_friction in [0.0, 0.05, 0.2] {
+        let law = ContactModel::LinearRolling(LinearRolling {
+            linear,
+            rolling_friction,
+        });
+        let mut particles = Particles::default();
+        // Resting on the floor at its static overlap m g / k_n, rolling along x.
+        let radius = 0.5 * DIAMETER;
+        let height = radius - mass() * gravity / 1e4;
+        particles.push(0, [0.01, 0.01, height], DIAMETER, DENSITY, false);
+        particles.velocity[0] = [speed, 0.0, 0.0];
+        particles.angular_velocity[0] = [0.0, speed / radius, 0.0];
+        let mut model = DemModel::new(particles, open_box(true), law, 0.1 * DIAMETER);
+        model.gravity = [0.0, 0.0, -gravity];
+        let dt = linear_contact_time(mass(), 1e4, 0.5) / 50.0;
+        while model.time < duration {
+            model.step(dt);
+        }
+        let v = model.particles.velocity[0][0];
+        let deceleration = (speed - v) / model.time;
+        let expected = 5.0 / 7.0 * rolling_friction * gravity;
+        let slip = v - radius * model.particles.angular_velocity[0][1];
+        println!(
+            "mu_r = {rolling_friction}: deceleration {deceleration:.5} m/s^2, (5/7) mu_r g = {expected:.5}, slip {slip:.2e} m/s"
+        );
+        // Measured to the fifth digit.
+        assert!(
+            (deceleration - expected).abs() < 1e-3 * expected + 1e-9,
+            "mu_r = {rolling_friction}: deceleration {deceleration}"
+        );
+        assert!(slip.abs() < 1e-4 * speed, "the grain slid: {slip}");
+    }
+    let rolling = ContactModel::LinearRolling(LinearRolling {
+        linear,
+        rolling_friction: 0.0,
+    });
+    assert_eq!(
+        oblique_impact_with(60.0, rolling),
+        oblique_impact_with(60.0, ContactModel::Linear(linear))
+    );
 }

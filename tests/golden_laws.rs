@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use sheetflow::coupling::drag::{DragInput, DragModel};
 use sheetflow::particles::contact::{
-    ContactForce, ContactGeometry, ContactLaw, HertzMindlin, LinearSpringDashpot,
+    ContactForce, ContactGeometry, ContactLaw, HertzMindlin, LinearRolling, LinearSpringDashpot,
 };
 
 const TOLERANCE: f64 = 1e-12;
@@ -211,11 +211,25 @@ fn contact_row(law: &dyn ContactLaw, inputs: ContactInputs) -> Vec<f64> {
     // The initial stretch lies in the tangent plane.
     let mut history = [stretch * tilt.cos(), 0.0, -stretch * tilt.sin()];
     let ContactForce { total, tangential } = law.force(&geometry, &mut history, dt);
+    let rolling = law.rolling_torque(
+        geometry.normal,
+        dot(total, geometry.normal),
+        effective_radius,
+        RELATIVE_SPIN,
+    );
     let mut row = inputs.to_vec();
     row.extend(total);
     row.extend(tangential);
     row.extend(history);
+    row.extend(rolling);
     row
+}
+
+/// w_a - w_b of every golden contact (rad/s), for the rolling torque.
+const RELATIVE_SPIN: [f64; 3] = [10.0, -5.0, 2.0];
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 #[test]
@@ -227,7 +241,15 @@ fn contact_laws_reproduce_their_golden_values() {
         restitution: 0.9,
         friction: 0.4,
     };
-    let laws: [(&str, &dyn ContactLaw); 2] = [("linear", &linear), ("hertz_mindlin", &hertz)];
+    let rolling = LinearRolling {
+        linear,
+        rolling_friction: 0.1,
+    };
+    let laws: [(&str, &dyn ContactLaw); 3] = [
+        ("linear", &linear),
+        ("hertz_mindlin", &hertz),
+        ("linear_rolling", &rolling),
+    ];
     let inputs: [ContactInputs; 5] = [
         // The hand-checked contact: normal along z, sticking.
         [1e-6, 0.0, 0.01, 0.02, 5.55e-9, 5e-5, 0.0, 1e-6],

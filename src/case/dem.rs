@@ -9,7 +9,9 @@ use super::schema::{
 };
 use super::{CaseError, Checks};
 use crate::particles::bed::{self, Random, SizeDistribution};
-use crate::particles::contact::{ContactLaw, ContactModel, HertzMindlin, LinearSpringDashpot};
+use crate::particles::contact::{
+    ContactLaw, ContactModel, HertzMindlin, LinearRolling, LinearSpringDashpot,
+};
 use crate::particles::{DemModel, ParticleBox, Particles, Wall};
 
 /// Thesis table 4.1 normal stiffness (N/m), the default of the linear law.
@@ -270,43 +272,54 @@ fn check_contact(contact: &ContactSpec, checks: &mut Checks) {
         ("young_modulus", contact.young_modulus.is_some()),
         ("poisson_ratio", contact.poisson_ratio.is_some()),
     ];
-    match contact.law {
-        ContactLawName::Linear => {
-            for (key, present) in hertz_keys {
-                if present {
-                    checks.fail(format!(
-                        "contact.{key} does not apply to contact.law = \"linear\""
-                    ));
-                }
-            }
-            match (contact.normal_stiffness, contact.target_overlap) {
-                (Some(_), Some(_)) => checks.fail(
-                    "contact.normal_stiffness and contact.target_overlap exclude each other: give one".into(),
-                ),
-                (Some(k), None) => checks.range("contact.normal_stiffness", k, 0.0, 1e9, true),
-                (None, Some(overlap)) => checks.range("contact.target_overlap", overlap, 0.0, 0.1, true),
-                (None, None) => {}
-            }
-            if let Some(k) = contact.tangential_stiffness {
-                checks.range("contact.tangential_stiffness", k, 0.0, 1e9, false);
-            }
+    let law_name = match contact.law {
+        ContactLawName::Linear => "linear",
+        ContactLawName::HertzMindlin => "hertz_mindlin",
+        ContactLawName::LinearRolling => "linear_rolling",
+    };
+    let (forbidden, required_rolling): (&[(&str, bool)], bool) = match contact.law {
+        ContactLawName::Linear => (&hertz_keys, false),
+        ContactLawName::LinearRolling => (&hertz_keys, true),
+        ContactLawName::HertzMindlin => (&linear_keys, false),
+    };
+    for (key, present) in forbidden {
+        if *present {
+            checks.fail(format!(
+                "contact.{key} does not apply to contact.law = \"{law_name}\""
+            ));
         }
-        ContactLawName::HertzMindlin => {
-            for (key, present) in linear_keys {
-                if present {
-                    checks.fail(format!(
-                        "contact.{key} does not apply to contact.law = \"hertz_mindlin\""
-                    ));
-                }
+    }
+    match (contact.rolling_friction, required_rolling) {
+        (Some(mu_r), true) => checks.range("contact.rolling_friction", mu_r, 0.0, 1.0, false),
+        (None, true) => checks.fail(
+            "contact.law = \"linear_rolling\" needs contact.rolling_friction, in [0, 1]".into(),
+        ),
+        (Some(_), false) => checks.fail(format!(
+            "contact.rolling_friction does not apply to contact.law = \"{law_name}\" (use \"linear_rolling\")"
+        )),
+        (None, false) => {}
+    }
+    if contact.law == ContactLawName::HertzMindlin {
+        match (contact.young_modulus, contact.poisson_ratio) {
+            (Some(e), Some(nu)) => {
+                checks.range("contact.young_modulus", e, 0.0, 1e13, true);
+                checks.range("contact.poisson_ratio", nu, 0.0, 0.5, false);
             }
-            match (contact.young_modulus, contact.poisson_ratio) {
-                (Some(e), Some(nu)) => {
-                    checks.range("contact.young_modulus", e, 0.0, 1e13, true);
-                    checks.range("contact.poisson_ratio", nu, 0.0, 0.5, false);
-                }
-                _ => checks.fail("contact.law = \"hertz_mindlin\" needs contact.young_modulus and contact.poisson_ratio".into()),
-            }
+            _ => checks.fail("contact.law = \"hertz_mindlin\" needs contact.young_modulus and contact.poisson_ratio".into()),
         }
+        return;
+    }
+    match (contact.normal_stiffness, contact.target_overlap) {
+        (Some(_), Some(_)) => checks.fail(
+            "contact.normal_stiffness and contact.target_overlap exclude each other: give one"
+                .into(),
+        ),
+        (Some(k), None) => checks.range("contact.normal_stiffness", k, 0.0, 1e9, true),
+        (None, Some(overlap)) => checks.range("contact.target_overlap", overlap, 0.0, 0.1, true),
+        (None, None) => {}
+    }
+    if let Some(k) = contact.tangential_stiffness {
+        checks.range("contact.tangential_stiffness", k, 0.0, 1e9, false);
     }
 }
 
@@ -338,17 +351,22 @@ fn normal_stiffness(contact: &ContactSpec, spec: &ParticlesSpec) -> f64 {
 pub fn contact_models(case: &Case) -> (ContactModel, ContactModel) {
     let spec = case.particles.as_ref().expect("a case with particles");
     let contact = case.contact.clone().unwrap_or_else(default_contact);
+    let linear = |friction: f64| {
+        let kn = normal_stiffness(&contact, spec);
+        LinearSpringDashpot::new(
+            kn,
+            contact.tangential_stiffness.unwrap_or(2.0 / 7.0 * kn),
+            contact.restitution,
+            contact.tangential_restitution,
+            friction,
+        )
+    };
     let law = |friction: f64| match contact.law {
-        ContactLawName::Linear => {
-            let kn = normal_stiffness(&contact, spec);
-            ContactModel::Linear(LinearSpringDashpot::new(
-                kn,
-                contact.tangential_stiffness.unwrap_or(2.0 / 7.0 * kn),
-                contact.restitution,
-                contact.tangential_restitution,
-                friction,
-            ))
-        }
+        ContactLawName::Linear => ContactModel::Linear(linear(friction)),
+        ContactLawName::LinearRolling => ContactModel::LinearRolling(LinearRolling {
+            linear: linear(friction),
+            rolling_friction: contact.rolling_friction.unwrap_or(0.0),
+        }),
         ContactLawName::HertzMindlin => ContactModel::HertzMindlin(HertzMindlin {
             young_modulus: contact.young_modulus.unwrap_or(f64::NAN),
             poisson_ratio: contact.poisson_ratio.unwrap_or(f64::NAN),

@@ -556,13 +556,15 @@ fn default_skin() -> f64 {
 pub enum ContactLawName {
     Linear,
     HertzMindlin,
+    LinearRolling,
 }
 
 /// `[contact]`: the contact law and its parameters.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ContactSpec {
-    /// "linear" (default) or "hertz_mindlin".
+    /// "linear" (default), "hertz_mindlin", or "linear_rolling" (the linear law with a
+    /// rolling-resistance torque, `rolling_friction`).
     #[serde(default = "linear_law")]
     pub law: ContactLawName,
     /// linear: normal stiffness k_n (N/m), (0, 1e9]; or give `target_overlap`.
@@ -595,6 +597,9 @@ pub struct ContactSpec {
     /// Friction against the flat walls, [0, 10]; default `friction`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall_friction: Option<f64>,
+    /// linear_rolling: coefficient of rolling friction mu_r (-), [0, 1]; required there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rolling_friction: Option<f64>,
 }
 
 fn linear_law() -> ContactLawName {

@@ -717,6 +717,7 @@ impl DemModel {
         self.statistics = match self.law {
             ContactModel::Linear(law) => self.forces_with(&law, &wall_law, dt, ending),
             ContactModel::HertzMindlin(law) => self.forces_with(&law, &wall_law, dt, ending),
+            ContactModel::LinearRolling(law) => self.forces_with(&law, &wall_law, dt, ending),
         };
         self.forces_current = true;
     }
@@ -1154,7 +1155,7 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
         sum: &mut ChunkSum,
     ) -> usize {
         let first = sum.first;
-        batch.gather(self.particles, first, history);
+        batch.gather(self.particles, first, history, self.law.resists_rolling());
         let end = offered.end;
         history[offered].fill([0.0; 3]);
         if batch.len == 0 {
@@ -1283,6 +1284,16 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
                 *torque,
                 scale(cross(contact.normal, tangential), owner.radius),
             );
+            if self.wall_law.resists_rolling() {
+                // A wall does not turn: the grain rolls at its own spin.
+                let rolling = self.wall_law.rolling_torque(
+                    contact.normal,
+                    dot(total, contact.normal),
+                    contact.effective_radius,
+                    scale(owner.surface_spin, 1.0 / owner.radius),
+                );
+                *torque = add(*torque, rolling);
+            }
             statistics.wall_contacts += 1;
             statistics.wall_force = add(statistics.wall_force, total);
             statistics.max_relative_overlap = statistics

@@ -42,6 +42,8 @@ pub struct PairBatch {
     velocity_difference: [[f64; BATCH]; 3],
     /// R_a w_a + R_b w_b (m/s).
     surface_spin: [[f64; BATCH]; 3],
+    /// w_a - w_b (rad/s), gathered only for a law that resists rolling.
+    spin_difference: [[f64; BATCH]; 3],
     owner_radius: [f64; BATCH],
     partner_radius: [f64; BATCH],
     owner_mass: [f64; BATCH],
@@ -78,6 +80,7 @@ impl PairBatch {
             separation: [[0.0; BATCH]; 3],
             velocity_difference: [[0.0; BATCH]; 3],
             surface_spin: [[0.0; BATCH]; 3],
+            spin_difference: [[0.0; BATCH]; 3],
             owner_radius: [0.0; BATCH],
             partner_radius: [0.0; BATCH],
             owner_mass: [0.0; BATCH],
@@ -125,10 +128,16 @@ impl PairBatch {
     }
 
     /// The rest of the kept lanes' inputs: both grains' velocities, spins, radii, masses and
-    /// fixed flags (the chunk's grains begin at `first`), and the pairs' tangential stretches
-    /// from the chunk's `history`.
+    /// fixed flags (the chunk's grains begin at `first`), the pairs' tangential stretches
+    /// from the chunk's `history`, and with `rolling` the difference of the spins.
     #[inline(always)]
-    pub fn gather(&mut self, particles: &Particles, first: usize, history: &[[f64; 3]]) {
+    pub fn gather(
+        &mut self,
+        particles: &Particles,
+        first: usize,
+        history: &[[f64; 3]],
+        rolling: bool,
+    ) {
         for lane in 0..self.len {
             let (owner, partner) = (
                 first + self.owner[lane] as usize,
@@ -143,6 +152,13 @@ impl PairBatch {
             );
             set_lane(&mut self.velocity_difference, lane, velocity_difference);
             set_lane(&mut self.surface_spin, lane, surface_spin);
+            if rolling {
+                let spin_difference = sub(
+                    particles.angular_velocity[owner],
+                    particles.angular_velocity[partner],
+                );
+                set_lane(&mut self.spin_difference, lane, spin_difference);
+            }
             set_lane(&mut self.history, lane, history[self.pair[lane] as usize]);
             self.owner_radius[lane] = owner_radius;
             self.partner_radius[lane] = partner_radius;
@@ -278,8 +294,22 @@ impl PairBatch {
         let spin = select(touching, cross(normal, tangential), [0.0; 3]);
         set_lane(&mut self.history, lane, select(touching, stretch, [0.0; 3]));
         set_lane(&mut self.force, lane, select(touching, total, [0.0; 3]));
-        set_lane(&mut self.owner_torque, lane, scale(spin, owner_radius));
-        set_lane(&mut self.partner_torque, lane, scale(spin, partner_radius));
+        let (mut owner_torque, mut partner_torque) =
+            (scale(spin, owner_radius), scale(spin, partner_radius));
+        if law.resists_rolling() {
+            // The tangential force is normal to n, so the normal force is total . n.
+            let rolling = law.rolling_torque(
+                normal,
+                dot(total, normal),
+                contact.effective_radius,
+                lane_of(&self.spin_difference, lane),
+            );
+            let rolling = select(touching, rolling, [0.0; 3]);
+            owner_torque = add(owner_torque, rolling);
+            partner_torque = sub(partner_torque, rolling);
+        }
+        set_lane(&mut self.owner_torque, lane, owner_torque);
+        set_lane(&mut self.partner_torque, lane, partner_torque);
         let smaller_radius = if owner_radius < partner_radius {
             owner_radius
         } else {
@@ -319,7 +349,9 @@ mod tests {
     use super::super::{Grain, Wall, pair_contact};
     use super::*;
     use crate::particles::bed::Random;
-    use crate::particles::contact::{HertzMindlin, LinearSpringDashpot, rotate_into_plane};
+    use crate::particles::contact::{
+        HertzMindlin, LinearRolling, LinearSpringDashpot, rotate_into_plane,
+    };
 
     /// Pairs (2k, 2k + 1) near contact, some across the periodic x boundary, some with a fixed
     /// grain, with histories from none to far out of the tangent plane.
@@ -373,7 +405,7 @@ mod tests {
                 batch.offer(&particles, &domain, owner, (2 * k + 1, k, 0), 1.0);
             }
             assert_eq!(batch.len, pairs.len());
-            batch.gather(&particles, 0, &histories);
+            batch.gather(&particles, 0, &histories, law.resists_rolling());
             if portable {
                 batch.evaluate_lanes(law, dt);
             } else {
@@ -391,11 +423,27 @@ mod tests {
                         let mut stretch = rotate_into_plane(histories[k], contact.normal);
                         let expected = law.force(&contact, &mut stretch, dt);
                         let spin = cross(contact.normal, expected.tangential);
+                        let partner_radius = particles.radius[2 * k + 1];
+                        let (mut owner_expected, mut partner_expected) =
+                            (scale(spin, owner.radius), scale(spin, partner_radius));
+                        if law.resists_rolling() {
+                            let rolling = law.rolling_torque(
+                                contact.normal,
+                                dot(expected.total, contact.normal),
+                                contact.effective_radius,
+                                sub(
+                                    particles.angular_velocity[2 * k],
+                                    particles.angular_velocity[2 * k + 1],
+                                ),
+                            );
+                            assert!(dot(rolling, rolling) > 0.0, "pair {k}: no rolling torque");
+                            owner_expected = add(owner_expected, rolling);
+                            partner_expected = sub(partner_expected, rolling);
+                        }
                         assert!(batch.touching[lane], "pair {k}");
                         assert_eq!(force, expected.total, "pair {k}");
-                        assert_eq!(owner_torque, scale(spin, owner.radius), "pair {k}");
-                        let partner_radius = particles.radius[2 * k + 1];
-                        assert_eq!(partner_torque, scale(spin, partner_radius), "pair {k}");
+                        assert_eq!(owner_torque, owner_expected, "pair {k}");
+                        assert_eq!(partner_torque, partner_expected, "pair {k}");
                         assert_eq!(history[lane], stretch, "pair {k}");
                         let smaller = owner.radius.min(partner_radius);
                         let relative = contact.overlap / (2.0 * smaller);
@@ -404,6 +452,7 @@ mod tests {
                     None => {
                         assert!(!batch.touching[lane], "pair {k}");
                         assert_eq!((force, owner_torque), ([0.0; 3], [0.0; 3]), "pair {k}");
+                        assert_eq!(partner_torque, [0.0; 3], "pair {k}");
                         assert_eq!(history[lane], [0.0; 3], "pair {k}");
                     }
                 }
@@ -468,6 +517,16 @@ mod tests {
             poisson_ratio: 0.25,
             restitution: 0.9,
             friction: 0.4,
+        };
+        batch_matches_one_pair_at_a_time(&law, false);
+        batch_matches_one_pair_at_a_time(&law, true);
+    }
+
+    #[test]
+    fn a_batch_of_rolling_contacts_matches_one_pair_at_a_time() {
+        let law = LinearRolling {
+            linear: LinearSpringDashpot::new(10.0, 20.0 / 7.0, 0.9, 0.9, 0.4),
+            rolling_friction: 0.1,
         };
         batch_matches_one_pair_at_a_time(&law, false);
         batch_matches_one_pair_at_a_time(&law, true);

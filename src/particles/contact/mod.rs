@@ -1,5 +1,6 @@
 //! Contact laws of the soft-sphere DEM (docs/theory.md §2; thesis 4.2), as small sub-models behind
-//! the [`ContactLaw`] trait and chosen by name (`linear`, `hertz_mindlin`).
+//! the [`ContactLaw`] trait, one file each, and chosen by name (`linear`, `hertz_mindlin`,
+//! `linear_rolling`).
 //!
 //! Conventions: `n` is the unit normal from particle a to particle b (or to the wall),
 //! `delta_n > 0` the overlap, `v` the velocity of a's contact point relative to b's,
@@ -10,6 +11,14 @@
 //! `mu |F_n|` and the stretch rescaled to match it (Cundall & Strack 1979; LAMMPS `hooke/history`).
 
 use serde::{Deserialize, Serialize};
+
+mod hertz_mindlin;
+mod linear;
+mod linear_rolling;
+
+pub use hertz_mindlin::HertzMindlin;
+pub use linear::LinearSpringDashpot;
+pub use linear_rolling::LinearRolling;
 
 /// What a contact law sees of one contact.
 #[derive(Clone, Copy, Debug)]
@@ -44,6 +53,23 @@ pub trait ContactLaw: Sync + Send {
     /// Duration of a binary collision (s) for these effective properties, at an impact speed
     /// `impact_speed` (m/s) where the law is nonlinear.
     fn contact_time(&self, effective_mass: f64, effective_radius: f64, impact_speed: f64) -> f64;
+    /// Whether the law resists rolling ([`ContactLaw::rolling_torque`] is not zero). The force
+    /// loop asks once per batch and skips the rolling terms of laws without it.
+    fn resists_rolling(&self) -> bool {
+        false
+    }
+    /// The rolling-resistance torque on a (N m) of a contact with unit normal `normal`,
+    /// effective radius `effective_radius` (m), pressed together by `normal_force` (N), while a
+    /// turns at `relative_spin` = w_a - w_b (rad/s) against b; b receives its negative.
+    fn rolling_torque(
+        &self,
+        _normal: [f64; 3],
+        _normal_force: f64,
+        _effective_radius: f64,
+        _relative_spin: [f64; 3],
+    ) -> [f64; 3] {
+        [0.0; 3]
+    }
 }
 
 #[inline(always)]
@@ -170,137 +196,6 @@ pub(crate) fn select(condition: bool, a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     if condition { a } else { b }
 }
 
-/// Linear spring-dashpot with a Coulomb slider (Hoomans 1999, Van der Hoef 2006):
-/// `F_n = -k_n delta_n n - eta_n v_n`, `F_t = -k_t delta_t - eta_t v_t` capped at `mu |F_n|`,
-/// `eta_n = 2 sqrt(m_eff k_n) beta(e)`, `eta_t = 2 sqrt(2/7 m_eff k_t) beta(e_t)`,
-/// contact time `t_c = pi / sqrt(k_n/m_eff - (eta_n / 2 m_eff)^2)`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LinearSpringDashpot {
-    normal_stiffness: f64,
-    tangential_stiffness: f64,
-    friction: f64,
-    /// 2 beta(e) sqrt(k_n) and 2 beta(e_t) sqrt(2/7 k_t): the dashpots per sqrt(m_eff).
-    normal_damping: f64,
-    tangential_damping: f64,
-}
-
-impl LinearSpringDashpot {
-    /// A law with normal stiffness k_n (N/m), tangential stiffness k_t (N/m; 2/7 k_n gives equal
-    /// normal and tangential periods), restitution e and tangential restitution e_t in (0, 1],
-    /// and friction coefficient mu.
-    pub fn new(
-        normal_stiffness: f64,
-        tangential_stiffness: f64,
-        restitution: f64,
-        tangential_restitution: f64,
-        friction: f64,
-    ) -> LinearSpringDashpot {
-        LinearSpringDashpot {
-            normal_stiffness,
-            tangential_stiffness,
-            friction,
-            normal_damping: 2.0 * damping_ratio(restitution) * normal_stiffness.sqrt(),
-            tangential_damping: 2.0
-                * (2.0 / 7.0 * tangential_stiffness).sqrt()
-                * damping_ratio(tangential_restitution),
-        }
-    }
-}
-
-impl ContactLaw for LinearSpringDashpot {
-    #[inline(always)]
-    fn force(&self, contact: &ContactGeometry, history: &mut [f64; 3], dt: f64) -> ContactForce {
-        let n = contact.normal;
-        let v = contact.relative_velocity;
-        let root_mass = contact.effective_mass.sqrt();
-        let normal_damping = self.normal_damping * root_mass;
-        let tangential_damping = self.tangential_damping * root_mass;
-        let normal_speed = dot(v, n);
-        // Signed magnitude along -n (positive = repulsive).
-        let normal_force = self.normal_stiffness * contact.overlap + normal_damping * normal_speed;
-        contact_force(
-            contact,
-            history,
-            dt,
-            self.tangential_stiffness,
-            tangential_damping,
-            normal_speed,
-            normal_force,
-            self.friction,
-        )
-    }
-
-    fn contact_time(&self, effective_mass: f64, _effective_radius: f64, _impact_speed: f64) -> f64 {
-        let damping = self.normal_damping * effective_mass.sqrt();
-        std::f64::consts::PI
-            / (self.normal_stiffness / effective_mass - (damping / (2.0 * effective_mass)).powi(2))
-                .sqrt()
-    }
-}
-
-/// Hertz–Mindlin without micro-slip (Tsuji et al. 1992; Di Renzo & Di Maio 2004):
-/// `F_n = (4/3) E* sqrt(R* delta_n) delta_n + 2 sqrt(5/6) beta(e) sqrt(S_n m*) v_n`,
-/// `S_n = 2 E* sqrt(R* delta_n)`, tangential stiffness `S_t = 8 G* sqrt(R* delta_n)` with the
-/// same damping form, Coulomb cap `mu |F_n|`. `E* = E / (2 (1 - nu^2))`, `G* = E / (4 (2 - nu) (1 + nu))`
-/// for identical materials.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct HertzMindlin {
-    /// Young's modulus E (Pa).
-    pub young_modulus: f64,
-    /// Poisson's ratio nu.
-    pub poisson_ratio: f64,
-    /// Normal restitution coefficient e in (0, 1].
-    pub restitution: f64,
-    /// Coulomb friction coefficient mu.
-    pub friction: f64,
-}
-
-impl HertzMindlin {
-    fn effective_young(&self) -> f64 {
-        self.young_modulus / (2.0 * (1.0 - self.poisson_ratio.powi(2)))
-    }
-    fn effective_shear(&self) -> f64 {
-        self.young_modulus / (4.0 * (2.0 - self.poisson_ratio) * (1.0 + self.poisson_ratio))
-    }
-}
-
-impl ContactLaw for HertzMindlin {
-    #[inline(always)]
-    fn force(&self, contact: &ContactGeometry, history: &mut [f64; 3], dt: f64) -> ContactForce {
-        let n = contact.normal;
-        let v = contact.relative_velocity;
-        let m = contact.effective_mass;
-        let contact_radius = (contact.effective_radius * contact.overlap).sqrt();
-        let normal_stiffness = 2.0 * self.effective_young() * contact_radius;
-        let tangential_stiffness = 8.0 * self.effective_shear() * contact_radius;
-        let beta = damping_ratio(self.restitution);
-        let factor = 2.0 * (5.0_f64 / 6.0).sqrt() * beta;
-        let normal_damping = factor * (normal_stiffness * m).sqrt();
-        let tangential_damping = factor * (tangential_stiffness * m).sqrt();
-        let normal_speed = dot(v, n);
-        let normal_force =
-            2.0 / 3.0 * normal_stiffness * contact.overlap + normal_damping * normal_speed;
-        contact_force(
-            contact,
-            history,
-            dt,
-            tangential_stiffness,
-            tangential_damping,
-            normal_speed,
-            normal_force,
-            self.friction,
-        )
-    }
-
-    fn contact_time(&self, effective_mass: f64, effective_radius: f64, impact_speed: f64) -> f64 {
-        // Elastic Hertz impact: t_c = 2.868 (m*^2 / (R* E*^2 v))^(1/5).
-        2.868
-            * (effective_mass.powi(2)
-                / (effective_radius * self.effective_young().powi(2) * impact_speed.max(1e-6)))
-            .powf(0.2)
-    }
-}
-
 /// The contact laws available by name. A new law is its [`ContactLaw`] type, a variant here,
 /// its arm in [`ContactModel::law`], and its arm in the force loop's one match on the grains'
 /// law (`DemModel::compute_forces`, which hands the law to the loop by type so that the pair
@@ -309,6 +204,7 @@ impl ContactLaw for HertzMindlin {
 pub enum ContactModel {
     Linear(LinearSpringDashpot),
     HertzMindlin(HertzMindlin),
+    LinearRolling(LinearRolling),
 }
 
 impl ContactModel {
@@ -317,6 +213,7 @@ impl ContactModel {
         match self {
             ContactModel::Linear(law) => law,
             ContactModel::HertzMindlin(law) => law,
+            ContactModel::LinearRolling(law) => law,
         }
     }
 }
@@ -329,6 +226,21 @@ impl ContactLaw for ContactModel {
     fn contact_time(&self, effective_mass: f64, effective_radius: f64, impact_speed: f64) -> f64 {
         self.law()
             .contact_time(effective_mass, effective_radius, impact_speed)
+    }
+
+    fn resists_rolling(&self) -> bool {
+        self.law().resists_rolling()
+    }
+
+    fn rolling_torque(
+        &self,
+        normal: [f64; 3],
+        normal_force: f64,
+        effective_radius: f64,
+        relative_spin: [f64; 3],
+    ) -> [f64; 3] {
+        self.law()
+            .rolling_torque(normal, normal_force, effective_radius, relative_spin)
     }
 }
 
