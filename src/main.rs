@@ -424,7 +424,7 @@ fn check(path: &Path, overrides: &[String]) -> Result<(), String> {
         "# resolved case ({}), every default filled in",
         path.display()
     );
-    println!("{}", case::to_toml(case));
+    println!("{}", case::keys::annotate(&case::to_toml(case)));
     println!("# derived numbers");
     let h = derived.cell_size;
     println!(

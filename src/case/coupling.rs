@@ -15,33 +15,15 @@ pub(super) fn check(case: &Case, checks: &mut Checks) {
         checks.fail("[coupling] is given but there is no [particles] table".into());
         return;
     };
-    checks.range(
-        "coupling.kernel_width",
-        coupling.kernel_width,
-        0.0,
-        10.0,
-        false,
-    );
+    checks.key("coupling.kernel_width", coupling.kernel_width);
     if coupling.turbulent_dispersion && case.fluid.turbulence == TurbulenceName::None {
         checks.fail(
             "coupling.turbulent_dispersion needs an eddy-viscosity closure: fluid.turbulence = \"mixing_length\", \"smagorinsky\" or \"vreman\"".into(),
         );
     }
-    checks.range(
-        "coupling.drag_factor",
-        coupling.drag_factor,
-        0.0,
-        20.0,
-        true,
-    );
-    checks.range(
-        "coupling.min_porosity",
-        coupling.min_porosity,
-        0.0,
-        0.9,
-        true,
-    );
-    checks.range("coupling.added_mass", coupling.added_mass, 0.0, 2.0, false);
+    checks.key("coupling.drag_factor", coupling.drag_factor);
+    checks.key("coupling.min_porosity", coupling.min_porosity);
+    checks.key("coupling.added_mass", coupling.added_mass);
     checks.range(
         "coupling.lubrication_max_gap",
         coupling.lubrication_max_gap,

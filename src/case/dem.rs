@@ -56,7 +56,7 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
         return;
     };
     match (spec.diameter, spec.size_distribution.clone()) {
-        (Some(d), None) => checks.range("particles.diameter", d, 0.0, 0.1, true),
+        (Some(d), None) => checks.key("particles.diameter", d),
         (None, Some(SizeDistributionSpec::List(list))) => {
             if list.is_empty() {
                 checks.fail(
@@ -65,53 +65,33 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
                 );
             }
             for (n, [diameter, fraction]) in list.iter().enumerate() {
-                checks.range(
+                checks.key_as(
                     &format!("particles.size_distribution.list[{n}] diameter"),
+                    "particles.diameter",
                     *diameter,
-                    0.0,
-                    0.1,
-                    true,
                 );
-                checks.range(
+                checks.key_as(
                     &format!("particles.size_distribution.list[{n}] fraction"),
+                    "particles.size_distribution.list",
                     *fraction,
-                    0.0,
-                    1e6,
-                    true,
                 );
             }
         }
         (None, Some(SizeDistributionSpec::LogNormal { d50, sigma_g })) => {
-            checks.range(
+            checks.key_as(
                 "particles.size_distribution.log_normal.d50",
+                "particles.diameter",
                 d50,
-                0.0,
-                0.1,
-                true,
             );
-            checks.range(
-                "particles.size_distribution.log_normal.sigma_g",
-                sigma_g,
-                1.0,
-                3.0,
-                false,
-            );
+            checks.key("particles.size_distribution.log_normal.sigma_g", sigma_g);
         }
         (None, Some(SizeDistributionSpec::RosinRammler { d50, spread })) => {
-            checks.range(
+            checks.key_as(
                 "particles.size_distribution.rosin_rammler.d50",
+                "particles.diameter",
                 d50,
-                0.0,
-                0.1,
-                true,
             );
-            checks.range(
-                "particles.size_distribution.rosin_rammler.spread",
-                spread,
-                0.5,
-                20.0,
-                false,
-            );
+            checks.key("particles.size_distribution.rosin_rammler.spread", spread);
         }
         (Some(_), Some(_)) => checks.fail(
             "particles.diameter and particles.size_distribution exclude each other: give one"
@@ -119,7 +99,7 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
         ),
         (None, None) => checks.fail("[particles] needs a diameter or a size_distribution".into()),
     }
-    checks.range("particles.density", spec.density, 0.0, 30000.0, true);
+    checks.key("particles.density", spec.density);
     if case.boundaries.x != FaceCondition::Periodic {
         checks.fail(
             "[particles] needs boundaries.x = \"periodic\": grains leave and re-enter through x"
@@ -136,14 +116,8 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
                 .into(),
         );
     }
-    checks.range(
-        "particles.lattice_spacing",
-        spec.lattice_spacing,
-        1.0,
-        3.0,
-        false,
-    );
-    checks.range("particles.skin", spec.skin, 0.0, 2.0, true);
+    checks.key("particles.lattice_spacing", spec.lattice_spacing);
+    checks.key("particles.skin", spec.skin);
     match (spec.count, &spec.file) {
         (Some(count), None) => {
             if count > 20_000_000 {
@@ -176,7 +150,7 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
         );
     }
     if let Some(d) = spec.rough_bed_diameter {
-        checks.range("particles.rough_bed_diameter", d, 0.0, 0.1, true);
+        checks.key("particles.rough_bed_diameter", d);
     }
     let diameter = median_diameter(spec);
     if !checks.messages.is_empty() || !diameter.is_finite() {
@@ -210,10 +184,10 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
     let contact = case.contact.clone().unwrap_or_else(default_contact);
     check_contact(&contact, checks);
     if let Some(settle) = &case.settle {
-        checks.range("settle.damping", settle.damping, 0.0, 1e5, false);
-        checks.range("settle.tolerance", settle.tolerance, 0.0, 1.0, true);
-        checks.range("settle.min_time", settle.min_time, 0.0, 1e4, false);
-        checks.range("settle.max_time", settle.max_time, 0.0, 1e4, true);
+        checks.key("settle.damping", settle.damping);
+        checks.key("settle.tolerance", settle.tolerance);
+        checks.key("settle.min_time", settle.min_time);
+        checks.key("settle.max_time", settle.max_time);
         if settle.output.is_empty() || settle.output.contains(['/', '\\']) {
             checks.fail(format!(
                 "settle.output = \"{}\": a plain file name is expected",
@@ -221,7 +195,7 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
             ));
         }
     }
-    checks.range("time.dem_fraction", case.time.dem_fraction, 0.0, 0.2, true);
+    checks.key("time.dem_fraction", case.time.dem_fraction);
     if checks.messages.is_empty()
         && let TimeStep::Fixed(dt) = case.time.dem_dt
     {
@@ -241,24 +215,15 @@ pub fn default_contact() -> ContactSpec {
 }
 
 fn check_contact(contact: &ContactSpec, checks: &mut Checks) {
-    checks.range("contact.restitution", contact.restitution, 0.0, 1.0, true);
-    checks.range(
+    checks.key("contact.restitution", contact.restitution);
+    checks.key(
         "contact.tangential_restitution",
         contact.tangential_restitution,
-        0.0,
-        1.0,
-        true,
     );
-    checks.range("contact.friction", contact.friction, 0.0, 10.0, false);
-    checks.range(
-        "contact.impact_speed",
-        contact.impact_speed,
-        0.0,
-        100.0,
-        true,
-    );
+    checks.key("contact.friction", contact.friction);
+    checks.key("contact.impact_speed", contact.impact_speed);
     if let Some(mu) = contact.wall_friction {
-        checks.range("contact.wall_friction", mu, 0.0, 10.0, false);
+        checks.key("contact.wall_friction", mu);
     }
     let linear_keys = [
         ("normal_stiffness", contact.normal_stiffness.is_some()),
@@ -290,7 +255,7 @@ fn check_contact(contact: &ContactSpec, checks: &mut Checks) {
         }
     }
     match (contact.rolling_friction, required_rolling) {
-        (Some(mu_r), true) => checks.range("contact.rolling_friction", mu_r, 0.0, 1.0, false),
+        (Some(mu_r), true) => checks.key("contact.rolling_friction", mu_r),
         (None, true) => checks.fail(
             "contact.law = \"linear_rolling\" needs contact.rolling_friction, in [0, 1]".into(),
         ),
@@ -302,8 +267,8 @@ fn check_contact(contact: &ContactSpec, checks: &mut Checks) {
     if contact.law == ContactLawName::HertzMindlin {
         match (contact.young_modulus, contact.poisson_ratio) {
             (Some(e), Some(nu)) => {
-                checks.range("contact.young_modulus", e, 0.0, 1e13, true);
-                checks.range("contact.poisson_ratio", nu, 0.0, 0.5, false);
+                checks.key("contact.young_modulus", e);
+                checks.key("contact.poisson_ratio", nu);
             }
             _ => checks.fail("contact.law = \"hertz_mindlin\" needs contact.young_modulus and contact.poisson_ratio".into()),
         }
@@ -314,12 +279,12 @@ fn check_contact(contact: &ContactSpec, checks: &mut Checks) {
             "contact.normal_stiffness and contact.target_overlap exclude each other: give one"
                 .into(),
         ),
-        (Some(k), None) => checks.range("contact.normal_stiffness", k, 0.0, 1e9, true),
-        (None, Some(overlap)) => checks.range("contact.target_overlap", overlap, 0.0, 0.1, true),
+        (Some(k), None) => checks.key("contact.normal_stiffness", k),
+        (None, Some(overlap)) => checks.key("contact.target_overlap", overlap),
         (None, None) => {}
     }
     if let Some(k) = contact.tangential_stiffness {
-        checks.range("contact.tangential_stiffness", k, 0.0, 1e9, false);
+        checks.key("contact.tangential_stiffness", k);
     }
 }
 

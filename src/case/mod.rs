@@ -5,6 +5,7 @@
 pub mod coupling;
 pub mod dem;
 mod derived;
+pub mod keys;
 pub mod schema;
 
 use std::path::{Path, PathBuf};
@@ -254,6 +255,17 @@ impl Checks {
     fn fail(&mut self, message: String) {
         self.messages.push(message);
     }
+    /// Checks a number key against its interval in the key table.
+    fn key(&mut self, path: &str, value: f64) {
+        self.key_as(path, path, value);
+    }
+    /// [`Checks::key`] for an entry of a list or table, named `name` in the message (for
+    /// example `particles.size_distribution.list[2] diameter`), with the interval of `path`.
+    fn key_as(&mut self, name: &str, path: &str, value: f64) {
+        let interval = keys::interval(path);
+        self.range(name, value, interval.low, interval.high, interval.low_open);
+    }
+    /// Checks a number against an interval whose bounds depend on other keys.
     fn range(&mut self, key: &str, value: f64, low: f64, high: f64, low_open: bool) {
         let below = if low_open { value <= low } else { value < low };
         if !value.is_finite() || below || value > high {
@@ -305,12 +317,10 @@ pub fn resolve(mut case: Case, directory: &Path) -> Result<Case, CaseError> {
 
 fn check_domain(case: &Case, checks: &mut Checks) {
     for (axis, name) in ["x", "y", "z"].iter().enumerate() {
-        checks.range(
+        checks.key_as(
             &format!("domain.size[{axis}] ({name})"),
+            "domain.size",
             case.domain.size[axis],
-            0.0,
-            1000.0,
-            true,
         );
         let cells = case.domain.cells[axis];
         if cells == 0 || cells > 100_000 {
@@ -349,7 +359,7 @@ fn check_boundaries(case: &Case, checks: &mut Checks) {
         ));
     }
     if let FaceCondition::Inflow(velocity) = b.bottom {
-        checks.range("boundaries.bottom.inflow", velocity, -100.0, 100.0, false);
+        checks.key("boundaries.bottom.inflow", velocity);
         if b.top != FaceCondition::Pressure {
             checks.fail(format!(
                 "boundaries.bottom = {{ inflow = {velocity} }} needs boundaries.top = \"pressure\" \
@@ -397,29 +407,11 @@ fn describe(condition: FaceCondition) -> String {
 
 fn check_fluid(case: &Case, checks: &mut Checks) {
     let fluid = &case.fluid;
-    checks.range("fluid.density", fluid.density, 0.0, 20000.0, true);
-    checks.range("fluid.viscosity", fluid.viscosity, 0.0, 1000.0, true);
-    checks.range(
-        "fluid.smagorinsky_constant",
-        fluid.smagorinsky_constant,
-        0.0,
-        1.0,
-        true,
-    );
-    checks.range(
-        "fluid.vreman_constant",
-        fluid.vreman_constant,
-        0.0,
-        1.0,
-        true,
-    );
-    checks.range(
-        "fluid.von_karman_constant",
-        fluid.von_karman_constant,
-        0.2,
-        0.6,
-        false,
-    );
+    checks.key("fluid.density", fluid.density);
+    checks.key("fluid.viscosity", fluid.viscosity);
+    checks.key("fluid.smagorinsky_constant", fluid.smagorinsky_constant);
+    checks.key("fluid.vreman_constant", fluid.vreman_constant);
+    checks.key("fluid.von_karman_constant", fluid.von_karman_constant);
     if fluid.turbulence == TurbulenceName::MixingLength {
         let b = &case.boundaries;
         if !matches!(
@@ -437,15 +429,9 @@ fn check_fluid(case: &Case, checks: &mut Checks) {
             ));
         }
     }
-    checks.range(
-        "fluid.pressure_tolerance",
-        fluid.pressure_tolerance,
-        1e-15,
-        1e-3,
-        false,
-    );
+    checks.key("fluid.pressure_tolerance", fluid.pressure_tolerance);
     match &fluid.porosity {
-        Porosity::Uniform(eps) => checks.range("fluid.porosity", *eps, 0.05, 1.0, false),
+        Porosity::Uniform(eps) => checks.key("fluid.porosity", *eps),
         Porosity::Profile { profile } => {
             if profile.is_empty() {
                 checks.fail(
@@ -453,12 +439,10 @@ fn check_fluid(case: &Case, checks: &mut Checks) {
                 );
             }
             for (n, [z, eps]) in profile.iter().enumerate() {
-                checks.range(
+                checks.key_as(
                     &format!("fluid.porosity.profile[{n}] eps"),
+                    "fluid.porosity",
                     *eps,
-                    0.05,
-                    1.0,
-                    false,
                 );
                 if !z.is_finite() {
                     checks.fail(format!(
@@ -481,12 +465,9 @@ fn check_fluid(case: &Case, checks: &mut Checks) {
             roughness,
         } => {
             let height = case.domain.size[2];
-            checks.range(
+            checks.key(
                 "fluid.initial_velocity.log_law.friction_velocity",
                 friction_velocity,
-                0.0,
-                10.0,
-                false,
             );
             checks.range(
                 "fluid.initial_velocity.log_law.bed",
@@ -528,13 +509,7 @@ fn check_fluid(case: &Case, checks: &mut Checks) {
                         .into(),
                 );
             }
-            checks.range(
-                "fluid.initial_velocity.taylor_green",
-                amplitude.abs(),
-                0.0,
-                100.0,
-                false,
-            );
+            checks.key("fluid.initial_velocity.taylor_green", amplitude);
         }
         InitialVelocity::FreeStream => {
             let has_free_stream = match case.forcing.kind {
@@ -594,19 +569,13 @@ fn check_forcing(case: &mut Case, directory: &Path, checks: &mut Checks) {
             ));
         }
     }
-    checks.range(
-        "forcing.mean_acceleration",
-        forcing.mean_acceleration.abs(),
-        0.0,
-        1000.0,
-        false,
-    );
-    checks.range("forcing.slope", forcing.slope, -0.5, 0.5, false);
+    checks.key("forcing.mean_acceleration", forcing.mean_acceleration);
+    checks.key("forcing.slope", forcing.slope);
     if let Some(current) = forcing.current {
-        checks.range("forcing.current", current, -10.0, 10.0, false);
+        checks.key("forcing.current", current);
     }
     if let Some(scale) = forcing.current_time_scale {
-        checks.range("forcing.current_time_scale", scale, 0.0, 1e4, true);
+        checks.key("forcing.current_time_scale", scale);
         if forcing.current.is_none() {
             checks.fail("forcing.current_time_scale needs forcing.current".into());
         }
@@ -626,7 +595,7 @@ fn check_forcing(case: &mut Case, directory: &Path, checks: &mut Checks) {
         ForcingKind::Constant => {
             let a = checks.require("forcing.acceleration", forcing.acceleration, name);
             if a.is_finite() {
-                checks.range("forcing.acceleration", a.abs(), 0.0, 1000.0, false);
+                checks.key("forcing.acceleration", a);
             }
         }
         ForcingKind::Sinusoidal | ForcingKind::Stokes2 => {
@@ -638,15 +607,15 @@ fn check_forcing(case: &mut Case, directory: &Path, checks: &mut Checks) {
             for (key, value) in amplitudes {
                 let value = checks.require(key, value, name);
                 if value.is_finite() {
-                    checks.range(key, value.abs(), 0.0, 100.0, false);
+                    checks.key(key, value);
                 }
             }
             let period = checks.require("forcing.period", forcing.period, name);
             if period.is_finite() {
-                checks.range("forcing.period", period, 0.0, 1e5, true);
+                checks.key("forcing.period", period);
             }
             let phase = *forcing.phase.get_or_insert(0.0);
-            checks.range("forcing.phase", phase, -360.0, 360.0, false);
+            checks.key("forcing.phase", phase);
         }
         ForcingKind::Table => {
             forcing.column.get_or_insert(TableColumnName::Acceleration);
@@ -678,8 +647,8 @@ fn read_table(forcing: &schema::Forcing, directory: &Path) -> Result<ForcingTabl
 
 fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
     let end = case.time.end;
-    checks.range("time.end", end, 0.0, 1e7, true);
-    checks.range("time.cfl", case.time.cfl, 0.0, 1.0, true);
+    checks.key("time.end", end);
+    checks.key("time.cfl", case.time.cfl);
     if let TimeStep::Fixed(dt) = case.time.dt {
         if !dt.is_finite() || dt <= 0.0 {
             checks.fail(format!(
@@ -692,32 +661,17 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
         }
     }
     let max_dt = *case.time.max_dt.get_or_insert(end / 10.0);
-    checks.range("time.max_dt", max_dt, 0.0, 1e6, true);
+    checks.key("time.max_dt", max_dt);
     let every = *case.output.every.get_or_insert(end / 100.0);
-    checks.range("output.every", every, 0.0, 1e7, true);
-    checks.range(
-        "output.phase_bins",
-        case.output.phase_bins as f64,
-        2.0,
-        360.0,
-        false,
-    );
-    checks.range(
-        "output.spin_up_periods",
-        case.output.spin_up_periods,
-        0.0,
-        1000.0,
-        false,
-    );
+    checks.key("output.every", every);
+    checks.key("output.phase_bins", case.output.phase_bins as f64);
+    checks.key("output.spin_up_periods", case.output.spin_up_periods);
     if let Some(checkpoint_every) = case.output.checkpoint_every {
-        checks.range("output.checkpoint_every", checkpoint_every, 0.0, 1e7, true);
+        checks.key("output.checkpoint_every", checkpoint_every);
     }
-    checks.range(
+    checks.key(
         "output.checkpoint_wall_minutes",
         case.output.checkpoint_wall_minutes,
-        0.0,
-        1e5,
-        true,
     );
     if (case.output.checkpoint_every.is_some() || case.output.checkpoint_wall_minutes != 30.0)
         && !case.output.writers.contains(&Writer::Checkpoint)
@@ -729,7 +683,7 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
         ));
     }
     if let Some(vtk_every) = case.output.vtk_every {
-        checks.range("output.vtk_every", vtk_every, 0.0, 1e7, true);
+        checks.key("output.vtk_every", vtk_every);
         if !case.output.writers.contains(&Writer::Vtk) {
             checks.fail(format!(
                 "output.vtk_every = {vtk_every} is set but output.writers = {:?} has no \"vtk\"",

@@ -1,9 +1,11 @@
-//! The case file schema (docs/design.md §3): every table and key, its unit, default and range.
-//! Unknown keys are rejected by serde (`deny_unknown_fields`); ranges and combinations are
-//! checked in `validate`.
+//! The case file schema: every table and key as serde reads them. Each key's unit, default,
+//! allowed range and meaning are in the key table (`case::keys::KEYS`), the one place that
+//! states them; `docs/case-reference.md` is generated from it. Unknown keys are rejected by
+//! serde (`deny_unknown_fields`); ranges and combinations are checked in `case::resolve`.
 
 use serde::{Deserialize, Serialize};
 
+use super::keys;
 use crate::coupling::CouplingMode;
 use crate::coupling::drag::DragModel;
 use crate::fluid::pressure::SolverChoice;
@@ -36,9 +38,9 @@ pub struct Case {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Domain {
-    /// Box size [Lx, Ly, Lz] (m), each in (0, 1000].
+    /// `domain.size` (unit, default, range and meaning: `case::keys::KEYS`).
     pub size: [f64; 3],
-    /// Cells [nx, ny, nz], each >= 1; at most 2e8 in all.
+    /// `domain.cells` (unit, default, range and meaning: `case::keys::KEYS`).
     pub cells: [usize; 3],
 }
 
@@ -61,17 +63,16 @@ pub enum FaceCondition {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Boundaries {
-    /// x faces: "periodic" (default), "free_slip" or "no_slip".
+    /// `boundaries.x` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "periodic")]
     pub x: FaceCondition,
-    /// y faces: "periodic", "free_slip" (default) or "no_slip".
+    /// `boundaries.y` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "free_slip")]
     pub y: FaceCondition,
-    /// Bottom: "no_slip" (default), "free_slip", { moving_wall = [ux, uy, 0] } or
-    /// { inflow = w } (a fluidised bed's distributor).
+    /// `boundaries.bottom` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "no_slip")]
     pub bottom: FaceCondition,
-    /// Top: "pressure" (default), "free_slip", "no_slip" or { moving_wall = [ux, uy, 0] }.
+    /// `boundaries.top` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "pressure")]
     pub top: FaceCondition,
 }
@@ -150,56 +151,55 @@ pub enum Porosity {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Fluid {
-    /// Density (kg/m^3), (0, 20000]; default 998 (fresh water, thesis 4.5.1).
+    /// `fluid.density` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "water_density")]
     pub density: f64,
-    /// Dynamic viscosity (Pa s), (0, 1000]; default 1.0e-3.
+    /// `fluid.viscosity` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "water_viscosity")]
     pub viscosity: f64,
-    /// "none" (default), "smagorinsky", "vreman" or "mixing_length" (a closure for columns too
-    /// coarse to resolve eddies; needs a wall bottom and an open top).
+    /// `fluid.turbulence` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "no_turbulence")]
     pub turbulence: TurbulenceName,
-    /// Smagorinsky constant C_s, (0, 1]; default 0.17.
+    /// `fluid.smagorinsky_constant` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "smagorinsky_constant")]
     pub smagorinsky_constant: f64,
-    /// Vreman constant c, (0, 1]; default 0.07 (about 2.5 C_s^2).
+    /// `fluid.vreman_constant` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "vreman_constant")]
     pub vreman_constant: f64,
-    /// Von Karman constant kappa of the mixing length, [0.2, 0.6]; default 0.41.
+    /// `fluid.von_karman_constant` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "von_karman_constant")]
     pub von_karman_constant: f64,
-    /// Initial velocity; default "rest".
+    /// `fluid.initial_velocity` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "rest")]
     pub initial_velocity: InitialVelocity,
-    /// Porosity without particles; default 1.
+    /// `fluid.porosity` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "clear_fluid")]
     pub porosity: Porosity,
-    /// "auto" (default) or "cg_jacobi".
+    /// `fluid.pressure_solver` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "auto_solver")]
     pub pressure_solver: SolverChoice,
-    /// Relative residual of the iterative pressure solve, [1e-15, 1e-3]; default 1e-10.
+    /// `fluid.pressure_tolerance` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "pressure_tolerance")]
     pub pressure_tolerance: f64,
 }
 
 fn water_density() -> f64 {
-    998.0
+    keys::default_number("fluid.density")
 }
 fn water_viscosity() -> f64 {
-    1.0e-3
+    keys::default_number("fluid.viscosity")
 }
 fn no_turbulence() -> TurbulenceName {
     TurbulenceName::None
 }
 fn smagorinsky_constant() -> f64 {
-    0.17
+    keys::default_number("fluid.smagorinsky_constant")
 }
 fn vreman_constant() -> f64 {
-    0.07
+    keys::default_number("fluid.vreman_constant")
 }
 fn von_karman_constant() -> f64 {
-    0.41
+    keys::default_number("fluid.von_karman_constant")
 }
 fn rest() -> InitialVelocity {
     InitialVelocity::Rest
@@ -211,7 +211,7 @@ fn auto_solver() -> SolverChoice {
     SolverChoice::Auto
 }
 fn pressure_tolerance() -> f64 {
-    1e-10
+    keys::default_number("fluid.pressure_tolerance")
 }
 
 impl Default for Fluid {
@@ -254,52 +254,46 @@ pub enum TableColumnName {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Forcing {
-    /// "none" (default), "constant", "sinusoidal", "stokes2" or "table".
+    /// `forcing.kind` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "no_forcing")]
     pub kind: ForcingKind,
-    /// constant: a (m/s^2).
+    /// `forcing.acceleration` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub acceleration: Option<f64>,
-    /// sinusoidal: free-stream amplitude U1 (m/s).
+    /// `forcing.amplitude` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub amplitude: Option<f64>,
-    /// stokes2: first-harmonic amplitude U1 (m/s).
+    /// `forcing.u1` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub u1: Option<f64>,
-    /// stokes2: second-harmonic amplitude U2 (m/s).
+    /// `forcing.u2` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub u2: Option<f64>,
-    /// sinusoidal, stokes2: period T (s), (0, 1e5].
+    /// `forcing.period` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub period: Option<f64>,
-    /// sinusoidal, stokes2: phase of U0 at t = 0 (degrees); default 0.
+    /// `forcing.phase` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub phase: Option<f64>,
-    /// table: path of the two-column file, relative to the case file.
+    /// `forcing.file` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub file: Option<String>,
-    /// table: "acceleration" (default) or "velocity".
+    /// `forcing.column` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub column: Option<TableColumnName>,
-    /// table: repeat the table periodically; default false.
+    /// `forcing.repeat` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub repeat: Option<bool>,
-    /// Constant acceleration added to any kind, driving a mean current (m/s^2); default 0.
+    /// `forcing.mean_acceleration` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default)]
     pub mean_acceleration: f64,
-    /// Bed slope S = sin(alpha), [-0.5, 0.5]; default 0. Tilts gravity to
-    /// g (S, 0, -sqrt(1 - S^2)): the weight of fluid and grains drives the flow down the slope
-    /// (an open channel on an incline). Unlike the pressure-gradient forcing above, which pushes
-    /// every volume with rho a, the slope pulls each phase with its own density.
+    /// `forcing.slope` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default)]
     pub slope: f64,
-    /// A mean current U_c (m/s), [-10, 10], held by a controlled mean pressure gradient: the
-    /// velocity of the top fluid layer less the free stream U0(t) is kept at this value (a
-    /// tunnel's recirculation). Needs a free-slip or pressure top. Default: none.
+    /// `forcing.current` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub current: Option<f64>,
-    /// Response time of the current control (s), (0, 1e4]; default half the forcing's period,
-    /// or 1 s without one.
+    /// `forcing.current_time_scale` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub current_time_scale: Option<f64>,
 }
@@ -348,34 +342,34 @@ pub enum TimeStep {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Time {
-    /// End time (s), (0, 1e7].
+    /// `time.end` (unit, default, range and meaning: `case::keys::KEYS`).
     pub end: f64,
-    /// Fluid time step (s) or "auto" (default): the advective CFL and viscous limits.
+    /// `time.dt` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "auto_step")]
     pub dt: TimeStep,
-    /// Advective Courant number for "auto", (0, 1]; default 0.4.
+    /// `time.cfl` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "default_cfl")]
     pub cfl: f64,
-    /// Upper bound of the automatic step (s); default end / 10.
+    /// `time.max_dt` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_dt: Option<f64>,
-    /// DEM step (s) or "auto" (default): `dem_fraction` of the contact time.
+    /// `time.dem_dt` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "auto_step")]
     pub dem_dt: TimeStep,
-    /// Fraction of the contact time for the automatic DEM step, (0, 0.2]; default 0.05 (t_c/20).
+    /// `time.dem_fraction` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "dem_fraction")]
     pub dem_fraction: f64,
 }
 
 fn dem_fraction() -> f64 {
-    0.05
+    keys::default_number("time.dem_fraction")
 }
 
 fn auto_step() -> TimeStep {
     TimeStep::Auto(Auto::Auto)
 }
 fn default_cfl() -> f64 {
-    0.4
+    keys::default_number("time.cfl")
 }
 
 /// Output writer names.
@@ -397,38 +391,38 @@ pub enum Writer {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Output {
-    /// Interval of series and profile output (s); default end / 100.
+    /// `output.every` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub every: Option<f64>,
-    /// Writers; default ["series", "profiles", "plots", "checkpoint"].
+    /// `output.writers` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "default_writers")]
     pub writers: Vec<Writer>,
-    /// Interval of VTK output (s); default `every`. Needs "vtk" in writers.
+    /// `output.vtk_every` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vtk_every: Option<f64>,
-    /// Periodic forcing with particles: phase bins of `phase_averages.nc`, [2, 360]; default 12.
+    /// `output.phase_bins` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "phase_bins")]
     pub phase_bins: usize,
-    /// Periods of spin-up before phase averaging starts, [0, 1000]; default 1.
+    /// `output.spin_up_periods` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "spin_up_periods")]
     pub spin_up_periods: f64,
-    /// Interval of checkpoints in simulated time (s), (0, 1e7]; default none (wall-clock only).
+    /// `output.checkpoint_every` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub checkpoint_every: Option<f64>,
-    /// Interval of checkpoints in wall-clock minutes, (0, 1e5]; default 30.
+    /// `output.checkpoint_wall_minutes` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "checkpoint_wall_minutes")]
     pub checkpoint_wall_minutes: f64,
 }
 
 fn checkpoint_wall_minutes() -> f64 {
-    30.0
+    keys::default_number("output.checkpoint_wall_minutes")
 }
 
 fn phase_bins() -> usize {
-    12
+    keys::default_number("output.phase_bins") as usize
 }
 fn spin_up_periods() -> f64 {
-    1.0
+    keys::default_number("output.spin_up_periods")
 }
 
 fn default_writers() -> Vec<Writer> {
@@ -492,62 +486,61 @@ pub enum RoughBed {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ParticlesSpec {
-    /// Diameter of monodisperse grains (m), (0, 0.1]; or give `size_distribution`.
+    /// `particles.diameter` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub diameter: Option<f64>,
-    /// A size distribution instead of `diameter`.
+    /// `particles.size_distribution` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub size_distribution: Option<SizeDistributionSpec>,
-    /// Grain density (kg/m^3), (0, 30000]; default 2650 (quartz).
+    /// `particles.density` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "quartz_density")]
     pub density: f64,
-    /// Number of mobile grains to place; or give `file`.
+    /// `particles.count` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub count: Option<usize>,
-    /// Start from this particle file (relative to the case file) instead of placing grains.
+    /// `particles.file` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub file: Option<String>,
-    /// "random" (default) or "lattice".
+    /// `particles.packing` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "random_packing")]
     pub packing: Packing,
-    /// Heights between which grain centres are placed [z_low, z_high] (m); default from 1.5 D
-    /// above the floor (and rough layer) to the top of the box.
+    /// `particles.insert_between` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub insert_between: Option<[f64; 2]>,
-    /// Centre spacing of the lattice start, in diameters, [1, 3]; default 1.05.
+    /// `particles.lattice_spacing` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "lattice_spacing")]
     pub lattice_spacing: f64,
-    /// Fixed bottom layer: "none" (default), "hexagonal" or "random".
+    /// `particles.rough_bed` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "no_rough_bed")]
     pub rough_bed: RoughBed,
-    /// Diameter of the fixed grains (m); default the (median) grain diameter.
+    /// `particles.rough_bed_diameter` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rough_bed_diameter: Option<f64>,
-    /// Seed of the random placement; default 1.
+    /// `particles.seed` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "default_seed")]
     pub seed: u64,
-    /// Verlet skin in diameters, (0, 2]; default 0.1.
+    /// `particles.skin` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "default_skin")]
     pub skin: f64,
 }
 
 fn quartz_density() -> f64 {
-    2650.0
+    keys::default_number("particles.density")
 }
 fn random_packing() -> Packing {
     Packing::Random
 }
 fn lattice_spacing() -> f64 {
-    1.05
+    keys::default_number("particles.lattice_spacing")
 }
 fn no_rough_bed() -> RoughBed {
     RoughBed::None
 }
 fn default_seed() -> u64 {
-    1
+    keys::default_number("particles.seed") as u64
 }
 fn default_skin() -> f64 {
-    0.1
+    keys::default_number("particles.skin")
 }
 
 /// Contact law name.
@@ -563,41 +556,40 @@ pub enum ContactLawName {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ContactSpec {
-    /// "linear" (default), "hertz_mindlin", or "linear_rolling" (the linear law with a
-    /// rolling-resistance torque, `rolling_friction`).
+    /// `contact.law` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "linear_law")]
     pub law: ContactLawName,
-    /// linear: normal stiffness k_n (N/m), (0, 1e9]; or give `target_overlap`.
+    /// `contact.normal_stiffness` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normal_stiffness: Option<f64>,
-    /// linear: k_n from the largest overlap (fraction of D, (0, 0.1]) of a head-on impact at
-    /// `impact_speed`: k_n = m_eff (impact_speed / (target_overlap D))^2.
+    /// `contact.target_overlap` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_overlap: Option<f64>,
-    /// Impact speed for `target_overlap` (m/s), (0, 100]; default 0.5.
+    /// `contact.impact_speed` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "impact_speed")]
     pub impact_speed: f64,
-    /// linear: tangential stiffness k_t (N/m); default 2/7 k_n.
+    /// `contact.tangential_stiffness` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tangential_stiffness: Option<f64>,
-    /// hertz_mindlin: Young's modulus (Pa) and Poisson's ratio.
+    /// `contact.young_modulus` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub young_modulus: Option<f64>,
+    /// `contact.poisson_ratio` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub poisson_ratio: Option<f64>,
-    /// Normal restitution e, (0, 1]; default 0.97 (thesis table 4.1).
+    /// `contact.restitution` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "thesis_restitution")]
     pub restitution: f64,
-    /// Tangential restitution e_t, (0, 1]; default 0.33 (thesis table 4.1).
+    /// `contact.tangential_restitution` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "thesis_tangential_restitution")]
     pub tangential_restitution: f64,
-    /// Coulomb friction mu, [0, 10]; default 0.1 (thesis table 4.1).
+    /// `contact.friction` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "thesis_friction")]
     pub friction: f64,
-    /// Friction against the flat walls, [0, 10]; default `friction`.
+    /// `contact.wall_friction` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall_friction: Option<f64>,
-    /// linear_rolling: coefficient of rolling friction mu_r (-), [0, 1]; required there.
+    /// `contact.rolling_friction` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rolling_friction: Option<f64>,
 }
@@ -606,50 +598,50 @@ fn linear_law() -> ContactLawName {
     ContactLawName::Linear
 }
 fn impact_speed() -> f64 {
-    0.5
+    keys::default_number("contact.impact_speed")
 }
 fn thesis_restitution() -> f64 {
-    0.97
+    keys::default_number("contact.restitution")
 }
 fn thesis_tangential_restitution() -> f64 {
-    0.33
+    keys::default_number("contact.tangential_restitution")
 }
 fn thesis_friction() -> f64 {
-    0.1
+    keys::default_number("contact.friction")
 }
 
 /// `[settle]`: an optional DEM-only stage before the run, in which the bed settles under gravity.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SettleSpec {
-    /// Linear drag rate (1/s) standing in for the water while settling, [0, 1e5]; default 100.
+    /// `settle.damping` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "settle_damping")]
     pub damping: f64,
-    /// Stop when the kinetic energy per grain is below this times m g D, (0, 1]; default 1e-6.
+    /// `settle.tolerance` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "settle_tolerance")]
     pub tolerance: f64,
-    /// Settle at least this long (s); default 0.05.
+    /// `settle.min_time` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "settle_min_time")]
     pub min_time: f64,
-    /// Give up (with a warning) after this long (s); default 2.
+    /// `settle.max_time` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "settle_max_time")]
     pub max_time: f64,
-    /// File name of the settled bed in the output directory; default "settled_bed.csv".
+    /// `settle.output` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "settle_output")]
     pub output: String,
 }
 
 fn settle_damping() -> f64 {
-    100.0
+    keys::default_number("settle.damping")
 }
 fn settle_tolerance() -> f64 {
-    1e-6
+    keys::default_number("settle.tolerance")
 }
 fn settle_min_time() -> f64 {
-    0.05
+    keys::default_number("settle.min_time")
 }
 fn settle_max_time() -> f64 {
-    2.0
+    keys::default_number("settle.max_time")
 }
 fn settle_output() -> String {
     "settled_bed.csv".into()
@@ -660,44 +652,37 @@ fn settle_output() -> String {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CouplingSpec {
-    /// Drag law: "koch_hill" (default), "ergun_wen_yu", "di_felice", "beetstra", "schiller_naumann".
+    /// `coupling.drag` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "koch_hill")]
     pub drag: DragModel,
-    /// "four_way" (default) or "one_way".
+    /// `coupling.mode` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "four_way")]
     pub mode: CouplingMode,
-    /// Half-width of the porosity kernel in median grain diameters, [0, 10]; the kernel is never
-    /// narrower than one cell (trilinear). Default 3.
+    /// `coupling.kernel_width` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "kernel_width")]
     pub kernel_width: f64,
-    /// Smallest porosity the fluid sees, (0, 0.9]; default 0.25.
+    /// `coupling.min_porosity` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "min_porosity")]
     pub min_porosity: f64,
-    /// Added-mass coefficient C_M, [0, 2]; 0 switches it off; default 0.5 (a sphere).
+    /// `coupling.added_mass` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "added_mass")]
     pub added_mass: f64,
-    /// Saffman–Mei shear lift; default false.
+    /// `coupling.lift` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default)]
     pub lift: bool,
-    /// Factor on the drag law's force, (0, 20]; default 1 (spheres). For non-spherical grains
-    /// whose settling velocity is measured: the factor that makes a single grain settle at it
-    /// (`sheetflow validate` derives it so where a source states w_s).
+    /// `coupling.drag_factor` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "unit_factor")]
     pub drag_factor: f64,
-    /// Turbulent dispersion: each grain's drag sees a random walk of the fluid velocity with
-    /// the closure's Reynolds stress and eddy diffusivity (`coupling::dispersion`; draws seeded
-    /// by `particles.seed`); needs a `fluid.turbulence` closure; default false.
+    /// `coupling.turbulent_dispersion` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default)]
     pub turbulent_dispersion: bool,
-    /// Normal lubrication between close grains (squeeze film); default false.
+    /// `coupling.lubrication` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default)]
     pub lubrication: bool,
-    /// Smallest gap of the lubrication force in median diameters (surface roughness),
-    /// (0, lubrication_max_gap); default 0.001.
+    /// `coupling.lubrication_min_gap` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "lubrication_min_gap")]
     pub lubrication_min_gap: f64,
-    /// Gap beyond which lubrication vanishes, in median diameters, (0, particles.skin];
-    /// default 0.05.
+    /// `coupling.lubrication_max_gap` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "lubrication_max_gap")]
     pub lubrication_max_gap: f64,
 }
@@ -727,20 +712,20 @@ fn four_way() -> CouplingMode {
     CouplingMode::FourWay
 }
 fn unit_factor() -> f64 {
-    1.0
+    keys::default_number("coupling.drag_factor")
 }
 fn kernel_width() -> f64 {
-    3.0
+    keys::default_number("coupling.kernel_width")
 }
 fn min_porosity() -> f64 {
-    0.25
+    keys::default_number("coupling.min_porosity")
 }
 fn added_mass() -> f64 {
-    0.5
+    keys::default_number("coupling.added_mass")
 }
 fn lubrication_min_gap() -> f64 {
-    0.001
+    keys::default_number("coupling.lubrication_min_gap")
 }
 fn lubrication_max_gap() -> f64 {
-    0.05
+    keys::default_number("coupling.lubrication_max_gap")
 }
