@@ -397,7 +397,7 @@ pub fn coupled(report: &mut dyn FnMut(&BenchResult)) {
     let count = dem.particles.len();
     let mut simulation = coupled_simulation(fluid, dem, 1.0, 1.0 / 50.0);
     let step = |simulation: &mut Simulation| {
-        let target = simulation.model.time + dt;
+        let target = simulation.model.fluid.time + dt;
         simulation
             .step_towards(target)
             .expect("the coupled benchmark steps");
@@ -405,7 +405,8 @@ pub fn coupled(report: &mut dyn FnMut(&BenchResult)) {
     for _ in 0..3 {
         step(&mut simulation);
     }
-    let dem_steps = |simulation: &Simulation| simulation.dem.as_ref().map_or(0, |dem| dem.steps);
+    let dem_steps =
+        |simulation: &Simulation| simulation.model.dem.as_ref().map_or(0, |dem| dem.steps);
     let (steps, first) = (20, dem_steps(&simulation));
     let start = Instant::now();
     for _ in 0..steps {
@@ -446,7 +447,7 @@ pub fn sheetflow(report: &mut dyn FnMut(&BenchResult)) {
         let mut simulation = sheetflow_simulation(&tile, crest);
         let dt = COUPLED_FLUID_STEP;
         let step = |simulation: &mut Simulation| {
-            let target = simulation.model.time + dt;
+            let target = simulation.model.fluid.time + dt;
             simulation
                 .step_towards(target)
                 .expect("the sheet-flow benchmark steps");
@@ -455,7 +456,11 @@ pub fn sheetflow(report: &mut dyn FnMut(&BenchResult)) {
             step(&mut simulation);
         }
         let dem = |simulation: &Simulation| {
-            let dem = simulation.dem.as_ref().expect("the benchmark has grains");
+            let dem = simulation
+                .model
+                .dem
+                .as_ref()
+                .expect("the benchmark has grains");
             (dem.steps, dem.neighbours.builds)
         };
         let (steps_before, builds_before) = dem(&simulation);
@@ -469,9 +474,13 @@ pub fn sheetflow(report: &mut dyn FnMut(&BenchResult)) {
         let (steps_after, builds_after) = dem(&simulation);
         let shares = share_fields(&times_before, &simulation.phase_times(), wall_seconds);
         let dem_steps = steps_after - steps_before;
-        let count = simulation.dem.as_ref().map_or(0, |dem| dem.particles.len());
+        let count = simulation
+            .model
+            .dem
+            .as_ref()
+            .map_or(0, |dem| dem.particles.len());
         let rate = (count as u64 * dem_steps) as f64 / wall_seconds;
-        let fastest = simulation.dem.as_ref().map_or(0.0, |dem| {
+        let fastest = simulation.model.dem.as_ref().map_or(0.0, |dem| {
             dem.particles
                 .velocity
                 .iter()
@@ -485,7 +494,7 @@ pub fn sheetflow(report: &mut dyn FnMut(&BenchResult)) {
         rest_rate.get_or_insert(rate);
         report(&BenchResult {
             name: "sheetflow".into(),
-            cells: simulation.model.grid.n,
+            cells: simulation.model.fluid.grid.n,
             label: format!(
                 "state={} fastest_grain_m_per_s={fastest:.2} dem_steps={dem_steps} \
                  list_builds_per_1000_steps={:.1} {shares}{versus_rest}",
@@ -591,9 +600,9 @@ fn coupled_simulation(
     };
     let policy = StepPolicy::Fixed(COUPLED_FLUID_STEP);
     let mut simulation = Simulation::new(fluid, body_force, 1.0, policy);
-    simulation.dem_dt = dem_fraction * dem.contact_time(0.0);
-    simulation.dem = Some(dem);
-    simulation.coupling = Some(Coupling::new(
+    simulation.model.dem_dt = dem_fraction * dem.contact_time(0.0);
+    simulation.model.dem = Some(dem);
+    simulation.model.coupling = Some(Coupling::new(
         &grid,
         CouplingParameters {
             drag: DragModel::KochHill,

@@ -346,12 +346,12 @@ fn run(
         loaded.case.time.end,
         directory.display()
     );
-    if let Some(dem) = &simulation.dem {
+    if let Some(dem) = &simulation.model.dem {
         eprintln!(
             "particles: {} ({} fixed), DEM step {:.3e} s",
             dem.particles.len(),
             dem.particles.len() - dem.particles.mobile_count(),
-            simulation.dem_dt
+            simulation.model.dem_dt
         );
     }
     match state {

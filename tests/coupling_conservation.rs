@@ -10,7 +10,7 @@ use sheetflow::simulation::Simulation;
 
 /// x, y momentum of the fluid (sum over the face unknowns of rho eps u V_cell) (kg m/s).
 fn fluid_momentum(simulation: &Simulation, axis: usize) -> f64 {
-    let model = &simulation.model;
+    let model = &simulation.model.fluid;
     let grid = &model.grid;
     let volume = grid.cell_volume() * model.parameters.density;
     let mut sum = 0.0;
@@ -26,11 +26,11 @@ fn fluid_momentum(simulation: &Simulation, axis: usize) -> f64 {
 }
 
 fn particle_momentum(simulation: &Simulation, axis: usize) -> f64 {
-    simulation.dem.as_ref().unwrap().particles.momentum()[axis]
+    simulation.model.dem.as_ref().unwrap().particles.momentum()[axis]
 }
 
 fn owed(simulation: &Simulation, axis: usize) -> f64 {
-    simulation.coupling.as_ref().unwrap().owed_momentum()[axis]
+    simulation.model.coupling.as_ref().unwrap().owed_momentum()[axis]
 }
 
 /// 64 grains of 0.3 mm on a jittered lattice in mid-water, moving in all directions.
@@ -80,7 +80,14 @@ fn momentum_is_conserved_with_turbulent_dispersion() {
         "turbulent_dispersion = true\n",
         "dispersion",
     );
-    let load = simulation.dem.as_ref().unwrap().fluid.as_ref().unwrap();
+    let load = simulation
+        .model
+        .dem
+        .as_ref()
+        .unwrap()
+        .fluid
+        .as_ref()
+        .unwrap();
     let largest = load
         .turbulent_velocity
         .iter()
@@ -126,13 +133,13 @@ dt = 5e-4
     let mut simulation = common::simulation(&text);
     let size = [4.8e-3, 4.8e-3, 9.6e-3];
     let box_volume = size[0] * size[1] * size[2];
-    let driving = simulation.model.parameters.density * acceleration * box_volume;
+    let driving = simulation.model.fluid.parameters.density * acceleration * box_volume;
     let total = |s: &Simulation, axis| fluid_momentum(s, axis) + particle_momentum(s, axis);
     let start = [total(&simulation, 0), total(&simulation, 1)];
     let mut scale: f64 = 0.0;
     // Grain 0 (bottom layer, moving up) and grain 16 above it (moving down) must bounce.
     let index = |s: &Simulation, id: u64| {
-        let ids = &s.dem.as_ref().unwrap().particles.id;
+        let ids = &s.model.dem.as_ref().unwrap().particles.id;
         ids.iter().position(|&i| i == id).unwrap()
     };
     let mut bounced = false;
@@ -140,9 +147,9 @@ dt = 5e-4
         simulation.step_towards(0.02).unwrap();
         // Looked up by id at every step: the grains are re-sorted in memory now and then.
         let (lower, upper) = (index(&simulation, 0), index(&simulation, 16));
-        let velocity = &simulation.dem.as_ref().unwrap().particles.velocity;
+        let velocity = &simulation.model.dem.as_ref().unwrap().particles.velocity;
         bounced |= velocity[upper][2] > velocity[lower][2];
-        let time = simulation.model.time;
+        let time = simulation.model.fluid.time;
         for (axis, start) in start.iter().enumerate() {
             let fluid = fluid_momentum(&simulation, axis);
             let particles = particle_momentum(&simulation, axis);
@@ -201,15 +208,15 @@ dt = 1e-3
         positions.sort_by_key(|(id, _)| *id);
         positions
     };
-    let settled = by_id(&simulation.dem.as_ref().unwrap().particles);
+    let settled = by_id(&simulation.model.dem.as_ref().unwrap().particles);
     common::advance_to(&mut simulation, 0.05);
-    let model = &simulation.model;
+    let model = &simulation.model.fluid;
     let fastest_fluid = model
         .velocity
         .iter()
         .flatten()
         .fold(0.0f64, |max, u| max.max(u.abs()));
-    let dem = simulation.dem.as_ref().unwrap();
+    let dem = simulation.model.dem.as_ref().unwrap();
     let largest_drift = by_id(&dem.particles)
         .iter()
         .zip(&settled)
@@ -299,12 +306,22 @@ dt = 1e-4
         pool.install(|| {
             let mut simulation = common::simulation(&text);
             let mut contacts = 0;
-            while simulation.model.time < 5e-4 - 1e-12 {
+            while simulation.model.fluid.time < 5e-4 - 1e-12 {
                 simulation.step_towards(5e-4).expect("step succeeds");
-                contacts += simulation.dem.as_ref().unwrap().statistics.pair_contacts;
+                contacts += simulation
+                    .model
+                    .dem
+                    .as_ref()
+                    .unwrap()
+                    .statistics
+                    .pair_contacts;
             }
-            let dem = simulation.dem.unwrap();
-            (dem.particles.position, simulation.model.velocity, contacts)
+            let dem = simulation.model.dem.unwrap();
+            (
+                dem.particles.position,
+                simulation.model.fluid.velocity,
+                contacts,
+            )
         })
     };
     let (one, two) = (run(1), run(2));

@@ -55,7 +55,11 @@ dt = 5e-4
 
 /// Plane average of the dynamic pressure in layer k.
 fn plane_pressure(simulation: &Simulation, k: usize) -> f64 {
-    sheetflow::diagnostics::plane_average(&simulation.model, &simulation.model.pressure, k)
+    sheetflow::diagnostics::plane_average(
+        &simulation.model.fluid,
+        &simulation.model.fluid.pressure,
+        k,
+    )
 }
 
 #[test]
@@ -75,7 +79,7 @@ dt = 1e-3
 "#;
     let mut simulation = common::simulation(text);
     common::advance_to(&mut simulation, 0.05);
-    let model = &simulation.model;
+    let model = &simulation.model.fluid;
     let grid = &model.grid;
     for k in 1..=grid.n[2] {
         let w = model.velocity[2][grid.idx(1, 1, k)];
@@ -95,12 +99,13 @@ fn a_fluidised_bed_carries_its_buoyant_weight() {
     for sample in 0..samples {
         let time = start + (0.6 - start) * (sample + 1) as f64 / samples as f64;
         common::advance_to(&mut simulation, time);
-        let nz = simulation.model.grid.n[2];
+        let nz = simulation.model.fluid.grid.n[2];
         drop += (plane_pressure(&simulation, 1) + plane_pressure(&simulation, nz)) / samples as f64;
-        floor_load += simulation.dem.as_ref().unwrap().statistics.wall_force[2] / samples as f64;
+        floor_load +=
+            simulation.model.dem.as_ref().unwrap().statistics.wall_force[2] / samples as f64;
     }
-    let dem = simulation.dem.as_ref().unwrap();
-    let grid = &simulation.model.grid;
+    let dem = simulation.model.dem.as_ref().unwrap();
+    let grid = &simulation.model.fluid.grid;
     let area = grid.size[0] * grid.size[1];
     let p = &dem.particles;
     let weight: f64 = (0..p.len())

@@ -70,7 +70,7 @@ dt = 2.5e-4
     let (mut sum, mut samples) = (0.0, 0.0);
     for step in 0..10 {
         common::advance_to(&mut simulation, 0.03 + 0.002 * step as f64);
-        let p = &simulation.dem.as_ref().unwrap().particles;
+        let p = &simulation.model.dem.as_ref().unwrap().particles;
         let middle: Vec<usize> = (0..p.len())
             .filter(|&i| (0.35 * size[2]..0.65 * size[2]).contains(&p.position[i][2]))
             .collect();

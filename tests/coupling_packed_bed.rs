@@ -76,7 +76,7 @@ dt = 2e-4
     );
     let mut simulation = common::simulation(&text);
     common::advance_to(&mut simulation, 0.01);
-    let model = &simulation.model;
+    let model = &simulation.model.fluid;
     let grid = &model.grid;
     let (mut eps, mut u, mut count) = (0.0, 0.0, 0.0);
     for k in 1..=grid.n[2] {

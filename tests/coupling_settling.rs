@@ -77,7 +77,7 @@ dt = {dt}
     );
     let mut simulation = common::simulation(&text);
     common::advance_to(&mut simulation, end);
-    let dem = simulation.dem.as_ref().unwrap();
+    let dem = simulation.model.dem.as_ref().unwrap();
     -dem.particles.velocity[0][2]
 }
 

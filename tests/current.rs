@@ -31,10 +31,10 @@ max_dt = 2e-3
     );
     let mut simulation = common::simulation(&text);
     common::advance_to(&mut simulation, 3.0);
-    let impulse = simulation.current.as_ref().unwrap().impulse();
+    let impulse = simulation.model.current.as_ref().unwrap().impulse();
     common::advance_to(&mut simulation, 4.0);
-    let acceleration = simulation.current.as_ref().unwrap().impulse() - impulse;
-    let model = &simulation.model;
+    let acceleration = simulation.model.current.as_ref().unwrap().impulse() - impulse;
+    let model = &simulation.model.fluid;
     let lid = sheetflow::diagnostics::plane_average(model, &model.velocity[0], model.grid.n[2]);
     let wall = sheetflow::diagnostics::bottom_shear_stress(model);
     let carried = model.parameters.density * acceleration * depth;

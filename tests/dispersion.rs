@@ -105,15 +105,19 @@ fn spread(dispersion: bool) -> Spread {
     let mut clear = common::simulation(&clear_case(&text));
     common::advance_to(&mut clear, SPIN_UP);
     let mut simulation = common::simulation(&text);
-    simulation.model.restore(clear.model.state()).unwrap();
+    simulation
+        .model
+        .fluid
+        .restore(clear.model.fluid.state())
+        .unwrap();
     common::advance_to(&mut simulation, SPIN_UP + 0.3);
-    let particles = &simulation.dem.as_ref().unwrap().particles;
+    let particles = &simulation.model.dem.as_ref().unwrap().particles;
     let velocity_variance = variance(particles.velocity.iter().map(|v| v[2]));
-    let profile = sheetflow::coupling::dispersion::EddyProfile::of(&simulation.model);
+    let profile = sheetflow::coupling::dispersion::EddyProfile::of(&simulation.model.fluid);
     let reynolds_stress = profile.at(RELEASE).0.powi(2);
     common::advance_to(&mut simulation, SPIN_UP + END);
-    let particles = &simulation.dem.as_ref().unwrap().particles;
-    let model = &simulation.model;
+    let particles = &simulation.model.dem.as_ref().unwrap().particles;
+    let model = &simulation.model.fluid;
     Spread {
         velocity_variance,
         reynolds_stress,

@@ -39,7 +39,7 @@ fn couette_case(nx: usize, nz: usize, dt: f64) -> String {
 
 /// Largest |u - exact| / v0 over the cell centres at the simulation's current time.
 fn couette_error(simulation: &sheetflow::simulation::Simulation) -> f64 {
-    let model = &simulation.model;
+    let model = &simulation.model.fluid;
     let b = model.grid.size[2];
     let nu = model.parameters.kinematic_viscosity();
     let tau = nu * model.time / (b * b);
@@ -59,7 +59,7 @@ fn couette_startup_matches_the_series_on_the_thesis_grid() {
     // on x, so two columns give the same discrete solution at a 25th of the cost). dt = 1e-4 s
     // as in the thesis up to tau = 0.2, then 1e-3 s (nu dt / dz^2 = 0.006) up to tau = 1.
     let mut simulation = simulation(&couette_case(2, 50, 1e-4));
-    let b2_over_nu = 0.02 * 0.02 / simulation.model.parameters.kinematic_viscosity();
+    let b2_over_nu = 0.02 * 0.02 / simulation.model.fluid.parameters.kinematic_viscosity();
     for tau in [0.01, 0.05, 0.2, 1.0] {
         if tau == 1.0 {
             simulation.policy = StepPolicy::Fixed(1e-3);
@@ -76,7 +76,7 @@ fn couette_converges_at_second_order() {
     let mut errors = Vec::new();
     for nz in [25, 50, 100] {
         let mut simulation = simulation(&couette_case(1, nz, 5e-5));
-        let b2_over_nu = 0.02 * 0.02 / simulation.model.parameters.kinematic_viscosity();
+        let b2_over_nu = 0.02 * 0.02 / simulation.model.fluid.parameters.kinematic_viscosity();
         advance_to(&mut simulation, 0.05 * b2_over_nu);
         errors.push(couette_error(&simulation));
     }
@@ -125,19 +125,19 @@ fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
     let mut simulation = simulation(&text);
     advance_to(&mut simulation, 3.0 * period);
     // Fourier coefficients over the fourth period (trapezoid rule over the steps).
-    let nz = simulation.model.grid.n[2];
+    let nz = simulation.model.fluid.grid.n[2];
     let mut velocity_coefficient = vec![(0.0, 0.0); nz];
     let mut stress_coefficient = (0.0, 0.0);
     let steps = 4000;
     let dt = period / steps as f64;
     let mut accumulate = |simulation: &sheetflow::simulation::Simulation, weight: f64| {
-        let phase = omega * simulation.model.time;
-        let profile = diagnostics::velocity_profile(&simulation.model);
+        let phase = omega * simulation.model.fluid.time;
+        let profile = diagnostics::velocity_profile(&simulation.model.fluid);
         for (coefficient, u) in velocity_coefficient.iter_mut().zip(&profile) {
             coefficient.0 += weight * u * phase.cos();
             coefficient.1 -= weight * u * phase.sin();
         }
-        let tau = diagnostics::bottom_shear_stress(&simulation.model);
+        let tau = diagnostics::bottom_shear_stress(&simulation.model.fluid);
         stress_coefficient.0 += weight * tau * phase.cos();
         stress_coefficient.1 -= weight * tau * phase.sin();
     };
@@ -153,7 +153,7 @@ fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
     // Exact complex amplitude U (1 - exp(-(1 + i) z / delta)).
     let mut worst: f64 = 0.0;
     for (k, coefficient) in velocity_coefficient.iter().enumerate() {
-        let z = simulation.model.grid.z_centre(k + 1);
+        let z = simulation.model.fluid.grid.z_centre(k + 1);
         if z > 5.0 * delta {
             break;
         }
@@ -212,7 +212,7 @@ fn body_force_channel_gives_poiseuille_and_half_parabola() {
     for top in ["no_slip", "free_slip"] {
         let mut simulation = simulation(&channel_case(top, "1.0"));
         advance_to(&mut simulation, 150.0);
-        let model = &simulation.model;
+        let model = &simulation.model.fluid;
         let nu = model.parameters.kinematic_viscosity();
         let h = model.grid.size[2];
         let exact = |z: f64| match top {
@@ -248,7 +248,7 @@ fn porosity_profile_channel_matches_the_one_dimensional_solution() {
     let porosity = format!("{{ profile = [{}] }}", points.join(", "));
     let mut simulation = simulation(&channel_case("free_slip", &porosity));
     advance_to(&mut simulation, 150.0);
-    let model = &simulation.model;
+    let model = &simulation.model.fluid;
     let a = 1.0e-3;
     let nu = model.parameters.kinematic_viscosity();
     // Independent solution of d/dz(eps mu du/dz) = -eps rho a with u(0) = 0 and zero stress at
@@ -299,12 +299,12 @@ fn taylor_green_vortex_decays_at_the_exact_rate() {
         "#
     );
     let mut simulation = simulation(&text);
-    let nu = simulation.model.parameters.kinematic_viscosity();
+    let nu = simulation.model.fluid.parameters.kinematic_viscosity();
     let k = std::f64::consts::TAU / length;
-    let initial = diagnostics::kinetic_energy(&simulation.model);
+    let initial = diagnostics::kinetic_energy(&simulation.model.fluid);
     let end = 1.0 / (4.0 * nu * k * k);
     advance_to(&mut simulation, end);
-    let ratio = diagnostics::kinetic_energy(&simulation.model) / initial;
+    let ratio = diagnostics::kinetic_energy(&simulation.model.fluid) / initial;
     let exact = (-4.0 * nu * k * k * end).exp();
     println!("Taylor-Green: E/E0 = {ratio:.6}, exact {exact:.6}");
     assert!((ratio / exact - 1.0).abs() < 0.01);
@@ -329,7 +329,7 @@ fn still_water_stays_still_for_every_top_boundary() {
         );
         let mut simulation = simulation(&text);
         advance_to(&mut simulation, 0.2);
-        let model = &simulation.model;
+        let model = &simulation.model.fluid;
         let fastest = model
             .velocity
             .iter()
@@ -347,7 +347,7 @@ fn couette_thesis_case_file_to_tau_one() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/couette.toml");
     let loaded = sheetflow::case::load(&path, &["time.end=400.0".to_string()]).unwrap();
     let mut simulation = sheetflow::simulation::Simulation::from_case(&loaded, None).unwrap();
-    let b2_over_nu = 0.02 * 0.02 / simulation.model.parameters.kinematic_viscosity();
+    let b2_over_nu = 0.02 * 0.02 / simulation.model.fluid.parameters.kinematic_viscosity();
     for tau in [0.01, 0.05, 0.2, 1.0] {
         advance_to(&mut simulation, tau * b2_over_nu);
         let error = couette_error(&simulation);
@@ -387,7 +387,7 @@ fn mixing_length_open_channel_gives_the_log_law_and_carries_the_driving_force() 
     );
     let mut simulation = simulation(&text);
     advance_to(&mut simulation, 30.0);
-    let model = &simulation.model;
+    let model = &simulation.model.fluid;
     let density = model.parameters.density;
     let wall = diagnostics::bottom_shear_stress(model);
     let driving = density * acceleration * depth;

@@ -59,8 +59,8 @@ fn acceleration_table_equals_the_constant_forcing() {
     );
     advance_to(&mut table, 1.0);
     advance_to(&mut constant, 1.0);
-    assert_eq!(table.model.velocity, constant.model.velocity);
-    let u = diagnostics::mean_velocity(&table.model);
+    assert_eq!(table.model.fluid.velocity, constant.model.fluid.velocity);
+    let u = diagnostics::mean_velocity(&table.model.fluid);
     assert!((u - 0.002).abs() < 1e-15, "u = {u}");
 }
 
@@ -75,7 +75,7 @@ fn mean_acceleration_adds_a_current_to_a_sinusoidal_free_stream() {
         advance_to(&mut simulation, time);
         // U0 = 0.2 cos(2 pi t - pi/2) = 0.2 sin(2 pi t) starts at 0; the current adds 0.01 t.
         let expected = 0.2 * (std::f64::consts::TAU * time).sin() + 0.01 * time;
-        let u = diagnostics::mean_velocity(&simulation.model);
+        let u = diagnostics::mean_velocity(&simulation.model.fluid);
         // Midpoint forcing integrates the sinusoid with an O(dt^2) error.
         assert!(
             (u - expected).abs() < 2e-5,
@@ -100,7 +100,7 @@ fn velocity_table_is_followed_by_a_frictionless_column() {
     let mut simulation = load(&directory, &text);
     for (time, expected) in [(0.5, 0.3), (1.0, -0.1), (1.25, -0.05), (2.0, 0.3)] {
         advance_to(&mut simulation, time);
-        let u = diagnostics::mean_velocity(&simulation.model);
+        let u = diagnostics::mean_velocity(&simulation.model.fluid);
         assert!(
             (u - expected).abs() < 1e-12,
             "t = {time}: u = {u}, expected {expected}"

@@ -30,7 +30,11 @@ fn run_expecting_instability(simulation: &mut Simulation, directory: &Path) -> S
     assert!(message.contains("the last good state"), "{message}");
     let bytes = checkpoint::read(directory).expect("a checkpoint was written");
     let state: SimulationState = checkpoint::decode(&bytes, "state.bin").unwrap();
-    assert!(state.time() <= simulation.model.time, "{}", state.time());
+    assert!(
+        state.time() <= simulation.model.fluid.time,
+        "{}",
+        state.time()
+    );
     message
 }
 
@@ -56,7 +60,7 @@ fn a_dem_step_far_beyond_the_contact_time_is_diagnosed() {
     let directory = scratch("guards", "dem-step");
     let mut simulation = settled_small_case(&directory, &["time.end=0.05"]);
     // Bypass the case check (dem_dt <= t_c / 5): sub-steps of two contact times.
-    simulation.dem_dt = 2.0 * simulation.contact_time;
+    simulation.model.dem_dt = 2.0 * simulation.contact_time;
     let message = run_expecting_instability(&mut simulation, &directory);
     println!("{message}");
     assert!(
@@ -94,9 +98,9 @@ fn contacts_too_soft_for_the_bed_are_diagnosed_with_the_pair() {
 fn a_nan_in_the_fluid_is_located_and_the_last_good_state_kept() {
     let directory = scratch("guards", "nan");
     let mut simulation = settled_small_case(&directory, &["time.end=0.05"]);
-    let grid = simulation.model.grid.clone();
+    let grid = simulation.model.fluid.grid.clone();
     let cell = grid.idx(2, 1, 4);
-    simulation.model.velocity[2][cell] = f64::NAN;
+    simulation.model.fluid.velocity[2][cell] = f64::NAN;
     let message = run_expecting_instability(&mut simulation, &directory);
     println!("{message}");
     assert!(message.contains("NaN or infinite"), "{message}");
@@ -108,7 +112,7 @@ fn a_nan_in_the_fluid_is_located_and_the_last_good_state_kept() {
 fn a_nan_grain_is_named() {
     let directory = scratch("guards", "nan-grain");
     let mut simulation = settled_small_case(&directory, &["time.end=0.05"]);
-    let dem = simulation.dem.as_mut().unwrap();
+    let dem = simulation.model.dem.as_mut().unwrap();
     let mobile = (0..dem.particles.len())
         .find(|&i| !dem.particles.fixed[i])
         .unwrap();
@@ -211,9 +215,9 @@ fn a_pressure_solve_that_cannot_converge_is_diagnosed() {
     let mut parameters = case::fluid_parameters(&loaded.case);
     parameters.pressure_tolerance = 0.0;
     parameters.solver = SolverChoice::CgJacobi;
-    let mut model = FluidModel::new(simulation.model.grid.clone(), parameters);
+    let mut model = FluidModel::new(simulation.model.fluid.grid.clone(), parameters);
     model.set_porosity(|x, y, z| 0.6 + 0.3 * (3e3 * x).sin() * (2e3 * y).cos() * (1e3 * z).sin());
-    simulation.model = model;
+    simulation.model.fluid = model;
     let message = run_expecting_instability(&mut simulation, &directory);
     println!("{message}");
     assert!(

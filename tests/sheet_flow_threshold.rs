@@ -20,16 +20,16 @@ fn run(acceleration: f64) -> Simulation {
     let loaded = case::load(&path, &overrides).expect("the small steady case loads");
     let mut simulation = Simulation::from_case(&loaded, None).expect("it builds");
     simulation.settle().unwrap();
-    while simulation.model.time < 0.3 - 1e-12 {
+    while simulation.model.fluid.time < 0.3 - 1e-12 {
         simulation.step_towards(0.3).unwrap();
     }
     simulation
 }
 
 fn transport(simulation: &Simulation) -> f64 {
-    let grid = &simulation.model.grid;
+    let grid = &simulation.model.fluid.grid;
     sediment::transport_rate(
-        &simulation.dem.as_ref().unwrap().particles,
+        &simulation.model.dem.as_ref().unwrap().particles,
         grid.size[0] * grid.size[1],
     )
 }
@@ -47,6 +47,7 @@ fn below_the_threshold_nothing_moves_above_it_the_bed_is_sheared_not_slid() {
         "the bed moved below the threshold: {q_calm:e}"
     );
     let fastest_calm = calm
+        .model
         .dem
         .as_ref()
         .unwrap()
@@ -60,7 +61,7 @@ fn below_the_threshold_nothing_moves_above_it_the_bed_is_sheared_not_slid() {
         "a grain moves at {fastest_calm:e} m/s below the threshold"
     );
     // The sheared bed: grains in the lowest mobile layers much slower than at the bed top.
-    let dem = driven.dem.as_ref().unwrap();
+    let dem = driven.model.dem.as_ref().unwrap();
     let p = &dem.particles;
     let mut mobile: Vec<(f64, f64)> = (0..p.len())
         .filter(|&i| !p.fixed[i])

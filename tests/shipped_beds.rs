@@ -38,7 +38,7 @@ fn settled(path: &Path, overrides: &[&str]) -> Simulation {
 }
 
 fn packing(simulation: &Simulation) -> BedPacking {
-    let dem = simulation.dem.as_ref().expect("the case has grains");
+    let dem = simulation.model.dem.as_ref().expect("the case has grains");
     bed::packing(&dem.particles, &dem.domain)
 }
 
@@ -74,8 +74,8 @@ fn the_thesis_bed_is_a_random_packing_that_does_not_compact_when_driven() {
         driven.top
     );
     let bulk_after = sheetflow::particles::bed::solid_fraction(
-        &simulation.dem.as_ref().unwrap().particles,
-        &simulation.dem.as_ref().unwrap().domain,
+        &simulation.model.dem.as_ref().unwrap().particles,
+        &simulation.model.dem.as_ref().unwrap().domain,
         settled.bottom + 2.0 * diameter,
         settled.top - 2.0 * diameter,
     );

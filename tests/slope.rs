@@ -65,7 +65,7 @@ dt = 5e-4
     );
     let mut simulation = common::simulation(&text);
     common::advance_to(&mut simulation, END);
-    simulation.dem.as_ref().unwrap().particles.velocity[0]
+    simulation.model.dem.as_ref().unwrap().particles.velocity[0]
 }
 
 #[test]

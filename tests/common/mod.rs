@@ -20,7 +20,7 @@ pub fn simulation(text: &str) -> Simulation {
 
 /// Step a simulation until `time` (s), landing on it exactly.
 pub fn advance_to(simulation: &mut Simulation, time: f64) {
-    while simulation.model.time < time - 1e-12 * time.max(1.0) {
+    while simulation.model.fluid.time < time - 1e-12 * time.max(1.0) {
         simulation.step_towards(time).expect("step succeeds");
     }
 }

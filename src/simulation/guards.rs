@@ -1,0 +1,144 @@
+//! The guards of a run: a step that makes the fluid NaN, breaks the CFL limit, shoots a grain
+//! out of the domain or lets two grains overlap too far stops the run with a diagnosis, and the
+//! last good state, kept in memory, becomes its checkpoint.
+
+use std::time::Instant;
+
+use super::{RunError, SNAPSHOT_OVERHEAD, Simulation};
+
+/// Largest overlap of two grains, as a fraction of the diameter, before a run is stopped.
+pub const MAX_OVERLAP: f64 = 0.05;
+
+impl Simulation {
+    /// Stop on a non-finite state or an advective Courant number above 1.
+    pub(super) fn guard(&self, rate: f64, dt: f64) -> Result<(), RunError> {
+        if !rate.is_finite() {
+            let (field, [i, j, k]) = self
+                .model
+                .fluid
+                .first_non_finite()
+                .unwrap_or(("velocity", [0, 0, 0]));
+            return Err(RunError::Unstable(format!(
+                "the fluid {field} became NaN or infinite at t = {:.6} s (step {}), first in cell \
+                 [{i}, {j}, {k}] (1-based; x, y, z); likely cause: a step dt = {dt:.3e} s too \
+                 large for the flow (reduce time.dt or time.cfl) or a NaN from the grains (see \
+                 max_overlap in series.csv)",
+                self.model.fluid.time, self.model.fluid.steps
+            )));
+        }
+        if rate * dt > 1.0 {
+            return Err(RunError::Unstable(format!(
+                "advective Courant number {:.2} > 1 at t = {:.6} s (step {}, dt = {dt:.3e} s); \
+                 use time.dt = \"auto\" or a smaller step",
+                rate * dt,
+                self.model.fluid.time,
+                self.model.fluid.steps
+            )));
+        }
+        Ok(())
+    }
+
+    /// The grains' guards after a step whose DEM sub-step was `h` (s): none may have left the
+    /// domain or become NaN, and no two may overlap by more than [`MAX_OVERLAP`].
+    pub(super) fn guard_particles(&self, h: f64) -> Result<(), RunError> {
+        let Some(dem) = &self.model.dem else {
+            return Ok(());
+        };
+        let open_top = self
+            .model
+            .coupling
+            .as_ref()
+            .map(|_| self.model.fluid.grid.size[2]);
+        if let Some((index, position)) = dem.escaped_grain(open_top) {
+            let velocity = dem.particles.velocity[index];
+            let what = if position.iter().all(|x| x.is_finite()) {
+                "left the domain"
+            } else {
+                "got a NaN or infinite position"
+            };
+            return Err(RunError::Unstable(format!(
+                "grain {} {what} at t = {:.6} s: position [{:.4e}, {:.4e}, {:.4e}] m, \
+                 velocity [{:.3e}, {:.3e}, {:.3e}] m/s; a grain shot out like this means the DEM \
+                 step {h:.3e} s is too large for the contact law (contact time {:.3e} s; use \
+                 time.dem_dt = \"auto\" or a smaller time.dem_fraction) or the contacts too soft \
+                 (raise contact.normal_stiffness)",
+                dem.particles.id[index],
+                self.model.fluid.time,
+                position[0],
+                position[1],
+                position[2],
+                velocity[0],
+                velocity[1],
+                velocity[2],
+                self.contact_time
+            )));
+        }
+        let overlap = dem.statistics.max_relative_overlap;
+        if !overlap.is_finite() || overlap > MAX_OVERLAP {
+            let which = match dem.deepest_overlap() {
+                Some(deepest) => match deepest.second {
+                    Some(second) => format!("grains {} and {}", deepest.first, second),
+                    None => format!("grain {} and a wall", deepest.first),
+                },
+                None => "grains".to_string(),
+            };
+            return Err(RunError::Unstable(format!(
+                "{which} overlap by {:.1} % of their diameter at t = {:.6} s (limit {:.0} %): the \
+                 contact is too soft for the load (raise contact.normal_stiffness or lower \
+                 contact.target_overlap) or the DEM step {h:.3e} s too large for the contact time \
+                 {:.3e} s (time.dem_dt, time.dem_fraction)",
+                100.0 * overlap,
+                self.model.fluid.time,
+                100.0 * MAX_OVERLAP,
+                self.contact_time
+            )));
+        }
+        Ok(())
+    }
+
+    /// Keep an in-memory copy of the state as the last good one, as often as costs at most
+    /// [`SNAPSHOT_OVERHEAD`] of the wall time.
+    pub(super) fn keep_last_good(&mut self) {
+        if !self.checkpoints_enabled()
+            || self
+                .last_snapshot
+                .is_some_and(|taken| taken.elapsed() < self.snapshot_interval)
+        {
+            return;
+        }
+        let start = Instant::now();
+        self.last_good = Some(Box::new(self.state()));
+        let cost = start.elapsed();
+        self.snapshot_interval = cost.mul_f64(1.0 / SNAPSHOT_OVERHEAD);
+        self.last_snapshot = Some(Instant::now());
+    }
+
+    /// The error of a run that stopped: with checkpoints on, the last good state is written
+    /// (the current one for an output failure, whose state is fine) and the message says where.
+    pub(super) fn fail(&mut self, error: RunError) -> RunError {
+        if !self.checkpoints_enabled() {
+            return error;
+        }
+        let state = match (&error, self.last_good.take()) {
+            (RunError::Output(_), _) | (_, None) => self.state(),
+            (_, Some(state)) => *state,
+        };
+        let time = state.time();
+        let note = match self.write_state(&state) {
+            Ok(path) => format!(
+                "\nthe last good state (t = {time:.6} s) is checkpointed in {}: fix the cause and \
+                 continue with `sheetflow run CASE --restart DIR` (time-step settings may change)",
+                path.display()
+            ),
+            Err(write_error) => format!("\nno checkpoint could be written either: {write_error}"),
+        };
+        match error {
+            RunError::Pressure(failure) => {
+                RunError::Unstable(format!("{}{note}", RunError::Pressure(failure)))
+            }
+            RunError::Unstable(message) => RunError::Unstable(format!("{message}{note}")),
+            RunError::Output(message) => RunError::Output(format!("{message}{note}")),
+            interrupted @ RunError::Interrupted { .. } => interrupted,
+        }
+    }
+}

@@ -1,0 +1,787 @@
+//! The simulation: owns a model, the time-step policy, the stop time and the output writers,
+//! and runs the time loop (docs/design.md §1; Oceananigans' `Simulation` is the pattern). The model
+//! does no I/O; everything written to disk is written here, through `output`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+
+use crate::case::schema::{InitialVelocity, SettleSpec, TimeStep, Writer};
+use crate::case::{self, CaseError, LoadedCase};
+use crate::coupling::{Coupling, CouplingState};
+use crate::diagnostics::phase::{ConcentrationLag, PeriodIntegrals, PeriodSummary, PhaseAverager};
+use crate::diagnostics::summary::SedimentSample;
+use crate::diagnostics::{self};
+use crate::fluid::pressure::SolveFailure;
+use crate::fluid::{FluidModel, FluidState};
+use crate::forcing::{BodyForce, CurrentControl};
+use crate::output::{CsvSeries, checkpoint, write_atomic};
+use crate::particles::bed::{self, SettleReport};
+use crate::particles::{DemModel, DemTimes};
+
+mod guards;
+mod model;
+mod outputs;
+
+pub use guards::MAX_OVERLAP;
+pub use model::{CoupledModel, StepReport};
+use outputs::{ColumnState, RunCost};
+
+/// How the fluid time step is chosen.
+#[derive(Clone, Copy, Debug)]
+pub enum StepPolicy {
+    /// A fixed step (s).
+    Fixed(f64),
+    /// The largest step under the advective CFL number, 0.9 times the viscous limit, `max_dt`,
+    /// and 1.2 times the previous step.
+    Auto { cfl: f64, max_dt: f64 },
+}
+
+/// Why a run stopped early.
+#[derive(Debug)]
+pub enum RunError {
+    /// The pressure solve failed.
+    Pressure(SolveFailure),
+    /// The state became unusable (NaN, CFL breach, overlap, a grain out of the domain).
+    Unstable(String),
+    /// An output file could not be written.
+    Output(String),
+    /// SIGINT or SIGTERM arrived; the state at `time` (s) was checkpointed.
+    Interrupted {
+        signal: i32,
+        time: f64,
+        checkpoint: PathBuf,
+    },
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Pressure(failure) => write!(
+                f,
+                "{failure} (reduce time.cfl or time.dt), or fluid.pressure_tolerance is below \
+                 round-off (raise it)"
+            ),
+            RunError::Unstable(message) | RunError::Output(message) => write!(f, "{message}"),
+            RunError::Interrupted {
+                signal,
+                time,
+                checkpoint,
+            } => write!(
+                f,
+                "interrupted by {} at t = {time:.6} s; the state is checkpointed in {}: continue \
+                 with `sheetflow run CASE --restart {}`",
+                signal_name(*signal),
+                checkpoint.display(),
+                checkpoint
+                    .parent()
+                    .and_then(Path::parent)
+                    .unwrap_or(Path::new("."))
+                    .display()
+            ),
+        }
+    }
+}
+
+/// "SIGINT", "SIGTERM" or the number.
+fn signal_name(signal: i32) -> String {
+    match signal {
+        2 => "SIGINT".into(),
+        15 => "SIGTERM".into(),
+        other => format!("signal {other}"),
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// Progress of a run, for a progress bar or log lines.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    pub time: f64,
+    pub end_time: f64,
+    pub steps: u64,
+    pub wall_seconds: f64,
+    pub cell_steps_per_second: f64,
+}
+
+/// What a finished run reports.
+#[derive(Clone, Copy, Debug)]
+pub struct RunSummary {
+    pub steps: u64,
+    pub wall_seconds: f64,
+    pub cell_steps_per_second: f64,
+}
+
+/// Output settings of a simulation.
+#[derive(Clone, Debug, Default)]
+pub struct OutputPlan {
+    pub directory: PathBuf,
+    pub every: f64,
+    pub writers: Vec<Writer>,
+    pub vtk_every: f64,
+    /// Phase bins and spin-up periods of the phase averages (periodic forcing with particles).
+    pub phase_bins: usize,
+    pub spin_up_periods: f64,
+    /// The resolved case text, written as `case.toml`.
+    pub resolved_case: String,
+    /// Checkpoint intervals: simulated time (s; None: none) and wall-clock time (s).
+    pub checkpoint_every: Option<f64>,
+    pub checkpoint_wall_seconds: f64,
+}
+
+/// Output state between writes (all of it but the plan goes into checkpoints).
+#[derive(Clone, Serialize, Deserialize)]
+struct Writers {
+    #[serde(skip)]
+    plan: OutputPlan,
+    series: CsvSeries,
+    has_free_stream: bool,
+    /// Column state of the last output, for the momentum-balance bed shear stress.
+    column: ColumnState,
+    /// Phase-binned profiles and the lag of c(z) (periodic forcing with particles).
+    phase_average: Option<PhaseAverager>,
+    concentration_lag: Option<ConcentrationLag>,
+    /// Rows of `periods.csv`.
+    periods: CsvSeries,
+    /// The sediment diagnostics of every output, for the run summary.
+    sediment_samples: Vec<SedimentSample>,
+    profile_times: Vec<f64>,
+    /// Rows (one per output time) of each profile variable, in the order of `profile_variables`.
+    profile_rows: Vec<Vec<Vec<f64>>>,
+    vtk_entries: Vec<(f64, String)>,
+    particle_vtk_entries: Vec<(f64, String)>,
+    next_output: f64,
+    next_vtk: f64,
+    /// Simulated time (s) of the next checkpoint.
+    next_checkpoint: f64,
+}
+
+/// Everything that evolves in a simulation: with the case it was built from, it continues the
+/// run on the same trajectory (`sheetflow run CASE --restart DIR`; see `output::checkpoint`).
+#[derive(Clone, Serialize, Deserialize)]
+pub struct SimulationState {
+    /// The resolved case text the run was built from.
+    pub case: String,
+    /// Program version and git commit that wrote the state.
+    pub program: String,
+    fluid: FluidState,
+    dem: Option<DemModel>,
+    coupling: Option<CouplingState>,
+    period_integrals: Option<PeriodIntegrals>,
+    period_summaries: Vec<PeriodSummary>,
+    previous_dt: Option<f64>,
+    advective_rate: Option<f64>,
+    current: Option<CurrentControl>,
+    writers: Option<Writers>,
+}
+
+impl SimulationState {
+    /// Simulated time of the state (s).
+    pub fn time(&self) -> f64 {
+        self.fluid.time()
+    }
+}
+
+/// Share of wall time the in-memory copy of the last good state may cost.
+const SNAPSHOT_OVERHEAD: f64 = 0.02;
+
+/// A model, its forcing, its clock policy and its outputs.
+pub struct Simulation {
+    /// Fluid, grains, coupling and forcing.
+    pub model: CoupledModel,
+    /// Per-period integrals of a periodic forcing with particles.
+    pub period_integrals: Option<PeriodIntegrals>,
+    /// The completed periods.
+    pub period_summaries: Vec<PeriodSummary>,
+    /// Settling stage to run before the time loop.
+    pub settle_spec: Option<SettleSpec>,
+    pub end_time: f64,
+    pub policy: StepPolicy,
+    writers: Option<Writers>,
+    advective_rate: Option<f64>,
+    /// Set to a signal number by a SIGINT/SIGTERM handler: the run checkpoints and stops.
+    pub interrupt: Option<Arc<AtomicUsize>>,
+    /// Contact time of two median grains (s), for the diagnosis of a failed run.
+    pub contact_time: f64,
+    /// True when the state came from a checkpoint (the initial outputs exist already).
+    restored: bool,
+    /// The last state known to be good, for the checkpoint of a run that a guard stops.
+    last_good: Option<Box<SimulationState>>,
+    /// When the last good state was taken, and how long to wait for the next one.
+    last_snapshot: Option<Instant>,
+    snapshot_interval: Duration,
+}
+
+/// Wall time of the fluid and the coupling phases of the time loop (s).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepTimes {
+    pub fluid: f64,
+    pub coupling: f64,
+}
+
+/// The wall time spent so far in each phase of a run (s): the DEM's and the time loop's.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhaseTimes {
+    pub dem: DemTimes,
+    pub step: StepTimes,
+}
+
+impl PhaseTimes {
+    /// The seconds spent in each phase since `start`, by name, the outputs and everything else
+    /// last (what is left of `wall_seconds`).
+    pub fn since(&self, start: &PhaseTimes, wall_seconds: f64) -> Vec<(&'static str, f64)> {
+        let phases = [
+            ("list_build", self.dem.list_build - start.dem.list_build),
+            ("pair_forces", self.dem.pair_forces - start.dem.pair_forces),
+            ("integration", self.dem.integration - start.dem.integration),
+            ("coupling", self.step.coupling - start.step.coupling),
+            ("fluid", self.step.fluid - start.step.fluid),
+        ];
+        let counted: f64 = phases.iter().map(|(_, seconds)| seconds).sum();
+        let mut all = phases.to_vec();
+        all.push(("outputs_and_rest", (wall_seconds - counted).max(0.0)));
+        all
+    }
+}
+
+impl Simulation {
+    /// A simulation without outputs.
+    pub fn new(
+        model: FluidModel,
+        body_force: BodyForce,
+        end_time: f64,
+        policy: StepPolicy,
+    ) -> Simulation {
+        Simulation {
+            model: CoupledModel::new(model, body_force),
+            period_integrals: None,
+            period_summaries: Vec::new(),
+            settle_spec: None,
+            end_time,
+            policy,
+            writers: None,
+            advective_rate: None,
+            interrupt: None,
+            contact_time: f64::NAN,
+            restored: false,
+            last_good: None,
+            last_snapshot: None,
+            snapshot_interval: Duration::ZERO,
+        }
+    }
+
+    /// Build the simulation of a loaded case, writing into `directory` (None: no output).
+    pub fn from_case(
+        loaded: &LoadedCase,
+        directory: Option<&Path>,
+    ) -> Result<Simulation, CaseError> {
+        let spec = &loaded.case;
+        let grid = case::grid(spec);
+        let body_force = case::body_force(spec, &loaded.directory)?;
+        let mut model = FluidModel::new(grid, case::fluid_parameters(spec));
+        let porosity = spec.fluid.porosity.clone();
+        model.set_porosity(|_, _, z| case::porosity_at(&porosity, z));
+        let size = spec.domain.size;
+        let initial = spec.fluid.initial_velocity;
+        let top_velocity = match spec.boundaries.top {
+            case::schema::FaceCondition::MovingWall(v) => v,
+            _ => [0.0; 3],
+        };
+        let free_stream = body_force.free_stream(0.0).unwrap_or(0.0);
+        let kappa = spec.fluid.von_karman_constant;
+        model
+            .set_velocity(|component, [x, y, z]| match initial {
+                InitialVelocity::Rest => 0.0,
+                InitialVelocity::Linear => top_velocity[component] * z / size[2],
+                InitialVelocity::FreeStream => {
+                    if component == 0 {
+                        free_stream
+                    } else {
+                        0.0
+                    }
+                }
+                InitialVelocity::Uniform(u) => {
+                    if component == 0 {
+                        u
+                    } else {
+                        0.0
+                    }
+                }
+                InitialVelocity::LogLaw {
+                    friction_velocity,
+                    bed,
+                    roughness,
+                } => {
+                    if component == 0 && z - bed > roughness {
+                        friction_velocity / kappa * ((z - bed) / roughness).ln()
+                    } else {
+                        0.0
+                    }
+                }
+                InitialVelocity::TaylorGreen(amplitude) => {
+                    let kx = std::f64::consts::TAU / size[0];
+                    let ky = std::f64::consts::TAU / size[1];
+                    match component {
+                        0 => amplitude * (kx * x).sin() * (ky * y).cos(),
+                        1 => -amplitude * kx / ky * (kx * x).cos() * (ky * y).sin(),
+                        _ => 0.0,
+                    }
+                }
+            })
+            .map_err(|failure| CaseError {
+                messages: vec![format!("initial velocity: {failure}")],
+            })?;
+        let policy = match spec.time.dt {
+            TimeStep::Fixed(dt) => StepPolicy::Fixed(dt),
+            TimeStep::Auto(_) => StepPolicy::Auto {
+                cfl: spec.time.cfl,
+                max_dt: spec.time.max_dt.unwrap_or(spec.time.end / 10.0),
+            },
+        };
+        let mut simulation = Simulation::new(model, body_force, spec.time.end, policy);
+        simulation.model.current = case::current_control(spec);
+        simulation.model.dem = case::dem::dem_model(spec, &loaded.directory)?;
+        if simulation.model.dem.is_some() {
+            simulation.model.dem_dt = case::dem::dem_dt(spec);
+            simulation.contact_time = case::dem::contact_time(spec);
+            simulation.settle_spec = spec.settle.clone();
+            simulation.model.coupling = case::coupling::coupling_parameters(spec)
+                .map(|parameters| Coupling::new(&simulation.model.fluid.grid, parameters));
+            if let Some(dem) = &mut simulation.model.dem {
+                dem.lubrication = case::coupling::lubrication(spec);
+            }
+            simulation.period_integrals = simulation
+                .model
+                .body_force
+                .period()
+                .map(PeriodIntegrals::new);
+        }
+        if let Some(directory) = directory {
+            let every = spec.output.every.unwrap_or(spec.time.end / 100.0);
+            simulation.set_output(OutputPlan {
+                directory: directory.to_path_buf(),
+                every,
+                writers: spec.output.writers.clone(),
+                vtk_every: spec.output.vtk_every.unwrap_or(every),
+                phase_bins: spec.output.phase_bins,
+                spin_up_periods: spec.output.spin_up_periods,
+                resolved_case: case::to_toml(spec),
+                checkpoint_every: spec.output.checkpoint_every,
+                checkpoint_wall_seconds: 60.0 * spec.output.checkpoint_wall_minutes,
+            });
+        }
+        Ok(simulation)
+    }
+
+    /// Attach output writers.
+    pub fn set_output(&mut self, plan: OutputPlan) {
+        let has_free_stream = self.model.body_force.free_stream(0.0).is_some();
+        let wants_vtk = plan.writers.contains(&Writer::Vtk);
+        let phase_average = match (self.model.body_force.period(), &self.model.dem) {
+            (Some(period), Some(_)) => Some(PhaseAverager::new(
+                period,
+                plan.phase_bins,
+                plan.spin_up_periods * period,
+            )),
+            _ => None,
+        };
+        let concentration_lag = phase_average
+            .as_ref()
+            .map(|averager| ConcentrationLag::new(averager.period, averager.start));
+        self.writers = Some(Writers {
+            concentration_lag,
+            plan,
+            series: CsvSeries::default(),
+            has_free_stream,
+            column: ColumnState::default(),
+            phase_average,
+            sediment_samples: Vec::new(),
+            periods: CsvSeries::default(),
+            profile_times: Vec::new(),
+            profile_rows: Vec::new(),
+            vtk_entries: Vec::new(),
+            particle_vtk_entries: Vec::new(),
+            next_output: 0.0,
+            next_vtk: if wants_vtk { 0.0 } else { f64::INFINITY },
+            next_checkpoint: f64::INFINITY,
+        });
+        if let Some(writers) = &mut self.writers {
+            writers.next_checkpoint = writers.plan.checkpoint_every.unwrap_or(f64::INFINITY);
+        }
+    }
+
+    /// A copy of everything that evolves.
+    pub fn state(&self) -> SimulationState {
+        SimulationState {
+            case: self
+                .writers
+                .as_ref()
+                .map_or_else(String::new, |writers| writers.plan.resolved_case.clone()),
+            program: crate::PROGRAM.to_string(),
+            fluid: self.model.fluid.state(),
+            dem: self.model.dem.clone(),
+            coupling: self.model.coupling.as_ref().map(Coupling::state),
+            period_integrals: self.period_integrals.clone(),
+            period_summaries: self.period_summaries.clone(),
+            previous_dt: self.model.previous_dt,
+            advective_rate: self.advective_rate,
+            current: self.model.current.clone(),
+            writers: self.writers.clone(),
+        }
+    }
+
+    /// Continue from `state`, taken from a simulation built from the same case; the output plan
+    /// stays this simulation's. An error says what does not fit.
+    pub fn restore(&mut self, state: SimulationState) -> Result<(), String> {
+        self.model.fluid.restore(state.fluid)?;
+        match (&mut self.model.dem, state.dem) {
+            (Some(dem), Some(saved)) if dem.particles.len() == saved.particles.len() => {
+                saved
+                    .check_consistency()
+                    .map_err(|error| format!("the particle state is damaged: {error}"))?;
+                *dem = saved;
+            }
+            (None, None) => {}
+            (Some(dem), Some(saved)) => {
+                return Err(format!(
+                    "the checkpoint holds {} grains, the case {}",
+                    saved.particles.len(),
+                    dem.particles.len()
+                ));
+            }
+            _ => return Err("the checkpoint and the case disagree on having particles".into()),
+        }
+        match (&mut self.model.coupling, state.coupling) {
+            (Some(coupling), Some(saved)) => {
+                let grains = self.model.dem.as_ref().map_or(0, |dem| dem.particles.len());
+                coupling.restore(saved, &self.model.fluid.grid, grains)?;
+            }
+            (None, None) => {}
+            _ => return Err("the checkpoint and the case disagree on the coupling".into()),
+        }
+        self.period_integrals = state.period_integrals;
+        self.period_summaries = state.period_summaries;
+        self.model.previous_dt = state.previous_dt;
+        self.advective_rate = state.advective_rate;
+        if self.model.current.is_some() != state.current.is_some() {
+            return Err("the checkpoint and the case disagree on a held current".into());
+        }
+        self.model.current = state.current;
+        if let (Some(writers), Some(mut saved)) = (&mut self.writers, state.writers) {
+            saved.plan = std::mem::take(&mut writers.plan);
+            saved.next_checkpoint = match saved.plan.checkpoint_every {
+                Some(every) => next_multiple(every, self.model.fluid.time * (1.0 + 1e-12)),
+                None => f64::INFINITY,
+            };
+            *writers = saved;
+        }
+        self.restored = true;
+        Ok(())
+    }
+
+    /// About how many bytes the run's outputs take on disk when it ends: two checkpoints, the
+    /// VTK frames, the series and the profiles (0 without outputs).
+    pub fn output_estimate(&self) -> u64 {
+        let Some(writers) = &self.writers else {
+            return 0;
+        };
+        let plan = &writers.plan;
+        let remaining = (self.end_time - self.model.fluid.time).max(0.0);
+        let outputs = (remaining / plan.every).ceil() + 1.0;
+        let cells = self.model.fluid.grid.cell_count() as f64;
+        let particles = self.model.dem.as_ref().map_or(0, |dem| dem.particles.len()) as f64;
+        let mut bytes = outputs * (40.0 * 20.0 + 6.0 * 8.0 * self.model.fluid.grid.n[2] as f64);
+        if plan.writers.contains(&Writer::Vtk) {
+            let frames = (remaining / plan.vtk_every).ceil() + 1.0;
+            bytes += frames * 2.0 * (6.0 * 8.0 * cells + 17.0 * 8.0 * particles);
+        }
+        if plan.writers.contains(&Writer::Checkpoint) {
+            bytes += 2.0 * checkpoint::encoded_len(&self.state()) as f64;
+        }
+        bytes as u64
+    }
+
+    /// Write the current state as the checkpoint of the output directory; its path.
+    pub fn write_checkpoint(&self) -> Result<PathBuf, RunError> {
+        self.write_state(&self.state())
+    }
+
+    fn write_state(&self, state: &SimulationState) -> Result<PathBuf, RunError> {
+        let Some(writers) = &self.writers else {
+            return Err(RunError::Output(
+                "no output directory to write a checkpoint to".into(),
+            ));
+        };
+        let directory = &writers.plan.directory;
+        checkpoint::write(directory, &checkpoint::encode(state)).map_err(|error| {
+            RunError::Output(format!(
+                "cannot write the checkpoint in {}: {error}",
+                checkpoint::folder(directory).display()
+            ))
+        })?;
+        Ok(checkpoint::latest(directory))
+    }
+
+    fn checkpoints_enabled(&self) -> bool {
+        self.writers
+            .as_ref()
+            .is_some_and(|writers| writers.plan.writers.contains(&Writer::Checkpoint))
+    }
+
+    /// The signal that asked the run to stop, if any.
+    fn interrupted(&self) -> Option<i32> {
+        self.interrupt
+            .as_ref()
+            .map(|signal| signal.load(Ordering::SeqCst))
+            .filter(|&signal| signal != 0)
+            .map(|signal| signal as i32)
+    }
+
+    /// Write a checkpoint when one is due by simulated or wall-clock time.
+    fn checkpoint_if_due(&mut self, last_checkpoint: &mut Instant) -> Result<(), RunError> {
+        if !self.checkpoints_enabled() {
+            return Ok(());
+        }
+        let time = self.model.fluid.time;
+        let writers = self.writers.as_mut().expect("checkpoints need writers");
+        let by_time = time >= writers.next_checkpoint - 1e-9 * writers.next_checkpoint.abs();
+        let by_wall =
+            last_checkpoint.elapsed().as_secs_f64() >= writers.plan.checkpoint_wall_seconds;
+        if !(by_time || by_wall) {
+            return Ok(());
+        }
+        if let Some(every) = writers.plan.checkpoint_every {
+            writers.next_checkpoint = next_multiple(every, time * (1.0 + 1e-12));
+        }
+        self.write_checkpoint()?;
+        *last_checkpoint = Instant::now();
+        Ok(())
+    }
+
+    /// The largest advective rate sum_d |u_d|/h_d of the current state (1/s), cached per step.
+    fn advective_rate(&mut self) -> f64 {
+        *self
+            .advective_rate
+            .get_or_insert_with(|| self.model.fluid.max_advective_rate())
+    }
+
+    /// The next step size at the current state.
+    fn choose_dt(&mut self) -> f64 {
+        match self.policy {
+            StepPolicy::Fixed(dt) => dt,
+            StepPolicy::Auto { cfl, max_dt } => {
+                let rate = self.advective_rate();
+                let grid = &self.model.fluid.grid;
+                let advective = if rate > 0.0 {
+                    cfl / rate
+                } else {
+                    f64::INFINITY
+                };
+                let inverse_h2: f64 = grid.h.iter().map(|h| 1.0 / (h * h)).sum();
+                let viscous = 0.9 / (4.0 * self.model.fluid.max_total_viscosity() * inverse_h2);
+                let growth = self.model.previous_dt.map_or(f64::INFINITY, |dt| 1.2 * dt);
+                advective.min(viscous).min(max_dt).min(growth)
+            }
+        }
+    }
+
+    /// The step that the next call of [`Simulation::step_towards`] takes towards `target`.
+    fn next_dt(&mut self, target: f64) -> f64 {
+        let dt = self.choose_dt();
+        let remaining = target - self.model.fluid.time;
+        if remaining <= dt * (1.0 + 1e-9) {
+            remaining
+        } else {
+            dt
+        }
+    }
+
+    /// Advance one step, landing on `target` (s) when it is within reach; stop on a non-finite
+    /// state or an advective Courant number above 1.
+    pub fn step_towards(&mut self, target: f64) -> Result<f64, RunError> {
+        let dt = self.next_dt(target);
+        let report = self.model.step(dt).map_err(RunError::Pressure)?;
+        let rate = self.model.fluid.max_advective_rate();
+        self.advective_rate = Some(rate);
+        self.guard(rate, dt)?;
+        if let Some(dem_step) = report.dem_step {
+            self.guard_particles(dem_step)?;
+        }
+        self.integrate_period(dt)?;
+        Ok(dt)
+    }
+
+    /// The wall time spent so far in each phase.
+    pub fn phase_times(&self) -> PhaseTimes {
+        PhaseTimes {
+            dem: self
+                .model
+                .dem
+                .as_ref()
+                .map_or_else(DemTimes::default, |dem| dem.times),
+            step: self.model.times,
+        }
+    }
+
+    /// Run the settling stage, if the case has one: the particles settle under gravity (DEM
+    /// only) and the bed is written as a particle file into the output directory.
+    pub fn settle(&mut self) -> Result<Option<SettleReport>, RunError> {
+        let (Some(dem), Some(spec)) = (&mut self.model.dem, &self.settle_spec) else {
+            return Ok(None);
+        };
+        // Coupled grains settle under their buoyant weight, so the bed is at rest in water.
+        let body_acceleration = dem.body_acceleration;
+        if self.model.coupling.is_some() {
+            let p = &dem.particles;
+            let volume: f64 =
+                p.radius.iter().map(|r| r.powi(3)).sum::<f64>() * 4.0 / 3.0 * std::f64::consts::PI;
+            let grain_density = p.mass.iter().sum::<f64>() / volume;
+            let buoyancy = self.model.fluid.parameters.density / grain_density;
+            dem.body_acceleration =
+                [0, 1, 2].map(|d| body_acceleration[d] - buoyancy * dem.gravity[d]);
+        }
+        let report = bed::settle(
+            dem,
+            self.model.dem_dt,
+            spec.damping,
+            spec.tolerance,
+            spec.min_time,
+            spec.max_time,
+        );
+        dem.body_acceleration = body_acceleration;
+        dem.time = 0.0;
+        if let Some(writers) = &self.writers {
+            std::fs::create_dir_all(&writers.plan.directory).map_err(|error| {
+                RunError::Output(format!(
+                    "cannot create {}: {error}",
+                    writers.plan.directory.display()
+                ))
+            })?;
+            let path = writers.plan.directory.join(&spec.output);
+            write_atomic(&path, bed::write_particle_file(&dem.particles).as_bytes()).map_err(
+                |error| RunError::Output(format!("cannot write {}: {error}", path.display())),
+            )?;
+        }
+        Ok(Some(report))
+    }
+
+    /// Run to `end_time`, writing outputs; `report` is called about once a second of wall time.
+    pub fn run(&mut self, report: &mut dyn FnMut(&Progress)) -> Result<RunSummary, RunError> {
+        let start = Instant::now();
+        let start_steps = self.model.fluid.steps;
+        let start_dem_steps = self.model.dem.as_ref().map_or(0, |dem| dem.steps);
+        let start_times = self.phase_times();
+        let cells = self.model.fluid.grid.cell_count() as f64;
+        if let Some(writers) = &self.writers {
+            std::fs::create_dir_all(&writers.plan.directory).map_err(|error| {
+                RunError::Output(format!(
+                    "cannot create output directory {}: {error}",
+                    writers.plan.directory.display()
+                ))
+            })?;
+            write_atomic(
+                &writers.plan.directory.join("case.toml"),
+                writers.plan.resolved_case.as_bytes(),
+            )
+            .map_err(|error| RunError::Output(format!("cannot write case.toml: {error}")))?;
+            if !self.restored
+                && let Err(error) = self.write_outputs(0.0, f64::NAN, 0.0)
+            {
+                return Err(self.fail(error));
+            }
+        }
+        let mut last_report = Instant::now();
+        let mut last_checkpoint = Instant::now();
+        let tolerance = 1e-12 * self.end_time.max(1.0);
+        while self.model.fluid.time < self.end_time - tolerance {
+            let target = match &self.writers {
+                Some(writers) => writers.next_output.min(writers.next_vtk).min(self.end_time),
+                None => self.end_time,
+            };
+            let output_due =
+                self.writers.is_some() && self.next_dt(target) >= target - self.model.fluid.time;
+            let previous_speeds = if output_due {
+                Some(diagnostics::cell_speeds(&self.model.fluid))
+            } else {
+                None
+            };
+            self.keep_last_good();
+            let dt = match self.step_towards(target) {
+                Ok(dt) => dt,
+                Err(error) => return Err(self.fail(error)),
+            };
+            if let Some(previous) = previous_speeds {
+                let rate = diagnostics::convergence_rate(
+                    &previous,
+                    &diagnostics::cell_speeds(&self.model.fluid),
+                );
+                if let Err(error) = self.write_outputs(dt, rate, start.elapsed().as_secs_f64()) {
+                    return Err(self.fail(error));
+                }
+            }
+            if let Some(signal) = self.interrupted() {
+                let checkpoint = self.write_checkpoint()?;
+                return Err(RunError::Interrupted {
+                    signal,
+                    time: self.model.fluid.time,
+                    checkpoint,
+                });
+            }
+            self.checkpoint_if_due(&mut last_checkpoint)?;
+            if last_report.elapsed().as_secs_f64() >= 1.0 {
+                last_report = Instant::now();
+                let wall = start.elapsed().as_secs_f64();
+                report(&Progress {
+                    time: self.model.fluid.time,
+                    end_time: self.end_time,
+                    steps: self.model.fluid.steps,
+                    wall_seconds: wall,
+                    cell_steps_per_second: (self.model.fluid.steps - start_steps) as f64 * cells
+                        / wall,
+                });
+            }
+        }
+        if self.checkpoints_enabled() {
+            self.write_checkpoint()?;
+        }
+        let wall_seconds = start.elapsed().as_secs_f64();
+        let steps = self.model.fluid.steps - start_steps;
+        let cost = RunCost {
+            wall_seconds,
+            fluid_steps: steps,
+            dem_steps: self.model.dem.as_ref().map_or(0, |dem| dem.steps) - start_dem_steps,
+            phases: self.phase_times().since(&start_times, wall_seconds),
+        };
+        if let Err(error) = self.write_final_outputs(&cost) {
+            return Err(self.fail(error));
+        }
+        Ok(RunSummary {
+            steps,
+            wall_seconds,
+            cell_steps_per_second: steps as f64 * cells / wall_seconds.max(1e-9),
+        })
+    }
+}
+
+/// The first multiple `n * interval` (n = 1, 2, ...) above `time`: output times computed this
+/// way are the same in every run, however it was split by restarts (a running sum drifts).
+fn next_multiple(interval: f64, time: f64) -> f64 {
+    let mut n = (time / interval).floor().max(0.0) + 1.0;
+    while n * interval <= time {
+        n += 1.0;
+    }
+    while n > 1.0 && (n - 1.0) * interval > time {
+        n -= 1.0;
+    }
+    n * interval
+}
+
+/// The current in the column (m/s): the plane-averaged velocity of the top fluid layer less
+/// the free stream U0(t).
+fn measured_current(model: &FluidModel, body_force: &BodyForce) -> f64 {
+    let lid = diagnostics::plane_average(model, &model.velocity[0], model.grid.n[2]);
+    lid - body_force.free_stream(model.time).unwrap_or(0.0)
+}

@@ -1,0 +1,122 @@
+//! The coupled model: the fluid, the grains, their coupling and the forcing, and one step of
+//! all of them together, `CoupledModel::step(dt)` (Oceananigans' `Model`: state and physics,
+//! no clock policy, no guards, no files). The `Simulation` around it chooses the steps, checks
+//! them and writes the outputs.
+//!
+//! One step of `dt` (s), with the forcing taken at the step's midpoint t + dt/2:
+//! 1. the held current's controller (if any) sets its share of the driving acceleration;
+//! 2. the coupling spreads the grains onto the grid (porosity, drag coefficients, exchange);
+//! 3. the fluid takes its step (predictor and projection) under a(t + dt/2);
+//! 4. the coupling interpolates the new fluid to the grains;
+//! 5. the grains take whole DEM sub-steps of at most `dem_dt` covering dt;
+//! 6. the coupling books the momentum the grains exchanged; the grains are re-sorted in space
+//!    when due.
+
+use std::time::Instant;
+
+use crate::coupling::Coupling;
+use crate::fluid::FluidModel;
+use crate::fluid::pressure::SolveFailure;
+use crate::forcing::{BodyForce, CurrentControl};
+use crate::particles::DemModel;
+
+use super::{StepTimes, measured_current};
+
+/// Fluid, grains, coupling and forcing.
+pub struct CoupledModel {
+    /// The fluid.
+    pub fluid: FluidModel,
+    /// The particles, when the case has any.
+    pub dem: Option<DemModel>,
+    /// The coupling of particles and fluid, when the case has a `[coupling]`.
+    pub coupling: Option<Coupling>,
+    /// The driving acceleration a(t).
+    pub body_force: BodyForce,
+    /// The controller of a held mean current, when the case has `forcing.current`.
+    pub current: Option<CurrentControl>,
+    /// DEM step (s): the fluid step is split into whole DEM sub-steps no longer than this.
+    pub dem_dt: f64,
+    /// The previous fluid step (s), for the coupling's time-level extrapolation.
+    pub previous_dt: Option<f64>,
+    /// Wall time spent in the fluid step and in the coupling so far (s); the DEM's phases are
+    /// in `dem.times`.
+    pub times: StepTimes,
+}
+
+/// What one step reports for the time-step policy and the guards.
+#[derive(Clone, Copy, Debug)]
+pub struct StepReport {
+    /// The DEM sub-step taken (s), when there are grains.
+    pub dem_step: Option<f64>,
+}
+
+impl CoupledModel {
+    /// A fluid-only model under `body_force`.
+    pub fn new(fluid: FluidModel, body_force: BodyForce) -> CoupledModel {
+        CoupledModel {
+            fluid,
+            dem: None,
+            coupling: None,
+            body_force,
+            current: None,
+            dem_dt: f64::INFINITY,
+            previous_dt: None,
+            times: StepTimes::default(),
+        }
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.fluid.time
+    }
+
+    /// Advance everything by `dt` (s); fails only where the pressure solve does.
+    pub fn step(&mut self, dt: f64) -> Result<StepReport, SolveFailure> {
+        let midpoint = self.fluid.time + 0.5 * dt;
+        let held_current = match &mut self.current {
+            Some(control) => control.advance(measured_current(&self.fluid, &self.body_force), dt),
+            None => 0.0,
+        };
+        let acceleration = self.body_force.acceleration(midpoint) + held_current;
+        let start = Instant::now();
+        if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
+            coupling.before_fluid_step(&mut self.fluid, dem, dt, self.previous_dt);
+        }
+        let fluid_start = Instant::now();
+        self.fluid.step(
+            dt,
+            self.body_force.fluid_acceleration(midpoint) + held_current,
+        )?;
+        self.previous_dt = Some(dt);
+        let fluid_end = Instant::now();
+        self.times.fluid += (fluid_end - fluid_start).as_secs_f64();
+        if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
+            // The hydrostatic pressure balances gravity's bed-normal part only: along a slope
+            // the weight is not a pressure gradient (the grains feel it through dem.gravity).
+            let hydrostatic = [0.0, 0.0, dem.gravity[2]];
+            coupling.after_fluid_step(&self.fluid, dem, acceleration, hydrostatic, dt);
+        }
+        let particles_start = Instant::now();
+        self.times.coupling +=
+            (fluid_start - start).as_secs_f64() + (particles_start - fluid_end).as_secs_f64();
+        let dem_step = self.advance_particles(dt);
+        let particles_end = Instant::now();
+        if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
+            coupling.after_particles(&self.fluid, dem, dt);
+        }
+        self.times.coupling += particles_end.elapsed().as_secs_f64();
+        if let Some(dem) = &mut self.dem {
+            dem.sort_spatially_if_due();
+        }
+        Ok(StepReport { dem_step })
+    }
+
+    /// Whole DEM sub-steps of at most `dem_dt` over one fluid step of `dt` (s); the sub-step.
+    fn advance_particles(&mut self, dt: f64) -> Option<f64> {
+        let dem = self.dem.as_mut()?;
+        let substeps = (dt / self.dem_dt * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+        let h = dt / substeps as f64;
+        dem.advance(h, substeps);
+        Some(h)
+    }
+}

@@ -1,0 +1,706 @@
+//! The simulation's output writers: `series.csv` (with the sediment diagnostics),
+//! `profiles.nc`, the VTK frames, `periods.csv`, and at the end the final particles, the
+//! summary and the figures. Every file is written atomically (`output::write_atomic`).
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::case::schema::Writer;
+use crate::coupling::Coupling;
+use crate::diagnostics::summary::{FlowSummary, FreeStream, SedimentSample, Summary};
+use crate::diagnostics::{self, sediment};
+use crate::fluid::FluidModel;
+use crate::forcing::{BodyForce, CurrentControl, Forcing};
+use crate::formulae::Sediment;
+use crate::output::netcdf::{self, ProfileVariable};
+use crate::output::vtk::{self, CellArray};
+use crate::output::{Column, CsvSeries, write_atomic};
+use crate::particles::bed;
+use crate::particles::{DemModel, Particles};
+
+use super::{RunError, Simulation, measured_current, next_multiple};
+
+impl Simulation {
+    /// Book the step into the period integrals; a completed period goes to `periods.csv`.
+    pub(super) fn integrate_period(&mut self, dt: f64) -> Result<(), RunError> {
+        let (Some(integrals), Some(dem)) = (&mut self.period_integrals, &self.model.dem) else {
+            return Ok(());
+        };
+        let grid = &self.model.fluid.grid;
+        let transport = sediment::transport_rate(&dem.particles, grid.size[0] * grid.size[1]);
+        let time = self.model.fluid.time;
+        let free_stream = self
+            .model
+            .body_force
+            .free_stream(time - 0.5 * dt)
+            .unwrap_or(0.0);
+        let Some(summary) = integrals.step(time, dt, transport, free_stream) else {
+            return Ok(());
+        };
+        self.period_summaries.push(summary);
+        if let Some(writers) = &mut self.writers {
+            let scale = transport_scale(&self.model.fluid, dem);
+            let row = [
+                Column::new("period", "-", summary.index as f64),
+                Column::new("time_end", "s", time),
+                Column::new("net_q_s", "m^2/s", summary.net_transport),
+                Column::new("net_phi", "-", summary.net_transport / scale),
+                Column::new("q_s_lag_degrees", "degree", summary.transport_lag_degrees),
+                Column::new("max_delta_s", "m", summary.max_thickness),
+                Column::new("max_erosion_depth", "m", summary.max_erosion),
+            ];
+            let path = writers.plan.directory.join("periods.csv");
+            writers
+                .periods
+                .append(&path, &row)
+                .map_err(|error| RunError::Output(format!("cannot write periods.csv: {error}")))?;
+        }
+        Ok(())
+    }
+
+    /// The files written once at the end: the final particles, the summary and the plots.
+    pub(super) fn write_final_outputs(&self, cost: &RunCost) -> Result<(), RunError> {
+        if let (Some(dem), Some(writers)) = (&self.model.dem, &self.writers) {
+            let path = writers.plan.directory.join("particles_final.csv");
+            write_atomic(&path, bed::write_particle_file(&dem.particles).as_bytes()).map_err(
+                |error| RunError::Output(format!("cannot write particles_final.csv: {error}")),
+            )?;
+        }
+        self.write_summary(cost)?;
+        if let Some(writers) = &self.writers
+            && writers.plan.writers.contains(&Writer::Plots)
+        {
+            crate::output::figures::plot_run(&writers.plan.directory).map_err(RunError::Output)?;
+        }
+        Ok(())
+    }
+
+    /// Write `summary.md` and `summary.json` for a run with outputs: the sheet-flow summary
+    /// with particles, the flow summary without.
+    pub(super) fn write_summary(&self, cost: &RunCost) -> Result<(), RunError> {
+        let Some(writers) = &self.writers else {
+            return Ok(());
+        };
+        let Some(dem) = &self.model.dem else {
+            let model = &self.model.fluid;
+            let summary = FlowSummary {
+                time: model.time,
+                bulk_velocity: diagnostics::mean_velocity(model),
+                wall_stress: diagnostics::bottom_shear_stress(model),
+                density: model.parameters.density,
+                kinematic_viscosity: model.parameters.kinematic_viscosity(),
+                depth: model.grid.size[2],
+                max_divergence: model.max_divergence(),
+                wall_seconds: cost.wall_seconds,
+                cell_steps_per_second: cost.fluid_steps as f64 * model.grid.cell_count() as f64
+                    / cost.wall_seconds.max(1e-9),
+                phase_seconds: cost.phases.clone(),
+            };
+            return write_summary_files(
+                &writers.plan.directory,
+                summary.markdown(),
+                summary.json(),
+            );
+        };
+        let (wall_seconds, dem_steps) = (cost.wall_seconds, cost.dem_steps);
+        let particles = &dem.particles;
+        let (d50, grain_density) = mobile_grain_size_and_density(particles);
+        let d90 = mobile_diameter_percentile(particles, 0.9);
+        let sediment = Sediment {
+            d50,
+            d90,
+            grain_density,
+            fluid_density: self.model.fluid.parameters.density,
+            kinematic_viscosity: self.model.fluid.parameters.kinematic_viscosity(),
+            gravity: dem.gravity[2].abs(),
+        };
+        let free_stream = match self.model.body_force.forcing {
+            Forcing::Sinusoidal {
+                amplitude, period, ..
+            } => Some(FreeStream {
+                mean: 0.0,
+                u1: amplitude,
+                u2: 0.0,
+                period,
+            }),
+            Forcing::Stokes2 { u1, u2, period, .. } => Some(FreeStream {
+                mean: 0.0,
+                u1,
+                u2,
+                period,
+            }),
+            _ => None,
+        };
+        let mut summary = Summary::new(
+            sediment,
+            &writers.sediment_samples,
+            &self.period_summaries,
+            writers.plan.spin_up_periods,
+            free_stream,
+            wall_seconds,
+            dem_steps as f64 * particles.len() as f64 / wall_seconds.max(1e-9),
+        );
+        summary.phase_seconds = cost.phases.clone();
+        let directory = &writers.plan.directory;
+        if let Some(lag) = &writers.concentration_lag {
+            let mut table = CsvSeries::default();
+            let path = directory.join("phase_lags.csv");
+            for (k, (mean, lag)) in lag.lags().into_iter().enumerate() {
+                let row = [
+                    Column::new("z", "m", self.model.fluid.grid.z_centre(k + 1)),
+                    Column::new("c_mean", "-", mean),
+                    Column::new("c_lag_degrees", "degree", lag),
+                ];
+                table.append(&path, &row).map_err(|error| {
+                    RunError::Output(format!("cannot write phase_lags.csv: {error}"))
+                })?;
+            }
+        }
+        write_summary_files(directory, summary.markdown(), summary.json())
+    }
+
+    /// Write the outputs that are due at the current time.
+    pub(super) fn write_outputs(
+        &mut self,
+        dt: f64,
+        convergence_rate: f64,
+        wall: f64,
+    ) -> Result<(), RunError> {
+        let model = &self.model.fluid;
+        let time = model.time;
+        let Some(writers) = &mut self.writers else {
+            return Ok(());
+        };
+        let io_error = |what: &str, error: std::io::Error| {
+            RunError::Output(format!("cannot write {what}: {error}"))
+        };
+        let directory = writers.plan.directory.clone();
+        let slack = 1e-9 * writers.plan.every;
+        if time >= writers.next_output - slack {
+            writers.next_output = next_multiple(writers.plan.every, time + slack);
+            if writers.plan.writers.contains(&Writer::Series) {
+                let mut row = vec![
+                    Column::new("time", "s", time),
+                    Column::new("step", "-", model.steps as f64),
+                    Column::new("dt", "s", dt),
+                    Column::new("u_mean", "m/s", diagnostics::mean_velocity(model)),
+                ];
+                if writers.has_free_stream {
+                    let free_stream = self.model.body_force.free_stream(time).unwrap_or(f64::NAN);
+                    row.push(Column::new("u_free_stream", "m/s", free_stream));
+                }
+                if let Some(control) = &self.model.current {
+                    let acceleration = writers.column.current_acceleration(time, control.impulse());
+                    row.extend([
+                        Column::new(
+                            "u_current",
+                            "m/s",
+                            measured_current(model, &self.model.body_force),
+                        ),
+                        Column::new("a_current", "m/s^2", acceleration),
+                    ]);
+                }
+                if let Some(dem) = &self.model.dem {
+                    let statistics = dem.statistics;
+                    let mobile = dem.particles.mobile_count().max(1) as f64;
+                    let mean = dem.particles.mean_mobile_velocity();
+                    let sediment = sediment_row(
+                        model,
+                        dem,
+                        self.model.coupling.as_ref(),
+                        &self.model.body_force,
+                        self.model
+                            .current
+                            .as_ref()
+                            .map_or(0.0, CurrentControl::impulse),
+                        &mut writers.column,
+                    );
+                    if let Some(integrals) = &mut self.period_integrals {
+                        integrals.observe_levels(sediment.thickness, sediment.erosion_depth);
+                    }
+                    writers.sediment_samples.push(SedimentSample {
+                        time,
+                        transport: sediment.transport,
+                        shields: sediment.shields,
+                        thickness: sediment.thickness,
+                        erosion: sediment.erosion_depth,
+                    });
+                    let contacts = statistics.pair_contacts + statistics.wall_contacts;
+                    row.extend(sediment.columns());
+                    row.extend([
+                        Column::new("u_s_mean", "m/s", mean[0]),
+                        Column::new("w_s_mean", "m/s", mean[2]),
+                        Column::new("particle_ke", "J", dem.particles.kinetic_energy()),
+                        Column::new("max_overlap", "-", statistics.max_relative_overlap),
+                        Column::new("contacts", "-", contacts as f64),
+                        Column::new(
+                            "coordination_number",
+                            "-",
+                            2.0 * statistics.pair_contacts as f64 / mobile,
+                        ),
+                    ]);
+                }
+                row.extend([
+                    Column::new("max_divergence", "1/s", model.max_divergence()),
+                    Column::new("kinetic_energy", "J", diagnostics::kinetic_energy(model)),
+                    Column::new("convergence_rate", "m/s", convergence_rate),
+                    Column::new("tau_bottom", "Pa", diagnostics::bottom_shear_stress(model)),
+                    Column::new("cfl", "-", model.max_advective_rate() * dt),
+                    Column::new(
+                        "pressure_iterations",
+                        "-",
+                        model.last_solve.iterations as f64,
+                    ),
+                    Column::new("wall_time", "s", wall),
+                ]);
+                writers
+                    .series
+                    .append(&directory.join("series.csv"), &row)
+                    .map_err(|error| io_error("series.csv", error))?;
+            }
+            if writers.plan.writers.contains(&Writer::Profiles) {
+                writers.profile_times.push(time);
+                let mut rows = vec![
+                    diagnostics::velocity_profile(model),
+                    diagnostics::profile(model, &model.pressure),
+                ];
+                match &self.model.dem {
+                    Some(dem) => {
+                        let grains = sediment::grain_profiles(&model.grid, &dem.particles);
+                        rows.extend([
+                            grains.concentration,
+                            grains.velocity,
+                            grains.flux,
+                            grains.temperature,
+                        ]);
+                    }
+                    None => rows.push(diagnostics::solid_fraction_profile(model)),
+                }
+                writers.profile_rows.resize(rows.len(), Vec::new());
+                for (variable, row) in writers.profile_rows.iter_mut().zip(rows) {
+                    variable.push(row);
+                }
+                let heights: Vec<f64> = (1..=model.grid.n[2])
+                    .map(|k| model.grid.z_centre(k))
+                    .collect();
+                let variables: Vec<ProfileVariable> = PROFILE_VARIABLES
+                    .iter()
+                    .zip(&writers.profile_rows)
+                    .map(|((name, units, long_name), rows)| ProfileVariable {
+                        name: name.to_string(),
+                        units: units.to_string(),
+                        long_name: long_name.to_string(),
+                        rows: rows.clone(),
+                    })
+                    .collect();
+                let bytes = netcdf::encode(
+                    "sheetflow plane-averaged profiles",
+                    &writers.profile_times,
+                    &heights,
+                    &variables,
+                );
+                write_atomic(&directory.join("profiles.nc"), &bytes)
+                    .map_err(|error| io_error("profiles.nc", error))?;
+                if let Some(averager) = &mut writers.phase_average {
+                    let latest: Vec<Vec<f64>> = writers
+                        .profile_rows
+                        .iter()
+                        .map(|rows| rows.last().cloned().unwrap_or_default())
+                        .collect();
+                    averager.add(time, &latest);
+                    if let (Some(lag), Some(concentration)) =
+                        (&mut writers.concentration_lag, latest.get(2))
+                    {
+                        let free_stream = self.model.body_force.free_stream(time).unwrap_or(0.0);
+                        lag.add(time, concentration, free_stream);
+                    }
+                    let averages = averager.averages(latest.len(), heights.len());
+                    let variables: Vec<ProfileVariable> = PROFILE_VARIABLES
+                        .iter()
+                        .zip(averages)
+                        .map(|((name, units, long_name), rows)| ProfileVariable {
+                            name: name.to_string(),
+                            units: units.to_string(),
+                            long_name: format!("phase-averaged {long_name}"),
+                            rows,
+                        })
+                        .collect();
+                    let phases = averager.phases();
+                    let axis = netcdf::Axis {
+                        name: "phase",
+                        units: "degree",
+                        long_name: "phase of the forcing period (bin centre)",
+                        values: &phases,
+                    };
+                    let bytes = netcdf::encode_on(
+                        "sheetflow phase-averaged profiles",
+                        &axis,
+                        &heights,
+                        &variables,
+                    );
+                    write_atomic(&directory.join("phase_averages.nc"), &bytes)
+                        .map_err(|error| io_error("phase_averages.nc", error))?;
+                }
+            }
+        }
+        let vtk_slack = 1e-9 * writers.plan.vtk_every;
+        if writers.plan.writers.contains(&Writer::Vtk) && time >= writers.next_vtk - vtk_slack {
+            writers.next_vtk = next_multiple(writers.plan.vtk_every, time + vtk_slack);
+            let vtk_directory = directory.join("vtk");
+            std::fs::create_dir_all(&vtk_directory).map_err(|error| io_error("vtk/", error))?;
+            let name = format!("fluid_{:06}.vti", writers.vtk_entries.len());
+            let bytes = fluid_image(model);
+            write_atomic(&vtk_directory.join(&name), &bytes)
+                .map_err(|error| io_error(&name, error))?;
+            writers.vtk_entries.push((time, name));
+            if let Some(dem) = &self.model.dem {
+                let name = format!("particles_{:06}.vtu", writers.particle_vtk_entries.len());
+                write_atomic(&vtk_directory.join(&name), &particle_points(dem))
+                    .map_err(|error| io_error(&name, error))?;
+                writers.particle_vtk_entries.push((time, name));
+                write_atomic(
+                    &vtk_directory.join("particles.pvd"),
+                    &vtk::encode_collection(&writers.particle_vtk_entries),
+                )
+                .map_err(|error| io_error("particles.pvd", error))?;
+            }
+            write_atomic(
+                &vtk_directory.join("fluid.pvd"),
+                &vtk::encode_collection(&writers.vtk_entries),
+            )
+            .map_err(|error| io_error("fluid.pvd", error))?;
+        }
+        Ok(())
+    }
+}
+
+/// sqrt((s - 1) g D50^3) of the mobile grains (m^2/s): q_s = Phi times this.
+fn transport_scale(model: &FluidModel, dem: &DemModel) -> f64 {
+    let (d50, grain_density) = mobile_grain_size_and_density(&dem.particles);
+    let rho = model.parameters.density;
+    ((grain_density - rho) / rho * dem.gravity[2].abs() * d50.powi(3)).sqrt()
+}
+
+/// Median diameter (m) and mean density (kg/m^3) of the mobile grains.
+fn mobile_grain_size_and_density(particles: &Particles) -> (f64, f64) {
+    let (mass, volume) =
+        (0..particles.len())
+            .filter(|&i| !particles.fixed[i])
+            .fold((0.0, 0.0), |(m, v), i| {
+                (
+                    m + particles.mass[i],
+                    v + 4.0 / 3.0 * std::f64::consts::PI * particles.radius[i].powi(3),
+                )
+            });
+    (mobile_diameter_percentile(particles, 0.5), mass / volume)
+}
+
+/// The diameter (m) below which the fraction `fraction` of the mobile grains lie, by count
+/// (NaN without mobile grains).
+fn mobile_diameter_percentile(particles: &Particles, fraction: f64) -> f64 {
+    let mut diameters: Vec<f64> = (0..particles.len())
+        .filter(|&i| !particles.fixed[i])
+        .map(|i| 2.0 * particles.radius[i])
+        .collect();
+    diameters.sort_by(f64::total_cmp);
+    let index =
+        ((fraction * diameters.len() as f64) as usize).min(diameters.len().saturating_sub(1));
+    diameters.get(index).copied().unwrap_or(f64::NAN)
+}
+
+/// What the sediment diagnostics keep between outputs.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
+pub(super) struct ColumnState {
+    /// Time (s) and x momentum (kg m/s) at the last output: of fluid, mobile grains and owed
+    /// exchange in the whole column, and of the part above the reference level; and the
+    /// integrated acceleration of a held current (m/s).
+    previous: Option<(f64, f64, f64, f64)>,
+    /// Still-bed level at the first output (m): the reference of the erosion depth and the level
+    /// at which `tau_bed` is taken.
+    initial_still_bed: Option<f64>,
+    /// Time (s) and integrated acceleration (m/s) of a held current at the last output.
+    current_impulse: Option<(f64, f64)>,
+}
+
+/// What a run cost, for its summary.
+pub(super) struct RunCost {
+    pub(super) wall_seconds: f64,
+    pub(super) fluid_steps: u64,
+    pub(super) dem_steps: u64,
+    /// Wall time by phase (s), as `PhaseTimes::since` names them.
+    pub(super) phases: Vec<(&'static str, f64)>,
+}
+
+/// Writes `summary.md` and `summary.json` into `directory`.
+fn write_summary_files(directory: &Path, markdown: String, json: String) -> Result<(), RunError> {
+    for (name, text) in [("summary.md", markdown), ("summary.json", json)] {
+        write_atomic(&directory.join(name), text.as_bytes())
+            .map_err(|error| RunError::Output(format!("cannot write {name}: {error}")))?;
+    }
+    Ok(())
+}
+
+/// Mean of the body-force acceleration over [start, end] (m/s^2), by the midpoint rule.
+fn mean_acceleration(body_force: &BodyForce, start: f64, end: f64) -> f64 {
+    let samples = 16;
+    (0..samples)
+        .map(|s| body_force.acceleration(start + (s as f64 + 0.5) / samples as f64 * (end - start)))
+        .sum::<f64>()
+        / samples as f64
+}
+
+/// The sediment diagnostics of `series.csv`: q_s, Phi, tau_column, tau_bed, theta, still bed, sheet
+/// top, delta_s, erosion depth (docs/theory.md §4). Both stresses come from momentum balances over
+/// the interval since the last output, with P_x the x momentum of fluid, mobile grains and the
+/// exchange still owed, and the driving pressure gradient `rho a` acting on fluid and grains
+/// alike (model A):
+/// - `tau_column = (rho a (V_box - V_fixed) - dP_x/dt) / A`: the stress the floor and the fixed
+///   grains exert on everything that moves, which includes the driving gradient's push on the
+///   grains of the resting bed;
+/// - `tau_bed = rho a (L_z - z_b) - dP_x(z > z_b)/dt / A`, the total (fluid, granular and
+///   Reynolds) shear stress at the initial still-bed level z_b: the bed shear stress of the
+///   momentum-integral method of the tunnel experiments (Jensen et al. 1989; Dohmen-Janssen 1999),
+///   and the one `theta` uses.
+///
+/// On a slope both add the along-slope weight of what lies above: `g S (rho V_fluid + M_grains)
+/// / A`.
+fn sediment_row(
+    model: &FluidModel,
+    dem: &DemModel,
+    coupling: Option<&Coupling>,
+    body_force: &BodyForce,
+    current_impulse: f64,
+    column: &mut ColumnState,
+) -> SedimentRow {
+    let grid = &model.grid;
+    let particles = &dem.particles;
+    let area = grid.size[0] * grid.size[1];
+    let q_s = sediment::transport_rate(particles, area);
+    let (d50, grain_density) = mobile_grain_size_and_density(particles);
+    let fixed_volume: f64 = (0..particles.len())
+        .filter(|&i| particles.fixed[i])
+        .map(|i| 4.0 / 3.0 * std::f64::consts::PI * particles.radius[i].powi(3))
+        .sum();
+    let rho = model.parameters.density;
+    let reduced_density = grain_density - rho;
+    let gravity = dem.gravity[2].abs();
+    let phi = q_s / transport_scale(model, dem);
+    let heights: Vec<f64> = (1..=grid.n[2]).map(|k| grid.z_centre(k)).collect();
+    let levels = sediment::sheet_levels(&heights, &sediment::grain_profiles(grid, particles));
+    let reference = *column.initial_still_bed.get_or_insert(levels.still_bed);
+    let momentum = diagnostics::fluid_momentum(model)
+        + particles.momentum()[0]
+        + coupling.map_or(0.0, |coupling| coupling.owed_momentum()[0]);
+    let momentum_above = diagnostics::fluid_momentum_above(model, reference)
+        + sediment::grain_momentum_above(particles, reference)
+        + coupling.map_or(0.0, |coupling| {
+            coupling.owed_momentum_above(grid, reference)
+        });
+    let time = model.time;
+    let box_volume = area * grid.size[2];
+    // Along a slope each phase is pulled by its own weight: fluid mass plus grain mass.
+    let slope_gravity = dem.gravity[0];
+    let mobile_mass: f64 = (0..particles.len())
+        .filter(|&i| !particles.fixed[i])
+        .map(|i| particles.mass[i])
+        .sum();
+    let mobile_volume = sediment::grain_mass_and_volume_above(particles, f64::NEG_INFINITY).1;
+    let weight =
+        slope_gravity * (rho * (box_volume - fixed_volume - mobile_volume) + mobile_mass) / area;
+    let (mass_above, volume_above) = sediment::grain_mass_and_volume_above(particles, reference);
+    let weight_above = slope_gravity
+        * (rho * ((grid.size[2] - reference) * area - volume_above) + mass_above)
+        / area;
+    let (tau_column, tau_bed) = match column.previous {
+        Some((start, previous, previous_above, previous_impulse)) if time > start => {
+            let acceleration = mean_acceleration(body_force, start, time)
+                + (current_impulse - previous_impulse) / (time - start);
+            let interval = time - start;
+            (
+                (rho * acceleration * (box_volume - fixed_volume)
+                    - (momentum - previous) / interval)
+                    / area
+                    + weight,
+                rho * acceleration * (grid.size[2] - reference) + weight_above
+                    - (momentum_above - previous_above) / interval / area,
+            )
+        }
+        _ => (f64::NAN, f64::NAN),
+    };
+    column.previous = Some((time, momentum, momentum_above, current_impulse));
+    SedimentRow {
+        transport: q_s,
+        einstein_number: phi,
+        tau_column,
+        tau_bed,
+        shields: tau_bed / (reduced_density * gravity * d50),
+        still_bed: levels.still_bed,
+        sheet_top: levels.sheet_top,
+        thickness: levels.thickness(),
+        erosion_depth: reference - levels.still_bed,
+    }
+}
+
+/// The sediment diagnostics of one output of `series.csv` (docs/theory.md §4).
+struct SedimentRow {
+    /// Volumetric transport rate q_s (m^2/s).
+    transport: f64,
+    /// Einstein number Phi = q_s / sqrt((s - 1) g D^3) (-).
+    einstein_number: f64,
+    /// Stress on the floor under everything that moves (Pa).
+    tau_column: f64,
+    /// Stress at the initial still-bed level (Pa).
+    tau_bed: f64,
+    /// Shields number from `tau_bed` (-).
+    shields: f64,
+    /// Still-bed level (m).
+    still_bed: f64,
+    /// Top of the sheet layer (m).
+    sheet_top: f64,
+    /// Sheet-layer thickness delta_s (m).
+    thickness: f64,
+    /// Erosion depth below the initial still bed (m).
+    erosion_depth: f64,
+}
+
+/// The particles as VTK points: id, diameter, velocity, angular velocity, fixed.
+fn particle_points(dem: &DemModel) -> Vec<u8> {
+    let p = &dem.particles;
+    let mut arrays = vec![
+        vtk::PointArray::Integer {
+            name: "id",
+            values: p.id.iter().map(|&id| id as i64).collect(),
+        },
+        vtk::PointArray::Float {
+            name: "diameter",
+            components: 1,
+            values: p.radius.iter().map(|r| 2.0 * r).collect(),
+        },
+        vtk::PointArray::Float {
+            name: "velocity",
+            components: 3,
+            values: p.velocity.iter().flatten().copied().collect(),
+        },
+        vtk::PointArray::Float {
+            name: "angular_velocity",
+            components: 3,
+            values: p.angular_velocity.iter().flatten().copied().collect(),
+        },
+        vtk::PointArray::Integer {
+            name: "fixed",
+            values: p.fixed.iter().map(|&f| f as i64).collect(),
+        },
+    ];
+    if let Some(load) = &dem.fluid {
+        arrays.push(vtk::PointArray::Float {
+            name: "fluid_force",
+            components: 3,
+            values: load
+                .external
+                .iter()
+                .zip(&load.exchange_force)
+                .flat_map(|(a, b)| [a[0] + b[0], a[1] + b[1], a[2] + b[2]])
+                .collect(),
+        });
+    }
+    vtk::encode_particles(&p.position, &arrays)
+}
+
+/// The fluid fields at the cell centres as a VTK image.
+fn fluid_image(model: &FluidModel) -> Vec<u8> {
+    let grid = &model.grid;
+    let mut velocity = Vec::with_capacity(3 * grid.cell_count());
+    let mut pressure = Vec::with_capacity(grid.cell_count());
+    let mut porosity = Vec::with_capacity(grid.cell_count());
+    let mut eddy = Vec::with_capacity(grid.cell_count());
+    for k in 1..=grid.n[2] {
+        for j in 1..=grid.n[1] {
+            for i in 1..=grid.n[0] {
+                let n = grid.idx(i, j, k);
+                for d in 0..3 {
+                    velocity
+                        .push(0.5 * (model.velocity[d][n] + model.velocity[d][n - grid.stride[d]]));
+                }
+                pressure.push(model.pressure[n]);
+                porosity.push(model.porosity[n]);
+                eddy.push(model.eddy_viscosity[n]);
+            }
+        }
+    }
+    let arrays = [
+        CellArray {
+            name: "u",
+            components: 3,
+            values: velocity,
+        },
+        CellArray {
+            name: "p",
+            components: 1,
+            values: pressure,
+        },
+        CellArray {
+            name: "eps",
+            components: 1,
+            values: porosity,
+        },
+        CellArray {
+            name: "nu_t",
+            components: 1,
+            values: eddy,
+        },
+    ];
+    vtk::encode_image(grid.n, grid.h, &arrays)
+}
+
+/// Names, units and descriptions of the variables of `profiles.nc`, in writing order: the
+/// first three always; `u_s`, `flux` and `temperature` with particles.
+const PROFILE_VARIABLES: [(&str, &str, &str); 6] = [
+    ("u", "m s-1", "plane-averaged fluid x-velocity"),
+    (
+        "p",
+        "Pa",
+        "plane-averaged dynamic pressure p - p_hydrostatic",
+    ),
+    ("c", "1", "plane-averaged solid volume fraction"),
+    (
+        "u_s",
+        "m s-1",
+        "plane-averaged particle x-velocity (volume-weighted)",
+    ),
+    ("flux", "m s-1", "sediment flux density c * u_s"),
+    (
+        "temperature",
+        "m2 s-2",
+        "granular temperature (velocity variance / 3)",
+    ),
+];
+
+impl ColumnState {
+    /// Mean acceleration (m/s^2) of a held current since the last output (its latest value at
+    /// the first one); books `impulse` at `time`.
+    fn current_acceleration(&mut self, time: f64, impulse: f64) -> f64 {
+        let mean = match self.current_impulse {
+            Some((start, previous)) if time > start => (impulse - previous) / (time - start),
+            _ => f64::NAN,
+        };
+        self.current_impulse = Some((time, impulse));
+        mean
+    }
+}
+
+impl SedimentRow {
+    fn columns(&self) -> [Column; 9] {
+        [
+            Column::new("q_s", "m^2/s", self.transport),
+            Column::new("phi", "-", self.einstein_number),
+            Column::new("tau_column", "Pa", self.tau_column),
+            Column::new("tau_bed", "Pa", self.tau_bed),
+            Column::new("theta", "-", self.shields),
+            Column::new("still_bed", "m", self.still_bed),
+            Column::new("sheet_top", "m", self.sheet_top),
+            Column::new("delta_s", "m", self.thickness),
+            Column::new("erosion_depth", "m", self.erosion_depth),
+        ]
+    }
+}
