@@ -537,9 +537,9 @@ fn print_coupling(case: &case::Case) {
         .map(|d| format!("{:.2}", grid.h[d].max(parameters.kernel_width) / grid.h[d]))
         .collect();
     println!(
-        "coupling         = {:?}, drag {:?}, added mass C_M = {}, lift {}, lubrication {}",
-        parameters.mode,
-        parameters.drag,
+        "coupling         = {}, drag {}, added mass C_M = {}, lift {}, lubrication {}",
+        toml::Value::try_from(parameters.mode).expect("a name"),
+        toml::Value::try_from(parameters.drag).expect("a name"),
         parameters.added_mass,
         parameters.lift,
         case::coupling::lubrication(case).map_or("off".to_string(), |lubrication| format!(

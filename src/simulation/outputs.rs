@@ -21,6 +21,11 @@ use crate::particles::{DemModel, Particles};
 
 use super::{RunError, Simulation, measured_current, next_multiple};
 
+/// The error of a file that could not be written.
+fn io_error(what: &str, error: std::io::Error) -> RunError {
+    RunError::Output(format!("cannot write {what}: {error}"))
+}
+
 impl Simulation {
     /// Book the step into the period integrals; a completed period goes to `periods.csv`.
     pub(super) fn integrate_period(&mut self, dt: f64) -> Result<(), RunError> {
@@ -160,8 +165,47 @@ impl Simulation {
         write_summary_files(directory, summary.markdown(), summary.json())
     }
 
-    /// Write the outputs that are due at the current time.
+    /// Write the outputs that are due at the current time: the series row, the profiles and
+    /// the VTK frames, each on its own schedule.
     pub(super) fn write_outputs(
+        &mut self,
+        dt: f64,
+        convergence_rate: f64,
+        wall: f64,
+    ) -> Result<(), RunError> {
+        let time = self.model.time();
+        let Some(writers) = &mut self.writers else {
+            return Ok(());
+        };
+        let wants = |writer: Writer| writers.plan.writers.contains(&writer);
+        let slack = 1e-9 * writers.plan.every;
+        let output_due = time >= writers.next_output - slack;
+        let vtk_slack = 1e-9 * writers.plan.vtk_every;
+        let vtk_due = wants(Writer::Vtk) && time >= writers.next_vtk - vtk_slack;
+        let (series, profiles) = (
+            output_due && wants(Writer::Series),
+            output_due && wants(Writer::Profiles),
+        );
+        if output_due {
+            writers.next_output = next_multiple(writers.plan.every, time + slack);
+        }
+        if vtk_due {
+            writers.next_vtk = next_multiple(writers.plan.vtk_every, time + vtk_slack);
+        }
+        if series {
+            self.write_series_row(dt, convergence_rate, wall)?;
+        }
+        if profiles {
+            self.write_profiles()?;
+        }
+        if vtk_due {
+            self.write_vtk_frame()?;
+        }
+        Ok(())
+    }
+
+    /// One row of `series.csv` (and the sediment samples the summary averages).
+    fn write_series_row(
         &mut self,
         dt: f64,
         convergence_rate: f64,
@@ -169,208 +213,208 @@ impl Simulation {
     ) -> Result<(), RunError> {
         let model = &self.model.fluid;
         let time = model.time;
-        let Some(writers) = &mut self.writers else {
-            return Ok(());
-        };
-        let io_error = |what: &str, error: std::io::Error| {
-            RunError::Output(format!("cannot write {what}: {error}"))
-        };
+        let writers = self.writers.as_mut().expect("outputs need writers");
         let directory = writers.plan.directory.clone();
-        let slack = 1e-9 * writers.plan.every;
-        if time >= writers.next_output - slack {
-            writers.next_output = next_multiple(writers.plan.every, time + slack);
-            if writers.plan.writers.contains(&Writer::Series) {
-                let mut row = vec![
-                    Column::new("time", "s", time),
-                    Column::new("step", "-", model.steps as f64),
-                    Column::new("dt", "s", dt),
-                    Column::new("u_mean", "m/s", diagnostics::mean_velocity(model)),
-                ];
-                if writers.has_free_stream {
-                    let free_stream = self.model.body_force.free_stream(time).unwrap_or(f64::NAN);
-                    row.push(Column::new("u_free_stream", "m/s", free_stream));
-                }
-                if let Some(control) = &self.model.current {
-                    let acceleration = writers.column.current_acceleration(time, control.impulse());
-                    row.extend([
-                        Column::new(
-                            "u_current",
-                            "m/s",
-                            measured_current(model, &self.model.body_force),
-                        ),
-                        Column::new("a_current", "m/s^2", acceleration),
-                    ]);
-                }
-                if let Some(dem) = &self.model.dem {
-                    let statistics = dem.statistics;
-                    let mobile = dem.particles.mobile_count().max(1) as f64;
-                    let mean = dem.particles.mean_mobile_velocity();
-                    let sediment = sediment_row(
-                        model,
-                        dem,
-                        self.model.coupling.as_ref(),
-                        &self.model.body_force,
-                        self.model
-                            .current
-                            .as_ref()
-                            .map_or(0.0, CurrentControl::impulse),
-                        &mut writers.column,
-                    );
-                    if let Some(integrals) = &mut self.period_integrals {
-                        integrals.observe_levels(sediment.thickness, sediment.erosion_depth);
-                    }
-                    writers.sediment_samples.push(SedimentSample {
-                        time,
-                        transport: sediment.transport,
-                        shields: sediment.shields,
-                        thickness: sediment.thickness,
-                        erosion: sediment.erosion_depth,
-                    });
-                    let contacts = statistics.pair_contacts + statistics.wall_contacts;
-                    row.extend(sediment.columns());
-                    row.extend([
-                        Column::new("u_s_mean", "m/s", mean[0]),
-                        Column::new("w_s_mean", "m/s", mean[2]),
-                        Column::new("particle_ke", "J", dem.particles.kinetic_energy()),
-                        Column::new("max_overlap", "-", statistics.max_relative_overlap),
-                        Column::new("contacts", "-", contacts as f64),
-                        Column::new(
-                            "coordination_number",
-                            "-",
-                            2.0 * statistics.pair_contacts as f64 / mobile,
-                        ),
-                    ]);
-                }
-                row.extend([
-                    Column::new("max_divergence", "1/s", model.max_divergence()),
-                    Column::new("kinetic_energy", "J", diagnostics::kinetic_energy(model)),
-                    Column::new("convergence_rate", "m/s", convergence_rate),
-                    Column::new("tau_bottom", "Pa", diagnostics::bottom_shear_stress(model)),
-                    Column::new("cfl", "-", model.max_advective_rate() * dt),
-                    Column::new(
-                        "pressure_iterations",
-                        "-",
-                        model.last_solve.iterations as f64,
-                    ),
-                    Column::new("wall_time", "s", wall),
+        let mut row = vec![
+            Column::new("time", "s", time),
+            Column::new("step", "-", model.steps as f64),
+            Column::new("dt", "s", dt),
+            Column::new("u_mean", "m/s", diagnostics::mean_velocity(model)),
+        ];
+        if writers.has_free_stream {
+            let free_stream = self.model.body_force.free_stream(time).unwrap_or(f64::NAN);
+            row.push(Column::new("u_free_stream", "m/s", free_stream));
+        }
+        if let Some(control) = &self.model.current {
+            let acceleration = writers.column.current_acceleration(time, control.impulse());
+            row.extend([
+                Column::new(
+                    "u_current",
+                    "m/s",
+                    measured_current(model, &self.model.body_force),
+                ),
+                Column::new("a_current", "m/s^2", acceleration),
+            ]);
+        }
+        if let Some(dem) = &self.model.dem {
+            let statistics = dem.statistics;
+            let mobile = dem.particles.mobile_count().max(1) as f64;
+            let mean = dem.particles.mean_mobile_velocity();
+            let sediment = sediment_row(
+                model,
+                dem,
+                self.model.coupling.as_ref(),
+                &self.model.body_force,
+                self.model
+                    .current
+                    .as_ref()
+                    .map_or(0.0, CurrentControl::impulse),
+                &mut writers.column,
+            );
+            if let Some(integrals) = &mut self.period_integrals {
+                integrals.observe_levels(sediment.thickness, sediment.erosion_depth);
+            }
+            writers.sediment_samples.push(SedimentSample {
+                time,
+                transport: sediment.transport,
+                shields: sediment.shields,
+                thickness: sediment.thickness,
+                erosion: sediment.erosion_depth,
+            });
+            let contacts = statistics.pair_contacts + statistics.wall_contacts;
+            row.extend(sediment.columns());
+            row.extend([
+                Column::new("u_s_mean", "m/s", mean[0]),
+                Column::new("w_s_mean", "m/s", mean[2]),
+                Column::new("particle_ke", "J", dem.particles.kinetic_energy()),
+                Column::new("max_overlap", "-", statistics.max_relative_overlap),
+                Column::new("contacts", "-", contacts as f64),
+                Column::new(
+                    "coordination_number",
+                    "-",
+                    2.0 * statistics.pair_contacts as f64 / mobile,
+                ),
+            ]);
+        }
+        row.extend([
+            Column::new("max_divergence", "1/s", model.max_divergence()),
+            Column::new("kinetic_energy", "J", diagnostics::kinetic_energy(model)),
+            Column::new("convergence_rate", "m/s", convergence_rate),
+            Column::new("tau_bottom", "Pa", diagnostics::bottom_shear_stress(model)),
+            Column::new("cfl", "-", model.max_advective_rate() * dt),
+            Column::new(
+                "pressure_iterations",
+                "-",
+                model.last_solve.iterations as f64,
+            ),
+            Column::new("wall_time", "s", wall),
+        ]);
+        writers
+            .series
+            .append(&directory.join("series.csv"), &row)
+            .map_err(|error| io_error("series.csv", error))?;
+        Ok(())
+    }
+
+    /// `profiles.nc` with the current profiles appended, and `phase_averages.nc`.
+    fn write_profiles(&mut self) -> Result<(), RunError> {
+        let model = &self.model.fluid;
+        let time = model.time;
+        let writers = self.writers.as_mut().expect("outputs need writers");
+        let directory = writers.plan.directory.clone();
+        writers.profile_times.push(time);
+        let mut rows = vec![
+            diagnostics::velocity_profile(model),
+            diagnostics::profile(model, &model.pressure),
+        ];
+        match &self.model.dem {
+            Some(dem) => {
+                let grains = sediment::grain_profiles(&model.grid, &dem.particles);
+                rows.extend([
+                    grains.concentration,
+                    grains.velocity,
+                    grains.flux,
+                    grains.temperature,
                 ]);
-                writers
-                    .series
-                    .append(&directory.join("series.csv"), &row)
-                    .map_err(|error| io_error("series.csv", error))?;
             }
-            if writers.plan.writers.contains(&Writer::Profiles) {
-                writers.profile_times.push(time);
-                let mut rows = vec![
-                    diagnostics::velocity_profile(model),
-                    diagnostics::profile(model, &model.pressure),
-                ];
-                match &self.model.dem {
-                    Some(dem) => {
-                        let grains = sediment::grain_profiles(&model.grid, &dem.particles);
-                        rows.extend([
-                            grains.concentration,
-                            grains.velocity,
-                            grains.flux,
-                            grains.temperature,
-                        ]);
-                    }
-                    None => rows.push(diagnostics::solid_fraction_profile(model)),
-                }
-                writers.profile_rows.resize(rows.len(), Vec::new());
-                for (variable, row) in writers.profile_rows.iter_mut().zip(rows) {
-                    variable.push(row);
-                }
-                let heights: Vec<f64> = (1..=model.grid.n[2])
-                    .map(|k| model.grid.z_centre(k))
-                    .collect();
-                let variables: Vec<ProfileVariable> = PROFILE_VARIABLES
-                    .iter()
-                    .zip(&writers.profile_rows)
-                    .map(|((name, units, long_name), rows)| ProfileVariable {
-                        name: name.to_string(),
-                        units: units.to_string(),
-                        long_name: long_name.to_string(),
-                        rows: rows.clone(),
-                    })
-                    .collect();
-                let bytes = netcdf::encode(
-                    "sheetflow plane-averaged profiles",
-                    &writers.profile_times,
-                    &heights,
-                    &variables,
-                );
-                write_atomic(&directory.join("profiles.nc"), &bytes)
-                    .map_err(|error| io_error("profiles.nc", error))?;
-                if let Some(averager) = &mut writers.phase_average {
-                    let latest: Vec<Vec<f64>> = writers
-                        .profile_rows
-                        .iter()
-                        .map(|rows| rows.last().cloned().unwrap_or_default())
-                        .collect();
-                    averager.add(time, &latest);
-                    if let (Some(lag), Some(concentration)) =
-                        (&mut writers.concentration_lag, latest.get(2))
-                    {
-                        let free_stream = self.model.body_force.free_stream(time).unwrap_or(0.0);
-                        lag.add(time, concentration, free_stream);
-                    }
-                    let averages = averager.averages(latest.len(), heights.len());
-                    let variables: Vec<ProfileVariable> = PROFILE_VARIABLES
-                        .iter()
-                        .zip(averages)
-                        .map(|((name, units, long_name), rows)| ProfileVariable {
-                            name: name.to_string(),
-                            units: units.to_string(),
-                            long_name: format!("phase-averaged {long_name}"),
-                            rows,
-                        })
-                        .collect();
-                    let phases = averager.phases();
-                    let axis = netcdf::Axis {
-                        name: "phase",
-                        units: "degree",
-                        long_name: "phase of the forcing period (bin centre)",
-                        values: &phases,
-                    };
-                    let bytes = netcdf::encode_on(
-                        "sheetflow phase-averaged profiles",
-                        &axis,
-                        &heights,
-                        &variables,
-                    );
-                    write_atomic(&directory.join("phase_averages.nc"), &bytes)
-                        .map_err(|error| io_error("phase_averages.nc", error))?;
-                }
-            }
+            None => rows.push(diagnostics::solid_fraction_profile(model)),
         }
-        let vtk_slack = 1e-9 * writers.plan.vtk_every;
-        if writers.plan.writers.contains(&Writer::Vtk) && time >= writers.next_vtk - vtk_slack {
-            writers.next_vtk = next_multiple(writers.plan.vtk_every, time + vtk_slack);
-            let vtk_directory = directory.join("vtk");
-            std::fs::create_dir_all(&vtk_directory).map_err(|error| io_error("vtk/", error))?;
-            let name = format!("fluid_{:06}.vti", writers.vtk_entries.len());
-            let bytes = fluid_image(model);
-            write_atomic(&vtk_directory.join(&name), &bytes)
+        writers.profile_rows.resize(rows.len(), Vec::new());
+        for (variable, row) in writers.profile_rows.iter_mut().zip(rows) {
+            variable.push(row);
+        }
+        let heights: Vec<f64> = (1..=model.grid.n[2])
+            .map(|k| model.grid.z_centre(k))
+            .collect();
+        let variables: Vec<ProfileVariable> = PROFILE_VARIABLES
+            .iter()
+            .zip(&writers.profile_rows)
+            .map(|((name, units, long_name), rows)| ProfileVariable {
+                name: name.to_string(),
+                units: units.to_string(),
+                long_name: long_name.to_string(),
+                rows: rows.clone(),
+            })
+            .collect();
+        let bytes = netcdf::encode(
+            "sheetflow plane-averaged profiles",
+            &writers.profile_times,
+            &heights,
+            &variables,
+        );
+        write_atomic(&directory.join("profiles.nc"), &bytes)
+            .map_err(|error| io_error("profiles.nc", error))?;
+        if let Some(averager) = &mut writers.phase_average {
+            let latest: Vec<Vec<f64>> = writers
+                .profile_rows
+                .iter()
+                .map(|rows| rows.last().cloned().unwrap_or_default())
+                .collect();
+            averager.add(time, &latest);
+            if let (Some(lag), Some(concentration)) =
+                (&mut writers.concentration_lag, latest.get(2))
+            {
+                let free_stream = self.model.body_force.free_stream(time).unwrap_or(0.0);
+                lag.add(time, concentration, free_stream);
+            }
+            let averages = averager.averages(latest.len(), heights.len());
+            let variables: Vec<ProfileVariable> = PROFILE_VARIABLES
+                .iter()
+                .zip(averages)
+                .map(|((name, units, long_name), rows)| ProfileVariable {
+                    name: name.to_string(),
+                    units: units.to_string(),
+                    long_name: format!("phase-averaged {long_name}"),
+                    rows,
+                })
+                .collect();
+            let phases = averager.phases();
+            let axis = netcdf::Axis {
+                name: "phase",
+                units: "degree",
+                long_name: "phase of the forcing period (bin centre)",
+                values: &phases,
+            };
+            let bytes = netcdf::encode_on(
+                "sheetflow phase-averaged profiles",
+                &axis,
+                &heights,
+                &variables,
+            );
+            write_atomic(&directory.join("phase_averages.nc"), &bytes)
+                .map_err(|error| io_error("phase_averages.nc", error))?;
+        }
+        Ok(())
+    }
+
+    /// The VTK frames of the fluid and the grains, and their collections.
+    fn write_vtk_frame(&mut self) -> Result<(), RunError> {
+        let model = &self.model.fluid;
+        let time = model.time;
+        let writers = self.writers.as_mut().expect("outputs need writers");
+        let directory = writers.plan.directory.clone();
+        let vtk_directory = directory.join("vtk");
+        std::fs::create_dir_all(&vtk_directory).map_err(|error| io_error("vtk/", error))?;
+        let name = format!("fluid_{:06}.vti", writers.vtk_entries.len());
+        let bytes = fluid_image(model);
+        write_atomic(&vtk_directory.join(&name), &bytes).map_err(|error| io_error(&name, error))?;
+        writers.vtk_entries.push((time, name));
+        if let Some(dem) = &self.model.dem {
+            let name = format!("particles_{:06}.vtu", writers.particle_vtk_entries.len());
+            write_atomic(&vtk_directory.join(&name), &particle_points(dem))
                 .map_err(|error| io_error(&name, error))?;
-            writers.vtk_entries.push((time, name));
-            if let Some(dem) = &self.model.dem {
-                let name = format!("particles_{:06}.vtu", writers.particle_vtk_entries.len());
-                write_atomic(&vtk_directory.join(&name), &particle_points(dem))
-                    .map_err(|error| io_error(&name, error))?;
-                writers.particle_vtk_entries.push((time, name));
-                write_atomic(
-                    &vtk_directory.join("particles.pvd"),
-                    &vtk::encode_collection(&writers.particle_vtk_entries),
-                )
-                .map_err(|error| io_error("particles.pvd", error))?;
-            }
+            writers.particle_vtk_entries.push((time, name));
             write_atomic(
-                &vtk_directory.join("fluid.pvd"),
-                &vtk::encode_collection(&writers.vtk_entries),
+                &vtk_directory.join("particles.pvd"),
+                &vtk::encode_collection(&writers.particle_vtk_entries),
             )
-            .map_err(|error| io_error("fluid.pvd", error))?;
+            .map_err(|error| io_error("particles.pvd", error))?;
         }
+        write_atomic(
+            &vtk_directory.join("fluid.pvd"),
+            &vtk::encode_collection(&writers.vtk_entries),
+        )
+        .map_err(|error| io_error("fluid.pvd", error))?;
         Ok(())
     }
 }
