@@ -1,14 +1,12 @@
-//! A minimal NetCDF-3 classic (CDF-1) writer for plane-averaged profiles: dimensions `time`
-//! and `z`, coordinate variables `time(time)` and `z(z)`, and double variables `name(time, z)`
-//! with `units` and `long_name` attributes. Format: Unidata's "NetCDF Classic Format
-//! Specification" (big-endian, 4-byte aligned headers). The whole file is rewritten at each output
-//! (fixed-size `time` dimension), which keeps the writer simple and the file always complete.
+//! NetCDF-3 classic files of plane-averaged profiles, written through the `netcdf3` crate:
+//! dimensions `time` (or another first axis, such as `phase`) and `z`, coordinate variables
+//! `time(time)` and `z(z)`, and double variables `name(time, z)` with `units` and `long_name`
+//! attributes (CF-1.8). The whole file is rewritten at each output (a fixed-size first
+//! dimension), to a temporary name that is then renamed, so the file is always complete.
 
-const NC_DIMENSION: u32 = 0x0A;
-const NC_VARIABLE: u32 = 0x0B;
-const NC_ATTRIBUTE: u32 = 0x0C;
-const NC_CHAR: u32 = 2;
-const NC_DOUBLE: u32 = 6;
+use std::path::Path;
+
+use netcdf3::{DataSet, FileWriter, Version};
 
 /// One profile variable with its metadata and one row of `z` values per output time.
 pub struct ProfileVariable {
@@ -16,56 +14,6 @@ pub struct ProfileVariable {
     pub units: String,
     pub long_name: String,
     pub rows: Vec<Vec<f64>>,
-}
-
-fn put_u32(out: &mut Vec<u8>, value: u32) {
-    out.extend_from_slice(&value.to_be_bytes());
-}
-
-fn put_name(out: &mut Vec<u8>, name: &str) {
-    put_u32(out, name.len() as u32);
-    out.extend_from_slice(name.as_bytes());
-    while !out.len().is_multiple_of(4) {
-        out.push(0);
-    }
-}
-
-fn put_text_attributes(out: &mut Vec<u8>, attributes: &[(&str, &str)]) {
-    if attributes.is_empty() {
-        put_u32(out, 0);
-        put_u32(out, 0);
-        return;
-    }
-    put_u32(out, NC_ATTRIBUTE);
-    put_u32(out, attributes.len() as u32);
-    for (name, value) in attributes {
-        put_name(out, name);
-        put_u32(out, NC_CHAR);
-        put_name(out, value); // same layout: length, bytes, padding
-    }
-}
-
-struct VariableHeader<'a> {
-    name: &'a str,
-    dimensions: Vec<u32>,
-    attributes: Vec<(&'a str, &'a str)>,
-    values: Vec<f64>,
-}
-
-/// Encode a profiles file.
-pub fn encode(
-    title: &str,
-    times: &[f64],
-    heights: &[f64],
-    variables: &[ProfileVariable],
-) -> Vec<u8> {
-    let time = Axis {
-        name: "time",
-        units: "s",
-        long_name: "simulated time",
-        values: times,
-    };
-    encode_on(title, &time, heights, variables)
 }
 
 /// The first dimension of a profile file: its name, units, description and values.
@@ -76,81 +24,91 @@ pub struct Axis<'a> {
     pub values: &'a [f64],
 }
 
-/// As [`encode`], with `axis` in place of time (e.g. the phase of phase-averaged profiles).
-pub fn encode_on(
+/// Write a profiles file over simulated time to `path`.
+pub fn write(
+    path: &Path,
+    title: &str,
+    times: &[f64],
+    heights: &[f64],
+    variables: &[ProfileVariable],
+) -> std::io::Result<()> {
+    let time = Axis {
+        name: "time",
+        units: "s",
+        long_name: "simulated time",
+        values: times,
+    };
+    write_on(path, title, &time, heights, variables)
+}
+
+/// As [`write`], with `axis` in place of time (e.g. the phase of phase-averaged profiles).
+pub fn write_on(
+    path: &Path,
     title: &str,
     axis: &Axis,
     heights: &[f64],
     variables: &[ProfileVariable],
-) -> Vec<u8> {
-    let times = axis.values;
-    let mut headers = vec![
-        VariableHeader {
-            name: axis.name,
-            dimensions: vec![0],
-            attributes: vec![("units", axis.units), ("long_name", axis.long_name)],
-            values: times.to_vec(),
-        },
-        VariableHeader {
-            name: "z",
-            dimensions: vec![1],
-            attributes: vec![
-                ("units", "m"),
-                ("long_name", "height of the cell centres above the bottom"),
-            ],
-            values: heights.to_vec(),
-        },
-    ];
-    for variable in variables {
-        headers.push(VariableHeader {
-            name: &variable.name,
-            dimensions: vec![0, 1],
-            attributes: vec![
-                ("units", &variable.units),
-                ("long_name", &variable.long_name),
-            ],
-            values: variable.rows.iter().flatten().copied().collect(),
-        });
-    }
-    let header = |offsets: &[u32]| {
-        let mut out = Vec::new();
-        out.extend_from_slice(b"CDF\x01");
-        put_u32(&mut out, 0); // numrecs: no record dimension
-        put_u32(&mut out, NC_DIMENSION);
-        put_u32(&mut out, 2);
-        put_name(&mut out, axis.name);
-        put_u32(&mut out, times.len() as u32);
-        put_name(&mut out, "z");
-        put_u32(&mut out, heights.len() as u32);
-        put_text_attributes(&mut out, &[("title", title), ("Conventions", "CF-1.8")]);
-        put_u32(&mut out, NC_VARIABLE);
-        put_u32(&mut out, headers.len() as u32);
-        for (variable, offset) in headers.iter().zip(offsets) {
-            put_name(&mut out, variable.name);
-            put_u32(&mut out, variable.dimensions.len() as u32);
-            for dimension in &variable.dimensions {
-                put_u32(&mut out, *dimension);
-            }
-            put_text_attributes(&mut out, &variable.attributes);
-            put_u32(&mut out, NC_DOUBLE);
-            put_u32(&mut out, (variable.values.len() * 8) as u32);
-            put_u32(&mut out, *offset);
-        }
-        out
+) -> std::io::Result<()> {
+    let failed = |what: &str, error: &dyn std::fmt::Debug| {
+        std::io::Error::other(format!("NetCDF {what}: {error:?}"))
     };
-    // The header length does not depend on the offsets' values: measure, then write.
-    let header_length = header(&vec![0; headers.len()]).len() as u32;
-    let mut offsets = Vec::with_capacity(headers.len());
-    let mut position = header_length;
-    for variable in &headers {
-        offsets.push(position);
-        position += (variable.values.len() * 8) as u32;
+    let data_set = definition(title, axis, heights, variables)
+        .map_err(|error| failed("definition", &error))?;
+    let file_name = path
+        .file_name()
+        .map(|name| name.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "profiles.nc".into());
+    let temporary = path.with_file_name(format!(".{file_name}.tmp"));
+    let mut writer = FileWriter::open(&temporary).map_err(|error| failed("open", &error))?;
+    writer
+        .set_def(&data_set, Version::Classic, 0)
+        .map_err(|error| failed("header", &error))?;
+    writer
+        .write_var_f64(axis.name, axis.values)
+        .and_then(|_| writer.write_var_f64("z", heights))
+        .map_err(|error| failed("coordinates", &error))?;
+    for variable in variables {
+        let values: Vec<f64> = variable.rows.iter().flatten().copied().collect();
+        writer
+            .write_var_f64(&variable.name, &values)
+            .map_err(|error| failed(&variable.name, &error))?;
     }
-    let mut out = header(&offsets);
-    for variable in &headers {
-        for value in &variable.values {
-            out.extend_from_slice(&value.to_be_bytes());
-        }
+    writer.close().map_err(|error| failed("close", &error))?;
+    std::fs::File::open(&temporary)?.sync_all()?;
+    std::fs::rename(&temporary, path)
+}
+
+/// The dimensions, variables and attributes of a profiles file.
+fn definition(
+    title: &str,
+    axis: &Axis,
+    heights: &[f64],
+    variables: &[ProfileVariable],
+) -> Result<DataSet, netcdf3::error::InvalidDataSet> {
+    let mut data_set = DataSet::new();
+    data_set.add_fixed_dim(axis.name, axis.values.len())?;
+    data_set.add_fixed_dim("z", heights.len())?;
+    data_set.add_global_attr_string("title", title)?;
+    data_set.add_global_attr_string("Conventions", "CF-1.8")?;
+    let mut add = |name: &str, dimensions: &[&str], units: &str, long_name: &str| {
+        data_set.add_var_f64(name, dimensions)?;
+        data_set.add_var_attr_string(name, "units", units)?;
+        data_set.add_var_attr_string(name, "long_name", long_name)
+    };
+    add(axis.name, &[axis.name], axis.units, axis.long_name)?;
+    add(
+        "z",
+        &["z"],
+        "m",
+        "height of the cell centres above the bottom",
+    )?;
+    for variable in variables {
+        add(
+            &variable.name,
+            &[axis.name, "z"],
+            &variable.units,
+            &variable.long_name,
+        )?;
     }
-    out
+    Ok(data_set)
 }

@@ -336,14 +336,14 @@ impl Simulation {
                 rows: rows.clone(),
             })
             .collect();
-        let bytes = netcdf::encode(
+        netcdf::write(
+            &directory.join("profiles.nc"),
             "sheetflow plane-averaged profiles",
             &writers.profile_times,
             &heights,
             &variables,
-        );
-        write_atomic(&directory.join("profiles.nc"), &bytes)
-            .map_err(|error| io_error("profiles.nc", error))?;
+        )
+        .map_err(|error| io_error("profiles.nc", error))?;
         if let Some(averager) = &mut writers.phase_average {
             let latest: Vec<Vec<f64>> = writers
                 .profile_rows
@@ -375,14 +375,14 @@ impl Simulation {
                 long_name: "phase of the forcing period (bin centre)",
                 values: &phases,
             };
-            let bytes = netcdf::encode_on(
+            netcdf::write_on(
+                &directory.join("phase_averages.nc"),
                 "sheetflow phase-averaged profiles",
                 &axis,
                 &heights,
                 &variables,
-            );
-            write_atomic(&directory.join("phase_averages.nc"), &bytes)
-                .map_err(|error| io_error("phase_averages.nc", error))?;
+            )
+            .map_err(|error| io_error("phase_averages.nc", error))?;
         }
         Ok(())
     }

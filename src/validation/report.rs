@@ -731,7 +731,7 @@ fn erosion(case: &ValidationCase, run: &Run, evaluation: &mut Evaluation) -> Res
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::output::netcdf::{ProfileVariable, encode};
+    use crate::output::netcdf::{self, ProfileVariable};
 
     /// A run directory with a known answer: a free stream U = U1 sin(w t) of period T, a still
     /// bed that drops 2 mm at every crest and 1 mm at every trough, a sheet top held 5 mm above
@@ -779,8 +779,14 @@ mod tests {
             long_name: "solid volume fraction".into(),
             rows,
         }];
-        let bytes = encode("synthetic", &[0.0, end], &z, &variables);
-        std::fs::write(directory.join("profiles.nc"), bytes).unwrap();
+        netcdf::write(
+            &directory.join("profiles.nc"),
+            "synthetic",
+            &[0.0, end],
+            &z,
+            &variables,
+        )
+        .unwrap();
     }
 
     #[test]
