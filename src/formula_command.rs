@@ -129,32 +129,58 @@ fn parse_value(key: &str, text: &str) -> Result<Value, String> {
     }
 }
 
+/// The command line of one formula, built from its keys: `--key VALUE` each, with its default
+/// in the help (`sheetflow formula NAME --help`).
+fn command_of(name: &str, keys: &[(&'static str, f64)]) -> clap::Command {
+    let (known, what, _) = FORMULAE
+        .iter()
+        .find(|(known, _, _)| *known == name)
+        .expect("a known formula");
+    let mut command = clap::Command::new(*known)
+        .about(*what)
+        .no_binary_name(true)
+        .after_help("One key may be a range LOW:HIGH:COUNT, which prints one line per value.");
+    for (key, default) in keys {
+        let help = if default.is_nan() {
+            "computed from the others when not given".to_string()
+        } else {
+            format!("default {default}")
+        };
+        command = command.arg(
+            clap::Arg::new(*key)
+                .long(*key)
+                .value_name("VALUE")
+                .allow_negative_numbers(true)
+                .help(help),
+        );
+    }
+    command
+}
+
 /// Run the command: `name` and its `--key value` arguments; returns the lines to print.
 pub fn formula(name: &str, arguments: &[String]) -> Result<Vec<String>, String> {
-    if name == "list" {
+    if ["list", "--help", "-h", "help"].contains(&name) {
         return Ok(usage().lines().map(str::to_string).collect());
     }
     let Some((_, _, keys)) = FORMULAE.iter().find(|(known, _, _)| *known == name) else {
         return Err(format!("unknown formula `{name}`\n{}", usage()));
     };
-    let allowed: Vec<(&str, f64)> = SEDIMENT.iter().chain(keys.iter()).copied().collect();
-    let mut given: BTreeMap<String, Value> = BTreeMap::new();
-    let mut words = arguments.iter();
-    while let Some(word) = words.next() {
-        let key = word
-            .strip_prefix("--")
-            .ok_or_else(|| format!("expected --key value, found `{word}`"))?;
-        if !allowed.iter().any(|(known, _)| *known == key) {
-            let names: Vec<String> = allowed.iter().map(|(key, _)| format!("--{key}")).collect();
-            return Err(format!(
-                "{name} takes no --{key}; its keys: {}",
-                names.join(" ")
-            ));
+    let allowed: Vec<(&'static str, f64)> = SEDIMENT.iter().chain(keys.iter()).copied().collect();
+    let matches = match command_of(name, &allowed).try_get_matches_from(arguments) {
+        Ok(matches) => matches,
+        Err(error) if error.kind() == clap::error::ErrorKind::DisplayHelp => {
+            return Ok(error.to_string().lines().map(str::to_string).collect());
         }
-        let text = words
-            .next()
-            .ok_or_else(|| format!("--{key} needs a value"))?;
-        given.insert(key.to_string(), parse_value(key, text)?);
+        Err(error) => {
+            let message = error.render().to_string();
+            return Err(format!("{name}: {}", message.trim_start_matches("error: ")));
+        }
+    };
+    let mut given: BTreeMap<String, Value> = BTreeMap::new();
+    for (key, _) in &allowed {
+        if let Some(text) = matches.get_one::<String>(key) {
+            given.insert(key.to_string(), parse_value(key, text)?);
+        }
     }
     let ranges: Vec<&String> = given
         .iter()

@@ -54,9 +54,12 @@ enum Command {
         overrides: Vec<String>,
     },
     /// Evaluate a transport formula, threshold or settling velocity, e.g.
-    /// `sheetflow formula meyer_peter_muller --theta 0.1:1.5:8` (`sheetflow formula list`).
+    /// `sheetflow formula meyer_peter_muller --theta 0.1:1.5:8`; `sheetflow formula list` lists
+    /// them, `sheetflow formula NAME --help` gives one formula's keys and defaults.
+    #[command(disable_help_flag = true)]
     Formula {
         /// The formula's name.
+        #[arg(allow_hyphen_values = true)]
         name: String,
         /// --key value pairs; one value may be a range low:high:count.
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]

@@ -395,6 +395,12 @@ fn formula_prints_values_tables_and_clear_errors() {
     assert!(lines[4].contains("theta=1.5"));
     let listing = sheetflow_ok(&["formula", "list"]);
     assert!(listing.contains("dibajnia_watanabe") && listing.contains("phase_lag"));
+    // One formula's keys with their defaults.
+    let help = sheetflow_ok(&["formula", "swart", "--help"]);
+    assert!(
+        help.contains("--ks <VALUE>") && help.contains("default 0.001"),
+        "{help}"
+    );
     for (arguments, expected) in [
         (
             vec!["formula", "stokes_drag"],
@@ -402,11 +408,11 @@ fn formula_prints_values_tables_and_clear_errors() {
         ),
         (
             vec!["formula", "wilson", "--thet", "1"],
-            "wilson takes no --thet",
+            "wilson: unexpected argument '--thet' found",
         ),
         (
             vec!["formula", "wilson", "--theta"],
-            "--theta needs a value",
+            "a value is required for '--theta <VALUE>'",
         ),
         (
             vec!["formula", "wilson", "--theta", "abc"],
