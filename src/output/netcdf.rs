@@ -41,7 +41,7 @@ pub fn write(
     write_on(path, title, &time, heights, variables)
 }
 
-/// As [`write`], with `axis` in place of time (e.g. the phase of phase-averaged profiles).
+/// As [`write()`], with `axis` in place of time (e.g. the phase of phase-averaged profiles).
 pub fn write_on(
     path: &Path,
     title: &str,
