@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use super::schema::{
-    Case, ContactLawName, ContactSpec, FaceCondition, Packing, ParticlesSpec, RoughBed,
+    Case, ContactLawName, ContactSpec, FaceCondition, Packing, ParticlesSpec, RoughBed, SettleSpec,
     SizeDistributionSpec, TimeStep,
 };
 use super::{CaseError, Checks};
@@ -55,6 +55,28 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
         }
         return;
     };
+    check_sizes(spec, checks);
+    checks.key("particles.density", spec.density);
+    check_particle_boundaries(case, checks);
+    checks.key("particles.lattice_spacing", spec.lattice_spacing);
+    checks.key("particles.skin", spec.skin);
+    check_placement(spec, directory, checks);
+    let diameter = median_diameter(spec);
+    if !checks.messages.is_empty() || !diameter.is_finite() {
+        return;
+    }
+    check_box_fits_grains(case, spec, checks);
+    let contact = case.contact.clone().unwrap_or_else(default_contact);
+    check_contact(&contact, checks);
+    if let Some(settle) = &case.settle {
+        check_settle(settle, checks);
+    }
+    checks.key("time.dem_fraction", case.time.dem_fraction);
+    check_dem_step(case, checks);
+}
+
+/// The grain size: one diameter or a distribution.
+fn check_sizes(spec: &ParticlesSpec, checks: &mut Checks) {
     match (spec.diameter, spec.size_distribution.clone()) {
         (Some(d), None) => checks.key("particles.diameter", d),
         (None, Some(SizeDistributionSpec::List(list))) => {
@@ -99,7 +121,10 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
         ),
         (None, None) => checks.fail("[particles] needs a diameter or a size_distribution".into()),
     }
-    checks.key("particles.density", spec.density);
+}
+
+/// The faces grains can live with: periodic in x, periodic or free-slip (for the fluid) in y.
+fn check_particle_boundaries(case: &Case, checks: &mut Checks) {
     if case.boundaries.x != FaceCondition::Periodic {
         checks.fail(
             "[particles] needs boundaries.x = \"periodic\": grains leave and re-enter through x"
@@ -116,8 +141,10 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
                 .into(),
         );
     }
-    checks.key("particles.lattice_spacing", spec.lattice_spacing);
-    checks.key("particles.skin", spec.skin);
+}
+
+/// How the grains are placed: a count (random or lattice) or a particle file.
+fn check_placement(spec: &ParticlesSpec, directory: &Path, checks: &mut Checks) {
     match (spec.count, &spec.file) {
         (Some(count), None) => {
             if count > 20_000_000 {
@@ -152,10 +179,10 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
     if let Some(d) = spec.rough_bed_diameter {
         checks.key("particles.rough_bed_diameter", d);
     }
-    let diameter = median_diameter(spec);
-    if !checks.messages.is_empty() || !diameter.is_finite() {
-        return;
-    }
+}
+
+/// The insertion slab lies in the box, and the box is wide and tall enough for the grains.
+fn check_box_fits_grains(case: &Case, spec: &ParticlesSpec, checks: &mut Checks) {
     let largest = size_distribution(spec).max_diameter();
     let size = case.domain.size;
     if let Some([low, high]) = spec.insert_between
@@ -181,21 +208,23 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
             size[2]
         ));
     }
-    let contact = case.contact.clone().unwrap_or_else(default_contact);
-    check_contact(&contact, checks);
-    if let Some(settle) = &case.settle {
-        checks.key("settle.damping", settle.damping);
-        checks.key("settle.tolerance", settle.tolerance);
-        checks.key("settle.min_time", settle.min_time);
-        checks.key("settle.max_time", settle.max_time);
-        if settle.output.is_empty() || settle.output.contains(['/', '\\']) {
-            checks.fail(format!(
-                "settle.output = \"{}\": a plain file name is expected",
-                settle.output
-            ));
-        }
+}
+
+fn check_settle(settle: &SettleSpec, checks: &mut Checks) {
+    checks.key("settle.damping", settle.damping);
+    checks.key("settle.tolerance", settle.tolerance);
+    checks.key("settle.min_time", settle.min_time);
+    checks.key("settle.max_time", settle.max_time);
+    if settle.output.is_empty() || settle.output.contains(['/', '\\']) {
+        checks.fail(format!(
+            "settle.output = \"{}\": a plain file name is expected",
+            settle.output
+        ));
     }
-    checks.key("time.dem_fraction", case.time.dem_fraction);
+}
+
+/// A fixed DEM step must resolve the contact.
+fn check_dem_step(case: &Case, checks: &mut Checks) {
     if checks.messages.is_empty()
         && let TimeStep::Fixed(dt) = case.time.dem_dt
     {
