@@ -412,6 +412,15 @@ fn check_fluid(case: &Case, checks: &mut Checks) {
     checks.key("fluid.smagorinsky_constant", fluid.smagorinsky_constant);
     checks.key("fluid.vreman_constant", fluid.vreman_constant);
     checks.key("fluid.von_karman_constant", fluid.von_karman_constant);
+    check_closure_boundaries(case, checks);
+    checks.key("fluid.pressure_tolerance", fluid.pressure_tolerance);
+    check_porosity(&fluid.porosity, checks);
+    check_initial_velocity(case, checks);
+}
+
+/// The mixing length runs from a wall at the bottom to an open top.
+fn check_closure_boundaries(case: &Case, checks: &mut Checks) {
+    let fluid = &case.fluid;
     if fluid.turbulence == TurbulenceName::MixingLength {
         let b = &case.boundaries;
         if !matches!(
@@ -429,8 +438,11 @@ fn check_fluid(case: &Case, checks: &mut Checks) {
             ));
         }
     }
-    checks.key("fluid.pressure_tolerance", fluid.pressure_tolerance);
-    match &fluid.porosity {
+}
+
+/// A uniform porosity, or a profile eps(z) of increasing heights.
+fn check_porosity(porosity: &Porosity, checks: &mut Checks) {
+    match porosity {
         Porosity::Uniform(eps) => checks.key("fluid.porosity", *eps),
         Porosity::Profile { profile } => {
             if profile.is_empty() {
@@ -458,6 +470,11 @@ fn check_fluid(case: &Case, checks: &mut Checks) {
             }
         }
     }
+}
+
+/// The initial velocity and what it needs of the boundaries.
+fn check_initial_velocity(case: &Case, checks: &mut Checks) {
+    let fluid = &case.fluid;
     match fluid.initial_velocity {
         InitialVelocity::LogLaw {
             friction_velocity,
