@@ -131,13 +131,13 @@ fn parse_value(key: &str, text: &str) -> Result<Value, String> {
 
 /// The command line of one formula, built from its keys: `--key VALUE` each, with its default
 /// in the help (`sheetflow formula NAME --help`).
-fn command_of(name: &str, keys: &[(&'static str, f64)]) -> clap::Command {
-    let (known, what, _) = FORMULAE
-        .iter()
-        .find(|(known, _, _)| *known == name)
-        .expect("a known formula");
-    let mut command = clap::Command::new(*known)
-        .about(*what)
+fn command_of(
+    name: &'static str,
+    what: &'static str,
+    keys: &[(&'static str, f64)],
+) -> clap::Command {
+    let mut command = clap::Command::new(name)
+        .about(what)
         .no_binary_name(true)
         .after_help("One key may be a range LOW:HIGH:COUNT, which prints one line per value.");
     for (key, default) in keys {
@@ -162,11 +162,11 @@ pub fn formula(name: &str, arguments: &[String]) -> Result<Vec<String>, String> 
     if ["list", "--help", "-h", "help"].contains(&name) {
         return Ok(usage().lines().map(str::to_string).collect());
     }
-    let Some((_, _, keys)) = FORMULAE.iter().find(|(known, _, _)| *known == name) else {
+    let Some(&(known, what, keys)) = FORMULAE.iter().find(|(known, _, _)| *known == name) else {
         return Err(format!("unknown formula `{name}`\n{}", usage()));
     };
     let allowed: Vec<(&'static str, f64)> = SEDIMENT.iter().chain(keys.iter()).copied().collect();
-    let matches = match command_of(name, &allowed).try_get_matches_from(arguments) {
+    let matches = match command_of(known, what, &allowed).try_get_matches_from(arguments) {
         Ok(matches) => matches,
         Err(error) if error.kind() == clap::error::ErrorKind::DisplayHelp => {
             return Ok(error.to_string().lines().map(str::to_string).collect());

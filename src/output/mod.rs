@@ -12,13 +12,18 @@ pub mod vtk;
 use std::io::Write;
 use std::path::Path;
 
-/// Write `bytes` to `path` atomically (temporary file, fsync, rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+/// The temporary name beside `path` that an atomic write goes to before its rename.
+pub fn temporary_path(path: &Path) -> std::path::PathBuf {
     let file_name = path
         .file_name()
         .map(|name| name.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".into());
-    let temporary = path.with_file_name(format!(".{file_name}.tmp"));
+    path.with_file_name(format!(".{file_name}.tmp"))
+}
+
+/// Write `bytes` to `path` atomically (temporary file, fsync, rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let temporary = temporary_path(path);
     {
         let mut file = std::fs::File::create(&temporary)?;
         file.write_all(bytes)?;

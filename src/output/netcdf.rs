@@ -54,11 +54,7 @@ pub fn write_on(
     };
     let data_set = definition(title, axis, heights, variables)
         .map_err(|error| failed("definition", &error))?;
-    let file_name = path
-        .file_name()
-        .map(|name| name.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "profiles.nc".into());
-    let temporary = path.with_file_name(format!(".{file_name}.tmp"));
+    let temporary = super::temporary_path(path);
     let mut writer = FileWriter::open(&temporary).map_err(|error| failed("open", &error))?;
     writer
         .set_def(&data_set, Version::Classic, 0)
