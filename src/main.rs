@@ -80,7 +80,7 @@ enum Command {
         /// Run every case of the set into DIR/NAME/ and write RESULTS.md.
         #[arg(long)]
         all: bool,
-        /// The small, minute-scale versions of the steady cases.
+        /// Every case on the small plan (8 x 4 grains): the steady ones also shorter.
         #[arg(long)]
         quick: bool,
         /// Only compare an existing run with the measurements (no run).

@@ -157,7 +157,7 @@ fn print_list() {
     }
     println!(
         "# and any tunnel row of {} or mobile-bed row of {} by its condition name \
-         (e.g. `sheetflow validate MA5010`); --quick runs small versions of the steady cases",
+         (e.g. `sheetflow validate MA5010`); --quick runs every case on the small plan (8 x 4 grains), the steady ones also for a shorter time",
         validation::TUNNEL_TABLE.file,
         validation::EROSION_TABLE.file
     );

@@ -101,7 +101,7 @@ pub struct ValidationCase {
     pub kind: Kind,
 }
 
-/// Every case of the validation set (`--quick`: the small versions of the steady ones).
+/// Every case of the validation set (`--quick`: the small versions, on the quick plan).
 pub fn registry(quick: bool) -> Vec<ValidationCase> {
     let mut cases = vec![
         steady::revil_baudard_2015(quick),
@@ -109,8 +109,16 @@ pub fn registry(quick: bool) -> Vec<ValidationCase> {
         steady::maurin_2016(quick),
     ];
     cases.extend(SWEEP_SHIELDS.iter().map(|&theta| sweep_case(theta, quick)));
-    cases.extend(named_tunnel_rows().iter().map(tunnel_case));
-    cases.extend(named_erosion_rows().iter().map(erosion_case));
+    cases.extend(
+        named_tunnel_rows()
+            .iter()
+            .map(|row| tunnel_case(row, quick)),
+    );
+    cases.extend(
+        named_erosion_rows()
+            .iter()
+            .map(|row| erosion_case(row, quick)),
+    );
     cases
 }
 
@@ -133,7 +141,7 @@ pub fn find(name: &str, quick: bool, data: &std::path::Path) -> Result<Validatio
     if let Some(condition) = &condition
         && let Some(row) = TunnelRow::from_table(&tunnel, condition)?
     {
-        return Ok(tunnel_case(&row));
+        return Ok(tunnel_case(&row, quick));
     }
     let erosion = data::read(data, &EROSION_TABLE)?;
     let thickness = data::read(data, &THICKNESS_TABLE)?;
@@ -145,7 +153,7 @@ pub fn find(name: &str, quick: bool, data: &std::path::Path) -> Result<Validatio
     if let Some(condition) = &condition
         && let Some(row) = ErosionRow::from_tables(&erosion, &thickness, &sands, condition)?
     {
-        return Ok(erosion_case(&row));
+        return Ok(erosion_case(&row, quick));
     }
     Err(format!(
         "no validation case `{name}`: the set is {}, and any tunnel row of {} or mobile-bed row \
@@ -181,7 +189,7 @@ mod tests {
     #[test]
     fn a_tunnel_row_becomes_its_case() {
         let b8 = named_tunnel_rows().remove(0);
-        let case = tunnel_case(&b8);
+        let case = tunnel_case(&b8, false);
         let Drive::Oscillatory {
             u1,
             u2,
@@ -226,7 +234,7 @@ mod tests {
     #[test]
     fn an_erosion_row_becomes_a_sine_with_its_current() {
         let i1 = named_erosion_rows().remove(0);
-        let case = erosion_case(&i1);
+        let case = erosion_case(&i1, false);
         assert_eq!(case.checks.len(), 2);
         let Drive::Oscillatory {
             u1,
@@ -238,7 +246,10 @@ mod tests {
             panic!("an erosion case is oscillatory");
         };
         assert_eq!((u1, u2, period, current), (1.47, 0.0, 7.2, 0.26));
-        assert_eq!(erosion_case(&named_erosion_rows()[1]).checks.len(), 1);
+        assert_eq!(
+            erosion_case(&named_erosion_rows()[1], false).checks.len(),
+            1
+        );
     }
 
     /// The headline values kept in this repository agree with the data files, where these are

@@ -791,7 +791,7 @@ mod tests {
 
     #[test]
     fn a_tunnel_run_is_judged_on_the_periods_after_the_spin_up() {
-        let case = super::super::tunnel_case(&super::super::named_tunnel_rows()[0]);
+        let case = super::super::tunnel_case(&super::super::named_tunnel_rows()[0], false);
         let directory =
             std::env::temp_dir().join(format!("sheetflow-report-tunnel-{}", std::process::id()));
         // Spin-up period 0 is left out: the mean of 40, 36 and 44 (x 1e-6 m^2/s) is 40.
@@ -820,7 +820,7 @@ mod tests {
 
     #[test]
     fn an_erosion_run_gives_the_crest_erosion_and_the_sheet_thickness() {
-        let case = super::super::erosion_case(&super::super::named_erosion_rows()[0]);
+        let case = super::super::erosion_case(&super::super::named_erosion_rows()[0], false);
         let directory =
             std::env::temp_dir().join(format!("sheetflow-report-erosion-{}", std::process::id()));
         synthetic_run(&case, &directory, &[]);

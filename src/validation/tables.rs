@@ -146,7 +146,7 @@ pub fn named_tunnel_rows() -> Vec<TunnelRow> {
 }
 
 /// The validation case of a tunnel row.
-pub fn tunnel_case(row: &TunnelRow) -> ValidationCase {
+pub fn tunnel_case(row: &TunnelRow, quick: bool) -> ValidationCase {
     let (u1, u2) = recipe::stokes2_matched(row.u_on, row.u_off);
     ValidationCase {
         name: row.condition.to_lowercase(),
@@ -208,7 +208,7 @@ pub fn tunnel_case(row: &TunnelRow) -> ValidationCase {
             water_depth: None,
             log_law_start: false,
             end: 0.0,
-            quick: false,
+            quick,
         },
         kind: Kind::Tunnel {
             closed_1dv: row.closed_1dv,
@@ -292,7 +292,7 @@ pub fn named_erosion_rows() -> Vec<ErosionRow> {
 }
 
 /// The validation case of an erosion row.
-pub fn erosion_case(row: &ErosionRow) -> ValidationCase {
+pub fn erosion_case(row: &ErosionRow, quick: bool) -> ValidationCase {
     let mut checks = vec![Check {
         key: "erosion_depth",
         what: "erosion depth d_c: still-bed level at flow reversal minus at the crest".into(),
@@ -354,7 +354,7 @@ pub fn erosion_case(row: &ErosionRow) -> ValidationCase {
             water_depth: None,
             log_law_start: false,
             end: 0.0,
-            quick: false,
+            quick,
         },
         kind: Kind::Erosion,
     }
