@@ -3,36 +3,23 @@
 
 mod common;
 
-use common::{sheetflow, sheetflow_ok, write_case};
+use common::{TestCase, sheetflow, sheetflow_ok, write_case};
 
-const GOOD: &str = r#"
-[domain]
-size = [0.01, 0.002, 0.01]
-cells = [8, 2, 8]
+/// A fluid-only slice driven by a small body force, with series, profiles and VTK output.
+fn good() -> TestCase {
+    TestCase::slice([0.01, 0.002, 0.01], [8, 2, 8], "no_slip", "free_slip")
+        .constant_forcing(0.001)
+        .time(0.05, 0.005)
+        .set("output.every", 0.01)
+        .set("output.writers", vec!["series", "profiles", "vtk"])
+}
 
-[boundaries]
-x = "periodic"
-y = "free_slip"
-bottom = "no_slip"
-top = "free_slip"
-
-[forcing]
-kind = "constant"
-acceleration = 0.001
-
-[time]
-end = 0.05
-dt = 0.005
-
-[output]
-every = 0.01
-writers = ["series", "profiles", "vtk"]
-"#;
-
-/// Replace the first occurrence of `from` in the good case.
-fn variant(from: &str, to: &str) -> String {
-    assert!(GOOD.contains(from), "{from} not in the good case");
-    GOOD.replacen(from, to, 1)
+/// The good case's text with the first occurrence of `from` replaced: for what only a text
+/// edit can make (a syntax error).
+fn edited(from: &str, to: &str) -> String {
+    let text = good().text();
+    assert!(text.contains(from), "{from} not in the good case:\n{text}");
+    text.replacen(from, to, 1)
 }
 
 #[test]
@@ -40,140 +27,143 @@ fn bad_case_files_fail_with_a_clear_message_and_no_panic() {
     let cases: Vec<(&str, String, &str)> = vec![
         (
             "unknown key",
-            variant("[time]\n", "[time]\nende = 3.0\n"),
+            good().set("time.ende", 3.0).text(),
             "unknown field `ende`",
         ),
         (
             "unknown table",
-            format!("{GOOD}\n[fluids]\ndensity = 1000.0\n"),
+            good().set("fluids.density", 1000.0).text(),
             "unknown field `fluids`",
         ),
         (
             "wrong type",
-            variant("cells = [8, 2, 8]", "cells = [8, \"two\", 8]"),
+            good().set_toml("domain.cells", "[8, \"two\", 8]").text(),
             "cells",
         ),
         (
             "negative viscosity",
-            format!("{GOOD}\n[fluid]\nviscosity = -1.0e-3\n"),
+            good().set("fluid.viscosity", -1.0e-3).text(),
             "fluid.viscosity = -0.001",
         ),
         (
             "zero cells",
-            variant("cells = [8, 2, 8]", "cells = [8, 0, 8]"),
+            good().set("domain.cells", vec![8, 0, 8]).text(),
             "domain.cells[1] (y) = 0",
         ),
         (
             "negative cells",
-            variant("cells = [8, 2, 8]", "cells = [8, -2, 8]"),
+            good().set("domain.cells", vec![8, -2, 8]).text(),
             "cells",
         ),
         (
             "zero size",
-            variant("size = [0.01, 0.002, 0.01]", "size = [0.01, 0.0, 0.01]"),
+            good().set("domain.size", vec![0.01, 0.0, 0.01]).text(),
             "domain.size[1] (y) = 0",
         ),
         (
             "moving wall normal velocity",
-            variant(
-                "top = \"free_slip\"",
-                "top = { moving_wall = [0.05, 0.0, 0.1] }",
-            ),
+            good()
+                .set_toml("boundaries.top", "{ moving_wall = [0.05, 0.0, 0.1] }")
+                .text(),
             "normal (z) component must be 0",
         ),
         (
             "dt larger than end",
-            variant("dt = 0.005", "dt = 1.0"),
+            good().set("time.dt", 1.0).text(),
             "larger than time.end",
         ),
         (
             "dt beyond viscous limit",
-            variant("end = 0.05\ndt = 0.005", "end = 50.0\ndt = 5.0"),
+            good().time(50.0, 5.0).text(),
             "viscous stability limit",
         ),
         (
             "unknown boundary",
-            variant("x = \"periodic\"", "x = \"wrap\""),
+            good().set("boundaries.x", "wrap").text(),
             "unknown variant `wrap`",
         ),
         (
             "pressure on a side",
-            variant("x = \"periodic\"", "x = \"pressure\""),
+            good().set("boundaries.x", "pressure").text(),
             "boundaries.x",
         ),
         (
             "periodic bottom",
-            variant("bottom = \"no_slip\"", "bottom = \"periodic\""),
+            good().set("boundaries.bottom", "periodic").text(),
             "boundaries.bottom",
         ),
         (
             "missing forcing key",
-            variant("acceleration = 0.001", ""),
+            good().without("forcing.acceleration").text(),
             "forcing.acceleration is required",
         ),
         (
             "key of another kind",
-            variant("acceleration = 0.001", "acceleration = 0.001\nperiod = 5.0"),
+            good().set("forcing.period", 5.0).text(),
             "forcing.period does not apply",
         ),
         (
             "sinusoid without period",
-            variant(
-                "kind = \"constant\"\nacceleration = 0.001",
-                "kind = \"sinusoidal\"\namplitude = 1.0",
-            ),
+            good()
+                .without("forcing.acceleration")
+                .set("forcing.kind", "sinusoidal")
+                .set("forcing.amplitude", 1.0)
+                .text(),
             "forcing.period is required",
         ),
         (
             "missing table file",
-            variant(
-                "kind = \"constant\"\nacceleration = 0.001",
-                "kind = \"table\"\nfile = \"nowhere.csv\"",
-            ),
+            good()
+                .without("forcing.acceleration")
+                .set("forcing.kind", "table")
+                .set("forcing.file", "nowhere.csv")
+                .text(),
             "cannot read",
         ),
         (
             "bad time step word",
-            variant("dt = 0.005", "dt = \"fast\""),
+            good().set("time.dt", "fast").text(),
             "a time step in seconds or \"auto\"",
         ),
         (
             "cfl out of range",
-            variant("dt = 0.005", "dt = \"auto\"\ncfl = 3.0"),
+            good().set("time.dt", "auto").set("time.cfl", 3.0).text(),
             "time.cfl = 3",
         ),
         (
             "porosity out of range",
-            format!("{GOOD}\n[fluid]\nporosity = 1.5\n"),
+            good().set("fluid.porosity", 1.5).text(),
             "fluid.porosity = 1.5",
         ),
         (
             "porosity profile not increasing",
-            format!("{GOOD}\n[fluid]\nporosity = {{ profile = [[0.002, 0.5], [0.001, 1.0]] }}\n"),
+            good()
+                .set_toml("fluid.porosity", "{ profile = [[0.002, 0.5], [0.001, 1.0]] }")
+                .text(),
             "heights must increase",
         ),
         (
             "vtk_every without vtk",
-            variant(
-                "writers = [\"series\", \"profiles\", \"vtk\"]",
-                "writers = [\"series\"]\nvtk_every = 0.01",
-            ),
+            good()
+                .set("output.writers", vec!["series"])
+                .set("output.vtk_every", 0.01)
+                .text(),
             "has no \"vtk\"",
         ),
         (
             "unknown writer",
-            variant("\"vtk\"]", "\"movie\"]"),
+            good().set("output.writers", vec!["series", "movie"]).text(),
             "unknown variant `movie`",
         ),
         (
             "linear start without moving wall",
-            format!("{GOOD}\n[fluid]\ninitial_velocity = \"linear\"\n"),
+            good().set("fluid.initial_velocity", "linear").text(),
             "needs boundaries.top",
         ),
-        ("TOML syntax", variant("[time]", "[time"), "line"),
+        ("TOML syntax", edited("[time]", "[time"), "line"),
         (
             "missing required table",
-            GOOD.replace("[time]\nend = 0.05\ndt = 0.005\n", ""),
+            good().without("time").text(),
             "missing field `time`",
         ),
     ];
@@ -209,7 +199,7 @@ fn bad_case_files_fail_with_a_clear_message_and_no_panic() {
 #[test]
 fn set_overrides_are_validated_like_the_file() {
     let directory = common::scratch("cli", "set");
-    let path = write_case(&directory, GOOD);
+    let path = good().write(&directory);
     let path = path.to_str().unwrap();
     let stdout = sheetflow_ok(&[
         "check",
@@ -241,15 +231,13 @@ fn set_overrides_are_validated_like_the_file() {
 #[test]
 fn check_prints_derived_numbers() {
     let directory = common::scratch("cli", "check");
-    let text = variant(
-        "kind = \"constant\"\nacceleration = 0.001",
-        "kind = \"sinusoidal\"\namplitude = 0.5\nperiod = 5.0",
-    )
-    .replace(
-        "[time]",
-        "[fluid]\ninitial_velocity = \"free_stream\"\n\n[time]",
-    );
-    let path = write_case(&directory, &text);
+    let path = good()
+        .without("forcing.acceleration")
+        .set("forcing.kind", "sinusoidal")
+        .set("forcing.amplitude", 0.5)
+        .set("forcing.period", 5.0)
+        .set("fluid.initial_velocity", "free_stream")
+        .write(&directory);
     let stdout = sheetflow_ok(&["check", path.to_str().unwrap()]);
     for expected in [
         "cell size (m)",
@@ -270,7 +258,7 @@ fn check_prints_derived_numbers() {
 #[test]
 fn run_writes_the_output_directory_and_the_resolved_case_reruns() {
     let directory = common::scratch("cli", "run");
-    let path = write_case(&directory, GOOD);
+    let path = good().write(&directory);
     let out = directory.join("out");
     let output = sheetflow(&[
         "run",

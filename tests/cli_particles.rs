@@ -3,56 +3,41 @@
 
 mod common;
 
-use common::{sheetflow, sheetflow_ok, write_case};
+use common::{TestCase, sheetflow, sheetflow_ok, write_case};
 
 /// 150 grains of 0.5 mm on a lattice in a 5 x 5 mm box, settled, then run briefly.
-const SETTLING: &str = r#"
-[domain]
-size = [0.005, 0.005, 0.008]
-cells = [5, 5, 8]
+fn settling() -> TestCase {
+    TestCase::periodic_box([0.005, 0.005, 0.008], [5, 5, 8], "no_slip", "free_slip")
+        .set("particles.diameter", 5.0e-4)
+        .set("particles.count", 150)
+        .set("particles.packing", "lattice")
+        .set("particles.rough_bed", "hexagonal")
+        .set("contact.normal_stiffness", 5000.0)
+        .set("contact.restitution", 0.9)
+        .set("contact.tangential_restitution", 0.9)
+        .set("contact.friction", 0.4)
+        .set("settle.damping", 200.0)
+        .set("settle.tolerance", 1e-2)
+        .set("settle.min_time", 0.01)
+        .set("settle.max_time", 0.1)
+        .set("time.end", 0.002)
+        .set("time.dem_dt", "auto")
+        .set("output.every", 0.001)
+        .set("output.writers", vec!["series", "vtk"])
+}
 
-[boundaries]
-x = "periodic"
-y = "periodic"
-bottom = "no_slip"
-top = "free_slip"
-
-[particles]
-diameter = 5.0e-4
-count = 150
-packing = "lattice"
-rough_bed = "hexagonal"
-
-[contact]
-normal_stiffness = 5000.0
-restitution = 0.9
-tangential_restitution = 0.9
-friction = 0.4
-
-[settle]
-damping = 200.0
-tolerance = 1e-2
-min_time = 0.01
-max_time = 0.1
-
-[time]
-end = 0.002
-dem_dt = "auto"
-
-[output]
-every = 0.001
-writers = ["series", "vtk"]
-"#;
-
-fn variant(from: &str, to: &str) -> String {
-    assert!(SETTLING.contains(from), "{from} not in the case");
-    SETTLING.replacen(from, to, 1)
+/// The settling case without grains and their contacts: the box and time only.
+fn no_grains() -> TestCase {
+    settling()
+        .without("particles")
+        .without("contact")
+        .without("settle")
 }
 
 #[test]
 fn a_settling_case_writes_a_reusable_bed_and_particle_outputs() {
     let directory = common::scratch("particles", "settle");
-    let path = write_case(&directory, SETTLING);
+    let path = settling().write(&directory);
     let out = directory.join("out");
     let output = sheetflow(&[
         "run",
@@ -106,16 +91,13 @@ fn a_settling_case_writes_a_reusable_bed_and_particle_outputs() {
     let restart = directory.join("restart");
     std::fs::create_dir_all(&restart).unwrap();
     std::fs::copy(out.join("settled_bed.csv"), restart.join("bed.csv")).unwrap();
-    let text = SETTLING
-        .replace(
-            "count = 150\npacking = \"lattice\"\nrough_bed = \"hexagonal\"",
-            "file = \"bed.csv\"",
-        )
-        .replace(
-            "[settle]\ndamping = 200.0\ntolerance = 1e-2\nmin_time = 0.01\nmax_time = 0.1\n",
-            "",
-        );
-    let path = write_case(&restart, &text);
+    let path = settling()
+        .without("particles.count")
+        .without("particles.packing")
+        .without("particles.rough_bed")
+        .set("particles.file", "bed.csv")
+        .without("settle")
+        .write(&restart);
     let stdout = sheetflow_ok(&["check", path.to_str().unwrap()]);
     assert!(
         stdout.contains(&format!(
@@ -150,28 +132,31 @@ fn malformed_particle_input_fails_with_a_clear_message() {
     )
     .unwrap();
     let from_file = |name: &str| {
-        variant(
-            "count = 150\npacking = \"lattice\"",
-            &format!("file = \"{name}\""),
-        )
+        settling()
+            .without("particles.count")
+            .without("particles.packing")
+            .set("particles.file", name)
+            .text()
     };
     let cases: Vec<(&str, String, &str)> = vec![
         (
             "two sizes",
-            variant(
-                "diameter = 5.0e-4",
-                "diameter = 5.0e-4\nsize_distribution = { log_normal = { d50 = 5e-4, sigma_g = 1.2 } }",
-            ),
+            settling()
+                .set_toml(
+                    "particles.size_distribution",
+                    "{ log_normal = { d50 = 5e-4, sigma_g = 1.2 } }",
+                )
+                .text(),
             "exclude each other",
         ),
         (
             "no size",
-            variant("diameter = 5.0e-4\n", ""),
+            settling().without("particles.diameter").text(),
             "needs a diameter or a size_distribution",
         ),
         (
             "count and file",
-            variant("count = 150", "count = 150\nfile = \"bed.csv\""),
+            settling().set("particles.file", "bed.csv").text(),
             "particles.count and particles.file",
         ),
         ("file header", from_file("short.csv"), "expected the header"),
@@ -188,132 +173,118 @@ fn malformed_particle_input_fails_with_a_clear_message() {
         ("file missing", from_file("absent.csv"), "cannot read"),
         (
             "hertz without modulus",
-            variant("normal_stiffness = 5000.0", "law = \"hertz_mindlin\""),
+            settling()
+                .without("contact.normal_stiffness")
+                .set("contact.law", "hertz_mindlin")
+                .text(),
             "needs contact.young_modulus",
         ),
         (
             "linear with modulus",
-            variant(
-                "normal_stiffness = 5000.0",
-                "normal_stiffness = 5000.0\nyoung_modulus = 1e9",
-            ),
+            settling().set("contact.young_modulus", 1e9).text(),
             "does not apply to contact.law = \"linear\"",
         ),
         (
             "rolling law without its coefficient",
-            variant(
-                "normal_stiffness = 5000.0",
-                "normal_stiffness = 5000.0\nlaw = \"linear_rolling\"",
-            ),
+            settling().set("contact.law", "linear_rolling").text(),
             "needs contact.rolling_friction",
         ),
         (
             "rolling coefficient out of range",
-            variant(
-                "normal_stiffness = 5000.0",
-                "normal_stiffness = 5000.0\nlaw = \"linear_rolling\"\nrolling_friction = 2.0",
-            ),
+            settling()
+                .set("contact.law", "linear_rolling")
+                .set("contact.rolling_friction", 2.0)
+                .text(),
             "contact.rolling_friction = 2",
         ),
         (
             "rolling coefficient on the linear law",
-            variant(
-                "normal_stiffness = 5000.0",
-                "normal_stiffness = 5000.0\nrolling_friction = 0.1",
-            ),
+            settling().set("contact.rolling_friction", 0.1).text(),
             "contact.rolling_friction does not apply to contact.law = \"linear\"",
         ),
         (
             "restitution",
-            variant("restitution = 0.9\n", "restitution = 1.5\n"),
+            settling().set("contact.restitution", 1.5).text(),
             "contact.restitution = 1.5",
         ),
         (
             "dem step",
-            variant("dem_dt = \"auto\"", "dem_dt = 1e-4"),
+            settling().set("time.dem_dt", 1e-4).text(),
             "too large for this contact law",
         ),
         (
             "settle without particles",
-            SETTLING.split("[particles]").next().unwrap().to_string()
-                + "[settle]\n[time]\nend = 0.002\n",
+            no_grains().set("settle.damping", 200.0).text(),
             "there is no [particles] table",
         ),
         (
             "walled x",
-            variant("x = \"periodic\"", "x = \"free_slip\""),
+            settling().set("boundaries.x", "free_slip").text(),
             "needs boundaries.x = \"periodic\"",
         ),
         (
             "narrow box",
-            variant(
-                "size = [0.005, 0.005, 0.008]",
-                "size = [0.005, 0.001, 0.008]",
-            ),
+            settling()
+                .set("domain.size", vec![0.005, 0.001, 0.008])
+                .text(),
             "less than three of the largest grains",
         ),
         (
             "insertion range",
-            variant(
-                "packing = \"lattice\"",
-                "packing = \"lattice\"\ninsert_between = [0.002, 0.001]",
-            ),
+            settling()
+                .set("particles.insert_between", vec![0.002, 0.001])
+                .text(),
             "particles.insert_between",
         ),
         (
             "unknown key",
-            variant(
-                "rough_bed = \"hexagonal\"",
-                "rough_bed = \"hexagonal\"\nroughness = 2",
-            ),
+            settling().set("particles.roughness", 2).text(),
             "unknown field `roughness`",
         ),
         (
             "unknown rough bed",
-            variant("rough_bed = \"hexagonal\"", "rough_bed = \"square\""),
+            settling().set("particles.rough_bed", "square").text(),
             "unknown variant `square`",
         ),
         (
             "unknown drag law",
-            variant("[time]", "[coupling]\ndrag = \"stokes\"\n[time]"),
+            settling().set("coupling.drag", "stokes").text(),
             "unknown variant `stokes`",
         ),
         (
             "coupling without particles",
-            SETTLING.split("[particles]").next().unwrap().to_string()
-                + "[coupling]\n[time]\nend = 0.002\n",
+            no_grains().set("coupling.drag", "koch_hill").text(),
             "[coupling] is given but there is no [particles] table",
         ),
         (
             "minimum porosity",
-            variant("[time]", "[coupling]\nmin_porosity = 0.95\n[time]"),
+            settling().set("coupling.min_porosity", 0.95).text(),
             "coupling.min_porosity = 0.95 is out of range",
         ),
         (
             "kernel too wide",
-            variant("[time]", "[coupling]\n[time]").replacen(
-                "cells = [5, 5, 8]",
-                "cells = [50, 50, 80]",
-                1,
-            ),
+            settling()
+                .set("coupling.drag", "koch_hill")
+                .set("domain.cells", vec![50, 50, 80])
+                .text(),
             "at most 3 cells are supported",
         ),
         (
             "inflow needs an outlet",
-            variant("bottom = \"no_slip\"", "bottom = { inflow = 0.01 }"),
+            settling().set_toml("boundaries.bottom", "{ inflow = 0.01 }").text(),
             "needs boundaries.top = \"pressure\"",
         ),
         (
             "lubrication beyond the skin",
-            variant(
-                "[time]",
-                "[coupling]\nlubrication = true\nlubrication_max_gap = 0.5\n[time]",
-            ),
+            settling()
+                .set("coupling.lubrication", true)
+                .set("coupling.lubrication_max_gap", 0.5)
+                .text(),
             "coupling.lubrication_max_gap = 0.5 is out of range: allowed (0, 0.1]",
         ),
         (
             "unknown coupling key",
-            variant("[time]", "[coupling]\nsubsteps = 10\n[time]"),
+            settling().set("coupling.substeps", 10).text(),
             "unknown field `substeps`",
         ),
     ];
@@ -339,11 +310,10 @@ fn malformed_particle_input_fails_with_a_clear_message() {
 #[test]
 fn a_case_with_rolling_friction_runs() {
     let directory = common::scratch("particles", "rolling");
-    let text = variant(
-        "normal_stiffness = 5000.0",
-        "normal_stiffness = 5000.0\nlaw = \"linear_rolling\"\nrolling_friction = 0.1",
-    );
-    let path = common::write_case(&directory, &text);
+    let path = settling()
+        .set("contact.law", "linear_rolling")
+        .set("contact.rolling_friction", 0.1)
+        .write(&directory);
     let out = directory.join("out");
     common::sheetflow_ok(&[
         "run",

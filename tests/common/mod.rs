@@ -3,6 +3,9 @@
 
 use std::path::Path;
 
+mod builder;
+pub use builder::TestCase;
+
 use sheetflow::case::{self, LoadedCase};
 use sheetflow::simulation::Simulation;
 
