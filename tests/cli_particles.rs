@@ -214,7 +214,7 @@ fn malformed_particle_input_fails_with_a_clear_message() {
         ),
         (
             "settle without particles",
-            no_grains().set("settle.damping", 200.0).text(),
+            no_grains().section("settle").text(),
             "there is no [particles] table",
         ),
         (
@@ -253,7 +253,7 @@ fn malformed_particle_input_fails_with_a_clear_message() {
         ),
         (
             "coupling without particles",
-            no_grains().set("coupling.drag", "koch_hill").text(),
+            no_grains().section("coupling").text(),
             "[coupling] is given but there is no [particles] table",
         ),
         (
@@ -264,7 +264,7 @@ fn malformed_particle_input_fails_with_a_clear_message() {
         (
             "kernel too wide",
             settling()
-                .set("coupling.drag", "koch_hill")
+                .section("coupling")
                 .set("domain.cells", vec![50, 50, 80])
                 .text(),
             "at most 3 cells are supported",

@@ -6,6 +6,8 @@
 
 mod common;
 
+use common::TestCase;
+
 use sheetflow::simulation::Simulation;
 
 /// x, y momentum of the fluid (sum over the face unknowns of rho eps u V_cell) (kg m/s).
@@ -67,7 +69,7 @@ fn grain_file(name: &str) -> std::path::PathBuf {
 
 #[test]
 fn momentum_of_fluid_and_grains_changes_only_by_the_driving_force() {
-    momentum_is_conserved("", "", "momentum");
+    momentum_is_conserved(|case| case, "momentum");
 }
 
 /// The same with an eddy viscosity and turbulent dispersion, in a sheared start (a log law
@@ -76,8 +78,14 @@ fn momentum_of_fluid_and_grains_changes_only_by_the_driving_force() {
 #[test]
 fn momentum_is_conserved_with_turbulent_dispersion() {
     let simulation = momentum_is_conserved(
-        "[fluid]\nturbulence = \"smagorinsky\"\ninitial_velocity = { log_law = { friction_velocity = 0.02, bed = 0.0, roughness = 1e-5 } }\n",
-        "turbulent_dispersion = true\n",
+        |case| {
+            case.set("fluid.turbulence", "smagorinsky")
+                .set_toml(
+                    "fluid.initial_velocity",
+                    "{ log_law = { friction_velocity = 0.02, bed = 0.0, roughness = 1e-5 } }",
+                )
+                .set("coupling.turbulent_dispersion", true)
+        },
         "dispersion",
     );
     let load = simulation
@@ -96,41 +104,21 @@ fn momentum_is_conserved_with_turbulent_dispersion() {
     assert!(largest > 1e-4, "the walk never moved: {largest}");
 }
 
-fn momentum_is_conserved(fluid: &str, coupling: &str, name: &str) -> Simulation {
+/// Run the colliding grains between free-slip walls under a body force, with `variant`'s keys
+/// on top, and check the momentum balance of fluid plus grains.
+fn momentum_is_conserved(variant: fn(TestCase) -> TestCase, name: &str) -> Simulation {
     let file = grain_file(name);
     let acceleration = 0.5;
-    let text = format!(
-        r#"
-{fluid}
-[domain]
-size = [4.8e-3, 4.8e-3, 9.6e-3]
-cells = [4, 4, 8]
-[boundaries]
-x = "periodic"
-y = "periodic"
-bottom = "free_slip"
-top = "free_slip"
-[forcing]
-kind = "constant"
-acceleration = {acceleration}
-[particles]
-diameter = 3e-4
-file = "{}"
-[contact]
-friction = 0.3
-[coupling]
-drag = "koch_hill"
-added_mass = 0.5
-lift = true
-kernel_width = 0.0
-{coupling}
-[time]
-end = 0.02
-dt = 5e-4
-"#,
-        file.display()
-    );
-    let mut simulation = common::simulation(&text);
+    let case = TestCase::periodic_box([4.8e-3, 4.8e-3, 9.6e-3], [4, 4, 8], "free_slip", "free_slip")
+        .constant_forcing(acceleration)
+        .grains_from(&file, 3e-4)
+        .set("contact.friction", 0.3)
+        .set("coupling.drag", "koch_hill")
+        .set("coupling.added_mass", 0.5)
+        .set("coupling.lift", true)
+        .set("coupling.kernel_width", 0.0)
+        .time(0.02, 5e-4);
+    let mut simulation = variant(case).simulation();
     let size = [4.8e-3, 4.8e-3, 9.6e-3];
     let box_volume = size[0] * size[1] * size[2];
     let driving = simulation.model.fluid.parameters.density * acceleration * box_volume;
@@ -172,31 +160,19 @@ dt = 5e-4
 
 #[test]
 fn a_bed_settled_in_still_water_stays_at_rest() {
-    let text = r#"
-[domain]
-size = [8e-3, 8e-3, 1.6e-2]
-cells = [4, 4, 8]
-[boundaries]
-x = "periodic"
-y = "periodic"
-bottom = "no_slip"
-top = "pressure"
-[particles]
-diameter = 5e-4
-count = 200
-insert_between = [4e-4, 6e-3]
-rough_bed = "hexagonal"
-[settle]
-damping = 200.0
-tolerance = 1e-8
-min_time = 0.03
-max_time = 0.5
-[coupling]
-[time]
-end = 0.05
-dt = 1e-3
-"#;
-    let mut simulation = common::simulation(text);
+    let mut simulation =
+        TestCase::periodic_box([8e-3, 8e-3, 1.6e-2], [4, 4, 8], "no_slip", "pressure")
+            .set("particles.diameter", 5e-4)
+            .set("particles.count", 200)
+            .set("particles.insert_between", vec![4e-4, 6e-3])
+            .set("particles.rough_bed", "hexagonal")
+            .set("settle.damping", 200.0)
+            .set("settle.tolerance", 1e-8)
+            .set("settle.min_time", 0.03)
+            .set("settle.max_time", 0.5)
+            .section("coupling")
+            .time(0.05, 1e-3)
+            .simulation();
     simulation.settle().unwrap();
     let by_id = |particles: &sheetflow::particles::Particles| {
         let mut positions: Vec<(u64, [f64; 3])> = particles
@@ -270,41 +246,21 @@ fn colliding_grains_file() -> std::path::PathBuf {
 #[test]
 fn coupled_results_do_not_depend_on_the_thread_count() {
     let grains = colliding_grains_file();
-    let text = format!(
-        r#"
-[fluid]
-turbulence = "smagorinsky"
-[domain]
-size = [9.6e-3, 9.6e-3, 4.8e-3]
-cells = [32, 32, 16]
-[boundaries]
-x = "periodic"
-y = "periodic"
-bottom = "no_slip"
-top = "pressure"
-[forcing]
-kind = "constant"
-acceleration = 0.5
-[particles]
-file = "{}"
-diameter = 3e-4
-[coupling]
-lift = true
-lubrication = true
-turbulent_dispersion = true
-[time]
-end = 5e-4
-dt = 1e-4
-"#,
-        grains.display()
-    );
+    let case = TestCase::periodic_box([9.6e-3, 9.6e-3, 4.8e-3], [32, 32, 16], "no_slip", "pressure")
+        .set("fluid.turbulence", "smagorinsky")
+        .constant_forcing(0.5)
+        .grains_from(&grains, 3e-4)
+        .set("coupling.lift", true)
+        .set("coupling.lubrication", true)
+        .set("coupling.turbulent_dispersion", true)
+        .time(5e-4, 1e-4);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap();
         pool.install(|| {
-            let mut simulation = common::simulation(&text);
+            let mut simulation = case.simulation();
             let mut contacts = 0;
             while simulation.model.fluid.time < 5e-4 - 1e-12 {
                 simulation.step_towards(5e-4).expect("step succeeds");

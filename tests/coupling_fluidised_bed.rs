@@ -8,49 +8,37 @@
 
 mod common;
 
+use common::TestCase;
+
 use sheetflow::simulation::Simulation;
 
 const D: f64 = 5e-4;
 const RHO: f64 = 998.0;
 const RHO_S: f64 = 2650.0;
 
-fn case(inflow: f64) -> String {
-    format!(
-        r#"
-[domain]
-size = [4e-3, 4e-3, 2.4e-2]
-cells = [2, 2, 12]
-[boundaries]
-x = "periodic"
-y = "periodic"
-bottom = {{ inflow = {inflow} }}
-top = "pressure"
-[fluid]
-density = {RHO}
-viscosity = 1e-3
-[particles]
-diameter = {D}
-density = {RHO_S}
-count = 600
-insert_between = [3e-4, 9e-3]
-[contact]
-normal_stiffness = 50.0
-restitution = 0.9
-tangential_restitution = 0.9
-friction = 0.3
-[settle]
-damping = 100.0
-tolerance = 1e-4
-min_time = 0.02
-max_time = 0.3
-[coupling]
-drag = "koch_hill"
-kernel_width = 0.0
-[time]
-end = 0.6
-dt = 5e-4
-"#
+fn case(inflow: f64) -> TestCase {
+    TestCase::periodic_box(
+        [4e-3, 4e-3, 2.4e-2],
+        [2, 2, 12],
+        &format!("{{ inflow = {inflow} }}"),
+        "pressure",
     )
+    .fluid(RHO, 1e-3)
+    .set("particles.diameter", D)
+    .set("particles.density", RHO_S)
+    .set("particles.count", 600)
+    .set("particles.insert_between", vec![3e-4, 9e-3])
+    .set("contact.normal_stiffness", 50.0)
+    .set("contact.restitution", 0.9)
+    .set("contact.tangential_restitution", 0.9)
+    .set("contact.friction", 0.3)
+    .set("settle.damping", 100.0)
+    .set("settle.tolerance", 1e-4)
+    .set("settle.min_time", 0.02)
+    .set("settle.max_time", 0.3)
+    .set("coupling.drag", "koch_hill")
+    .set("coupling.kernel_width", 0.0)
+    .time(0.6, 5e-4)
 }
 
 /// Plane average of the dynamic pressure in layer k.
@@ -64,20 +52,10 @@ fn plane_pressure(simulation: &Simulation, k: usize) -> f64 {
 
 #[test]
 fn clear_water_enters_and_leaves_uniformly() {
-    let text = r#"
-[domain]
-size = [4e-3, 4e-3, 2.4e-2]
-cells = [2, 2, 12]
-[boundaries]
-x = "periodic"
-y = "periodic"
-bottom = { inflow = 0.01 }
-top = "pressure"
-[time]
-end = 0.05
-dt = 1e-3
-"#;
-    let mut simulation = common::simulation(text);
+    let mut simulation =
+        TestCase::periodic_box([4e-3, 4e-3, 2.4e-2], [2, 2, 12], "{ inflow = 0.01 }", "pressure")
+            .time(0.05, 1e-3)
+            .simulation();
     common::advance_to(&mut simulation, 0.05);
     let model = &simulation.model.fluid;
     let grid = &model.grid;
@@ -91,7 +69,7 @@ dt = 1e-3
 #[test]
 fn a_fluidised_bed_carries_its_buoyant_weight() {
     let inflow = 0.015;
-    let mut simulation = common::simulation(&case(inflow));
+    let mut simulation = case(inflow).simulation();
     simulation.settle().unwrap();
     let (samples, start) = (20, 0.4);
     let mut drop = 0.0;

@@ -14,6 +14,8 @@
 
 mod common;
 
+use common::TestCase;
+
 use sheetflow::coupling::drag::DragInput;
 
 const D: f64 = 2e-4;
@@ -30,43 +32,21 @@ fn hindered_velocity(solid_fraction: f64, drag: &str) -> f64 {
     let size = [3.2e-3, 3.2e-3, 1.28e-2];
     let volume = size[0] * size[1] * size[2];
     let count = (solid_fraction * volume / (std::f64::consts::PI / 6.0 * D.powi(3))).round();
-    let text = format!(
-        r#"
-[domain]
-size = [{}, {}, {}]
-cells = [4, 4, 16]
-[boundaries]
-x = "periodic"
-y = "periodic"
-bottom = "no_slip"
-top = "no_slip"
-[fluid]
-density = {RHO}
-viscosity = {MU}
-[particles]
-diameter = {D}
-density = {RHO_S}
-count = {count}
-insert_between = [1.1e-4, {}]
-seed = 7
-[contact]
-normal_stiffness = 0.5
-restitution = 0.9
-tangential_restitution = 0.9
-friction = 0.3
-[coupling]
-drag = "{drag}"
-kernel_width = 0.0
-[time]
-end = 0.05
-dt = 2.5e-4
-"#,
-        size[0],
-        size[1],
-        size[2],
-        size[2] - 1.1e-4
-    );
-    let mut simulation = common::simulation(&text);
+    let mut simulation = TestCase::periodic_box(size, [4, 4, 16], "no_slip", "no_slip")
+        .fluid(RHO, MU)
+        .set("particles.diameter", D)
+        .set("particles.density", RHO_S)
+        .set("particles.count", count as i64)
+        .set("particles.insert_between", vec![1.1e-4, size[2] - 1.1e-4])
+        .set("particles.seed", 7)
+        .set("contact.normal_stiffness", 0.5)
+        .set("contact.restitution", 0.9)
+        .set("contact.tangential_restitution", 0.9)
+        .set("contact.friction", 0.3)
+        .set("coupling.drag", drag)
+        .set("coupling.kernel_width", 0.0)
+        .time(0.05, 2.5e-4)
+        .simulation();
     let (mut sum, mut samples) = (0.0, 0.0);
     for step in 0..10 {
         common::advance_to(&mut simulation, 0.03 + 0.002 * step as f64);

@@ -12,6 +12,8 @@
 
 mod common;
 
+use common::TestCase;
+
 use sheetflow::coupling::drag::{DragInput, DragModel};
 
 const D: f64 = 5e-4;
@@ -42,39 +44,15 @@ fn steady_flow(drag: &str, acceleration: f64) -> (f64, f64) {
     let counts = [16, 8, 8];
     let size = counts.map(|c| c as f64 * spacing);
     let file = lattice_file(&format!("{drag}-{acceleration}"), spacing, counts);
-    let text = format!(
-        r#"
-[domain]
-size = [{}, {}, {}]
-cells = [8, 4, 4]
-[boundaries]
-x = "periodic"
-y = "periodic"
-bottom = "free_slip"
-top = "free_slip"
-[fluid]
-density = {RHO}
-viscosity = {MU}
-[forcing]
-kind = "constant"
-acceleration = {acceleration}
-[particles]
-diameter = {D}
-file = "{}"
-[coupling]
-drag = "{drag}"
-kernel_width = 0.0
-min_porosity = 0.1
-[time]
-end = 0.01
-dt = 2e-4
-"#,
-        size[0],
-        size[1],
-        size[2],
-        file.display()
-    );
-    let mut simulation = common::simulation(&text);
+    let mut simulation = TestCase::periodic_box(size, [8, 4, 4], "free_slip", "free_slip")
+        .fluid(RHO, MU)
+        .constant_forcing(acceleration)
+        .grains_from(&file, D)
+        .set("coupling.drag", drag)
+        .set("coupling.kernel_width", 0.0)
+        .set("coupling.min_porosity", 0.1)
+        .time(0.01, 2e-4)
+        .simulation();
     common::advance_to(&mut simulation, 0.01);
     let model = &simulation.model.fluid;
     let grid = &model.grid;

@@ -6,6 +6,8 @@
 
 mod common;
 
+use common::TestCase;
+
 const RHO: f64 = 998.0;
 const MU: f64 = 1.0e-3;
 const RHO_S: f64 = 2650.0;
@@ -18,15 +20,23 @@ fn terminal_velocity(diameter: f64) -> f64 {
 /// Settle one quartz grain of `diameter` (m) under Schiller–Naumann drag and return its vertical
 /// velocity at the end (m/s).
 fn settle(diameter: f64, mode: &str, name: &str, end: f64, dt: f64) -> f64 {
-    let drag = "drag = \"schiller_naumann\"";
-    settle_with(diameter, RHO_S, drag, mode, name, end, dt)
+    settle_with(
+        diameter,
+        RHO_S,
+        ("schiller_naumann", 1.0),
+        mode,
+        name,
+        end,
+        dt,
+    )
 }
 
-/// Settle one grain of `diameter` (m) and `density` with the `[coupling]` drag lines `drag`.
+/// Settle one grain of `diameter` (m) and `density` under the drag law `drag` (its case-file
+/// name and `coupling.drag_factor`).
 fn settle_with(
     diameter: f64,
     density: f64,
-    drag: &str,
+    drag: (&str, f64),
     mode: &str,
     name: &str,
     end: f64,
@@ -46,36 +56,16 @@ fn settle_with(
         ),
     )
     .unwrap();
-    let text = format!(
-        r#"
-[domain]
-size = [{}, {}, {}]
-cells = [16, 16, 48]
-[boundaries]
-x = "periodic"
-y = "periodic"
-bottom = "no_slip"
-top = "no_slip"
-[fluid]
-density = {RHO}
-viscosity = {MU}
-[particles]
-diameter = {diameter}
-file = "{}"
-[coupling]
-{drag}
-mode = "{mode}"
-kernel_width = 0.0
-[time]
-end = {end}
-dt = {dt}
-"#,
-        size[0],
-        size[1],
-        size[2],
-        file.display(),
-    );
-    let mut simulation = common::simulation(&text);
+    let (drag, drag_factor) = drag;
+    let mut simulation = TestCase::periodic_box(size, [16, 16, 48], "no_slip", "no_slip")
+        .fluid(RHO, MU)
+        .grains_from(&file, diameter)
+        .set("coupling.drag", drag)
+        .set("coupling.drag_factor", drag_factor)
+        .set("coupling.mode", mode)
+        .set("coupling.kernel_width", 0.0)
+        .time(end, dt)
+        .simulation();
     common::advance_to(&mut simulation, end);
     let dem = simulation.model.dem.as_ref().unwrap();
     -dem.particles.velocity[0][2]
@@ -124,12 +114,12 @@ fn a_pmma_grain_with_its_drag_factor_settles_at_the_measured_velocity() {
     let material = case.column.material;
     let measured = material.settling_velocity.unwrap();
     let factor = material.drag_factor();
-    let drag = format!("drag = \"di_felice\"\ndrag_factor = {factor}");
-    let settled = settle_with(3e-3, 1190.0, &drag, "four_way", "pmma", 0.6, 1e-3);
+    let drag = ("di_felice", factor);
+    let settled = settle_with(3e-3, 1190.0, drag, "four_way", "pmma", 0.6, 1e-3);
     let sphere = settle_with(
         3e-3,
         1190.0,
-        "drag = \"di_felice\"",
+        ("di_felice", 1.0),
         "four_way",
         "sphere",
         0.6,

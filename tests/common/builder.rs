@@ -49,6 +49,14 @@ impl TestCase {
         self
     }
 
+    /// Add the table `section` with every key at its default (for example `[coupling]`).
+    pub fn section(mut self, section: &str) -> TestCase {
+        self.sections
+            .entry(section)
+            .or_insert_with(|| Value::Table(Table::new()));
+        self
+    }
+
     /// Set `section.key` to a value written as TOML text (an inline table, for example
     /// `{ log_law = { friction_velocity = 0.05 } }`).
     pub fn set_toml(self, key: &str, text: &str) -> TestCase {

@@ -4,6 +4,7 @@
 use std::path::Path;
 
 mod builder;
+#[allow(unused_imports)]
 pub use builder::TestCase;
 
 use sheetflow::case::{self, LoadedCase};
