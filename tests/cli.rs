@@ -138,7 +138,10 @@ fn bad_case_files_fail_with_a_clear_message_and_no_panic() {
         (
             "porosity profile not increasing",
             good()
-                .set_toml("fluid.porosity", "{ profile = [[0.002, 0.5], [0.001, 1.0]] }")
+                .set_toml(
+                    "fluid.porosity",
+                    "{ profile = [[0.002, 0.5], [0.001, 1.0]] }",
+                )
                 .text(),
             "heights must increase",
         ),

@@ -271,7 +271,9 @@ fn malformed_particle_input_fails_with_a_clear_message() {
         ),
         (
             "inflow needs an outlet",
-            settling().set_toml("boundaries.bottom", "{ inflow = 0.01 }").text(),
+            settling()
+                .set_toml("boundaries.bottom", "{ inflow = 0.01 }")
+                .text(),
             "needs boundaries.top = \"pressure\"",
         ),
         (

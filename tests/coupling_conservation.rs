@@ -109,15 +109,20 @@ fn momentum_is_conserved_with_turbulent_dispersion() {
 fn momentum_is_conserved(variant: fn(TestCase) -> TestCase, name: &str) -> Simulation {
     let file = grain_file(name);
     let acceleration = 0.5;
-    let case = TestCase::periodic_box([4.8e-3, 4.8e-3, 9.6e-3], [4, 4, 8], "free_slip", "free_slip")
-        .constant_forcing(acceleration)
-        .grains_from(&file, 3e-4)
-        .set("contact.friction", 0.3)
-        .set("coupling.drag", "koch_hill")
-        .set("coupling.added_mass", 0.5)
-        .set("coupling.lift", true)
-        .set("coupling.kernel_width", 0.0)
-        .time(0.02, 5e-4);
+    let case = TestCase::periodic_box(
+        [4.8e-3, 4.8e-3, 9.6e-3],
+        [4, 4, 8],
+        "free_slip",
+        "free_slip",
+    )
+    .constant_forcing(acceleration)
+    .grains_from(&file, 3e-4)
+    .set("contact.friction", 0.3)
+    .set("coupling.drag", "koch_hill")
+    .set("coupling.added_mass", 0.5)
+    .set("coupling.lift", true)
+    .set("coupling.kernel_width", 0.0)
+    .time(0.02, 5e-4);
     let mut simulation = variant(case).simulation();
     let size = [4.8e-3, 4.8e-3, 9.6e-3];
     let box_volume = size[0] * size[1] * size[2];
@@ -246,14 +251,19 @@ fn colliding_grains_file() -> std::path::PathBuf {
 #[test]
 fn coupled_results_do_not_depend_on_the_thread_count() {
     let grains = colliding_grains_file();
-    let case = TestCase::periodic_box([9.6e-3, 9.6e-3, 4.8e-3], [32, 32, 16], "no_slip", "pressure")
-        .set("fluid.turbulence", "smagorinsky")
-        .constant_forcing(0.5)
-        .grains_from(&grains, 3e-4)
-        .set("coupling.lift", true)
-        .set("coupling.lubrication", true)
-        .set("coupling.turbulent_dispersion", true)
-        .time(5e-4, 1e-4);
+    let case = TestCase::periodic_box(
+        [9.6e-3, 9.6e-3, 4.8e-3],
+        [32, 32, 16],
+        "no_slip",
+        "pressure",
+    )
+    .set("fluid.turbulence", "smagorinsky")
+    .constant_forcing(0.5)
+    .grains_from(&grains, 3e-4)
+    .set("coupling.lift", true)
+    .set("coupling.lubrication", true)
+    .set("coupling.turbulent_dispersion", true)
+    .time(5e-4, 1e-4);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

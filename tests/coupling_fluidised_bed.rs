@@ -52,10 +52,14 @@ fn plane_pressure(simulation: &Simulation, k: usize) -> f64 {
 
 #[test]
 fn clear_water_enters_and_leaves_uniformly() {
-    let mut simulation =
-        TestCase::periodic_box([4e-3, 4e-3, 2.4e-2], [2, 2, 12], "{ inflow = 0.01 }", "pressure")
-            .time(0.05, 1e-3)
-            .simulation();
+    let mut simulation = TestCase::periodic_box(
+        [4e-3, 4e-3, 2.4e-2],
+        [2, 2, 12],
+        "{ inflow = 0.01 }",
+        "pressure",
+    )
+    .time(0.05, 1e-3)
+    .simulation();
     common::advance_to(&mut simulation, 0.05);
     let model = &simulation.model.fluid;
     let grid = &model.grid;

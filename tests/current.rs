@@ -5,31 +5,20 @@
 
 mod common;
 
+use common::TestCase;
+
 #[test]
 fn the_controller_holds_the_current_and_the_gradient_carries_the_wall_stress() {
     let depth = 0.02;
-    let text = format!(
-        r#"
-[domain]
-size = [0.01, 0.005, {depth}]
-cells = [2, 1, 40]
-[boundaries]
-x = "periodic"
-y = "periodic"
-bottom = "no_slip"
-top = "free_slip"
-[fluid]
-turbulence = "mixing_length"
-[forcing]
-current = 0.3
-current_time_scale = 0.25
-[time]
-end = 4.0
-dt = "auto"
-max_dt = 2e-3
-"#
-    );
-    let mut simulation = common::simulation(&text);
+    let mut simulation =
+        TestCase::periodic_box([0.01, 0.005, depth], [2, 1, 40], "no_slip", "free_slip")
+            .set("fluid.turbulence", "mixing_length")
+            .set("forcing.current", 0.3)
+            .set("forcing.current_time_scale", 0.25)
+            .set("time.end", 4.0)
+            .set("time.dt", "auto")
+            .set("time.max_dt", 2e-3)
+            .simulation();
     common::advance_to(&mut simulation, 3.0);
     let impulse = simulation.model.current.as_ref().unwrap().impulse();
     common::advance_to(&mut simulation, 4.0);

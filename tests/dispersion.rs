@@ -16,13 +16,15 @@
 
 mod common;
 
+use common::TestCase;
+
 const DEPTH: f64 = 0.05;
 const FRICTION_VELOCITY: f64 = 0.02;
 const RELEASE: f64 = 0.025;
 const END: f64 = 2.0;
 const SPIN_UP: f64 = 30.0;
 
-fn tracer_case(dispersion: bool, directory: &std::path::Path) -> String {
+fn tracer_case(dispersion: bool, directory: &std::path::Path) -> TestCase {
     let file = directory.join("tracers.csv");
     let mut rows = String::from("id,x,y,z,diameter,density,fixed,vx,vy,vz,wx,wy,wz\n");
     let (nx, ny) = (40, 20);
@@ -37,50 +39,32 @@ fn tracer_case(dispersion: bool, directory: &std::path::Path) -> String {
         }
     }
     std::fs::write(&file, rows).unwrap();
-    let roughness = 1e-6 / (9.0 * FRICTION_VELOCITY);
-    format!(
-        r#"
-[domain]
-size = [0.1, 0.05, {DEPTH}]
-cells = [4, 2, 50]
-[boundaries]
-x = "periodic"
-y = "periodic"
-bottom = "no_slip"
-top = "free_slip"
-[fluid]
-density = 998.0
-turbulence = "mixing_length"
-initial_velocity = {{ log_law = {{ friction_velocity = {FRICTION_VELOCITY}, bed = 0.0, roughness = {roughness} }} }}
-[forcing]
-kind = "constant"
-acceleration = {}
-[particles]
-diameter = 1e-3
-density = 998.0
-file = "{}"
-[contact]
-normal_stiffness = 20.0
-[coupling]
-drag = "schiller_naumann"
-mode = "one_way"
-kernel_width = 0.0
-turbulent_dispersion = {dispersion}
-[time]
-end = {}
-dt = 1e-3
-"#,
-        FRICTION_VELOCITY * FRICTION_VELOCITY / DEPTH,
-        file.display(),
-        SPIN_UP + END,
-    )
+    clear_case()
+        .set("particles.diameter", 1e-3)
+        .set("particles.density", 998.0)
+        .set("particles.file", file.display().to_string())
+        .set("contact.normal_stiffness", 20.0)
+        .set("coupling.drag", "schiller_naumann")
+        .set("coupling.mode", "one_way")
+        .set("coupling.kernel_width", 0.0)
+        .set("coupling.turbulent_dispersion", dispersion)
 }
 
-/// The case without tracers (the spin-up).
-fn clear_case(tracers: &str) -> String {
-    let start = tracers.find("[particles]").unwrap();
-    let end = tracers.find("[time]").unwrap();
-    format!("{}{}", &tracers[..start], &tracers[end..])
+/// The case without tracers (the spin-up): a log law of u* over the rough bed, held by the
+/// body force u*^2 / H.
+fn clear_case() -> TestCase {
+    let roughness = 1e-6 / (9.0 * FRICTION_VELOCITY);
+    TestCase::periodic_box([0.1, 0.05, DEPTH], [4, 2, 50], "no_slip", "free_slip")
+        .set("fluid.density", 998.0)
+        .set("fluid.turbulence", "mixing_length")
+        .set_toml(
+            "fluid.initial_velocity",
+            &format!(
+                "{{ log_law = {{ friction_velocity = {FRICTION_VELOCITY}, bed = 0.0, roughness = {roughness} }} }}"
+            ),
+        )
+        .constant_forcing(FRICTION_VELOCITY * FRICTION_VELOCITY / DEPTH)
+        .time(SPIN_UP + END, 1e-3)
 }
 
 /// What the tracers did: the variance of their vertical velocity (m^2/s^2) 0.3 s after the
@@ -101,10 +85,9 @@ fn variance(values: impl Iterator<Item = f64> + Clone) -> f64 {
 
 fn spread(dispersion: bool) -> Spread {
     let directory = common::scratch("dispersion", if dispersion { "on" } else { "off" });
-    let text = tracer_case(dispersion, &directory);
-    let mut clear = common::simulation(&clear_case(&text));
+    let mut clear = clear_case().simulation();
     common::advance_to(&mut clear, SPIN_UP);
-    let mut simulation = common::simulation(&text);
+    let mut simulation = tracer_case(dispersion, &directory).simulation();
     simulation
         .model
         .fluid

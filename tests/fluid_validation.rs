@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{advance_to, simulation};
+use common::{TestCase, advance_to};
 use sheetflow::diagnostics;
 use sheetflow::simulation::StepPolicy;
 
@@ -19,22 +19,15 @@ fn couette_exact(eta: f64, tau: f64) -> f64 {
     phi
 }
 
-fn couette_case(nx: usize, nz: usize, dt: f64) -> String {
-    format!(
-        r#"
-        [domain]
-        size = [0.02, 0.0012, 0.02]
-        cells = [{nx}, 1, {nz}]
-        [boundaries]
-        x = "periodic"
-        y = "free_slip"
-        bottom = "no_slip"
-        top = {{ moving_wall = [0.05, 0.0, 0.0] }}
-        [time]
-        end = 400.0
-        dt = {dt}
-        "#
+/// The thesis's Couette start-up: a lid moving at 0.05 m/s over 20 mm of still water.
+fn couette_case(nx: u32, nz: u32, dt: f64) -> TestCase {
+    TestCase::slice(
+        [0.02, 0.0012, 0.02],
+        [nx, 1, nz],
+        "no_slip",
+        "{ moving_wall = [0.05, 0.0, 0.0] }",
     )
+    .time(400.0, dt)
 }
 
 /// Largest |u - exact| / v0 over the cell centres at the simulation's current time.
@@ -58,7 +51,7 @@ fn couette_startup_matches_the_series_on_the_thesis_grid() {
     // The thesis grid has 50 cells in z (and 50 identical columns in x: the flow does not depend
     // on x, so two columns give the same discrete solution at a 25th of the cost). dt = 1e-4 s
     // as in the thesis up to tau = 0.2, then 1e-3 s (nu dt / dz^2 = 0.006) up to tau = 1.
-    let mut simulation = simulation(&couette_case(2, 50, 1e-4));
+    let mut simulation = couette_case(2, 50, 1e-4).simulation();
     let b2_over_nu = 0.02 * 0.02 / simulation.model.fluid.parameters.kinematic_viscosity();
     for tau in [0.01, 0.05, 0.2, 1.0] {
         if tau == 1.0 {
@@ -75,7 +68,7 @@ fn couette_startup_matches_the_series_on_the_thesis_grid() {
 fn couette_converges_at_second_order() {
     let mut errors = Vec::new();
     for nz in [25, 50, 100] {
-        let mut simulation = simulation(&couette_case(1, nz, 5e-5));
+        let mut simulation = couette_case(1, nz, 5e-5).simulation();
         let b2_over_nu = 0.02 * 0.02 / simulation.model.fluid.parameters.kinematic_viscosity();
         advance_to(&mut simulation, 0.05 * b2_over_nu);
         errors.push(couette_error(&simulation));
@@ -100,29 +93,14 @@ fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
     let delta = (2.0 * nu / omega).sqrt();
     let depth = 16.0 * delta;
     let nz = 160;
-    let text = format!(
-        r#"
-        [domain]
-        size = [0.002, 0.002, {depth}]
-        cells = [1, 1, {nz}]
-        [boundaries]
-        x = "periodic"
-        y = "periodic"
-        bottom = "no_slip"
-        top = "free_slip"
-        [fluid]
-        initial_velocity = "free_stream"
-        [forcing]
-        kind = "sinusoidal"
-        amplitude = {amplitude}
-        period = {period}
-        [time]
-        end = 8.0
-        dt = {dt}
-        "#,
-        dt = period / 4000.0
-    );
-    let mut simulation = simulation(&text);
+    let mut simulation =
+        TestCase::periodic_box([0.002, 0.002, depth], [1, 1, nz], "no_slip", "free_slip")
+            .set("fluid.initial_velocity", "free_stream")
+            .set("forcing.kind", "sinusoidal")
+            .set("forcing.amplitude", amplitude)
+            .set("forcing.period", period)
+            .time(8.0, period / 4000.0)
+            .simulation();
     advance_to(&mut simulation, 3.0 * period);
     // Fourier coefficients over the fourth period (trapezoid rule over the steps).
     let nz = simulation.model.fluid.grid.n[2];
@@ -184,33 +162,19 @@ fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
     assert!((magnitude / exact_magnitude - 1.0).abs() < 0.02);
 }
 
-fn channel_case(top: &str, porosity: &str) -> String {
-    format!(
-        r#"
-        [domain]
-        size = [0.005, 0.005, 0.005]
-        cells = [1, 1, 40]
-        [boundaries]
-        x = "periodic"
-        y = "periodic"
-        bottom = "no_slip"
-        top = "{top}"
-        [fluid]
-        porosity = {porosity}
-        [forcing]
-        kind = "constant"
-        acceleration = 1.0e-3
-        [time]
-        end = 150.0
-        "#
-    )
+/// A channel of 5 mm driven by a = 1e-3 m/s^2 through the porosity `porosity` (TOML text).
+fn channel_case(top: &str, porosity: &str) -> TestCase {
+    TestCase::periodic_box([0.005, 0.005, 0.005], [1, 1, 40], "no_slip", top)
+        .set_toml("fluid.porosity", porosity)
+        .constant_forcing(1.0e-3)
+        .set("time.end", 150.0)
 }
 
 #[test]
 fn body_force_channel_gives_poiseuille_and_half_parabola() {
     let a = 1.0e-3;
     for top in ["no_slip", "free_slip"] {
-        let mut simulation = simulation(&channel_case(top, "1.0"));
+        let mut simulation = channel_case(top, "1.0").simulation();
         advance_to(&mut simulation, 150.0);
         let model = &simulation.model.fluid;
         let nu = model.parameters.kinematic_viscosity();
@@ -246,7 +210,7 @@ fn porosity_profile_channel_matches_the_one_dimensional_solution() {
         })
         .collect();
     let porosity = format!("{{ profile = [{}] }}", points.join(", "));
-    let mut simulation = simulation(&channel_case("free_slip", &porosity));
+    let mut simulation = channel_case("free_slip", &porosity).simulation();
     advance_to(&mut simulation, 150.0);
     let model = &simulation.model.fluid;
     let a = 1.0e-3;
@@ -282,23 +246,15 @@ fn porosity_profile_channel_matches_the_one_dimensional_solution() {
 #[test]
 fn taylor_green_vortex_decays_at_the_exact_rate() {
     let length = 0.01;
-    let text = format!(
-        r#"
-        [domain]
-        size = [{length}, {length}, 0.001]
-        cells = [32, 32, 1]
-        [boundaries]
-        x = "periodic"
-        y = "periodic"
-        bottom = "free_slip"
-        top = "free_slip"
-        [fluid]
-        initial_velocity = {{ taylor_green = 1.0e-3 }}
-        [time]
-        end = 1.0
-        "#
-    );
-    let mut simulation = simulation(&text);
+    let mut simulation = TestCase::periodic_box(
+        [length, length, 0.001],
+        [32, 32, 1],
+        "free_slip",
+        "free_slip",
+    )
+    .set_toml("fluid.initial_velocity", "{ taylor_green = 1.0e-3 }")
+    .set("time.end", 1.0)
+    .simulation();
     let nu = simulation.model.fluid.parameters.kinematic_viscosity();
     let k = std::f64::consts::TAU / length;
     let initial = diagnostics::kinetic_energy(&simulation.model.fluid);
@@ -312,22 +268,14 @@ fn taylor_green_vortex_decays_at_the_exact_rate() {
 
 #[test]
 fn still_water_stays_still_for_every_top_boundary() {
-    for top in ["\"pressure\"", "\"free_slip\"", "\"no_slip\""] {
-        let text = format!(
-            r#"
-            [domain]
-            size = [0.01, 0.004, 0.01]
-            cells = [16, 4, 16]
-            [boundaries]
-            top = {top}
-            [fluid]
-            porosity = {{ profile = [[0.0, 0.4], [0.004, 0.4], [0.005, 1.0]] }}
-            [time]
-            end = 1.0
-            dt = 1.0e-3
-            "#
-        );
-        let mut simulation = simulation(&text);
+    for top in ["pressure", "free_slip", "no_slip"] {
+        let mut simulation = TestCase::slice([0.01, 0.004, 0.01], [16, 4, 16], "no_slip", top)
+            .set_toml(
+                "fluid.porosity",
+                "{ profile = [[0.0, 0.4], [0.004, 0.4], [0.005, 1.0]] }",
+            )
+            .time(1.0, 1.0e-3)
+            .simulation();
         advance_to(&mut simulation, 0.2);
         let model = &simulation.model.fluid;
         let fastest = model
@@ -366,26 +314,12 @@ fn couette_thesis_case_file_to_tau_one() {
 #[test]
 fn mixing_length_open_channel_gives_the_log_law_and_carries_the_driving_force() {
     let (depth, acceleration, kappa) = (0.02, 0.2, 0.41);
-    let text = format!(
-        r#"
-        [domain]
-        size = [0.002, 0.002, {depth}]
-        cells = [1, 1, 40]
-        [boundaries]
-        x = "periodic"
-        y = "periodic"
-        bottom = "no_slip"
-        top = "free_slip"
-        [fluid]
-        turbulence = "mixing_length"
-        [forcing]
-        kind = "constant"
-        acceleration = {acceleration}
-        [time]
-        end = 30.0
-        "#
-    );
-    let mut simulation = simulation(&text);
+    let mut simulation =
+        TestCase::periodic_box([0.002, 0.002, depth], [1, 1, 40], "no_slip", "free_slip")
+            .set("fluid.turbulence", "mixing_length")
+            .constant_forcing(acceleration)
+            .set("time.end", 30.0)
+            .simulation();
     advance_to(&mut simulation, 30.0);
     let model = &simulation.model.fluid;
     let density = model.parameters.density;

@@ -5,7 +5,7 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::advance_to;
+use common::{TestCase, advance_to};
 use sheetflow::diagnostics;
 use sheetflow::simulation::Simulation;
 
@@ -17,24 +17,10 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 /// A closed column with free-slip walls everywhere: no friction, so u(t) = integral of a.
-fn column(forcing: &str) -> String {
-    format!(
-        r#"
-        [domain]
-        size = [0.004, 0.004, 0.004]
-        cells = [2, 2, 4]
-        [boundaries]
-        x = "periodic"
-        y = "periodic"
-        bottom = "free_slip"
-        top = "free_slip"
-        [forcing]
-        {forcing}
-        [time]
-        end = 2.0
-        dt = 0.002
-        "#
-    )
+fn column(forcing: fn(TestCase) -> TestCase) -> String {
+    let column = TestCase::periodic_box([0.004, 0.004, 0.004], [2, 2, 4], "free_slip", "free_slip")
+        .time(2.0, 0.002);
+    forcing(column).text()
 }
 
 fn load(directory: &std::path::Path, text: &str) -> Simulation {
@@ -52,11 +38,14 @@ fn acceleration_table_equals_the_constant_forcing() {
         "time,acceleration\n0.0, 0.002\n10.0, 0.002\n",
     )
     .unwrap();
-    let mut table = load(&directory, &column("kind = \"table\"\nfile = \"a.csv\""));
-    let mut constant = load(
+    let mut table = load(
         &directory,
-        &column("kind = \"constant\"\nacceleration = 0.002"),
+        &column(|case| {
+            case.set("forcing.kind", "table")
+                .set("forcing.file", "a.csv")
+        }),
     );
+    let mut constant = load(&directory, &column(|case| case.constant_forcing(0.002)));
     advance_to(&mut table, 1.0);
     advance_to(&mut constant, 1.0);
     assert_eq!(table.model.fluid.velocity, constant.model.fluid.velocity);
@@ -67,9 +56,13 @@ fn acceleration_table_equals_the_constant_forcing() {
 #[test]
 fn mean_acceleration_adds_a_current_to_a_sinusoidal_free_stream() {
     let directory = scratch("current");
-    let text = column(
-        "kind = \"sinusoidal\"\namplitude = 0.2\nperiod = 1.0\nphase = -90.0\nmean_acceleration = 0.01",
-    );
+    let text = column(|case| {
+        case.set("forcing.kind", "sinusoidal")
+            .set("forcing.amplitude", 0.2)
+            .set("forcing.period", 1.0)
+            .set("forcing.phase", -90.0)
+            .set("forcing.mean_acceleration", 0.01)
+    });
     let mut simulation = load(&directory, &text);
     for time in [0.25, 0.5, 1.3, 2.0] {
         advance_to(&mut simulation, time);
@@ -92,11 +85,13 @@ fn velocity_table_is_followed_by_a_frictionless_column() {
         "# t U0\n0 0\n0.5 0.3\n1.0 -0.1\n1.5 0.0\n",
     )
     .unwrap();
-    let text = column("kind = \"table\"\nfile = \"u.txt\"\ncolumn = \"velocity\"\nrepeat = true")
-        .replace(
-            "[time]",
-            "[fluid]\ninitial_velocity = \"free_stream\"\n[time]",
-        );
+    let text = column(|case| {
+        case.set("forcing.kind", "table")
+            .set("forcing.file", "u.txt")
+            .set("forcing.column", "velocity")
+            .set("forcing.repeat", true)
+            .set("fluid.initial_velocity", "free_stream")
+    });
     let mut simulation = load(&directory, &text);
     for (time, expected) in [(0.5, 0.3), (1.0, -0.1), (1.25, -0.05), (2.0, 0.3)] {
         advance_to(&mut simulation, time);

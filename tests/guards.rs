@@ -5,7 +5,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{scratch, sheetflow, write_case};
+use common::{TestCase, scratch, sheetflow};
 use sheetflow::case;
 use sheetflow::output::checkpoint;
 use sheetflow::simulation::{RunError, Simulation, SimulationState};
@@ -134,27 +134,12 @@ fn a_nan_grain_is_named() {
 fn a_fluid_step_beyond_the_courant_limit_stops_the_cli_run() {
     let directory = scratch("guards", "cfl");
     // 1 mm cells, a uniform 1 m/s stream and dt = 2 ms: Courant number 2.
-    let path = write_case(
-        &directory,
-        r#"
-        [domain]
-        size = [0.008, 0.002, 0.008]
-        cells = [8, 2, 8]
-        [boundaries]
-        x = "periodic"
-        y = "periodic"
-        bottom = "free_slip"
-        top = "free_slip"
-        [fluid]
-        initial_velocity = { uniform = 1.0 }
-        [time]
-        end = 0.1
-        dt = 2.0e-3
-        [output]
-        every = 0.01
-        writers = ["series", "checkpoint"]
-        "#,
-    );
+    let path = TestCase::periodic_box([0.008, 0.002, 0.008], [8, 2, 8], "free_slip", "free_slip")
+        .set_toml("fluid.initial_velocity", "{ uniform = 1.0 }")
+        .time(0.1, 2.0e-3)
+        .set("output.every", 0.01)
+        .set("output.writers", vec!["series", "checkpoint"])
+        .write(&directory);
     let out = directory.join("out");
     let (code, stderr) = run_cli(path.as_path(), &out);
     println!("{stderr}");

@@ -4,53 +4,39 @@
 
 mod common;
 
-use common::{sheetflow_ok, write_case};
+use common::{TestCase, sheetflow_ok};
 
-const CASE: &str = r#"
-[domain]
-size = [0.006, 0.004, 0.012]
-cells = [3, 2, 6]
-[boundaries]
-x = "periodic"
-y = "periodic"
-bottom = "no_slip"
-top = "free_slip"
-[forcing]
-kind = "sinusoidal"
-amplitude = 0.3
-period = 0.1
-[fluid]
-initial_velocity = "free_stream"
-[particles]
-diameter = 5e-4
-count = 300
-insert_between = [8e-4, 6e-3]
-rough_bed = "hexagonal"
-[contact]
-normal_stiffness = 50.0
-restitution = 0.9
-tangential_restitution = 0.9
-friction = 0.4
-[settle]
-damping = 100.0
-tolerance = 1e-3
-min_time = 0.02
-max_time = 0.2
-[coupling]
-kernel_width = 0.0
-[time]
-end = 0.3
-dt = 5e-4
-[output]
-every = 0.01
-phase_bins = 4
-spin_up_periods = 1
-"#;
+/// A small rough bed of 0.5 mm grains under a 0.3 m/s oscillation of period 0.1 s: three
+/// periods, the first of them spin-up.
+fn case() -> TestCase {
+    TestCase::periodic_box([0.006, 0.004, 0.012], [3, 2, 6], "no_slip", "free_slip")
+        .set("forcing.kind", "sinusoidal")
+        .set("forcing.amplitude", 0.3)
+        .set("forcing.period", 0.1)
+        .set("fluid.initial_velocity", "free_stream")
+        .set("particles.diameter", 5e-4)
+        .set("particles.count", 300)
+        .set("particles.insert_between", vec![8e-4, 6e-3])
+        .set("particles.rough_bed", "hexagonal")
+        .set("contact.normal_stiffness", 50.0)
+        .set("contact.restitution", 0.9)
+        .set("contact.tangential_restitution", 0.9)
+        .set("contact.friction", 0.4)
+        .set("settle.damping", 100.0)
+        .set("settle.tolerance", 1e-3)
+        .set("settle.min_time", 0.02)
+        .set("settle.max_time", 0.2)
+        .set("coupling.kernel_width", 0.0)
+        .time(0.3, 5e-4)
+        .set("output.every", 0.01)
+        .set("output.phase_bins", 4)
+        .set("output.spin_up_periods", 1)
+}
 
 #[test]
 fn an_oscillatory_run_writes_periods_and_phase_averages() {
     let directory = common::scratch("sheet", "oscillatory");
-    let path = write_case(&directory, CASE);
+    let path = case().write(&directory);
     let out = directory.join("out");
     sheetflow_ok(&[
         "run",

@@ -8,6 +8,8 @@
 
 mod common;
 
+use common::TestCase;
+
 const RHO: f64 = 998.0;
 const MU: f64 = 1.0e-3;
 const RHO_S: f64 = 2650.0;
@@ -15,9 +17,9 @@ const DIAMETER: f64 = 5e-4;
 const SLOPE: f64 = 0.05;
 const END: f64 = 0.25;
 
-/// Release one grain in a tall periodic box driven by `forcing` (TOML lines); return the grain's
-/// velocity (m/s) at the end.
-fn release(forcing: &str, name: &str) -> [f64; 3] {
+/// Release one grain in a tall periodic box driven by `forcing`; return the grain's velocity
+/// (m/s) at the end.
+fn release(forcing: fn(TestCase) -> TestCase, name: &str) -> [f64; 3] {
     let cell = 4.0 * DIAMETER;
     let size = [16.0 * cell, 16.0 * cell, 48.0 * cell];
     let directory = common::scratch("slope", name);
@@ -32,45 +34,21 @@ fn release(forcing: &str, name: &str) -> [f64; 3] {
         ),
     )
     .unwrap();
-    let text = format!(
-        r#"
-[domain]
-size = [{}, {}, {}]
-cells = [16, 16, 48]
-[boundaries]
-x = "periodic"
-y = "periodic"
-bottom = "no_slip"
-top = "no_slip"
-[fluid]
-density = {RHO}
-viscosity = {MU}
-[forcing]
-{forcing}
-[particles]
-diameter = {DIAMETER}
-file = "{}"
-[coupling]
-drag = "schiller_naumann"
-mode = "one_way"
-kernel_width = 0.0
-[time]
-end = {END}
-dt = 5e-4
-"#,
-        size[0],
-        size[1],
-        size[2],
-        file.display(),
-    );
-    let mut simulation = common::simulation(&text);
+    let case = TestCase::periodic_box(size, [16, 16, 48], "no_slip", "no_slip")
+        .fluid(RHO, MU)
+        .grains_from(&file, DIAMETER)
+        .set("coupling.drag", "schiller_naumann")
+        .set("coupling.mode", "one_way")
+        .set("coupling.kernel_width", 0.0)
+        .time(END, 5e-4);
+    let mut simulation = forcing(case).simulation();
     common::advance_to(&mut simulation, END);
     simulation.model.dem.as_ref().unwrap().particles.velocity[0]
 }
 
 #[test]
 fn a_grain_on_a_slope_keeps_pace_with_the_water_and_settles_under_the_normal_gravity() {
-    let velocity = release(&format!("slope = {SLOPE}"), "tilted");
+    let velocity = release(|case| case.set("forcing.slope", SLOPE), "tilted");
     let water = 9.81 * SLOPE * END;
     let cosine = (1.0 - SLOPE * SLOPE).sqrt();
     let terminal =
@@ -93,10 +71,7 @@ fn a_grain_on_a_slope_keeps_pace_with_the_water_and_settles_under_the_normal_gra
 
 #[test]
 fn the_same_push_as_a_pressure_gradient_leaves_the_grain_behind() {
-    let velocity = release(
-        &format!("kind = \"constant\"\nacceleration = {}", 9.81 * SLOPE),
-        "pressure",
-    );
+    let velocity = release(|case| case.constant_forcing(9.81 * SLOPE), "pressure");
     let water = 9.81 * SLOPE * END;
     println!(
         "pressure gradient: v_x = {:.6} m/s against the water's {water:.6}",
