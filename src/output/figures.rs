@@ -13,7 +13,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::plot::{LinePlot, Series};
+use super::plot::{ColouredScatter, LinePlot, Series};
 use super::write_atomic;
 
 /// A CSV table: header and rows of numbers.
@@ -101,14 +101,17 @@ impl Profiles {
     }
 }
 
+/// Write the figure `image` (its PNG bytes, or why it could not be drawn) as `name` in
+/// `directory`, and list it in `written`.
 fn write(
     directory: &Path,
     name: &str,
-    plot: LinePlot,
+    image: Result<Vec<u8>, String>,
     written: &mut Vec<PathBuf>,
 ) -> Result<(), String> {
     let path = directory.join(name);
-    write_atomic(&path, &plot.render())
+    let image = image.map_err(|error| format!("cannot draw {}: {error}", path.display()))?;
+    write_atomic(&path, &image)
         .map_err(|error| format!("cannot write {}: {error}", path.display()))?;
     written.push(path);
     Ok(())
@@ -147,17 +150,17 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, String> {
         "u (m/s)",
         &[("u_mean", "mean u"), ("u_free_stream", "U0")],
     ) {
-        write(&plots, "mean_flow.png", plot, &mut written)?;
+        write(&plots, "mean_flow.png", plot.render(), &mut written)?;
     }
     if let Some(plot) = time_plot("transport rate", "q_s (m^2/s)", &[("q_s", "q_s")]) {
-        write(&plots, "transport.png", plot, &mut written)?;
+        write(&plots, "transport.png", plot.render(), &mut written)?;
     }
     if let Some(plot) = time_plot(
         "Shields number",
         "theta (-), U0 (m/s)",
         &[("theta", "theta"), ("u_free_stream", "U0")],
     ) {
-        write(&plots, "shields.png", plot, &mut written)?;
+        write(&plots, "shields.png", plot.render(), &mut written)?;
     }
     if let Some(plot) = time_plot(
         "sheet layer",
@@ -168,7 +171,7 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, String> {
             ("delta_s", "delta_s"),
         ],
     ) {
-        write(&plots, "sheet_layer.png", plot, &mut written)?;
+        write(&plots, "sheet_layer.png", plot.render(), &mut written)?;
     }
     let profiles = Profiles::open(&run.join("phase_averages.nc"), "phase")
         .or_else(|| Profiles::open(&run.join("profiles.nc"), "time"));
@@ -188,7 +191,7 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, String> {
                 dots: false,
                 measured: Vec::new(),
             };
-            write(&plots, "concentration.png", plot, &mut written)?;
+            write(&plots, "concentration.png", plot.render(), &mut written)?;
         }
         let mut velocity = profiles.series("u", 3, "u");
         velocity.extend(profiles.series("u_s", 3, "u_s"));
@@ -202,44 +205,24 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, String> {
                 dots: false,
                 measured: Vec::new(),
             };
-            write(&plots, "velocity.png", plot, &mut written)?;
+            write(&plots, "velocity.png", plot.render(), &mut written)?;
         }
     }
     if let Ok(text) = std::fs::read_to_string(run.join("particles_final.csv")) {
         let particles = crate::particles::bed::read_particle_file(&text)?;
-        let speeds: Vec<f64> = particles.velocity.iter().map(|v| v[0]).collect();
-        let (low, high) = speeds
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-                (l.min(*v), h.max(*v))
-            });
-        let classes = 5;
-        let width = ((high - low) / classes as f64).max(1e-12);
-        let mut series: Vec<Series> = (0..classes)
-            .map(|c| Series {
-                label: format!(
-                    "u_s {:.3} to {:.3}",
-                    low + c as f64 * width,
-                    low + (c + 1) as f64 * width
-                ),
-                points: Vec::new(),
-            })
-            .collect();
-        for (position, speed) in particles.position.iter().zip(&speeds) {
-            let class = (((speed - low) / width) as usize).min(classes - 1);
-            series[class].points.push((position[0], position[2]));
-        }
-        series.retain(|s| !s.points.is_empty());
-        let plot = LinePlot {
+        let plot = ColouredScatter {
             title: "grains, side view".into(),
             x_label: "x (m)".into(),
             y_label: "z (m)".into(),
-            series,
-            log_x: false,
-            dots: true,
-            measured: Vec::new(),
+            value_label: "grain velocity u_s (m/s)".into(),
+            points: particles
+                .position
+                .iter()
+                .zip(&particles.velocity)
+                .map(|(position, velocity)| (position[0], position[2], velocity[0]))
+                .collect(),
         };
-        write(&plots, "particles.png", plot, &mut written)?;
+        write(&plots, "particles.png", plot.render(), &mut written)?;
     }
     Ok(written)
 }

@@ -1,13 +1,24 @@
-//! PNG plots of the standard diagnostics: line plots with axes, ticks, labels and a
-//! legend, optionally with a logarithmic x axis, and scatter plots coloured by a value. Drawn
-//! into an RGB raster with an 8x8 bitmap font and encoded by the `png` crate.
+//! PNG figures of the standard diagnostics: line plots with axes, ticks, labels and a legend
+//! (optionally a logarithmic x axis, and measured points over the model's lines), and the
+//! grain view, a scatter plot coloured by a value with its colour bar. Drawn by `plotters`
+//! into an RGB raster, with text in the DejaVu Sans font embedded in the program
+//! (`assets/fonts/`, so no system font is needed), and encoded by the `png` crate.
 
-use font8x8::{BASIC_FONTS, UnicodeFonts};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// The embedded font, and the family name the figures ask for.
+const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+const FAMILY: &str = "sans-serif";
+
+/// Size of every figure (pixels).
+pub const WIDTH: u32 = 900;
+pub const HEIGHT: u32 = 620;
 
 /// An RGB colour.
 pub type Colour = [u8; 3];
 
-/// Colours of successive series.
+/// Colours of successive series (the "tab10" cycle).
 pub const PALETTE: [Colour; 6] = [
     [31, 119, 180],
     [214, 39, 40],
@@ -17,103 +28,11 @@ pub const PALETTE: [Colour; 6] = [
     [23, 190, 207],
 ];
 
-/// An RGB raster.
-pub struct Canvas {
-    pub width: usize,
-    pub height: usize,
-    pixels: Vec<u8>,
-}
-
-impl Canvas {
-    /// A white canvas.
-    pub fn new(width: usize, height: usize) -> Canvas {
-        Canvas {
-            width,
-            height,
-            pixels: vec![255; 3 * width * height],
-        }
-    }
-
-    fn set(&mut self, x: i64, y: i64, colour: Colour) {
-        if x >= 0 && y >= 0 && (x as usize) < self.width && (y as usize) < self.height {
-            let n = 3 * (y as usize * self.width + x as usize);
-            self.pixels[n..n + 3].copy_from_slice(&colour);
-        }
-    }
-
-    /// A line from (x0, y0) to (x1, y1), `thickness` pixels wide (Bresenham).
-    pub fn line(&mut self, from: (f64, f64), to: (f64, f64), colour: Colour, thickness: i64) {
-        let (mut x0, mut y0) = (from.0.round() as i64, from.1.round() as i64);
-        let (x1, y1) = (to.0.round() as i64, to.1.round() as i64);
-        let (dx, dy) = ((x1 - x0).abs(), -(y1 - y0).abs());
-        let (sx, sy) = (if x0 < x1 { 1 } else { -1 }, if y0 < y1 { 1 } else { -1 });
-        let mut error = dx + dy;
-        let half = thickness / 2;
-        for _ in 0..=(dx.max(-dy) + 1) {
-            for ox in -half..=half {
-                for oy in -half..=half {
-                    self.set(x0 + ox, y0 + oy, colour);
-                }
-            }
-            if x0 == x1 && y0 == y1 {
-                break;
-            }
-            let twice = 2 * error;
-            if twice >= dy {
-                error += dy;
-                x0 += sx;
-            }
-            if twice <= dx {
-                error += dx;
-                y0 += sy;
-            }
-        }
-    }
-
-    /// A filled square of side `size` centred at (x, y).
-    pub fn dot(&mut self, x: f64, y: f64, size: i64, colour: Colour) {
-        let (cx, cy) = (x.round() as i64, y.round() as i64);
-        for ox in -size / 2..=size / 2 {
-            for oy in -size / 2..=size / 2 {
-                self.set(cx + ox, cy + oy, colour);
-            }
-        }
-    }
-
-    /// Text with its top-left corner at (x, y), 8 x 8 pixel glyphs; `vertical` writes it upward.
-    pub fn text(&mut self, x: f64, y: f64, text: &str, colour: Colour, vertical: bool) {
-        for (index, character) in text.chars().enumerate() {
-            let glyph = BASIC_FONTS.get(character).unwrap_or([0; 8]);
-            for (row, bits) in glyph.iter().enumerate() {
-                for column in 0..8 {
-                    if bits & (1 << column) != 0 {
-                        let (gx, gy) = (8 * index as i64 + column, row as i64);
-                        let (px, py) = if vertical {
-                            (x as i64 + gy, y as i64 - gx)
-                        } else {
-                            (x as i64 + gx, y as i64 + gy)
-                        };
-                        self.set(px, py, colour);
-                    }
-                }
-            }
-        }
-    }
-
-    /// The raster as PNG bytes.
-    pub fn png(&self) -> Vec<u8> {
-        let mut out = Vec::new();
-        {
-            let mut encoder = png::Encoder::new(&mut out, self.width as u32, self.height as u32);
-            encoder.set_color(png::ColorType::Rgb);
-            encoder.set_depth(png::BitDepth::Eight);
-            let mut writer = encoder.write_header().expect("a PNG header fits in memory");
-            writer
-                .write_image_data(&self.pixels)
-                .expect("the raster matches its header");
-        }
-        out
-    }
+/// Register the embedded font with `plotters`, once per process. Returns false if it did not
+/// parse (a test makes sure it does).
+fn font_ready() -> bool {
+    static READY: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *READY.get_or_init(|| plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok())
 }
 
 /// One series of a line plot.
@@ -134,26 +53,34 @@ pub struct LinePlot {
     pub measured: Vec<Series>,
 }
 
-/// About five round tick values covering [low, high].
-fn ticks(low: f64, high: f64) -> Vec<f64> {
-    let span = high - low;
-    if span.is_nan() || span <= 0.0 || !span.is_finite() {
-        return vec![low];
-    }
-    let raw = span / 5.0;
-    let magnitude = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * magnitude)
-        .find(|step| span / step <= 6.0)
-        .unwrap_or(10.0 * magnitude);
-    let first = (low / step).ceil() * step;
-    (0..)
-        .map(|i| first + i as f64 * step)
-        .take_while(|value| *value <= high + 1e-9 * step)
-        .collect()
+/// Points coloured by a value, with a colour bar: the grain view.
+pub struct ColouredScatter {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    /// The colour bar's label (the value and its unit).
+    pub value_label: String,
+    /// (x, y, value) of every point.
+    pub points: Vec<(f64, f64, f64)>,
 }
 
+/// [low, high] of `values` widened by 3 % each side, or a unit-free span around a single value
+/// ((0, 1) when there is none).
+fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (low, high) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+        (l.min(v), h.max(v))
+    });
+    if !low.is_finite() {
+        (0.0, 1.0)
+    } else if high - low < 1e-300 {
+        let half = 0.5 * low.abs().max(1e-12);
+        (low - half, high + half)
+    } else {
+        (low - 0.03 * (high - low), high + 0.03 * (high - low))
+    }
+}
+
+/// A tick label: at most four significant digits, scientific notation outside 0.01-10^4.
 fn label(value: f64) -> String {
     if value == 0.0 {
         "0".into()
@@ -165,141 +92,244 @@ fn label(value: f64) -> String {
     }
 }
 
+/// The perceptually uniform "viridis" colour map at `fraction` in [0, 1] (linear between
+/// nine of its samples).
+pub fn viridis(fraction: f64) -> Colour {
+    const SAMPLES: [Colour; 9] = [
+        [68, 1, 84],
+        [71, 45, 123],
+        [59, 82, 139],
+        [44, 114, 142],
+        [33, 145, 140],
+        [40, 174, 128],
+        [94, 201, 98],
+        [173, 220, 48],
+        [253, 231, 37],
+    ];
+    let position = fraction.clamp(0.0, 1.0) * (SAMPLES.len() - 1) as f64;
+    let below = (position.floor() as usize).min(SAMPLES.len() - 2);
+    let weight = position - below as f64;
+    let mix = |a: u8, b: u8| (a as f64 + weight * (b as f64 - a as f64)).round() as u8;
+    let (a, b) = (SAMPLES[below], SAMPLES[below + 1]);
+    [mix(a[0], b[0]), mix(a[1], b[1]), mix(a[2], b[2])]
+}
+
+fn rgb(colour: Colour) -> RGBColor {
+    RGBColor(colour[0], colour[1], colour[2])
+}
+
+/// Draw into a white raster of the figure size and encode it as PNG.
+fn render_with(
+    draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
+) -> Result<Vec<u8>, String> {
+    if !font_ready() {
+        return Err("the embedded font does not parse".into());
+    }
+    let mut pixels = vec![255u8; 3 * (WIDTH * HEIGHT) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (WIDTH, HEIGHT)).into_drawing_area();
+        draw(&root)?;
+        root.present().map_err(|error| error.to_string())?;
+    }
+    encode_png(&pixels, WIDTH, HEIGHT)
+}
+
+/// An RGB raster as PNG bytes.
+fn encode_png(pixels: &[u8], width: u32, height: u32) -> Result<Vec<u8>, String> {
+    let mut out = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut out, width, height);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header().map_err(|error| error.to_string())?;
+        writer
+            .write_image_data(pixels)
+            .map_err(|error| error.to_string())?;
+    }
+    Ok(out)
+}
+
 impl LinePlot {
-    /// Render to a PNG of 800 x 560 pixels.
-    pub fn render(&self) -> Vec<u8> {
-        let (width, height) = (800usize, 560usize);
-        let mut canvas = Canvas::new(width, height);
-        let (left, right, top, bottom) = (90.0, 770.0, 40.0, 490.0);
-        let transform_x = |x: f64| if self.log_x { x.log10() } else { x };
-        let finite: Vec<(f64, f64)> = self
-            .series
+    /// The finite points of every series (positive x on a log axis).
+    fn finite_points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.series
             .iter()
             .chain(&self.measured)
-            .flat_map(|s| s.points.iter().copied())
-            .filter(|(x, y)| x.is_finite() && y.is_finite() && (!self.log_x || *x > 0.0))
-            .map(|(x, y)| (transform_x(x), y))
-            .collect();
-        let range = |values: &mut dyn Iterator<Item = f64>| {
-            let (low, high) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-                (l.min(v), h.max(v))
-            });
-            if !low.is_finite() {
-                (0.0, 1.0)
-            } else if high - low < 1e-300 {
-                (
-                    low - 0.5 * low.abs().max(1e-12),
-                    high + 0.5 * high.abs().max(1e-12),
-                )
+            .flat_map(|series| series.points.iter().copied())
+            .filter(|&(x, y)| x.is_finite() && y.is_finite() && (!self.log_x || x > 0.0))
+    }
+
+    /// Render to a PNG of `WIDTH` x `HEIGHT` pixels.
+    pub fn render(&self) -> Result<Vec<u8>, String> {
+        let y_range = padded_range(self.finite_points().map(|p| p.1));
+        if self.log_x {
+            let (low, high) = self
+                .finite_points()
+                .fold((f64::INFINITY, 0.0_f64), |(l, h), (x, _)| {
+                    (l.min(x), h.max(x))
+                });
+            let (low, high) = if low.is_finite() && high > low {
+                (low / 1.1, high * 1.1)
             } else {
-                (low - 0.03 * (high - low), high + 0.03 * (high - low))
-            }
-        };
-        let (x_low, x_high) = range(&mut finite.iter().map(|p| p.0));
-        let (y_low, y_high) = range(&mut finite.iter().map(|p| p.1));
-        let to_pixel = |x: f64, y: f64| {
-            (
-                left + (x - x_low) / (x_high - x_low) * (right - left),
-                bottom - (y - y_low) / (y_high - y_low) * (bottom - top),
-            )
-        };
-        let black = [0, 0, 0];
-        let grey = [225, 225, 225];
-        // Grid, ticks and their labels.
-        let x_ticks = if self.log_x {
-            (x_low.ceil() as i64..=x_high.floor() as i64)
-                .map(|e| e as f64)
-                .collect()
-        } else {
-            ticks(x_low, x_high)
-        };
-        for x in x_ticks {
-            let (px, _) = to_pixel(x, y_low);
-            canvas.line((px, top), (px, bottom), grey, 1);
-            let text = if self.log_x {
-                format!("1e{}", x as i64)
-            } else {
-                label(x)
+                (1.0, 10.0)
             };
-            canvas.text(
-                px - 4.0 * text.len() as f64,
-                bottom + 8.0,
-                &text,
-                black,
-                false,
-            );
+            render_with(|root| self.draw((low..high).log_scale(), y_range, root))
+        } else {
+            let x_range = padded_range(self.finite_points().map(|p| p.0));
+            render_with(|root| self.draw(x_range.0..x_range.1, y_range, root))
         }
-        for y in ticks(y_low, y_high) {
-            let (_, py) = to_pixel(x_low, y);
-            canvas.line((left, py), (right, py), grey, 1);
-            let text = label(y);
-            canvas.text(
-                left - 8.0 - 8.0 * text.len() as f64,
-                py - 4.0,
-                &text,
-                black,
-                false,
-            );
-        }
-        for (from, to) in [
-            ((left, top), (right, top)),
-            ((right, top), (right, bottom)),
-            ((right, bottom), (left, bottom)),
-            ((left, bottom), (left, top)),
-        ] {
-            canvas.line(from, to, black, 1);
-        }
-        canvas.text(
-            0.5 * (left + right) - 4.0 * self.title.len() as f64,
-            12.0,
-            &self.title,
-            black,
-            false,
-        );
-        canvas.text(
-            0.5 * (left + right) - 4.0 * self.x_label.len() as f64,
-            bottom + 32.0,
-            &self.x_label,
-            black,
-            false,
-        );
-        canvas.text(
-            12.0,
-            0.5 * (top + bottom) + 4.0 * self.y_label.len() as f64,
-            &self.y_label,
-            black,
-            true,
-        );
-        // Series and legend.
+    }
+
+    /// Axes, grid, series and legend on `root`, with x on `x_axis`.
+    fn draw<X>(
+        &self,
+        x_axis: X,
+        (y_low, y_high): (f64, f64),
+        root: &DrawingArea<BitMapBackend, Shift>,
+    ) -> Result<(), String>
+    where
+        X: plotters::coord::ranged1d::AsRangedCoord<Value = f64>,
+        X::CoordDescType: plotters::coord::ranged1d::ValueFormatter<f64>,
+    {
+        let failed = |error: DrawingAreaErrorKind<_>| error.to_string();
+        root.fill(&WHITE).map_err(failed)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, (FAMILY, 22))
+            .margin(14)
+            .x_label_area_size(48)
+            .y_label_area_size(78)
+            .build_cartesian_2d(x_axis, y_low..y_high)
+            .map_err(failed)?;
+        chart
+            .configure_mesh()
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .label_style((FAMILY, 15))
+            .axis_desc_style((FAMILY, 17))
+            .x_label_formatter(&|x| label(*x))
+            .y_label_formatter(&|y| label(*y))
+            .light_line_style(RGBColor(238, 238, 238))
+            .draw()
+            .map_err(failed)?;
         let measured_from = self.series.len();
         for (index, series) in self.series.iter().chain(&self.measured).enumerate() {
-            let colour = PALETTE[index % PALETTE.len()];
-            let dots = self.dots || index >= measured_from;
-            let points: Vec<(f64, f64)> = series
+            let colour = rgb(PALETTE[index % PALETTE.len()]);
+            let points = series
                 .points
                 .iter()
-                .filter(|(x, y)| x.is_finite() && y.is_finite() && (!self.log_x || *x > 0.0))
-                .map(|&(x, y)| to_pixel(transform_x(x), y))
-                .collect();
-            if dots {
-                for &(x, y) in &points {
-                    canvas.dot(x, y, 3, colour);
-                }
+                .copied()
+                .filter(|&(x, y)| x.is_finite() && y.is_finite() && (!self.log_x || x > 0.0));
+            let legend = if self.dots || index >= measured_from {
+                chart
+                    .draw_series(points.map(|p| Circle::new(p, 3, colour.filled())))
+                    .map_err(failed)?
             } else {
-                for pair in points.windows(2) {
-                    canvas.line(pair[0], pair[1], colour, 2);
-                }
-            }
-            let legend_y = top + 10.0 + 14.0 * index as f64;
-            canvas.line(
-                (right - 200.0, legend_y + 4.0),
-                (right - 180.0, legend_y + 4.0),
-                colour,
-                2,
-            );
-            canvas.text(right - 172.0, legend_y, &series.label, black, false);
+                chart
+                    .draw_series(LineSeries::new(points, colour.stroke_width(2)))
+                    .map_err(failed)?
+            };
+            legend.label(&series.label).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
+            });
         }
-        canvas.png()
+        if !self.series.is_empty() || !self.measured.is_empty() {
+            chart
+                .configure_series_labels()
+                .label_font((FAMILY, 15))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(failed)?;
+        }
+        Ok(())
+    }
+}
+
+impl ColouredScatter {
+    /// The range of the values (a unit span around a single value).
+    fn value_range(&self) -> (f64, f64) {
+        let (low, high) = self
+            .points
+            .iter()
+            .map(|p| p.2)
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                (l.min(v), h.max(v))
+            });
+        if !low.is_finite() {
+            (0.0, 1.0)
+        } else if high - low < 1e-300 {
+            (low - 0.5, high + 0.5)
+        } else {
+            (low, high)
+        }
+    }
+
+    /// Render to a PNG of `WIDTH` x `HEIGHT` pixels: the points on the left, the colour bar on
+    /// the right.
+    pub fn render(&self) -> Result<Vec<u8>, String> {
+        render_with(|root| {
+            let failed = |error: DrawingAreaErrorKind<_>| error.to_string();
+            root.fill(&WHITE).map_err(failed)?;
+            let (plot, bar) = root.split_horizontally(WIDTH - 130);
+            let (value_low, value_high) = self.value_range();
+            let fraction = |v: f64| (v - value_low) / (value_high - value_low);
+            let x_range = padded_range(self.points.iter().map(|p| p.0));
+            let y_range = padded_range(self.points.iter().map(|p| p.1));
+            let mut chart = ChartBuilder::on(&plot)
+                .caption(&self.title, (FAMILY, 22))
+                .margin(14)
+                .x_label_area_size(48)
+                .y_label_area_size(78)
+                .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)
+                .map_err(failed)?;
+            chart
+                .configure_mesh()
+                .x_desc(&self.x_label)
+                .y_desc(&self.y_label)
+                .label_style((FAMILY, 15))
+                .axis_desc_style((FAMILY, 17))
+                .x_label_formatter(&|x| label(*x))
+                .y_label_formatter(&|y| label(*y))
+                .light_line_style(RGBColor(238, 238, 238))
+                .draw()
+                .map_err(failed)?;
+            chart
+                .draw_series(self.points.iter().map(|&(x, y, value)| {
+                    Circle::new((x, y), 3, rgb(viridis(fraction(value))).filled())
+                }))
+                .map_err(failed)?;
+            let mut scale = ChartBuilder::on(&bar)
+                .margin_top(50)
+                .margin_bottom(62)
+                .margin_right(8)
+                .y_label_area_size(0)
+                .right_y_label_area_size(72)
+                .build_cartesian_2d(0.0..1.0, value_low..value_high)
+                .map_err(failed)?;
+            scale
+                .configure_mesh()
+                .disable_x_mesh()
+                .disable_y_mesh()
+                .disable_x_axis()
+                .y_desc(&self.value_label)
+                .label_style((FAMILY, 14))
+                .axis_desc_style((FAMILY, 16))
+                .y_label_formatter(&|v| label(*v))
+                .draw()
+                .map_err(failed)?;
+            let steps = 128;
+            let step = (value_high - value_low) / steps as f64;
+            scale
+                .draw_series((0..steps).map(|n| {
+                    let low = value_low + n as f64 * step;
+                    let colour = rgb(viridis((n as f64 + 0.5) / steps as f64));
+                    Rectangle::new([(0.0, low), (1.0, low + step)], colour.filled())
+                }))
+                .map_err(failed)?;
+            Ok(())
+        })
     }
 }
 
@@ -307,37 +337,97 @@ impl LinePlot {
 mod tests {
     use super::*;
 
-    #[test]
-    fn ticks_are_round_and_cover_the_range() {
-        assert_eq!(
-            ticks(0.0, 1.0),
-            vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]
-        );
-        let t = ticks(-3.2, 17.0);
-        assert_eq!(t.first(), Some(&0.0));
-        assert!(t.len() >= 3 && t.len() <= 7, "{t:?}");
-    }
-
-    #[test]
-    fn a_plot_encodes_as_a_png_of_its_size() {
-        let plot = LinePlot {
-            title: "test".into(),
-            x_label: "x".into(),
-            y_label: "y".into(),
-            series: vec![Series {
-                label: "sin".into(),
-                points: (0..100)
-                    .map(|i| (i as f64, (i as f64 / 10.0).sin()))
-                    .collect(),
-            }],
-            log_x: false,
-            dots: false,
-            measured: Vec::new(),
-        };
-        let bytes = plot.render();
+    fn decoded_size(bytes: &[u8]) -> (u32, u32) {
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
         let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
         let reader = decoder.read_info().unwrap();
-        assert_eq!((reader.info().width, reader.info().height), (800, 560));
+        (reader.info().width, reader.info().height)
+    }
+
+    /// The pixels of a PNG made by [`encode_png`] (RGB, 8 bits).
+    fn pixels(bytes: &[u8]) -> Vec<u8> {
+        let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buffer = vec![0; reader.output_buffer_size().unwrap()];
+        reader.next_frame(&mut buffer).unwrap();
+        buffer
+    }
+
+    #[test]
+    fn the_embedded_font_parses_and_draws_text() {
+        assert!(font_ready());
+        let with_text = render_with(|root| {
+            root.draw_text(
+                "theta = 0.44",
+                &(FAMILY, 40).into_text_style(root),
+                (20, 20),
+            )
+            .map_err(|error| error.to_string())
+        })
+        .unwrap();
+        let blank = render_with(|_| Ok(())).unwrap();
+        let dark = |bytes: &[u8]| pixels(bytes).iter().filter(|&&v| v < 128).count();
+        assert_eq!(dark(&blank), 0);
+        // Ten glyphs 40 px high ink a few thousand pixel channels.
+        assert!(dark(&with_text) > 1000, "{} dark", dark(&with_text));
+    }
+
+    #[test]
+    fn a_line_plot_encodes_as_a_png_of_its_size() {
+        for log_x in [false, true] {
+            let plot = LinePlot {
+                title: "test".into(),
+                x_label: "x".into(),
+                y_label: "y".into(),
+                series: vec![Series {
+                    label: "sin".into(),
+                    points: (1..100)
+                        .map(|i| (i as f64, (i as f64 / 10.0).sin()))
+                        .collect(),
+                }],
+                log_x,
+                dots: false,
+                measured: vec![Series {
+                    label: "measured".into(),
+                    points: vec![(5.0, 0.4), (50.0, -0.9)],
+                }],
+            };
+            assert_eq!(decoded_size(&plot.render().unwrap()), (WIDTH, HEIGHT));
+        }
+    }
+
+    #[test]
+    fn the_grain_view_draws_its_colour_bar_from_the_lowest_to_the_highest_value() {
+        let scatter = ColouredScatter {
+            title: "grains".into(),
+            x_label: "x (m)".into(),
+            y_label: "z (m)".into(),
+            value_label: "u (m/s)".into(),
+            points: (0..200)
+                .map(|i| (i as f64 * 1e-4, (i % 10) as f64 * 1e-4, i as f64 / 200.0))
+                .collect(),
+        };
+        let bytes = scatter.render().unwrap();
+        assert_eq!(decoded_size(&bytes), (WIDTH, HEIGHT));
+        let image = pixels(&bytes);
+        let has = |colour: Colour| image.chunks(3).any(|p| p == colour);
+        assert!(has(viridis(0.5 / 128.0)), "the bar's lowest colour");
+        assert!(has(viridis(127.5 / 128.0)), "the bar's highest colour");
+    }
+
+    #[test]
+    fn viridis_runs_from_purple_to_yellow() {
+        assert_eq!(viridis(0.0), [68, 1, 84]);
+        assert_eq!(viridis(1.0), [253, 231, 37]);
+        assert_eq!(viridis(-1.0), viridis(0.0));
+        assert_eq!(viridis(0.5), [33, 145, 140]);
+    }
+
+    #[test]
+    fn tick_labels_are_short() {
+        assert_eq!(label(0.0), "0");
+        assert_eq!(label(0.25), "0.25");
+        assert_eq!(label(1.5e-4), "1.5e-4");
+        assert_eq!(label(12.0), "12");
     }
 }

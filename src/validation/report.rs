@@ -503,7 +503,10 @@ fn write_figure(
 ) -> Result<(), String> {
     let relative = format!("plots/{name}");
     let path = run.join(&relative);
-    write_atomic(&path, &plot.render())
+    let image = plot
+        .render()
+        .map_err(|error| format!("cannot draw {}: {error}", path.display()))?;
+    write_atomic(&path, &image)
         .map_err(|error| format!("cannot write {}: {error}", path.display()))?;
     evaluation.figures.push(relative);
     Ok(())

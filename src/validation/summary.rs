@@ -177,7 +177,10 @@ pub fn write_summary(
             points: ratio_points,
         }],
     };
-    write_atomic(&figures.join("validation_summary.png"), &plot.render())
+    let image = plot
+        .render()
+        .map_err(|error| format!("cannot draw the summary figure: {error}"))?;
+    write_atomic(&figures.join("validation_summary.png"), &image)
         .map_err(|error| format!("cannot write the summary figure: {error}"))?;
     text.push_str("\n![figures/validation_summary.png](figures/validation_summary.png)\n");
     let json =
