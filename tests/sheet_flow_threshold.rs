@@ -81,6 +81,70 @@ fn below_the_threshold_nothing_moves_above_it_the_bed_is_sheared_not_slid() {
     );
 }
 
+/// The threshold of motion located: the small steady case under a driving force that grows
+/// slowly from zero (a = 0.1 t m/s^2, so the flow and the bed stress follow it), with the
+/// bed Shields number theta(t) from the run's own bed shear stress. Motion begins where the
+/// transport reaches the reference rate of Parker, Klingeman & McLean (1982) and Wilcock
+/// (1988), W* = Phi / theta^1.5 = 0.002 (means over 0.02 s), searched from a quarter of the
+/// Shields curve on (below it the only motion is the settled bed's last creep, W* large at a
+/// vanishing theta, in the first 0.1 s). That theta must lie on the
+/// Shields curve, Soulsby & Whitehouse (1997), theta_cr = 0.031 for 0.5 mm quartz, within a
+/// factor of two: the scatter of the measured thresholds at this grain size (Buffington &
+/// Montgomery 1997). A bed without friction would move at once, a glued one never.
+#[test]
+fn the_threshold_of_motion_lies_on_the_shields_curve() {
+    use sheetflow::formulae::{Sediment, threshold};
+    let directory = std::env::temp_dir().join(format!("sheetflow-onset-{}", std::process::id()));
+    std::fs::create_dir_all(&directory).unwrap();
+    let ramp = directory.join("ramp.csv");
+    std::fs::write(&ramp, "time,acceleration\n0.0,0.0\n2.0,0.2\n").unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/small/steady_sheetflow.toml");
+    let overrides = [
+        "forcing={ kind = \"table\" }".to_string(),
+        format!("forcing.file=\"{}\"", ramp.display()),
+        "time.end=2.0".to_string(),
+        "output.writers=[\"series\", \"vtk\"]".to_string(),
+        "output.vtk_every=2.0".to_string(),
+    ];
+    let loaded = case::load(&path, &overrides).expect("the ramped case loads");
+    let mut simulation = Simulation::from_case(&loaded, Some(&directory)).unwrap();
+    simulation.settle().unwrap();
+    simulation.run(&mut |_| {}).unwrap();
+    let series = std::fs::read_to_string(directory.join("series.csv")).unwrap();
+    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<(f64, f64, f64)> = series
+        .lines()
+        .skip(1)
+        .map(|line| {
+            let values: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+            (
+                values[column("time")],
+                values[column("theta")],
+                values[column("phi")],
+            )
+        })
+        .filter(|(_, theta, _)| theta.is_finite())
+        .collect();
+    let critical = threshold::critical_shields(&Sediment::quartz_in_water(5e-4));
+    let window = 4;
+    let onset = rows.windows(window).find_map(|rows| {
+        let mean = |f: fn(&(f64, f64, f64)) -> f64| rows.iter().map(f).sum::<f64>() / window as f64;
+        let (theta, phi) = (mean(|r| r.1), mean(|r| r.2));
+        let searched = theta > 0.25 * critical;
+        (searched && phi / theta.powf(1.5) > 0.002).then_some((rows[0].0, theta, phi))
+    });
+    std::fs::remove_dir_all(&directory).unwrap();
+    let (time, theta, phi) = onset.expect("the bed never moved under theta up to 0.1");
+    println!(
+        "motion begins at t = {time:.3} s: theta = {theta:.4} (Shields curve {critical:.4}), Phi = {phi:.2e}"
+    );
+    assert!(
+        (0.5 * critical..2.0 * critical).contains(&theta),
+        "threshold of motion at theta = {theta}, Shields curve {critical}"
+    );
+}
+
 /// Shields sweep of the steady case at the small case's grain size: the small steady
 /// case with a bed ten grains deep (1200 grains of 0.5 mm, 20 mm column, 14 mm of water above the
 /// bed), for driving forces standing for theta = 0.1 to 1.5, run for 3 s from rest to a steady
