@@ -154,6 +154,19 @@ fn bad_case_files_fail_with_a_clear_message_and_no_panic() {
             "has no \"vtk\"",
         ),
         (
+            "output by time and by steps",
+            good().set("output.every_steps", 2).text(),
+            "output.every and output.every_steps exclude each other",
+        ),
+        (
+            "zero output steps",
+            good()
+                .without("output.every")
+                .set("output.every_steps", 0)
+                .text(),
+            "output.every_steps = 0 is out of range",
+        ),
+        (
             "unknown writer",
             good().set("output.writers", vec!["series", "movie"]).text(),
             "unknown variant `movie`",
@@ -256,6 +269,43 @@ fn check_prints_derived_numbers() {
             "`{expected}` missing from:\n{stdout}"
         );
     }
+}
+
+/// `output.every_steps`: the series and the profiles every N fluid steps (here every 3 of the
+/// 10), on their own schedule beside the VTK frames' simulated-time one.
+#[test]
+fn series_and_profiles_follow_a_step_schedule() {
+    let directory = common::scratch("cli", "steps");
+    let path = good()
+        .without("output.every")
+        .set("output.every_steps", 3)
+        .set("output.vtk_every", 0.025)
+        .write(&directory);
+    let out = directory.join("out");
+    sheetflow_ok(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    let step = header.iter().position(|h| *h == "step").unwrap();
+    let steps: Vec<f64> = series
+        .lines()
+        .skip(1)
+        .map(|line| line.split(',').nth(step).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(steps, vec![0.0, 3.0, 6.0, 9.0]);
+    let frames = std::fs::read_dir(out.join("vtk"))
+        .unwrap()
+        .filter(|entry| {
+            let name = entry.as_ref().unwrap().file_name();
+            name.to_string_lossy().ends_with(".vti")
+        })
+        .count();
+    assert_eq!(frames, 3, "VTK frames at t = 0, 0.025 and 0.05 s");
+    std::fs::remove_dir_all(&directory).unwrap();
 }
 
 #[test]

@@ -457,6 +457,17 @@ pub const KEYS: &[Key] = &[
         meaning: "Interval of series and profile output (end / 100 when unset).",
     },
     Key {
+        path: "output.every_steps",
+        unit: "-",
+        default: KeyDefault::Unset,
+        interval: Some(Interval {
+            low: 1.0,
+            high: 1e12,
+            low_open: false,
+        }),
+        meaning: "Series rows and profiles every this many fluid steps instead of every `output.every` seconds (to follow a run step by step); excludes `output.every`.",
+    },
+    Key {
         path: "output.writers",
         unit: "",
         default: KeyDefault::Code,

@@ -126,7 +126,9 @@ pub fn load_for_restart(
     let before = parse(original, &[], "the case stored in the checkpoint")?;
     let mut after = parse(&text, overrides, &path.display().to_string())?;
     after.time.max_dt = after.time.max_dt.or(before.time.max_dt);
-    after.output.every = after.output.every.or(before.output.every);
+    if after.output.every_steps.is_none() {
+        after.output.every = after.output.every.or(before.output.every);
+    }
     if after.output.writers.contains(&Writer::Vtk) {
         after.output.vtk_every = after.output.vtk_every.or(before.output.vtk_every);
     }
@@ -679,8 +681,20 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
     }
     let max_dt = *case.time.max_dt.get_or_insert(end / 10.0);
     checks.key("time.max_dt", max_dt);
-    let every = *case.output.every.get_or_insert(end / 100.0);
-    checks.key("output.every", every);
+    if let Some(steps) = case.output.every_steps {
+        checks.key("output.every_steps", steps as f64);
+        if case.output.every.is_some() {
+            checks.fail(
+                "output.every and output.every_steps exclude each other: series and profiles \
+                 are written by simulated time or by steps"
+                    .to_string(),
+            );
+        }
+    }
+    if case.output.every_steps.is_none() {
+        let every = *case.output.every.get_or_insert(end / 100.0);
+        checks.key("output.every", every);
+    }
     checks.key("output.phase_bins", case.output.phase_bins as f64);
     checks.key("output.spin_up_periods", case.output.spin_up_periods);
     if let Some(checkpoint_every) = case.output.checkpoint_every {

@@ -394,6 +394,9 @@ pub struct Output {
     /// `output.every` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub every: Option<f64>,
+    /// `output.every_steps` (unit, default, range and meaning: `case::keys::KEYS`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub every_steps: Option<u64>,
     /// `output.writers` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "default_writers")]
     pub writers: Vec<Writer>,
@@ -438,6 +441,7 @@ impl Default for Output {
     fn default() -> Self {
         Output {
             every: None,
+            every_steps: None,
             writers: default_writers(),
             vtk_every: None,
             phase_bins: phase_bins(),

@@ -21,10 +21,12 @@ use crate::forcing::{BodyForce, CurrentControl};
 use crate::output::{CsvSeries, checkpoint, write_atomic};
 use crate::particles::bed::{self, SettleReport};
 use crate::particles::{DemModel, DemTimes};
+use schedule::{Clock, Schedule, next_multiple};
 
 mod guards;
 mod model;
 mod outputs;
+pub mod schedule;
 
 pub use guards::MAX_OVERLAP;
 pub use model::{CoupledModel, StepReport};
@@ -119,7 +121,9 @@ pub struct RunSummary {
 #[derive(Clone, Debug, Default)]
 pub struct OutputPlan {
     pub directory: PathBuf,
+    /// Interval of the series rows and profiles (s), or every `every_steps` fluid steps.
     pub every: f64,
+    pub every_steps: Option<u64>,
     pub writers: Vec<Writer>,
     pub vtk_every: f64,
     /// Phase bins and spin-up periods of the phase averages (periodic forcing with particles).
@@ -153,10 +157,45 @@ struct Writers {
     profile_rows: Vec<Vec<Vec<f64>>>,
     vtk_entries: Vec<(f64, String)>,
     particle_vtk_entries: Vec<(f64, String)>,
-    next_output: f64,
-    next_vtk: f64,
-    /// Simulated time (s) of the next checkpoint.
-    next_checkpoint: f64,
+    /// When each writer acts next: series rows, profiles, VTK frames and checkpoints by
+    /// simulated time, and checkpoints by wall time (on this process's clock: not saved).
+    series_schedule: Schedule,
+    profiles_schedule: Schedule,
+    vtk_schedule: Schedule,
+    checkpoint_schedule: Schedule,
+    #[serde(skip, default = "no_schedule")]
+    wall_checkpoint_schedule: Schedule,
+}
+
+/// The wall-time schedule a restored state starts with, until the case's plan sets it.
+fn no_schedule() -> Schedule {
+    Schedule::Never
+}
+
+impl Writers {
+    /// The schedules of the writers that run after a step.
+    fn output_schedules(&self) -> [Schedule; 3] {
+        [
+            self.series_schedule,
+            self.profiles_schedule,
+            self.vtk_schedule,
+        ]
+    }
+
+    /// The next simulated time (s) a writer is due at: the run lands a step on it.
+    fn next_time(&self) -> f64 {
+        self.output_schedules()
+            .iter()
+            .map(Schedule::next_time)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Whether a writer is due after the step to `step` (landing on `next_time` if `lands`).
+    fn due_after_step(&self, step: u64, lands: bool) -> bool {
+        self.output_schedules()
+            .iter()
+            .any(|schedule| schedule.due_after_step(step, lands))
+    }
 }
 
 /// Everything that evolves in a simulation: with the case it was built from, it continues the
@@ -364,6 +403,7 @@ impl Simulation {
             simulation.set_output(OutputPlan {
                 directory: directory.to_path_buf(),
                 every,
+                every_steps: spec.output.every_steps,
                 writers: spec.output.writers.clone(),
                 vtk_every: spec.output.vtk_every.unwrap_or(every),
                 phase_bins: spec.output.phase_bins,
@@ -379,7 +419,32 @@ impl Simulation {
     /// Attach output writers.
     pub fn set_output(&mut self, plan: OutputPlan) {
         let has_free_stream = self.model.body_force.free_stream(0.0).is_some();
-        let wants_vtk = plan.writers.contains(&Writer::Vtk);
+        let schedule = |writer: Writer, interval: f64| match (
+            plan.writers.contains(&writer),
+            plan.every_steps,
+        ) {
+            (false, _) => Schedule::Never,
+            (true, Some(steps)) if writer != Writer::Vtk => Schedule::steps(steps),
+            (true, _) => Schedule::simulated_time(interval),
+        };
+        let (series_schedule, profiles_schedule, vtk_schedule) = (
+            schedule(Writer::Series, plan.every),
+            schedule(Writer::Profiles, plan.every),
+            schedule(Writer::Vtk, plan.vtk_every),
+        );
+        let checkpoints = plan.writers.contains(&Writer::Checkpoint);
+        let checkpoint_schedule = match plan.checkpoint_every {
+            Some(every) if checkpoints => Schedule::SimulatedTime {
+                interval: every,
+                next: every,
+            },
+            _ => Schedule::Never,
+        };
+        let wall_checkpoint_schedule = if checkpoints {
+            Schedule::wall_time(plan.checkpoint_wall_seconds)
+        } else {
+            Schedule::Never
+        };
         let phase_average = match (self.model.body_force.period(), &self.model.dem) {
             (Some(period), Some(_)) => Some(PhaseAverager::new(
                 period,
@@ -404,13 +469,12 @@ impl Simulation {
             profile_rows: Vec::new(),
             vtk_entries: Vec::new(),
             particle_vtk_entries: Vec::new(),
-            next_output: 0.0,
-            next_vtk: if wants_vtk { 0.0 } else { f64::INFINITY },
-            next_checkpoint: f64::INFINITY,
+            series_schedule,
+            profiles_schedule,
+            vtk_schedule,
+            checkpoint_schedule,
+            wall_checkpoint_schedule,
         });
-        if let Some(writers) = &mut self.writers {
-            writers.next_checkpoint = writers.plan.checkpoint_every.unwrap_or(f64::INFINITY);
-        }
     }
 
     /// A copy of everything that evolves.
@@ -472,10 +536,13 @@ impl Simulation {
         self.model.current = state.current;
         if let (Some(writers), Some(mut saved)) = (&mut self.writers, state.writers) {
             saved.plan = std::mem::take(&mut writers.plan);
-            saved.next_checkpoint = match saved.plan.checkpoint_every {
-                Some(every) => next_multiple(every, self.model.fluid.time * (1.0 + 1e-12)),
-                None => f64::INFINITY,
-            };
+            // The checkpoint being restored was written at this time: the next one is due
+            // an interval on. The wall clock starts again with this process.
+            saved.checkpoint_schedule = writers.checkpoint_schedule;
+            if let Schedule::SimulatedTime { interval, next } = &mut saved.checkpoint_schedule {
+                *next = next_multiple(*interval, self.model.fluid.time * (1.0 + 1e-12));
+            }
+            saved.wall_checkpoint_schedule = writers.wall_checkpoint_schedule;
             *writers = saved;
         }
         self.restored = true;
@@ -540,25 +607,20 @@ impl Simulation {
             .map(|signal| signal as i32)
     }
 
-    /// Write a checkpoint when one is due by simulated or wall-clock time.
-    fn checkpoint_if_due(&mut self, last_checkpoint: &mut Instant) -> Result<(), RunError> {
-        if !self.checkpoints_enabled() {
+    /// Write a checkpoint when one is due by simulated or wall-clock time (both schedules
+    /// move on when either writes).
+    fn checkpoint_if_due(&mut self, clock: &Clock) -> Result<(), RunError> {
+        let Some(writers) = self.writers.as_mut() else {
+            return Ok(());
+        };
+        let due = writers.checkpoint_schedule.is_due(clock)
+            || writers.wall_checkpoint_schedule.is_due(clock);
+        if !due {
             return Ok(());
         }
-        let time = self.model.fluid.time;
-        let writers = self.writers.as_mut().expect("checkpoints need writers");
-        let by_time = time >= writers.next_checkpoint - 1e-9 * writers.next_checkpoint.abs();
-        let by_wall =
-            last_checkpoint.elapsed().as_secs_f64() >= writers.plan.checkpoint_wall_seconds;
-        if !(by_time || by_wall) {
-            return Ok(());
-        }
-        if let Some(every) = writers.plan.checkpoint_every {
-            writers.next_checkpoint = next_multiple(every, time * (1.0 + 1e-12));
-        }
-        self.write_checkpoint()?;
-        *last_checkpoint = Instant::now();
-        Ok(())
+        writers.checkpoint_schedule.advance(clock);
+        writers.wall_checkpoint_schedule.advance(clock);
+        self.write_checkpoint().map(|_| ())
     }
 
     /// The largest advective rate sum_d |u_d|/h_d of the current state (1/s), cached per step.
@@ -694,15 +756,19 @@ impl Simulation {
             }
         }
         let mut last_report = Instant::now();
-        let mut last_checkpoint = Instant::now();
         let tolerance = 1e-12 * self.end_time.max(1.0);
         while self.model.fluid.time < self.end_time - tolerance {
-            let target = match &self.writers {
-                Some(writers) => writers.next_output.min(writers.next_vtk).min(self.end_time),
-                None => self.end_time,
-            };
-            let output_due =
-                self.writers.is_some() && self.next_dt(target) >= target - self.model.fluid.time;
+            let target = self
+                .writers
+                .as_ref()
+                .map_or(f64::INFINITY, Writers::next_time)
+                .min(self.end_time);
+            let lands = self.next_dt(target) >= target - self.model.fluid.time;
+            let next_step = self.model.fluid.steps + 1;
+            let output_due = self
+                .writers
+                .as_ref()
+                .is_some_and(|writers| writers.due_after_step(next_step, lands));
             let previous_speeds = if output_due {
                 Some(diagnostics::cell_speeds(&self.model.fluid))
             } else {
@@ -730,7 +796,12 @@ impl Simulation {
                     checkpoint,
                 });
             }
-            self.checkpoint_if_due(&mut last_checkpoint)?;
+            let clock = Clock {
+                time: self.model.fluid.time,
+                step: self.model.fluid.steps,
+                wall: start.elapsed().as_secs_f64(),
+            };
+            self.checkpoint_if_due(&clock)?;
             if last_report.elapsed().as_secs_f64() >= 1.0 {
                 last_report = Instant::now();
                 let wall = start.elapsed().as_secs_f64();
@@ -764,19 +835,6 @@ impl Simulation {
             cell_steps_per_second: steps as f64 * cells / wall_seconds.max(1e-9),
         })
     }
-}
-
-/// The first multiple `n * interval` (n = 1, 2, ...) above `time`: output times computed this
-/// way are the same in every run, however it was split by restarts (a running sum drifts).
-fn next_multiple(interval: f64, time: f64) -> f64 {
-    let mut n = (time / interval).floor().max(0.0) + 1.0;
-    while n * interval <= time {
-        n += 1.0;
-    }
-    while n > 1.0 && (n - 1.0) * interval > time {
-        n -= 1.0;
-    }
-    n * interval
 }
 
 /// The current in the column (m/s): the plane-averaged velocity of the top fluid layer less

@@ -19,7 +19,8 @@ use crate::output::{Column, CsvSeries, write_atomic};
 use crate::particles::bed;
 use crate::particles::{DemModel, Particles};
 
-use super::{RunError, Simulation, measured_current, next_multiple};
+use super::schedule::Clock;
+use super::{RunError, Simulation, measured_current};
 
 /// The error of a file that could not be written.
 fn io_error(what: &str, error: std::io::Error) -> RunError {
@@ -173,25 +174,17 @@ impl Simulation {
         convergence_rate: f64,
         wall: f64,
     ) -> Result<(), RunError> {
-        let time = self.model.time();
+        let clock = Clock {
+            time: self.model.time(),
+            step: self.model.fluid.steps,
+            wall,
+        };
         let Some(writers) = &mut self.writers else {
             return Ok(());
         };
-        let wants = |writer: Writer| writers.plan.writers.contains(&writer);
-        let slack = 1e-9 * writers.plan.every;
-        let output_due = time >= writers.next_output - slack;
-        let vtk_slack = 1e-9 * writers.plan.vtk_every;
-        let vtk_due = wants(Writer::Vtk) && time >= writers.next_vtk - vtk_slack;
-        let (series, profiles) = (
-            output_due && wants(Writer::Series),
-            output_due && wants(Writer::Profiles),
-        );
-        if output_due {
-            writers.next_output = next_multiple(writers.plan.every, time + slack);
-        }
-        if vtk_due {
-            writers.next_vtk = next_multiple(writers.plan.vtk_every, time + vtk_slack);
-        }
+        let series = writers.series_schedule.take(&clock);
+        let profiles = writers.profiles_schedule.take(&clock);
+        let vtk_due = writers.vtk_schedule.take(&clock);
         if series {
             self.write_series_row(dt, convergence_rate, wall)?;
         }
