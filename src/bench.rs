@@ -6,7 +6,7 @@ use std::time::Instant;
 use crate::coupling::drag::DragModel;
 use crate::coupling::{Coupling, CouplingMode, CouplingParameters};
 use crate::fluid::pressure::SolverChoice;
-use crate::fluid::turbulence::Turbulence;
+use crate::fluid::turbulence::{Turbulence, TurbulenceConstants};
 use crate::fluid::{FluidModel, FluidParameters};
 use crate::forcing::{BodyForce, Forcing};
 use crate::grid::{BoundaryKind, Grid};
@@ -122,6 +122,7 @@ fn benchmark_model(
         density: 998.0,
         viscosity: 1e-3,
         turbulence: Turbulence::None,
+        turbulence_constants: TurbulenceConstants::STANDARD,
         solver: SolverChoice::Auto,
         pressure_tolerance: 1e-8,
     };
@@ -389,6 +390,7 @@ pub fn coupled(report: &mut dyn FnMut(&BenchResult)) {
             density: 998.0,
             viscosity: 1e-3,
             turbulence: Turbulence::None,
+            turbulence_constants: TurbulenceConstants::STANDARD,
             solver: SolverChoice::Auto,
             pressure_tolerance: 1e-8,
         },
@@ -567,7 +569,8 @@ fn sheetflow_simulation(tile: &DemModel, crest: bool) -> Simulation {
         FluidParameters {
             density: 998.0,
             viscosity: 1e-3,
-            turbulence: Turbulence::MixingLength { kappa: 0.41 },
+            turbulence: Turbulence::MixingLength,
+            turbulence_constants: TurbulenceConstants::STANDARD,
             solver: SolverChoice::Auto,
             pressure_tolerance: 1e-8,
         },

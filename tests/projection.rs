@@ -2,7 +2,7 @@
 //! solver (eps uniform or eps(z)), to the solver tolerance with PCG (eps varying in 3-D).
 
 use sheetflow::fluid::pressure::SolverChoice;
-use sheetflow::fluid::turbulence::Turbulence;
+use sheetflow::fluid::turbulence::{Turbulence, TurbulenceConstants};
 use sheetflow::fluid::{FluidModel, FluidParameters};
 use sheetflow::grid::{BoundaryKind, Grid};
 
@@ -21,7 +21,8 @@ fn model(top: BoundaryKind, solver: SolverChoice, tolerance: f64) -> FluidModel 
     let parameters = FluidParameters {
         density: 998.0,
         viscosity: 1e-3,
-        turbulence: Turbulence::Vreman { c: 0.07 },
+        turbulence: Turbulence::Vreman,
+        turbulence_constants: TurbulenceConstants::STANDARD,
         solver,
         pressure_tolerance: tolerance,
     };

@@ -2,9 +2,10 @@
 
 use super::Checks;
 use super::dem::median_diameter;
-use super::schema::{Case, TurbulenceName};
+use super::schema::Case;
 use crate::coupling::CouplingParameters;
 use crate::coupling::kernel::Kernel;
+use crate::fluid::turbulence::Turbulence;
 use crate::particles::Lubrication;
 
 pub(super) fn check(case: &Case, checks: &mut Checks) {
@@ -16,7 +17,7 @@ pub(super) fn check(case: &Case, checks: &mut Checks) {
         return;
     };
     checks.key("coupling.kernel_width", coupling.kernel_width);
-    if coupling.turbulent_dispersion && case.fluid.turbulence == TurbulenceName::None {
+    if coupling.turbulent_dispersion && case.fluid.turbulence == Turbulence::None {
         checks.fail(
             "coupling.turbulent_dispersion needs an eddy-viscosity closure: fluid.turbulence = \"mixing_length\", \"smagorinsky\" or \"vreman\"".into(),
         );

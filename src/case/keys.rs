@@ -5,6 +5,7 @@
 //! ([`reference_markdown`]; a test fails when the file is stale).
 
 use super::schema::Case;
+use crate::fluid::turbulence::TurbulenceConstants;
 
 /// Where a number key may lie: `(low, high]` when `low_open`, else `[low, high]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -161,7 +162,7 @@ pub const KEYS: &[Key] = &[
     Key {
         path: "fluid.smagorinsky_constant",
         unit: "-",
-        default: KeyDefault::Number(0.17),
+        default: KeyDefault::Number(TurbulenceConstants::STANDARD.smagorinsky),
         interval: Some(Interval {
             low: 0.0,
             high: 1.0,
@@ -172,7 +173,7 @@ pub const KEYS: &[Key] = &[
     Key {
         path: "fluid.vreman_constant",
         unit: "-",
-        default: KeyDefault::Number(0.07),
+        default: KeyDefault::Number(TurbulenceConstants::STANDARD.vreman),
         interval: Some(Interval {
             low: 0.0,
             high: 1.0,
@@ -183,7 +184,7 @@ pub const KEYS: &[Key] = &[
     Key {
         path: "fluid.von_karman_constant",
         unit: "-",
-        default: KeyDefault::Number(0.41),
+        default: KeyDefault::Number(TurbulenceConstants::STANDARD.von_karman),
         interval: Some(Interval {
             low: 0.2,
             high: 0.6,

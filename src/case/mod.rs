@@ -13,12 +13,11 @@ use std::path::{Path, PathBuf};
 pub use derived::{Derived, derive};
 pub use schema::Case;
 use schema::{
-    FaceCondition, ForcingKind, InitialVelocity, Porosity, TableColumnName, TimeStep,
-    TurbulenceName, Writer,
+    FaceCondition, ForcingKind, InitialVelocity, Porosity, TableColumnName, TimeStep, Writer,
 };
 
 use crate::fluid::FluidParameters;
-use crate::fluid::turbulence::Turbulence;
+use crate::fluid::turbulence::{Turbulence, TurbulenceConstants};
 use crate::forcing::{BodyForce, Forcing, ForcingTable, TableColumn};
 use crate::grid::{BoundaryKind, Grid};
 
@@ -423,7 +422,7 @@ fn check_fluid(case: &Case, checks: &mut Checks) {
 /// The mixing length runs from a wall at the bottom to an open top.
 fn check_closure_boundaries(case: &Case, checks: &mut Checks) {
     let fluid = &case.fluid;
-    if fluid.turbulence == TurbulenceName::MixingLength {
+    if fluid.turbulence == Turbulence::MixingLength {
         let b = &case.boundaries;
         if !matches!(
             b.bottom,
@@ -777,17 +776,11 @@ pub fn fluid_parameters(case: &Case) -> FluidParameters {
     FluidParameters {
         density: fluid.density,
         viscosity: fluid.viscosity,
-        turbulence: match fluid.turbulence {
-            TurbulenceName::None => Turbulence::None,
-            TurbulenceName::Smagorinsky => Turbulence::Smagorinsky {
-                cs: fluid.smagorinsky_constant,
-            },
-            TurbulenceName::Vreman => Turbulence::Vreman {
-                c: fluid.vreman_constant,
-            },
-            TurbulenceName::MixingLength => Turbulence::MixingLength {
-                kappa: fluid.von_karman_constant,
-            },
+        turbulence: fluid.turbulence,
+        turbulence_constants: TurbulenceConstants {
+            smagorinsky: fluid.smagorinsky_constant,
+            vreman: fluid.vreman_constant,
+            von_karman: fluid.von_karman_constant,
         },
         solver: fluid.pressure_solver,
         pressure_tolerance: fluid.pressure_tolerance,

@@ -9,6 +9,7 @@ use super::keys;
 use crate::coupling::CouplingMode;
 use crate::coupling::drag::DragModel;
 use crate::fluid::pressure::SolverChoice;
+use crate::fluid::turbulence::Turbulence;
 
 /// A whole case file.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -101,16 +102,6 @@ impl Default for Boundaries {
     }
 }
 
-/// Sub-grid model name.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum TurbulenceName {
-    None,
-    Smagorinsky,
-    Vreman,
-    MixingLength,
-}
-
 /// Initial fluid velocity.
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(rename_all = "snake_case")]
@@ -159,7 +150,7 @@ pub struct Fluid {
     pub viscosity: f64,
     /// `fluid.turbulence` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "no_turbulence")]
-    pub turbulence: TurbulenceName,
+    pub turbulence: Turbulence,
     /// `fluid.smagorinsky_constant` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "smagorinsky_constant")]
     pub smagorinsky_constant: f64,
@@ -189,8 +180,8 @@ fn water_density() -> f64 {
 fn water_viscosity() -> f64 {
     keys::default_number("fluid.viscosity")
 }
-fn no_turbulence() -> TurbulenceName {
-    TurbulenceName::None
+fn no_turbulence() -> Turbulence {
+    Turbulence::None
 }
 fn smagorinsky_constant() -> f64 {
     keys::default_number("fluid.smagorinsky_constant")

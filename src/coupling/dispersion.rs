@@ -70,7 +70,8 @@ impl EddyProfile {
         let z = (1..=grid.n[2]).map(|k| grid.z_centre(k)).collect();
         let u = crate::diagnostics::velocity_profile(fluid);
         let nu_t = match fluid.parameters.turbulence {
-            Turbulence::MixingLength { kappa } => {
+            Turbulence::MixingLength => {
+                let kappa = fluid.parameters.turbulence_constants.von_karman;
                 let porosity = crate::diagnostics::profile(fluid, &fluid.porosity);
                 let lengths = column_mixing_lengths(&porosity, grid.h[2], kappa);
                 let shear = shear_profile(&u, grid.h[2]);

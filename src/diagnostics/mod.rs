@@ -181,7 +181,7 @@ mod tests {
     use super::*;
     use crate::fluid::FluidParameters;
     use crate::fluid::pressure::SolverChoice;
-    use crate::fluid::turbulence::Turbulence;
+    use crate::fluid::turbulence::{Turbulence, TurbulenceConstants};
     use crate::grid::{BoundaryKind, Grid};
 
     #[test]
@@ -202,6 +202,7 @@ mod tests {
             density: 998.0,
             viscosity: 1e-3,
             turbulence: Turbulence::None,
+            turbulence_constants: TurbulenceConstants::STANDARD,
             solver: SolverChoice::Auto,
             pressure_tolerance: 1e-10,
         };

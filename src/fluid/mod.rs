@@ -39,7 +39,7 @@ use rayon::prelude::*;
 
 use boundary::{FieldKind, fill_ghosts};
 use pressure::{PressureSolver, SolveFailure, SolveReport, SolverChoice};
-use turbulence::Turbulence;
+use turbulence::{Turbulence, TurbulenceConstants};
 
 use crate::grid::Grid;
 
@@ -50,8 +50,9 @@ pub struct FluidParameters {
     pub density: f64,
     /// Dynamic viscosity mu (Pa s); water 1.0e-3.
     pub viscosity: f64,
-    /// Sub-grid model.
+    /// Sub-grid model and its constants.
     pub turbulence: Turbulence,
+    pub turbulence_constants: TurbulenceConstants,
     /// Poisson solver choice.
     pub solver: SolverChoice,
     /// Relative residual at which the iterative pressure solve stops.
@@ -337,7 +338,10 @@ impl FluidModel {
         if self.parameters.turbulence != Turbulence::None {
             turbulence::update_eddy_viscosity(
                 grid,
-                self.parameters.turbulence,
+                (
+                    self.parameters.turbulence,
+                    &self.parameters.turbulence_constants,
+                ),
                 &self.velocity,
                 &self.porosity,
                 &mut self.eddy_viscosity,

@@ -22,20 +22,43 @@
 //! by central differences of the cell-centred velocities.
 
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use crate::grid::Grid;
 
-/// The sub-grid model.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// The sub-grid model, as `fluid.turbulence` names it; its constants are
+/// [`TurbulenceConstants`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Turbulence {
     /// No eddy viscosity.
     None,
-    /// Smagorinsky with constant `C_s`.
-    Smagorinsky { cs: f64 },
-    /// Vreman with constant `c`.
-    Vreman { c: f64 },
-    /// Mixing length with von Karman constant `kappa`.
-    MixingLength { kappa: f64 },
+    /// Smagorinsky, constant `C_s`.
+    Smagorinsky,
+    /// Vreman, constant `c`.
+    Vreman,
+    /// Mixing length, von Karman constant `kappa`.
+    MixingLength,
+}
+
+/// The constants of the sub-grid models (each used by its own model only).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TurbulenceConstants {
+    /// Smagorinsky constant C_s (-); 0.17 (Lilly 1967).
+    pub smagorinsky: f64,
+    /// Vreman constant c (-), about 2.5 C_s^2; 0.07 (Vreman 2004).
+    pub vreman: f64,
+    /// Von Karman constant kappa (-) of the mixing length; 0.41.
+    pub von_karman: f64,
+}
+
+impl TurbulenceConstants {
+    /// The standard values, the defaults of the case keys.
+    pub const STANDARD: TurbulenceConstants = TurbulenceConstants {
+        smagorinsky: 0.17,
+        vreman: 0.07,
+        von_karman: 0.41,
+    };
 }
 
 /// Solid fraction `c_max` of a packed bed, at which the mixing length stops growing (random
@@ -77,15 +100,20 @@ fn strain_rate(g: &[[f64; 3]; 3]) -> f64 {
 
 /// Eddy viscosity from a velocity gradient `g[i][j] = du_j/dx_i` on cells of size `h`; for the
 /// mixing length this is `|S|`, to be multiplied by `l^2` (see `apply_mixing_length`).
-pub fn eddy_viscosity(model: Turbulence, g: &[[f64; 3]; 3], h: [f64; 3]) -> f64 {
+pub fn eddy_viscosity(
+    model: Turbulence,
+    constants: &TurbulenceConstants,
+    g: &[[f64; 3]; 3],
+    h: [f64; 3],
+) -> f64 {
     match model {
         Turbulence::None => 0.0,
-        Turbulence::Smagorinsky { cs } => {
+        Turbulence::Smagorinsky => {
             let delta = (h[0] * h[1] * h[2]).cbrt();
-            (cs * delta).powi(2) * strain_rate(g)
+            (constants.smagorinsky * delta).powi(2) * strain_rate(g)
         }
-        Turbulence::MixingLength { .. } => strain_rate(g),
-        Turbulence::Vreman { c } => {
+        Turbulence::MixingLength => strain_rate(g),
+        Turbulence::Vreman => {
             let mut alpha_squared = 0.0;
             let mut beta = [[0.0; 3]; 3];
             for i in 0..3 {
@@ -103,7 +131,7 @@ pub fn eddy_viscosity(model: Turbulence, g: &[[f64; 3]; 3], h: [f64; 3]) -> f64 
                 - beta[0][2].powi(2)
                 + beta[1][1] * beta[2][2]
                 - beta[1][2].powi(2);
-            c * (b.max(0.0) / alpha_squared).sqrt()
+            constants.vreman * (b.max(0.0) / alpha_squared).sqrt()
         }
     }
 }
@@ -112,7 +140,7 @@ pub fn eddy_viscosity(model: Turbulence, g: &[[f64; 3]; 3], h: [f64; 3]) -> f64 
 /// porosity (used by the mixing length only).
 pub fn update_eddy_viscosity(
     grid: &Grid,
-    model: Turbulence,
+    (model, constants): (Turbulence, &TurbulenceConstants),
     velocity: &[Vec<f64>; 3],
     porosity: &[f64],
     nu_t: &mut [f64],
@@ -127,12 +155,12 @@ pub fn update_eddy_viscosity(
                 for i in 1..=grid.n[0] {
                     let n = grid.idx(i, j, k);
                     let g = gradient_at(grid, velocity, n);
-                    values[n - k * plane] = eddy_viscosity(model, &g, grid.h);
+                    values[n - k * plane] = eddy_viscosity(model, constants, &g, grid.h);
                 }
             }
         });
-    if let Turbulence::MixingLength { kappa } = model {
-        apply_mixing_length(grid, kappa, porosity, nu_t);
+    if model == Turbulence::MixingLength {
+        apply_mixing_length(grid, constants.von_karman, porosity, nu_t);
     }
 }
 
@@ -215,12 +243,13 @@ mod tests {
     fn vreman_vanishes_and_smagorinsky_is_exact_in_pure_shear() {
         let shear = 3.7;
         let (grid, velocity) = pure_shear(shear);
-        let cs = 0.17;
+        let constants = TurbulenceConstants::STANDARD;
+        let cs = constants.smagorinsky;
         let mut nu_t = vec![0.0; grid.len()];
         let eps = vec![1.0; grid.len()];
         update_eddy_viscosity(
             &grid,
-            Turbulence::Vreman { c: 0.07 },
+            (Turbulence::Vreman, &constants),
             &velocity,
             &eps,
             &mut nu_t,
@@ -229,7 +258,7 @@ mod tests {
         assert_eq!(nu_t[interior], 0.0);
         update_eddy_viscosity(
             &grid,
-            Turbulence::Smagorinsky { cs },
+            (Turbulence::Smagorinsky, &constants),
             &velocity,
             &eps,
             &mut nu_t,
@@ -252,8 +281,9 @@ mod tests {
             }
         }
         let mut nu_t = vec![0.0; grid.len()];
-        let kappa = 0.41;
-        let model = Turbulence::MixingLength { kappa };
+        let constants = TurbulenceConstants::STANDARD;
+        let kappa = constants.von_karman;
+        let model = (Turbulence::MixingLength, &constants);
         update_eddy_viscosity(&grid, model, &velocity, &eps, &mut nu_t);
         let dz = grid.h[2];
         let depth = 0.5 * grid.size[2];
@@ -275,7 +305,8 @@ mod tests {
     #[test]
     fn vreman_is_positive_in_three_dimensional_flow() {
         let g = [[0.1, 0.5, -0.3], [0.2, -0.4, 0.7], [0.6, 0.1, 0.3]];
-        let nu = eddy_viscosity(Turbulence::Vreman { c: 0.07 }, &g, [1e-3; 3]);
+        let constants = TurbulenceConstants::STANDARD;
+        let nu = eddy_viscosity(Turbulence::Vreman, &constants, &g, [1e-3; 3]);
         assert!(nu > 0.0);
         // Vreman's bound: nu_t <= c * Delta^2 * |alpha| (B <= beta-trace^2 / 3 ... loosely).
         let norm: f64 = g.iter().flatten().map(|x| x * x).sum::<f64>().sqrt();
