@@ -724,12 +724,9 @@ impl DemModel {
         self.forces_current = true;
     }
 
-    /// The force loop over chunks of [`CHUNK`] grains, in parallel. Each chunk first sets its
-    /// grains' body forces, then walks its pairs in order, adding +F to the owner and -F to the
-    /// partner — directly when the partner is in the chunk, otherwise into the pair's slot of
-    /// the chunk's `partner_loads`, which a second parallel pass adds to the partners in chunk
-    /// and slot order. Every grain therefore sums the same contributions in the same order
-    /// whatever the thread count.
+    /// Forces on every grain, then the end of the step, in two parallel passes over chunks
+    /// of [`CHUNK`] grains ([`DemModel::pair_pass`], [`DemModel::ending_pass`]). Every grain
+    /// sums the same contributions in the same order whatever the thread count.
     fn forces_with<L: ContactLaw, W: ContactLaw>(
         &mut self,
         law: &L,
@@ -740,6 +737,32 @@ impl DemModel {
         self.neighbours.ensure_partner_index();
         let mut force = std::mem::take(&mut self.particles.force);
         let mut torque = std::mem::take(&mut self.particles.torque);
+        let start = Instant::now();
+        let statistics = self.pair_pass((law, wall_law), dt, &mut force, &mut torque);
+        let middle = Instant::now();
+        self.times.pair_forces += (middle - start).as_secs_f64();
+        self.prepare_slab_scratch();
+        self.ending_pass(dt, ending, &mut force, &mut torque);
+        self.times.integration += middle.elapsed().as_secs_f64();
+        self.particles.force = force;
+        self.particles.torque = torque;
+        statistics
+            .into_iter()
+            .fold(ContactStatistics::default(), ContactStatistics::merge)
+    }
+
+    /// The force loop: each chunk first sets its grains' body forces, then walks its pairs in
+    /// order, adding +F to the owner and -F to the partner — directly when the partner is in
+    /// the chunk, otherwise into the pair's slot of the chunk's `partner_loads`, which the
+    /// ending pass adds to the partners in chunk and slot order. Returns each chunk's contact
+    /// statistics.
+    fn pair_pass<L: ContactLaw, W: ContactLaw>(
+        &mut self,
+        (law, wall_law): (&L, &W),
+        dt: f64,
+        force: &mut [[f64; 3]],
+        torque: &mut [[f64; 3]],
+    ) -> Vec<ContactStatistics> {
         let chunks_per_task = self.chunks_per_task();
         let chunk_count = self.neighbours.chunks.len();
         // The fluid's inputs are read; its exchange force and delivered impulse are written per
@@ -772,8 +795,7 @@ impl DemModel {
             wall_law,
             dt,
         };
-        let start = Instant::now();
-        let statistics: Vec<ContactStatistics> = force
+        force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
             .zip(self.neighbours.chunks.par_iter_mut())
@@ -794,10 +816,19 @@ impl DemModel {
                     force_loop.chunk(chunk * CHUNK, list, batch, &mut outputs)
                 },
             )
-            .collect();
-        let middle = Instant::now();
-        self.times.pair_forces += (middle - start).as_secs_f64();
-        self.prepare_slab_scratch();
+            .collect()
+    }
+
+    /// The pass that ends the step: each grain gathers its loads from the other chunks, then,
+    /// as `ending` says, takes the final kick and begins the next step.
+    fn ending_pass(
+        &mut self,
+        dt: f64,
+        ending: Ending,
+        force: &mut [[f64; 3]],
+        torque: &mut [[f64; 3]],
+    ) {
+        let chunks_per_task = self.chunks_per_task();
         let (correct, begin_next) = (ending != Ending::Plain, ending == Ending::KickAndBeginNext);
         let impulses = chunk_impulses(&mut self.fluid, self.particles.len(), begin_next);
         let chunks = &self.neighbours.chunks;
@@ -866,12 +897,6 @@ impl DemModel {
                     }
                 },
             );
-        self.times.integration += middle.elapsed().as_secs_f64();
-        self.particles.force = force;
-        self.particles.torque = torque;
-        statistics
-            .into_iter()
-            .fold(ContactStatistics::default(), ContactStatistics::merge)
     }
 }
 
