@@ -125,87 +125,14 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, String> {
     std::fs::create_dir_all(&plots)
         .map_err(|error| format!("cannot create {}: {error}", plots.display()))?;
     let mut written = Vec::new();
-    let time_plot = |title: &str, y_label: &str, columns: &[(&str, &str)]| {
-        let series: Vec<Series> = columns
-            .iter()
-            .filter_map(|(column, label)| {
-                series.against_time(column).map(|points| Series {
-                    label: label.to_string(),
-                    points,
-                })
-            })
-            .collect();
-        (!series.is_empty()).then(|| LinePlot {
-            title: title.into(),
-            x_label: "t (s)".into(),
-            y_label: y_label.into(),
-            series,
-            log_x: false,
-            dots: false,
-            measured: Vec::new(),
-        })
-    };
-    if let Some(plot) = time_plot(
-        "mean flow",
-        "u (m/s)",
-        &[("u_mean", "mean u"), ("u_free_stream", "U0")],
-    ) {
-        write(&plots, "mean_flow.png", plot.render(), &mut written)?;
-    }
-    if let Some(plot) = time_plot("transport rate", "q_s (m^2/s)", &[("q_s", "q_s")]) {
-        write(&plots, "transport.png", plot.render(), &mut written)?;
-    }
-    if let Some(plot) = time_plot(
-        "Shields number",
-        "theta (-), U0 (m/s)",
-        &[("theta", "theta"), ("u_free_stream", "U0")],
-    ) {
-        write(&plots, "shields.png", plot.render(), &mut written)?;
-    }
-    if let Some(plot) = time_plot(
-        "sheet layer",
-        "z (m)",
-        &[
-            ("still_bed", "still bed"),
-            ("sheet_top", "top (c = 8 %)"),
-            ("delta_s", "delta_s"),
-        ],
-    ) {
-        write(&plots, "sheet_layer.png", plot.render(), &mut written)?;
+    for (name, plot) in time_plots(&series) {
+        write(&plots, name, plot.render(), &mut written)?;
     }
     let profiles = Profiles::open(&run.join("phase_averages.nc"), "phase")
         .or_else(|| Profiles::open(&run.join("profiles.nc"), "time"));
     if let Some(mut profiles) = profiles {
-        let concentration = profiles.series("c", 6, "c");
-        // A clear fluid has no solid fraction to draw on a logarithmic axis.
-        let has_grains = concentration
-            .iter()
-            .any(|series| series.points.iter().any(|&(c, _)| c > 0.0));
-        if has_grains {
-            let plot = LinePlot {
-                title: "solid fraction".into(),
-                x_label: "c (-), logarithmic".into(),
-                y_label: "z (m)".into(),
-                series: concentration,
-                log_x: true,
-                dots: false,
-                measured: Vec::new(),
-            };
-            write(&plots, "concentration.png", plot.render(), &mut written)?;
-        }
-        let mut velocity = profiles.series("u", 3, "u");
-        velocity.extend(profiles.series("u_s", 3, "u_s"));
-        if !velocity.is_empty() {
-            let plot = LinePlot {
-                title: "fluid and grain velocity".into(),
-                x_label: "u, u_s (m/s)".into(),
-                y_label: "z (m)".into(),
-                series: velocity,
-                log_x: false,
-                dots: false,
-                measured: Vec::new(),
-            };
-            write(&plots, "velocity.png", plot.render(), &mut written)?;
+        for (name, plot) in profile_plots(&mut profiles) {
+            write(&plots, name, plot.render(), &mut written)?;
         }
     }
     if let Ok(text) = std::fs::read_to_string(run.join("particles_final.csv")) {
@@ -225,4 +152,104 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, String> {
         write(&plots, "particles.png", plot.render(), &mut written)?;
     }
     Ok(written)
+}
+
+/// A line plot of `series` (no measured points).
+fn line_plot(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: Vec<Series>,
+    log_x: bool,
+) -> LinePlot {
+    LinePlot {
+        title: title.into(),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        series,
+        log_x,
+        dots: false,
+        measured: Vec::new(),
+    }
+}
+
+/// The figures of `series.csv` against time (file name, plot): mean flow, transport, Shields
+/// number and sheet layer, each where the run has its columns.
+fn time_plots(series: &Table) -> Vec<(&'static str, LinePlot)> {
+    let figures: [(&str, &str, &str, &[(&str, &str)]); 4] = [
+        (
+            "mean_flow.png",
+            "mean flow",
+            "u (m/s)",
+            &[("u_mean", "mean u"), ("u_free_stream", "U0")],
+        ),
+        (
+            "transport.png",
+            "transport rate",
+            "q_s (m^2/s)",
+            &[("q_s", "q_s")],
+        ),
+        (
+            "shields.png",
+            "Shields number",
+            "theta (-), U0 (m/s)",
+            &[("theta", "theta"), ("u_free_stream", "U0")],
+        ),
+        (
+            "sheet_layer.png",
+            "sheet layer",
+            "z (m)",
+            &[
+                ("still_bed", "still bed"),
+                ("sheet_top", "top (c = 8 %)"),
+                ("delta_s", "delta_s"),
+            ],
+        ),
+    ];
+    figures
+        .into_iter()
+        .filter_map(|(name, title, y_label, columns)| {
+            let lines: Vec<Series> = columns
+                .iter()
+                .filter_map(|(column, label)| {
+                    series.against_time(column).map(|points| Series {
+                        label: label.to_string(),
+                        points,
+                    })
+                })
+                .collect();
+            (!lines.is_empty()).then(|| (name, line_plot(title, "t (s)", y_label, lines, false)))
+        })
+        .collect()
+}
+
+/// The profile figures (file name, plot): c(z) on a logarithmic axis where there are grains,
+/// and u(z) with u_s(z).
+fn profile_plots(profiles: &mut Profiles) -> Vec<(&'static str, LinePlot)> {
+    let mut plots = Vec::new();
+    let concentration = profiles.series("c", 6, "c");
+    // A clear fluid has no solid fraction to draw on a logarithmic axis.
+    let has_grains = concentration
+        .iter()
+        .any(|series| series.points.iter().any(|&(c, _)| c > 0.0));
+    if has_grains {
+        let plot = line_plot(
+            "solid fraction",
+            "c (-), logarithmic",
+            "z (m)",
+            concentration,
+            true,
+        );
+        plots.push(("concentration.png", plot));
+    }
+    let mut velocity = profiles.series("u", 3, "u");
+    velocity.extend(profiles.series("u_s", 3, "u_s"));
+    if !velocity.is_empty() {
+        let title = "fluid and grain velocity";
+        plots.push((
+            "velocity.png",
+            line_plot(title, "u, u_s (m/s)", "z (m)", velocity, false),
+        ));
+    }
+    plots
 }
