@@ -173,10 +173,19 @@ fn line_plot(
     }
 }
 
+/// A figure of `series.csv` columns against time: file name, title, y label, and the
+/// (column, legend label) of each line.
+type TimeFigure = (
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static [(&'static str, &'static str)],
+);
+
 /// The figures of `series.csv` against time (file name, plot): mean flow, transport, Shields
 /// number and sheet layer, each where the run has its columns.
 fn time_plots(series: &Table) -> Vec<(&'static str, LinePlot)> {
-    let figures: [(&str, &str, &str, &[(&str, &str)]); 4] = [
+    let figures: [TimeFigure; 4] = [
         (
             "mean_flow.png",
             "mean flow",
