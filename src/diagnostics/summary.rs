@@ -67,6 +67,100 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
+/// What the summary compares: the averaging window, the measured transport (m^2/s) and
+/// Shields number with where it comes from, and the formulae's Einstein numbers at it.
+struct Regime {
+    window: String,
+    transport: f64,
+    shields: f64,
+    shields_source: &'static str,
+    formulae: Vec<(&'static str, f64)>,
+}
+
+/// The regime of a run under a periodic free stream: the mean net transport of the periods
+/// after the spin-up, the peak skin-friction Shields number of the free stream, and the wave
+/// formulae.
+fn oscillatory_regime(
+    sediment: &Sediment,
+    periods: &[PeriodSummary],
+    spin_up: f64,
+    stream: &FreeStream,
+) -> Regime {
+    let critical = threshold::critical_shields(sediment);
+    let settling = threshold::settling_velocity_soulsby(sediment);
+    let scale = sediment.transport_scale();
+    let counted: Vec<&PeriodSummary> = periods
+        .iter()
+        .filter(|p| p.index as f64 >= spin_up.floor())
+        .collect();
+    let cycle = WaveCycle::stokes2(stream.mean, stream.u1, stream.u2, stream.period, 2000);
+    let (friction_factor, _) = oscillatory::friction(sediment, &cycle);
+    let ribberink = oscillatory::ribberink_wave(sediment, &cycle, critical);
+    let lag = oscillatory::phase_lag_factor(
+        stream.mean,
+        cycle.amplitude(),
+        oscillatory::phase_lag_parameter(
+            sediment,
+            friction_factor,
+            cycle.amplitude(),
+            stream.period,
+            settling,
+        ),
+    );
+    let peak = cycle
+        .velocity
+        .iter()
+        .map(|u| oscillatory::wave_shields(sediment, friction_factor, *u).abs())
+        .fold(0.0, f64::max);
+    Regime {
+        window: format!("{} periods after {spin_up} of spin-up", counted.len()),
+        transport: mean(counted.iter().map(|p| p.net_transport)),
+        shields: peak,
+        shields_source: "peak skin-friction theta' of the free stream (Swart f_w)",
+        formulae: vec![
+            ("Ribberink (1998) quasi-steady", ribberink),
+            ("Ribberink with Dohmen-Janssen phase lag", ribberink * lag),
+            (
+                "Madsen & Grant (1976)",
+                oscillatory::madsen_grant(sediment, &cycle, friction_factor, settling) / scale,
+            ),
+            (
+                "Bailard (1981)",
+                oscillatory::bailard(sediment, &cycle, friction_factor, settling) / scale,
+            ),
+            (
+                "Dibajnia & Watanabe (1992)",
+                oscillatory::dibajnia_watanabe(sediment, &cycle, settling) / scale,
+            ),
+        ],
+    }
+}
+
+/// The regime of a steady run: means over the second half of the run (to `end`, s) of the
+/// transport and the column-balance Shields number, and the steady formulae.
+fn steady_regime(samples: &[SedimentSample], end: f64, critical: f64) -> Regime {
+    let window: Vec<&SedimentSample> = samples.iter().filter(|s| s.time >= 0.5 * end).collect();
+    let shields = mean(window.iter().map(|s| s.shields));
+    Regime {
+        window: format!("the second half of the run ({} outputs)", window.len()),
+        transport: mean(window.iter().map(|s| s.transport)),
+        shields,
+        shields_source: "mean theta from the column momentum balance",
+        formulae: vec![
+            (
+                "Meyer-Peter & Mueller (1948)",
+                steady::meyer_peter_muller(shields),
+            ),
+            ("Wong & Parker (2006)", steady::wong_parker(shields)),
+            ("Wilson (1987)", steady::wilson(shields)),
+            (
+                "Ribberink (1998) steady",
+                steady::ribberink_steady(shields, critical),
+            ),
+        ],
+    }
+}
+
 impl Summary {
     /// The summary of a run: `samples` at the output times, completed `periods` (periodic
     /// forcing, after `spin_up` periods), the free stream of a wave run, and the cost.
@@ -83,82 +177,15 @@ impl Summary {
         let settling = threshold::settling_velocity_soulsby(&sediment);
         let scale = sediment.transport_scale();
         let end = samples.last().map_or(0.0, |s| s.time);
-        let (window, transport, shields, shields_source, formulae) = match free_stream {
-            Some(stream) => {
-                let counted: Vec<&PeriodSummary> = periods
-                    .iter()
-                    .filter(|p| p.index as f64 >= spin_up.floor())
-                    .collect();
-                let transport = mean(counted.iter().map(|p| p.net_transport));
-                let cycle =
-                    WaveCycle::stokes2(stream.mean, stream.u1, stream.u2, stream.period, 2000);
-                let (friction_factor, _) = oscillatory::friction(&sediment, &cycle);
-                let ribberink = oscillatory::ribberink_wave(&sediment, &cycle, critical);
-                let lag = oscillatory::phase_lag_factor(
-                    stream.mean,
-                    cycle.amplitude(),
-                    oscillatory::phase_lag_parameter(
-                        &sediment,
-                        friction_factor,
-                        cycle.amplitude(),
-                        stream.period,
-                        settling,
-                    ),
-                );
-                let peak = cycle
-                    .velocity
-                    .iter()
-                    .map(|u| oscillatory::wave_shields(&sediment, friction_factor, *u).abs())
-                    .fold(0.0, f64::max);
-                (
-                    format!("{} periods after {spin_up} of spin-up", counted.len()),
-                    transport,
-                    peak,
-                    "peak skin-friction theta' of the free stream (Swart f_w)",
-                    vec![
-                        ("Ribberink (1998) quasi-steady", ribberink),
-                        ("Ribberink with Dohmen-Janssen phase lag", ribberink * lag),
-                        (
-                            "Madsen & Grant (1976)",
-                            oscillatory::madsen_grant(&sediment, &cycle, friction_factor, settling)
-                                / scale,
-                        ),
-                        (
-                            "Bailard (1981)",
-                            oscillatory::bailard(&sediment, &cycle, friction_factor, settling)
-                                / scale,
-                        ),
-                        (
-                            "Dibajnia & Watanabe (1992)",
-                            oscillatory::dibajnia_watanabe(&sediment, &cycle, settling) / scale,
-                        ),
-                    ],
-                )
-            }
-            None => {
-                let window: Vec<&SedimentSample> =
-                    samples.iter().filter(|s| s.time >= 0.5 * end).collect();
-                let transport = mean(window.iter().map(|s| s.transport));
-                let shields = mean(window.iter().map(|s| s.shields));
-                (
-                    format!("the second half of the run ({} outputs)", window.len()),
-                    transport,
-                    shields,
-                    "mean theta from the column momentum balance",
-                    vec![
-                        (
-                            "Meyer-Peter & Mueller (1948)",
-                            steady::meyer_peter_muller(shields),
-                        ),
-                        ("Wong & Parker (2006)", steady::wong_parker(shields)),
-                        ("Wilson (1987)", steady::wilson(shields)),
-                        (
-                            "Ribberink (1998) steady",
-                            steady::ribberink_steady(shields, critical),
-                        ),
-                    ],
-                )
-            }
+        let Regime {
+            window,
+            transport,
+            shields,
+            shields_source,
+            formulae,
+        } = match free_stream {
+            Some(stream) => oscillatory_regime(&sediment, periods, spin_up, &stream),
+            None => steady_regime(samples, end, critical),
         };
         let friction_velocity = (shields.abs() * sediment.reduced_gravity() * sediment.d50).sqrt();
         Summary {
