@@ -97,6 +97,27 @@ fn print_evaluation(evaluation: &report::Evaluation, directory: &Path) {
     println!("report: {}", directory.join("validation.md").display());
 }
 
+/// The case whose run `--all` reports, and whether it is the quick version: with
+/// `--report` and no full run of a case in `root`, its `--quick` run where there is one (the
+/// summary then names it NAME_quick).
+fn run_to_report(case: ValidationCase, root: &Path, request: &Request) -> (ValidationCase, bool) {
+    let has_run = |quick: bool, case: &ValidationCase| {
+        root.join(directory_name(case, quick))
+            .join("series.csv")
+            .is_file()
+    };
+    if !request.report_only || request.quick || has_run(false, &case) {
+        return (case, request.quick);
+    }
+    match validation::registry(true)
+        .into_iter()
+        .find(|quick| quick.name == case.name)
+    {
+        Some(quick) if has_run(true, &quick) => (quick, true),
+        _ => (case, false),
+    }
+}
+
 fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), String> {
     let root = request
         .out
@@ -105,14 +126,21 @@ fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), Strin
     let mut evaluations = Vec::new();
     let mut failures = Vec::new();
     for case in validation::registry(request.quick) {
-        let directory = root.join(directory_name(&case, request.quick));
+        let (case, quick) = run_to_report(case, &root, request);
+        let directory = root.join(directory_name(&case, quick));
         if request.report_only && !directory.join("series.csv").is_file() {
             failures.push((case.name.clone(), "not run yet".to_string()));
             continue;
         }
         match run_and_evaluate(&case, &directory, data, request, run) {
-            Ok(evaluation) => {
+            Ok(mut evaluation) => {
                 print_evaluation(&evaluation, &directory);
+                if quick && !request.quick {
+                    evaluation.name = directory_name(&case, true);
+                    evaluation
+                        .title
+                        .push_str(", on the quick plan (8 x 4 grains)");
+                }
                 evaluations.push((evaluation, directory));
             }
             Err(error) => {
