@@ -66,7 +66,10 @@ fn check_outputs(case: &std::path::Path, out: &std::path::Path) {
             .unwrap();
         assert_eq!(
             (reader.info().width, reader.info().height),
-            (800, 560),
+            (
+                sheetflow::output::plot::WIDTH,
+                sheetflow::output::plot::HEIGHT
+            ),
             "{name}: {figure}"
         );
     }
