@@ -231,6 +231,53 @@ fn resolve<'a>(
 }
 
 fn evaluate(name: &str, inputs: &BTreeMap<&str, f64>) -> Result<String, String> {
+    let sediment = sediment_of(inputs)?;
+    let given = |key: &str| inputs.get(key).copied().filter(|value| !value.is_nan());
+    let critical = given("theta_cr").unwrap_or_else(|| threshold::critical_shields(&sediment));
+    let settling = given("w_s").unwrap_or_else(|| threshold::settling_velocity_soulsby(&sediment));
+    let results = match name {
+        "critical_shields" => vec![
+            ("d_star", sediment.dimensionless_diameter()),
+            ("theta_cr", threshold::critical_shields(&sediment)),
+        ],
+        "settling_velocity" => vec![
+            (
+                "w_s_soulsby",
+                threshold::settling_velocity_soulsby(&sediment),
+            ),
+            (
+                "w_s_ferguson_church",
+                threshold::settling_velocity_ferguson_church(&sediment),
+            ),
+        ],
+        "meyer_peter_muller" | "wong_parker" | "wilson" | "ribberink" => {
+            steady_results(name, inputs["theta"], critical, sediment.transport_scale())
+        }
+        "swart" => vec![(
+            "f_w",
+            oscillatory::swart_friction_factor(inputs["ks"], inputs["a"]),
+        )],
+        "ribberink_wave" | "madsen_grant" | "bailard" | "dibajnia_watanabe" | "phase_lag" => {
+            wave_results(name, &sediment, inputs, (critical, settling))
+        }
+        _ => unreachable!("names come from FORMULAE"),
+    };
+    let line: Vec<String> = inputs
+        .iter()
+        .filter(|(_, value)| !value.is_nan())
+        .map(|(key, value)| format!("{key}={value}"))
+        .chain(
+            results
+                .iter()
+                .map(|(key, value)| format!("{key}={value:.6e}")),
+        )
+        .collect();
+    Ok(line.join(" "))
+}
+
+/// The sediment of the inputs (d90 = 1.5 d50 unless given), after the checks that the
+/// lengths, densities and viscosity are positive and the grains sink.
+fn sediment_of(inputs: &BTreeMap<&str, f64>) -> Result<Sediment, String> {
     for (key, value) in inputs {
         let positive = !matches!(
             *key,
@@ -256,107 +303,70 @@ fn evaluate(name: &str, inputs: &BTreeMap<&str, f64>) -> Result<String, String> 
     if sediment.grain_density <= sediment.fluid_density {
         return Err("--rho_s must exceed --rho: the grains must sink".into());
     }
-    let critical = inputs
-        .get("theta_cr")
-        .copied()
-        .filter(|value| !value.is_nan())
-        .unwrap_or_else(|| threshold::critical_shields(&sediment));
-    let settling = inputs
-        .get("w_s")
-        .copied()
-        .filter(|value| !value.is_nan())
-        .unwrap_or_else(|| threshold::settling_velocity_soulsby(&sediment));
-    let scale = sediment.transport_scale();
-    let mut line: Vec<String> = inputs
-        .iter()
-        .filter(|(_, value)| !value.is_nan())
-        .map(|(key, value)| format!("{key}={value}"))
-        .collect();
-    let mut push = |key: &str, value: f64| line.push(format!("{key}={value:.6e}"));
-    let cycle = || {
-        WaveCycle::stokes2(
-            inputs["u0"],
-            inputs["u1"],
-            inputs["u2"],
-            inputs["period"],
-            2000,
-        )
+    Ok(sediment)
+}
+
+/// A steady transport formula at Shields number `theta`: (theta_cr for Ribberink), Phi and
+/// q_s = Phi `scale` (m^2/s).
+fn steady_results(name: &str, theta: f64, critical: f64, scale: f64) -> Vec<(&'static str, f64)> {
+    let mut results = Vec::new();
+    let phi = match name {
+        "meyer_peter_muller" => steady::meyer_peter_muller(theta),
+        "wong_parker" => steady::wong_parker(theta),
+        "wilson" => steady::wilson(theta),
+        _ => {
+            results.push(("theta_cr", critical));
+            steady::ribberink_steady(theta, critical)
+        }
     };
-    match name {
-        "critical_shields" => {
-            push("d_star", sediment.dimensionless_diameter());
-            push("theta_cr", threshold::critical_shields(&sediment));
+    results.extend([("phi", phi), ("q_s", phi * scale)]);
+    results
+}
+
+/// A wave formula over the second-order Stokes cycle of the inputs: the friction factor and
+/// roughness, then (with theta_cr or w_s as the formula uses them) Phi and q_s, or for the
+/// phase lag its parameter p and factor r.
+fn wave_results(
+    name: &str,
+    sediment: &Sediment,
+    inputs: &BTreeMap<&str, f64>,
+    (critical, settling): (f64, f64),
+) -> Vec<(&'static str, f64)> {
+    let period = inputs["period"];
+    let cycle = WaveCycle::stokes2(inputs["u0"], inputs["u1"], inputs["u2"], period, 2000);
+    let (friction_factor, roughness) = oscillatory::friction(sediment, &cycle);
+    let mut results = vec![("f_w", friction_factor), ("k_s", roughness)];
+    let q_s = match name {
+        "ribberink_wave" => {
+            results.push(("theta_cr", critical));
+            oscillatory::ribberink_wave(sediment, &cycle, critical) * sediment.transport_scale()
         }
-        "settling_velocity" => {
-            push(
-                "w_s_soulsby",
-                threshold::settling_velocity_soulsby(&sediment),
+        "madsen_grant" => {
+            results.push(("w_s", settling));
+            oscillatory::madsen_grant(sediment, &cycle, friction_factor, settling)
+        }
+        "bailard" => {
+            results.push(("w_s", settling));
+            oscillatory::bailard(sediment, &cycle, friction_factor, settling)
+        }
+        "dibajnia_watanabe" => {
+            results.push(("w_s", settling));
+            oscillatory::dibajnia_watanabe(sediment, &cycle, settling)
+        }
+        _ => {
+            let amplitude = cycle.amplitude();
+            let p = oscillatory::phase_lag_parameter(
+                sediment,
+                friction_factor,
+                amplitude,
+                period,
+                settling,
             );
-            push(
-                "w_s_ferguson_church",
-                threshold::settling_velocity_ferguson_church(&sediment),
-            );
+            let r = oscillatory::phase_lag_factor(inputs["u0"], amplitude, p);
+            results.extend([("p", p), ("r", r)]);
+            return results;
         }
-        "meyer_peter_muller" | "wong_parker" | "wilson" | "ribberink" => {
-            let theta = inputs["theta"];
-            let phi = match name {
-                "meyer_peter_muller" => steady::meyer_peter_muller(theta),
-                "wong_parker" => steady::wong_parker(theta),
-                "wilson" => steady::wilson(theta),
-                _ => {
-                    push("theta_cr", critical);
-                    steady::ribberink_steady(theta, critical)
-                }
-            };
-            push("phi", phi);
-            push("q_s", phi * scale);
-        }
-        "swart" => push(
-            "f_w",
-            oscillatory::swart_friction_factor(inputs["ks"], inputs["a"]),
-        ),
-        "ribberink_wave" | "madsen_grant" | "bailard" | "dibajnia_watanabe" | "phase_lag" => {
-            let cycle = cycle();
-            let (friction_factor, roughness) = oscillatory::friction(&sediment, &cycle);
-            push("f_w", friction_factor);
-            push("k_s", roughness);
-            let q_s = match name {
-                "ribberink_wave" => {
-                    push("theta_cr", critical);
-                    oscillatory::ribberink_wave(&sediment, &cycle, critical) * scale
-                }
-                "madsen_grant" => {
-                    push("w_s", settling);
-                    oscillatory::madsen_grant(&sediment, &cycle, friction_factor, settling)
-                }
-                "bailard" => {
-                    push("w_s", settling);
-                    oscillatory::bailard(&sediment, &cycle, friction_factor, settling)
-                }
-                "dibajnia_watanabe" => {
-                    push("w_s", settling);
-                    oscillatory::dibajnia_watanabe(&sediment, &cycle, settling)
-                }
-                _ => {
-                    let p = oscillatory::phase_lag_parameter(
-                        &sediment,
-                        friction_factor,
-                        cycle.amplitude(),
-                        inputs["period"],
-                        settling,
-                    );
-                    push("p", p);
-                    push(
-                        "r",
-                        oscillatory::phase_lag_factor(inputs["u0"], cycle.amplitude(), p),
-                    );
-                    return Ok(line.join(" "));
-                }
-            };
-            push("phi", q_s / scale);
-            push("q_s", q_s);
-        }
-        _ => unreachable!("names come from FORMULAE"),
-    }
-    Ok(line.join(" "))
+    };
+    results.extend([("phi", q_s / sediment.transport_scale()), ("q_s", q_s)]);
+    results
 }
