@@ -730,6 +730,48 @@ impl Simulation {
         Ok(Some(report))
     }
 
+    /// Create the output directory and its `case.toml`, and write the outputs of the start
+    /// (not on a restart: the run that wrote the checkpoint wrote them).
+    fn open_outputs(&mut self) -> Result<(), RunError> {
+        let Some(writers) = &self.writers else {
+            return Ok(());
+        };
+        std::fs::create_dir_all(&writers.plan.directory).map_err(|error| {
+            RunError::Output(format!(
+                "cannot create output directory {}: {error}",
+                writers.plan.directory.display()
+            ))
+        })?;
+        write_atomic(
+            &writers.plan.directory.join("case.toml"),
+            writers.plan.resolved_case.as_bytes(),
+        )
+        .map_err(|error| RunError::Output(format!("cannot write case.toml: {error}")))?;
+        if !self.restored
+            && let Err(error) = self.write_outputs(0.0, f64::NAN, 0.0)
+        {
+            return Err(self.fail(error));
+        }
+        Ok(())
+    }
+
+    /// The time the next step heads for (the next writer's time, or the end) and whether a
+    /// writer will be due after that step.
+    fn next_target(&mut self) -> (f64, bool) {
+        let target = self
+            .writers
+            .as_ref()
+            .map_or(f64::INFINITY, Writers::next_time)
+            .min(self.end_time);
+        let lands = self.next_dt(target) >= target - self.model.fluid.time;
+        let next_step = self.model.fluid.steps + 1;
+        let output_due = self
+            .writers
+            .as_ref()
+            .is_some_and(|writers| writers.due_after_step(next_step, lands));
+        (target, output_due)
+    }
+
     /// Run to `end_time`, writing outputs; `report` is called about once a second of wall time.
     pub fn run(&mut self, report: &mut dyn FnMut(&Progress)) -> Result<RunSummary, RunError> {
         let start = Instant::now();
@@ -737,43 +779,12 @@ impl Simulation {
         let start_dem_steps = self.model.dem.as_ref().map_or(0, |dem| dem.steps);
         let start_times = self.phase_times();
         let cells = self.model.fluid.grid.cell_count() as f64;
-        if let Some(writers) = &self.writers {
-            std::fs::create_dir_all(&writers.plan.directory).map_err(|error| {
-                RunError::Output(format!(
-                    "cannot create output directory {}: {error}",
-                    writers.plan.directory.display()
-                ))
-            })?;
-            write_atomic(
-                &writers.plan.directory.join("case.toml"),
-                writers.plan.resolved_case.as_bytes(),
-            )
-            .map_err(|error| RunError::Output(format!("cannot write case.toml: {error}")))?;
-            if !self.restored
-                && let Err(error) = self.write_outputs(0.0, f64::NAN, 0.0)
-            {
-                return Err(self.fail(error));
-            }
-        }
+        self.open_outputs()?;
         let mut last_report = Instant::now();
         let tolerance = 1e-12 * self.end_time.max(1.0);
         while self.model.fluid.time < self.end_time - tolerance {
-            let target = self
-                .writers
-                .as_ref()
-                .map_or(f64::INFINITY, Writers::next_time)
-                .min(self.end_time);
-            let lands = self.next_dt(target) >= target - self.model.fluid.time;
-            let next_step = self.model.fluid.steps + 1;
-            let output_due = self
-                .writers
-                .as_ref()
-                .is_some_and(|writers| writers.due_after_step(next_step, lands));
-            let previous_speeds = if output_due {
-                Some(diagnostics::cell_speeds(&self.model.fluid))
-            } else {
-                None
-            };
+            let (target, output_due) = self.next_target();
+            let previous_speeds = output_due.then(|| diagnostics::cell_speeds(&self.model.fluid));
             self.keep_last_good();
             let dt = match self.step_towards(target) {
                 Ok(dt) => dt,
