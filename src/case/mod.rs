@@ -556,7 +556,14 @@ fn check_forcing(case: &mut Case, directory: &Path, checks: &mut Checks) {
         ForcingKind::Stokes2 => "stokes2",
         ForcingKind::Table => "table",
     };
-    let forcing = &mut case.forcing;
+    check_forcing_keys_apply(&case.forcing, name, checks);
+    check_current(case, checks);
+    check_forcing_kind(&mut case.forcing, name, directory, checks);
+}
+
+/// Every key given in `[forcing]` belongs to its kind (`name`), or to every kind.
+fn check_forcing_keys_apply(forcing: &schema::Forcing, name: &str, checks: &mut Checks) {
+    let kind = forcing.kind;
     let present = [
         ("acceleration", forcing.acceleration.is_some()),
         ("amplitude", forcing.amplitude.is_some()),
@@ -587,6 +594,12 @@ fn check_forcing(case: &mut Case, directory: &Path, checks: &mut Checks) {
             ));
         }
     }
+}
+
+/// The keys that go with every kind: the mean acceleration, the slope and the held current
+/// (which needs an open lid).
+fn check_current(case: &Case, checks: &mut Checks) {
+    let forcing = &case.forcing;
     checks.key("forcing.mean_acceleration", forcing.mean_acceleration);
     checks.key("forcing.slope", forcing.slope);
     if let Some(current) = forcing.current {
@@ -608,6 +621,17 @@ fn check_forcing(case: &mut Case, directory: &Path, checks: &mut Checks) {
             case.boundaries.top
         ));
     }
+}
+
+/// The keys of the forcing's kind (`name`): required ones present and in range, defaults
+/// filled in, a table read from `directory`.
+fn check_forcing_kind(
+    forcing: &mut schema::Forcing,
+    name: &str,
+    directory: &Path,
+    checks: &mut Checks,
+) {
+    let kind = forcing.kind;
     match kind {
         ForcingKind::None => {}
         ForcingKind::Constant => {
