@@ -288,14 +288,7 @@ fn series_and_profiles_follow_a_step_schedule() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
-    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
-    let step = header.iter().position(|h| *h == "step").unwrap();
-    let steps: Vec<f64> = series
-        .lines()
-        .skip(1)
-        .map(|line| line.split(',').nth(step).unwrap().parse().unwrap())
-        .collect();
+    let steps = common::SeriesTable::read(&out.join("series.csv")).column("step");
     assert_eq!(steps, vec![0.0, 3.0, 6.0, 9.0]);
     let frames = std::fs::read_dir(out.join("vtk"))
         .unwrap()

@@ -4,11 +4,15 @@
 //! transported, and the rough layer holds the bottom of the bed, which is sheared rather than
 //! slid as a block (the thesis's failure on a smooth floor).
 
+mod common;
+
 use std::path::Path;
 
 use sheetflow::case;
 use sheetflow::diagnostics::sediment;
 use sheetflow::simulation::Simulation;
+
+use common::SeriesTable;
 
 /// Run the small steady case at `acceleration` (m/s^2) for 0.3 s; return it.
 fn run(acceleration: f64) -> Simulation {
@@ -110,20 +114,11 @@ fn the_threshold_of_motion_lies_on_the_shields_curve() {
     let mut simulation = Simulation::from_case(&loaded, Some(&directory)).unwrap();
     simulation.settle().unwrap();
     simulation.run(&mut |_| {}).unwrap();
-    let series = std::fs::read_to_string(directory.join("series.csv")).unwrap();
-    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
-    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    let rows: Vec<(f64, f64, f64)> = series
-        .lines()
-        .skip(1)
-        .map(|line| {
-            let values: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
-            (
-                values[column("time")],
-                values[column("theta")],
-                values[column("phi")],
-            )
-        })
+    let series = SeriesTable::read(&directory.join("series.csv"));
+    let rows: Vec<(f64, f64, f64)> = (series.column("time").into_iter())
+        .zip(series.column("theta"))
+        .zip(series.column("phi"))
+        .map(|((time, theta), phi)| (time, theta, phi))
         .filter(|(_, theta, _)| theta.is_finite())
         .collect();
     let critical = threshold::critical_shields(&Sediment::quartz_in_water(5e-4));
@@ -184,21 +179,15 @@ fn shields_sweep_of_the_steady_case() {
         let mut simulation = Simulation::from_case(&loaded, Some(&directory)).unwrap();
         simulation.settle().unwrap();
         simulation.run(&mut |_| {}).unwrap();
-        let series = std::fs::read_to_string(directory.join("series.csv")).unwrap();
-        let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
-        let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
-        let rows: Vec<Vec<f64>> = series
-            .lines()
-            .skip(1)
-            .map(|line| line.split(',').map(|v| v.parse().unwrap()).collect())
-            .filter(|row: &Vec<f64>| row[column("time")] >= 2.0)
-            .collect();
+        let series = SeriesTable::read(&directory.join("series.csv"));
+        let time = series.column("time");
         let mean = |name: &str| {
-            let index = column(name);
-            let values: Vec<f64> = rows
-                .iter()
-                .map(|row| row[index])
-                .filter(|v| v.is_finite())
+            let values: Vec<f64> = series
+                .column(name)
+                .into_iter()
+                .zip(&time)
+                .filter(|(v, t)| **t >= 2.0 && v.is_finite())
+                .map(|(v, _)| v)
                 .collect();
             values.iter().sum::<f64>() / values.len() as f64
         };

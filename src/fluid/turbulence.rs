@@ -42,7 +42,7 @@ pub enum Turbulence {
 }
 
 /// The constants of the sub-grid models (each used by its own model only).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TurbulenceConstants {
     /// Smagorinsky constant C_s (-); 0.17 (Lilly 1967).
     pub smagorinsky: f64,

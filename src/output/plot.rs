@@ -5,6 +5,7 @@
 //! (`assets/fonts/`, so no system font is needed), and encoded by the `png` crate.
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 /// The embedded font, and the family name the figures ask for.
@@ -149,6 +150,43 @@ fn encode_png(pixels: &[u8], width: u32, height: u32) -> Result<Vec<u8>, String>
     Ok(out)
 }
 
+/// The chart of every figure on `area`: its title, the axes with their (x, y) labels, a light
+/// grid and short tick labels, x on `x_axis` and y over `y_range`.
+fn labelled_chart<'a, 'b, X>(
+    area: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    (title, x_label, y_label): (&str, &str, &str),
+    x_axis: X,
+    y_range: std::ops::Range<f64>,
+) -> Result<
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<X::CoordDescType, RangedCoordf64>>,
+    String,
+>
+where
+    X: plotters::coord::ranged1d::AsRangedCoord<Value = f64>,
+    X::CoordDescType: plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    let failed = |error: DrawingAreaErrorKind<_>| error.to_string();
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FAMILY, 22))
+        .margin(14)
+        .x_label_area_size(48)
+        .y_label_area_size(78)
+        .build_cartesian_2d(x_axis, y_range)
+        .map_err(failed)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style((FAMILY, 15))
+        .axis_desc_style((FAMILY, 17))
+        .x_label_formatter(&|x| label(*x))
+        .y_label_formatter(&|y| label(*y))
+        .light_line_style(RGBColor(238, 238, 238))
+        .draw()
+        .map_err(failed)?;
+    Ok(chart)
+}
+
 impl LinePlot {
     /// The finite points of every series (positive x on a log axis).
     fn finite_points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
@@ -193,24 +231,12 @@ impl LinePlot {
     {
         let failed = |error: DrawingAreaErrorKind<_>| error.to_string();
         root.fill(&WHITE).map_err(failed)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, (FAMILY, 22))
-            .margin(14)
-            .x_label_area_size(48)
-            .y_label_area_size(78)
-            .build_cartesian_2d(x_axis, y_low..y_high)
-            .map_err(failed)?;
-        chart
-            .configure_mesh()
-            .x_desc(&self.x_label)
-            .y_desc(&self.y_label)
-            .label_style((FAMILY, 15))
-            .axis_desc_style((FAMILY, 17))
-            .x_label_formatter(&|x| label(*x))
-            .y_label_formatter(&|y| label(*y))
-            .light_line_style(RGBColor(238, 238, 238))
-            .draw()
-            .map_err(failed)?;
+        let labels = (
+            self.title.as_str(),
+            self.x_label.as_str(),
+            self.y_label.as_str(),
+        );
+        let mut chart = labelled_chart(root, labels, x_axis, y_low..y_high)?;
         let measured_from = self.series.len();
         for (index, series) in self.series.iter().chain(&self.measured).enumerate() {
             let colour = rgb(PALETTE[index % PALETTE.len()]);
@@ -277,24 +303,13 @@ impl ColouredScatter {
             let fraction = |v: f64| (v - value_low) / (value_high - value_low);
             let x_range = padded_range(self.points.iter().map(|p| p.0));
             let y_range = padded_range(self.points.iter().map(|p| p.1));
-            let mut chart = ChartBuilder::on(&plot)
-                .caption(&self.title, (FAMILY, 22))
-                .margin(14)
-                .x_label_area_size(48)
-                .y_label_area_size(78)
-                .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)
-                .map_err(failed)?;
-            chart
-                .configure_mesh()
-                .x_desc(&self.x_label)
-                .y_desc(&self.y_label)
-                .label_style((FAMILY, 15))
-                .axis_desc_style((FAMILY, 17))
-                .x_label_formatter(&|x| label(*x))
-                .y_label_formatter(&|y| label(*y))
-                .light_line_style(RGBColor(238, 238, 238))
-                .draw()
-                .map_err(failed)?;
+            let labels = (
+                self.title.as_str(),
+                self.x_label.as_str(),
+                self.y_label.as_str(),
+            );
+            let x_axis = x_range.0..x_range.1;
+            let mut chart = labelled_chart(&plot, labels, x_axis, y_range.0..y_range.1)?;
             chart
                 .draw_series(self.points.iter().map(|&(x, y, value)| {
                     Circle::new((x, y), 3, rgb(viridis(fraction(value))).filled())

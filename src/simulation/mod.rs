@@ -163,13 +163,9 @@ struct Writers {
     profiles_schedule: Schedule,
     vtk_schedule: Schedule,
     checkpoint_schedule: Schedule,
-    #[serde(skip, default = "no_schedule")]
+    /// Not saved: a restored state takes it from the case's plan.
+    #[serde(skip)]
     wall_checkpoint_schedule: Schedule,
-}
-
-/// The wall-time schedule a restored state starts with, until the case's plan sets it.
-fn no_schedule() -> Schedule {
-    Schedule::Never
 }
 
 impl Writers {

@@ -17,9 +17,10 @@ pub struct Clock {
 }
 
 /// When a writer or callback acts next.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub enum Schedule {
     /// Never (a writer the case does not ask for).
+    #[default]
     Never,
     /// At the multiples n * `interval` of simulated time (s), from `next` on.
     SimulatedTime { interval: f64, next: f64 },

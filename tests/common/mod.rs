@@ -100,3 +100,38 @@ pub fn drag_model(name: &str) -> sheetflow::coupling::drag::DragModel {
         .try_into()
         .unwrap_or_else(|error| panic!("no drag law {name}: {error}"))
 }
+
+/// A run's `series.csv`, read back by column name.
+pub struct SeriesTable {
+    header: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl SeriesTable {
+    /// Read `path`; every value must parse as a number.
+    pub fn read(path: &Path) -> SeriesTable {
+        let text = std::fs::read_to_string(path)
+            .unwrap_or_else(|error| panic!("cannot read {}: {error}", path.display()));
+        let mut lines = text.lines();
+        let header = lines
+            .next()
+            .expect("a header")
+            .split(',')
+            .map(String::from)
+            .collect();
+        let rows = lines
+            .map(|line| line.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        SeriesTable { header, rows }
+    }
+
+    /// The column `name`, one value per row.
+    pub fn column(&self, name: &str) -> Vec<f64> {
+        let index = self
+            .header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("series.csv has no column {name}"));
+        self.rows.iter().map(|row| row[index]).collect()
+    }
+}
