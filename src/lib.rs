@@ -15,6 +15,7 @@ pub mod forcing;
 pub mod formulae;
 pub mod grid;
 pub mod output;
+pub mod parallel;
 pub mod particles;
 pub mod simulation;
 pub mod validation;

@@ -12,8 +12,10 @@ use std::sync::atomic::{AtomicBool, AtomicUsize};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use sheetflow::bench::ranks::RankBench;
 use sheetflow::case::{self, LoadedCase};
 use sheetflow::output::{self, checkpoint};
+use sheetflow::parallel::{Communicator, Decomposition, SingleProcess};
 use sheetflow::simulation::{Progress, RunError, Simulation, SimulationState};
 
 #[derive(Parser)]
@@ -52,6 +54,10 @@ enum Command {
         case: PathBuf,
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         overrides: Vec<String>,
+        /// Print the decomposition of the grains over this many ranks (default: the ranks of
+        /// an `mpirun`, else none).
+        #[arg(long)]
+        ranks: Option<usize>,
     },
     /// Evaluate a transport formula, threshold or settling velocity, e.g.
     /// `sheetflow formula meyer_peter_muller --theta 0.1:1.5:8`; `sheetflow formula list` lists
@@ -111,6 +117,15 @@ enum Command {
         /// Largest bed `bench dem` times (default: all, up to 10^6 grains).
         #[arg(long)]
         max_particles: Option<usize>,
+        /// `bench ranks`: 10^4 grains per rank (weak scaling) instead of 2 x 10^4 in all.
+        #[arg(long)]
+        weak: bool,
+        /// `bench ranks`: timed steps of each state (default 1000).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// `bench ranks`: write every grain's id and position after the sheared run here.
+        #[arg(long)]
+        positions: Option<PathBuf>,
     },
 }
 
@@ -128,6 +143,20 @@ impl From<String> for Failure {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let world = world();
+    let several_ranks = (world.size() > 1).then_some(world.size());
+    if several_ranks.is_some()
+        && !matches!(cli.command, Command::Bench { .. } | Command::Check { .. })
+    {
+        if world.rank() == 0 {
+            eprintln!(
+                "error: on {} ranks sheetflow runs `bench` and `check` only; a coupled run on \
+                 several ranks is not built yet (docs/parallel.md), so run it as one process",
+                world.size()
+            );
+        }
+        return ExitCode::from(2);
+    }
     let result: Result<(), Failure> = match cli.command {
         Command::Run {
             case,
@@ -136,7 +165,14 @@ fn main() -> ExitCode {
             threads,
             restart,
         } => on_threads(threads, || run(&case, out, &overrides, restart)),
-        Command::Check { case, overrides } => check(&case, &overrides).map_err(Failure::from),
+        Command::Check {
+            case,
+            overrides,
+            ranks,
+        } if world.rank() == 0 => {
+            check(&case, &overrides, ranks.or(several_ranks)).map_err(Failure::from)
+        }
+        Command::Check { .. } => Ok(()),
         Command::Validate {
             name,
             list,
@@ -177,8 +213,22 @@ fn main() -> ExitCode {
             name,
             threads,
             max_particles,
+            weak,
+            steps,
+            positions,
         } => on_threads(threads, || {
-            bench(name.as_deref(), max_particles.unwrap_or(usize::MAX)).map_err(Failure::from)
+            let ranks = RankBench {
+                weak,
+                steps,
+                positions,
+            };
+            bench(
+                name.as_deref(),
+                max_particles.unwrap_or(usize::MAX),
+                &ranks,
+                &*world,
+            )
+            .map_err(Failure::from)
         }),
         Command::Plot { directory } => sheetflow::output::figures::plot_run(&directory)
             .map(|written| {
@@ -208,7 +258,7 @@ fn main() -> ExitCode {
 /// a worker, so parallel loops start without handing the job to another thread first.
 fn on_threads(
     threads: Option<usize>,
-    work: impl FnOnce() -> Result<(), Failure> + Send,
+    work: impl FnOnce() -> Result<(), Failure>,
 ) -> Result<(), Failure> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(threads) = threads {
@@ -217,10 +267,20 @@ fn on_threads(
         }
         builder = builder.num_threads(threads);
     }
-    let pool = builder
-        .build()
+    builder
+        .build_global()
         .map_err(|error| format!("cannot start the worker threads: {error}"))?;
-    pool.install(work)
+    work()
+}
+
+/// The ranks of this run: MPI's world when built with the `mpi` feature (one rank when
+/// started without `mpirun`), otherwise this one process.
+fn world() -> Box<dyn Communicator> {
+    #[cfg(feature = "mpi")]
+    if let Some(world) = sheetflow::parallel::mpi_ranks::MpiRanks::initialize() {
+        return Box::new(world);
+    }
+    Box::new(SingleProcess)
 }
 
 fn load(path: &Path, overrides: &[String]) -> Result<LoadedCase, String> {
@@ -419,7 +479,7 @@ fn run(
     Ok(())
 }
 
-fn check(path: &Path, overrides: &[String]) -> Result<(), String> {
+fn check(path: &Path, overrides: &[String], ranks: Option<usize>) -> Result<(), String> {
     let loaded = load(path, overrides)?;
     let case = &loaded.case;
     let derived = case::derive(case);
@@ -468,7 +528,7 @@ fn check(path: &Path, overrides: &[String]) -> Result<(), String> {
         "memory (fluid)   = {:.1} MiB",
         derived.memory_bytes / 1048576.0
     );
-    print_particles(&loaded)?;
+    print_particles(&loaded, ranks)?;
     println!("flag matrix (x-z section at the first y row, top first):");
     let grid = case::grid(case);
     if grid.n[0] <= 60 && grid.n[2] <= 60 {
@@ -486,7 +546,7 @@ fn check(path: &Path, overrides: &[String]) -> Result<(), String> {
 }
 
 /// The particle part of `check`: counts, contact time, DEM step, sub-steps, overlap.
-fn print_particles(loaded: &LoadedCase) -> Result<(), String> {
+fn print_particles(loaded: &LoadedCase, ranks: Option<usize>) -> Result<(), String> {
     let case = &loaded.case;
     if case.particles.is_none() {
         return Ok(());
@@ -522,7 +582,40 @@ fn print_particles(loaded: &LoadedCase) -> Result<(), String> {
         "memory (DEM)     = {:.1} MiB (about 450 bytes per grain)",
         450.0 * dem.particles.len() as f64 / 1048576.0
     );
+    if let Some(ranks) = ranks {
+        print_decomposition(&dem, ranks)?;
+    }
     print_coupling(case);
+    Ok(())
+}
+
+/// The decomposition part of `check`: slabs along x, the halo and each rank's grains.
+fn print_decomposition(dem: &sheetflow::particles::DemModel, ranks: usize) -> Result<(), String> {
+    if ranks == 0 {
+        return Err(String::from("--ranks must be at least 1"));
+    }
+    let slabs = Decomposition::new(&dem.domain, 0, ranks);
+    let largest_radius = dem.particles.radius.iter().copied().fold(0.0, f64::max);
+    let halo = 2.0 * largest_radius + dem.neighbours.skin;
+    let census = slabs.census(&dem.particles.position, halo);
+    println!("decomposition    = {slabs}");
+    println!(
+        "halo             = {halo:.4e} m = 2 R_max + skin ({:.2} slab widths)",
+        halo / slabs.width()
+    );
+    for rank in 0..ranks {
+        println!(
+            "rank {rank:<11} = {} grains owned, {} ghosts, peers {:?}",
+            census.owned[rank],
+            census.ghosts[rank],
+            slabs.peers(rank, halo)
+        );
+    }
+    if slabs.width() < 0.5 * dem.neighbours.skin {
+        println!(
+            "warning: slabs narrower than half the skin: grains may cross two in one list period"
+        );
+    }
     Ok(())
 }
 
@@ -564,8 +657,34 @@ fn print_coupling(case: &case::Case) {
     );
 }
 
-fn bench(name: Option<&str>, largest: usize) -> Result<(), String> {
+fn bench(
+    name: Option<&str>,
+    largest: usize,
+    ranks: &RankBench,
+    world: &dyn Communicator,
+) -> Result<(), String> {
+    let print = |result: &sheetflow::bench::BenchResult| println!("{}", result.line());
+    if world.size() > 1 {
+        return match name {
+            Some("dem") => {
+                sheetflow::bench::ranks::dem(&mut { print }, world, largest);
+                Ok(())
+            }
+            Some("ranks") => {
+                sheetflow::bench::ranks::ranks(&mut { print }, world, ranks);
+                Ok(())
+            }
+            _ => Err(format!(
+                "on {} ranks `bench` runs `dem` and `ranks` only",
+                world.size()
+            )),
+        };
+    }
     match name {
+        Some("ranks") => {
+            sheetflow::bench::ranks::ranks(&mut { print }, world, ranks);
+            Ok(())
+        }
         None => {
             sheetflow::bench::fluid(&mut |result| println!("{}", result.line()));
             sheetflow::bench::dem(&mut |result| println!("{}", result.line()), largest);
@@ -590,7 +709,7 @@ fn bench(name: Option<&str>, largest: usize) -> Result<(), String> {
             Ok(())
         }
         Some(other) => Err(format!(
-            "unknown benchmark `{other}`: available: fluid, dem, coupled, sheetflow"
+            "unknown benchmark `{other}`: available: fluid, dem, coupled, sheetflow, ranks"
         )),
     }
 }

@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 pub mod bed;
 pub mod contact;
 mod force_loop;
+pub mod migration;
 pub mod neighbours;
 mod pairs;
 pub mod skin;
@@ -137,12 +138,8 @@ impl Particles {
 
     /// The order of [`Particles::sort_spatially`]: `order[new] = old`, ties broken by id.
     pub fn spatial_order(&self, cell: f64) -> Vec<usize> {
-        let key = |p: [f64; 3]| {
-            let [x, y, z] = p.map(|x| spread_bits((x / cell).floor().max(0.0) as u64));
-            x | (y << 1) | (z << 2)
-        };
         let mut order: Vec<usize> = (0..self.len()).collect();
-        order.sort_by_key(|&i| (key(self.position[i]), self.id[i]));
+        order.sort_by_key(|&i| (morton_key(self.position[i], cell), self.id[i]));
         order
     }
 
@@ -164,6 +161,12 @@ impl Particles {
     pub fn bytes_per_particle() -> usize {
         8 + 5 * 24 + 3 * 8 + 1
     }
+}
+
+/// The Morton (Z-order) key of the cell of size `cell` (m) that holds `position`.
+pub fn morton_key(position: [f64; 3], cell: f64) -> u64 {
+    let [x, y, z] = position.map(|x| spread_bits((x / cell).floor().max(0.0) as u64));
+    x | (y << 1) | (z << 2)
 }
 
 /// The 21 low bits of `x` moved to every third bit (bit k to bit 3k): interleaving three such
@@ -586,9 +589,17 @@ impl DemModel {
     }
 
     fn rebuild_if_needed(&mut self) {
-        if self.neighbours.reference_positions().len() != self.particles.len() {
+        if self.list_needs_rebuild() {
             self.build_list();
-            return;
+        }
+    }
+
+    /// Whether some listed pair may have moved more than the skin since the last build,
+    /// recorded afresh from the present positions (the step's own record, made during the
+    /// drift, misses positions changed since, such as ghosts refreshed by their owners).
+    pub fn list_needs_rebuild(&mut self) -> bool {
+        if self.neighbours.reference_positions().len() != self.particles.len() {
+            return true;
         }
         self.prepare_slab_scratch();
         let domain = &self.domain;
@@ -608,9 +619,7 @@ impl DemModel {
                     slabs.add(position[i][2], d, centres);
                 }
             });
-        if self.list_is_stale() {
-            self.build_list();
-        }
+        self.list_is_stale()
     }
 
     /// Build the neighbour list; the rebuild test starts again from zero displacements.

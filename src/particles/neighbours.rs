@@ -14,6 +14,8 @@
 //! history mutably in parallel; a pair whose partner lives in another chunk has a slot for its
 //! load on the partner, and an index says, per chunk, where its grains find such loads.
 
+use std::collections::HashMap;
+
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -355,6 +357,48 @@ impl NeighbourList {
     }
 
     /// Total number of listed pairs.
+    /// The nonzero tangential histories of the listed pairs, keyed by the ids of the two grains,
+    /// smaller first (the pair's owner, whose frame the history is in).
+    pub fn histories_by_id(&self, particles: &Particles) -> HashMap<(u64, u64), [f64; 3]> {
+        let mut histories = HashMap::new();
+        for (index, chunk) in self.chunks.iter().enumerate() {
+            for local in 0..chunk.offsets.len().saturating_sub(1) {
+                let owner = particles.id[index * CHUNK + local];
+                let pairs = chunk.offsets[local]..chunk.offsets[local + 1];
+                for (&partner, history) in chunk.neighbours[pairs.clone()]
+                    .iter()
+                    .zip(&chunk.history[pairs])
+                {
+                    if *history != [0.0; 3] {
+                        histories.insert((owner, particles.id[partner as usize]), *history);
+                    }
+                }
+            }
+        }
+        histories
+    }
+
+    /// Set every listed pair's history from `histories` (keyed as [`NeighbourList::histories_by_id`]
+    /// gives them), zero where it has none.
+    pub fn set_histories(
+        &mut self,
+        particles: &Particles,
+        histories: &HashMap<(u64, u64), [f64; 3]>,
+    ) {
+        for (index, chunk) in self.chunks.iter_mut().enumerate() {
+            for local in 0..chunk.offsets.len().saturating_sub(1) {
+                let owner = particles.id[index * CHUNK + local];
+                for pair in chunk.offsets[local]..chunk.offsets[local + 1] {
+                    let partner = particles.id[chunk.neighbours[pair] as usize];
+                    chunk.history[pair] = histories
+                        .get(&(owner, partner))
+                        .copied()
+                        .unwrap_or_default();
+                }
+            }
+        }
+    }
+
     pub fn pair_count(&self) -> usize {
         self.chunks.iter().map(|chunk| chunk.neighbours.len()).sum()
     }

@@ -16,6 +16,8 @@ use crate::particles::contact::{ContactModel, LinearSpringDashpot};
 use crate::particles::{DemModel, ParticleBox, Particles, Wall};
 use crate::simulation::{PhaseTimes, Simulation, StepPolicy, StepTimes};
 
+pub mod ranks;
+
 /// One benchmark result.
 #[derive(Clone, Debug)]
 pub struct BenchResult {
@@ -236,7 +238,7 @@ const PEER_DIAMETER: f64 = 2e-4;
 const PEER_DENSITY: f64 = 2650.0;
 
 /// A settled bed of 10^4 grains on a 5 mm x 2.5 mm periodic floor (the peer bed's areal density).
-fn settled_tile() -> DemModel {
+pub fn settled_tile() -> DemModel {
     let domain = ParticleBox {
         size: [5e-3, 2.5e-3, 0.02],
         periodic: [true, true],
@@ -266,7 +268,7 @@ fn settled_tile() -> DemModel {
 }
 
 /// Copy a bed `tiles[0] x tiles[1]` times over the floor.
-fn tile(model: &DemModel, tiles: [usize; 2]) -> DemModel {
+pub fn tile(model: &DemModel, tiles: [usize; 2]) -> DemModel {
     let source = &model.particles;
     let mut particles = Particles::default();
     let size = model.domain.size;

@@ -1,0 +1,336 @@
+//! A DEM model decomposed into slabs: this rank's grains and its ghosts in one [`DemModel`],
+//! and the steps that keep the ghosts exact (see the module above for the scheme).
+//!
+//! One step of `dt`:
+//! 1. kick, drift and predicted velocity of every local grain ([`DemModel::begin_step`]);
+//! 2. the ghosts' position, velocity and spin from their owners (9 values a ghost);
+//! 3. if the rebuild test (`particles::skin`) fails on any rank, over its grains and ghosts
+//!    after the refresh, or an owned grain lies more than a halo outside its slab: migration,
+//!    new ghosts and a new neighbour list on every rank;
+//! 4. forces and the final kick ([`DemModel::end_step`]).
+//!
+//! The grains a rank owns come first in its arrays, in Morton order of their cells (ties by
+//! id), then its ghosts, grouped by the peer that sent them in increasing rank order, each group
+//! in its sender's order.
+
+use std::collections::HashMap;
+use std::ops::Range;
+use std::time::Instant;
+
+use crate::particles::migration::{GrainState, pair_key};
+use crate::particles::{DemModel, morton_key};
+
+use super::{Communicator, Decomposition};
+
+/// Values per ghost refreshed every step: position, velocity, spin.
+const GHOST_VALUES: usize = 9;
+
+/// This rank's part of a decomposed DEM model.
+pub struct DecomposedDem {
+    /// The local grains: owned ones first, then the ghosts.
+    pub model: DemModel,
+    pub decomposition: Decomposition,
+    /// Width of the ghost layer about the slab: the list cut-off 2 R_max + skin (m).
+    pub halo: f64,
+    rank: usize,
+    /// Number of owned grains (the first ones of the model).
+    owned: usize,
+    /// Ranks this one exchanges ghosts with, increasing.
+    peers: Vec<usize>,
+    /// Per peer, the owned grains it holds as ghosts, in the order it stores them.
+    sends: Vec<Vec<usize>>,
+    /// Per peer, where its grains lie among the local ones.
+    ghosts: Vec<Range<usize>>,
+    /// Messages and values sent so far, and the grains that changed owner.
+    pub traffic: Traffic,
+}
+
+/// Counts of the communication of one rank.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Traffic {
+    /// Point-to-point messages sent and the f64 values they carried.
+    pub messages: u64,
+    pub values: u64,
+    /// Grains this rank sent to a new owner.
+    pub migrated: u64,
+    /// Migrations (collective list builds).
+    pub rebuilds: u64,
+    /// Wall time in exchanges and reductions (s).
+    pub seconds: f64,
+}
+
+impl DecomposedDem {
+    /// This rank's part of `model`, which every rank holds whole (as each reads the same case):
+    /// it keeps the grains of its slab along `axis` and takes ghosts from its peers.
+    pub fn new(model: DemModel, axis: usize, comm: &dyn Communicator) -> DecomposedDem {
+        let decomposition = Decomposition::new(&model.domain, axis, comm.size());
+        let largest_radius = model.particles.radius.iter().copied().fold(0.0, f64::max);
+        let halo = 2.0 * largest_radius + model.neighbours.skin;
+        let rank = comm.rank();
+        let histories = model.histories_by_id();
+        let owned: Vec<GrainState> = (0..model.particles.len())
+            .filter(|&i| decomposition.owner(model.particles.position[i]) == rank)
+            .map(|i| model.grain_state(i))
+            .collect();
+        let mut decomposed = DecomposedDem {
+            model,
+            peers: decomposition.peers(rank, halo),
+            decomposition,
+            halo,
+            rank,
+            owned: 0,
+            sends: Vec::new(),
+            ghosts: Vec::new(),
+            traffic: Traffic::default(),
+        };
+        decomposed.settle_grains(owned, &histories, comm);
+        decomposed
+    }
+
+    /// Number of grains this rank owns.
+    pub fn owned_count(&self) -> usize {
+        self.owned
+    }
+
+    /// Number of ghosts this rank holds.
+    pub fn ghost_count(&self) -> usize {
+        self.model.particles.len() - self.owned
+    }
+
+    /// The ranks this one exchanges ghosts with.
+    pub fn peers(&self) -> &[usize] {
+        &self.peers
+    }
+
+    /// `count` steps of `dt` (s), every rank together.
+    pub fn advance(&mut self, dt: f64, count: u64, comm: &dyn Communicator) {
+        self.model.prepare_first_step();
+        for _ in 0..count {
+            self.model.begin_step(dt);
+            self.refresh_ghosts(comm);
+            let stale_here = self.model.list_needs_rebuild() || self.some_grain_drifted();
+            let start = Instant::now();
+            let stale = comm.any(stale_here);
+            self.traffic.seconds += start.elapsed().as_secs_f64();
+            if stale {
+                self.migrate(comm);
+            }
+            self.model.end_step(dt);
+        }
+    }
+
+    /// Whether an owned grain lies more than a halo outside the slab. The list stays valid
+    /// (pairs are found by their relative motion, `particles::skin`, and ghosts follow their
+    /// owners), but a grain must change owner before it could reach beyond the next slab, and
+    /// the slabs should keep their share of the work.
+    fn some_grain_drifted(&self) -> bool {
+        self.model.particles.position[..self.owned]
+            .iter()
+            .any(|&position| self.decomposition.distance_to_slab(position, self.rank) > self.halo)
+    }
+
+    /// Every grain of every rank, sorted by id, on every rank (for outputs and checks).
+    pub fn gather(&self, comm: &dyn Communicator) -> Vec<GrainState> {
+        let coupled = self.model.fluid.is_some();
+        let mut mine = Vec::with_capacity(self.owned * GrainState::encoded_len(coupled));
+        for i in 0..self.owned {
+            self.model.grain_state(i).encode(&mut mine);
+        }
+        let mut grains: Vec<GrainState> = comm
+            .all_gather(&mine)
+            .iter()
+            .flat_map(|values| decode_all(values, coupled))
+            .collect();
+        grains.sort_by_key(|grain| grain.id);
+        grains
+    }
+
+    /// Copy the owners' position, velocity and spin into the ghosts.
+    fn refresh_ghosts(&mut self, comm: &dyn Communicator) {
+        let start = Instant::now();
+        let p = &self.model.particles;
+        let messages: Vec<Vec<f64>> = self
+            .sends
+            .iter()
+            .map(|send| {
+                let mut message = Vec::with_capacity(send.len() * GHOST_VALUES);
+                for &i in send {
+                    message.extend_from_slice(&p.position[i]);
+                    message.extend_from_slice(&p.velocity[i]);
+                    message.extend_from_slice(&p.angular_velocity[i]);
+                }
+                message
+            })
+            .collect();
+        self.count_sent(&messages);
+        let received = comm.exchange(&self.peers, &messages);
+        let p = &mut self.model.particles;
+        for (range, values) in self.ghosts.iter().zip(&received) {
+            assert_eq!(
+                values.len(),
+                range.len() * GHOST_VALUES,
+                "ghost message size"
+            );
+            for (i, state) in range.clone().zip(values.chunks_exact(GHOST_VALUES)) {
+                p.position[i] = [state[0], state[1], state[2]];
+                p.velocity[i] = [state[3], state[4], state[5]];
+                p.angular_velocity[i] = [state[6], state[7], state[8]];
+            }
+        }
+        self.traffic.seconds += start.elapsed().as_secs_f64();
+    }
+
+    /// Send the grains that left the slab to their new owners with the histories of their
+    /// pairs, take those that arrived, then choose the ghosts and build the list afresh.
+    fn migrate(&mut self, comm: &dyn Communicator) {
+        let start = Instant::now();
+        let mut histories = self.model.histories_by_id();
+        let coupled = self.model.fluid.is_some();
+        let mut kept = Vec::with_capacity(self.owned);
+        let mut leaving: Vec<Vec<GrainState>> = vec![Vec::new(); self.peers.len()];
+        let mut destination: HashMap<u64, usize> = HashMap::new();
+        for i in 0..self.owned {
+            let grain = self.model.grain_state(i);
+            let owner = self.decomposition.owner(grain.position);
+            if owner == self.rank {
+                kept.push(grain);
+                continue;
+            }
+            let Some(peer) = self.peers.iter().position(|&p| p == owner) else {
+                panic!(
+                    "grain {} crossed more than one slab ({} m wide) between two list builds",
+                    grain.id,
+                    self.decomposition.width()
+                );
+            };
+            destination.insert(grain.id, peer);
+            leaving[peer].push(grain);
+        }
+        let mut messages: Vec<Vec<f64>> = leaving
+            .iter()
+            .map(|grains| {
+                let mut message = vec![grains.len() as f64];
+                for grain in grains {
+                    grain.encode(&mut message);
+                }
+                message
+            })
+            .collect();
+        let mut pair_counts = vec![0usize; self.peers.len()];
+        let mut pair_values: Vec<Vec<f64>> = vec![Vec::new(); self.peers.len()];
+        for (&(a, b), history) in &histories {
+            let mut peers: Vec<usize> = [a, b]
+                .iter()
+                .filter_map(|id| destination.get(id).copied())
+                .collect();
+            peers.dedup();
+            for peer in peers {
+                pair_counts[peer] += 1;
+                pair_values[peer].extend_from_slice(&[f64::from_bits(a), f64::from_bits(b)]);
+                pair_values[peer].extend_from_slice(history);
+            }
+        }
+        for ((message, count), values) in messages.iter_mut().zip(pair_counts).zip(pair_values) {
+            message.push(count as f64);
+            message.extend(values);
+        }
+        self.traffic.migrated += destination.len() as u64;
+        self.count_sent(&messages);
+        let received = comm.exchange(&self.peers, &messages);
+        for message in &received {
+            let (grains, carried) = decode_migration(message, coupled);
+            kept.extend(grains);
+            // The sender owned these grains: its histories of their pairs are the true ones.
+            histories.extend(carried);
+        }
+        self.traffic.rebuilds += 1;
+        self.traffic.seconds += start.elapsed().as_secs_f64();
+        self.settle_grains(kept, &histories, comm);
+    }
+
+    /// Make `owned` (in any order) this rank's grains: order them, take the ghosts from the
+    /// peers and rebuild the model's arrays and list with `histories`.
+    fn settle_grains(
+        &mut self,
+        mut owned: Vec<GrainState>,
+        histories: &HashMap<(u64, u64), [f64; 3]>,
+        comm: &dyn Communicator,
+    ) {
+        let start = Instant::now();
+        let largest_radius = owned.iter().map(|grain| grain.radius).fold(0.0, f64::max);
+        let cell = (2.0 * largest_radius).max(f64::MIN_POSITIVE);
+        owned.sort_by_key(|grain| (morton_key(grain.position, cell), grain.id));
+        self.sends = self
+            .peers
+            .iter()
+            .map(|&peer| {
+                (0..owned.len())
+                    .filter(|&i| {
+                        self.decomposition.distance_to_slab(owned[i].position, peer) < self.halo
+                    })
+                    .collect()
+            })
+            .collect();
+        let messages: Vec<Vec<f64>> = self
+            .sends
+            .iter()
+            .map(|send| {
+                let mut message = Vec::new();
+                for &i in send {
+                    owned[i].encode(&mut message);
+                }
+                message
+            })
+            .collect();
+        self.count_sent(&messages);
+        let received = comm.exchange(&self.peers, &messages);
+        self.owned = owned.len();
+        self.ghosts.clear();
+        let coupled = self.model.fluid.is_some();
+        let mut grains = owned;
+        for values in &received {
+            let first = grains.len();
+            grains.extend(decode_all(values, coupled));
+            self.ghosts.push(first..grains.len());
+        }
+        self.traffic.seconds += start.elapsed().as_secs_f64();
+        self.model.replace_grains(&grains, histories);
+    }
+
+    fn count_sent(&mut self, messages: &[Vec<f64>]) {
+        self.traffic.messages += messages.len() as u64;
+        self.traffic.values += messages.iter().map(|m| m.len() as u64).sum::<u64>();
+    }
+}
+
+/// The grains of a message of whole records.
+fn decode_all(values: &[f64], coupled: bool) -> Vec<GrainState> {
+    values
+        .chunks_exact(GrainState::encoded_len(coupled))
+        .map(|record| GrainState::decode(record, coupled))
+        .collect()
+}
+
+/// Tangential histories keyed by [`pair_key`] (m).
+type PairHistories = Vec<((u64, u64), [f64; 3])>;
+
+/// A migration message: its grains, then the histories of their pairs.
+fn decode_migration(
+    message: &[f64],
+    coupled: bool,
+) -> (Vec<GrainState>, PairHistories) {
+    let length = GrainState::encoded_len(coupled);
+    let grain_count = message[0] as usize;
+    let grains_end = 1 + grain_count * length;
+    let grains = decode_all(&message[1..grains_end], coupled);
+    let pairs = message[grains_end] as usize;
+    let histories = message[grains_end + 1..]
+        .chunks_exact(5)
+        .take(pairs)
+        .map(|pair| {
+            let key = pair_key(pair[0].to_bits(), pair[1].to_bits());
+            (key, [pair[2], pair[3], pair[4]])
+        })
+        .collect();
+    (grains, histories)
+}

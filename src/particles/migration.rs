@@ -1,0 +1,271 @@
+//! What a domain decomposition (`crate::parallel`) needs of a [`DemModel`]: the whole state of
+//! one grain as a record that can travel to another process, a model rebuilt from such records,
+//! the tangential histories of its pairs keyed by the grains' ids, and a velocity-Verlet step
+//! in two halves so that ghost grains can be refreshed between the drift and the forces.
+//!
+//! A record is a flat run of `f64` (ids and counts as their bit patterns), so that every
+//! message between ranks is one buffer of one type.
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use super::force_loop::Ending;
+use super::{DemModel, FluidLoad, Particles};
+
+/// The state of one grain: the particle's arrays, the model's per-grain arrays and, when
+/// coupled, its fluid load.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GrainState {
+    pub id: u64,
+    pub position: [f64; 3],
+    pub velocity: [f64; 3],
+    pub angular_velocity: [f64; 3],
+    pub force: [f64; 3],
+    pub torque: [f64; 3],
+    pub radius: f64,
+    pub mass: f64,
+    pub inertia: f64,
+    pub fixed: bool,
+    /// Tangential histories with the [bottom, top] walls (m).
+    pub wall_history: [[f64; 3]; 2],
+    /// Force and torque of the previous evaluation, for the final kick (N, N m).
+    pub previous_force: [f64; 3],
+    pub previous_torque: [f64; 3],
+    /// The grain's part of the fluid load, when coupled.
+    pub load: Option<GrainLoad>,
+}
+
+/// One grain's entries of a [`FluidLoad`] (units there).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GrainLoad {
+    pub external: [f64; 3],
+    pub exchange: [f64; 3],
+    pub drag_coefficient: f64,
+    pub fluid_velocity: [f64; 3],
+    pub added_mass: f64,
+    pub exchange_force: [f64; 3],
+    pub exchange_impulse: [f64; 3],
+    pub turbulent_velocity: [f64; 3],
+    pub eddy_end: f64,
+    pub eddy_count: u64,
+}
+
+/// Values in an encoded [`GrainState`] without a load, and those a load adds.
+const GRAIN_VALUES: usize = 1 + 5 * 3 + 4 + 2 * 3 + 2 * 3;
+const LOAD_VALUES: usize = 7 * 3 + 4;
+
+impl GrainState {
+    /// Values one encoded grain takes, with or without a fluid load.
+    pub fn encoded_len(coupled: bool) -> usize {
+        GRAIN_VALUES + if coupled { LOAD_VALUES } else { 0 }
+    }
+
+    /// Append the record to `out` ([`GrainState::encoded_len`] values).
+    pub fn encode(&self, out: &mut Vec<f64>) {
+        out.push(f64::from_bits(self.id));
+        for vector in [
+            self.position,
+            self.velocity,
+            self.angular_velocity,
+            self.force,
+            self.torque,
+        ] {
+            out.extend_from_slice(&vector);
+        }
+        out.extend_from_slice(&[
+            self.radius,
+            self.mass,
+            self.inertia,
+            f64::from(u8::from(self.fixed)),
+        ]);
+        for vector in [
+            self.wall_history[0],
+            self.wall_history[1],
+            self.previous_force,
+            self.previous_torque,
+        ] {
+            out.extend_from_slice(&vector);
+        }
+        if let Some(load) = &self.load {
+            for vector in [
+                load.external,
+                load.exchange,
+                load.fluid_velocity,
+                load.exchange_force,
+                load.exchange_impulse,
+                load.turbulent_velocity,
+            ] {
+                out.extend_from_slice(&vector);
+            }
+            out.extend_from_slice(&[
+                load.drag_coefficient,
+                load.added_mass,
+                load.eddy_end,
+                f64::from_bits(load.eddy_count),
+            ]);
+        }
+    }
+
+    /// The record at the start of `values` (as [`GrainState::encode`] wrote it).
+    pub fn decode(values: &[f64], coupled: bool) -> GrainState {
+        let vector = |at: usize| [values[at], values[at + 1], values[at + 2]];
+        let load = coupled.then(|| {
+            let base = GRAIN_VALUES;
+            GrainLoad {
+                external: vector(base),
+                exchange: vector(base + 3),
+                fluid_velocity: vector(base + 6),
+                exchange_force: vector(base + 9),
+                exchange_impulse: vector(base + 12),
+                turbulent_velocity: vector(base + 15),
+                drag_coefficient: values[base + 18],
+                added_mass: values[base + 19],
+                eddy_end: values[base + 20],
+                eddy_count: values[base + 21].to_bits(),
+            }
+        });
+        GrainState {
+            id: values[0].to_bits(),
+            position: vector(1),
+            velocity: vector(4),
+            angular_velocity: vector(7),
+            force: vector(10),
+            torque: vector(13),
+            radius: values[16],
+            mass: values[17],
+            inertia: values[18],
+            fixed: values[19] != 0.0,
+            wall_history: [vector(20), vector(23)],
+            previous_force: vector(26),
+            previous_torque: vector(29),
+            load,
+        }
+    }
+}
+
+impl DemModel {
+    /// The whole state of grain `i`.
+    pub fn grain_state(&self, i: usize) -> GrainState {
+        let p = &self.particles;
+        let load = self.fluid.as_ref().map(|load| GrainLoad {
+            external: load.external[i],
+            exchange: load.exchange[i],
+            drag_coefficient: load.drag_coefficient[i],
+            fluid_velocity: load.fluid_velocity[i],
+            added_mass: load.added_mass[i],
+            exchange_force: load.exchange_force[i],
+            exchange_impulse: load.exchange_impulse[i],
+            turbulent_velocity: load.turbulent_velocity[i],
+            eddy_end: load.eddy_end[i],
+            eddy_count: load.eddy_count[i],
+        });
+        GrainState {
+            id: p.id[i],
+            position: p.position[i],
+            velocity: p.velocity[i],
+            angular_velocity: p.angular_velocity[i],
+            force: p.force[i],
+            torque: p.torque[i],
+            radius: p.radius[i],
+            mass: p.mass[i],
+            inertia: p.inertia[i],
+            fixed: p.fixed[i],
+            wall_history: self.wall_history[i],
+            previous_force: self.previous_force[i],
+            previous_torque: self.previous_torque[i],
+            load,
+        }
+    }
+
+    /// Make `grains`, in this order, the model's grains, and rebuild the neighbour list with
+    /// the pair histories of `histories` (keyed by [`pair_key`]; pairs not in it start at
+    /// zero). The forces stay current: each record carries the last evaluation's.
+    pub fn replace_grains(
+        &mut self,
+        grains: &[GrainState],
+        histories: &HashMap<(u64, u64), [f64; 3]>,
+    ) {
+        let mut particles = Particles::default();
+        let coupled = grains.first().is_some_and(|grain| grain.load.is_some());
+        let mut load = coupled.then(|| FluidLoad::zero(0));
+        self.wall_history.clear();
+        self.previous_force.clear();
+        self.previous_torque.clear();
+        for grain in grains {
+            particles.id.push(grain.id);
+            particles.position.push(grain.position);
+            particles.velocity.push(grain.velocity);
+            particles.angular_velocity.push(grain.angular_velocity);
+            particles.force.push(grain.force);
+            particles.torque.push(grain.torque);
+            particles.radius.push(grain.radius);
+            particles.mass.push(grain.mass);
+            particles.inertia.push(grain.inertia);
+            particles.fixed.push(grain.fixed);
+            self.wall_history.push(grain.wall_history);
+            self.previous_force.push(grain.previous_force);
+            self.previous_torque.push(grain.previous_torque);
+            if let (Some(load), Some(grain)) = (&mut load, &grain.load) {
+                load.external.push(grain.external);
+                load.exchange.push(grain.exchange);
+                load.drag_coefficient.push(grain.drag_coefficient);
+                load.fluid_velocity.push(grain.fluid_velocity);
+                load.added_mass.push(grain.added_mass);
+                load.exchange_force.push(grain.exchange_force);
+                load.exchange_impulse.push(grain.exchange_impulse);
+                load.turbulent_velocity.push(grain.turbulent_velocity);
+                load.eddy_end.push(grain.eddy_end);
+                load.eddy_count.push(grain.eddy_count);
+            }
+        }
+        self.particles = particles;
+        if self.fluid.is_some() || load.is_some() {
+            self.fluid = Some(load.unwrap_or_else(|| FluidLoad::zero(grains.len())));
+        }
+        self.update_inverse_mass();
+        self.neighbours.chunks.clear();
+        self.slab_scratch.clear();
+        self.slab_centres.clear();
+        self.build_list();
+        self.neighbours.set_histories(&self.particles, histories);
+    }
+
+    /// The nonzero tangential histories of the listed pairs, keyed by [`pair_key`].
+    pub fn histories_by_id(&self) -> HashMap<(u64, u64), [f64; 3]> {
+        self.neighbours.histories_by_id(&self.particles)
+    }
+
+    /// Forces of the present state, before the first step (the list is built when missing).
+    pub fn prepare_first_step(&mut self) {
+        if !self.forces_current {
+            if self.neighbours.reference_positions().len() != self.particles.len() {
+                self.build_list();
+            }
+            self.compute_forces(0.0, Ending::Plain);
+        }
+    }
+
+    /// The first half of a velocity-Verlet step of `dt` (s): kick, drift and predicted velocity
+    /// (see [`DemModel::step`]). The forces must be current ([`DemModel::prepare_first_step`]).
+    pub fn begin_step(&mut self, dt: f64) {
+        let start = Instant::now();
+        self.kick_drift_predict(dt);
+        self.times.integration += start.elapsed().as_secs_f64();
+    }
+
+    /// The second half: forces at the new positions and the final kick. Together with
+    /// [`DemModel::begin_step`] this is one [`DemModel::step`], bit for bit, when the list is
+    /// kept valid in between.
+    pub fn end_step(&mut self, dt: f64) {
+        std::mem::swap(&mut self.particles.force, &mut self.previous_force);
+        std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
+        self.compute_forces(dt, Ending::Kick);
+        self.time += dt;
+        self.steps += 1;
+    }
+}
+
+/// The key of the pair of grains `a` and `b`: their ids, smaller first.
+pub fn pair_key(a: u64, b: u64) -> (u64, u64) {
+    (a.min(b), a.max(b))
+}
