@@ -1,0 +1,88 @@
+//! The decomposed DEM on real MPI ranks (cargo feature `mpi`; `scripts/install-mpi.sh`):
+//! `sheetflow bench ranks` on 1 process and under `mpirun -np 2` and `-np 4` (oversubscribed
+//! on a 2-core machine) shears the 2 x 10^4-grain peer bed for 300 steps and writes every
+//! grain's position; all three must agree within 1e-10 D (the bound of `tests/decomposition.rs`,
+//! which explains it). Without `mpirun` on the PATH the test says so and passes.
+#![cfg(feature = "mpi")]
+
+use std::path::Path;
+use std::process::Command;
+
+const DIAMETER: f64 = 2e-4;
+
+fn positions(path: &Path) -> Vec<(u64, [f64; 3])> {
+    let text = std::fs::read_to_string(path).expect("the positions file exists");
+    text.lines()
+        .skip(1)
+        .map(|line| {
+            let fields: Vec<&str> = line.split(',').collect();
+            let value = |k: usize| fields[k].parse::<f64>().expect("a number");
+            (fields[0].parse().expect("an id"), [value(1), value(2), value(3)])
+        })
+        .collect()
+}
+
+fn bench_ranks(ranks: Option<usize>, out: &Path) {
+    let binary = env!("CARGO_BIN_EXE_sheetflow");
+    let arguments = [
+        "bench",
+        "ranks",
+        "--threads",
+        "1",
+        "--steps",
+        "300",
+        "--positions",
+        out.to_str().expect("a UTF-8 path"),
+    ];
+    let mut command = match ranks {
+        None => Command::new(binary),
+        Some(count) => {
+            let mut command = Command::new("mpirun");
+            command.args(["--oversubscribe", "-np", &count.to_string(), binary]);
+            command
+        }
+    };
+    let output = command
+        .args(arguments)
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .output()
+        .expect("the benchmark starts");
+    assert!(
+        output.status.success(),
+        "{ranks:?} ranks: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    print!("{}", String::from_utf8_lossy(&output.stdout));
+}
+
+#[test]
+fn a_sheared_bed_follows_the_same_trajectory_on_1_2_and_4_mpi_ranks() {
+    if Command::new("mpirun").arg("--version").output().is_err() {
+        println!("skipped: no mpirun on the PATH (scripts/install-mpi.sh installs OpenMPI)");
+        return;
+    }
+    let directory = std::env::temp_dir().join(format!("sheetflow_mpi_{}", std::process::id()));
+    std::fs::create_dir_all(&directory).expect("a scratch directory");
+    let one = directory.join("one.csv");
+    bench_ranks(None, &one);
+    let expected = positions(&one);
+    assert_eq!(expected.len(), 20_000);
+    for ranks in [2, 4] {
+        let path = directory.join(format!("ranks_{ranks}.csv"));
+        bench_ranks(Some(ranks), &path);
+        let found = positions(&path);
+        assert_eq!(found.len(), expected.len(), "{ranks} ranks keep every grain");
+        let largest = found
+            .iter()
+            .zip(&expected)
+            .map(|((id, a), (expected_id, b))| {
+                assert_eq!(id, expected_id);
+                (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt() / DIAMETER
+            })
+            .fold(0.0, f64::max);
+        println!("{ranks} MPI ranks: largest separation {largest:.2e} D");
+        assert!(largest < 1e-10, "{ranks} ranks: {largest:e} D");
+    }
+    std::fs::remove_dir_all(&directory).ok();
+}
