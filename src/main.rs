@@ -674,8 +674,12 @@ fn bench(
                 sheetflow::bench::ranks::ranks(&mut { print }, world, ranks);
                 Ok(())
             }
+            Some("messages") => {
+                sheetflow::bench::ranks::messages(world);
+                Ok(())
+            }
             _ => Err(format!(
-                "on {} ranks `bench` runs `dem` and `ranks` only",
+                "on {} ranks `bench` runs `dem`, `ranks` and `messages` only",
                 world.size()
             )),
         };
@@ -709,7 +713,8 @@ fn bench(
             Ok(())
         }
         Some(other) => Err(format!(
-            "unknown benchmark `{other}`: available: fluid, dem, coupled, sheetflow, ranks"
+            "unknown benchmark `{other}`: available: fluid, dem, coupled, sheetflow, ranks \
+             (and, on several MPI ranks, messages)"
         )),
     }
 }

@@ -330,3 +330,40 @@ fn a_case_with_rolling_friction_runs() {
     assert!(resolved.contains("rolling_friction = 0.1"), "{resolved}");
     std::fs::remove_dir_all(&directory).unwrap();
 }
+
+/// `check --ranks N` prints the slabs, the halo and each rank's grains: the owned counts add up
+/// to the case's grains and every rank of a periodic box has two peers.
+#[test]
+fn check_prints_the_decomposition_over_ranks() {
+    let stdout = sheetflow_ok(&["check", "cases/small/steady_sheetflow.toml", "--ranks", "4"]);
+    assert!(
+        stdout.contains("decomposition    = 4 slab(s) along x"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("halo             = "), "{stdout}");
+    let total: usize = stdout
+        .lines()
+        .filter(|line| line.starts_with("particles        = "))
+        .map(|line| {
+            line[19..]
+                .split(' ')
+                .next()
+                .unwrap()
+                .parse::<usize>()
+                .unwrap()
+        })
+        .sum();
+    let owned: usize = stdout
+        .lines()
+        .filter(|line| line.starts_with("rank "))
+        .map(|line| {
+            assert!(
+                line.ends_with("peers [0, 2]") || line.ends_with("peers [1, 3]"),
+                "{line}"
+            );
+            let after = line.split("= ").nth(1).unwrap();
+            after.split(' ').next().unwrap().parse::<usize>().unwrap()
+        })
+        .sum();
+    assert_eq!(owned, total, "{stdout}");
+}

@@ -308,3 +308,30 @@ fn a_sliding_pair_keeps_its_tangential_spring_across_a_slab_face() {
     assert!(spanned, "the pair spanned the face while in contact");
     assert!(crossed, "both grains crossed while in contact");
 }
+
+/// A run on 2 ranks stopped half way, its whole model gathered and written as a checkpoint
+/// would hold it (bincode), then read and continued on 2 ranks and on 4: the same trajectory as
+/// the run that went through, within the 1e-10 D of the other tests.
+#[test]
+fn a_run_restarted_from_a_2_rank_checkpoint_follows_the_run_that_went_through() {
+    let model = sheared_bed();
+    let dt = model.contact_time(0.0) / 50.0;
+    let through = run_decomposed(&model, 2, 0, dt, 800);
+    let checkpoint = ThreadRanks::run(2, |comm| {
+        let mut decomposed = DecomposedDem::new(model.clone(), 0, comm);
+        decomposed.advance(dt, 400, comm);
+        bincode::serialize(&decomposed.gather_model(comm)).expect("the model serialises")
+    });
+    assert!(
+        checkpoint[0] == checkpoint[1],
+        "every rank gathers the same model"
+    );
+    let restored: DemModel = bincode::deserialize(&checkpoint[0]).expect("the model reads");
+    assert_eq!(restored.steps, model.steps + 400);
+    for ranks in [2, 4] {
+        let continued = run_decomposed(&restored, ranks, 0, dt, 400);
+        let separation = largest_separation(&continued[0].grains, &through[0].grains);
+        println!("restarted on {ranks} ranks: largest separation {separation:.2e} D");
+        assert!(separation < 1e-10, "{ranks} ranks: {separation:e} D");
+    }
+}

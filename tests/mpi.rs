@@ -17,7 +17,10 @@ fn positions(path: &Path) -> Vec<(u64, [f64; 3])> {
         .map(|line| {
             let fields: Vec<&str> = line.split(',').collect();
             let value = |k: usize| fields[k].parse::<f64>().expect("a number");
-            (fields[0].parse().expect("an id"), [value(1), value(2), value(3)])
+            (
+                fields[0].parse().expect("an id"),
+                [value(1), value(2), value(3)],
+            )
         })
         .collect()
 }
@@ -72,7 +75,11 @@ fn a_sheared_bed_follows_the_same_trajectory_on_1_2_and_4_mpi_ranks() {
         let path = directory.join(format!("ranks_{ranks}.csv"));
         bench_ranks(Some(ranks), &path);
         let found = positions(&path);
-        assert_eq!(found.len(), expected.len(), "{ranks} ranks keep every grain");
+        assert_eq!(
+            found.len(),
+            expected.len(),
+            "{ranks} ranks keep every grain"
+        );
         let largest = found
             .iter()
             .zip(&expected)
@@ -85,4 +92,34 @@ fn a_sheared_bed_follows_the_same_trajectory_on_1_2_and_4_mpi_ranks() {
         assert!(largest < 1e-10, "{ranks} ranks: {largest:e} D");
     }
     std::fs::remove_dir_all(&directory).ok();
+}
+
+/// On several ranks `run` refuses with a message that says what is missing, before any rank
+/// writes anything.
+#[test]
+fn a_coupled_run_on_two_ranks_says_it_is_not_built() {
+    if Command::new("mpirun").arg("--version").output().is_err() {
+        println!("skipped: no mpirun on the PATH");
+        return;
+    }
+    let output = Command::new("mpirun")
+        .args([
+            "--oversubscribe",
+            "-np",
+            "2",
+            env!("CARGO_BIN_EXE_sheetflow"),
+        ])
+        .args(["run", "cases/small/steady_sheetflow.toml", "--out"])
+        .arg(std::env::temp_dir().join("sheetflow_mpi_refused"))
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .output()
+        .expect("mpirun starts");
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("a coupled run on several ranks is not built yet"),
+        "{stderr}"
+    );
+    assert!(!std::env::temp_dir().join("sheetflow_mpi_refused").exists());
 }

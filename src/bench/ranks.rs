@@ -156,3 +156,46 @@ fn write_positions(decomposed: &DecomposedDem, comm: &dyn Communicator, path: &P
     }
     write_atomic(path, text.as_bytes()).expect("the positions file can be written");
 }
+
+/// The cost of one message on this machine (`bench messages`, on two or more ranks): ranks
+/// 2k and 2k + 1 exchange messages of growing size, and all ranks take the one-value
+/// reduction each DEM step ends with. Prints `messages bytes=B microseconds=T` lines, the
+/// inputs `t = alpha + B / bandwidth` of the communication model (docs/parallel.md).
+pub fn messages(comm: &dyn Communicator) {
+    let rank = comm.rank();
+    let partner = rank ^ 1;
+    let paired = partner < comm.size();
+    for values in [0usize, 1, 16, 128, 1024, 8192, 65536, 524288] {
+        let repeats = (200_000 / (values + 100)).clamp(20, 2000);
+        let message = vec![vec![1.0; values]];
+        let peers: Vec<usize> = if paired { vec![partner] } else { Vec::new() };
+        let messages: Vec<Vec<f64>> = if paired { message } else { Vec::new() };
+        comm.any(false);
+        let start = Instant::now();
+        for _ in 0..repeats {
+            comm.exchange(&peers, &messages);
+        }
+        let seconds = comm.max(start.elapsed().as_secs_f64()) / repeats as f64;
+        if rank == 0 {
+            println!(
+                "messages ranks={} bytes={} microseconds={:.2}",
+                comm.size(),
+                8 * values,
+                1e6 * seconds
+            );
+        }
+    }
+    let repeats = 2000;
+    let start = Instant::now();
+    for _ in 0..repeats {
+        comm.any(false);
+    }
+    let seconds = comm.max(start.elapsed().as_secs_f64()) / repeats as f64;
+    if rank == 0 {
+        println!(
+            "messages ranks={} reduction=any microseconds={:.2}",
+            comm.size(),
+            1e6 * seconds
+        );
+    }
+}

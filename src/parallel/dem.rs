@@ -18,7 +18,7 @@ use std::ops::Range;
 use std::time::Instant;
 
 use crate::particles::migration::{GrainState, pair_key};
-use crate::particles::{DemModel, morton_key};
+use crate::particles::{ContactStatistics, DemModel, morton_key};
 
 use super::{Communicator, Decomposition};
 
@@ -143,6 +143,36 @@ impl DecomposedDem {
             .collect();
         grains.sort_by_key(|grain| grain.id);
         grains
+    }
+
+    /// The whole model as one process would hold it, on every rank: every grain with its
+    /// state, sorted by id, and the histories of every pair. A checkpoint of it restarts on any
+    /// number of ranks ([`DecomposedDem::new`]) or as one process.
+    pub fn gather_model(&self, comm: &dyn Communicator) -> DemModel {
+        let grains = self.gather(comm);
+        let owned: std::collections::HashSet<u64> = self.model.particles.id[..self.owned]
+            .iter()
+            .copied()
+            .collect();
+        let mut mine = Vec::new();
+        for (&(a, b), history) in &self.model.histories_by_id() {
+            if owned.contains(&a) || owned.contains(&b) {
+                mine.extend_from_slice(&[f64::from_bits(a), f64::from_bits(b)]);
+                mine.extend_from_slice(history);
+            }
+        }
+        let mut histories = HashMap::new();
+        for values in comm.all_gather(&mine) {
+            for pair in values.chunks_exact(5) {
+                let key = pair_key(pair[0].to_bits(), pair[1].to_bits());
+                histories.insert(key, [pair[2], pair[3], pair[4]]);
+            }
+        }
+        let mut model = self.model.clone();
+        model.replace_grains(&grains, &histories);
+        // This rank's count of its own contacts; the next force evaluation counts them all.
+        model.statistics = ContactStatistics::default();
+        model
     }
 
     /// Copy the owners' position, velocity and spin into the ghosts.
@@ -315,10 +345,7 @@ fn decode_all(values: &[f64], coupled: bool) -> Vec<GrainState> {
 type PairHistories = Vec<((u64, u64), [f64; 3])>;
 
 /// A migration message: its grains, then the histories of their pairs.
-fn decode_migration(
-    message: &[f64],
-    coupled: bool,
-) -> (Vec<GrainState>, PairHistories) {
+fn decode_migration(message: &[f64], coupled: bool) -> (Vec<GrainState>, PairHistories) {
     let length = GrainState::encoded_len(coupled);
     let grain_count = message[0] as usize;
     let grains_end = 1 + grain_count * length;
