@@ -117,8 +117,8 @@ fn run_decomposed(
             grains: decomposed.gather(comm),
             owned: decomposed.owned_count(),
             ghosts: decomposed.ghost_count(),
-            migrated: decomposed.traffic.migrated,
-            rebuilds: decomposed.traffic.rebuilds,
+            migrated: decomposed.slabs.traffic.migrated,
+            rebuilds: decomposed.slabs.traffic.rebuilds,
         }
     })
 }

@@ -99,12 +99,12 @@ fn time_decomposed(
     let dt = model.contact_time(0.0) / 50.0;
     let mut decomposed = DecomposedDem::new(model, 0, comm);
     decomposed.advance(dt, 50, comm);
-    let traffic_before = decomposed.traffic;
+    let traffic_before = decomposed.slabs.traffic;
     comm.any(false);
     let start = Instant::now();
     decomposed.advance(dt, steps, comm);
     let wall_seconds = comm.max(start.elapsed().as_secs_f64());
-    let traffic = decomposed.traffic;
+    let traffic = decomposed.slabs.traffic;
     let per_step = |value: f64| value / steps as f64;
     let mut totals = [
         decomposed.ghost_count() as f64,

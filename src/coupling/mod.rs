@@ -46,6 +46,7 @@ use serde::{Deserialize, Serialize};
 use crate::fluid::boundary::{FieldKind, fill_ghosts};
 use crate::fluid::{Exchange, FluidModel};
 use crate::grid::Grid;
+use crate::parallel::Communicator;
 use crate::particles::contact::{add, dot, scale, sub};
 use crate::particles::{DemModel, FluidLoad};
 use drag::{DragInput, DragModel};
@@ -196,7 +197,12 @@ impl Coupling {
 
     /// The solid volume fraction of the cells and of the faces normal to x, y, z (padded), from
     /// the grains at the anchor positions, before clamping.
-    fn solid_fractions(&self, grid: &Grid, dem: &DemModel) -> [Vec<f64>; 4] {
+    fn solid_fractions(
+        &self,
+        grid: &Grid,
+        dem: &DemModel,
+        comm: &dyn Communicator,
+    ) -> [Vec<f64>; 4] {
         let mut solid: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; grid.len()]);
         let cell_volume = grid.cell_volume();
         let stencils = &self.stencils;
@@ -210,6 +216,9 @@ impl Coupling {
                 stencil.for_each_node(grid, face_axis, |n, weight| field[n] += volume * weight);
             }
         });
+        for field in &mut solid {
+            comm.sum(field);
+        }
         solid
     }
 
@@ -223,14 +232,19 @@ impl Coupling {
 
     /// Porosity of cells and faces from the grains at the anchor positions, clamped at
     /// `min_porosity`, and the number of cells clamped.
-    fn porosity(&self, grid: &Grid, dem: &DemModel) -> (Vec<f64>, [Vec<f64>; 3], usize) {
+    fn porosity(
+        &self,
+        grid: &Grid,
+        dem: &DemModel,
+        comm: &dyn Communicator,
+    ) -> (Vec<f64>, [Vec<f64>; 3], usize) {
         let min = self.parameters.min_porosity;
         let to_porosity = |solid: Vec<f64>| -> Vec<f64> {
             let mut eps: Vec<f64> = solid.into_iter().map(|phi| (1.0 - phi).max(min)).collect();
             fill_ghosts(grid, &mut eps, FieldKind::Scalar);
             eps
         };
-        let [cells, x, y, z] = self.solid_fractions(grid, dem);
+        let [cells, x, y, z] = self.solid_fractions(grid, dem, comm);
         let clamped = compact(grid, |n| cells[n])
             .iter()
             .filter(|phi| 1.0 - **phi < min)
@@ -252,12 +266,13 @@ impl Coupling {
         dem: &mut DemModel,
         dt: f64,
         previous_dt: Option<f64>,
+        comm: &dyn Communicator,
     ) {
         let grid = fluid.grid.clone();
         self.anchor.clone_from(&dem.particles.position);
         self.stencils.clear();
         self.update_stencils();
-        let (cell, face, clamped) = self.porosity(&grid, dem);
+        let (cell, face, clamped) = self.porosity(&grid, dem, comm);
         self.clamped_cells = clamped;
         if self.four_way() {
             let rate = match (&self.previous_porosity, previous_dt) {
@@ -280,7 +295,7 @@ impl Coupling {
         self.previous_porosity = Some(cell);
         let load = self.drag_coefficients(fluid, dem);
         if self.four_way() {
-            let exchange = self.fluid_exchange(&grid, dem, &load, dt);
+            let exchange = self.fluid_exchange(&grid, dem, &load, dt, comm);
             fluid.exchange = Some(exchange);
         }
         dem.set_fluid_load(load);
@@ -324,6 +339,7 @@ impl Coupling {
         dem: &DemModel,
         load: &FluidLoad,
         dt: f64,
+        comm: &dyn Communicator,
     ) -> Exchange {
         let mut exchange = Exchange::zero(grid);
         let cell_volume = grid.cell_volume();
@@ -344,6 +360,9 @@ impl Coupling {
                 });
             }
         });
+        for field in exchange.coefficient.iter_mut().chain(&mut exchange.source) {
+            comm.sum(field);
+        }
         for axis in 0..3 {
             // The debt is paid through `applied`, which after_particles books against it.
             for (source, owed) in exchange.source[axis].iter_mut().zip(&self.owed[axis]) {
@@ -431,7 +450,13 @@ impl Coupling {
     }
 
     /// Step 5: after the sub-steps, book the exchange impulse the fluid owes (four-way).
-    pub fn after_particles(&mut self, fluid: &FluidModel, dem: &mut DemModel, dt: f64) {
+    pub fn after_particles(
+        &mut self,
+        fluid: &FluidModel,
+        dem: &mut DemModel,
+        dt: f64,
+        comm: &dyn Communicator,
+    ) {
         let mut impulse = dem.take_exchange_impulse();
         if let Some(load) = &dem.fluid {
             for (i, impulse) in impulse.iter_mut().enumerate() {
@@ -454,17 +479,31 @@ impl Coupling {
         }
         self.update_stencils();
         let stencils = &self.stencils;
-        // One axis per task, each summed over the grains in their order (see solid_fractions).
-        self.owed
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(axis, owed)| {
+        let book = |owed: &mut [Vec<f64>; 3]| {
+            // One axis per task, each summed over the grains in their order (see
+            // solid_fractions).
+            owed.par_iter_mut().enumerate().for_each(|(axis, owed)| {
                 for (stencil, impulse) in stencils.iter().zip(&impulse) {
                     stencil.for_each_node(grid, Some(axis), |n, weight| {
                         owed[n] -= weight * impulse[axis]
                     });
                 }
             });
+        };
+        if comm.size() == 1 {
+            book(&mut self.owed);
+            return;
+        }
+        // On several ranks each books its own grains' impulse into a zero field; the sum over
+        // ranks then meets the debt that every rank holds whole.
+        let mut booked: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; grid.len()]);
+        book(&mut booked);
+        for (owed, booked) in self.owed.iter_mut().zip(&mut booked) {
+            comm.sum(booked);
+            for (owed, booked) in owed.iter_mut().zip(booked.iter()) {
+                *owed += *booked;
+            }
+        }
     }
 
     /// Total x, y, z momentum the fluid still owes the particles (N s).

@@ -1,19 +1,29 @@
 //! A DEM model decomposed into slabs: this rank's grains and its ghosts in one [`DemModel`],
-//! and the steps that keep the ghosts exact (see the module above for the scheme).
+//! and the steps that keep the ghosts exact (see the module above for the scheme). [`Slabs`]
+//! is the bookkeeping, which works on a model it is handed; [`DecomposedDem`] holds both, for
+//! the DEM alone.
 //!
 //! One step of `dt`:
 //! 1. kick, drift and predicted velocity of every local grain ([`DemModel::begin_step`]);
 //! 2. the ghosts' position, velocity and spin from their owners (9 values a ghost);
 //! 3. if the rebuild test (`particles::skin`) fails on any rank, over its grains and ghosts
-//!    after the refresh, or an owned grain lies more than a halo outside its slab: migration,
-//!    new ghosts and a new neighbour list on every rank;
+//!    after the refresh, or (the DEM alone) an owned grain lies more than a halo outside its
+//!    slab: migration (the DEM alone) or new ghosts (coupled), and a new neighbour list, on
+//!    every rank;
 //! 4. forces and the final kick ([`DemModel::end_step`]).
+//!
+//! Coupled to a fluid, the coupling's per-grain arrays of one fluid step follow the owned
+//! grains in their order, so grains change owner only between fluid steps
+//! ([`Slabs::migrate`]); the coupling sees the owned grains alone (the ghosts are taken before
+//! the sub-steps and shed after them, [`Slabs::advance_coupled`]), and within the sub-steps
+//! the ghosts are chosen afresh at each list build with the halo widened by the distance the
+//! owned grains have drifted out of their slabs.
 //!
 //! The grains a rank owns come first in its arrays, in Morton order of their cells (ties by
 //! id), then its ghosts, grouped by the peer that sent them in increasing rank order, each group
 //! in its sender's order.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::ops::Range;
 use std::time::Instant;
 
@@ -22,13 +32,15 @@ use crate::particles::{ContactStatistics, DemModel, morton_key};
 
 use super::{Communicator, Decomposition};
 
+/// Tangential histories keyed by [`pair_key`] (m).
+type Histories = HashMap<(u64, u64), [f64; 3]>;
+
 /// Values per ghost refreshed every step: position, velocity, spin.
 const GHOST_VALUES: usize = 9;
 
-/// This rank's part of a decomposed DEM model.
-pub struct DecomposedDem {
-    /// The local grains: owned ones first, then the ghosts.
-    pub model: DemModel,
+/// This rank's part of a decomposition: which of the model's grains it owns and which are
+/// ghosts, and whom it exchanges them with.
+pub struct Slabs {
     pub decomposition: Decomposition,
     /// Width of the ghost layer about the slab: the list cut-off 2 R_max + skin (m).
     pub halo: f64,
@@ -41,6 +53,8 @@ pub struct DecomposedDem {
     sends: Vec<Vec<usize>>,
     /// Per peer, where its grains lie among the local ones.
     ghosts: Vec<Range<usize>>,
+    /// The pair histories while the ghosts are shed (between the fluid steps of a coupled run).
+    held: Option<Histories>,
     /// Messages and values sent so far, and the grains that changed owner.
     pub traffic: Traffic,
 }
@@ -53,16 +67,16 @@ pub struct Traffic {
     pub values: u64,
     /// Grains this rank sent to a new owner.
     pub migrated: u64,
-    /// Migrations (collective list builds).
+    /// Collective list builds with new ghosts.
     pub rebuilds: u64,
     /// Wall time in exchanges and reductions (s).
     pub seconds: f64,
 }
 
-impl DecomposedDem {
-    /// This rank's part of `model`, which every rank holds whole (as each reads the same case):
-    /// it keeps the grains of its slab along `axis` and takes ghosts from its peers.
-    pub fn new(model: DemModel, axis: usize, comm: &dyn Communicator) -> DecomposedDem {
+impl Slabs {
+    /// Cut `model`, which every rank holds whole (as each reads the same case), into slabs
+    /// along `axis`: the model keeps this rank's grains and takes ghosts from its peers.
+    pub fn new(model: &mut DemModel, axis: usize, comm: &dyn Communicator) -> Slabs {
         let decomposition = Decomposition::new(&model.domain, axis, comm.size());
         let largest_radius = model.particles.radius.iter().copied().fold(0.0, f64::max);
         let halo = 2.0 * largest_radius + model.neighbours.skin;
@@ -72,8 +86,7 @@ impl DecomposedDem {
             .filter(|&i| decomposition.owner(model.particles.position[i]) == rank)
             .map(|i| model.grain_state(i))
             .collect();
-        let mut decomposed = DecomposedDem {
-            model,
+        let mut slabs = Slabs {
             peers: decomposition.peers(rank, halo),
             decomposition,
             halo,
@@ -81,10 +94,11 @@ impl DecomposedDem {
             owned: 0,
             sends: Vec::new(),
             ghosts: Vec::new(),
+            held: None,
             traffic: Traffic::default(),
         };
-        decomposed.settle_grains(owned, &histories, comm);
-        decomposed
+        slabs.take_ghosts(model, sorted(owned), &histories, 0.0, comm);
+        slabs
     }
 
     /// Number of grains this rank owns.
@@ -92,49 +106,84 @@ impl DecomposedDem {
         self.owned
     }
 
-    /// Number of ghosts this rank holds.
-    pub fn ghost_count(&self) -> usize {
-        self.model.particles.len() - self.owned
-    }
-
     /// The ranks this one exchanges ghosts with.
     pub fn peers(&self) -> &[usize] {
         &self.peers
     }
 
-    /// `count` steps of `dt` (s), every rank together.
-    pub fn advance(&mut self, dt: f64, count: u64, comm: &dyn Communicator) {
-        self.model.prepare_first_step();
+    /// `count` steps of `dt` (s) of the DEM alone, every rank together; grains change owner
+    /// at the list builds.
+    pub fn advance(&mut self, model: &mut DemModel, dt: f64, count: u64, comm: &dyn Communicator) {
+        model.prepare_first_step();
         for _ in 0..count {
-            self.model.begin_step(dt);
-            self.refresh_ghosts(comm);
-            let stale_here = self.model.list_needs_rebuild() || self.some_grain_drifted();
-            let start = Instant::now();
-            let stale = comm.any(stale_here);
-            self.traffic.seconds += start.elapsed().as_secs_f64();
-            if stale {
-                self.migrate(comm);
+            model.begin_step(dt);
+            self.refresh_ghosts(model, comm);
+            let stale_here = model.list_needs_rebuild() || self.some_grain_drifted(model);
+            if self.all_agree(stale_here, comm) {
+                let histories = model.histories_by_id();
+                let (owned, histories) = self.leave_and_arrive(model, histories, comm);
+                self.take_ghosts(model, owned, &histories, 0.0, comm);
             }
-            self.model.end_step(dt);
+            model.end_step(dt);
         }
     }
 
-    /// Whether an owned grain lies more than a halo outside the slab. The list stays valid
-    /// (pairs are found by their relative motion, `particles::skin`, and ghosts follow their
-    /// owners), but a grain must change owner before it could reach beyond the next slab, and
-    /// the slabs should keep their share of the work.
-    fn some_grain_drifted(&self) -> bool {
-        self.model.particles.position[..self.owned]
-            .iter()
-            .any(|&position| self.decomposition.distance_to_slab(position, self.rank) > self.halo)
+    /// `count` DEM sub-steps of `dt` (s) of a coupled step: the ghosts are taken first and
+    /// shed at the end, the owned grains keep their order, and every list build takes new
+    /// ghosts.
+    pub fn advance_coupled(
+        &mut self,
+        model: &mut DemModel,
+        dt: f64,
+        count: u64,
+        comm: &dyn Communicator,
+    ) {
+        let histories = self.held.take().unwrap_or_default();
+        let owned = self.owned_states(model);
+        self.take_ghosts(model, owned, &histories, 0.0, comm);
+        model.prepare_first_step();
+        for _ in 0..count {
+            model.begin_step(dt);
+            self.refresh_ghosts(model, comm);
+            if self.all_agree(model.list_needs_rebuild(), comm) {
+                let drift = comm.max(self.largest_drift(model));
+                let histories = model.histories_by_id();
+                let owned = self.owned_states(model);
+                self.take_ghosts(model, owned, &histories, drift, comm);
+            }
+            model.end_step(dt);
+        }
+        self.shed_ghosts(model);
     }
 
-    /// Every grain of every rank, sorted by id, on every rank (for outputs and checks).
-    pub fn gather(&self, comm: &dyn Communicator) -> Vec<GrainState> {
-        let coupled = self.model.fluid.is_some();
+    /// Between the fluid steps of a coupled run: the grains that have left the slab go to their
+    /// new owners (with the histories of their pairs) and those that arrived join, in Morton
+    /// order; the model holds the owned grains alone.
+    pub fn migrate(&mut self, model: &mut DemModel, comm: &dyn Communicator) {
+        let histories = self.held.take().unwrap_or_else(|| model.histories_by_id());
+        let (owned, histories) = self.leave_and_arrive(model, histories, comm);
+        self.owned = owned.len();
+        self.sends.clear();
+        self.ghosts.clear();
+        model.set_grains(&owned);
+        self.held = Some(histories);
+    }
+
+    /// Drop the ghosts, keeping the histories of the local pairs for when they come back.
+    pub fn shed_ghosts(&mut self, model: &mut DemModel) {
+        self.held = Some(model.histories_by_id());
+        let owned = self.owned_states(model);
+        model.set_grains(&owned);
+        self.sends.clear();
+        self.ghosts.clear();
+    }
+
+    /// Every owned grain of every rank, sorted by id, on every rank (for outputs and checks).
+    pub fn gather(&self, model: &DemModel, comm: &dyn Communicator) -> Vec<GrainState> {
+        let coupled = model.fluid.is_some();
         let mut mine = Vec::with_capacity(self.owned * GrainState::encoded_len(coupled));
         for i in 0..self.owned {
-            self.model.grain_state(i).encode(&mut mine);
+            model.grain_state(i).encode(&mut mine);
         }
         let mut grains: Vec<GrainState> = comm
             .all_gather(&mine)
@@ -147,15 +196,16 @@ impl DecomposedDem {
 
     /// The whole model as one process would hold it, on every rank: every grain with its
     /// state, sorted by id, and the histories of every pair. A checkpoint of it restarts on any
-    /// number of ranks ([`DecomposedDem::new`]) or as one process.
-    pub fn gather_model(&self, comm: &dyn Communicator) -> DemModel {
-        let grains = self.gather(comm);
-        let owned: std::collections::HashSet<u64> = self.model.particles.id[..self.owned]
-            .iter()
-            .copied()
-            .collect();
+    /// number of ranks ([`Slabs::new`]) or as one process.
+    pub fn gather_model(&self, model: &DemModel, comm: &dyn Communicator) -> DemModel {
+        let grains = self.gather(model, comm);
+        let owned: HashSet<u64> = model.particles.id[..self.owned].iter().copied().collect();
+        let local = match &self.held {
+            Some(held) => held.clone(),
+            None => model.histories_by_id(),
+        };
         let mut mine = Vec::new();
-        for (&(a, b), history) in &self.model.histories_by_id() {
+        for (&(a, b), history) in &local {
             if owned.contains(&a) || owned.contains(&b) {
                 mine.extend_from_slice(&[f64::from_bits(a), f64::from_bits(b)]);
                 mine.extend_from_slice(history);
@@ -168,17 +218,45 @@ impl DecomposedDem {
                 histories.insert(key, [pair[2], pair[3], pair[4]]);
             }
         }
-        let mut model = self.model.clone();
-        model.replace_grains(&grains, &histories);
+        let mut whole = model.clone();
+        whole.replace_grains(&grains, &histories);
         // This rank's count of its own contacts; the next force evaluation counts them all.
-        model.statistics = ContactStatistics::default();
-        model
+        whole.statistics = ContactStatistics::default();
+        whole
+    }
+
+    /// Whether `flag` is set on any rank, timed as communication.
+    fn all_agree(&mut self, flag: bool, comm: &dyn Communicator) -> bool {
+        let start = Instant::now();
+        let any = comm.any(flag);
+        self.traffic.seconds += start.elapsed().as_secs_f64();
+        any
+    }
+
+    /// Whether an owned grain lies more than a halo outside the slab. The list stays valid
+    /// (pairs are found by their relative motion, `particles::skin`, and ghosts follow their
+    /// owners), but a grain must change owner before it could reach beyond the next slab, and
+    /// the slabs should keep their share of the work.
+    fn some_grain_drifted(&self, model: &DemModel) -> bool {
+        self.largest_drift(model) > self.halo
+    }
+
+    /// How far the owned grains lie outside the slab at most (m).
+    fn largest_drift(&self, model: &DemModel) -> f64 {
+        model.particles.position[..self.owned]
+            .iter()
+            .map(|&position| self.decomposition.distance_to_slab(position, self.rank))
+            .fold(0.0, f64::max)
+    }
+
+    fn owned_states(&self, model: &DemModel) -> Vec<GrainState> {
+        (0..self.owned).map(|i| model.grain_state(i)).collect()
     }
 
     /// Copy the owners' position, velocity and spin into the ghosts.
-    fn refresh_ghosts(&mut self, comm: &dyn Communicator) {
+    fn refresh_ghosts(&mut self, model: &mut DemModel, comm: &dyn Communicator) {
         let start = Instant::now();
-        let p = &self.model.particles;
+        let p = &model.particles;
         let messages: Vec<Vec<f64>> = self
             .sends
             .iter()
@@ -194,7 +272,7 @@ impl DecomposedDem {
             .collect();
         self.count_sent(&messages);
         let received = comm.exchange(&self.peers, &messages);
-        let p = &mut self.model.particles;
+        let p = &mut model.particles;
         for (range, values) in self.ghosts.iter().zip(&received) {
             assert_eq!(
                 values.len(),
@@ -210,17 +288,22 @@ impl DecomposedDem {
         self.traffic.seconds += start.elapsed().as_secs_f64();
     }
 
-    /// Send the grains that left the slab to their new owners with the histories of their
-    /// pairs, take those that arrived, then choose the ghosts and build the list afresh.
-    fn migrate(&mut self, comm: &dyn Communicator) {
+    /// Send the owned grains that left the slab to their new owners with the histories of
+    /// their pairs (from `histories`, the local ones) and take those that arrived: the new
+    /// owned grains in Morton order, and the histories with the arrivals' ones put first.
+    fn leave_and_arrive(
+        &mut self,
+        model: &DemModel,
+        mut histories: Histories,
+        comm: &dyn Communicator,
+    ) -> (Vec<GrainState>, Histories) {
         let start = Instant::now();
-        let mut histories = self.model.histories_by_id();
-        let coupled = self.model.fluid.is_some();
+        let coupled = model.fluid.is_some();
         let mut kept = Vec::with_capacity(self.owned);
         let mut leaving: Vec<Vec<GrainState>> = vec![Vec::new(); self.peers.len()];
         let mut destination: HashMap<u64, usize> = HashMap::new();
         for i in 0..self.owned {
-            let grain = self.model.grain_state(i);
+            let grain = model.grain_state(i);
             let owner = self.decomposition.owner(grain.position);
             if owner == self.rank {
                 kept.push(grain);
@@ -273,30 +356,31 @@ impl DecomposedDem {
             // The sender owned these grains: its histories of their pairs are the true ones.
             histories.extend(carried);
         }
-        self.traffic.rebuilds += 1;
         self.traffic.seconds += start.elapsed().as_secs_f64();
-        self.settle_grains(kept, &histories, comm);
+        (sorted(kept), histories)
     }
 
-    /// Make `owned` (in any order) this rank's grains: order them, take the ghosts from the
-    /// peers and rebuild the model's arrays and list with `histories`.
-    fn settle_grains(
+    /// Make `owned` (in this order) this rank's grains, take as ghosts the peers' grains
+    /// within the halo plus `drift` (m) of the slab, and rebuild the model's arrays and list
+    /// with `histories`.
+    fn take_ghosts(
         &mut self,
-        mut owned: Vec<GrainState>,
-        histories: &HashMap<(u64, u64), [f64; 3]>,
+        model: &mut DemModel,
+        owned: Vec<GrainState>,
+        histories: &Histories,
+        drift: f64,
         comm: &dyn Communicator,
     ) {
         let start = Instant::now();
-        let largest_radius = owned.iter().map(|grain| grain.radius).fold(0.0, f64::max);
-        let cell = (2.0 * largest_radius).max(f64::MIN_POSITIVE);
-        owned.sort_by_key(|grain| (morton_key(grain.position, cell), grain.id));
+        let reach = self.halo + drift;
+        self.peers = self.decomposition.peers(self.rank, reach);
         self.sends = self
             .peers
             .iter()
             .map(|&peer| {
                 (0..owned.len())
                     .filter(|&i| {
-                        self.decomposition.distance_to_slab(owned[i].position, peer) < self.halo
+                        self.decomposition.distance_to_slab(owned[i].position, peer) < reach
                     })
                     .collect()
             })
@@ -316,21 +400,70 @@ impl DecomposedDem {
         let received = comm.exchange(&self.peers, &messages);
         self.owned = owned.len();
         self.ghosts.clear();
-        let coupled = self.model.fluid.is_some();
+        let coupled = model.fluid.is_some();
         let mut grains = owned;
         for values in &received {
             let first = grains.len();
             grains.extend(decode_all(values, coupled));
             self.ghosts.push(first..grains.len());
         }
+        self.traffic.rebuilds += 1;
         self.traffic.seconds += start.elapsed().as_secs_f64();
-        self.model.replace_grains(&grains, histories);
+        model.replace_grains(&grains, histories);
     }
 
     fn count_sent(&mut self, messages: &[Vec<f64>]) {
         self.traffic.messages += messages.len() as u64;
         self.traffic.values += messages.iter().map(|m| m.len() as u64).sum::<u64>();
     }
+}
+
+/// The DEM alone, decomposed: this rank's model (owned grains first, then the ghosts) and its
+/// slabs.
+pub struct DecomposedDem {
+    pub model: DemModel,
+    pub slabs: Slabs,
+}
+
+impl DecomposedDem {
+    /// This rank's part of `model`, which every rank holds whole, in slabs along `axis`.
+    pub fn new(mut model: DemModel, axis: usize, comm: &dyn Communicator) -> DecomposedDem {
+        let slabs = Slabs::new(&mut model, axis, comm);
+        DecomposedDem { model, slabs }
+    }
+
+    /// Number of grains this rank owns.
+    pub fn owned_count(&self) -> usize {
+        self.slabs.owned_count()
+    }
+
+    /// Number of ghosts this rank holds.
+    pub fn ghost_count(&self) -> usize {
+        self.model.particles.len() - self.slabs.owned_count()
+    }
+
+    /// `count` steps of `dt` (s), every rank together.
+    pub fn advance(&mut self, dt: f64, count: u64, comm: &dyn Communicator) {
+        self.slabs.advance(&mut self.model, dt, count, comm);
+    }
+
+    /// Every grain of every rank, sorted by id, on every rank.
+    pub fn gather(&self, comm: &dyn Communicator) -> Vec<GrainState> {
+        self.slabs.gather(&self.model, comm)
+    }
+
+    /// The whole model, on every rank ([`Slabs::gather_model`]).
+    pub fn gather_model(&self, comm: &dyn Communicator) -> DemModel {
+        self.slabs.gather_model(&self.model, comm)
+    }
+}
+
+/// Grains in Morton order of their cells (one largest diameter wide), ties by id.
+fn sorted(mut grains: Vec<GrainState>) -> Vec<GrainState> {
+    let largest_radius = grains.iter().map(|grain| grain.radius).fold(0.0, f64::max);
+    let cell = (2.0 * largest_radius).max(f64::MIN_POSITIVE);
+    grains.sort_by_key(|grain| (morton_key(grain.position, cell), grain.id));
+    grains
 }
 
 /// The grains of a message of whole records.

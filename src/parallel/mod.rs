@@ -25,7 +25,7 @@ pub mod mpi_ranks;
 pub mod threads;
 
 pub use decomposition::Decomposition;
-pub use dem::DecomposedDem;
+pub use dem::{DecomposedDem, Slabs};
 
 /// The messages between the ranks of one run. Every rank calls the same collective operations
 /// in the same order.
@@ -86,4 +86,6 @@ impl Communicator for SingleProcess {
     fn all_gather(&self, values: &[f64]) -> Vec<Vec<f64>> {
         vec![values.to_vec()]
     }
+
+    fn sum(&self, _values: &mut [f64]) {}
 }

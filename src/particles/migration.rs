@@ -52,7 +52,7 @@ pub struct GrainLoad {
 
 /// Values in an encoded [`GrainState`] without a load, and those a load adds.
 const GRAIN_VALUES: usize = 1 + 5 * 3 + 4 + 2 * 3 + 2 * 3;
-const LOAD_VALUES: usize = 7 * 3 + 4;
+const LOAD_VALUES: usize = 6 * 3 + 4;
 
 impl GrainState {
     /// Values one encoded grain takes, with or without a fluid load.
@@ -185,6 +185,14 @@ impl DemModel {
         grains: &[GrainState],
         histories: &HashMap<(u64, u64), [f64; 3]>,
     ) {
+        self.set_grains(grains);
+        self.build_list();
+        self.neighbours.set_histories(&self.particles, histories);
+    }
+
+    /// Make `grains`, in this order, the model's grains, without a neighbour list (the next
+    /// step builds one, with zero histories). The forces stay current.
+    pub fn set_grains(&mut self, grains: &[GrainState]) {
         let mut particles = Particles::default();
         let coupled = grains.first().is_some_and(|grain| grain.load.is_some());
         let mut load = coupled.then(|| FluidLoad::zero(0));
@@ -223,11 +231,9 @@ impl DemModel {
             self.fluid = Some(load.unwrap_or_else(|| FluidLoad::zero(grains.len())));
         }
         self.update_inverse_mass();
-        self.neighbours.chunks.clear();
+        self.neighbours.clear();
         self.slab_scratch.clear();
         self.slab_centres.clear();
-        self.build_list();
-        self.neighbours.set_histories(&self.particles, histories);
     }
 
     /// The nonzero tangential histories of the listed pairs, keyed by [`pair_key`].
@@ -268,4 +274,56 @@ impl DemModel {
 /// The key of the pair of grains `a` and `b`: their ids, smaller first.
 pub fn pair_key(a: u64, b: u64) -> (u64, u64) {
     (a.min(b), a.max(b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grain(load: bool) -> GrainState {
+        let mut next = 0.0;
+        let mut value = || {
+            next += 1.25;
+            next
+        };
+        let mut vector = || [value(), value(), value()];
+        GrainState {
+            id: u64::MAX - 7,
+            position: vector(),
+            velocity: vector(),
+            angular_velocity: vector(),
+            force: vector(),
+            torque: vector(),
+            radius: 1e-4,
+            mass: 2e-8,
+            inertia: 3e-17,
+            fixed: true,
+            wall_history: [vector(), vector()],
+            previous_force: vector(),
+            previous_torque: vector(),
+            load: load.then(|| GrainLoad {
+                external: vector(),
+                exchange: vector(),
+                drag_coefficient: 4e-5,
+                fluid_velocity: vector(),
+                added_mass: 5e-9,
+                exchange_force: vector(),
+                exchange_impulse: vector(),
+                turbulent_velocity: vector(),
+                eddy_end: 0.125,
+                eddy_count: u64::MAX - 3,
+            }),
+        }
+    }
+
+    #[test]
+    fn a_record_reads_back_as_it_was_written() {
+        for coupled in [false, true] {
+            let grain = grain(coupled);
+            let mut values = Vec::new();
+            grain.encode(&mut values);
+            assert_eq!(values.len(), GrainState::encoded_len(coupled));
+            assert_eq!(GrainState::decode(&values, coupled), grain);
+        }
+    }
 }

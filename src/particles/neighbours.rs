@@ -229,6 +229,13 @@ impl NeighbourList {
     }
 
     /// The positions at the last build (empty before the first).
+    /// Forget the list (its grains are gone); the next build starts from zero histories.
+    pub fn clear(&mut self) {
+        self.chunks.clear();
+        self.reference.clear();
+        self.incoming.clear();
+    }
+
     pub fn reference_positions(&self) -> &[[f64; 3]] {
         &self.reference
     }

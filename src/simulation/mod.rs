@@ -19,6 +19,7 @@ use crate::fluid::pressure::SolveFailure;
 use crate::fluid::{FluidModel, FluidState};
 use crate::forcing::{BodyForce, CurrentControl};
 use crate::output::{CsvSeries, checkpoint, write_atomic};
+use crate::parallel::{Communicator, SingleProcess};
 use crate::particles::bed::{self, SettleReport};
 use crate::particles::{DemModel, DemTimes};
 use schedule::{Clock, Schedule, next_multiple};
@@ -660,8 +661,18 @@ impl Simulation {
     /// Advance one step, landing on `target` (s) when it is within reach; stop on a non-finite
     /// state or an advective Courant number above 1.
     pub fn step_towards(&mut self, target: f64) -> Result<f64, RunError> {
+        self.step_towards_on(target, &SingleProcess)
+    }
+
+    /// [`Simulation::step_towards`] of a model decomposed over the ranks of `comm`
+    /// ([`CoupledModel::decompose`]), every rank together. The guards see this rank's grains.
+    pub fn step_towards_on(
+        &mut self,
+        target: f64,
+        comm: &dyn Communicator,
+    ) -> Result<f64, RunError> {
         let dt = self.next_dt(target);
-        let report = self.model.step(dt).map_err(RunError::Pressure)?;
+        let report = self.model.step_on(dt, comm).map_err(RunError::Pressure)?;
         let rate = self.model.fluid.max_advective_rate();
         self.advective_rate = Some(rate);
         self.guard(rate, dt)?;

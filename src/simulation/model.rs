@@ -18,6 +18,7 @@ use crate::coupling::Coupling;
 use crate::fluid::FluidModel;
 use crate::fluid::pressure::SolveFailure;
 use crate::forcing::{BodyForce, CurrentControl};
+use crate::parallel::{Communicator, SingleProcess, Slabs};
 use crate::particles::DemModel;
 
 use super::{StepTimes, measured_current};
@@ -41,6 +42,10 @@ pub struct CoupledModel {
     /// Wall time spent in the fluid step and in the coupling so far (s); the DEM's phases are
     /// in `dem.times`.
     pub times: StepTimes,
+    /// The slabs of this rank when the grains are decomposed over several ([`CoupledModel::decompose`]):
+    /// `dem` then holds the grains this rank owns (and, during the DEM sub-steps, its ghosts),
+    /// while every rank holds the whole fluid.
+    pub slabs: Option<Slabs>,
 }
 
 /// What one step reports for the time-step policy and the guards.
@@ -62,6 +67,18 @@ impl CoupledModel {
             dem_dt: f64::INFINITY,
             previous_dt: None,
             times: StepTimes::default(),
+            slabs: None,
+        }
+    }
+
+    /// Cut the grains into slabs along x over the ranks of `comm` (every rank holds the same
+    /// whole model before): from now on each keeps its own grains, and the steps must be taken
+    /// with [`CoupledModel::step_on`] on every rank together.
+    pub fn decompose(&mut self, comm: &dyn Communicator) {
+        if let Some(dem) = &mut self.dem {
+            let mut slabs = Slabs::new(dem, 0, comm);
+            slabs.shed_ghosts(dem);
+            self.slabs = Some(slabs);
         }
     }
 
@@ -72,6 +89,20 @@ impl CoupledModel {
 
     /// Advance everything by `dt` (s); fails only where the pressure solve does.
     pub fn step(&mut self, dt: f64) -> Result<StepReport, SolveFailure> {
+        self.step_on(dt, &SingleProcess)
+    }
+
+    /// [`CoupledModel::step`] on the ranks of `comm`, every rank together: grains change
+    /// owner first, the coupling's sums over grains are summed over the ranks (in rank order,
+    /// so every rank's fluid stays the same), and the DEM sub-steps exchange ghosts.
+    pub fn step_on(
+        &mut self,
+        dt: f64,
+        comm: &dyn Communicator,
+    ) -> Result<StepReport, SolveFailure> {
+        if let (Some(slabs), Some(dem)) = (&mut self.slabs, &mut self.dem) {
+            slabs.migrate(dem, comm);
+        }
         let midpoint = self.fluid.time + 0.5 * dt;
         let held_current = match &mut self.current {
             Some(control) => control.advance(measured_current(&self.fluid, &self.body_force), dt),
@@ -80,7 +111,7 @@ impl CoupledModel {
         let acceleration = self.body_force.acceleration(midpoint) + held_current;
         let start = Instant::now();
         if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
-            coupling.before_fluid_step(&mut self.fluid, dem, dt, self.previous_dt);
+            coupling.before_fluid_step(&mut self.fluid, dem, dt, self.previous_dt, comm);
         }
         let fluid_start = Instant::now();
         self.fluid.step(
@@ -99,24 +130,28 @@ impl CoupledModel {
         let particles_start = Instant::now();
         self.times.coupling +=
             (fluid_start - start).as_secs_f64() + (particles_start - fluid_end).as_secs_f64();
-        let dem_step = self.advance_particles(dt);
+        let dem_step = self.advance_particles(dt, comm);
         let particles_end = Instant::now();
         if let (Some(coupling), Some(dem)) = (&mut self.coupling, &mut self.dem) {
-            coupling.after_particles(&self.fluid, dem, dt);
+            coupling.after_particles(&self.fluid, dem, dt, comm);
         }
         self.times.coupling += particles_end.elapsed().as_secs_f64();
-        if let Some(dem) = &mut self.dem {
+        // Slabs keep their grains in order themselves (at every migration).
+        if let (Some(dem), None) = (&mut self.dem, &self.slabs) {
             dem.sort_spatially_if_due();
         }
         Ok(StepReport { dem_step })
     }
 
     /// Whole DEM sub-steps of at most `dem_dt` over one fluid step of `dt` (s); the sub-step.
-    fn advance_particles(&mut self, dt: f64) -> Option<f64> {
+    fn advance_particles(&mut self, dt: f64, comm: &dyn Communicator) -> Option<f64> {
         let dem = self.dem.as_mut()?;
         let substeps = (dt / self.dem_dt * (1.0 - 1e-12)).ceil().max(1.0) as u64;
         let h = dt / substeps as f64;
-        dem.advance(h, substeps);
+        match &mut self.slabs {
+            Some(slabs) => slabs.advance_coupled(dem, h, substeps, comm),
+            None => dem.advance(h, substeps),
+        }
         Some(h)
     }
 }

@@ -135,3 +135,52 @@ impl SeriesTable {
         self.rows.iter().map(|row| row[index]).collect()
     }
 }
+
+/// x, y momentum of the fluid (sum over the face unknowns of rho eps u V_cell) (kg m/s).
+pub fn fluid_momentum(simulation: &Simulation, axis: usize) -> f64 {
+    let model = &simulation.model.fluid;
+    let grid = &model.grid;
+    let volume = grid.cell_volume() * model.parameters.density;
+    let mut sum = 0.0;
+    for k in 1..=grid.n[2] {
+        for j in 1..=grid.n[1] {
+            for i in 1..=grid.n[0] {
+                let n = grid.idx(i, j, k);
+                sum += volume * model.porosity_face[axis][n] * model.velocity[axis][n];
+            }
+        }
+    }
+    sum
+}
+
+/// 64 grains of 0.3 mm on a jittered lattice in mid-water, moving in all directions.
+pub fn grain_file(name: &str) -> std::path::PathBuf {
+    let directory = scratch("conservation", name);
+    let path = directory.join("grains.csv");
+    let mut text = String::from("id,x,y,z,diameter,density,fixed,vx,vy,vz,wx,wy,wz\n");
+    let mut id = 0;
+    for k in 0..4 {
+        for j in 0..4 {
+            for i in 0..4 {
+                let phase = id as f64;
+                let x = 0.6e-3 + 1.2e-3 * i as f64 + 2e-5 * phase.sin();
+                let y = 0.6e-3 + 1.2e-3 * j as f64 + 2e-5 * phase.cos();
+                // Layers 0.05 mm apart, alternate layers approaching: they collide.
+                let z = 3.0e-3 + 0.35e-3 * k as f64;
+                let approach = if k % 2 == 0 { 0.02 } else { -0.02 };
+                let v = [
+                    0.05 * (1.3 * phase).sin(),
+                    0.03 * (0.7 * phase).cos(),
+                    approach,
+                ];
+                text.push_str(&format!(
+                    "{id},{x},{y},{z},3e-4,2650,0,{},{},{},0,0,0\n",
+                    v[0], v[1], v[2]
+                ));
+                id += 1;
+            }
+        }
+    }
+    std::fs::write(&path, text).unwrap();
+    path
+}

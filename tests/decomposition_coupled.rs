@@ -1,0 +1,170 @@
+//! The coupled model with its grains decomposed into slabs (`CoupledModel::decompose`), on
+//! ranks that are threads of this process: every rank holds the whole fluid, the coupling's
+//! sums over grains are summed over the ranks, and the grains' DEM sub-steps exchange ghosts.
+//! - The small steady sheet-flow case follows the undivided run's trajectory on 1, 2 and 4
+//!   ranks: grains within 1e-10 D (`tests/decomposition.rs` says why that bound), the fluid
+//!   velocity within 1e-10 of its largest value, and every rank's fluid the same bit for bit.
+//!   The two runs part at round-off (the grains are summed in another order) and the gap grows
+//!   e-fold about every 2 ms of this bed (measured: 4e-12 D after 20 fluid steps, 5e-11 D
+//!   after 30, 1.5e-8 D after 60), so the test compares after 20.
+//! - Between free-slip lids under a body force, the momentum of fluid plus grains on 2 ranks
+//!   changes only by the driving force, to the 1e-10 of `tests/coupling_conservation.rs`.
+
+mod common;
+
+use std::path::Path;
+
+use common::{TestCase, fluid_momentum, grain_file};
+use sheetflow::case;
+use sheetflow::parallel::Communicator;
+use sheetflow::parallel::threads::ThreadRanks;
+use sheetflow::particles::migration::GrainState;
+use sheetflow::simulation::Simulation;
+
+/// The small steady case, settled (each rank builds and settles it alike).
+fn settled_small_case() -> Simulation {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/small/steady_sheetflow.toml");
+    let loaded = case::load(&path, &[]).expect("the small steady case loads");
+    let mut simulation = Simulation::from_case(&loaded, None).expect("it builds");
+    simulation.settle().unwrap();
+    simulation
+}
+
+/// Every grain of a decomposed simulation, sorted by id, on every rank.
+fn gathered(simulation: &Simulation, comm: &dyn Communicator) -> Vec<GrainState> {
+    let model = &simulation.model;
+    let (slabs, dem) = (model.slabs.as_ref().unwrap(), model.dem.as_ref().unwrap());
+    slabs.gather(dem, comm)
+}
+
+/// The x velocity field of the fluid.
+fn fluid_velocity(simulation: &Simulation) -> Vec<f64> {
+    simulation.model.fluid.velocity[0].clone()
+}
+
+#[test]
+fn the_small_steady_case_follows_the_same_trajectory_on_1_2_and_4_ranks() {
+    let steps = 20;
+    let mut undivided = settled_small_case();
+    let target = undivided.model.fluid.time + 1.0;
+    for _ in 0..steps {
+        undivided.step_towards(target).unwrap();
+    }
+    let dem = undivided.model.dem.as_ref().unwrap();
+    let mut expected: Vec<GrainState> = (0..dem.particles.len())
+        .map(|i| dem.grain_state(i))
+        .collect();
+    expected.sort_by_key(|grain| grain.id);
+    let expected_fluid = fluid_velocity(&undivided);
+    let largest_speed = expected_fluid.iter().fold(0.0f64, |m, u| m.max(u.abs()));
+    let moved = expected
+        .iter()
+        .map(|grain| grain.velocity.iter().map(|v| v * v).sum::<f64>().sqrt())
+        .fold(0.0, f64::max);
+    println!("fastest grain {moved:.3e} m/s, fastest fluid {largest_speed:.3e} m/s");
+    assert!(
+        moved > 1e-3 && largest_speed > 5e-3,
+        "grains and fluid move"
+    );
+    for ranks in [1, 2, 4] {
+        let results = ThreadRanks::run(ranks, |comm| {
+            let mut simulation = settled_small_case();
+            simulation.model.decompose(comm);
+            for _ in 0..steps {
+                simulation.step_towards_on(target, comm).unwrap();
+            }
+            (gathered(&simulation, comm), fluid_velocity(&simulation))
+        });
+        let (grains, fluid) = &results[0];
+        assert_eq!(
+            grains.len(),
+            expected.len(),
+            "{ranks} ranks keep every grain"
+        );
+        let separation = grains
+            .iter()
+            .zip(&expected)
+            .map(|(a, b)| {
+                assert_eq!(a.id, b.id);
+                let d: f64 = (0..3)
+                    .map(|k| (a.position[k] - b.position[k]).powi(2))
+                    .sum();
+                d.sqrt() / (2.0 * b.radius)
+            })
+            .fold(0.0, f64::max);
+        let fluid_difference = fluid
+            .iter()
+            .zip(&expected_fluid)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+            / largest_speed;
+        println!(
+            "{ranks} rank(s): grains within {separation:.2e} D, fluid within {fluid_difference:.2e}"
+        );
+        assert!(separation < 1e-10, "{ranks} ranks: {separation:e} D");
+        assert!(
+            fluid_difference < 1e-10,
+            "{ranks} ranks: fluid {fluid_difference:e}"
+        );
+        for (other, _) in results.iter().enumerate().skip(1) {
+            assert!(
+                results[other].1 == *fluid,
+                "rank {other} holds another fluid"
+            );
+        }
+    }
+}
+
+#[test]
+fn momentum_of_fluid_and_grains_is_kept_on_2_ranks() {
+    let file = grain_file("decomposed");
+    let acceleration = 0.5;
+    let size = [4.8e-3, 4.8e-3, 9.6e-3];
+    let case = TestCase::periodic_box(size, [4, 4, 8], "free_slip", "free_slip")
+        .constant_forcing(acceleration)
+        .grains_from(&file, 3e-4)
+        .set("contact.friction", 0.3)
+        .set("coupling.drag", "koch_hill")
+        .set("coupling.added_mass", 0.5)
+        .set("coupling.lift", true)
+        .set("coupling.kernel_width", 0.0)
+        .time(0.02, 5e-4);
+    let text = case.text();
+    let errors = ThreadRanks::run(2, |comm| {
+        let mut simulation = common::simulation(&text);
+        simulation.model.decompose(comm);
+        let driving =
+            simulation.model.fluid.parameters.density * acceleration * size.iter().product::<f64>();
+        let total = |simulation: &Simulation| {
+            let dem = simulation.model.dem.as_ref().unwrap();
+            let mut grains = dem.particles.momentum();
+            comm.sum(&mut grains);
+            let owed = simulation.model.coupling.as_ref().unwrap().owed_momentum();
+            let fluid = [0, 1].map(|axis| fluid_momentum(simulation, axis));
+            (
+                [0, 1].map(|axis| fluid[axis] + grains[axis] + owed[axis]),
+                grains,
+            )
+        };
+        let (start, _) = total(&simulation);
+        let mut worst: f64 = 0.0;
+        let mut exchanged: f64 = 0.0;
+        for _ in 0..40 {
+            simulation.step_towards_on(0.02, comm).unwrap();
+            let (measured, grains) = total(&simulation);
+            let time = simulation.model.fluid.time;
+            exchanged = exchanged.max(grains[0].abs());
+            for axis in 0..2 {
+                let expected = start[axis] + if axis == 0 { driving * time } else { 0.0 };
+                let scale = driving * time;
+                worst = worst.max((measured[axis] - expected).abs() / scale);
+            }
+        }
+        (worst, exchanged)
+    });
+    for (rank, (worst, exchanged)) in errors.iter().enumerate() {
+        println!("rank {rank}: momentum off by at most {worst:.2e} of the driving impulse");
+        assert!(*worst < 1e-10, "rank {rank}: {worst:e}");
+        assert!(*exchanged > 0.0, "the grains gained momentum");
+    }
+}
