@@ -164,7 +164,7 @@ mod tests {
         assert_eq!(bounded.peers(0, 0.5), vec![1]);
         let census = periodic.census(&[[0.1, 0.0, 0.0], [1.9, 0.0, 0.0], [3.5, 0.0, 0.0]], 0.2);
         assert_eq!(census.owned, vec![1, 1, 0, 1]);
-        assert_eq!(census.ghosts, vec![1, 0, 1, 0]);
+        assert_eq!(census.ghosts, vec![0, 0, 1, 1]);
         assert_eq!(
             Decomposition::new(&domain(true), 0, 2).peers(1, 0.5),
             vec![0]

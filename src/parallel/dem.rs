@@ -4,13 +4,14 @@
 //! the DEM alone.
 //!
 //! One step of `dt`:
-//! 1. kick, drift and predicted velocity of every local grain ([`DemModel::begin_step`]);
+//! 1. kick, drift and predicted velocity of every local grain (fused with the end of the step
+//!    before, [`DemModel::advance_with`]);
 //! 2. the ghosts' position, velocity and spin from their owners (9 values a ghost);
 //! 3. if the rebuild test (`particles::skin`) fails on any rank, over its grains and ghosts
 //!    after the refresh, or (the DEM alone) an owned grain lies more than a halo outside its
 //!    slab: migration (the DEM alone) or new ghosts (coupled), and a new neighbour list, on
 //!    every rank;
-//! 4. forces and the final kick ([`DemModel::end_step`]).
+//! 4. forces and the final kick.
 //!
 //! Coupled to a fluid, the coupling's per-grain arrays of one fluid step follow the owned
 //! grains in their order, so grains change owner only between fluid steps
@@ -114,18 +115,16 @@ impl Slabs {
     /// `count` steps of `dt` (s) of the DEM alone, every rank together; grains change owner
     /// at the list builds.
     pub fn advance(&mut self, model: &mut DemModel, dt: f64, count: u64, comm: &dyn Communicator) {
-        model.prepare_first_step();
-        for _ in 0..count {
-            model.begin_step(dt);
+        model.advance_with(dt, count, &mut |model| {
             self.refresh_ghosts(model, comm);
-            let stale_here = model.list_needs_rebuild() || self.some_grain_drifted(model);
+            let stale_here =
+                model.list_needs_rebuild_from(self.owned) || self.some_grain_drifted(model);
             if self.all_agree(stale_here, comm) {
                 let histories = model.histories_by_id();
                 let (owned, histories) = self.leave_and_arrive(model, histories, comm);
                 self.take_ghosts(model, owned, &histories, 0.0, comm);
             }
-            model.end_step(dt);
-        }
+        });
     }
 
     /// `count` DEM sub-steps of `dt` (s) of a coupled step: the ghosts are taken first and
@@ -141,18 +140,15 @@ impl Slabs {
         let histories = self.held.take().unwrap_or_default();
         let owned = self.owned_states(model);
         self.take_ghosts(model, owned, &histories, 0.0, comm);
-        model.prepare_first_step();
-        for _ in 0..count {
-            model.begin_step(dt);
+        model.advance_with(dt, count, &mut |model| {
             self.refresh_ghosts(model, comm);
-            if self.all_agree(model.list_needs_rebuild(), comm) {
+            if self.all_agree(model.list_needs_rebuild_from(self.owned), comm) {
                 let drift = comm.max(self.largest_drift(model));
                 let histories = model.histories_by_id();
                 let owned = self.owned_states(model);
                 self.take_ghosts(model, owned, &histories, drift, comm);
             }
-            model.end_step(dt);
-        }
+        });
         self.shed_ghosts(model);
     }
 

@@ -1,15 +1,13 @@
 //! What a domain decomposition (`crate::parallel`) needs of a [`DemModel`]: the whole state of
 //! one grain as a record that can travel to another process, a model rebuilt from such records,
-//! the tangential histories of its pairs keyed by the grains' ids, and a velocity-Verlet step
-//! in two halves so that ghost grains can be refreshed between the drift and the forces.
+//! and the tangential histories of its pairs keyed by the grains' ids (the steps that refresh
+//! ghosts between the drift and the forces are [`DemModel::advance_with`]).
 //!
 //! A record is a flat run of `f64` (ids and counts as their bit patterns), so that every
 //! message between ranks is one buffer of one type.
 
 use std::collections::HashMap;
-use std::time::Instant;
 
-use super::force_loop::Ending;
 use super::{DemModel, FluidLoad, Particles};
 
 /// The state of one grain: the particle's arrays, the model's per-grain arrays and, when
@@ -239,35 +237,6 @@ impl DemModel {
     /// The nonzero tangential histories of the listed pairs, keyed by [`pair_key`].
     pub fn histories_by_id(&self) -> HashMap<(u64, u64), [f64; 3]> {
         self.neighbours.histories_by_id(&self.particles)
-    }
-
-    /// Forces of the present state, before the first step (the list is built when missing).
-    pub fn prepare_first_step(&mut self) {
-        if !self.forces_current {
-            if self.neighbours.reference_positions().len() != self.particles.len() {
-                self.build_list();
-            }
-            self.compute_forces(0.0, Ending::Plain);
-        }
-    }
-
-    /// The first half of a velocity-Verlet step of `dt` (s): kick, drift and predicted velocity
-    /// (see [`DemModel::step`]). The forces must be current ([`DemModel::prepare_first_step`]).
-    pub fn begin_step(&mut self, dt: f64) {
-        let start = Instant::now();
-        self.kick_drift_predict(dt);
-        self.times.integration += start.elapsed().as_secs_f64();
-    }
-
-    /// The second half: forces at the new positions and the final kick. Together with
-    /// [`DemModel::begin_step`] this is one [`DemModel::step`], bit for bit, when the list is
-    /// kept valid in between.
-    pub fn end_step(&mut self, dt: f64) {
-        std::mem::swap(&mut self.particles.force, &mut self.previous_force);
-        std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
-        self.compute_forces(dt, Ending::Kick);
-        self.time += dt;
-        self.steps += 1;
     }
 }
 

@@ -559,6 +559,22 @@ impl DemModel {
     /// between two steps one pass over the grains ends the first (the final kick) and begins
     /// the next (kick, drift, prediction), where separate steps make two.
     pub fn advance(&mut self, dt: f64, count: u64) {
+        self.advance_with(dt, count, &mut |model| {
+            let start = Instant::now();
+            let stale = model.list_is_stale();
+            model.times.integration += start.elapsed().as_secs_f64();
+            if stale {
+                model.build_list();
+            }
+        });
+    }
+
+    /// [`DemModel::advance`] with `between` run after each drift, before the forces, in place
+    /// of the list test: it must leave a list that is valid for the positions it leaves (a
+    /// decomposed model refreshes its ghosts there and rebuilds with the other ranks,
+    /// `crate::parallel`). The step's record for the rebuild test is in the model
+    /// ([`DemModel::list_needs_rebuild_from`]).
+    pub fn advance_with(&mut self, dt: f64, count: u64, between: &mut dyn FnMut(&mut DemModel)) {
         for step in 0..count {
             if step == 0 {
                 if !self.forces_current {
@@ -569,12 +585,7 @@ impl DemModel {
                 self.kick_drift_predict(dt);
                 self.times.integration += start.elapsed().as_secs_f64();
             }
-            let start = Instant::now();
-            let stale = self.list_is_stale();
-            self.times.integration += start.elapsed().as_secs_f64();
-            if stale {
-                self.build_list();
-            }
+            between(self);
             std::mem::swap(&mut self.particles.force, &mut self.previous_force);
             std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
             let ending = if step + 1 < count {
@@ -598,6 +609,13 @@ impl DemModel {
     /// recorded afresh from the present positions (the step's own record, made during the
     /// drift, misses positions changed since, such as ghosts refreshed by their owners).
     pub fn list_needs_rebuild(&mut self) -> bool {
+        self.list_needs_rebuild_from(0)
+    }
+
+    /// [`DemModel::list_needs_rebuild`] with the record made afresh only for the chunks from
+    /// the one that holds grain `first` on; the earlier chunks keep the record their drift made
+    /// this step (a decomposed model's owned grains come first, its refreshed ghosts after).
+    pub fn list_needs_rebuild_from(&mut self, first: usize) -> bool {
         if self.neighbours.reference_positions().len() != self.particles.len() {
             return true;
         }
@@ -611,6 +629,7 @@ impl DemModel {
         self.slab_scratch
             .par_iter_mut()
             .enumerate()
+            .skip(first / CHUNK)
             .for_each(|(chunk, slabs)| {
                 slabs.clear();
                 let grains = chunk * CHUNK..((chunk + 1) * CHUNK).min(position.len());
