@@ -678,8 +678,12 @@ fn bench(
                 sheetflow::bench::ranks::messages(world);
                 Ok(())
             }
+            Some("coupled") => {
+                sheetflow::bench::coupled_on(&mut { print }, world);
+                Ok(())
+            }
             _ => Err(format!(
-                "on {} ranks `bench` runs `dem`, `ranks` and `messages` only",
+                "on {} ranks `bench` runs `dem`, `coupled`, `ranks` and `messages` only",
                 world.size()
             )),
         };

@@ -10,6 +10,7 @@ use crate::fluid::turbulence::{Turbulence, TurbulenceConstants};
 use crate::fluid::{FluidModel, FluidParameters};
 use crate::forcing::{BodyForce, Forcing};
 use crate::grid::{BoundaryKind, Grid};
+use crate::parallel::{Communicator, SingleProcess};
 use crate::particles::bed::{self, Random, SizeDistribution};
 use crate::particles::contact::dot;
 use crate::particles::contact::{ContactModel, LinearSpringDashpot};
@@ -369,6 +370,12 @@ pub fn dem(report: &mut dyn FnMut(&BenchResult), largest: usize) {
 /// with everything in it (porosity, exchange, projection, DEM sub-steps) and the DEM
 /// particle-steps per second of wall time.
 pub fn coupled(report: &mut dyn FnMut(&BenchResult)) {
+    coupled_on(report, &SingleProcess);
+}
+
+/// [`coupled`] on the ranks of `comm`, the grains in slabs along x (`crate::parallel`); rank 0
+/// reports, with the slowest rank's wall time.
+pub fn coupled_on(report: &mut dyn FnMut(&BenchResult), comm: &dyn Communicator) {
     let dem = settled_tile();
     let wall = BoundaryKind::NoSlip {
         wall_velocity: [0.0; 3],
@@ -400,10 +407,13 @@ pub fn coupled(report: &mut dyn FnMut(&BenchResult)) {
     let dt = COUPLED_FLUID_STEP;
     let count = dem.particles.len();
     let mut simulation = coupled_simulation(fluid, dem, 1.0, 1.0 / 50.0);
+    if comm.size() > 1 {
+        simulation.model.decompose(comm);
+    }
     let step = |simulation: &mut Simulation| {
         let target = simulation.model.fluid.time + dt;
         simulation
-            .step_towards(target)
+            .step_towards_on(target, comm)
             .expect("the coupled benchmark steps");
     };
     for _ in 0..3 {
@@ -416,12 +426,20 @@ pub fn coupled(report: &mut dyn FnMut(&BenchResult)) {
     for _ in 0..steps {
         step(&mut simulation);
     }
-    let wall_seconds = start.elapsed().as_secs_f64();
+    let wall_seconds = comm.max(start.elapsed().as_secs_f64());
     let substeps = (dem_steps(&simulation) - first) / steps;
+    if comm.rank() != 0 {
+        return;
+    }
+    let ranks = if comm.size() > 1 {
+        format!(" ranks={}", comm.size())
+    } else {
+        String::new()
+    };
     report(&BenchResult {
         name: "coupled".into(),
         cells: grid.n,
-        label: format!("case=settled_bed_in_water dem_substeps={substeps}"),
+        label: format!("case=settled_bed_in_water{ranks} dem_substeps={substeps}"),
         threads: rayon::current_num_threads(),
         steps,
         wall_seconds,
