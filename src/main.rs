@@ -145,13 +145,15 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let world = world();
     let several_ranks = (world.size() > 1).then_some(world.size());
-    if several_ranks.is_some()
-        && !matches!(cli.command, Command::Bench { .. } | Command::Check { .. })
-    {
+    let on_ranks = matches!(
+        cli.command,
+        Command::Bench { .. } | Command::Check { .. } | Command::Run { .. }
+    );
+    if several_ranks.is_some() && !on_ranks {
         if world.rank() == 0 {
             eprintln!(
-                "error: on {} ranks sheetflow runs `bench` and `check` only; a coupled run on \
-                 several ranks is not built yet (docs/parallel.md), so run it as one process",
+                "error: on {} ranks sheetflow runs `run`, `bench` and `check` only \
+                 (docs/parallel.md)",
                 world.size()
             );
         }
@@ -164,7 +166,7 @@ fn main() -> ExitCode {
             overrides,
             threads,
             restart,
-        } => on_threads(threads, || run(&case, out, &overrides, restart)),
+        } => on_threads(threads, || run(&case, out, &overrides, restart, &*world)),
         Command::Check {
             case,
             overrides,
@@ -203,6 +205,7 @@ fn main() -> ExitCode {
                         Some(directory.to_path_buf()),
                         &[],
                         restart.then(|| directory.to_path_buf()),
+                        &SingleProcess,
                     )
                     .map_err(|failure| failure.message)
                 };
@@ -290,6 +293,32 @@ fn load(path: &Path, overrides: &[String]) -> Result<LoadedCase, String> {
     })
 }
 
+/// A rank other than 0 of `run`: the same model without outputs, decomposed, stepping with
+/// the others.
+fn run_follower(
+    loaded: &LoadedCase,
+    state: Option<SimulationState>,
+    world: &dyn Communicator,
+) -> Result<(), Failure> {
+    let mut simulation = Simulation::from_case(loaded, None).map_err(|error| error.to_string())?;
+    match state {
+        Some(state) => simulation
+            .restore(state)
+            .map_err(|error| format!("cannot continue from the checkpoint: {error}"))?,
+        None => {
+            simulation
+                .settle()
+                .map_err(|error| format!("settling stopped: {error}"))?;
+        }
+    }
+    simulation.model.decompose(world);
+    catch_signals(&mut simulation)?;
+    simulation
+        .run_on(world, &mut |_| {})
+        .map(|_| ())
+        .map_err(|error| Failure::from(format!("rank {}: run stopped: {error}", world.rank())))
+}
+
 /// The case and, for a restart, the checkpointed state to continue from.
 fn load_run(
     path: &Path,
@@ -369,16 +398,22 @@ fn settle(simulation: &mut Simulation) -> Result<(), String> {
     Ok(())
 }
 
+/// `sheetflow run`: on one process, or on the ranks of `world` (rank 0 writes the outputs and
+/// prints; every rank reads the case and the checkpoint).
 fn run(
     path: &Path,
     out: Option<PathBuf>,
     overrides: &[String],
     restart: Option<PathBuf>,
+    world: &dyn Communicator,
 ) -> Result<(), Failure> {
     let (loaded, state) = load_run(path, overrides, restart.as_deref())?;
     let directory = out
         .or_else(|| restart.clone())
         .unwrap_or_else(|| Path::new("runs").join(&loaded.stem));
+    if world.rank() != 0 {
+        return run_follower(&loaded, state, world);
+    }
     let derived = case::derive(&loaded.case);
     for warning in case::warnings(&loaded.case) {
         eprintln!("warning: {warning}");
@@ -427,6 +462,14 @@ fn run(
         }
         None => settle(&mut simulation)?,
     }
+    if world.size() > 1 {
+        simulation.model.decompose(world);
+        eprintln!(
+            "ranks: {}, slabs along x, {} thread(s) each",
+            world.size(),
+            rayon::current_num_threads()
+        );
+    }
     catch_signals(&mut simulation)?;
     let terminal = std::io::stderr().is_terminal();
     let bar = terminal.then(|| {
@@ -458,7 +501,7 @@ fn run(
             }
         }
     };
-    let summary = simulation.run(&mut report);
+    let summary = simulation.run_on(world, &mut report);
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }

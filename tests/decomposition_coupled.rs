@@ -168,3 +168,63 @@ fn momentum_of_fluid_and_grains_is_kept_on_2_ranks() {
         assert!(*exchanged > 0.0, "the grains gained momentum");
     }
 }
+
+/// The small steady case for 20 fluid steps, written by `Simulation::run_on` on 2 ranks (rank 0
+/// holds the outputs and gathers the grains for each; the other follows its decisions): the
+/// same `particles_final.csv` as one process within 1e-10 D, and the same `series.csv` within
+/// 1e-7 relative in every column but the wall time and the largest divergence (round-off,
+/// 1e-12 s^-1, of either run).
+#[test]
+fn a_run_on_2_ranks_writes_the_outputs_of_one_process() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/small/steady_sheetflow.toml");
+    let overrides = [String::from("time.end=0.01")];
+    let loaded = case::load(&path, &overrides).expect("the small steady case loads");
+    let one = common::scratch("decomposed_run", "one");
+    let two = common::scratch("decomposed_run", "two");
+    let mut simulation = Simulation::from_case(&loaded, Some(&one)).unwrap();
+    simulation.settle().unwrap();
+    simulation.run(&mut |_| {}).unwrap();
+    ThreadRanks::run(2, |comm| {
+        let directory = (comm.rank() == 0).then_some(two.as_path());
+        let mut simulation = Simulation::from_case(&loaded, directory).unwrap();
+        simulation.settle().unwrap();
+        simulation.model.decompose(comm);
+        simulation.run_on(comm, &mut |_| {}).unwrap();
+    });
+    let grains = |directory: &Path| {
+        let table = common::SeriesTable::read(&directory.join("particles_final.csv"));
+        let ids = table.column("id");
+        let mut rows: Vec<(u64, [f64; 3])> = (0..ids.len())
+            .map(|k| {
+                let at = |name: &str| table.column(name)[k];
+                (ids[k] as u64, [at("x"), at("y"), at("z")])
+            })
+            .collect();
+        rows.sort_by_key(|row| row.0);
+        rows
+    };
+    let (a, b) = (grains(&one), grains(&two));
+    assert_eq!(a.len(), b.len());
+    let separation = a
+        .iter()
+        .zip(&b)
+        .map(|((_, p), (_, q))| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt() / 5e-4)
+        .fold(0.0, f64::max);
+    assert!(separation < 1e-10, "{separation:e} D");
+    let (a, b) = (
+        common::SeriesTable::read(&one.join("series.csv")),
+        common::SeriesTable::read(&two.join("series.csv")),
+    );
+    for name in a.names() {
+        if name == "wall_time" || name == "max_divergence" {
+            continue;
+        }
+        for (x, y) in a.column(name).iter().zip(b.column(name)) {
+            if x.is_nan() && y.is_nan() {
+                continue; // a diagnostic undefined at the start in both runs
+            }
+            let scale = x.abs().max(y.abs()).max(1e-30);
+            assert!((x - y).abs() <= 1e-7 * scale, "{name}: {x} against {y}");
+        }
+    }
+}

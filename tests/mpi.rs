@@ -94,32 +94,88 @@ fn a_sheared_bed_follows_the_same_trajectory_on_1_2_and_4_mpi_ranks() {
     std::fs::remove_dir_all(&directory).ok();
 }
 
-/// On several ranks `run` refuses with a message that says what is missing, before any rank
-/// writes anything.
+/// The grains of a run's `particles_final.csv`, by id.
+fn final_positions(directory: &Path) -> Vec<(u64, [f64; 3])> {
+    let text = std::fs::read_to_string(directory.join("particles_final.csv")).expect("written");
+    let mut grains: Vec<(u64, [f64; 3])> = text
+        .lines()
+        .skip(1)
+        .map(|line| {
+            let fields: Vec<&str> = line.split(',').collect();
+            let value = |k: usize| fields[k].parse::<f64>().expect("a number");
+            (
+                fields[0].parse().expect("an id"),
+                [value(1), value(2), value(3)],
+            )
+        })
+        .collect();
+    grains.sort_by_key(|grain| grain.0);
+    grains
+}
+
+/// The largest distance between the same grain of two runs, in diameters of 0.5 mm.
+fn largest_separation(a: &[(u64, [f64; 3])], b: &[(u64, [f64; 3])]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|((id, p), (other, q))| {
+            assert_eq!(id, other);
+            (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt() / 5e-4
+        })
+        .fold(0.0, f64::max)
+}
+
+fn sheetflow_run(ranks: Option<usize>, arguments: &[&str]) {
+    let binary = env!("CARGO_BIN_EXE_sheetflow");
+    let mut command = match ranks {
+        None => Command::new(binary),
+        Some(count) => {
+            let mut command = Command::new("mpirun");
+            command.args(["--oversubscribe", "-np", &count.to_string(), binary]);
+            command
+        }
+    };
+    let output = command
+        .args(["run", "cases/small/steady_sheetflow.toml", "--threads", "1"])
+        .args(arguments)
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .output()
+        .expect("the run starts");
+    assert!(
+        output.status.success(),
+        "{ranks:?} ranks: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+/// `mpirun -np 2 sheetflow run` of the small steady case for 20 fluid steps writes the grains
+/// of the one-process run within 1e-10 D; a run stopped half way on 2 ranks and continued from
+/// its checkpoint on 2 and on 4 ranks ends where the run that went through ends.
 #[test]
-fn a_coupled_run_on_two_ranks_says_it_is_not_built() {
+fn a_coupled_run_on_mpi_ranks_matches_one_process_and_restarts_on_any_rank_count() {
     if Command::new("mpirun").arg("--version").output().is_err() {
         println!("skipped: no mpirun on the PATH");
         return;
     }
-    let output = Command::new("mpirun")
-        .args([
-            "--oversubscribe",
-            "-np",
-            "2",
-            env!("CARGO_BIN_EXE_sheetflow"),
-        ])
-        .args(["run", "cases/small/steady_sheetflow.toml", "--out"])
-        .arg(std::env::temp_dir().join("sheetflow_mpi_refused"))
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .output()
-        .expect("mpirun starts");
-    assert!(!output.status.success());
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(
-        stderr.contains("a coupled run on several ranks is not built yet"),
-        "{stderr}"
-    );
-    assert!(!std::env::temp_dir().join("sheetflow_mpi_refused").exists());
+    let directory = std::env::temp_dir().join(format!("sheetflow_mpi_run_{}", std::process::id()));
+    let out = |name: &str| directory.join(name).to_str().unwrap().to_string();
+    sheetflow_run(None, &["--out", &out("one"), "--set", "time.end=0.01"]);
+    sheetflow_run(Some(2), &["--out", &out("two"), "--set", "time.end=0.01"]);
+    let one = final_positions(&directory.join("one"));
+    let separation = largest_separation(&final_positions(&directory.join("two")), &one);
+    println!("2 MPI ranks against one process: {separation:.2e} D");
+    assert!(separation < 1e-10, "{separation:e} D");
+    for ranks in [2, 4] {
+        let name = format!("restarted_{ranks}");
+        sheetflow_run(Some(2), &["--out", &out(&name), "--set", "time.end=0.005"]);
+        sheetflow_run(
+            Some(ranks),
+            &["--restart", &out(&name), "--set", "time.end=0.01"],
+        );
+        let separation = largest_separation(&final_positions(&directory.join(&name)), &one);
+        println!("stopped on 2 ranks, continued on {ranks}: {separation:.2e} D");
+        assert!(separation < 1e-10, "{ranks} ranks: {separation:e} D");
+    }
+    std::fs::remove_dir_all(&directory).ok();
 }

@@ -118,6 +118,14 @@ pub struct CouplingState {
     clamped_cells: usize,
 }
 
+/// The coupling's per-grain arrays of one fluid step ([`Coupling::take_grain_arrays`]).
+pub struct GrainArrays {
+    anchor: Vec<[f64; 3]>,
+    fluid_velocity_before: Vec<[f64; 3]>,
+    velocity_before: Vec<[f64; 3]>,
+    grain_porosity: Vec<f64>,
+}
+
 /// Volume of a sphere of radius r.
 fn sphere_volume(radius: f64) -> f64 {
     4.0 / 3.0 * std::f64::consts::PI * radius.powi(3)
@@ -171,6 +179,27 @@ impl Coupling {
         self.previous_porosity = state.previous_porosity;
         self.clamped_cells = state.clamped_cells;
         Ok(())
+    }
+
+    /// Take the per-grain arrays of the last fluid step out (they are made afresh at the next
+    /// one), for a checkpoint of a model whose grains are not this coupling's
+    /// (`Simulation::on_whole`).
+    pub fn take_grain_arrays(&mut self) -> GrainArrays {
+        self.stencils.clear();
+        GrainArrays {
+            anchor: std::mem::take(&mut self.anchor),
+            fluid_velocity_before: std::mem::take(&mut self.fluid_velocity_before),
+            velocity_before: std::mem::take(&mut self.velocity_before),
+            grain_porosity: std::mem::take(&mut self.grain_porosity),
+        }
+    }
+
+    /// Put back what [`Coupling::take_grain_arrays`] took.
+    pub fn put_grain_arrays(&mut self, arrays: GrainArrays) {
+        self.anchor = arrays.anchor;
+        self.fluid_velocity_before = arrays.fluid_velocity_before;
+        self.velocity_before = arrays.velocity_before;
+        self.grain_porosity = arrays.grain_porosity;
     }
 
     /// A coupling over `grid`.

@@ -56,6 +56,9 @@ pub struct Slabs {
     ghosts: Vec<Range<usize>>,
     /// The pair histories while the ghosts are shed (between the fluid steps of a coupled run).
     held: Option<Histories>,
+    /// The undivided model's contact statistics and step count when it was cut: every rank's
+    /// statistics are those of all grains until its next force evaluation.
+    statistics_when_cut: (ContactStatistics, u64),
     /// Messages and values sent so far, and the grains that changed owner.
     pub traffic: Traffic,
 }
@@ -96,6 +99,7 @@ impl Slabs {
             sends: Vec::new(),
             ghosts: Vec::new(),
             held: None,
+            statistics_when_cut: (model.statistics, model.steps),
             traffic: Traffic::default(),
         };
         slabs.take_ghosts(model, sorted(owned), &histories, 0.0, comm);
@@ -162,6 +166,7 @@ impl Slabs {
         self.sends.clear();
         self.ghosts.clear();
         model.set_grains(&owned);
+        model.counted_grains = Some(self.owned);
         self.held = Some(histories);
     }
 
@@ -216,8 +221,13 @@ impl Slabs {
         }
         let mut whole = model.clone();
         whole.replace_grains(&grains, &histories);
-        // This rank's count of its own contacts; the next force evaluation counts them all.
-        whole.statistics = ContactStatistics::default();
+        whole.counted_grains = None;
+        let (cut, steps) = self.statistics_when_cut;
+        whole.statistics = if model.steps == steps {
+            cut
+        } else {
+            whole_statistics(&model.statistics, comm)
+        };
         whole
     }
 
@@ -406,6 +416,7 @@ impl Slabs {
         self.traffic.rebuilds += 1;
         self.traffic.seconds += start.elapsed().as_secs_f64();
         model.replace_grains(&grains, histories);
+        model.counted_grains = Some(self.owned);
     }
 
     fn count_sent(&mut self, messages: &[Vec<f64>]) {
@@ -451,6 +462,21 @@ impl DecomposedDem {
     /// The whole model, on every rank ([`Slabs::gather_model`]).
     pub fn gather_model(&self, comm: &dyn Communicator) -> DemModel {
         self.slabs.gather_model(&self.model, comm)
+    }
+}
+
+/// The contact statistics of all ranks from each rank's own (`DemModel::counted_grains`):
+/// counts and the walls' force summed in rank order, the largest overlap.
+fn whole_statistics(own: &ContactStatistics, comm: &dyn Communicator) -> ContactStatistics {
+    let [x, y, z] = own.wall_force;
+    let mut sums = [own.pair_contacts as f64, own.wall_contacts as f64, x, y, z];
+    comm.sum(&mut sums);
+    let [pairs, walls, x, y, z] = sums;
+    ContactStatistics {
+        pair_contacts: pairs as usize,
+        wall_contacts: walls as usize,
+        max_relative_overlap: comm.max(own.max_relative_overlap),
+        wall_force: [x, y, z],
     }
 }
 

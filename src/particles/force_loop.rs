@@ -110,6 +110,8 @@ pub(super) struct ForceLoop<'a, L, W> {
     pub(super) law: &'a L,
     pub(super) wall_law: &'a W,
     pub(super) dt: f64,
+    /// The contacts of grains `0..counted` (as a pair's owner) enter the statistics.
+    pub(super) counted: usize,
 }
 
 /// One chunk's delivered exchange impulse and the exchange force that adds to it, when coupled.
@@ -316,10 +318,12 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
             let partner = batch.partner[lane] as usize;
             let (mut force, owner_torque_lane, mut partner_torque) = batch.loads_of(lane);
             let touching = batch.touching[lane];
-            statistics.pair_contacts += touching as usize;
-            statistics.max_relative_overlap = statistics
-                .max_relative_overlap
-                .max(batch.relative_overlap[lane]);
+            if first + owner < self.counted {
+                statistics.pair_contacts += touching as usize;
+                statistics.max_relative_overlap = statistics
+                    .max_relative_overlap
+                    .max(batch.relative_overlap[lane]);
+            }
             if !touching && let Some(lubrication) = self.lubrication {
                 force = lubrication
                     .force(self.particles, self.domain, first + owner, partner)
@@ -381,7 +385,9 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
         let (mut force, mut torque, mut counted) = (force, torque, *statistics);
         let owner = Grain::of(self.particles, i);
         self.walls(&owner, history, &mut force, &mut torque, &mut counted);
-        *statistics = counted;
+        if i < self.counted {
+            *statistics = counted;
+        }
         (force, torque)
     }
 

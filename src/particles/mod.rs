@@ -432,6 +432,10 @@ pub struct DemModel {
     /// Wall time per phase since the model was made or read (s).
     #[serde(skip)]
     pub times: DemTimes,
+    /// When set, only the contacts of grains `0..n` (a pair counted under its smaller id)
+    /// enter [`DemModel::statistics`]: a decomposed model's own grains, not its ghosts.
+    #[serde(skip)]
+    pub counted_grains: Option<usize>,
 }
 
 impl DemModel {
@@ -466,6 +470,7 @@ impl DemModel {
             slab_scratch: Vec::new(),
             slab_centres: Vec::new(),
             times: DemTimes::default(),
+            counted_grains: None,
         };
         model.update_inverse_mass();
         model
@@ -822,6 +827,7 @@ impl DemModel {
             law,
             wall_law,
             dt,
+            counted: self.counted_grains.unwrap_or(usize::MAX),
         };
         force
             .par_chunks_mut(CHUNK)

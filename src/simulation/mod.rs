@@ -606,18 +606,71 @@ impl Simulation {
 
     /// Write a checkpoint when one is due by simulated or wall-clock time (both schedules
     /// move on when either writes).
-    fn checkpoint_if_due(&mut self, clock: &Clock) -> Result<(), RunError> {
-        let Some(writers) = self.writers.as_mut() else {
-            return Ok(());
-        };
-        let due = writers.checkpoint_schedule.is_due(clock)
-            || writers.wall_checkpoint_schedule.is_due(clock);
-        if !due {
+    fn checkpoint_if_due(
+        &mut self,
+        clock: &Clock,
+        comm: &dyn Communicator,
+    ) -> Result<(), RunError> {
+        let due = self.writers.as_mut().is_some_and(|writers| {
+            let due = writers.checkpoint_schedule.is_due(clock)
+                || writers.wall_checkpoint_schedule.is_due(clock);
+            if due {
+                writers.checkpoint_schedule.advance(clock);
+                writers.wall_checkpoint_schedule.advance(clock);
+            }
+            due
+        });
+        if !agreed_flag(comm, due) {
             return Ok(());
         }
-        writers.checkpoint_schedule.advance(clock);
-        writers.wall_checkpoint_schedule.advance(clock);
-        self.write_checkpoint().map(|_| ())
+        self.on_whole(comm, |simulation| simulation.write_checkpoint().map(|_| ()))
+    }
+
+    /// Run `write` with the whole model in hand: on several ranks every rank sends its grains
+    /// to all (`Slabs::gather_model`), rank 0 writes with them in place of its own, and every
+    /// rank learns whether that failed. The coupling's per-grain arrays are recomputed at every
+    /// fluid step, so a checkpoint written this way holds none.
+    fn on_whole(
+        &mut self,
+        comm: &dyn Communicator,
+        write: impl FnOnce(&mut Simulation) -> Result<(), RunError>,
+    ) -> Result<(), RunError> {
+        let whole = match (&self.model.slabs, &self.model.dem) {
+            (Some(slabs), Some(dem)) if comm.size() > 1 => slabs.gather_model(dem, comm),
+            _ => return write(self),
+        };
+        let result = if comm.rank() == 0 {
+            let own = self.model.dem.replace(whole);
+            let arrays = self
+                .model
+                .coupling
+                .as_mut()
+                .map(Coupling::take_grain_arrays);
+            let result = write(self);
+            self.model.dem = own;
+            if let (Some(coupling), Some(arrays)) = (self.model.coupling.as_mut(), arrays) {
+                coupling.put_grain_arrays(arrays);
+            }
+            result
+        } else {
+            Ok(())
+        };
+        if comm.any(result.is_err()) {
+            return result.and(Err(RunError::Output(String::from(
+                "rank 0 could not write the outputs (its message is above)",
+            ))));
+        }
+        result
+    }
+
+    /// The stop of a run: on one process [`Simulation::fail`]; on several ranks the message
+    /// alone (the state that failed is spread over the ranks; the last periodic checkpoint
+    /// stands).
+    fn fail_on(&mut self, comm: &dyn Communicator, error: RunError) -> RunError {
+        if comm.size() == 1 {
+            return self.fail(error);
+        }
+        error
     }
 
     /// The largest advective rate sum_d |u_d|/h_d of the current state (1/s), cached per step.
@@ -677,9 +730,18 @@ impl Simulation {
         self.advective_rate = Some(rate);
         self.guard(rate, dt)?;
         if let Some(dem_step) = report.dem_step {
-            self.guard_particles(dem_step)?;
+            // Each rank guards its own grains; all stop together.
+            let verdict = self.guard_particles(dem_step);
+            if comm.size() > 1 && comm.any(verdict.is_err()) {
+                verdict?;
+                return Err(RunError::Unstable(String::from(
+                    "the grains of another rank failed a guard (its diagnosis is in that rank's \
+                     error output)",
+                )));
+            }
+            verdict?;
         }
-        self.integrate_period(dt)?;
+        self.integrate_period(dt, comm)?;
         Ok(dt)
     }
 
@@ -781,37 +843,61 @@ impl Simulation {
 
     /// Run to `end_time`, writing outputs; `report` is called about once a second of wall time.
     pub fn run(&mut self, report: &mut dyn FnMut(&Progress)) -> Result<RunSummary, RunError> {
+        self.run_on(&SingleProcess, report)
+    }
+
+    /// [`Simulation::run`] of a model decomposed over the ranks of `comm`
+    /// ([`CoupledModel::decompose`]), every rank together: rank 0 holds the outputs and decides
+    /// when they are due, the others follow its decisions and send it their grains for each
+    /// output (docs/parallel.md). The steps land on the same times on every rank.
+    pub fn run_on(
+        &mut self,
+        comm: &dyn Communicator,
+        report: &mut dyn FnMut(&Progress),
+    ) -> Result<RunSummary, RunError> {
         let start = Instant::now();
         let start_steps = self.model.fluid.steps;
         let start_dem_steps = self.model.dem.as_ref().map_or(0, |dem| dem.steps);
         let start_times = self.phase_times();
         let cells = self.model.fluid.grid.cell_count() as f64;
-        self.open_outputs()?;
+        self.on_whole(comm, Simulation::open_outputs)?;
         let mut last_report = Instant::now();
         let tolerance = 1e-12 * self.end_time.max(1.0);
         while self.model.fluid.time < self.end_time - tolerance {
             let (target, output_due) = self.next_target();
+            let [target, output_due] =
+                agreed_values(comm, [target, f64::from(u8::from(output_due))]);
+            let output_due = output_due != 0.0;
             let previous_speeds = output_due.then(|| diagnostics::cell_speeds(&self.model.fluid));
-            self.keep_last_good();
-            let dt = match self.step_towards(target) {
+            if comm.size() == 1 {
+                self.keep_last_good();
+            }
+            let dt = match self.step_towards_on(target, comm) {
                 Ok(dt) => dt,
-                Err(error) => return Err(self.fail(error)),
+                Err(error) => return Err(self.fail_on(comm, error)),
             };
             if let Some(previous) = previous_speeds {
                 let rate = diagnostics::convergence_rate(
                     &previous,
                     &diagnostics::cell_speeds(&self.model.fluid),
                 );
-                if let Err(error) = self.write_outputs(dt, rate, start.elapsed().as_secs_f64()) {
-                    return Err(self.fail(error));
+                let wall = start.elapsed().as_secs_f64();
+                if let Err(error) = self.on_whole(comm, |s| s.write_outputs(dt, rate, wall)) {
+                    return Err(self.fail_on(comm, error));
                 }
             }
-            if let Some(signal) = self.interrupted() {
-                let checkpoint = self.write_checkpoint()?;
+            let signal = self.interrupted().map_or(0.0, f64::from);
+            let signal = comm.max(signal);
+            if signal > 0.0 {
+                let mut written = None;
+                self.on_whole(comm, |s| {
+                    written = Some(s.write_checkpoint()?);
+                    Ok(())
+                })?;
                 return Err(RunError::Interrupted {
-                    signal,
+                    signal: signal as i32,
                     time: self.model.fluid.time,
-                    checkpoint,
+                    checkpoint: written.unwrap_or_default(),
                 });
             }
             let clock = Clock {
@@ -819,7 +905,7 @@ impl Simulation {
                 step: self.model.fluid.steps,
                 wall: start.elapsed().as_secs_f64(),
             };
-            self.checkpoint_if_due(&clock)?;
+            self.checkpoint_if_due(&clock, comm)?;
             if last_report.elapsed().as_secs_f64() >= 1.0 {
                 last_report = Instant::now();
                 let wall = start.elapsed().as_secs_f64();
@@ -833,8 +919,8 @@ impl Simulation {
                 });
             }
         }
-        if self.checkpoints_enabled() {
-            self.write_checkpoint()?;
+        if agreed_flag(comm, self.checkpoints_enabled()) {
+            self.on_whole(comm, |s| s.write_checkpoint().map(|_| ()))?;
         }
         let wall_seconds = start.elapsed().as_secs_f64();
         let steps = self.model.fluid.steps - start_steps;
@@ -844,8 +930,8 @@ impl Simulation {
             dem_steps: self.model.dem.as_ref().map_or(0, |dem| dem.steps) - start_dem_steps,
             phases: self.phase_times().since(&start_times, wall_seconds),
         };
-        if let Err(error) = self.write_final_outputs(&cost) {
-            return Err(self.fail(error));
+        if let Err(error) = self.on_whole(comm, |s| s.write_final_outputs(&cost)) {
+            return Err(self.fail_on(comm, error));
         }
         Ok(RunSummary {
             steps,
@@ -853,6 +939,20 @@ impl Simulation {
             cell_steps_per_second: steps as f64 * cells / wall_seconds.max(1e-9),
         })
     }
+}
+
+/// Rank 0's `values`, on every rank (the decisions rank 0 takes for all).
+fn agreed_values<const N: usize>(comm: &dyn Communicator, values: [f64; N]) -> [f64; N] {
+    if comm.size() == 1 {
+        return values;
+    }
+    let all = comm.all_gather(&values);
+    std::array::from_fn(|k| all[0][k])
+}
+
+/// Rank 0's `flag`, on every rank.
+fn agreed_flag(comm: &dyn Communicator, flag: bool) -> bool {
+    agreed_values(comm, [f64::from(u8::from(flag))])[0] != 0.0
 }
 
 /// The current in the column (m/s): the plane-averaged velocity of the top fluid layer less

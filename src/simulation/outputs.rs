@@ -16,6 +16,7 @@ use crate::formulae::Sediment;
 use crate::output::netcdf::{self, ProfileVariable};
 use crate::output::vtk::{self, CellArray};
 use crate::output::{Column, CsvSeries, write_atomic};
+use crate::parallel::Communicator;
 use crate::particles::bed;
 use crate::particles::{DemModel, Particles};
 
@@ -29,12 +30,21 @@ fn io_error(what: &str, error: std::io::Error) -> RunError {
 
 impl Simulation {
     /// Book the step into the period integrals; a completed period goes to `periods.csv`.
-    pub(super) fn integrate_period(&mut self, dt: f64) -> Result<(), RunError> {
+    pub(super) fn integrate_period(
+        &mut self,
+        dt: f64,
+        comm: &dyn Communicator,
+    ) -> Result<(), RunError> {
         let (Some(integrals), Some(dem)) = (&mut self.period_integrals, &self.model.dem) else {
             return Ok(());
         };
         let grid = &self.model.fluid.grid;
-        let transport = sediment::transport_rate(&dem.particles, grid.size[0] * grid.size[1]);
+        let mut transport = [sediment::transport_rate(
+            &dem.particles,
+            grid.size[0] * grid.size[1],
+        )];
+        comm.sum(&mut transport);
+        let [transport] = transport;
         let time = self.model.fluid.time;
         let free_stream = self
             .model

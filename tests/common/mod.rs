@@ -126,6 +126,11 @@ impl SeriesTable {
     }
 
     /// The column `name`, one value per row.
+    /// The column names, in file order.
+    pub fn names(&self) -> &[String] {
+        &self.header
+    }
+
     pub fn column(&self, name: &str) -> Vec<f64> {
         let index = self
             .header
