@@ -3,7 +3,8 @@
 //! Layout (docs/design.md §2): `case` reads and validates case files; `grid` is the staggered grid
 //! and its flag matrix; `fluid` the volume-averaged incompressible flow solver; `forcing` the
 //! driving body force a(t); `diagnostics` the derived flow quantities; `output` the file
-//! writers; `simulation` the time loop that joins them; `bench` the throughput benchmarks.
+//! writers; `simulation` the time loop that joins them; `parallel` the decomposition over
+//! processes (MPI ranks); `bench` the throughput benchmarks.
 //! Physics modules do no I/O and know no clock.
 
 pub mod bench;

@@ -7,6 +7,9 @@ use std::sync::{Arc, Condvar, Mutex};
 
 use super::Communicator;
 
+/// How long a rank waits for one message before it calls the run broken.
+const PATIENCE: std::time::Duration = std::time::Duration::from_secs(300);
+
 /// Mailboxes between every ordered pair of ranks: `boxes[from * size + to]`, first in, first
 /// out (as MPI orders the messages of one sender to one receiver).
 struct Mailboxes {
@@ -49,14 +52,27 @@ impl ThreadRanks {
         self.mail.arrived.notify_all();
     }
 
+    /// The next message from `from`. Ranks that called different collectives would wait for
+    /// ever; after [`PATIENCE`] the rank gives up with that diagnosis.
     fn receive(&self, from: usize) -> Vec<f64> {
         let slot = from * self.mail.size + self.rank;
+        let start = std::time::Instant::now();
         let mut boxes = self.mail.boxes.lock().expect("mailboxes poisoned");
         loop {
             if let Some(message) = boxes[slot].pop_front() {
                 return message;
             }
-            boxes = self.mail.arrived.wait(boxes).expect("mailboxes poisoned");
+            assert!(
+                start.elapsed() < PATIENCE,
+                "rank {} waited {PATIENCE:?} for rank {from}: the ranks did not call the same \
+                 collectives",
+                self.rank
+            );
+            (boxes, _) = self
+                .mail
+                .arrived
+                .wait_timeout(boxes, std::time::Duration::from_secs(1))
+                .expect("mailboxes poisoned");
         }
     }
 }
