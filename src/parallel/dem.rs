@@ -111,11 +111,6 @@ impl Slabs {
         self.owned
     }
 
-    /// The ranks this one exchanges ghosts with.
-    pub fn peers(&self) -> &[usize] {
-        &self.peers
-    }
-
     /// `count` steps of `dt` (s) of the DEM alone, every rank together; grains change owner
     /// at the list builds.
     pub fn advance(&mut self, model: &mut DemModel, dt: f64, count: u64, comm: &dyn Communicator) {
