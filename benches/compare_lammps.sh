@@ -5,22 +5,7 @@
 # This VM's timings scatter by up to 30 % from run to run (other guests on the host), so each
 # program is run REPS times, interleaved, and the best and the median rate of each are printed.
 set -euo pipefail
-here=$(cd "$(dirname "$0")/.." && pwd)
-peers="$here/../shared/peers"
-work=${1:-/tmp/sheetflow_vs_lammps}
-reps=${REPS:-3}
-mkdir -p "$work"
-cp "$peers"/lammps/*.lmp "$work"/
-cd "$here"
-cargo build --release --quiet
-sheetflow="$here/target/release/sheetflow"
-cd "$work"
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
-lammps_rate() { grep "^Loop time" "$1" | tail -1 | awk '{printf "%.4e\n", $9*$12/$4}'; }
-if [ ! -f bed.restart ]; then
-  python3 "$peers/gen_init.py" 20000 init.data
-  lmp -in in.settle.lmp -log log.settle > /dev/null
-fi
+source "$(dirname "$0")/peer_bed.sh" "${1:-}" /tmp/sheetflow_vs_lammps 3
 : > rates.txt
 for rep in $(seq "$reps"); do
   lmp -in in.bench.lmp -var nrun 3000 -log log.np1 > /dev/null

@@ -5,24 +5,9 @@
 # Needs: bash scripts/install-mpi.sh; apt-get install -y lammps python3.
 # Usage: REPS=2 bash benches/compare_mpi.sh [workdir]
 set -euo pipefail
-here=$(cd "$(dirname "$0")/.." && pwd)
-peers="$here/../shared/peers"
-work=${1:-/tmp/sheetflow_mpi}
-reps=${REPS:-2}
-mkdir -p "$work"
-cp "$peers"/lammps/*.lmp "$work"/
-cd "$here"
-cargo build --release --quiet --features mpi
-sheetflow="$here/target/release/sheetflow"
-cd "$work"
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
+FEATURES=mpi source "$(dirname "$0")/peer_bed.sh" "${1:-}" /tmp/sheetflow_mpi 2
 mpi="mpirun -np 2 --bind-to core"
-lammps_rate() { grep "^Loop time" "$1" | tail -1 | awk '{printf "%.4e\n", $9*$12/$4}'; }
 field() { awk -v key="$1" '{for (i = 1; i <= NF; i++) { split($i, kv, "="); if (kv[1] == key) print kv[2] }}'; }
-if [ ! -f bed.restart ]; then
-  python3 "$peers/gen_init.py" 20000 init.data
-  lmp -in in.settle.lmp -log log.settle > /dev/null
-fi
 : > rates.txt
 for rep in $(seq "$reps"); do
   lmp -in in.bench.lmp -var nrun 3000 -log log.np1 > /dev/null

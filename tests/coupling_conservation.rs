@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{TestCase, fluid_momentum, grain_file};
+use common::{COLLIDING_BOX, TestCase, colliding_grains_case, fluid_momentum};
 
 use sheetflow::simulation::Simulation;
 
@@ -58,24 +58,10 @@ fn momentum_is_conserved_with_turbulent_dispersion() {
 /// Run the colliding grains between free-slip walls under a body force, with `variant`'s keys
 /// on top, and check the momentum balance of fluid plus grains.
 fn momentum_is_conserved(variant: fn(TestCase) -> TestCase, name: &str) -> Simulation {
-    let file = grain_file(name);
     let acceleration = 0.5;
-    let case = TestCase::periodic_box(
-        [4.8e-3, 4.8e-3, 9.6e-3],
-        [4, 4, 8],
-        "free_slip",
-        "free_slip",
-    )
-    .constant_forcing(acceleration)
-    .grains_from(&file, 3e-4)
-    .set("contact.friction", 0.3)
-    .set("coupling.drag", "koch_hill")
-    .set("coupling.added_mass", 0.5)
-    .set("coupling.lift", true)
-    .set("coupling.kernel_width", 0.0)
-    .time(0.02, 5e-4);
+    let case = colliding_grains_case(name, acceleration);
     let mut simulation = variant(case).simulation();
-    let size = [4.8e-3, 4.8e-3, 9.6e-3];
+    let size = COLLIDING_BOX;
     let box_volume = size[0] * size[1] * size[2];
     let driving = simulation.model.fluid.parameters.density * acceleration * box_volume;
     let total = |s: &Simulation, axis| fluid_momentum(s, axis) + particle_momentum(s, axis);

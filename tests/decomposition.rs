@@ -29,6 +29,39 @@ fn law(normal_stiffness: f64) -> ContactModel {
     ))
 }
 
+/// A box of `size` (m), periodic in x and y, without walls.
+fn free_box(size: [f64; 3]) -> ParticleBox {
+    ParticleBox {
+        size,
+        periodic: [true, true],
+        bottom: None,
+        top: None,
+    }
+}
+
+/// `count` grains of 0.2 mm quartz at rest, placed at random without overlaps in `domain` with
+/// centres in `z_range` (m).
+fn random_grains(
+    domain: &ParticleBox,
+    count: usize,
+    z_range: [f64; 2],
+    random: &mut Random,
+) -> Particles {
+    let mut particles = Particles::default();
+    let sizes = SizeDistribution::Uniform(DIAMETER);
+    bed::random_insertion(
+        &mut particles,
+        domain,
+        &sizes,
+        DENSITY,
+        count,
+        z_range,
+        random,
+    )
+    .expect("the region holds the grains");
+    particles
+}
+
 /// A bed of 1500 grains of 0.2 mm settled on the floor of a 4 x 2 mm periodic box, then given a
 /// shear: every grain moves in x at 0.3 m/s per mm of height, so that grains cross the slab
 /// faces, collide and slide.
@@ -42,18 +75,7 @@ fn sheared_bed() -> DemModel {
         }),
         top: None,
     };
-    let mut particles = Particles::default();
-    let mut random = Random::new(91);
-    bed::random_insertion(
-        &mut particles,
-        &domain,
-        &SizeDistribution::Uniform(DIAMETER),
-        DENSITY,
-        1500,
-        [1.1e-4, 6e-3],
-        &mut random,
-    )
-    .expect("the region holds the grains");
+    let mut particles = random_grains(&domain, 1500, [1.1e-4, 6e-3], &mut Random::new(91));
     particles.sort_spatially(DIAMETER);
     let mut model = DemModel::new(particles, domain, law(10.0), 0.1 * DIAMETER);
     let dt = model.contact_time(0.0) / 10.0;
@@ -186,24 +208,9 @@ fn slabs_along_y_give_the_same_trajectory() {
 /// evaluated from the same inputs on both sides.
 #[test]
 fn momentum_and_grain_count_are_kept_on_4_ranks() {
-    let domain = ParticleBox {
-        size: [3e-3, 1.5e-3, 3e-3],
-        periodic: [true, true],
-        bottom: None,
-        top: None,
-    };
-    let mut particles = Particles::default();
+    let domain = free_box([3e-3, 1.5e-3, 3e-3]);
     let mut random = Random::new(7);
-    bed::random_insertion(
-        &mut particles,
-        &domain,
-        &SizeDistribution::Uniform(DIAMETER),
-        DENSITY,
-        800,
-        [1e-4, 2.9e-3],
-        &mut random,
-    )
-    .expect("the region holds the grains");
+    let mut particles = random_grains(&domain, 800, [1e-4, 2.9e-3], &mut random);
     for velocity in &mut particles.velocity {
         *velocity = [random.normal(), random.normal(), random.normal()].map(|v| 0.3 * v);
     }
@@ -239,12 +246,7 @@ fn momentum_and_grain_count_are_kept_on_4_ranks() {
 /// the face).
 #[test]
 fn a_sliding_pair_keeps_its_tangential_spring_across_a_slab_face() {
-    let domain = ParticleBox {
-        size: [4e-3, 1e-3, 1e-3],
-        periodic: [true, true],
-        bottom: None,
-        top: None,
-    };
+    let domain = free_box([4e-3, 1e-3, 1e-3]);
     let mut particles = Particles::default();
     // The face between ranks 0 and 1 is at x = 2 mm: a on its left, b on its right, their
     // surfaces 1 um apart and closing at 0.01 m/s.

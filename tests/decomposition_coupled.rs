@@ -14,7 +14,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{TestCase, fluid_momentum, grain_file};
+use common::{COLLIDING_BOX, colliding_grains_case, fluid_momentum};
 use sheetflow::case;
 use sheetflow::parallel::Communicator;
 use sheetflow::parallel::threads::ThreadRanks;
@@ -117,19 +117,9 @@ fn the_small_steady_case_follows_the_same_trajectory_on_1_2_and_4_ranks() {
 
 #[test]
 fn momentum_of_fluid_and_grains_is_kept_on_2_ranks() {
-    let file = grain_file("decomposed");
     let acceleration = 0.5;
-    let size = [4.8e-3, 4.8e-3, 9.6e-3];
-    let case = TestCase::periodic_box(size, [4, 4, 8], "free_slip", "free_slip")
-        .constant_forcing(acceleration)
-        .grains_from(&file, 3e-4)
-        .set("contact.friction", 0.3)
-        .set("coupling.drag", "koch_hill")
-        .set("coupling.added_mass", 0.5)
-        .set("coupling.lift", true)
-        .set("coupling.kernel_width", 0.0)
-        .time(0.02, 5e-4);
-    let text = case.text();
+    let size = COLLIDING_BOX;
+    let text = colliding_grains_case("decomposed", acceleration).text();
     let errors = ThreadRanks::run(2, |comm| {
         let mut simulation = common::simulation(&text);
         simulation.model.decompose(comm);

@@ -8,11 +8,11 @@
 use std::path::Path;
 use std::process::Command;
 
-const DIAMETER: f64 = 2e-4;
-
+/// Rows `id,x,y,z,...` of a CSV file with a header, sorted by id.
 fn positions(path: &Path) -> Vec<(u64, [f64; 3])> {
     let text = std::fs::read_to_string(path).expect("the positions file exists");
-    text.lines()
+    let mut grains: Vec<(u64, [f64; 3])> = text
+        .lines()
         .skip(1)
         .map(|line| {
             let fields: Vec<&str> = line.split(',').collect();
@@ -22,21 +22,32 @@ fn positions(path: &Path) -> Vec<(u64, [f64; 3])> {
                 [value(1), value(2), value(3)],
             )
         })
-        .collect()
+        .collect();
+    grains.sort_by_key(|grain| grain.0);
+    grains
 }
 
-fn bench_ranks(ranks: Option<usize>, out: &Path) {
+/// The grains of a run's `particles_final.csv`, by id.
+fn final_positions(directory: &Path) -> Vec<(u64, [f64; 3])> {
+    positions(&directory.join("particles_final.csv"))
+}
+
+/// The largest distance between the same grain in two lists sorted by id, in `diameter`s.
+fn largest_separation(a: &[(u64, [f64; 3])], b: &[(u64, [f64; 3])], diameter: f64) -> f64 {
+    assert_eq!(a.len(), b.len(), "the runs keep every grain");
+    a.iter()
+        .zip(b)
+        .map(|((id, p), (other, q))| {
+            assert_eq!(id, other);
+            (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt() / diameter
+        })
+        .fold(0.0, f64::max)
+}
+
+/// `sheetflow ARGUMENTS` as one process (`ranks` None) or under `mpirun -np RANKS`; it must
+/// succeed. Returns its standard output.
+fn sheetflow(ranks: Option<usize>, arguments: &[&str]) -> String {
     let binary = env!("CARGO_BIN_EXE_sheetflow");
-    let arguments = [
-        "bench",
-        "ranks",
-        "--threads",
-        "1",
-        "--steps",
-        "300",
-        "--positions",
-        out.to_str().expect("a UTF-8 path"),
-    ];
     let mut command = match ranks {
         None => Command::new(binary),
         Some(count) => {
@@ -50,13 +61,33 @@ fn bench_ranks(ranks: Option<usize>, out: &Path) {
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
         .output()
-        .expect("the benchmark starts");
+        .expect("sheetflow starts");
     assert!(
         output.status.success(),
         "{ranks:?} ranks: {}",
         String::from_utf8_lossy(&output.stderr)
     );
-    print!("{}", String::from_utf8_lossy(&output.stdout));
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+fn bench_ranks(ranks: Option<usize>, out: &Path) {
+    let out = out.to_str().expect("a UTF-8 path");
+    let arguments = [
+        "bench",
+        "ranks",
+        "--threads",
+        "1",
+        "--steps",
+        "300",
+        "--positions",
+        out,
+    ];
+    print!("{}", sheetflow(ranks, &arguments));
+}
+
+fn sheetflow_run(ranks: Option<usize>, arguments: &[&str]) {
+    let case = ["run", "cases/small/steady_sheetflow.toml", "--threads", "1"];
+    sheetflow(ranks, &[&case[..], arguments].concat());
 }
 
 #[test]
@@ -74,79 +105,11 @@ fn a_sheared_bed_follows_the_same_trajectory_on_1_2_and_4_mpi_ranks() {
     for ranks in [2, 4] {
         let path = directory.join(format!("ranks_{ranks}.csv"));
         bench_ranks(Some(ranks), &path);
-        let found = positions(&path);
-        assert_eq!(
-            found.len(),
-            expected.len(),
-            "{ranks} ranks keep every grain"
-        );
-        let largest = found
-            .iter()
-            .zip(&expected)
-            .map(|((id, a), (expected_id, b))| {
-                assert_eq!(id, expected_id);
-                (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt() / DIAMETER
-            })
-            .fold(0.0, f64::max);
+        let largest = largest_separation(&positions(&path), &expected, 2e-4);
         println!("{ranks} MPI ranks: largest separation {largest:.2e} D");
         assert!(largest < 1e-10, "{ranks} ranks: {largest:e} D");
     }
     std::fs::remove_dir_all(&directory).ok();
-}
-
-/// The grains of a run's `particles_final.csv`, by id.
-fn final_positions(directory: &Path) -> Vec<(u64, [f64; 3])> {
-    let text = std::fs::read_to_string(directory.join("particles_final.csv")).expect("written");
-    let mut grains: Vec<(u64, [f64; 3])> = text
-        .lines()
-        .skip(1)
-        .map(|line| {
-            let fields: Vec<&str> = line.split(',').collect();
-            let value = |k: usize| fields[k].parse::<f64>().expect("a number");
-            (
-                fields[0].parse().expect("an id"),
-                [value(1), value(2), value(3)],
-            )
-        })
-        .collect();
-    grains.sort_by_key(|grain| grain.0);
-    grains
-}
-
-/// The largest distance between the same grain of two runs, in diameters of 0.5 mm.
-fn largest_separation(a: &[(u64, [f64; 3])], b: &[(u64, [f64; 3])]) -> f64 {
-    assert_eq!(a.len(), b.len());
-    a.iter()
-        .zip(b)
-        .map(|((id, p), (other, q))| {
-            assert_eq!(id, other);
-            (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt() / 5e-4
-        })
-        .fold(0.0, f64::max)
-}
-
-fn sheetflow_run(ranks: Option<usize>, arguments: &[&str]) {
-    let binary = env!("CARGO_BIN_EXE_sheetflow");
-    let mut command = match ranks {
-        None => Command::new(binary),
-        Some(count) => {
-            let mut command = Command::new("mpirun");
-            command.args(["--oversubscribe", "-np", &count.to_string(), binary]);
-            command
-        }
-    };
-    let output = command
-        .args(["run", "cases/small/steady_sheetflow.toml", "--threads", "1"])
-        .args(arguments)
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .output()
-        .expect("the run starts");
-    assert!(
-        output.status.success(),
-        "{ranks:?} ranks: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
 }
 
 /// `mpirun -np 2 sheetflow run` of the small steady case for 20 fluid steps writes the grains
@@ -163,7 +126,7 @@ fn a_coupled_run_on_mpi_ranks_matches_one_process_and_restarts_on_any_rank_count
     sheetflow_run(None, &["--out", &out("one"), "--set", "time.end=0.01"]);
     sheetflow_run(Some(2), &["--out", &out("two"), "--set", "time.end=0.01"]);
     let one = final_positions(&directory.join("one"));
-    let separation = largest_separation(&final_positions(&directory.join("two")), &one);
+    let separation = largest_separation(&final_positions(&directory.join("two")), &one, 5e-4);
     println!("2 MPI ranks against one process: {separation:.2e} D");
     assert!(separation < 1e-10, "{separation:e} D");
     for ranks in [2, 4] {
@@ -173,7 +136,7 @@ fn a_coupled_run_on_mpi_ranks_matches_one_process_and_restarts_on_any_rank_count
             Some(ranks),
             &["--restart", &out(&name), "--set", "time.end=0.01"],
         );
-        let separation = largest_separation(&final_positions(&directory.join(&name)), &one);
+        let separation = largest_separation(&final_positions(&directory.join(&name)), &one, 5e-4);
         println!("stopped on 2 ranks, continued on {ranks}: {separation:.2e} D");
         assert!(separation < 1e-10, "{ranks} ranks: {separation:e} D");
     }

@@ -54,6 +54,8 @@ pub struct Slabs {
     sends: Vec<Vec<usize>>,
     /// Per peer, where its grains lie among the local ones.
     ghosts: Vec<Range<usize>>,
+    /// Per peer, the buffer of the step's ghost refresh (kept, so a step allocates nothing).
+    outgoing: Vec<Vec<f64>>,
     /// The pair histories while the ghosts are shed (between the fluid steps of a coupled run).
     held: Option<Histories>,
     /// The undivided model's contact statistics and step count when it was cut: every rank's
@@ -98,6 +100,7 @@ impl Slabs {
             owned: 0,
             sends: Vec::new(),
             ghosts: Vec::new(),
+            outgoing: Vec::new(),
             held: None,
             statistics_when_cut: (model.statistics, model.steps),
             traffic: Traffic::default(),
@@ -258,21 +261,19 @@ impl Slabs {
     fn refresh_ghosts(&mut self, model: &mut DemModel, comm: &dyn Communicator) {
         let start = Instant::now();
         let p = &model.particles;
-        let messages: Vec<Vec<f64>> = self
-            .sends
-            .iter()
-            .map(|send| {
-                let mut message = Vec::with_capacity(send.len() * GHOST_VALUES);
-                for &i in send {
-                    message.extend_from_slice(&p.position[i]);
-                    message.extend_from_slice(&p.velocity[i]);
-                    message.extend_from_slice(&p.angular_velocity[i]);
-                }
-                message
-            })
-            .collect();
+        self.outgoing.resize_with(self.sends.len(), Vec::new);
+        for (message, send) in self.outgoing.iter_mut().zip(&self.sends) {
+            message.clear();
+            for &i in send {
+                message.extend_from_slice(&p.position[i]);
+                message.extend_from_slice(&p.velocity[i]);
+                message.extend_from_slice(&p.angular_velocity[i]);
+            }
+        }
+        let messages = std::mem::take(&mut self.outgoing);
         self.count_sent(&messages);
         let received = comm.exchange(&self.peers, &messages);
+        self.outgoing = messages;
         let p = &mut model.particles;
         for (range, values) in self.ghosts.iter().zip(&received) {
             assert_eq!(

@@ -189,3 +189,22 @@ pub fn grain_file(name: &str) -> std::path::PathBuf {
     std::fs::write(&path, text).unwrap();
     path
 }
+
+/// The 64 colliding grains of [`grain_file`] between free-slip lids in a 4.8 x 4.8 x 9.6 mm box
+/// periodic in x and y, four-way coupled (Koch–Hill, added mass, lift), under a body force of
+/// `acceleration` (m/s^2), for 0.02 s in steps of 5e-4 s.
+pub fn colliding_grains_case(name: &str, acceleration: f64) -> TestCase {
+    let file = grain_file(name);
+    TestCase::periodic_box(COLLIDING_BOX, [4, 4, 8], "free_slip", "free_slip")
+        .constant_forcing(acceleration)
+        .grains_from(&file, 3e-4)
+        .set("contact.friction", 0.3)
+        .set("coupling.drag", "koch_hill")
+        .set("coupling.added_mass", 0.5)
+        .set("coupling.lift", true)
+        .set("coupling.kernel_width", 0.0)
+        .time(0.02, 5e-4)
+}
+
+/// The box of [`colliding_grains_case`] (m).
+pub const COLLIDING_BOX: [f64; 3] = [4.8e-3, 4.8e-3, 9.6e-3];
