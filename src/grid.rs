@@ -60,6 +60,9 @@ pub enum BoundaryKind {
     NoSlip { wall_velocity: [f64; 3] },
     /// Flag 5: prescribed (dynamic) pressure p' = 0; zero normal gradient of the velocity.
     Pressure,
+    /// Flag 9 (the domain continues, as for a periodic face): a face between the slabs of two
+    /// ranks, whose ghost layer the neighbouring rank fills (`fluid::slab`).
+    Halo,
 }
 
 impl BoundaryKind {
@@ -69,7 +72,7 @@ impl BoundaryKind {
             BoundaryKind::FreeSlip => 2,
             BoundaryKind::NoSlip { .. } => 3,
             BoundaryKind::Pressure => 5,
-            BoundaryKind::Periodic => 9,
+            BoundaryKind::Periodic | BoundaryKind::Halo => 9,
         }
     }
     /// True for a solid wall (free slip or no slip): zero normal velocity, zero pressure flux.
@@ -159,6 +162,26 @@ impl Grid {
     /// Length of one padded z-plane.
     pub fn plane_len(&self) -> usize {
         self.stride[2]
+    }
+
+    /// The grid of the slab of `count` cells along x that starts after `start` cells (of this
+    /// grid's `nx`), with `halo` faces where [`BoundaryKind::Halo`] replaces this grid's x faces:
+    /// the same cells, the same y and z.
+    pub fn slab(&self, start: usize, count: usize, halo: [bool; 2]) -> Grid {
+        let mut faces = self.faces;
+        for (side, halo) in halo.into_iter().enumerate() {
+            if halo {
+                faces[side] = BoundaryKind::Halo;
+            }
+        }
+        assert!(start + count <= self.n[0] && count > 0, "a slab lies inside the grid");
+        let mut grid = Grid::new(
+            [count as f64 * self.h[0], self.size[1], self.size[2]],
+            [count, self.n[1], self.n[2]],
+            faces,
+        );
+        grid.h = self.h;
+        grid
     }
 
     /// Boundary kind of a face.

@@ -311,7 +311,7 @@ fn run_follower(
                 .map_err(|error| format!("settling stopped: {error}"))?;
         }
     }
-    simulation.model.decompose(world);
+    simulation.model.decompose(world)?;
     catch_signals(&mut simulation)?;
     simulation
         .run_on(world, &mut |_| {})
@@ -463,9 +463,13 @@ fn run(
         None => settle(&mut simulation)?,
     }
     if world.size() > 1 {
-        simulation.model.decompose(world);
+        simulation.model.decompose(world)?;
+        let fluid = match &simulation.model.fluid.slabs {
+            Some(slabs) => format!("the fluid's {} cells along x cut too", slabs.whole.n[0]),
+            None => String::from("the fluid whole on every rank"),
+        };
         eprintln!(
-            "ranks: {}, slabs along x, {} thread(s) each",
+            "ranks: {}, slabs along x ({fluid}), {} thread(s) each",
             world.size(),
             rayon::current_num_threads()
         );

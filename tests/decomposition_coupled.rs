@@ -69,7 +69,7 @@ fn the_small_steady_case_follows_the_same_trajectory_on_1_2_and_4_ranks() {
     for ranks in [1, 2, 4] {
         let results = ThreadRanks::run(ranks, |comm| {
             let mut simulation = settled_small_case();
-            simulation.model.decompose(comm);
+            simulation.model.decompose(comm).expect("the model decomposes");
             for _ in 0..steps {
                 simulation.step_towards_on(target, comm).unwrap();
             }
@@ -122,7 +122,7 @@ fn momentum_of_fluid_and_grains_is_kept_on_2_ranks() {
     let text = colliding_grains_case("decomposed", acceleration).text();
     let errors = ThreadRanks::run(2, |comm| {
         let mut simulation = common::simulation(&text);
-        simulation.model.decompose(comm);
+        simulation.model.decompose(comm).expect("the model decomposes");
         let driving =
             simulation.model.fluid.parameters.density * acceleration * size.iter().product::<f64>();
         let total = |simulation: &Simulation| {
@@ -178,7 +178,7 @@ fn a_run_on_2_ranks_writes_the_outputs_of_one_process() {
         let directory = (comm.rank() == 0).then_some(two.as_path());
         let mut simulation = Simulation::from_case(&loaded, directory).unwrap();
         simulation.settle().unwrap();
-        simulation.model.decompose(comm);
+        simulation.model.decompose(comm).expect("the model decomposes");
         simulation.run_on(comm, &mut |_| {}).unwrap();
     });
     let grains = |directory: &Path| {

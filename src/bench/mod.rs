@@ -408,7 +408,10 @@ pub fn coupled_on(report: &mut dyn FnMut(&BenchResult), comm: &dyn Communicator)
     let count = dem.particles.len();
     let mut simulation = coupled_simulation(fluid, dem, 1.0, 1.0 / 50.0);
     if comm.size() > 1 {
-        simulation.model.decompose(comm);
+        simulation
+            .model
+            .decompose(comm)
+            .expect("the benchmark bed decomposes");
     }
     let step = |simulation: &mut Simulation| {
         let target = simulation.model.fluid.time + dt;

@@ -310,7 +310,7 @@ impl Coupling {
                 }
                 _ => vec![0.0; grid.cell_count()],
             };
-            fluid.update_porosity(&cell, &face, &rate);
+            fluid.update_porosity(&cell, &face, &rate, comm);
         }
         let at_grains: Vec<(f64, [f64; 3])> = self
             .stencils

@@ -5,8 +5,9 @@
 //! (the average of the two) is the wall velocity: `ghost = 2 U_wall - interior` for no slip, and
 //! `ghost = interior` (zero shear) for free slip. A prescribed-pressure face takes zero normal
 //! gradient for every velocity component and `p' = 0` on the face (`ghost = -interior`).
-//! Periodic faces copy the opposite interior layer. Faces are filled x, then y, then z, so edge
-//! and corner ghosts (flag 7) are consistent.
+//! Periodic faces copy the opposite interior layer; a face between two ranks' slabs (halo) is
+//! left to the neighbouring rank. Faces are filled x, then y, then z, so edge and corner ghosts
+//! (flag 7) are consistent.
 
 use crate::grid::{BoundaryKind, Grid};
 
@@ -76,6 +77,8 @@ fn fill_axis(grid: &Grid, field: &mut [f64], kind: FieldKind, axis: usize) {
                 }
                 _ => copy_slab(grid, field, axis, ghost, interior, |value| value),
             },
+            // The neighbouring rank fills it (`fluid::slab::Ranks::fill`).
+            BoundaryKind::Halo => {}
         }
     }
 }

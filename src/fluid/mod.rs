@@ -33,15 +33,18 @@ use serde::{Deserialize, Serialize};
 pub mod boundary;
 pub mod momentum;
 pub mod pressure;
+pub mod slab;
 pub mod turbulence;
 
 use rayon::prelude::*;
 
 use boundary::{FieldKind, fill_ghosts};
 use pressure::{PressureSolver, SolveFailure, SolveReport, SolverChoice};
+use slab::{FluidSlabs, Ranks};
 use turbulence::{Turbulence, TurbulenceConstants};
 
 use crate::grid::Grid;
+use crate::parallel::{Communicator, SingleProcess};
 
 /// Physical and numerical parameters of the fluid.
 #[derive(Clone, Debug)]
@@ -138,11 +141,33 @@ impl FluidState {
     pub fn time(&self) -> f64 {
         self.time
     }
+
+    /// The padded fields of the state, in a fixed order.
+    fn padded_fields_mut(&mut self) -> Vec<&mut Vec<f64>> {
+        let mut fields: Vec<&mut Vec<f64>> = Vec::new();
+        fields.extend(&mut self.velocity);
+        fields.push(&mut self.pressure);
+        fields.push(&mut self.porosity);
+        fields.extend(&mut self.porosity_face);
+        fields.push(&mut self.eddy_viscosity);
+        fields.extend(&mut self.previous_tendency);
+        fields.push(&mut self.correction);
+        if let Some(exchange) = &mut self.exchange {
+            fields.extend(&mut exchange.coefficient);
+            fields.extend(&mut exchange.source);
+            fields.extend(&mut exchange.applied);
+        }
+        fields
+    }
 }
 
 /// The fluid model: grid, fields and the work arrays of the time step.
 pub struct FluidModel {
+    /// The grid of the fields: the whole box, or this rank's slab of it (`slabs`).
     pub grid: Grid,
+    /// Where this rank's slab lies when the fluid is cut over several ranks
+    /// ([`FluidModel::slab_on`]); None for the whole grid.
+    pub slabs: Option<FluidSlabs>,
     pub parameters: FluidParameters,
     /// Face velocities u, v, w (m/s), padded.
     pub velocity: [Vec<f64>; 3],
@@ -199,6 +224,7 @@ impl FluidModel {
             rhs: vec![0.0; cells],
             correction: zeros(),
             grid,
+            slabs: None,
             parameters,
         };
         model.set_porosity(|_, _, _| 1.0);
@@ -227,6 +253,11 @@ impl FluidModel {
     /// Continue from `state` (taken from a model on the same grid); an error names what does
     /// not fit.
     pub fn restore(&mut self, state: FluidState) -> Result<(), String> {
+        self.restore_on(state, &SingleProcess)
+    }
+
+    /// [`FluidModel::restore`] on every rank together, each with the state of its own slab.
+    pub fn restore_on(&mut self, state: FluidState, comm: &dyn Communicator) -> Result<(), String> {
         let (len, cells) = (self.grid.len(), self.grid.cell_count());
         let fits = state.velocity.iter().all(|v| v.len() == len)
             && state.porosity_face.iter().all(|v| v.len() == len)
@@ -258,14 +289,90 @@ impl FluidModel {
         self.previous_tendency = state.previous_tendency;
         self.previous_dt = state.previous_dt;
         self.correction = state.correction;
-        self.solver
-            .update_porosity(&self.grid, &self.porosity, &self.porosity_face);
+        self.solver.update_porosity(
+            &self.grid,
+            &self.porosity,
+            &self.porosity_face,
+            Ranks::of(&self.slabs, comm),
+        );
         Ok(())
     }
 
+    /// Cells of the whole grid (of every rank's slab together).
+    pub fn whole_cells(&self) -> usize {
+        self.slabs
+            .as_ref()
+            .map_or(self.grid.cell_count(), |slabs| slabs.whole.cell_count())
+    }
+
+    /// This rank's slab of the whole model `self`, which every rank holds alike: the fluid cut
+    /// along x into `comm.size()` slabs (`fluid::slab`), to be stepped with
+    /// [`FluidModel::step_on`] by every rank together. An error when there are fewer cells along
+    /// x than ranks.
+    pub fn slab_on(&self, comm: &dyn Communicator) -> Result<FluidModel, String> {
+        assert!(self.slabs.is_none(), "a slab is cut from the whole fluid");
+        let slabs = FluidSlabs::new(&self.grid, comm.size(), comm.rank())?;
+        let mut state = self.state();
+        for field in state.padded_fields_mut() {
+            *field = slabs.cut_padded(field);
+        }
+        state.porosity_rate = slabs.cut_compact(&state.porosity_rate);
+        let mut model = FluidModel::new(slabs.grid(), self.parameters.clone());
+        model.slabs = Some(slabs);
+        model.restore_on(state, comm)?;
+        Ok(model)
+    }
+
+    /// The whole model on rank 0, put together from every rank's slab (every rank calls it;
+    /// None on the others). A whole model returns a copy of itself.
+    pub fn gather_on(&self, comm: &dyn Communicator) -> Option<FluidModel> {
+        let whole_copy = || {
+            let mut whole = FluidModel::new(self.grid.clone(), self.parameters.clone());
+            whole.restore(self.state()).expect("a state fits its own grid");
+            whole
+        };
+        let Some(slabs) = &self.slabs else {
+            return Some(whole_copy());
+        };
+        let mut state = self.state();
+        let mut message: Vec<f64> = Vec::new();
+        for field in state.padded_fields_mut() {
+            message.extend_from_slice(field);
+        }
+        message.extend_from_slice(&state.porosity_rate);
+        let parts = slab::gather_to_first(&message, comm)?;
+        let [_, ny, nz] = self.grid.n;
+        let mut offsets: Vec<usize> = vec![0; parts.len()];
+        let mut whole_state = state.clone();
+        for field in whole_state.padded_fields_mut() {
+            let pieces: Vec<&[f64]> = (0..parts.len())
+                .map(|rank| {
+                    let len = slabs.slab_grid(rank).len();
+                    let piece = &parts[rank][offsets[rank]..offsets[rank] + len];
+                    offsets[rank] += len;
+                    piece
+                })
+                .collect();
+            *field = slabs.assemble_padded(&pieces);
+        }
+        let pieces: Vec<&[f64]> = (0..parts.len())
+            .map(|rank| &parts[rank][offsets[rank]..])
+            .collect();
+        debug_assert!(
+            (0..parts.len()).all(|r| pieces[r].len() == slabs.slab_grid(r).n[0] * ny * nz)
+        );
+        whole_state.porosity_rate = slabs.assemble_compact(&pieces);
+        let mut whole = FluidModel::new(slabs.whole.clone(), self.parameters.clone());
+        whole
+            .restore(whole_state)
+            .expect("the gathered state fits the whole grid");
+        Some(whole)
+    }
+
     /// Set the porosity from a function of the cell-centre position (m) and rebuild the
-    /// pressure solver's coefficients.
+    /// pressure solver's coefficients (on the whole grid).
     pub fn set_porosity(&mut self, eps: impl Fn(f64, f64, f64) -> f64) {
+        assert!(self.slabs.is_none(), "the porosity is set on the whole grid");
         let grid = &self.grid;
         for k in 1..=grid.n[2] {
             for j in 1..=grid.n[1] {
@@ -278,32 +385,42 @@ impl FluidModel {
         fill_ghosts(grid, &mut self.porosity, FieldKind::Scalar);
         self.porosity_face = face_porosity(grid, &self.porosity);
         self.solver
-            .update_porosity(grid, &self.porosity, &self.porosity_face);
+            .update_porosity(grid, &self.porosity, &self.porosity_face, Ranks::One);
     }
 
     /// Replace the porosity by `cell` (padded, ghosts filled) and `face` (padded), with the rate
     /// d(eps)/dt `rate` (compact), keeping the fluid momentum `eps u` of every face unknown.
-    pub fn update_porosity(&mut self, cell: &[f64], face: &[Vec<f64>; 3], rate: &[f64]) {
+    /// Every rank calls it together when the fluid is on slabs.
+    pub fn update_porosity(
+        &mut self,
+        cell: &[f64],
+        face: &[Vec<f64>; 3],
+        rate: &[f64],
+        comm: &dyn Communicator,
+    ) {
         let grid = &self.grid;
+        let ranks = Ranks::of(&self.slabs, comm);
         for (axis, new) in face.iter().enumerate() {
             let old = &self.porosity_face[axis];
             update_unknown_faces(grid, axis, &mut self.velocity[axis], |n, value| {
                 *value *= old[n] / new[n];
             });
-            fill_ghosts(grid, &mut self.velocity[axis], FieldKind::Velocity(axis));
+            ranks.fill(grid, &mut self.velocity[axis], FieldKind::Velocity(axis));
             self.porosity_face[axis].copy_from_slice(new);
         }
         self.porosity.copy_from_slice(cell);
         self.porosity_rate.copy_from_slice(rate);
         self.solver
-            .update_porosity(grid, &self.porosity, &self.porosity_face);
+            .update_porosity(grid, &self.porosity, &self.porosity_face, ranks);
     }
 
-    /// Set every velocity component from a function of the face position (m) and fill ghosts.
+    /// Set every velocity component from a function of the face position (m) and fill ghosts
+    /// (on the whole grid).
     pub fn set_velocity(
         &mut self,
         velocity: impl Fn(usize, [f64; 3]) -> f64,
     ) -> Result<(), SolveFailure> {
+        assert!(self.slabs.is_none(), "the velocity is set on the whole grid");
         let grid = self.grid.clone();
         for (component, field) in self.velocity.iter_mut().enumerate() {
             for k in 1..=grid.n[2] {
@@ -324,8 +441,8 @@ impl FluidModel {
     /// Make an initial velocity field discretely divergence free (a projection with dt = 1 s).
     fn project_initial_field(&mut self) -> Result<(), SolveFailure> {
         self.compute_divergence_rhs(1.0);
-        self.solve_pressure_correction()?;
-        self.correct_velocity(1.0);
+        self.solve_pressure_correction(Ranks::One)?;
+        self.correct_velocity(1.0, Ranks::One);
         self.correction.iter_mut().for_each(|value| *value = 0.0);
         Ok(())
     }
@@ -333,6 +450,23 @@ impl FluidModel {
     /// Advance by `dt` (s) with the body-force acceleration `acceleration` (m/s^2) along x,
     /// evaluated by the caller at mid-step.
     pub fn step(&mut self, dt: f64, acceleration: f64) -> Result<(), SolveFailure> {
+        self.step_on(dt, acceleration, &SingleProcess)
+    }
+
+    /// [`FluidModel::step`] on every rank together when the fluid is on slabs.
+    pub fn step_on(
+        &mut self,
+        dt: f64,
+        acceleration: f64,
+        comm: &dyn Communicator,
+    ) -> Result<(), SolveFailure> {
+        let slabs = self.slabs.take();
+        let result = self.step_with(dt, acceleration, Ranks::of(&slabs, comm));
+        self.slabs = slabs;
+        result
+    }
+
+    fn step_with(&mut self, dt: f64, acceleration: f64, ranks: Ranks) -> Result<(), SolveFailure> {
         let grid = &self.grid;
         let nu = self.parameters.kinematic_viscosity();
         if self.parameters.turbulence != Turbulence::None {
@@ -346,7 +480,7 @@ impl FluidModel {
                 &self.porosity,
                 &mut self.eddy_viscosity,
             );
-            fill_ghosts(grid, &mut self.eddy_viscosity, FieldKind::Scalar);
+            ranks.fill(grid, &mut self.eddy_viscosity, FieldKind::Scalar);
         }
         let plane = grid.plane_len();
         self.diffusivity
@@ -379,11 +513,12 @@ impl FluidModel {
             let body_force = if axis == 0 { acceleration } else { 0.0 };
             self.predict(axis, dt, current, previous, body_force, density);
         }
+        self.fill_velocity(ranks);
         std::mem::swap(&mut self.tendency, &mut self.previous_tendency);
         self.previous_dt = Some(dt);
         self.compute_divergence_rhs(dt);
-        let result = self.solve_pressure_correction();
-        self.correct_velocity(dt);
+        let result = self.solve_pressure_correction(ranks);
+        self.correct_velocity(dt, ranks);
         let plane = self.grid.plane_len();
         let nz = self.grid.n[2];
         self.pressure
@@ -393,7 +528,7 @@ impl FluidModel {
             .enumerate()
             .filter(|(k, _)| *k >= 1 && *k <= nz)
             .for_each(|(_, (p, phi))| p.iter_mut().zip(phi).for_each(|(p, phi)| *p += phi));
-        fill_ghosts(&self.grid, &mut self.pressure, FieldKind::Pressure);
+        ranks.fill(&self.grid, &mut self.pressure, FieldKind::Pressure);
         self.time += dt;
         self.steps += 1;
         result
@@ -443,7 +578,19 @@ impl FluidModel {
                 });
             }
         }
-        fill_ghosts(grid, &mut self.velocity[axis], FieldKind::Velocity(axis));
+    }
+
+    /// Fill the ghosts of the three velocity components (one message per neighbour on slabs).
+    fn fill_velocity(&mut self, ranks: Ranks) {
+        let [u, v, w] = &mut self.velocity;
+        ranks.fill_all(
+            &self.grid,
+            &mut [
+                (u, FieldKind::Velocity(0)),
+                (v, FieldKind::Velocity(1)),
+                (w, FieldKind::Velocity(2)),
+            ],
+        );
     }
 
     /// rhs = (rho/dt) [ div(eps u) + d(eps)/dt ] (compact).
@@ -470,20 +617,21 @@ impl FluidModel {
             });
     }
 
-    fn solve_pressure_correction(&mut self) -> Result<(), SolveFailure> {
+    fn solve_pressure_correction(&mut self, ranks: Ranks) -> Result<(), SolveFailure> {
         let report = self.solver.solve(
             &self.grid,
             &self.porosity_face,
             &self.rhs,
             &mut self.correction,
+            ranks,
         )?;
-        fill_ghosts(&self.grid, &mut self.correction, FieldKind::Pressure);
+        ranks.fill(&self.grid, &mut self.correction, FieldKind::Pressure);
         self.last_solve = report;
         Ok(())
     }
 
     /// u -= (dt/rho) grad phi on the unknown faces; refill ghosts.
-    fn correct_velocity(&mut self, dt: f64) {
+    fn correct_velocity(&mut self, dt: f64, ranks: Ranks) {
         let scale = dt / self.parameters.density;
         let grid = &self.grid;
         for axis in 0..3 {
@@ -493,8 +641,8 @@ impl FluidModel {
             update_unknown_faces(grid, axis, &mut self.velocity[axis], |n, value| {
                 *value -= scale * (phi[n + stride] - phi[n]) * inv_h;
             });
-            fill_ghosts(grid, &mut self.velocity[axis], FieldKind::Velocity(axis));
         }
+        self.fill_velocity(ranks);
     }
 
     /// The first interior cell (x fastest, then y, z) whose velocity faces or pressure hold a

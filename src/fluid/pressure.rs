@@ -29,7 +29,8 @@ use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustdct::{DctPlanner, TransformType2And3};
 
-use super::boundary::{FieldKind, fill_ghosts};
+use super::boundary::FieldKind;
+use super::slab::Ranks;
 use crate::grid::{BoundaryKind, Grid};
 
 /// Which Poisson solver the projection uses (`fluid.pressure_solver` in a case file).
@@ -73,8 +74,14 @@ impl std::fmt::Display for SolveFailure {
 
 /// Apply `L phi` (with the coefficients `eps_face`) to the padded `phi`, whose ghosts are filled
 /// here; the result goes to the compact interior array `out` (x fastest).
-pub fn apply_operator(grid: &Grid, eps_face: &[Vec<f64>; 3], phi: &mut [f64], out: &mut [f64]) {
-    fill_ghosts(grid, phi, FieldKind::Pressure);
+pub fn apply_operator(
+    grid: &Grid,
+    eps_face: &[Vec<f64>; 3],
+    phi: &mut [f64],
+    out: &mut [f64],
+    ranks: Ranks,
+) {
+    ranks.fill(grid, phi, FieldKind::Pressure);
     let [nx, ny, _] = grid.n;
     let inv_h2 = grid.h.map(|h| 1.0 / (h * h));
     let stride = grid.stride;
@@ -101,24 +108,26 @@ pub fn apply_operator(grid: &Grid, eps_face: &[Vec<f64>; 3], phi: &mut [f64], ou
         });
 }
 
-/// Deterministic dot product of two compact arrays: per-plane sums added in plane order.
-fn dot(plane_len: usize, min_len: usize, a: &[f64], b: &[f64]) -> f64 {
+/// Deterministic dot product of two compact arrays: per-plane sums added in plane order, then
+/// over the ranks in rank order.
+fn dot(plane_len: usize, min_len: usize, a: &[f64], b: &[f64], ranks: Ranks) -> f64 {
     let partial: Vec<f64> = a
         .par_chunks(plane_len)
         .zip(b.par_chunks(plane_len))
         .with_min_len(min_len)
         .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>())
         .collect();
-    partial.iter().sum()
+    ranks.sum(partial.iter().sum())
 }
 
-fn remove_mean(plane_len: usize, min_len: usize, a: &mut [f64]) {
+/// Subtract the mean over all `cells` of the whole grid (this rank holds `a` of them).
+fn remove_mean(plane_len: usize, min_len: usize, a: &mut [f64], cells: usize, ranks: Ranks) {
     let partial: Vec<f64> = a
         .par_chunks(plane_len)
         .with_min_len(min_len)
         .map(|plane| plane.iter().sum::<f64>())
         .collect();
-    let mean = partial.iter().sum::<f64>() / a.len() as f64;
+    let mean = ranks.sum(partial.iter().sum::<f64>()) / cells as f64;
     a.par_iter_mut()
         .with_min_len(min_len.saturating_mul(plane_len))
         .for_each(|value| *value -= mean);
@@ -270,10 +279,15 @@ impl AxisTransform {
 
 /// Direct solver of `L phi = f` for a porosity that depends on z only.
 pub struct SpectralSolver {
+    /// Cells of the whole grid.
     n: [usize; 3],
     x: AxisTransform,
     y: AxisTransform,
-    /// Thomas factors per horizontal slot, slot-major (`slot * nz + k`).
+    /// The y modes whose tridiagonal systems this solver holds: all of them in one process,
+    /// this rank's share on slabs (`fluid::slab`).
+    y_modes: std::ops::Range<usize>,
+    /// Thomas factors per horizontal slot (x mode fastest, then this solver's y modes), plane-major
+    /// (`k * slots + slot`).
     upper: Vec<f64>,
     inverse_pivot: Vec<f64>,
     /// Sub-diagonal coefficient of row k (slot independent).
@@ -285,9 +299,15 @@ pub struct SpectralSolver {
 }
 
 impl SpectralSolver {
-    /// Build for the plane-averaged porosity: `horizontal[k]` at the centres of layer k and
-    /// `vertical[k]` on the face above layer k (k = 0..nz-1, compact).
-    pub fn new(grid: &Grid, horizontal: &[f64], vertical: &[f64]) -> SpectralSolver {
+    /// Build for the plane-averaged porosity of the whole grid `grid`: `horizontal[k]` at the
+    /// centres of layer k and `vertical[k]` on the face above layer k (k = 0..nz-1, compact),
+    /// holding the tridiagonal systems of the y modes `y_modes`.
+    pub fn new(
+        grid: &Grid,
+        horizontal: &[f64],
+        vertical: &[f64],
+        y_modes: std::ops::Range<usize>,
+    ) -> SpectralSolver {
         let [nx, ny, nz] = grid.n;
         let x = AxisTransform::new(nx, grid.h[0], grid.is_periodic(0));
         let y = AxisTransform::new(ny, grid.h[1], grid.is_periodic(1));
@@ -313,12 +333,13 @@ impl SpectralSolver {
         }
         // Thomas factors, plane-major (k * slots + slot) so that the sweeps run over contiguous
         // planes: pivot_k = diagonal_k - lower_k upper_(k-1), upper_k = above_k / pivot_k.
-        let slots = nx * ny;
+        let slots = nx * y_modes.len();
         let eigenvalues: Vec<f64> = (0..slots)
-            .map(|slot| x.eigenvalues[slot % nx] + y.eigenvalues[slot / nx])
+            .map(|slot| x.eigenvalues[slot % nx] + y.eigenvalues[y_modes.start + slot / nx])
             .collect();
         let mut upper = vec![0.0; slots * nz];
         let mut inverse_pivot = vec![0.0; slots * nz];
+        let holds_mean = y_modes.start == 0;
         for k in 0..nz {
             for slot in 0..slots {
                 let previous_upper = if k > 0 {
@@ -329,7 +350,7 @@ impl SpectralSolver {
                 let mut diagonal =
                     -lower[k] - above[k] - eigenvalues[slot] * horizontal[k] + boundary_diagonal[k];
                 let mut off = above[k];
-                if singular && slot == 0 && k == 0 {
+                if singular && holds_mean && slot == 0 && k == 0 {
                     // Pin the first unknown of the singular mode: phi = 0 there.
                     diagonal = 1.0;
                     off = 0.0;
@@ -339,10 +360,12 @@ impl SpectralSolver {
                 upper[k * slots + slot] = off / pivot;
             }
         }
+        debug_assert!(ny >= y_modes.end);
         SpectralSolver {
             n: grid.n,
             x,
             y,
+            y_modes,
             upper,
             inverse_pivot,
             lower,
@@ -351,18 +374,50 @@ impl SpectralSolver {
         }
     }
 
-    /// Solve `L phi = f` in place on the compact array (x fastest). For a singular problem the
-    /// mean of `f` is removed first and the mean of `phi` is zero on return.
-    pub fn solve(&self, data: &mut [f64]) {
+    /// Solve `L phi = f` in place on the compact array (x fastest) of the whole grid, or of
+    /// this rank's slab on slabs. For a singular problem the mean of `f` is removed first and
+    /// the mean of `phi` is zero on return.
+    pub fn solve(&self, data: &mut [f64], ranks: Ranks) {
         let [nx, ny, nz] = self.n;
-        let plane = nx * ny;
+        let cells = nx * ny * nz;
         let min_len = self.min_len;
-        let slot_min_len = min_len.saturating_mul(nx);
+        let plane = data.len() / nz;
         if self.singular {
-            remove_mean(plane, min_len, data);
+            remove_mean(plane, min_len, data, cells, ranks);
         }
-        self.horizontal_transform(data, true);
+        match ranks {
+            Ranks::One => {
+                self.transform_rows(data, true);
+                self.transform_columns(data, nx, true);
+                self.solve_modes(data);
+                self.transform_rows(data, false);
+                self.transform_columns(data, nx, false);
+            }
+            Ranks::Slabs { slabs, comm } => {
+                self.transform_columns(data, slabs.count(), true);
+                let mut modes = slabs.to_modes(data, comm);
+                self.transform_rows(&mut modes, true);
+                self.solve_modes(&mut modes);
+                self.transform_rows(&mut modes, false);
+                slabs.from_modes(&modes, data, comm);
+                self.transform_columns(data, slabs.count(), false);
+            }
+        }
         if self.singular {
+            remove_mean(plane, min_len, data, cells, ranks);
+        }
+    }
+
+    /// The tridiagonal solves in z of this solver's slots, on the transformed field (x modes
+    /// fastest, then the y modes of `y_modes`, then z).
+    fn solve_modes(&self, data: &mut [f64]) {
+        let [nx, _, nz] = self.n;
+        let plane = nx * self.y_modes.len();
+        if plane == 0 {
+            return;
+        }
+        let slot_min_len = self.min_len.saturating_mul(nx);
+        if self.singular && self.y_modes.start == 0 {
             data[0] = 0.0;
         }
         // Forward sweep, plane by plane, with the transforms' scale folded in.
@@ -405,42 +460,55 @@ impl SpectralSolver {
                     }
                 });
         }
-        self.horizontal_transform(data, false);
-        if self.singular {
-            remove_mean(plane, min_len, data);
-        }
     }
 
-    fn horizontal_transform(&self, data: &mut [f64], forward: bool) {
-        let [nx, ny, _] = self.n;
-        data.par_chunks_mut(nx * ny)
+    /// Transform every whole x-row of `data` (rows of the whole grid's nx).
+    fn transform_rows(&self, data: &mut [f64], forward: bool) {
+        let nx = self.n[0];
+        if nx == 1 || data.is_empty() {
+            return;
+        }
+        let rows_per_plane = data.len() / (nx * self.n[2]);
+        data.par_chunks_mut(nx * rows_per_plane)
             .with_min_len(self.min_len)
             .for_each_init(
-                || (self.x.scratch(), self.y.scratch()),
-                |(scratch_x, scratch_y), plane| {
-                    for j in 0..ny {
-                        let row = &mut plane[j * nx..(j + 1) * nx];
-                        scratch_x.line.copy_from_slice(row);
+                || self.x.scratch(),
+                |scratch, plane| {
+                    for row in plane.chunks_mut(nx) {
+                        scratch.line.copy_from_slice(row);
                         if forward {
-                            self.x.forward(scratch_x);
+                            self.x.forward(scratch);
                         } else {
-                            self.x.inverse(scratch_x);
+                            self.x.inverse(scratch);
                         }
-                        row.copy_from_slice(&scratch_x.line);
+                        row.copy_from_slice(&scratch.line);
                     }
-                    if ny > 1 {
-                        for i in 0..nx {
-                            for j in 0..ny {
-                                scratch_y.line[j] = plane[i + nx * j];
-                            }
-                            if forward {
-                                self.y.forward(scratch_y);
-                            } else {
-                                self.y.inverse(scratch_y);
-                            }
-                            for j in 0..ny {
-                                plane[i + nx * j] = scratch_y.line[j];
-                            }
+                },
+            );
+    }
+
+    /// Transform every y-column of `data`, planes of `width` x ny (x fastest).
+    fn transform_columns(&self, data: &mut [f64], width: usize, forward: bool) {
+        let ny = self.n[1];
+        if ny == 1 {
+            return;
+        }
+        data.par_chunks_mut(width * ny)
+            .with_min_len(self.min_len)
+            .for_each_init(
+                || self.y.scratch(),
+                |scratch, plane| {
+                    for i in 0..width {
+                        for j in 0..ny {
+                            scratch.line[j] = plane[i + width * j];
+                        }
+                        if forward {
+                            self.y.forward(scratch);
+                        } else {
+                            self.y.inverse(scratch);
+                        }
+                        for j in 0..ny {
+                            plane[i + width * j] = scratch.line[j];
                         }
                     }
                 },
@@ -458,6 +526,8 @@ pub struct PressureSolver {
     exact_spectral: bool,
     jacobi: Vec<f64>,
     singular: bool,
+    /// Cells of the whole grid (of all ranks' slabs together).
+    whole_cells: usize,
     residual: Vec<f64>,
     preconditioned: Vec<f64>,
     direction: Vec<f64>,
@@ -481,6 +551,7 @@ impl PressureSolver {
             exact_spectral: false,
             jacobi: vec![0.0; cells],
             singular,
+            whole_cells: cells,
             residual: vec![0.0; cells],
             preconditioned: vec![0.0; cells],
             direction: vec![0.0; cells],
@@ -493,32 +564,56 @@ impl PressureSolver {
 
     /// Rebuild the preconditioners after the porosity changed. `eps` is at cell centres (padded,
     /// ghosts filled) and `eps_face` on the faces.
-    pub fn update_porosity(&mut self, grid: &Grid, eps: &[f64], eps_face: &[Vec<f64>; 3]) {
+    pub fn update_porosity(
+        &mut self,
+        grid: &Grid,
+        eps: &[f64],
+        eps_face: &[Vec<f64>; 3],
+        ranks: Ranks,
+    ) {
         let [nx, ny, nz] = grid.n;
-        let plane_count = (nx * ny) as f64;
-        let mut horizontal = vec![0.0; nz];
-        let mut vertical = vec![0.0; nz];
-        let mut uniform = true;
+        // Per layer: the sums of eps at the centres and on the faces above, and the range of
+        // eps (uniform when the smallest equals the largest).
+        let mut sums = vec![0.0; 2 * nz];
+        let mut range = vec![0.0; 2 * nz];
         for k in 1..=nz {
-            let first = eps[grid.idx(1, 1, k)];
-            let mut sum_centre = 0.0;
-            let mut sum_face = 0.0;
+            let (mut sum_centre, mut sum_face) = (0.0, 0.0);
+            let (mut least, mut most) = (f64::INFINITY, f64::NEG_INFINITY);
             for j in 1..=ny {
                 for i in 1..=nx {
                     let n = grid.idx(i, j, k);
                     sum_centre += eps[n];
                     sum_face += eps_face[2][n];
-                    uniform &= eps[n] == first;
+                    least = least.min(eps[n]);
+                    most = most.max(eps[n]);
                 }
             }
-            horizontal[k - 1] = sum_centre / plane_count;
-            vertical[k - 1] = sum_face / plane_count;
+            sums[k - 1] = sum_centre;
+            sums[nz + k - 1] = sum_face;
+            range[k - 1] = least;
+            range[nz + k - 1] = -most;
         }
-        self.exact_spectral = uniform;
+        ranks.sum_all(&mut sums);
+        ranks.min_all(&mut range);
+        let whole = ranks.whole_grid(grid);
+        let plane_count = (whole.n[0] * whole.n[1]) as f64;
+        let horizontal: Vec<f64> = sums[..nz].iter().map(|sum| sum / plane_count).collect();
+        let vertical: Vec<f64> = sums[nz..].iter().map(|sum| sum / plane_count).collect();
+        self.exact_spectral = (0..nz).all(|k| range[k] == -range[nz + k]);
+        let y_modes = match ranks {
+            Ranks::One => 0..ny,
+            Ranks::Slabs { slabs, .. } => slabs.own_y_modes(),
+        };
         self.spectral = match self.choice {
-            SolverChoice::Auto => Some(SpectralSolver::new(grid, &horizontal, &vertical)),
+            SolverChoice::Auto => Some(SpectralSolver::new(
+                whole,
+                &horizontal,
+                &vertical,
+                y_modes,
+            )),
             SolverChoice::CgJacobi => None,
         };
+        self.whole_cells = whole.cell_count();
         self.jacobi = jacobi_diagonal(grid, eps_face);
     }
 
@@ -529,44 +624,46 @@ impl PressureSolver {
         eps_face: &[Vec<f64>; 3],
         rhs: &[f64],
         phi: &mut [f64],
+        ranks: Ranks,
     ) -> Result<SolveReport, SolveFailure> {
         let plane = grid.n[0] * grid.n[1];
+        let cells = self.whole_cells;
         let min_len = self.min_len;
         let elements = self.element_min_len;
         if self.exact_spectral
             && let Some(spectral) = &self.spectral
         {
             self.residual.copy_from_slice(rhs);
-            spectral.solve(&mut self.residual);
+            spectral.solve(&mut self.residual, ranks);
             scatter_interior(grid, &self.residual, phi);
             return Ok(SolveReport::default());
         }
         // Preconditioned conjugate gradients on A = -L (positive semi-definite) with b = -f:
         // residual r = b - A phi = L phi - f, search direction updates with q = A p = -L p.
-        let mut rhs_norm = dot(plane, min_len, rhs, rhs).sqrt();
+        let mut rhs_norm = dot(plane, min_len, rhs, rhs, ranks).sqrt();
         if rhs_norm == 0.0 {
             phi.iter_mut().for_each(|value| *value = 0.0);
             return Ok(SolveReport::default());
         }
-        apply_operator(grid, eps_face, phi, &mut self.product);
+        apply_operator(grid, eps_face, phi, &mut self.product, ranks);
         self.residual
             .par_iter_mut()
             .zip(rhs.par_iter().zip(self.product.par_iter()))
             .with_min_len(elements)
             .for_each(|(r, (f, lphi))| *r = lphi - f);
         if self.singular {
-            remove_mean(plane, min_len, &mut self.residual);
+            remove_mean(plane, min_len, &mut self.residual, cells, ranks);
             let mut consistent = rhs.to_vec();
-            remove_mean(plane, min_len, &mut consistent);
-            rhs_norm = dot(plane, min_len, &consistent, &consistent)
+            remove_mean(plane, min_len, &mut consistent, cells, ranks);
+            rhs_norm = dot(plane, min_len, &consistent, &consistent, ranks)
                 .sqrt()
                 .max(f64::MIN_POSITIVE);
         }
-        self.precondition();
+        self.precondition(ranks);
         self.direction.copy_from_slice(&self.preconditioned);
-        let mut rho = dot(plane, min_len, &self.residual, &self.preconditioned);
+        let mut rho = dot(plane, min_len, &self.residual, &self.preconditioned, ranks);
         let mut relative_residual =
-            dot(plane, min_len, &self.residual, &self.residual).sqrt() / rhs_norm;
+            dot(plane, min_len, &self.residual, &self.residual, ranks).sqrt() / rhs_norm;
         let mut iterations = 0;
         while relative_residual > self.tolerance {
             if rho == 0.0 {
@@ -586,9 +683,10 @@ impl PressureSolver {
                 eps_face,
                 &mut self.direction_padded,
                 &mut self.product,
+                ranks,
             );
             // product = L p, so (-L p) . p = -product . p.
-            let curvature = -dot(plane, min_len, &self.product, &self.direction);
+            let curvature = -dot(plane, min_len, &self.product, &self.direction, ranks);
             let alpha = rho / curvature;
             if !alpha.is_finite() {
                 return Err(SolveFailure {
@@ -606,12 +704,12 @@ impl PressureSolver {
                 .with_min_len(elements)
                 .for_each(|(r, lp)| *r += alpha * lp);
             if self.singular {
-                remove_mean(plane, min_len, &mut self.residual);
+                remove_mean(plane, min_len, &mut self.residual, cells, ranks);
             }
             relative_residual =
-                dot(plane, min_len, &self.residual, &self.residual).sqrt() / rhs_norm;
-            self.precondition();
-            let rho_next = dot(plane, min_len, &self.residual, &self.preconditioned);
+                dot(plane, min_len, &self.residual, &self.residual, ranks).sqrt() / rhs_norm;
+            self.precondition(ranks);
+            let rho_next = dot(plane, min_len, &self.residual, &self.preconditioned, ranks);
             let beta = rho_next / rho;
             rho = rho_next;
             self.direction
@@ -627,12 +725,12 @@ impl PressureSolver {
     }
 
     /// preconditioned = M^-1 residual, with M an approximation of -L.
-    fn precondition(&mut self) {
+    fn precondition(&mut self, ranks: Ranks) {
         let elements = self.element_min_len;
         match &self.spectral {
             Some(spectral) => {
                 self.preconditioned.copy_from_slice(&self.residual);
-                spectral.solve(&mut self.preconditioned);
+                spectral.solve(&mut self.preconditioned, ranks);
                 self.preconditioned
                     .par_iter_mut()
                     .with_min_len(elements)
@@ -728,6 +826,7 @@ fn jacobi_diagonal(grid: &Grid, eps_face: &[Vec<f64>; 3]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fluid::boundary::fill_ghosts;
 
     fn grid_with(faces: [BoundaryKind; 6], cells: [usize; 3]) -> Grid {
         Grid::new([0.3, 0.2, 0.25], cells, faces)
@@ -771,13 +870,13 @@ mod tests {
             *value = ((n * 37 % 101) as f64 / 101.0 - 0.5).sin();
         }
         let mut rhs = vec![0.0; grid.cell_count()];
-        apply_operator(&grid, &eps_face, &mut exact, &mut rhs);
+        apply_operator(&grid, &eps_face, &mut exact, &mut rhs, Ranks::One);
         let mut solver = PressureSolver::new(&grid, choice, 1e-12);
-        solver.update_porosity(&grid, &eps, &eps_face);
+        solver.update_porosity(&grid, &eps, &eps_face, Ranks::One);
         let mut phi = vec![0.0; grid.len()];
-        solver.solve(&grid, &eps_face, &rhs, &mut phi).unwrap();
+        solver.solve(&grid, &eps_face, &rhs, &mut phi, Ranks::One).unwrap();
         let mut check = vec![0.0; grid.cell_count()];
-        apply_operator(&grid, &eps_face, &mut phi, &mut check);
+        apply_operator(&grid, &eps_face, &mut phi, &mut check, Ranks::One);
         let scale = rhs.iter().map(|v| v.abs()).fold(0.0, f64::max);
         let worst = check
             .iter()

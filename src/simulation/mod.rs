@@ -635,19 +635,33 @@ impl Simulation {
         comm: &dyn Communicator,
         write: impl FnOnce(&mut Simulation) -> Result<(), RunError>,
     ) -> Result<(), RunError> {
-        let whole = match (&self.model.slabs, &self.model.dem) {
-            (Some(slabs), Some(dem)) if comm.size() > 1 => slabs.gather_model(dem, comm),
-            _ => return write(self),
+        let grains = match (&self.model.slabs, &self.model.dem) {
+            (Some(slabs), Some(dem)) if comm.size() > 1 => Some(slabs.gather_model(dem, comm)),
+            _ => None,
         };
+        let fluid = match &self.model.fluid.slabs {
+            Some(_) => Some(self.model.fluid.gather_on(comm)),
+            None => None,
+        };
+        if grains.is_none() && fluid.is_none() {
+            return write(self);
+        }
         let result = if comm.rank() == 0 {
-            let own = self.model.dem.replace(whole);
-            let arrays = self
-                .model
-                .coupling
-                .as_mut()
-                .map(Coupling::take_grain_arrays);
+            let own_grains = grains.map(|whole| self.model.dem.replace(whole));
+            let arrays = own_grains
+                .is_some()
+                .then(|| self.model.coupling.as_mut().map(Coupling::take_grain_arrays))
+                .flatten();
+            let own_fluid = fluid
+                .flatten()
+                .map(|whole| std::mem::replace(&mut self.model.fluid, whole));
             let result = write(self);
-            self.model.dem = own;
+            if let Some(own) = own_grains {
+                self.model.dem = own;
+            }
+            if let Some(own) = own_fluid {
+                self.model.fluid = own;
+            }
             if let (Some(coupling), Some(arrays)) = (self.model.coupling.as_mut(), arrays) {
                 coupling.put_grain_arrays(arrays);
             }
@@ -674,18 +688,40 @@ impl Simulation {
     }
 
     /// The largest advective rate sum_d |u_d|/h_d of the current state (1/s), cached per step.
-    fn advective_rate(&mut self) -> f64 {
-        *self
-            .advective_rate
-            .get_or_insert_with(|| self.model.fluid.max_advective_rate())
+    fn advective_rate(&mut self, comm: &dyn Communicator) -> f64 {
+        match self.advective_rate {
+            Some(rate) => rate,
+            None => {
+                let rate = self.fluid_max(comm, self.model.fluid.max_advective_rate());
+                *self.advective_rate.insert(rate)
+            }
+        }
+    }
+
+    /// The largest of `value` over the ranks when the fluid is on slabs (each rank holds the
+    /// value of its own cells), NaN if any is NaN; `value` itself for a whole fluid.
+    fn fluid_max(&self, comm: &dyn Communicator, value: f64) -> f64 {
+        if self.model.fluid.slabs.is_none() {
+            return value;
+        }
+        comm.all_gather(&[value])
+            .iter()
+            .map(|values| values[0])
+            .fold(0.0, |a, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) })
+    }
+
+    /// The mean over the whole fluid of a mean `value` over this rank's cells: the cells'
+    /// average over the ranks when the fluid is on slabs, `value` itself for a whole fluid.
+    fn fluid_mean(&self, comm: &dyn Communicator, value: f64) -> f64 {
+        fluid_mean_on(&self.model.fluid, comm, value)
     }
 
     /// The next step size at the current state.
-    fn choose_dt(&mut self) -> f64 {
+    fn choose_dt(&mut self, comm: &dyn Communicator) -> f64 {
         match self.policy {
             StepPolicy::Fixed(dt) => dt,
             StepPolicy::Auto { cfl, max_dt } => {
-                let rate = self.advective_rate();
+                let rate = self.advective_rate(comm);
                 let grid = &self.model.fluid.grid;
                 let advective = if rate > 0.0 {
                     cfl / rate
@@ -693,7 +729,8 @@ impl Simulation {
                     f64::INFINITY
                 };
                 let inverse_h2: f64 = grid.h.iter().map(|h| 1.0 / (h * h)).sum();
-                let viscous = 0.9 / (4.0 * self.model.fluid.max_total_viscosity() * inverse_h2);
+                let viscosity = self.fluid_max(comm, self.model.fluid.max_total_viscosity());
+                let viscous = 0.9 / (4.0 * viscosity * inverse_h2);
                 let growth = self.model.previous_dt.map_or(f64::INFINITY, |dt| 1.2 * dt);
                 advective.min(viscous).min(max_dt).min(growth)
             }
@@ -701,8 +738,8 @@ impl Simulation {
     }
 
     /// The step that the next call of [`Simulation::step_towards`] takes towards `target`.
-    fn next_dt(&mut self, target: f64) -> f64 {
-        let dt = self.choose_dt();
+    fn next_dt(&mut self, target: f64, comm: &dyn Communicator) -> f64 {
+        let dt = self.choose_dt(comm);
         let remaining = target - self.model.fluid.time;
         if remaining <= dt * (1.0 + 1e-9) {
             remaining
@@ -724,9 +761,9 @@ impl Simulation {
         target: f64,
         comm: &dyn Communicator,
     ) -> Result<f64, RunError> {
-        let dt = self.next_dt(target);
+        let dt = self.next_dt(target, comm);
         let report = self.model.step_on(dt, comm).map_err(RunError::Pressure)?;
-        let rate = self.model.fluid.max_advective_rate();
+        let rate = self.fluid_max(comm, self.model.fluid.max_advective_rate());
         self.advective_rate = Some(rate);
         self.guard(rate, dt)?;
         if let Some(dem_step) = report.dem_step {
@@ -826,13 +863,13 @@ impl Simulation {
 
     /// The time the next step heads for (the next writer's time, or the end) and whether a
     /// writer will be due after that step.
-    fn next_target(&mut self) -> (f64, bool) {
+    fn next_target(&mut self, comm: &dyn Communicator) -> (f64, bool) {
         let target = self
             .writers
             .as_ref()
             .map_or(f64::INFINITY, Writers::next_time)
             .min(self.end_time);
-        let lands = self.next_dt(target) >= target - self.model.fluid.time;
+        let lands = self.next_dt(target, comm) >= target - self.model.fluid.time;
         let next_step = self.model.fluid.steps + 1;
         let output_due = self
             .writers
@@ -859,12 +896,12 @@ impl Simulation {
         let start_steps = self.model.fluid.steps;
         let start_dem_steps = self.model.dem.as_ref().map_or(0, |dem| dem.steps);
         let start_times = self.phase_times();
-        let cells = self.model.fluid.grid.cell_count() as f64;
+        let cells = self.model.fluid.whole_cells() as f64;
         self.on_whole(comm, Simulation::open_outputs)?;
         let mut last_report = Instant::now();
         let tolerance = 1e-12 * self.end_time.max(1.0);
         while self.model.fluid.time < self.end_time - tolerance {
-            let (target, output_due) = self.next_target();
+            let (target, output_due) = self.next_target(comm);
             let [target, output_due] =
                 agreed_values(comm, [target, f64::from(u8::from(output_due))]);
             let output_due = output_due != 0.0;
@@ -877,10 +914,8 @@ impl Simulation {
                 Err(error) => return Err(self.fail_on(comm, error)),
             };
             if let Some(previous) = previous_speeds {
-                let rate = diagnostics::convergence_rate(
-                    &previous,
-                    &diagnostics::cell_speeds(&self.model.fluid),
-                );
+                let speeds = diagnostics::cell_speeds(&self.model.fluid);
+                let rate = self.fluid_mean(comm, diagnostics::convergence_rate(&previous, &speeds));
                 let wall = start.elapsed().as_secs_f64();
                 if let Err(error) = self.on_whole(comm, |s| s.write_outputs(dt, rate, wall)) {
                     return Err(self.fail_on(comm, error));
@@ -958,6 +993,27 @@ fn agreed_flag(comm: &dyn Communicator, flag: bool) -> bool {
 /// The current in the column (m/s): the plane-averaged velocity of the top fluid layer less
 /// the free stream U0(t).
 fn measured_current(model: &FluidModel, body_force: &BodyForce) -> f64 {
-    let lid = diagnostics::plane_average(model, &model.velocity[0], model.grid.n[2]);
+    measured_current_on(model, body_force, &SingleProcess)
+}
+
+/// [`measured_current`] of a fluid on slabs, every rank together.
+fn measured_current_on(
+    model: &FluidModel,
+    body_force: &BodyForce,
+    comm: &dyn Communicator,
+) -> f64 {
+    let own = diagnostics::plane_average(model, &model.velocity[0], model.grid.n[2]);
+    let lid = fluid_mean_on(model, comm, own);
     lid - body_force.free_stream(model.time).unwrap_or(0.0)
+}
+
+/// The whole fluid's mean of a quantity whose mean over this rank's slab is `value`: the
+/// slabs' means weighted by their cells and summed in rank order (`value` for a whole fluid).
+fn fluid_mean_on(fluid: &FluidModel, comm: &dyn Communicator, value: f64) -> f64 {
+    let Some(slabs) = &fluid.slabs else {
+        return value;
+    };
+    let mut sum = [value * fluid.grid.cell_count() as f64];
+    comm.sum(&mut sum);
+    sum[0] / slabs.whole.cell_count() as f64
 }

@@ -21,7 +21,7 @@ use crate::forcing::{BodyForce, CurrentControl};
 use crate::parallel::{Communicator, SingleProcess, Slabs};
 use crate::particles::DemModel;
 
-use super::{StepTimes, measured_current};
+use super::{StepTimes, measured_current_on};
 
 /// Fluid, grains, coupling and forcing.
 pub struct CoupledModel {
@@ -44,7 +44,8 @@ pub struct CoupledModel {
     pub times: StepTimes,
     /// The slabs of this rank when the grains are decomposed over several ([`CoupledModel::decompose`]):
     /// `dem` then holds the grains this rank owns (and, during the DEM sub-steps, its ghosts),
-    /// while every rank holds the whole fluid.
+    /// while every rank holds the whole fluid. (A fluid without grains keeps its own slabs,
+    /// `fluid.slabs`.)
     pub slabs: Option<Slabs>,
 }
 
@@ -71,15 +72,22 @@ impl CoupledModel {
         }
     }
 
-    /// Cut the grains into slabs along x over the ranks of `comm` (every rank holds the same
+    /// Cut the model into slabs along x over the ranks of `comm` (every rank holds the same
     /// whole model before): from now on each keeps its own grains, and the steps must be taken
-    /// with [`CoupledModel::step_on`] on every rank together.
-    pub fn decompose(&mut self, comm: &dyn Communicator) {
-        if let Some(dem) = &mut self.dem {
-            let mut slabs = Slabs::new(dem, 0, comm);
-            slabs.shed_ghosts(dem);
-            self.slabs = Some(slabs);
+    /// with [`CoupledModel::step_on`] on every rank together. With grains the fluid stays whole
+    /// on every rank (docs/parallel.md says why); a fluid alone is cut into slabs too, which
+    /// fails when it has fewer cells along x than there are ranks.
+    pub fn decompose(&mut self, comm: &dyn Communicator) -> Result<(), String> {
+        match &mut self.dem {
+            Some(dem) => {
+                let mut slabs = Slabs::new(dem, 0, comm);
+                slabs.shed_ghosts(dem);
+                self.slabs = Some(slabs);
+            }
+            None if comm.size() > 1 => self.fluid = self.fluid.slab_on(comm)?,
+            None => {}
         }
+        Ok(())
     }
 
     /// Simulated time (s).
@@ -105,7 +113,10 @@ impl CoupledModel {
         }
         let midpoint = self.fluid.time + 0.5 * dt;
         let held_current = match &mut self.current {
-            Some(control) => control.advance(measured_current(&self.fluid, &self.body_force), dt),
+            Some(control) => control.advance(
+                measured_current_on(&self.fluid, &self.body_force, comm),
+                dt,
+            ),
             None => 0.0,
         };
         let acceleration = self.body_force.acceleration(midpoint) + held_current;
@@ -114,9 +125,10 @@ impl CoupledModel {
             coupling.before_fluid_step(&mut self.fluid, dem, dt, self.previous_dt, comm);
         }
         let fluid_start = Instant::now();
-        self.fluid.step(
+        self.fluid.step_on(
             dt,
             self.body_force.fluid_acceleration(midpoint) + held_current,
+            comm,
         )?;
         self.previous_dt = Some(dt);
         let fluid_end = Instant::now();
