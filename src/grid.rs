@@ -174,7 +174,10 @@ impl Grid {
                 faces[side] = BoundaryKind::Halo;
             }
         }
-        assert!(start + count <= self.n[0] && count > 0, "a slab lies inside the grid");
+        assert!(
+            start + count <= self.n[0] && count > 0,
+            "a slab lies inside the grid"
+        );
         let mut grid = Grid::new(
             [count as f64 * self.h[0], self.size[1], self.size[2]],
             [count, self.n[1], self.n[2]],

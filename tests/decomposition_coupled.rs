@@ -21,10 +21,11 @@ use sheetflow::parallel::threads::ThreadRanks;
 use sheetflow::particles::migration::GrainState;
 use sheetflow::simulation::Simulation;
 
-/// The small steady case, settled (each rank builds and settles it alike).
-fn settled_small_case() -> Simulation {
+/// The small steady case, settled (each rank builds and settles it alike), with the case-key
+/// `overrides`.
+fn settled_small_case(overrides: &[String]) -> Simulation {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/small/steady_sheetflow.toml");
-    let loaded = case::load(&path, &[]).expect("the small steady case loads");
+    let loaded = case::load(&path, overrides).expect("the small steady case loads");
     let mut simulation = Simulation::from_case(&loaded, None).expect("it builds");
     simulation.settle().unwrap();
     simulation
@@ -37,15 +38,34 @@ fn gathered(simulation: &Simulation, comm: &dyn Communicator) -> Vec<GrainState>
     slabs.gather(dem, comm)
 }
 
-/// The x velocity field of the fluid.
-fn fluid_velocity(simulation: &Simulation) -> Vec<f64> {
-    simulation.model.fluid.velocity[0].clone()
+/// The x velocity field of the whole fluid (on rank 0 when the fluid is on slabs, where the
+/// other ranks return an empty field).
+fn fluid_velocity(simulation: &Simulation, comm: &dyn Communicator) -> Vec<f64> {
+    let fluid = &simulation.model.fluid;
+    match &fluid.slabs {
+        None => fluid.velocity[0].clone(),
+        Some(_) => fluid
+            .gather_on(comm)
+            .map_or_else(Vec::new, |whole| whole.velocity[0].clone()),
+    }
 }
 
 #[test]
 fn the_small_steady_case_follows_the_same_trajectory_on_1_2_and_4_ranks() {
+    // 3 cells along x: the fluid stays whole on every rank.
+    check_trajectory(&[], false);
+}
+
+/// The same on 4 cells along x, where the fluid is cut into the grains' slabs too: the
+/// grains spread onto their own slab and its ghost layer, whose share goes to the neighbour.
+#[test]
+fn the_small_steady_case_on_a_fluid_cut_into_slabs_follows_the_same_trajectory() {
+    check_trajectory(&[String::from("domain.cells=[4, 2, 6]")], true);
+}
+
+fn check_trajectory(overrides: &[String], fluid_on_slabs: bool) {
     let steps = 20;
-    let mut undivided = settled_small_case();
+    let mut undivided = settled_small_case(overrides);
     let target = undivided.model.fluid.time + 1.0;
     for _ in 0..steps {
         undivided.step_towards(target).unwrap();
@@ -55,7 +75,7 @@ fn the_small_steady_case_follows_the_same_trajectory_on_1_2_and_4_ranks() {
         .map(|i| dem.grain_state(i))
         .collect();
     expected.sort_by_key(|grain| grain.id);
-    let expected_fluid = fluid_velocity(&undivided);
+    let expected_fluid = fluid_velocity(&undivided, &sheetflow::parallel::SingleProcess);
     let largest_speed = expected_fluid.iter().fold(0.0f64, |m, u| m.max(u.abs()));
     let moved = expected
         .iter()
@@ -68,12 +88,20 @@ fn the_small_steady_case_follows_the_same_trajectory_on_1_2_and_4_ranks() {
     );
     for ranks in [1, 2, 4] {
         let results = ThreadRanks::run(ranks, |comm| {
-            let mut simulation = settled_small_case();
-            simulation.model.decompose(comm).expect("the model decomposes");
+            let mut simulation = settled_small_case(overrides);
+            simulation
+                .model
+                .decompose(comm)
+                .expect("the model decomposes");
+            let cut = simulation.model.fluid.slabs.is_some();
+            assert_eq!(cut, fluid_on_slabs && comm.size() > 1);
             for _ in 0..steps {
                 simulation.step_towards_on(target, comm).unwrap();
             }
-            (gathered(&simulation, comm), fluid_velocity(&simulation))
+            (
+                gathered(&simulation, comm),
+                fluid_velocity(&simulation, comm),
+            )
         });
         let (grains, fluid) = &results[0];
         assert_eq!(
@@ -108,7 +136,7 @@ fn the_small_steady_case_follows_the_same_trajectory_on_1_2_and_4_ranks() {
         );
         for (other, _) in results.iter().enumerate().skip(1) {
             assert!(
-                results[other].1 == *fluid,
+                results[other].1 == *fluid || fluid_on_slabs,
                 "rank {other} holds another fluid"
             );
         }
@@ -117,20 +145,41 @@ fn the_small_steady_case_follows_the_same_trajectory_on_1_2_and_4_ranks() {
 
 #[test]
 fn momentum_of_fluid_and_grains_is_kept_on_2_ranks() {
+    // 4 cells along x: the fluid is cut into the grains' two slabs.
+    check_momentum(4, true);
+}
+
+#[test]
+fn momentum_of_fluid_and_grains_is_kept_on_2_ranks_around_a_whole_fluid() {
+    // 3 cells along x: the fluid stays whole on both ranks.
+    check_momentum(3, false);
+}
+
+fn check_momentum(cells_along_x: u32, fluid_on_slabs: bool) {
     let acceleration = 0.5;
     let size = COLLIDING_BOX;
-    let text = colliding_grains_case("decomposed", acceleration).text();
+    let text = colliding_grains_case("decomposed", acceleration)
+        .set("domain.cells", vec![cells_along_x, 4, 8])
+        .text();
     let errors = ThreadRanks::run(2, |comm| {
         let mut simulation = common::simulation(&text);
-        simulation.model.decompose(comm).expect("the model decomposes");
+        simulation
+            .model
+            .decompose(comm)
+            .expect("the model decomposes");
+        assert_eq!(simulation.model.fluid.slabs.is_some(), fluid_on_slabs);
         let driving =
             simulation.model.fluid.parameters.density * acceleration * size.iter().product::<f64>();
         let total = |simulation: &Simulation| {
             let dem = simulation.model.dem.as_ref().unwrap();
             let mut grains = dem.particles.momentum();
             comm.sum(&mut grains);
-            let owed = simulation.model.coupling.as_ref().unwrap().owed_momentum();
-            let fluid = [0, 1].map(|axis| fluid_momentum(simulation, axis));
+            let mut owed = simulation.model.coupling.as_ref().unwrap().owed_momentum();
+            let mut fluid = [0, 1].map(|axis| fluid_momentum(simulation, axis));
+            if simulation.model.fluid.slabs.is_some() {
+                comm.sum(&mut owed);
+                comm.sum(&mut fluid);
+            }
             (
                 [0, 1].map(|axis| fluid[axis] + grains[axis] + owed[axis]),
                 grains,
@@ -166,11 +215,26 @@ fn momentum_of_fluid_and_grains_is_kept_on_2_ranks() {
 /// 1e-12 s^-1, of either run).
 #[test]
 fn a_run_on_2_ranks_writes_the_outputs_of_one_process() {
+    check_outputs("3", false);
+}
+
+/// The same with the fluid cut into the grains' slabs (rank 0 gathers the fluid and the
+/// coupling's debt for each output), and its checkpoint restores in one process to the
+/// one-process run's fluid and debt.
+#[test]
+fn a_run_on_2_ranks_with_the_fluid_on_slabs_writes_the_outputs_of_one_process() {
+    check_outputs("4", true);
+}
+
+fn check_outputs(cells_along_x: &str, fluid_on_slabs: bool) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/small/steady_sheetflow.toml");
-    let overrides = [String::from("time.end=0.01")];
+    let overrides = [
+        String::from("time.end=0.01"),
+        format!("domain.cells=[{cells_along_x}, 2, 6]"),
+    ];
     let loaded = case::load(&path, &overrides).expect("the small steady case loads");
-    let one = common::scratch("decomposed_run", "one");
-    let two = common::scratch("decomposed_run", "two");
+    let one = common::scratch("decomposed_run", &format!("one{cells_along_x}"));
+    let two = common::scratch("decomposed_run", &format!("two{cells_along_x}"));
     let mut simulation = Simulation::from_case(&loaded, Some(&one)).unwrap();
     simulation.settle().unwrap();
     simulation.run(&mut |_| {}).unwrap();
@@ -178,7 +242,11 @@ fn a_run_on_2_ranks_writes_the_outputs_of_one_process() {
         let directory = (comm.rank() == 0).then_some(two.as_path());
         let mut simulation = Simulation::from_case(&loaded, directory).unwrap();
         simulation.settle().unwrap();
-        simulation.model.decompose(comm).expect("the model decomposes");
+        simulation
+            .model
+            .decompose(comm)
+            .expect("the model decomposes");
+        assert_eq!(simulation.model.fluid.slabs.is_some(), fluid_on_slabs);
         simulation.run_on(comm, &mut |_| {}).unwrap();
     });
     let grains = |directory: &Path| {
@@ -217,4 +285,23 @@ fn a_run_on_2_ranks_writes_the_outputs_of_one_process() {
             assert!((x - y).abs() <= 1e-7 * scale, "{name}: {x} against {y}");
         }
     }
+    let restored = |directory: &Path| {
+        let bytes = sheetflow::output::checkpoint::read(directory).unwrap();
+        let state = sheetflow::output::checkpoint::decode(&bytes, "checkpoint").unwrap();
+        let mut simulation = Simulation::from_case(&loaded, None).unwrap();
+        simulation.restore(state).unwrap();
+        let owed = simulation.model.coupling.as_ref().unwrap().owed_momentum();
+        (simulation.model.fluid.velocity[0].clone(), owed[0])
+    };
+    let ((u_one, owed_one), (u_two, owed_two)) = (restored(&one), restored(&two));
+    let largest = u_one.iter().fold(0.0f64, |m, u| m.max(u.abs()));
+    let gap = u_one
+        .iter()
+        .zip(&u_two)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(gap <= 1e-9 * largest, "checkpointed fluid {gap:e} apart");
+    assert!(
+        (owed_one - owed_two).abs() <= 1e-7 * owed_one.abs().max(1e-30),
+        "checkpointed debt {owed_one:e} against {owed_two:e}"
+    );
 }

@@ -111,7 +111,10 @@ fn check(faces: [BoundaryKind; 6], porosity: fn(f64, f64, f64) -> f64, expect_it
         let on_ranks = gathered[0].as_ref().expect("rank 0 holds the whole fluid");
         assert!(gathered[1..].iter().all(Option::is_none));
         let gap = relative_gap(&whole, on_ranks);
-        assert!(gap < 1e-12, "{ranks} ranks: the fluid is {gap:.2e} away from the whole run");
+        assert!(
+            gap < 1e-12,
+            "{ranks} ranks: the fluid is {gap:.2e} away from the whole run"
+        );
         assert_eq!(on_ranks.time, whole.time);
     }
 }
@@ -199,7 +202,10 @@ fn a_fluid_run_on_ranks_writes_the_outputs_of_one_process() {
                     continue;
                 }
                 let scale = x.abs().max(y.abs()).max(1e-30);
-                assert!((x - y).abs() <= 1e-9 * scale, "{ranks} ranks, {name}: {x} against {y}");
+                assert!(
+                    (x - y).abs() <= 1e-9 * scale,
+                    "{ranks} ranks, {name}: {x} against {y}"
+                );
             }
         }
         let bytes = sheetflow::output::checkpoint::read(&on_ranks).unwrap();
@@ -207,6 +213,9 @@ fn a_fluid_run_on_ranks_writes_the_outputs_of_one_process() {
         let mut restarted = Simulation::from_case(&loaded, None).unwrap();
         restarted.restore(state).unwrap();
         let gap = relative_gap(&simulation.model.fluid, &restarted.model.fluid);
-        assert!(gap < 1e-9, "{ranks} ranks: the checkpoint is {gap:.2e} away");
+        assert!(
+            gap < 1e-9,
+            "{ranks} ranks: the checkpoint is {gap:.2e} away"
+        );
     }
 }

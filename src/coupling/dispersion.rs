@@ -29,6 +29,7 @@ use rayon::prelude::*;
 
 use crate::fluid::FluidModel;
 use crate::fluid::turbulence::{Turbulence, column_mixing_lengths};
+use crate::parallel::{Communicator, SingleProcess};
 use crate::particles::{FluidLoad, Particles};
 
 /// Longest eddy lifetime (s), where the mean shear vanishes (at a free-slip lid).
@@ -66,13 +67,24 @@ impl EddyProfile {
 
     /// The profile of a fluid model.
     pub fn of(fluid: &FluidModel) -> EddyProfile {
+        EddyProfile::of_on(fluid, &SingleProcess)
+    }
+
+    /// [`EddyProfile::of`] of a fluid on slabs, every rank together (the plane averages are
+    /// the whole grid's).
+    pub fn of_on(fluid: &FluidModel, comm: &dyn Communicator) -> EddyProfile {
         let grid = &fluid.grid;
         let z = (1..=grid.n[2]).map(|k| grid.z_centre(k)).collect();
-        let u = crate::diagnostics::velocity_profile(fluid);
+        let whole_profile = |field: &[f64]| {
+            let mut averages = crate::diagnostics::profile(fluid, field);
+            fluid.whole_plane_averages(&mut averages, comm);
+            averages
+        };
+        let u = whole_profile(&fluid.velocity[0]);
         let nu_t = match fluid.parameters.turbulence {
             Turbulence::MixingLength => {
                 let kappa = fluid.parameters.turbulence_constants.von_karman;
-                let porosity = crate::diagnostics::profile(fluid, &fluid.porosity);
+                let porosity = whole_profile(&fluid.porosity);
                 let lengths = column_mixing_lengths(&porosity, grid.h[2], kappa);
                 let shear = shear_profile(&u, grid.h[2]);
                 lengths
@@ -81,7 +93,7 @@ impl EddyProfile {
                     .map(|(l, s)| l * l * s.abs())
                     .collect()
             }
-            _ => crate::diagnostics::profile(fluid, &fluid.eddy_viscosity),
+            _ => whole_profile(&fluid.eddy_viscosity),
         };
         EddyProfile::from_profiles(z, &nu_t, &u, grid.h[2])
     }

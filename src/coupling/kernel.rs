@@ -11,9 +11,11 @@
 //! mirrored back into the domain (a grain touching the floor keeps all its volume in the first
 //! cells, docs/theory.md §7). The velocity on a wall face is prescribed, not solved for, so what
 //! would land on a wall face goes to the first face inside instead: every grain's reaction
-//! reaches the fluid, and the grain volume on the solved faces is the grains' volume.
+//! reaches the fluid, and the grain volume on the solved faces is the grains' volume. On a
+//! rank's slab of the fluid (`fluid::slab`) the faces between slabs are open: the nodes beyond
+//! them are the ghost layer, whose share the coupling hands to the neighbouring rank.
 
-use crate::grid::Grid;
+use crate::grid::{BoundaryKind, Grid};
 
 /// Most nodes a kernel covers along one axis (half-width up to 3 cells).
 pub const MAX_NODES: usize = 8;
@@ -45,6 +47,10 @@ pub struct Kernel {
     periodic: [bool; 3],
     /// Low and high faces of each axis are walls (prescribed normal velocity).
     wall: [[bool; 2]; 3],
+    /// Low and high faces of each axis continue on another rank (halo faces).
+    open: [[bool; 2]; 3],
+    /// Position of the grid's low corner in the box (m): nonzero along x on a slab.
+    origin: [f64; 3],
 }
 
 impl Kernel {
@@ -56,6 +62,18 @@ impl Kernel {
             h: grid.h,
             periodic: std::array::from_fn(|d| grid.is_periodic(d)),
             wall: std::array::from_fn(|d| [0, 1].map(|side| grid.faces[2 * d + side].is_wall())),
+            open: std::array::from_fn(|d| {
+                [0, 1].map(|side| grid.faces[2 * d + side] == BoundaryKind::Halo)
+            }),
+            origin: [0.0; 3],
+        }
+    }
+
+    /// The kernel over a slab `grid` whose low corner lies at `origin` (m) in the box.
+    pub fn on_slab(grid: &Grid, width: f64, origin: [f64; 3]) -> Kernel {
+        Kernel {
+            origin,
+            ..Kernel::new(grid, width)
         }
     }
 
@@ -66,6 +84,7 @@ impl Kernel {
 
     /// Weights of a grain at coordinate `x` (m) along `axis` for nodes of `staggering`.
     pub fn axis_weights(&self, axis: usize, x: f64, staggering: Staggering) -> AxisWeights {
+        let x = x - self.origin[axis];
         let (h, b) = (self.h[axis], self.half_width[axis]);
         let (inverse_h, inverse_b) = (1.0 / h, 1.0 / b);
         let offset = match staggering {
@@ -104,6 +123,12 @@ impl Kernel {
     /// wall face move to the first face inside.
     fn fold(&self, axis: usize, m: i64, staggering: Staggering) -> usize {
         let n = self.n[axis] as i64;
+        let [open_low, open_high] = self.open[axis];
+        if (open_low && m < 1) || (open_high && m > n) {
+            // The ghost layer beyond a face between slabs (a grain on the face itself may
+            // reach a face node one further by a weight of round-off).
+            return m.clamp(0, n + 1) as usize;
+        }
         if self.periodic[axis] {
             let mut m = m;
             while m < 1 {

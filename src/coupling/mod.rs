@@ -43,7 +43,8 @@ pub mod lift;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::fluid::boundary::{FieldKind, fill_ghosts};
+use crate::fluid::boundary::FieldKind;
+use crate::fluid::slab::{FluidSlabs, Ranks};
 use crate::fluid::{Exchange, FluidModel};
 use crate::grid::Grid;
 use crate::parallel::Communicator;
@@ -220,6 +221,57 @@ impl Coupling {
         }
     }
 
+    /// This rank's coupling on its slab `slabs` of the fluid, cut from the whole coupling that
+    /// every rank holds alike (the per-grain arrays are made afresh at the next fluid step).
+    pub fn slab_of(&self, slabs: &FluidSlabs) -> Coupling {
+        let grid = slabs.grid();
+        let origin = [slabs.start() as f64 * slabs.whole.h[0], 0.0, 0.0];
+        Coupling {
+            parameters: self.parameters.clone(),
+            kernel: Kernel::on_slab(&grid, self.parameters.kernel_width, origin),
+            owed: self
+                .owed
+                .each_ref()
+                .map(|owed| slabs.cut_padded_owned(owed)),
+            anchor: Vec::new(),
+            stencils: Vec::new(),
+            fluid_velocity_before: Vec::new(),
+            velocity_before: Vec::new(),
+            grain_porosity: Vec::new(),
+            previous_porosity: self
+                .previous_porosity
+                .as_ref()
+                .map(|eps| slabs.cut_padded(eps)),
+            clamped_cells: self.clamped_cells,
+        }
+    }
+
+    /// The whole coupling on rank 0, put together from every rank's slab of it (every rank
+    /// calls it; None on the others), without per-grain arrays.
+    pub fn gather_on(&self, slabs: &FluidSlabs, comm: &dyn Communicator) -> Option<Coupling> {
+        let mut message: Vec<f64> = self.owed.concat();
+        if let Some(previous) = &self.previous_porosity {
+            message.extend_from_slice(previous);
+        }
+        let parts = crate::fluid::slab::gather_to_first(&message, comm)?;
+        let lengths: Vec<usize> = (0..parts.len())
+            .map(|rank| slabs.slab_grid(rank).len())
+            .collect();
+        let field = |index: usize| {
+            let pieces: Vec<&[f64]> = parts
+                .iter()
+                .zip(&lengths)
+                .map(|(part, &len)| &part[index * len..(index + 1) * len])
+                .collect();
+            slabs.assemble_padded(&pieces)
+        };
+        let mut whole = Coupling::new(&slabs.whole, self.parameters.clone());
+        whole.owed = std::array::from_fn(field);
+        whole.previous_porosity = self.previous_porosity.as_ref().map(|_| field(3));
+        whole.clamped_cells = self.clamped_cells;
+        Some(whole)
+    }
+
     fn four_way(&self) -> bool {
         self.parameters.mode == CouplingMode::FourWay
     }
@@ -230,6 +282,7 @@ impl Coupling {
         &self,
         grid: &Grid,
         dem: &DemModel,
+        slabs: Option<&FluidSlabs>,
         comm: &dyn Communicator,
     ) -> [Vec<f64>; 4] {
         let mut solid: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; grid.len()]);
@@ -245,9 +298,7 @@ impl Coupling {
                 stencil.for_each_node(grid, face_axis, |n, weight| field[n] += volume * weight);
             }
         });
-        for field in &mut solid {
-            comm.sum(field);
-        }
+        sum_deposits(grid, &mut solid, slabs, comm);
         solid
     }
 
@@ -265,19 +316,22 @@ impl Coupling {
         &self,
         grid: &Grid,
         dem: &DemModel,
+        slabs: &Option<FluidSlabs>,
         comm: &dyn Communicator,
     ) -> (Vec<f64>, [Vec<f64>; 3], usize) {
         let min = self.parameters.min_porosity;
+        let ranks = Ranks::of(slabs, comm);
         let to_porosity = |solid: Vec<f64>| -> Vec<f64> {
             let mut eps: Vec<f64> = solid.into_iter().map(|phi| (1.0 - phi).max(min)).collect();
-            fill_ghosts(grid, &mut eps, FieldKind::Scalar);
+            ranks.fill(grid, &mut eps, FieldKind::Scalar);
             eps
         };
-        let [cells, x, y, z] = self.solid_fractions(grid, dem, comm);
+        let [cells, x, y, z] = self.solid_fractions(grid, dem, slabs.as_ref(), comm);
         let clamped = compact(grid, |n| cells[n])
             .iter()
             .filter(|phi| 1.0 - **phi < min)
             .count();
+        let clamped = ranks.sum(clamped as f64) as usize;
         let cell = to_porosity(cells);
         let mut face = [x, y, z].map(to_porosity);
         for (axis, face) in face.iter_mut().enumerate() {
@@ -301,7 +355,7 @@ impl Coupling {
         self.anchor.clone_from(&dem.particles.position);
         self.stencils.clear();
         self.update_stencils();
-        let (cell, face, clamped) = self.porosity(&grid, dem, comm);
+        let (cell, face, clamped) = self.porosity(&grid, dem, &fluid.slabs, comm);
         self.clamped_cells = clamped;
         if self.four_way() {
             let rate = match (&self.previous_porosity, previous_dt) {
@@ -324,7 +378,7 @@ impl Coupling {
         self.previous_porosity = Some(cell);
         let load = self.drag_coefficients(fluid, dem);
         if self.four_way() {
-            let exchange = self.fluid_exchange(&grid, dem, &load, dt, comm);
+            let exchange = self.fluid_exchange(&grid, dem, &load, dt, fluid.slabs.as_ref(), comm);
             fluid.exchange = Some(exchange);
         }
         dem.set_fluid_load(load);
@@ -368,6 +422,7 @@ impl Coupling {
         dem: &DemModel,
         load: &FluidLoad,
         dt: f64,
+        slabs: Option<&FluidSlabs>,
         comm: &dyn Communicator,
     ) -> Exchange {
         let mut exchange = Exchange::zero(grid);
@@ -389,9 +444,8 @@ impl Coupling {
                 });
             }
         });
-        for field in exchange.coefficient.iter_mut().chain(&mut exchange.source) {
-            comm.sum(field);
-        }
+        sum_deposits(grid, &mut exchange.coefficient, slabs, comm);
+        sum_deposits(grid, &mut exchange.source, slabs, comm);
         for axis in 0..3 {
             // The debt is paid through `applied`, which after_particles books against it.
             for (source, owed) in exchange.source[axis].iter_mut().zip(&self.owed[axis]) {
@@ -410,6 +464,7 @@ impl Coupling {
         acceleration: f64,
         gravity: [f64; 3],
         dt: f64,
+        comm: &dyn Communicator,
     ) {
         self.update_stencils();
         let grid = &fluid.grid;
@@ -418,17 +473,28 @@ impl Coupling {
         let density = fluid.parameters.density;
         let viscosity = fluid.parameters.viscosity;
         let gradients = pressure_gradients(grid, &fluid.pressure);
-        let curl = self
-            .parameters
-            .lift
-            .then(|| vorticity(grid, &fluid.velocity));
+        let curl = self.parameters.lift.then(|| {
+            let mut curl = vorticity(grid, &fluid.velocity);
+            if fluid.slabs.is_some() {
+                let [x, y, z] = &mut curl;
+                Ranks::of(&fluid.slabs, comm).fill_all(
+                    grid,
+                    &mut [
+                        (x, FieldKind::Scalar),
+                        (y, FieldKind::Scalar),
+                        (z, FieldKind::Scalar),
+                    ],
+                );
+            }
+            curl
+        });
         let mut load = dem
             .fluid
             .take()
             .unwrap_or_else(|| FluidLoad::zero(positions.len()));
         let particles = &dem.particles;
         if let Some(seed) = self.parameters.dispersion_seed {
-            let profile = dispersion::EddyProfile::of(fluid);
+            let profile = dispersion::EddyProfile::of_on(fluid, comm);
             dispersion::renew(&mut load, particles, &profile, fluid.time, seed);
         }
         let added_mass_coefficient = self.parameters.added_mass;
@@ -524,12 +590,13 @@ impl Coupling {
             return;
         }
         // On several ranks each books its own grains' impulse into a zero field; the sum over
-        // ranks then meets the debt that every rank holds whole.
+        // ranks (or, on slabs, the shares in the ghost layers handed to their owners) then
+        // meets the debt.
         let mut booked: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; grid.len()]);
         book(&mut booked);
-        for (owed, booked) in self.owed.iter_mut().zip(&mut booked) {
-            comm.sum(booked);
-            for (owed, booked) in owed.iter_mut().zip(booked.iter()) {
+        sum_deposits(grid, &mut booked, fluid.slabs.as_ref(), comm);
+        for (owed, booked) in self.owed.iter_mut().zip(&booked) {
+            for (owed, booked) in owed.iter_mut().zip(booked) {
                 *owed += *booked;
             }
         }
@@ -549,6 +616,24 @@ impl Coupling {
             .enumerate()
             .map(|(n, value)| grid.fraction_above(n / plane, z) * value)
             .sum()
+    }
+}
+
+/// Complete fields that every rank spread its own grains onto: summed over the ranks when
+/// every rank holds the whole grid, or with the ghost layers' shares added to the neighbours'
+/// cells on slabs (`FluidSlabs::fold_halos`).
+fn sum_deposits(
+    grid: &Grid,
+    fields: &mut [Vec<f64>],
+    slabs: Option<&FluidSlabs>,
+    comm: &dyn Communicator,
+) {
+    match slabs {
+        Some(slabs) => {
+            let mut fields: Vec<&mut [f64]> = fields.iter_mut().map(|f| f.as_mut_slice()).collect();
+            slabs.fold_halos(grid, &mut fields, comm);
+        }
+        None => fields.iter_mut().for_each(|field| comm.sum(field)),
     }
 }
 

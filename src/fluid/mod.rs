@@ -305,6 +305,18 @@ impl FluidModel {
             .map_or(self.grid.cell_count(), |slabs| slabs.whole.cell_count())
     }
 
+    /// Turn plane averages over this rank's slab into plane averages over the whole grid (the
+    /// slabs' averages weighted by their cells, summed in rank order); every rank calls it
+    /// together. Nothing to do for a whole fluid.
+    pub fn whole_plane_averages(&self, averages: &mut [f64], comm: &dyn Communicator) {
+        let Some(slabs) = &self.slabs else {
+            return;
+        };
+        let share = self.grid.n[0] as f64 / slabs.whole.n[0] as f64;
+        averages.iter_mut().for_each(|average| *average *= share);
+        comm.sum(averages);
+    }
+
     /// This rank's slab of the whole model `self`, which every rank holds alike: the fluid cut
     /// along x into `comm.size()` slabs (`fluid::slab`), to be stepped with
     /// [`FluidModel::step_on`] by every rank together. An error when there are fewer cells along
@@ -328,7 +340,9 @@ impl FluidModel {
     pub fn gather_on(&self, comm: &dyn Communicator) -> Option<FluidModel> {
         let whole_copy = || {
             let mut whole = FluidModel::new(self.grid.clone(), self.parameters.clone());
-            whole.restore(self.state()).expect("a state fits its own grid");
+            whole
+                .restore(self.state())
+                .expect("a state fits its own grid");
             whole
         };
         let Some(slabs) = &self.slabs else {
@@ -372,7 +386,10 @@ impl FluidModel {
     /// Set the porosity from a function of the cell-centre position (m) and rebuild the
     /// pressure solver's coefficients (on the whole grid).
     pub fn set_porosity(&mut self, eps: impl Fn(f64, f64, f64) -> f64) {
-        assert!(self.slabs.is_none(), "the porosity is set on the whole grid");
+        assert!(
+            self.slabs.is_none(),
+            "the porosity is set on the whole grid"
+        );
         let grid = &self.grid;
         for k in 1..=grid.n[2] {
             for j in 1..=grid.n[1] {
@@ -420,7 +437,10 @@ impl FluidModel {
         &mut self,
         velocity: impl Fn(usize, [f64; 3]) -> f64,
     ) -> Result<(), SolveFailure> {
-        assert!(self.slabs.is_none(), "the velocity is set on the whole grid");
+        assert!(
+            self.slabs.is_none(),
+            "the velocity is set on the whole grid"
+        );
         let grid = self.grid.clone();
         for (component, field) in self.velocity.iter_mut().enumerate() {
             for k in 1..=grid.n[2] {

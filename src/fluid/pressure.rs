@@ -605,12 +605,7 @@ impl PressureSolver {
             Ranks::Slabs { slabs, .. } => slabs.own_y_modes(),
         };
         self.spectral = match self.choice {
-            SolverChoice::Auto => Some(SpectralSolver::new(
-                whole,
-                &horizontal,
-                &vertical,
-                y_modes,
-            )),
+            SolverChoice::Auto => Some(SpectralSolver::new(whole, &horizontal, &vertical, y_modes)),
             SolverChoice::CgJacobi => None,
         };
         self.whole_cells = whole.cell_count();
@@ -874,7 +869,9 @@ mod tests {
         let mut solver = PressureSolver::new(&grid, choice, 1e-12);
         solver.update_porosity(&grid, &eps, &eps_face, Ranks::One);
         let mut phi = vec![0.0; grid.len()];
-        solver.solve(&grid, &eps_face, &rhs, &mut phi, Ranks::One).unwrap();
+        solver
+            .solve(&grid, &eps_face, &rhs, &mut phi, Ranks::One)
+            .unwrap();
         let mut check = vec![0.0; grid.cell_count()];
         apply_operator(&grid, &eps_face, &mut phi, &mut check, Ranks::One);
         let scale = rhs.iter().map(|v| v.abs()).fold(0.0, f64::max);

@@ -154,6 +154,46 @@ impl FluidSlabs {
         }
     }
 
+    /// The reverse of [`FluidSlabs::exchange_halos`] for sums spread onto the grid (the
+    /// coupling's deposits): what `fields` hold in their x ghost layers is added to the
+    /// neighbour's layer that the ghost layer stands for, and the ghost layers are cleared.
+    pub fn fold_halos(&self, grid: &Grid, fields: &mut [&mut [f64]], comm: &dyn Communicator) {
+        let nx = grid.n[0];
+        let peers = self.neighbours();
+        let messages: Vec<Vec<f64>> = peers
+            .iter()
+            .map(|&peer| {
+                let mut message = Vec::new();
+                for field in fields.iter() {
+                    if self.west == Some(peer) {
+                        for_each_in_layer(grid, 0, |n| message.push(field[n]));
+                    }
+                    if self.east == Some(peer) {
+                        for_each_in_layer(grid, nx + 1, |n| message.push(field[n]));
+                    }
+                }
+                message
+            })
+            .collect();
+        let received = comm.exchange(&peers, &messages);
+        for field in fields.iter_mut() {
+            for i in [0, nx + 1] {
+                for_each_in_layer(grid, i, |n| field[n] = 0.0);
+            }
+        }
+        for (&peer, message) in peers.iter().zip(received) {
+            let mut values = message.into_iter();
+            for field in fields.iter_mut() {
+                if self.east == Some(peer) {
+                    for_each_in_layer(grid, nx, |n| field[n] += next_value(&mut values));
+                }
+                if self.west == Some(peer) {
+                    for_each_in_layer(grid, 1, |n| field[n] += next_value(&mut values));
+                }
+            }
+        }
+    }
+
     /// Transpose a compact field of this rank's slab (x fastest, then y, z) into its share of
     /// the y modes: all of x for the y indices of [`FluidSlabs::own_y_modes`], every z.
     pub fn to_modes(&self, slab: &[f64], comm: &dyn Communicator) -> Vec<f64> {
@@ -292,6 +332,17 @@ impl FluidSlabs {
         out
     }
 
+    /// [`FluidSlabs::cut_padded`] with the x ghost layers cleared: for fields summed over the
+    /// cells (a debt owed to the grains), whose ghost layers belong to the neighbours.
+    pub fn cut_padded_owned(&self, whole_field: &[f64]) -> Vec<f64> {
+        let grid = self.grid();
+        let mut out = self.cut_padded(whole_field);
+        for i in [0, grid.n[0] + 1] {
+            for_each_in_layer(&grid, i, |n| out[n] = 0.0);
+        }
+        out
+    }
+
     /// This rank's part of a whole compact field (x fastest).
     pub fn cut_compact(&self, whole_field: &[f64]) -> Vec<f64> {
         let nx = self.whole.n[0];
@@ -418,5 +469,4 @@ impl<'a> Ranks<'a> {
             Ranks::Slabs { comm, .. } => comm.any(flag),
         }
     }
-
 }

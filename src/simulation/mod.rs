@@ -643,14 +643,23 @@ impl Simulation {
             Some(_) => Some(self.model.fluid.gather_on(comm)),
             None => None,
         };
+        let coupling = match (&self.model.fluid.slabs, &self.model.coupling) {
+            (Some(slabs), Some(coupling)) => coupling.gather_on(slabs, comm),
+            _ => None,
+        };
         if grains.is_none() && fluid.is_none() {
             return write(self);
         }
         let result = if comm.rank() == 0 {
             let own_grains = grains.map(|whole| self.model.dem.replace(whole));
-            let arrays = own_grains
-                .is_some()
-                .then(|| self.model.coupling.as_mut().map(Coupling::take_grain_arrays))
+            let own_coupling = coupling.map(|whole| self.model.coupling.replace(whole));
+            let arrays = (own_grains.is_some() && own_coupling.is_none())
+                .then(|| {
+                    self.model
+                        .coupling
+                        .as_mut()
+                        .map(Coupling::take_grain_arrays)
+                })
                 .flatten();
             let own_fluid = fluid
                 .flatten()
@@ -661,6 +670,9 @@ impl Simulation {
             }
             if let Some(own) = own_fluid {
                 self.model.fluid = own;
+            }
+            if let Some(own) = own_coupling {
+                self.model.coupling = own;
             }
             if let (Some(coupling), Some(arrays)) = (self.model.coupling.as_mut(), arrays) {
                 coupling.put_grain_arrays(arrays);
@@ -707,7 +719,13 @@ impl Simulation {
         comm.all_gather(&[value])
             .iter()
             .map(|values| values[0])
-            .fold(0.0, |a, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) })
+            .fold(0.0, |a, b| {
+                if a.is_nan() || b.is_nan() {
+                    f64::NAN
+                } else {
+                    a.max(b)
+                }
+            })
     }
 
     /// The mean over the whole fluid of a mean `value` over this rank's cells: the cells'
@@ -997,11 +1015,7 @@ fn measured_current(model: &FluidModel, body_force: &BodyForce) -> f64 {
 }
 
 /// [`measured_current`] of a fluid on slabs, every rank together.
-fn measured_current_on(
-    model: &FluidModel,
-    body_force: &BodyForce,
-    comm: &dyn Communicator,
-) -> f64 {
+fn measured_current_on(model: &FluidModel, body_force: &BodyForce, comm: &dyn Communicator) -> f64 {
     let own = diagnostics::plane_average(model, &model.velocity[0], model.grid.n[2]);
     let lid = fluid_mean_on(model, comm, own);
     lid - body_force.free_stream(model.time).unwrap_or(0.0)

@@ -73,21 +73,41 @@ impl CoupledModel {
     }
 
     /// Cut the model into slabs along x over the ranks of `comm` (every rank holds the same
-    /// whole model before): from now on each keeps its own grains, and the steps must be taken
-    /// with [`CoupledModel::step_on`] on every rank together. With grains the fluid stays whole
-    /// on every rank (docs/parallel.md says why); a fluid alone is cut into slabs too, which
-    /// fails when it has fewer cells along x than there are ranks.
+    /// whole model before): from now on each keeps its own grains and, where it can be cut
+    /// ([`CoupledModel::fluid_can_be_cut`]), its own slab of the fluid; the steps must be taken
+    /// with [`CoupledModel::step_on`] on every rank together. A fluid without grains that
+    /// cannot be cut is an error (fewer cells along x than ranks); with grains such a fluid
+    /// stays whole on every rank.
     pub fn decompose(&mut self, comm: &dyn Communicator) -> Result<(), String> {
-        match &mut self.dem {
-            Some(dem) => {
-                let mut slabs = Slabs::new(dem, 0, comm);
-                slabs.shed_ghosts(dem);
-                self.slabs = Some(slabs);
+        if let Some(dem) = &mut self.dem {
+            let mut slabs = Slabs::new(dem, 0, comm);
+            slabs.shed_ghosts(dem);
+            self.slabs = Some(slabs);
+            if !self.fluid_can_be_cut(comm.size()) {
+                return Ok(());
             }
-            None if comm.size() > 1 => self.fluid = self.fluid.slab_on(comm)?,
-            None => {}
+        }
+        if comm.size() == 1 {
+            return Ok(());
+        }
+        self.fluid = self.fluid.slab_on(comm)?;
+        if let (Some(coupling), Some(slabs)) = (&mut self.coupling, &self.fluid.slabs) {
+            *coupling = coupling.slab_of(slabs);
         }
         Ok(())
+    }
+
+    /// Whether the fluid of a model with grains can be cut into the grains' `ranks` slabs: its
+    /// cells along x must split evenly into them (so that the fluid's slabs are the grains'),
+    /// and the coupling's kernel must reach no further than one cell along x (the one ghost
+    /// layer of a slab). docs/parallel.md says why a fluid that cannot stays whole.
+    pub fn fluid_can_be_cut(&self, ranks: usize) -> bool {
+        let grid = &self.fluid.grid;
+        let kernel_fits = self
+            .coupling
+            .as_ref()
+            .is_none_or(|coupling| coupling.kernel.half_width[0] <= grid.h[0] * (1.0 + 1e-12));
+        grid.n[0].is_multiple_of(ranks) && kernel_fits
     }
 
     /// Simulated time (s).
@@ -113,10 +133,9 @@ impl CoupledModel {
         }
         let midpoint = self.fluid.time + 0.5 * dt;
         let held_current = match &mut self.current {
-            Some(control) => control.advance(
-                measured_current_on(&self.fluid, &self.body_force, comm),
-                dt,
-            ),
+            Some(control) => {
+                control.advance(measured_current_on(&self.fluid, &self.body_force, comm), dt)
+            }
             None => 0.0,
         };
         let acceleration = self.body_force.acceleration(midpoint) + held_current;
@@ -137,7 +156,7 @@ impl CoupledModel {
             // The hydrostatic pressure balances gravity's bed-normal part only: along a slope
             // the weight is not a pressure gradient (the grains feel it through dem.gravity).
             let hydrostatic = [0.0, 0.0, dem.gravity[2]];
-            coupling.after_fluid_step(&self.fluid, dem, acceleration, hydrostatic, dt);
+            coupling.after_fluid_step(&self.fluid, dem, acceleration, hydrostatic, dt, comm);
         }
         let particles_start = Instant::now();
         self.times.coupling +=
