@@ -576,6 +576,9 @@ fn check(path: &Path, overrides: &[String], ranks: Option<usize>) -> Result<(), 
         derived.memory_bytes / 1048576.0
     );
     print_particles(&loaded, ranks)?;
+    if let Some(ranks) = ranks {
+        print_fluid_decomposition(case, ranks);
+    }
     println!("flag matrix (x-z section at the first y row, top first):");
     let grid = case::grid(case);
     if grid.n[0] <= 60 && grid.n[2] <= 60 {
@@ -664,6 +667,42 @@ fn print_decomposition(dem: &sheetflow::particles::DemModel, ranks: usize) -> Re
         );
     }
     Ok(())
+}
+
+/// The fluid part of `check --ranks`: its slabs along x, or why it stays whole on every rank.
+fn print_fluid_decomposition(case: &case::Case, ranks: usize) {
+    let grid = case::grid(case);
+    let cut = if case.particles.is_none() {
+        sheetflow::fluid::slab::FluidSlabs::new(&grid, ranks, 0).map(|_| ())
+    } else {
+        let half_width = case::coupling::coupling_parameters(case)
+            .map(|parameters| grid.h[0].max(parameters.kernel_width));
+        sheetflow::simulation::fluid_cut_with_grains(&grid, half_width, ranks)
+    };
+    match cut {
+        Ok(()) => {
+            let widths: Vec<String> = (0..ranks)
+                .map(|rank| {
+                    let slabs = sheetflow::fluid::slab::FluidSlabs::new(&grid, ranks, rank)
+                        .expect("checked above");
+                    let modes = slabs.own_y_modes();
+                    format!(
+                        "rank {rank}: cells {}..{}, y modes {}..{}",
+                        slabs.start(),
+                        slabs.start() + slabs.count(),
+                        modes.start,
+                        modes.end
+                    )
+                })
+                .collect();
+            println!(
+                "fluid slabs      = along x, one ghost layer a side ({} values a field per face); {}",
+                (grid.n[1] + 2) * (grid.n[2] + 2),
+                widths.join("; ")
+            );
+        }
+        Err(why) => println!("fluid slabs      = none, the fluid is whole on every rank: {why}"),
+    }
 }
 
 /// The coupling part of `check`: mode, drag law, kernel, and the particle response time the

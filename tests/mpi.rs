@@ -117,22 +117,37 @@ fn a_sheared_bed_follows_the_same_trajectory_on_1_2_and_4_mpi_ranks() {
 /// its checkpoint on 2 and on 4 ranks ends where the run that went through ends.
 #[test]
 fn a_coupled_run_on_mpi_ranks_matches_one_process_and_restarts_on_any_rank_count() {
+    // 3 cells along x: the fluid stays whole on every rank.
+    check_coupled_run("whole", &[]);
+}
+
+/// The same on 4 cells along x, where the fluid is cut into the grains' slabs.
+#[test]
+fn a_coupled_run_with_the_fluid_on_slabs_matches_one_process_on_mpi_ranks() {
+    check_coupled_run("slabs", &["--set", "domain.cells=[4, 2, 6]"]);
+}
+
+fn check_coupled_run(name: &str, cells: &[&str]) {
     if Command::new("mpirun").arg("--version").output().is_err() {
         println!("skipped: no mpirun on the PATH");
         return;
     }
-    let directory = std::env::temp_dir().join(format!("sheetflow_mpi_run_{}", std::process::id()));
+    let directory =
+        std::env::temp_dir().join(format!("sheetflow_mpi_run_{name}_{}", std::process::id()));
     let out = |name: &str| directory.join(name).to_str().unwrap().to_string();
-    sheetflow_run(None, &["--out", &out("one"), "--set", "time.end=0.01"]);
-    sheetflow_run(Some(2), &["--out", &out("two"), "--set", "time.end=0.01"]);
+    let run = |ranks: Option<usize>, arguments: &[&str]| {
+        sheetflow_run(ranks, &[arguments, cells].concat());
+    };
+    run(None, &["--out", &out("one"), "--set", "time.end=0.01"]);
+    run(Some(2), &["--out", &out("two"), "--set", "time.end=0.01"]);
     let one = final_positions(&directory.join("one"));
     let separation = largest_separation(&final_positions(&directory.join("two")), &one, 5e-4);
     println!("2 MPI ranks against one process: {separation:.2e} D");
     assert!(separation < 1e-10, "{separation:e} D");
     for ranks in [2, 4] {
         let name = format!("restarted_{ranks}");
-        sheetflow_run(Some(2), &["--out", &out(&name), "--set", "time.end=0.005"]);
-        sheetflow_run(
+        run(Some(2), &["--out", &out(&name), "--set", "time.end=0.005"]);
+        run(
             Some(ranks),
             &["--restart", &out(&name), "--set", "time.end=0.01"],
         );

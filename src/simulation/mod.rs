@@ -30,7 +30,7 @@ mod outputs;
 pub mod schedule;
 
 pub use guards::MAX_OVERLAP;
-pub use model::{CoupledModel, StepReport};
+pub use model::{CoupledModel, StepReport, fluid_cut_with_grains};
 use outputs::{ColumnState, RunCost};
 
 /// How the fluid time step is chosen.

@@ -18,6 +18,7 @@ use crate::coupling::Coupling;
 use crate::fluid::FluidModel;
 use crate::fluid::pressure::SolveFailure;
 use crate::forcing::{BodyForce, CurrentControl};
+use crate::grid::Grid;
 use crate::parallel::{Communicator, SingleProcess, Slabs};
 use crate::particles::DemModel;
 
@@ -49,6 +50,33 @@ pub struct CoupledModel {
     pub slabs: Option<Slabs>,
 }
 
+/// Whether a fluid on `grid` with grains can be cut into the grains' `ranks` slabs along x:
+/// its cells along x must split evenly into them (so that the fluid's slabs are the grains'),
+/// and the coupling's kernel (of half-width `kernel_half_width` along x, m, when there is a
+/// coupling) must reach no further than one cell (the one ghost layer of a slab). The error
+/// says why not; such a fluid stays whole on every rank (docs/parallel.md).
+pub fn fluid_cut_with_grains(
+    grid: &Grid,
+    kernel_half_width: Option<f64>,
+    ranks: usize,
+) -> Result<(), String> {
+    if !grid.n[0].is_multiple_of(ranks) {
+        return Err(format!(
+            "its {} cells along x do not split evenly into {ranks} slabs",
+            grid.n[0]
+        ));
+    }
+    if let Some(width) = kernel_half_width
+        && width > grid.h[0] * (1.0 + 1e-12)
+    {
+        return Err(format!(
+            "the coupling kernel reaches {:.2} cells along x, more than the one ghost layer",
+            width / grid.h[0]
+        ));
+    }
+    Ok(())
+}
+
 /// What one step reports for the time-step policy and the guards.
 #[derive(Clone, Copy, Debug)]
 pub struct StepReport {
@@ -77,7 +105,7 @@ impl CoupledModel {
     /// ([`CoupledModel::fluid_can_be_cut`]), its own slab of the fluid; the steps must be taken
     /// with [`CoupledModel::step_on`] on every rank together. A fluid without grains that
     /// cannot be cut is an error (fewer cells along x than ranks); with grains such a fluid
-    /// stays whole on every rank.
+    /// stays whole on every rank ([`fluid_cut_with_grains`] says when).
     pub fn decompose(&mut self, comm: &dyn Communicator) -> Result<(), String> {
         if let Some(dem) = &mut self.dem {
             let mut slabs = Slabs::new(dem, 0, comm);
@@ -97,17 +125,14 @@ impl CoupledModel {
         Ok(())
     }
 
-    /// Whether the fluid of a model with grains can be cut into the grains' `ranks` slabs: its
-    /// cells along x must split evenly into them (so that the fluid's slabs are the grains'),
-    /// and the coupling's kernel must reach no further than one cell along x (the one ghost
-    /// layer of a slab). docs/parallel.md says why a fluid that cannot stays whole.
+    /// Whether the fluid of a model with grains can be cut into the grains' `ranks` slabs
+    /// ([`fluid_cut_with_grains`]).
     pub fn fluid_can_be_cut(&self, ranks: usize) -> bool {
-        let grid = &self.fluid.grid;
-        let kernel_fits = self
+        let half_width = self
             .coupling
             .as_ref()
-            .is_none_or(|coupling| coupling.kernel.half_width[0] <= grid.h[0] * (1.0 + 1e-12));
-        grid.n[0].is_multiple_of(ranks) && kernel_fits
+            .map(|coupling| coupling.kernel.half_width[0]);
+        fluid_cut_with_grains(&self.fluid.grid, half_width, ranks).is_ok()
     }
 
     /// Simulated time (s).
