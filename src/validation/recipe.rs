@@ -12,7 +12,7 @@
 //! | porosity kernel | hat of half-width 2 D (at least a cell): narrower kernels on cells of 1 D let d(eps)/dt drive metre-per-second vertical velocities in the bed as grains cross the thin cells |
 //! | expected sheet layer and erosion | Dohmen-Janssen et al. (2001) eqs. 4-7: delta_s = 13 theta D and d_c = 4.5 theta D (35 and 7.8 for D < 0.2 mm) |
 //! | mobile bed | max(10 D, 3 d_c + 6 D) deep, at a packing of 0.6, on a hexagonal rough layer of fixed grains, poured and settled |
-//! | contacts | linear spring-dashpot, k_n from an overlap of 2 % of D (`target_overlap`) at an impact speed of max(0.3 m/s, 5 u*), u* = sqrt(theta (s - 1) g D); k_t = 2/7 k_n; restitution 0.9 and friction 0.4 unless the source gives them |
+//! | contacts | linear spring-dashpot, k_n from an overlap of 2 % of D (`target_overlap`) at an impact speed of max(0.3 m/s, 5 u*, U_max / 2), u* = sqrt(theta (s - 1) g D), U_max the peak free stream of an oscillatory row (grains thrown up into the wave boundary layer come down at up to about half of it: at 5 u* alone the I2 and E2 columns met overlaps of 5-6 % at the crest and stopped at the overlap guard); k_t = 2/7 k_n; restitution 0.9 and friction 0.4 unless the source gives them |
 //! | start | steady runs: the log law of u* over the bed (z0 = 2.5 D / 30), so the flow does not jolt the bed; oscillatory runs: at rest, at the free stream's zero up-crossing |
 //! | drag | Di Felice (1994), valid from Stokes flow to Re_p of 10^4 (the validation spans Re_p = 5 to 500); where the source measured the settling velocity w_s of its (non-spherical) grains, the drag is scaled by the factor that makes one grain settle at w_s in still water (`coupling.drag_factor`), as SedFoam's shape factor does |
 //! | turbulence | mixing length, free-slip lid; turbulent dispersion of the grains by the closure's random walk (`coupling.turbulent_dispersion`) |
@@ -34,6 +34,8 @@ pub const TARGET_OVERLAP: f64 = 0.02;
 pub const MIN_IMPACT_SPEED: f64 = 0.3;
 /// Impact speed of the target overlap in friction velocities.
 pub const IMPACT_FRICTION_VELOCITIES: f64 = 5.0;
+/// Impact speed of the target overlap as a fraction of the peak free stream (oscillatory rows).
+pub const IMPACT_FREE_STREAM_FRACTION: f64 = 0.5;
 /// Periods compared after the one period of spin-up.
 pub const PERIODS: usize = 3;
 
@@ -187,6 +189,22 @@ impl Column {
         (self.shields * reduced * m.diameter).sqrt()
     }
 
+    /// The impact speed at which contacts overlap by [`TARGET_OVERLAP`] (m/s):
+    /// max([`MIN_IMPACT_SPEED`], [`IMPACT_FRICTION_VELOCITIES`] u*,
+    /// [`IMPACT_FREE_STREAM_FRACTION`] U_max), U_max = |current| + U1 + U2 the peak free stream
+    /// of an oscillatory drive (zero for a steady one).
+    pub fn impact_speed(&self) -> f64 {
+        let peak_free_stream = match self.drive {
+            Drive::Oscillatory {
+                u1, u2, current, ..
+            } => current.abs() + u1.abs() + u2.abs(),
+            _ => 0.0,
+        };
+        (IMPACT_FRICTION_VELOCITIES * self.friction_velocity())
+            .max(MIN_IMPACT_SPEED)
+            .max(IMPACT_FREE_STREAM_FRACTION * peak_free_stream)
+    }
+
     fn plan(&self) -> [f64; 2] {
         let grains = if self.quick {
             QUICK_PLAN_GRAINS
@@ -242,8 +260,7 @@ impl Column {
         } else {
             String::new()
         };
-        let impact_speed =
-            (IMPACT_FRICTION_VELOCITIES * self.friction_velocity()).max(MIN_IMPACT_SPEED);
+        let impact_speed = self.impact_speed();
         // Grains are poured from just above the rough layer up to twice the bed's depth.
         let insert = [rough + 0.75 * d, (rough + 2.0 * bed).min(height - 0.6 * d)];
         format!(
@@ -357,6 +374,48 @@ mod tests {
         assert!(velocity(phase).abs() < 1e-12);
         assert!(velocity(phase + 1e-3) > 0.0);
         assert!((upcrossing_phase(1.0, 0.0) + 90.0).abs() < 1e-12);
+    }
+
+    /// I2 (0.32 mm, 1.7 m/s sine plus 0.25 m/s, theta_w = 1.87): 5 u* is 0.49 m/s, half the
+    /// 1.95 m/s peak free stream 0.975 m/s, which sets the stiffness; a steady column keeps
+    /// 5 u*, or 0.3 m/s at a small u*.
+    #[test]
+    fn the_impact_speed_follows_the_faster_of_the_bed_and_the_free_stream() {
+        let material = Material {
+            diameter: 3.2e-4,
+            grain_density: 2650.0,
+            fluid_density: 1000.0,
+            viscosity: 1e-3,
+            restitution: 0.9,
+            friction: 0.4,
+            settling_velocity: None,
+        };
+        let wave = Column {
+            material,
+            drive: Drive::Oscillatory {
+                u1: 1.7,
+                u2: 0.0,
+                period: 7.2,
+                current: 0.25,
+            },
+            shields: 1.87,
+            water_depth: None,
+            log_law_start: false,
+            end: 0.0,
+            quick: true,
+        };
+        assert!((5.0 * wave.friction_velocity() - 0.4921).abs() < 1e-3);
+        assert!((wave.impact_speed() - 0.975).abs() < 1e-12);
+        let steady = Column {
+            drive: Drive::PressureGradient { acceleration: 0.1 },
+            ..wave
+        };
+        assert_eq!(steady.impact_speed(), 5.0 * steady.friction_velocity());
+        let gentle = Column {
+            shields: 0.1,
+            ..steady
+        };
+        assert_eq!(gentle.impact_speed(), MIN_IMPACT_SPEED);
     }
 
     #[test]
