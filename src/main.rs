@@ -48,6 +48,10 @@ enum Command {
         /// unless --out says otherwise).
         #[arg(long, value_name = "DIR")]
         restart: Option<PathBuf>,
+        /// On MPI ranks: cut the box into slabs along x (default) or y. Along y the fluid
+        /// stays whole on every rank.
+        #[arg(long, default_value = "x", value_parser = ["x", "y"])]
+        slabs: String,
     },
     /// Validate a case; print the resolved case and the derived numbers.
     Check {
@@ -58,6 +62,9 @@ enum Command {
         /// an `mpirun`, else none).
         #[arg(long)]
         ranks: Option<usize>,
+        /// With --ranks: slabs along x (default) or y.
+        #[arg(long, default_value = "x", value_parser = ["x", "y"])]
+        slabs: String,
     },
     /// Evaluate a transport formula, threshold or settling velocity, e.g.
     /// `sheetflow formula meyer_peter_muller --theta 0.1:1.5:8`; `sheetflow formula list` lists
@@ -166,14 +173,24 @@ fn main() -> ExitCode {
             overrides,
             threads,
             restart,
-        } => on_threads(threads, || run(&case, out, &overrides, restart, &*world)),
+            slabs,
+        } => on_threads(threads, || {
+            let axis = slab_axis(&slabs);
+            run(&case, out, &overrides, restart, axis, &*world)
+        }),
         Command::Check {
             case,
             overrides,
             ranks,
-        } if world.rank() == 0 => {
-            check(&case, &overrides, ranks.or(several_ranks)).map_err(Failure::from)
-        }
+            slabs,
+        } if world.rank() == 0 => check(
+            &case,
+            &overrides,
+            ranks
+                .or(several_ranks)
+                .map(|ranks| (ranks, slab_axis(&slabs))),
+        )
+        .map_err(Failure::from),
         Command::Check { .. } => Ok(()),
         Command::Validate {
             name,
@@ -205,6 +222,7 @@ fn main() -> ExitCode {
                         Some(directory.to_path_buf()),
                         &[],
                         restart.then(|| directory.to_path_buf()),
+                        0,
                         &SingleProcess,
                     )
                     .map_err(|failure| failure.message)
@@ -293,11 +311,17 @@ fn load(path: &Path, overrides: &[String]) -> Result<LoadedCase, String> {
     })
 }
 
+/// The axis of `--slabs x|y`.
+fn slab_axis(name: &str) -> usize {
+    usize::from(name == "y")
+}
+
 /// A rank other than 0 of `run`: the same model without outputs, decomposed, stepping with
 /// the others.
 fn run_follower(
     loaded: &LoadedCase,
     state: Option<SimulationState>,
+    axis: usize,
     world: &dyn Communicator,
 ) -> Result<(), Failure> {
     let mut simulation = Simulation::from_case(loaded, None).map_err(|error| error.to_string())?;
@@ -311,7 +335,7 @@ fn run_follower(
                 .map_err(|error| format!("settling stopped: {error}"))?;
         }
     }
-    simulation.model.decompose(world)?;
+    simulation.model.decompose_along(world, axis)?;
     catch_signals(&mut simulation)?;
     simulation
         .run_on(world, &mut |_| {})
@@ -405,6 +429,7 @@ fn run(
     out: Option<PathBuf>,
     overrides: &[String],
     restart: Option<PathBuf>,
+    axis: usize,
     world: &dyn Communicator,
 ) -> Result<(), Failure> {
     let (loaded, state) = load_run(path, overrides, restart.as_deref())?;
@@ -412,7 +437,7 @@ fn run(
         .or_else(|| restart.clone())
         .unwrap_or_else(|| Path::new("runs").join(&loaded.stem));
     if world.rank() != 0 {
-        return run_follower(&loaded, state, world);
+        return run_follower(&loaded, state, axis, world);
     }
     let derived = case::derive(&loaded.case);
     for warning in case::warnings(&loaded.case) {
@@ -463,14 +488,15 @@ fn run(
         None => settle(&mut simulation)?,
     }
     if world.size() > 1 {
-        simulation.model.decompose(world)?;
+        simulation.model.decompose_along(world, axis)?;
         let fluid = match &simulation.model.fluid.slabs {
             Some(slabs) => format!("the fluid's {} cells along x cut too", slabs.whole.n[0]),
             None => String::from("the fluid whole on every rank"),
         };
         eprintln!(
-            "ranks: {}, slabs along x ({fluid}), {} thread(s) each",
+            "ranks: {}, slabs along {} ({fluid}), {} thread(s) each",
             world.size(),
+            ["x", "y"][axis],
             rayon::current_num_threads()
         );
     }
@@ -526,7 +552,7 @@ fn run(
     Ok(())
 }
 
-fn check(path: &Path, overrides: &[String], ranks: Option<usize>) -> Result<(), String> {
+fn check(path: &Path, overrides: &[String], ranks: Option<(usize, usize)>) -> Result<(), String> {
     let loaded = load(path, overrides)?;
     let case = &loaded.case;
     let derived = case::derive(case);
@@ -576,8 +602,8 @@ fn check(path: &Path, overrides: &[String], ranks: Option<usize>) -> Result<(), 
         derived.memory_bytes / 1048576.0
     );
     print_particles(&loaded, ranks)?;
-    if let Some(ranks) = ranks {
-        print_fluid_decomposition(case, ranks);
+    if let Some((ranks, axis)) = ranks {
+        print_fluid_decomposition(case, ranks, axis);
     }
     println!("flag matrix (x-z section at the first y row, top first):");
     let grid = case::grid(case);
@@ -596,7 +622,7 @@ fn check(path: &Path, overrides: &[String], ranks: Option<usize>) -> Result<(), 
 }
 
 /// The particle part of `check`: counts, contact time, DEM step, sub-steps, overlap.
-fn print_particles(loaded: &LoadedCase, ranks: Option<usize>) -> Result<(), String> {
+fn print_particles(loaded: &LoadedCase, ranks: Option<(usize, usize)>) -> Result<(), String> {
     let case = &loaded.case;
     if case.particles.is_none() {
         return Ok(());
@@ -632,19 +658,23 @@ fn print_particles(loaded: &LoadedCase, ranks: Option<usize>) -> Result<(), Stri
         "memory (DEM)     = {:.1} MiB (about 450 bytes per grain)",
         450.0 * dem.particles.len() as f64 / 1048576.0
     );
-    if let Some(ranks) = ranks {
-        print_decomposition(&dem, ranks)?;
+    if let Some((ranks, axis)) = ranks {
+        print_decomposition(&dem, ranks, axis)?;
     }
     print_coupling(case);
     Ok(())
 }
 
 /// The decomposition part of `check`: slabs along x, the halo and each rank's grains.
-fn print_decomposition(dem: &sheetflow::particles::DemModel, ranks: usize) -> Result<(), String> {
+fn print_decomposition(
+    dem: &sheetflow::particles::DemModel,
+    ranks: usize,
+    axis: usize,
+) -> Result<(), String> {
     if ranks == 0 {
         return Err(String::from("--ranks must be at least 1"));
     }
-    let slabs = Decomposition::new(&dem.domain, 0, ranks);
+    let slabs = Decomposition::new(&dem.domain, axis, ranks);
     let largest_radius = dem.particles.radius.iter().copied().fold(0.0, f64::max);
     let halo = 2.0 * largest_radius + dem.neighbours.skin;
     let census = slabs.census(&dem.particles.position, halo);
@@ -670,9 +700,11 @@ fn print_decomposition(dem: &sheetflow::particles::DemModel, ranks: usize) -> Re
 }
 
 /// The fluid part of `check --ranks`: its slabs along x, or why it stays whole on every rank.
-fn print_fluid_decomposition(case: &case::Case, ranks: usize) {
+fn print_fluid_decomposition(case: &case::Case, ranks: usize, axis: usize) {
     let grid = case::grid(case);
-    let cut = if case.particles.is_none() {
+    let cut = if axis == 1 {
+        Err(String::from("the fluid is cut along x only"))
+    } else if case.particles.is_none() {
         sheetflow::fluid::slab::FluidSlabs::new(&grid, ranks, 0).map(|_| ())
     } else {
         let half_width = case::coupling::coupling_parameters(case)

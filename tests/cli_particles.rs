@@ -367,3 +367,33 @@ fn check_prints_the_decomposition_over_ranks() {
         .sum();
     assert_eq!(owned, total, "{stdout}");
 }
+
+/// `check --ranks 2` says whether the fluid is cut with the grains: not on the small steady
+/// case's 3 cells along x, on 4, and never along y (`--slabs y` cuts the grains along y).
+#[test]
+fn check_prints_whether_the_fluid_is_cut_into_slabs() {
+    let case = "cases/small/steady_sheetflow.toml";
+    let three = sheetflow_ok(&["check", case, "--ranks", "2"]);
+    assert!(
+        three.contains("fluid slabs      = none, the fluid is whole on every rank: its 3 cells"),
+        "{three}"
+    );
+    let four = sheetflow_ok(&[
+        "check",
+        case,
+        "--ranks",
+        "2",
+        "--set",
+        "domain.cells=[4, 2, 6]",
+    ]);
+    assert!(
+        four.contains("rank 0: cells 0..2, y modes 0..1; rank 1: cells 2..4, y modes 1..2"),
+        "{four}"
+    );
+    let along_y = sheetflow_ok(&["check", case, "--ranks", "2", "--slabs", "y"]);
+    assert!(
+        along_y.contains("decomposition    = 2 slab(s) along y"),
+        "{along_y}"
+    );
+    assert!(along_y.contains("cut along x only"), "{along_y}");
+}

@@ -53,17 +53,23 @@ fn fluid_velocity(simulation: &Simulation, comm: &dyn Communicator) -> Vec<f64> 
 #[test]
 fn the_small_steady_case_follows_the_same_trajectory_on_1_2_and_4_ranks() {
     // 3 cells along x: the fluid stays whole on every rank.
-    check_trajectory(&[], false);
+    check_trajectory(&[], 0, false);
+}
+
+/// The same with the grains cut into slabs along y (`run --slabs y`); the fluid stays whole.
+#[test]
+fn the_small_steady_case_on_slabs_along_y_follows_the_same_trajectory() {
+    check_trajectory(&[String::from("domain.cells=[4, 2, 6]")], 1, false);
 }
 
 /// The same on 4 cells along x, where the fluid is cut into the grains' slabs too: the
 /// grains spread onto their own slab and its ghost layer, whose share goes to the neighbour.
 #[test]
 fn the_small_steady_case_on_a_fluid_cut_into_slabs_follows_the_same_trajectory() {
-    check_trajectory(&[String::from("domain.cells=[4, 2, 6]")], true);
+    check_trajectory(&[String::from("domain.cells=[4, 2, 6]")], 0, true);
 }
 
-fn check_trajectory(overrides: &[String], fluid_on_slabs: bool) {
+fn check_trajectory(overrides: &[String], axis: usize, fluid_on_slabs: bool) {
     let steps = 20;
     let mut undivided = settled_small_case(overrides);
     let target = undivided.model.fluid.time + 1.0;
@@ -91,7 +97,7 @@ fn check_trajectory(overrides: &[String], fluid_on_slabs: bool) {
             let mut simulation = settled_small_case(overrides);
             simulation
                 .model
-                .decompose(comm)
+                .decompose_along(comm, axis)
                 .expect("the model decomposes");
             let cut = simulation.model.fluid.slabs.is_some();
             assert_eq!(cut, fluid_on_slabs && comm.size() > 1);

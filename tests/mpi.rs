@@ -127,6 +127,12 @@ fn a_coupled_run_with_the_fluid_on_slabs_matches_one_process_on_mpi_ranks() {
     check_coupled_run("slabs", &["--set", "domain.cells=[4, 2, 6]"]);
 }
 
+/// The same with the grains cut along y (`--slabs y`; the fluid stays whole).
+#[test]
+fn a_coupled_run_on_slabs_along_y_matches_one_process_on_mpi_ranks() {
+    check_coupled_run("along_y", &["--slabs", "y"]);
+}
+
 fn check_coupled_run(name: &str, cells: &[&str]) {
     if Command::new("mpirun").arg("--version").output().is_err() {
         println!("skipped: no mpirun on the PATH");

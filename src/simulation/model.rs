@@ -107,13 +107,24 @@ impl CoupledModel {
     /// cannot be cut is an error (fewer cells along x than ranks); with grains such a fluid
     /// stays whole on every rank ([`fluid_cut_with_grains`] says when).
     pub fn decompose(&mut self, comm: &dyn Communicator) -> Result<(), String> {
+        self.decompose_along(comm, 0)
+    }
+
+    /// [`CoupledModel::decompose`] into slabs along `axis` (0 = x, 1 = y). Along y the grains
+    /// are cut and the fluid stays whole on every rank; a fluid without grains is cut along x
+    /// only (an error names that).
+    pub fn decompose_along(&mut self, comm: &dyn Communicator, axis: usize) -> Result<(), String> {
         if let Some(dem) = &mut self.dem {
-            let mut slabs = Slabs::new(dem, 0, comm);
+            let mut slabs = Slabs::new(dem, axis, comm);
             slabs.shed_ghosts(dem);
             self.slabs = Some(slabs);
-            if !self.fluid_can_be_cut(comm.size()) {
+            if axis != 0 || !self.fluid_can_be_cut(comm.size()) {
                 return Ok(());
             }
+        } else if axis != 0 && comm.size() > 1 {
+            return Err(String::from(
+                "a fluid without grains is cut into slabs along x only (--slabs x)",
+            ));
         }
         if comm.size() == 1 {
             return Ok(());
