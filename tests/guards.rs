@@ -212,3 +212,54 @@ fn a_pressure_solve_that_cannot_converge_is_diagnosed() {
     assert!(message.contains("fluid.pressure_tolerance"), "{message}");
     std::fs::remove_dir_all(&directory).unwrap();
 }
+
+/// On 2 ranks (threads of this process) a guard stops every rank together, and rank 0 writes
+/// the last good state, which each rank kept of its own grains and put back, as one whole
+/// checkpoint: every grain, at a time before the stop, restorable in one process.
+#[test]
+fn a_run_on_ranks_that_a_guard_stops_checkpoints_its_last_good_state() {
+    use sheetflow::parallel::Communicator;
+    use sheetflow::parallel::threads::ThreadRanks;
+    let directory = scratch("guards", "soft-ranks");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/small/steady_sheetflow.toml");
+    let overrides = [
+        String::from("time.end=0.05"),
+        String::from("contact.normal_stiffness=0.02"),
+    ];
+    let loaded = case::load(&path, &overrides).expect("the small steady case loads");
+    let outcomes = ThreadRanks::run(2, |comm| {
+        let output = (comm.rank() == 0).then_some(directory.as_path());
+        let mut simulation = Simulation::from_case(&loaded, output).unwrap();
+        simulation.settle().unwrap();
+        simulation.model.decompose(comm).unwrap();
+        let error = simulation
+            .run_on(comm, &mut |_| {})
+            .expect_err("the run must stop");
+        error.to_string()
+    });
+    for message in &outcomes {
+        assert!(message.contains("the last good state"), "{message}");
+    }
+    // The diagnosis "... overlap by ... at t = T1 s ..." and "the last good state (t = T0 s)".
+    let time_after = |message: &str, marker: &str| -> f64 {
+        let rest = &message[message.find(marker).expect("a time in the message") + marker.len()..];
+        rest.split(' ').next().unwrap().parse().unwrap()
+    };
+    let diagnosis = outcomes
+        .iter()
+        .find(|message| message.contains("overlap by"))
+        .expect("one rank names the overlapping pair");
+    let stopped = time_after(diagnosis, "at t = ");
+    let kept = time_after(diagnosis, "state (t = ");
+    assert!(kept <= stopped, "kept {kept} s, stopped at {stopped} s");
+    let bytes = checkpoint::read(&directory).expect("a checkpoint was written");
+    let state: SimulationState = checkpoint::decode(&bytes, "state.bin").unwrap();
+    let mut restored = Simulation::from_case(&loaded, None).unwrap();
+    let grains = restored.model.dem.as_ref().unwrap().particles.len();
+    restored
+        .restore(state)
+        .expect("the checkpoint restores in one process");
+    assert_eq!(restored.model.dem.as_ref().unwrap().particles.len(), grains);
+    assert!((restored.model.fluid.time - kept).abs() < 1e-6);
+    std::fs::remove_dir_all(&directory).unwrap();
+}

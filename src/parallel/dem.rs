@@ -41,6 +41,7 @@ const GHOST_VALUES: usize = 9;
 
 /// This rank's part of a decomposition: which of the model's grains it owns and which are
 /// ghosts, and whom it exchanges them with.
+#[derive(Clone)]
 pub struct Slabs {
     pub decomposition: Decomposition,
     /// Width of the ghost layer about the slab: the list cut-off 2 R_max + skin (m).

@@ -4,7 +4,8 @@
 
 use std::time::Instant;
 
-use super::{RunError, SNAPSHOT_OVERHEAD, Simulation};
+use super::{RunError, SNAPSHOT_OVERHEAD, Simulation, agreed_flag};
+use crate::parallel::Communicator;
 
 /// Largest overlap of two grains, as a fraction of the diameter, before a run is stopped.
 pub const MAX_OVERLAP: f64 = 0.05;
@@ -97,17 +98,23 @@ impl Simulation {
     }
 
     /// Keep an in-memory copy of the state as the last good one, as often as costs at most
-    /// [`SNAPSHOT_OVERHEAD`] of the wall time.
-    pub(super) fn keep_last_good(&mut self) {
-        if !self.checkpoints_enabled()
-            || self
+    /// [`SNAPSHOT_OVERHEAD`] of the wall time. On ranks every rank keeps its own part of the
+    /// state, at the times rank 0 chooses.
+    pub(super) fn keep_last_good_on(&mut self, comm: &dyn Communicator) {
+        let due = self.checkpoints_enabled()
+            && self
                 .last_snapshot
-                .is_some_and(|taken| taken.elapsed() < self.snapshot_interval)
-        {
+                .is_none_or(|taken| taken.elapsed() >= self.snapshot_interval);
+        if !(if comm.size() > 1 {
+            agreed_flag(comm, due)
+        } else {
+            due
+        }) {
             return;
         }
         let start = Instant::now();
         self.last_good = Some(Box::new(self.state()));
+        self.last_good_slabs = self.model.slabs.clone();
         let cost = start.elapsed();
         self.snapshot_interval = cost.mul_f64(1.0 / SNAPSHOT_OVERHEAD);
         self.last_snapshot = Some(Instant::now());
@@ -132,7 +139,15 @@ impl Simulation {
             ),
             Err(write_error) => format!("\nno checkpoint could be written either: {write_error}"),
         };
-        match error {
+        error.with_note(&note)
+    }
+}
+
+impl RunError {
+    /// The error with `note` (where its checkpoint went) added to its message; a failed
+    /// pressure solve becomes an instability.
+    pub(super) fn with_note(self, note: &str) -> RunError {
+        match self {
             RunError::Pressure(failure) => {
                 RunError::Unstable(format!("{}{note}", RunError::Pressure(failure)))
             }

@@ -19,7 +19,7 @@ use crate::fluid::pressure::SolveFailure;
 use crate::fluid::{FluidModel, FluidState};
 use crate::forcing::{BodyForce, CurrentControl};
 use crate::output::{CsvSeries, checkpoint, write_atomic};
-use crate::parallel::{Communicator, SingleProcess};
+use crate::parallel::{Communicator, SingleProcess, Slabs};
 use crate::particles::bed::{self, SettleReport};
 use crate::particles::{DemModel, DemTimes};
 use schedule::{Clock, Schedule, next_multiple};
@@ -244,8 +244,10 @@ pub struct Simulation {
     pub contact_time: f64,
     /// True when the state came from a checkpoint (the initial outputs exist already).
     restored: bool,
-    /// The last state known to be good, for the checkpoint of a run that a guard stops.
+    /// The last state known to be good, for the checkpoint of a run that a guard stops (on
+    /// ranks: this rank's part of it, with the slabs of its grains then).
     last_good: Option<Box<SimulationState>>,
+    last_good_slabs: Option<Slabs>,
     /// When the last good state was taken, and how long to wait for the next one.
     last_snapshot: Option<Instant>,
     snapshot_interval: Duration,
@@ -304,6 +306,7 @@ impl Simulation {
             contact_time: f64::NAN,
             restored: false,
             last_good: None,
+            last_good_slabs: None,
             last_snapshot: None,
             snapshot_interval: Duration::ZERO,
         }
@@ -492,6 +495,34 @@ impl Simulation {
             current: self.model.current.clone(),
             writers: self.writers.clone(),
         }
+    }
+
+    /// Go back to this rank's part of a state this decomposed simulation took itself
+    /// ([`Simulation::state`] on every rank together, with the grains' `slabs` then); every
+    /// rank calls it together.
+    fn restore_part(
+        &mut self,
+        state: SimulationState,
+        slabs: Option<Slabs>,
+        comm: &dyn Communicator,
+    ) -> Result<(), String> {
+        self.model.fluid.restore_on(state.fluid, comm)?;
+        self.model.dem = state.dem;
+        self.model.slabs = slabs;
+        if let (Some(coupling), Some(saved)) = (&mut self.model.coupling, state.coupling) {
+            let grains = self.model.dem.as_ref().map_or(0, |dem| dem.particles.len());
+            coupling.restore(saved, &self.model.fluid.grid, grains)?;
+        }
+        self.period_integrals = state.period_integrals;
+        self.period_summaries = state.period_summaries;
+        self.model.previous_dt = state.previous_dt;
+        self.advective_rate = state.advective_rate;
+        self.model.current = state.current;
+        if let (Some(writers), Some(mut saved)) = (&mut self.writers, state.writers) {
+            saved.plan = std::mem::take(&mut writers.plan);
+            *writers = saved;
+        }
+        Ok(())
     }
 
     /// Continue from `state`, taken from a simulation built from the same case; the output plan
@@ -689,14 +720,47 @@ impl Simulation {
         result
     }
 
-    /// The stop of a run: on one process [`Simulation::fail`]; on several ranks the message
-    /// alone (the state that failed is spread over the ranks; the last periodic checkpoint
-    /// stands).
+    /// The stop of a run: on one process [`Simulation::fail`]; on several ranks, which all
+    /// stop together, every rank goes back to its part of the last good state and rank 0
+    /// writes it whole as the checkpoint (the current one for an output failure).
     fn fail_on(&mut self, comm: &dyn Communicator, error: RunError) -> RunError {
         if comm.size() == 1 {
             return self.fail(error);
         }
-        error
+        if !agreed_flag(comm, self.checkpoints_enabled()) {
+            return error;
+        }
+        let last_good = self.last_good.take();
+        let slabs = self.last_good_slabs.take();
+        let went_back = match (&error, last_good) {
+            (RunError::Output(_), _) | (_, None) => Ok(false),
+            (_, Some(state)) => self.restore_part(*state, slabs, comm).map(|()| true),
+        };
+        let mut written = None;
+        let note = match went_back.and_then(|went_back| {
+            self.on_whole(comm, |s| {
+                written = Some(s.write_checkpoint()?);
+                Ok(())
+            })
+            .map_err(|error| error.to_string())
+            .map(|()| went_back)
+        }) {
+            Ok(went_back) => {
+                let which = if went_back { "last good" } else { "current" };
+                let place = written.map_or_else(
+                    || String::from("rank 0's output directory"),
+                    |path| path.display().to_string(),
+                );
+                format!(
+                    "\nthe {which} state (t = {:.6} s) is checkpointed in {place}: fix the cause \
+                     and continue with `sheetflow run CASE --restart DIR` (time-step settings may \
+                     change)",
+                    self.model.fluid.time,
+                )
+            }
+            Err(write_error) => format!("\nno checkpoint could be written either: {write_error}"),
+        };
+        error.with_note(&note)
     }
 
     /// The largest advective rate sum_d |u_d|/h_d of the current state (1/s), cached per step.
@@ -924,9 +988,7 @@ impl Simulation {
                 agreed_values(comm, [target, f64::from(u8::from(output_due))]);
             let output_due = output_due != 0.0;
             let previous_speeds = output_due.then(|| diagnostics::cell_speeds(&self.model.fluid));
-            if comm.size() == 1 {
-                self.keep_last_good();
-            }
+            self.keep_last_good_on(comm);
             let dt = match self.step_towards_on(target, comm) {
                 Ok(dt) => dt,
                 Err(error) => return Err(self.fail_on(comm, error)),
