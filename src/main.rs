@@ -800,8 +800,20 @@ fn bench(
                 sheetflow::bench::coupled_on(&mut { print }, world);
                 Ok(())
             }
+            Some("fluid") => {
+                let rank = world.rank();
+                sheetflow::bench::fluid_on(
+                    &mut |result| {
+                        if rank == 0 {
+                            print(result);
+                        }
+                    },
+                    world,
+                );
+                Ok(())
+            }
             _ => Err(format!(
-                "on {} ranks `bench` runs `dem`, `coupled`, `ranks` and `messages` only",
+                "on {} ranks `bench` runs `fluid`, `dem`, `coupled`, `ranks` and `messages` only",
                 world.size()
             )),
         };

@@ -156,25 +156,45 @@ fn benchmark_model(
 }
 
 /// Time `steps` fluid steps after two warm-up steps.
-fn time_steps(name: &str, label: &str, mut model: FluidModel, steps: u64) -> BenchResult {
+/// Time `steps` fluid steps of `model` (cut into slabs when `comm` has several ranks).
+fn time_steps(
+    name: &str,
+    label: &str,
+    model: FluidModel,
+    steps: u64,
+    comm: &dyn Communicator,
+) -> BenchResult {
+    let cells = model.grid.n;
+    let mut model = if comm.size() > 1 {
+        model
+            .slab_on(comm)
+            .expect("the benchmark grids have more cells along x than ranks")
+    } else {
+        model
+    };
     let dt = 0.2 * model.grid.h[0] / 0.12;
     for _ in 0..2 {
         model
-            .step(dt, 1e-3)
+            .step_on(dt, 1e-3, comm)
             .expect("benchmark pressure solve converges");
     }
     let mut iterations = 0usize;
     let start = Instant::now();
     for _ in 0..steps {
         model
-            .step(dt, 1e-3)
+            .step_on(dt, 1e-3, comm)
             .expect("benchmark pressure solve converges");
         iterations += model.last_solve.iterations;
     }
+    let label = if comm.size() > 1 {
+        format!("{label} ranks={}", comm.size())
+    } else {
+        label.to_string()
+    };
     BenchResult {
         name: name.to_string(),
-        cells: model.grid.n,
-        label: label.to_string(),
+        cells,
+        label,
         threads: rayon::current_num_threads(),
         steps,
         wall_seconds: start.elapsed().as_secs_f64(),
@@ -187,6 +207,12 @@ fn time_steps(name: &str, label: &str, mut model: FluidModel, steps: u64) -> Ben
 /// The fluid benchmarks: 128x16x64 and 256x32x128 with eps = 1 and variable eps, and the
 /// 100 x 20 x 50 grid of the OpenFOAM peer case (walls on the 20-cell axis, periodic otherwise).
 pub fn fluid(report: &mut dyn FnMut(&BenchResult)) {
+    fluid_on(report, &SingleProcess);
+}
+
+/// [`fluid`] on the ranks of `comm`, the fluid cut into slabs along x (every rank together;
+/// each reports its own timing of the whole grid's cell-steps).
+pub fn fluid_on(report: &mut dyn FnMut(&BenchResult), comm: &dyn Communicator) {
     let wall = BoundaryKind::NoSlip {
         wall_velocity: [0.0; 3],
     };
@@ -207,7 +233,7 @@ pub fn fluid(report: &mut dyn FnMut(&BenchResult)) {
                 "uniform_eps"
             };
             let model = benchmark_model(cells, size, variable, channel);
-            report(&time_steps("fluid", label, model, steps));
+            report(&time_steps("fluid", label, model, steps, comm));
         }
     }
     // OpenFOAM's channel: 100 (x, cyclic) x 20 (wall-normal) x 50 (cyclic) cells.
@@ -220,7 +246,13 @@ pub fn fluid(report: &mut dyn FnMut(&BenchResult)) {
         wall,
     ];
     let model = benchmark_model([100, 50, 20], [0.1, 0.05, 0.02], false, peer);
-    report(&time_steps("fluid", "openfoam_channel_grid", model, 60));
+    report(&time_steps(
+        "fluid",
+        "openfoam_channel_grid",
+        model,
+        60,
+        comm,
+    ));
 }
 
 /// The peer benchmark's grains and contact law (shared/peers/lammps/params.lmp): 0.2 mm quartz,
