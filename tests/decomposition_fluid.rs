@@ -34,9 +34,14 @@ const WALL: BoundaryKind = BoundaryKind::NoSlip {
     wall_velocity: [0.0; 3],
 };
 
-/// A whole fluid on `faces` with a swirling shear flow and the porosity `porosity(x, y, z)`.
-fn whole_fluid(faces: [BoundaryKind; 6], porosity: fn(f64, f64, f64) -> f64) -> FluidModel {
-    let grid = Grid::new([0.07, 0.04, 0.05], [7, 4, 6], faces);
+/// A whole fluid of `cells` on `faces` with a swirling shear flow and the porosity
+/// `porosity(x, y, z)`.
+fn whole_fluid(
+    cells: [usize; 3],
+    faces: [BoundaryKind; 6],
+    porosity: fn(f64, f64, f64) -> f64,
+) -> FluidModel {
+    let grid = Grid::new([0.07, 0.04, 0.05], cells, faces);
     let parameters = FluidParameters {
         density: 1000.0,
         viscosity: 1e-3,
@@ -96,12 +101,21 @@ fn relative_gap(a: &FluidModel, b: &FluidModel) -> f64 {
 }
 
 fn check(faces: [BoundaryKind; 6], porosity: fn(f64, f64, f64) -> f64, expect_iterations: bool) {
-    let mut whole = whole_fluid(faces, porosity);
+    check_on([7, 4, 6], faces, porosity, expect_iterations);
+}
+
+fn check_on(
+    cells: [usize; 3],
+    faces: [BoundaryKind; 6],
+    porosity: fn(f64, f64, f64) -> f64,
+    expect_iterations: bool,
+) {
+    let mut whole = whole_fluid(cells, faces, porosity);
     run(&mut whole, &sheetflow::parallel::SingleProcess);
     assert_eq!(whole.last_solve.iterations > 0, expect_iterations);
     for ranks in [2, 3, 4] {
         let gathered = ThreadRanks::run(ranks, |comm| {
-            let mut slab = whole_fluid(faces, porosity)
+            let mut slab = whole_fluid(cells, faces, porosity)
                 .slab_on(comm)
                 .expect("7 cells cut into at most 4 slabs");
             run(&mut slab, comm);
@@ -142,6 +156,21 @@ fn a_periodic_channel_with_porosity_varying_in_x_and_y_matches_the_whole_fluid()
         |x, y, z| 0.6 + 5.0 * z + 0.1 * (90.0 * x).sin() * (70.0 * y).cos(),
         true,
     );
+}
+
+/// Fewer cells along y than ranks (2, and the 1 of a tunnel column): the ranks without y modes
+/// take part in the transposes and idle in the tridiagonal solves.
+#[test]
+fn ranks_without_y_modes_take_part_in_the_pressure_solve() {
+    for ny in [1, 2] {
+        check_on(
+            [7, ny, 6],
+            channel_faces(),
+            |x, y, z| 0.6 + 5.0 * z + 0.1 * (90.0 * x).sin() * (70.0 * y).cos(),
+            true,
+        );
+        check_on([7, ny, 6], channel_faces(), |_, _, z| 0.6 + 5.0 * z, false);
+    }
 }
 
 #[test]

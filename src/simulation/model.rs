@@ -222,3 +222,28 @@ impl CoupledModel {
         Some(h)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::BoundaryKind;
+
+    /// A fluid with grains is cut when its cells split evenly into the slabs and the kernel
+    /// reaches at most one cell along x; the error says which condition failed.
+    #[test]
+    fn a_fluid_with_grains_is_cut_only_where_its_slabs_are_the_grains() {
+        let faces = [BoundaryKind::Periodic; 4]
+            .into_iter()
+            .chain([BoundaryKind::FreeSlip; 2])
+            .collect::<Vec<_>>()
+            .try_into()
+            .unwrap();
+        let grid = Grid::new([0.012, 0.004, 0.01], [6, 2, 5], faces);
+        assert!(fluid_cut_with_grains(&grid, Some(0.002), 3).is_ok());
+        assert!(fluid_cut_with_grains(&grid, None, 2).is_ok());
+        let uneven = fluid_cut_with_grains(&grid, Some(0.002), 4).unwrap_err();
+        assert!(uneven.contains("6 cells along x"), "{uneven}");
+        let wide = fluid_cut_with_grains(&grid, Some(0.003), 2).unwrap_err();
+        assert!(wide.contains("1.50 cells"), "{wide}");
+    }
+}
