@@ -311,3 +311,49 @@ fn check_outputs(cells_along_x: &str, fluid_on_slabs: bool) {
         "checkpointed debt {owed_one:e} against {owed_two:e}"
     );
 }
+
+/// The small oscillatory case with a 10 ms period for two periods, on 4 cells along x so that
+/// the fluid is cut into the grains' slabs: the per-period transport that every rank integrates from its own
+/// grains over the whole bed area (`periods.csv`) is the one process's, within 1e-4 relative
+/// (measured: 1e-9 in the first period, 2e-6 in the second, 2e-2 in a third, so the test
+/// stops after two: the runs part at round-off and the gap grows as above). Transport counted over one slab's area instead would be off by
+/// the number of ranks.
+#[test]
+fn the_period_transport_on_a_fluid_cut_into_slabs_is_that_of_one_process() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/small/oscillatory_sheetflow.toml");
+    let overrides = [
+        String::from("forcing.period=0.01"),
+        String::from("time.end=0.02"),
+        String::from("output.every=0.0025"),
+        String::from("domain.cells=[4, 2, 6]"),
+    ];
+    let loaded = case::load(&path, &overrides).expect("the small oscillatory case loads");
+    let one = common::scratch("decomposed_periods", "one");
+    let two = common::scratch("decomposed_periods", "two");
+    let mut simulation = Simulation::from_case(&loaded, Some(&one)).unwrap();
+    simulation.settle().unwrap();
+    simulation.run(&mut |_| {}).unwrap();
+    ThreadRanks::run(2, |comm| {
+        let directory = (comm.rank() == 0).then_some(two.as_path());
+        let mut simulation = Simulation::from_case(&loaded, directory).unwrap();
+        simulation.settle().unwrap();
+        simulation
+            .model
+            .decompose(comm)
+            .expect("the model decomposes");
+        assert!(simulation.model.fluid.slabs.is_some());
+        simulation.run_on(comm, &mut |_| {}).unwrap();
+    });
+    let (a, b) = (
+        common::SeriesTable::read(&one.join("periods.csv")),
+        common::SeriesTable::read(&two.join("periods.csv")),
+    );
+    let (expected, measured) = (a.column("net_q_s"), b.column("net_q_s"));
+    assert!(!expected.is_empty(), "the run completes a period");
+    assert_eq!(expected.len(), measured.len());
+    for (x, y) in expected.iter().zip(&measured) {
+        println!("net q_s: one process {x:.6e}, 2 ranks {y:.6e}");
+        assert!(x.abs() > 0.0, "grains move");
+        assert!((x - y).abs() <= 1e-4 * x.abs(), "{x} against {y}");
+    }
+}

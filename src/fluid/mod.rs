@@ -298,11 +298,14 @@ impl FluidModel {
         Ok(())
     }
 
+    /// The whole grid, of which `grid` is this rank's slab on slabs.
+    pub fn whole_grid(&self) -> &Grid {
+        self.slabs.as_ref().map_or(&self.grid, |slabs| &slabs.whole)
+    }
+
     /// Cells of the whole grid (of every rank's slab together).
     pub fn whole_cells(&self) -> usize {
-        self.slabs
-            .as_ref()
-            .map_or(self.grid.cell_count(), |slabs| slabs.whole.cell_count())
+        self.whole_grid().cell_count()
     }
 
     /// Turn plane averages over this rank's slab into plane averages over the whole grid (the

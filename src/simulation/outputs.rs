@@ -38,7 +38,7 @@ impl Simulation {
         let (Some(integrals), Some(dem)) = (&mut self.period_integrals, &self.model.dem) else {
             return Ok(());
         };
-        let grid = &self.model.fluid.grid;
+        let grid = self.model.fluid.whole_grid();
         let mut transport = [sediment::transport_rate(
             &dem.particles,
             grid.size[0] * grid.size[1],
