@@ -313,11 +313,11 @@ fn check_outputs(cells_along_x: &str, fluid_on_slabs: bool) {
 }
 
 /// The small oscillatory case with a 10 ms period for two periods, on 4 cells along x so that
-/// the fluid is cut into the grains' slabs: the per-period transport that every rank integrates from its own
-/// grains over the whole bed area (`periods.csv`) is the one process's, within 1e-4 relative
-/// (measured: 1e-9 in the first period, 2e-6 in the second, 2e-2 in a third, so the test
-/// stops after two: the runs part at round-off and the gap grows as above). Transport counted over one slab's area instead would be off by
-/// the number of ranks.
+/// the fluid is cut into the grains' slabs: the per-period transport that every rank
+/// integrates from its own grains over the whole bed area (`periods.csv`) is the one
+/// process's, within 1e-4 relative (measured: 1e-9 in the first period, 2e-6 in the second,
+/// 2e-2 in a third, so the test stops after two: the runs part at round-off and the gap grows
+/// as above). Transport counted over one slab's area instead is off by the number of ranks.
 #[test]
 fn the_period_transport_on_a_fluid_cut_into_slabs_is_that_of_one_process() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/small/oscillatory_sheetflow.toml");
