@@ -16,6 +16,10 @@
 //! x for its share `y_starts[r]..y_starts[r + 1]` of the y modes, where the x transform and the
 //! tridiagonal solves in z are local, and transposes back ([`FluidSlabs::from_modes`]).
 //!
+//! What the coupling spreads onto the grid near a face between slabs lands partly in the ghost
+//! layer; [`FluidSlabs::fold_halos`], the reverse of the halo exchange, adds that share to the
+//! neighbour's cells.
+//!
 //! Sums over cells (dot products, means, plane averages) are per-rank partial sums added in
 //! rank order, so every rank gets the same bits; they differ from the one-process sums in
 //! round-off only.
