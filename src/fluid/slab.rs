@@ -129,21 +129,7 @@ impl FluidSlabs {
     pub fn exchange_halos(&self, grid: &Grid, fields: &mut [&mut [f64]], comm: &dyn Communicator) {
         let nx = grid.n[0];
         let peers = self.neighbours();
-        let messages: Vec<Vec<f64>> = peers
-            .iter()
-            .map(|&peer| {
-                let mut message = Vec::new();
-                for field in fields.iter() {
-                    if self.east == Some(peer) {
-                        for_each_in_layer(grid, nx, |n| message.push(field[n]));
-                    }
-                    if self.west == Some(peer) {
-                        for_each_in_layer(grid, 1, |n| message.push(field[n]));
-                    }
-                }
-                message
-            })
-            .collect();
+        let messages = self.layer_messages(grid, fields, &peers, [(self.east, nx), (self.west, 1)]);
         let received = comm.exchange(&peers, &messages);
         for (&peer, message) in peers.iter().zip(received) {
             let mut values = message.into_iter();
@@ -164,21 +150,8 @@ impl FluidSlabs {
     pub fn fold_halos(&self, grid: &Grid, fields: &mut [&mut [f64]], comm: &dyn Communicator) {
         let nx = grid.n[0];
         let peers = self.neighbours();
-        let messages: Vec<Vec<f64>> = peers
-            .iter()
-            .map(|&peer| {
-                let mut message = Vec::new();
-                for field in fields.iter() {
-                    if self.west == Some(peer) {
-                        for_each_in_layer(grid, 0, |n| message.push(field[n]));
-                    }
-                    if self.east == Some(peer) {
-                        for_each_in_layer(grid, nx + 1, |n| message.push(field[n]));
-                    }
-                }
-                message
-            })
-            .collect();
+        let messages =
+            self.layer_messages(grid, fields, &peers, [(self.west, 0), (self.east, nx + 1)]);
         let received = comm.exchange(&peers, &messages);
         for field in fields.iter_mut() {
             for i in [0, nx + 1] {
@@ -196,6 +169,31 @@ impl FluidSlabs {
                 }
             }
         }
+    }
+
+    /// One message per peer: for every field, the x layers of `sides` (a neighbour and the
+    /// padded layer it is sent) whose neighbour is that peer, in the order of `sides`.
+    fn layer_messages(
+        &self,
+        grid: &Grid,
+        fields: &[&mut [f64]],
+        peers: &[usize],
+        sides: [(Option<usize>, usize); 2],
+    ) -> Vec<Vec<f64>> {
+        peers
+            .iter()
+            .map(|&peer| {
+                let mut message = Vec::new();
+                for field in fields {
+                    for (neighbour, layer) in sides {
+                        if neighbour == Some(peer) {
+                            for_each_in_layer(grid, layer, |n| message.push(field[n]));
+                        }
+                    }
+                }
+                message
+            })
+            .collect()
     }
 
     /// Transpose a compact field of this rank's slab (x fastest, then y, z) into its share of
