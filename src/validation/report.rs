@@ -171,9 +171,22 @@ impl Run {
             .unwrap_or(f64::NAN)
     }
 
+    /// The run's grains, fixed ones included: those of its final state, or for a run that has
+    /// not ended those of its settled bed (0 when neither file is there).
     fn grains(&self) -> usize {
-        let path = self.directory.join("particles_final.csv");
-        std::fs::read_to_string(path).map_or(0, |text| text.lines().count().saturating_sub(1))
+        let settled = self
+            .case
+            .settle
+            .as_ref()
+            .map(|settle| settle.output.as_str());
+        let count = |name: &str| {
+            std::fs::read_to_string(self.directory.join(name))
+                .ok()
+                .map(|text| text.lines().count().saturating_sub(1))
+        };
+        count("particles_final.csv")
+            .or_else(|| settled.and_then(count))
+            .unwrap_or(0)
     }
 
     /// Time mean over [start, end] of the plane-averaged `variable` of profiles.nc, with the
@@ -219,9 +232,7 @@ pub fn evaluate(case: &ValidationCase, run: &Path, data: &Path) -> Result<Evalua
         simulated_seconds: outputs.end(),
         wall_seconds: outputs
             .column("wall_time")
-            .ok()
-            .and_then(|wall| wall.last().copied())
-            .unwrap_or(f64::NAN),
+            .map_or(f64::NAN, |wall| total_wall_time(&wall)),
         machine: machine(),
         program: run_program(run),
         figures: Vec::new(),
@@ -247,6 +258,21 @@ pub fn evaluate(case: &ValidationCase, run: &Path, data: &Path) -> Result<Evalua
     }
     super::summary::write_reports(&evaluation, run)?;
     Ok(evaluation)
+}
+
+/// The wall time of all the legs of a run (s) from its `wall_time` column, which starts again
+/// from zero at every restart: each leg adds its last value (NaN for an empty column). Time a
+/// leg spent past the checkpoint it was continued from is not in the column, so not counted.
+fn total_wall_time(wall: &[f64]) -> f64 {
+    let Some(&last) = wall.last() else {
+        return f64::NAN;
+    };
+    let ended_legs: f64 = wall
+        .windows(2)
+        .filter(|pair| pair[1] < pair[0])
+        .map(|pair| pair[0])
+        .sum();
+    ended_legs + last
 }
 
 fn check<'a>(case: &'a ValidationCase, key: &str) -> Option<&'a Check> {
@@ -606,20 +632,31 @@ fn tunnel(
     phase_figure(run, period, evaluation)
 }
 
-/// Notes on the still-bed levels, erosion depth and sheet thickness at crest and trough.
+/// Notes on the still-bed levels, erosion depth and sheet thickness at crest and trough, and
+/// the model's bed Shields number there (beside the source's theta_w, which is computed from a
+/// friction factor, not measured).
 fn levels_notes(run: &Run, period: f64, evaluation: &mut Evaluation) -> Result<(), String> {
     let levels = compared_levels(run, period)?;
     let times = run.column("time")?;
     let thickness = run.column("delta_s")?;
-    let at = |t: f64| metrics::interpolate(&times, &thickness, t);
+    let shields = run.column("theta").ok();
+    let at = |values: &[f64], t: f64| metrics::interpolate(&times, values, t);
     for (k, level) in levels.iter().enumerate() {
+        let (crest, trough) = (level.crest_time, level.trough_time);
+        let bed_shields = shields.as_ref().map_or(String::new(), |theta| {
+            format!(
+                "; bed Shields number {:.2} at the crest, {:.2} at the trough",
+                at(theta, crest),
+                at(theta, trough)
+            )
+        });
         evaluation.notes.push(format!(
-            "period {}: erosion depth {:.2} mm at the crest, {:.2} mm at the trough; delta_s {:.2} mm at the crest, {:.2} mm at the trough",
+            "period {}: erosion depth {:.2} mm at the crest, {:.2} mm at the trough; delta_s {:.2} mm at the crest, {:.2} mm at the trough{bed_shields}",
             k + 1,
             level.crest_erosion() * 1e3,
             level.trough_erosion() * 1e3,
-            at(level.crest_time) * 1e3,
-            at(level.trough_time) * 1e3
+            at(&thickness, crest) * 1e3,
+            at(&thickness, trough) * 1e3
         ));
     }
     Ok(())
@@ -736,6 +773,15 @@ mod tests {
     use super::*;
     use crate::output::netcdf::{self, ProfileVariable};
 
+    /// Three legs of 30, 45 and 12 s (the column restarts after each restart) make 87 s.
+    #[test]
+    fn the_wall_time_adds_up_the_legs_of_a_restarted_run() {
+        let wall = [0.5, 10.0, 30.0, 1.0, 20.0, 45.0, 2.0, 12.0];
+        assert_eq!(total_wall_time(&wall), 87.0);
+        assert_eq!(total_wall_time(&[3.0, 7.0]), 7.0);
+        assert!(total_wall_time(&[]).is_nan());
+    }
+
     /// A run directory with a known answer: a free stream U = U1 sin(w t) of period T, a still
     /// bed that drops 2 mm at every crest and 1 mm at every trough, a sheet top held 5 mm above
     /// the crest's still bed in the time mean, and net transports per period given.
@@ -818,6 +864,10 @@ mod tests {
             crest.contains("2.00 mm at the crest, 1.00 mm at the trough"),
             "{crest}"
         );
+        assert!(
+            crest.ends_with("bed Shields number 1.00 at the crest, 1.00 at the trough"),
+            "{crest}"
+        );
         std::fs::remove_dir_all(&directory).unwrap();
     }
 
@@ -827,7 +877,10 @@ mod tests {
         let directory =
             std::env::temp_dir().join(format!("sheetflow-report-erosion-{}", std::process::id()));
         synthetic_run(&case, &directory, &[]);
+        // A run without its final state counts the grains of its settled bed.
+        std::fs::write(directory.join("settled_bed.csv"), "id,x\n1,0\n2,0\n3,0\n").unwrap();
         let evaluation = evaluate(&case, &directory, Path::new("/nonexistent")).unwrap();
+        assert_eq!(evaluation.grains, 3);
         let erosion = &evaluation.checks[0];
         assert!((erosion.model - 2.0).abs() < 1e-3, "{}", erosion.model);
         assert!(erosion.pass);
