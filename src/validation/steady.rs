@@ -217,6 +217,9 @@ pub(super) fn maurin_2016(quick: bool) -> ValidationCase {
 /// Shields numbers of the steady sweep from bedload into sheet flow.
 pub const SWEEP_SHIELDS: [f64; 4] = [0.1, 0.3, 1.0, 2.0];
 
+/// Simulated time of a sweep point on the full plan (s), averaged over its second half.
+pub const SWEEP_END: f64 = 10.0;
+
 /// One point of the steady sweep: 0.25 mm quartz under 40 D of water, driven by the pressure
 /// gradient that gives the bed the Shields number `theta` (rho a H = theta (rho_s - rho) g D).
 pub fn sweep_case(theta: f64, quick: bool) -> ValidationCase {
@@ -238,7 +241,7 @@ pub fn sweep_case(theta: f64, quick: bool) -> ValidationCase {
         sources: Vec::new(),
         conditions: vec![
             format!("quartz D = 0.25 mm under 40 D = 10 mm of water, driven at a = {acceleration:.4} m/s^2"),
-            "the band is evaluated at the run's own bed Shields number (tau_bed at the initial still bed), averaged over the second half of the run (1.5-3 s; --quick: 0.25-0.5 s)".into(),
+            "the band is evaluated at the run's own bed Shields number (tau_bed at the initial still bed), averaged over the second half of the run (5-10 s; --quick: 0.25-0.5 s)".into(),
         ],
         checks: vec![Check {
             key: "phi_band",
@@ -265,7 +268,9 @@ pub fn sweep_case(theta: f64, quick: bool) -> ValidationCase {
             shields: theta,
             water_depth: Some(depth),
             log_law_start: true,
-            end: if quick { 0.5 } else { 3.0 },
+            // 3 s was not enough near the threshold: theta and q_s still fell over its second
+            // half (by 9 % and 19 % at theta = 0.1).
+            end: if quick { 0.5 } else { SWEEP_END },
             quick,
         },
         kind: Kind::Band,
