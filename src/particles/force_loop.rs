@@ -5,7 +5,7 @@
 
 use super::contact::{ContactForce, ContactLaw, add, cross, dot, scale, sub};
 use super::neighbours::{NeighbourChunk, PairLoad};
-use super::pairs::{PairBatch, PairMotion, PairViews, Sphere};
+use super::pairs::PairBatch;
 use super::skin::{self, SlabDisplacements};
 use super::{
     CHUNK, ContactStatistics, FluidLoad, Grain, Lubrication, ParticleBox, Particles, Wall,
@@ -28,15 +28,12 @@ pub(super) enum Ending {
 pub(super) type ChunkMotion<'a> = (&'a mut [[f64; 3]], &'a mut [[f64; 3]], &'a mut [[f64; 3]]);
 
 /// What the first part of a velocity-Verlet step reads for every grain: the box and the step
-/// (s), the fixed flags, radii (m) and masses (kg), 1 / (mass + added mass) (1/kg), the moments
-/// of inertia (kg m^2), and the list's reference positions and slab centres for the rebuild
-/// test (`skin`).
+/// (s), the fixed flags, 1 / (mass + added mass) (1/kg), the moments of inertia (kg m^2), and the
+/// list's reference positions and slab centres for the rebuild test (`skin`).
 pub(super) struct StepStart<'a> {
     pub(super) domain: &'a ParticleBox,
     pub(super) dt: f64,
     pub(super) fixed: &'a [bool],
-    pub(super) radius: &'a [f64],
-    pub(super) mass: &'a [f64],
     pub(super) inverse_mass: &'a [f64],
     pub(super) inertia: &'a [f64],
     pub(super) reference: &'a [[f64; 3]],
@@ -48,15 +45,14 @@ impl StepStart<'_> {
     /// torque N m): book the first half of the exchange impulse, then for every mobile grain
     /// v(t + dt/2) = v + (dt/2) F/m, x += dt v(t + dt/2) (wrapped into the box), the predicted
     /// v* = v(t + dt/2) + (dt/2) F/m and w += dt T/I; record every grain's displacement since
-    /// the last list build (fixed grains with zero), and write every grain's views for the
-    /// next force evaluation.
+    /// the last list build (fixed grains with zero).
     pub(super) fn chunk(
         &self,
         first: usize,
         (position, velocity, spin): ChunkMotion,
         (force, torque): (&[[f64; 3]], &[[f64; 3]]),
-        (impulse, slabs): (ChunkImpulse, &mut SlabDisplacements),
-        (spheres, motion): ChunkViews,
+        impulse: ChunkImpulse,
+        slabs: &mut SlabDisplacements,
     ) {
         let (domain, dt, half) = (self.domain, self.dt, 0.5 * self.dt);
         if let Some((impulse, exchange_force)) = impulse {
@@ -79,15 +75,9 @@ impl StepStart<'_> {
             if let Some(built) = self.reference.get(i) {
                 slabs.add(x[2], skin::displacement(domain, *x, *built), self.centres);
             }
-            let grain = (*x, velocity[local], spin[local]);
-            (spheres[local], motion[local]) =
-                PairViews::from_parts(grain, self.radius[i], self.mass[i], self.fixed[i]);
         }
     }
 }
-
-/// One chunk's packed views ([`PairViews`]).
-pub(super) type ChunkViews<'a> = (&'a mut [Sphere], &'a mut [PairMotion]);
 
 /// Per chunk of `count` grains, its part of the fluid load's delivered exchange impulse and the
 /// exchange force that adds to it, when there is a fluid and `book` is set (None otherwise).
@@ -111,8 +101,6 @@ pub(super) fn chunk_impulses(
 /// contact laws.
 pub(super) struct ForceLoop<'a, L, W> {
     pub(super) particles: &'a Particles,
-    /// The grains' packed views, current with `particles`.
-    pub(super) views: &'a PairViews,
     pub(super) domain: &'a ParticleBox,
     /// Gravity plus the extra body force per unit mass (m/s^2).
     pub(super) body_acceleration: [f64; 3],
@@ -253,15 +241,22 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
         let gap = self
             .lubrication
             .map_or(0.0, |lubrication| lubrication.max_gap);
-        let spheres = &self.views.spheres;
+        let position = &self.particles.position;
         let mut slot = 0;
         let mut offered = 0;
         for local in 0..count {
-            let owner = (local, spheres[first + local]);
+            let [x, y, z] = position[first + local];
+            let owner = (local, [x, y, z, self.particles.radius[first + local]]);
             let pairs = offsets[local]..offsets[local + 1];
             for (pair, &partner) in pairs.clone().zip(&neighbours[pairs]) {
                 let partner = partner as usize;
-                batch.offer(spheres, self.domain, owner, (partner, pair, slot), gap);
+                batch.offer(
+                    self.particles,
+                    self.domain,
+                    owner,
+                    (partner, pair, slot),
+                    gap,
+                );
                 slot += (partner.wrapping_sub(first) >= count) as usize;
                 if batch.is_full() {
                     offered = self.add_batch(
@@ -301,8 +296,7 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
         sum: &mut ChunkSum,
     ) -> usize {
         let first = sum.first;
-        let inputs = (self.views, self.particles);
-        batch.gather(inputs, first, history, self.law.resists_rolling());
+        batch.gather(self.particles, first, history, self.law.resists_rolling());
         let end = offered.end;
         history[offered].fill([0.0; 3]);
         if batch.len == 0 {

@@ -33,7 +33,7 @@ use force_loop::{
     ChunkOutputs, Ending, ExchangeOutputs, FluidInputs, ForceLoop, StepStart, chunk_impulses,
 };
 use neighbours::{CHUNK, NeighbourList};
-use pairs::{PairBatch, PairViews};
+use pairs::PairBatch;
 use skin::SlabDisplacements;
 
 /// Structure-of-arrays particle storage.
@@ -429,12 +429,6 @@ pub struct DemModel {
     slab_scratch: Vec<SlabDisplacements>,
     #[serde(skip)]
     slab_centres: Vec<[f64; 3]>,
-    /// The grains' packed views for the pair loop: written by the pass that begins a step,
-    /// copied from the grain arrays before an evaluation when `views_current` is false.
-    #[serde(skip)]
-    views: PairViews,
-    #[serde(skip)]
-    views_current: bool,
     /// Wall time per phase since the model was made or read (s).
     #[serde(skip)]
     pub times: DemTimes,
@@ -475,8 +469,6 @@ impl DemModel {
             sorted_at_step: 0,
             slab_scratch: Vec::new(),
             slab_centres: Vec::new(),
-            views: PairViews::default(),
-            views_current: false,
             times: DemTimes::default(),
             counted_grains: None,
         };
@@ -572,15 +564,14 @@ impl DemModel {
     /// between two steps one pass over the grains ends the first (the final kick) and begins
     /// the next (kick, drift, prediction), where separate steps make two.
     pub fn advance(&mut self, dt: f64, count: u64) {
-        let mut test_the_list = |model: &mut DemModel| {
+        self.advance_with(dt, count, &mut |model| {
             let start = Instant::now();
             let stale = model.list_is_stale();
             model.times.integration += start.elapsed().as_secs_f64();
             if stale {
                 model.build_list();
             }
-        };
-        self.advance_steps(dt, count, &mut test_the_list, false);
+        });
     }
 
     /// [`DemModel::advance`] with `between` run after each drift, before the forces, in place
@@ -589,21 +580,6 @@ impl DemModel {
     /// `crate::parallel`). The step's record for the rebuild test is in the model
     /// ([`DemModel::list_needs_rebuild_from`]).
     pub fn advance_with(&mut self, dt: f64, count: u64, between: &mut dyn FnMut(&mut DemModel)) {
-        self.advance_steps(dt, count, between, true);
-    }
-
-    /// The steps of [`DemModel::advance_with`]; `between_moves_grains` says whether `between`
-    /// may change the grains' positions or velocities (the packed views are then copied
-    /// afresh before the forces).
-    fn advance_steps(
-        &mut self,
-        dt: f64,
-        count: u64,
-        between: &mut dyn FnMut(&mut DemModel),
-        between_moves_grains: bool,
-    ) {
-        // The grains may have been changed since the last step.
-        self.views_current = false;
         for step in 0..count {
             if step == 0 {
                 if !self.forces_current {
@@ -615,9 +591,6 @@ impl DemModel {
                 self.times.integration += start.elapsed().as_secs_f64();
             }
             between(self);
-            if between_moves_grains {
-                self.views_current = false;
-            }
             std::mem::swap(&mut self.particles.force, &mut self.previous_force);
             std::mem::swap(&mut self.particles.torque, &mut self.previous_torque);
             let ending = if step + 1 < count {
@@ -723,14 +696,11 @@ impl DemModel {
         self.prepare_slab_scratch();
         let chunks_per_task = self.chunks_per_task();
         let impulses = chunk_impulses(&mut self.fluid, self.particles.len(), true);
-        self.views.fit(self.particles.len());
         let p = &mut self.particles;
         let start = StepStart {
             domain: &self.domain,
             dt,
             fixed: &p.fixed,
-            radius: &p.radius,
-            mass: &p.mass,
             inverse_mass: &self.inverse_mass,
             inertia: &p.inertia,
             reference: self.neighbours.reference_positions(),
@@ -746,21 +716,19 @@ impl DemModel {
                     .into_par_iter()
                     .zip(self.slab_scratch.par_iter_mut()),
             )
-            .zip(
-                self.views
-                    .spheres
-                    .par_chunks_mut(CHUNK)
-                    .zip(self.views.motion.par_chunks_mut(CHUNK)),
-            )
             .enumerate()
             .with_min_len(chunks_per_task)
             .for_each(
-                |(chunk, (((((position, velocity), spin), loads), record), views))| {
-                    let motion = (position, velocity, spin);
-                    start.chunk(chunk * CHUNK, motion, loads, record, views);
+                |(chunk, ((((position, velocity), spin), loads), (impulse, slabs)))| {
+                    start.chunk(
+                        chunk * CHUNK,
+                        (position, velocity, spin),
+                        loads,
+                        impulse,
+                        slabs,
+                    );
                 },
             );
-        self.views_current = true;
     }
 
     /// Chunks per parallel task of the per-grain passes: all of them below
@@ -849,13 +817,8 @@ impl DemModel {
                 ),
                 None => (None, (0..chunk_count).map(|_| None).collect()),
             };
-        if !self.views_current {
-            self.views.refresh(&self.particles);
-            self.views_current = true;
-        }
         let force_loop = ForceLoop {
             particles: &self.particles,
-            views: &self.views,
             domain: &self.domain,
             body_acceleration: add(self.gravity, self.body_acceleration),
             settling_damping: self.settling_damping,
@@ -903,23 +866,18 @@ impl DemModel {
         let (correct, begin_next) = (ending != Ending::Plain, ending == Ending::KickAndBeginNext);
         let impulses = chunk_impulses(&mut self.fluid, self.particles.len(), begin_next);
         let chunks = &self.neighbours.chunks;
-        self.views.fit(self.particles.len());
         let Particles {
             position,
             velocity,
             angular_velocity,
             fixed,
             inertia,
-            radius,
-            mass,
             ..
         } = &mut self.particles;
         let start = StepStart {
             domain: &self.domain,
             dt,
             fixed,
-            radius,
-            mass,
             inverse_mass: &self.inverse_mass,
             inertia,
             reference: self.neighbours.reference_positions(),
@@ -939,19 +897,10 @@ impl DemModel {
                     .into_par_iter()
                     .zip(self.slab_scratch.par_iter_mut()),
             )
-            .zip(
-                self.views
-                    .spheres
-                    .par_chunks_mut(CHUNK)
-                    .zip(self.views.motion.par_chunks_mut(CHUNK)),
-            )
             .enumerate()
             .with_min_len(chunks_per_task)
             .for_each(
-                |(
-                    chunk,
-                    (((((((force, torque), incoming), velocity), spin), position), record), views),
-                )| {
+                |(chunk, ((((((force, torque), incoming), velocity), spin), position), next))| {
                     for load in incoming {
                         let value = &chunks[load.source as usize].partner_loads[load.slot as usize];
                         let local = load.particle as usize;
@@ -976,13 +925,12 @@ impl DemModel {
                         }
                     }
                     if begin_next {
+                        let (impulse, slabs) = next;
                         let grains = (position, velocity, spin);
-                        start.chunk(first, grains, (force, torque), record, views);
+                        start.chunk(first, grains, (force, torque), impulse, slabs);
                     }
                 },
             );
-        // The final kick alone leaves the views behind the velocities.
-        self.views_current = begin_next;
     }
 }
 

@@ -21,105 +21,6 @@ use super::contact::{
 };
 use super::{ParticleBox, Particles};
 
-/// A grain's centre (m) and radius (m), packed: all that sifting a pair reads of a grain
-/// ([`PairBatch::offer`]), in half a cache line.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[repr(C, align(32))]
-pub struct Sphere {
-    pub centre: [f64; 3],
-    pub radius: f64,
-}
-
-/// What a kept pair reads of a grain's motion ([`PairBatch::gather`]), packed in one cache
-/// line: the (predicted) velocity (m/s), the mass (kg), the spin times the radius R w (m/s,
-/// the same product the pair would form) and the fixed flag.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[repr(C, align(64))]
-pub struct PairMotion {
-    pub velocity: [f64; 3],
-    pub mass: f64,
-    pub surface_spin: [f64; 3],
-    pub fixed: bool,
-}
-
-/// Every grain's [`Sphere`] and [`PairMotion`], copied from the grain arrays before a force
-/// evaluation: a partner's data then sit in two cache lines instead of six arrays' worth.
-#[derive(Clone, Debug, Default)]
-pub struct PairViews {
-    pub spheres: Vec<Sphere>,
-    pub motion: Vec<PairMotion>,
-}
-
-impl PairViews {
-    /// Grain i's views from the grain arrays.
-    #[inline(always)]
-    pub fn of(particles: &Particles, i: usize) -> (Sphere, PairMotion) {
-        let grain = (
-            particles.position[i],
-            particles.velocity[i],
-            particles.angular_velocity[i],
-        );
-        PairViews::from_parts(
-            grain,
-            particles.radius[i],
-            particles.mass[i],
-            particles.fixed[i],
-        )
-    }
-
-    /// The views of a grain at `position` (m) with `velocity` (m/s) and `spin` (rad/s), of
-    /// `radius` (m) and `mass` (kg).
-    #[inline(always)]
-    pub fn from_parts(
-        (position, velocity, spin): ([f64; 3], [f64; 3], [f64; 3]),
-        radius: f64,
-        mass: f64,
-        fixed: bool,
-    ) -> (Sphere, PairMotion) {
-        (
-            Sphere {
-                centre: position,
-                radius,
-            },
-            PairMotion {
-                velocity,
-                mass,
-                surface_spin: scale(spin, radius),
-                fixed,
-            },
-        )
-    }
-
-    /// Sized for `count` grains (contents stale until written).
-    pub fn fit(&mut self, count: usize) {
-        self.spheres.resize(count, Sphere::default());
-        self.motion.resize(count, PairMotion::default());
-    }
-
-    /// The views of `particles` (resized to fit).
-    pub fn refresh(&mut self, particles: &Particles) {
-        use rayon::prelude::*;
-        let count = particles.len();
-        self.fit(count);
-        let with_min_len = if count < super::SERIAL_PARTICLES {
-            usize::MAX
-        } else {
-            1
-        };
-        self.spheres
-            .par_chunks_mut(super::CHUNK)
-            .zip(self.motion.par_chunks_mut(super::CHUNK))
-            .enumerate()
-            .with_min_len(with_min_len)
-            .for_each(|(chunk, (spheres, motion))| {
-                let first = chunk * super::CHUNK;
-                for (local, (sphere, motion)) in spheres.iter_mut().zip(motion).enumerate() {
-                    (*sphere, *motion) = PairViews::of(particles, first + local);
-                }
-            });
-    }
-}
-
 /// Pairs per batch: enough lanes for the widest vectors several times over, few enough that a
 /// batch stays in the L1 cache (about 18 kB).
 pub const BATCH: usize = 64;
@@ -208,16 +109,16 @@ impl PairBatch {
     #[inline(always)]
     pub fn offer(
         &mut self,
-        spheres: &[Sphere],
+        particles: &Particles,
         domain: &ParticleBox,
-        (local, owner): (usize, Sphere),
+        (local, owner_sphere): (usize, [f64; 4]),
         (partner, pair, slot): (usize, usize, usize),
         gap: f64,
     ) {
         let lane = self.len;
-        let partner_sphere = spheres[partner];
-        let separation = domain.minimum_image(sub(partner_sphere.centre, owner.centre));
-        let reach = owner.radius + partner_sphere.radius + gap;
+        let [x, y, z, owner_radius] = owner_sphere;
+        let separation = domain.minimum_image(sub(particles.position[partner], [x, y, z]));
+        let reach = owner_radius + particles.radius[partner] + gap;
         set_lane(&mut self.separation, lane, separation);
         self.owner[lane] = local as u32;
         self.partner[lane] = partner as u32;
@@ -232,7 +133,7 @@ impl PairBatch {
     #[inline(always)]
     pub fn gather(
         &mut self,
-        (views, particles): (&PairViews, &Particles),
+        particles: &Particles,
         first: usize,
         history: &[[f64; 3]],
         rolling: bool,
@@ -243,10 +144,12 @@ impl PairBatch {
                 self.partner[lane] as usize,
             );
             let (owner_radius, partner_radius) =
-                (views.spheres[owner].radius, views.spheres[partner].radius);
-            let (owner_motion, partner_motion) = (&views.motion[owner], &views.motion[partner]);
-            let velocity_difference = sub(owner_motion.velocity, partner_motion.velocity);
-            let surface_spin = add(owner_motion.surface_spin, partner_motion.surface_spin);
+                (particles.radius[owner], particles.radius[partner]);
+            let velocity_difference = sub(particles.velocity[owner], particles.velocity[partner]);
+            let surface_spin = add(
+                scale(particles.angular_velocity[owner], owner_radius),
+                scale(particles.angular_velocity[partner], partner_radius),
+            );
             set_lane(&mut self.velocity_difference, lane, velocity_difference);
             set_lane(&mut self.surface_spin, lane, surface_spin);
             if rolling {
@@ -259,10 +162,10 @@ impl PairBatch {
             set_lane(&mut self.history, lane, history[self.pair[lane] as usize]);
             self.owner_radius[lane] = owner_radius;
             self.partner_radius[lane] = partner_radius;
-            self.owner_mass[lane] = owner_motion.mass;
-            self.partner_mass[lane] = partner_motion.mass;
-            self.owner_fixed[lane] = owner_motion.fixed;
-            self.partner_fixed[lane] = partner_motion.fixed;
+            self.owner_mass[lane] = particles.mass[owner];
+            self.partner_mass[lane] = particles.mass[partner];
+            self.owner_fixed[lane] = particles.fixed[owner];
+            self.partner_fixed[lane] = particles.fixed[partner];
         }
     }
 
@@ -493,18 +396,16 @@ mod tests {
         let (particles, domain, histories) = pairs_near_contact(count);
         let dt = 1e-6;
         let mut batch = PairBatch::new();
-        let mut views = PairViews::default();
-        views.refresh(&particles);
         let (mut touching, mut cases) = (0, 0);
         for first in (0..count).step_by(BATCH) {
             let pairs = first..(first + BATCH).min(count);
             // A gap that keeps every pair, so that lanes that do not touch are checked too.
             for k in pairs.clone() {
-                let owner = (2 * k, views.spheres[2 * k]);
-                batch.offer(&views.spheres, &domain, owner, (2 * k + 1, k, 0), 1.0);
+                let owner = (2 * k, sphere(&particles, 2 * k));
+                batch.offer(&particles, &domain, owner, (2 * k + 1, k, 0), 1.0);
             }
             assert_eq!(batch.len, pairs.len());
-            batch.gather((&views, &particles), 0, &histories, law.resists_rolling());
+            batch.gather(&particles, 0, &histories, law.resists_rolling());
             if portable {
                 batch.evaluate_lanes(law, dt);
             } else {
@@ -571,15 +472,13 @@ mod tests {
         let count = 3 * BATCH;
         let (particles, domain, _) = pairs_near_contact(count);
         let mut batch = PairBatch::new();
-        let mut views = PairViews::default();
-        views.refresh(&particles);
         let mut kept = Vec::new();
         for k in 0..count {
             let before = batch.len;
             batch.offer(
-                &views.spheres,
+                &particles,
                 &domain,
-                (2 * k, views.spheres[2 * k]),
+                (2 * k, sphere(&particles, 2 * k)),
                 (2 * k + 1, k, 0),
                 0.0,
             );
@@ -596,6 +495,12 @@ mod tests {
             }
         }
         assert_eq!(&batch.pair[..batch.len], &kept[..]);
+    }
+
+    /// Grain i's centre and radius.
+    fn sphere(particles: &Particles, i: usize) -> [f64; 4] {
+        let [x, y, z] = particles.position[i];
+        [x, y, z, particles.radius[i]]
     }
 
     #[test]
