@@ -232,6 +232,31 @@ fn a_run_on_2_ranks_with_the_fluid_on_slabs_writes_the_outputs_of_one_process() 
     check_outputs("4", true);
 }
 
+/// Settle and run `loaded` in one process, writing into `one`, and on 2 thread ranks, rank 0
+/// writing into `two`; the decomposed model's fluid must be cut into slabs as `fluid_on_slabs`
+/// says.
+fn run_alone_and_on_two_ranks(
+    loaded: &case::LoadedCase,
+    one: &Path,
+    two: &Path,
+    fluid_on_slabs: bool,
+) {
+    let mut simulation = Simulation::from_case(loaded, Some(one)).unwrap();
+    simulation.settle().unwrap();
+    simulation.run(&mut |_| {}).unwrap();
+    ThreadRanks::run(2, |comm| {
+        let directory = (comm.rank() == 0).then_some(two);
+        let mut simulation = Simulation::from_case(loaded, directory).unwrap();
+        simulation.settle().unwrap();
+        simulation
+            .model
+            .decompose(comm)
+            .expect("the model decomposes");
+        assert_eq!(simulation.model.fluid.slabs.is_some(), fluid_on_slabs);
+        simulation.run_on(comm, &mut |_| {}).unwrap();
+    });
+}
+
 fn check_outputs(cells_along_x: &str, fluid_on_slabs: bool) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/small/steady_sheetflow.toml");
     let overrides = [
@@ -241,20 +266,7 @@ fn check_outputs(cells_along_x: &str, fluid_on_slabs: bool) {
     let loaded = case::load(&path, &overrides).expect("the small steady case loads");
     let one = common::scratch("decomposed_run", &format!("one{cells_along_x}"));
     let two = common::scratch("decomposed_run", &format!("two{cells_along_x}"));
-    let mut simulation = Simulation::from_case(&loaded, Some(&one)).unwrap();
-    simulation.settle().unwrap();
-    simulation.run(&mut |_| {}).unwrap();
-    ThreadRanks::run(2, |comm| {
-        let directory = (comm.rank() == 0).then_some(two.as_path());
-        let mut simulation = Simulation::from_case(&loaded, directory).unwrap();
-        simulation.settle().unwrap();
-        simulation
-            .model
-            .decompose(comm)
-            .expect("the model decomposes");
-        assert_eq!(simulation.model.fluid.slabs.is_some(), fluid_on_slabs);
-        simulation.run_on(comm, &mut |_| {}).unwrap();
-    });
+    run_alone_and_on_two_ranks(&loaded, &one, &two, fluid_on_slabs);
     let grains = |directory: &Path| {
         let table = common::SeriesTable::read(&directory.join("particles_final.csv"));
         let ids = table.column("id");
@@ -330,20 +342,7 @@ fn the_period_transport_on_a_fluid_cut_into_slabs_is_that_of_one_process() {
     let loaded = case::load(&path, &overrides).expect("the small oscillatory case loads");
     let one = common::scratch("decomposed_periods", "one");
     let two = common::scratch("decomposed_periods", "two");
-    let mut simulation = Simulation::from_case(&loaded, Some(&one)).unwrap();
-    simulation.settle().unwrap();
-    simulation.run(&mut |_| {}).unwrap();
-    ThreadRanks::run(2, |comm| {
-        let directory = (comm.rank() == 0).then_some(two.as_path());
-        let mut simulation = Simulation::from_case(&loaded, directory).unwrap();
-        simulation.settle().unwrap();
-        simulation
-            .model
-            .decompose(comm)
-            .expect("the model decomposes");
-        assert!(simulation.model.fluid.slabs.is_some());
-        simulation.run_on(comm, &mut |_| {}).unwrap();
-    });
+    run_alone_and_on_two_ranks(&loaded, &one, &two, true);
     let (a, b) = (
         common::SeriesTable::read(&one.join("periods.csv")),
         common::SeriesTable::read(&two.join("periods.csv")),
