@@ -60,6 +60,9 @@ pub struct ProfileReference {
     pub velocities: Vec<(Source, &'static str, &'static str, &'static str)>,
     /// What the still-bed criterion (5 % of a largest speed) refers to.
     pub moving_reference: MovingReference,
+    /// A measured Reynolds shear stress -<u'w'> (file, z column, stress column in m^2/s^2),
+    /// drawn beside the closure's stress of the model's mean flow.
+    pub reynolds_stress: Option<(Source, &'static str, &'static str)>,
 }
 
 /// The speed a still-bed criterion takes its fraction of.

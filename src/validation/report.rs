@@ -518,7 +518,93 @@ fn steady_figures(
         "validation_velocity.png",
         &velocity_plot,
         evaluation,
+    )?;
+    if let Some(source) = &reference.reynolds_stress {
+        stress_figure(source, data, run, [measured, model], window, evaluation)?;
+    }
+    Ok(())
+}
+
+/// The closure's Reynolds shear stress of the model's time-mean flow beside a measured
+/// -<u'w'>(z), on heights above each profile's still bed; skipped (with a note) unless the run
+/// uses the mixing length.
+fn stress_figure(
+    (source, z_column, stress_column): &(data::Source, &'static str, &'static str),
+    data: &Path,
+    run: &Run,
+    [measured, model]: [&ProfileNumbers; 2],
+    window: [f64; 2],
+    evaluation: &mut Evaluation,
+) -> Result<(), String> {
+    let fluid = &run.case.fluid;
+    if fluid.turbulence != crate::fluid::turbulence::Turbulence::MixingLength {
+        evaluation
+            .notes
+            .push("no Reynolds stress figure: the run does not use the mixing length".into());
+        return Ok(());
+    }
+    let table = data::read(data, source)?;
+    let measured_z = table.numbers(z_column)?;
+    let measured_stress = table.numbers(stress_column)?;
+    let (z, u) = run.mean_profile("u", window)?;
+    let (_, c) = run.mean_profile("c", window)?;
+    let model_stress = closure_reynolds_stress(&z, &u, &c, fluid.von_karman_constant);
+    evaluation.notes.push(format!(
+        "Reynolds shear stress: largest {:.2e} m^2/s^2 (model, the mixing length's l^2 (dU/dz)^2 of the mean flow), {:.2e} m^2/s^2 (measured)",
+        metrics::largest(&model_stress),
+        metrics::largest(&measured_stress)
+    ));
+    let millimetres_above = |z: f64, level: f64| (z - level) * 1e3;
+    let plot = LinePlot {
+        title: format!("{}: Reynolds shear stress", evaluation.name),
+        x_label: "-<u'w'> (m^2/s^2)".into(),
+        y_label: "z above the still bed (mm)".into(),
+        series: vec![Series {
+            label: "sheetflow closure, mean flow".into(),
+            points: z
+                .iter()
+                .zip(&model_stress)
+                .map(|(z, stress)| (*stress, millimetres_above(*z, model.still_bed)))
+                .collect(),
+        }],
+        log_x: false,
+        dots: false,
+        measured: vec![Series {
+            label: "measured".into(),
+            points: measured_z
+                .iter()
+                .zip(&measured_stress)
+                .map(|(z, stress)| (*stress, millimetres_above(*z, measured.still_bed)))
+                .collect(),
+        }],
+    };
+    write_figure(
+        &run.directory,
+        "validation_reynolds_stress.png",
+        &plot,
+        evaluation,
     )
+}
+
+/// The mixing length's Reynolds shear stress `l^2 |dU/dz| dU/dz` (m^2/s^2) of a mean profile
+/// `u(z)` (m/s) on cell centres `z` (m, a uniform column from a wall at z = 0) with the solid
+/// fraction `c(z)`: `l` as the closure forms it (`column_mixing_lengths`, with von Karman
+/// constant `kappa`), `dU/dz` by central differences (one-sided at the ends).
+fn closure_reynolds_stress(z: &[f64], u: &[f64], c: &[f64], kappa: f64) -> Vec<f64> {
+    if z.len() < 2 {
+        return vec![0.0; z.len()];
+    }
+    let dz = z[1] - z[0];
+    let porosity: Vec<f64> = c.iter().map(|c| 1.0 - c).collect();
+    let lengths = crate::fluid::turbulence::column_mixing_lengths(&porosity, dz, kappa);
+    let last = z.len() - 1;
+    (0..z.len())
+        .map(|k| {
+            let (below, above) = (k.saturating_sub(1), (k + 1).min(last));
+            let shear = (u[above] - u[below]) / (z[above] - z[below]);
+            lengths[k] * lengths[k] * shear.abs() * shear
+        })
+        .collect()
 }
 
 fn write_figure(
@@ -772,6 +858,36 @@ fn erosion(case: &ValidationCase, run: &Run, evaluation: &mut Evaluation) -> Res
 mod tests {
     use super::*;
     use crate::output::netcdf::{self, ProfileVariable};
+
+    /// In clear water over a wall, a log-law profile u = (u* / kappa) ln(z / z0) under a
+    /// free-slip top at h has the closure's stress u*^2 (1 - z / h) (the open-channel stress
+    /// that the mixing length's sqrt(1 - zeta / h) is built to carry): within 1 % of u*^2 from
+    /// the tenth cell up (the central difference of ln z errs by (dz / z)^2 / 3, twice that in
+    /// the square), and the sign follows the shear.
+    #[test]
+    fn the_closure_stress_of_a_log_profile_is_the_open_channel_stress() {
+        let (kappa, friction_velocity, depth, cells) = (0.41, 0.05, 0.1, 200);
+        let dz = depth / cells as f64;
+        let z: Vec<f64> = (0..cells).map(|k| (k as f64 + 0.5) * dz).collect();
+        let u: Vec<f64> = z
+            .iter()
+            .map(|z| friction_velocity / kappa * (z / 1e-5).ln())
+            .collect();
+        let stress = closure_reynolds_stress(&z, &u, &vec![0.0; cells], kappa);
+        for k in 10..cells - 1 {
+            let expected = friction_velocity.powi(2) * (1.0 - z[k] / depth);
+            let error = (stress[k] - expected).abs() / friction_velocity.powi(2);
+            assert!(
+                error < 0.01,
+                "z = {}: {} against {expected}",
+                z[k],
+                stress[k]
+            );
+        }
+        let reversed: Vec<f64> = u.iter().map(|u| -u).collect();
+        let negative = closure_reynolds_stress(&z, &reversed, &vec![0.0; cells], kappa);
+        assert_eq!(negative[50], -stress[50]);
+    }
 
     /// Three legs of 30, 45 and 12 s (the column restarts after each restart) make 87 s.
     #[test]

@@ -102,6 +102,7 @@ pub(super) fn revil_baudard_2015(quick: bool) -> ValidationCase {
             z_scale: 1.0,
             velocities: vec![(RB_VELOCITY, "zExp", "uExp", "measured u (ACVP)")],
             moving_reference: MovingReference::FluidAbove,
+            reynolds_stress: Some((RB_VELOCITY, "zExp", "RxzExp")),
         }),
     }
 }
@@ -156,6 +157,7 @@ pub(super) fn bedload_turb_dem(quick: bool) -> ValidationCase {
                 (YADE_BEDLOAD, "z", "vxF", "reference fluid"),
             ],
             moving_reference: MovingReference::Grains,
+            reynolds_stress: None,
         }),
     }
 }
@@ -210,6 +212,7 @@ pub(super) fn maurin_2016(quick: bool) -> ValidationCase {
                 (MAURIN_PROFILE, "z", "vfx", "reference fluid"),
             ],
             moving_reference: MovingReference::Grains,
+            reynolds_stress: None,
         }),
     }
 }
