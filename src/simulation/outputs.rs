@@ -131,23 +131,7 @@ impl Simulation {
             kinematic_viscosity: self.model.fluid.parameters.kinematic_viscosity(),
             gravity: dem.gravity[2].abs(),
         };
-        let free_stream = match self.model.body_force.forcing {
-            Forcing::Sinusoidal {
-                amplitude, period, ..
-            } => Some(FreeStream {
-                mean: 0.0,
-                u1: amplitude,
-                u2: 0.0,
-                period,
-            }),
-            Forcing::Stokes2 { u1, u2, period, .. } => Some(FreeStream {
-                mean: 0.0,
-                u1,
-                u2,
-                period,
-            }),
-            _ => None,
-        };
+        let free_stream = free_stream(&self.model.body_force.forcing, self.model.current.as_ref());
         let mut summary = Summary::new(
             sediment,
             &writers.sediment_samples,
@@ -423,6 +407,30 @@ impl Simulation {
 }
 
 /// sqrt((s - 1) g D50^3) of the mobile grains (m^2/s): q_s = Phi times this.
+/// The periodic free stream the wave formulae of the summary are evaluated on: the forcing's
+/// harmonics plus the held current's target as the mean (zero without `forcing.current`);
+/// None for a forcing that is not periodic.
+fn free_stream(forcing: &Forcing, current: Option<&CurrentControl>) -> Option<FreeStream> {
+    let mean = current.map_or(0.0, |control| control.target);
+    match *forcing {
+        Forcing::Sinusoidal {
+            amplitude, period, ..
+        } => Some(FreeStream {
+            mean,
+            u1: amplitude,
+            u2: 0.0,
+            period,
+        }),
+        Forcing::Stokes2 { u1, u2, period, .. } => Some(FreeStream {
+            mean,
+            u1,
+            u2,
+            period,
+        }),
+        _ => None,
+    }
+}
+
 fn transport_scale(model: &FluidModel, dem: &DemModel) -> f64 {
     let (d50, grain_density) = mobile_grain_size_and_density(&dem.particles);
     let rho = model.parameters.density;
@@ -749,5 +757,49 @@ impl SedimentRow {
             Column::new("delta_s", "m", self.thickness),
             Column::new("erosion_depth", "m", self.erosion_depth),
         ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formulae::oscillatory::{WaveCycle, ribberink_wave};
+    use crate::formulae::threshold;
+
+    /// A sine with a held current of 0.23 m/s (Dohmen-Janssen et al.'s E2) is evaluated as that
+    /// sine about a mean of 0.23 m/s: the quasi-steady formula then carries sand with the
+    /// current, where on the bare sine its net transport vanishes (up to the cycle's sampling).
+    #[test]
+    fn the_summary_free_stream_carries_the_held_current() {
+        let forcing = Forcing::Stokes2 {
+            u1: 1.47,
+            u2: 0.0,
+            period: 7.2,
+            phase: -90.0,
+        };
+        let current = CurrentControl::new(0.23, 1.0);
+        let stream = free_stream(&forcing, Some(&current)).unwrap();
+        assert_eq!(
+            (stream.mean, stream.u1, stream.u2, stream.period),
+            (0.23, 1.47, 0.0, 7.2)
+        );
+        assert_eq!(free_stream(&forcing, None).unwrap().mean, 0.0);
+        assert!(free_stream(&Forcing::None, Some(&current)).is_none());
+        let sediment = Sediment {
+            d50: 2.1e-4,
+            d90: 2.1e-4,
+            grain_density: 2650.0,
+            fluid_density: 1000.0,
+            kinematic_viscosity: 1e-6,
+            gravity: 9.81,
+        };
+        let critical = threshold::critical_shields(&sediment);
+        let net = |mean: f64| {
+            let cycle = WaveCycle::stokes2(mean, 1.47, 0.0, 7.2, 2000);
+            ribberink_wave(&sediment, &cycle, critical)
+        };
+        let (with_current, bare) = (net(stream.mean), net(0.0));
+        assert!(with_current > 0.1, "{with_current}");
+        assert!(bare.abs() < 1e-6 * with_current, "{bare}");
     }
 }
