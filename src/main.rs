@@ -275,8 +275,10 @@ fn main() -> ExitCode {
     }
 }
 
-/// Run `work` on a pool of `threads` workers (default: one per core). The work itself runs on
-/// a worker, so parallel loops start without handing the job to another thread first.
+/// Run `work` on a pool of `threads` workers (default: one per core). The calling thread is
+/// the pool's first worker, so a parallel loop starts on it without handing the job to a
+/// sleeping thread and waiting for it to come back (with one thread, nothing is handed over at
+/// all); it also stays the thread that calls MPI.
 fn on_threads(
     threads: Option<usize>,
     work: impl FnOnce() -> Result<(), Failure>,
@@ -289,6 +291,7 @@ fn on_threads(
         builder = builder.num_threads(threads);
     }
     builder
+        .use_current_thread()
         .build_global()
         .map_err(|error| format!("cannot start the worker threads: {error}"))?;
     work()
