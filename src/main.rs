@@ -278,7 +278,10 @@ fn main() -> ExitCode {
 /// Run `work` on a pool of `threads` workers (default: one per core). The calling thread is
 /// the pool's first worker, so a parallel loop starts on it without handing the job to a
 /// sleeping thread and waiting for it to come back (with one thread, nothing is handed over at
-/// all); it also stays the thread that calls MPI.
+/// all); it also stays the thread that calls MPI. Work under it must not block on another OS
+/// thread that uses the pool: with one thread the pool is the caller alone, and a job handed to
+/// it from elsewhere would wait for it forever (thread ranks, `parallel::threads`, are for the
+/// tests and never run under here).
 fn on_threads(
     threads: Option<usize>,
     work: impl FnOnce() -> Result<(), Failure>,
