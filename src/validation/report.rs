@@ -433,35 +433,13 @@ fn steady_figures(
     let measured_z = table.numbers(reference.z)?;
     let measured_phi = table.numbers(reference.phi)?;
     let millimetres_above = |z: f64, top: f64| (z - top) * 1e3;
-    let phi_plot = LinePlot {
-        title: format!("{}: solid fraction", evaluation.name),
-        x_label: "phi (-)".into(),
-        y_label: "z above the still bed (mm)".into(),
-        series: vec![Series {
-            label: "sheetflow".into(),
-            points: fine
-                .z
-                .iter()
-                .zip(&fine.phi)
-                .map(|(z, phi)| (*phi, millimetres_above(*z, model.still_bed)))
-                .collect(),
-        }],
-        log_x: false,
-        dots: false,
-        measured: vec![Series {
-            label: "measured".into(),
-            points: measured_z
-                .iter()
-                .zip(&measured_phi)
-                .map(|(z, phi)| {
-                    (
-                        *phi,
-                        millimetres_above(z * reference.z_scale, measured.still_bed),
-                    )
-                })
-                .collect(),
-        }],
-    };
+    let measured_z: Vec<f64> = measured_z.iter().map(|z| z * reference.z_scale).collect();
+    let phi_plot = profile_plot(
+        format!("{}: solid fraction", evaluation.name),
+        "phi (-)",
+        ("sheetflow", &fine.z, &fine.phi, model.still_bed),
+        (&measured_z, &measured_phi, measured.still_bed),
+    );
     let (fluid_z, fluid_u) = run.mean_profile("u", window)?;
     let mut velocity_measured = Vec::new();
     for (source, z_column, u_column, label) in &reference.velocities {
@@ -520,9 +498,49 @@ fn steady_figures(
         evaluation,
     )?;
     if let Some(source) = &reference.reynolds_stress {
-        stress_figure(source, data, run, [measured, model], window, evaluation)?;
+        let levels = [measured, model];
+        stress_figure(
+            source,
+            reference.z_scale,
+            data,
+            run,
+            levels,
+            window,
+            evaluation,
+        )?;
     }
     Ok(())
+}
+
+/// A profile figure on heights above each profile's still bed (mm): the model's curve
+/// `(label, z, value, still bed)` and the measured points `(z, value, still bed)`, heights in m.
+fn profile_plot(
+    title: String,
+    x_label: &str,
+    (label, model_z, model_values, model_bed): (&str, &[f64], &[f64], f64),
+    (measured_z, measured_values, measured_bed): (&[f64], &[f64], f64),
+) -> LinePlot {
+    let points = |z: &[f64], values: &[f64], bed: f64| {
+        z.iter()
+            .zip(values)
+            .map(|(z, value)| (*value, (z - bed) * 1e3))
+            .collect()
+    };
+    LinePlot {
+        title,
+        x_label: x_label.into(),
+        y_label: "z above the still bed (mm)".into(),
+        series: vec![Series {
+            label: label.into(),
+            points: points(model_z, model_values, model_bed),
+        }],
+        log_x: false,
+        dots: false,
+        measured: vec![Series {
+            label: "measured".into(),
+            points: points(measured_z, measured_values, measured_bed),
+        }],
+    }
 }
 
 /// The closure's Reynolds shear stress of the model's time-mean flow beside a measured
@@ -530,6 +548,7 @@ fn steady_figures(
 /// uses the mixing length.
 fn stress_figure(
     (source, z_column, stress_column): &(data::Source, &'static str, &'static str),
+    z_scale: f64,
     data: &Path,
     run: &Run,
     [measured, model]: [&ProfileNumbers; 2],
@@ -544,7 +563,11 @@ fn stress_figure(
         return Ok(());
     }
     let table = data::read(data, source)?;
-    let measured_z = table.numbers(z_column)?;
+    let measured_z: Vec<f64> = table
+        .numbers(z_column)?
+        .iter()
+        .map(|z| z * z_scale)
+        .collect();
     let measured_stress = table.numbers(stress_column)?;
     let (z, u) = run.mean_profile("u", window)?;
     let (_, c) = run.mean_profile("c", window)?;
@@ -554,30 +577,17 @@ fn stress_figure(
         metrics::largest(&model_stress),
         metrics::largest(&measured_stress)
     ));
-    let millimetres_above = |z: f64, level: f64| (z - level) * 1e3;
-    let plot = LinePlot {
-        title: format!("{}: Reynolds shear stress", evaluation.name),
-        x_label: "-<u'w'> (m^2/s^2)".into(),
-        y_label: "z above the still bed (mm)".into(),
-        series: vec![Series {
-            label: "sheetflow closure, mean flow".into(),
-            points: z
-                .iter()
-                .zip(&model_stress)
-                .map(|(z, stress)| (*stress, millimetres_above(*z, model.still_bed)))
-                .collect(),
-        }],
-        log_x: false,
-        dots: false,
-        measured: vec![Series {
-            label: "measured".into(),
-            points: measured_z
-                .iter()
-                .zip(&measured_stress)
-                .map(|(z, stress)| (*stress, millimetres_above(*z, measured.still_bed)))
-                .collect(),
-        }],
-    };
+    let plot = profile_plot(
+        format!("{}: Reynolds shear stress", evaluation.name),
+        "-<u'w'> (m^2/s^2)",
+        (
+            "sheetflow closure, mean flow",
+            &z,
+            &model_stress,
+            model.still_bed,
+        ),
+        (&measured_z, &measured_stress, measured.still_bed),
+    );
     write_figure(
         &run.directory,
         "validation_reynolds_stress.png",
