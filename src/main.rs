@@ -112,6 +112,14 @@ enum Command {
         /// directory).
         #[arg(long)]
         results: Option<PathBuf>,
+        /// The plan in grain diameters, e.g. --plan 16x4, in place of the recipe's (16 x 8,
+        /// --quick 8 x 4): a variant for the sensitivity to the domain's size.
+        #[arg(long, value_name = "XxY")]
+        plan: Option<String>,
+        /// Override a value of the recipe's case file, e.g. --set contact.impact_speed=0.4
+        /// (repeatable): a variant for a sensitivity study, recorded in the case file.
+        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+        overrides: Vec<String>,
         #[arg(long)]
         threads: Option<usize>,
     },
@@ -202,6 +210,8 @@ fn main() -> ExitCode {
             out,
             data,
             results,
+            plan,
+            overrides,
             threads,
         } => {
             let request = validate_command::Request {
@@ -214,6 +224,8 @@ fn main() -> ExitCode {
                 out,
                 data,
                 results,
+                plan,
+                overrides,
             };
             on_threads(threads, || {
                 let runner = |case: &Path, directory: &Path, restart: bool| {

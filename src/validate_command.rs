@@ -9,7 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
-use sheetflow::validation::{self, ValidationCase, data, report};
+use sheetflow::validation::{self, ValidationCase, data, report, variants};
 
 /// What `validate` was asked to do.
 pub struct Request {
@@ -22,6 +22,33 @@ pub struct Request {
     pub out: Option<PathBuf>,
     pub data: Option<PathBuf>,
     pub results: Option<PathBuf>,
+    /// `--plan XxY`: the plan in grain diameters in place of the recipe's.
+    pub plan: Option<String>,
+    /// `--set`: overrides of the recipe's case file.
+    pub overrides: Vec<String>,
+}
+
+/// Smallest side of a `--plan` in grain diameters: one horizontal cell of the recipe.
+const MIN_PLAN_GRAINS: f64 = validation::recipe::HORIZONTAL_CELL_GRAINS;
+
+/// Read `--plan XxY` (grain diameters, each at least one horizontal cell of the recipe).
+fn parse_plan(text: &str) -> Result<[f64; 2], String> {
+    let invalid = || {
+        format!(
+            "--plan {text}: expected the plan in grain diameters as XxY, e.g. --plan 16x4, each \
+             side at least {MIN_PLAN_GRAINS} (one horizontal cell of the recipe)"
+        )
+    };
+    let (x, y) = text.split_once(['x', 'X']).ok_or_else(invalid)?;
+    let side = |value: &str| {
+        value
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|side| side.is_finite() && *side >= MIN_PLAN_GRAINS)
+            .ok_or_else(invalid)
+    };
+    Ok([side(x)?, side(y)?])
 }
 
 /// Runs a case file into a directory, continuing from its checkpoint when asked (the `run`
@@ -35,12 +62,20 @@ pub fn validate(request: &Request, run: Runner) -> Result<(), String> {
         return Ok(());
     }
     if request.all {
+        if request.plan.is_some() || !request.overrides.is_empty() {
+            return Err(
+                "--plan and --set make a variant of one case (`sheetflow validate NAME --plan \
+                 ... --out DIR`); --all runs the recipe as it is"
+                    .into(),
+            );
+        }
         return validate_all(request, &data, run);
     }
     let Some(name) = &request.name else {
         return Err("say which case (`sheetflow validate --list`), or --all".into());
     };
-    let case = validation::find(name, request.quick, &data)?;
+    let mut case = validation::find(name, request.quick, &data)?;
+    case.column.plan_grains = request.plan.as_deref().map(parse_plan).transpose()?;
     let default = Path::new("runs")
         .join("validation")
         .join(directory_name(&case, request.quick));
@@ -73,7 +108,12 @@ fn run_and_evaluate(
         std::fs::create_dir_all(directory)
             .map_err(|error| format!("cannot create {}: {error}", directory.display()))?;
         let path = directory.join(format!("{}.toml", case.name));
-        std::fs::write(&path, case.column.case_text(&case.title))
+        let mut text = case.column.case_text(&case.title);
+        if !request.overrides.is_empty() {
+            text = sheetflow::case::with_overrides(&text, &request.overrides, "the recipe's case")
+                .map_err(|error| error.to_string())?;
+        }
+        std::fs::write(&path, text)
             .map_err(|error| format!("cannot write {}: {error}", path.display()))?;
         eprintln!("validate {}: case file {}", case.name, path.display());
         run(&path, directory, request.restart)?;
@@ -124,6 +164,7 @@ fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), Strin
         .clone()
         .unwrap_or_else(|| Path::new("runs").join("validation"));
     let mut evaluations = Vec::new();
+    let mut variants = Vec::new();
     let mut failures = Vec::new();
     for case in validation::registry(request.quick) {
         let (case, quick) = run_to_report(case, &root, request);
@@ -141,6 +182,7 @@ fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), Strin
                         .title
                         .push_str(", on the quick plan (8 x 4 grains)");
                 }
+                variants.extend(evaluate_variants(&case, &root, &directory, data));
                 evaluations.push((evaluation, directory));
             }
             Err(error) => {
@@ -150,9 +192,50 @@ fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), Strin
         }
     }
     let results = request.results.clone().unwrap_or(root);
-    validation::summary::write_summary(&evaluations, &failures, &results)?;
+    validation::summary::write_summary(&evaluations, &variants, &failures, &results)?;
     println!("summary: {}", results.join("RESULTS.md").display());
     Ok(())
+}
+
+/// The variants `RUN.LABEL/` of the run in `directory` ([`variants`]), each evaluated against
+/// the measurements and set beside the run's case file; a variant that cannot be evaluated is
+/// reported and left out.
+fn evaluate_variants(
+    case: &ValidationCase,
+    root: &Path,
+    directory: &Path,
+    data: &Path,
+) -> Vec<(String, variants::Variant)> {
+    let run = directory
+        .file_name()
+        .map(|name| name.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let Ok(run_case) = variants::case_text(directory) else {
+        return Vec::new();
+    };
+    let mut found = Vec::new();
+    for (label, path) in variants::directories(root, &run) {
+        let evaluated = report::evaluate(case, &path, data).and_then(|evaluation| {
+            let text = variants::case_text(&path)?;
+            Ok(variants::Variant {
+                label: label.clone(),
+                evaluation,
+                changes: variants::changes(&run_case, &text)?,
+                normal_stiffness: [
+                    variants::normal_stiffness(&run_case),
+                    variants::normal_stiffness(&text),
+                ],
+            })
+        });
+        match evaluated {
+            Ok(variant) => {
+                println!("variant {run}.{label}: {}", variant.changes.join("; "));
+                found.push((run.clone(), variant));
+            }
+            Err(error) => eprintln!("variant {run}.{label}: {error}"),
+        }
+    }
+    found
 }
 
 /// A number with at most four significant decimals, trailing zeros dropped.
@@ -189,4 +272,22 @@ fn print_list() {
         validation::TUNNEL_TABLE.file,
         validation::EROSION_TABLE.file
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_plan;
+
+    #[test]
+    fn a_plan_reads_as_x_by_y_grain_diameters_of_at_least_one_cell() {
+        assert_eq!(parse_plan("16x4"), Ok([16.0, 4.0]));
+        assert_eq!(parse_plan("12 X 8.5"), Ok([12.0, 8.5]));
+        for bad in ["16", "16x", "3x8", "16x-4", "ax4", "16xNaN"] {
+            let error = parse_plan(bad).unwrap_err();
+            assert!(
+                error.contains("--plan") && error.contains("at least 4"),
+                "{bad}: {error}"
+            );
+        }
+    }
 }

@@ -90,3 +90,24 @@ fn quick_yade_bedload_carries_the_reference_transport() {
     assert!((0.45..0.75).contains(&theta), "theta = {theta}");
     assert!((q_star / 2.34 - 1.0).abs() < 0.5, "q* = {q_star}");
 }
+
+#[test]
+fn variants_are_made_one_case_at_a_time_on_a_plan_of_whole_cells() {
+    let directory = common::scratch("validation", "variant_errors");
+    let out = directory.to_str().unwrap();
+    let all = common::sheetflow(&["validate", "--all", "--plan", "16x4", "--out", out]);
+    let message = String::from_utf8_lossy(&all.stderr);
+    assert!(!all.status.success());
+    assert!(
+        message.contains("--plan and --set make a variant of one case"),
+        "{message}"
+    );
+    let narrow = common::sheetflow(&["validate", "maurin_2016", "--plan", "2x4", "--out", out]);
+    let message = String::from_utf8_lossy(&narrow.stderr);
+    assert!(!narrow.status.success());
+    assert!(
+        message.contains("--plan 2x4") && message.contains("at least 4"),
+        "{message}"
+    );
+    assert!(!directory.join("maurin_2016.toml").exists());
+}

@@ -341,6 +341,14 @@ fn normal_stiffness(contact: &ContactSpec, spec: &ParticlesSpec) -> f64 {
     }
 }
 
+/// The normal stiffness k_n (N/m) of the particle contacts of a case with a linear law
+/// (`linear` or `linear_rolling`); None for Hertz–Mindlin or without particles.
+pub fn linear_normal_stiffness(case: &Case) -> Option<f64> {
+    let spec = case.particles.as_ref()?;
+    let contact = case.contact.clone().unwrap_or_else(default_contact);
+    (contact.law != ContactLawName::HertzMindlin).then(|| normal_stiffness(&contact, spec))
+}
+
 /// The contact laws (particles, walls) of a valid case with particles.
 pub fn contact_models(case: &Case) -> (ContactModel, ContactModel) {
     let spec = case.particles.as_ref().expect("a case with particles");

@@ -207,6 +207,28 @@ pub fn parse(text: &str, overrides: &[String], origin: &str) -> Result<Case, Cas
     })
 }
 
+/// Case text with `key.path=value` overrides written into it, as `run --set` applies them, so
+/// that a case file records its variant (`validate --set`). The text is written anew from the
+/// parsed table: the leading comment lines are kept, the others are lost.
+pub fn with_overrides(text: &str, overrides: &[String], origin: &str) -> Result<String, CaseError> {
+    let mut table: toml::Table =
+        toml::from_str(text).map_err(|error| CaseError::one(format!("{origin}: {error}")))?;
+    for assignment in overrides {
+        apply_override(&mut table, assignment)?;
+    }
+    let body = toml::to_string(&table)
+        .map_err(|error| CaseError::one(format!("{origin} with --set: {error}")))?;
+    let header: String = text
+        .lines()
+        .take_while(|line| line.starts_with('#'))
+        .map(|line| format!("{line}\n"))
+        .collect();
+    Ok(format!(
+        "{header}# with --set {}\n\n{body}",
+        overrides.join(" --set ")
+    ))
+}
+
 /// Apply one `--set key.path=value`; the value is read as TOML, or as a bare string.
 fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), CaseError> {
     let Some((path, raw)) = assignment.split_once('=') else {
@@ -903,4 +925,28 @@ pub fn warnings(case: &Case) -> Vec<String> {
     }
     warnings.extend(coupling::warnings(case));
     warnings
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn with_overrides_records_the_variant_and_keeps_the_header() {
+        let text = "# A column\n# built by a recipe\n\n[contact]\n# stiffness\nimpact_speed = 0.654\nfriction = 0.4\n";
+        let overrides = ["contact.impact_speed=0.4".to_string()];
+        let varied = with_overrides(text, &overrides, "test").unwrap();
+        assert!(varied.starts_with(
+            "# A column\n# built by a recipe\n# with --set contact.impact_speed=0.4\n"
+        ));
+        let table: toml::Table = toml::from_str(&varied).unwrap();
+        assert_eq!(table["contact"]["impact_speed"].as_float(), Some(0.4));
+        assert_eq!(table["contact"]["friction"].as_float(), Some(0.4));
+        let error =
+            with_overrides(text, &["contact.impact_speed".to_string()], "test").unwrap_err();
+        assert!(
+            error.to_string().contains("expected key.path=value"),
+            "{error}"
+        );
+    }
 }

@@ -24,6 +24,7 @@ pub mod report;
 pub mod steady;
 pub mod summary;
 pub mod tables;
+pub mod variants;
 
 use data::Source;
 use metrics::Tolerance;

@@ -7,7 +7,7 @@
 //!
 //! | what | recipe |
 //! |---|---|
-//! | plan of the column | `PLAN_GRAINS` = 16 x 8 grain diameters, periodic in x and y (`--quick`: 8 x 4) |
+//! | plan of the column | `PLAN_GRAINS` = 16 x 8 grain diameters, periodic in x and y (`--quick`: 8 x 4; `--plan XxY` for a variant, see `variants`) |
 //! | cells | 4 D across; vertically D x clamp(round(delta_s / 10 D), 1, 4), so at least about ten cells span the expected sheet layer |
 //! | porosity kernel | hat of half-width 2 D (at least a cell): narrower kernels on cells of 1 D let d(eps)/dt drive metre-per-second vertical velocities in the bed as grains cross the thin cells |
 //! | expected sheet layer and erosion | Dohmen-Janssen et al. (2001) eqs. 4-7: delta_s = 13 theta D and d_c = 4.5 theta D (35 and 7.8 for D < 0.2 mm) |
@@ -109,6 +109,9 @@ pub struct Column {
     pub end: f64,
     /// `--quick`: the small plan.
     pub quick: bool,
+    /// The plan in grain diameters (x, y) when a run asks for another than the recipe's
+    /// (`validate --plan`, for the sensitivity to the domain's size); None: the recipe's.
+    pub plan_grains: Option<[f64; 2]>,
 }
 
 /// Expected sheet-layer thickness delta_s and erosion depth d_c (m) at Shields number `theta`
@@ -205,13 +208,17 @@ impl Column {
             .max(IMPACT_FREE_STREAM_FRACTION * peak_free_stream)
     }
 
+    /// The plan in grain diameters: `plan_grains`, or the recipe's (`--quick`: the small one).
+    pub fn plan_in_grains(&self) -> [f64; 2] {
+        match (self.plan_grains, self.quick) {
+            (Some(grains), _) => grains,
+            (None, true) => QUICK_PLAN_GRAINS,
+            (None, false) => PLAN_GRAINS,
+        }
+    }
+
     fn plan(&self) -> [f64; 2] {
-        let grains = if self.quick {
-            QUICK_PLAN_GRAINS
-        } else {
-            PLAN_GRAINS
-        };
-        grains.map(|g| g * self.material.diameter)
+        self.plan_in_grains().map(|g| g * self.material.diameter)
     }
 
     /// Water depth above the bed (m).
@@ -403,6 +410,7 @@ mod tests {
             log_law_start: false,
             end: 0.0,
             quick: true,
+            plan_grains: None,
         };
         assert!((5.0 * wave.friction_velocity() - 0.4921).abs() < 1e-3);
         assert!((wave.impact_speed() - 0.975).abs() < 1e-12);
@@ -432,5 +440,42 @@ mod tests {
         assert!((vertical_cell(3e-3, 0.44) / 3e-3 - 1.0).abs() < 1e-12);
         // 0.6 of a 16 x 8 D plan, 10 D deep: 768 D^3 of solid, 1467 spheres.
         assert_eq!(grain_count(1e-3, 1e-2, 16e-3 * 8e-3), 1467);
+    }
+
+    /// The domain of a case text: size (m) and cells.
+    fn domain_of(text: &str) -> ([f64; 3], [usize; 3], usize) {
+        let table: toml::Table = toml::from_str(text).unwrap();
+        let number = |value: &toml::Value| value.as_float().unwrap();
+        let size = table["domain"]["size"].as_array().unwrap();
+        let cells = table["domain"]["cells"].as_array().unwrap();
+        (
+            std::array::from_fn(|d| number(&size[d])),
+            std::array::from_fn(|d| cells[d].as_integer().unwrap() as usize),
+            table["particles"]["count"].as_integer().unwrap() as usize,
+        )
+    }
+
+    #[test]
+    fn a_plan_of_its_own_replaces_the_recipes() {
+        let quick = crate::validation::registry(true)
+            .into_iter()
+            .find(|case| case.name == "b8")
+            .unwrap()
+            .column;
+        let d = quick.material.diameter;
+        let (size, cells, count) = domain_of(&quick.case_text("b8"));
+        assert_eq!(quick.plan_in_grains(), QUICK_PLAN_GRAINS);
+        assert!((size[0] / d - 8.0).abs() < 1e-9 && (size[1] / d - 4.0).abs() < 1e-9);
+        assert_eq!([cells[0], cells[1]], [2, 1]);
+        let wide = Column {
+            plan_grains: Some([16.0, 4.0]),
+            ..quick
+        };
+        let (wide_size, wide_cells, wide_count) = domain_of(&wide.case_text("b8"));
+        assert!((wide_size[0] / d - 16.0).abs() < 1e-9 && (wide_size[1] / d - 4.0).abs() < 1e-9);
+        assert_eq!(wide_size[2], size[2]);
+        assert_eq!(wide_cells, [4, 1, cells[2]]);
+        // Twice the plan, twice the grains (to the rounding of the count).
+        assert!((wide_count as f64 / count as f64 - 2.0).abs() < 2.0 / count as f64);
     }
 }

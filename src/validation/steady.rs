@@ -94,6 +94,7 @@ pub(super) fn revil_baudard_2015(quick: bool) -> ValidationCase {
             log_law_start: true,
             end: if quick { 3.0 } else { 40.0 },
             quick,
+            plan_grains: None,
         },
         kind: Kind::Steady(ProfileReference {
             source: RB_PHI,
@@ -146,6 +147,7 @@ pub(super) fn bedload_turb_dem(quick: bool) -> ValidationCase {
             log_law_start: true,
             end: if quick { 4.0 } else { 20.0 },
             quick,
+            plan_grains: None,
         },
         kind: Kind::Steady(ProfileReference {
             source: YADE_BEDLOAD,
@@ -201,6 +203,7 @@ pub(super) fn maurin_2016(quick: bool) -> ValidationCase {
             log_law_start: true,
             end: if quick { 4.0 } else { 20.0 },
             quick,
+            plan_grains: None,
         },
         kind: Kind::Steady(ProfileReference {
             source: MAURIN_PROFILE,
@@ -275,6 +278,7 @@ pub fn sweep_case(theta: f64, quick: bool) -> ValidationCase {
             // half (by 9 % and 19 % at theta = 0.1).
             end: if quick { 0.5 } else { SWEEP_END },
             quick,
+            plan_grains: None,
         },
         kind: Kind::Band,
     }

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use super::report::Evaluation;
+use super::variants::Variant;
 use crate::output::plot::{LinePlot, Series};
 use crate::output::write_atomic;
 
@@ -79,10 +80,74 @@ pub(super) fn write_reports(evaluation: &Evaluation, run: &Path) -> Result<(), S
     Ok(())
 }
 
-/// `RESULTS.md`, `summary.json` and `figures/` of a set of evaluations, into `directory`;
-/// each case's figures are copied as `figures/<case>_<figure>.png`.
+fn stiffness(value: Option<f64>) -> String {
+    value.map_or_else(|| "-".into(), |k| format!("{k:.3}"))
+}
+
+/// The section of RESULTS.md that sets each variant of a run ([`super::variants`]) beside
+/// the run: what differs, k_n, grains, every check of both and the change between them.
+fn sensitivity_table(
+    evaluations: &[(Evaluation, PathBuf)],
+    variants: &[(String, Variant)],
+) -> String {
+    if variants.is_empty() {
+        return String::new();
+    }
+    let mut text = String::from(
+        "\n## Sensitivity\n\nEach variant is the same case run again with the keys named \
+         changed (`sheetflow validate NAME --plan XxY` or `--set KEY=VALUE`, into RUN.LABEL/ \
+         beside the run): the contact stiffness through the impact speed of the target \
+         overlap, the domain's size through the plan.\n\n| run | variant | differs from the \
+         run | k_n (N/m) | grains | check | model (run) | model (variant) | change | wall time \
+         of the variant (s) |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for (run, variant) in variants {
+        let Some((main, _)) = evaluations.iter().find(|(e, _)| &e.name == run) else {
+            continue;
+        };
+        let changes = if variant.changes.is_empty() {
+            "nothing".to_string()
+        } else {
+            variant.changes.join("; ")
+        };
+        let [k_run, k_variant] = variant.normal_stiffness;
+        for check in &variant.evaluation.checks {
+            let Some(reference) = main.checks.iter().find(|c| c.key == check.key) else {
+                continue;
+            };
+            let change = if reference.model != 0.0 {
+                (check.model - reference.model) / reference.model.abs()
+            } else {
+                f64::NAN
+            };
+            let incomplete = if variant.evaluation.complete {
+                ""
+            } else {
+                " (run incomplete)"
+            };
+            text.push_str(&format!(
+                "| {run} | {}{incomplete} | {changes} | {} -> {} | {} -> {} | {} | {} | {} | {} | {:.0} |\n",
+                variant.label,
+                stiffness(k_run),
+                stiffness(k_variant),
+                main.grains,
+                variant.evaluation.grains,
+                check.key,
+                format_value(reference.model),
+                format_value(check.model),
+                percent(change),
+                variant.evaluation.wall_seconds
+            ));
+        }
+    }
+    text
+}
+
+/// `RESULTS.md`, `summary.json` and `figures/` of a set of evaluations (with the variants of
+/// their runs, by run name), into `directory`; each case's figures are copied as `figures/<case>_<figure>.png`.
 pub fn write_summary(
     evaluations: &[(Evaluation, PathBuf)],
+    variants: &[(String, Variant)],
     failures: &[(String, String)],
     directory: &Path,
 ) -> Result<(), String> {
@@ -132,6 +197,7 @@ pub fn write_summary(
     for (name, error) in failures {
         text.push_str(&format!("| {name} | {error} | | | | | not run | | |\n"));
     }
+    text.push_str(&sensitivity_table(evaluations, variants));
     text.push_str("\nMachine and program of each run:\n\n");
     for (evaluation, _) in evaluations {
         text.push_str(&format!(

@@ -209,6 +209,7 @@ pub fn tunnel_case(row: &TunnelRow, quick: bool) -> ValidationCase {
             log_law_start: false,
             end: 0.0,
             quick,
+            plan_grains: None,
         },
         kind: Kind::Tunnel {
             closed_1dv: row.closed_1dv,
@@ -355,6 +356,7 @@ pub fn erosion_case(row: &ErosionRow, quick: bool) -> ValidationCase {
             log_law_start: false,
             end: 0.0,
             quick,
+            plan_grains: None,
         },
         kind: Kind::Erosion,
     }
