@@ -207,17 +207,18 @@ pub struct ParticleBox {
 }
 
 impl ParticleBox {
-    /// Minimum-image form of a separation vector.
+    /// Minimum-image form of a separation vector: L is subtracted beyond L/2 and added below
+    /// -L/2, without a branch (in a narrow column half the listed pairs cross a periodic side,
+    /// so a branch would be mispredicted often); `value - L * (+1, 0 or -1)` rounds exactly as
+    /// `value - L`, `value` and `value + L` do.
     #[inline(always)]
     pub fn minimum_image(&self, mut r: [f64; 3]) -> [f64; 3] {
         for (d, value) in r.iter_mut().enumerate().take(2) {
             if self.periodic[d] {
                 let length = self.size[d];
-                if *value > 0.5 * length {
-                    *value -= length;
-                } else if *value < -0.5 * length {
-                    *value += length;
-                }
+                let half = 0.5 * length;
+                let images = i32::from(*value > half) - i32::from(*value < -half);
+                *value -= length * f64::from(images);
             }
         }
         r
