@@ -152,8 +152,26 @@ fn crossing(heights: &[f64], values: &[f64], k: usize, level: f64) -> f64 {
     z0 + (level - v0) / (v1 - v0) * (z1 - z0)
 }
 
-/// The still-bed level and the top of the sheet layer from the profiles at `heights`.
+/// The still-bed level and the top of the sheet layer from the profiles at `heights`, grains
+/// moving above `MOVING_FRACTION` of max(max |u_s|, `MIN_REFERENCE_SPEED`).
 pub fn sheet_levels(heights: &[f64], profiles: &GrainProfiles) -> SheetLevels {
+    let reference = profiles
+        .velocity
+        .iter()
+        .map(|u| u.abs())
+        .fold(MIN_REFERENCE_SPEED, f64::max);
+    sheet_levels_moving_above(heights, profiles, MOVING_FRACTION * reference)
+}
+
+/// [`sheet_levels`] with grains that move faster than `moving` (m/s) counted as moving: a
+/// threshold fixed over a wave period, where the one of [`sheet_levels`] follows the largest
+/// speed of each profile (so it is 150 times lower at flow reversal than at the crest of a
+/// 1.5 m/s wave).
+pub fn sheet_levels_moving_above(
+    heights: &[f64],
+    profiles: &GrainProfiles,
+    moving: f64,
+) -> SheetLevels {
     let c = &profiles.concentration;
     let speed: Vec<f64> = profiles.velocity.iter().map(|u| u.abs()).collect();
     let c_max = c.iter().copied().fold(0.0, f64::max);
@@ -163,8 +181,6 @@ pub fn sheet_levels(heights: &[f64], profiles: &GrainProfiles) -> SheetLevels {
             sheet_top: f64::NAN,
         };
     }
-    let reference = speed.iter().copied().fold(MIN_REFERENCE_SPEED, f64::max);
-    let moving = MOVING_FRACTION * reference;
     let dense = 0.5 * c_max;
     // The floor layers may be below c_max / 2 (a rough layer); start at the densest layer. If
     // even that one moves, the whole bed is in motion and the still bed is the densest layer.
@@ -338,6 +354,10 @@ mod tests {
         let expected_top = 4e-3 - 2e-3 * 0.08 / 0.6;
         assert!((levels.sheet_top - expected_top).abs() < 1e-9, "{levels:?}");
         assert!((levels.thickness() - (expected_top - expected_bed)).abs() < 1e-9);
+        // A fixed threshold of 1 cm/s: 0.01 mm above where the grains start to move.
+        let fixed = sheet_levels_moving_above(&heights, &profiles, 0.01);
+        assert!((fixed.still_bed - 1.51e-3).abs() < 1e-9, "{fixed:?}");
+        assert_eq!(fixed.sheet_top, levels.sheet_top);
         // At rest the still bed is the bed surface, where c falls to c_max / 2 (3 mm).
         let resting = GrainProfiles {
             velocity: vec![0.0; 50],

@@ -7,7 +7,10 @@
 //!   value (the criterion of the run's own diagnostics), the origin of heights in the sheet;
 //! - RMS difference of two profiles at the measured heights inside a range;
 //! - time means over a window, and the erosion depth per wave period (Dohmen-Janssen et al.
-//!   2001: bed level at flow reversal minus bed level at maximum velocity).
+//!   2001: bed level at flow reversal minus bed level at maximum velocity, filmed through the
+//!   tunnel's glass wall). The bed level of a wave is where the grains stop moving faster than
+//!   one fixed speed, `VISIBLE_MOTION_SPEED`, at every phase alike, as the observer at the wall
+//!   judges both instants by one eye.
 //!
 //! Every function takes plain samples, so the tests feed them profiles with known answers.
 
@@ -46,6 +49,14 @@ pub fn highest_crossing(z: &[f64], values: &[f64], level: f64) -> f64 {
     let (lower, upper) = (values[k], values[k + 1]);
     z[k] + (z[k + 1] - z[k]) * (lower - level) / (lower - upper)
 }
+
+/// Grain speed (m/s) above which a grain counts as moving for the bed levels of a wave period
+/// (erosion depth and sheet thickness), the same at every phase: 1 cm/s, the run diagnostics'
+/// smallest reference speed. The still-bed level of the run's series instead takes 5 % of each
+/// profile's largest grain speed, which is 7 cm/s at the crest of a 1.5 m/s wave and 0.5 mm/s
+/// at flow reversal, where it counts the creep of the bed surface under the already reversed
+/// bed stress as motion; the validation notes give d_c with both, and at 0.5 and 2 cm/s.
+pub const VISIBLE_MOTION_SPEED: f64 = 0.01;
 
 /// Grain speed that counts as moving, as a fraction of the profile's largest velocity (the
 /// still-bed criterion of the run diagnostics).

@@ -13,6 +13,7 @@ use super::metrics::{self, PeriodLevels};
 use super::profiles::{self, FineProfiles};
 use super::recipe::{Drive, PERIODS};
 use super::{Check, Kind, MovingReference, ProfileReference, ValidationCase};
+use crate::diagnostics::sediment::{self, GrainProfiles};
 use crate::output::plot::{LinePlot, Series};
 use crate::output::write_atomic;
 
@@ -187,6 +188,32 @@ impl Run {
         count("particles_final.csv")
             .or_else(|| settled.and_then(count))
             .unwrap_or(0)
+    }
+
+    /// The still-bed level and the top of the sheet at every output of profiles.nc, grains
+    /// moving above `moving` (m/s): (times, still bed, sheet top), levels in m.
+    fn levels_moving_above(&self, moving: f64) -> Result<[Vec<f64>; 3], String> {
+        let path = self.directory.join("profiles.nc");
+        let mut file = netcdf3::FileReader::open(&path)
+            .map_err(|error| format!("cannot open {}: {error:?}", path.display()))?;
+        let mut read = |name: &str| {
+            file.read_var_f64(name)
+                .map_err(|error| format!("{}: no variable {name}: {error:?}", path.display()))
+        };
+        let (times, z, c, u_s) = (read("time")?, read("z")?, read("c")?, read("u_s")?);
+        let layers = z.len();
+        let (still_bed, sheet_top) = (0..times.len())
+            .map(|row| {
+                let profiles = GrainProfiles {
+                    concentration: c[row * layers..(row + 1) * layers].to_vec(),
+                    velocity: u_s[row * layers..(row + 1) * layers].to_vec(),
+                    ..GrainProfiles::default()
+                };
+                let levels = sediment::sheet_levels_moving_above(&z, &profiles, moving);
+                (levels.still_bed, levels.sheet_top)
+            })
+            .unzip();
+        Ok([times, still_bed, sheet_top])
     }
 
     /// Time mean over [start, end] of the plane-averaged `variable` of profiles.nc, with the
@@ -642,14 +669,59 @@ fn period_of(case: &ValidationCase) -> Result<f64, String> {
     }
 }
 
-/// The still-bed levels of the compared periods.
-fn compared_levels(run: &Run, period: f64) -> Result<Vec<PeriodLevels>, String> {
-    Ok(metrics::period_levels(
+/// The bed levels of the compared periods, grains moving above `moving` (m/s), with the
+/// outputs' times and sheet-top levels (m).
+struct WaveLevels {
+    periods: Vec<PeriodLevels>,
+    times: Vec<f64>,
+    still_bed: Vec<f64>,
+    sheet_top: Vec<f64>,
+}
+
+fn compared_levels(run: &Run, period: f64, moving: f64) -> Result<WaveLevels, String> {
+    let [times, still_bed, sheet_top] = run.levels_moving_above(moving)?;
+    let (series_times, free_stream) = (run.column("time")?, run.column("u_free_stream")?);
+    let free_stream: Vec<f64> = times
+        .iter()
+        .map(|t| metrics::interpolate(&series_times, &free_stream, *t))
+        .collect();
+    Ok(WaveLevels {
+        periods: metrics::period_levels(&times, &still_bed, &free_stream, period, period),
+        times,
+        still_bed,
+        sheet_top,
+    })
+}
+
+/// Mean crest erosion depth (m) of the compared periods.
+fn mean_crest_erosion(periods: &[PeriodLevels]) -> f64 {
+    periods.iter().map(PeriodLevels::crest_erosion).sum::<f64>() / periods.len() as f64
+}
+
+/// A note on how d_c depends on the speed that counts as moving: at 0.5 and 2 cm/s, and with the
+/// series' still bed (5 % of each profile's largest grain speed).
+fn erosion_sensitivity(run: &Run, period: f64) -> Result<String, String> {
+    let mut parts = Vec::new();
+    for speed in [0.005, 0.02] {
+        let levels = compared_levels(run, period, speed)?;
+        parts.push(format!(
+            "{:.2} mm with {:.1} cm/s",
+            mean_crest_erosion(&levels.periods) * 1e3,
+            speed * 100.0
+        ));
+    }
+    let series = metrics::period_levels(
         &run.column("time")?,
         &run.column("still_bed")?,
         &run.column("u_free_stream")?,
         period,
         period,
+    );
+    Ok(format!(
+        "mean crest erosion depth with another speed for moving grains (the checks take {:.0} cm/s at every phase): {}; {:.2} mm with the series' still bed (5 % of each profile's largest grain speed, 0.5 mm/s at flow reversal)",
+        metrics::VISIBLE_MOTION_SPEED * 100.0,
+        parts.join(", "),
+        mean_crest_erosion(&series) * 1e3
     ))
 }
 
@@ -732,12 +804,18 @@ fn tunnel(
 /// the model's bed Shields number there (beside the source's theta_w, which is computed from a
 /// friction factor, not measured).
 fn levels_notes(run: &Run, period: f64, evaluation: &mut Evaluation) -> Result<(), String> {
-    let levels = compared_levels(run, period)?;
+    let levels = compared_levels(run, period, metrics::VISIBLE_MOTION_SPEED)?;
     let times = run.column("time")?;
-    let thickness = run.column("delta_s")?;
+    let thickness: Vec<f64> = levels
+        .sheet_top
+        .iter()
+        .zip(&levels.still_bed)
+        .map(|(top, bed)| top - bed)
+        .collect();
     let shields = run.column("theta").ok();
     let at = |values: &[f64], t: f64| metrics::interpolate(&times, values, t);
-    for (k, level) in levels.iter().enumerate() {
+    let at_output = |values: &[f64], t: f64| metrics::interpolate(&levels.times, values, t);
+    for (k, level) in levels.periods.iter().enumerate() {
         let (crest, trough) = (level.crest_time, level.trough_time);
         let bed_shields = shields.as_ref().map_or(String::new(), |theta| {
             format!(
@@ -751,10 +829,14 @@ fn levels_notes(run: &Run, period: f64, evaluation: &mut Evaluation) -> Result<(
             k + 1,
             level.crest_erosion() * 1e3,
             level.trough_erosion() * 1e3,
-            at(&thickness, crest) * 1e3,
-            at(&thickness, trough) * 1e3
+            at_output(&thickness, crest) * 1e3,
+            at_output(&thickness, trough) * 1e3
         ));
     }
+    evaluation.notes.push(format!(
+        "bed levels: grains moving faster than {:.0} cm/s (the same at every phase); delta_s per period from the still bed to the instantaneous c = 0.08",
+        metrics::VISIBLE_MOTION_SPEED * 100.0
+    ));
     Ok(())
 }
 
@@ -835,10 +917,11 @@ fn band(case: &ValidationCase, run: &Run, evaluation: &mut Evaluation) -> Result
 
 fn erosion(case: &ValidationCase, run: &Run, evaluation: &mut Evaluation) -> Result<(), String> {
     let period = period_of(case)?;
-    let levels = compared_levels(run, period)?;
+    let levels = compared_levels(run, period, metrics::VISIBLE_MOTION_SPEED)?.periods;
     levels_notes(run, period, evaluation)?;
+    evaluation.notes.push(erosion_sensitivity(run, period)?);
     let mean = |values: Vec<f64>| values.iter().sum::<f64>() / values.len() as f64;
-    let erosion = mean(levels.iter().map(PeriodLevels::crest_erosion).collect()) * 1e3;
+    let erosion = mean_crest_erosion(&levels) * 1e3;
     if let Some(check) = check(case, "erosion_depth") {
         evaluation
             .checks
@@ -908,9 +991,12 @@ mod tests {
         assert!(total_wall_time(&[]).is_nan());
     }
 
-    /// A run directory with a known answer: a free stream U = U1 sin(w t) of period T, a still
-    /// bed that drops 2 mm at every crest and 1 mm at every trough, a sheet top held 5 mm above
-    /// the crest's still bed in the time mean, and net transports per period given.
+    /// A run directory with a known answer: a free stream U = U1 sin(w t) of period T; at every
+    /// output the grains rest up to a bed level that drops 2 mm at every crest and 1 mm at every
+    /// trough, above it they move with the flow at 10 (m/s)/m times the height above that
+    /// level, so they reach 1 cm/s 1 mm above it: a still bed 2 mm lower at the crest than at
+    /// flow reversal, and 1 mm lower at the trough. c(z) = 0.6 up to 10 mm and falls linearly
+    /// to 0 at 16 mm, through 0.08 at 15.2 mm. Net transports per period are given.
     fn synthetic_run(case: &ValidationCase, directory: &Path, net: &[f64]) {
         std::fs::create_dir_all(directory).unwrap();
         std::fs::write(
@@ -921,13 +1007,25 @@ mod tests {
         let period = period_of(case).unwrap();
         let end = case.column.end_time();
         let samples = (end / period * 72.0).round() as usize;
+        let z: Vec<f64> = (0..300).map(|k| (k as f64 + 0.5) * 1e-4).collect();
+        let c: Vec<f64> = z
+            .iter()
+            .map(|z| (0.6 * (0.016 - z) / 0.006).clamp(0.0, 0.6))
+            .collect();
         let mut series =
             String::from("time,u_free_stream,q_s,phi,theta,still_bed,delta_s,wall_time\n");
+        let (mut times, mut velocity_rows) = (Vec::new(), Vec::new());
         for k in 0..=samples {
             let t = k as f64 * end / samples as f64;
             let u = (std::f64::consts::TAU * t / period).sin();
             let bed = 0.01 - if u > 0.0 { 0.002 * u } else { -0.001 * u };
             series.push_str(&format!("{t},{u},{},1,1,{bed},0.004,{t}\n", 1e-5 * u));
+            times.push(t);
+            velocity_rows.push(
+                z.iter()
+                    .map(|z| u.signum() * 10.0 * (z - bed).max(0.0))
+                    .collect(),
+            );
         }
         std::fs::write(directory.join("series.csv"), series).unwrap();
         let mut periods = String::from(
@@ -940,24 +1038,20 @@ mod tests {
             ));
         }
         std::fs::write(directory.join("periods.csv"), periods).unwrap();
-        // Time-mean c(z) = 0.6 (1 - z / 0.016) on 1 mm layers: c = 0.08 at z = 13.87 mm, 5.87
-        // mm above the crest's still bed at 8 mm.
-        let z: Vec<f64> = (0..30).map(|k| (k as f64 + 0.5) * 1e-3).collect();
-        let c: Vec<f64> = z
-            .iter()
-            .map(|z| (0.6 * (1.0 - z / 0.016)).max(0.0))
-            .collect();
-        let rows = vec![c.clone(), c];
-        let variables = [ProfileVariable {
-            name: "c".into(),
-            units: "1".into(),
-            long_name: "solid volume fraction".into(),
+        let variable = |name: &str, units: &str, rows: Vec<Vec<f64>>| ProfileVariable {
+            name: name.into(),
+            units: units.into(),
+            long_name: name.into(),
             rows,
-        }];
+        };
+        let variables = [
+            variable("c", "1", vec![c; times.len()]),
+            variable("u_s", "m s-1", velocity_rows),
+        ];
         netcdf::write(
             &directory.join("profiles.nc"),
             "synthetic",
-            &[0.0, end],
+            &times,
             &z,
             &variables,
         )
@@ -1010,8 +1104,21 @@ mod tests {
         let erosion = &evaluation.checks[0];
         assert!((erosion.model - 2.0).abs() < 1e-3, "{}", erosion.model);
         assert!(erosion.pass);
+        // The bed's levels shift with the speed that counts as moving, its drop does not.
+        let sensitivity = evaluation
+            .notes
+            .iter()
+            .find(|note| note.starts_with("mean crest erosion depth"))
+            .unwrap();
+        assert!(
+            sensitivity.contains(
+                "2.00 mm with 0.5 cm/s, 2.00 mm with 2.0 cm/s; 2.00 mm with the series' still bed"
+            ),
+            "{sensitivity}"
+        );
+        // The time-mean c = 0.08 at 15.2 mm, the crest's still bed at 8 + 1 mm.
         let thickness = &evaluation.checks[1];
-        let expected = 0.016e3 * (1.0 - 0.08 / 0.6) - 8.0;
+        let expected = 16.0 - 6.0 * 0.08 / 0.6 - 9.0;
         assert!(
             (thickness.model - expected).abs() < 1e-3,
             "{} vs {expected}",

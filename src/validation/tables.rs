@@ -296,7 +296,7 @@ pub fn named_erosion_rows() -> Vec<ErosionRow> {
 pub fn erosion_case(row: &ErosionRow, quick: bool) -> ValidationCase {
     let mut checks = vec![Check {
         key: "erosion_depth",
-        what: "erosion depth d_c: still-bed level at flow reversal minus at the crest".into(),
+        what: "erosion depth d_c: still-bed level at flow reversal minus at the crest (grains faster than 1 cm/s move)".into(),
         unit: "mm",
         measured: row.erosion_mm,
         tolerance: Tolerance::RelativeOrAbsolute {
