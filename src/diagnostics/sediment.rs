@@ -354,9 +354,9 @@ mod tests {
         let expected_top = 4e-3 - 2e-3 * 0.08 / 0.6;
         assert!((levels.sheet_top - expected_top).abs() < 1e-9, "{levels:?}");
         assert!((levels.thickness() - (expected_top - expected_bed)).abs() < 1e-9);
-        // A fixed threshold of 1 cm/s: 0.01 mm above where the grains start to move.
-        let fixed = sheet_levels_moving_above(&heights, &profiles, 0.01);
-        assert!((fixed.still_bed - 1.51e-3).abs() < 1e-9, "{fixed:?}");
+        // A fixed threshold of 0.1 m/s: 0.1 mm above where the grains start to move.
+        let fixed = sheet_levels_moving_above(&heights, &profiles, 0.1);
+        assert!((fixed.still_bed - 1.6e-3).abs() < 1e-9, "{fixed:?}");
         assert_eq!(fixed.sheet_top, levels.sheet_top);
         // At rest the still bed is the bed surface, where c falls to c_max / 2 (3 mm).
         let resting = GrainProfiles {
