@@ -2,16 +2,15 @@
 //! mixing-length closure, spun up without grains to its steady state (30 s), into which 800
 //! neutrally buoyant 1 mm tracers are released at mid-depth (one-way coupling):
 //!
-//! - after 0.3 s, a third of an eddy lifetime, the tracers' vertical velocity has the variance
-//!   of the walk, the closure's Reynolds stress R = nu_t |dU/dz| at the release height, within
-//!   15 % (the tracers' response time, 55 ms, damps it by a few per cent; sampling error 5 %);
-//! - after 2 s, about two eddy lifetimes, the variance of their heights lies within 0.8-1.6 of
-//!   that of the 1-D diffusion equation `dc/dt = d/dz (nu_t(z) dc/dz)` (zero flux at bed and
-//!   lid, solved here by finite differences from the run's own nu_t(z)). Only for a uniform
-//!   profile is the walk exactly diffusion with nu_t at whole lifetimes (the unit test of
-//!   `coupling::dispersion`); in a channel an eddy carries a tracer ballistically over about
-//!   two mixing lengths, into layers of smaller nu_t, so the walk spreads somewhat faster than
-//!   local diffusion (measured: 1.48 times the variance);
+//! - after 0.3 s, about a correlation time at the release height, the tracers' vertical
+//!   velocity has the variance of the walk, the closure's Reynolds stress R = nu_t |dU/dz| at
+//!   the release height, within 15 % (the tracers' response time, 55 ms, damps it by a few per
+//!   cent; sampling error 5 %; measured 0.95);
+//! - after 2 s, several correlation times, the variance of their heights lies within 0.8-1.2
+//!   of that of the 1-D diffusion equation `dc/dt = d/dz (nu_t(z) dc/dz)` (zero flux at bed
+//!   and lid, solved here by finite differences from the run's own nu_t(z)): the walk's
+//!   well-mixed drift makes it diffusion with nu_t, where the eddy-lifetime walk it replaced
+//!   spread 1.48 times faster (sampling error of the variance 5 %; measured 0.93);
 //! - without dispersion the tracers stay at their height.
 
 mod common;
@@ -97,7 +96,7 @@ fn spread(dispersion: bool) -> Spread {
     let particles = &simulation.model.dem.as_ref().unwrap().particles;
     let velocity_variance = variance(particles.velocity.iter().map(|v| v[2]));
     let profile = sheetflow::coupling::dispersion::EddyProfile::of(&simulation.model.fluid);
-    let reynolds_stress = profile.at(RELEASE).0.powi(2);
+    let reynolds_stress = profile.at(RELEASE).variance;
     common::advance_to(&mut simulation, SPIN_UP + END);
     let particles = &simulation.model.dem.as_ref().unwrap().particles;
     let model = &simulation.model.fluid;
@@ -162,7 +161,7 @@ fn tracers_spread_as_the_closure_eddy_diffusivity_says() {
     );
     let ratio = walk.variance / expected;
     assert!(
-        (0.8..1.6).contains(&ratio),
+        (0.8..1.2).contains(&ratio),
         "spread variance / diffusion = {ratio}"
     );
     let still = spread(false);

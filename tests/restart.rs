@@ -73,7 +73,7 @@ fn a_run_split_by_a_restart_writes_what_the_whole_run_writes() {
     split_run_equals_whole_run("split", &[]);
 }
 
-/// The random walk of turbulent dispersion (per-grain eddies) and the controller of a held
+/// The Langevin walk of turbulent dispersion (per-grain states and draws) and the controller of a held
 /// current carry their state through a checkpoint too.
 #[test]
 fn a_split_run_with_dispersion_and_a_held_current_is_the_whole_run() {

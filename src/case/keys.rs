@@ -916,7 +916,7 @@ pub const KEYS: &[Key] = &[
         unit: "",
         default: KeyDefault::Code,
         interval: None,
-        meaning: "Turbulent dispersion: each grain's drag sees a random walk of the fluid velocity with the closure's Reynolds stress and eddy diffusivity (`coupling::dispersion`; draws seeded by `particles.seed`); needs a `fluid.turbulence` closure.",
+        meaning: "Turbulent dispersion: each grain's drag sees a well-mixed Langevin walk of the fluid velocity with the closure's Reynolds stress and eddy diffusivity (`coupling::dispersion`; draws seeded by `particles.seed`); needs a `fluid.turbulence` closure.",
     },
     Key {
         path: "coupling.lubrication",

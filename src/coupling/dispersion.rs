@@ -1,29 +1,43 @@
-//! Turbulent dispersion of the grains: a discrete random walk (DRW) of the fluid velocity each
-//! grain sees, with the statistics of the flow's eddy-viscosity closure (Gosman & Ioannides
-//! 1983; the fluid-DEM bedload model of Maurin et al. 2015, Phys. Fluids 27, 113302).
+//! Turbulent dispersion of the grains: a Langevin model of the fluid velocity each grain
+//! sees, with the statistics of the flow's eddy-viscosity closure, built to be well mixed
+//! (Thomson 1987, J. Fluid Mech. 180:529; the fluid-DEM bedload model of Maurin et al. 2015,
+//! Phys. Fluids 27:113302, gives its grains a walk of this kind).
 //!
 //! A closure such as the mixing length carries the Reynolds stress, not the velocity
 //! fluctuations, so grains would feel no turbulence: nothing is suspended. Here each grain `a`
-//! adds a fluctuation `u'_a` to the mean fluid velocity in its drag. `u'_a` is held over one
-//! eddy lifetime and then drawn anew, three independent Gaussian components of standard
-//! deviation `sigma`:
+//! adds a fluctuation `u'_a` to the mean fluid velocity in its drag, three components of
+//! variance `sigma^2(z)` and correlation time `T(z)`:
 //!
 //! ```text
-//! R(z)     = nu_t(z) |dU/dz|           Reynolds shear stress of the closure (plane averages)
-//! sigma(z) = sqrt(R(z))                velocity scale (m/s)
-//! T_e(z)   = 2 nu_t(z) / R(z)          eddy lifetime (s), at most MAX_LIFETIME
+//! R(z)       = nu_t(z) |dU/dz|             Reynolds shear stress of the closure (plane averages)
+//! sigma^2(z) = R(z)                        velocity variance (m^2/s^2)
+//! T(z)       = nu_t / sigma^2 = 1/|dU/dz|  correlation time (s), at most MAX_CORRELATION_TIME
+//! u'_a       = sigma(z_a) a_a              a: the grain's normalised fluctuation
+//! da_z = -a_z / T dt + (d sigma / dz) dt + sqrt(2 / T) dW_z
+//! da_i = -a_i / T dt + sqrt(2 / T) dW_i    (i = x, y)
 //! ```
+//!
+//! In homogeneous turbulence this walk spreads tracers with the diffusivity `sigma^2 T = nu_t`,
+//! the closure's own. The drift `d sigma / dz` is Thomson's well-mixed condition for Gaussian
+//! turbulence whose variance varies with height, written for the normalised fluctuation (the
+//! dimensional form `dw = -w/T dt + (1/2) d(sigma^2)/dz (1 + w^2/sigma^2) dt + ...` in the
+//! variable a = w / sigma; Wilson, Legg & Thomson 1983). Without it (the discrete eddy-lifetime
+//! walk this module held before) tracers drift down the gradient of `nu_t` and pile up where
+//! it is small, at the bed, as if they settled faster: a uniform cloud in an open channel
+//! gathered two to five times the mean concentration at the bed and the lid. With it a uniform
+//! cloud stays uniform (tested). Each fluid step of `dt` advances `a` by the exact
+//! Ornstein–Uhlenbeck update over `dt` with the drift held, so the step may exceed `T`; `|a|`
+//! is capped at `MAX_NORMALISED` (where sigma falls steeply into a packed bed of long
+//! correlation times the held drift would otherwise build up an unphysical `a`), and the drift
+//! is dropped where `sigma` is below `SMALLEST_SIGMA`.
 //!
 //! With the mixing-length closure, nu_t is that of the plane-averaged flow,
 //! `nu_t = l^2 |dU/dz|` with the closure's `l(z)` of the plane-averaged porosity: the cells'
 //! own eddy viscosities also carry the grains' wakes (gradients across a cell), which are no
-//! Reynolds stress of the mean flow.
-//!
-//! A walk that holds a velocity of variance `sigma^2` for `T_e` spreads tracers with the
-//! diffusivity `sigma^2 T_e / 2 = nu_t`: the closure's own eddy diffusivity (tested). The draws
-//! are a hash of the particle seed, the grain's id and its eddy count, so runs are reproducible
-//! and independent of the thread count and the grain order. The drag's reaction, fluctuation
-//! included, goes to the fluid, so momentum stays conserved.
+//! Reynolds stress of the mean flow. The draws are a hash of the particle seed, the grain's id
+//! and its count of draws, so runs are reproducible and independent of the thread count and
+//! the grain order. The drag's reaction, fluctuation included, goes to the fluid, so momentum
+//! stays conserved.
 
 use rayon::prelude::*;
 
@@ -32,18 +46,32 @@ use crate::fluid::turbulence::{Turbulence, column_mixing_lengths};
 use crate::parallel::{Communicator, SingleProcess};
 use crate::particles::{FluidLoad, Particles};
 
-/// Longest eddy lifetime (s), where the mean shear vanishes (at a free-slip lid).
-pub const MAX_LIFETIME: f64 = 5.0;
+/// Longest correlation time (s), where the mean shear vanishes (at a free-slip lid).
+pub const MAX_CORRELATION_TIME: f64 = 2.5;
 
-/// The walk's velocity scale and eddy lifetime over height.
+/// Largest normalised fluctuation |a| (standard deviations).
+pub const MAX_NORMALISED: f64 = 10.0;
+
+/// Below this velocity scale (m/s) the drift is dropped.
+pub const SMALLEST_SIGMA: f64 = 1e-5;
+
+/// The walk's velocity variance and correlation time over height.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EddyProfile {
     /// Cell-centre heights (m).
     pub z: Vec<f64>,
-    /// sigma (m/s).
-    pub sigma: Vec<f64>,
-    /// T_e (s).
-    pub lifetime: Vec<f64>,
+    /// sigma^2 (m^2/s^2).
+    pub variance: Vec<f64>,
+    /// T (s).
+    pub correlation_time: Vec<f64>,
+}
+
+/// The walk's statistics at one height: sigma^2 (m^2/s^2), d(sigma^2)/dz (m/s^2), T (s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EddyStatistics {
+    pub variance: f64,
+    pub variance_gradient: f64,
+    pub correlation_time: f64,
 }
 
 impl EddyProfile {
@@ -51,18 +79,22 @@ impl EddyProfile {
     /// (m/s) on layers `dz` (m) apart at heights `z`.
     pub fn from_profiles(z: Vec<f64>, nu_t: &[f64], u: &[f64], dz: f64) -> EddyProfile {
         let shear = shear_profile(u, dz);
-        let (sigma, lifetime) = (0..z.len())
+        let (variance, correlation_time) = (0..z.len())
             .map(|k| {
-                let stress = nu_t[k] * shear[k].abs();
-                let lifetime = if stress > 0.0 {
-                    (2.0 * nu_t[k] / stress).min(MAX_LIFETIME)
+                let rate = shear[k].abs();
+                let time = if rate > 0.0 {
+                    (1.0 / rate).min(MAX_CORRELATION_TIME)
                 } else {
-                    MAX_LIFETIME
+                    MAX_CORRELATION_TIME
                 };
-                (stress.sqrt(), lifetime)
+                (nu_t[k] * rate, time)
             })
             .unzip();
-        EddyProfile { z, sigma, lifetime }
+        EddyProfile {
+            z,
+            variance,
+            correlation_time,
+        }
     }
 
     /// The profile of a fluid model.
@@ -98,21 +130,68 @@ impl EddyProfile {
         EddyProfile::from_profiles(z, &nu_t, &u, grid.h[2])
     }
 
-    /// (sigma, T_e) at height `z`, linear between layers, constant beyond the end layers.
-    pub fn at(&self, z: f64) -> (f64, f64) {
+    /// The statistics at height `z`: sigma^2 and T linear between layers (so d(sigma^2)/dz is
+    /// the slope of the layer pair around `z`), constant beyond the end layers.
+    pub fn at(&self, z: f64) -> EddyStatistics {
         let last = self.z.len() - 1;
-        if z <= self.z[0] {
-            return (self.sigma[0], self.lifetime[0]);
+        let end = |k: usize| EddyStatistics {
+            variance: self.variance[k],
+            variance_gradient: 0.0,
+            correlation_time: self.correlation_time[k],
+        };
+        if last == 0 || z <= self.z[0] {
+            return end(0);
         }
         if z >= self.z[last] {
-            return (self.sigma[last], self.lifetime[last]);
+            return end(last);
         }
-        let upper = self.z.partition_point(|&layer| layer < z);
-        let weight = (z - self.z[upper - 1]) / (self.z[upper] - self.z[upper - 1]);
+        let upper = self.z.partition_point(|&layer| layer < z).max(1);
+        let spacing = self.z[upper] - self.z[upper - 1];
+        let weight = (z - self.z[upper - 1]) / spacing;
         let blend =
             |values: &[f64]| values[upper - 1] + weight * (values[upper] - values[upper - 1]);
-        (blend(&self.sigma), blend(&self.lifetime))
+        EddyStatistics {
+            variance: blend(&self.variance),
+            variance_gradient: (self.variance[upper] - self.variance[upper - 1]) / spacing,
+            correlation_time: blend(&self.correlation_time),
+        }
     }
+}
+
+/// The normalised fluctuation `state` advanced by `dt` (s) under `statistics`, with the
+/// standard normal numbers `normal` (a grain's first step draws from the stationary
+/// distribution when `first`), and the fluctuation `sigma a` (m/s) it gives.
+pub fn advance_fluctuation(
+    state: [f64; 3],
+    statistics: EddyStatistics,
+    dt: f64,
+    normal: [f64; 3],
+    first: bool,
+) -> ([f64; 3], [f64; 3]) {
+    let sigma = statistics.variance.max(0.0).sqrt();
+    let state = if first {
+        normal
+    } else {
+        let time = statistics.correlation_time;
+        let decay = (-dt / time).exp();
+        let noise = (1.0 - decay * decay).max(0.0).sqrt();
+        // d sigma / dz = d(sigma^2)/dz / (2 sigma); over dt with the drift held:
+        // a(dt) = a e^(-dt/T) + drift T (1 - e^(-dt/T)) + noise.
+        let drift = if sigma >= SMALLEST_SIGMA {
+            statistics.variance_gradient / (2.0 * sigma)
+        } else {
+            0.0
+        };
+        std::array::from_fn(|d| {
+            let held = if d == 2 {
+                drift * time * (1.0 - decay)
+            } else {
+                0.0
+            };
+            (state[d] * decay + held + noise * normal[d]).clamp(-MAX_NORMALISED, MAX_NORMALISED)
+        })
+    };
+    (state, state.map(|a| sigma * a))
 }
 
 /// dU/dz (1/s) of a profile on layers `dz` (m) apart: central differences, one-sided at the ends.
@@ -151,28 +230,29 @@ pub fn gaussian_triple(seed: u64, id: u64, count: u64) -> [f64; 3] {
     ]
 }
 
-/// Draw a new fluctuation for every mobile grain whose eddy has ended by `time` (s).
-pub fn renew(
+/// Advance every mobile grain's fluctuation by one fluid step of `dt` (s) (fixed grains see
+/// none).
+pub fn advance(
     load: &mut FluidLoad,
     particles: &Particles,
     profile: &EddyProfile,
-    time: f64,
+    dt: f64,
     seed: u64,
 ) {
     load.turbulent_velocity
         .par_iter_mut()
-        .zip(load.eddy_end.par_iter_mut())
-        .zip(load.eddy_count.par_iter_mut())
+        .zip(load.walk_state.par_iter_mut())
+        .zip(load.walk_draws.par_iter_mut())
         .enumerate()
-        .for_each(|(i, ((velocity, end), count))| {
-            if particles.fixed[i] || time < *end {
+        .for_each(|(i, ((velocity, state), draws))| {
+            if particles.fixed[i] {
+                *velocity = [0.0; 3];
                 return;
             }
-            let (sigma, lifetime) = profile.at(particles.position[i][2]);
-            let normal = gaussian_triple(seed, particles.id[i], *count);
-            *velocity = normal.map(|n| sigma * n);
-            *end = time + lifetime;
-            *count += 1;
+            let statistics = profile.at(particles.position[i][2]);
+            let normal = gaussian_triple(seed, particles.id[i], *draws);
+            (*state, *velocity) = advance_fluctuation(*state, statistics, dt, normal, *draws == 0);
+            *draws += 1;
         });
 }
 
@@ -197,39 +277,107 @@ mod tests {
         assert_ne!(gaussian_triple(7, 5, 3), gaussian_triple(8, 5, 3));
     }
 
-    /// Tracers moved by the walk alone in a uniform profile spread with the diffusivity
-    /// sigma^2 T_e / 2, which is nu_t by the choice of T_e: <dz^2> = 2 nu_t t at whole lifetimes.
+    /// Heights of `count` tracers moved by the walk alone through `profile` for `duration` (s)
+    /// in steps of `dt`, starting evenly spread over [0, depth] (reflected at 0 and `depth`),
+    /// or all at `start`; `drift` false drops the well-mixed drift.
+    fn walk(
+        profile: &EddyProfile,
+        (count, depth, start): (usize, f64, Option<f64>),
+        (duration, dt): (f64, f64),
+        drift: bool,
+    ) -> Vec<f64> {
+        let mut height: Vec<f64> = (0..count)
+            .map(|i| start.unwrap_or((i as f64 + 0.5) / count as f64 * depth))
+            .collect();
+        let mut state = vec![[0.0; 3]; count];
+        let steps = (duration / dt).round() as u64;
+        for step in 0..steps {
+            for i in 0..count {
+                let mut statistics = profile.at(height[i]);
+                if !drift {
+                    statistics.variance_gradient = 0.0;
+                }
+                let normal = gaussian_triple(3, i as u64, step);
+                let velocity;
+                (state[i], velocity) =
+                    advance_fluctuation(state[i], statistics, dt, normal, step == 0);
+                let mut z = height[i] + velocity[2] * dt;
+                if z < 0.0 || z > depth {
+                    z = if z < 0.0 { -z } else { 2.0 * depth - z };
+                    state[i][2] = -state[i][2];
+                }
+                height[i] = z;
+            }
+        }
+        height
+    }
+
+    /// In homogeneous turbulence the walk is an Ornstein–Uhlenbeck velocity: from the
+    /// stationary start, <dz^2> = 2 sigma^2 T^2 (t / T - 1 + exp(-t / T)), which grows as
+    /// 2 nu_t t with nu_t = sigma^2 T, the closure's eddy diffusivity.
     #[test]
-    fn tracers_spread_with_the_closure_eddy_diffusivity() {
+    fn in_homogeneous_turbulence_tracers_spread_with_the_closure_eddy_diffusivity() {
         let (nu_t, shear) = (2e-4, 4.0);
         let z: Vec<f64> = (0..10).map(|k| 0.01 * k as f64).collect();
         let u: Vec<f64> = z.iter().map(|z| shear * z).collect();
         let profile = EddyProfile::from_profiles(z, &[nu_t; 10], &u, 0.01);
-        let (sigma, lifetime) = profile.at(0.05);
-        assert!((sigma * sigma - nu_t * shear).abs() < 1e-15);
-        assert!((lifetime - 0.5).abs() < 1e-12);
-        let tracers = 20_000u64;
-        let dt = 1e-3;
-        let steps = (20.0 * lifetime / dt).round() as usize;
-        let mut displacement = vec![0.0; tracers as usize];
-        let mut velocity = vec![0.0; tracers as usize];
-        let mut end = vec![0.0; tracers as usize];
-        let mut count = vec![0u64; tracers as usize];
-        for step in 0..steps {
-            let time = step as f64 * dt;
-            for id in 0..tracers as usize {
-                if time >= end[id] - 1e-12 {
-                    velocity[id] = sigma * gaussian_triple(1, id as u64, count[id])[2];
-                    end[id] = time + lifetime;
-                    count[id] += 1;
-                }
-                displacement[id] += velocity[id] * dt;
+        let statistics = profile.at(0.05);
+        assert!((statistics.variance - nu_t * shear).abs() < 1e-15);
+        assert!(statistics.variance_gradient.abs() < 1e-12);
+        let time = statistics.correlation_time;
+        assert!((time - 0.25).abs() < 1e-12);
+        assert!((statistics.variance * time - nu_t).abs() < 1e-15);
+        let (tracers, duration) = (20_000, 10.0 * time);
+        // Far from the reflecting ends (1 km), so the cloud spreads freely.
+        let heights = walk(&profile, (tracers, 2e3, Some(1e3)), (duration, 1e-2), true);
+        let spread = heights.iter().map(|z| (z - 1e3).powi(2)).sum::<f64>() / tracers as f64;
+        let ratio = duration / time;
+        let expected = 2.0 * statistics.variance * time * time * (ratio - 1.0 + (-ratio).exp());
+        // Sampling error of a variance over 20000 tracers: sqrt(2 / 20000) = 1 %; the steps of
+        // T / 25 shift it by about 1 % more; bound 5 %.
+        assert!(
+            (spread / expected - 1.0).abs() < 0.05,
+            "{spread} against {expected}"
+        );
+    }
+
+    /// Thomson's well-mixed condition in an open channel: the closure's nu_t = kappa u* z
+    /// (1 - z / h) from a log-law profile, sigma^2 = u*^2 (1 - z / h). A cloud spread evenly over
+    /// the depth stays even after 8 s (a few correlation times at mid-depth, hundreds near the
+    /// walls), every tenth of the depth within 12 % of the mean (sampling error 3 % for 1000
+    /// tracers a bin; measured within 6 %); without the drift it gathers under the lid.
+    #[test]
+    fn a_cloud_spread_evenly_over_an_open_channel_stays_even() {
+        let (depth, friction_velocity, kappa, layers) = (0.05, 0.02, 0.41, 100);
+        let dz = depth / layers as f64;
+        let z: Vec<f64> = (0..layers).map(|k| (k as f64 + 0.5) * dz).collect();
+        let u: Vec<f64> = z
+            .iter()
+            .map(|z| friction_velocity / kappa * (z / 1e-5).ln())
+            .collect();
+        let nu_t: Vec<f64> = z
+            .iter()
+            .map(|z| kappa * friction_velocity * z * (1.0 - z / depth))
+            .collect();
+        let profile = EddyProfile::from_profiles(z, &nu_t, &u, dz);
+        let bins = |heights: &[f64]| -> Vec<f64> {
+            let mut counts = [0.0; 10];
+            for z in heights {
+                counts[((z / depth * 10.0) as usize).min(9)] += 1.0;
             }
+            counts
+                .iter()
+                .map(|c| c * 10.0 / heights.len() as f64)
+                .collect()
+        };
+        let tracers = (10_000, depth, None);
+        let mixed = bins(&walk(&profile, tracers, (8.0, 2e-3), true));
+        for (k, share) in mixed.iter().enumerate() {
+            assert!((share - 1.0).abs() < 0.12, "bin {k}: {mixed:?}");
         }
-        let elapsed = steps as f64 * dt;
-        let spread = displacement.iter().map(|d| d * d).sum::<f64>() / tracers as f64;
-        let diffusivity = spread / (2.0 * elapsed);
-        // Sampling error of a variance over 20000 tracers: sqrt(2 / 20000) = 1 %; bound 4 %.
-        assert!((diffusivity / nu_t - 1.0).abs() < 0.04, "D = {diffusivity}");
+        // Without the drift the tracers slow down where sigma is small and gather under the
+        // lid.
+        let drifting = bins(&walk(&profile, tracers, (8.0, 2e-3), false));
+        assert!(drifting[9] > 1.5, "{drifting:?}");
     }
 }

@@ -495,7 +495,7 @@ impl Coupling {
         let particles = &dem.particles;
         if let Some(seed) = self.parameters.dispersion_seed {
             let profile = dispersion::EddyProfile::of_on(fluid, comm);
-            dispersion::renew(&mut load, particles, &profile, fluid.time, seed);
+            dispersion::advance(&mut load, particles, &profile, dt, seed);
         }
         let added_mass_coefficient = self.parameters.added_mass;
         let before = &self.fluid_velocity_before;

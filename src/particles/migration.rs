@@ -44,13 +44,13 @@ pub struct GrainLoad {
     pub exchange_force: [f64; 3],
     pub exchange_impulse: [f64; 3],
     pub turbulent_velocity: [f64; 3],
-    pub eddy_end: f64,
-    pub eddy_count: u64,
+    pub walk_state: [f64; 3],
+    pub walk_draws: u64,
 }
 
 /// Values in an encoded [`GrainState`] without a load, and those a load adds.
 const GRAIN_VALUES: usize = 1 + 5 * 3 + 4 + 2 * 3 + 2 * 3;
-const LOAD_VALUES: usize = 6 * 3 + 4;
+const LOAD_VALUES: usize = 7 * 3 + 3;
 
 impl GrainState {
     /// Values one encoded grain takes, with or without a fluid load.
@@ -92,14 +92,14 @@ impl GrainState {
                 load.exchange_force,
                 load.exchange_impulse,
                 load.turbulent_velocity,
+                load.walk_state,
             ] {
                 out.extend_from_slice(&vector);
             }
             out.extend_from_slice(&[
                 load.drag_coefficient,
                 load.added_mass,
-                load.eddy_end,
-                f64::from_bits(load.eddy_count),
+                f64::from_bits(load.walk_draws),
             ]);
         }
     }
@@ -116,10 +116,10 @@ impl GrainState {
                 exchange_force: vector(base + 9),
                 exchange_impulse: vector(base + 12),
                 turbulent_velocity: vector(base + 15),
-                drag_coefficient: values[base + 18],
-                added_mass: values[base + 19],
-                eddy_end: values[base + 20],
-                eddy_count: values[base + 21].to_bits(),
+                walk_state: vector(base + 18),
+                drag_coefficient: values[base + 21],
+                added_mass: values[base + 22],
+                walk_draws: values[base + 23].to_bits(),
             }
         });
         GrainState {
@@ -154,8 +154,8 @@ impl DemModel {
             exchange_force: load.exchange_force[i],
             exchange_impulse: load.exchange_impulse[i],
             turbulent_velocity: load.turbulent_velocity[i],
-            eddy_end: load.eddy_end[i],
-            eddy_count: load.eddy_count[i],
+            walk_state: load.walk_state[i],
+            walk_draws: load.walk_draws[i],
         });
         GrainState {
             id: p.id[i],
@@ -220,8 +220,8 @@ impl DemModel {
                 load.exchange_force.push(grain.exchange_force);
                 load.exchange_impulse.push(grain.exchange_impulse);
                 load.turbulent_velocity.push(grain.turbulent_velocity);
-                load.eddy_end.push(grain.eddy_end);
-                load.eddy_count.push(grain.eddy_count);
+                load.walk_state.push(grain.walk_state);
+                load.walk_draws.push(grain.walk_draws);
             }
         }
         self.particles = particles;
@@ -279,8 +279,8 @@ mod tests {
                 exchange_force: vector(),
                 exchange_impulse: vector(),
                 turbulent_velocity: vector(),
-                eddy_end: 0.125,
-                eddy_count: u64::MAX - 3,
+                walk_state: vector(),
+                walk_draws: u64::MAX - 3,
             }),
         }
     }

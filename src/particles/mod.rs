@@ -302,11 +302,12 @@ pub struct FluidLoad {
     /// Impulse of the exchange forces as the integrator delivered it since the last
     /// [`DemModel::take_exchange_impulse`] (N s).
     pub exchange_impulse: Vec<[f64; 3]>,
-    /// Turbulent fluctuation of the fluid velocity the grain's drag sees (m/s), the time its
-    /// eddy ends (s) and how many eddies it has drawn (`coupling::dispersion`).
+    /// Turbulent fluctuation of the fluid velocity the grain's drag sees (m/s), its
+    /// normalised state (standard deviations) and how many draws its walk has made
+    /// (`coupling::dispersion`).
     pub turbulent_velocity: Vec<[f64; 3]>,
-    pub eddy_end: Vec<f64>,
-    pub eddy_count: Vec<u64>,
+    pub walk_state: Vec<[f64; 3]>,
+    pub walk_draws: Vec<u64>,
 }
 
 impl FluidLoad {
@@ -320,8 +321,8 @@ impl FluidLoad {
         permute(&mut self.exchange_force, order);
         permute(&mut self.exchange_impulse, order);
         permute(&mut self.turbulent_velocity, order);
-        permute(&mut self.eddy_end, order);
-        permute(&mut self.eddy_count, order);
+        permute(&mut self.walk_state, order);
+        permute(&mut self.walk_draws, order);
     }
 
     /// A load of zero on `count` grains.
@@ -335,8 +336,8 @@ impl FluidLoad {
             exchange_force: vec![[0.0; 3]; count],
             exchange_impulse: vec![[0.0; 3]; count],
             turbulent_velocity: vec![[0.0; 3]; count],
-            eddy_end: vec![0.0; count],
-            eddy_count: vec![0; count],
+            walk_state: vec![[0.0; 3]; count],
+            walk_draws: vec![0; count],
         }
     }
 }
@@ -1024,8 +1025,8 @@ impl DemModel {
                 ("fluid exchange_force", load.exchange_force.len()),
                 ("fluid exchange_impulse", load.exchange_impulse.len()),
                 ("fluid turbulent_velocity", load.turbulent_velocity.len()),
-                ("fluid eddy_end", load.eddy_end.len()),
-                ("fluid eddy_count", load.eddy_count.len()),
+                ("fluid walk_state", load.walk_state.len()),
+                ("fluid walk_draws", load.walk_draws.len()),
             ]);
         }
         if let Some((name, length)) = lengths.iter().find(|(_, length)| *length != n) {

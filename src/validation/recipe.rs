@@ -15,7 +15,7 @@
 //! | contacts | linear spring-dashpot, k_n from an overlap of 2 % of D (`target_overlap`) at an impact speed of max(0.3 m/s, 5 u*, U_max / 2), u* = sqrt(theta (s - 1) g D), U_max the peak free stream of an oscillatory row (grains thrown up into the wave boundary layer come down at up to about half of it: at 5 u* alone the I2 and E2 columns met overlaps of 5-6 % at the crest and stopped at the overlap guard); k_t = 2/7 k_n; restitution 0.9 and friction 0.4 unless the source gives them |
 //! | start | steady runs: the log law of u* over the bed (z0 = 2.5 D / 30), so the flow does not jolt the bed; oscillatory runs: at rest, at the free stream's zero up-crossing |
 //! | drag | Di Felice (1994), valid from Stokes flow to Re_p of 10^4 (the validation spans Re_p = 5 to 500); where the source measured the settling velocity w_s of its (non-spherical) grains, the drag is scaled by the factor that makes one grain settle at w_s in still water (`coupling.drag_factor`), as SedFoam's shape factor does |
-//! | turbulence | mixing length, free-slip lid; turbulent dispersion of the grains by the closure's random walk (`coupling.turbulent_dispersion`) |
+//! | turbulence | mixing length, free-slip lid; turbulent dispersion of the grains by the closure's well-mixed Langevin walk (`coupling.turbulent_dispersion`) |
 //! | time steps | fluid: CFL 0.4, at most 2e-4 s; DEM: t_c / 20 (the default `time.dem_fraction`) |
 //! | oscillatory runs | one period of spin-up, then `PERIODS` periods compared |
 //! | water above the bed in a tunnel column | max(20 mm, 2 delta_w), delta_w = 0.09 k_s (a / k_s)^0.82 the wave boundary layer (Fredsoe 1984 fit), k_s = 2.5 D, a = U_1 T / 2 pi |
