@@ -4,9 +4,11 @@
 //! column of 8 x 4 grains averaged over a second or two:
 //!
 //! - Revil-Baudard et al. (2015), 3 mm PMMA: the bed Shields number within 0.35-0.65 of the
-//!   source's 0.44 (the driving gradient sets it), and q* between 0.5 and 3, the bedload band
-//!   of Wong & Parker (1.2 at theta = 0.5) within a factor 2.5; the measured 5.1 includes the
-//!   suspension that the run does not carry yet (RESULTS.md).
+//!   source's 0.44 (the driving gradient sets it), and q* above Wong & Parker's bedload at the
+//!   run's theta (1.4 at theta = 0.55) and at most 50 % above the measured 5.1: the measured
+//!   transport includes suspension, which the turbulent dispersion must carry on top of the
+//!   bedload (with the eddy-lifetime walk before session 8 the full run gave q* = 1.16, bedload
+//!   alone; with the well-mixed walk it gives 2.25 and this quick column 3.3).
 //! - YADE turbulent bedload, 6 mm glass on a 5 % slope: theta within 0.45-0.75 of the
 //!   reference's 0.6, and q* within 50 % of its 2.34.
 //!
@@ -79,7 +81,11 @@ fn quick_revil_baudard_is_bedload_at_the_source_shields_number() {
     let (theta, q_star) = model_numbers(&directory, 3.0);
     println!("quick Revil-Baudard: theta = {theta:.3}, q* = {q_star:.3}");
     assert!((0.35..0.65).contains(&theta), "theta = {theta}");
-    assert!((0.5..3.0).contains(&q_star), "q* = {q_star}");
+    let bedload = sheetflow::formulae::steady::wong_parker(theta);
+    assert!(
+        q_star > bedload && q_star < 1.5 * 5.1,
+        "q* = {q_star}, Wong & Parker's bedload {bedload}"
+    );
 }
 
 #[test]

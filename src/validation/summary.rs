@@ -105,10 +105,17 @@ fn sensitivity_table(
         let Some((main, _)) = evaluations.iter().find(|(e, _)| &e.name == run) else {
             continue;
         };
-        let changes = if variant.changes.is_empty() {
+        let mut changes = variant.changes.clone();
+        if variant.evaluation.program != main.program {
+            changes.push(format!(
+                "program: {} -> {}",
+                main.program, variant.evaluation.program
+            ));
+        }
+        let changes = if changes.is_empty() {
             "nothing".to_string()
         } else {
-            variant.changes.join("; ")
+            changes.join("; ")
         };
         let [k_run, k_variant] = variant.normal_stiffness;
         for check in &variant.evaluation.checks {
@@ -158,7 +165,9 @@ pub fn write_summary(
         "# Validation results\n\nMade by `sheetflow validate --all` (see the README, section \
          Validation); every case is built by one recipe (`src/validation/recipe.rs`), with no \
          parameter tuned per case. A case that misses its tolerance stays here as a FAIL, with \
-         what was found about why in its notes.\n\n| case | check | measured | model | error | \
+         what was found about why in its notes. Each run names the program that made it (the \
+         list below the table); validation/README.md tells which runs predate a change of the \
+         recipe or the model.\n\n| case | check | measured | model | error | \
          tolerance | result | grains | wall time (s) |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut ratio_points = Vec::new();
