@@ -190,17 +190,26 @@ impl Run {
             .unwrap_or(0)
     }
 
-    /// The still-bed level and the top of the sheet at every output of profiles.nc, grains
-    /// moving above `moving` (m/s): (times, still bed, sheet top), levels in m.
-    fn levels_moving_above(&self, moving: f64) -> Result<[Vec<f64>; 3], String> {
+    /// The variables `names` of profiles.nc, each as stored (time-major for profiles).
+    fn profile_variables<const N: usize>(&self, names: [&str; N]) -> Result<[Vec<f64>; N], String> {
         let path = self.directory.join("profiles.nc");
         let mut file = netcdf3::FileReader::open(&path)
             .map_err(|error| format!("cannot open {}: {error:?}", path.display()))?;
-        let mut read = |name: &str| {
-            file.read_var_f64(name)
-                .map_err(|error| format!("{}: no variable {name}: {error:?}", path.display()))
-        };
-        let (times, z, c, u_s) = (read("time")?, read("z")?, read("c")?, read("u_s")?);
+        let mut values = Vec::with_capacity(N);
+        for name in names {
+            values.push(
+                file.read_var_f64(name).map_err(|error| {
+                    format!("{}: no variable {name}: {error:?}", path.display())
+                })?,
+            );
+        }
+        Ok(values.try_into().expect("one vector per name"))
+    }
+
+    /// The still-bed level and the top of the sheet at every output of profiles.nc, grains
+    /// moving above `moving` (m/s): (times, still bed, sheet top), levels in m.
+    fn levels_moving_above(&self, moving: f64) -> Result<[Vec<f64>; 3], String> {
+        let [times, z, c, u_s] = self.profile_variables(["time", "z", "c", "u_s"])?;
         let layers = z.len();
         let (still_bed, sheet_top) = (0..times.len())
             .map(|row| {
@@ -223,16 +232,7 @@ impl Run {
         variable: &str,
         [start, end]: [f64; 2],
     ) -> Result<(Vec<f64>, Vec<f64>), String> {
-        let path = self.directory.join("profiles.nc");
-        let mut file = netcdf3::FileReader::open(&path)
-            .map_err(|error| format!("cannot open {}: {error:?}", path.display()))?;
-        let mut read = |name: &str| {
-            file.read_var_f64(name)
-                .map_err(|error| format!("{}: no variable {name}: {error:?}", path.display()))
-        };
-        let times = read("time")?;
-        let z = read("z")?;
-        let values = read(variable)?;
+        let [times, z, values] = self.profile_variables(["time", "z", variable])?;
         let rows: Vec<usize> = (0..times.len())
             .filter(|&r| times[r] >= start - 1e-9 && times[r] <= end + 1e-9)
             .collect();
