@@ -1,7 +1,8 @@
 //! Turbulent dispersion of the grains: a Langevin model of the fluid velocity each grain
 //! sees, with the statistics of the flow's eddy-viscosity closure, built to be well mixed
-//! (Thomson 1987, J. Fluid Mech. 180:529; the fluid-DEM bedload model of Maurin et al. 2015,
-//! Phys. Fluids 27:113302, gives its grains a walk of this kind).
+//! (Thomson 1987, J. Fluid Mech. 180:529). The fluid-DEM bedload model of Maurin et al. 2015
+//! (Phys. Fluids 27:113302) gives its grains a discrete eddy-lifetime walk instead, the one this
+//! module held before.
 //!
 //! A closure such as the mixing length carries the Reynolds stress, not the velocity
 //! fluctuations, so grains would feel no turbulence: nothing is suspended. Here each grain `a`

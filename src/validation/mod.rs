@@ -172,6 +172,16 @@ pub fn find(name: &str, quick: bool, data: &std::path::Path) -> Result<Validatio
     ))
 }
 
+/// The recipe's input of the quick case `name` of the set (for tests).
+#[cfg(test)]
+pub(crate) fn quick_column(name: &str) -> recipe::Column {
+    registry(true)
+        .into_iter()
+        .find(|case| case.name == name)
+        .expect("a case of the set")
+        .column
+}
+
 #[cfg(test)]
 mod tests {
     use super::recipe::{self, Drive};

@@ -457,11 +457,7 @@ mod tests {
 
     #[test]
     fn a_plan_of_its_own_replaces_the_recipes() {
-        let quick = crate::validation::registry(true)
-            .into_iter()
-            .find(|case| case.name == "b8")
-            .unwrap()
-            .column;
+        let quick = crate::validation::quick_column("b8");
         let d = quick.material.diameter;
         let (size, cells, count) = domain_of(&quick.case_text("b8"));
         assert_eq!(quick.plan_in_grains(), QUICK_PLAN_GRAINS);

@@ -206,23 +206,23 @@ impl Run {
         Ok(values.try_into().expect("one vector per name"))
     }
 
-    /// The still-bed level and the top of the sheet at every output of profiles.nc, grains
-    /// moving above `moving` (m/s): (times, still bed, sheet top), levels in m.
-    fn levels_moving_above(&self, moving: f64) -> Result<[Vec<f64>; 3], String> {
-        let [times, z, c, u_s] = self.profile_variables(["time", "z", "c", "u_s"])?;
-        let layers = z.len();
-        let (still_bed, sheet_top) = (0..times.len())
-            .map(|row| {
-                let profiles = GrainProfiles {
-                    concentration: c[row * layers..(row + 1) * layers].to_vec(),
-                    velocity: u_s[row * layers..(row + 1) * layers].to_vec(),
-                    ..GrainProfiles::default()
-                };
-                let levels = sediment::sheet_levels_moving_above(&z, &profiles, moving);
-                (levels.still_bed, levels.sheet_top)
-            })
-            .unzip();
-        Ok([times, still_bed, sheet_top])
+    /// The grain profiles of every output of profiles.nc, with the free stream of series.csv
+    /// at their times.
+    fn output_profiles(&self) -> Result<OutputProfiles, String> {
+        let [times, z, concentration, velocity] =
+            self.profile_variables(["time", "z", "c", "u_s"])?;
+        let (series_times, free_stream) = (self.column("time")?, self.column("u_free_stream")?);
+        let free_stream = times
+            .iter()
+            .map(|t| metrics::interpolate(&series_times, &free_stream, *t))
+            .collect();
+        Ok(OutputProfiles {
+            times,
+            z,
+            concentration,
+            velocity,
+            free_stream,
+        })
     }
 
     /// Time mean over [start, end] of the plane-averaged `variable` of profiles.nc, with the
@@ -669,8 +669,18 @@ fn period_of(case: &ValidationCase) -> Result<f64, String> {
     }
 }
 
-/// The bed levels of the compared periods, grains moving above `moving` (m/s), with the
-/// outputs' times and sheet-top levels (m).
+/// The grain profiles of a run's outputs (profiles.nc, time-major, layers at `z`) and the free
+/// stream (m/s) at their times.
+struct OutputProfiles {
+    times: Vec<f64>,
+    z: Vec<f64>,
+    concentration: Vec<f64>,
+    velocity: Vec<f64>,
+    free_stream: Vec<f64>,
+}
+
+/// The bed levels of the compared periods, grains moving above a given speed, with the
+/// outputs' times and their still-bed and sheet-top levels (m).
 struct WaveLevels {
     periods: Vec<PeriodLevels>,
     times: Vec<f64>,
@@ -678,19 +688,36 @@ struct WaveLevels {
     sheet_top: Vec<f64>,
 }
 
-fn compared_levels(run: &Run, period: f64, moving: f64) -> Result<WaveLevels, String> {
-    let [times, still_bed, sheet_top] = run.levels_moving_above(moving)?;
-    let (series_times, free_stream) = (run.column("time")?, run.column("u_free_stream")?);
-    let free_stream: Vec<f64> = times
-        .iter()
-        .map(|t| metrics::interpolate(&series_times, &free_stream, *t))
-        .collect();
-    Ok(WaveLevels {
-        periods: metrics::period_levels(&times, &still_bed, &free_stream, period, period),
-        times,
-        still_bed,
-        sheet_top,
-    })
+impl OutputProfiles {
+    /// The levels of every output with grains moving above `moving` (m/s), and the periods of
+    /// length `period` (s) after the first.
+    fn levels(&self, period: f64, moving: f64) -> WaveLevels {
+        let layers = self.z.len();
+        let (still_bed, sheet_top): (Vec<f64>, Vec<f64>) = (0..self.times.len())
+            .map(|row| {
+                let rows = row * layers..(row + 1) * layers;
+                let profiles = GrainProfiles {
+                    concentration: self.concentration[rows.clone()].to_vec(),
+                    velocity: self.velocity[rows].to_vec(),
+                    ..GrainProfiles::default()
+                };
+                let levels = sediment::sheet_levels_moving_above(&self.z, &profiles, moving);
+                (levels.still_bed, levels.sheet_top)
+            })
+            .unzip();
+        WaveLevels {
+            periods: metrics::period_levels(
+                &self.times,
+                &still_bed,
+                &self.free_stream,
+                period,
+                period,
+            ),
+            times: self.times.clone(),
+            still_bed,
+            sheet_top,
+        }
+    }
 }
 
 /// Mean crest erosion depth (m) of the compared periods.
@@ -700,10 +727,14 @@ fn mean_crest_erosion(periods: &[PeriodLevels]) -> f64 {
 
 /// A note on how d_c depends on the speed that counts as moving: at 0.5 and 2 cm/s, and with the
 /// series' still bed (5 % of each profile's largest grain speed).
-fn erosion_sensitivity(run: &Run, period: f64) -> Result<String, String> {
+fn erosion_sensitivity(
+    run: &Run,
+    profiles: &OutputProfiles,
+    period: f64,
+) -> Result<String, String> {
     let mut parts = Vec::new();
     for speed in [0.005, 0.02] {
-        let levels = compared_levels(run, period, speed)?;
+        let levels = profiles.levels(period, speed);
         parts.push(format!(
             "{:.2} mm with {:.1} cm/s",
             mean_crest_erosion(&levels.periods) * 1e3,
@@ -765,7 +796,10 @@ fn tunnel(
             metrics::time_mean(&times, &current, [period, run.end()])
         ));
     }
-    levels_notes(run, period, evaluation)?;
+    let levels = run
+        .output_profiles()?
+        .levels(period, metrics::VISIBLE_MOTION_SPEED);
+    levels_notes(run, &levels, evaluation)?;
     if let Some(check) = check(case, "net_transport") {
         evaluation.checks.push(judge(check, check.measured, model));
         let measured = check.measured;
@@ -803,8 +837,7 @@ fn tunnel(
 /// Notes on the still-bed levels, erosion depth and sheet thickness at crest and trough, and
 /// the model's bed Shields number there (beside the source's theta_w, which is computed from a
 /// friction factor, not measured).
-fn levels_notes(run: &Run, period: f64, evaluation: &mut Evaluation) -> Result<(), String> {
-    let levels = compared_levels(run, period, metrics::VISIBLE_MOTION_SPEED)?;
+fn levels_notes(run: &Run, levels: &WaveLevels, evaluation: &mut Evaluation) -> Result<(), String> {
     let times = run.column("time")?;
     let thickness: Vec<f64> = levels
         .sheet_top
@@ -917,11 +950,14 @@ fn band(case: &ValidationCase, run: &Run, evaluation: &mut Evaluation) -> Result
 
 fn erosion(case: &ValidationCase, run: &Run, evaluation: &mut Evaluation) -> Result<(), String> {
     let period = period_of(case)?;
-    let levels = compared_levels(run, period, metrics::VISIBLE_MOTION_SPEED)?.periods;
-    levels_notes(run, period, evaluation)?;
-    evaluation.notes.push(erosion_sensitivity(run, period)?);
-    let mean = |values: Vec<f64>| values.iter().sum::<f64>() / values.len() as f64;
-    let erosion = mean_crest_erosion(&levels) * 1e3;
+    let profiles = run.output_profiles()?;
+    let wave = profiles.levels(period, metrics::VISIBLE_MOTION_SPEED);
+    levels_notes(run, &wave, evaluation)?;
+    evaluation
+        .notes
+        .push(erosion_sensitivity(run, &profiles, period)?);
+    let levels = &wave.periods;
+    let erosion = mean_crest_erosion(levels) * 1e3;
     if let Some(check) = check(case, "erosion_depth") {
         evaluation
             .checks
@@ -934,7 +970,7 @@ fn erosion(case: &ValidationCase, run: &Run, evaluation: &mut Evaluation) -> Res
             &c,
             crate::diagnostics::sediment::SHEET_TOP_CONCENTRATION,
         );
-        let crest_bed = mean(levels.iter().map(|level| level.crest).collect());
+        let crest_bed = levels.iter().map(|level| level.crest).sum::<f64>() / levels.len() as f64;
         evaluation.notes.push(format!(
             "time-mean c = 0.08 at z = {:.2} mm; still bed at the crest z = {:.2} mm",
             top * 1e3,

@@ -123,11 +123,7 @@ mod tests {
     #[test]
     fn the_stiffness_of_a_recipe_case_is_the_target_overlaps() {
         // k_n = m_eff (v / (delta D))^2 with m_eff half a grain's mass.
-        let column = crate::validation::registry(true)
-            .into_iter()
-            .find(|case| case.name == "b8")
-            .unwrap()
-            .column;
+        let column = crate::validation::quick_column("b8");
         let text = column.case_text("b8");
         let (d, density) = (column.material.diameter, column.material.grain_density);
         let half_mass = 0.5 * density * std::f64::consts::PI / 6.0 * d.powi(3);
