@@ -88,9 +88,12 @@ fn contacts_too_soft_for_the_bed_are_diagnosed_with_the_pair() {
         "{message}"
     );
     assert!(
-        message.contains("grains ") || message.contains("and a wall"),
+        message.contains("and grain ") || message.contains("and a wall"),
         "{message}"
     );
+    // The pair is described: heights, speeds and how fast it still closes.
+    assert!(message.contains("z = "), "{message}");
+    assert!(message.contains("closing at"), "{message}");
     std::fs::remove_dir_all(&directory).unwrap();
 }
 

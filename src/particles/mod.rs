@@ -936,13 +936,22 @@ impl DemModel {
     }
 }
 
-/// The deepest contact of a state: the ids of the two grains (`None` for a wall) and the overlap
-/// over the smaller diameter.
+/// The deepest contact of a state: the ids of the two grains (`None` for a wall), the overlap
+/// over the smaller diameter, and what the diagnosis of a failed run needs to tell a hard impact
+/// (fast grains, a large closing speed) from a crushed packing (slow grains deep in the bed).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DeepestOverlap {
     pub first: u64,
     pub second: Option<u64>,
     pub relative_overlap: f64,
+    /// Centre heights of the two grains (m); the wall's height for a wall.
+    pub heights: [f64; 2],
+    /// Speeds of the two grains (m/s); the wall's speed for a wall.
+    pub speeds: [f64; 2],
+    /// Whether each grain is a fixed (rough-bed) one; a wall counts as fixed.
+    pub fixed: [bool; 2],
+    /// Normal closing speed of the contact (m/s), positive while the overlap still grows.
+    pub closing_speed: f64,
 }
 
 impl DemModel {
@@ -950,6 +959,7 @@ impl DemModel {
     /// diagnosis of a failed run; a full scan of the neighbour list).
     pub fn deepest_overlap(&self) -> Option<DeepestOverlap> {
         let particles = &self.particles;
+        let speed = |i: usize| dot(particles.velocity[i], particles.velocity[i]).sqrt();
         let mut deepest: Option<DeepestOverlap> = None;
         let mut consider = |candidate: DeepestOverlap| {
             if deepest.is_none_or(|d| candidate.relative_overlap > d.relative_overlap) {
@@ -969,6 +979,10 @@ impl DemModel {
                             second: Some(particles.id[j]),
                             relative_overlap: contact.overlap
                                 / (2.0 * particles.radius[i].min(particles.radius[j])),
+                            heights: [particles.position[i][2], particles.position[j][2]],
+                            speeds: [speed(i), speed(j)],
+                            fixed: [particles.fixed[i], particles.fixed[j]],
+                            closing_speed: dot(contact.relative_velocity, contact.normal),
                         });
                     }
                 }
@@ -979,13 +993,16 @@ impl DemModel {
                 .into_iter()
                 .enumerate()
             {
-                if let Some(contact) =
-                    wall.and_then(|wall| wall_contact(&Grain::of(particles, i), &wall, side == 1))
-                {
+                let Some(wall) = wall else { continue };
+                if let Some(contact) = wall_contact(&Grain::of(particles, i), &wall, side == 1) {
                     consider(DeepestOverlap {
                         first: particles.id[i],
                         second: None,
                         relative_overlap: contact.overlap / (2.0 * particles.radius[i]),
+                        heights: [particles.position[i][2], wall.height],
+                        speeds: [speed(i), dot(wall.velocity, wall.velocity).sqrt()],
+                        fixed: [particles.fixed[i], true],
+                        closing_speed: dot(contact.relative_velocity, contact.normal),
                     });
                 }
             }

@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use super::{RunError, SNAPSHOT_OVERHEAD, Simulation, agreed_flag};
 use crate::parallel::Communicator;
+use crate::particles::DeepestOverlap;
 
 /// Largest overlap of two grains, as a fraction of the diameter, before a run is stopped.
 pub const MAX_OVERLAP: f64 = 0.05;
@@ -77,17 +78,15 @@ impl Simulation {
         let overlap = dem.statistics.max_relative_overlap;
         if !overlap.is_finite() || overlap > MAX_OVERLAP {
             let which = match dem.deepest_overlap() {
-                Some(deepest) => match deepest.second {
-                    Some(second) => format!("grains {} and {}", deepest.first, second),
-                    None => format!("grain {} and a wall", deepest.first),
-                },
+                Some(deepest) => describe_overlap(&deepest),
                 None => "grains".to_string(),
             };
             return Err(RunError::Unstable(format!(
                 "{which} overlap by {:.1} % of their diameter at t = {:.6} s (limit {:.0} %): the \
                  contact is too soft for the load (raise contact.normal_stiffness or lower \
-                 contact.target_overlap) or the DEM step {h:.3e} s too large for the contact time \
-                 {:.3e} s (time.dem_dt, time.dem_fraction)",
+                 contact.target_overlap, or raise contact.impact_speed for an impact) or the DEM \
+                 step {h:.3e} s too large for the contact time {:.3e} s (time.dem_dt, \
+                 time.dem_fraction)",
                 100.0 * overlap,
                 self.model.fluid.time,
                 100.0 * MAX_OVERLAP,
@@ -156,4 +155,26 @@ impl RunError {
             interrupted @ RunError::Interrupted { .. } => interrupted,
         }
     }
+}
+
+/// The two sides of the deepest contact, in words: ids, heights, speeds, which are fixed, and
+/// the closing speed, so that a user tells an impact from a crushed packing.
+fn describe_overlap(deepest: &DeepestOverlap) -> String {
+    let side = |index: usize| {
+        let fixed = if deepest.fixed[index] { ", fixed" } else { "" };
+        format!(
+            "z = {:.3e} m, speed {:.3} m/s{fixed}",
+            deepest.heights[index], deepest.speeds[index]
+        )
+    };
+    let second = match deepest.second {
+        Some(id) => format!("grain {id} ({})", side(1)),
+        None => format!("a wall (z = {:.3e} m)", deepest.heights[1]),
+    };
+    format!(
+        "grain {} ({}) and {second}, closing at {:.3} m/s,",
+        deepest.first,
+        side(0),
+        deepest.closing_speed
+    )
 }
