@@ -41,6 +41,7 @@
 //! stays conserved.
 
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use crate::fluid::FluidModel;
 use crate::fluid::turbulence::{Turbulence, column_mixing_lengths};
@@ -159,27 +160,66 @@ impl EddyProfile {
     }
 }
 
+/// How far a grain follows its own fluctuation, which scales its share of Thomson's drift.
+///
+/// The drift corrects the bias of a walk in which the grain carries its fluctuation `a` into
+/// layers of other `sigma`: a grain displaced upward by an upward `a` samples `sigma` above.
+/// The bias is `sigma' <a dz>` for the displacement `dz` over the past correlation time, so
+/// it is that of a tracer times `<a dz> / (sigma T)`: 1 for a tracer, `T / (T + tau_p)` for a
+/// free grain of drag response time `tau_p`, and 0 for a grain the walk does not move (held in
+/// a packing by its contacts, or fixed), which sees the Eulerian statistics at its place, zero
+/// mean. The full drift on such grains is a mean upward fluid velocity `sigma sigma' T` with
+/// no flow behind it, a few mm/s in the lower part of a sheet: enough to fluidise a packed
+/// bed of fine sand. Each grain measures its own coupling:
+///
+/// ```text
+/// f        <- f e^(-dt/T) + (1 - e^(-dt/T)) w_p / sigma   (w_p: the grain's vertical velocity)
+/// coupling <- coupling + dt / (N T) (2 a_z f - coupling)   (N = COUPLING_AVERAGING)
+/// ```
+///
+/// For a tracer `<a_z f> = 1/2`, for a free grain `T / (2 (T + tau_p))`; the running mean
+/// is unbiased (not clipped at 1, only bounded by `MAX_COUPLING`), so tracers stay well mixed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Following {
+    /// The grain's vertical velocity over `sigma`, filtered over `T` (-), each term at most
+    /// `MAX_NORMALISED`.
+    pub velocity: f64,
+    /// `2 <a_z f>`, averaged over `COUPLING_AVERAGING` correlation times (-); 0 at the start.
+    pub coupling: f64,
+}
+
+/// Correlation times over which a grain's coupling to its fluctuation is averaged.
+pub const COUPLING_AVERAGING: f64 = 20.0;
+
+/// Largest |coupling| the drift is scaled by.
+pub const MAX_COUPLING: f64 = 2.0;
+
 /// The normalised fluctuation `state` advanced by `dt` (s) under `statistics`, with the
 /// standard normal numbers `normal` (a grain's first step draws from the stationary
-/// distribution when `first`), and the fluctuation `sigma a` (m/s) it gives.
+/// distribution when `first`, and starts its `following` afresh), the drift scaled by the
+/// grain's measured coupling; then `following` updated with the grain's vertical velocity
+/// `grain_velocity` (m/s). Returns the new state and the fluctuation `sigma a` (m/s).
 pub fn advance_fluctuation(
     state: [f64; 3],
     statistics: EddyStatistics,
     dt: f64,
     normal: [f64; 3],
-    first: bool,
+    (first, grain_velocity): (bool, f64),
+    following: &mut Following,
 ) -> ([f64; 3], [f64; 3]) {
     let sigma = statistics.variance.max(0.0).sqrt();
+    let time = statistics.correlation_time;
+    let decay = (-dt / time).exp();
     let state = if first {
+        *following = Following::default();
         normal
     } else {
-        let time = statistics.correlation_time;
-        let decay = (-dt / time).exp();
         let noise = (1.0 - decay * decay).max(0.0).sqrt();
         // d sigma / dz = d(sigma^2)/dz / (2 sigma); over dt with the drift held:
         // a(dt) = a e^(-dt/T) + drift T (1 - e^(-dt/T)) + noise.
         let drift = if sigma >= SMALLEST_SIGMA {
             statistics.variance_gradient / (2.0 * sigma)
+                * following.coupling.clamp(-MAX_COUPLING, MAX_COUPLING)
         } else {
             0.0
         };
@@ -192,6 +232,12 @@ pub fn advance_fluctuation(
             (state[d] * decay + held + noise * normal[d]).clamp(-MAX_NORMALISED, MAX_NORMALISED)
         })
     };
+    if sigma >= SMALLEST_SIGMA {
+        let normalised = (grain_velocity / sigma).clamp(-MAX_NORMALISED, MAX_NORMALISED);
+        following.velocity = following.velocity * decay + (1.0 - decay) * normalised;
+        let weight = (dt / (COUPLING_AVERAGING * time)).min(1.0);
+        following.coupling += weight * (2.0 * state[2] * following.velocity - following.coupling);
+    }
     (state, state.map(|a| sigma * a))
 }
 
@@ -244,15 +290,18 @@ pub fn advance(
         .par_iter_mut()
         .zip(load.walk_state.par_iter_mut())
         .zip(load.walk_draws.par_iter_mut())
+        .zip(load.walk_following.par_iter_mut())
         .enumerate()
-        .for_each(|(i, ((velocity, state), draws))| {
+        .for_each(|(i, (((velocity, state), draws), following))| {
             if particles.fixed[i] {
                 *velocity = [0.0; 3];
                 return;
             }
             let statistics = profile.at(particles.position[i][2]);
             let normal = gaussian_triple(seed, particles.id[i], *draws);
-            (*state, *velocity) = advance_fluctuation(*state, statistics, dt, normal, *draws == 0);
+            let grain = (*draws == 0, particles.velocity[i][2]);
+            (*state, *velocity) =
+                advance_fluctuation(*state, statistics, dt, normal, grain, following);
             *draws += 1;
         });
 }
@@ -280,37 +329,52 @@ mod tests {
 
     /// Heights of `count` tracers moved by the walk alone through `profile` for `duration` (s)
     /// in steps of `dt`, starting evenly spread over [0, depth] (reflected at 0 and `depth`),
-    /// or all at `start`; `drift` false drops the well-mixed drift.
+    /// or all at `start`, and their couplings at the end. `coupling` is the tracers' coupling
+    /// at the start (then measured as the walk goes), `None` drops the well-mixed drift.
     fn walk(
         profile: &EddyProfile,
         (count, depth, start): (usize, f64, Option<f64>),
         (duration, dt): (f64, f64),
-        drift: bool,
-    ) -> Vec<f64> {
+        coupling: Option<f64>,
+    ) -> (Vec<f64>, Vec<f64>) {
         let mut height: Vec<f64> = (0..count)
             .map(|i| start.unwrap_or((i as f64 + 0.5) / count as f64 * depth))
             .collect();
         let mut state = vec![[0.0; 3]; count];
+        let mut tracer_velocity = vec![0.0; count];
+        let mut following = vec![Following::default(); count];
         let steps = (duration / dt).round() as u64;
         for step in 0..steps {
             for i in 0..count {
                 let mut statistics = profile.at(height[i]);
-                if !drift {
+                if coupling.is_none() {
                     statistics.variance_gradient = 0.0;
                 }
                 let normal = gaussian_triple(3, i as u64, step);
                 let velocity;
-                (state[i], velocity) =
-                    advance_fluctuation(state[i], statistics, dt, normal, step == 0);
+                let tracer = (step == 0, tracer_velocity[i]);
+                (state[i], velocity) = advance_fluctuation(
+                    state[i],
+                    statistics,
+                    dt,
+                    normal,
+                    tracer,
+                    &mut following[i],
+                );
+                if step == 0 {
+                    following[i].coupling = coupling.unwrap_or(0.0);
+                }
                 let mut z = height[i] + velocity[2] * dt;
+                tracer_velocity[i] = velocity[2];
                 if z < 0.0 || z > depth {
                     z = if z < 0.0 { -z } else { 2.0 * depth - z };
                     state[i][2] = -state[i][2];
+                    tracer_velocity[i] = -tracer_velocity[i];
                 }
                 height[i] = z;
             }
         }
-        height
+        (height, following.iter().map(|f| f.coupling).collect())
     }
 
     /// In homogeneous turbulence the walk is an Ornstein–Uhlenbeck velocity: from the
@@ -330,7 +394,12 @@ mod tests {
         assert!((statistics.variance * time - nu_t).abs() < 1e-15);
         let (tracers, duration) = (20_000, 10.0 * time);
         // Far from the reflecting ends (1 km), so the cloud spreads freely.
-        let heights = walk(&profile, (tracers, 2e3, Some(1e3)), (duration, 1e-2), true);
+        let (heights, _) = walk(
+            &profile,
+            (tracers, 2e3, Some(1e3)),
+            (duration, 1e-2),
+            Some(1.0),
+        );
         let spread = heights.iter().map(|z| (z - 1e3).powi(2)).sum::<f64>() / tracers as f64;
         let ratio = duration / time;
         let expected = 2.0 * statistics.variance * time * time * (ratio - 1.0 + (-ratio).exp());
@@ -342,13 +411,9 @@ mod tests {
         );
     }
 
-    /// Thomson's well-mixed condition in an open channel: the closure's nu_t = kappa u* z
-    /// (1 - z / h) from a log-law profile, sigma^2 = u*^2 (1 - z / h). A cloud spread evenly over
-    /// the depth stays even after 8 s (a few correlation times at mid-depth, hundreds near the
-    /// walls), every tenth of the depth within 12 % of the mean (sampling error 3 % for 1000
-    /// tracers a bin; measured within 6 %); without the drift it gathers under the lid.
-    #[test]
-    fn a_cloud_spread_evenly_over_an_open_channel_stays_even() {
+    /// The open channel of the tests: the closure's nu_t = kappa u* z (1 - z / h) from a
+    /// log-law profile, sigma^2 = u*^2 (1 - z / h), T = kappa z / u*; depth 0.05 m, u* 0.02 m/s.
+    fn open_channel() -> (EddyProfile, f64) {
         let (depth, friction_velocity, kappa, layers) = (0.05, 0.02, 0.41, 100);
         let dz = depth / layers as f64;
         let z: Vec<f64> = (0..layers).map(|k| (k as f64 + 0.5) * dz).collect();
@@ -360,7 +425,18 @@ mod tests {
             .iter()
             .map(|z| kappa * friction_velocity * z * (1.0 - z / depth))
             .collect();
-        let profile = EddyProfile::from_profiles(z, &nu_t, &u, dz);
+        (EddyProfile::from_profiles(z, &nu_t, &u, dz), depth)
+    }
+
+    /// Thomson's well-mixed condition in the open channel: a cloud of tracers spread evenly
+    /// over the depth stays even after 8 s (a few correlation times at mid-depth, hundreds near
+    /// the walls), every tenth of the depth within 12 % of the mean (sampling error 3 % for
+    /// 1000 tracers a bin; measured within 6 %), and the tracers measure a coupling of 1 to
+    /// their fluctuation (each one's running mean scatters by about 0.3; the mean of 10^4 by
+    /// 0.01; bound 0.1); without the drift they gather under the lid.
+    #[test]
+    fn a_cloud_spread_evenly_over_an_open_channel_stays_even() {
+        let (profile, depth) = open_channel();
         let bins = |heights: &[f64]| -> Vec<f64> {
             let mut counts = [0.0; 10];
             for z in heights {
@@ -372,13 +448,128 @@ mod tests {
                 .collect()
         };
         let tracers = (10_000, depth, None);
-        let mixed = bins(&walk(&profile, tracers, (8.0, 2e-3), true));
+        let (heights, couplings) = walk(&profile, tracers, (8.0, 2e-3), Some(1.0));
+        let mixed = bins(&heights);
         for (k, share) in mixed.iter().enumerate() {
             assert!((share - 1.0).abs() < 0.12, "bin {k}: {mixed:?}");
         }
+        let mean_coupling = couplings.iter().sum::<f64>() / couplings.len() as f64;
+        println!("tenths {mixed:?}, mean coupling {mean_coupling}");
+        assert!((mean_coupling - 1.0).abs() < 0.1, "{mean_coupling}");
         // Without the drift the tracers slow down where sigma is small and gather under the
         // lid.
-        let drifting = bins(&walk(&profile, tracers, (8.0, 2e-3), false));
+        let (heights, _) = walk(&profile, tracers, (8.0, 2e-3), None);
+        let drifting = bins(&heights);
         assert!(drifting[9] > 1.5, "{drifting:?}");
+    }
+
+    /// Mean fluctuation (m/s) over `steps` steps of `dt` and `count` grains that the walk does
+    /// not move, held at height `z` of `profile`, and their mean coupling at the end;
+    /// `coupling` forced to a value at every step, or measured when `None`.
+    fn held_grains(
+        profile: &EddyProfile,
+        z: f64,
+        (count, steps, dt): (usize, u64, f64),
+        coupling: Option<f64>,
+    ) -> (f64, f64) {
+        let statistics = profile.at(z);
+        let (mut sum, mut couplings) = (0.0, 0.0);
+        for i in 0..count {
+            let (mut state, mut following) = ([0.0; 3], Following::default());
+            for step in 0..steps {
+                if let Some(forced) = coupling {
+                    following.coupling = forced;
+                }
+                let normal = gaussian_triple(5, i as u64, step);
+                let velocity;
+                (state, velocity) = advance_fluctuation(
+                    state,
+                    statistics,
+                    dt,
+                    normal,
+                    (step == 0, 0.0),
+                    &mut following,
+                );
+                sum += velocity[2];
+            }
+            couplings += following.coupling;
+        }
+        (
+            sum / (count as u64 * steps) as f64,
+            couplings / count as f64,
+        )
+    }
+
+    /// A grain that the walk does not move (held by its contacts) sees the Eulerian statistics
+    /// at its place: zero mean, and it measures a coupling of about 0, so it gets no drift.
+    /// With the full drift it would see the mean upward velocity sigma sigma' T, which the test
+    /// also checks, so that it can fail. At z = 0.04 m of the open channel: sigma = 0.0089 m/s,
+    /// T = 0.82 s, sigma sigma' T = -0.0033 m/s. Over 500 grains x 20 s (12 000 correlation
+    /// times) the mean's standard error is sigma sqrt(2 T / t_total) = 1.0e-4 m/s; bound 5e-4.
+    #[test]
+    fn a_grain_the_walk_does_not_move_sees_no_mean_fluctuation() {
+        let (profile, _) = open_channel();
+        let z = 0.04;
+        let statistics = profile.at(z);
+        let sigma = statistics.variance.sqrt();
+        let bias = 0.5 * statistics.variance_gradient * statistics.correlation_time;
+        assert!((sigma - 0.02 * 0.2f64.sqrt()).abs() < 1e-4, "{sigma}");
+        let grains = (500, 2000, 1e-2);
+        let (mean, coupling) = held_grains(&profile, z, grains, None);
+        assert!(mean.abs() < 5e-4, "mean {mean}, full drift {bias}");
+        assert!(coupling.abs() < 0.1, "coupling {coupling}");
+        let (full, _) = held_grains(&profile, z, grains, Some(1.0));
+        println!("held: mean {mean}, coupling {coupling}; full drift: {full} against {bias}");
+        assert!(
+            (full / bias - 1.0).abs() < 0.1,
+            "full drift: {full} against {bias}"
+        );
+    }
+
+    /// A free grain of drag response time tau_p in homogeneous turbulence,
+    /// dw/dt = (sigma a - w) / tau_p, measures the coupling T / (T + tau_p) (the running
+    /// means of 2000 grains over 120 T, from 0 at the start, so within e^-6 of their limit; the
+    /// scatter of the mean about 0.01, the lag of one step in w 1 %; bound 0.05).
+    #[test]
+    fn a_heavy_grain_measures_a_coupling_below_one() {
+        let (nu_t, shear) = (2e-4, 4.0);
+        let z: Vec<f64> = (0..10).map(|k| 0.01 * k as f64).collect();
+        let u: Vec<f64> = z.iter().map(|z| shear * z).collect();
+        let profile = EddyProfile::from_profiles(z, &[nu_t; 10], &u, 0.01);
+        let statistics = profile.at(0.05);
+        let time = statistics.correlation_time;
+        let dt = time / 50.0;
+        for response_time in [0.0, 0.25 * time, time] {
+            let mut couplings = 0.0;
+            let grains = 2000;
+            for i in 0..grains {
+                let (mut state, mut following, mut w) = ([0.0; 3], Following::default(), 0.0);
+                for step in 0..(120.0 * time / dt) as u64 {
+                    let normal = gaussian_triple(9, i as u64, step);
+                    let velocity;
+                    (state, velocity) = advance_fluctuation(
+                        state,
+                        statistics,
+                        dt,
+                        normal,
+                        (step == 0, w),
+                        &mut following,
+                    );
+                    w = if response_time > 0.0 {
+                        velocity[2] + (w - velocity[2]) * (-dt / response_time).exp()
+                    } else {
+                        velocity[2]
+                    };
+                }
+                couplings += following.coupling;
+            }
+            let measured = couplings / grains as f64;
+            let expected = time / (time + response_time);
+            println!("tau_p {response_time}: coupling {measured} against {expected}");
+            assert!(
+                (measured - expected).abs() < 0.05,
+                "tau_p {response_time}: {measured} against {expected}"
+            );
+        }
     }
 }

@@ -9,6 +9,7 @@
 use std::collections::HashMap;
 
 use super::{DemModel, FluidLoad, Particles};
+use crate::coupling::dispersion::Following;
 
 /// The state of one grain: the particle's arrays, the model's per-grain arrays and, when
 /// coupled, its fluid load.
@@ -46,11 +47,12 @@ pub struct GrainLoad {
     pub turbulent_velocity: [f64; 3],
     pub walk_state: [f64; 3],
     pub walk_draws: u64,
+    pub walk_following: Following,
 }
 
 /// Values in an encoded [`GrainState`] without a load, and those a load adds.
 const GRAIN_VALUES: usize = 1 + 5 * 3 + 4 + 2 * 3 + 2 * 3;
-const LOAD_VALUES: usize = 7 * 3 + 3;
+const LOAD_VALUES: usize = 7 * 3 + 5;
 
 impl GrainState {
     /// Values one encoded grain takes, with or without a fluid load.
@@ -100,6 +102,8 @@ impl GrainState {
                 load.drag_coefficient,
                 load.added_mass,
                 f64::from_bits(load.walk_draws),
+                load.walk_following.velocity,
+                load.walk_following.coupling,
             ]);
         }
     }
@@ -120,6 +124,10 @@ impl GrainState {
                 drag_coefficient: values[base + 21],
                 added_mass: values[base + 22],
                 walk_draws: values[base + 23].to_bits(),
+                walk_following: Following {
+                    velocity: values[base + 24],
+                    coupling: values[base + 25],
+                },
             }
         });
         GrainState {
@@ -156,6 +164,7 @@ impl DemModel {
             turbulent_velocity: load.turbulent_velocity[i],
             walk_state: load.walk_state[i],
             walk_draws: load.walk_draws[i],
+            walk_following: load.walk_following[i],
         });
         GrainState {
             id: p.id[i],
@@ -222,6 +231,7 @@ impl DemModel {
                 load.turbulent_velocity.push(grain.turbulent_velocity);
                 load.walk_state.push(grain.walk_state);
                 load.walk_draws.push(grain.walk_draws);
+                load.walk_following.push(grain.walk_following);
             }
         }
         self.particles = particles;
@@ -281,6 +291,10 @@ mod tests {
                 turbulent_velocity: vector(),
                 walk_state: vector(),
                 walk_draws: u64::MAX - 3,
+                walk_following: Following {
+                    velocity: -0.25,
+                    coupling: 0.75,
+                },
             }),
         }
     }

@@ -28,6 +28,8 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use crate::coupling::dispersion::Following;
+
 use contact::{ContactGeometry, ContactLaw, ContactModel, add, cross, dot, scale, sub};
 use force_loop::{
     ChunkOutputs, Ending, ExchangeOutputs, FluidInputs, ForceLoop, StepStart, chunk_impulses,
@@ -303,11 +305,12 @@ pub struct FluidLoad {
     /// [`DemModel::take_exchange_impulse`] (N s).
     pub exchange_impulse: Vec<[f64; 3]>,
     /// Turbulent fluctuation of the fluid velocity the grain's drag sees (m/s), its
-    /// normalised state (standard deviations) and how many draws its walk has made
-    /// (`coupling::dispersion`).
+    /// normalised state (standard deviations), how many draws its walk has made and how far
+    /// the grain follows it (`coupling::dispersion`).
     pub turbulent_velocity: Vec<[f64; 3]>,
     pub walk_state: Vec<[f64; 3]>,
     pub walk_draws: Vec<u64>,
+    pub walk_following: Vec<Following>,
 }
 
 impl FluidLoad {
@@ -323,6 +326,7 @@ impl FluidLoad {
         permute(&mut self.turbulent_velocity, order);
         permute(&mut self.walk_state, order);
         permute(&mut self.walk_draws, order);
+        permute(&mut self.walk_following, order);
     }
 
     /// A load of zero on `count` grains.
@@ -338,6 +342,7 @@ impl FluidLoad {
             turbulent_velocity: vec![[0.0; 3]; count],
             walk_state: vec![[0.0; 3]; count],
             walk_draws: vec![0; count],
+            walk_following: vec![Following::default(); count],
         }
     }
 }
@@ -1044,6 +1049,7 @@ impl DemModel {
                 ("fluid turbulent_velocity", load.turbulent_velocity.len()),
                 ("fluid walk_state", load.walk_state.len()),
                 ("fluid walk_draws", load.walk_draws.len()),
+                ("fluid walk_following", load.walk_following.len()),
             ]);
         }
         if let Some((name, length)) = lengths.iter().find(|(_, length)| *length != n) {
