@@ -14,7 +14,7 @@
 //! sigma^2(z) = R(z)                        velocity variance (m^2/s^2)
 //! T(z)       = nu_t / sigma^2 = 1/|dU/dz|  correlation time (s), at most MAX_CORRELATION_TIME
 //! u'_a       = sigma(z_a) a_a              a: the grain's normalised fluctuation
-//! da_z = -a_z / T dt + (d sigma / dz) dt + sqrt(2 / T) dW_z
+//! da_z = -a_z / T dt + C (d sigma / dz) dt + sqrt(2 / T) dW_z
 //! da_i = -a_i / T dt + sqrt(2 / T) dW_i    (i = x, y)
 //! ```
 //!
@@ -26,7 +26,9 @@
 //! walk this module held before) tracers drift down the gradient of `nu_t` and pile up where
 //! it is small, at the bed, as if they settled faster: a uniform cloud in an open channel
 //! gathered two to five times the mean concentration at the bed and the lid. With it a uniform
-//! cloud stays uniform (tested). Each fluid step of `dt` advances `a` by the exact
+//! cloud stays uniform (tested). The drift is for grains that follow their fluctuation; each
+//! grain scales it by its own measured coupling `C` ([`Following`]: 1 for a tracer, 0 for a
+//! grain held by its contacts, which then sees zero mean fluctuation; tested). Each fluid step of `dt` advances `a` by the exact
 //! Ornstein–Uhlenbeck update over `dt` with the drift held, so the step may exceed `T`; `|a|`
 //! is capped at `MAX_NORMALISED` (where sigma falls steeply into a packed bed of long
 //! correlation times the held drift would otherwise build up an unphysical `a`), and the drift
