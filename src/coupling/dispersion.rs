@@ -379,15 +379,21 @@ mod tests {
         (height, following.iter().map(|f| f.coupling).collect())
     }
 
+    /// Homogeneous turbulence: a uniform `nu_t` (m^2/s) and a uniform shear `shear` (1/s) on
+    /// ten layers 0.01 m apart.
+    fn homogeneous(nu_t: f64, shear: f64) -> EddyProfile {
+        let z: Vec<f64> = (0..10).map(|k| 0.01 * k as f64).collect();
+        let u: Vec<f64> = z.iter().map(|z| shear * z).collect();
+        EddyProfile::from_profiles(z, &[nu_t; 10], &u, 0.01)
+    }
+
     /// In homogeneous turbulence the walk is an Ornstein–Uhlenbeck velocity: from the
     /// stationary start, <dz^2> = 2 sigma^2 T^2 (t / T - 1 + exp(-t / T)), which grows as
     /// 2 nu_t t with nu_t = sigma^2 T, the closure's eddy diffusivity.
     #[test]
     fn in_homogeneous_turbulence_tracers_spread_with_the_closure_eddy_diffusivity() {
         let (nu_t, shear) = (2e-4, 4.0);
-        let z: Vec<f64> = (0..10).map(|k| 0.01 * k as f64).collect();
-        let u: Vec<f64> = z.iter().map(|z| shear * z).collect();
-        let profile = EddyProfile::from_profiles(z, &[nu_t; 10], &u, 0.01);
+        let profile = homogeneous(nu_t, shear);
         let statistics = profile.at(0.05);
         assert!((statistics.variance - nu_t * shear).abs() < 1e-15);
         assert!(statistics.variance_gradient.abs() < 1e-12);
@@ -465,34 +471,37 @@ mod tests {
         assert!(drifting[9] > 1.5, "{drifting:?}");
     }
 
-    /// Mean fluctuation (m/s) over `steps` steps of `dt` and `count` grains that the walk does
-    /// not move, held at height `z` of `profile`, and their mean coupling at the end;
-    /// `coupling` forced to a value at every step, or measured when `None`.
-    fn held_grains(
-        profile: &EddyProfile,
-        z: f64,
+    /// Mean fluctuation (m/s) over `steps` steps of `dt` of `count` grains kept at one height
+    /// of `statistics`, and their mean coupling at the end. A grain's vertical velocity
+    /// follows its fluctuation with the response time `response_time` (s; 0 for a tracer),
+    /// or stays 0 when `None` (a grain the walk does not move); `coupling` forces the coupling
+    /// at every step, or lets it be measured when `None`.
+    fn grains_at_one_height(
+        statistics: EddyStatistics,
         (count, steps, dt): (usize, u64, f64),
+        response_time: Option<f64>,
         coupling: Option<f64>,
     ) -> (f64, f64) {
-        let statistics = profile.at(z);
         let (mut sum, mut couplings) = (0.0, 0.0);
         for i in 0..count {
-            let (mut state, mut following) = ([0.0; 3], Following::default());
+            let (mut state, mut following, mut w) = ([0.0; 3], Following::default(), 0.0);
             for step in 0..steps {
                 if let Some(forced) = coupling {
                     following.coupling = forced;
                 }
                 let normal = gaussian_triple(5, i as u64, step);
                 let velocity;
-                (state, velocity) = advance_fluctuation(
-                    state,
-                    statistics,
-                    dt,
-                    normal,
-                    (step == 0, 0.0),
-                    &mut following,
-                );
+                let grain = (step == 0, w);
+                (state, velocity) =
+                    advance_fluctuation(state, statistics, dt, normal, grain, &mut following);
                 sum += velocity[2];
+                w = match response_time {
+                    None => 0.0,
+                    Some(time) if time > 0.0 => {
+                        velocity[2] + (w - velocity[2]) * (-dt / time).exp()
+                    }
+                    Some(_) => velocity[2],
+                };
             }
             couplings += following.coupling;
         }
@@ -517,10 +526,10 @@ mod tests {
         let bias = 0.5 * statistics.variance_gradient * statistics.correlation_time;
         assert!((sigma - 0.02 * 0.2f64.sqrt()).abs() < 1e-4, "{sigma}");
         let grains = (500, 2000, 1e-2);
-        let (mean, coupling) = held_grains(&profile, z, grains, None);
+        let (mean, coupling) = grains_at_one_height(statistics, grains, None, None);
         assert!(mean.abs() < 5e-4, "mean {mean}, full drift {bias}");
         assert!(coupling.abs() < 0.1, "coupling {coupling}");
-        let (full, _) = held_grains(&profile, z, grains, Some(1.0));
+        let (full, _) = grains_at_one_height(statistics, grains, None, Some(1.0));
         println!("held: mean {mean}, coupling {coupling}; full drift: {full} against {bias}");
         assert!(
             (full / bias - 1.0).abs() < 0.1,
@@ -535,37 +544,11 @@ mod tests {
     #[test]
     fn a_heavy_grain_measures_a_coupling_below_one() {
         let (nu_t, shear) = (2e-4, 4.0);
-        let z: Vec<f64> = (0..10).map(|k| 0.01 * k as f64).collect();
-        let u: Vec<f64> = z.iter().map(|z| shear * z).collect();
-        let profile = EddyProfile::from_profiles(z, &[nu_t; 10], &u, 0.01);
-        let statistics = profile.at(0.05);
+        let statistics = homogeneous(nu_t, shear).at(0.05);
         let time = statistics.correlation_time;
-        let dt = time / 50.0;
         for response_time in [0.0, 0.25 * time, time] {
-            let mut couplings = 0.0;
-            let grains = 2000;
-            for i in 0..grains {
-                let (mut state, mut following, mut w) = ([0.0; 3], Following::default(), 0.0);
-                for step in 0..(120.0 * time / dt) as u64 {
-                    let normal = gaussian_triple(9, i as u64, step);
-                    let velocity;
-                    (state, velocity) = advance_fluctuation(
-                        state,
-                        statistics,
-                        dt,
-                        normal,
-                        (step == 0, w),
-                        &mut following,
-                    );
-                    w = if response_time > 0.0 {
-                        velocity[2] + (w - velocity[2]) * (-dt / response_time).exp()
-                    } else {
-                        velocity[2]
-                    };
-                }
-                couplings += following.coupling;
-            }
-            let measured = couplings / grains as f64;
+            let grains = (2000, 6000, time / 50.0);
+            let (_, measured) = grains_at_one_height(statistics, grains, Some(response_time), None);
             let expected = time / (time + response_time);
             println!("tau_p {response_time}: coupling {measured} against {expected}");
             assert!(
