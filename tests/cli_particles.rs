@@ -289,6 +289,19 @@ fn malformed_particle_input_fails_with_a_clear_message() {
             settling().set("coupling.substeps", 10).text(),
             "unknown field `substeps`",
         ),
+        (
+            "stratification without a mixing length",
+            settling().set("fluid.stratification_damping", true).text(),
+            "fluid.stratification_damping = true damps the mixing length: it needs fluid.turbulence = \"mixing_length\"",
+        ),
+        (
+            "stratification without grains",
+            no_grains()
+                .set("fluid.turbulence", "mixing_length")
+                .set("fluid.stratification_damping", true)
+                .text(),
+            "fluid.stratification_damping = true needs grains coupled to the fluid",
+        ),
     ];
     for (what, text, expected) in &cases {
         let path = write_case(&directory, text);

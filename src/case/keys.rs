@@ -193,6 +193,13 @@ pub const KEYS: &[Key] = &[
         meaning: "Von Karman constant kappa of the mixing length.",
     },
     Key {
+        path: "fluid.stratification_damping",
+        unit: "",
+        default: KeyDefault::Code,
+        interval: None,
+        meaning: "Damp the mixing length where suspended grains stratify the flow: nu_t (1 + 10 Ri)^-1/2 for a gradient Richardson number Ri > 0 of the grains' concentration (Munk & Anderson 1948; `fluid::turbulence::Stratification`); needs fluid.turbulence = \"mixing_length\" and coupled grains.",
+    },
+    Key {
         path: "fluid.initial_velocity",
         unit: "",
         default: KeyDefault::Code,

@@ -17,7 +17,7 @@ use schema::{
 };
 
 use crate::fluid::FluidParameters;
-use crate::fluid::turbulence::{Turbulence, TurbulenceConstants};
+use crate::fluid::turbulence::{Stratification, Turbulence, TurbulenceConstants};
 use crate::forcing::{BodyForce, Forcing, ForcingTable, TableColumn};
 use crate::grid::{BoundaryKind, Grid};
 
@@ -436,6 +436,7 @@ fn check_fluid(case: &Case, checks: &mut Checks) {
     checks.key("fluid.vreman_constant", fluid.vreman_constant);
     checks.key("fluid.von_karman_constant", fluid.von_karman_constant);
     check_closure_boundaries(case, checks);
+    check_stratification(case, checks);
     checks.key("fluid.pressure_tolerance", fluid.pressure_tolerance);
     check_porosity(&fluid.porosity, checks);
     check_initial_velocity(case, checks);
@@ -460,6 +461,27 @@ fn check_closure_boundaries(case: &Case, checks: &mut Checks) {
                 describe(b.top)
             ));
         }
+    }
+}
+
+/// The stratification damping shortens the mixing length by the coupled grains' gradient.
+fn check_stratification(case: &Case, checks: &mut Checks) {
+    if !case.fluid.stratification_damping {
+        return;
+    }
+    if case.fluid.turbulence != Turbulence::MixingLength {
+        checks.fail(
+            "fluid.stratification_damping = true damps the mixing length: it needs \
+             fluid.turbulence = \"mixing_length\""
+                .into(),
+        );
+    }
+    if case.particles.is_none() || case.coupling.is_none() {
+        checks.fail(
+            "fluid.stratification_damping = true needs grains coupled to the fluid (a \
+             [particles] and a [coupling] table): their concentration sets the stratification"
+                .into(),
+        );
     }
 }
 
@@ -827,10 +849,21 @@ pub fn fluid_parameters(case: &Case) -> FluidParameters {
             smagorinsky: fluid.smagorinsky_constant,
             vreman: fluid.vreman_constant,
             von_karman: fluid.von_karman_constant,
+            stratification: stratification(case),
         },
         solver: fluid.pressure_solver,
         pressure_tolerance: fluid.pressure_tolerance,
     }
+}
+
+/// The stratification of a case's grains, when `fluid.stratification_damping` is on (a
+/// validated case has grains then).
+fn stratification(case: &Case) -> Option<Stratification> {
+    let particles = case.particles.as_ref()?;
+    case.fluid.stratification_damping.then(|| Stratification {
+        density_excess: particles.density / case.fluid.density - 1.0,
+        gravity: crate::forcing::GRAVITY,
+    })
 }
 
 /// The body force of a validated case (reads a forcing table from `directory`).

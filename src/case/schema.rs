@@ -160,6 +160,9 @@ pub struct Fluid {
     /// `fluid.von_karman_constant` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "von_karman_constant")]
     pub von_karman_constant: f64,
+    /// `fluid.stratification_damping` (unit, default, range and meaning: `case::keys::KEYS`).
+    #[serde(default)]
+    pub stratification_damping: bool,
     /// `fluid.initial_velocity` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "rest")]
     pub initial_velocity: InitialVelocity,
@@ -214,6 +217,7 @@ impl Default for Fluid {
             smagorinsky_constant: smagorinsky_constant(),
             vreman_constant: vreman_constant(),
             von_karman_constant: von_karman_constant(),
+            stratification_damping: false,
             initial_velocity: rest(),
             porosity: clear_fluid(),
             pressure_solver: auto_solver(),

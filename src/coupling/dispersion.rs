@@ -35,7 +35,8 @@
 //! is dropped where `sigma` is below `SMALLEST_SIGMA`.
 //!
 //! With the mixing-length closure, nu_t is that of the plane-averaged flow,
-//! `nu_t = l^2 |dU/dz|` with the closure's `l(z)` of the plane-averaged porosity: the cells'
+//! `nu_t = l^2 |dU/dz|` with the closure's `l(z)` of the plane-averaged porosity (and its
+//! stratification damping, where `fluid.stratification_damping` is on): the cells'
 //! own eddy viscosities also carry the grains' wakes (gradients across a cell), which are no
 //! Reynolds stress of the mean flow. The draws are a hash of the particle seed, the grain's id
 //! and its count of draws, so runs are reproducible and independent of the thread count and
@@ -119,14 +120,24 @@ impl EddyProfile {
         let u = whole_profile(&fluid.velocity[0]);
         let nu_t = match fluid.parameters.turbulence {
             Turbulence::MixingLength => {
-                let kappa = fluid.parameters.turbulence_constants.von_karman;
+                let constants = &fluid.parameters.turbulence_constants;
                 let porosity = whole_profile(&fluid.porosity);
-                let lengths = column_mixing_lengths(&porosity, grid.h[2], kappa);
-                let shear = shear_profile(&u, grid.h[2]);
+                let lengths = column_mixing_lengths(&porosity, grid.h[2], constants.von_karman);
+                let shear: Vec<f64> = shear_profile(&u, grid.h[2])
+                    .iter()
+                    .map(|s| s.abs())
+                    .collect();
+                let damping = match &constants.stratification {
+                    Some(stratification) => {
+                        stratification.column_damping(&porosity, &shear, grid.h[2])
+                    }
+                    None => vec![1.0; shear.len()],
+                };
                 lengths
                     .iter()
                     .zip(&shear)
-                    .map(|(l, s)| l * l * s.abs())
+                    .zip(&damping)
+                    .map(|((l, s), factor)| l * l * s * factor)
                     .collect()
             }
             _ => whole_profile(&fluid.eddy_viscosity),

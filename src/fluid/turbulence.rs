@@ -50,6 +50,9 @@ pub struct TurbulenceConstants {
     pub vreman: f64,
     /// Von Karman constant kappa (-) of the mixing length; 0.41.
     pub von_karman: f64,
+    /// Damping of the mixing length by the stratification of suspended grains
+    /// (`fluid.stratification_damping`); `None`: off (the default).
+    pub stratification: Option<Stratification>,
 }
 
 impl TurbulenceConstants {
@@ -58,7 +61,66 @@ impl TurbulenceConstants {
         smagorinsky: 0.17,
         vreman: 0.07,
         von_karman: 0.41,
+        stratification: None,
     };
+}
+
+/// Stable stratification by suspended grains, which damps the mixing (Munk & Anderson 1948,
+/// J. Mar. Res. 7:276, the damping function of the 1DV sediment-transport models):
+///
+/// ```text
+/// N^2 = -(s - 1) g (dc/dz) / (1 + (s - 1) c)      buoyancy frequency of the mixture (1/s^2)
+/// Ri  = N^2 / (dU/dz)^2                            gradient Richardson number
+/// nu_t -> nu_t (1 + 10 Ri)^(-1/2)                  for Ri > 0; unchanged where Ri <= 0
+/// ```
+///
+/// with c = 1 - eps the solid fraction and s the grain-to-fluid density ratio. In a sheet the
+/// shear is large and Ri small (0.01-0.03 at an E2 crest, a factor of about 0.9); over
+/// suspended grains it reaches 1-3 and the factor 0.2-0.3.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stratification {
+    /// s - 1 (-): grain density over fluid density, minus one.
+    pub density_excess: f64,
+    /// Gravity g (m/s^2).
+    pub gravity: f64,
+}
+
+impl Stratification {
+    /// Ri at solid fraction `c` (-) with gradient `dc_dz` (1/m) and shear rate `shear` (1/s):
+    /// 0 without a gradient, infinite for a stable gradient without shear.
+    pub fn richardson(&self, c: f64, dc_dz: f64, shear: f64) -> f64 {
+        let excess = self.density_excess;
+        let buoyancy = -excess * self.gravity * dc_dz / (1.0 + excess * c);
+        if buoyancy == 0.0 {
+            0.0
+        } else {
+            buoyancy / (shear * shear)
+        }
+    }
+
+    /// The factor (1 + 10 Ri)^(-1/2) on the eddy viscosity, 1 where Ri <= 0.
+    pub fn damping(&self, c: f64, dc_dz: f64, shear: f64) -> f64 {
+        let richardson = self.richardson(c, dc_dz, shear);
+        if richardson > 0.0 {
+            (1.0 + 10.0 * richardson).powf(-0.5)
+        } else {
+            1.0
+        }
+    }
+
+    /// The factors of a column of cells `dz` (m) high with porosities `porosity` and shear
+    /// rates `shear` (1/s), bottom first: dc/dz by central differences, one-sided at the ends.
+    pub fn column_damping(&self, porosity: &[f64], shear: &[f64], dz: f64) -> Vec<f64> {
+        let cells = porosity.len();
+        (0..cells)
+            .map(|k| {
+                let (below, above) = (k.saturating_sub(1), (k + 1).min(cells - 1));
+                let span = (above - below).max(1) as f64 * dz;
+                let dc_dz = (porosity[below] - porosity[above]) / span;
+                self.damping(1.0 - porosity[k], dc_dz, shear[k])
+            })
+            .collect()
+    }
 }
 
 /// Solid fraction `c_max` of a packed bed, at which the mixing length stops growing (random
@@ -160,7 +222,7 @@ pub fn update_eddy_viscosity(
             }
         });
     if model == Turbulence::MixingLength {
-        apply_mixing_length(grid, constants.von_karman, porosity, nu_t);
+        apply_mixing_length(grid, constants, porosity, nu_t);
     }
 }
 
@@ -190,15 +252,28 @@ pub fn column_mixing_lengths(porosity: &[f64], dz: f64, kappa: f64) -> Vec<f64> 
         .collect()
 }
 
-/// Multiply `|S|` in `nu_t` by `l^2`, `l = kappa zeta sqrt(1 - zeta / h)`, column by column.
-fn apply_mixing_length(grid: &Grid, kappa: f64, porosity: &[f64], nu_t: &mut [f64]) {
+/// Multiply `|S|` in `nu_t` by `l^2`, `l = kappa zeta sqrt(1 - zeta / h)`, column by column,
+/// and by the stratification damping where it is on.
+fn apply_mixing_length(
+    grid: &Grid,
+    constants: &TurbulenceConstants,
+    porosity: &[f64],
+    nu_t: &mut [f64],
+) {
     for j in 1..=grid.n[1] {
         for i in 1..=grid.n[0] {
             let column: Vec<usize> = (1..=grid.n[2]).map(|k| grid.idx(i, j, k)).collect();
             let eps: Vec<f64> = column.iter().map(|&n| porosity[n]).collect();
-            let lengths = column_mixing_lengths(&eps, grid.h[2], kappa);
-            for (n, length) in column.into_iter().zip(lengths) {
-                nu_t[n] *= length * length;
+            let lengths = column_mixing_lengths(&eps, grid.h[2], constants.von_karman);
+            let damping = match &constants.stratification {
+                Some(stratification) => {
+                    let shear: Vec<f64> = column.iter().map(|&n| nu_t[n]).collect();
+                    stratification.column_damping(&eps, &shear, grid.h[2])
+                }
+                None => vec![1.0; column.len()],
+            };
+            for ((n, length), factor) in column.into_iter().zip(lengths).zip(damping) {
+                nu_t[n] *= length * length * factor;
             }
         }
     }
@@ -299,6 +374,96 @@ mod tests {
                 (value - expected).abs() < 1e-12 * shear * dz * dz,
                 "layer {k}: {value} vs {expected}"
             );
+        }
+    }
+
+    /// Quartz in water, s - 1 = 1.65: at c = 0.1, dc/dz = -100 1/m and dU/dz = 20 1/s,
+    /// N^2 = 1.65 * 9.81 * 100 / 1.165 = 1389.4 1/s^2, Ri = 3.4735, factor (1 + 34.735)^-1/2 =
+    /// 0.16728.
+    #[test]
+    fn stratification_damping_follows_munk_and_anderson() {
+        let quartz = Stratification {
+            density_excess: 1.65,
+            gravity: 9.81,
+        };
+        let richardson = quartz.richardson(0.1, -100.0, 20.0);
+        assert!((richardson - 1.65 * 9.81 * 100.0 / 1.165 / 400.0).abs() < 1e-12);
+        assert!((richardson - 3.4735).abs() < 1e-4, "{richardson}");
+        let factor = quartz.damping(0.1, -100.0, 20.0);
+        assert!((factor - (1.0 + 10.0 * richardson).powf(-0.5)).abs() < 1e-15);
+        assert!((factor - 0.16728).abs() < 1e-5, "{factor}");
+        // Dense over light (c growing upward) and a uniform suspension are not damped.
+        assert_eq!(quartz.damping(0.1, 100.0, 20.0), 1.0);
+        assert_eq!(quartz.damping(0.1, 0.0, 0.0), 1.0);
+        assert_eq!(quartz.richardson(0.1, 0.0, 0.0), 0.0);
+        // A stable gradient without shear kills the mixing.
+        assert_eq!(quartz.damping(0.1, -100.0, 0.0), 0.0);
+    }
+
+    /// Pure shear over a suspension whose solid fraction falls linearly from 0.3 to 0 over
+    /// the lower half of the column: with the damping on, each cell's eddy viscosity is the
+    /// undamped one times (1 + 10 Ri)^-1/2 of its own c and dc/dz (central differences), and
+    /// above the suspension it is unchanged.
+    #[test]
+    fn a_suspension_damps_the_mixing_length_cell_by_cell() {
+        let shear = 2.0;
+        let (grid, velocity) = pure_shear(shear);
+        let half = 0.5 * grid.size[2];
+        let solid = |z: f64| 0.3 * (1.0 - z / half).max(0.0);
+        let mut eps = vec![1.0; grid.len()];
+        for (n, value) in eps.iter_mut().enumerate() {
+            *value = 1.0 - solid(grid.z_centre(n / grid.plane_len()));
+        }
+        let plain = TurbulenceConstants::STANDARD;
+        let stratification = Stratification {
+            density_excess: 1.65,
+            gravity: 9.81,
+        };
+        let damped = TurbulenceConstants {
+            stratification: Some(stratification),
+            ..plain
+        };
+        let mut nu_plain = vec![0.0; grid.len()];
+        let mut nu_damped = vec![0.0; grid.len()];
+        update_eddy_viscosity(
+            &grid,
+            (Turbulence::MixingLength, &plain),
+            &velocity,
+            &eps,
+            &mut nu_plain,
+        );
+        update_eddy_viscosity(
+            &grid,
+            (Turbulence::MixingLength, &damped),
+            &velocity,
+            &eps,
+            &mut nu_damped,
+        );
+        let dz = grid.h[2];
+        for k in 1..=grid.n[2] {
+            let n = grid.idx(2, 3, k);
+            let (below, above) = ((k - 1).max(1), (k + 1).min(grid.n[2]));
+            let c = |k: usize| solid(grid.z_centre(k));
+            let dc_dz = (c(above) - c(below)) / ((above - below) as f64 * dz);
+            let richardson = 1.65 * 9.81 * (-dc_dz) / (1.0 + 1.65 * c(k)) / (shear * shear);
+            let expected = if richardson > 0.0 {
+                nu_plain[n] / (1.0 + 10.0 * richardson).sqrt()
+            } else {
+                nu_plain[n]
+            };
+            assert!(
+                (nu_damped[n] - expected).abs() <= 1e-12 * nu_plain[n].abs().max(1e-30),
+                "layer {k}: {} vs {expected}",
+                nu_damped[n]
+            );
+            if grid.z_centre(k) > half + dz {
+                assert_eq!(nu_damped[n], nu_plain[n], "layer {k} above the suspension");
+            } else if k < grid.n[2] / 2 {
+                assert!(
+                    nu_damped[n] < 0.5 * nu_plain[n],
+                    "layer {k} in the suspension"
+                );
+            }
         }
     }
 
