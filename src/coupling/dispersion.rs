@@ -47,7 +47,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::fluid::FluidModel;
-use crate::fluid::turbulence::{Turbulence, column_mixing_lengths};
+use crate::fluid::turbulence::{Turbulence, column_eddy_viscosities};
 use crate::parallel::{Communicator, SingleProcess};
 use crate::particles::{FluidLoad, Particles};
 
@@ -120,25 +120,13 @@ impl EddyProfile {
         let u = whole_profile(&fluid.velocity[0]);
         let nu_t = match fluid.parameters.turbulence {
             Turbulence::MixingLength => {
-                let constants = &fluid.parameters.turbulence_constants;
                 let porosity = whole_profile(&fluid.porosity);
-                let lengths = column_mixing_lengths(&porosity, grid.h[2], constants.von_karman);
                 let shear: Vec<f64> = shear_profile(&u, grid.h[2])
                     .iter()
                     .map(|s| s.abs())
                     .collect();
-                let damping = match &constants.stratification {
-                    Some(stratification) => {
-                        stratification.column_damping(&porosity, &shear, grid.h[2])
-                    }
-                    None => vec![1.0; shear.len()],
-                };
-                lengths
-                    .iter()
-                    .zip(&shear)
-                    .zip(&damping)
-                    .map(|((l, s), factor)| l * l * s * factor)
-                    .collect()
+                let constants = &fluid.parameters.turbulence_constants;
+                column_eddy_viscosities(&porosity, &shear, grid.h[2], constants)
             }
             _ => whole_profile(&fluid.eddy_viscosity),
         };

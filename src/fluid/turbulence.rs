@@ -252,8 +252,28 @@ pub fn column_mixing_lengths(porosity: &[f64], dz: f64, kappa: f64) -> Vec<f64> 
         .collect()
 }
 
-/// Multiply `|S|` in `nu_t` by `l^2`, `l = kappa zeta sqrt(1 - zeta / h)`, column by column,
-/// and by the stratification damping where it is on.
+/// Eddy viscosities `l^2 |S|` (m^2/s) of a column of cells `dz` (m) high with porosities
+/// `porosity` and shear rates `shear` = |S| (1/s), bottom first, times the stratification
+/// damping where `constants` has it on.
+pub fn column_eddy_viscosities(
+    porosity: &[f64],
+    shear: &[f64],
+    dz: f64,
+    constants: &TurbulenceConstants,
+) -> Vec<f64> {
+    let lengths = column_mixing_lengths(porosity, dz, constants.von_karman);
+    let damping = constants
+        .stratification
+        .map(|stratification| stratification.column_damping(porosity, shear, dz));
+    lengths
+        .iter()
+        .zip(shear)
+        .enumerate()
+        .map(|(k, (l, s))| l * l * s * damping.as_ref().map_or(1.0, |factors| factors[k]))
+        .collect()
+}
+
+/// Turn `|S|` in `nu_t` into the mixing length's eddy viscosity, column by column.
 fn apply_mixing_length(
     grid: &Grid,
     constants: &TurbulenceConstants,
@@ -264,16 +284,10 @@ fn apply_mixing_length(
         for i in 1..=grid.n[0] {
             let column: Vec<usize> = (1..=grid.n[2]).map(|k| grid.idx(i, j, k)).collect();
             let eps: Vec<f64> = column.iter().map(|&n| porosity[n]).collect();
-            let lengths = column_mixing_lengths(&eps, grid.h[2], constants.von_karman);
-            let damping = match &constants.stratification {
-                Some(stratification) => {
-                    let shear: Vec<f64> = column.iter().map(|&n| nu_t[n]).collect();
-                    stratification.column_damping(&eps, &shear, grid.h[2])
-                }
-                None => vec![1.0; column.len()],
-            };
-            for ((n, length), factor) in column.into_iter().zip(lengths).zip(damping) {
-                nu_t[n] *= length * length * factor;
+            let shear: Vec<f64> = column.iter().map(|&n| nu_t[n]).collect();
+            let values = column_eddy_viscosities(&eps, &shear, grid.h[2], constants);
+            for (n, value) in column.into_iter().zip(values) {
+                nu_t[n] = value;
             }
         }
     }

@@ -14,6 +14,7 @@ use super::profiles::{self, FineProfiles};
 use super::recipe::{Drive, PERIODS};
 use super::{Check, Kind, MovingReference, ProfileReference, ValidationCase};
 use crate::diagnostics::sediment::{self, GrainProfiles};
+use crate::fluid::turbulence::{TurbulenceConstants, column_eddy_viscosities};
 use crate::output::plot::{LinePlot, Series};
 use crate::output::write_atomic;
 
@@ -598,7 +599,8 @@ fn stress_figure(
     let measured_stress = table.numbers(stress_column)?;
     let (z, u) = run.mean_profile("u", window)?;
     let (_, c) = run.mean_profile("c", window)?;
-    let model_stress = closure_reynolds_stress(&z, &u, &c, fluid.von_karman_constant);
+    let constants = crate::case::fluid_parameters(&run.case).turbulence_constants;
+    let model_stress = closure_reynolds_stress(&z, &u, &c, &constants);
     evaluation.notes.push(format!(
         "Reynolds shear stress: largest {:.2e} m^2/s^2 (model, the mixing length's l^2 (dU/dz)^2 of the mean flow), {:.2e} m^2/s^2 (measured)",
         metrics::largest(&model_stress),
@@ -623,24 +625,33 @@ fn stress_figure(
     )
 }
 
-/// The mixing length's Reynolds shear stress `l^2 |dU/dz| dU/dz` (m^2/s^2) of a mean profile
-/// `u(z)` (m/s) on cell centres `z` (m, a uniform column from a wall at z = 0) with the solid
-/// fraction `c(z)`: `l` as the closure forms it (`column_mixing_lengths`, with von Karman
-/// constant `kappa`), `dU/dz` by central differences (one-sided at the ends).
-fn closure_reynolds_stress(z: &[f64], u: &[f64], c: &[f64], kappa: f64) -> Vec<f64> {
+/// The mixing length's Reynolds shear stress `nu_t dU/dz` (m^2/s^2) of a mean profile `u(z)`
+/// (m/s) on cell centres `z` (m, a uniform column from a wall at z = 0) with the solid
+/// fraction `c(z)`: `nu_t` as the closure forms it (`column_eddy_viscosities`, with the
+/// run's `constants`), `dU/dz` by central differences (one-sided at the ends).
+fn closure_reynolds_stress(
+    z: &[f64],
+    u: &[f64],
+    c: &[f64],
+    constants: &TurbulenceConstants,
+) -> Vec<f64> {
     if z.len() < 2 {
         return vec![0.0; z.len()];
     }
     let dz = z[1] - z[0];
     let porosity: Vec<f64> = c.iter().map(|c| 1.0 - c).collect();
-    let lengths = crate::fluid::turbulence::column_mixing_lengths(&porosity, dz, kappa);
     let last = z.len() - 1;
-    (0..z.len())
+    let shear: Vec<f64> = (0..z.len())
         .map(|k| {
             let (below, above) = (k.saturating_sub(1), (k + 1).min(last));
-            let shear = (u[above] - u[below]) / (z[above] - z[below]);
-            lengths[k] * lengths[k] * shear.abs() * shear
+            (u[above] - u[below]) / (z[above] - z[below])
         })
+        .collect();
+    let rates: Vec<f64> = shear.iter().map(|s| s.abs()).collect();
+    column_eddy_viscosities(&porosity, &rates, dz, constants)
+        .iter()
+        .zip(&shear)
+        .map(|(nu_t, shear)| nu_t * shear)
         .collect()
 }
 
@@ -995,14 +1006,15 @@ mod tests {
     /// the square), and the sign follows the shear.
     #[test]
     fn the_closure_stress_of_a_log_profile_is_the_open_channel_stress() {
-        let (kappa, friction_velocity, depth, cells) = (0.41, 0.05, 0.1, 200);
+        let constants = TurbulenceConstants::STANDARD;
+        let (kappa, friction_velocity, depth, cells) = (constants.von_karman, 0.05, 0.1, 200);
         let dz = depth / cells as f64;
         let z: Vec<f64> = (0..cells).map(|k| (k as f64 + 0.5) * dz).collect();
         let u: Vec<f64> = z
             .iter()
             .map(|z| friction_velocity / kappa * (z / 1e-5).ln())
             .collect();
-        let stress = closure_reynolds_stress(&z, &u, &vec![0.0; cells], kappa);
+        let stress = closure_reynolds_stress(&z, &u, &vec![0.0; cells], &constants);
         for k in 10..cells - 1 {
             let expected = friction_velocity.powi(2) * (1.0 - z[k] / depth);
             let error = (stress[k] - expected).abs() / friction_velocity.powi(2);
@@ -1014,7 +1026,7 @@ mod tests {
             );
         }
         let reversed: Vec<f64> = u.iter().map(|u| -u).collect();
-        let negative = closure_reynolds_stress(&z, &reversed, &vec![0.0; cells], kappa);
+        let negative = closure_reynolds_stress(&z, &reversed, &vec![0.0; cells], &constants);
         assert_eq!(negative[50], -stress[50]);
     }
 
