@@ -3,8 +3,11 @@
 //! the bed floats: the floor carries (almost) none of its weight, and the dynamic-pressure drop
 //! across the bed carries its buoyant weight, `dp = (rho_s - rho) g (1 - eps) H = W' / A`.
 //!
-//! The lower pressure tap is the first cell centre (z = h/2), the upper one the top face
-//! (p' = 0); the floor's contact load (a few per cent: grains touching the plate) is subtracted.
+//! The lower pressure tap is the floor, its pressure extrapolated from the first two cell
+//! centres (`1.5 p_1 - 0.5 p_2`): the first vertical-velocity face above the floor stands for
+//! the mixture from the floor up (its own control volume and the floor face's half-cell,
+//! `coupling::face_cells`) with one pressure gradient. The upper tap is the top face (p' = 0).
+//! The floor's contact load (a few per cent: grains touching the plate) is subtracted.
 
 mod common;
 
@@ -82,7 +85,8 @@ fn a_fluidised_bed_carries_its_buoyant_weight() {
         let time = start + (0.6 - start) * (sample + 1) as f64 / samples as f64;
         common::advance_to(&mut simulation, time);
         let nz = simulation.model.fluid.grid.n[2];
-        drop += (plane_pressure(&simulation, 1) + plane_pressure(&simulation, nz)) / samples as f64;
+        let floor = 1.5 * plane_pressure(&simulation, 1) - 0.5 * plane_pressure(&simulation, 2);
+        drop += (floor + plane_pressure(&simulation, nz)) / samples as f64;
         floor_load +=
             simulation.model.dem.as_ref().unwrap().statistics.wall_force[2] / samples as f64;
     }

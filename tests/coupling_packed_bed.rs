@@ -130,3 +130,41 @@ fn pressure_drop_matches_each_drag_law_and_ergun() {
         }
     }
 }
+
+/// The porosity of the faces next to a wall is that of the packing beside them. The lattice
+/// fills the box from floor to lid, two lattice layers per cell, so with the trilinear kernel
+/// every cell and every solved face holds exactly the lattice's solid fraction (0.601). The
+/// first face inside a wall also takes the wall face's share, the grains of half a cell more:
+/// counted over one cell it would hold 1.5 times the solid fraction, 0.90, and be clamped at
+/// `min_porosity`; over its 1.5 cells (`coupling::face_cells`) it holds the packing's.
+#[test]
+fn the_faces_next_to_a_wall_hold_the_porosity_of_the_packing() {
+    let spacing = 0.955 * D;
+    let counts = [8, 4, 8];
+    let file = lattice_file("wall-faces", spacing, counts);
+    let size = counts.map(|c| c as f64 * spacing);
+    let mut simulation = TestCase::periodic_box(size, [4, 2, 4], "free_slip", "no_slip")
+        .fluid(RHO, MU)
+        .grains_from(&file, D)
+        .set("coupling.kernel_width", 0.0)
+        .set("coupling.min_porosity", 0.1)
+        .time(2e-4, 2e-4)
+        .simulation();
+    common::advance_to(&mut simulation, 2e-4);
+    let exact = 1.0 - std::f64::consts::PI / 6.0 / 0.955_f64.powi(3);
+    let model = &simulation.model.fluid;
+    let grid = &model.grid;
+    for k in 0..=grid.n[2] {
+        for j in 1..=grid.n[1] {
+            for i in 1..=grid.n[0] {
+                let face = model.porosity_face[2][grid.idx(i, j, k)];
+                // The floor's and the lid's faces carry clear water.
+                let expected = if k == 0 || k == grid.n[2] { 1.0 } else { exact };
+                assert!(
+                    (face - expected).abs() < 1e-9,
+                    "z-face {k}: porosity {face}, expected {expected}"
+                );
+            }
+        }
+    }
+}

@@ -11,7 +11,9 @@
 //! mirrored back into the domain (a grain touching the floor keeps all its volume in the first
 //! cells, docs/theory.md §7). The velocity on a wall face is prescribed, not solved for, so what
 //! would land on a wall face goes to the first face inside instead: every grain's reaction
-//! reaches the fluid, and the grain volume on the solved faces is the grains' volume. On a
+//! reaches the fluid, and the grain volume on the solved faces is the grains' volume. That first
+//! face then stands for its own control volume and the wall face's half-cell: the coupling
+//! divides what lands there by 1.5 cells, not one (`face_cells` in `coupling`). On a
 //! rank's slab of the fluid (`fluid::slab`) the faces between slabs are open: the nodes beyond
 //! them are the ghost layer, whose share the coupling hands to the neighbouring rank.
 

@@ -33,6 +33,14 @@
 //! pair cancels exactly too, because the fluid's face porosity is built with the very weights that
 //! interpolate `grad p'` to the grains (as long as no cell is clamped at `min_porosity`).
 //!
+//! The first face inside a wall also takes the share of the wall's own face (see [`kernel`]), so
+//! it stands for 1.5 cells: its own control volume and the wall face's half-cell. Its porosity,
+//! drag coefficient and exchange source are per that volume ([`face_cells`]); the fluid on it
+//! feels the per-volume force over one cell, and the wall takes the half-cell's part. Counted
+//! over one cell, a packing of solid fraction 0.6 on the floor gave that face 0.9, clamped at
+//! `min_porosity`, beside cells at 0.4: the fluid's displacement flow through it came out 1.6
+//! times too fast, and session 9's E2 run, whose first face sat at the clamp, blew up there.
+//!
 //! In one-way mode the fluid keeps eps = 1 and feels nothing; the grains see the kernel porosity.
 
 pub mod dispersion;
@@ -326,7 +334,10 @@ impl Coupling {
             ranks.fill(grid, &mut eps, FieldKind::Scalar);
             eps
         };
-        let [cells, x, y, z] = self.solid_fractions(grid, dem, slabs.as_ref(), comm);
+        let [cells, mut x, mut y, mut z] = self.solid_fractions(grid, dem, slabs.as_ref(), comm);
+        for (axis, face) in [&mut x, &mut y, &mut z].into_iter().enumerate() {
+            per_face_volume(grid, axis, face);
+        }
         let clamped = compact(grid, |n| cells[n])
             .iter()
             .filter(|phi| 1.0 - **phi < min)
@@ -451,6 +462,8 @@ impl Coupling {
             for (source, owed) in exchange.source[axis].iter_mut().zip(&self.owed[axis]) {
                 *source += *owed / (cell_volume * dt);
             }
+            per_face_volume(grid, axis, &mut exchange.coefficient[axis]);
+            per_face_volume(grid, axis, &mut exchange.source[axis]);
         }
         exchange
     }
@@ -567,9 +580,10 @@ impl Coupling {
         let Some(exchange) = &fluid.exchange else {
             return;
         };
-        for (owed, applied) in self.owed.iter_mut().zip(&exchange.applied) {
-            for (owed, applied) in owed.iter_mut().zip(applied) {
-                *owed -= dt * cell_volume * applied;
+        for (axis, (owed, applied)) in self.owed.iter_mut().zip(&exchange.applied).enumerate() {
+            // The force density on a face next to a wall acts over its 1.5 cells.
+            for (n, (owed, applied)) in owed.iter_mut().zip(applied).enumerate() {
+                *owed -= dt * cell_volume * face_cells(grid, axis, n) * applied;
             }
         }
         self.update_stencils();
@@ -634,6 +648,33 @@ fn sum_deposits(
             slabs.fold_halos(grid, &mut fields, comm);
         }
         None => fields.iter_mut().for_each(|field| comm.sum(field)),
+    }
+}
+
+/// The control volume, in cells, of the face `n` (padded index) normal to `axis`: 1, and half a
+/// cell more for each wall whose face's share it takes (the first face inside a wall; both
+/// walls' shares when the axis has two cells between walls).
+pub fn face_cells(grid: &Grid, axis: usize, n: usize) -> f64 {
+    let cells = grid.n[axis];
+    let layer = (n / grid.stride[axis]) % (cells + 2);
+    let mut volume = 1.0;
+    if cells >= 2 && layer == 1 && grid.faces[2 * axis].is_wall() {
+        volume += 0.5;
+    }
+    if cells >= 2 && layer == cells - 1 && grid.faces[2 * axis + 1].is_wall() {
+        volume += 0.5;
+    }
+    volume
+}
+
+/// Turn what the grains deposited on the faces normal to `axis` (per cell volume) into a
+/// density over each face's control volume ([`face_cells`]).
+fn per_face_volume(grid: &Grid, axis: usize, face: &mut [f64]) {
+    if !(grid.faces[2 * axis].is_wall() || grid.faces[2 * axis + 1].is_wall()) {
+        return;
+    }
+    for (n, value) in face.iter_mut().enumerate() {
+        *value /= face_cells(grid, axis, n);
     }
 }
 
