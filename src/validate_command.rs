@@ -5,7 +5,9 @@
 //! read from the data directory and writes `validation.md`, `validation.json` and the overlay
 //! figures. `--report` only compares (a finished or interrupted run); `--restart` continues a
 //! run from its checkpoint first. `--all` does every case of the set into DIR/NAME/ and writes
-//! `RESULTS.md`, `summary.json` and `figures/` into `--results` (default DIR).
+//! `RESULTS.md`, `summary.json`, `variants.json` and `figures/` into `--results` (default DIR).
+//! `--all --report` carries over from the summary already in `--results` the cases whose runs
+//! are not in DIR, marked as such, so that a subset run again updates its rows alone.
 
 use std::path::{Path, PathBuf};
 
@@ -163,6 +165,12 @@ fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), Strin
         .out
         .clone()
         .unwrap_or_else(|| Path::new("runs").join("validation"));
+    let results = request.results.clone().unwrap_or_else(|| root.clone());
+    let (previous, previous_variants) = if request.report_only {
+        validation::summary::previous(&results)?
+    } else {
+        (Vec::new(), Vec::new())
+    };
     let mut evaluations = Vec::new();
     let mut variants = Vec::new();
     let mut failures = Vec::new();
@@ -170,7 +178,23 @@ fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), Strin
         let (case, quick) = run_to_report(case, &root, request);
         let directory = root.join(directory_name(&case, quick));
         if request.report_only && !directory.join("series.csv").is_file() {
-            failures.push((case.name.clone(), "not run yet".to_string()));
+            // The run is not here: keep what the summary said of it before, if anything.
+            let names = [directory_name(&case, false), directory_name(&case, true)];
+            match previous.iter().find(|e| names.contains(&e.name)) {
+                Some(earlier) => {
+                    println!("{}: carried over from {}", earlier.name, results.display());
+                    let mut earlier = earlier.clone();
+                    earlier.carried = true;
+                    variants.extend(
+                        previous_variants
+                            .iter()
+                            .filter(|(run, _)| *run == earlier.name)
+                            .cloned(),
+                    );
+                    evaluations.push((earlier, results.clone()));
+                }
+                None => failures.push((case.name.clone(), "not run yet".to_string())),
+            }
             continue;
         }
         match run_and_evaluate(&case, &directory, data, request, run) {
@@ -191,7 +215,6 @@ fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), Strin
             }
         }
     }
-    let results = request.results.clone().unwrap_or(root);
     validation::summary::write_summary(&evaluations, &variants, &failures, &results)?;
     println!("summary: {}", results.join("RESULTS.md").display());
     Ok(())

@@ -117,3 +117,81 @@ fn variants_are_made_one_case_at_a_time_on_a_plan_of_whole_cells() {
     );
     assert!(!directory.join("maurin_2016.toml").exists());
 }
+
+/// One synthetic evaluation as `summary.json` holds it: d_c of I1 on the quick plan.
+fn stored_evaluation(name: &str, model: f64, figures: &[&str]) -> serde_json::Value {
+    serde_json::json!({
+        "name": name, "title": "I1 on the quick plan", "reference": "Dohmen-Janssen et al. 2001",
+        "conditions": ["T = 7.2 s"],
+        "checks": [{
+            "key": "erosion_depth", "what": "erosion depth d_c", "unit": "mm",
+            "measured": 2.0, "model": model, "relative_error": (model - 2.0) / 2.0,
+            "tolerance": "within 30 % or 0.5 mm", "pass": true
+        }],
+        "notes": ["a note"], "grains": 1234, "simulated_seconds": 28.8,
+        "wall_seconds": null, "machine": "a machine", "program": "sheetflow 0.1.0 (abc)",
+        "figures": figures, "complete": true
+    })
+}
+
+/// `validate --all --report` keeps the rows of an earlier summary whose runs are not in the run
+/// directory (a machine rebuilt between sessions loses them): the evaluation, its figure copy
+/// and its variants come back as they were, marked as carried over, and the cases with neither
+/// a run nor an earlier row stay "not run yet". A second report gives the same table.
+#[test]
+fn a_report_carries_over_the_rows_whose_runs_are_gone() {
+    let runs = common::scratch("validation", "carry_runs");
+    let results = common::scratch("validation", "carry_results");
+    let summary = serde_json::json!([stored_evaluation(
+        "i1_quick",
+        2.2,
+        &["plots/validation_erosion.png"]
+    )]);
+    let variant = serde_json::json!({
+        "label": "plan_16x4", "evaluation": stored_evaluation("i1_quick", 2.5, &[]),
+        "changes": ["domain.size: a -> b"], "normal_stiffness": [50.0, 50.0]
+    });
+    let variants = serde_json::json!([["i1_quick", variant]]);
+    std::fs::write(results.join("summary.json"), summary.to_string()).unwrap();
+    std::fs::write(results.join("variants.json"), variants.to_string()).unwrap();
+    std::fs::create_dir_all(results.join("figures")).unwrap();
+    let figure = results.join("figures/i1_quick_validation_erosion.png");
+    std::fs::write(&figure, b"the figure of the earlier run").unwrap();
+    let report = || {
+        let output = common::sheetflow(&[
+            "validate",
+            "--all",
+            "--report",
+            "--out",
+            runs.to_str().unwrap(),
+            "--results",
+            results.to_str().unwrap(),
+        ]);
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        std::fs::read_to_string(results.join("RESULTS.md")).unwrap()
+    };
+    let first = report();
+    assert!(
+        first.contains("| i1_quick | erosion_depth (mm) | 2.000 | 2.200 | +10 % |"),
+        "{first}"
+    );
+    assert!(first.contains("i1_quick: a machine; sheetflow 0.1.0 (abc) (carried over"));
+    assert!(first.contains("| i1_quick | plan_16x4 | domain.size: a -> b |"));
+    assert!(first.contains("![figures/i1_quick_validation_erosion.png]"));
+    assert!(first.contains("| e2 | not run yet |"), "{first}");
+    assert_eq!(
+        std::fs::read(&figure).unwrap(),
+        b"the figure of the earlier run"
+    );
+    let stored: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(results.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(stored.as_array().unwrap().len(), 1);
+    assert_eq!(stored[0]["carried"], true);
+    assert!(stored[0]["wall_seconds"].is_null());
+    assert_eq!(report(), first);
+}

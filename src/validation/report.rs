@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use super::data::{self, Table};
 use super::metrics::{self, PeriodLevels};
@@ -22,21 +22,24 @@ use crate::output::write_atomic;
 pub const PROFILE_SLAB_GRAINS: f64 = 0.25;
 
 /// One judged check.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct CheckResult {
     pub key: String,
     pub what: String,
     pub unit: String,
+    #[serde(deserialize_with = "number")]
     pub measured: f64,
+    #[serde(deserialize_with = "number")]
     pub model: f64,
     /// (model - measured) / |measured|; NaN for a measured 0.
+    #[serde(deserialize_with = "number")]
     pub relative_error: f64,
     pub tolerance: String,
     pub pass: bool,
 }
 
 /// A run set beside its measurements.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Evaluation {
     pub name: String,
     pub title: String,
@@ -46,7 +49,9 @@ pub struct Evaluation {
     /// Further numbers and findings, one per line.
     pub notes: Vec<String>,
     pub grains: usize,
+    #[serde(deserialize_with = "number")]
     pub simulated_seconds: f64,
+    #[serde(deserialize_with = "number")]
     pub wall_seconds: f64,
     pub machine: String,
     pub program: String,
@@ -54,6 +59,15 @@ pub struct Evaluation {
     pub figures: Vec<String>,
     /// Whether the run reached its end time.
     pub complete: bool,
+    /// Whether this evaluation was carried over from an earlier `summary.json` because its run
+    /// directory was not at hand (`validate --all --report`).
+    #[serde(default)]
+    pub carried: bool,
+}
+
+/// A number of a JSON file, where `null` stands for NaN (as serde_json writes NaN).
+fn number<'de, D: Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(deserializer)?.unwrap_or(f64::NAN))
 }
 
 impl Evaluation {
@@ -265,6 +279,7 @@ pub fn evaluate(case: &ValidationCase, run: &Path, data: &Path) -> Result<Evalua
         program: run_program(run),
         figures: Vec::new(),
         complete: outputs.end() >= case.column.end_time() * (1.0 - 1e-9),
+        carried: false,
     };
     if !evaluation.complete {
         evaluation.notes.push(format!(

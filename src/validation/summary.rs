@@ -1,5 +1,5 @@
 //! The written reports: `validation.md` and `validation.json` of one case, and `RESULTS.md`,
-//! `summary.json` and `figures/validation_summary.png` of a set of cases.
+//! `summary.json`, `variants.json` and `figures/validation_summary.png` of a set of cases.
 
 use std::path::{Path, PathBuf};
 
@@ -150,7 +150,46 @@ fn sensitivity_table(
     text
 }
 
-/// `RESULTS.md`, `summary.json` and `figures/` of a set of evaluations (with the variants of
+/// The evaluations of a summary, as `RESULTS.md`'s table lists them.
+pub const SUMMARY_FILE: &str = "summary.json";
+/// The variants of a summary's runs, by run name (the Sensitivity table).
+pub const VARIANTS_FILE: &str = "variants.json";
+
+/// The evaluations of a set of cases and the variants of their runs, by run name.
+pub type Summary = (Vec<Evaluation>, Vec<(String, Variant)>);
+
+/// The evaluations and variants of the summary written before into `directory`, if there is
+/// one: what `validate --all --report` carries over for runs that are not at hand. A summary
+/// without `variants.json` (written before there was one) has no variants.
+pub fn previous(directory: &Path) -> Result<Summary, String> {
+    let read = |name: &str| -> Result<Option<String>, String> {
+        let path = directory.join(name);
+        if !path.is_file() {
+            return Ok(None);
+        }
+        std::fs::read_to_string(&path)
+            .map(Some)
+            .map_err(|error| format!("cannot read {}: {error}", path.display()))
+    };
+    let decode_error = |name: &str, error: serde_json::Error| {
+        format!("cannot read {}: {error}", directory.join(name).display())
+    };
+    let evaluations = match read(SUMMARY_FILE)? {
+        Some(text) => {
+            serde_json::from_str(&text).map_err(|error| decode_error(SUMMARY_FILE, error))?
+        }
+        None => Vec::new(),
+    };
+    let variants = match read(VARIANTS_FILE)? {
+        Some(text) => {
+            serde_json::from_str(&text).map_err(|error| decode_error(VARIANTS_FILE, error))?
+        }
+        None => Vec::new(),
+    };
+    Ok((evaluations, variants))
+}
+
+/// `RESULTS.md`, `summary.json`, `variants.json` and `figures/` of a set of evaluations (with the variants of
 /// their runs, by run name), into `directory`; each case's figures are copied as `figures/<case>_<figure>.png`.
 pub fn write_summary(
     evaluations: &[(Evaluation, PathBuf)],
@@ -209,8 +248,13 @@ pub fn write_summary(
     text.push_str(&sensitivity_table(evaluations, variants));
     text.push_str("\nMachine and program of each run:\n\n");
     for (evaluation, _) in evaluations {
+        let carried = if evaluation.carried {
+            " (carried over from the previous summary: its run directory was not at hand)"
+        } else {
+            ""
+        };
         text.push_str(&format!(
-            "- {}: {}; {}\n",
+            "- {}: {}; {}{carried}\n",
             evaluation.name, evaluation.machine, evaluation.program
         ));
     }
@@ -230,8 +274,12 @@ pub fn write_summary(
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
             let copy = format!("figures/{}_{name}", evaluation.name);
-            std::fs::copy(run.join(figure), directory.join(&copy))
-                .map_err(|error| format!("cannot copy {figure}: {error}"))?;
+            // A carried-over evaluation keeps the copy made when its run was at hand.
+            let kept = evaluation.carried && directory.join(&copy).is_file();
+            if !kept {
+                std::fs::copy(run.join(figure), directory.join(&copy))
+                    .map_err(|error| format!("cannot copy {figure}: {error}"))?;
+            }
             text.push_str(&format!("![{copy}]({copy})\n"));
         }
     }
@@ -261,9 +309,12 @@ pub fn write_summary(
     let json =
         serde_json::to_string_pretty(&evaluations.iter().map(|(e, _)| e).collect::<Vec<_>>())
             .map_err(|error| format!("cannot encode summary.json: {error}"))?;
+    let variants_json = serde_json::to_string_pretty(variants)
+        .map_err(|error| format!("cannot encode {VARIANTS_FILE}: {error}"))?;
     for (name, bytes) in [
         ("RESULTS.md", text.into_bytes()),
-        ("summary.json", json.into_bytes()),
+        (SUMMARY_FILE, json.into_bytes()),
+        (VARIANTS_FILE, variants_json.into_bytes()),
     ] {
         let path = directory.join(name);
         write_atomic(&path, &bytes)

@@ -12,6 +12,7 @@ use super::report::Evaluation;
 use crate::case::{self, dem};
 
 /// One variant of a case's run, evaluated.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Variant {
     /// The directory name after `RUN.`.
     pub label: String,
