@@ -91,9 +91,16 @@ fn contacts_too_soft_for_the_bed_are_diagnosed_with_the_pair() {
         message.contains("and grain ") || message.contains("and a wall"),
         "{message}"
     );
-    // The pair is described: heights, speeds and how fast it still closes.
+    // The pair is described: heights, speeds and how fast it still closes; and the fastest
+    // water in the packed bed, which in a crushed packing is the grains' slow squeeze.
     assert!(message.contains("z = "), "{message}");
     assert!(message.contains("closing at"), "{message}");
+    let water = message
+        .split("the fastest water in a packed cell (porosity below 0.5) moves at ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no account of the pore water: {message}"));
+    let speed: f64 = water.split(' ').next().unwrap().parse().unwrap();
+    assert!((0.0..0.5).contains(&speed), "{speed} m/s: {message}");
     std::fs::remove_dir_all(&directory).unwrap();
 }
 

@@ -11,6 +11,10 @@ use crate::particles::DeepestOverlap;
 /// Largest overlap of two grains, as a fraction of the diameter, before a run is stopped.
 pub const MAX_OVERLAP: f64 = 0.05;
 
+/// A cell of lower porosity holds a packed bed (-), for the overlap guard's account of the
+/// fluid there: a random loose packing of spheres has about 0.45, a fluidised bed more.
+pub const PACKED_POROSITY: f64 = 0.5;
+
 impl Simulation {
     /// Stop on a non-finite state or an advective Courant number above 1.
     pub(super) fn guard(&self, rate: f64, dt: f64) -> Result<(), RunError> {
@@ -81,12 +85,16 @@ impl Simulation {
                 Some(deepest) => describe_overlap(&deepest),
                 None => "grains".to_string(),
             };
+            let fluid = match self.model.coupling {
+                Some(_) => self.describe_packed_fluid(),
+                None => String::new(),
+            };
             return Err(RunError::Unstable(format!(
                 "{which} overlap by {:.1} % of their diameter at t = {:.6} s (limit {:.0} %): the \
                  contact is too soft for the load (raise contact.normal_stiffness or lower \
                  contact.target_overlap, or raise contact.impact_speed for an impact) or the DEM \
                  step {h:.3e} s too large for the contact time {:.3e} s (time.dem_dt, \
-                 time.dem_fraction)",
+                 time.dem_fraction){fluid}",
                 100.0 * overlap,
                 self.model.fluid.time,
                 100.0 * MAX_OVERLAP,
@@ -94,6 +102,46 @@ impl Simulation {
             )));
         }
         Ok(())
+    }
+
+    /// The fastest fluid in a packed cell (porosity below [`PACKED_POROSITY`]), in words; empty
+    /// when no cell is packed. A packed bed's pore water moves with its grains, within the
+    /// seepage speed, so water there far faster than the grains of the overlap points to an
+    /// unstable coupling step rather than to the contacts.
+    fn describe_packed_fluid(&self) -> String {
+        let fluid = &self.model.fluid;
+        let grid = &fluid.grid;
+        let mut fastest: Option<(f64, [f64; 3], usize, f64)> = None;
+        for k in 1..=grid.n[2] {
+            for j in 1..=grid.n[1] {
+                for i in 1..=grid.n[0] {
+                    let n = grid.idx(i, j, k);
+                    let porosity = fluid.porosity[n];
+                    if porosity >= PACKED_POROSITY {
+                        continue;
+                    }
+                    // Cell-centred velocity: the mean of each component's two faces.
+                    let velocity: [f64; 3] = std::array::from_fn(|axis| {
+                        let field = &fluid.velocity[axis];
+                        0.5 * (field[n] + field[n - grid.stride[axis]])
+                    });
+                    let speed = velocity.iter().map(|u| u * u).sum::<f64>().sqrt();
+                    if fastest.is_none_or(|(largest, ..)| speed > largest) {
+                        fastest = Some((speed, velocity, k, porosity));
+                    }
+                }
+            }
+        }
+        let Some((speed, [u, v, w], k, porosity)) = fastest else {
+            return String::new();
+        };
+        format!(
+            "; the fastest water in a packed cell (porosity below {PACKED_POROSITY}) moves at \
+             {speed:.3} m/s (u, v, w = {u:.3}, {v:.3}, {w:.3} m/s) at z = {:.3e} m, porosity \
+             {porosity:.3}: pore water far faster than the grains named points to an unstable \
+             coupling step, not to the contacts",
+            grid.z_centre(k)
+        )
     }
 
     /// Keep an in-memory copy of the state as the last good one, as often as costs at most
