@@ -158,20 +158,16 @@ fn a_report_carries_over_the_rows_whose_runs_are_gone() {
     let figure = results.join("figures/i1_quick_validation_erosion.png");
     std::fs::write(&figure, b"the figure of the earlier run").unwrap();
     let report = || {
-        let output = common::sheetflow(&[
+        let (runs, results_text) = (runs.to_str().unwrap(), results.to_str().unwrap());
+        common::sheetflow_ok(&[
             "validate",
             "--all",
             "--report",
             "--out",
-            runs.to_str().unwrap(),
+            runs,
             "--results",
-            results.to_str().unwrap(),
+            results_text,
         ]);
-        assert!(
-            output.status.success(),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
         std::fs::read_to_string(results.join("RESULTS.md")).unwrap()
     };
     let first = report();

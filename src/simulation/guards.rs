@@ -85,9 +85,10 @@ impl Simulation {
                 Some(deepest) => describe_overlap(&deepest),
                 None => "grains".to_string(),
             };
-            let fluid = match self.model.coupling {
-                Some(_) => self.describe_packed_fluid(),
-                None => String::new(),
+            let fluid = if self.model.coupling.is_some() {
+                self.describe_packed_fluid()
+            } else {
+                String::new()
             };
             return Err(RunError::Unstable(format!(
                 "{which} overlap by {:.1} % of their diameter at t = {:.6} s (limit {:.0} %): the \
