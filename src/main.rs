@@ -126,6 +126,11 @@ enum Command {
         jobs: usize,
         #[arg(long)]
         threads: Option<usize>,
+        /// With --all: run only these cases of the set (comma-separated names as `--list`
+        /// gives them, e.g. --only b8,b11,c11); the others are evaluated where their runs are
+        /// in DIR, else carried over from the summary in --results.
+        #[arg(long, value_delimiter = ',', value_name = "NAME,...")]
+        only: Vec<String>,
     },
     /// Throughput benchmarks: fluid, dem, coupled, sheetflow (default: all).
     Bench {
@@ -218,6 +223,7 @@ fn main() -> ExitCode {
             overrides,
             jobs,
             threads,
+            only,
         } => {
             let request = validate_command::Request {
                 name,
@@ -233,6 +239,7 @@ fn main() -> ExitCode {
                 overrides,
                 jobs,
                 threads,
+                only,
             };
             let runner = |case: &Path, directory: &Path, restart: bool, label: &str| {
                 let restart = restart.then(|| directory.to_path_buf());

@@ -13,7 +13,8 @@
 //! side by side finish the set sooner than one run on every core at a time (the results do not
 //! depend on the thread count). A run stopped by SIGINT or SIGTERM checkpoints, no further case
 //! starts, and `--all --restart` continues every case from its checkpoint, running afresh the
-//! cases that have none and only evaluating those that finished.
+//! cases that have none and only evaluating those that finished. `--all --only NAMES` runs
+//! those cases alone; the others are evaluated where their runs are in DIR, else carried over.
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -42,6 +43,17 @@ pub struct Request {
     pub jobs: usize,
     /// `--threads`: workers per run (default: the machine's cores shared out among the jobs).
     pub threads: Option<usize>,
+    /// `--only`: with `--all`, the names of the cases to run (empty: every case).
+    pub only: Vec<String>,
+}
+
+impl Request {
+    /// Whether `--all` runs the case `name` (with `--report` it runs none).
+    fn runs(&self, name: &str) -> bool {
+        !self.report_only
+            && (self.only.is_empty()
+                || self.only.iter().any(|only| only.eq_ignore_ascii_case(name)))
+    }
 }
 
 /// Why a run did not finish: the message, and whether a signal stopped it (its state is then
@@ -100,6 +112,11 @@ pub fn validate(request: &Request, run: Runner) -> Result<(), String> {
     }
     if request.jobs > 1 && !request.all {
         return Err("--jobs runs several cases of --all at once; one case takes --threads".into());
+    }
+    if !request.only.is_empty() && !request.all {
+        return Err(
+            "--only picks cases of --all (`sheetflow validate --all --only b8,b11`)".into(),
+        );
     }
     if request.all {
         if request.plan.is_some() || !request.overrides.is_empty() {
@@ -232,16 +249,16 @@ fn print_evaluation(evaluation: &report::Evaluation, directory: &Path) {
     println!("report: {}", directory.join("validation.md").display());
 }
 
-/// The case whose run `--all` reports, and whether it is the quick version: with
-/// `--report` and no full run of a case in `root`, its `--quick` run where there is one (the
-/// summary then names it NAME_quick).
+/// The case whose run `--all` reports, and whether it is the quick version: for a case it does
+/// not run (`--report`, or not named by `--only`) and with no full run of it in `root`, its
+/// `--quick` run where there is one (the summary then names it NAME_quick).
 fn run_to_report(case: ValidationCase, root: &Path, request: &Request) -> (ValidationCase, bool) {
     let has_run = |quick: bool, case: &ValidationCase| {
         root.join(directory_name(case, quick))
             .join("series.csv")
             .is_file()
     };
-    if !request.report_only || request.quick || has_run(false, &case) {
+    if request.runs(&case.name) || request.quick || has_run(false, &case) {
         return (case, request.quick);
     }
     match validation::registry(true)
@@ -258,11 +275,12 @@ enum Row {
     /// Its run is not in DIR (`--report`): the earlier summary's row, marked as carried, with
     /// its variants.
     Carried(Box<report::Evaluation>, Vec<(String, variants::Variant)>),
-    /// To run and evaluate (the quick version with `quick`) in `directory`.
+    /// To run as `leg` says and evaluate (the quick version with `quick`) in `directory`.
     Run {
         case: Box<ValidationCase>,
         quick: bool,
         directory: PathBuf,
+        leg: Leg,
     },
     /// Neither run nor in the earlier summary.
     Missing(String),
@@ -275,31 +293,34 @@ fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), Strin
         .unwrap_or_else(|| Path::new("runs").join("validation"));
     let results = request.results.clone().unwrap_or_else(|| root.clone());
     let rows = rows_of_all(request, &root, &results)?;
-    let to_run: Vec<(&ValidationCase, &Path)> = rows
+    let to_run: Vec<(&ValidationCase, &Path, Leg)> = rows
         .iter()
         .filter_map(|row| match row {
             Row::Run {
-                case, directory, ..
-            } => Some((&**case, directory.as_path())),
+                case,
+                directory,
+                leg,
+                ..
+            } => Some((&**case, directory.as_path(), *leg)),
             _ => None,
         })
         .collect();
     let work = Work { data, request, run };
     let several = request.jobs > 1;
     let outcomes = run_concurrently(to_run.len(), request.jobs, request.threads, &|k| {
-        let (case, directory) = to_run[k];
+        let (case, directory, leg) = to_run[k];
         let label = if several {
             file_name(directory)
         } else {
             String::new()
         };
-        work.run_and_evaluate(case, directory, Leg::under_all(request, directory), &label)
+        work.run_and_evaluate(case, directory, leg, &label)
     });
     let interrupted: Vec<String> = to_run
         .iter()
         .zip(&outcomes)
         .filter(|(_, outcome)| matches!(outcome, Some(Err(failure)) if failure.interrupted))
-        .map(|((_, directory), _)| file_name(directory))
+        .map(|((_, directory, _), _)| file_name(directory))
         .collect();
     if !interrupted.is_empty() {
         return Err(format!(
@@ -323,6 +344,7 @@ fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), Strin
                 case,
                 quick,
                 directory,
+                ..
             } => match outcomes.next().flatten() {
                 Some(Ok(mut evaluation)) => {
                     print_evaluation(&evaluation, &directory);
@@ -348,23 +370,43 @@ fn validate_all(request: &Request, data: &Path, run: Runner) -> Result<(), Strin
     Ok(())
 }
 
-/// Every case of the set as `--all` treats it: run (or, with `--report`, evaluated) where its
-/// run is in `root`, else carried over from the summary in `results` (`--report` only).
+/// Every case of the set as `--all` treats it: run where the request runs it (every case,
+/// or those `--only` names; none with `--report`); otherwise evaluated where its run is in
+/// `root`, else carried over from the summary in `results`.
 fn rows_of_all(request: &Request, root: &Path, results: &Path) -> Result<Vec<Row>, String> {
-    let (previous, previous_variants) = if request.report_only {
+    let registry = validation::registry(request.quick);
+    if let Some(unknown) = request.only.iter().find(|only| {
+        !registry
+            .iter()
+            .any(|case| case.name.eq_ignore_ascii_case(only))
+    }) {
+        let names: Vec<&str> = registry.iter().map(|case| case.name.as_str()).collect();
+        return Err(format!(
+            "--only {unknown}: no such case in the set; the set: {}",
+            names.join(", ")
+        ));
+    }
+    let (previous, previous_variants) = if request.report_only || !request.only.is_empty() {
         validation::summary::previous(results)?
     } else {
         (Vec::new(), Vec::new())
     };
     let mut rows = Vec::new();
-    for case in validation::registry(request.quick) {
+    for case in registry {
+        let runs = request.runs(&case.name);
         let (case, quick) = run_to_report(case, root, request);
         let directory = root.join(directory_name(&case, quick));
-        if !request.report_only || directory.join("series.csv").is_file() {
+        if runs || directory.join("series.csv").is_file() {
+            let leg = if runs {
+                Leg::under_all(request, &directory)
+            } else {
+                Leg::None
+            };
             rows.push(Row::Run {
                 case: Box::new(case),
                 quick,
                 directory,
+                leg,
             });
             continue;
         }
@@ -524,7 +566,9 @@ fn print_list() {
 
 #[cfg(test)]
 mod tests {
-    use super::{Leg, Request, RunFailure, parse_plan, run_concurrently};
+    use super::{
+        Leg, Request, Row, RunFailure, parse_plan, rows_of_all, run_concurrently, validate,
+    };
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     fn request(report_only: bool, restart: bool) -> Request {
@@ -542,7 +586,76 @@ mod tests {
             overrides: Vec::new(),
             jobs: 2,
             threads: None,
+            only: Vec::new(),
         }
+    }
+
+    #[test]
+    fn only_runs_the_named_cases_and_evaluates_or_carries_over_the_others() {
+        let root = std::env::temp_dir().join(format!("sheetflow-only-{}", std::process::id()));
+        // A finished run of I1 is in the directory; no summary to carry rows from.
+        let i1 = root.join("i1_quick");
+        std::fs::create_dir_all(&i1).unwrap();
+        std::fs::write(i1.join("series.csv"), b"t\n").unwrap();
+        let mut only = request(false, false);
+        only.only = vec!["B8".into(), "c11".into()];
+        let rows = rows_of_all(&only, &root, &root).unwrap();
+        let set = sheetflow::validation::registry(true).len();
+        assert_eq!(rows.len(), set, "every case of the set has its row");
+        let (mut fresh, mut evaluated, mut missing) = (Vec::new(), Vec::new(), 0);
+        for row in &rows {
+            match row {
+                Row::Run {
+                    case,
+                    leg: Leg::Fresh,
+                    ..
+                } => fresh.push(case.name.clone()),
+                Row::Run {
+                    directory,
+                    leg: Leg::None,
+                    ..
+                } => evaluated.push(directory.clone()),
+                Row::Missing(name) => {
+                    assert!(!["b8", "c11", "i1"].contains(&name.as_str()), "{name}");
+                    missing += 1;
+                }
+                _ => panic!("nothing to carry over or continue"),
+            }
+        }
+        assert_eq!(
+            fresh,
+            ["b8", "c11"],
+            "the named cases run, in the set's order"
+        );
+        assert_eq!(
+            evaluated,
+            [i1],
+            "a case not named is evaluated from its run"
+        );
+        assert_eq!(missing, set - 3);
+        // Without --only every case runs.
+        let all = rows_of_all(&request(false, false), &root, &root).unwrap();
+        assert!(all.iter().all(|row| matches!(
+            row,
+            Row::Run {
+                leg: Leg::Fresh,
+                ..
+            }
+        )));
+        // A name outside the set, and --only without --all, are refused.
+        only.only = vec!["b9".into()];
+        let error = rows_of_all(&only, &root, &root).err().unwrap();
+        assert!(
+            error.contains("--only b9") && error.contains("b11"),
+            "{error}"
+        );
+        (only.all, only.jobs) = (false, 1);
+        let error = validate(&only, &|_, _, _, _| Ok(())).unwrap_err();
+        assert!(
+            error.contains("--only") && error.contains("--all"),
+            "{error}"
+        );
+        std::fs::remove_dir_all(&root).unwrap();
     }
 
     #[test]
