@@ -6,6 +6,7 @@
 use super::contact::{ContactForce, ContactLaw, add, cross, dot, scale, sub};
 use super::neighbours::{NeighbourChunk, PairLoad};
 use super::pairs::PairBatch;
+use super::sieve::{Sieve, SiftCursor};
 use super::skin::{self, SlabDisplacements};
 use super::{
     CHUNK, ContactStatistics, FluidLoad, Grain, Lubrication, ParticleBox, Particles, Wall,
@@ -241,33 +242,17 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
         let gap = self
             .lubrication
             .map_or(0.0, |lubrication| lubrication.max_gap);
-        let position = &self.particles.position;
-        let mut slot = 0;
+        let sieve = Sieve::new(self.particles, self.domain, gap, first, count);
+        let mut cursor = SiftCursor::default();
         let mut offered = 0;
-        for local in 0..count {
-            let [x, y, z] = position[first + local];
-            let owner = (local, [x, y, z, self.particles.radius[first + local]]);
-            let pairs = offsets[local]..offsets[local + 1];
-            for (pair, &partner) in pairs.clone().zip(&neighbours[pairs]) {
-                let partner = partner as usize;
-                batch.offer(
-                    self.particles,
-                    self.domain,
-                    owner,
-                    (partner, pair, slot),
-                    gap,
-                );
-                slot += (partner.wrapping_sub(first) >= count) as usize;
-                if batch.is_full() {
-                    offered = self.add_batch(
-                        batch,
-                        (history, offered..pair + 1),
-                        partner_loads,
-                        out,
-                        &mut sum,
-                    );
-                }
-            }
+        while !sieve.fill(batch, (offsets, neighbours), &mut cursor) {
+            offered = self.add_batch(
+                batch,
+                (history, offered..cursor.pair),
+                partner_loads,
+                out,
+                &mut sum,
+            );
         }
         let listed = neighbours.len();
         self.add_batch(

@@ -22,6 +22,7 @@ mod force_loop;
 pub mod migration;
 pub mod neighbours;
 mod pairs;
+mod sieve;
 pub mod skin;
 
 use std::time::Instant;

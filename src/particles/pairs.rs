@@ -4,9 +4,8 @@
 //! mispredicted branch on many pairs (touching or not is close to a coin toss in a dense bed).
 //! The force loop therefore first sifts a chunk's listed pairs by distance: a pair farther
 //! apart than touching (or than the lubrication range) contributes nothing, so only the others
-//! enter a batch ([`PairBatch::offer`], without a branch: every pair is written and kept or
-//! overwritten; the history of a pair not kept is zeroed with the others of its stretch of the
-//! list). A full batch of [`BATCH`] pairs gathers the rest of its inputs into one array
+//! enter a batch ([`super::sieve`]; the history of a pair not kept is zeroed with the others of
+//! its stretch of the list). A full batch of [`BATCH`] pairs gathers the rest of its inputs into one array
 //! per component ([`PairBatch::gather`]), runs the contact geometry and the
 //! contact law over all lanes with selects in place of branches ([`PairBatch::evaluate`], a
 //! loop the compiler turns into vector instructions: 2 lanes with SSE2, 4 with AVX2, 8 with
@@ -15,11 +14,11 @@
 //! add, multiply, divide and square root; nothing fused or reordered), so the forces do not
 //! depend on the vector width.
 
+use super::Particles;
 use super::contact::{
     ContactForce, ContactGeometry, ContactLaw, add, cross, dot, rotate_by_series,
     rotate_into_plane, scale, select, sub,
 };
-use super::{ParticleBox, Particles};
 
 /// Pairs per batch: enough lanes for the widest vectors several times over, few enough that a
 /// batch stays in the L1 cache (about 18 kB).
@@ -37,7 +36,7 @@ pub struct PairBatch {
     pub pair: [u32; BATCH],
     pub slot: [u32; BATCH],
     /// x_b - x_a, nearest periodic image (m).
-    separation: [[f64; BATCH]; 3],
+    pub separation: [[f64; BATCH]; 3],
     /// v_a - v_b (m/s).
     velocity_difference: [[f64; BATCH]; 3],
     /// R_a w_a + R_b w_b (m/s).
@@ -99,32 +98,6 @@ impl PairBatch {
             owner_torque: [[0.0; BATCH]; 3],
             partner_torque: [[0.0; BATCH]; 3],
         }
-    }
-
-    /// Offer the pair of the grain at `owner_sphere` (centre and radius, m; `local` within its
-    /// chunk) with grain `partner`, the `pair`-th of the chunk's list and owning `slot` of its
-    /// cross-chunk loads: it is written into the next lane and kept when its centres are closer
-    /// than `R_a + R_b + gap` (`gap` zero without lubrication), else overwritten by the next
-    /// offer. The test is the one the geometry makes, so a pair that is not kept does not touch.
-    #[inline(always)]
-    pub fn offer(
-        &mut self,
-        particles: &Particles,
-        domain: &ParticleBox,
-        (local, owner_sphere): (usize, [f64; 4]),
-        (partner, pair, slot): (usize, usize, usize),
-        gap: f64,
-    ) {
-        let lane = self.len;
-        let [x, y, z, owner_radius] = owner_sphere;
-        let separation = domain.minimum_image(sub(particles.position[partner], [x, y, z]));
-        let reach = owner_radius + particles.radius[partner] + gap;
-        set_lane(&mut self.separation, lane, separation);
-        self.owner[lane] = local as u32;
-        self.partner[lane] = partner as u32;
-        self.pair[lane] = pair as u32;
-        self.slot[lane] = slot as u32;
-        self.len += (dot(separation, separation) < reach * reach) as usize;
     }
 
     /// The rest of the kept lanes' inputs: both grains' velocities, spins, radii, masses and
@@ -345,8 +318,9 @@ fn lane_of(values: &[[f64; BATCH]; 3], lane: usize) -> [f64; 3] {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::super::{Grain, Wall, pair_contact};
+pub(super) mod tests {
+    use super::super::sieve::Sieve;
+    use super::super::{Grain, ParticleBox, Wall, pair_contact};
     use super::*;
     use crate::particles::bed::Random;
     use crate::particles::contact::{
@@ -355,7 +329,9 @@ mod tests {
 
     /// Pairs (2k, 2k + 1) near contact, some across the periodic x boundary, some with a fixed
     /// grain, with histories from none to far out of the tangent plane.
-    fn pairs_near_contact(count: usize) -> (Particles, ParticleBox, Vec<[f64; 3]>) {
+    pub(in crate::particles) fn pairs_near_contact(
+        count: usize,
+    ) -> (Particles, ParticleBox, Vec<[f64; 3]>) {
         let domain = ParticleBox {
             size: [2e-3, 2e-3, 2e-2],
             periodic: [true, true],
@@ -400,9 +376,10 @@ mod tests {
         for first in (0..count).step_by(BATCH) {
             let pairs = first..(first + BATCH).min(count);
             // A gap that keeps every pair, so that lanes that do not touch are checked too.
+            let sieve = Sieve::new(&particles, &domain, 1.0, 0, 2 * count);
             for k in pairs.clone() {
                 let owner = (2 * k, sphere(&particles, 2 * k));
-                batch.offer(&particles, &domain, owner, (2 * k + 1, k, 0), 1.0);
+                sieve.offer(&mut batch, owner, (2 * k + 1, k, 0));
             }
             assert_eq!(batch.len, pairs.len());
             batch.gather(&particles, 0, &histories, law.resists_rolling());
@@ -466,39 +443,8 @@ mod tests {
         );
     }
 
-    /// Without a gap, a batch keeps exactly the pairs that touch, in the order offered.
-    #[test]
-    fn offers_keep_exactly_the_touching_pairs() {
-        let count = 3 * BATCH;
-        let (particles, domain, _) = pairs_near_contact(count);
-        let mut batch = PairBatch::new();
-        let mut kept = Vec::new();
-        for k in 0..count {
-            let before = batch.len;
-            batch.offer(
-                &particles,
-                &domain,
-                (2 * k, sphere(&particles, 2 * k)),
-                (2 * k + 1, k, 0),
-                0.0,
-            );
-            let owner = Grain::of(&particles, 2 * k);
-            let touches = pair_contact(&particles, &domain, &owner, 2 * k + 1).is_some();
-            assert_eq!(batch.len - before, touches as usize, "pair {k}");
-            if touches {
-                kept.push(k as u32);
-            }
-            if batch.is_full() {
-                assert_eq!(&batch.pair[..], &kept[..BATCH]);
-                kept.drain(..BATCH);
-                batch.len = 0;
-            }
-        }
-        assert_eq!(&batch.pair[..batch.len], &kept[..]);
-    }
-
     /// Grain i's centre and radius.
-    fn sphere(particles: &Particles, i: usize) -> [f64; 4] {
+    pub(in crate::particles) fn sphere(particles: &Particles, i: usize) -> [f64; 4] {
         let [x, y, z] = particles.position[i];
         [x, y, z, particles.radius[i]]
     }
