@@ -14,7 +14,8 @@
 //! - **one pair at a time** ([`Sieve::offer`]), on every CPU: each pair is written into the
 //!   next lane, and the lane count goes up by one only when it is kept, so there is no branch;
 //! - **four pairs at a time with AVX2** ([`Sieve::fill_avx2`]): the partners' centres and radii
-//!   are gathered into vectors, and the separation, the minimum image and the test are made
+//!   are loaded into vectors (each lane on its own, then shuffled into place: on the AMD Zen
+//!   cores this is faster than the AVX2 gather instruction), and the separation, the minimum image and the test are made
 //!   with the same IEEE operations as the scalar form (subtract, compare, multiply, add;
 //!   nothing fused). The kept lanes are then compressed to the front of each vector (a
 //!   permutation looked up by the mask of kept lanes) and stored after the batch's last kept
@@ -182,7 +183,7 @@ impl<'a> Sieve<'a> {
         let (first, count) = (self.first as i32, self.count as i32);
         let (chunk_below, chunk_end) = (_mm_set1_epi32(first - 1), _mm_set1_epi32(first + count));
         let gap = _mm256_set1_pd(self.gap);
-        let position = self.position.as_ptr() as *const f64;
+        let position = self.position.as_ptr();
         let radius = self.radius.as_ptr();
         while owner < self.count {
             let end = offsets[owner + 1];
@@ -208,9 +209,16 @@ impl<'a> Sieve<'a> {
                 };
                 // Lanes past the owner's list read the owner itself (a valid address).
                 let partners = _mm_blendv_epi8(_mm_set1_epi32(global_owner as i32), listed, valid);
+                let grains = [
+                    _mm_extract_epi32::<0>(partners),
+                    _mm_extract_epi32::<1>(partners),
+                    _mm_extract_epi32::<2>(partners),
+                    _mm_extract_epi32::<3>(partners),
+                ]
+                .map(|grain| grain as usize);
                 // SAFETY: every partner is a grain index.
                 let (partner_centre, partner_radius) =
-                    unsafe { spheres_avx2(position, radius, partners) };
+                    unsafe { (triples(position, grains), singles(radius, grains)) };
                 let mut separation = [_mm256_setzero_pd(); 3];
                 for (axis, component) in separation.iter_mut().enumerate() {
                     *component = _mm256_sub_pd(partner_centre[axis], centre[axis]);
@@ -275,46 +283,53 @@ impl<'a> Sieve<'a> {
     }
 }
 
-/// The centres (x, y and z, m) and radii (m) of the four grains `partners`, one vector each.
+/// The x, y and z components of `values[i]` for the four indices `at`, one vector per
+/// component (lane k from `at[k]`).
 ///
 /// # Safety
-/// `position` must hold three f64 per grain and `radius` one, for every grain in `partners`.
+/// `values` must point to an array holding every index in `at`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn spheres_avx2(
-    position: *const f64,
-    radius: *const f64,
-    partners: std::arch::x86_64::__m128i,
-) -> ([std::arch::x86_64::__m256d; 3], std::arch::x86_64::__m256d) {
+unsafe fn triples(values: *const [f64; 3], at: [usize; 4]) -> [std::arch::x86_64::__m256d; 3] {
     use std::arch::x86_64::*;
-    let grains = [
-        _mm_extract_epi32::<0>(partners),
-        _mm_extract_epi32::<1>(partners),
-        _mm_extract_epi32::<2>(partners),
-        _mm_extract_epi32::<3>(partners),
-    ]
-    .map(|grain| grain as usize);
     // SAFETY: as the caller promises.
     unsafe {
-        let [a, b, c, d] = grains.map(|grain| _mm_loadu_pd(position.add(3 * grain)));
-        let xy_low = (_mm_unpacklo_pd(a, b), _mm_unpackhi_pd(a, b));
-        let xy_high = (_mm_unpacklo_pd(c, d), _mm_unpackhi_pd(c, d));
-        let pairs_of = |values: [*const f64; 4]| {
-            let low = _mm_loadh_pd(_mm_load_sd(values[0]), values[1]);
-            let high = _mm_loadh_pd(_mm_load_sd(values[2]), values[3]);
-            _mm256_set_m128d(high, low)
-        };
-        let z = pairs_of(grains.map(|grain| position.add(3 * grain + 2)));
-        let radii = pairs_of(grains.map(|grain| radius.add(grain)));
-        (
-            [
-                _mm256_set_m128d(xy_high.0, xy_low.0),
-                _mm256_set_m128d(xy_high.1, xy_low.1),
-                z,
-            ],
-            radii,
-        )
+        let first = |k: usize| values.add(at[k]) as *const f64;
+        let [a, b, c, d] = [0, 1, 2, 3].map(|k| _mm_loadu_pd(first(k)));
+        let z = [0, 1, 2, 3].map(|k| first(k).add(2));
+        let x = _mm256_set_m128d(_mm_unpacklo_pd(c, d), _mm_unpacklo_pd(a, b));
+        let y = _mm256_set_m128d(_mm_unpackhi_pd(c, d), _mm_unpackhi_pd(a, b));
+        [x, y, singles_at(z)]
+    }
+}
+
+/// `values[i]` for the four indices `at` (lane k from `at[k]`).
+///
+/// # Safety
+/// `values` must point to an array holding every index in `at`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn singles(values: *const f64, at: [usize; 4]) -> std::arch::x86_64::__m256d {
+    // SAFETY: as the caller promises.
+    unsafe { singles_at(at.map(|i| values.add(i))) }
+}
+
+/// The four f64 at `addresses` (lane k from `addresses[k]`).
+///
+/// # Safety
+/// Every address must be valid for an f64 read.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn singles_at(addresses: [*const f64; 4]) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::*;
+    // SAFETY: as the caller promises.
+    unsafe {
+        let low = _mm_loadh_pd(_mm_load_sd(addresses[0]), addresses[1]);
+        let high = _mm_loadh_pd(_mm_load_sd(addresses[2]), addresses[3]);
+        _mm256_set_m128d(high, low)
     }
 }
 
