@@ -21,9 +21,8 @@
 //!   permutation looked up by the mask of kept lanes) and stored after the batch's last kept
 //!   lane with one vector store per array.
 //!
-//! A batch under the vector form is handed on as soon as four more pairs might not fit
-//! (`BATCH - 3` kept or more), and under the scalar form when it is full. The loads are added
-//! in list order whatever the batch boundaries, so the forces are the same either way.
+//! Once four more pairs might not fit into the batch (more than `BATCH - 4` kept), the vector
+//! form fills it one pair at a time, so that both forms hand on full batches, at the same pairs.
 
 use super::contact::{dot, sub};
 use super::pairs::{BATCH, PairBatch};
@@ -188,13 +187,22 @@ impl<'a> Sieve<'a> {
         while owner < self.count {
             let end = offsets[owner + 1];
             let global_owner = self.first + owner;
-            let [x, y, z, owner_radius] = self.sphere(global_owner);
+            let sphere = self.sphere(global_owner);
+            let [x, y, z, owner_radius] = sphere;
             let centre = [_mm256_set1_pd(x), _mm256_set1_pd(y), _mm256_set1_pd(z)];
             let owner_radius = _mm256_set1_pd(owner_radius);
             while pair < end {
                 if batch.len > BATCH - 4 {
-                    *cursor = SiftCursor { owner, pair, slot };
-                    return false;
+                    // Four more might not fit: the batch is filled one pair at a time.
+                    let partner = neighbours[pair] as usize;
+                    self.offer(batch, (owner, sphere), (partner, pair, slot));
+                    slot += self.outside(partner) as usize;
+                    pair += 1;
+                    if batch.is_full() {
+                        *cursor = SiftCursor { owner, pair, slot };
+                        return false;
+                    }
+                    continue;
                 }
                 let offered = (end - pair).min(4);
                 let valid = _mm_cmpgt_epi32(_mm_set1_epi32(offered as i32), lane_numbers);
@@ -275,6 +283,10 @@ impl<'a> Sieve<'a> {
                 batch.len += kept.count_ones() as usize;
                 slot += outside.count_ones() as usize;
                 pair += offered;
+                if batch.is_full() {
+                    *cursor = SiftCursor { owner, pair, slot };
+                    return false;
+                }
             }
             owner += 1;
         }
@@ -456,7 +468,7 @@ mod tests {
         loop {
             let done = fill(&mut batch, &mut cursor);
             assert!(
-                done || batch.len > BATCH - 4,
+                done || batch.is_full(),
                 "handed on with {} lanes",
                 batch.len
             );
@@ -482,7 +494,8 @@ mod tests {
     /// The four-lane sift keeps the same pairs as the one-pair sift, in the same order, with the
     /// same separations bit for bit and the same slots: on a chunk in the middle of the grains
     /// (partners inside and outside it), with lists of 0 to 9 partners (full groups of four and
-    /// partial ones), pairs across the periodic sides, and with and without a gap.
+    /// partial ones), pairs across the periodic sides, and with and without a gap (one that
+    /// keeps every pair among them, so that a group of four fills a batch to the last lane).
     #[test]
     fn four_lane_sift_keeps_what_the_one_pair_sift_keeps() {
         if !std::arch::is_x86_feature_detected!("avx2") {
@@ -512,7 +525,8 @@ mod tests {
             .iter()
             .filter(|&&partner| !(first..first + count).contains(&(partner as usize)))
             .count();
-        for gap in [0.0, 1e-4] {
+        // A gap of 1 m keeps every pair, so that groups of four fill the batch exactly.
+        for gap in [0.0, 1e-4, 1.0] {
             let sieve = Sieve::new(&particles, &domain, gap, first, count);
             let list = (&offsets[..], &neighbours[..]);
             let scalar = sift_all(|batch, cursor| sieve.fill_one_at_a_time(batch, list, cursor));
@@ -528,14 +542,11 @@ mod tests {
                 slot: outside,
             };
             assert_eq!(vector.1, end, "gap {gap}");
-            // Enough kept pairs for several batches, and some dropped.
-            let kept = scalar.0.len();
-            assert!(
-                kept > 4 * BATCH && kept < neighbours.len(),
-                "{kept} of {}",
-                neighbours.len()
-            );
-            assert!(vector.2 >= scalar.2, "gap {gap}");
+            // Enough kept pairs for several batches, and some dropped unless the gap keeps all.
+            let (kept, listed) = (scalar.0.len(), neighbours.len());
+            assert!(kept > 4 * BATCH, "{kept} of {listed}");
+            assert_eq!(kept == listed, gap == 1.0, "{kept} of {listed}");
+            assert_eq!(vector.2, scalar.2, "gap {gap}: batches");
         }
     }
 }
