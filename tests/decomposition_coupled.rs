@@ -164,7 +164,9 @@ fn momentum_of_fluid_and_grains_is_kept_on_2_ranks_around_a_whole_fluid() {
 fn check_momentum(cells_along_x: u32, fluid_on_slabs: bool) {
     let acceleration = 0.5;
     let size = COLLIDING_BOX;
-    let text = colliding_grains_case("decomposed", acceleration)
+    // Its own grain file: the two tests run side by side, and each writes the file afresh.
+    let name = format!("decomposed{cells_along_x}");
+    let text = colliding_grains_case(&name, acceleration)
         .set("domain.cells", vec![cells_along_x, 4, 8])
         .text();
     let errors = ThreadRanks::run(2, |comm| {
