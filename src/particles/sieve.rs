@@ -160,6 +160,56 @@ impl<'a> Sieve<'a> {
         partner.wrapping_sub(self.first) >= self.count
     }
 
+    /// The separations `x_b - x_a` (m, nearest image) from the owner's `centre` (m) to the
+    /// four grains `partners`, and which of them lie closer than `R_a + R_b + gap` (all ones
+    /// in a lane that does, `owner_radius` being R_a in every lane).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2, and every partner must index the grains.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn separations_avx2(
+        &self,
+        centre: [std::arch::x86_64::__m256d; 3],
+        owner_radius: std::arch::x86_64::__m256d,
+        partners: std::arch::x86_64::__m128i,
+    ) -> ([std::arch::x86_64::__m256d; 3], std::arch::x86_64::__m256d) {
+        use std::arch::x86_64::*;
+        let grains = [
+            _mm_extract_epi32::<0>(partners),
+            _mm_extract_epi32::<1>(partners),
+            _mm_extract_epi32::<2>(partners),
+            _mm_extract_epi32::<3>(partners),
+        ]
+        .map(|grain| grain as usize);
+        // SAFETY: as the caller promises.
+        let (partner_centre, partner_radius) = unsafe {
+            (
+                triples(self.position.as_ptr(), grains),
+                singles(self.radius.as_ptr(), grains),
+            )
+        };
+        let mut separation = [_mm256_setzero_pd(); 3];
+        for (axis, component) in separation.iter_mut().enumerate() {
+            *component = _mm256_sub_pd(partner_centre[axis], centre[axis]);
+        }
+        for (axis, component) in separation.iter_mut().take(2).enumerate() {
+            if self.domain.periodic[axis] {
+                *component = minimum_image_avx2(*component, self.domain.size[axis]);
+            }
+        }
+        let [sx, sy, sz] = separation;
+        let distance_squared = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(sx, sx), _mm256_mul_pd(sy, sy)),
+            _mm256_mul_pd(sz, sz),
+        );
+        let gap = _mm256_set1_pd(self.gap);
+        let reach = _mm256_add_pd(_mm256_add_pd(owner_radius, partner_radius), gap);
+        let close = _mm256_cmp_pd::<_CMP_LT_OQ>(distance_squared, _mm256_mul_pd(reach, reach));
+        (separation, close)
+    }
+
     /// [`Sieve::fill`] four pairs at a time (see the module's doc).
     ///
     /// # Safety
@@ -181,9 +231,6 @@ impl<'a> Sieve<'a> {
         let lane_numbers = _mm_setr_epi32(0, 1, 2, 3);
         let (first, count) = (self.first as i32, self.count as i32);
         let (chunk_below, chunk_end) = (_mm_set1_epi32(first - 1), _mm_set1_epi32(first + count));
-        let gap = _mm256_set1_pd(self.gap);
-        let position = self.position.as_ptr();
-        let radius = self.radius.as_ptr();
         while owner < self.count {
             let end = offsets[owner + 1];
             let global_owner = self.first + owner;
@@ -217,33 +264,9 @@ impl<'a> Sieve<'a> {
                 };
                 // Lanes past the owner's list read the owner itself (a valid address).
                 let partners = _mm_blendv_epi8(_mm_set1_epi32(global_owner as i32), listed, valid);
-                let grains = [
-                    _mm_extract_epi32::<0>(partners),
-                    _mm_extract_epi32::<1>(partners),
-                    _mm_extract_epi32::<2>(partners),
-                    _mm_extract_epi32::<3>(partners),
-                ]
-                .map(|grain| grain as usize);
                 // SAFETY: every partner is a grain index.
-                let (partner_centre, partner_radius) =
-                    unsafe { (triples(position, grains), singles(radius, grains)) };
-                let mut separation = [_mm256_setzero_pd(); 3];
-                for (axis, component) in separation.iter_mut().enumerate() {
-                    *component = _mm256_sub_pd(partner_centre[axis], centre[axis]);
-                }
-                for (axis, component) in separation.iter_mut().take(2).enumerate() {
-                    if self.domain.periodic[axis] {
-                        *component = minimum_image_avx2(*component, self.domain.size[axis]);
-                    }
-                }
-                let [sx, sy, sz] = separation;
-                let distance_squared = _mm256_add_pd(
-                    _mm256_add_pd(_mm256_mul_pd(sx, sx), _mm256_mul_pd(sy, sy)),
-                    _mm256_mul_pd(sz, sz),
-                );
-                let reach = _mm256_add_pd(_mm256_add_pd(owner_radius, partner_radius), gap);
-                let close =
-                    _mm256_cmp_pd::<_CMP_LT_OQ>(distance_squared, _mm256_mul_pd(reach, reach));
+                let (separation, close) =
+                    unsafe { self.separations_avx2(centre, owner_radius, partners) };
                 let valid_wide = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(valid));
                 let kept = _mm256_movemask_pd(_mm256_and_pd(close, valid_wide)) as usize;
                 let inside = _mm_and_si128(
@@ -256,30 +279,14 @@ impl<'a> Sieve<'a> {
                 let before = unsafe { _mm_loadu_si128(SLOTS_BEFORE[outside].as_ptr().cast()) };
                 let slots = _mm_add_epi32(_mm_set1_epi32(slot as i32), before);
                 let pairs = _mm_add_epi32(_mm_set1_epi32(pair as i32), lane_numbers);
-                // SAFETY: the tables have 16 rows of eight i32, and len <= BATCH - 4, so the
-                // four lanes from len on lie inside every array of the batch.
-                unsafe {
-                    let lane = batch.len;
-                    let wide = _mm256_loadu_si256(COMPRESS_F64[kept].as_ptr().cast());
-                    for (axis, component) in separation.into_iter().enumerate() {
-                        let packed = _mm256_permutevar8x32_ps(_mm256_castpd_ps(component), wide);
-                        let into = batch.separation[axis].as_mut_ptr().add(lane);
-                        _mm256_storeu_pd(into, _mm256_castps_pd(packed));
-                    }
-                    let narrow = _mm256_loadu_si256(COMPRESS_U32[kept].as_ptr().cast());
-                    let owners = _mm_set1_epi32(owner as i32);
-                    _mm_storeu_si128(batch.owner.as_mut_ptr().add(lane).cast(), owners);
-                    for (values, into) in [
-                        (partners, batch.partner.as_mut_ptr()),
-                        (pairs, batch.pair.as_mut_ptr()),
-                        (slots, batch.slot.as_mut_ptr()),
-                    ] {
-                        let wide_values = _mm256_castsi128_si256(values);
-                        let packed = _mm256_permutevar8x32_epi32(wide_values, narrow);
-                        let packed = _mm256_castsi256_si128(packed);
-                        _mm_storeu_si128(into.add(lane).cast(), packed);
-                    }
-                }
+                let lanes = KeptLanes {
+                    separation,
+                    partners,
+                    pairs,
+                    slots,
+                };
+                // SAFETY: len <= BATCH - 4 (checked above).
+                unsafe { lanes.store_avx2(batch, owner, kept) };
                 batch.len += kept.count_ones() as usize;
                 slot += outside.count_ones() as usize;
                 pair += offered;
@@ -292,6 +299,55 @@ impl<'a> Sieve<'a> {
         }
         *cursor = SiftCursor { owner, pair, slot };
         true
+    }
+}
+
+/// One group's four lanes, before the kept ones are stored into a batch: the separations (m)
+/// and the partners, places in the list and slots.
+#[cfg(target_arch = "x86_64")]
+struct KeptLanes {
+    separation: [std::arch::x86_64::__m256d; 3],
+    partners: std::arch::x86_64::__m128i,
+    pairs: std::arch::x86_64::__m128i,
+    slots: std::arch::x86_64::__m128i,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl KeptLanes {
+    /// Store the lanes of the mask `kept` (bit k for lane k), in order, from the batch's lane
+    /// `len` on, with `owner` (within its chunk) as their owner; the four lanes from `len` on
+    /// are written, those past the kept ones with values that later offers overwrite.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2, and `batch.len <= BATCH - 4`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn store_avx2(&self, batch: &mut PairBatch, owner: usize, kept: usize) {
+        use std::arch::x86_64::*;
+        // SAFETY: the tables have 16 rows of eight i32, and len <= BATCH - 4, so the four lanes
+        // from len on lie inside every array of the batch.
+        unsafe {
+            let lane = batch.len;
+            let wide = _mm256_loadu_si256(COMPRESS_F64[kept].as_ptr().cast());
+            for (axis, component) in self.separation.into_iter().enumerate() {
+                let packed = _mm256_permutevar8x32_ps(_mm256_castpd_ps(component), wide);
+                let into = batch.separation[axis].as_mut_ptr().add(lane);
+                _mm256_storeu_pd(into, _mm256_castps_pd(packed));
+            }
+            let narrow = _mm256_loadu_si256(COMPRESS_U32[kept].as_ptr().cast());
+            let owners = _mm_set1_epi32(owner as i32);
+            _mm_storeu_si128(batch.owner.as_mut_ptr().add(lane).cast(), owners);
+            for (values, into) in [
+                (self.partners, batch.partner.as_mut_ptr()),
+                (self.pairs, batch.pair.as_mut_ptr()),
+                (self.slots, batch.slot.as_mut_ptr()),
+            ] {
+                let wide_values = _mm256_castsi128_si256(values);
+                let packed = _mm256_permutevar8x32_epi32(wide_values, narrow);
+                let packed = _mm256_castsi256_si128(packed);
+                _mm_storeu_si128(into.add(lane).cast(), packed);
+            }
+        }
     }
 }
 
