@@ -86,6 +86,24 @@ impl Kernel {
 
     /// Weights of a grain at coordinate `x` (m) along `axis` for nodes of `staggering`.
     pub fn axis_weights(&self, axis: usize, x: f64, staggering: Staggering) -> AxisWeights {
+        let mut out = AxisWeights {
+            index: [0; MAX_NODES],
+            weight: [0.0; MAX_NODES],
+            count: 0,
+        };
+        self.write_axis_weights(axis, x, staggering, &mut out);
+        out
+    }
+
+    /// [`Kernel::axis_weights`] written into `out` (its first `count` nodes; the rest are
+    /// left as they were and never read).
+    fn write_axis_weights(
+        &self,
+        axis: usize,
+        x: f64,
+        staggering: Staggering,
+        out: &mut AxisWeights,
+    ) {
         let x = x - self.origin[axis];
         let (h, b) = (self.h[axis], self.half_width[axis]);
         let (inverse_h, inverse_b) = (1.0 / h, 1.0 / b);
@@ -96,11 +114,7 @@ impl Kernel {
         // Node m sits at (m - offset) h; the kernel covers |x - node| < b.
         let first = ((x - b) * inverse_h + offset).floor() as i64 + 1;
         let last = ((x + b) * inverse_h + offset).ceil() as i64 - 1;
-        let mut out = AxisWeights {
-            index: [0; MAX_NODES],
-            weight: [0.0; MAX_NODES],
-            count: 0,
-        };
+        out.count = 0;
         let mut total = 0.0;
         for m in first..=last.min(first + MAX_NODES as i64 - 1) {
             let node = (m as f64 - offset) * h;
@@ -117,7 +131,6 @@ impl Kernel {
         for weight in &mut out.weight[..out.count] {
             *weight *= scale;
         }
-        out
     }
 
     /// The padded index of node m inside the domain: wrapped along periodic axes, mirrored at
@@ -177,6 +190,17 @@ impl Kernel {
         Stencil {
             centre: std::array::from_fn(|d| self.axis_weights(d, position[d], Staggering::Centre)),
             face: std::array::from_fn(|d| self.axis_weights(d, position[d], Staggering::Face)),
+        }
+    }
+
+    /// [`Kernel::stencil`] written into `stencil`, in place: a stencil is 816 bytes, and the
+    /// coupling renews every grain's at every fluid step.
+    pub fn write_stencil(&self, position: [f64; 3], stencil: &mut Stencil) {
+        for (d, weights) in stencil.centre.iter_mut().enumerate() {
+            self.write_axis_weights(d, position[d], Staggering::Centre, weights);
+        }
+        for (d, weights) in stencil.face.iter_mut().enumerate() {
+            self.write_axis_weights(d, position[d], Staggering::Face, weights);
         }
     }
 }

@@ -311,6 +311,21 @@ impl Coupling {
         solid
     }
 
+    /// Every grain's stencil at its anchor, written over the last ones where there are as
+    /// many (as `update_stencils` would make them afresh).
+    fn renew_stencils(&mut self) {
+        if self.stencils.len() == self.anchor.len() {
+            let kernel = &self.kernel;
+            self.stencils
+                .par_iter_mut()
+                .zip(&self.anchor)
+                .for_each(|(stencil, x)| kernel.write_stencil(*x, stencil));
+        } else {
+            self.stencils.clear();
+            self.update_stencils();
+        }
+    }
+
     /// The kernel's weights at the anchor positions, unless they are there already.
     fn update_stencils(&mut self) {
         if self.stencils.len() != self.anchor.len() {
@@ -365,8 +380,7 @@ impl Coupling {
     ) {
         let grid = fluid.grid.clone();
         self.anchor.clone_from(&dem.particles.position);
-        self.stencils.clear();
-        self.update_stencils();
+        self.renew_stencils();
         let (cell, face, clamped) = self.porosity(&grid, dem, &fluid.slabs, comm);
         self.clamped_cells = clamped;
         if self.four_way() {
