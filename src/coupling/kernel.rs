@@ -187,10 +187,17 @@ impl Kernel {
 
     /// The 1-D weights of a grain at `position` along every axis, for centres and for faces.
     pub fn stencil(&self, position: [f64; 3]) -> Stencil {
-        Stencil {
-            centre: std::array::from_fn(|d| self.axis_weights(d, position[d], Staggering::Centre)),
-            face: std::array::from_fn(|d| self.axis_weights(d, position[d], Staggering::Face)),
-        }
+        let empty = AxisWeights {
+            index: [0; MAX_NODES],
+            weight: [0.0; MAX_NODES],
+            count: 0,
+        };
+        let mut stencil = Stencil {
+            centre: [empty; 3],
+            face: [empty; 3],
+        };
+        self.write_stencil(position, &mut stencil);
+        stencil
     }
 
     /// [`Kernel::stencil`] written into `stencil`, in place: a stencil is 816 bytes, and the

@@ -321,7 +321,6 @@ impl Coupling {
                 .zip(&self.anchor)
                 .for_each(|(stencil, x)| kernel.write_stencil(*x, stencil));
         } else {
-            self.stencils.clear();
             self.update_stencils();
         }
     }

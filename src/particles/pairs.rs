@@ -5,8 +5,8 @@
 //! The force loop therefore first sifts a chunk's listed pairs by distance: a pair farther
 //! apart than touching (or than the lubrication range) contributes nothing, so only the others
 //! enter a batch ([`super::sieve`]; the history of a pair not kept is zeroed with the others of
-//! its stretch of the list). A full batch of [`BATCH`] pairs gathers the rest of its inputs into one array
-//! per component ([`PairBatch::gather`]), runs the contact geometry and the
+//! its stretch of the list). A full batch of [`BATCH`] pairs gathers the rest of its inputs
+//! into one array per component ([`PairBatch::gather`]), runs the contact geometry and the
 //! contact law over all lanes with selects in place of branches ([`PairBatch::evaluate`], a
 //! loop the compiler turns into vector instructions: 2 lanes with SSE2, 4 with AVX2, 8 with
 //! AVX-512, the widest the CPU has chosen at run time), and then adds the loads to the grains in

@@ -104,10 +104,7 @@ impl<'a> Sieve<'a> {
             let end = offsets[owner + 1];
             let sphere = self.sphere(self.first + owner);
             while pair < end {
-                let partner = neighbours[pair] as usize;
-                self.offer(batch, (owner, sphere), (partner, pair, slot));
-                slot += self.outside(partner) as usize;
-                pair += 1;
+                (pair, slot) = self.offer_listed(batch, (owner, sphere), neighbours, (pair, slot));
                 if batch.is_full() {
                     *cursor = SiftCursor { owner, pair, slot };
                     return false;
@@ -117,6 +114,21 @@ impl<'a> Sieve<'a> {
         }
         *cursor = SiftCursor { owner, pair, slot };
         true
+    }
+
+    /// Offer the listed pair `pair` (owning `slot` if its partner lives in another chunk) of
+    /// the chunk's `local`-th grain, at `sphere`; returns the next pair and the next slot.
+    #[inline(always)]
+    fn offer_listed(
+        &self,
+        batch: &mut PairBatch,
+        (local, sphere): (usize, [f64; 4]),
+        neighbours: &[u32],
+        (pair, slot): (usize, usize),
+    ) -> (usize, usize) {
+        let partner = neighbours[pair] as usize;
+        self.offer(batch, (local, sphere), (partner, pair, slot));
+        (pair + 1, slot + self.outside(partner) as usize)
     }
 
     /// Offer the pair of the grain at `owner_sphere` (centre and radius, m; `local` within its
@@ -241,10 +253,8 @@ impl<'a> Sieve<'a> {
             while pair < end {
                 if batch.len > BATCH - 4 {
                     // Four more might not fit: the batch is filled one pair at a time.
-                    let partner = neighbours[pair] as usize;
-                    self.offer(batch, (owner, sphere), (partner, pair, slot));
-                    slot += self.outside(partner) as usize;
-                    pair += 1;
+                    (pair, slot) =
+                        self.offer_listed(batch, (owner, sphere), neighbours, (pair, slot));
                     if batch.is_full() {
                         *cursor = SiftCursor { owner, pair, slot };
                         return false;
