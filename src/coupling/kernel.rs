@@ -39,6 +39,16 @@ pub struct AxisWeights {
     pub count: usize,
 }
 
+impl AxisWeights {
+    /// No nodes: the start of the weights that [`Kernel::axis_weights`] and
+    /// [`Kernel::write_stencil`] fill in.
+    pub const EMPTY: AxisWeights = AxisWeights {
+        index: [0; MAX_NODES],
+        weight: [0.0; MAX_NODES],
+        count: 0,
+    };
+}
+
 /// The kernel over a grid.
 #[derive(Clone, Debug)]
 pub struct Kernel {
@@ -86,11 +96,7 @@ impl Kernel {
 
     /// Weights of a grain at coordinate `x` (m) along `axis` for nodes of `staggering`.
     pub fn axis_weights(&self, axis: usize, x: f64, staggering: Staggering) -> AxisWeights {
-        let mut out = AxisWeights {
-            index: [0; MAX_NODES],
-            weight: [0.0; MAX_NODES],
-            count: 0,
-        };
+        let mut out = AxisWeights::EMPTY;
         self.write_axis_weights(axis, x, staggering, &mut out);
         out
     }
@@ -187,14 +193,9 @@ impl Kernel {
 
     /// The 1-D weights of a grain at `position` along every axis, for centres and for faces.
     pub fn stencil(&self, position: [f64; 3]) -> Stencil {
-        let empty = AxisWeights {
-            index: [0; MAX_NODES],
-            weight: [0.0; MAX_NODES],
-            count: 0,
-        };
         let mut stencil = Stencil {
-            centre: [empty; 3],
-            face: [empty; 3],
+            centre: [AxisWeights::EMPTY; 3],
+            face: [AxisWeights::EMPTY; 3],
         };
         self.write_stencil(position, &mut stencil);
         stencil
