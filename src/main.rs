@@ -84,54 +84,7 @@ enum Command {
         directory: PathBuf,
     },
     /// Validation against measurements: `validate --list`, `validate NAME`, `validate --all`.
-    Validate {
-        /// A case of the set, or a tunnel / erosion condition by its name (e.g. B8, I1).
-        name: Option<String>,
-        /// List the cases with their references, checks and tolerances.
-        #[arg(long)]
-        list: bool,
-        /// Run every case of the set into DIR/NAME/ and write RESULTS.md.
-        #[arg(long)]
-        all: bool,
-        /// Every case on the small plan (8 x 4 grains): the steady ones also shorter.
-        #[arg(long)]
-        quick: bool,
-        /// Only compare an existing run with the measurements (no run).
-        #[arg(long = "report")]
-        report_only: bool,
-        /// Continue the run from its checkpoint in DIR before comparing.
-        #[arg(long)]
-        restart: bool,
-        /// Output directory (default runs/validation/NAME, or runs/validation for --all).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Directory of the measured data (default ../shared).
-        #[arg(long)]
-        data: Option<PathBuf>,
-        /// Where --all writes RESULTS.md, summary.json and figures/ (default: the output
-        /// directory).
-        #[arg(long)]
-        results: Option<PathBuf>,
-        /// The plan in grain diameters, e.g. --plan 16x4, in place of the recipe's (16 x 8,
-        /// --quick 8 x 4): a variant for the sensitivity to the domain's size.
-        #[arg(long, value_name = "XxY")]
-        plan: Option<String>,
-        /// Override a value of the recipe's case file, e.g. --set contact.impact_speed=0.4
-        /// (repeatable): a variant for a sensitivity study, recorded in the case file.
-        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
-        overrides: Vec<String>,
-        /// With --all: how many cases run at once, each on --threads workers (default: the
-        /// cores shared out among them).
-        #[arg(long, default_value_t = 1)]
-        jobs: usize,
-        #[arg(long)]
-        threads: Option<usize>,
-        /// With --all: run only these cases of the set (comma-separated names as `--list`
-        /// gives them, e.g. --only b8,b11,c11); the others are evaluated where their runs are
-        /// in DIR, else carried over from the summary in --results.
-        #[arg(long, value_delimiter = ',', value_name = "NAME,...")]
-        only: Vec<String>,
-    },
+    Validate(validate_command::Request),
     /// Throughput benchmarks: fluid, dem, coupled, sheetflow (default: all).
     Bench {
         /// Which benchmark (default: all).
@@ -209,38 +162,7 @@ fn main() -> ExitCode {
         )
         .map_err(Failure::from),
         Command::Check { .. } => Ok(()),
-        Command::Validate {
-            name,
-            list,
-            all,
-            quick,
-            report_only,
-            restart,
-            out,
-            data,
-            results,
-            plan,
-            overrides,
-            jobs,
-            threads,
-            only,
-        } => {
-            let request = validate_command::Request {
-                name,
-                list,
-                all,
-                quick,
-                report_only,
-                restart,
-                out,
-                data,
-                results,
-                plan,
-                overrides,
-                jobs,
-                threads,
-                only,
-            };
+        Command::Validate(request) => {
             let runner = |case: &Path, directory: &Path, restart: bool, label: &str| {
                 let restart = restart.then(|| directory.to_path_buf());
                 let out = Some(directory.to_path_buf());
@@ -252,11 +174,11 @@ fn main() -> ExitCode {
                 })
             };
             let validate = || validate_command::validate(&request, &runner).map_err(Failure::from);
-            if jobs > 1 {
+            if request.jobs > 1 {
                 // Each job starts its own pool of workers (validate_command::run_concurrently).
                 validate()
             } else {
-                on_threads(threads, validate)
+                on_threads(request.threads, validate)
             }
         }
         Command::Bench {

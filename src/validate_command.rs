@@ -24,26 +24,55 @@ use sheetflow::output::checkpoint;
 
 use sheetflow::validation::{self, ValidationCase, data, report, variants};
 
-/// What `validate` was asked to do.
+/// What `validate` was asked to do (its command-line arguments).
+#[derive(clap::Args, Debug)]
 pub struct Request {
+    /// A case of the set, or a tunnel / erosion condition by its name (e.g. B8, I1).
     pub name: Option<String>,
+    /// List the cases with their references, checks and tolerances.
+    #[arg(long)]
     pub list: bool,
+    /// Run every case of the set into DIR/NAME/ and write RESULTS.md.
+    #[arg(long)]
     pub all: bool,
+    /// Every case on the small plan (8 x 4 grains): the steady ones also shorter.
+    #[arg(long)]
     pub quick: bool,
+    /// Only compare an existing run with the measurements (no run).
+    #[arg(long = "report")]
     pub report_only: bool,
+    /// Continue the run from its checkpoint in DIR before comparing.
+    #[arg(long)]
     pub restart: bool,
+    /// Output directory (default runs/validation/NAME, or runs/validation for --all).
+    #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Directory of the measured data (default ../shared).
+    #[arg(long)]
     pub data: Option<PathBuf>,
+    /// Where --all writes RESULTS.md, summary.json and figures/ (default: the output
+    /// directory).
+    #[arg(long)]
     pub results: Option<PathBuf>,
-    /// `--plan XxY`: the plan in grain diameters in place of the recipe's.
+    /// The plan in grain diameters, e.g. --plan 16x4, in place of the recipe's (16 x 8,
+    /// --quick 8 x 4): a variant for the sensitivity to the domain's size.
+    #[arg(long, value_name = "XxY")]
     pub plan: Option<String>,
-    /// `--set`: overrides of the recipe's case file.
+    /// Override a value of the recipe's case file, e.g. --set contact.impact_speed=0.4
+    /// (repeatable): a variant for a sensitivity study, recorded in the case file.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub overrides: Vec<String>,
-    /// `--jobs`: with `--all`, how many cases run at once (at least 1).
+    /// With --all: how many cases run at once, each on --threads workers (default: the
+    /// cores shared out among them).
+    #[arg(long, default_value_t = 1)]
     pub jobs: usize,
-    /// `--threads`: workers per run (default: the machine's cores shared out among the jobs).
+    /// Workers per run (default: the machine's cores, shared out among the jobs).
+    #[arg(long)]
     pub threads: Option<usize>,
-    /// `--only`: with `--all`, the names of the cases to run (empty: every case).
+    /// With --all: run only these cases of the set (comma-separated names as `--list`
+    /// gives them, e.g. --only b8,b11,c11); the others are evaluated where their runs are
+    /// in DIR, else carried over from the summary in --results.
+    #[arg(long, value_delimiter = ',', value_name = "NAME,...")]
     pub only: Vec<String>,
 }
 
