@@ -25,7 +25,7 @@ use sheetflow::output::checkpoint;
 use sheetflow::validation::{self, ValidationCase, data, report, variants};
 
 /// What `validate` was asked to do (its command-line arguments).
-#[derive(clap::Args, Debug)]
+#[derive(clap::Args)]
 pub struct Request {
     /// A case of the set, or a tunnel / erosion condition by its name (e.g. B8, I1).
     pub name: Option<String>,
@@ -62,8 +62,8 @@ pub struct Request {
     /// (repeatable): a variant for a sensitivity study, recorded in the case file.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub overrides: Vec<String>,
-    /// With --all: how many cases run at once, each on --threads workers (default: the
-    /// cores shared out among them).
+    /// With --all: how many cases run at once (at least 1), each on --threads workers
+    /// (default: the cores shared out among them).
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
     /// Workers per run (default: the machine's cores, shared out among the jobs).
