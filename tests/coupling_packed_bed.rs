@@ -38,8 +38,8 @@ fn lattice_file(name: &str, spacing: f64, counts: [usize; 3]) -> std::path::Path
     path
 }
 
-/// Run to steady state; return (porosity, interstitial velocity) measured in the bed.
-fn steady_flow(drag: &str, acceleration: f64) -> (f64, f64) {
+/// The lattice bed under `drag` and the forcing `acceleration`, run to steady state.
+fn steady_bed(drag: &str, acceleration: f64) -> sheetflow::simulation::Simulation {
     let spacing = 0.955 * D;
     let counts = [16, 8, 8];
     let size = counts.map(|c| c as f64 * spacing);
@@ -54,6 +54,12 @@ fn steady_flow(drag: &str, acceleration: f64) -> (f64, f64) {
         .time(0.01, 2e-4)
         .simulation();
     common::advance_to(&mut simulation, 0.01);
+    simulation
+}
+
+/// Run to steady state; return (porosity, interstitial velocity) measured in the bed.
+fn steady_flow(drag: &str, acceleration: f64) -> (f64, f64) {
+    let simulation = steady_bed(drag, acceleration);
     let model = &simulation.model.fluid;
     let grid = &model.grid;
     let (mut eps, mut u, mut count) = (0.0, 0.0, 0.0);
@@ -85,6 +91,39 @@ fn law_prediction(drag: DragModel, eps: f64, u: f64) -> f64 {
     });
     let grains_per_volume = (1.0 - eps) / (std::f64::consts::PI / 6.0 * D.powi(3));
     grains_per_volume * coefficient * u / eps
+}
+
+/// The drag relaxation time of the pore water, `rho eps / K`, that the guards quote: K is the
+/// drag coefficient per unit volume, n K_a with n grains per volume and K_a the law's
+/// coefficient per grain at the bed's slip (the grains are fixed). Every cell of the lattice
+/// holds the same porosity and slip, so each must give the law's value to the steadiness of
+/// the flow (1e-6).
+#[test]
+fn the_drag_relaxation_time_is_rho_eps_over_the_laws_drag_per_volume() {
+    let simulation = steady_bed("koch_hill", 400.0);
+    let fluid = &simulation.model.fluid;
+    let grid = &fluid.grid;
+    let n = grid.idx(3, 2, 2);
+    let (eps, u) = (fluid.porosity[n], fluid.velocity[0][n]);
+    let coefficient = common::drag_model("koch_hill").coefficient(&DragInput {
+        porosity: eps,
+        slip: u.abs(),
+        diameter: D,
+        density: RHO,
+        viscosity: MU,
+    });
+    let grains_per_volume = (1.0 - eps) / (std::f64::consts::PI / 6.0 * D.powi(3));
+    let expected = RHO * eps / (grains_per_volume * coefficient);
+    let relaxation = fluid
+        .drag_relaxation_time(n)
+        .expect("a cell of the bed has drag");
+    println!(
+        "eps = {eps:.4}, u = {u:.4e} m/s: rho eps / K = {relaxation:.4e} s, law {expected:.4e} s"
+    );
+    assert!(
+        (relaxation - expected).abs() < 1e-6 * expected,
+        "{relaxation} s against {expected} s"
+    );
 }
 
 fn ergun(eps: f64, superficial: f64) -> f64 {

@@ -744,6 +744,26 @@ impl FluidModel {
     }
 
     /// Largest kinematic viscosity nu + nu_t (m^2/s) over the cells.
+    /// The drag relaxation time `rho eps / K` (s) of the pore water in the cell at padded index
+    /// `n`: the shortest over its six faces, where the grains' drag coefficient K (per unit
+    /// volume, [`Exchange`]) pulls the water towards their velocity; None without an exchange or
+    /// grains there.
+    pub fn drag_relaxation_time(&self, n: usize) -> Option<f64> {
+        let exchange = self.exchange.as_ref()?;
+        let density = self.parameters.density;
+        let mut shortest: Option<f64> = None;
+        for axis in 0..3 {
+            for face in [n, n - self.grid.stride[axis]] {
+                let coefficient = exchange.coefficient[axis][face];
+                if coefficient > 0.0 {
+                    let time = density * self.porosity_face[axis][face] / coefficient;
+                    shortest = Some(shortest.map_or(time, |shortest: f64| shortest.min(time)));
+                }
+            }
+        }
+        shortest
+    }
+
     pub fn max_total_viscosity(&self) -> f64 {
         let nu = self.parameters.kinematic_viscosity();
         nu + self.eddy_viscosity.iter().copied().fold(0.0, f64::max)

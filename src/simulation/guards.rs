@@ -15,6 +15,11 @@ pub const MAX_OVERLAP: f64 = 0.05;
 /// fluid there: a random loose packing of spheres has about 0.45, a fluidised bed more.
 pub const PACKED_POROSITY: f64 = 0.5;
 
+/// The longest fluid step, in drag relaxation times of a packed bed's pore water, that kept the
+/// FA5010 column's bed (0.13 mm sand, porosity 0.26-0.30) stable in session 16: 0.3 and 0.4
+/// were stable, 0.7 and 1 were not (validation/README.md).
+pub const STABLE_RELAXATION_STEPS: f64 = 0.4;
+
 impl Simulation {
     /// Stop on a non-finite state or an advective Courant number above 1.
     pub(super) fn guard(&self, rate: f64, dt: f64) -> Result<(), RunError> {
@@ -108,11 +113,14 @@ impl Simulation {
     /// The fastest fluid in a packed cell (porosity below [`PACKED_POROSITY`]), in words; empty
     /// when no cell is packed. A packed bed's pore water moves with its grains, within the
     /// seepage speed, so water there far faster than the grains of the overlap points to an
-    /// unstable coupling step rather than to the contacts.
+    /// unstable coupling step rather than to the contacts. Where that cell's pore water relaxes
+    /// to its grains in less time than [`STABLE_RELAXATION_STEPS`] fluid steps (its drag
+    /// relaxation time `rho eps / K`, [`crate::fluid::FluidModel::drag_relaxation_time`]), the words say so
+    /// and name the fluid step that kept such a bed stable.
     fn describe_packed_fluid(&self) -> String {
         let fluid = &self.model.fluid;
         let grid = &fluid.grid;
-        let mut fastest: Option<(f64, [f64; 3], usize, f64)> = None;
+        let mut fastest: Option<(f64, [f64; 3], usize, f64, usize)> = None;
         for k in 1..=grid.n[2] {
             for j in 1..=grid.n[1] {
                 for i in 1..=grid.n[0] {
@@ -128,19 +136,33 @@ impl Simulation {
                     });
                     let speed = velocity.iter().map(|u| u * u).sum::<f64>().sqrt();
                     if fastest.is_none_or(|(largest, ..)| speed > largest) {
-                        fastest = Some((speed, velocity, k, porosity));
+                        fastest = Some((speed, velocity, k, porosity, n));
                     }
                 }
             }
         }
-        let Some((speed, [u, v, w], k, porosity)) = fastest else {
+        let Some((speed, [u, v, w], k, porosity, n)) = fastest else {
             return String::new();
+        };
+        let relaxation = match (fluid.drag_relaxation_time(n), self.model.previous_dt) {
+            (Some(relaxation), Some(dt)) if dt > STABLE_RELAXATION_STEPS * relaxation => {
+                format!(
+                    "; the fluid step {dt:.3e} s is {:.1} times the drag relaxation time \
+                     rho eps / K = {relaxation:.3e} s of that pore water, and the fluid takes \
+                     d(eps)/dt one step late, which lets a packed bed's pore water oscillate \
+                     (docs/theory.md §7): hold the step below {STABLE_RELAXATION_STEPS} of it \
+                     (time.max_dt = {:.1e})",
+                    dt / relaxation,
+                    STABLE_RELAXATION_STEPS * relaxation
+                )
+            }
+            _ => String::new(),
         };
         format!(
             "; the fastest water in a packed cell (porosity below {PACKED_POROSITY}) moves at \
              {speed:.3} m/s (u, v, w = {u:.3}, {v:.3}, {w:.3} m/s) at z = {:.3e} m, porosity \
              {porosity:.3}: pore water far faster than the grains named points to an unstable \
-             coupling step, not to the contacts",
+             coupling step, not to the contacts{relaxation}",
             grid.z_centre(k)
         )
     }
