@@ -273,3 +273,135 @@ fn a_run_on_ranks_that_a_guard_stops_checkpoints_its_last_good_state() {
     assert!((restored.model.fluid.time - kept).abs() < 1e-6);
     std::fs::remove_dir_all(&directory).unwrap();
 }
+
+/// A bed of equal 0.13 mm grains in the densest packing (face-centred cubic, porosity 0.26),
+/// 16 cubic cells high on a smooth floor in a periodic box of 6 x 3 cells (1.1 x 0.55 mm), as
+/// `bed.csv` in `directory`: the state that the FA5010 column's bed compacted into
+/// (validation/README.md, "The pore water of the packed fine sand oscillates").
+fn fine_sand_crystal(directory: &Path) -> ([f64; 2], f64) {
+    let diameter = 1.3e-4;
+    let cell = std::f64::consts::SQRT_2 * diameter * 1.0005;
+    let counts = [6, 3, 16];
+    let basis = [
+        [0.0, 0.0, 0.0],
+        [0.5, 0.5, 0.0],
+        [0.5, 0.0, 0.5],
+        [0.0, 0.5, 0.5],
+    ];
+    let mut text = String::from("id,x,y,z,diameter,density,fixed,vx,vy,vz,wx,wy,wz\n");
+    let mut id = 0;
+    for k in 0..counts[2] {
+        for j in 0..counts[1] {
+            for i in 0..counts[0] {
+                for [bx, by, bz] in basis {
+                    let x = (i as f64 + bx + 0.25) * cell;
+                    let y = (j as f64 + by + 0.25) * cell;
+                    let z = (k as f64 + bz) * cell + 0.5 * diameter * 1.0005;
+                    text.push_str(&format!("{id},{x},{y},{z},{diameter},2650,0,0,0,0,0,0,0\n"));
+                    id += 1;
+                }
+            }
+        }
+    }
+    std::fs::write(directory.join("bed.csv"), text).unwrap();
+    ([counts[0] as f64 * cell, counts[1] as f64 * cell], diameter)
+}
+
+/// The pore water of a densely packed fine sand oscillates from one fluid step to the next
+/// when the fluid step is long against its drag relaxation time rho eps / K (the fluid takes
+/// d(eps)/dt one step late, docs/theory.md §7), and the overlap guard that stops the run says
+/// so: the fast pore water, the step, the relaxation time, a `time.max_dt` of 0.4 of it and,
+/// for this bed, no added mass; under that advice the bed's pore water stays slow. In this
+/// crystal bed the pore water grows from 5 mm/s to about 1.6 m/s within 0.004 s under
+/// steps of 20 us (3 relaxation times). When the coupling is made stable for any step, this
+/// test is to become the check that the pore water stays at the seepage speed.
+#[test]
+fn pore_water_oscillating_in_a_packed_fine_sand_is_diagnosed_with_advice_that_holds() {
+    let directory = scratch("guards", "fine-sand");
+    let ([width, depth], diameter) = fine_sand_crystal(&directory);
+    let text = format!(
+        "[domain]\nsize = [{width}, {depth}, 0.0125]\ncells = [2, 1, 24]\n\
+         [boundaries]\nx = \"periodic\"\ny = \"periodic\"\nbottom = \"no_slip\"\ntop = \"free_slip\"\n\
+         [fluid]\ndensity = 1000.0\nviscosity = 0.001\nturbulence = \"mixing_length\"\n\
+         [forcing]\nkind = \"constant\"\nacceleration = 1.0\n\
+         [particles]\ndiameter = {diameter}\ndensity = 2650.0\nfile = \"bed.csv\"\n\
+         rough_bed = \"none\"\nskin = 0.25\n\
+         [contact]\ntarget_overlap = 0.02\nimpact_speed = 0.705\nrestitution = 0.9\n\
+         tangential_restitution = 0.9\nfriction = 0.4\n\
+         [settle]\ntolerance = 1e-4\nmin_time = 0.01\nmax_time = 0.1\n\
+         [coupling]\ndrag = \"di_felice\"\nkernel_width = 2.0\nmin_porosity = 0.25\n\
+         [time]\nend = 0.03\nmax_dt = 2e-5\n\
+         [output]\nevery = 0.005\nwriters = [\"series\", \"checkpoint\"]\n"
+    );
+    let path = common::write_case(&directory, &text);
+    let loaded = case::load(&path, &[]).expect("the fine-sand case loads");
+    let mut simulation = Simulation::from_case(&loaded, Some(&directory)).expect("it builds");
+    simulation.settle().unwrap();
+    let message = run_expecting_instability(&mut simulation, &directory);
+    println!("{message}");
+    let water = message
+        .split("the fastest water in a packed cell (porosity below 0.5) moves at ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no account of the pore water: {message}"));
+    let speed: f64 = water.split(' ').next().unwrap().parse().unwrap();
+    assert!(speed > 0.5, "{speed} m/s: {message}");
+    assert!(
+        message.contains("times the drag relaxation time rho eps / K"),
+        "{message}"
+    );
+    let suggested: f64 = message
+        .split("(time.max_dt = ")
+        .nth(1)
+        .and_then(|rest| rest.split(')').next())
+        .unwrap_or_else(|| panic!("no time.max_dt named: {message}"))
+        .parse()
+        .unwrap();
+    // 0.4 of a relaxation time of a few microseconds: below the step taken, above zero.
+    assert!(
+        suggested > 1e-7 && suggested < 2e-5,
+        "{suggested}: {message}"
+    );
+    assert!(message.contains("coupling.added_mass = 0"), "{message}");
+    // The advice holds: the same bed under that step and without added mass keeps its pore
+    // water slow, a few mm/s where the bed's top cells meet the flow over it, against the
+    // oscillation's 0.5-2 m/s (with the added mass left on, this step blew up within 120 fluid
+    // steps).
+    let advised = [
+        format!("time.max_dt={suggested}"),
+        String::from("coupling.added_mass=0"),
+        String::from("time.end=0.005"),
+    ];
+    let loaded = case::load(&path, &advised).expect("the advised case loads");
+    let out = directory.join("advised");
+    let mut simulation = Simulation::from_case(&loaded, Some(&out)).expect("it builds");
+    simulation.settle().unwrap();
+    simulation
+        .run(&mut |_| {})
+        .expect("the advised run finishes");
+    let fastest = fastest_packed_water(&simulation);
+    println!("advised: the fastest water in a packed cell moves at {fastest:.2e} m/s");
+    assert!(fastest < 0.01, "{fastest} m/s");
+    std::fs::remove_dir_all(&directory).unwrap();
+}
+
+/// The largest face speed next to a cell of porosity below 0.5 (m/s).
+fn fastest_packed_water(simulation: &Simulation) -> f64 {
+    let fluid = &simulation.model.fluid;
+    let grid = &fluid.grid;
+    let mut fastest: f64 = 0.0;
+    for k in 1..=grid.n[2] {
+        for j in 1..=grid.n[1] {
+            for i in 1..=grid.n[0] {
+                let n = grid.idx(i, j, k);
+                if fluid.porosity[n] < 0.5 {
+                    for axis in 0..3 {
+                        for face in [n, n - grid.stride[axis]] {
+                            fastest = fastest.max(fluid.velocity[axis][face].abs());
+                        }
+                    }
+                }
+            }
+        }
+    }
+    fastest
+}

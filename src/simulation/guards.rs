@@ -17,7 +17,8 @@ pub const PACKED_POROSITY: f64 = 0.5;
 
 /// The longest fluid step, in drag relaxation times of a packed bed's pore water, that kept the
 /// FA5010 column's bed (0.13 mm sand, porosity 0.26-0.30) stable in session 16: 0.3 and 0.4
-/// were stable, 0.7 and 1 were not (validation/README.md).
+/// were stable, 0.7 and 1 were not (validation/README.md). A crystal of the same sand
+/// (porosity 0.26) was stable under 0.4 only without added mass.
 pub const STABLE_RELAXATION_STEPS: f64 = 0.4;
 
 impl Simulation {
@@ -144,6 +145,17 @@ impl Simulation {
         let Some((speed, [u, v, w], k, porosity, n)) = fastest else {
             return String::new();
         };
+        let added_mass = self
+            .model
+            .coupling
+            .as_ref()
+            .map_or(0.0, |coupling| coupling.parameters.added_mass);
+        let added_mass = if added_mass > 0.0 {
+            " and switch the added mass off (coupling.added_mass = 0: on the pore water's \
+             acceleration, which grows as the step shrinks, it lets such a bed oscillate too)"
+        } else {
+            ""
+        };
         let relaxation = match (fluid.drag_relaxation_time(n), self.model.previous_dt) {
             (Some(relaxation), Some(dt)) if dt > STABLE_RELAXATION_STEPS * relaxation => {
                 format!(
@@ -151,7 +163,7 @@ impl Simulation {
                      rho eps / K = {relaxation:.3e} s of that pore water, and the fluid takes \
                      d(eps)/dt one step late, which lets a packed bed's pore water oscillate \
                      (docs/theory.md §7): hold the step below {STABLE_RELAXATION_STEPS} of it \
-                     (time.max_dt = {:.1e})",
+                     (time.max_dt = {:.1e}){added_mass}",
                     dt / relaxation,
                     STABLE_RELAXATION_STEPS * relaxation
                 )
