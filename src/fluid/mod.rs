@@ -743,7 +743,6 @@ impl FluidModel {
         per_plane.into_iter().fold(0.0, max_or_nan)
     }
 
-    /// Largest kinematic viscosity nu + nu_t (m^2/s) over the cells.
     /// The drag relaxation time `rho eps / K` (s) of the pore water in the cell at padded index
     /// `n`: the shortest over its six faces, where the grains' drag coefficient K (per unit
     /// volume, [`Exchange`]) pulls the water towards their velocity; None without an exchange or
@@ -764,6 +763,7 @@ impl FluidModel {
         shortest
     }
 
+    /// Largest kinematic viscosity nu + nu_t (m^2/s) over the cells.
     pub fn max_total_viscosity(&self) -> f64 {
         let nu = self.parameters.kinematic_viscosity();
         nu + self.eddy_viscosity.iter().copied().fold(0.0, f64::max)

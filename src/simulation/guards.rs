@@ -115,9 +115,10 @@ impl Simulation {
     /// when no cell is packed. A packed bed's pore water moves with its grains, within the
     /// seepage speed, so water there far faster than the grains of the overlap points to an
     /// unstable coupling step rather than to the contacts. Where that cell's pore water relaxes
-    /// to its grains in less time than [`STABLE_RELAXATION_STEPS`] fluid steps (its drag
-    /// relaxation time `rho eps / K`, [`crate::fluid::FluidModel::drag_relaxation_time`]), the words say so
-    /// and name the fluid step that kept such a bed stable.
+    /// to its grains within 1 / [`STABLE_RELAXATION_STEPS`] fluid steps (its drag relaxation
+    /// time `rho eps / K`, [`crate::fluid::FluidModel::drag_relaxation_time`]), the words say
+    /// so and name the fluid step (and, with added mass, the setting) that kept such a bed
+    /// stable.
     fn describe_packed_fluid(&self) -> String {
         let fluid = &self.model.fluid;
         let grid = &fluid.grid;
