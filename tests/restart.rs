@@ -409,3 +409,44 @@ fn a_run_that_would_fill_the_disk_is_refused_before_it_starts() {
     assert!(!directory.join("series.csv").exists());
     std::fs::remove_dir_all(&directory).unwrap();
 }
+
+/// A restart may change the output interval, and the change takes effect at the restart: the
+/// rows up to it keep the first run's interval, the rows after it come at the new one.
+#[test]
+fn a_restart_writes_at_a_changed_output_interval_from_its_time_on() {
+    let directory = scratch("restart", "interval");
+    let out = directory.join("run");
+    let case = small_oscillatory();
+    let out_text = out.to_str().unwrap();
+    sheetflow_ok(&["run", &case, "--set", "time.end=0.05", "--out", out_text]);
+    let output = sheetflow(&[
+        "run",
+        &case,
+        "--set",
+        "time.end=0.06",
+        "--set",
+        "output.every=0.0025",
+        "--restart",
+        out_text,
+    ]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("restart: output.every changes from 0.005 to 0.0025"),
+        "{stderr}"
+    );
+    let rows = series_without_wall_time(&out);
+    let times: Vec<f64> = rows[1..]
+        .iter()
+        .map(|row| row[0].parse().unwrap())
+        .collect();
+    let expected: Vec<f64> = (0..=10)
+        .map(|n| 0.005 * n as f64)
+        .chain((1..=4).map(|n| 0.05 + 0.0025 * n as f64))
+        .collect();
+    assert_eq!(times.len(), expected.len(), "{times:?}");
+    for (time, expected) in times.iter().zip(&expected) {
+        assert!((time - expected).abs() < 1e-9, "{times:?}");
+    }
+    std::fs::remove_dir_all(&directory).unwrap();
+}

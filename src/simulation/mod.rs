@@ -571,6 +571,22 @@ impl Simulation {
                 *next = next_multiple(*interval, self.model.fluid.time * (1.0 + 1e-12));
             }
             saved.wall_checkpoint_schedule = writers.wall_checkpoint_schedule;
+            // Output intervals the restart changed (or writers it switched on or off) take
+            // effect from here; unchanged ones go on as saved.
+            let clock = Clock {
+                time: self.model.time(),
+                step: self.model.fluid.steps,
+                wall: 0.0,
+            };
+            saved.series_schedule = writers
+                .series_schedule
+                .continued_from(saved.series_schedule, &clock);
+            saved.profiles_schedule = writers
+                .profiles_schedule
+                .continued_from(saved.profiles_schedule, &clock);
+            saved.vtk_schedule = writers
+                .vtk_schedule
+                .continued_from(saved.vtk_schedule, &clock);
             *writers = saved;
         }
         self.restored = true;

@@ -103,6 +103,37 @@ impl Schedule {
             Schedule::Never | Schedule::WallTime { .. } => false,
         }
     }
+
+    /// The schedule a restarted run continues with, where `self` is the one the case now asks
+    /// for and `saved` the one in the checkpoint, written at `clock`: the saved one if the case
+    /// did not change it (so that the restarted run writes at the times of the run that went
+    /// through), else this one from the next of its multiples after `clock` on. A writer the case
+    /// no longer asks for is `Never`.
+    pub fn continued_from(self, saved: Schedule, clock: &Clock) -> Schedule {
+        match (self, saved) {
+            (Schedule::Never, _) => Schedule::Never,
+            (
+                Schedule::SimulatedTime { interval, .. },
+                Schedule::SimulatedTime {
+                    interval: before, ..
+                },
+            ) if interval == before => saved,
+            (Schedule::Steps { steps, .. }, Schedule::Steps { steps: before, .. })
+                if steps == before =>
+            {
+                saved
+            }
+            (Schedule::SimulatedTime { interval, .. }, _) => Schedule::SimulatedTime {
+                interval,
+                next: next_multiple(interval, clock.time + 1e-9 * interval),
+            },
+            (Schedule::Steps { steps, .. }, _) => Schedule::Steps {
+                steps,
+                next: (clock.step / steps + 1) * steps,
+            },
+            (Schedule::WallTime { .. }, _) => self,
+        }
+    }
 }
 
 /// The first multiple `n * interval` (n = 1, 2, ...) above `time`: output times computed this
@@ -124,6 +155,41 @@ mod tests {
 
     fn at(time: f64, step: u64, wall: f64) -> Clock {
         Clock { time, step, wall }
+    }
+
+    #[test]
+    fn a_restart_keeps_an_unchanged_schedule_and_starts_a_changed_one_from_its_time() {
+        let clock = at(0.15, 30, 7.0);
+        let saved = Schedule::SimulatedTime {
+            interval: 0.01,
+            next: 0.16,
+        };
+        // Unchanged: the saved schedule, bit for bit, whatever its next time.
+        let same = Schedule::simulated_time(0.01).continued_from(saved, &clock);
+        assert_eq!(same, saved);
+        // A finer interval: its first multiple after the restart time.
+        let finer = Schedule::simulated_time(0.002).continued_from(saved, &clock);
+        let Schedule::SimulatedTime { interval, next } = finer else {
+            panic!("{finer:?}");
+        };
+        assert_eq!(interval, 0.002);
+        assert!((next - 0.152).abs() < 1e-12, "{next}");
+        // Steps instead of times, and a writer switched off.
+        let steps = Schedule::steps(8).continued_from(saved, &clock);
+        assert_eq!(steps, Schedule::Steps { steps: 8, next: 32 });
+        assert_eq!(
+            Schedule::Never.continued_from(saved, &clock),
+            Schedule::Never
+        );
+        // A writer switched on: from its next multiple, not from t = 0.
+        let on = Schedule::simulated_time(0.05).continued_from(Schedule::Never, &clock);
+        assert_eq!(
+            on,
+            Schedule::SimulatedTime {
+                interval: 0.05,
+                next: 0.2
+            }
+        );
     }
 
     #[test]
