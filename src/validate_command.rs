@@ -256,7 +256,17 @@ impl Work<'_> {
             std::fs::write(&path, text)
                 .map_err(|error| format!("cannot write {}: {error}", path.display()))?;
             eprintln!("validate {}: case file {}", case.name, path.display());
-            (self.run)(&path, directory, leg == Leg::Continue, label)?;
+            (self.run)(&path, directory, leg == Leg::Continue, label).map_err(|failure| {
+                RunFailure {
+                    message: format!(
+                        "{}\nas a validation run: `sheetflow validate {} --restart` with the \
+                         options it ran with continues it (a time-step setting may change with \
+                         --set)",
+                        failure.message, case.name
+                    ),
+                    interrupted: failure.interrupted,
+                }
+            })?;
         }
         Ok(report::evaluate(case, directory, self.data)?)
     }

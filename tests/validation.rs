@@ -191,3 +191,42 @@ fn a_report_carries_over_the_rows_whose_runs_are_gone() {
     assert!(stored[0]["wall_seconds"].is_null());
     assert_eq!(report(), first);
 }
+
+/// A validation run that a guard stops says how to continue it as a validation run, besides
+/// the plain `sheetflow run` of its case (here a fixed fluid step of 50 ms breaks the CFL limit
+/// a few steps after the settling).
+#[test]
+fn a_stopped_validation_run_says_how_to_continue_it() {
+    let name = "revil_baudard_2015";
+    let data = data::data_directory(None);
+    let case = validation::find(name, true, &data).unwrap();
+    if !case
+        .sources
+        .iter()
+        .all(|source| data::read(&data, source).is_ok())
+    {
+        eprintln!("no validation data in {}: skipped", data.display());
+        return;
+    }
+    let directory = common::scratch("validation", "stopped");
+    let out = directory.to_str().unwrap();
+    let arguments = [
+        "validate",
+        name,
+        "--quick",
+        "--set",
+        "time.dt=0.05",
+        "--out",
+        out,
+    ];
+    let output = common::sheetflow(&arguments);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "{stderr}");
+    assert!(stderr.contains("advective Courant number"), "{stderr}");
+    assert!(
+        stderr.contains("as a validation run: `sheetflow validate revil_baudard_2015 --restart`"),
+        "{stderr}"
+    );
+    assert!(directory.join("checkpoint/state.bin").is_file());
+    std::fs::remove_dir_all(&directory).unwrap();
+}
