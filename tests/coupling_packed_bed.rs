@@ -81,7 +81,9 @@ fn steady_flow(drag: &str, acceleration: f64) -> (f64, f64) {
     (eps / count, u / count)
 }
 
-fn law_prediction(drag: DragModel, eps: f64, u: f64) -> f64 {
+/// The law's drag coefficient per unit volume n K_a (kg m^-3 s^-1) of the bed at porosity `eps`
+/// and slip `u`: n grains per volume, K_a the law's coefficient per grain.
+fn drag_per_volume(drag: DragModel, eps: f64, u: f64) -> f64 {
     let coefficient = drag.coefficient(&DragInput {
         porosity: eps,
         slip: u.abs(),
@@ -90,7 +92,11 @@ fn law_prediction(drag: DragModel, eps: f64, u: f64) -> f64 {
         viscosity: MU,
     });
     let grains_per_volume = (1.0 - eps) / (std::f64::consts::PI / 6.0 * D.powi(3));
-    grains_per_volume * coefficient * u / eps
+    grains_per_volume * coefficient
+}
+
+fn law_prediction(drag: DragModel, eps: f64, u: f64) -> f64 {
+    drag_per_volume(drag, eps, u) * u / eps
 }
 
 /// The drag relaxation time of the pore water, `rho eps / K`, that the guards quote: K is the
@@ -105,15 +111,7 @@ fn the_drag_relaxation_time_is_rho_eps_over_the_laws_drag_per_volume() {
     let grid = &fluid.grid;
     let n = grid.idx(3, 2, 2);
     let (eps, u) = (fluid.porosity[n], fluid.velocity[0][n]);
-    let coefficient = common::drag_model("koch_hill").coefficient(&DragInput {
-        porosity: eps,
-        slip: u.abs(),
-        diameter: D,
-        density: RHO,
-        viscosity: MU,
-    });
-    let grains_per_volume = (1.0 - eps) / (std::f64::consts::PI / 6.0 * D.powi(3));
-    let expected = RHO * eps / (grains_per_volume * coefficient);
+    let expected = RHO * eps / drag_per_volume(common::drag_model("koch_hill"), eps, u);
     let relaxation = fluid
         .drag_relaxation_time(n)
         .expect("a cell of the bed has drag");

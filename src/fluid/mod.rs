@@ -750,17 +750,13 @@ impl FluidModel {
     pub fn drag_relaxation_time(&self, n: usize) -> Option<f64> {
         let exchange = self.exchange.as_ref()?;
         let density = self.parameters.density;
-        let mut shortest: Option<f64> = None;
-        for axis in 0..3 {
-            for face in [n, n - self.grid.stride[axis]] {
-                let coefficient = exchange.coefficient[axis][face];
-                if coefficient > 0.0 {
-                    let time = density * self.porosity_face[axis][face] / coefficient;
-                    shortest = Some(shortest.map_or(time, |shortest: f64| shortest.min(time)));
-                }
-            }
-        }
-        shortest
+        (0..3)
+            .flat_map(|axis| [(axis, n), (axis, n - self.grid.stride[axis])])
+            .filter(|&(axis, face)| exchange.coefficient[axis][face] > 0.0)
+            .map(|(axis, face)| {
+                density * self.porosity_face[axis][face] / exchange.coefficient[axis][face]
+            })
+            .reduce(f64::min)
     }
 
     /// Largest kinematic viscosity nu + nu_t (m^2/s) over the cells.

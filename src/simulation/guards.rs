@@ -19,7 +19,7 @@ pub const PACKED_POROSITY: f64 = 0.5;
 /// FA5010 column's bed (0.13 mm sand, porosity 0.26-0.30) stable in session 16: 0.3 and 0.4
 /// were stable, 0.7 and 1 were not (validation/README.md). A crystal of the same sand
 /// (porosity 0.26) was stable under 0.4 only without added mass.
-pub const STABLE_RELAXATION_STEPS: f64 = 0.4;
+pub const STABLE_STEP_IN_RELAXATION_TIMES: f64 = 0.4;
 
 impl Simulation {
     /// Stop on a non-finite state or an advective Courant number above 1.
@@ -115,10 +115,10 @@ impl Simulation {
     /// when no cell is packed. A packed bed's pore water moves with its grains, within the
     /// seepage speed, so water there far faster than the grains of the overlap points to an
     /// unstable coupling step rather than to the contacts. Where that cell's pore water relaxes
-    /// to its grains within 1 / [`STABLE_RELAXATION_STEPS`] fluid steps (its drag relaxation
-    /// time `rho eps / K`, [`crate::fluid::FluidModel::drag_relaxation_time`]), the words say
-    /// so and name the fluid step (and, with added mass, the setting) that kept such a bed
-    /// stable.
+    /// to its grains within 1 / [`STABLE_STEP_IN_RELAXATION_TIMES`] fluid steps (its drag
+    /// relaxation time `rho eps / K`, [`crate::fluid::FluidModel::drag_relaxation_time`]), the
+    /// words say so and name the fluid step (and, with added mass, the setting) that kept such
+    /// a bed stable.
     fn describe_packed_fluid(&self) -> String {
         let fluid = &self.model.fluid;
         let grid = &fluid.grid;
@@ -146,27 +146,28 @@ impl Simulation {
         let Some((speed, [u, v, w], k, porosity, n)) = fastest else {
             return String::new();
         };
-        let added_mass = self
-            .model
-            .coupling
-            .as_ref()
-            .map_or(0.0, |coupling| coupling.parameters.added_mass);
-        let added_mass = if added_mass > 0.0 {
-            " and switch the added mass off (coupling.added_mass = 0: on the pore water's \
-             acceleration, which grows as the step shrinks, it lets such a bed oscillate too)"
-        } else {
-            ""
-        };
         let relaxation = match (fluid.drag_relaxation_time(n), self.model.previous_dt) {
-            (Some(relaxation), Some(dt)) if dt > STABLE_RELAXATION_STEPS * relaxation => {
+            (Some(relaxation), Some(dt)) if dt > STABLE_STEP_IN_RELAXATION_TIMES * relaxation => {
+                let has_added_mass = self
+                    .model
+                    .coupling
+                    .as_ref()
+                    .is_some_and(|coupling| coupling.parameters.added_mass > 0.0);
+                let added_mass = if has_added_mass {
+                    " and switch the added mass off (coupling.added_mass = 0: on the pore \
+                     water's acceleration, which grows as the step shrinks, it lets such a bed \
+                     oscillate too)"
+                } else {
+                    ""
+                };
                 format!(
                     "; the fluid step {dt:.3e} s is {:.1} times the drag relaxation time \
                      rho eps / K = {relaxation:.3e} s of that pore water, and the fluid takes \
                      d(eps)/dt one step late, which lets a packed bed's pore water oscillate \
-                     (docs/theory.md §7): hold the step below {STABLE_RELAXATION_STEPS} of it \
-                     (time.max_dt = {:.1e}){added_mass}",
+                     (docs/theory.md §7): hold the step below \
+                     {STABLE_STEP_IN_RELAXATION_TIMES} of it (time.max_dt = {:.1e}){added_mass}",
                     dt / relaxation,
-                    STABLE_RELAXATION_STEPS * relaxation
+                    STABLE_STEP_IN_RELAXATION_TIMES * relaxation
                 )
             }
             _ => String::new(),
