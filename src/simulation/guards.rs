@@ -8,8 +8,25 @@ use super::{RunError, SNAPSHOT_OVERHEAD, Simulation, agreed_flag};
 use crate::parallel::Communicator;
 use crate::particles::DeepestOverlap;
 
-/// Largest overlap of two grains, as a fraction of the diameter, before a run is stopped.
+/// Largest overlap of two grains, as a fraction of the diameter, before a run is stopped,
+/// for contacts whose stiffness is not set by a target overlap (or set by one of at most
+/// 2 %).
 pub const MAX_OVERLAP: f64 = 0.05;
+
+/// The overlap guard of contacts whose stiffness comes from `contact.target_overlap`, in
+/// target overlaps: the target holds at the impact speed, and the strongest impacts of a sheet
+/// reach about twice it (the recipe's 2 % target saw up to 5-6 % at 5 u* alone), so 2.5
+/// targets catch a real breach and keep [`MAX_OVERLAP`] for the 2 % target.
+pub const OVERLAP_LIMIT_IN_TARGETS: f64 = 2.5;
+
+/// The overlap guard (fraction of D) of a case whose contacts overlap by `target_overlap` at
+/// their impact speed (`None`: stiffness given directly): [`MAX_OVERLAP`], or
+/// [`OVERLAP_LIMIT_IN_TARGETS`] targets where that is larger.
+pub fn overlap_limit(target_overlap: Option<f64>) -> f64 {
+    target_overlap.map_or(MAX_OVERLAP, |target| {
+        MAX_OVERLAP.max(OVERLAP_LIMIT_IN_TARGETS * target)
+    })
+}
 
 /// A cell of lower porosity holds a packed bed (-), for the overlap guard's account of the
 /// fluid there: a random loose packing of spheres has about 0.45, a fluidised bed more.
@@ -51,7 +68,7 @@ impl Simulation {
     }
 
     /// The grains' guards after a step whose DEM sub-step was `h` (s): none may have left the
-    /// domain or become NaN, and no two may overlap by more than [`MAX_OVERLAP`].
+    /// domain or become NaN, and no two may overlap by more than the case's overlap limit ([`overlap_limit`]).
     pub(super) fn guard_particles(&self, h: f64) -> Result<(), RunError> {
         let Some(dem) = &self.model.dem else {
             return Ok(());
@@ -86,7 +103,7 @@ impl Simulation {
             )));
         }
         let overlap = dem.statistics.max_relative_overlap;
-        if !overlap.is_finite() || overlap > MAX_OVERLAP {
+        if !overlap.is_finite() || overlap > self.overlap_limit {
             let which = match dem.deepest_overlap() {
                 Some(deepest) => describe_overlap(&deepest),
                 None => "grains".to_string(),
@@ -104,7 +121,7 @@ impl Simulation {
                  time.dem_fraction){fluid}",
                 100.0 * overlap,
                 self.model.fluid.time,
-                100.0 * MAX_OVERLAP,
+                100.0 * self.overlap_limit,
                 self.contact_time
             )));
         }
