@@ -612,3 +612,83 @@ fn rolling_friction_decelerates_a_rolling_grain_at_five_sevenths_mu_r_g() {
         oblique_impact_with(60.0, ContactModel::Linear(linear))
     );
 }
+
+/// Head-on impact of one grain on the floor (`pair = false`) or of two equal grains at the
+/// relative speed `speed` (m/s), entering contact `entry` (0..1) of a step after a step
+/// boundary, under the steps `dt` (s): the rebound as a fraction of the approach speed and the
+/// contact's duration (s).
+fn impact_at(law: ContactModel, pair: bool, speed: f64, entry: f64, dt: f64) -> (f64, f64) {
+    let gap = 0.5 * speed * dt * entry + 1e-12;
+    let mut particles = Particles::default();
+    particles.push(0, [0.01, 0.01, 0.02], DIAMETER, DENSITY, false);
+    let model = if pair {
+        particles.velocity[0] = [0.0, 0.0, -0.5 * speed];
+        particles.push(1, [0.01, 0.01, 0.02 - DIAMETER - gap], DIAMETER, DENSITY, false);
+        particles.velocity[1] = [0.0, 0.0, 0.5 * speed];
+        let mut model = DemModel::new(particles, open_box(false), law, 0.1 * DIAMETER);
+        model.gravity = [0.0; 3];
+        model
+    } else {
+        particles.position[0][2] = 0.5 * DIAMETER + 2.0 * gap;
+        particles.velocity[0] = [0.0, 0.0, -speed];
+        let mut model = DemModel::new(particles, open_box(true), law, 0.1 * DIAMETER);
+        model.gravity = [0.0; 3];
+        model
+    };
+    let overlap = move |m: &DemModel| {
+        let p = &m.particles;
+        if pair {
+            DIAMETER - (p.position[0][2] - p.position[1][2])
+        } else {
+            0.5 * DIAMETER - p.position[0][2]
+        }
+    };
+    let (model, duration) = collide(model, dt, overlap);
+    let v = &model.particles.velocity;
+    let rebound = if pair { v[0][2] - v[1][2] } else { v[0][2] };
+    (rebound / speed, duration)
+}
+
+/// The default automatic DEM step, `time.dem_fraction` of the contact time of two median
+/// grains (docs/theory.md §2, "The DEM step"), against the linear law's exact impact: over
+/// impact speeds from 0.01 to 1 m/s (a bed's creep to a sheet's strongest impacts) and 32
+/// entry times within a step, a grain on the floor and two grains head on at the dry
+/// restitutions of sand and glass (0.9, 0.97) keep their restitution and contact time within
+/// 1 % on average over the entry times (the bias a sheet of many impacts sees), and each single
+/// impact within 2.5 %. Measured at t_c/10 (2026-12-23): mean -0.45 % and -0.44 %, single
+/// impacts within 1.85 %; at t_c/8 the mean is -0.68 %, at t_c/6 -1.2 %.
+#[test]
+fn the_default_dem_step_keeps_restitution_and_contact_time_within_one_percent() {
+    let fraction = sheetflow::case::keys::default_number("time.dem_fraction");
+    for restitution in [0.9, 0.97] {
+        let law = linear(restitution, 0.4);
+        let pair_time = law.contact_time(0.5 * mass(), 0.5 * DIAMETER, 0.0);
+        let dt = fraction * pair_time;
+        for pair in [false, true] {
+            let effective_mass = if pair { 0.5 * mass() } else { mass() };
+            let contact_time = law.contact_time(effective_mass, 0.5 * DIAMETER, 0.0);
+            for speed in [0.01, 0.1, 0.3, 1.0] {
+                let entries = 32;
+                let (mut rebound_bias, mut time_bias) = (0.0, 0.0);
+                for entry in 0..entries {
+                    let (rebound, duration) =
+                        impact_at(law, pair, speed, entry as f64 / entries as f64, dt);
+                    let rebound_error = rebound / restitution - 1.0;
+                    let time_error = duration / contact_time - 1.0;
+                    assert!(
+                        rebound_error.abs() < 0.025 && time_error.abs() < 0.025,
+                        "e = {restitution}, pair = {pair}, {speed} m/s, entry {entry}: \
+                         restitution {rebound_error:+.4}, contact time {time_error:+.4}"
+                    );
+                    rebound_bias += rebound_error / entries as f64;
+                    time_bias += time_error / entries as f64;
+                }
+                assert!(
+                    rebound_bias.abs() < 0.01 && time_bias.abs() < 0.01,
+                    "e = {restitution}, pair = {pair}, {speed} m/s: mean restitution error \
+                     {rebound_bias:+.4}, contact time {time_bias:+.4}"
+                );
+            }
+        }
+    }
+}

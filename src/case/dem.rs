@@ -232,7 +232,7 @@ fn check_dem_step(case: &Case, checks: &mut Checks) {
         if !(dt > 0.0 && dt <= 0.2 * contact_time) {
             checks.fail(format!(
                 "time.dem_dt = {dt} s is too large for this contact law: the contact time is {contact_time:.3e} s \
-                 and a stable, accurate DEM step is at most t_c/5 (t_c/20 to t_c/50 is usual); use \"auto\""
+                 and a stable, accurate DEM step is at most t_c/5 (the automatic step is t_c/10); use \"auto\""
             ));
         }
     }

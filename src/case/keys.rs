@@ -445,13 +445,13 @@ pub const KEYS: &[Key] = &[
     Key {
         path: "time.dem_fraction",
         unit: "-",
-        default: KeyDefault::Number(0.05),
+        default: KeyDefault::Number(0.1),
         interval: Some(Interval {
             low: 0.0,
             high: 0.2,
             low_open: true,
         }),
-        meaning: "Fraction of the contact time for the automatic DEM step (0.05: t_c/20).",
+        meaning: "Fraction of the contact time for the automatic DEM step (0.1: t_c/10, which keeps the linear law's restitution and contact time within 1 %; 0.05 before version 0.2.0).",
     },
     Key {
         path: "output.every",

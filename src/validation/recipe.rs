@@ -16,7 +16,7 @@
 //! | start | steady runs: the log law of u* over the bed (z0 = 2.5 D / 30), so the flow does not jolt the bed; oscillatory runs: at rest, at the free stream's zero up-crossing |
 //! | drag | Di Felice (1994), valid from Stokes flow to Re_p of 10^4 (the validation spans Re_p = 5 to 500); where the source measured the settling velocity w_s of its (non-spherical) grains, the drag is scaled by the factor that makes one grain settle at w_s in still water (`coupling.drag_factor`), as SedFoam's shape factor does |
 //! | turbulence | mixing length, free-slip lid; turbulent dispersion of the grains by the closure's well-mixed Langevin walk (`coupling.turbulent_dispersion`) |
-//! | time steps | fluid: CFL 0.4, at most 2e-4 s; DEM: t_c / 20 (the default `time.dem_fraction`) |
+//! | time steps | fluid: CFL 0.4, at most 2e-4 s; DEM: t_c / 10 (the default `time.dem_fraction`; t_c / 20 before version 0.2.0) |
 //! | oscillatory runs | one period of spin-up, then `PERIODS` periods compared |
 //! | water above the bed in a tunnel column | max(20 mm, 2 delta_w), delta_w = 0.09 k_s (a / k_s)^0.82 the wave boundary layer (Fredsoe 1984 fit), k_s = 2.5 D, a = U_1 T / 2 pi |
 
