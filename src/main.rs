@@ -48,6 +48,10 @@ enum Command {
         /// unless --out says otherwise).
         #[arg(long, value_name = "DIR")]
         restart: Option<PathBuf>,
+        /// Replace an earlier run in the output directory: its outputs are removed first
+        /// (without it, a fresh run into a directory that holds a run is refused).
+        #[arg(long, conflicts_with = "restart")]
+        overwrite: bool,
         /// On MPI ranks: cut the box into slabs along x (default) or y. Along y the fluid
         /// stays whole on every rank.
         #[arg(long, default_value = "x", value_parser = ["x", "y"])]
@@ -143,10 +147,18 @@ fn main() -> ExitCode {
             overrides,
             threads,
             restart,
+            overwrite,
             slabs,
         } => on_threads(threads, || {
             let axis = slab_axis(&slabs);
-            run(&case, out, &overrides, restart, axis, &*world, "")
+            let request = RunRequest {
+                path: &case,
+                out,
+                overrides: &overrides,
+                restart,
+                overwrite,
+            };
+            run(&request, axis, &*world, "")
         }),
         Command::Check {
             case,
@@ -163,10 +175,16 @@ fn main() -> ExitCode {
         .map_err(Failure::from),
         Command::Check { .. } => Ok(()),
         Command::Validate(request) => {
+            let overwrite = request.overwrite;
             let runner = |case: &Path, directory: &Path, restart: bool, label: &str| {
-                let restart = restart.then(|| directory.to_path_buf());
-                let out = Some(directory.to_path_buf());
-                run(case, out, &[], restart, 0, &SingleProcess, label).map_err(|failure| {
+                let request = RunRequest {
+                    path: case,
+                    out: Some(directory.to_path_buf()),
+                    overrides: &[],
+                    restart: restart.then(|| directory.to_path_buf()),
+                    overwrite,
+                };
+                run(&request, 0, &SingleProcess, label).map_err(|failure| {
                     validate_command::RunFailure {
                         interrupted: failure.code > 128,
                         message: failure.message,
@@ -309,9 +327,13 @@ fn load_run(
     let Some(from) = restart else {
         return Ok((load(path, overrides)?, None));
     };
-    let bytes = checkpoint::read(from)?;
-    let name = checkpoint::latest(from).display().to_string();
-    let state: SimulationState = checkpoint::decode(&bytes, &name)?;
+    let (state, file, passed_over): (SimulationState, _, _) = checkpoint::read_newest(from)?;
+    for line in &passed_over {
+        eprintln!("restart: passed over {line}");
+    }
+    if !passed_over.is_empty() {
+        eprintln!("restart: continuing from {}", file.display());
+    }
     if state.program != sheetflow::PROGRAM {
         eprintln!(
             "warning: the checkpoint was written by {}; this is {}",
@@ -334,6 +356,16 @@ fn load_run(
             "restart: {} changes from {} to {}",
             change.key, change.old, change.new
         );
+    }
+    if loaded.case.time.end <= state.time() {
+        return Err(format!(
+            "cannot restart {} from {}: time.end = {} s is not after the checkpoint's t = {:.6} s; \
+             give a later end (for example --set time.end=...)",
+            path.display(),
+            file.display(),
+            loaded.case.time.end,
+            state.time()
+        ));
     }
     Ok((loaded, Some(state)))
 }
@@ -379,15 +411,87 @@ fn settle(simulation: &mut Simulation, say: &dyn Fn(String)) -> Result<(), Strin
     Ok(())
 }
 
+/// What `sheetflow run` was asked to do.
+struct RunRequest<'a> {
+    /// The case file.
+    path: &'a Path,
+    /// Output directory (default: the restart's, else runs/<case stem>/).
+    out: Option<PathBuf>,
+    /// The `--set` overrides.
+    overrides: &'a [String],
+    /// The run directory to continue from.
+    restart: Option<PathBuf>,
+    /// Replace an earlier run in the output directory.
+    overwrite: bool,
+}
+
+impl RunRequest<'_> {
+    /// The command that continues this run from its checkpoint in `directory`: the same case
+    /// file and overrides, so that the continuation runs the same case.
+    fn continuation(&self, directory: &Path) -> String {
+        let mut words = vec![
+            "sheetflow run".to_string(),
+            shell_word(&self.path.display().to_string()),
+            "--restart".to_string(),
+            shell_word(&directory.display().to_string()),
+        ];
+        for value in self.overrides {
+            words.push("--set".to_string());
+            words.push(shell_word(value));
+        }
+        format!("`{}`", words.join(" "))
+    }
+}
+
+/// `word` quoted for a POSIX shell where it needs it.
+fn shell_word(word: &str) -> String {
+    let plain = |c: char| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c);
+    if !word.is_empty() && word.chars().all(plain) {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', "'\\''"))
+    }
+}
+
+/// Take the run directory for this run: create it, lock it against a second writer, refuse
+/// (or with `overwrite` clear) an earlier run there when this one is `fresh`, and remove the
+/// temporary files a killed run left. The lock is held until the returned value is dropped.
+fn claim_directory(
+    directory: &Path,
+    fresh: bool,
+    overwrite: bool,
+    say: &dyn Fn(String),
+) -> Result<output::run_directory::RunLock, String> {
+    use output::run_directory;
+    std::fs::create_dir_all(directory).map_err(|error| {
+        format!(
+            "cannot create the output directory {}: {error}",
+            directory.display()
+        )
+    })?;
+    let lock = run_directory::lock(directory)?;
+    if !lock.note.is_empty() {
+        say(format!("{}: {}", directory.display(), lock.note));
+    }
+    if fresh {
+        run_directory::claim_for_fresh_run(directory, overwrite)?;
+    }
+    let removed = run_directory::remove_stray_temporaries(directory);
+    if removed > 0 {
+        say(format!(
+            "{}: removed {removed} temporary file(s) left by an interrupted write",
+            directory.display()
+        ));
+    }
+    Ok(lock)
+}
+
 /// `sheetflow run`: on one process, or on the ranks of `world` (rank 0 writes the outputs and
 /// prints; every rank reads the case and the checkpoint). A non-empty `label` begins every
 /// line it prints and rules out the progress bar: several runs share the terminal
 /// (`validate --all --jobs`).
 fn run(
-    path: &Path,
-    out: Option<PathBuf>,
-    overrides: &[String],
-    restart: Option<PathBuf>,
+    request: &RunRequest,
     axis: usize,
     world: &dyn Communicator,
     label: &str,
@@ -396,17 +500,27 @@ fn run(
         "" => eprintln!("{line}"),
         _ => eprintln!("{label}: {line}"),
     };
+    let RunRequest {
+        path,
+        overrides,
+        ref restart,
+        ..
+    } = *request;
     let (loaded, state) = load_run(path, overrides, restart.as_deref())?;
-    let directory = out
+    let directory = request
+        .out
+        .clone()
         .or_else(|| restart.clone())
         .unwrap_or_else(|| Path::new("runs").join(&loaded.stem));
     if world.rank() != 0 {
         return run_follower(&loaded, state, axis, world);
     }
+    let _lock = claim_directory(&directory, state.is_none(), request.overwrite, &say)?;
     let derived = case::derive(&loaded.case);
     for warning in case::warnings(&loaded.case) {
         say(format!("warning: {warning}"));
     }
+    case::memory::check_case_fits(&loaded.case, &loaded.directory)?;
     let mut simulation =
         Simulation::from_case(&loaded, Some(&directory)).map_err(|error| error.to_string())?;
     output::preflight(&directory, simulation.output_estimate())?;
@@ -499,12 +613,13 @@ fn run(
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
+    let continuation = request.continuation(&directory);
     let summary = summary.map_err(|error| match error {
         RunError::Interrupted { signal, .. } => Failure {
-            message: format!("run stopped: {error}"),
+            message: format!("run stopped: {error}\nto continue: {continuation}"),
             code: 128 + signal as u8,
         },
-        other => Failure::from(format!("run stopped: {other}")),
+        other => Failure::from(format!("run stopped: {other}\nto continue: {continuation}")),
     })?;
     say(format!(
         "done: {} steps in {:.2} s wall ({:.3e} cell-steps/s); output in {}",
@@ -519,6 +634,7 @@ fn run(
 fn check(path: &Path, overrides: &[String], ranks: Option<(usize, usize)>) -> Result<(), String> {
     let loaded = load(path, overrides)?;
     let case = &loaded.case;
+    case::memory::check_case_fits(case, &loaded.directory)?;
     let derived = case::derive(case);
     println!(
         "# resolved case ({}), every default filled in",

@@ -44,6 +44,10 @@ pub struct Request {
     /// Continue the run from its checkpoint in DIR before comparing.
     #[arg(long)]
     pub restart: bool,
+    /// Replace an earlier run in the output directory (its outputs are removed first); without
+    /// it a fresh run into a directory that holds a run is refused.
+    #[arg(long, conflicts_with = "restart")]
+    pub overwrite: bool,
     /// Output directory (default runs/validation/NAME, or runs/validation for --all).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -618,6 +622,7 @@ mod tests {
             quick: true,
             report_only,
             restart,
+            overwrite: false,
             out: None,
             data: None,
             results: None,

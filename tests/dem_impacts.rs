@@ -623,7 +623,13 @@ fn impact_at(law: ContactModel, pair: bool, speed: f64, entry: f64, dt: f64) -> 
     particles.push(0, [0.01, 0.01, 0.02], DIAMETER, DENSITY, false);
     let model = if pair {
         particles.velocity[0] = [0.0, 0.0, -0.5 * speed];
-        particles.push(1, [0.01, 0.01, 0.02 - DIAMETER - gap], DIAMETER, DENSITY, false);
+        particles.push(
+            1,
+            [0.01, 0.01, 0.02 - DIAMETER - gap],
+            DIAMETER,
+            DENSITY,
+            false,
+        );
         particles.velocity[1] = [0.0, 0.0, 0.5 * speed];
         let mut model = DemModel::new(particles, open_box(false), law, 0.1 * DIAMETER);
         model.gravity = [0.0; 3];

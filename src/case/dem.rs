@@ -9,6 +9,7 @@ use super::schema::{
 };
 use super::{CaseError, Checks};
 use crate::particles::bed::{self, Random, SizeDistribution};
+use crate::particles::checks;
 use crate::particles::contact::{
     ContactLaw, ContactModel, HertzMindlin, LinearRolling, LinearSpringDashpot,
 };
@@ -60,7 +61,7 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
     check_particle_boundaries(case, checks);
     checks.key("particles.lattice_spacing", spec.lattice_spacing);
     checks.key("particles.skin", spec.skin);
-    check_placement(spec, directory, checks);
+    check_placement(case, spec, directory, checks);
     let diameter = median_diameter(spec);
     if !checks.messages.is_empty() || !diameter.is_finite() {
         return;
@@ -144,7 +145,7 @@ fn check_particle_boundaries(case: &Case, checks: &mut Checks) {
 }
 
 /// How the grains are placed: a count (random or lattice) or a particle file.
-fn check_placement(spec: &ParticlesSpec, directory: &Path, checks: &mut Checks) {
+fn check_placement(case: &Case, spec: &ParticlesSpec, directory: &Path, checks: &mut Checks) {
     match (spec.count, &spec.file) {
         (Some(count), None) => {
             if count > 20_000_000 {
@@ -154,7 +155,8 @@ fn check_placement(spec: &ParticlesSpec, directory: &Path, checks: &mut Checks) 
             }
         }
         (None, Some(file)) => {
-            if let Err(message) = read_file(directory, file) {
+            let limit = overlap_limit(case);
+            if let Err(message) = read_file(directory, file, &particle_box(case), limit) {
                 checks.fail(format!("particles.file = \"{file}\": {message}"));
             }
         }
@@ -215,6 +217,13 @@ fn check_settle(settle: &SettleSpec, checks: &mut Checks) {
     checks.key("settle.tolerance", settle.tolerance);
     checks.key("settle.min_time", settle.min_time);
     checks.key("settle.max_time", settle.max_time);
+    if settle.min_time > settle.max_time {
+        checks.fail(format!(
+            "settle.min_time = {} s is above settle.max_time = {} s: the settling stage would \
+             stop before it may test for rest; give min_time <= max_time",
+            settle.min_time, settle.max_time
+        ));
+    }
     if settle.output.is_empty() || settle.output.contains(['/', '\\']) {
         checks.fail(format!(
             "settle.output = \"{}\": a plain file name is expected",
@@ -233,6 +242,15 @@ fn check_dem_step(case: &Case, checks: &mut Checks) {
             checks.fail(format!(
                 "time.dem_dt = {dt} s is too large for this contact law: the contact time is {contact_time:.3e} s \
                  and a stable, accurate DEM step is at most t_c/5 (the automatic step is t_c/10); use \"auto\""
+            ));
+        }
+        let steps = case.time.end / dt;
+        if steps > super::MAX_STEPS {
+            checks.fail(format!(
+                "time.dem_dt = {dt} s takes {steps:.3e} DEM steps to time.end = {} s: at most \
+                 {:.0e}; use \"auto\" or a larger step",
+                case.time.end,
+                super::MAX_STEPS
             ));
         }
     }
@@ -317,11 +335,22 @@ fn check_contact(contact: &ContactSpec, checks: &mut Checks) {
     }
 }
 
-fn read_file(directory: &Path, file: &str) -> Result<Particles, String> {
+/// The grains of the particle file `file` (in `directory`), each checked against `domain`
+/// and the overlap guard of the case's contacts.
+fn read_file(
+    directory: &Path,
+    file: &str,
+    domain: &ParticleBox,
+    overlap_limit: f64,
+) -> Result<Particles, String> {
     let path = directory.join(file);
     let text = std::fs::read_to_string(&path)
         .map_err(|error| format!("cannot read {}: {error}", path.display()))?;
-    bed::read_particle_file(&text)
+    let (particles, lines) = bed::read_particle_file_with_lines(&text)?;
+    match checks::first_misfit(&particles, &lines, domain, overlap_limit) {
+        Some(misfit) => Err(misfit),
+        None => Ok(particles),
+    }
 }
 
 /// Mass of a grain of the median diameter (kg).
@@ -429,6 +458,16 @@ pub fn particle_box(case: &Case) -> ParticleBox {
     }
 }
 
+/// The deepest overlap of two grains the case's runs allow, as a fraction of D
+/// ([`checks::overlap_limit`] of its `contact.target_overlap`).
+pub fn overlap_limit(case: &Case) -> f64 {
+    checks::overlap_limit(
+        case.contact
+            .as_ref()
+            .and_then(|contact| contact.target_overlap),
+    )
+}
+
 /// The DEM model of a valid case, or None without particles.
 pub fn dem_model(case: &Case, directory: &Path) -> Result<Option<DemModel>, CaseError> {
     let Some(spec) = &case.particles else {
@@ -440,8 +479,8 @@ pub fn dem_model(case: &Case, directory: &Path) -> Result<Option<DemModel>, Case
         messages: vec![message],
     };
     let mut particles = match &spec.file {
-        Some(file) => read_file(directory, file)
-            .map_err(|message| fail(format!("particles.file: {message}")))?,
+        Some(file) => read_file(directory, file, &domain, overlap_limit(case))
+            .map_err(|message| fail(format!("particles.file = \"{file}\": {message}")))?,
         None => Particles::default(),
     };
     let mut random = Random::new(spec.seed);
@@ -488,6 +527,16 @@ pub fn dem_model(case: &Case, directory: &Path) -> Result<Option<DemModel>, Case
             ),
         }
         .map_err(|message| fail(format!("[particles]: {message}")))?;
+    }
+    if particles.mobile_count() == 0 {
+        return Err(fail(format!(
+            "[particles] holds no mobile grain ({} fixed, particles.count = {:?}, particles.file \
+             = {:?}): give particles.count or a file with mobile grains, or leave [particles] out \
+             for a run of the fluid alone",
+            particles.len(),
+            spec.count,
+            spec.file
+        )));
     }
     particles.sort_spatially(2.0 * diameter);
     let (law, wall_law) = contact_models(case);

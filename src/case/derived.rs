@@ -92,8 +92,7 @@ pub fn derive(case: &Case) -> Derived {
         dt_reason,
         reynolds: velocity_scale * size[2] / nu,
         stokes_layer,
-        // About 26 padded arrays of f64 (fields, AB2 history, work, solver vectors).
-        memory_bytes: 26.0 * 8.0 * padded,
+        memory_bytes: super::memory::FLUID_ARRAYS * 8.0 * padded,
         estimated_steps: (case.time.end / dt).ceil(),
     }
 }

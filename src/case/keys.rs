@@ -524,18 +524,18 @@ pub const KEYS: &[Key] = &[
             high: 1e7,
             low_open: true,
         }),
-        meaning: "Interval of checkpoints in simulated time (wall-clock checkpoints only when unset).",
+        meaning: "Interval of checkpoints in simulated time (end / 20 when unset, since version 0.2.0; before it, wall-clock checkpoints only).",
     },
     Key {
         path: "output.checkpoint_wall_minutes",
         unit: "min",
-        default: KeyDefault::Number(30.0),
+        default: KeyDefault::Number(5.0),
         interval: Some(Interval {
             low: 0.0,
             high: 1e5,
             low_open: true,
         }),
-        meaning: "Interval of checkpoints in wall-clock minutes.",
+        meaning: "Interval of checkpoints in wall-clock minutes (30 before version 0.2.0), beside those of `checkpoint_every`: a run killed without warning loses at most this much.",
     },
     Key {
         path: "particles.diameter",

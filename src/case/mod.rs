@@ -6,6 +6,7 @@ pub mod coupling;
 pub mod dem;
 mod derived;
 pub mod keys;
+pub mod memory;
 pub mod schema;
 
 use std::path::{Path, PathBuf};
@@ -111,7 +112,8 @@ pub fn restart_may_change(key: &str) -> bool {
 }
 
 /// Load the case of a restart: `path` with `overrides`, where the defaults that derive from the
-/// end time (time.max_dt, output.every, output.vtk_every) and are not given keep the values of
+/// end time (time.max_dt, output.every, output.vtk_every, output.checkpoint_every) and are not
+/// given keep the values of
 /// `original`, the resolved case text stored in the checkpoint. Returns the case and the keys
 /// that changed, or an error naming every key that may not change.
 pub fn load_for_restart(
@@ -130,6 +132,12 @@ pub fn load_for_restart(
     }
     if after.output.writers.contains(&Writer::Vtk) {
         after.output.vtk_every = after.output.vtk_every.or(before.output.vtk_every);
+    }
+    if after.output.writers.contains(&Writer::Checkpoint) {
+        after.output.checkpoint_every = after
+            .output
+            .checkpoint_every
+            .or(before.output.checkpoint_every);
     }
     let mut loaded = load(path, overrides)?;
     loaded.case = resolve(after, &loaded.directory)?;
@@ -298,13 +306,12 @@ impl Checks {
             ));
         }
     }
-    fn require(&mut self, key: &str, value: Option<f64>, kind: &str) -> f64 {
+    /// A key the forcing's `kind` needs, checked against its interval where it is given
+    /// (NaN and infinities are out of every interval).
+    fn require(&mut self, key: &str, value: Option<f64>, kind: &str) {
         match value {
-            Some(value) => value,
-            None => {
-                self.fail(format!("{key} is required for forcing.kind = \"{kind}\""));
-                f64::NAN
-            }
+            Some(value) => self.key(key, value),
+            None => self.fail(format!("{key} is required for forcing.kind = \"{kind}\"")),
         }
     }
 }
@@ -602,7 +609,8 @@ fn check_forcing(case: &mut Case, directory: &Path, checks: &mut Checks) {
     };
     check_forcing_keys_apply(&case.forcing, name, checks);
     check_current(case, checks);
-    check_forcing_kind(&mut case.forcing, name, directory, checks);
+    let end = case.time.end;
+    check_forcing_kind(&mut case.forcing, name, directory, end, checks);
 }
 
 /// Every key given in `[forcing]` belongs to its kind (`name`), or to every kind.
@@ -668,21 +676,19 @@ fn check_current(case: &Case, checks: &mut Checks) {
 }
 
 /// The keys of the forcing's kind (`name`): required ones present and in range, defaults
-/// filled in, a table read from `directory`.
+/// filled in, a table read from `directory` that covers the run to `end` (s).
 fn check_forcing_kind(
     forcing: &mut schema::Forcing,
     name: &str,
     directory: &Path,
+    end: f64,
     checks: &mut Checks,
 ) {
     let kind = forcing.kind;
     match kind {
         ForcingKind::None => {}
         ForcingKind::Constant => {
-            let a = checks.require("forcing.acceleration", forcing.acceleration, name);
-            if a.is_finite() {
-                checks.key("forcing.acceleration", a);
-            }
+            checks.require("forcing.acceleration", forcing.acceleration, name);
         }
         ForcingKind::Sinusoidal | ForcingKind::Stokes2 => {
             let amplitudes: Vec<(&str, Option<f64>)> = if kind == ForcingKind::Sinusoidal {
@@ -691,15 +697,9 @@ fn check_forcing_kind(
                 vec![("forcing.u1", forcing.u1), ("forcing.u2", forcing.u2)]
             };
             for (key, value) in amplitudes {
-                let value = checks.require(key, value, name);
-                if value.is_finite() {
-                    checks.key(key, value);
-                }
+                checks.require(key, value, name);
             }
-            let period = checks.require("forcing.period", forcing.period, name);
-            if period.is_finite() {
-                checks.key("forcing.period", period);
-            }
+            checks.require("forcing.period", forcing.period, name);
             let phase = *forcing.phase.get_or_insert(0.0);
             checks.key("forcing.phase", phase);
         }
@@ -708,13 +708,23 @@ fn check_forcing_kind(
             forcing.repeat.get_or_insert(false);
             match &forcing.file {
                 None => checks.fail("forcing.file is required for forcing.kind = \"table\"".into()),
-                Some(file) => {
-                    if let Err(message) = read_table(forcing, directory) {
-                        checks.fail(format!("forcing.file = \"{file}\": {message}"));
-                    }
-                }
+                Some(file) => match read_table(forcing, directory) {
+                    Err(message) => checks.fail(format!("forcing.file = \"{file}\": {message}")),
+                    Ok(table) => check_table_covers(&table, file, end, checks),
+                },
             }
         }
+    }
+}
+
+/// A table that does not repeat must reach the run's end (`end`, s).
+fn check_table_covers(table: &ForcingTable, file: &str, end: f64, checks: &mut Checks) {
+    let last = table.times.last().copied().unwrap_or(0.0);
+    if !table.repeat && last < end {
+        checks.fail(format!(
+            "forcing.file = \"{file}\" ends at t = {last} s, before time.end = {end} s: extend \
+             the table, set forcing.repeat = true, or end the run by then"
+        ));
     }
 }
 
@@ -730,6 +740,10 @@ fn read_table(forcing: &schema::Forcing, directory: &Path) -> Result<ForcingTabl
     };
     ForcingTable::parse(&text, column, forcing.repeat.unwrap_or(false))
 }
+
+/// Most steps a run may take (fluid steps, or DEM steps with a fixed `time.dem_dt`): 10^10
+/// steps are years of computing, so a larger count is a mistyped step.
+pub const MAX_STEPS: f64 = 1e10;
 
 fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
     let end = case.time.end;
@@ -748,6 +762,17 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
     }
     let max_dt = *case.time.max_dt.get_or_insert(end / 10.0);
     checks.key("time.max_dt", max_dt);
+    let (step_key, shortest_step) = match case.time.dt {
+        TimeStep::Fixed(dt) => ("time.dt", dt),
+        TimeStep::Auto(_) => ("time.max_dt", max_dt),
+    };
+    let steps = end / shortest_step;
+    if shortest_step > 0.0 && steps > MAX_STEPS {
+        checks.fail(format!(
+            "{step_key} = {shortest_step:.3e} s takes {steps:.3e} fluid steps to time.end = {end} s: \
+             at most {MAX_STEPS:.0e}; give a larger step"
+        ));
+    }
     if let Some(steps) = case.output.every_steps {
         checks.key("output.every_steps", steps as f64);
         if case.output.every.is_some() {
@@ -761,18 +786,25 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
     if case.output.every_steps.is_none() {
         let every = *case.output.every.get_or_insert(end / 100.0);
         checks.key("output.every", every);
+        check_interval_within_run("output.every", every, end, checks);
     }
     checks.key("output.phase_bins", case.output.phase_bins as f64);
     checks.key("output.spin_up_periods", case.output.spin_up_periods);
+    let checkpoints = case.output.writers.contains(&Writer::Checkpoint);
     if let Some(checkpoint_every) = case.output.checkpoint_every {
         checks.key("output.checkpoint_every", checkpoint_every);
+        check_interval_within_run("output.checkpoint_every", checkpoint_every, end, checks);
+    } else if checkpoints {
+        case.output.checkpoint_every = Some(end / 20.0);
     }
     checks.key(
         "output.checkpoint_wall_minutes",
         case.output.checkpoint_wall_minutes,
     );
-    if (case.output.checkpoint_every.is_some() || case.output.checkpoint_wall_minutes != 30.0)
-        && !case.output.writers.contains(&Writer::Checkpoint)
+    let default_wall_minutes = keys::default_number("output.checkpoint_wall_minutes");
+    if (case.output.checkpoint_every.is_some()
+        || case.output.checkpoint_wall_minutes != default_wall_minutes)
+        && !checkpoints
     {
         checks.fail(format!(
             "output.checkpoint_every / checkpoint_wall_minutes are set but output.writers = {:?} \
@@ -782,6 +814,7 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
     }
     if let Some(vtk_every) = case.output.vtk_every {
         checks.key("output.vtk_every", vtk_every);
+        check_interval_within_run("output.vtk_every", vtk_every, end, checks);
         if !case.output.writers.contains(&Writer::Vtk) {
             checks.fail(format!(
                 "output.vtk_every = {vtk_every} is set but output.writers = {:?} has no \"vtk\"",
@@ -799,6 +832,17 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
 }
 
 /// Reject a fixed time step beyond the explicit viscous stability limit.
+/// An output interval `every` (s) longer than the run (to `end`, s) would write nothing after
+/// the start: refused, with the key.
+fn check_interval_within_run(key: &str, every: f64, end: f64, checks: &mut Checks) {
+    if every > end {
+        checks.fail(format!(
+            "{key} = {every} s is longer than the run (time.end = {end} s): nothing would be \
+             written after the start; give at most {end}"
+        ));
+    }
+}
+
 fn check_stability(case: &Case, checks: &mut Checks) {
     if let TimeStep::Fixed(dt) = case.time.dt {
         let derived = derive(case);

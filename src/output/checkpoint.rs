@@ -134,13 +134,25 @@ pub fn decode<T: DeserializeOwned>(bytes: &[u8], name: &str) -> Result<T, String
 /// one is complete.
 pub fn write(directory: &Path, bytes: &[u8]) -> std::io::Result<()> {
     std::fs::create_dir_all(folder(directory))?;
-    let staged = folder(directory).join("state.new.bin");
+    let staged = staged(directory);
     write_atomic(&staged, bytes)?;
     let latest = latest(directory);
     if latest.exists() {
         std::fs::rename(&latest, previous(directory))?;
     }
-    std::fs::rename(&staged, &latest)
+    std::fs::rename(&staged, &latest)?;
+    super::sync_directory(&latest)
+}
+
+/// The complete new checkpoint, before [`write`] renames it to the latest.
+fn staged(directory: &Path) -> PathBuf {
+    folder(directory).join("state.new.bin")
+}
+
+/// The checkpoint files of `directory`, newest first: a complete new one whose renames a kill
+/// cut short (it exists only then), the latest, the previous.
+pub fn candidates(directory: &Path) -> [PathBuf; 3] {
+    [staged(directory), latest(directory), previous(directory)]
 }
 
 /// Read the latest checkpoint of `directory` (or the previous one, if the latest is missing
@@ -161,6 +173,50 @@ pub fn read(directory: &Path) -> Result<Vec<u8>, String> {
     })
 }
 
+/// The newest checkpoint of `directory` that decodes ([`candidates`]): its state, its file, and
+/// a line for each newer file passed over (damaged, or of another version). An error names
+/// every file tried and why it failed, or the missing folder.
+pub fn read_newest<T: DeserializeOwned>(
+    directory: &Path,
+) -> Result<(T, PathBuf, Vec<String>), String> {
+    let folder = folder(directory);
+    if !folder.is_dir() {
+        return Err(format!(
+            "{} holds no checkpoint: the folder {} does not exist (a run writes one at its end, \
+             on SIGINT or SIGTERM, when it stops on an instability, every \
+             output.checkpoint_every and every output.checkpoint_wall_minutes)",
+            directory.display(),
+            folder.display()
+        ));
+    }
+    let mut passed_over = Vec::new();
+    for path in candidates(directory) {
+        let bytes = match std::fs::read(&path) {
+            Ok(bytes) => bytes,
+            Err(error) if error.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(error) => {
+                passed_over.push(format!("cannot read {}: {error}", path.display()));
+                continue;
+            }
+        };
+        match decode(&bytes, &path.display().to_string()) {
+            Ok(state) => return Ok((state, path, passed_over)),
+            Err(error) => passed_over.push(error),
+        }
+    }
+    if passed_over.is_empty() {
+        return Err(format!(
+            "{} holds no checkpoint file (state.bin or state.previous.bin)",
+            folder.display()
+        ));
+    }
+    Err(format!(
+        "no checkpoint in {} can be read: {}",
+        folder.display(),
+        passed_over.join("; ")
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -176,6 +232,42 @@ mod tests {
             time: 0.1 + 0.2,
             values: vec![1.0 / 3.0, -0.0, f64::MIN_POSITIVE, 1e300],
         }
+    }
+
+    #[test]
+    fn the_newest_checkpoint_that_decodes_is_taken_and_the_damaged_one_named() {
+        let directory = std::env::temp_dir().join(format!(
+            "sheetflow-checkpoint-newest-{}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&directory);
+        let missing = read_newest::<State>(&directory).unwrap_err();
+        assert!(missing.contains("does not exist"), "{missing}");
+        write(&directory, &encode(&state())).unwrap();
+        let mut newer = state();
+        newer.time = 2.0;
+        write(&directory, &encode(&newer)).unwrap();
+        let (back, path, passed) = read_newest::<State>(&directory).unwrap();
+        assert_eq!(
+            (back.time, path.clone(), passed.len()),
+            (2.0, latest(&directory), 0)
+        );
+        // The latest damaged: the previous one is taken and the damage named.
+        let mut bytes = std::fs::read(latest(&directory)).unwrap();
+        *bytes.last_mut().unwrap() ^= 1;
+        std::fs::write(latest(&directory), &bytes).unwrap();
+        let (back, path, passed) = read_newest::<State>(&directory).unwrap();
+        assert_eq!(back, state());
+        assert_eq!(path, previous(&directory));
+        assert!(passed[0].contains("state.bin is corrupt"), "{passed:?}");
+        // Both damaged: refused, both named.
+        std::fs::write(previous(&directory), b"junk").unwrap();
+        let refused = read_newest::<State>(&directory).unwrap_err();
+        assert!(
+            refused.contains("state.bin is corrupt")
+                && refused.contains("state.previous.bin is not a sheetflow checkpoint"),
+            "{refused}"
+        );
     }
 
     #[test]

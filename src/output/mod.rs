@@ -7,29 +7,59 @@ pub mod checkpoint;
 pub mod figures;
 pub mod netcdf;
 pub mod plot;
+pub mod run_directory;
 pub mod vtk;
 
 use std::io::Write;
 use std::path::Path;
 
-/// The temporary name beside `path` that an atomic write goes to before its rename.
+/// The temporary name beside `path` that an atomic write goes to before its rename:
+/// `.NAME.PID.tmp`, unique to this process, so that two writers never share one.
 pub fn temporary_path(path: &Path) -> std::path::PathBuf {
     let file_name = path
         .file_name()
         .map(|name| name.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".into());
-    path.with_file_name(format!(".{file_name}.tmp"))
+    path.with_file_name(format!(".{file_name}.{}.tmp", std::process::id()))
 }
 
-/// Write `bytes` to `path` atomically (temporary file, fsync, rename).
+/// Write `bytes` to `path` atomically (temporary file, fsync, rename, fsync of the directory,
+/// so the rename itself survives a power cut). A failed write (a full disk) removes its
+/// temporary file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let temporary = temporary_path(path);
-    {
-        let mut file = std::fs::File::create(&temporary)?;
+    let written = std::fs::File::create(&temporary).and_then(|mut file| {
         file.write_all(bytes)?;
-        file.sync_all()?;
+        file.sync_all()
+    });
+    finish_atomic(written, &temporary, path)
+}
+
+/// End an atomic write whose temporary file `temporary` was `written`: rename it to `path`
+/// and fsync the directory, or remove it when the write failed.
+pub fn finish_atomic(
+    written: std::io::Result<()>,
+    temporary: &Path,
+    path: &Path,
+) -> std::io::Result<()> {
+    if let Err(error) = written {
+        let _ = std::fs::remove_file(temporary);
+        return Err(error);
     }
-    std::fs::rename(&temporary, path)
+    std::fs::rename(temporary, path)?;
+    sync_directory(path)
+}
+
+/// fsync the directory that holds `path` (a no-op where the directory cannot be opened).
+pub fn sync_directory(path: &Path) -> std::io::Result<()> {
+    let parent = match path.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
+        _ => Path::new("."),
+    };
+    match std::fs::File::open(parent) {
+        Ok(directory) => directory.sync_all(),
+        Err(_) => Ok(()),
+    }
 }
 
 /// Free bytes for an unprivileged user on the file system of `path` (None where unknown).

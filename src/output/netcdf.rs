@@ -55,9 +55,22 @@ pub fn write_on(
     let data_set = definition(title, axis, heights, variables)
         .map_err(|error| failed("definition", &error))?;
     let temporary = super::temporary_path(path);
-    let mut writer = FileWriter::open(&temporary).map_err(|error| failed("open", &error))?;
+    let written = write_file(&temporary, &data_set, axis, heights, variables, failed);
+    super::finish_atomic(written, &temporary, path)
+}
+
+/// The profiles file at `path`, synced to disk.
+fn write_file(
+    path: &Path,
+    data_set: &DataSet,
+    axis: &Axis,
+    heights: &[f64],
+    variables: &[ProfileVariable],
+    failed: impl Fn(&str, &dyn std::fmt::Debug) -> std::io::Error,
+) -> std::io::Result<()> {
+    let mut writer = FileWriter::open(path).map_err(|error| failed("open", &error))?;
     writer
-        .set_def(&data_set, Version::Classic, 0)
+        .set_def(data_set, Version::Classic, 0)
         .map_err(|error| failed("header", &error))?;
     writer
         .write_var_f64(axis.name, axis.values)
@@ -70,8 +83,7 @@ pub fn write_on(
             .map_err(|error| failed(&variable.name, &error))?;
     }
     writer.close().map_err(|error| failed("close", &error))?;
-    std::fs::File::open(&temporary)?.sync_all()?;
-    std::fs::rename(&temporary, path)
+    std::fs::File::open(path)?.sync_all()
 }
 
 /// The dimensions, variables and attributes of a profiles file.

@@ -375,7 +375,11 @@ pub fn rough_layer(
 /// Column names of the particle file.
 pub const PARTICLE_FILE_HEADER: &str = "id,x,y,z,diameter,density,fixed,vx,vy,vz,wx,wy,wz";
 
-/// The particle file: one CSV row per grain.
+/// The trailer that ends a particle file written by sheetflow (since version 0.2.0), with the
+/// number of grains above it, so that a file cut short is told from a whole one.
+pub const PARTICLE_FILE_TRAILER: &str = "# grains:";
+
+/// The particle file: one CSV row per grain, then the trailer `# grains: N`.
 pub fn write_particle_file(particles: &Particles) -> String {
     let mut text = String::from(PARTICLE_FILE_HEADER);
     text.push('\n');
@@ -391,11 +395,61 @@ pub fn write_particle_file(particles: &Particles) -> String {
             particles.fixed[i] as u8
         ));
     }
+    text.push_str(&format!("{PARTICLE_FILE_TRAILER} {}\n", particles.len()));
     text
 }
 
 /// Read a particle file; errors name the line and the column.
 pub fn read_particle_file(text: &str) -> Result<Particles, String> {
+    read_particle_file_with_lines(text).map(|(particles, _)| particles)
+}
+
+/// [`read_particle_file`] with the line (1-based) of each grain, for messages about a grain.
+/// Lines that begin with `#` are comments. A file that ends with the trailer
+/// ([`PARTICLE_FILE_TRAILER`]) must hold as many grains as it says; a file without one (written
+/// by hand, or before version 0.2.0) must end its last line, so that a file cut inside a
+/// value is refused.
+pub fn read_particle_file_with_lines(text: &str) -> Result<(Particles, Vec<usize>), String> {
+    let (particles, lines) = read_rows(text)?;
+    let trailer = text
+        .lines()
+        .rev()
+        .find(|line| !line.trim().is_empty())
+        .and_then(|line| line.trim().strip_prefix(PARTICLE_FILE_TRAILER));
+    match trailer {
+        Some(count) => {
+            let declared: usize = count.trim().parse().map_err(|_| {
+                format!("the trailer `{PARTICLE_FILE_TRAILER}{count}` does not give a count")
+            })?;
+            if declared != particles.len() {
+                return Err(format!(
+                    "the file declares {declared} grains in its trailer but holds {}: it is \
+                     damaged or was cut and mended",
+                    particles.len()
+                ));
+            }
+        }
+        None if !text.is_empty() && !text.ends_with('\n') => {
+            return Err(format!(
+                "the file ends inside line {} (no line end after it, and no trailer \
+                 `{PARTICLE_FILE_TRAILER} N`): it looks cut short; end the last line if it is \
+                 whole",
+                text.lines().count()
+            ));
+        }
+        None => {}
+    }
+    if text.contains(PARTICLE_FILE_TRAILER) && trailer.is_none() {
+        return Err(format!(
+            "the trailer `{PARTICLE_FILE_TRAILER} N` is not the file's last line: rows follow it"
+        ));
+    }
+    Ok((particles, lines))
+}
+
+/// The grain rows of a particle file and their lines.
+fn read_rows(text: &str) -> Result<(Particles, Vec<usize>), String> {
+    let mut grain_lines = Vec::new();
     let mut lines = text.lines().enumerate();
     match lines.next() {
         Some((_, header)) if header.trim() == PARTICLE_FILE_HEADER => {}
@@ -409,7 +463,7 @@ pub fn read_particle_file(text: &str) -> Result<Particles, String> {
     let mut particles = Particles::default();
     let mut ids = std::collections::HashSet::new();
     for (number, line) in lines {
-        if line.trim().is_empty() {
+        if line.trim().is_empty() || line.trim_start().starts_with('#') {
             continue;
         }
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -464,8 +518,9 @@ pub fn read_particle_file(text: &str) -> Result<Particles, String> {
         let last = particles.len() - 1;
         particles.velocity[last] = [values[7], values[8], values[9]];
         particles.angular_velocity[last] = [values[10], values[11], values[12]];
+        grain_lines.push(number + 1);
     }
-    Ok(particles)
+    Ok((particles, grain_lines))
 }
 
 /// How a settling stage ended.

@@ -17,6 +17,7 @@
 use serde::{Deserialize, Serialize};
 
 pub mod bed;
+pub mod checks;
 pub mod contact;
 mod force_loop;
 pub mod migration;

@@ -8,25 +8,7 @@ use super::{RunError, SNAPSHOT_OVERHEAD, Simulation, agreed_flag};
 use crate::parallel::Communicator;
 use crate::particles::DeepestOverlap;
 
-/// Largest overlap of two grains, as a fraction of the diameter, before a run is stopped,
-/// for contacts whose stiffness is not set by a target overlap (or set by one of at most
-/// 2 %).
-pub const MAX_OVERLAP: f64 = 0.05;
-
-/// The overlap guard of contacts whose stiffness comes from `contact.target_overlap`, in
-/// target overlaps: the target holds at the impact speed, and the strongest impacts of a sheet
-/// reach about twice it (the recipe's 2 % target saw up to 5-6 % at 5 u* alone), so 2.5
-/// targets catch a real breach and keep [`MAX_OVERLAP`] for the 2 % target.
-pub const OVERLAP_LIMIT_IN_TARGETS: f64 = 2.5;
-
-/// The overlap guard (fraction of D) of a case whose contacts overlap by `target_overlap` at
-/// their impact speed (`None`: stiffness given directly): [`MAX_OVERLAP`], or
-/// [`OVERLAP_LIMIT_IN_TARGETS`] targets where that is larger.
-pub fn overlap_limit(target_overlap: Option<f64>) -> f64 {
-    target_overlap.map_or(MAX_OVERLAP, |target| {
-        MAX_OVERLAP.max(OVERLAP_LIMIT_IN_TARGETS * target)
-    })
-}
+pub use crate::particles::checks::MAX_OVERLAP;
 
 /// A cell of lower porosity holds a packed bed (-), for the overlap guard's account of the
 /// fluid there: a random loose packing of spheres has about 0.45, a fluidised bed more.
@@ -68,7 +50,8 @@ impl Simulation {
     }
 
     /// The grains' guards after a step whose DEM sub-step was `h` (s): none may have left the
-    /// domain or become NaN, and no two may overlap by more than the case's overlap limit ([`overlap_limit`]).
+    /// domain or become NaN, and no two may overlap by more than the case's overlap limit
+    /// ([`crate::case::dem::overlap_limit`]).
     pub(super) fn guard_particles(&self, h: f64) -> Result<(), RunError> {
         let Some(dem) = &self.model.dem else {
             return Ok(());

@@ -29,7 +29,7 @@ mod model;
 mod outputs;
 pub mod schedule;
 
-pub use guards::{MAX_OVERLAP, overlap_limit};
+pub use guards::MAX_OVERLAP;
 pub use model::{CoupledModel, StepReport, fluid_cut_with_grains};
 use outputs::{ColumnState, RunCost};
 
@@ -243,7 +243,7 @@ pub struct Simulation {
     /// Contact time of two median grains (s), for the diagnosis of a failed run.
     pub contact_time: f64,
     /// Largest overlap of two grains before the run stops (fraction of D,
-    /// [`guards::overlap_limit`]).
+    /// [`case::dem::overlap_limit`]).
     pub overlap_limit: f64,
     /// True when the state came from a checkpoint (the initial outputs exist already).
     restored: bool,
@@ -390,9 +390,7 @@ impl Simulation {
         if simulation.model.dem.is_some() {
             simulation.model.dem_dt = case::dem::dem_dt(spec);
             simulation.contact_time = case::dem::contact_time(spec);
-            simulation.overlap_limit = guards::overlap_limit(
-                spec.contact.as_ref().and_then(|contact| contact.target_overlap),
-            );
+            simulation.overlap_limit = case::dem::overlap_limit(spec);
             simulation.settle_spec = spec.settle.clone();
             simulation.model.coupling = case::coupling::coupling_parameters(spec)
                 .map(|parameters| Coupling::new(&simulation.model.fluid.grid, parameters));
