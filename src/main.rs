@@ -554,6 +554,13 @@ fn run(
             dem.particles.len() - dem.particles.mobile_count(),
             simulation.model.dem_dt
         ));
+        if dem.particles.mobile_count() == 0 {
+            say(
+                "particles: every grain is fixed: a flow through a fixed bed, summarised as a \
+                 flow (no transport)"
+                    .to_string(),
+            );
+        }
     }
     match state {
         Some(state) => {

@@ -38,7 +38,7 @@ fn bad_case_files_fail_with_a_clear_message_and_no_panic() {
         (
             "wrong type",
             good().set_toml("domain.cells", "[8, \"two\", 8]").text(),
-            "cells",
+            "invalid type: string \"two\", expected usize",
         ),
         (
             "negative viscosity",
@@ -53,7 +53,7 @@ fn bad_case_files_fail_with_a_clear_message_and_no_panic() {
         (
             "negative cells",
             good().set("domain.cells", vec![8, -2, 8]).text(),
-            "cells",
+            "invalid value: integer `-2`, expected usize",
         ),
         (
             "zero size",
@@ -85,12 +85,12 @@ fn bad_case_files_fail_with_a_clear_message_and_no_panic() {
         (
             "pressure on a side",
             good().set("boundaries.x", "pressure").text(),
-            "boundaries.x",
+            "boundaries.x = \"pressure\": the side faces take \"periodic\", \"free_slip\" or \"no_slip\"",
         ),
         (
             "periodic bottom",
             good().set("boundaries.bottom", "periodic").text(),
-            "boundaries.bottom",
+            "boundaries.bottom = \"periodic\": the bottom takes \"no_slip\", \"free_slip\"",
         ),
         (
             "missing forcing key",
@@ -176,7 +176,11 @@ fn bad_case_files_fail_with_a_clear_message_and_no_panic() {
             good().set("fluid.initial_velocity", "linear").text(),
             "needs boundaries.top",
         ),
-        ("TOML syntax", edited("[time]", "[time"), "line"),
+        (
+            "TOML syntax",
+            edited("[time]", "[time"),
+            "unclosed table, expected `]`",
+        ),
         (
             "missing required table",
             good().without("time").text(),

@@ -262,3 +262,156 @@ fn checkpoints_never_panic_even_with_a_valid_checksum() {
     // The reframed damage must reach the decoder's deeper paths at least sometimes.
     assert!(decoded > 0, "no damaged checkpoint ever decoded");
 }
+
+/// The dotted paths of every leaf of a TOML table (arrays count as leaves).
+fn leaves(table: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+    for (key, value) in table {
+        let path = if prefix.is_empty() {
+            key.clone()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        match value {
+            toml::Value::Table(inner) => leaves(inner, &path, out),
+            _ => out.push(path),
+        }
+    }
+}
+
+/// The table that holds the leaf `path`, and the leaf's own key.
+fn parent_of<'a>(table: &'a mut toml::Table, path: &str) -> (&'a mut toml::Table, String) {
+    let mut parts: Vec<&str> = path.split('.').collect();
+    let last = parts.pop().unwrap().to_string();
+    let mut current = table;
+    for part in parts {
+        current = current.get_mut(part).unwrap().as_table_mut().unwrap();
+    }
+    (current, last)
+}
+
+/// Values that a key may be given by mistake: other types, extremes and non-finite numbers.
+fn odd_value(random: &mut Random) -> toml::Value {
+    use toml::Value;
+    match random.below(12) {
+        0 => Value::Float(f64::NAN),
+        1 => Value::Float(f64::INFINITY),
+        2 => Value::Float(f64::NEG_INFINITY),
+        3 => Value::Float(1e308),
+        4 => Value::Float(-1e308),
+        5 => Value::Float(1e-320),
+        6 => Value::Integer(0),
+        7 => Value::Integer(-1),
+        8 => Value::Integer(i64::MAX),
+        9 => Value::String("x".into()),
+        10 => Value::Boolean(true),
+        _ => Value::Array(vec![]),
+    }
+}
+
+/// Whether a refusal names what is wrong: a key of the key table, a table, or the line of a
+/// TOML error.
+fn names_a_key(message: &str) -> bool {
+    message.contains("line ")
+        || message.contains('[')
+        || case::keys::KEYS.iter().any(|key| {
+            message.contains(key.path) || message.contains(key.path.rsplit('.').next().unwrap())
+        })
+}
+
+/// A property test of the case reader, at the level of keys: the shipped small cases with one
+/// to three keys dropped, duplicated into another table, retyped or set to extreme and
+/// non-finite numbers. Every result is a refusal that names the key (or table, or line), or a
+/// case that passes the memory check, builds and runs a few fluid steps without a panic (a
+/// guard may stop it, with its diagnosis).
+#[test]
+fn mutated_keys_are_refused_by_name_or_run_without_a_panic() {
+    let seeds: Vec<(PathBuf, toml::Table)> = files_in(&root().join("cases/small"), "toml")
+        .into_iter()
+        .map(|path| {
+            let table = std::fs::read_to_string(&path).unwrap().parse().unwrap();
+            (path, table)
+        })
+        .collect();
+    let mut random = Random(0x0dd_ca5e);
+    let rounds = rounds(300);
+    let (mut refused, mut ran) = (0, 0);
+    for round in 0..rounds {
+        let (path, seed) = &seeds[round % seeds.len()];
+        let mut table = seed.clone();
+        for _ in 0..1 + random.below(3) {
+            let mut paths = Vec::new();
+            leaves(&table, "", &mut paths);
+            let Some(chosen) = paths.get(random.below(paths.len())).cloned() else {
+                break;
+            };
+            let (parent, key) = parent_of(&mut table, &chosen);
+            match random.below(4) {
+                0 => {
+                    parent.remove(&key);
+                }
+                1 => {
+                    let value = parent[key.as_str()].clone();
+                    if let Some(toml::Value::Table(other)) = table.get_mut("time") {
+                        other.insert(key, value);
+                    }
+                }
+                _ => {
+                    parent.insert(key, odd_value(&mut random));
+                }
+            }
+        }
+        let text = toml::to_string(&table).unwrap_or_default();
+        let directory = path.parent().unwrap();
+        no_panic("a case with mutated keys", &text, || {
+            let resolved =
+                case::parse(&text, &[], "fuzz").and_then(|parsed| case::resolve(parsed, directory));
+            let resolved = match resolved {
+                Err(error) => {
+                    let message = error.to_string();
+                    assert!(
+                        names_a_key(&message),
+                        "a refusal without its key:\n{message}\n{text}"
+                    );
+                    refused += 1;
+                    return;
+                }
+                Ok(resolved) => resolved,
+            };
+            let small = resolved.domain.cells.iter().product::<usize>() <= 200_000
+                && case::memory::grain_count(&resolved, directory) <= 5_000;
+            if case::memory::check_case_fits(&resolved, directory).is_err() || !small {
+                refused += 1;
+                return;
+            }
+            let loaded = case::LoadedCase {
+                case: resolved,
+                directory: directory.to_path_buf(),
+                stem: "fuzz".into(),
+            };
+            let mut simulation = match Simulation::from_case(&loaded, None) {
+                Ok(simulation) => simulation,
+                Err(error) => {
+                    let message = error.to_string();
+                    assert!(
+                        names_a_key(&message),
+                        "a refusal without its key:\n{message}\n{text}"
+                    );
+                    refused += 1;
+                    return;
+                }
+            };
+            let end = simulation.end_time;
+            for _ in 0..3 {
+                if simulation.step_towards(end).is_err() {
+                    break;
+                }
+            }
+            ran += 1;
+        });
+    }
+    println!("{rounds} mutated cases: {refused} refused by name, {ran} ran a few steps");
+    assert!(
+        refused > 0 && ran > 0,
+        "the mutations reached one side only: {refused} refused, {ran} ran"
+    );
+}

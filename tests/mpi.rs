@@ -14,6 +14,7 @@ fn positions(path: &Path) -> Vec<(u64, [f64; 3])> {
     let mut grains: Vec<(u64, [f64; 3])> = text
         .lines()
         .skip(1)
+        .filter(|line| !line.starts_with('#'))
         .map(|line| {
             let fields: Vec<&str> = line.split(',').collect();
             let value = |k: usize| fields[k].parse::<f64>().expect("a number");

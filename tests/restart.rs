@@ -219,6 +219,9 @@ fn restarts_with_changed_physics_or_damaged_checkpoints_are_refused() {
     let message = restart(&["--set", "output.phase_bins=6"]);
     assert!(message.contains("output.phase_bins (4 -> 6)"), "{message}");
 
+    // With the previous checkpoint beside it a damaged latest one gives way to it
+    // (tests/faults.rs); alone, each damage is refused with its reason.
+    std::fs::remove_file(run.join("checkpoint/state.previous.bin")).unwrap();
     let latest = run.join("checkpoint/state.bin");
     let bytes = std::fs::read(&latest).unwrap();
     let mut damaged = bytes.clone();
@@ -240,7 +243,11 @@ fn restarts_with_changed_physics_or_damaged_checkpoints_are_refused() {
     std::fs::write(&latest, b"not a checkpoint").unwrap();
     assert!(restart(&[]).contains("not a sheetflow checkpoint"));
     std::fs::remove_dir_all(run.join("checkpoint")).unwrap();
-    assert!(restart(&[]).contains("cannot read the checkpoint"));
+    let message = restart(&[]);
+    assert!(
+        message.contains("holds no checkpoint: the folder") && message.contains("does not exist"),
+        "{message}"
+    );
     std::fs::remove_dir_all(&directory).unwrap();
 }
 
@@ -380,7 +387,26 @@ fn a_killed_run_continues_from_its_wall_clock_checkpoint() {
     args.extend(overrides);
     args.extend(["--restart", directory.to_str().unwrap()]);
     sheetflow_ok(&args);
-    assert!(directory.join("summary.json").exists());
+    // The continued run reaches the end, its rows in time order without a gap or a repeat.
+    let series = series_without_wall_time(&directory);
+    let times: Vec<f64> = series[1..]
+        .iter()
+        .map(|row| row[0].parse().unwrap())
+        .collect();
+    assert!(
+        (times.last().unwrap() - 0.8).abs() < 1e-9,
+        "the run ended at {:?}",
+        times.last()
+    );
+    let steps: Vec<f64> = times.windows(2).map(|pair| pair[1] - pair[0]).collect();
+    assert!(
+        steps
+            .iter()
+            .all(|step| (step - steps[0]).abs() < 1e-9 * steps[0].max(1.0)),
+        "rows not evenly spaced after the restart: {times:?}"
+    );
+    let summary = std::fs::read_to_string(directory.join("summary.json")).unwrap();
+    assert!(summary.contains("\"q_s\""), "{summary}");
     std::fs::remove_dir_all(&directory).unwrap();
 }
 

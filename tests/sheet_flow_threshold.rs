@@ -119,8 +119,14 @@ fn the_threshold_of_motion_lies_on_the_shields_curve() {
         .zip(series.column("theta"))
         .zip(series.column("phi"))
         .map(|((time, theta), phi)| (time, theta, phi))
-        .filter(|(_, theta, _)| theta.is_finite())
+        // The first row has no output interval to take the momentum balance over.
+        .skip(1)
         .collect();
+    assert!(
+        rows.iter()
+            .all(|(_, theta, phi)| theta.is_finite() && phi.is_finite()),
+        "a non-finite Shields number or transport after the first row"
+    );
     let critical = threshold::critical_shields(&Sediment::quartz_in_water(5e-4));
     let window = 4;
     let onset = rows.windows(window).find_map(|rows| {
@@ -186,9 +192,10 @@ fn shields_sweep_of_the_steady_case() {
                 .column(name)
                 .into_iter()
                 .zip(&time)
-                .filter(|(v, t)| **t >= 2.0 && v.is_finite())
+                .filter(|(_, t)| **t >= 2.0)
                 .map(|(v, _)| v)
                 .collect();
+            assert!(values.iter().all(|v| v.is_finite()), "{name}: {values:?}");
             values.iter().sum::<f64>() / values.len() as f64
         };
         let (theta, phi) = (mean("theta"), mean("phi"));
@@ -201,7 +208,18 @@ fn shields_sweep_of_the_steady_case() {
             steady::wilson(theta),
             steady::ribberink_steady(theta, critical)
         );
-        assert!(phi.is_finite());
+        // Above the threshold the column carries between a fifth of Meyer-Peter & Mueller's
+        // bedload and twice Wilson's sheet flow (the validation's steady rows lie within).
+        if theta > 2.0 * critical {
+            let (low, high) = (
+                0.2 * steady::meyer_peter_muller(theta),
+                2.0 * steady::wilson(theta).max(steady::meyer_peter_muller(theta)),
+            );
+            assert!(
+                (low..high).contains(&phi),
+                "theta = {theta}: Phi = {phi} outside [{low}, {high}]"
+            );
+        }
         let _ = std::fs::remove_dir_all(&directory);
     }
 }

@@ -12,12 +12,21 @@ fn check_outputs(case: &std::path::Path, out: &std::path::Path) {
     let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
     let rows: Vec<&str> = series.lines().collect();
     assert!(rows.len() > 2, "{name}: series.csv has {} rows", rows.len());
-    for row in &rows[1..] {
-        for value in row.split(',') {
+    let header: Vec<&str> = rows[0].split(',').collect();
+    // The rates over an output interval (the momentum-balance stresses and the convergence
+    // rate) have no interval yet at the first row; every other value is a number.
+    let first_row_only = ["tau_column", "tau_bed", "theta", "convergence_rate"];
+    for (number, row) in rows[1..].iter().enumerate() {
+        for (column, value) in header.iter().zip(row.split(',')) {
             let value: f64 = value
                 .parse()
                 .unwrap_or_else(|_| panic!("{name}: `{value}` in series.csv"));
-            assert!(!value.is_infinite(), "{name}: infinite value in series.csv");
+            let may_be_undefined = number == 0 && first_row_only.contains(column);
+            assert!(
+                value.is_finite() || may_be_undefined,
+                "{name}: {column} = {value} in row {} of series.csv",
+                number + 1
+            );
         }
     }
     let mut profiles = netcdf3::FileReader::open(out.join("profiles.nc")).unwrap();

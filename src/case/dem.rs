@@ -528,14 +528,12 @@ pub fn dem_model(case: &Case, directory: &Path) -> Result<Option<DemModel>, Case
         }
         .map_err(|message| fail(format!("[particles]: {message}")))?;
     }
-    if particles.mobile_count() == 0 {
+    if particles.is_empty() {
         return Err(fail(format!(
-            "[particles] holds no mobile grain ({} fixed, particles.count = {:?}, particles.file \
-             = {:?}): give particles.count or a file with mobile grains, or leave [particles] out \
-             for a run of the fluid alone",
-            particles.len(),
-            spec.count,
-            spec.file
+            "[particles] holds no grain (particles.count = {:?}, particles.file = {:?}, \
+             particles.rough_bed = none): give particles.count or a file with grains, or leave \
+             [particles] out for a run of the fluid alone",
+            spec.count, spec.file
         )));
     }
     particles.sort_spatially(2.0 * diameter);

@@ -786,14 +786,12 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
     if case.output.every_steps.is_none() {
         let every = *case.output.every.get_or_insert(end / 100.0);
         checks.key("output.every", every);
-        check_interval_within_run("output.every", every, end, checks);
     }
     checks.key("output.phase_bins", case.output.phase_bins as f64);
     checks.key("output.spin_up_periods", case.output.spin_up_periods);
     let checkpoints = case.output.writers.contains(&Writer::Checkpoint);
     if let Some(checkpoint_every) = case.output.checkpoint_every {
         checks.key("output.checkpoint_every", checkpoint_every);
-        check_interval_within_run("output.checkpoint_every", checkpoint_every, end, checks);
     } else if checkpoints {
         case.output.checkpoint_every = Some(end / 20.0);
     }
@@ -814,7 +812,6 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
     }
     if let Some(vtk_every) = case.output.vtk_every {
         checks.key("output.vtk_every", vtk_every);
-        check_interval_within_run("output.vtk_every", vtk_every, end, checks);
         if !case.output.writers.contains(&Writer::Vtk) {
             checks.fail(format!(
                 "output.vtk_every = {vtk_every} is set but output.writers = {:?} has no \"vtk\"",
@@ -832,15 +829,25 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
 }
 
 /// Reject a fixed time step beyond the explicit viscous stability limit.
-/// An output interval `every` (s) longer than the run (to `end`, s) would write nothing after
-/// the start: refused, with the key.
-fn check_interval_within_run(key: &str, every: f64, end: f64, checks: &mut Checks) {
-    if every > end {
-        checks.fail(format!(
-            "{key} = {every} s is longer than the run (time.end = {end} s): nothing would be \
-             written after the start; give at most {end}"
-        ));
-    }
+/// The output intervals of a case that are longer than its run: each writes only at the
+/// start (and the end), which is allowed (a case shortened with `--set time.end=...`) but said.
+fn intervals_beyond_the_end(case: &Case) -> Vec<String> {
+    let end = case.time.end;
+    [
+        ("output.every", case.output.every),
+        ("output.vtk_every", case.output.vtk_every),
+        ("output.checkpoint_every", case.output.checkpoint_every),
+    ]
+    .into_iter()
+    .filter_map(|(key, every)| Some((key, every?)))
+    .filter(|(_, every)| *every > end)
+    .map(|(key, every)| {
+        format!(
+            "{key} = {every} s is longer than the run (time.end = {end} s): it writes only at \
+             the start and the end"
+        )
+    })
+    .collect()
 }
 
 fn check_stability(case: &Case, checks: &mut Checks) {
@@ -1000,6 +1007,7 @@ pub fn warnings(case: &Case) -> Vec<String> {
              the difference stays as a mean current; set fluid.initial_velocity = \"free_stream\""
         ));
     }
+    warnings.extend(intervals_beyond_the_end(case));
     warnings.extend(coupling::warnings(case));
     warnings
 }

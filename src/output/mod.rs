@@ -42,12 +42,35 @@ pub fn finish_atomic(
     temporary: &Path,
     path: &Path,
 ) -> std::io::Result<()> {
-    if let Err(error) = written {
+    if let Err(error) = written.and_then(|()| injected_write_failure()) {
         let _ = std::fs::remove_file(temporary);
         return Err(error);
     }
     std::fs::rename(temporary, path)?;
     sync_directory(path)
+}
+
+/// The environment variable of the test-only switch that makes every atomic write after the
+/// first N fail as on a full disk (ENOSPC), so that the tests reach the full-disk path of a run
+/// without filling a disk. Unset in normal use.
+pub const FAIL_WRITES_AFTER: &str = "SHEETFLOW_TEST_FAIL_WRITES_AFTER";
+
+/// The injected failure of [`FAIL_WRITES_AFTER`], counted over this process's atomic writes.
+fn injected_write_failure() -> std::io::Result<()> {
+    use std::sync::OnceLock;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static LIMIT: OnceLock<Option<u64>> = OnceLock::new();
+    static WRITES: AtomicU64 = AtomicU64::new(0);
+    let limit = LIMIT.get_or_init(|| std::env::var(FAIL_WRITES_AFTER).ok()?.parse().ok());
+    match limit {
+        Some(limit) if WRITES.fetch_add(1, Ordering::Relaxed) >= *limit => {
+            Err(std::io::Error::new(
+                std::io::ErrorKind::StorageFull,
+                format!("No space left on device (injected by {FAIL_WRITES_AFTER})"),
+            ))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// fsync the directory that holds `path` (a no-op where the directory cannot be opened).

@@ -410,12 +410,19 @@ pub fn read_particle_file(text: &str) -> Result<Particles, String> {
 /// by hand, or before version 0.2.0) must end its last line, so that a file cut inside a
 /// value is refused.
 pub fn read_particle_file_with_lines(text: &str) -> Result<(Particles, Vec<usize>), String> {
-    let (particles, lines) = read_rows(text)?;
     let trailer = text
         .lines()
         .rev()
         .find(|line| !line.trim().is_empty())
         .and_then(|line| line.trim().strip_prefix(PARTICLE_FILE_TRAILER));
+    if trailer.is_none() && !text.is_empty() && !text.ends_with('\n') {
+        return Err(format!(
+            "the file ends inside line {} (no line end after it, and no trailer \
+             `{PARTICLE_FILE_TRAILER} N`): it looks cut short; end the last line if it is whole",
+            text.lines().count()
+        ));
+    }
+    let (particles, lines) = read_rows(text)?;
     match trailer {
         Some(count) => {
             let declared: usize = count.trim().parse().map_err(|_| {
@@ -428,14 +435,6 @@ pub fn read_particle_file_with_lines(text: &str) -> Result<(Particles, Vec<usize
                     particles.len()
                 ));
             }
-        }
-        None if !text.is_empty() && !text.ends_with('\n') => {
-            return Err(format!(
-                "the file ends inside line {} (no line end after it, and no trailer \
-                 `{PARTICLE_FILE_TRAILER} N`): it looks cut short; end the last line if it is \
-                 whole",
-                text.lines().count()
-            ));
         }
         None => {}
     }

@@ -93,12 +93,18 @@ impl Simulation {
     }
 
     /// Write `summary.md` and `summary.json` for a run with outputs: the sheet-flow summary
-    /// with particles, the flow summary without.
+    /// with mobile grains, the flow summary without (a fluid alone, or through a bed of fixed
+    /// grains, has no transport to summarise).
     pub(super) fn write_summary(&self, cost: &RunCost) -> Result<(), RunError> {
         let Some(writers) = &self.writers else {
             return Ok(());
         };
-        let Some(dem) = &self.model.dem else {
+        let mobile = self
+            .model
+            .dem
+            .as_ref()
+            .filter(|dem| dem.particles.mobile_count() > 0);
+        let Some(dem) = mobile else {
             let model = &self.model.fluid;
             let summary = FlowSummary {
                 time: model.time,

@@ -12,7 +12,7 @@
 //! | porosity kernel | hat of half-width 2 D (at least a cell): narrower kernels on cells of 1 D let d(eps)/dt drive metre-per-second vertical velocities in the bed as grains cross the thin cells |
 //! | expected sheet layer and erosion | Dohmen-Janssen et al. (2001) eqs. 4-7: delta_s = 13 theta D and d_c = 4.5 theta D (35 and 7.8 for D < 0.2 mm) |
 //! | mobile bed | max(10 D, 3 d_c + 6 D) deep, at a packing of 0.6, on a hexagonal rough layer of fixed grains, poured and settled |
-//! | contacts | linear spring-dashpot, k_n from an overlap of 2 % of D (`target_overlap`) at an impact speed of max(0.3 m/s, 5 u*, U_max / 2), u* = sqrt(theta (s - 1) g D), U_max the peak free stream of an oscillatory row (grains thrown up into the wave boundary layer come down at up to about half of it: at 5 u* alone the I2 and E2 columns met overlaps of 5-6 % at the crest and stopped at the overlap guard); k_t = 2/7 k_n; restitution 0.9 and friction 0.4 unless the source gives them |
+//! | contacts | linear spring-dashpot, k_n from an overlap of 4 % of D (`target_overlap`; 2 % before version 0.2.0) at an impact speed of max(0.3 m/s, 5 u*, U_max / 2), u* = sqrt(theta (s - 1) g D), U_max the peak free stream of an oscillatory row (grains thrown up into the wave boundary layer come down at up to about half of it: at 5 u* alone the I2 and E2 columns met overlaps of 5-6 % at the crest and stopped at the overlap guard); k_t = 2/7 k_n; restitution 0.9 and friction 0.4 unless the source gives them |
 //! | start | steady runs: the log law of u* over the bed (z0 = 2.5 D / 30), so the flow does not jolt the bed; oscillatory runs: at rest, at the free stream's zero up-crossing |
 //! | drag | Di Felice (1994), valid from Stokes flow to Re_p of 10^4 (the validation spans Re_p = 5 to 500); where the source measured the settling velocity w_s of its (non-spherical) grains, the drag is scaled by the factor that makes one grain settle at w_s in still water (`coupling.drag_factor`), as SedFoam's shape factor does |
 //! | turbulence | mixing length, free-slip lid; turbulent dispersion of the grains by the closure's well-mixed Langevin walk (`coupling.turbulent_dispersion`) |
@@ -28,8 +28,12 @@ pub const QUICK_PLAN_GRAINS: [f64; 2] = [8.0, 4.0];
 pub const HORIZONTAL_CELL_GRAINS: f64 = 4.0;
 /// Bulk solid fraction of the poured bed, for the grain count.
 pub const BED_PACKING: f64 = 0.6;
-/// Contact overlap (fraction of D) at the impact speed, which sets k_n.
-pub const TARGET_OVERLAP: f64 = 0.02;
+/// Contact overlap (fraction of D) at the impact speed, which sets k_n: 4 % since version
+/// 0.2.0 (2 % before). The contact time grows with the overlap (t_c = pi delta / v for a linear
+/// spring), so the DEM step doubles; B8 on the quick plan carried +77.9 and +80.7 (seed 1),
+/// +82.9 and +81.3 (seed 2) e-6 m^2/s in its compared periods under it and t_c/10, against
+/// +77.7 under 2 % and t_c/20 (validation/README.md, "The DEM step and the contacts' softness").
+pub const TARGET_OVERLAP: f64 = 0.04;
 /// Smallest impact speed of the target overlap (m/s).
 pub const MIN_IMPACT_SPEED: f64 = 0.3;
 /// Impact speed of the target overlap in friction velocities.

@@ -108,7 +108,8 @@ pub struct SeriesTable {
 }
 
 impl SeriesTable {
-    /// Read `path`; every value must parse as a number.
+    /// Read `path`; every value must parse as a number (lines starting with `#`, such as a
+    /// particle file's trailer, are comments).
     pub fn read(path: &Path) -> SeriesTable {
         let text = std::fs::read_to_string(path)
             .unwrap_or_else(|error| panic!("cannot read {}: {error}", path.display()));
@@ -120,6 +121,7 @@ impl SeriesTable {
             .map(String::from)
             .collect();
         let rows = lines
+            .filter(|line| !line.starts_with('#'))
             .map(|line| line.split(',').map(|v| v.parse().unwrap()).collect())
             .collect();
         SeriesTable { header, rows }
