@@ -459,7 +459,13 @@ fn a_kill_inside_a_checkpoint_write_loses_no_checkpoint() {
                     name.ends_with(".tmp") || name == "state.new.bin"
                 })
             });
-            if writing {
+            // A kill inside the run's first checkpoint write leaves nothing to continue from
+            // (the run restarts from the beginning); the test wants one with a checkpoint
+            // before it.
+            let earlier = ["state.bin", "state.previous.bin"]
+                .iter()
+                .any(|name| checkpoint.join(name).exists());
+            if writing && earlier {
                 child.kill().unwrap();
                 caught = true;
                 break;

@@ -333,7 +333,7 @@ fn mutated_keys_are_refused_by_name_or_run_without_a_panic() {
         })
         .collect();
     let mut random = Random(0x0dd_ca5e);
-    let rounds = rounds(300);
+    let rounds = rounds(1000);
     let (mut refused, mut ran) = (0, 0);
     for round in 0..rounds {
         let (path, seed) = &seeds[round % seeds.len()];

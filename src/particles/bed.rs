@@ -423,20 +423,17 @@ pub fn read_particle_file_with_lines(text: &str) -> Result<(Particles, Vec<usize
         ));
     }
     let (particles, lines) = read_rows(text)?;
-    match trailer {
-        Some(count) => {
-            let declared: usize = count.trim().parse().map_err(|_| {
-                format!("the trailer `{PARTICLE_FILE_TRAILER}{count}` does not give a count")
-            })?;
-            if declared != particles.len() {
-                return Err(format!(
-                    "the file declares {declared} grains in its trailer but holds {}: it is \
-                     damaged or was cut and mended",
-                    particles.len()
-                ));
-            }
+    if let Some(count) = trailer {
+        let declared: usize = count.trim().parse().map_err(|_| {
+            format!("the trailer `{PARTICLE_FILE_TRAILER}{count}` does not give a count")
+        })?;
+        if declared != particles.len() {
+            return Err(format!(
+                "the file declares {declared} grains in its trailer but holds {}: it is \
+                 damaged or was cut and mended",
+                particles.len()
+            ));
         }
-        None => {}
     }
     if text.contains(PARTICLE_FILE_TRAILER) && trailer.is_none() {
         return Err(format!(

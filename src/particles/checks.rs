@@ -130,10 +130,11 @@ fn deepest_file_overlap(
             for &a in members.iter().filter(|&&a| a < b) {
                 let mut separation: [f64; 3] =
                     std::array::from_fn(|d| particles.position[b][d] - particles.position[a][d]);
-                for d in 0..2 {
-                    if domain.periodic[d] {
-                        let length = domain.size[d];
-                        separation[d] -= length * (separation[d] / length).round();
+                for ((component, periodic), length) in
+                    separation.iter_mut().zip(domain.periodic).zip(domain.size)
+                {
+                    if periodic {
+                        *component -= length * (*component / length).round();
                     }
                 }
                 let distance = separation.iter().map(|s| s * s).sum::<f64>().sqrt();
