@@ -350,6 +350,10 @@ fn a_damaged_checkpoint_gives_way_to_the_good_one_beside_it() {
     let out = directory.to_str().unwrap();
     let case = small_case("oscillatory_sheetflow.toml");
     sheetflow_ok(&["run", &case, "--set", "time.end=0.1", "--out", out]);
+    refused(
+        &["run", &case, "--set", "time.end=0.05", "--restart", out],
+        &["time.end = 0.05 s is not after the checkpoint's t = 0.100000 s"],
+    );
     let latest = directory.join("checkpoint/state.bin");
     assert!(directory.join("checkpoint/state.previous.bin").is_file());
     let mut bytes = std::fs::read(&latest).unwrap();
@@ -418,6 +422,12 @@ fn a_disk_that_fills_mid_run_loses_only_the_time_since_the_last_checkpoint() {
         "the run ignored its full disk:\n{log}"
     );
     assert!(log.contains("No space left on device"), "{log}");
+    assert!(
+        log.contains(&format!(
+            "to continue: `sheetflow run {case} --restart {out} --set time.end=0.2`"
+        )),
+        "{log}"
+    );
     assert_eq!(temporaries(&directory), Vec::<String>::new(), "{log}");
     let (state, _, _): (sheetflow::simulation::SimulationState, _, _) =
         sheetflow::output::checkpoint::read_newest(&directory).expect("a checkpoint survived");

@@ -51,10 +51,21 @@ fn run_quick(name: &str) -> std::path::PathBuf {
         let checks = evaluation["checks"].as_array().unwrap();
         assert_eq!(checks.len(), case.checks.len(), "{json}");
         for check in checks {
-            assert!(
-                check["model"].as_f64().is_some_and(f64::is_finite),
-                "{check}"
-            );
+            let model = check["model"].as_f64().expect("a model value");
+            assert!(model.is_finite(), "{check}");
+            // A relative tolerance's verdict follows from the numbers: the error is
+            // model / measured - 1, and the check passes exactly where it is within 30 %.
+            if check["tolerance"] == "within 30 %" {
+                let measured = check["measured"].as_f64().expect("a measured value");
+                let relative = model / measured - 1.0;
+                let reported = check["relative_error"].as_f64().expect("an error");
+                assert!((reported - relative).abs() < 1e-9, "{check}");
+                assert_eq!(
+                    check["pass"].as_bool(),
+                    Some(relative.abs() <= 0.3),
+                    "{check}"
+                );
+            }
         }
         for figure in evaluation["figures"].as_array().unwrap() {
             assert!(
@@ -81,10 +92,14 @@ fn quick_revil_baudard_is_bedload_at_the_source_shields_number() {
     let (theta, q_star) = model_numbers(&directory, 3.0);
     println!("quick Revil-Baudard: theta = {theta:.3}, q* = {q_star:.3}");
     assert!((0.35..0.65).contains(&theta), "theta = {theta}");
-    let bedload = sheetflow::formulae::steady::wong_parker(theta);
+    // Bedload at the source's Shields number: between Wong & Parker's fit and Meyer-Peter &
+    // Mueller's, the latter widened by the validation's 30 % (2.30 at theta = 0.554 on
+    // 2026-12-23, between 1.42 and 2.89).
+    let low = sheetflow::formulae::steady::wong_parker(theta);
+    let high = 1.3 * sheetflow::formulae::steady::meyer_peter_muller(theta);
     assert!(
-        q_star > bedload && q_star < 1.5 * 5.1,
-        "q* = {q_star}, Wong & Parker's bedload {bedload}"
+        q_star > low && q_star < high,
+        "q* = {q_star}, outside Wong & Parker's {low} to 1.3 x Meyer-Peter & Mueller's {high}"
     );
 }
 
@@ -94,7 +109,8 @@ fn quick_yade_bedload_carries_the_reference_transport() {
     let (theta, q_star) = model_numbers(&directory, 4.0);
     println!("quick YADE bedload: theta = {theta:.3}, q* = {q_star:.3}");
     assert!((0.45..0.75).contains(&theta), "theta = {theta}");
-    assert!((q_star / 2.34 - 1.0).abs() < 0.5, "q* = {q_star}");
+    // The quick column meets the full check's tolerance (2.82 on 2026-12-23, +20 %).
+    assert!((q_star / 2.34 - 1.0).abs() < 0.3, "q* = {q_star}");
 }
 
 #[test]
