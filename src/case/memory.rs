@@ -25,10 +25,33 @@ pub const BYTES_PER_GRAIN: f64 = 1400.0;
 /// Padded arrays of f64 a run holds for its fluid (the model's and the last good state's).
 pub const FLUID_ARRAYS: f64 = 34.0;
 
-/// The memory a case needs (bytes): the fluid and `grains` grains.
+/// The memory a case needs (bytes): the fluid, `grains` grains and the grains' search
+/// structures ([`search_bytes`]).
 pub fn needed(case: &Case, grains: usize) -> f64 {
     let padded: f64 = case.domain.cells.iter().map(|&n| (n + 2) as f64).product();
-    FLUID_ARRAYS * 8.0 * padded + BYTES_PER_GRAIN * grains as f64
+    FLUID_ARRAYS * 8.0 * padded + BYTES_PER_GRAIN * grains as f64 + search_bytes(case, grains)
+}
+
+/// The memory of the grains' search structures (bytes), which grow with the box measured in
+/// grain sizes, not with the grains: the neighbour cells (8 bytes each, cells of one cut-off
+/// `(2 + skin) D` at the median diameter D, which overestimates the cells of a wider largest
+/// grain) and the skin test's slabs of that height (56 bytes per slab in each chunk of
+/// [`crate::particles::neighbours::CHUNK`] grains). A box of 10^5 grain diameters, or grains
+/// of 10^-300 m, shows here.
+pub fn search_bytes(case: &Case, grains: usize) -> f64 {
+    let Some(particles) = &case.particles else {
+        return 0.0;
+    };
+    let cutoff = (2.0 + particles.skin) * super::dem::median_diameter(particles);
+    if cutoff.is_nan() || cutoff <= 0.0 {
+        return 0.0;
+    }
+    let per_axis = case
+        .domain
+        .size
+        .map(|length| (length / cutoff).floor().max(1.0));
+    let chunks = (grains / crate::particles::neighbours::CHUNK + 1) as f64;
+    8.0 * per_axis.iter().product::<f64>() + 56.0 * per_axis[2] * chunks
 }
 
 /// The grains a case will hold, as far as it can be told before the bed is built: the
@@ -137,6 +160,29 @@ mod tests {
         assert!(refused.contains("domain.cells"), "{refused}");
         assert!(check_fits(1.0 * gib, Some(23.0 * gib), [10, 10, 10], 0).is_ok());
         assert!(check_fits(1e30, None, [10, 10, 10], 0).is_ok());
+    }
+
+    #[test]
+    fn grains_far_smaller_than_the_box_need_their_search_cells() {
+        let text = |diameter: f64| {
+            format!(
+                "[domain]\nsize = [0.01, 0.01, 0.01]\ncells = [2, 2, 2]\n\
+                 [boundaries]\nx = \"periodic\"\ny = \"periodic\"\nbottom = \"no_slip\"\n\
+                 top = \"free_slip\"\n[fluid]\ndensity = 1000.0\nviscosity = 1e-3\n\
+                 [particles]\ndiameter = {diameter}\ncount = 10\n[time]\nend = 0.1\n"
+            )
+        };
+        let case = |diameter: f64| {
+            crate::case::parse(&text(diameter), &[], "test").expect("the test case parses")
+        };
+        // 1 mm grains, skin 0.1 D: 4 x 4 x 4 cells of 2.1 mm.
+        let skin = case(1e-3).particles.unwrap().skin;
+        let cells = (0.01 / ((2.0 + skin) * 1e-3)).floor().powi(3);
+        assert!((search_bytes(&case(1e-3), 10) - (8.0 * cells + 56.0 * cells.cbrt())).abs() < 1e-9);
+        // Grains of 1e-300 m would need about 1e900 bytes of cells: refused, not allocated.
+        let tiny = case(1e-300);
+        assert!(needed(&tiny, 10) > 1e300);
+        assert!(check_fits(needed(&tiny, 10), Some(1e10), tiny.domain.cells, 10).is_err());
     }
 
     #[test]
