@@ -7,7 +7,7 @@
 //!   source's 0.44 (the driving gradient sets it), and q* above Wong & Parker's bedload at the
 //!   run's theta (1.4 at theta = 0.55) and at most 50 % above the measured 5.1: the measured
 //!   transport includes suspension, which the turbulent dispersion must carry on top of the
-//!   bedload (with the eddy-lifetime walk before session 8 the full run gave q* = 1.16, bedload
+//!   bedload (with the eddy-lifetime walk before 0.1.0-dev.8 the full run gave q* = 1.16, bedload
 //!   alone; with the well-mixed walk it gives 2.25 and this quick column 3.3).
 //! - YADE turbulent bedload, 6 mm glass on a 5 % slope: theta within 0.45-0.75 of the
 //!   reference's 0.6, and q* within 50 % of its 2.34.
@@ -151,7 +151,7 @@ fn stored_evaluation(name: &str, model: f64, figures: &[&str]) -> serde_json::Va
 }
 
 /// `validate --all --report` keeps the rows of an earlier summary whose runs are not in the run
-/// directory (a machine rebuilt between sessions loses them): the evaluation, its figure copy
+/// directory (a rebuilt machine loses them): the evaluation, its figure copy
 /// and its variants come back as they were, marked as carried over, and the cases with neither
 /// a run nor an earlier row stay "not run yet". A second report gives the same table.
 #[test]

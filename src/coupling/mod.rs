@@ -39,7 +39,7 @@
 //! feels the per-volume force over one cell, and the wall takes the half-cell's part. Counted
 //! over one cell, a packing of solid fraction 0.6 on the floor gave that face 0.9, clamped at
 //! `min_porosity`, beside cells at 0.4: by continuity the fluid's displacement flow through it
-//! came out 0.4 / 0.25 = 1.6 times too fast, and session 9's E2 run, whose first face sat at
+//! came out 0.4 / 0.25 = 1.6 times too fast, and 0.1.0-dev.9's E2 run, whose first face sat at
 //! the clamp, blew up there.
 //!
 //! In one-way mode the fluid keeps eps = 1 and feels nothing; the grains see the kernel porosity.

@@ -15,7 +15,7 @@ pub use crate::particles::checks::MAX_OVERLAP;
 pub const PACKED_POROSITY: f64 = 0.5;
 
 /// The longest fluid step, in drag relaxation times of a packed bed's pore water, that kept the
-/// FA5010 column's bed (0.13 mm sand, porosity 0.26-0.30) stable in session 16: 0.3 and 0.4
+/// FA5010 column's bed (0.13 mm sand, porosity 0.26-0.30) stable in 0.1.0-dev.16: 0.3 and 0.4
 /// were stable, 0.7 and 1 were not (validation/README.md). A crystal of the same sand
 /// (porosity 0.26) was stable under 0.4 only without added mass.
 pub const STABLE_STEP_IN_RELAXATION_TIMES: f64 = 0.4;
