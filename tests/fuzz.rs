@@ -318,6 +318,34 @@ fn names_a_key(message: &str) -> bool {
         })
 }
 
+/// The case `text` (files in `directory`) read, checked against the memory and, when small
+/// enough to step here, built and run for three fluid steps (a guard may stop it). `Err` holds
+/// the refusal's message, or None for a case too large for this test to step.
+fn refuse_or_run(text: &str, directory: &Path) -> Result<(), Option<String>> {
+    let resolved = case::parse(text, &[], "fuzz")
+        .and_then(|parsed| case::resolve(parsed, directory))
+        .map_err(|error| Some(error.to_string()))?;
+    let small = resolved.domain.cells.iter().product::<usize>() <= 200_000
+        && case::memory::grain_count(&resolved, directory) <= 5_000;
+    if case::memory::check_case_fits(&resolved, directory).is_err() || !small {
+        return Err(None);
+    }
+    let loaded = case::LoadedCase {
+        case: resolved,
+        directory: directory.to_path_buf(),
+        stem: "fuzz".into(),
+    };
+    let mut simulation =
+        Simulation::from_case(&loaded, None).map_err(|error| Some(error.to_string()))?;
+    let end = simulation.end_time;
+    for _ in 0..3 {
+        if simulation.step_towards(end).is_err() {
+            break;
+        }
+    }
+    Ok(())
+}
+
 /// A property test of the case reader, at the level of keys: the shipped small cases with one
 /// to three keys dropped, duplicated into another table, retyped or set to extreme and
 /// non-finite numbers. Every result is a refusal that names the key (or table, or line), or a
@@ -363,50 +391,18 @@ fn mutated_keys_are_refused_by_name_or_run_without_a_panic() {
         let text = toml::to_string(&table).unwrap_or_default();
         let directory = path.parent().unwrap();
         no_panic("a case with mutated keys", &text, || {
-            let resolved =
-                case::parse(&text, &[], "fuzz").and_then(|parsed| case::resolve(parsed, directory));
-            let resolved = match resolved {
-                Err(error) => {
-                    let message = error.to_string();
-                    assert!(
-                        names_a_key(&message),
-                        "a refusal without its key:\n{message}\n{text}"
-                    );
+            match refuse_or_run(&text, directory) {
+                Ok(()) => ran += 1,
+                Err(message) => {
+                    if let Some(message) = message {
+                        assert!(
+                            names_a_key(&message),
+                            "a refusal without its key:\n{message}\n{text}"
+                        );
+                    }
                     refused += 1;
-                    return;
-                }
-                Ok(resolved) => resolved,
-            };
-            let small = resolved.domain.cells.iter().product::<usize>() <= 200_000
-                && case::memory::grain_count(&resolved, directory) <= 5_000;
-            if case::memory::check_case_fits(&resolved, directory).is_err() || !small {
-                refused += 1;
-                return;
-            }
-            let loaded = case::LoadedCase {
-                case: resolved,
-                directory: directory.to_path_buf(),
-                stem: "fuzz".into(),
-            };
-            let mut simulation = match Simulation::from_case(&loaded, None) {
-                Ok(simulation) => simulation,
-                Err(error) => {
-                    let message = error.to_string();
-                    assert!(
-                        names_a_key(&message),
-                        "a refusal without its key:\n{message}\n{text}"
-                    );
-                    refused += 1;
-                    return;
-                }
-            };
-            let end = simulation.end_time;
-            for _ in 0..3 {
-                if simulation.step_towards(end).is_err() {
-                    break;
                 }
             }
-            ran += 1;
         });
     }
     println!("{rounds} mutated cases: {refused} refused by name, {ran} ran a few steps");
