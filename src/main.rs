@@ -1,5 +1,6 @@
 //! The `sheetflow` command line (docs/design.md §3): run, check, bench, formula, validate.
 
+mod allocator;
 mod formula_command;
 mod validate_command;
 
@@ -122,7 +123,12 @@ impl From<String> for Failure {
     }
 }
 
+/// The system allocator, with a message and exit status 3 where an allocation fails.
+#[global_allocator]
+static ALLOCATOR: allocator::Allocator = allocator::Allocator;
+
 fn main() -> ExitCode {
+    allocator::read_test_limit();
     let cli = Cli::parse();
     let world = world();
     let several_ranks = (world.size() > 1).then_some(world.size());

@@ -339,8 +339,11 @@ fn oblique_impact_matches_rigid_body_sliding_theory() {
     }
     // The transition (Hertz–Mindlin, as in Chung & Ooi): just above tan = 3.5 mu (1 + e) the grain
     // still slides throughout; at 0.7 of it the slip stops during the contact and the spin falls
-    // short of the sliding value. (The linear law with k_t = 2/7 k_n, whose tangential and normal
-    // periods are equal, keeps sliding down to about 0.6 of the threshold: tangential compliance.)
+    // short of the sliding value. It stays above the rigid body's rolling spin R w = 5/7 v_t
+    // (0.7 of the sliding spin here): the tangential spring's recoil reverses the contact point's
+    // velocity at rebound (Maw, Barber & Fawcett 1976), so the grain leaves spinning faster than
+    // rolling. (The linear law with k_t = 2/7 k_n, whose tangential and normal periods are
+    // equal, keeps sliding down to about 0.6 of the threshold: tangential compliance.)
     let above = threshold * 1.05;
     let (_, spin, normal_speed) = oblique_impact_with(above.atan().to_degrees(), alumina());
     assert!(
@@ -353,7 +356,12 @@ fn oblique_impact_matches_rigid_body_sliding_theory() {
         "below the transition: spin / sliding spin = {:.4}",
         spin / sliding_spin(normal_speed)
     );
-    assert!(spin < 0.95 * sliding_spin(normal_speed), "below: {spin}");
+    let rolling_spin = 5.0 / 7.0 * normal_speed * below;
+    assert!(
+        spin > rolling_spin && spin < 0.95 * sliding_spin(normal_speed),
+        "below: {spin}, rolling {rolling_spin}, sliding {}",
+        sliding_spin(normal_speed)
+    );
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! Faults and bad input that must lose nothing and say why (docs/user-guide.md §3): a used
 //! run directory, a second writer, values out of range or inconsistent across keys, a case
-//! larger than the memory, a cut particle file, a damaged checkpoint beside a good one, a disk
+//! larger than the memory, an allocation that fails all the same, a cut particle file, a damaged checkpoint beside a good one, a disk
 //! that fills mid-run, and a kill inside a checkpoint write.
 
 mod common;
@@ -253,6 +253,41 @@ fn a_case_larger_than_the_memory_is_refused_before_it_allocates() {
             stderr(&output)
         );
     }
+}
+
+/// An allocation that fails although the estimate passed (another program took the memory,
+/// or the estimate was short) ends the run with a message and exit status 3, not an abort:
+/// here the test-only switch refuses any single allocation above 4 MiB, and a 128^3 grid's
+/// fields (16 MiB each) ask for more.
+#[test]
+fn a_failed_allocation_is_said_and_ends_the_run_with_status_3() {
+    let directory = scratch("faults", "allocation");
+    let out = directory.join("run");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_sheetflow"))
+        .args([
+            "run",
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("cases/channel.toml")
+                .to_str()
+                .unwrap(),
+            "--set",
+            "domain.cells=[128, 128, 128]",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .env("SHEETFLOW_TEST_ALLOCATION_LIMIT", (4 << 20).to_string())
+        .output()
+        .unwrap();
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(3), "{message}");
+    assert!(
+        message.contains("error: out of memory: an allocation of")
+            && message.contains("MiB failed")
+            && message.contains("sheetflow check CASE"),
+        "{message}"
+    );
+    assert!(!message.contains("panicked"), "{message}");
+    std::fs::remove_dir_all(&directory).unwrap();
 }
 
 /// A settled bed from a small run, as a particle file (with its trailer).

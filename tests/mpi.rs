@@ -2,11 +2,20 @@
 //! `sheetflow bench ranks` on 1 process and under `mpirun -np 2` and `-np 4` (oversubscribed
 //! on a 2-core machine) shears the 2 x 10^4-grain peer bed for 300 steps and writes every
 //! grain's position; all three must agree within 1e-10 D (the bound of `tests/decomposition.rs`,
-//! which explains it). Without `mpirun` on the PATH the test says so and passes.
+//! which explains it). Without `mpirun` on the PATH the test says so and is skipped, or fails
+//! where `SHEETFLOW_REQUIRE` names `mpi` (as `.ci/run` does after installing OpenMPI).
 #![cfg(feature = "mpi")]
+
+mod common;
 
 use std::path::Path;
 use std::process::Command;
+
+/// Whether `mpirun` is on the PATH (see `common::available`).
+fn have_mpirun() -> bool {
+    let present = Command::new("mpirun").arg("--version").output().is_ok();
+    common::available("mpi", present, "scripts/install-mpi.sh installs OpenMPI")
+}
 
 /// Rows `id,x,y,z,...` of a CSV file with a header, sorted by id.
 fn positions(path: &Path) -> Vec<(u64, [f64; 3])> {
@@ -93,8 +102,7 @@ fn sheetflow_run(ranks: Option<usize>, arguments: &[&str]) {
 
 #[test]
 fn a_sheared_bed_follows_the_same_trajectory_on_1_2_and_4_mpi_ranks() {
-    if Command::new("mpirun").arg("--version").output().is_err() {
-        println!("skipped: no mpirun on the PATH (scripts/install-mpi.sh installs OpenMPI)");
+    if !have_mpirun() {
         return;
     }
     let directory = std::env::temp_dir().join(format!("sheetflow_mpi_{}", std::process::id()));
@@ -135,8 +143,7 @@ fn a_coupled_run_on_slabs_along_y_matches_one_process_on_mpi_ranks() {
 }
 
 fn check_coupled_run(name: &str, cells: &[&str]) {
-    if Command::new("mpirun").arg("--version").output().is_err() {
-        println!("skipped: no mpirun on the PATH");
+    if !have_mpirun() {
         return;
     }
     let directory =

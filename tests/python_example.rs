@@ -1,6 +1,7 @@
 //! The Python example `scripts/read_outputs.py` reads a run directory with pandas and xarray
 //! as the README documents it. Skipped, with a message, where python3 or its packages are
-//! missing (`python3 -m pip install pandas xarray scipy`; `.ci/run` installs them when it can).
+//! missing (`python3 -m pip install pandas xarray scipy`), and failed there where
+//! `SHEETFLOW_REQUIRE` names `python` (`.ci/run` does once it has installed them).
 
 mod common;
 
@@ -16,8 +17,11 @@ fn python_with_packages() -> bool {
 
 #[test]
 fn the_python_example_reads_a_sheet_flow_run() {
-    if !python_with_packages() {
-        eprintln!("skipped: python3 with pandas, xarray and scipy is not available");
+    if !common::available(
+        "python",
+        python_with_packages(),
+        "python3 -m pip install pandas xarray scipy",
+    ) {
         return;
     }
     let directory = common::scratch("python", "oscillatory");

@@ -33,6 +33,64 @@ fn case() -> TestCase {
         .set("output.spin_up_periods", 1)
 }
 
+/// sqrt((s - 1) g D^3) of the case's grains (m^2/s): the scale of the Einstein number.
+fn einstein_scale() -> f64 {
+    ((2650.0 / 998.0 - 1.0) * 9.81 * 5e-4_f64.powi(3)).sqrt()
+}
+/// (rho_s - rho) g D of the case's grains (Pa): the scale of the Shields number.
+const SHIELDS_SCALE: f64 = (2650.0 - 998.0) * 9.81 * 5e-4;
+
+/// The sediment columns of `series.csv` (each a function of its name) hold their known values:
+/// - `phi` and `theta` are `q_s` and `tau_bed` in their scales, at every row;
+/// - the still bed lies between the lowest layer's centre (1 mm) and the still bed it started
+///   from, which the erosion depth measures exactly;
+/// - after the spin-up the bed stresses repeat from period to period (10 outputs a period)
+///   within a tenth of their amplitude, and each reverses with the flow: half a period apart
+///   they have opposite signs at their crests.
+fn check_sediment_columns(column: &dyn Fn(&str) -> Vec<f64>) {
+    let (q_s, phi) = (column("q_s"), column("phi"));
+    let (tau_bed, theta) = (column("tau_bed"), column("theta"));
+    for row in 1..q_s.len() {
+        assert!(
+            (phi[row] * einstein_scale() / q_s[row] - 1.0).abs() < 1e-9,
+            "row {row}"
+        );
+        assert!(
+            (theta[row] * SHIELDS_SCALE / tau_bed[row] - 1.0).abs() < 1e-9,
+            "row {row}"
+        );
+    }
+    let (still_bed, erosion) = (column("still_bed"), column("erosion_depth"));
+    for row in 0..still_bed.len() {
+        assert!(still_bed[row] >= 1e-3 - 1e-12 && still_bed[row] <= still_bed[0] + 1e-12);
+        assert!((still_bed[0] - still_bed[row] - erosion[row]).abs() < 1e-12);
+    }
+    for name in ["tau_bed", "tau_column"] {
+        let stress = column(name);
+        let last_two_periods = &stress[10..];
+        let amplitude = last_two_periods.iter().fold(0.0_f64, |a, s| a.max(s.abs()));
+        for row in 11..=20 {
+            let repeat = stress[row + 10] - stress[row];
+            assert!(
+                repeat.abs() < 0.1 * amplitude,
+                "{name} at rows {row}: {stress:?}"
+            );
+        }
+        let crest = (11..=20)
+            .max_by(|&a, &b| stress[a].total_cmp(&stress[b]))
+            .unwrap();
+        let half_later = if crest + 5 <= 30 {
+            crest + 5
+        } else {
+            crest - 5
+        };
+        assert!(
+            stress[half_later] < -0.5 * stress[crest],
+            "{name}: {stress:?}"
+        );
+    }
+}
+
 #[test]
 fn an_oscillatory_run_writes_periods_and_phase_averages() {
     let directory = common::scratch("sheet", "oscillatory");
@@ -63,16 +121,16 @@ fn an_oscillatory_run_writes_periods_and_phase_averages() {
             "series.csv lacks {column}: {header:?}"
         );
     }
-    let last: Vec<f64> = series
+    let rows: Vec<Vec<f64>> = series
         .lines()
-        .last()
-        .unwrap()
-        .split(',')
-        .map(|v| v.parse().unwrap())
+        .skip(1)
+        .map(|line| line.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
-    let at = |name: &str| last[header.iter().position(|h| *h == name).unwrap()];
-    assert!(at("still_bed").is_finite() && at("still_bed") > 0.0);
-    assert!(at("tau_column").is_finite() && at("tau_bed").is_finite());
+    let column = |name: &str| -> Vec<f64> {
+        let index = header.iter().position(|h| *h == name).unwrap();
+        rows.iter().map(|row| row[index]).collect()
+    };
+    check_sediment_columns(&column);
 
     let periods = std::fs::read_to_string(out.join("periods.csv")).unwrap();
     let rows: Vec<&str> = periods.lines().collect();
@@ -83,7 +141,14 @@ fn an_oscillatory_run_writes_periods_and_phase_averages() {
     assert_eq!(rows.len(), 4, "{periods}");
     for row in &rows[1..] {
         let values: Vec<f64> = row.split(',').map(|v| v.parse().unwrap()).collect();
-        assert!(values[2].is_finite() && values[4].abs() <= 180.0, "{row}");
+        // net_phi is net_q_s in the Einstein scale, and a symmetric sinusoid carries little
+        // net: under a tenth of the peak transport rate (7.9e-5 m^2/s here).
+        let (net_q_s, net_phi, lag) = (values[2], values[3], values[4]);
+        assert!(
+            (net_phi * einstein_scale() / net_q_s - 1.0).abs() < 1e-9,
+            "{row}"
+        );
+        assert!(net_q_s.abs() < 0.1 * 7.9e-5 && lag.abs() <= 180.0, "{row}");
     }
 
     let mut file = netcdf3::FileReader::open(out.join("phase_averages.nc")).unwrap();
@@ -91,7 +156,23 @@ fn an_oscillatory_run_writes_periods_and_phase_averages() {
     assert_eq!(phase, vec![45.0, 135.0, 225.0, 315.0]);
     let c = file.read_var_f64("c").unwrap();
     assert_eq!(c.len(), 4 * 6);
-    assert!(c.iter().all(|value| value.is_finite()), "{c:?}");
+    // Conservation: at every phase the profile holds all the grains, the 300 mobile ones
+    // (0.818 mm of solid over the floor) and the fixed layer (at most one hexagonal layer of
+    // 0.5 mm spheres, pi / (2 sqrt 3) x 2/3 D = 0.302 mm), and the same amount at each phase.
+    let layer = 0.012 / 6.0;
+    let solid: Vec<f64> = c
+        .chunks(6)
+        .map(|profile| profile.iter().sum::<f64>() * layer)
+        .collect();
+    let mobile = 300.0 * std::f64::consts::PI / 6.0 * 5e-4_f64.powi(3) / (0.006 * 0.004);
+    let fixed_at_most = std::f64::consts::PI / (2.0 * 3.0_f64.sqrt()) * 2.0 / 3.0 * 5e-4;
+    for height in &solid {
+        assert!(
+            *height > mobile && *height < mobile + fixed_at_most,
+            "solid {solid:?}, mobile {mobile}"
+        );
+        assert!((height / solid[0] - 1.0).abs() < 1e-9, "solid {solid:?}");
+    }
     let u = file.read_var_f64("u").unwrap();
     // Phase 45 degrees flows forward, 225 degrees backward (the free stream is 0.3 cos(w t)).
     assert!(u[5] > 0.0 && u[2 * 6 + 5] < 0.0, "{u:?}");

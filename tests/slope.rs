@@ -4,7 +4,8 @@
 //! it keeps pace with the water (in the water's frame the along-slope pull vanishes) while it
 //! settles under `g cos(alpha)` at its Schiller–Naumann terminal velocity. The same push given as
 //! a driving pressure gradient `a = g S` acts on the grain with `rho V a` only, and the grain
-//! lags the water by about `(1 - rho / rho_s) a tau_p`: the test tells the two apart.
+//! lags the water by the x part of its terminal slip under the effective gravity
+//! `sqrt(a^2 + g^2)`: the test tells the two apart.
 
 mod common;
 
@@ -69,13 +70,33 @@ fn a_grain_on_a_slope_keeps_pace_with_the_water_and_settles_under_the_normal_gra
     );
 }
 
+/// The same push given as a pressure gradient: in the water's frame the grain now feels
+/// `-(rho_s - rho) V a` along x besides `-(rho_s - rho) V g` down, so its slip is the
+/// terminal velocity under the effective gravity `sqrt(a^2 + g^2)`, pointing along it, and the
+/// grain trails the water by that slip's x part (about 4 mm/s here, 3 % of the water's speed).
+/// The bound is the tilted test's: the same grid, step and interpolation give the same error in
+/// the water's speed at the grain, 5e-3 of it, here about 15 % of the lag.
 #[test]
 fn the_same_push_as_a_pressure_gradient_leaves_the_grain_behind() {
     let velocity = release(|case| case.constant_forcing(9.81 * SLOPE), "pressure");
-    let water = 9.81 * SLOPE * END;
+    let push = 9.81 * SLOPE;
+    let water = push * END;
+    let effective_gravity = push.hypot(9.81);
+    let slip = common::schiller_naumann_terminal_velocity_under(
+        effective_gravity,
+        DIAMETER,
+        RHO_S,
+        RHO,
+        MU,
+    );
+    let expected = water - slip * push / effective_gravity;
     println!(
-        "pressure gradient: v_x = {:.6} m/s against the water's {water:.6}",
+        "pressure gradient: v_x = {:.6} m/s against {expected:.6} (the water's {water:.6})",
         velocity[0]
     );
-    assert!(velocity[0] < 0.98 * water, "v_x = {}", velocity[0]);
+    assert!(
+        (velocity[0] - expected).abs() < 5e-3 * water,
+        "v_x = {}, expected {expected}",
+        velocity[0]
+    );
 }

@@ -34,6 +34,14 @@ fn model_numbers(directory: &Path, end: f64) -> (f64, f64) {
     )
 }
 
+/// Where the measured data files are looked for, and how to provide them.
+fn data_hint(data: &std::path::Path) -> String {
+    format!(
+        "the measured data files below {} (sheetflow validate --data DIR)",
+        data.display()
+    )
+}
+
 /// Run the quick case `name`; returns the run directory.
 fn run_quick(name: &str) -> std::path::PathBuf {
     let directory = common::scratch("validation", name);
@@ -44,7 +52,7 @@ fn run_quick(name: &str) -> std::path::PathBuf {
         .iter()
         .all(|source| data::read(&data, source).is_ok());
     let out = directory.to_str().unwrap();
-    if have_data {
+    if common::available("data", have_data, &data_hint(&data)) {
         common::sheetflow_ok(&["validate", name, "--quick", "--out", out]);
         let json = std::fs::read_to_string(directory.join("validation.json")).unwrap();
         let evaluation: serde_json::Value = serde_json::from_str(&json).unwrap();
@@ -75,10 +83,7 @@ fn run_quick(name: &str) -> std::path::PathBuf {
         }
         assert!(directory.join("validation.md").is_file());
     } else {
-        eprintln!(
-            "no validation data in {}: running the case alone",
-            data.display()
-        );
+        eprintln!("running the case alone, without its measurements");
         let path = directory.join(format!("{name}.toml"));
         std::fs::write(&path, case.column.case_text(&case.title)).unwrap();
         common::sheetflow_ok(&["run", path.to_str().unwrap(), "--out", out]);
@@ -216,12 +221,11 @@ fn a_stopped_validation_run_says_how_to_continue_it() {
     let name = "revil_baudard_2015";
     let data = data::data_directory(None);
     let case = validation::find(name, true, &data).unwrap();
-    if !case
+    let have_data = case
         .sources
         .iter()
-        .all(|source| data::read(&data, source).is_ok())
-    {
-        eprintln!("no validation data in {}: skipped", data.display());
+        .all(|source| data::read(&data, source).is_ok());
+    if !common::available("data", have_data, &data_hint(&data)) {
         return;
     }
     let directory = common::scratch("validation", "stopped");

@@ -29,6 +29,23 @@ pub fn advance_to(simulation: &mut Simulation, time: f64) {
     }
 }
 
+/// Whether a test that needs `what` ("python", "mpi" or "data") can run: `present` says whether
+/// it is here. A missing one skips the test with a message naming `how` to get it, unless the
+/// comma-separated list in `SHEETFLOW_REQUIRE` names it (`.ci/run` names what CI installs):
+/// there a missing tool fails the test, so that it cannot pass without having run.
+pub fn available(what: &str, present: bool, how: &str) -> bool {
+    if present {
+        return true;
+    }
+    let required = std::env::var("SHEETFLOW_REQUIRE").unwrap_or_default();
+    assert!(
+        !required.split(',').any(|name| name.trim() == what),
+        "{what} is required here (SHEETFLOW_REQUIRE={required}) but missing: {how}"
+    );
+    eprintln!("skipped: {what} is missing ({how})");
+    false
+}
+
 /// A fresh scratch directory for one test.
 pub fn scratch(prefix: &str, name: &str) -> std::path::PathBuf {
     let directory =
