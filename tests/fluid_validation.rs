@@ -366,3 +366,57 @@ fn mixing_length_open_channel_gives_the_log_law_and_carries_the_driving_force() 
         "eddy viscosity off the parabola by {worst_viscosity}"
     );
 }
+
+/// The same open channel under the two-phase k–ε column closure (clear water: no drag, no
+/// buoyancy). The wall carries the driving force (momentum balance, 1e-3). Above the first
+/// layers the closure reaches the standard k–ε's own solution of this channel, computed
+/// independently on 400 stretched finite volumes by `scripts/k_epsilon_channel_reference.py`:
+/// k at 0.955, 0.963 and 1.015 of the local equilibrium u*^2 (1 - z/h) / sqrt(C_mu) and nu_t at
+/// 0.876, 0.823 and 0.843 of the parabola kappa u* z (1 - z/h) (kappa = 0.433, the closure's
+/// log-layer constant) at 2.75, 5.25 and 10.25 mm. So the standard k–ε holds the log law only
+/// near the floor; over the lower half its eddy viscosity lies 12-18 % under the parabola,
+/// and du/dz that much above u*/(kappa z). Bounds: k within 2 %; nu_t within 8 %, what the
+/// first layers' point sources cost on this uniform grid (`fluid::k_epsilon`'s log-layer test:
+/// up to 6 %).
+#[test]
+fn k_epsilon_open_channel_carries_the_driving_force_and_matches_the_reference_solution() {
+    let (depth, acceleration) = (0.02, 0.2);
+    let constants = sheetflow::fluid::k_epsilon::KEpsilonConstants::STANDARD;
+    let kappa = constants.von_karman();
+    let mut simulation =
+        TestCase::periodic_box([0.002, 0.002, depth], [1, 1, 40], "no_slip", "free_slip")
+            .set("fluid.turbulence", "k_epsilon")
+            .constant_forcing(acceleration)
+            .set("time.end", 30.0)
+            .simulation();
+    advance_to(&mut simulation, 30.0);
+    let model = &simulation.model.fluid;
+    let density = model.parameters.density;
+    let wall = diagnostics::bottom_shear_stress(model);
+    let driving = density * acceleration * depth;
+    println!("wall stress {wall:.5} Pa, driving force {driving:.5} Pa");
+    assert!((wall / driving - 1.0).abs() < 1e-3, "wall stress {wall}");
+    let friction_velocity = (acceleration * depth).sqrt();
+    let z = |k: usize| model.grid.z_centre(k + 1);
+    let column = model.turbulence_column.as_ref().unwrap();
+    for (k, reference_k, reference_nu_t) in
+        [(5, 0.955, 0.876), (10, 0.963, 0.823), (20, 1.015, 0.843)]
+    {
+        let shape = 1.0 - z(k) / depth;
+        let equilibrium = friction_velocity.powi(2) * shape / constants.c_mu.sqrt();
+        let parabola = kappa * friction_velocity * z(k) * shape;
+        let k_ratio = column.k[k] / equilibrium;
+        let nu_t_ratio = model.eddy_viscosity[model.grid.idx(1, 1, k + 1)] / parabola;
+        println!(
+            "z {:.2} mm: k / equilibrium {k_ratio:.3} (reference {reference_k}), \
+             nu_t / parabola {nu_t_ratio:.3} (reference {reference_nu_t})",
+            1e3 * z(k)
+        );
+        assert!((k_ratio / reference_k - 1.0).abs() < 0.02, "k at {}", z(k));
+        assert!(
+            (nu_t_ratio / reference_nu_t - 1.0).abs() < 0.08,
+            "nu_t at {}",
+            z(k)
+        );
+    }
+}

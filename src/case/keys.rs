@@ -157,7 +157,7 @@ pub const KEYS: &[Key] = &[
         unit: "",
         default: KeyDefault::Code,
         interval: None,
-        meaning: "Sub-grid closure: \"none\", \"smagorinsky\", \"vreman\" or \"mixing_length\" (for columns too coarse to resolve eddies; needs a wall bottom and an open top).",
+        meaning: "Sub-grid closure: \"none\", \"smagorinsky\", \"vreman\", or one of the column closures for columns too coarse to resolve eddies, which need a wall bottom and an open top: \"mixing_length\" or \"k_epsilon\" (two-phase k–ε of the horizontally averaged column, with the grains' drag damping and buoyancy; `fluid::k_epsilon`, docs/theory.md §1).",
     },
     Key {
         path: "fluid.smagorinsky_constant",

@@ -18,6 +18,7 @@ use schema::{
 };
 
 use crate::fluid::FluidParameters;
+use crate::fluid::k_epsilon::GrainProperties;
 use crate::fluid::turbulence::{Stratification, Turbulence, TurbulenceConstants};
 use crate::forcing::{BodyForce, Forcing, ForcingTable, TableColumn};
 use crate::grid::{BoundaryKind, Grid};
@@ -449,10 +450,15 @@ fn check_fluid(case: &Case, checks: &mut Checks) {
     check_initial_velocity(case, checks);
 }
 
-/// The mixing length runs from a wall at the bottom to an open top.
+/// The column closures (mixing length, k–ε) run from a wall at the bottom to an open top.
 fn check_closure_boundaries(case: &Case, checks: &mut Checks) {
     let fluid = &case.fluid;
-    if fluid.turbulence == Turbulence::MixingLength {
+    let name = match fluid.turbulence {
+        Turbulence::MixingLength => "mixing_length",
+        Turbulence::KEpsilon => "k_epsilon",
+        _ => return,
+    };
+    {
         let b = &case.boundaries;
         if !matches!(
             b.bottom,
@@ -460,9 +466,9 @@ fn check_closure_boundaries(case: &Case, checks: &mut Checks) {
         ) || !matches!(b.top, FaceCondition::FreeSlip | FaceCondition::Pressure)
         {
             checks.fail(format!(
-                "fluid.turbulence = \"mixing_length\" measures the mixing length from a wall at the \
-                 bottom to an open top: it needs boundaries.bottom = \"no_slip\" (or a moving wall \
-                 or inflow) and boundaries.top = \"free_slip\" or \"pressure\" (got bottom = {}, \
+                "fluid.turbulence = \"{name}\" is a column closure from a wall at the bottom to \
+                 an open top: it needs boundaries.bottom = \"no_slip\" (or a moving wall or \
+                 inflow) and boundaries.top = \"free_slip\" or \"pressure\" (got bottom = {}, \
                  top = {})",
                 describe(b.bottom),
                 describe(b.top)
@@ -901,6 +907,7 @@ pub fn fluid_parameters(case: &Case) -> FluidParameters {
             vreman: fluid.vreman_constant,
             von_karman: fluid.von_karman_constant,
             stratification: stratification(case),
+            grains: coupled_grains(case),
         },
         solver: fluid.pressure_solver,
         pressure_tolerance: fluid.pressure_tolerance,
@@ -913,6 +920,17 @@ fn stratification(case: &Case) -> Option<Stratification> {
     let particles = case.particles.as_ref()?;
     case.fluid.stratification_damping.then(|| Stratification {
         density_excess: particles.density / case.fluid.density - 1.0,
+        gravity: crate::forcing::GRAVITY,
+    })
+}
+
+/// The coupled grains' density ratio and gravity, which the k–ε closure's drag damping and
+/// buoyancy need; None without grains coupled to the fluid.
+fn coupled_grains(case: &Case) -> Option<GrainProperties> {
+    let particles = case.particles.as_ref()?;
+    case.coupling.as_ref()?;
+    Some(GrainProperties {
+        density_ratio: particles.density / case.fluid.density,
         gravity: crate::forcing::GRAVITY,
     })
 }

@@ -31,6 +31,7 @@
 use serde::{Deserialize, Serialize};
 
 pub mod boundary;
+pub mod k_epsilon;
 pub mod momentum;
 pub mod pressure;
 pub mod slab;
@@ -39,11 +40,12 @@ pub mod turbulence;
 use rayon::prelude::*;
 
 use boundary::{FieldKind, fill_ghosts};
+use k_epsilon::{ColumnFlow, KEpsilonColumn, KEpsilonConstants};
 use pressure::{PressureSolver, SolveFailure, SolveReport, SolverChoice};
 use slab::{FluidSlabs, Ranks};
 use turbulence::{Turbulence, TurbulenceConstants};
 
-use crate::grid::Grid;
+use crate::grid::{BoundaryKind, Grid};
 use crate::parallel::{Communicator, SingleProcess};
 
 /// Physical and numerical parameters of the fluid.
@@ -134,6 +136,7 @@ pub struct FluidState {
     previous_tendency: [Vec<f64>; 3],
     previous_dt: Option<f64>,
     correction: Vec<f64>,
+    turbulence_column: Option<KEpsilonColumn>,
 }
 
 impl FluidState {
@@ -189,6 +192,9 @@ pub struct FluidModel {
     pub last_solve: SolveReport,
     /// Momentum exchange with particles; None for a particle-free fluid.
     pub exchange: Option<Exchange>,
+    /// k and ε of the column closure (`fluid.turbulence = "k_epsilon"`), the whole column on
+    /// every rank; None under the other closures.
+    pub turbulence_column: Option<KEpsilonColumn>,
     solver: PressureSolver,
     tendency: [Vec<f64>; 3],
     previous_tendency: [Vec<f64>; 3],
@@ -216,6 +222,13 @@ impl FluidModel {
             steps: 0,
             last_solve: SolveReport::default(),
             exchange: None,
+            turbulence_column: (parameters.turbulence == Turbulence::KEpsilon).then(|| {
+                KEpsilonColumn::quiet(
+                    grid.n[2],
+                    parameters.kinematic_viscosity(),
+                    &KEpsilonConstants::STANDARD,
+                )
+            }),
             solver,
             tendency: [zeros(), zeros(), zeros()],
             previous_tendency: [zeros(), zeros(), zeros()],
@@ -247,6 +260,7 @@ impl FluidModel {
             previous_tendency: self.previous_tendency.clone(),
             previous_dt: self.previous_dt,
             correction: self.correction.clone(),
+            turbulence_column: self.turbulence_column.clone(),
         }
     }
 
@@ -270,7 +284,12 @@ impl FluidModel {
             ]
             .iter()
             .all(|v| v.len() == len)
-            && state.porosity_rate.len() == cells;
+            && state.porosity_rate.len() == cells
+            && state
+                .turbulence_column
+                .as_ref()
+                .map(|column| column.k.len())
+                == self.turbulence_column.as_ref().map(|column| column.k.len());
         if !fits {
             return Err(format!(
                 "the fluid state does not fit the grid of {cells} cells"
@@ -289,6 +308,7 @@ impl FluidModel {
         self.previous_tendency = state.previous_tendency;
         self.previous_dt = state.previous_dt;
         self.correction = state.correction;
+        self.turbulence_column = state.turbulence_column;
         self.solver.update_porosity(
             &self.grid,
             &self.porosity,
@@ -490,9 +510,16 @@ impl FluidModel {
     }
 
     fn step_with(&mut self, dt: f64, acceleration: f64, ranks: Ranks) -> Result<(), SolveFailure> {
+        if self.parameters.turbulence == Turbulence::KEpsilon {
+            self.update_turbulence_column(dt, &ranks);
+            ranks.fill(&self.grid, &mut self.eddy_viscosity, FieldKind::Scalar);
+        }
         let grid = &self.grid;
         let nu = self.parameters.kinematic_viscosity();
-        if self.parameters.turbulence != Turbulence::None {
+        if !matches!(
+            self.parameters.turbulence,
+            Turbulence::None | Turbulence::KEpsilon
+        ) {
             turbulence::update_eddy_viscosity(
                 grid,
                 (
@@ -555,6 +582,68 @@ impl FluidModel {
         self.time += dt;
         self.steps += 1;
         result
+    }
+
+    /// Advance the k–ε column over `dt` (s) from the plane averages of the whole grid (every rank
+    /// together) and set `nu_t` of every cell of a layer to the layer's value.
+    fn update_turbulence_column(&mut self, dt: f64, ranks: &Ranks) {
+        let grid = &self.grid;
+        let layers = grid.n[2];
+        // Plane sums of u, v, eps and the drag coefficient K (x faces), in that order.
+        let mut sums = vec![0.0; 4 * layers];
+        for k in 1..=layers {
+            for j in 1..=grid.n[1] {
+                for i in 1..=grid.n[0] {
+                    let n = grid.idx(i, j, k);
+                    sums[k - 1] += self.velocity[0][n];
+                    sums[layers + k - 1] += self.velocity[1][n];
+                    sums[2 * layers + k - 1] += self.porosity[n];
+                    if let Some(exchange) = &self.exchange {
+                        sums[3 * layers + k - 1] += exchange.coefficient[0][n];
+                    }
+                }
+            }
+        }
+        ranks.sum_all(&mut sums);
+        let whole = ranks.whole_grid(grid);
+        let cells_per_layer = (whole.n[0] * whole.n[1]) as f64;
+        let means: Vec<f64> = sums.iter().map(|sum| sum / cells_per_layer).collect();
+        let (u, rest) = means.split_at(layers);
+        let (v, rest) = rest.split_at(layers);
+        let (porosity, drag) = rest.split_at(layers);
+        let density = self.parameters.density;
+        let solid_fraction: Vec<f64> = porosity.iter().map(|eps| 1.0 - eps).collect();
+        let drag_rate: Vec<f64> = drag
+            .iter()
+            .zip(porosity)
+            .map(|(coefficient, eps)| coefficient / (density * eps.max(1e-6)))
+            .collect();
+        let flow = ColumnFlow {
+            dz: grid.h[2],
+            viscosity: self.parameters.kinematic_viscosity(),
+            velocity: [u, v],
+            solid_fraction: &solid_fraction,
+            drag_rate: &drag_rate,
+            grains: self.parameters.turbulence_constants.grains,
+            wall_below: match whole.faces[4] {
+                BoundaryKind::NoSlip { wall_velocity } => {
+                    Some([wall_velocity[0], wall_velocity[1]])
+                }
+                _ => None,
+            },
+        };
+        let column = self
+            .turbulence_column
+            .as_mut()
+            .expect("a k-epsilon fluid holds its column");
+        column.step(dt, &flow, &KEpsilonConstants::STANDARD);
+        let nu_t = column.eddy_viscosity(&KEpsilonConstants::STANDARD);
+        let plane = grid.plane_len();
+        self.eddy_viscosity
+            .par_chunks_mut(plane)
+            .enumerate()
+            .filter(|(k, _)| *k >= 1 && *k <= layers)
+            .for_each(|(k, values)| values.fill(nu_t[k - 1]));
     }
 
     /// u* on the unknown faces of component `axis`.

@@ -24,6 +24,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::k_epsilon::GrainProperties;
 use crate::grid::Grid;
 
 /// The sub-grid model, as `fluid.turbulence` names it; its constants are
@@ -39,6 +40,8 @@ pub enum Turbulence {
     Vreman,
     /// Mixing length, von Karman constant `kappa`.
     MixingLength,
+    /// Two-phase k–ε of the horizontally averaged column (`fluid::k_epsilon`).
+    KEpsilon,
 }
 
 /// The constants of the sub-grid models (each used by its own model only).
@@ -53,6 +56,9 @@ pub struct TurbulenceConstants {
     /// Damping of the mixing length by the stratification of suspended grains
     /// (`fluid.stratification_damping`); `None`: off (the default).
     pub stratification: Option<Stratification>,
+    /// The coupled grains' density ratio and gravity, for the k–ε closure's drag damping and
+    /// buoyancy; `None` without coupled grains.
+    pub grains: Option<GrainProperties>,
 }
 
 impl TurbulenceConstants {
@@ -62,6 +68,7 @@ impl TurbulenceConstants {
         vreman: 0.07,
         von_karman: 0.41,
         stratification: None,
+        grains: None,
     };
 }
 
@@ -175,6 +182,8 @@ pub fn eddy_viscosity(
             (constants.smagorinsky * delta).powi(2) * strain_rate(g)
         }
         Turbulence::MixingLength => strain_rate(g),
+        // The column closure sets nu_t layer by layer (`FluidModel`), not cell by cell.
+        Turbulence::KEpsilon => 0.0,
         Turbulence::Vreman => {
             let mut alpha_squared = 0.0;
             let mut beta = [[0.0; 3]; 3];

@@ -1,0 +1,484 @@
+//! Two-phase k–ε closure of a column run (`fluid.turbulence = "k_epsilon"`): the turbulent
+//! kinetic energy k (m^2/s^2) and its dissipation rate ε (m^2/s^3) of the horizontally averaged
+//! column, solved through the packed bed, the sheet and the clear water above, implicit in time
+//! (one tridiagonal system per quantity and step). The eddy viscosity of every cell of a layer is
+//! `nu_t = C_mu k^2 / ε` of that layer.
+//!
+//! Equations (Hsu, Jenkins & Liu 2004, Proc. R. Soc. A 460:2223; Chauchat et al. 2017, Geosci.
+//! Model Dev. 10:4367, SedFoam's two-phase k–ε), per unit fluid mass, with c the solid fraction
+//! of the layer and U, V its mean velocities:
+//!
+//! ```text
+//! dk/dt = d/dz[(nu + nu_t/sigma_k) dk/dz] + P - ε - 2 (1 - t_mf) Γ k + B
+//! dε/dt = d/dz[(nu + nu_t/sigma_ε) dε/dz] + (ε/k) (C_1 P - C_2 ε) - C_3ε 2 (1 - t_mf) Γ ε
+//!         + C_4ε (ε/k) B
+//! P     = nu_t ((dU/dz)^2 + (dV/dz)^2)                        shear production (on the
+//!                                                             faces, `production`)
+//! Γ     = K / (rho (1 - c))                                   the grains' drag coefficient per
+//!                                                             unit fluid mass (1/s); K is the
+//!                                                             fluid's drag coefficient per unit
+//!                                                             volume (the coupling's, x faces)
+//! t_mf  = exp(-B_t t_p / t_l),  t_p = s c / ((1 - c) Γ),  t_l = k / (6 ε)
+//!                                                             how far the grains follow the
+//!                                                             eddies (Danon et al. 1977)
+//! B     = (s - 1) g (nu_t / sigma_c) (dc/dz) / (1 - c)        buoyancy of the suspended grains,
+//!                                                             kept where stable (dc/dz < 0)
+//! ```
+//!
+//! Constants, none of them a case setting: C_mu 0.09, C_1 1.44, C_2 1.92, sigma_k 1.0,
+//! sigma_ε 1.3 (Launder & Spalding 1974, Comput. Methods Appl. Mech. Eng. 3:269), C_3ε 1.2
+//! (Elghobashi & Abou-Arab 1983, Phys. Fluids 26:931; Hsu et al. 2004), B_t 0.25 (Danon et al.
+//! 1977 as used by Hsu et al. 2004), C_4ε 1.0 and sigma_c 1.0 (Chauchat et al. 2017).
+//!
+//! Boundaries. At a no-slip floor the first layer takes the log law's local equilibrium (the
+//! standard wall function): with u* from the stress the momentum equation applies at the floor,
+//! `k_1 = u*^2 / sqrt(C_mu)` and `ε_1 = u*^3 / (kappa z_1)`, so that `nu_t = kappa u* z_1`
+//! there; `kappa^2 = sigma_ε
+//! sqrt(C_mu) (C_2 - C_1)` (0.433) is the von Karman constant these constants imply in the log
+//! layer (Pope 2000, §10.4). A packed bed over the floor has no shear, so k and ε of its layers
+//! are small, and the drag damping of its grains kills what diffuses in: k and ε decay through the
+//! bed with no condition on its top. Under the lid (free slip or pressure) both have zero flux.
+//! k and ε stay above [`MIN_K`] and [`MIN_DISSIPATION`].
+
+use serde::{Deserialize, Serialize};
+
+/// The constants of the closure (see the module documentation for their sources).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KEpsilonConstants {
+    /// C_mu (-): nu_t = C_mu k^2 / ε.
+    pub c_mu: f64,
+    /// C_1ε (-): production of ε.
+    pub c_1: f64,
+    /// C_2ε (-): destruction of ε; decaying turbulence follows k ~ t^(-1/(C_2 - 1)).
+    pub c_2: f64,
+    /// C_3ε (-): the grains' drag damping in the ε equation.
+    pub c_3: f64,
+    /// C_4ε (-): the buoyancy term in the ε equation.
+    pub c_4: f64,
+    /// sigma_k (-): turbulent Prandtl number of k.
+    pub sigma_k: f64,
+    /// sigma_ε (-): turbulent Prandtl number of ε.
+    pub sigma_epsilon: f64,
+    /// sigma_c (-): turbulent Schmidt number of the grains in the buoyancy term.
+    pub sigma_c: f64,
+    /// B_t (-): t_mf = exp(-B_t t_p / t_l).
+    pub following: f64,
+}
+
+impl KEpsilonConstants {
+    /// The standard values.
+    pub const STANDARD: KEpsilonConstants = KEpsilonConstants {
+        c_mu: 0.09,
+        c_1: 1.44,
+        c_2: 1.92,
+        c_3: 1.2,
+        c_4: 1.0,
+        sigma_k: 1.0,
+        sigma_epsilon: 1.3,
+        sigma_c: 1.0,
+        following: 0.25,
+    };
+
+    /// The von Karman constant of the log layer these constants give,
+    /// `sqrt(sigma_ε sqrt(C_mu) (C_2 - C_1))` (-).
+    pub fn von_karman(&self) -> f64 {
+        (self.sigma_epsilon * self.c_mu.sqrt() * (self.c_2 - self.c_1)).sqrt()
+    }
+}
+
+/// Floor of k (m^2/s^2).
+pub const MIN_K: f64 = 1e-14;
+/// Floor of ε (m^2/s^3).
+pub const MIN_DISSIPATION: f64 = 1e-16;
+
+/// The grains a column's turbulence feels beyond their drag.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GrainProperties {
+    /// s = rho_s / rho (-).
+    pub density_ratio: f64,
+    /// Gravity g (m/s^2).
+    pub gravity: f64,
+}
+
+/// The mean flow and grains of a column, layer by layer (bottom first), for one step.
+pub struct ColumnFlow<'a> {
+    /// Layer height dz (m).
+    pub dz: f64,
+    /// Kinematic viscosity nu (m^2/s).
+    pub viscosity: f64,
+    /// Mean velocity along x and y at the layer centres (m/s).
+    pub velocity: [&'a [f64]; 2],
+    /// Solid fraction c of each layer (-).
+    pub solid_fraction: &'a [f64],
+    /// The grains' drag coefficient per unit fluid mass Γ of each layer (1/s).
+    pub drag_rate: &'a [f64],
+    /// The grains' density and gravity; None without grains.
+    pub grains: Option<GrainProperties>,
+    /// The velocity (x, y) of the no-slip floor, where the bottom is one (the log-law condition
+    /// on the first layer); None for another bottom.
+    pub wall_below: Option<[f64; 2]>,
+}
+
+/// k and ε of each layer of the column, bottom first: the closure's state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct KEpsilonColumn {
+    /// Turbulent kinetic energy k (m^2/s^2).
+    pub k: Vec<f64>,
+    /// Dissipation rate ε (m^2/s^3).
+    pub dissipation: Vec<f64>,
+}
+
+impl KEpsilonColumn {
+    /// A quiet start on `layers` layers: k = 1e-6 m^2/s^2 and ε such that nu_t equals the
+    /// molecular `viscosity` (m^2/s), a seed that shear then grows or that decays.
+    pub fn quiet(layers: usize, viscosity: f64, constants: &KEpsilonConstants) -> KEpsilonColumn {
+        let k = 1e-6;
+        KEpsilonColumn {
+            k: vec![k; layers],
+            dissipation: vec![constants.c_mu * k * k / viscosity; layers],
+        }
+    }
+
+    /// Eddy viscosity nu_t = C_mu k^2 / ε of each layer (m^2/s).
+    pub fn eddy_viscosity(&self, constants: &KEpsilonConstants) -> Vec<f64> {
+        self.k
+            .iter()
+            .zip(&self.dissipation)
+            .map(|(k, e)| constants.c_mu * k * k / e)
+            .collect()
+    }
+
+    /// Advance k and ε over `dt` (s) under `flow`: both equations implicit in their diffusion
+    /// and sinks (Patankar's positive linearisation), their sources from the state at the start.
+    pub fn step(&mut self, dt: f64, flow: &ColumnFlow, constants: &KEpsilonConstants) {
+        let layers = self.k.len();
+        let nu_t = self.eddy_viscosity(constants);
+        let production = production(flow, &nu_t);
+        let buoyancy = buoyancy(flow, &nu_t, constants);
+        let damping: Vec<f64> = (0..layers)
+            .map(|n| self.drag_damping(n, flow, constants))
+            .collect();
+        let old_k = self.k.clone();
+        let old_dissipation = self.dissipation.clone();
+        // k: sinks ε/k, the drag damping and a stable buoyancy; sources P and an unstable one.
+        let mut k_system = Diffusion::new(flow, &nu_t, constants.sigma_k, dt);
+        for n in 0..layers {
+            let per_k = old_dissipation[n] / old_k[n];
+            k_system.diagonal[n] += per_k + damping[n] + (-buoyancy[n]).max(0.0) / old_k[n];
+            k_system.rhs[n] = old_k[n] / dt + production[n];
+        }
+        let mut e_system = Diffusion::new(flow, &nu_t, constants.sigma_epsilon, dt);
+        for n in 0..layers {
+            let per_k = old_dissipation[n] / old_k[n];
+            e_system.diagonal[n] += constants.c_2 * per_k
+                + constants.c_3 * damping[n]
+                + constants.c_4 * (-buoyancy[n]).max(0.0) / old_k[n];
+            e_system.rhs[n] = old_dissipation[n] / dt + constants.c_1 * per_k * production[n];
+        }
+        if let Some(wall) = flow.wall_below {
+            let kappa = constants.von_karman();
+            let height = 0.5 * flow.dz;
+            let friction_velocity = wall_friction_velocity(flow, &nu_t, wall);
+            k_system.fix_first(friction_velocity.powi(2) / constants.c_mu.sqrt());
+            e_system.fix_first(friction_velocity.powi(3) / (kappa * height));
+        }
+        self.k = k_system.solve();
+        self.dissipation = e_system.solve();
+        for (k, e) in self.k.iter_mut().zip(&mut self.dissipation) {
+            *k = k.max(MIN_K);
+            *e = e.max(MIN_DISSIPATION);
+        }
+    }
+
+    /// The drag damping rate 2 (1 - t_mf) Γ of layer `n` (1/s).
+    fn drag_damping(&self, n: usize, flow: &ColumnFlow, constants: &KEpsilonConstants) -> f64 {
+        let rate = flow.drag_rate[n];
+        let Some(grains) = flow.grains else {
+            return 0.0;
+        };
+        if rate <= 0.0 {
+            return 0.0;
+        }
+        let c = flow.solid_fraction[n];
+        let response_time = grains.density_ratio * c / ((1.0 - c).max(1e-6) * rate);
+        let eddy_time = self.k[n] / (6.0 * self.dissipation[n]);
+        let following = (-constants.following * response_time / eddy_time).exp();
+        2.0 * (1.0 - following) * rate
+    }
+}
+
+/// The shear production P = nu_t S^2 of each layer (m^2/s^3) under the eddy viscosities
+/// `nu_t`, with the layer's shear S = tau / (nu + nu_t) from its stress tau, the mean of the
+/// stresses on its two faces as the momentum equation has them: `(nu + nu_t,f) (U_(n+1) - U_n)
+/// / dz` with the faces' arithmetic mean nu_t,f, the floor's stress below the first layer and
+/// none under the lid. In a log layer this is exactly u*^3 / (kappa z), where the layer's own
+/// velocity difference would overstate the first layers' production by 12-46 %.
+fn production(flow: &ColumnFlow, nu_t: &[f64]) -> Vec<f64> {
+    let layers = nu_t.len();
+    let wall = flow.wall_below;
+    // The stress (per unit density, x and y) on face n, below layer n; face `layers` is the lid.
+    let face_stress = |n: usize| -> [f64; 2] {
+        if n == layers || (n == 0 && wall.is_none()) {
+            return [0.0; 2];
+        }
+        std::array::from_fn(|axis| {
+            let u = flow.velocity[axis];
+            let (under, viscosity) = if n == 0 {
+                (2.0 * wall.unwrap_or_default()[axis] - u[0], nu_t[0])
+            } else {
+                (u[n - 1], 0.5 * (nu_t[n - 1] + nu_t[n]))
+            };
+            (flow.viscosity + viscosity) * (u[n] - under) / flow.dz
+        })
+    };
+    (0..layers)
+        .map(|n| {
+            let (below, above) = (face_stress(n), face_stress(n + 1));
+            let stress_squared: f64 = (0..2).map(|a| (0.5 * (below[a] + above[a])).powi(2)).sum();
+            nu_t[n] * stress_squared / (flow.viscosity + nu_t[n]).powi(2)
+        })
+        .collect()
+}
+
+/// The friction velocity u* (m/s) of the no-slip floor moving at `wall` (m/s): the stress the
+/// momentum equation applies there, `(nu + nu_t,1) 2 |U_1 - U_wall| / dz`, under the present
+/// eddy viscosities.
+fn wall_friction_velocity(flow: &ColumnFlow, nu_t: &[f64], wall: [f64; 2]) -> f64 {
+    let slip = flow.velocity[0][0] - wall[0];
+    let cross = flow.velocity[1][0] - wall[1];
+    let stress = (flow.viscosity + nu_t[0]) * 2.0 * slip.hypot(cross) / flow.dz;
+    stress.sqrt()
+}
+
+/// The buoyancy term B of each layer (m^2/s^3), negative where the grains stratify the column
+/// stably and zero elsewhere.
+fn buoyancy(flow: &ColumnFlow, nu_t: &[f64], constants: &KEpsilonConstants) -> Vec<f64> {
+    let layers = flow.solid_fraction.len();
+    let Some(grains) = flow.grains else {
+        return vec![0.0; layers];
+    };
+    let c = flow.solid_fraction;
+    (0..layers)
+        .map(|n| {
+            let (below, above) = (n.saturating_sub(1), (n + 1).min(layers - 1));
+            let span = (above - below).max(1) as f64 * flow.dz;
+            let gradient = (c[above] - c[below]) / span;
+            let term = (grains.density_ratio - 1.0) * grains.gravity * nu_t[n] / constants.sigma_c
+                * gradient
+                / (1.0 - c[n]).max(1e-6);
+            term.min(0.0)
+        })
+        .collect()
+}
+
+/// The implicit diffusion of one quantity over the column: a tridiagonal system
+/// `lower_n x_(n-1) + diagonal_n x_n + upper_n x_(n+1) = rhs_n`, zero flux at both ends.
+struct Diffusion {
+    lower: Vec<f64>,
+    diagonal: Vec<f64>,
+    upper: Vec<f64>,
+    rhs: Vec<f64>,
+}
+
+impl Diffusion {
+    /// `1/dt` on the diagonal and the face diffusivities between the layers: the harmonic mean
+    /// of the two layers' `nu + nu_t / sigma` (Patankar 1980, §4.2.3). With nu_t = kappa u* z
+    /// it makes the discrete flux of ε = u*^3 / (kappa z) exact, so the log layer holds down to
+    /// the first layers above the floor; the arithmetic mean overstates that flux 1.33 times
+    /// between the first two layers, and the error, self-similar in a log layer, lowered nu_t
+    /// by 15-20 % through the whole column.
+    fn new(flow: &ColumnFlow, nu_t: &[f64], sigma: f64, dt: f64) -> Diffusion {
+        let layers = nu_t.len();
+        let inverse_dz2 = 1.0 / (flow.dz * flow.dz);
+        let mut system = Diffusion {
+            lower: vec![0.0; layers],
+            diagonal: vec![1.0 / dt; layers],
+            upper: vec![0.0; layers],
+            rhs: vec![0.0; layers],
+        };
+        let diffusivity: Vec<f64> = nu_t
+            .iter()
+            .map(|nu_t| flow.viscosity + nu_t / sigma)
+            .collect();
+        for n in 0..layers.saturating_sub(1) {
+            let (below, above) = (diffusivity[n], diffusivity[n + 1]);
+            let face = 2.0 * below * above / (below + above) * inverse_dz2;
+            system.upper[n] = -face;
+            system.lower[n + 1] = -face;
+            system.diagonal[n] += face;
+            system.diagonal[n + 1] += face;
+        }
+        system
+    }
+
+    /// Prescribe the first layer's value.
+    fn fix_first(&mut self, value: f64) {
+        self.diagonal[0] = 1.0;
+        self.upper[0] = 0.0;
+        self.rhs[0] = value;
+    }
+
+    /// Solve by the Thomas algorithm (the system is diagonally dominant).
+    fn solve(self) -> Vec<f64> {
+        let layers = self.diagonal.len();
+        let mut upper = vec![0.0; layers];
+        let mut solution = vec![0.0; layers];
+        let mut previous_upper = 0.0;
+        let mut previous_value = 0.0;
+        for n in 0..layers {
+            let pivot = self.diagonal[n] - self.lower[n] * previous_upper;
+            upper[n] = self.upper[n] / pivot;
+            solution[n] = (self.rhs[n] - self.lower[n] * previous_value) / pivot;
+            previous_upper = upper[n];
+            previous_value = solution[n];
+        }
+        for n in (0..layers.saturating_sub(1)).rev() {
+            solution[n] -= upper[n] * solution[n + 1];
+        }
+        solution
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn still_column(layers: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        (vec![0.0; layers], vec![0.0; layers], vec![0.0; layers])
+    }
+
+    /// Homogeneous decay: with no shear and no walls, dk/dt = -ε and dε/dt = -C_2 ε^2/k give
+    /// k ~ t^(-n), n = 1/(C_2 - 1) = 1.087 (Pope 2000, §10.4.1); the implicit steps reach the
+    /// exponent within 1 % once the start is forgotten.
+    #[test]
+    fn decaying_homogeneous_turbulence_follows_the_power_law() {
+        let constants = KEpsilonConstants::STANDARD;
+        let (u, v, zero) = still_column(4);
+        let flow = ColumnFlow {
+            dz: 0.01,
+            viscosity: 1e-6,
+            velocity: [&u, &v],
+            solid_fraction: &zero,
+            drag_rate: &zero,
+            grains: None,
+            wall_below: None,
+        };
+        let mut column = KEpsilonColumn {
+            k: vec![1e-2; 4],
+            dissipation: vec![1e-2; 4],
+        };
+        let dt = 1e-3;
+        let mut time = 0.0;
+        let mut samples = Vec::new();
+        for step in 1..=200_000 {
+            column.step(dt, &flow, &constants);
+            time += dt;
+            if step == 20_000 || step == 200_000 {
+                // t measured from the virtual origin t_0 = k_0 / ((C_2 - 1) ε_0).
+                samples.push((time + 1.0 / 0.92, column.k[2]));
+            }
+        }
+        let exponent = -(samples[1].1 / samples[0].1).ln() / (samples[1].0 / samples[0].0).ln();
+        let expected = 1.0 / (constants.c_2 - 1.0);
+        println!("decay exponent {exponent:.4} against {expected:.4}");
+        assert!((exponent / expected - 1.0).abs() < 0.01, "{exponent}");
+        assert!(
+            column
+                .k
+                .windows(2)
+                .all(|pair| (pair[0] / pair[1] - 1.0).abs() < 1e-12)
+        );
+    }
+
+    /// The drag of grains that do not follow the eddies removes k at 2 (1 - t_mf) Γ: against
+    /// the same column without grains, k falls by exp(-2 (1 - t_mf) Γ t). Here Γ = 50/s and
+    /// t_p = s c / ((1 - c) Γ) = 400 s against t_l = k / (6 ε) = 1.7-2 s, so t_mf < 1e-20. The
+    /// bound: the grains' column also loses ε faster (C_3ε), so ε / k and the loss to ε fall
+    /// by up to 5e-4 of k over the run, and the implicit steps err by 1e-4.
+    #[test]
+    fn grains_that_lag_the_eddies_damp_the_energy_at_twice_their_drag_rate() {
+        let constants = KEpsilonConstants::STANDARD;
+        let (u, v, clear) = still_column(3);
+        let solid = vec![0.5; 3];
+        let rate = vec![50.0; 3];
+        let grains = GrainProperties {
+            density_ratio: 20000.0,
+            gravity: 9.81,
+        };
+        let run = |grains: Option<GrainProperties>, drag: &[f64]| {
+            let flow = ColumnFlow {
+                dz: 0.01,
+                viscosity: 1e-6,
+                velocity: [&u, &v],
+                solid_fraction: &solid,
+                drag_rate: drag,
+                grains,
+                wall_below: None,
+            };
+            let mut column = KEpsilonColumn {
+                k: vec![1e-2; 3],
+                dissipation: vec![1e-3; 3],
+            };
+            for _ in 0..5000 {
+                column.step(2e-6, &flow, &constants);
+            }
+            column.k[1]
+        };
+        let ratio = run(Some(grains), &rate) / run(None, &clear);
+        let expected = (-2.0_f64 * 50.0 * 0.01).exp();
+        println!("k with / without grains {ratio:.6} against {expected:.6}");
+        assert!((ratio / expected - 1.0).abs() < 1e-3, "{ratio}");
+    }
+
+    /// Under a log-law profile of constant stress u*^2 (the discrete one the momentum equation
+    /// holds), the closure keeps the log layer's equilibrium k = u*^2 / sqrt(C_mu),
+    /// ε = u*^3 / (kappa z), nu_t = kappa u* z, kappa = 0.433, from the third layer up: within
+    /// 5 % after 2 s (300 turnover times of the lower 30 mm). The first layers fall short by
+    /// up to 6 %: their sources are point values where the fluxes give cell averages, which
+    /// differ by 12 % in the second layer and 4 % in the third for ε ~ 1/z. (Held longer, the
+    /// zero-flux top of this column, where a log layer cannot end, creeps down.)
+    #[test]
+    fn a_log_law_profile_holds_the_log_layer_equilibrium() {
+        let constants = KEpsilonConstants::STANDARD;
+        let kappa = constants.von_karman();
+        let (layers, dz, friction_velocity) = (300, 1e-3, 0.05);
+        let z: Vec<f64> = (0..layers).map(|n| (n as f64 + 0.5) * dz).collect();
+        // The discrete log law of constant stress u*^2 as the momentum equation has it: the
+        // floor's stress (nu_t,1) 2 U_1 / dz = u*^2 gives U_1 = u*/kappa, and each face n (at
+        // height n dz, with the faces' mean nu_t = kappa u* n dz) steps U by u* / (kappa n).
+        let mut u = vec![friction_velocity / kappa; layers];
+        for n in 1..layers {
+            u[n] = u[n - 1] + friction_velocity / (kappa * n as f64);
+        }
+        let (v, zero) = (vec![0.0; layers], vec![0.0; layers]);
+        let flow = ColumnFlow {
+            dz,
+            viscosity: 0.0,
+            velocity: [&u, &v],
+            solid_fraction: &zero,
+            drag_rate: &zero,
+            grains: None,
+            wall_below: Some([0.0; 2]),
+        };
+        let mut column = KEpsilonColumn {
+            k: vec![friction_velocity.powi(2) / constants.c_mu.sqrt(); layers],
+            dissipation: z
+                .iter()
+                .map(|z| friction_velocity.powi(3) / (kappa * z))
+                .collect(),
+        };
+        for _ in 0..2000 {
+            column.step(1e-3, &flow, &constants);
+        }
+        let nu_t = column.eddy_viscosity(&constants);
+        for n in 2..30 {
+            let ratio = nu_t[n] / (kappa * friction_velocity * z[n]);
+            let k_ratio = column.k[n] * constants.c_mu.sqrt() / friction_velocity.powi(2);
+            println!(
+                "z {:.1} mm: nu_t / (kappa u* z) = {ratio:.4}, k / equilibrium = {k_ratio:.4}",
+                1e3 * z[n]
+            );
+            assert!((ratio - 1.0).abs() < 0.05 && (k_ratio - 1.0).abs() < 0.05);
+        }
+    }
+}
