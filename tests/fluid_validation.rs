@@ -420,3 +420,66 @@ fn k_epsilon_open_channel_carries_the_driving_force_and_matches_the_reference_so
         );
     }
 }
+
+/// A rough turbulent oscillatory boundary layer under the k–ε column closure: a free stream
+/// U_0 cos(w t) of U_0 = 1 m/s and T = 5 s (excursion A = U_0 / w = 0.80 m) over the no-slip
+/// floor, whose log-law condition makes it hydraulically rough with z_0 = z_1 / e (the first
+/// layer's velocity is u*/kappa), k_s = 30 z_0 = 5.5 dz = 4 mm, so A / k_s = 200. After two
+/// periods of spin-up the bed stress's amplitude gives the wave friction factor
+/// f_w = 2 tau_max / (rho U_0^2), against Swart (1974), f_w = exp(5.213 (k_s/A)^0.194 - 5.977),
+/// and Soulsby (1997), f_w = 1.39 (A/z_0)^-0.52; and the stress leads the free stream by less
+/// than the laminar 45 degrees (10-20 degrees in the rough turbulent tunnel measurements of
+/// Jensen et al. 1989). Bounds: f_w within 25 % of each formula, fits to measurements that
+/// scatter by about that much about them (the two differ by 9 % here); the lead within
+/// Jensen's range widened by 5 degrees each side.
+#[test]
+fn k_epsilon_oscillatory_boundary_layer_follows_the_wave_friction_factor() {
+    let (amplitude, period, dz, cells) = (1.0_f64, 5.0_f64, 7.25e-4, 110);
+    let omega = 2.0 * std::f64::consts::PI / period;
+    let excursion = amplitude / omega;
+    let roughness_length = 0.5 * dz / std::f64::consts::E;
+    let roughness = 30.0 * roughness_length;
+    let mut simulation = TestCase::periodic_box(
+        [dz, dz, dz * cells as f64],
+        [1, 1, cells as u32],
+        "no_slip",
+        "free_slip",
+    )
+    .set("fluid.turbulence", "k_epsilon")
+    .set("forcing.kind", "sinusoidal")
+    .set("forcing.amplitude", amplitude)
+    .set("forcing.period", period)
+    .set("fluid.initial_velocity", "free_stream")
+    .set("time.end", 4.0 * period)
+    .simulation();
+    let mut samples = Vec::new();
+    while simulation.model.fluid.time < 4.0 * period - 1e-9 {
+        simulation.step_towards(4.0 * period).unwrap();
+        let model = &simulation.model.fluid;
+        if model.time > 3.0 * period {
+            samples.push((model.time, diagnostics::bottom_shear_stress(model)));
+        }
+    }
+    let density = simulation.model.fluid.parameters.density;
+    let (peak_time, peak) = samples
+        .iter()
+        .copied()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap();
+    let friction_factor = 2.0 * peak / (density * amplitude * amplitude);
+    let swart = (5.213 * (roughness / excursion).powf(0.194) - 5.977).exp();
+    let soulsby = 1.39 * (excursion / roughness_length).powf(-0.52);
+    // The free stream peaks at t = 4 T (cos); the stress before it leads.
+    let lead = (4.0 * period - peak_time) / period * 360.0;
+    println!(
+        "f_w {friction_factor:.4} (Swart {swart:.4}, Soulsby {soulsby:.4}); phase lead {lead:.1} deg"
+    );
+    // Measured 2026-12-24: f_w 0.0137 (Swart 0.0164, Soulsby 0.0151), lead 17.4 degrees.
+    for formula in [swart, soulsby] {
+        assert!(
+            (friction_factor / formula - 1.0).abs() < 0.25,
+            "f_w {friction_factor} against {formula}"
+        );
+    }
+    assert!((5.0..25.0).contains(&lead), "phase lead {lead} degrees");
+}

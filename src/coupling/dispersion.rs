@@ -34,6 +34,10 @@
 //! correlation times the held drift would otherwise build up an unphysical `a`), and the drift
 //! is dropped where `sigma` is below `SMALLEST_SIGMA`.
 //!
+//! Under the k–ε column closure the walk takes the turbulence itself: `sigma^2 = 2k/3` and
+//! `T = (3/2) C_mu k / ε` ([`EddyProfile::from_turbulence`]), again `sigma^2 T = nu_t`; where
+//! the grains damp k (a sheet, a packed bed) the kicks fall with it.
+//!
 //! With the mixing-length closure, nu_t is that of the plane-averaged flow,
 //! `nu_t = l^2 |dU/dz|` with the closure's `l(z)` of the plane-averaged porosity (and its
 //! stratification damping, where `fluid.stratification_damping` is on): the cells'
@@ -47,6 +51,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::fluid::FluidModel;
+use crate::fluid::k_epsilon::{KEpsilonColumn, KEpsilonConstants};
 use crate::fluid::turbulence::{Turbulence, column_eddy_viscosities};
 use crate::parallel::{Communicator, SingleProcess};
 use crate::particles::{FluidLoad, Particles};
@@ -102,6 +107,26 @@ impl EddyProfile {
         }
     }
 
+    /// The profile of the k–ε column closure at heights `z`: `sigma^2 = 2k/3` per component
+    /// (isotropic), and the Lagrangian time `T = (3/2) C_mu k / ε` (0.135 k/ε), at which the
+    /// walk spreads tracers with `sigma^2 T = C_mu k^2 / ε = nu_t`, the closure's eddy
+    /// viscosity (a turbulent Schmidt number of 1, as the buoyancy term's sigma_c), at most
+    /// [`MAX_CORRELATION_TIME`]. Fluent's random walk on k–ε takes 0.15 k/ε, the same match
+    /// for a Schmidt number of 0.9.
+    pub fn from_turbulence(z: Vec<f64>, column: &KEpsilonColumn) -> EddyProfile {
+        let c_mu = KEpsilonConstants::STANDARD.c_mu;
+        EddyProfile {
+            z,
+            variance: column.k.iter().map(|k| 2.0 * k / 3.0).collect(),
+            correlation_time: column
+                .k
+                .iter()
+                .zip(&column.dissipation)
+                .map(|(k, e)| (1.5 * c_mu * k / e).min(MAX_CORRELATION_TIME))
+                .collect(),
+        }
+    }
+
     /// The profile of a fluid model.
     pub fn of(fluid: &FluidModel) -> EddyProfile {
         EddyProfile::of_on(fluid, &SingleProcess)
@@ -117,6 +142,9 @@ impl EddyProfile {
             fluid.whole_plane_averages(&mut averages, comm);
             averages
         };
+        if let Some(column) = &fluid.turbulence_column {
+            return EddyProfile::from_turbulence(z, column);
+        }
         let u = whole_profile(&fluid.velocity[0]);
         let nu_t = match fluid.parameters.turbulence {
             Turbulence::MixingLength => {
@@ -412,6 +440,38 @@ mod tests {
         let expected = 2.0 * statistics.variance * time * time * (ratio - 1.0 + (-ratio).exp());
         // Sampling error of a variance over 20000 tracers: sqrt(2 / 20000) = 1 %; the steps of
         // T / 25 shift it by about 1 % more; bound 5 %.
+        assert!(
+            (spread / expected - 1.0).abs() < 0.05,
+            "{spread} against {expected}"
+        );
+    }
+
+    /// Under the k–ε closure the walk's variance is 2k/3 and its time 0.135 k/ε, so tracers in
+    /// homogeneous turbulence spread with the closure's nu_t = C_mu k^2 / ε (bounds as above).
+    #[test]
+    fn under_k_epsilon_tracers_spread_with_its_eddy_viscosity() {
+        let (k, dissipation) = (2e-3, 1e-3);
+        let column = KEpsilonColumn {
+            k: vec![k; 10],
+            dissipation: vec![dissipation; 10],
+        };
+        let z: Vec<f64> = (0..10).map(|n| 0.01 * n as f64).collect();
+        let profile = EddyProfile::from_turbulence(z, &column);
+        let statistics = profile.at(0.05);
+        let nu_t = 0.09 * k * k / dissipation;
+        assert!((statistics.variance - 2.0 * k / 3.0).abs() < 1e-15);
+        assert!((statistics.variance * statistics.correlation_time / nu_t - 1.0).abs() < 1e-12);
+        let time = statistics.correlation_time;
+        let (tracers, duration) = (20_000, 10.0 * time);
+        let (heights, _) = walk(
+            &profile,
+            (tracers, 2e3, Some(1e3)),
+            (duration, time / 25.0),
+            Some(1.0),
+        );
+        let spread = heights.iter().map(|z| (z - 1e3).powi(2)).sum::<f64>() / tracers as f64;
+        let ratio = duration / time;
+        let expected = 2.0 * nu_t * time * (ratio - 1.0 + (-ratio).exp());
         assert!(
             (spread / expected - 1.0).abs() < 0.05,
             "{spread} against {expected}"
