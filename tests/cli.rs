@@ -234,7 +234,7 @@ fn set_overrides_are_validated_like_the_file() {
     for (assignment, expected) in [
         ("fluid.viscosity=-1", "fluid.viscosity = -1"),
         ("time.ende=3", "unknown field `ende`"),
-        ("fluid.turbulence=k_epsilon", "unknown variant `k_epsilon`"),
+        ("fluid.turbulence=k_omega", "unknown variant `k_omega`"),
         ("time.end", "expected key.path=value"),
         ("time.end.x=1", "`end` is a value, not a table"),
     ] {
