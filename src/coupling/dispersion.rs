@@ -36,7 +36,8 @@
 //!
 //! Under the k–ε column closure the walk takes the turbulence itself: `sigma^2 = 2k/3` and
 //! `T = (3/2) C_mu k / ε` ([`EddyProfile::from_turbulence`]), again `sigma^2 T = nu_t`; where
-//! the grains damp k (a sheet, a packed bed) the kicks fall with it.
+//! the grains damp k (a sheet, a packed bed) the kicks fall with it. A grain slipping through
+//! the eddies sees them shortened ([`crossing_factors`], Csanady 1963).
 //!
 //! With the mixing-length closure, nu_t is that of the plane-averaged flow,
 //! `nu_t = l^2 |dU/dz|` with the closure's `l(z)` of the plane-averaged porosity (and its
@@ -74,6 +75,10 @@ pub struct EddyProfile {
     pub variance: Vec<f64>,
     /// T (s).
     pub correlation_time: Vec<f64>,
+    /// Whether a grain that slips through the eddies sees them shortened (Csanady 1963,
+    /// [`crossing_factors`]): the k–ε walk's T is the fluid's Lagrangian time; the mixing
+    /// length's 1/|dU/dz| keeps its present form.
+    pub crossing_trajectories: bool,
 }
 
 /// The walk's statistics at one height: sigma^2 (m^2/s^2), d(sigma^2)/dz (m/s^2), T (s).
@@ -104,6 +109,7 @@ impl EddyProfile {
             z,
             variance,
             correlation_time,
+            crossing_trajectories: false,
         }
     }
 
@@ -124,6 +130,7 @@ impl EddyProfile {
                 .zip(&column.dissipation)
                 .map(|(k, e)| (1.5 * c_mu * k / e).min(MAX_CORRELATION_TIME))
                 .collect(),
+            crossing_trajectories: true,
         }
     }
 
@@ -223,6 +230,24 @@ pub const COUPLING_AVERAGING: f64 = 20.0;
 /// Largest |coupling| the drift is scaled by.
 pub const MAX_COUPLING: f64 = 2.0;
 
+/// Csanady's (1963, J. Atmos. Sci. 20:201) crossing trajectories: a grain that slips through the
+/// eddies at `slip` (m/s, its mean velocity relative to the fluid) leaves each eddy before the
+/// eddy decays, so it sees the fluctuation along component i decorrelate after
+/// `T_i = T / sqrt(1 + beta_i^2 |slip|^2 / sigma^2)`, with beta = 1 along the slip and 2 across
+/// it (the continuity effect), `beta_i^2 = 4 - 3 (slip_i / |slip|)^2` between. Returns the
+/// factors T_i / T (1 without slip or without turbulence).
+pub fn crossing_factors(slip: [f64; 3], sigma: f64) -> [f64; 3] {
+    let speed_squared: f64 = slip.iter().map(|s| s * s).sum();
+    if sigma < SMALLEST_SIGMA || speed_squared == 0.0 {
+        return [1.0; 3];
+    }
+    let ratio_squared = speed_squared / (sigma * sigma);
+    slip.map(|s| {
+        let beta_squared = 4.0 - 3.0 * s * s / speed_squared;
+        1.0 / (1.0 + beta_squared * ratio_squared).sqrt()
+    })
+}
+
 /// The normalised fluctuation `state` advanced by `dt` (s) under `statistics`, with the
 /// standard normal numbers `normal` (a grain's first step draws from the stationary
 /// distribution when `first`, and starts its `following` afresh), the drift scaled by the
@@ -231,19 +256,19 @@ pub const MAX_COUPLING: f64 = 2.0;
 pub fn advance_fluctuation(
     state: [f64; 3],
     statistics: EddyStatistics,
-    dt: f64,
+    (dt, crossing): (f64, [f64; 3]),
     normal: [f64; 3],
     (first, grain_velocity): (bool, f64),
     following: &mut Following,
 ) -> ([f64; 3], [f64; 3]) {
     let sigma = statistics.variance.max(0.0).sqrt();
-    let time = statistics.correlation_time;
-    let decay = (-dt / time).exp();
+    let times = crossing.map(|factor| statistics.correlation_time * factor);
+    let decays = times.map(|time| (-dt / time).exp());
+    let (time, decay) = (times[2], decays[2]);
     let state = if first {
         *following = Following::default();
         normal
     } else {
-        let noise = (1.0 - decay * decay).max(0.0).sqrt();
         // d sigma / dz = d(sigma^2)/dz / (2 sigma); over dt with the drift held:
         // a(dt) = a e^(-dt/T) + drift T (1 - e^(-dt/T)) + noise.
         let drift = if sigma >= SMALLEST_SIGMA {
@@ -258,7 +283,8 @@ pub fn advance_fluctuation(
             } else {
                 0.0
             };
-            (state[d] * decay + held + noise * normal[d]).clamp(-MAX_NORMALISED, MAX_NORMALISED)
+            let noise = (1.0 - decays[d] * decays[d]).max(0.0).sqrt();
+            (state[d] * decays[d] + held + noise * normal[d]).clamp(-MAX_NORMALISED, MAX_NORMALISED)
         })
     };
     if sigma >= SMALLEST_SIGMA {
@@ -315,6 +341,7 @@ pub fn advance(
     dt: f64,
     seed: u64,
 ) {
+    let fluid_velocity = &load.fluid_velocity;
     load.turbulent_velocity
         .par_iter_mut()
         .zip(load.walk_state.par_iter_mut())
@@ -329,8 +356,15 @@ pub fn advance(
             let statistics = profile.at(particles.position[i][2]);
             let normal = gaussian_triple(seed, particles.id[i], *draws);
             let grain = (*draws == 0, particles.velocity[i][2]);
+            let crossing = if profile.crossing_trajectories {
+                let slip: [f64; 3] =
+                    std::array::from_fn(|d| particles.velocity[i][d] - fluid_velocity[i][d]);
+                crossing_factors(slip, statistics.variance.max(0.0).sqrt())
+            } else {
+                [1.0; 3]
+            };
             (*state, *velocity) =
-                advance_fluctuation(*state, statistics, dt, normal, grain, following);
+                advance_fluctuation(*state, statistics, (dt, crossing), normal, grain, following);
             *draws += 1;
         });
 }
@@ -385,7 +419,7 @@ mod tests {
                 (state[i], velocity) = advance_fluctuation(
                     state[i],
                     statistics,
-                    dt,
+                    (dt, [1.0; 3]),
                     normal,
                     tracer,
                     &mut following[i],
@@ -478,6 +512,51 @@ mod tests {
         );
     }
 
+    /// Csanady's factors: a slip of one sigma along z shortens the vertical time by sqrt(2)
+    /// and the horizontal ones by sqrt(5); no slip, or no turbulence, shortens nothing. A grain
+    /// under the shortened vertical time spreads with sigma^2 T / sqrt(2) (the Ornstein-Uhlenbeck
+    /// spread of the homogeneous test, same bounds).
+    #[test]
+    fn grains_that_slip_through_the_eddies_see_them_shortened() {
+        let sigma = 0.02;
+        let factors = crossing_factors([0.0, 0.0, -sigma], sigma);
+        assert!((factors[2] - 0.5_f64.sqrt()).abs() < 1e-15);
+        assert!((factors[0] - 0.2_f64.sqrt()).abs() < 1e-15 && factors[0] == factors[1]);
+        assert_eq!(crossing_factors([0.0; 3], sigma), [1.0; 3]);
+        assert_eq!(crossing_factors([0.0, 0.0, 1.0], 0.0), [1.0; 3]);
+        let statistics = EddyStatistics {
+            variance: sigma * sigma,
+            variance_gradient: 0.0,
+            correlation_time: 0.1,
+        };
+        let (tracers, dt, steps) = (20_000, 0.004, 250);
+        let mut spread = 0.0;
+        for i in 0..tracers {
+            let (mut state, mut z, mut following) = ([0.0; 3], 0.0, Following::default());
+            for step in 0..steps {
+                let normal = gaussian_triple(5, i as u64, step);
+                let velocity;
+                (state, velocity) = advance_fluctuation(
+                    state,
+                    statistics,
+                    (dt, factors),
+                    normal,
+                    (step == 0, 0.0),
+                    &mut following,
+                );
+                z += velocity[2] * dt;
+            }
+            spread += z * z / tracers as f64;
+        }
+        let time = 0.1 * factors[2];
+        let ratio = dt * steps as f64 / time;
+        let expected = 2.0 * sigma * sigma * time * time * (ratio - 1.0 + (-ratio).exp());
+        assert!(
+            (spread / expected - 1.0).abs() < 0.05,
+            "{spread} against {expected}"
+        );
+    }
+
     /// The open channel of the tests: the closure's nu_t = kappa u* z (1 - z / h) from a
     /// log-law profile, sigma^2 = u*^2 (1 - z / h), T = kappa z / u*; depth 0.05 m, u* 0.02 m/s.
     fn open_channel() -> (EddyProfile, f64) {
@@ -551,8 +630,14 @@ mod tests {
                 let normal = gaussian_triple(5, i as u64, step);
                 let velocity;
                 let grain = (step == 0, w);
-                (state, velocity) =
-                    advance_fluctuation(state, statistics, dt, normal, grain, &mut following);
+                (state, velocity) = advance_fluctuation(
+                    state,
+                    statistics,
+                    (dt, [1.0; 3]),
+                    normal,
+                    grain,
+                    &mut following,
+                );
                 sum += velocity[2];
                 w = match response_time {
                     None => 0.0,
