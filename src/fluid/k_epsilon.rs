@@ -129,14 +129,30 @@ pub struct KEpsilonColumn {
 }
 
 impl KEpsilonColumn {
-    /// A quiet start on `layers` layers: k = 1e-6 m^2/s^2 and ε such that nu_t equals the
-    /// molecular `viscosity` (m^2/s), a seed that shear then grows or that decays.
-    pub fn quiet(layers: usize, viscosity: f64, constants: &KEpsilonConstants) -> KEpsilonColumn {
-        let k = 1e-6;
-        KEpsilonColumn {
-            k: vec![k; layers],
-            dissipation: vec![constants.c_mu * k * k / viscosity; layers],
-        }
+    /// A start in local equilibrium with the eddy viscosities `nu_t` (m^2/s) under the shear
+    /// rates `shear` (1/s) of each layer: `k = nu_t |S| / sqrt(C_mu)` (the equilibrium layer's
+    /// stress nu_t |S| is sqrt(C_mu) k) and `ε = C_mu k^2 / nu_t`. Where the flow is at rest the
+    /// seed is quiet: k = 1e-6 m^2/s^2 and nu_t the molecular `viscosity` (m^2/s), which shear
+    /// then grows or which decays. A run's first step starts from the mixing length's nu_t, so
+    /// that a strong flow does not meet an eddy viscosity 10^3 times too small and then one
+    /// that explodes within a few steps (a steady sheet-flow row blew up at its fourth step
+    /// from the quiet seed).
+    pub fn equilibrium(
+        nu_t: &[f64],
+        shear: &[f64],
+        viscosity: f64,
+        constants: &KEpsilonConstants,
+    ) -> KEpsilonColumn {
+        let (k, dissipation) = nu_t
+            .iter()
+            .zip(shear)
+            .map(|(nu_t, shear)| {
+                let nu_t = nu_t.max(viscosity);
+                let k = (nu_t * shear.abs() / constants.c_mu.sqrt()).max(1e-6);
+                (k, constants.c_mu * k * k / nu_t)
+            })
+            .unzip();
+        KEpsilonColumn { k, dissipation }
     }
 
     /// Eddy viscosity nu_t = C_mu k^2 / ε of each layer (m^2/s).

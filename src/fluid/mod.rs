@@ -193,7 +193,7 @@ pub struct FluidModel {
     /// Momentum exchange with particles; None for a particle-free fluid.
     pub exchange: Option<Exchange>,
     /// k and ε of the column closure (`fluid.turbulence = "k_epsilon"`), the whole column on
-    /// every rank; None under the other closures.
+    /// every rank; None under the other closures and before the first step.
     pub turbulence_column: Option<KEpsilonColumn>,
     solver: PressureSolver,
     tendency: [Vec<f64>; 3],
@@ -222,13 +222,7 @@ impl FluidModel {
             steps: 0,
             last_solve: SolveReport::default(),
             exchange: None,
-            turbulence_column: (parameters.turbulence == Turbulence::KEpsilon).then(|| {
-                KEpsilonColumn::quiet(
-                    grid.n[2],
-                    parameters.kinematic_viscosity(),
-                    &KEpsilonConstants::STANDARD,
-                )
-            }),
+            turbulence_column: None,
             solver,
             tendency: [zeros(), zeros(), zeros()],
             previous_tendency: [zeros(), zeros(), zeros()],
@@ -288,8 +282,7 @@ impl FluidModel {
             && state
                 .turbulence_column
                 .as_ref()
-                .map(|column| column.k.len())
-                == self.turbulence_column.as_ref().map(|column| column.k.len());
+                .is_none_or(|column| column.k.len() == self.grid.n[2]);
         if !fits {
             return Err(format!(
                 "the fluid state does not fit the grid of {cells} cells"
@@ -585,7 +578,8 @@ impl FluidModel {
     }
 
     /// Advance the k–ε column over `dt` (s) from the plane averages of the whole grid (every rank
-    /// together) and set `nu_t` of every cell of a layer to the layer's value.
+    /// together) and set `nu_t` of every cell of a layer to the layer's value. The first step
+    /// starts the column in equilibrium with the mixing length (`KEpsilonColumn::equilibrium`).
     fn update_turbulence_column(&mut self, dt: f64, ranks: &Ranks) {
         let grid = &self.grid;
         let layers = grid.n[2];
@@ -632,12 +626,32 @@ impl FluidModel {
                 _ => None,
             },
         };
-        let column = self
-            .turbulence_column
-            .as_mut()
-            .expect("a k-epsilon fluid holds its column");
-        column.step(dt, &flow, &KEpsilonConstants::STANDARD);
-        let nu_t = column.eddy_viscosity(&KEpsilonConstants::STANDARD);
+        let constants = &KEpsilonConstants::STANDARD;
+        let column = self.turbulence_column.get_or_insert_with(|| {
+            let shear: Vec<f64> = (0..layers)
+                .map(|n| {
+                    let (below, above) = (n.saturating_sub(1), (n + 1).min(layers - 1));
+                    (u[above] - u[below]) / ((above - below).max(1) as f64 * grid.h[2])
+                })
+                .collect();
+            let mixing = turbulence::column_eddy_viscosities(
+                porosity,
+                &shear,
+                grid.h[2],
+                &self.parameters.turbulence_constants,
+            );
+            KEpsilonColumn::equilibrium(&mixing, &shear, flow.viscosity, constants)
+        });
+        column.step(dt, &flow, constants);
+        // The explicit stresses of this step stay stable up to 1 / (4 dt sum 1/h^2) (see
+        // `case::derived`): a transient beyond it is held there for the step.
+        let inverse_h2: f64 = grid.h.iter().map(|h| 1.0 / (h * h)).sum();
+        let stable = 0.9 / (4.0 * dt * inverse_h2) - flow.viscosity;
+        let nu_t: Vec<f64> = column
+            .eddy_viscosity(constants)
+            .into_iter()
+            .map(|nu_t| nu_t.min(stable))
+            .collect();
         let plane = grid.plane_len();
         self.eddy_viscosity
             .par_chunks_mut(plane)
