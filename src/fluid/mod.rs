@@ -644,9 +644,11 @@ impl FluidModel {
         });
         column.step(dt, &flow, constants);
         // The explicit stresses of this step stay stable up to 1 / (4 dt sum 1/h^2) (see
-        // `case::derived`): a transient beyond it is held there for the step.
+        // `case::derived`): a transient beyond it is held there for the step. The automatic
+        // step keeps 0.9 of that limit, so nu_t may still grow by a ninth per step where the
+        // viscous limit sets the step, and the hold never binds in a settled flow.
         let inverse_h2: f64 = grid.h.iter().map(|h| 1.0 / (h * h)).sum();
-        let stable = 0.9 / (4.0 * dt * inverse_h2) - flow.viscosity;
+        let stable = 1.0 / (4.0 * dt * inverse_h2) - flow.viscosity;
         let nu_t: Vec<f64> = column
             .eddy_viscosity(constants)
             .into_iter()
