@@ -36,29 +36,13 @@ pub fn read_test_limit() {
 // `GlobalAlloc` allows), and the refusal path never returns to the caller.
 unsafe impl GlobalAlloc for Allocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let pointer = if layout.size() > LIMIT.load(Ordering::Relaxed) {
-            std::ptr::null_mut()
-        } else {
-            // SAFETY: the caller's layout contract is passed on unchanged.
-            unsafe { System.alloc(layout) }
-        };
-        if pointer.is_null() {
-            out_of_memory(layout.size());
-        }
-        pointer
+        // SAFETY: the caller's layout contract is passed on unchanged.
+        checked(layout.size(), || unsafe { System.alloc(layout) })
     }
 
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        let pointer = if layout.size() > LIMIT.load(Ordering::Relaxed) {
-            std::ptr::null_mut()
-        } else {
-            // SAFETY: as in `alloc`.
-            unsafe { System.alloc_zeroed(layout) }
-        };
-        if pointer.is_null() {
-            out_of_memory(layout.size());
-        }
-        pointer
+        // SAFETY: as in `alloc`.
+        checked(layout.size(), || unsafe { System.alloc_zeroed(layout) })
     }
 
     unsafe fn dealloc(&self, pointer: *mut u8, layout: Layout) {
@@ -67,17 +51,25 @@ unsafe impl GlobalAlloc for Allocator {
     }
 
     unsafe fn realloc(&self, pointer: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let grown = if new_size > LIMIT.load(Ordering::Relaxed) {
-            std::ptr::null_mut()
-        } else {
-            // SAFETY: as in `alloc`; `pointer` came from `System` with `layout`.
-            unsafe { System.realloc(pointer, layout, new_size) }
-        };
-        if grown.is_null() {
-            out_of_memory(new_size);
-        }
-        grown
+        // SAFETY: as in `alloc`; `pointer` came from `System` with `layout`.
+        checked(new_size, || unsafe {
+            System.realloc(pointer, layout, new_size)
+        })
     }
+}
+
+/// `allocate` a block of `bytes`, refused above the test-only limit; a null result ends the
+/// program with the message of [`out_of_memory`].
+fn checked(bytes: usize, allocate: impl FnOnce() -> *mut u8) -> *mut u8 {
+    let pointer = if bytes > LIMIT.load(Ordering::Relaxed) {
+        std::ptr::null_mut()
+    } else {
+        allocate()
+    };
+    if pointer.is_null() {
+        out_of_memory(bytes);
+    }
+    pointer
 }
 
 /// Say that `bytes` could not be allocated and exit. Writes from a stack buffer, since the

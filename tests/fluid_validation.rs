@@ -304,6 +304,30 @@ fn couette_thesis_case_file_to_tau_one() {
     }
 }
 
+/// Depth (m) and driving acceleration (m/s^2) of the open channel of the closure tests.
+const CHANNEL_DEPTH: f64 = 0.02;
+const CHANNEL_ACCELERATION: f64 = 0.2;
+
+/// The open channel (40 layers, no-slip floor, free-slip lid) under the column closure
+/// `closure`, run 30 s to its steady state; asserts the momentum balance that holds whatever
+/// the closure: the wall carries the driving force rho a h (within 1e-3).
+fn open_channel_at_steady_state(closure: &str) -> sheetflow::simulation::Simulation {
+    let (depth, acceleration) = (CHANNEL_DEPTH, CHANNEL_ACCELERATION);
+    let mut simulation =
+        TestCase::periodic_box([0.002, 0.002, depth], [1, 1, 40], "no_slip", "free_slip")
+            .set("fluid.turbulence", closure)
+            .constant_forcing(acceleration)
+            .set("time.end", 30.0)
+            .simulation();
+    advance_to(&mut simulation, 30.0);
+    let model = &simulation.model.fluid;
+    let wall = diagnostics::bottom_shear_stress(model);
+    let driving = model.parameters.density * acceleration * depth;
+    println!("{closure}: wall stress {wall:.5} Pa, driving force {driving:.5} Pa");
+    assert!((wall / driving - 1.0).abs() < 1e-3, "wall stress {wall}");
+    simulation
+}
+
 /// A clear open channel (no-slip bottom, free-slip lid at h = 20 mm) driven by a = 0.2 m/s^2
 /// with the mixing-length closure. At steady state the wall carries the driving force,
 /// tau_b = rho a h (u* = 63 mm/s): a momentum balance that holds whatever the closure. What the
@@ -313,21 +337,11 @@ fn couette_thesis_case_file_to_tau_one() {
 /// nu_t = kappa u* z (1 - z/h).
 #[test]
 fn mixing_length_open_channel_gives_the_log_law_and_carries_the_driving_force() {
-    let (depth, acceleration, kappa) = (0.02, 0.2, 0.41);
-    let mut simulation =
-        TestCase::periodic_box([0.002, 0.002, depth], [1, 1, 40], "no_slip", "free_slip")
-            .set("fluid.turbulence", "mixing_length")
-            .constant_forcing(acceleration)
-            .set("time.end", 30.0)
-            .simulation();
-    advance_to(&mut simulation, 30.0);
+    let kappa = 0.41;
+    let simulation = open_channel_at_steady_state("mixing_length");
     let model = &simulation.model.fluid;
-    let density = model.parameters.density;
-    let wall = diagnostics::bottom_shear_stress(model);
-    let driving = density * acceleration * depth;
-    println!("wall stress {wall:.5} Pa, driving force {driving:.5} Pa");
-    assert!((wall / driving - 1.0).abs() < 1e-3, "wall stress {wall}");
-    let friction_velocity = (acceleration * depth).sqrt();
+    let depth = CHANNEL_DEPTH;
+    let friction_velocity = (CHANNEL_ACCELERATION * depth).sqrt();
     let u = diagnostics::velocity_profile(model);
     let z = |k: usize| model.grid.z_centre(k + 1);
     // Log-law slope between pairs of heights from 4 cells up to the lid's last cells.
@@ -380,23 +394,12 @@ fn mixing_length_open_channel_gives_the_log_law_and_carries_the_driving_force() 
 /// up to 6 %).
 #[test]
 fn k_epsilon_open_channel_carries_the_driving_force_and_matches_the_reference_solution() {
-    let (depth, acceleration) = (0.02, 0.2);
     let constants = sheetflow::fluid::k_epsilon::KEpsilonConstants::STANDARD;
     let kappa = constants.von_karman();
-    let mut simulation =
-        TestCase::periodic_box([0.002, 0.002, depth], [1, 1, 40], "no_slip", "free_slip")
-            .set("fluid.turbulence", "k_epsilon")
-            .constant_forcing(acceleration)
-            .set("time.end", 30.0)
-            .simulation();
-    advance_to(&mut simulation, 30.0);
+    let simulation = open_channel_at_steady_state("k_epsilon");
     let model = &simulation.model.fluid;
-    let density = model.parameters.density;
-    let wall = diagnostics::bottom_shear_stress(model);
-    let driving = density * acceleration * depth;
-    println!("wall stress {wall:.5} Pa, driving force {driving:.5} Pa");
-    assert!((wall / driving - 1.0).abs() < 1e-3, "wall stress {wall}");
-    let friction_velocity = (acceleration * depth).sqrt();
+    let depth = CHANNEL_DEPTH;
+    let friction_velocity = (CHANNEL_ACCELERATION * depth).sqrt();
     let z = |k: usize| model.grid.z_centre(k + 1);
     let column = model.turbulence_column.as_ref().unwrap();
     for (k, reference_k, reference_nu_t) in

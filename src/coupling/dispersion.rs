@@ -53,7 +53,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::fluid::FluidModel;
 use crate::fluid::k_epsilon::{KEpsilonColumn, KEpsilonConstants};
-use crate::fluid::turbulence::{Turbulence, column_eddy_viscosities};
+use crate::fluid::turbulence::{Turbulence, column_eddy_viscosities, column_gradient};
 use crate::parallel::{Communicator, SingleProcess};
 use crate::particles::{FluidLoad, Particles};
 
@@ -93,7 +93,7 @@ impl EddyProfile {
     /// The profile from plane averages of the eddy viscosity `nu_t` (m^2/s) and the velocity `u`
     /// (m/s) on layers `dz` (m) apart at heights `z`.
     pub fn from_profiles(z: Vec<f64>, nu_t: &[f64], u: &[f64], dz: f64) -> EddyProfile {
-        let shear = shear_profile(u, dz);
+        let shear = column_gradient(u, dz);
         let (variance, correlation_time) = (0..z.len())
             .map(|k| {
                 let rate = shear[k].abs();
@@ -156,7 +156,7 @@ impl EddyProfile {
         let nu_t = match fluid.parameters.turbulence {
             Turbulence::MixingLength => {
                 let porosity = whole_profile(&fluid.porosity);
-                let shear: Vec<f64> = shear_profile(&u, grid.h[2])
+                let shear: Vec<f64> = column_gradient(&u, grid.h[2])
                     .iter()
                     .map(|s| s.abs())
                     .collect();
@@ -294,17 +294,6 @@ pub fn advance_fluctuation(
         following.coupling += weight * (2.0 * state[2] * following.velocity - following.coupling);
     }
     (state, state.map(|a| sigma * a))
-}
-
-/// dU/dz (1/s) of a profile on layers `dz` (m) apart: central differences, one-sided at the ends.
-fn shear_profile(u: &[f64], dz: f64) -> Vec<f64> {
-    let layers = u.len();
-    (0..layers)
-        .map(|k| {
-            let (below, above) = (k.saturating_sub(1), (k + 1).min(layers - 1));
-            (u[above] - u[below]) / ((above - below).max(1) as f64 * dz)
-        })
-        .collect()
 }
 
 /// SplitMix64 (Steele, Lea & Flood 2014): a 64-bit mix of a counter.

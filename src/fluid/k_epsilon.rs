@@ -42,6 +42,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::turbulence::column_gradient;
+
 /// The constants of the closure (see the module documentation for their sources).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KEpsilonConstants {
@@ -274,11 +276,10 @@ fn buoyancy(flow: &ColumnFlow, nu_t: &[f64], constants: &KEpsilonConstants) -> V
         return vec![0.0; layers];
     };
     let c = flow.solid_fraction;
+    let solid_gradient = column_gradient(c, flow.dz);
     (0..layers)
         .map(|n| {
-            let (below, above) = (n.saturating_sub(1), (n + 1).min(layers - 1));
-            let span = (above - below).max(1) as f64 * flow.dz;
-            let gradient = (c[above] - c[below]) / span;
+            let gradient = solid_gradient[n];
             let term = (grains.density_ratio - 1.0) * grains.gravity * nu_t[n] / constants.sigma_c
                 * gradient
                 / (1.0 - c[n]).max(1e-6);

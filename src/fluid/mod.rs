@@ -628,12 +628,7 @@ impl FluidModel {
         };
         let constants = &KEpsilonConstants::STANDARD;
         let column = self.turbulence_column.get_or_insert_with(|| {
-            let shear: Vec<f64> = (0..layers)
-                .map(|n| {
-                    let (below, above) = (n.saturating_sub(1), (n + 1).min(layers - 1));
-                    (u[above] - u[below]) / ((above - below).max(1) as f64 * grid.h[2])
-                })
-                .collect();
+            let shear = turbulence::column_gradient(u, grid.h[2]);
             let mixing = turbulence::column_eddy_viscosities(
                 porosity,
                 &shear,

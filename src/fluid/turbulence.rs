@@ -118,14 +118,9 @@ impl Stratification {
     /// The factors of a column of cells `dz` (m) high with porosities `porosity` and shear
     /// rates `shear` (1/s), bottom first: dc/dz by central differences, one-sided at the ends.
     pub fn column_damping(&self, porosity: &[f64], shear: &[f64], dz: f64) -> Vec<f64> {
-        let cells = porosity.len();
-        (0..cells)
-            .map(|k| {
-                let (below, above) = (k.saturating_sub(1), (k + 1).min(cells - 1));
-                let span = (above - below).max(1) as f64 * dz;
-                let dc_dz = (porosity[below] - porosity[above]) / span;
-                self.damping(1.0 - porosity[k], dc_dz, shear[k])
-            })
+        let porosity_gradient = column_gradient(porosity, dz);
+        (0..porosity.len())
+            .map(|k| self.damping(1.0 - porosity[k], -porosity_gradient[k], shear[k]))
             .collect()
     }
 }
@@ -257,6 +252,18 @@ pub fn column_mixing_lengths(porosity: &[f64], dz: f64, kappa: f64) -> Vec<f64> 
             } else {
                 0.0
             }
+        })
+        .collect()
+}
+
+/// d/dz of a column profile `u` (dU/dz in 1/s for a velocity) on layers `dz` (m) apart:
+/// central differences, one-sided at the ends.
+pub fn column_gradient(u: &[f64], dz: f64) -> Vec<f64> {
+    let layers = u.len();
+    (0..layers)
+        .map(|k| {
+            let (below, above) = (k.saturating_sub(1), (k + 1).min(layers - 1));
+            (u[above] - u[below]) / ((above - below).max(1) as f64 * dz)
         })
         .collect()
 }
