@@ -55,6 +55,21 @@ fn momentum_is_conserved_with_turbulent_dispersion() {
     assert!(largest > 1e-4, "the walk never moved: {largest}");
 }
 
+/// The same with the fluid seen at each grain's centre (`coupling.seen_fluid = "local"`) under a
+/// kernel wider than a cell: the drag, the added mass and the lift that the grains feel from
+/// the one-cell interpolation reach the fluid through the exchange (the debt of the
+/// semi-implicit drag included), so the balance holds to round-off.
+#[test]
+fn momentum_is_conserved_when_grains_see_the_fluid_at_their_centres() {
+    momentum_is_conserved(
+        |case| {
+            case.set("coupling.kernel_width", 3.0)
+                .set("coupling.seen_fluid", "local")
+        },
+        "local",
+    );
+}
+
 /// Run the colliding grains between free-slip walls under a body force, with `variant`'s keys
 /// on top, and check the momentum balance of fluid plus grains.
 fn momentum_is_conserved(variant: fn(TestCase) -> TestCase, name: &str) -> Simulation {

@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use crate::coupling::drag::DragModel;
-use crate::coupling::{Coupling, CouplingMode, CouplingParameters};
+use crate::coupling::{Coupling, CouplingMode, CouplingParameters, SeenFluid};
 use crate::fluid::pressure::SolverChoice;
 use crate::fluid::turbulence::{Turbulence, TurbulenceConstants};
 use crate::fluid::{FluidModel, FluidParameters};
@@ -666,6 +666,7 @@ fn coupled_simulation(
             drag: DragModel::KochHill,
             mode: CouplingMode::FourWay,
             kernel_width: 0.0,
+            seen_fluid: SeenFluid::Kernel,
             min_porosity: 0.25,
             added_mass: 0.5,
             lift: false,

@@ -63,6 +63,7 @@ pub fn coupling_parameters(case: &Case) -> Option<CouplingParameters> {
         drag: coupling.drag,
         mode: coupling.mode,
         kernel_width: coupling.kernel_width * diameter,
+        seen_fluid: coupling.seen_fluid,
         min_porosity: coupling.min_porosity,
         added_mass: coupling.added_mass,
         lift: coupling.lift,

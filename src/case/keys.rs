@@ -879,6 +879,13 @@ pub const KEYS: &[Key] = &[
         meaning: "Half-width of the porosity kernel; never narrower than one cell (trilinear).",
     },
     Key {
+        path: "coupling.seen_fluid",
+        unit: "",
+        default: KeyDefault::Code,
+        interval: None,
+        meaning: "Where a grain takes the fluid velocity, pressure gradient and vorticity it feels: \"kernel\" (default), the porosity kernel's average around it; \"local\", interpolated from the grid at its own centre (trilinear), while the kernel still builds the porosity and spreads the reaction (docs/theory.md §3, \"The fluid a grain sees\").",
+    },
+    Key {
         path: "coupling.min_porosity",
         unit: "-",
         default: KeyDefault::Number(0.25),

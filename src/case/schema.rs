@@ -6,8 +6,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::keys;
-use crate::coupling::CouplingMode;
 use crate::coupling::drag::DragModel;
+use crate::coupling::{CouplingMode, SeenFluid};
 use crate::fluid::pressure::SolverChoice;
 use crate::fluid::turbulence::Turbulence;
 
@@ -660,6 +660,9 @@ pub struct CouplingSpec {
     /// `coupling.kernel_width` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "kernel_width")]
     pub kernel_width: f64,
+    /// `coupling.seen_fluid` (unit, default, range and meaning: `case::keys::KEYS`).
+    #[serde(default = "seen_through_the_kernel")]
+    pub seen_fluid: SeenFluid,
     /// `coupling.min_porosity` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "min_porosity")]
     pub min_porosity: f64,
@@ -692,6 +695,7 @@ impl Default for CouplingSpec {
             drag: koch_hill(),
             mode: four_way(),
             kernel_width: kernel_width(),
+            seen_fluid: seen_through_the_kernel(),
             min_porosity: min_porosity(),
             added_mass: added_mass(),
             lift: false,
@@ -709,6 +713,9 @@ fn koch_hill() -> DragModel {
 }
 fn four_way() -> CouplingMode {
     CouplingMode::FourWay
+}
+fn seen_through_the_kernel() -> SeenFluid {
+    SeenFluid::Kernel
 }
 fn unit_factor() -> f64 {
     keys::default_number("coupling.drag_factor")

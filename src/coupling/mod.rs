@@ -42,6 +42,12 @@
 //! came out 0.4 / 0.25 = 1.6 times too fast, and 0.1.0-dev.9's E2 run, whose first face sat at
 //! the clamp, blew up there.
 //!
+//! Under `coupling.seen_fluid = "local"` ([`SeenFluid::Local`]) step 3 (and the slip of step 1)
+//! takes u, grad p' and the vorticity from one-cell hats at the grain's centre instead of the
+//! kernel's average; the kernel still builds the porosity and spreads every reaction. The
+//! grain's `-V grad p'` is then the kernel's average (the exact pair above) plus the difference
+//! to its centre's value, which is exchanged like the drag, so the ledger stays exact.
+//!
 //! In one-way mode the fluid keeps eps = 1 and feels nothing; the grains see the kernel porosity.
 
 pub mod dispersion;
@@ -72,6 +78,20 @@ pub enum CouplingMode {
     FourWay,
 }
 
+/// How the fluid's velocity, pressure gradient and vorticity reach a grain (`coupling.seen_fluid`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SeenFluid {
+    /// "kernel": averaged with the porosity kernel's weights, the same weights that build the
+    /// porosity and spread the reaction (0.2.0 and before; the default).
+    Kernel,
+    /// "local": interpolated from the grid at the grain's centre (one-cell hats: trilinear
+    /// between the nodes around it). The porosity kernel still builds the porosity and its
+    /// rate and spreads the reaction. A grain just above the bed top then sees the velocity at
+    /// its own height, not a kernel average reaching into the bed below.
+    Local,
+}
+
 /// Parameters of the coupling (`[coupling]`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CouplingParameters {
@@ -81,6 +101,8 @@ pub struct CouplingParameters {
     pub mode: CouplingMode,
     /// Kernel half-width (m); at least one cell is always used.
     pub kernel_width: f64,
+    /// Where a grain takes the fluid it feels: the kernel average or its own centre.
+    pub seen_fluid: SeenFluid,
     /// Smallest porosity the fluid sees (-), (0, 1); default 0.25.
     pub min_porosity: f64,
     /// Added-mass coefficient C_M (-), 0 switches it off; default 0.5 (a sphere).
@@ -104,6 +126,10 @@ pub struct Coupling {
     /// The kernel's weights at each anchor, computed once per fluid step for the five passes
     /// that use them (derived from `anchor`; empty until needed).
     stencils: Vec<Stencil>,
+    /// The one-cell hat that brings the fluid to the grains under [`SeenFluid::Local`].
+    local_kernel: Option<Kernel>,
+    /// Its weights at each anchor (derived from `anchor`, as `stencils` are).
+    local_stencils: Vec<Stencil>,
     /// Fluid velocity at the grains before the fluid step (m/s).
     fluid_velocity_before: Vec<[f64; 3]>,
     /// Grain velocities when the sub-steps began (m/s), for the added-mass reaction.
@@ -183,6 +209,7 @@ impl Coupling {
         self.owed = state.owed;
         self.anchor = state.anchor;
         self.stencils.clear();
+        self.local_stencils.clear();
         self.fluid_velocity_before = state.fluid_velocity_before;
         self.velocity_before = state.velocity_before;
         self.grain_porosity = state.grain_porosity;
@@ -196,6 +223,7 @@ impl Coupling {
     /// (`Simulation::on_whole`).
     pub fn take_grain_arrays(&mut self) -> GrainArrays {
         self.stencils.clear();
+        self.local_stencils.clear();
         GrainArrays {
             anchor: std::mem::take(&mut self.anchor),
             fluid_velocity_before: std::mem::take(&mut self.fluid_velocity_before),
@@ -215,6 +243,8 @@ impl Coupling {
     /// A coupling over `grid`.
     pub fn new(grid: &Grid, parameters: CouplingParameters) -> Coupling {
         let kernel = Kernel::new(grid, parameters.kernel_width);
+        let local_kernel =
+            (parameters.seen_fluid == SeenFluid::Local).then(|| Kernel::new(grid, 0.0));
         let zeros = || std::array::from_fn(|_| vec![0.0; grid.len()]);
         Coupling {
             parameters,
@@ -222,6 +252,8 @@ impl Coupling {
             owed: zeros(),
             anchor: Vec::new(),
             stencils: Vec::new(),
+            local_kernel,
+            local_stencils: Vec::new(),
             fluid_velocity_before: Vec::new(),
             velocity_before: Vec::new(),
             grain_porosity: Vec::new(),
@@ -244,6 +276,11 @@ impl Coupling {
                 .map(|owed| slabs.cut_padded_owned(owed)),
             anchor: Vec::new(),
             stencils: Vec::new(),
+            local_kernel: self
+                .local_kernel
+                .as_ref()
+                .map(|_| Kernel::on_slab(&grid, 0.0, origin)),
+            local_stencils: Vec::new(),
             fluid_velocity_before: Vec::new(),
             velocity_before: Vec::new(),
             grain_porosity: Vec::new(),
@@ -311,25 +348,33 @@ impl Coupling {
         solid
     }
 
-    /// Every grain's stencil at its anchor, written over the last ones where there are as
+    /// Every grain's stencils at its anchor, written over the last ones where there are as
     /// many (as `update_stencils` would make them afresh).
     fn renew_stencils(&mut self) {
-        if self.stencils.len() == self.anchor.len() {
-            let kernel = &self.kernel;
-            self.stencils
-                .par_iter_mut()
-                .zip(&self.anchor)
-                .for_each(|(stencil, x)| kernel.write_stencil(*x, stencil));
-        } else {
-            self.update_stencils();
+        renew(&self.kernel, &self.anchor, &mut self.stencils);
+        if let Some(kernel) = &self.local_kernel {
+            renew(kernel, &self.anchor, &mut self.local_stencils);
         }
     }
 
-    /// The kernel's weights at the anchor positions, unless they are there already.
+    /// The kernels' weights at the anchor positions, unless they are there already.
     fn update_stencils(&mut self) {
         if self.stencils.len() != self.anchor.len() {
-            let kernel = &self.kernel;
-            self.stencils = self.anchor.par_iter().map(|x| kernel.stencil(*x)).collect();
+            self.stencils = stencils_at(&self.kernel, &self.anchor);
+        }
+        if let Some(kernel) = &self.local_kernel
+            && self.local_stencils.len() != self.anchor.len()
+        {
+            self.local_stencils = stencils_at(kernel, &self.anchor);
+        }
+    }
+
+    /// The weights that bring the fluid to the grains: the one-cell hats under
+    /// [`SeenFluid::Local`], else the kernel's own.
+    fn seen_stencils(&self) -> &[Stencil] {
+        match self.local_kernel {
+            Some(_) => &self.local_stencils,
+            None => &self.stencils,
         }
     }
 
@@ -394,9 +439,10 @@ impl Coupling {
         let at_grains: Vec<(f64, [f64; 3])> = self
             .stencils
             .par_iter()
-            .map(|stencil| {
+            .zip(self.seen_stencils())
+            .map(|(stencil, seen)| {
                 let eps = stencil.interpolate(&grid, &cell, None).min(1.0);
-                (eps, fluid_velocity_at(stencil, &grid, fluid))
+                (eps, fluid_velocity_at(seen, &grid, fluid))
             })
             .collect();
         (self.grain_porosity, self.fluid_velocity_before) = at_grains.into_iter().unzip();
@@ -496,10 +542,15 @@ impl Coupling {
         self.update_stencils();
         let grid = &fluid.grid;
         let stencils = &self.stencils;
+        let seen_stencils = self.seen_stencils();
+        let local = self.local_kernel.is_some();
         let positions = &self.anchor;
         let density = fluid.parameters.density;
         let viscosity = fluid.parameters.viscosity;
         let gradients = pressure_gradients(grid, &fluid.pressure);
+        let gradient_at = |stencil: &Stencil| -> [f64; 3] {
+            std::array::from_fn(|axis| stencil.interpolate(grid, &gradients[axis], Some(axis)))
+        };
         let curl = self.parameters.lift.then(|| {
             let mut curl = vorticity(grid, &fluid.velocity);
             if fluid.slabs.is_some() {
@@ -535,11 +586,11 @@ impl Coupling {
             .enumerate()
             .for_each(
                 |(i, (((external, exchange), added_mass), fluid_velocity))| {
-                    let stencil = &stencils[i];
-                    *fluid_velocity = fluid_velocity_at(stencil, grid, fluid);
-                    let pressure_gradient: [f64; 3] = std::array::from_fn(|axis| {
-                        stencil.interpolate(grid, &gradients[axis], Some(axis))
-                    });
+                    let seen = &seen_stencils[i];
+                    *fluid_velocity = fluid_velocity_at(seen, grid, fluid);
+                    // The kernel's grad p', whose reaction the fluid's -eps grad p' holds
+                    // exactly (same weights as the face porosity).
+                    let pressure_gradient = gradient_at(&stencils[i]);
                     let volume = sphere_volume(particles.radius[i]);
                     // -V grad p' - rho V g + rho V a e_x
                     let mut force = scale(pressure_gradient, -volume);
@@ -549,9 +600,16 @@ impl Coupling {
                     *added_mass = added_mass_coefficient * density * volume;
                     let fluid_acceleration = scale(sub(*fluid_velocity, before[i]), 1.0 / dt);
                     let mut exchange_force = scale(fluid_acceleration, *added_mass);
+                    if local {
+                        // The grain feels grad p' at its centre: the difference from the
+                        // kernel's average is exchanged, so that the fluid takes its reaction
+                        // and the pressure pair still cancels.
+                        let difference = sub(gradient_at(seen), pressure_gradient);
+                        exchange_force = sub(exchange_force, scale(difference, volume));
+                    }
                     if let Some(curl) = &curl {
                         let omega: [f64; 3] =
-                            std::array::from_fn(|d| stencil.interpolate(grid, &curl[d], None));
+                            std::array::from_fn(|d| seen.interpolate(grid, &curl[d], None));
                         let slip = sub(*fluid_velocity, particles.velocity[i]);
                         let lift = lift::saffman_mei(
                             2.0 * particles.radius[i],
@@ -719,6 +777,23 @@ fn compact(grid: &Grid, value: impl Fn(usize) -> f64) -> Vec<f64> {
         }
     }
     out
+}
+
+/// Every stencil of `kernel` at `positions`, written over `stencils` where there are as many.
+fn renew(kernel: &Kernel, positions: &[[f64; 3]], stencils: &mut Vec<Stencil>) {
+    if stencils.len() == positions.len() {
+        stencils
+            .par_iter_mut()
+            .zip(positions)
+            .for_each(|(stencil, x)| kernel.write_stencil(*x, stencil));
+    } else {
+        *stencils = stencils_at(kernel, positions);
+    }
+}
+
+/// The stencils of `kernel` at `positions`.
+fn stencils_at(kernel: &Kernel, positions: &[[f64; 3]]) -> Vec<Stencil> {
+    positions.par_iter().map(|x| kernel.stencil(*x)).collect()
 }
 
 /// The fluid velocity at a grain: every component from its own faces.
