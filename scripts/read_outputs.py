@@ -9,7 +9,7 @@ Needs pandas, xarray and scipy (xarray reads the NetCDF-3 files through scipy):
 It prints, from series.csv, the run's last time and, with grains, the mean transport rate and
 Shields number over the second half of the run; from profiles.nc, the last velocity profile
 u(z) and, with grains, the solid fraction c(z); from periods.csv (periodic forcing), the net
-transport per period. Columns and variables are read by name, as the README documents them,
+transport per period. Columns and variables are read by name, as docs/outputs.md documents them,
 never by position.
 """
 

@@ -359,7 +359,7 @@ fn mixing_length_open_channel_gives_the_log_law_and_carries_the_driving_force() 
         worst = worst.max(error.abs());
     }
     // Measured 1.1 % at worst (the pair nearest the wall, where the cells are coarsest against
-    // z); the README states that figure.
+    // z); docs/testing.md states that figure.
     assert!(worst < 0.015, "log-law slope off by {worst}");
     let mut worst_viscosity: f64 = 0.0;
     for k in [8, 20, 32] {

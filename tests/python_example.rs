@@ -1,5 +1,5 @@
 //! The Python example `scripts/read_outputs.py` reads a run directory with pandas and xarray
-//! as the README documents it. Skipped, with a message, where python3 or its packages are
+//! as docs/outputs.md documents it. Skipped, with a message, where python3 or its packages are
 //! missing (`python3 -m pip install pandas xarray scipy`), and failed there where
 //! `SHEETFLOW_REQUIRE` names `python` (`.ci/run` does once it has installed them).
 

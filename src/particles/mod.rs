@@ -283,7 +283,7 @@ pub const SORT_INTERVAL: u64 = 1000;
 
 /// Below this many grains (two chunks) the DEM loops run on the calling thread: waking a worker
 /// costs more than one chunk's work. From two chunks on a second thread pays (the 1252-grain E2
-/// column, three chunks: 1.5x on two threads, README, Performance).
+/// column, three chunks: 1.5x on two threads, docs/performance.md).
 pub const SERIAL_PARTICLES: usize = 2 * CHUNK;
 
 /// Forces of the fluid on the grains (docs/theory.md §3), set by the coupling once per fluid

@@ -55,6 +55,10 @@ pub struct Evaluation {
     pub wall_seconds: f64,
     pub machine: String,
     pub program: String,
+    /// The model's choices that the recipe leaves open to a variant: the turbulence closure
+    /// and where a grain takes the fluid (empty in summaries written before 2026-12-24).
+    #[serde(default)]
+    pub model: String,
     /// Figures, relative to the run directory.
     pub figures: Vec<String>,
     /// Whether the run reached its end time.
@@ -117,6 +121,16 @@ pub fn machine() -> String {
         ""
     };
     format!("{model} ({cores} cores{vector})")
+}
+
+/// The closure and the fluid a grain sees of a run's case, as its keys name them.
+fn model_choices(case: &crate::case::Case) -> String {
+    let name = |value: serde_json::Value| value.as_str().unwrap_or("?").to_string();
+    let closure = name(serde_json::to_value(case.fluid.turbulence).unwrap_or_default());
+    let seen = case.coupling.as_ref().map_or("-".to_string(), |coupling| {
+        name(serde_json::to_value(coupling.seen_fluid).unwrap_or_default())
+    });
+    format!("fluid.turbulence = {closure}, coupling.seen_fluid = {seen}")
 }
 
 /// The program (version and commit) and threads of the run's invocations, from its
@@ -277,6 +291,7 @@ pub fn evaluate(case: &ValidationCase, run: &Path, data: &Path) -> Result<Evalua
             .map_or(f64::NAN, |wall| total_wall_time(&wall)),
         machine: machine(),
         program: run_program(run),
+        model: model_choices(&outputs.case),
         figures: Vec::new(),
         complete: outputs.end() >= case.column.end_time() * (1.0 - 1e-9),
         carried: false,

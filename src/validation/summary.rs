@@ -53,12 +53,13 @@ pub fn markdown(evaluation: &Evaluation) -> String {
         text.push_str(&format!("- {line}\n"));
     }
     text.push_str(&format!(
-        "\n## Run\n\n- {} grains, {:.2} s simulated in {:.0} s of wall time\n- {}\n- {}\n\n",
+        "\n## Run\n\n- {} grains, {:.2} s simulated in {:.0} s of wall time\n- {}\n- {}\n- {}\n\n",
         evaluation.grains,
         evaluation.simulated_seconds,
         evaluation.wall_seconds,
         evaluation.machine,
-        evaluation.program
+        evaluation.program,
+        evaluation.model
     ));
     for figure in &evaluation.figures {
         text.push_str(&format!("![{figure}]({figure})\n"));
@@ -201,8 +202,8 @@ pub fn write_summary(
     std::fs::create_dir_all(&figures)
         .map_err(|error| format!("cannot create {}: {error}", figures.display()))?;
     let mut text = String::from(
-        "# Validation results\n\nMade by `sheetflow validate --all` (see the README, section \
-         Validation); every case is built by one recipe (`src/validation/recipe.rs`), with no \
+        "# Validation results\n\nMade by `sheetflow validate --all` (see docs/validation.md); \
+         every case is built by one recipe (`src/validation/recipe.rs`), with no \
          parameter tuned per case. A case that misses its tolerance stays here as a FAIL, with \
          what was found about why in its notes. Each run names the program that made it (the \
          list below the table); validation/README.md tells which runs predate a change of the \
@@ -246,15 +247,21 @@ pub fn write_summary(
         text.push_str(&format!("| {name} | {error} | | | | | not run | | |\n"));
     }
     text.push_str(&sensitivity_table(evaluations, variants));
-    text.push_str("\nMachine and program of each run:\n\n");
+    text.push_str("\nMachine, program and model choices of each run:\n\n");
     for (evaluation, _) in evaluations {
         let carried = if evaluation.carried {
             " (carried over from the previous summary: its run directory was not at hand)"
         } else {
             ""
         };
+        let model = if evaluation.model.is_empty() {
+            "fluid.turbulence = mixing_length, coupling.seen_fluid = kernel (the recipe's, in a run \
+             evaluated before 2026-12-24)"
+        } else {
+            &evaluation.model
+        };
         text.push_str(&format!(
-            "- {}: {}; {}{carried}\n",
+            "- {}: {}; {}; {model}{carried}\n",
             evaluation.name, evaluation.machine, evaluation.program
         ));
     }
