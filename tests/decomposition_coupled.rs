@@ -69,6 +69,20 @@ fn the_small_steady_case_on_a_fluid_cut_into_slabs_follows_the_same_trajectory()
     check_trajectory(&[String::from("domain.cells=[4, 2, 6]")], 0, true);
 }
 
+/// The same on a fluid cut into slabs, with the grains taking the fluid at their centres
+/// (`coupling.seen_fluid = "local"`) under a kernel two cells wide vertically: the one-cell
+/// hats are built on each slab as the kernel's are.
+#[test]
+fn grains_that_see_the_fluid_at_their_centres_follow_the_same_trajectory_on_slabs() {
+    let overrides = [
+        "domain.cells=[4, 2, 24]",
+        "coupling.kernel_width=2.0",
+        "coupling.seen_fluid=\"local\"",
+    ]
+    .map(String::from);
+    check_trajectory(&overrides, 0, true);
+}
+
 fn check_trajectory(overrides: &[String], axis: usize, fluid_on_slabs: bool) {
     let steps = 20;
     let mut undivided = settled_small_case(overrides);
