@@ -9,6 +9,7 @@
 
 pub mod bench;
 pub mod case;
+pub mod communicator;
 pub mod coupling;
 pub mod diagnostics;
 pub mod fluid;

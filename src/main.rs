@@ -15,8 +15,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use sheetflow::bench::ranks::RankBench;
 use sheetflow::case::{self, LoadedCase};
+use sheetflow::communicator::{Communicator, SingleProcess};
 use sheetflow::output::{self, checkpoint};
-use sheetflow::parallel::{Communicator, Decomposition, SingleProcess};
+use sheetflow::parallel::Decomposition;
 use sheetflow::simulation::{Progress, RunError, Simulation, SimulationState};
 
 #[derive(Parser)]
@@ -255,7 +256,7 @@ fn main() -> ExitCode {
 /// sleeping thread and waiting for it to come back (with one thread, nothing is handed over at
 /// all); it also stays the thread that calls MPI. Work under it must not block on another OS
 /// thread that uses the pool: with one thread the pool is the caller alone, and a job handed to
-/// it from elsewhere would wait for it forever (thread ranks, `parallel::threads`, are for the
+/// it from elsewhere would wait for it forever (thread ranks, `communicator::threads`, are for the
 /// tests and never run under here).
 fn on_threads(
     threads: Option<usize>,
@@ -279,7 +280,7 @@ fn on_threads(
 /// started without `mpirun`), otherwise this one process.
 fn world() -> Box<dyn Communicator> {
     #[cfg(feature = "mpi")]
-    if let Some(world) = sheetflow::parallel::mpi_ranks::MpiRanks::initialize() {
+    if let Some(world) = sheetflow::communicator::mpi_ranks::MpiRanks::initialize() {
         return Box::new(world);
     }
     Box::new(SingleProcess)

@@ -17,8 +17,8 @@
 mod common;
 
 use common::TestCase;
+use sheetflow::communicator::SingleProcess;
 use sheetflow::fluid::FluidModel;
-use sheetflow::parallel::SingleProcess;
 use sheetflow::simulation::Simulation;
 
 const D: f64 = 2.5e-4;

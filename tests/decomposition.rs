@@ -9,8 +9,9 @@
 //! stays far below 1e-10 D, the bound, while any missed pair, stale ghost or lost
 //! history moves grains by 1e-4 D or more within a few steps.
 
-use sheetflow::parallel::threads::ThreadRanks;
-use sheetflow::parallel::{Communicator, DecomposedDem};
+use sheetflow::communicator::Communicator;
+use sheetflow::communicator::threads::ThreadRanks;
+use sheetflow::parallel::DecomposedDem;
 use sheetflow::particles::bed::{self, Random, SizeDistribution};
 use sheetflow::particles::contact::{ContactModel, LinearSpringDashpot};
 use sheetflow::particles::migration::GrainState;

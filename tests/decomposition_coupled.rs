@@ -16,8 +16,8 @@ use std::path::Path;
 
 use common::{COLLIDING_BOX, colliding_grains_case, fluid_momentum};
 use sheetflow::case;
-use sheetflow::parallel::Communicator;
-use sheetflow::parallel::threads::ThreadRanks;
+use sheetflow::communicator::Communicator;
+use sheetflow::communicator::threads::ThreadRanks;
 use sheetflow::particles::migration::GrainState;
 use sheetflow::simulation::Simulation;
 
@@ -95,7 +95,7 @@ fn check_trajectory(overrides: &[String], axis: usize, fluid_on_slabs: bool) {
         .map(|i| dem.grain_state(i))
         .collect();
     expected.sort_by_key(|grain| grain.id);
-    let expected_fluid = fluid_velocity(&undivided, &sheetflow::parallel::SingleProcess);
+    let expected_fluid = fluid_velocity(&undivided, &sheetflow::communicator::SingleProcess);
     let largest_speed = expected_fluid.iter().fold(0.0f64, |m, u| m.max(u.abs()));
     let moved = expected
         .iter()

@@ -19,12 +19,12 @@
 
 mod common;
 
+use sheetflow::communicator::Communicator;
+use sheetflow::communicator::threads::ThreadRanks;
 use sheetflow::fluid::pressure::SolverChoice;
 use sheetflow::fluid::turbulence::{Turbulence, TurbulenceConstants};
 use sheetflow::fluid::{FluidModel, FluidParameters};
 use sheetflow::grid::{BoundaryKind, Grid};
-use sheetflow::parallel::Communicator;
-use sheetflow::parallel::threads::ThreadRanks;
 
 const STEPS: usize = 12;
 const DT: f64 = 2e-3;
@@ -111,7 +111,7 @@ fn check_on(
     expect_iterations: bool,
 ) {
     let mut whole = whole_fluid(cells, faces, porosity);
-    run(&mut whole, &sheetflow::parallel::SingleProcess);
+    run(&mut whole, &sheetflow::communicator::SingleProcess);
     assert_eq!(whole.last_solve.iterations > 0, expect_iterations);
     for ranks in [2, 3, 4] {
         let gathered = ThreadRanks::run(ranks, |comm| {

@@ -228,8 +228,8 @@ fn a_pressure_solve_that_cannot_converge_is_diagnosed() {
 /// checkpoint: every grain, at a time before the stop, restorable in one process.
 #[test]
 fn a_run_on_ranks_that_a_guard_stops_checkpoints_its_last_good_state() {
-    use sheetflow::parallel::Communicator;
-    use sheetflow::parallel::threads::ThreadRanks;
+    use sheetflow::communicator::Communicator;
+    use sheetflow::communicator::threads::ThreadRanks;
     let directory = scratch("guards", "soft-ranks");
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/small/steady_sheetflow.toml");
     let overrides = [

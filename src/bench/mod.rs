@@ -3,6 +3,7 @@
 
 use std::time::Instant;
 
+use crate::communicator::{Communicator, SingleProcess};
 use crate::coupling::drag::DragModel;
 use crate::coupling::{Coupling, CouplingMode, CouplingParameters, SeenFluid};
 use crate::fluid::pressure::SolverChoice;
@@ -10,7 +11,6 @@ use crate::fluid::turbulence::{Turbulence, TurbulenceConstants};
 use crate::fluid::{FluidModel, FluidParameters};
 use crate::forcing::{BodyForce, Forcing};
 use crate::grid::{BoundaryKind, Grid};
-use crate::parallel::{Communicator, SingleProcess};
 use crate::particles::bed::{self, Random, SizeDistribution};
 use crate::particles::contact::dot;
 use crate::particles::contact::{ContactModel, LinearSpringDashpot};

@@ -8,8 +8,9 @@ use std::path::Path;
 use std::time::Instant;
 
 use super::{BenchResult, settled_tile, tile};
+use crate::communicator::Communicator;
 use crate::output::write_atomic;
-use crate::parallel::{Communicator, DecomposedDem};
+use crate::parallel::DecomposedDem;
 use crate::particles::DemModel;
 
 /// What `bench ranks` times.

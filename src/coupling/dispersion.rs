@@ -49,13 +49,12 @@
 //! stays conserved.
 
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
+use crate::communicator::{Communicator, SingleProcess};
 use crate::fluid::FluidModel;
 use crate::fluid::k_epsilon::{KEpsilonColumn, KEpsilonConstants};
 use crate::fluid::turbulence::{Turbulence, column_eddy_viscosities, column_gradient};
-use crate::parallel::{Communicator, SingleProcess};
-use crate::particles::{FluidLoad, Particles};
+use crate::particles::{FluidLoad, Following, Particles};
 
 /// Longest correlation time (s), where the mean shear vanishes (at a free-slip lid).
 pub const MAX_CORRELATION_TIME: f64 = 2.5;
@@ -145,7 +144,7 @@ impl EddyProfile {
         let grid = &fluid.grid;
         let z = (1..=grid.n[2]).map(|k| grid.z_centre(k)).collect();
         let whole_profile = |field: &[f64]| {
-            let mut averages = crate::diagnostics::profile(fluid, field);
+            let mut averages = crate::fluid::column::profile(fluid, field);
             fluid.whole_plane_averages(&mut averages, comm);
             averages
         };
@@ -194,34 +193,6 @@ impl EddyProfile {
             correlation_time: blend(&self.correlation_time),
         }
     }
-}
-
-/// How far a grain follows its own fluctuation, which scales its share of Thomson's drift.
-///
-/// The drift corrects the bias of a walk in which the grain carries its fluctuation `a` into
-/// layers of other `sigma`: a grain displaced upward by an upward `a` samples `sigma` above.
-/// The bias is `sigma' <a dz>` for the displacement `dz` over the past correlation time, so
-/// it is that of a tracer times `<a dz> / (sigma T)`: 1 for a tracer, `T / (T + tau_p)` for a
-/// free grain of drag response time `tau_p`, and 0 for a grain the walk does not move (held in
-/// a packing by its contacts, or fixed), which sees the Eulerian statistics at its place, zero
-/// mean. The full drift on such grains is a mean upward fluid velocity `sigma sigma' T` with
-/// no flow behind it, a few mm/s in the lower part of a sheet: enough to fluidise a packed
-/// bed of fine sand. Each grain measures its own coupling:
-///
-/// ```text
-/// f        <- f e^(-dt/T) + (1 - e^(-dt/T)) w_p / sigma   (w_p: the grain's vertical velocity)
-/// coupling <- coupling + dt / (N T) (2 a_z f - coupling)   (N = COUPLING_AVERAGING)
-/// ```
-///
-/// For a tracer `<a_z f> = 1/2`, for a free grain `T / (2 (T + tau_p))`; the running mean
-/// is unbiased (not clipped at 1, only bounded by `MAX_COUPLING`), so tracers stay well mixed.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Following {
-    /// The grain's vertical velocity over `sigma`, filtered over `T` (-), each term at most
-    /// `MAX_NORMALISED`.
-    pub velocity: f64,
-    /// `2 <a_z f>`, averaged over `COUPLING_AVERAGING` correlation times (-); 0 at the start.
-    pub coupling: f64,
 }
 
 /// Correlation times over which a grain's coupling to its fluctuation is averaged.

@@ -58,11 +58,11 @@ pub mod lift;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::communicator::Communicator;
 use crate::fluid::boundary::FieldKind;
 use crate::fluid::slab::{FluidSlabs, Ranks};
 use crate::fluid::{Exchange, FluidModel};
 use crate::grid::Grid;
-use crate::parallel::Communicator;
 use crate::particles::contact::{add, dot, scale, sub};
 use crate::particles::{DemModel, FluidLoad};
 use drag::{DragInput, DragModel};

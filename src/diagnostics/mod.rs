@@ -1,5 +1,5 @@
-//! Flow diagnostics: plane averages, bulk velocity, kinetic energy, bed shear stress and the
-//! thesis's convergence rate (4.6.2). Sums are taken per z-plane and then in plane order, which
+//! Flow diagnostics: plane averages, bulk velocity, kinetic energy, bed shear stress, the
+//! column's current and the thesis's convergence rate (4.6.2). Sums are taken per z-plane and then in plane order, which
 //! keeps them independent of the thread count and ready to become an all-reduce.
 
 pub mod phase;
@@ -8,28 +8,11 @@ pub mod summary;
 
 use rayon::prelude::*;
 
+use crate::communicator::{Communicator, SingleProcess};
 use crate::fluid::FluidModel;
+use crate::forcing::BodyForce;
 
-/// Plane average over the interior of layer k of a padded field (its own staggered positions).
-pub fn plane_average(model: &FluidModel, field: &[f64], k: usize) -> f64 {
-    let grid = &model.grid;
-    let mut sum = 0.0;
-    for j in 1..=grid.n[1] {
-        for i in 1..=grid.n[0] {
-            sum += field[grid.idx(i, j, k)];
-        }
-    }
-    sum / (grid.n[0] * grid.n[1]) as f64
-}
-
-/// Plane-averaged profile of a padded field over the interior layers 1..=nz.
-pub fn profile(model: &FluidModel, field: &[f64]) -> Vec<f64> {
-    (1..model.grid.n[2] + 1)
-        .into_par_iter()
-        .with_min_len(model.grid.min_len(1))
-        .map(|k| plane_average(model, field, k))
-        .collect()
-}
+pub use crate::fluid::column::{plane_average, profile};
 
 /// Plane-averaged superficial-weighted fluid velocity u(z) (m/s) at the cell-centre heights.
 pub fn velocity_profile(model: &FluidModel) -> Vec<f64> {
@@ -174,6 +157,34 @@ pub fn bottom_shear_stress(model: &FluidModel) -> f64 {
     let viscosity = model.parameters.viscosity
         + model.parameters.density * plane_average(model, &model.eddy_viscosity, 1);
     2.0 * viscosity * first / grid.h[2]
+}
+
+/// The current in the column (m/s): the plane-averaged velocity of the top fluid layer less
+/// the free stream U0(t).
+pub fn measured_current(model: &FluidModel, body_force: &BodyForce) -> f64 {
+    measured_current_on(model, body_force, &SingleProcess)
+}
+
+/// [`measured_current`] of a fluid on slabs, every rank together.
+pub fn measured_current_on(
+    model: &FluidModel,
+    body_force: &BodyForce,
+    comm: &dyn Communicator,
+) -> f64 {
+    let own = plane_average(model, &model.velocity[0], model.grid.n[2]);
+    let lid = fluid_mean_on(model, comm, own);
+    lid - body_force.free_stream(model.time).unwrap_or(0.0)
+}
+
+/// The whole fluid's mean of a quantity whose mean over this rank's slab is `value`: the
+/// slabs' means weighted by their cells and summed in rank order (`value` for a whole fluid).
+pub fn fluid_mean_on(fluid: &FluidModel, comm: &dyn Communicator, value: f64) -> f64 {
+    let Some(slabs) = &fluid.slabs else {
+        return value;
+    };
+    let mut sum = [value * fluid.grid.cell_count() as f64];
+    comm.sum(&mut sum);
+    sum[0] / slabs.whole.cell_count() as f64
 }
 
 #[cfg(test)]

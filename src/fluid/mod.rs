@@ -31,6 +31,7 @@
 use serde::{Deserialize, Serialize};
 
 pub mod boundary;
+pub mod column;
 pub mod k_epsilon;
 pub mod momentum;
 pub mod pressure;
@@ -45,8 +46,8 @@ use pressure::{PressureSolver, SolveFailure, SolveReport, SolverChoice};
 use slab::{FluidSlabs, Ranks};
 use turbulence::{Turbulence, TurbulenceConstants};
 
+use crate::communicator::{Communicator, SingleProcess};
 use crate::grid::{BoundaryKind, Grid};
-use crate::parallel::{Communicator, SingleProcess};
 
 /// Physical and numerical parameters of the fluid.
 #[derive(Clone, Debug)]

@@ -25,8 +25,8 @@
 //! round-off only.
 
 use super::boundary::{FieldKind, fill_ghosts};
+use crate::communicator::Communicator;
 use crate::grid::Grid;
-use crate::parallel::Communicator;
 
 /// The slabs of one rank: where its cells lie in the whole grid and who its neighbours are.
 #[derive(Clone, Debug)]

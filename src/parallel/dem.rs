@@ -31,7 +31,8 @@ use std::time::Instant;
 use crate::particles::migration::{GrainState, pair_key};
 use crate::particles::{ContactStatistics, DemModel, morton_key};
 
-use super::{Communicator, Decomposition};
+use super::Decomposition;
+use crate::communicator::Communicator;
 
 /// Tangential histories keyed by [`pair_key`] (m).
 type Histories = HashMap<(u64, u64), [f64; 3]>;

@@ -8,8 +8,8 @@
 
 use std::collections::HashMap;
 
+use super::Following;
 use super::{DemModel, FluidLoad, Particles};
-use crate::coupling::dispersion::Following;
 
 /// The state of one grain: the particle's arrays, the model's per-grain arrays and, when
 /// coupled, its fluid load.

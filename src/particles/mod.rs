@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 pub mod bed;
 pub mod checks;
 pub mod contact;
+mod following;
 mod force_loop;
 pub mod migration;
 pub mod neighbours;
@@ -26,11 +27,11 @@ mod pairs;
 mod sieve;
 pub mod skin;
 
+pub use following::Following;
+
 use std::time::Instant;
 
 use rayon::prelude::*;
-
-use crate::coupling::dispersion::Following;
 
 use contact::{ContactGeometry, ContactLaw, ContactModel, add, cross, dot, scale, sub};
 use force_loop::{

@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use super::{RunError, SNAPSHOT_OVERHEAD, Simulation, agreed_flag};
-use crate::parallel::Communicator;
+use crate::communicator::Communicator;
 use crate::particles::DeepestOverlap;
 
 pub use crate::particles::checks::MAX_OVERLAP;

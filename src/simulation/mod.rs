@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::case::schema::{InitialVelocity, SettleSpec, TimeStep, Writer};
 use crate::case::{self, CaseError, LoadedCase};
+use crate::communicator::{Communicator, SingleProcess};
 use crate::coupling::{Coupling, CouplingState};
 use crate::diagnostics::phase::{ConcentrationLag, PeriodIntegrals, PeriodSummary, PhaseAverager};
 use crate::diagnostics::summary::SedimentSample;
@@ -19,7 +20,7 @@ use crate::fluid::pressure::SolveFailure;
 use crate::fluid::{FluidModel, FluidState};
 use crate::forcing::{BodyForce, CurrentControl};
 use crate::output::{CsvSeries, checkpoint, write_atomic};
-use crate::parallel::{Communicator, SingleProcess, Slabs};
+use crate::parallel::Slabs;
 use crate::particles::bed::{self, SettleReport};
 use crate::particles::{DemModel, DemTimes};
 use schedule::{Clock, Schedule, next_multiple};
@@ -816,7 +817,7 @@ impl Simulation {
     /// The mean over the whole fluid of a mean `value` over this rank's cells: the cells'
     /// average over the ranks when the fluid is on slabs, `value` itself for a whole fluid.
     fn fluid_mean(&self, comm: &dyn Communicator, value: f64) -> f64 {
-        fluid_mean_on(&self.model.fluid, comm, value)
+        diagnostics::fluid_mean_on(&self.model.fluid, comm, value)
     }
 
     /// The next step size at the current state.
@@ -1089,28 +1090,4 @@ fn agreed_values<const N: usize>(comm: &dyn Communicator, values: [f64; N]) -> [
 /// Rank 0's `flag`, on every rank.
 fn agreed_flag(comm: &dyn Communicator, flag: bool) -> bool {
     agreed_values(comm, [f64::from(u8::from(flag))])[0] != 0.0
-}
-
-/// The current in the column (m/s): the plane-averaged velocity of the top fluid layer less
-/// the free stream U0(t).
-fn measured_current(model: &FluidModel, body_force: &BodyForce) -> f64 {
-    measured_current_on(model, body_force, &SingleProcess)
-}
-
-/// [`measured_current`] of a fluid on slabs, every rank together.
-fn measured_current_on(model: &FluidModel, body_force: &BodyForce, comm: &dyn Communicator) -> f64 {
-    let own = diagnostics::plane_average(model, &model.velocity[0], model.grid.n[2]);
-    let lid = fluid_mean_on(model, comm, own);
-    lid - body_force.free_stream(model.time).unwrap_or(0.0)
-}
-
-/// The whole fluid's mean of a quantity whose mean over this rank's slab is `value`: the
-/// slabs' means weighted by their cells and summed in rank order (`value` for a whole fluid).
-fn fluid_mean_on(fluid: &FluidModel, comm: &dyn Communicator, value: f64) -> f64 {
-    let Some(slabs) = &fluid.slabs else {
-        return value;
-    };
-    let mut sum = [value * fluid.grid.cell_count() as f64];
-    comm.sum(&mut sum);
-    sum[0] / slabs.whole.cell_count() as f64
 }

@@ -14,15 +14,17 @@
 
 use std::time::Instant;
 
+use crate::communicator::{Communicator, SingleProcess};
 use crate::coupling::Coupling;
 use crate::fluid::FluidModel;
 use crate::fluid::pressure::SolveFailure;
 use crate::forcing::{BodyForce, CurrentControl};
 use crate::grid::Grid;
-use crate::parallel::{Communicator, SingleProcess, Slabs};
+use crate::parallel::Slabs;
 use crate::particles::DemModel;
 
-use super::{StepTimes, measured_current_on};
+use super::StepTimes;
+use crate::diagnostics::measured_current_on;
 
 /// Fluid, grains, coupling and forcing.
 pub struct CoupledModel {

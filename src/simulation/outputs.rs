@@ -7,6 +7,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::case::schema::Writer;
+use crate::communicator::Communicator;
 use crate::coupling::Coupling;
 use crate::diagnostics::summary::{FlowSummary, FreeStream, SedimentSample, Summary};
 use crate::diagnostics::{self, sediment};
@@ -16,12 +17,12 @@ use crate::formulae::Sediment;
 use crate::output::netcdf::{self, ProfileVariable};
 use crate::output::vtk::{self, CellArray};
 use crate::output::{Column, CsvSeries, write_atomic};
-use crate::parallel::Communicator;
 use crate::particles::bed;
 use crate::particles::{DemModel, Particles};
 
 use super::schedule::Clock;
-use super::{RunError, Simulation, measured_current};
+use super::{RunError, Simulation};
+use crate::diagnostics::measured_current;
 
 /// The error of a file that could not be written.
 fn io_error(what: &str, error: std::io::Error) -> RunError {
