@@ -196,7 +196,15 @@ fn a_report_carries_over_the_rows_whose_runs_are_gone() {
         first.contains("| i1_quick | erosion_depth (mm) | 2.000 | 2.200 | +10 % |"),
         "{first}"
     );
-    assert!(first.contains("i1_quick: a machine; sheetflow 0.1.0 (abc) (carried over"));
+    // A summary written before the runs named their model choices says the recipe's.
+    assert!(
+        first.contains(
+            "i1_quick: a machine; sheetflow 0.1.0 (abc); fluid.turbulence = mixing_length, \
+         coupling.seen_fluid = kernel (the recipe's, in a run evaluated before 2026-12-24) \
+         (carried over"
+        ),
+        "{first}"
+    );
     assert!(first.contains("| i1_quick | plan_16x4 | domain.size: a -> b |"));
     assert!(first.contains("![figures/i1_quick_validation_erosion.png]"));
     assert!(first.contains("| e2 | not run yet |"), "{first}");
