@@ -14,7 +14,7 @@
 //!   their new owner with their whole state and the histories of their pairs, keyed by the
 //!   pair of ids; then ghosts are chosen afresh.
 //!
-//! The ranks talk through a [`Communicator`] (`crate::communicator`).
+//! The ranks talk through a [`Communicator`](crate::communicator::Communicator).
 
 pub mod decomposition;
 pub mod dem;
