@@ -21,8 +21,12 @@
 //! on 2026-12-24; the profile follows the fitted curve within 6 % in every bin).
 //!
 //! The CI version takes 800 grains over 10 s after the release (the settling time h / w_s is
-//! 4 s; about a minute on one core); the long one, `#[ignore]`d, 4000 grains over 30 s
-//! (`cargo test --release --test rouse -- --ignored --nocapture`).
+//! 4 s; 100 s on the 2-core AMD EPYC Zen 3), with contacts soft enough for the walk's impacts on the
+//! floor (4 % overlap at 0.15 m/s). The long one, `#[ignore]`d, takes 4000 grains over 30 s
+//! (`cargo test --release --test rouse -- --ignored --nocapture`): with five times the grains
+//! two of them met near the floor at 0.35 m/s and stopped it on the overlap guard at 19 s
+//! (2026-12-24), so it takes contacts for 0.4 m/s, a DEM step 2.7 times shorter (about 20
+//! minutes on one core; not yet run to its end with them).
 
 mod common;
 
@@ -73,7 +77,9 @@ struct Fit {
     profile: Vec<(f64, f64, f64)>,
 }
 
-fn suspension(count: usize, run: f64) -> Fit {
+/// `count` grains over `run` seconds after the release, with contacts that overlap by 4 % at
+/// `impact_speed` (m/s).
+fn suspension(count: usize, run: f64, impact_speed: f64) -> Fit {
     let directory = common::scratch("rouse", &format!("{count}"));
     let mut clear = channel().time(SPIN_UP, 5e-4).simulation();
     common::advance_to(&mut clear, SPIN_UP);
@@ -83,10 +89,10 @@ fn suspension(count: usize, run: f64) -> Fit {
         .set("particles.diameter", DIAMETER)
         .set("particles.density", GRAIN_DENSITY)
         .set("particles.file", file.display().to_string())
-        // Soft contacts: a grain that the walk throws at the floor at up to 0.15 m/s
-        // overlaps it by 4 % of D (the guard stops at 10 %); nothing else touches.
+        // Soft contacts: a grain that the walk throws at the floor at `impact_speed` overlaps
+        // it by 4 % of D (the guard stops at 10 %).
         .set("contact.target_overlap", 0.04)
-        .set("contact.impact_speed", 0.15)
+        .set("contact.impact_speed", impact_speed)
         .set("time.dem_fraction", 0.2)
         // A wide skin: the grains cross it at the walk's speeds, and each rebuild of the
         // list bins them into cells of D + skin over the whole channel.
@@ -196,11 +202,11 @@ fn check(fit: &Fit) {
 
 #[test]
 fn a_dilute_suspension_reaches_the_rouse_profile_of_the_closure() {
-    check(&suspension(800, 10.0));
+    check(&suspension(800, 10.0, 0.15));
 }
 
 #[test]
 #[ignore]
 fn a_dilute_suspension_reaches_the_rouse_profile_of_the_closure_long() {
-    check(&suspension(4000, 30.0));
+    check(&suspension(4000, 30.0, 0.4));
 }
