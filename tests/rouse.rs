@@ -21,12 +21,12 @@
 //! on 2026-12-24; the profile follows the fitted curve within 6 % in every bin).
 //!
 //! The CI version takes 800 grains over 10 s after the release (the settling time h / w_s is
-//! 4 s; 100 s on the 2-core AMD EPYC Zen 3), with contacts soft enough for the walk's impacts on the
-//! floor (4 % overlap at 0.15 m/s). The long one, `#[ignore]`d, takes 4000 grains over 30 s
-//! (`cargo test --release --test rouse -- --ignored --nocapture`): with five times the grains
-//! two of them met near the floor at 0.35 m/s and stopped it on the overlap guard at 19 s
-//! (2026-12-24), so it takes contacts for 0.4 m/s, a DEM step 2.7 times shorter (about 20
-//! minutes on one core; not yet run to its end with them).
+//! 4 s; 100 s on the 2-core AMD EPYC Zen 3), with contacts soft enough for the walk's
+//! impacts on the floor (4 % overlap at 0.15 m/s). The long one, `#[ignore]`d, takes 4000
+//! grains over 30 s (`cargo test --release --test rouse -- --ignored --nocapture`): with five
+//! times the grains two of them met near the floor at 0.35 m/s and stopped it on the overlap
+//! guard at 19 s (2026-12-24), so it takes contacts for 0.4 m/s, a DEM step 2.7 times shorter
+//! (about 20 minutes; not yet run to its end with them).
 
 mod common;
 
