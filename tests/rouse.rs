@@ -26,7 +26,7 @@
 //! grains over 30 s (`cargo test --release --test rouse -- --ignored --nocapture`): with five
 //! times the grains two of them met near the floor at 0.35 m/s and stopped it on the overlap
 //! guard at 19 s (2026-12-24), so it takes contacts for 0.4 m/s, a DEM step 2.7 times shorter
-//! (about 20 minutes; not yet run to its end with them).
+//! (estimated at 20 minutes; not yet run to its end with them).
 
 mod common;
 

@@ -126,7 +126,8 @@ pub struct Coupling {
     /// The kernel's weights at each anchor, computed once per fluid step for the five passes
     /// that use them (derived from `anchor`; empty until needed).
     stencils: Vec<Stencil>,
-    /// The one-cell hat that brings the fluid to the grains under [`SeenFluid::Local`].
+    /// The one-cell hat that brings the fluid to the grains under [`SeenFluid::Local`]; None
+    /// where the kernel itself is no wider than a cell (its weights are then the same).
     local_kernel: Option<Kernel>,
     /// Its weights at each anchor (derived from `anchor`, as `stencils` are).
     local_stencils: Vec<Stencil>,
@@ -243,8 +244,7 @@ impl Coupling {
     /// A coupling over `grid`.
     pub fn new(grid: &Grid, parameters: CouplingParameters) -> Coupling {
         let kernel = Kernel::new(grid, parameters.kernel_width);
-        let local_kernel =
-            (parameters.seen_fluid == SeenFluid::Local).then(|| Kernel::new(grid, 0.0));
+        let local_kernel = local_kernel(&kernel, Kernel::new(grid, 0.0), parameters.seen_fluid);
         let zeros = || std::array::from_fn(|_| vec![0.0; grid.len()]);
         Coupling {
             parameters,
@@ -777,6 +777,13 @@ fn compact(grid: &Grid, value: impl Fn(usize) -> f64) -> Vec<f64> {
         }
     }
     out
+}
+
+/// The one-cell hat `one_cell` where the grains see the fluid at their centres and the
+/// porosity `kernel` is wider than a cell along some axis; None otherwise (the kernel's own
+/// weights are then those of the one-cell hat, and a second set would repeat them).
+fn local_kernel(kernel: &Kernel, one_cell: Kernel, seen_fluid: SeenFluid) -> Option<Kernel> {
+    (seen_fluid == SeenFluid::Local && one_cell.half_width != kernel.half_width).then_some(one_cell)
 }
 
 /// Every stencil of `kernel` at `positions`, written over `stencils` where there are as many.
