@@ -303,7 +303,7 @@ fn a_sliding_pair_keeps_its_tangential_spring_across_a_slab_face() {
             }
         }
         let owners = results[0][round].0;
-        if expected.is_some_and(|h| h[1] != 0.0) {
+        if expected.is_some_and(|h| h.stretch[1] != 0.0) {
             spanned |= owners == [0.0, 1.0];
             crossed |= owners == [1.0, 1.0];
         }

@@ -189,8 +189,10 @@ fn results_do_not_depend_on_threads_or_list_rebuilds() {
     );
 }
 
-/// The tangential histories of all listed pairs, keyed by the pair's ids (owner first).
-fn histories_by_id(model: &DemModel) -> std::collections::BTreeMap<(u64, u64), [f64; 3]> {
+/// The contact histories of all listed pairs, keyed by the pair's ids (owner first).
+fn histories_by_id(
+    model: &DemModel,
+) -> std::collections::BTreeMap<(u64, u64), sheetflow::particles::contact::ContactHistory> {
     let p = &model.particles;
     let mut out = std::collections::BTreeMap::new();
     for (index, chunk) in model.neighbours.chunks.iter().enumerate() {
@@ -231,7 +233,7 @@ fn a_spatial_sort_keeps_every_history_and_the_trajectory() {
         .count();
     assert!(moved > 2000, "the sort moved only {moved} grains");
     let histories = histories_by_id(&model);
-    let in_contact = histories.values().filter(|h| **h != [0.0; 3]).count();
+    let in_contact = histories.values().filter(|h| h.stretch != [0.0; 3]).count();
     println!("{in_contact} pairs with a history");
     assert!(in_contact > 1000, "{in_contact} pairs with a history");
     assert_eq!(histories, histories_by_id(&sorted));

@@ -2,7 +2,7 @@
 //! contacts, and the tangential history on a slope (docs/theory.md §2, §6).
 
 use sheetflow::particles::contact::{
-    ContactLaw, ContactModel, HertzMindlin, LinearRolling, LinearSpringDashpot,
+    ContactLaw, ContactModel, HertzMindlin, LinearRolling, LinearSpringDashpot, WetRestitution,
 };
 use sheetflow::particles::{DemModel, ParticleBox, Particles, Wall};
 
@@ -184,6 +184,57 @@ fn normal_impacts_recover_restitution_and_contact_time() {
                     "{energy_after} vs {energy_before}"
                 );
             }
+        }
+    }
+}
+
+/// Wet collisions (`contact.wet_collisions = "legendre"`): a grain on the floor and two equal
+/// grains head on, in liquids of five viscosities, rebound at the law's e_dry exp(-35 / St)
+/// with St taken from the first touch: m v / (6 pi mu R^2) = rho v D / (9 mu) at the floor, and
+/// twice that for the pair (m* = m / 2, R* = R / 2).
+/// - At 1000 steps per contact the rebound follows the law to 1e-3 of e_dry (the entry error
+///   falls with the step: 1.5e-3 at 200 steps).
+/// - At the program's default step (`time.dem_fraction` of the dry pair's contact time), over
+///   32 entry times within a step, the mean error stays within 0.02 of e_dry and each single
+///   impact within 0.04: the heavily damped impacts' entry error that docs/theory.md §2
+///   reports for a dry e = 0.3 (0.025 in e). Measured at t_c/10 (2026-12-24): means from
+///   -0.012 to +0.017 e_dry, single impacts within 0.036 e_dry.
+#[test]
+fn wet_impacts_rebound_at_the_restitution_of_their_stokes_number() {
+    let dry = 0.9;
+    let law = linear(dry, 0.3);
+    let fraction = sheetflow::case::keys::default_number("time.dem_fraction");
+    let pair_time = law.contact_time(0.5 * mass(), 0.5 * DIAMETER, 0.0);
+    let speed = 0.5;
+    let wall_stokes = |viscosity: f64| DENSITY * speed * DIAMETER / (9.0 * viscosity);
+    for target in [5.0, 20.0, 50.0, 200.0, 1000.0] {
+        let viscosity = DENSITY * speed * DIAMETER / (9.0 * target);
+        let wet = WetRestitution::new(dry, viscosity);
+        for pair in [false, true] {
+            let stokes = wall_stokes(viscosity) * if pair { 2.0 } else { 1.0 };
+            let expected = wet.restitution(stokes);
+            let (fine, _) = impact_at(law, Some(wet), pair, speed, 0.5, pair_time / 1000.0);
+            assert!(
+                (fine - expected).abs() < 1e-3 * dry,
+                "St {stokes}, pair {pair}: rebound {fine} vs {expected} at t_c / 1000"
+            );
+            let entries = 32;
+            let (mut mean, mut largest) = (0.0_f64, 0.0_f64);
+            for entry in 0..entries {
+                let at = entry as f64 / entries as f64;
+                let (rebound, _) = impact_at(law, Some(wet), pair, speed, at, fraction * pair_time);
+                let error = (rebound - expected) / dry;
+                mean += error / entries as f64;
+                largest = largest.max(error.abs());
+            }
+            println!(
+                "St {stokes:.1}, pair {pair}: law {expected:.5}, at t_c/1000 {fine:.5}; at the \
+                 default step error {mean:+.4} e_dry on average, {largest:.4} at most"
+            );
+            assert!(
+                mean.abs() < 0.02 && largest < 0.04,
+                "St {stokes}, pair {pair}: mean error {mean:+.4}, largest {largest:.4} (e_dry)"
+            );
         }
     }
 }
@@ -625,7 +676,14 @@ fn rolling_friction_decelerates_a_rolling_grain_at_five_sevenths_mu_r_g() {
 /// relative speed `speed` (m/s), entering contact `entry` (0..1) of a step after a step
 /// boundary, under the steps `dt` (s): the rebound as a fraction of the approach speed and the
 /// contact's duration (s).
-fn impact_at(law: ContactModel, pair: bool, speed: f64, entry: f64, dt: f64) -> (f64, f64) {
+fn impact_at(
+    law: ContactModel,
+    wet: Option<WetRestitution>,
+    pair: bool,
+    speed: f64,
+    entry: f64,
+    dt: f64,
+) -> (f64, f64) {
     let gap = 0.5 * speed * dt * entry + 1e-12;
     let mut particles = Particles::default();
     particles.push(0, [0.01, 0.01, 0.02], DIAMETER, DENSITY, false);
@@ -657,6 +715,8 @@ fn impact_at(law: ContactModel, pair: bool, speed: f64, entry: f64, dt: f64) -> 
             0.5 * DIAMETER - p.position[0][2]
         }
     };
+    let mut model = model;
+    model.wet_restitution = wet;
     let (model, duration) = collide(model, dt, overlap);
     let v = &model.particles.velocity;
     let rebound = if pair { v[0][2] - v[1][2] } else { v[0][2] };
@@ -686,7 +746,7 @@ fn the_default_dem_step_keeps_restitution_and_contact_time_within_one_percent() 
                 let (mut rebound_bias, mut time_bias) = (0.0, 0.0);
                 for entry in 0..entries {
                     let (rebound, duration) =
-                        impact_at(law, pair, speed, entry as f64 / entries as f64, dt);
+                        impact_at(law, None, pair, speed, entry as f64 / entries as f64, dt);
                     let rebound_error = rebound / restitution - 1.0;
                     let time_error = duration / contact_time - 1.0;
                     assert!(

@@ -207,6 +207,7 @@ fn contact_row(law: &dyn ContactLaw, inputs: ContactInputs) -> Vec<f64> {
         relative_velocity: [vx, 0.01 * vx, vz],
         effective_mass,
         effective_radius,
+        damping_scale: 1.0,
     };
     // The initial stretch lies in the tangent plane.
     let mut history = [stretch * tilt.cos(), 0.0, -stretch * tilt.sin()];

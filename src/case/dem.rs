@@ -11,7 +11,8 @@ use super::{CaseError, Checks};
 use crate::particles::bed::{self, Random, SizeDistribution};
 use crate::particles::checks;
 use crate::particles::contact::{
-    ContactLaw, ContactModel, HertzMindlin, LinearRolling, LinearSpringDashpot,
+    ContactLaw, ContactModel, HertzMindlin, LinearRolling, LinearSpringDashpot, WetCollisions,
+    WetRestitution,
 };
 use crate::particles::{DemModel, ParticleBox, Particles, Wall};
 
@@ -311,6 +312,13 @@ fn check_contact(contact: &ContactSpec, checks: &mut Checks) {
         )),
         (None, false) => {}
     }
+    if contact.wet_collisions == WetCollisions::Legendre && contact.restitution >= 1.0 {
+        checks.fail(format!(
+            "contact.wet_collisions = \"legendre\" scales the dashpot of a restitution below 1; \
+             contact.restitution = {} has none: give the dry restitution of the grains, in (0, 1)",
+            contact.restitution
+        ));
+    }
     if contact.law == ContactLawName::HertzMindlin {
         match (contact.young_modulus, contact.poisson_ratio) {
             (Some(e), Some(nu)) => {
@@ -409,6 +417,14 @@ pub fn contact_models(case: &Case) -> (ContactModel, ContactModel) {
         law(contact.friction),
         law(contact.wall_friction.unwrap_or(contact.friction)),
     )
+}
+
+/// The wet restitution of a case with `contact.wet_collisions = "legendre"`: the contacts'
+/// dry restitution in the fluid's viscosity.
+pub fn wet_restitution(case: &Case) -> Option<WetRestitution> {
+    let contact = case.contact.clone().unwrap_or_else(default_contact);
+    (contact.wet_collisions == WetCollisions::Legendre)
+        .then(|| WetRestitution::new(contact.restitution, case.fluid.viscosity))
 }
 
 /// Contact time of two median grains at the case's impact speed (s).
@@ -540,6 +556,7 @@ pub fn dem_model(case: &Case, directory: &Path) -> Result<Option<DemModel>, Case
     let (law, wall_law) = contact_models(case);
     let mut model = DemModel::new(particles, domain, law, spec.skin * diameter);
     model.wall_law = wall_law;
+    model.wet_restitution = wet_restitution(case);
     model.gravity = crate::forcing::tilted_gravity(case.forcing.slope);
     Ok(Some(model))
 }

@@ -803,6 +803,13 @@ pub const KEYS: &[Key] = &[
         meaning: "linear_rolling: coefficient of rolling friction mu_r; required there.",
     },
     Key {
+        path: "contact.wet_collisions",
+        unit: "",
+        default: KeyDefault::Code,
+        interval: None,
+        meaning: "How collisions in the fluid rebound: \"dry\" (default), at `restitution` whatever the impact; \"legendre\", at restitution exp(-35/St) with the Stokes number St = m* v_n / (6 pi mu R*^2) of the first touch, mu = `fluid.viscosity` (Legendre et al. 2006; docs/theory.md §2, \"Wet collisions\"); needs `restitution` below 1.",
+    },
+    Key {
         path: "settle.damping",
         unit: "1/s",
         default: KeyDefault::Number(100.0),

@@ -10,6 +10,7 @@ use crate::coupling::drag::DragModel;
 use crate::coupling::{CouplingMode, SeenFluid};
 use crate::fluid::pressure::SolverChoice;
 use crate::fluid::turbulence::Turbulence;
+use crate::particles::contact::WetCollisions;
 
 /// A whole case file.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -591,6 +592,9 @@ pub struct ContactSpec {
     /// `contact.rolling_friction` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rolling_friction: Option<f64>,
+    /// `contact.wet_collisions` (unit, default, range and meaning: `case::keys::KEYS`).
+    #[serde(default)]
+    pub wet_collisions: WetCollisions,
 }
 
 fn linear_law() -> ContactLawName {

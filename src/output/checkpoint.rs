@@ -29,7 +29,7 @@ use super::write_atomic;
 
 /// Version of the checkpoint layout written by this program: 2 since the neighbour list no
 /// longer stores its cross-chunk loads (they are derived from the list).
-pub const FORMAT_VERSION: u32 = 7;
+pub const FORMAT_VERSION: u32 = 8;
 
 const MAGIC: &[u8; 16] = b"SHEETFLOW-CKPT\0\0";
 const HEADER_LEN: usize = 36;

@@ -28,14 +28,18 @@ use std::collections::{HashMap, HashSet};
 use std::ops::Range;
 use std::time::Instant;
 
+use crate::particles::contact::ContactHistory;
 use crate::particles::migration::{GrainState, pair_key};
 use crate::particles::{ContactStatistics, DemModel, morton_key};
 
 use super::Decomposition;
 use crate::communicator::Communicator;
 
-/// Tangential histories keyed by [`pair_key`] (m).
-type Histories = HashMap<(u64, u64), [f64; 3]>;
+/// Contact histories keyed by [`pair_key`].
+type Histories = HashMap<(u64, u64), ContactHistory>;
+
+/// Values of one pair's history in a message: the two ids, then the history.
+const PAIR_VALUES: usize = 2 + ContactHistory::VALUES;
 
 /// Values per ghost refreshed every step: position, velocity, spin.
 const GHOST_VALUES: usize = 9;
@@ -209,14 +213,14 @@ impl Slabs {
         for (&(a, b), history) in &local {
             if owned.contains(&a) || owned.contains(&b) {
                 mine.extend_from_slice(&[f64::from_bits(a), f64::from_bits(b)]);
-                mine.extend_from_slice(history);
+                mine.extend_from_slice(&history.values());
             }
         }
         let mut histories = HashMap::new();
         for values in comm.all_gather(&mine) {
-            for pair in values.chunks_exact(5) {
+            for pair in values.chunks_exact(PAIR_VALUES) {
                 let key = pair_key(pair[0].to_bits(), pair[1].to_bits());
-                histories.insert(key, [pair[2], pair[3], pair[4]]);
+                histories.insert(key, ContactHistory::from_values(&pair[2..]));
             }
         }
         let mut whole = model.clone();
@@ -344,7 +348,7 @@ impl Slabs {
             for peer in peers {
                 pair_counts[peer] += 1;
                 pair_values[peer].extend_from_slice(&[f64::from_bits(a), f64::from_bits(b)]);
-                pair_values[peer].extend_from_slice(history);
+                pair_values[peer].extend_from_slice(&history.values());
             }
         }
         for ((message, count), values) in messages.iter_mut().zip(pair_counts).zip(pair_values) {
@@ -494,8 +498,8 @@ fn decode_all(values: &[f64], coupled: bool) -> Vec<GrainState> {
         .collect()
 }
 
-/// Tangential histories keyed by [`pair_key`] (m).
-type PairHistories = Vec<((u64, u64), [f64; 3])>;
+/// Contact histories keyed by [`pair_key`].
+type PairHistories = Vec<((u64, u64), ContactHistory)>;
 
 /// A migration message: its grains, then the histories of their pairs.
 fn decode_migration(message: &[f64], coupled: bool) -> (Vec<GrainState>, PairHistories) {
@@ -505,11 +509,11 @@ fn decode_migration(message: &[f64], coupled: bool) -> (Vec<GrainState>, PairHis
     let grains = decode_all(&message[1..grains_end], coupled);
     let pairs = message[grains_end] as usize;
     let histories = message[grains_end + 1..]
-        .chunks_exact(5)
+        .chunks_exact(PAIR_VALUES)
         .take(pairs)
         .map(|pair| {
             let key = pair_key(pair[0].to_bits(), pair[1].to_bits());
-            (key, [pair[2], pair[3], pair[4]])
+            (key, ContactHistory::from_values(&pair[2..]))
         })
         .collect();
     (grains, histories)

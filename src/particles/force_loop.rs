@@ -3,7 +3,9 @@
 //! chunk in batches ([`super::pairs`]), the walls, and the kick, drift and prediction of the
 //! next step with the record for the rebuild test ([`super::skin`]).
 
-use super::contact::{ContactForce, ContactLaw, add, cross, dot, scale, sub};
+use super::contact::{
+    ContactForce, ContactHistory, ContactLaw, WetRestitution, add, cross, dot, scale, sub,
+};
 use super::neighbours::{NeighbourChunk, PairLoad};
 use super::pairs::PairBatch;
 use super::sieve::{Sieve, SiftCursor};
@@ -108,6 +110,7 @@ pub(super) struct ForceLoop<'a, L, W> {
     pub(super) settling_damping: f64,
     pub(super) fluid: Option<FluidInputs<'a>>,
     pub(super) lubrication: Option<&'a Lubrication>,
+    pub(super) wet: Option<&'a WetRestitution>,
     pub(super) law: &'a L,
     pub(super) wall_law: &'a W,
     pub(super) dt: f64,
@@ -137,7 +140,7 @@ pub(super) struct ExchangeOutputs<'a> {
 pub(super) struct ChunkOutputs<'a> {
     pub(super) force: &'a mut [[f64; 3]],
     pub(super) torque: &'a mut [[f64; 3]],
-    pub(super) wall_history: &'a mut [[[f64; 3]; 2]],
+    pub(super) wall_history: &'a mut [[ContactHistory; 2]],
     pub(super) exchange: Option<ExchangeOutputs<'a>>,
 }
 
@@ -275,7 +278,7 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
     fn add_batch(
         &self,
         batch: &mut PairBatch,
-        (history, offered): (&mut [[f64; 3]], std::ops::Range<usize>),
+        (history, offered): (&mut [ContactHistory], std::ops::Range<usize>),
         partner_loads: &mut [PairLoad],
         out: &mut ChunkOutputs,
         sum: &mut ChunkSum,
@@ -283,11 +286,11 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
         let first = sum.first;
         batch.gather(self.particles, first, history, self.law.resists_rolling());
         let end = offered.end;
-        history[offered].fill([0.0; 3]);
+        history[offered].fill(ContactHistory::NONE);
         if batch.len == 0 {
             return end;
         }
-        batch.evaluate(self.law, self.dt);
+        batch.evaluate(self.law, self.wet, self.dt);
         let count = out.force.len();
         let (mut owner, mut owner_force, mut owner_torque) =
             (sum.owner, sum.owner_force, sum.owner_torque);
@@ -378,14 +381,14 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
 
     /// Whether grain i may touch a wall, or still has a wall history to clear.
     #[inline(always)]
-    fn near_a_wall(&self, i: usize, history: &[[f64; 3]; 2]) -> bool {
+    fn near_a_wall(&self, i: usize, history: &[ContactHistory; 2]) -> bool {
         let (z, radius) = (self.particles.position[i][2], self.particles.radius[i]);
         let touches = |wall: Option<Wall>, above: bool| {
             wall.is_some_and(|wall| wall_gap(z, &wall, above) < radius)
         };
         touches(self.domain.bottom, false)
             || touches(self.domain.top, true)
-            || *history != [[0.0; 3]; 2]
+            || *history != [ContactHistory::NONE; 2]
     }
 
     /// The contacts of a mobile grain with the bottom and top walls.
@@ -393,7 +396,7 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
     fn walls(
         &self,
         owner: &Grain,
-        history: &mut [[f64; 3]; 2],
+        history: &mut [ContactHistory; 2],
         force: &mut [f64; 3],
         torque: &mut [f64; 3],
         statistics: &mut ContactStatistics,
@@ -401,14 +404,17 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
         let walls = [self.domain.bottom, self.domain.top];
         for (side, (wall, history)) in walls.iter().zip(history).enumerate() {
             let Some(wall) = wall else { continue };
-            let Some(contact) = wall_contact(owner, wall, side == 1) else {
-                if *history != [0.0; 3] {
-                    *history = [0.0; 3];
+            let Some(mut contact) = wall_contact(owner, wall, side == 1) else {
+                if *history != ContactHistory::NONE {
+                    *history = ContactHistory::NONE;
                 }
                 continue;
             };
+            let normal_speed = dot(contact.relative_velocity, contact.normal);
+            contact.damping_scale = history.damping_scale_at(self.wet, &contact, normal_speed);
+            history.damping_scale = contact.damping_scale;
             let ContactForce { total, tangential } =
-                self.wall_law.force(&contact, history, self.dt);
+                self.wall_law.force(&contact, &mut history.stretch, self.dt);
             *force = add(*force, total);
             *torque = add(
                 *torque,

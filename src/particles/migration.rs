@@ -9,6 +9,7 @@
 use std::collections::HashMap;
 
 use super::Following;
+use super::contact::ContactHistory;
 use super::{DemModel, FluidLoad, Particles};
 
 /// The state of one grain: the particle's arrays, the model's per-grain arrays and, when
@@ -25,8 +26,8 @@ pub struct GrainState {
     pub mass: f64,
     pub inertia: f64,
     pub fixed: bool,
-    /// Tangential histories with the [bottom, top] walls (m).
-    pub wall_history: [[f64; 3]; 2],
+    /// Contact histories with the [bottom, top] walls.
+    pub wall_history: [ContactHistory; 2],
     /// Force and torque of the previous evaluation, for the final kick (N, N m).
     pub previous_force: [f64; 3],
     pub previous_torque: [f64; 3],
@@ -51,7 +52,7 @@ pub struct GrainLoad {
 }
 
 /// Values in an encoded [`GrainState`] without a load, and those a load adds.
-const GRAIN_VALUES: usize = 1 + 5 * 3 + 4 + 2 * 3 + 2 * 3;
+const GRAIN_VALUES: usize = 1 + 5 * 3 + 4 + 2 * ContactHistory::VALUES + 2 * 3;
 const LOAD_VALUES: usize = 7 * 3 + 5;
 
 impl GrainState {
@@ -78,12 +79,10 @@ impl GrainState {
             self.inertia,
             f64::from(u8::from(self.fixed)),
         ]);
-        for vector in [
-            self.wall_history[0],
-            self.wall_history[1],
-            self.previous_force,
-            self.previous_torque,
-        ] {
+        for history in &self.wall_history {
+            out.extend_from_slice(&history.values());
+        }
+        for vector in [self.previous_force, self.previous_torque] {
             out.extend_from_slice(&vector);
         }
         if let Some(load) = &self.load {
@@ -141,9 +140,12 @@ impl GrainState {
             mass: values[17],
             inertia: values[18],
             fixed: values[19] != 0.0,
-            wall_history: [vector(20), vector(23)],
-            previous_force: vector(26),
-            previous_torque: vector(29),
+            wall_history: [
+                ContactHistory::from_values(&values[20..]),
+                ContactHistory::from_values(&values[24..]),
+            ],
+            previous_force: vector(28),
+            previous_torque: vector(31),
             load,
         }
     }
@@ -190,7 +192,7 @@ impl DemModel {
     pub fn replace_grains(
         &mut self,
         grains: &[GrainState],
-        histories: &HashMap<(u64, u64), [f64; 3]>,
+        histories: &HashMap<(u64, u64), ContactHistory>,
     ) {
         self.set_grains(grains);
         self.build_list();
@@ -244,8 +246,8 @@ impl DemModel {
         self.slab_centres.clear();
     }
 
-    /// The nonzero tangential histories of the listed pairs, keyed by [`pair_key`].
-    pub fn histories_by_id(&self) -> HashMap<(u64, u64), [f64; 3]> {
+    /// The nonzero contact histories of the listed pairs, keyed by [`pair_key`].
+    pub fn histories_by_id(&self) -> HashMap<(u64, u64), ContactHistory> {
         self.neighbours.histories_by_id(&self.particles)
     }
 }
@@ -277,7 +279,16 @@ mod tests {
             mass: 2e-8,
             inertia: 3e-17,
             fixed: true,
-            wall_history: [vector(), vector()],
+            wall_history: [
+                ContactHistory {
+                    stretch: vector(),
+                    damping_scale: 0.375,
+                },
+                ContactHistory {
+                    stretch: vector(),
+                    damping_scale: 2.5,
+                },
+            ],
             previous_force: vector(),
             previous_torque: vector(),
             load: load.then(|| GrainLoad {

@@ -33,7 +33,10 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use contact::{ContactGeometry, ContactLaw, ContactModel, add, cross, dot, scale, sub};
+use contact::{
+    ContactGeometry, ContactHistory, ContactLaw, ContactModel, WetRestitution, add, cross, dot,
+    scale, sub,
+};
 use force_loop::{
     ChunkOutputs, Ending, ExchangeOutputs, FluidInputs, ForceLoop, StepStart, chunk_impulses,
 };
@@ -425,10 +428,13 @@ pub struct DemModel {
     pub fluid: Option<FluidLoad>,
     /// Normal lubrication between close grains, when switched on.
     pub lubrication: Option<Lubrication>,
+    /// Wet collisions: each contact's normal dashpot is fixed at first touch by the restitution
+    /// of its Stokes number (`contact::wet`), when switched on.
+    pub wet_restitution: Option<WetRestitution>,
     /// 1 / (m + added mass) of mobile grains, 0 for fixed ones (1/kg).
     inverse_mass: Vec<f64>,
-    /// Wall tangential histories, per particle: [bottom, top].
-    wall_history: Vec<[[f64; 3]; 2]>,
+    /// Wall contact histories, per particle: [bottom, top].
+    wall_history: Vec<[ContactHistory; 2]>,
     /// Forces and torques of the previous evaluation, for the corrector.
     previous_force: Vec<[f64; 3]>,
     previous_torque: Vec<[f64; 3]>,
@@ -473,8 +479,9 @@ impl DemModel {
             statistics: ContactStatistics::default(),
             fluid: None,
             lubrication: None,
+            wet_restitution: None,
             inverse_mass: Vec::new(),
-            wall_history: vec![[[0.0; 3]; 2]; count],
+            wall_history: vec![[ContactHistory::NONE; 2]; count],
             previous_force: vec![[0.0; 3]; count],
             previous_torque: vec![[0.0; 3]; count],
             forces_current: false,
@@ -836,6 +843,7 @@ impl DemModel {
             settling_damping: self.settling_damping,
             fluid,
             lubrication: self.lubrication.as_ref(),
+            wet: self.wet_restitution.as_ref(),
             law,
             wall_law,
             dt,
@@ -1160,6 +1168,7 @@ fn pair_contact(
         relative_velocity,
         effective_mass,
         effective_radius: a.radius * rj / (a.radius + rj),
+        damping_scale: 1.0,
     })
 }
 
@@ -1186,6 +1195,7 @@ fn wall_contact(a: &Grain, wall: &Wall, above: bool) -> Option<ContactGeometry> 
         relative_velocity,
         effective_mass: a.mass,
         effective_radius: radius,
+        damping_scale: 1.0,
     })
 }
 

@@ -19,6 +19,7 @@ use std::collections::HashMap;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::contact::ContactHistory;
 use super::{ParticleBox, Particles};
 
 /// Particles per chunk of the list.
@@ -31,8 +32,9 @@ pub struct NeighbourChunk {
     pub offsets: Vec<usize>,
     /// Neighbour particle indices, sorted by particle id for each particle.
     pub neighbours: Vec<u32>,
-    /// Tangential stretch delta_t (m) of each pair, as seen from its owner.
-    pub history: Vec<[f64; 3]>,
+    /// The contact history of each pair (its tangential stretch delta_t as seen from its
+    /// owner, and its dashpot's factor).
+    pub history: Vec<ContactHistory>,
     /// The load of each listed pair whose partner lives in another chunk, in list order (zero
     /// when the pair does not touch): written by the force loop, added to the partners after it.
     #[serde(skip)]
@@ -364,9 +366,9 @@ impl NeighbourList {
     }
 
     /// Total number of listed pairs.
-    /// The nonzero tangential histories of the listed pairs, keyed by the ids of the two grains,
+    /// The nonzero contact histories of the listed pairs, keyed by the ids of the two grains,
     /// smaller first (the pair's owner, whose frame the history is in).
-    pub fn histories_by_id(&self, particles: &Particles) -> HashMap<(u64, u64), [f64; 3]> {
+    pub fn histories_by_id(&self, particles: &Particles) -> HashMap<(u64, u64), ContactHistory> {
         let mut histories = HashMap::new();
         for (index, chunk) in self.chunks.iter().enumerate() {
             for local in 0..chunk.offsets.len().saturating_sub(1) {
@@ -376,7 +378,7 @@ impl NeighbourList {
                     .iter()
                     .zip(&chunk.history[pairs])
                 {
-                    if *history != [0.0; 3] {
+                    if *history != ContactHistory::NONE {
                         histories.insert((owner, particles.id[partner as usize]), *history);
                     }
                 }
@@ -390,7 +392,7 @@ impl NeighbourList {
     pub fn set_histories(
         &mut self,
         particles: &Particles,
-        histories: &HashMap<(u64, u64), [f64; 3]>,
+        histories: &HashMap<(u64, u64), ContactHistory>,
     ) {
         for (index, chunk) in self.chunks.iter_mut().enumerate() {
             for local in 0..chunk.offsets.len().saturating_sub(1) {
@@ -417,7 +419,7 @@ impl NeighbourList {
             .map(|chunk| {
                 chunk.offsets.capacity() * 8
                     + chunk.neighbours.capacity() * 4
-                    + chunk.history.capacity() * 24
+                    + chunk.history.capacity() * std::mem::size_of::<ContactHistory>()
                     + chunk.partner_loads.capacity() * 48
             })
             .sum::<usize>()
@@ -481,11 +483,11 @@ fn collect_neighbours(
 fn carry_history(
     particles: &Particles,
     found: &[u32],
-    old: Option<(&[u32], &[[f64; 3]])>,
-    history: &mut Vec<[f64; 3]>,
+    old: Option<(&[u32], &[ContactHistory])>,
+    history: &mut Vec<ContactHistory>,
 ) {
     let Some((old_neighbours, old_history)) = old else {
-        history.extend(std::iter::repeat_n([0.0; 3], found.len()));
+        history.extend(std::iter::repeat_n(ContactHistory::NONE, found.len()));
         return;
     };
     let mut k = 0;
@@ -497,7 +499,7 @@ fn carry_history(
         if k < old_neighbours.len() && old_neighbours[k] == j {
             history.push(old_history[k]);
         } else {
-            history.push([0.0; 3]);
+            history.push(ContactHistory::NONE);
         }
     }
 }

@@ -16,8 +16,8 @@
 
 use super::Particles;
 use super::contact::{
-    ContactForce, ContactGeometry, ContactLaw, add, cross, dot, rotate_by_series,
-    rotate_into_plane, scale, select, sub,
+    ContactForce, ContactGeometry, ContactHistory, ContactLaw, WetRestitution, add, cross, dot,
+    rotate_by_series, rotate_into_plane, scale, select, sub,
 };
 
 /// Pairs per batch: enough lanes for the widest vectors several times over, few enough that a
@@ -51,6 +51,9 @@ pub struct PairBatch {
     partner_fixed: [bool; BATCH],
     /// Tangential stretch (m): read before, the updated one after (zero if not touching).
     history: [[f64; BATCH]; 3],
+    /// The factor on the normal dashpot ([`ContactHistory::damping_scale`]): read before, the
+    /// contact's after (zero if not touching).
+    damping_scale: [f64; BATCH],
     /// The geometry: unit normal, overlap (m), contact-point velocity (m/s), effective mass
     /// (kg), and whether the series turned the history.
     normal: [[f64; BATCH]; 3],
@@ -87,6 +90,7 @@ impl PairBatch {
             owner_fixed: [false; BATCH],
             partner_fixed: [false; BATCH],
             history: [[0.0; BATCH]; 3],
+            damping_scale: [0.0; BATCH],
             normal: [[0.0; BATCH]; 3],
             overlap: [0.0; BATCH],
             relative_velocity: [[0.0; BATCH]; 3],
@@ -101,14 +105,14 @@ impl PairBatch {
     }
 
     /// The rest of the kept lanes' inputs: both grains' velocities, spins, radii, masses and
-    /// fixed flags (the chunk's grains begin at `first`), the pairs' tangential stretches
-    /// from the chunk's `history`, and with `rolling` the difference of the spins.
+    /// fixed flags (the chunk's grains begin at `first`), the pairs' contact histories from
+    /// the chunk's `history`, and with `rolling` the difference of the spins.
     #[inline(always)]
     pub fn gather(
         &mut self,
         particles: &Particles,
         first: usize,
-        history: &[[f64; 3]],
+        history: &[ContactHistory],
         rolling: bool,
     ) {
         for lane in 0..self.len {
@@ -132,7 +136,12 @@ impl PairBatch {
                 );
                 set_lane(&mut self.spin_difference, lane, spin_difference);
             }
-            set_lane(&mut self.history, lane, history[self.pair[lane] as usize]);
+            let ContactHistory {
+                stretch,
+                damping_scale,
+            } = history[self.pair[lane] as usize];
+            set_lane(&mut self.history, lane, stretch);
+            self.damping_scale[lane] = damping_scale;
             self.owner_radius[lane] = owner_radius;
             self.partner_radius[lane] = partner_radius;
             self.owner_mass[lane] = particles.mass[owner];
@@ -142,10 +151,13 @@ impl PairBatch {
         }
     }
 
-    /// The updated tangential stretch of lane k (m; zero when not touching).
+    /// The updated contact history of lane k (zero when not touching).
     #[inline(always)]
-    pub fn history_of(&self, lane: usize) -> [f64; 3] {
-        lane_of(&self.history, lane)
+    pub fn history_of(&self, lane: usize) -> ContactHistory {
+        ContactHistory {
+            stretch: lane_of(&self.history, lane),
+            damping_scale: self.damping_scale[lane],
+        }
     }
 
     pub fn is_full(&self) -> bool {
@@ -163,39 +175,40 @@ impl PairBatch {
     }
 
     /// Geometry and law of every lane, with the widest vector instructions this CPU has; the
-    /// lanes' tangential stretches (m) are updated in place (zero when not touching).
-    pub fn evaluate<L: ContactLaw>(&mut self, law: &L, dt: f64) {
+    /// lanes' histories are updated in place (zero when not touching). With `wet`, a contact's
+    /// first touch fixes its normal dashpot by the wet restitution.
+    pub fn evaluate<L: ContactLaw>(&mut self, law: &L, wet: Option<&WetRestitution>, dt: f64) {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") && !avx512_declined() {
                 // SAFETY: the CPU has AVX-512F.
-                return unsafe { self.evaluate_avx512(law, dt) };
+                return unsafe { self.evaluate_avx512(law, wet, dt) };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU has AVX2.
-                return unsafe { self.evaluate_avx2(law, dt) };
+                return unsafe { self.evaluate_avx2(law, wet, dt) };
             }
         }
-        self.evaluate_lanes(law, dt)
+        self.evaluate_lanes(law, wet, dt)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    fn evaluate_avx512<L: ContactLaw>(&mut self, law: &L, dt: f64) {
-        self.evaluate_lanes(law, dt)
+    fn evaluate_avx512<L: ContactLaw>(&mut self, law: &L, wet: Option<&WetRestitution>, dt: f64) {
+        self.evaluate_lanes(law, wet, dt)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn evaluate_avx2<L: ContactLaw>(&mut self, law: &L, dt: f64) {
-        self.evaluate_lanes(law, dt)
+    fn evaluate_avx2<L: ContactLaw>(&mut self, law: &L, wet: Option<&WetRestitution>, dt: f64) {
+        self.evaluate_lanes(law, wet, dt)
     }
 
     /// The lane loops proper, over every lane (stale lanes included: a fixed trip count): the
     /// geometry with the histories turned into the tangent planes by the series, the exact
     /// turn for the (rare) lanes where the series does not hold, then the law.
     #[inline(always)]
-    fn evaluate_lanes<L: ContactLaw>(&mut self, law: &L, dt: f64) {
+    fn evaluate_lanes<L: ContactLaw>(&mut self, law: &L, wet: Option<&WetRestitution>, dt: f64) {
         for lane in 0..BATCH {
             self.geometry(lane);
         }
@@ -207,7 +220,7 @@ impl PairBatch {
             }
         }
         for lane in 0..BATCH {
-            self.law(law, dt, lane);
+            self.law(law, wet, dt, lane);
         }
     }
 
@@ -250,22 +263,30 @@ impl PairBatch {
 
     /// The contact law of lane k, its loads, and its history (zero when not touching).
     #[inline(always)]
-    fn law<L: ContactLaw>(&mut self, law: &L, dt: f64, lane: usize) {
+    fn law<L: ContactLaw>(&mut self, law: &L, wet: Option<&WetRestitution>, dt: f64, lane: usize) {
         let (owner_radius, partner_radius) = (self.owner_radius[lane], self.partner_radius[lane]);
         let normal = lane_of(&self.normal, lane);
-        let contact = ContactGeometry {
+        let mut contact = ContactGeometry {
             normal,
             overlap: self.overlap[lane],
             relative_velocity: lane_of(&self.relative_velocity, lane),
             effective_mass: self.effective_mass[lane],
             effective_radius: owner_radius * partner_radius / (owner_radius + partner_radius),
+            damping_scale: 1.0,
         };
+        let stored = ContactHistory {
+            stretch: [0.0; 3],
+            damping_scale: self.damping_scale[lane],
+        };
+        contact.damping_scale =
+            stored.damping_scale_at(wet, &contact, dot(contact.relative_velocity, normal));
         let mut stretch = lane_of(&self.history, lane);
         let ContactForce { total, tangential } = law.force(&contact, &mut stretch, dt);
         // A pair that does not touch has no history and no load.
         let touching = self.touching[lane];
         let spin = select(touching, cross(normal, tangential), [0.0; 3]);
         set_lane(&mut self.history, lane, select(touching, stretch, [0.0; 3]));
+        self.damping_scale[lane] = if touching { contact.damping_scale } else { 0.0 };
         set_lane(&mut self.force, lane, select(touching, total, [0.0; 3]));
         let (mut owner_torque, mut partner_torque) =
             (scale(spin, owner_radius), scale(spin, partner_radius));
@@ -328,10 +349,11 @@ pub(super) mod tests {
     };
 
     /// Pairs (2k, 2k + 1) near contact, some across the periodic x boundary, some with a fixed
-    /// grain, with histories from none to far out of the tangent plane.
+    /// grain, with histories from none to far out of the tangent plane, some touching for the
+    /// first time (no dashpot factor yet).
     pub(in crate::particles) fn pairs_near_contact(
         count: usize,
-    ) -> (Particles, ParticleBox, Vec<[f64; 3]>) {
+    ) -> (Particles, ParticleBox, Vec<ContactHistory>) {
         let domain = ParticleBox {
             size: [2e-3, 2e-3, 2e-2],
             periodic: [true, true],
@@ -359,15 +381,22 @@ pub(super) mod tests {
                 particles.angular_velocity[grain] = [uniform(-99.0, 99.0), 0.0, uniform(-9.0, 9.0)];
             }
             let tilt = [0.0, 1e-6, 1e-3, 0.1, 1.0][k % 5];
-            histories.push([uniform(-1e-7, 1e-7), uniform(-1e-7, 1e-7), tilt * 1e-7]);
+            histories.push(ContactHistory {
+                stretch: [uniform(-1e-7, 1e-7), uniform(-1e-7, 1e-7), tilt * 1e-7],
+                damping_scale: [0.0, 1.0, 3.5][k % 3],
+            });
         }
         (particles, domain, histories)
     }
 
     /// The batch gives, bit for bit, what `pair_contact`, `rotate_into_plane` and the law give
     /// one pair at a time: same operations, whatever the vector width (the widest this CPU has,
-    /// or with `portable` the baseline one).
-    fn batch_matches_one_pair_at_a_time<L: ContactLaw>(law: &L, portable: bool) {
+    /// or with `portable` the baseline one), dry or `wet`.
+    fn batch_matches_one_pair_at_a_time<L: ContactLaw>(
+        law: &L,
+        wet: Option<&WetRestitution>,
+        portable: bool,
+    ) {
         let count = 2 * BATCH + 13;
         let (particles, domain, histories) = pairs_near_contact(count);
         let dt = 1e-6;
@@ -384,20 +413,23 @@ pub(super) mod tests {
             assert_eq!(batch.len, pairs.len());
             batch.gather(&particles, 0, &histories, law.resists_rolling());
             if portable {
-                batch.evaluate_lanes(law, dt);
+                batch.evaluate_lanes(law, wet, dt);
             } else {
-                batch.evaluate(law, dt);
+                batch.evaluate(law, wet, dt);
             }
-            let history: Vec<[f64; 3]> =
+            let history: Vec<ContactHistory> =
                 (0..batch.len).map(|lane| batch.history_of(lane)).collect();
             for (lane, k) in pairs.enumerate() {
                 let owner = Grain::of(&particles, 2 * k);
                 let (force, owner_torque, partner_torque) = batch.loads_of(lane);
                 cases += 1;
                 match pair_contact(&particles, &domain, &owner, 2 * k + 1) {
-                    Some(contact) => {
+                    Some(mut contact) => {
                         touching += 1;
-                        let mut stretch = rotate_into_plane(histories[k], contact.normal);
+                        let normal_speed = dot(contact.relative_velocity, contact.normal);
+                        contact.damping_scale =
+                            histories[k].damping_scale_at(wet, &contact, normal_speed);
+                        let mut stretch = rotate_into_plane(histories[k].stretch, contact.normal);
                         let expected = law.force(&contact, &mut stretch, dt);
                         let spin = cross(contact.normal, expected.tangential);
                         let partner_radius = particles.radius[2 * k + 1];
@@ -421,7 +453,12 @@ pub(super) mod tests {
                         assert_eq!(force, expected.total, "pair {k}");
                         assert_eq!(owner_torque, owner_expected, "pair {k}");
                         assert_eq!(partner_torque, partner_expected, "pair {k}");
-                        assert_eq!(history[lane], stretch, "pair {k}");
+                        assert_eq!(history[lane].stretch, stretch, "pair {k}");
+                        assert_eq!(
+                            history[lane].damping_scale, contact.damping_scale,
+                            "pair {k}"
+                        );
+                        assert!(contact.damping_scale > 0.0, "pair {k}");
                         let smaller = owner.radius.min(partner_radius);
                         let relative = contact.overlap / (2.0 * smaller);
                         assert_eq!(batch.relative_overlap[lane], relative, "pair {k}");
@@ -430,7 +467,7 @@ pub(super) mod tests {
                         assert!(!batch.touching[lane], "pair {k}");
                         assert_eq!((force, owner_torque), ([0.0; 3], [0.0; 3]), "pair {k}");
                         assert_eq!(partner_torque, [0.0; 3], "pair {k}");
-                        assert_eq!(history[lane], [0.0; 3], "pair {k}");
+                        assert_eq!(history[lane], ContactHistory::NONE, "pair {k}");
                     }
                 }
             }
@@ -452,8 +489,11 @@ pub(super) mod tests {
     #[test]
     fn a_batch_of_linear_contacts_matches_one_pair_at_a_time() {
         let law = LinearSpringDashpot::new(10.0, 20.0 / 7.0, 0.9, 0.9, 0.4);
-        batch_matches_one_pair_at_a_time(&law, false);
-        batch_matches_one_pair_at_a_time(&law, true);
+        batch_matches_one_pair_at_a_time(&law, None, false);
+        batch_matches_one_pair_at_a_time(&law, None, true);
+        let wet = WetRestitution::new(0.9, 1e-3);
+        batch_matches_one_pair_at_a_time(&law, Some(&wet), false);
+        batch_matches_one_pair_at_a_time(&law, Some(&wet), true);
     }
 
     #[test]
@@ -464,8 +504,8 @@ pub(super) mod tests {
             restitution: 0.9,
             friction: 0.4,
         };
-        batch_matches_one_pair_at_a_time(&law, false);
-        batch_matches_one_pair_at_a_time(&law, true);
+        batch_matches_one_pair_at_a_time(&law, None, false);
+        batch_matches_one_pair_at_a_time(&law, None, true);
     }
 
     #[test]
@@ -474,7 +514,7 @@ pub(super) mod tests {
             linear: LinearSpringDashpot::new(10.0, 20.0 / 7.0, 0.9, 0.9, 0.4),
             rolling_friction: 0.1,
         };
-        batch_matches_one_pair_at_a_time(&law, false);
-        batch_matches_one_pair_at_a_time(&law, true);
+        batch_matches_one_pair_at_a_time(&law, None, false);
+        batch_matches_one_pair_at_a_time(&law, None, true);
     }
 }

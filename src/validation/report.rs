@@ -123,14 +123,21 @@ pub fn machine() -> String {
     format!("{model} ({cores} cores{vector})")
 }
 
-/// The closure and the fluid a grain sees of a run's case, as its keys name them.
+/// The closure, the fluid a grain sees and the collisions of a run's case, as its keys name
+/// them.
 fn model_choices(case: &crate::case::Case) -> String {
     let name = |value: serde_json::Value| value.as_str().unwrap_or("?").to_string();
     let closure = name(serde_json::to_value(case.fluid.turbulence).unwrap_or_default());
     let seen = case.coupling.as_ref().map_or("-".to_string(), |coupling| {
         name(serde_json::to_value(coupling.seen_fluid).unwrap_or_default())
     });
-    format!("fluid.turbulence = {closure}, coupling.seen_fluid = {seen}")
+    let collisions = case.contact.as_ref().map_or("-".to_string(), |contact| {
+        name(serde_json::to_value(contact.wet_collisions).unwrap_or_default())
+    });
+    format!(
+        "fluid.turbulence = {closure}, coupling.seen_fluid = {seen}, contact.wet_collisions = \
+         {collisions}"
+    )
 }
 
 /// The program (version and commit) and threads of the run's invocations, from its

@@ -41,7 +41,7 @@ impl ContactLaw for HertzMindlin {
         let tangential_stiffness = 8.0 * self.effective_shear() * contact_radius;
         let beta = damping_ratio(self.restitution);
         let factor = 2.0 * (5.0_f64 / 6.0).sqrt() * beta;
-        let normal_damping = factor * (normal_stiffness * m).sqrt();
+        let normal_damping = factor * (normal_stiffness * m).sqrt() * contact.damping_scale;
         let tangential_damping = factor * (tangential_stiffness * m).sqrt();
         let normal_speed = dot(v, n);
         let normal_force =

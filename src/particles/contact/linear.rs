@@ -6,7 +6,7 @@ use super::{ContactForce, ContactGeometry, ContactLaw, contact_force, damping_ra
 
 /// Linear spring-dashpot with a Coulomb slider (Hoomans 1999, Van der Hoef 2006):
 /// `F_n = -k_n delta_n n - eta_n v_n`, `F_t = -k_t delta_t - eta_t v_t` capped at `mu |F_n|`,
-/// `eta_n = 2 sqrt(m_eff k_n) beta(e)`, `eta_t = 2 sqrt(2/7 m_eff k_t) beta(e_t)`,
+/// `eta_n = 2 sqrt(m_eff k_n) beta(e) s` (s the contact's dashpot factor, 1 when dry), `eta_t = 2 sqrt(2/7 m_eff k_t) beta(e_t)`,
 /// contact time `t_c = pi / sqrt(k_n/m_eff - (eta_n / 2 m_eff)^2)`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LinearSpringDashpot {
@@ -47,7 +47,7 @@ impl ContactLaw for LinearSpringDashpot {
         let n = contact.normal;
         let v = contact.relative_velocity;
         let root_mass = contact.effective_mass.sqrt();
-        let normal_damping = self.normal_damping * root_mass;
+        let normal_damping = self.normal_damping * root_mass * contact.damping_scale;
         let tangential_damping = self.tangential_damping * root_mass;
         let normal_speed = dot(v, n);
         // Signed magnitude along -n (positive = repulsive).

@@ -15,10 +15,70 @@ use serde::{Deserialize, Serialize};
 mod hertz_mindlin;
 mod linear;
 mod linear_rolling;
+pub mod wet;
 
 pub use hertz_mindlin::HertzMindlin;
 pub use linear::LinearSpringDashpot;
 pub use linear_rolling::LinearRolling;
+pub use wet::{WetCollisions, WetRestitution};
+
+/// What a contact carries from one step to the next; all zero while the two do not touch.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ContactHistory {
+    /// The tangential spring's stretch delta_t (m), in the current tangent plane.
+    pub stretch: [f64; 3],
+    /// The factor on the law's normal dashpot, fixed at first touch: 1 for a dry contact,
+    /// [`WetRestitution::damping_scale`] for a wet one; 0 before the first touch.
+    pub damping_scale: f64,
+}
+
+impl ContactHistory {
+    /// No contact.
+    pub const NONE: ContactHistory = ContactHistory {
+        stretch: [0.0; 3],
+        damping_scale: 0.0,
+    };
+    /// The number of values of [`ContactHistory::values`].
+    pub const VALUES: usize = 4;
+
+    /// The history as plain values (the stretch, then the dashpot's factor), for messages.
+    pub fn values(&self) -> [f64; 4] {
+        let [x, y, z] = self.stretch;
+        [x, y, z, self.damping_scale]
+    }
+
+    /// The history of [`ContactHistory::values`] (the first four of `values`).
+    pub fn from_values(values: &[f64]) -> ContactHistory {
+        ContactHistory {
+            stretch: [values[0], values[1], values[2]],
+            damping_scale: values[3],
+        }
+    }
+
+    /// The dashpot's factor of a contact in its step: the stored one, or at first touch the
+    /// wet law's for the approach speed `normal_speed` (m/s) of `contact` (1 when dry).
+    #[inline(always)]
+    pub fn damping_scale_at(
+        &self,
+        wet: Option<&WetRestitution>,
+        contact: &ContactGeometry,
+        normal_speed: f64,
+    ) -> f64 {
+        let fresh = match wet {
+            Some(wet) => wet.damping_scale(
+                contact.effective_mass,
+                contact.effective_radius,
+                normal_speed,
+            ),
+            None => 1.0,
+        };
+        if self.damping_scale > 0.0 {
+            self.damping_scale
+        } else {
+            fresh
+        }
+    }
+}
 
 /// What a contact law sees of one contact.
 #[derive(Clone, Copy, Debug)]
@@ -33,6 +93,9 @@ pub struct ContactGeometry {
     pub effective_mass: f64,
     /// Effective radius R_a R_b / (R_a + R_b) (m); R_a against a wall.
     pub effective_radius: f64,
+    /// The factor on the law's normal dashpot (-): 1 for a dry contact, the contact's
+    /// [`ContactHistory::damping_scale`] for a wet one.
+    pub damping_scale: f64,
 }
 
 /// Force of one contact on particle a.
@@ -270,6 +333,7 @@ mod tests {
             relative_velocity: [0.01, 0.0, 0.02],
             effective_mass: 5.55e-9,
             effective_radius: 5e-5,
+            damping_scale: 1.0,
         };
         let mut history = [0.0; 3];
         let force = linear().force(&contact, &mut history, 1e-6);
@@ -291,6 +355,7 @@ mod tests {
             relative_velocity: [0.0; 3],
             effective_mass: 5.55e-9,
             effective_radius: 5e-5,
+            damping_scale: 1.0,
         };
         let mut history = [1e-5, 0.0, 0.0];
         let force = linear().force(&contact, &mut history, 1e-6);
@@ -340,6 +405,7 @@ mod tests {
             relative_velocity: [0.0; 3],
             effective_mass: 5.55e-9,
             effective_radius: 5e-5,
+            damping_scale: 1.0,
         };
         let mut history = rotate_into_plane([1e-9, 0.0, 0.0], contact.normal);
         linear().force(&contact, &mut history, 1e-6);
