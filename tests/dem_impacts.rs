@@ -194,11 +194,12 @@ fn normal_impacts_recover_restitution_and_contact_time() {
 /// twice that for the pair (m* = m / 2, R* = R / 2).
 /// - At 1000 steps per contact the rebound follows the law to 1e-3 of e_dry (the entry error
 ///   falls with the step: 1.5e-3 at 200 steps).
-/// - At the program's default step (`time.dem_fraction` of the dry pair's contact time), over
-///   32 entry times within a step, the mean error stays within 0.02 of e_dry and each single
-///   impact within 0.04: the heavily damped impacts' entry error that docs/theory.md §2
-///   reports for a dry e = 0.3 (0.025 in e). Measured at t_c/10 (2026-12-24): means from
-///   -0.012 to +0.017 e_dry, single impacts within 0.036 e_dry.
+/// - At the program's default step (`time.dem_fraction` of the dry pair's contact time), whose
+///   floor is 0.195 (`contact::wet::smallest_restitution`), over 32 entry times within a step,
+///   the mean error stays within 0.02 of e_dry and each single impact within 0.05: the heavily
+///   damped impacts' entry error that docs/theory.md §2 reports for a dry e = 0.3 (0.025 in
+///   e). Measured at t_c/10 (2026-12-24): means from -0.012 to +0.017 e_dry, single impacts
+///   within 0.036 e_dry, and within 0.046 e_dry at the floor.
 #[test]
 fn wet_impacts_rebound_at_the_restitution_of_their_stokes_number() {
     let dry = 0.9;
@@ -209,7 +210,10 @@ fn wet_impacts_rebound_at_the_restitution_of_their_stokes_number() {
     let wall_stokes = |viscosity: f64| DENSITY * speed * DIAMETER / (9.0 * viscosity);
     for target in [5.0, 20.0, 50.0, 200.0, 1000.0] {
         let viscosity = DENSITY * speed * DIAMETER / (9.0 * target);
-        let wet = WetRestitution::new(dry, viscosity);
+        // The fine step takes the law down to its own floor, the default step down to the
+        // floor of its stability (0.195 at t_c/10).
+        let wet = WetRestitution::new(dry, viscosity, 0.001);
+        let wet_at_default = WetRestitution::new(dry, viscosity, fraction);
         for pair in [false, true] {
             let stokes = wall_stokes(viscosity) * if pair { 2.0 } else { 1.0 };
             let expected = wet.restitution(stokes);
@@ -222,8 +226,15 @@ fn wet_impacts_rebound_at_the_restitution_of_their_stokes_number() {
             let (mut mean, mut largest) = (0.0_f64, 0.0_f64);
             for entry in 0..entries {
                 let at = entry as f64 / entries as f64;
-                let (rebound, _) = impact_at(law, Some(wet), pair, speed, at, fraction * pair_time);
-                let error = (rebound - expected) / dry;
+                let (rebound, _) = impact_at(
+                    law,
+                    Some(wet_at_default),
+                    pair,
+                    speed,
+                    at,
+                    fraction * pair_time,
+                );
+                let error = (rebound - wet_at_default.restitution(stokes)) / dry;
                 mean += error / entries as f64;
                 largest = largest.max(error.abs());
             }
@@ -232,7 +243,7 @@ fn wet_impacts_rebound_at_the_restitution_of_their_stokes_number() {
                  default step error {mean:+.4} e_dry on average, {largest:.4} at most"
             );
             assert!(
-                mean.abs() < 0.02 && largest < 0.04,
+                mean.abs() < 0.02 && largest < 0.05,
                 "St {stokes}, pair {pair}: mean error {mean:+.4}, largest {largest:.4} (e_dry)"
             );
         }

@@ -420,11 +420,13 @@ pub fn contact_models(case: &Case) -> (ContactModel, ContactModel) {
 }
 
 /// The wet restitution of a case with `contact.wet_collisions = "legendre"`: the contacts'
-/// dry restitution in the fluid's viscosity.
+/// dry restitution in the fluid's viscosity, its floor set by the case's DEM step.
 pub fn wet_restitution(case: &Case) -> Option<WetRestitution> {
     let contact = case.contact.clone().unwrap_or_else(default_contact);
-    (contact.wet_collisions == WetCollisions::Legendre)
-        .then(|| WetRestitution::new(contact.restitution, case.fluid.viscosity))
+    (contact.wet_collisions == WetCollisions::Legendre).then(|| {
+        let step_fraction = dem_dt(case) / contact_time(case);
+        WetRestitution::new(contact.restitution, case.fluid.viscosity, step_fraction)
+    })
 }
 
 /// Contact time of two median grains at the case's impact speed (s).

@@ -807,7 +807,7 @@ pub const KEYS: &[Key] = &[
         unit: "",
         default: KeyDefault::Code,
         interval: None,
-        meaning: "How collisions in the fluid rebound: \"dry\" (default), at `restitution` whatever the impact; \"legendre\", at restitution exp(-35/St) with the Stokes number St = m* v_n / (6 pi mu R*^2) of the first touch, mu = `fluid.viscosity` (Legendre et al. 2006; docs/theory.md §2, \"Wet collisions\"); needs `restitution` below 1.",
+        meaning: "How collisions in the fluid rebound: \"dry\" (default), at `restitution` whatever the impact; \"legendre\", at `restitution` exp(-35/St), but not below 0.195 at the default DEM step (its stability in a packed bed; 0.001 from `time.dem_fraction` 0.05 down), with the Stokes number St = m* v_n / (6 pi mu R*^2) of the first touch, mu = `fluid.viscosity` (Legendre et al. 2006; docs/theory.md §2, \"Wet collisions\"); needs `restitution` below 1.",
     },
     Key {
         path: "settle.damping",

@@ -491,7 +491,7 @@ pub(super) mod tests {
         let law = LinearSpringDashpot::new(10.0, 20.0 / 7.0, 0.9, 0.9, 0.4);
         batch_matches_one_pair_at_a_time(&law, None, false);
         batch_matches_one_pair_at_a_time(&law, None, true);
-        let wet = WetRestitution::new(0.9, 1e-3);
+        let wet = WetRestitution::new(0.9, 1e-3, 0.1);
         batch_matches_one_pair_at_a_time(&law, Some(&wet), false);
         batch_matches_one_pair_at_a_time(&law, Some(&wet), true);
     }

@@ -16,9 +16,16 @@
 //! binary Stokes number of the lubrication analysis. The law is applied to the normal dashpot
 //! of the contact law, fixed for the whole contact at its first touch (a dashpot that followed
 //! the decaying approach speed would not rebound at the law's e); the tangential dashpot and
-//! the friction stay dry. Restitutions below [`SMALLEST_RESTITUTION`] are raised to it: far
-//! below the measurements' resolution, and a linear dashpot below critical damping (damping
-//! ratio 0.91), which the DEM step of the dry law integrates stably.
+//! the friction stay dry.
+//!
+//! The floor. The most damped contacts are those that barely approach: the grains resting in a
+//! packed bed, St near zero. Velocity Verlet takes the dashpot explicitly, and a grain held by
+//! several such contacts in a packing is stable only while each contact's eta dt / m* stays
+//! below about 0.3 (measured: B8's bed of 1193 grains settles at t_c/10 with restitutions down
+//! to 0.2, creeps at 0.1 and never settles at 0.05; at t_c/20 it settles down to 0.001). The
+//! restitution is therefore held above [`smallest_restitution`] of the DEM step: 0.195 at the
+//! default t_c/10, the law's own 0.001 ([`SMALLEST_RESTITUTION`]) from t_c/20 down. A rebound
+//! at 0.2 keeps 4 % of the approach energy, where the law would keep less than that.
 
 use serde::{Deserialize, Serialize};
 
@@ -38,8 +45,27 @@ pub enum WetCollisions {
 /// The Stokes number at which the restitution is e_dry / e (Legendre et al. 2006, eq. 8).
 pub const LEGENDRE_STOKES: f64 = 35.0;
 
-/// The smallest restitution a wet contact takes (-): "no rebound" to any measurement.
+/// The smallest restitution a wet contact takes at any step (-): "no rebound" to any
+/// measurement.
 pub const SMALLEST_RESTITUTION: f64 = 1e-3;
+
+/// The largest eta_n dt / m* of one contact that the DEM step integrates stably in a packed
+/// bed (-): the largest measured stable, at t_c/10 and at t_c/20 alike; the bed creeps at 0.37
+/// and never settles at 0.43 (module doc).
+pub const STABLE_DASHPOT_STEP: f64 = 0.29;
+
+/// The smallest restitution the DEM step `step_fraction` (dt / t_c of the dry pair) integrates
+/// stably in a packed bed: the damping ratio beta = 0.29 / (2 pi dt / t_c) (eta dt / m* =
+/// 2 beta omega dt, omega dt = pi dt / t_c), and e = exp(-pi beta / sqrt(1 - beta^2)); at least
+/// [`SMALLEST_RESTITUTION`].
+pub fn smallest_restitution(step_fraction: f64) -> f64 {
+    let ratio = STABLE_DASHPOT_STEP / (2.0 * std::f64::consts::PI * step_fraction);
+    if ratio >= 1.0 {
+        return SMALLEST_RESTITUTION;
+    }
+    let restitution = (-std::f64::consts::PI * ratio / (1.0 - ratio * ratio).sqrt()).exp();
+    restitution.max(SMALLEST_RESTITUTION)
+}
 
 /// The wet restitution of one contact law: its dry restitution and the liquid's viscosity.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -50,17 +76,27 @@ pub struct WetRestitution {
     dry_log: f64,
     /// The dry law's damping ratio beta(e_dry) (> 0).
     dry_damping_ratio: f64,
+    /// ln of the smallest restitution ([`smallest_restitution`] of the DEM step).
+    floor_log: f64,
 }
 
 impl WetRestitution {
     /// The law for a contact law of dry normal restitution `dry_restitution` in (0, 1) in a
-    /// liquid of dynamic viscosity `viscosity` (Pa s).
-    pub fn new(dry_restitution: f64, viscosity: f64) -> WetRestitution {
+    /// liquid of dynamic viscosity `viscosity` (Pa s), under DEM steps of `step_fraction` of
+    /// the dry pair's contact time (which sets the floor, [`smallest_restitution`]).
+    pub fn new(dry_restitution: f64, viscosity: f64, step_fraction: f64) -> WetRestitution {
+        let floor = smallest_restitution(step_fraction).min(dry_restitution);
         WetRestitution {
             viscosity,
             dry_log: dry_restitution.ln(),
             dry_damping_ratio: damping_ratio(dry_restitution),
+            floor_log: floor.ln(),
         }
+    }
+
+    /// The smallest restitution this law gives (-).
+    pub fn floor(&self) -> f64 {
+        self.floor_log.exp()
     }
 
     /// The Stokes number m* v_n / (6 pi mu R*^2) of an impact at normal speed `normal_speed`
@@ -76,7 +112,7 @@ impl WetRestitution {
     }
 
     /// The restitution e_dry exp(-35 / St) at Stokes number `stokes` (at least
-    /// [`SMALLEST_RESTITUTION`]).
+    /// [`WetRestitution::floor`]).
     pub fn restitution(&self, stokes: f64) -> f64 {
         self.log_restitution(stokes).exp()
     }
@@ -85,7 +121,7 @@ impl WetRestitution {
     #[inline(always)]
     fn log_restitution(&self, stokes: f64) -> f64 {
         // A non-positive or tiny St (a pair that touches while it separates) takes the floor.
-        let floor = SMALLEST_RESTITUTION.ln();
+        let floor = self.floor_log;
         let log = self.dry_log - LEGENDRE_STOKES / stokes;
         if stokes > 0.0 && log > floor {
             log
@@ -119,8 +155,25 @@ impl WetRestitution {
 mod tests {
     use super::*;
 
+    /// Water, under a step fine enough for the law's own floor.
     fn water() -> WetRestitution {
-        WetRestitution::new(0.9, 1e-3)
+        WetRestitution::new(0.9, 1e-3, 0.01)
+    }
+
+    /// The floor of the default step (t_c/10) is 0.195; from t_c/20 down it is the law's own.
+    #[test]
+    fn the_floor_follows_the_dem_step() {
+        assert!((smallest_restitution(0.1) - 0.195).abs() < 5e-4);
+        assert_eq!(smallest_restitution(0.05), SMALLEST_RESTITUTION);
+        assert!(smallest_restitution(1.0 / 19.0) > SMALLEST_RESTITUTION);
+        assert!((water().floor() - SMALLEST_RESTITUTION).abs() < 1e-15);
+        let coarse = WetRestitution::new(0.9, 1e-3, 0.1);
+        assert!((coarse.restitution(1.0) - smallest_restitution(0.1)).abs() < 1e-12);
+        assert!((coarse.restitution(1e4) - water().restitution(1e4)).abs() < 1e-15);
+        // Its dashpot is the floor's: eta dt / m* = 2 beta omega dt = 0.29.
+        let beta = coarse.damping_scale(1e-8, 1e-4, 0.0) * damping_ratio(0.9);
+        let step = 2.0 * beta * std::f64::consts::PI * 0.1;
+        assert!((step - STABLE_DASHPOT_STEP).abs() < 1e-9, "{step}");
     }
 
     /// The law against the measurements' own statements (Joseph et al. 2001, Gondret et al.
