@@ -9,6 +9,7 @@
 //! - Stokes-layer thickness `delta = sqrt(2 nu / omega)` for a periodic forcing.
 
 use super::schema::{Case, FaceCondition, ForcingKind, InitialVelocity, TimeStep};
+use crate::fluid::StepLimit;
 
 /// Derived numbers of a case.
 #[derive(Clone, Debug)]
@@ -53,22 +54,24 @@ pub fn derive(case: &Case) -> Derived {
         f64::INFINITY
     };
     let viscous_dt = 1.0 / (4.0 * nu * h.iter().map(|h| 1.0 / (h * h)).sum::<f64>());
-    let max_dt = case.time.max_dt.unwrap_or(case.time.end / 10.0);
+    let max_dt = case
+        .time
+        .max_dt
+        .unwrap_or_else(|| super::keys::default_for_end("time.max_dt", case.time.end));
     let (dt, dt_reason) = match case.time.dt {
         TimeStep::Fixed(dt) => (dt, "time.dt".to_string()),
         TimeStep::Auto(_) => {
-            let candidates = [
-                (
-                    advective_dt,
-                    format!("advective CFL {} (adapted during the run)", case.time.cfl),
-                ),
-                (0.9 * viscous_dt, "viscous limit (0.9 x)".to_string()),
-                (max_dt, "time.max_dt".to_string()),
-            ];
-            candidates
-                .into_iter()
-                .min_by(|a, b| a.0.total_cmp(&b.0))
-                .expect("three candidates")
+            // The run's own rule, at the case's velocity scale.
+            let (dt, limit) =
+                crate::fluid::automatic_step(case.time.cfl, velocity_scale / min_h, nu, h, max_dt);
+            let reason = match limit {
+                StepLimit::Advective => {
+                    format!("advective CFL {} (adapted during the run)", case.time.cfl)
+                }
+                StepLimit::Viscous => "viscous limit (0.9 x)".to_string(),
+                StepLimit::MaxDt => "time.max_dt".to_string(),
+            };
+            (dt, reason)
         }
     };
     let stokes_layer = match case.forcing.kind {

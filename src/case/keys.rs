@@ -51,6 +51,9 @@ pub enum KeyDefault {
     Unset,
     /// This number, the one the schema fills in.
     Number(f64),
+    /// `time.end` divided by this number (s), filled in when the case is checked
+    /// ([`default_for_end`]).
+    EndDividedBy(f64),
     /// A name, list or table the schema's code fills in; the reference shows it as the resolved
     /// case writes it.
     Code,
@@ -427,13 +430,13 @@ pub const KEYS: &[Key] = &[
     Key {
         path: "time.max_dt",
         unit: "s",
-        default: KeyDefault::Unset,
+        default: KeyDefault::EndDividedBy(10.0),
         interval: Some(Interval {
             low: 0.0,
             high: 1e6,
             low_open: true,
         }),
-        meaning: "Upper bound of the automatic step (end / 10 when unset).",
+        meaning: "Upper bound of the automatic step.",
     },
     Key {
         path: "time.dem_dt",
@@ -456,13 +459,13 @@ pub const KEYS: &[Key] = &[
     Key {
         path: "output.every",
         unit: "s",
-        default: KeyDefault::Unset,
+        default: KeyDefault::EndDividedBy(100.0),
         interval: Some(Interval {
             low: 0.0,
             high: 1e7,
             low_open: true,
         }),
-        meaning: "Interval of series and profile output (end / 100 when unset).",
+        meaning: "Interval of series and profile output (unless `every_steps` is given).",
     },
     Key {
         path: "output.every_steps",
@@ -518,13 +521,13 @@ pub const KEYS: &[Key] = &[
     Key {
         path: "output.checkpoint_every",
         unit: "s",
-        default: KeyDefault::Unset,
+        default: KeyDefault::EndDividedBy(20.0),
         interval: Some(Interval {
             low: 0.0,
             high: 1e7,
             low_open: true,
         }),
-        meaning: "Interval of checkpoints in simulated time (end / 20 when unset, since version 0.2.0; before it, wall-clock checkpoints only).",
+        meaning: "Interval of checkpoints in simulated time, with the \"checkpoint\" writer (since version 0.2.0; before it, wall-clock checkpoints only).",
     },
     Key {
         path: "output.checkpoint_wall_minutes",
@@ -977,6 +980,14 @@ pub fn interval(path: &str) -> Interval {
 }
 
 /// The default of a number key, for the schema's serde defaults.
+/// The default of a key that is a fraction of the end time, for a run ending at `end` (s).
+pub fn default_for_end(path: &str, end: f64) -> f64 {
+    match key(path).default {
+        KeyDefault::EndDividedBy(divisor) => end / divisor,
+        other => panic!("{path} has no default from the end time in the key table: {other:?}"),
+    }
+}
+
 pub fn default_number(path: &str) -> f64 {
     match key(path).default {
         KeyDefault::Number(value) => value,
@@ -1045,6 +1056,7 @@ fn shown_default(key: &Key, defaults: &toml::Table) -> String {
     match key.default {
         KeyDefault::Required => "required".into(),
         KeyDefault::Unset => "unset".into(),
+        KeyDefault::EndDividedBy(divisor) => format!("`time.end` / {}", number(divisor)),
         KeyDefault::Number(value) => number(value),
         KeyDefault::Code => {
             let (table, name) = key.path.split_once('.').expect("a dotted path");

@@ -766,7 +766,10 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
             ));
         }
     }
-    let max_dt = *case.time.max_dt.get_or_insert(end / 10.0);
+    let max_dt = *case
+        .time
+        .max_dt
+        .get_or_insert(keys::default_for_end("time.max_dt", end));
     checks.key("time.max_dt", max_dt);
     let (step_key, shortest_step) = match case.time.dt {
         TimeStep::Fixed(dt) => ("time.dt", dt),
@@ -790,7 +793,10 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
         }
     }
     if case.output.every_steps.is_none() {
-        let every = *case.output.every.get_or_insert(end / 100.0);
+        let every = *case
+            .output
+            .every
+            .get_or_insert(keys::default_for_end("output.every", end));
         checks.key("output.every", every);
     }
     checks.key("output.phase_bins", case.output.phase_bins as f64);
@@ -799,7 +805,7 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
     if let Some(checkpoint_every) = case.output.checkpoint_every {
         checks.key("output.checkpoint_every", checkpoint_every);
     } else if checkpoints {
-        case.output.checkpoint_every = Some(end / 20.0);
+        case.output.checkpoint_every = Some(keys::default_for_end("output.checkpoint_every", end));
     }
     checks.key(
         "output.checkpoint_wall_minutes",

@@ -81,6 +81,48 @@ fn max_or_nan(a: f64, b: f64) -> f64 {
     }
 }
 
+/// Which limit sets the automatic fluid step ([`automatic_step`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepLimit {
+    /// The advective Courant number `time.cfl`.
+    Advective,
+    /// 0.9 of the explicit viscous limit.
+    Viscous,
+    /// `time.max_dt`.
+    MaxDt,
+}
+
+/// The automatic fluid step (`time.dt = "auto"`, docs/theory.md §1) and the limit that sets it:
+/// the smallest of the advective limit `cfl / advective_rate` (the rate max sum_d |u_d| / h_d,
+/// 1/s; none at rest), 0.9 of the explicit viscous limit `1 / (4 nu sum_d 1/h_d^2)` at the
+/// largest (molecular plus turbulent) kinematic viscosity `viscosity` (m^2/s) on cells of sides
+/// `h` (m), and `max_dt` (s). `sheetflow check` takes it from the case's velocity scale, a run
+/// from its flow at every step.
+pub fn automatic_step(
+    cfl: f64,
+    advective_rate: f64,
+    viscosity: f64,
+    h: [f64; 3],
+    max_dt: f64,
+) -> (f64, StepLimit) {
+    let advective = if advective_rate > 0.0 {
+        cfl / advective_rate
+    } else {
+        f64::INFINITY
+    };
+    let inverse_h2: f64 = h.iter().map(|h| 1.0 / (h * h)).sum();
+    let viscous = 0.9 / (4.0 * viscosity * inverse_h2);
+    let dt = advective.min(viscous).min(max_dt);
+    let limit = if dt == advective {
+        StepLimit::Advective
+    } else if dt == viscous {
+        StepLimit::Viscous
+    } else {
+        StepLimit::MaxDt
+    };
+    (dt, limit)
+}
+
 /// Porosity on the faces: the average of the two neighbouring cell centres (padded layout).
 pub fn face_porosity(grid: &Grid, eps: &[f64]) -> [Vec<f64>; 3] {
     std::array::from_fn(|axis| {

@@ -382,7 +382,10 @@ impl Simulation {
             TimeStep::Fixed(dt) => StepPolicy::Fixed(dt),
             TimeStep::Auto(_) => StepPolicy::Auto {
                 cfl: spec.time.cfl,
-                max_dt: spec.time.max_dt.unwrap_or(spec.time.end / 10.0),
+                max_dt: spec
+                    .time
+                    .max_dt
+                    .unwrap_or_else(|| case::keys::default_for_end("time.max_dt", spec.time.end)),
             },
         };
         let mut simulation = Simulation::new(model, body_force, spec.time.end, policy);
@@ -405,7 +408,10 @@ impl Simulation {
                 .map(PeriodIntegrals::new);
         }
         if let Some(directory) = directory {
-            let every = spec.output.every.unwrap_or(spec.time.end / 100.0);
+            let every = spec
+                .output
+                .every
+                .unwrap_or_else(|| case::keys::default_for_end("output.every", spec.time.end));
             simulation.set_output(OutputPlan {
                 directory: directory.to_path_buf(),
                 every,
@@ -826,17 +832,11 @@ impl Simulation {
             StepPolicy::Fixed(dt) => dt,
             StepPolicy::Auto { cfl, max_dt } => {
                 let rate = self.advective_rate(comm);
-                let grid = &self.model.fluid.grid;
-                let advective = if rate > 0.0 {
-                    cfl / rate
-                } else {
-                    f64::INFINITY
-                };
-                let inverse_h2: f64 = grid.h.iter().map(|h| 1.0 / (h * h)).sum();
                 let viscosity = self.fluid_max(comm, self.model.fluid.max_total_viscosity());
-                let viscous = 0.9 / (4.0 * viscosity * inverse_h2);
+                let h = self.model.fluid.grid.h;
+                let (dt, _) = crate::fluid::automatic_step(cfl, rate, viscosity, h, max_dt);
                 let growth = self.model.previous_dt.map_or(f64::INFINITY, |dt| 1.2 * dt);
-                advective.min(viscous).min(max_dt).min(growth)
+                dt.min(growth)
             }
         }
     }
