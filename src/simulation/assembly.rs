@@ -1,0 +1,190 @@
+//! Assembly of a simulation from a case: the model with its fluid, grains, coupling and
+//! forcing, the step policy, and the output plan.
+
+use std::path::Path;
+
+use crate::case;
+use crate::case::schema::{InitialVelocity, TimeStep, Writer};
+use crate::case::{CaseError, LoadedCase};
+use crate::coupling::Coupling;
+use crate::diagnostics::phase::{ConcentrationLag, PeriodIntegrals, PhaseAverager};
+use crate::fluid::FluidModel;
+use crate::output::CsvSeries;
+
+use super::outputs::ColumnState;
+use super::schedule::Schedule;
+use super::{OutputPlan, Simulation, StepPolicy, Writers};
+
+impl Simulation {
+    /// Build the simulation of a loaded case, writing into `directory` (None: no output).
+    pub fn from_case(
+        loaded: &LoadedCase,
+        directory: Option<&Path>,
+    ) -> Result<Simulation, CaseError> {
+        let spec = &loaded.case;
+        let grid = case::grid(spec);
+        let body_force = case::body_force(spec, &loaded.directory)?;
+        let mut model = FluidModel::new(grid, case::fluid_parameters(spec));
+        let porosity = spec.fluid.porosity.clone();
+        model.set_porosity(|_, _, z| case::porosity_at(&porosity, z));
+        let size = spec.domain.size;
+        let initial = spec.fluid.initial_velocity;
+        let top_velocity = match spec.boundaries.top {
+            case::schema::FaceCondition::MovingWall(v) => v,
+            _ => [0.0; 3],
+        };
+        let free_stream = body_force.free_stream(0.0).unwrap_or(0.0);
+        let kappa = spec.fluid.von_karman_constant;
+        model
+            .set_velocity(|component, [x, y, z]| match initial {
+                InitialVelocity::Rest => 0.0,
+                InitialVelocity::Linear => top_velocity[component] * z / size[2],
+                InitialVelocity::FreeStream => {
+                    if component == 0 {
+                        free_stream
+                    } else {
+                        0.0
+                    }
+                }
+                InitialVelocity::Uniform(u) => {
+                    if component == 0 {
+                        u
+                    } else {
+                        0.0
+                    }
+                }
+                InitialVelocity::LogLaw {
+                    friction_velocity,
+                    bed,
+                    roughness,
+                } => {
+                    if component == 0 && z - bed > roughness {
+                        friction_velocity / kappa * ((z - bed) / roughness).ln()
+                    } else {
+                        0.0
+                    }
+                }
+                InitialVelocity::TaylorGreen(amplitude) => {
+                    let kx = std::f64::consts::TAU / size[0];
+                    let ky = std::f64::consts::TAU / size[1];
+                    match component {
+                        0 => amplitude * (kx * x).sin() * (ky * y).cos(),
+                        1 => -amplitude * kx / ky * (kx * x).cos() * (ky * y).sin(),
+                        _ => 0.0,
+                    }
+                }
+            })
+            .map_err(|failure| CaseError {
+                messages: vec![format!("initial velocity: {failure}")],
+            })?;
+        let policy = match spec.time.dt {
+            TimeStep::Fixed(dt) => StepPolicy::Fixed(dt),
+            TimeStep::Auto(_) => StepPolicy::Auto {
+                cfl: spec.time.cfl,
+                max_dt: spec
+                    .time
+                    .max_dt
+                    .unwrap_or_else(|| case::keys::default_for_end("time.max_dt", spec.time.end)),
+            },
+        };
+        let mut simulation = Simulation::new(model, body_force, spec.time.end, policy);
+        simulation.model.current = case::current_control(spec);
+        simulation.model.dem = case::dem::dem_model(spec, &loaded.directory)?;
+        if simulation.model.dem.is_some() {
+            simulation.model.dem_dt = case::dem::dem_dt(spec);
+            simulation.contact_time = case::dem::contact_time(spec);
+            simulation.overlap_limit = case::dem::overlap_limit(spec);
+            simulation.settle_spec = spec.settle.clone();
+            simulation.model.coupling = case::coupling::coupling_parameters(spec)
+                .map(|parameters| Coupling::new(&simulation.model.fluid.grid, parameters));
+            if let Some(dem) = &mut simulation.model.dem {
+                dem.lubrication = case::coupling::lubrication(spec);
+            }
+            simulation.period_integrals = simulation
+                .model
+                .body_force
+                .period()
+                .map(PeriodIntegrals::new);
+        }
+        if let Some(directory) = directory {
+            let every = spec
+                .output
+                .every
+                .unwrap_or_else(|| case::keys::default_for_end("output.every", spec.time.end));
+            simulation.set_output(OutputPlan {
+                directory: directory.to_path_buf(),
+                every,
+                every_steps: spec.output.every_steps,
+                writers: spec.output.writers.clone(),
+                vtk_every: spec.output.vtk_every.unwrap_or(every),
+                phase_bins: spec.output.phase_bins,
+                spin_up_periods: spec.output.spin_up_periods,
+                resolved_case: case::to_toml(spec),
+                checkpoint_every: spec.output.checkpoint_every,
+                checkpoint_wall_seconds: 60.0 * spec.output.checkpoint_wall_minutes,
+            });
+        }
+        Ok(simulation)
+    }
+
+    /// Attach output writers.
+    pub fn set_output(&mut self, plan: OutputPlan) {
+        let has_free_stream = self.model.body_force.free_stream(0.0).is_some();
+        let schedule = |writer: Writer, interval: f64| match (
+            plan.writers.contains(&writer),
+            plan.every_steps,
+        ) {
+            (false, _) => Schedule::Never,
+            (true, Some(steps)) if writer != Writer::Vtk => Schedule::steps(steps),
+            (true, _) => Schedule::simulated_time(interval),
+        };
+        let (series_schedule, profiles_schedule, vtk_schedule) = (
+            schedule(Writer::Series, plan.every),
+            schedule(Writer::Profiles, plan.every),
+            schedule(Writer::Vtk, plan.vtk_every),
+        );
+        let checkpoints = plan.writers.contains(&Writer::Checkpoint);
+        let checkpoint_schedule = match plan.checkpoint_every {
+            Some(every) if checkpoints => Schedule::SimulatedTime {
+                interval: every,
+                next: every,
+            },
+            _ => Schedule::Never,
+        };
+        let wall_checkpoint_schedule = if checkpoints {
+            Schedule::wall_time(plan.checkpoint_wall_seconds)
+        } else {
+            Schedule::Never
+        };
+        let phase_average = match (self.model.body_force.period(), &self.model.dem) {
+            (Some(period), Some(_)) => Some(PhaseAverager::new(
+                period,
+                plan.phase_bins,
+                plan.spin_up_periods * period,
+            )),
+            _ => None,
+        };
+        let concentration_lag = phase_average
+            .as_ref()
+            .map(|averager| ConcentrationLag::new(averager.period, averager.start));
+        self.writers = Some(Writers {
+            concentration_lag,
+            plan,
+            series: CsvSeries::default(),
+            has_free_stream,
+            column: ColumnState::default(),
+            phase_average,
+            sediment_samples: Vec::new(),
+            periods: CsvSeries::default(),
+            profile_times: Vec::new(),
+            profile_rows: Vec::new(),
+            vtk_entries: Vec::new(),
+            particle_vtk_entries: Vec::new(),
+            series_schedule,
+            profiles_schedule,
+            vtk_schedule,
+            checkpoint_schedule,
+            wall_checkpoint_schedule,
+        });
+    }
+}
