@@ -2,6 +2,7 @@
 //! column's current and the thesis's convergence rate (4.6.2). Sums are taken per z-plane and then in plane order, which
 //! keeps them independent of the thread count and ready to become an all-reduce.
 
+pub mod column_balance;
 pub mod phase;
 pub mod sediment;
 pub mod summary;

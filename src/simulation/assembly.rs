@@ -11,9 +11,9 @@ use crate::diagnostics::phase::{ConcentrationLag, PeriodIntegrals, PhaseAverager
 use crate::fluid::FluidModel;
 use crate::output::CsvSeries;
 
-use super::outputs::ColumnState;
 use super::schedule::Schedule;
 use super::{OutputPlan, Simulation, StepPolicy, Writers};
+use crate::diagnostics::column_balance::ColumnState;
 
 impl Simulation {
     /// Build the simulation of a loaded case, writing into `directory` (None: no output).

@@ -28,9 +28,9 @@ mod run;
 pub mod schedule;
 mod state;
 
+use crate::diagnostics::column_balance::ColumnState;
 pub use guards::MAX_OVERLAP;
 pub use model::{CoupledModel, StepReport, fluid_cut_with_grains};
-use outputs::ColumnState;
 use run::agreed_flag;
 pub use state::SimulationState;
 
