@@ -943,3 +943,23 @@ fn divergence_at(grid: &Grid, velocity: &[Vec<f64>; 3], eps_face: &[Vec<f64>; 3]
     }
     divergence
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each limit binds where it is the smallest: water (nu = 1e-6 m^2/s) in cells of 1 mm,
+    /// whose viscous limit is 0.9 / (4 nu 3 / h^2) = 0.075 s.
+    #[test]
+    fn the_automatic_step_is_the_smallest_limit() {
+        let (h, nu) = ([1e-3; 3], 1e-6);
+        let (dt, limit) = automatic_step(0.5, 100.0, nu, h, 1.0);
+        assert_eq!((dt, limit), (0.005, StepLimit::Advective));
+        let (dt, limit) = automatic_step(0.5, 1.0, nu, h, 1.0);
+        assert!((dt - 0.075).abs() < 1e-15 && limit == StepLimit::Viscous);
+        assert_eq!(
+            automatic_step(0.5, 0.0, nu, h, 0.01),
+            (0.01, StepLimit::MaxDt)
+        );
+    }
+}
