@@ -18,7 +18,7 @@ use sheetflow::case::{self, LoadedCase};
 use sheetflow::communicator::{Communicator, SingleProcess};
 use sheetflow::output::{self, checkpoint};
 use sheetflow::parallel::Decomposition;
-use sheetflow::simulation::{Progress, RunError, Simulation, SimulationState};
+use sheetflow::simulation::{Progress, RunError, Simulation, SimulationState, Start};
 
 #[derive(Parser)]
 #[command(
@@ -307,16 +307,7 @@ fn run_follower(
     world: &dyn Communicator,
 ) -> Result<(), Failure> {
     let mut simulation = Simulation::from_case(loaded, None).map_err(|error| error.to_string())?;
-    match state {
-        Some(state) => simulation
-            .restore(state)
-            .map_err(|error| format!("cannot continue from the checkpoint: {error}"))?,
-        None => {
-            simulation
-                .settle()
-                .map_err(|error| format!("settling stopped: {error}"))?;
-        }
-    }
+    simulation.start(state)?;
     simulation.model.decompose_along(world, axis)?;
     catch_signals(&mut simulation)?;
     simulation
@@ -399,23 +390,132 @@ fn catch_signals(simulation: &mut Simulation) -> Result<(), String> {
     Ok(())
 }
 
-/// Run the settling stage of a fresh run and report it (through `say`).
-fn settle(simulation: &mut Simulation, say: &dyn Fn(String)) -> Result<(), String> {
-    if let Some(report) = simulation
-        .settle()
-        .map_err(|error| format!("settling stopped: {error}"))?
-    {
-        let state = if report.converged {
-            "settled"
-        } else {
-            "NOT settled (settle.max_time reached)"
-        };
+/// Say what is about to run (through `say`): the grid, the first step and the end, and the
+/// grains.
+fn say_what_runs(
+    simulation: &Simulation,
+    loaded: &LoadedCase,
+    derived: &case::Derived,
+    directory: &Path,
+    say: &dyn Fn(String),
+) {
+    say(format!(
+        "sheetflow {}: {} cells, initial dt {:.3e} s ({}), end {} s, output in {}",
+        env!("CARGO_PKG_VERSION"),
+        derived.cell_count,
+        derived.dt,
+        derived.dt_reason,
+        loaded.case.time.end,
+        directory.display()
+    ));
+    if let Some(dem) = &simulation.model.dem {
         say(format!(
-            "settle: {state} after {:.4} s ({} DEM steps), kinetic energy {:.2e} m g D per grain",
-            report.time, report.steps, report.relative_kinetic_energy
+            "particles: {} ({} fixed), DEM step {:.3e} s",
+            dem.particles.len(),
+            dem.particles.len() - dem.particles.mobile_count(),
+            simulation.model.dem_dt
         ));
+        if dem.particles.mobile_count() == 0 {
+            say(
+                "particles: every grain is fixed: a flow through a fixed bed, summarised as a \
+                 flow (no transport)"
+                    .to_string(),
+            );
+        }
     }
+}
+
+/// Cut the model over the ranks of `world` along `axis` and say how (through `say`).
+fn decompose(
+    simulation: &mut Simulation,
+    world: &dyn Communicator,
+    axis: usize,
+    say: &dyn Fn(String),
+) -> Result<(), String> {
+    simulation.model.decompose_along(world, axis)?;
+    let fluid = match &simulation.model.fluid.slabs {
+        Some(slabs) => format!("the fluid's {} cells along x cut too", slabs.whole.n[0]),
+        None => String::from("the fluid whole on every rank"),
+    };
+    say(format!(
+        "ranks: {}, slabs along {} ({fluid}), {} thread(s) each",
+        world.size(),
+        ["x", "y"][axis],
+        rayon::current_num_threads()
+    ));
     Ok(())
+}
+
+/// The progress of a run: a bar on a terminal, else a line every 10 s of wall time.
+struct ProgressReport {
+    bar: Option<ProgressBar>,
+    last_line: std::time::Instant,
+}
+
+impl ProgressReport {
+    fn new(terminal: bool) -> ProgressReport {
+        let bar = terminal.then(|| {
+            let bar = ProgressBar::new(1000);
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{bar:40} {percent:>3}% {msg} [{elapsed_precise}, ETA {eta}]",
+                )
+                .expect("the template is valid"),
+            );
+            bar
+        });
+        ProgressReport {
+            bar,
+            last_line: std::time::Instant::now(),
+        }
+    }
+
+    fn report(&mut self, progress: &Progress, say: &dyn Fn(String)) {
+        let message = format!(
+            "t = {:.4} / {} s, {} steps, {:.3e} cell-steps/s",
+            progress.time, progress.end_time, progress.steps, progress.cell_steps_per_second
+        );
+        match &self.bar {
+            Some(bar) => {
+                bar.set_position((1000.0 * progress.time / progress.end_time) as u64);
+                bar.set_message(message);
+            }
+            None => {
+                if self.last_line.elapsed().as_secs_f64() >= 10.0 {
+                    self.last_line = std::time::Instant::now();
+                    say(format!("{message}, wall {:.1} s", progress.wall_seconds));
+                }
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// Say how the run began (through `say`): the restart's time, or the settling stage's outcome.
+fn report_start(start: Start, say: &dyn Fn(String)) {
+    match start {
+        Start::Restored { time } => say(format!("restart: continuing from t = {time:.6} s")),
+        Start::Fresh {
+            settled: Some(report),
+        } => {
+            let state = if report.converged {
+                "settled"
+            } else {
+                "NOT settled (settle.max_time reached)"
+            };
+            say(format!(
+                "settle: {state} after {:.4} s ({} DEM steps), kinetic energy {:.2e} m g D per \
+                 grain",
+                report.time, report.steps, report.relative_kinetic_energy
+            ));
+        }
+        Start::Fresh { settled: None } => {}
+    }
 }
 
 /// What `sheetflow run` was asked to do.
@@ -531,11 +631,10 @@ fn run(
     let mut simulation =
         Simulation::from_case(&loaded, Some(&directory)).map_err(|error| error.to_string())?;
     output::preflight(&directory, simulation.output_estimate())?;
-    let command: Vec<String> = std::env::args().collect();
     let restart_time = state.as_ref().map(SimulationState::time);
     output::record_provenance(
         &directory,
-        &command,
+        &std::env::args().collect::<Vec<_>>(),
         rayon::current_num_threads(),
         restart.as_deref().zip(restart_time),
     )
@@ -545,88 +644,15 @@ fn run(
             directory.display()
         )
     })?;
-    say(format!(
-        "sheetflow {}: {} cells, initial dt {:.3e} s ({}), end {} s, output in {}",
-        env!("CARGO_PKG_VERSION"),
-        derived.cell_count,
-        derived.dt,
-        derived.dt_reason,
-        loaded.case.time.end,
-        directory.display()
-    ));
-    if let Some(dem) = &simulation.model.dem {
-        say(format!(
-            "particles: {} ({} fixed), DEM step {:.3e} s",
-            dem.particles.len(),
-            dem.particles.len() - dem.particles.mobile_count(),
-            simulation.model.dem_dt
-        ));
-        if dem.particles.mobile_count() == 0 {
-            say(
-                "particles: every grain is fixed: a flow through a fixed bed, summarised as a \
-                 flow (no transport)"
-                    .to_string(),
-            );
-        }
-    }
-    match state {
-        Some(state) => {
-            let time = state.time();
-            simulation
-                .restore(state)
-                .map_err(|error| format!("cannot continue from the checkpoint: {error}"))?;
-            say(format!("restart: continuing from t = {time:.6} s"));
-        }
-        None => settle(&mut simulation, &say)?,
-    }
+    say_what_runs(&simulation, &loaded, &derived, &directory, &say);
+    report_start(simulation.start(state)?, &say);
     if world.size() > 1 {
-        simulation.model.decompose_along(world, axis)?;
-        let fluid = match &simulation.model.fluid.slabs {
-            Some(slabs) => format!("the fluid's {} cells along x cut too", slabs.whole.n[0]),
-            None => String::from("the fluid whole on every rank"),
-        };
-        say(format!(
-            "ranks: {}, slabs along {} ({fluid}), {} thread(s) each",
-            world.size(),
-            ["x", "y"][axis],
-            rayon::current_num_threads()
-        ));
+        decompose(&mut simulation, world, axis, &say)?;
     }
     catch_signals(&mut simulation)?;
-    let terminal = std::io::stderr().is_terminal() && label.is_empty();
-    let bar = terminal.then(|| {
-        let bar = ProgressBar::new(1000);
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{bar:40} {percent:>3}% {msg} [{elapsed_precise}, ETA {eta}]",
-            )
-            .expect("the template is valid"),
-        );
-        bar
-    });
-    let mut last_line = std::time::Instant::now();
-    let mut report = |progress: &Progress| {
-        let message = format!(
-            "t = {:.4} / {} s, {} steps, {:.3e} cell-steps/s",
-            progress.time, progress.end_time, progress.steps, progress.cell_steps_per_second
-        );
-        match &bar {
-            Some(bar) => {
-                bar.set_position((1000.0 * progress.time / progress.end_time) as u64);
-                bar.set_message(message);
-            }
-            None => {
-                if last_line.elapsed().as_secs_f64() >= 10.0 {
-                    last_line = std::time::Instant::now();
-                    say(format!("{message}, wall {:.1} s", progress.wall_seconds));
-                }
-            }
-        }
-    };
-    let summary = simulation.run_on(world, &mut report);
-    if let Some(bar) = &bar {
-        bar.finish_and_clear();
-    }
+    let mut progress = ProgressReport::new(std::io::stderr().is_terminal() && label.is_empty());
+    let summary = simulation.run_on(world, &mut |at: &Progress| progress.report(at, &say));
+    progress.finish();
     let continuation = request.continuation(&directory);
     let summary = summary.map_err(|error| match error {
         RunError::Interrupted { signal, .. } => Failure {

@@ -31,6 +31,7 @@ mod state;
 use crate::diagnostics::column_balance::ColumnState;
 pub use guards::MAX_OVERLAP;
 pub use model::{CoupledModel, StepReport, fluid_cut_with_grains};
+pub use run::Start;
 use run::agreed_flag;
 pub use state::SimulationState;
 

@@ -13,9 +13,38 @@ use crate::particles::bed::SettleReport;
 
 use super::outputs::RunCost;
 use super::schedule::Clock;
-use super::{Progress, RunError, RunSummary, Simulation, StepPolicy, Writers};
+use super::{Progress, RunError, RunSummary, Simulation, SimulationState, StepPolicy, Writers};
+
+/// How a simulation began ([`Simulation::start`]).
+#[derive(Clone, Copy, Debug)]
+pub enum Start {
+    /// Continued from a checkpoint at this simulated time (s).
+    Restored { time: f64 },
+    /// Fresh, after its settling stage (if the case has one).
+    Fresh { settled: Option<SettleReport> },
+}
 
 impl Simulation {
+    /// Begin the run: continue from the checkpointed `state` of a restart, or settle a fresh
+    /// run's bed (if the case has a settling stage). A script drives a run by
+    /// [`Simulation::from_case`], this, and [`Simulation::run`].
+    pub fn start(&mut self, state: Option<SimulationState>) -> Result<Start, String> {
+        match state {
+            Some(state) => {
+                let time = state.time();
+                self.restore(state)
+                    .map_err(|error| format!("cannot continue from the checkpoint: {error}"))?;
+                Ok(Start::Restored { time })
+            }
+            None => {
+                let settled = self
+                    .settle()
+                    .map_err(|error| format!("settling stopped: {error}"))?;
+                Ok(Start::Fresh { settled })
+            }
+        }
+    }
+
     /// The signal that asked the run to stop, if any.
     pub(super) fn interrupted(&self) -> Option<i32> {
         self.interrupt
