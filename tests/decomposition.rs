@@ -13,7 +13,7 @@ use sheetflow::communicator::Communicator;
 use sheetflow::communicator::threads::ThreadRanks;
 use sheetflow::parallel::DecomposedDem;
 use sheetflow::particles::bed::{self, Random, SizeDistribution};
-use sheetflow::particles::contact::{ContactModel, LinearSpringDashpot};
+use sheetflow::particles::contact::{ContactModel, LinearSpringDashpot, WetRestitution};
 use sheetflow::particles::migration::GrainState;
 use sheetflow::particles::{DemModel, ParticleBox, Particles, Wall};
 
@@ -187,6 +187,28 @@ fn a_sheared_bed_follows_the_same_trajectory_on_1_2_and_4_ranks() {
             );
         }
     }
+}
+
+/// Wet collisions on ranks: each contact's dashpot factor, fixed at its first touch, travels
+/// with the pair's history across the slab faces, so the sheared bed under the wet law follows
+/// the undivided run on 2 ranks as the dry one does (and differs from the dry run).
+#[test]
+fn wet_collisions_follow_the_same_trajectory_on_2_ranks() {
+    let mut model = sheared_bed();
+    let dt = model.contact_time(0.0) / 50.0;
+    let steps = 1500;
+    let mut dry = model.clone();
+    dry.advance(dt, steps);
+    model.wet_restitution = Some(WetRestitution::new(0.9, 1e-3, 0.02));
+    let mut undivided = model.clone();
+    undivided.advance(dt, steps);
+    let expected = undivided_grains(&undivided);
+    assert!(largest_separation(&undivided_grains(&dry), &expected) > 1e-6);
+    let reports = run_decomposed(&model, 2, 0, dt, steps);
+    let migrated: u64 = reports.iter().map(|report| report.migrated).sum();
+    assert!(migrated > 100, "the shear moves grains across the faces");
+    let separation = largest_separation(&reports[0].grains, &expected);
+    assert!(separation < 1e-10, "2 ranks: {separation:e} D");
 }
 
 #[test]
