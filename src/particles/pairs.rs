@@ -219,8 +219,18 @@ impl PairBatch {
                 set_lane(&mut self.history, lane, turned);
             }
         }
-        for lane in 0..BATCH {
-            self.law(law, wet, dt, lane);
+        // The law's loop twice, so that the dry one is compiled without the wet law's branch.
+        match wet {
+            Some(wet) => {
+                for lane in 0..BATCH {
+                    self.law(law, Some(wet), dt, lane);
+                }
+            }
+            None => {
+                for lane in 0..BATCH {
+                    self.law(law, None, dt, lane);
+                }
+            }
         }
     }
 
