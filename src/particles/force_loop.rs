@@ -4,7 +4,8 @@
 //! next step with the record for the rebuild test ([`super::skin`]).
 
 use super::contact::{
-    ContactForce, ContactHistory, ContactLaw, WetRestitution, add, cross, dot, scale, sub,
+    ContactForce, ContactHistory, ContactLaw, WetRestitution, add, cross, dashpot_factor, dot,
+    scale, sub,
 };
 use super::neighbours::{NeighbourChunk, PairLoad};
 use super::pairs::PairBatch;
@@ -410,8 +411,7 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
                 }
                 continue;
             };
-            let normal_speed = dot(contact.relative_velocity, contact.normal);
-            contact.damping_scale = history.damping_scale_at(self.wet, &contact, normal_speed);
+            contact.damping_scale = dashpot_factor(history.damping_scale, self.wet, &contact);
             history.damping_scale = contact.damping_scale;
             let ContactForce { total, tangential } =
                 self.wall_law.force(&contact, &mut history.stretch, self.dt);

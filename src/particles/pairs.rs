@@ -16,8 +16,8 @@
 
 use super::Particles;
 use super::contact::{
-    ContactForce, ContactGeometry, ContactHistory, ContactLaw, WetRestitution, add, cross, dot,
-    rotate_by_series, rotate_into_plane, scale, select, sub,
+    ContactForce, ContactGeometry, ContactHistory, ContactLaw, WetRestitution, add, cross,
+    dashpot_factor, dot, rotate_by_series, rotate_into_plane, scale, select, sub,
 };
 
 /// Pairs per batch: enough lanes for the widest vectors several times over, few enough that a
@@ -284,12 +284,7 @@ impl PairBatch {
             effective_radius: owner_radius * partner_radius / (owner_radius + partner_radius),
             damping_scale: 1.0,
         };
-        let stored = ContactHistory {
-            stretch: [0.0; 3],
-            damping_scale: self.damping_scale[lane],
-        };
-        contact.damping_scale =
-            stored.damping_scale_at(wet, &contact, dot(contact.relative_velocity, normal));
+        contact.damping_scale = dashpot_factor(self.damping_scale[lane], wet, &contact);
         let mut stretch = lane_of(&self.history, lane);
         let ContactForce { total, tangential } = law.force(&contact, &mut stretch, dt);
         // A pair that does not touch has no history and no load.
@@ -436,9 +431,8 @@ pub(super) mod tests {
                 match pair_contact(&particles, &domain, &owner, 2 * k + 1) {
                     Some(mut contact) => {
                         touching += 1;
-                        let normal_speed = dot(contact.relative_velocity, contact.normal);
                         contact.damping_scale =
-                            histories[k].damping_scale_at(wet, &contact, normal_speed);
+                            dashpot_factor(histories[k].damping_scale, wet, &contact);
                         let mut stretch = rotate_into_plane(histories[k].stretch, contact.normal);
                         let expected = law.force(&contact, &mut stretch, dt);
                         let spin = cross(contact.normal, expected.tangential);

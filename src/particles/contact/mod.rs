@@ -54,30 +54,23 @@ impl ContactHistory {
             damping_scale: values[3],
         }
     }
+}
 
-    /// The dashpot's factor of a contact in its step: the stored one, or at first touch the
-    /// wet law's for the approach speed `normal_speed` (m/s) of `contact` (1 when dry).
-    #[inline(always)]
-    pub fn damping_scale_at(
-        &self,
-        wet: Option<&WetRestitution>,
-        contact: &ContactGeometry,
-        normal_speed: f64,
-    ) -> f64 {
-        let fresh = match wet {
-            Some(wet) => wet.damping_scale(
-                contact.effective_mass,
-                contact.effective_radius,
-                normal_speed,
-            ),
-            None => 1.0,
-        };
-        if self.damping_scale > 0.0 {
-            self.damping_scale
-        } else {
-            fresh
-        }
-    }
+/// The dashpot's factor of `contact` in its step: `stored`, the contact's
+/// [`ContactHistory::damping_scale`], once it has touched; at first touch (`stored` zero) the
+/// wet law's for its approach speed v . n, or 1 when dry. Both are evaluated and one selected,
+/// so that it runs over vector lanes without branches.
+#[inline(always)]
+pub fn dashpot_factor(stored: f64, wet: Option<&WetRestitution>, contact: &ContactGeometry) -> f64 {
+    let fresh = match wet {
+        Some(wet) => wet.damping_scale(
+            contact.effective_mass,
+            contact.effective_radius,
+            dot(contact.relative_velocity, contact.normal),
+        ),
+        None => 1.0,
+    };
+    if stored > 0.0 { stored } else { fresh }
 }
 
 /// What a contact law sees of one contact.
