@@ -307,18 +307,10 @@ fn fine_sand_crystal(directory: &Path) -> ([f64; 2], f64) {
     ([counts[0] as f64 * cell, counts[1] as f64 * cell], diameter)
 }
 
-/// The pore water of a densely packed fine sand oscillates from one fluid step to the next
-/// when the fluid step is long against its drag relaxation time rho eps / K (the fluid takes
-/// d(eps)/dt one step late, docs/theory.md §7), and the overlap guard that stops the run says
-/// so: the fast pore water, the step, the relaxation time, a `time.max_dt` of 0.4 of it and,
-/// for this bed, no added mass; under that advice the bed's pore water stays slow. In this
-/// crystal bed the pore water grows from 5 mm/s to about 1.6 m/s within 0.004 s under
-/// steps of 20 us (3 relaxation times). When the coupling is made stable for any step, this
-/// test is to become the check that the pore water stays at the seepage speed.
-#[test]
-fn pore_water_oscillating_in_a_packed_fine_sand_is_diagnosed_with_advice_that_holds() {
-    let directory = scratch("guards", "fine-sand");
-    let ([width, depth], diameter) = fine_sand_crystal(&directory);
+/// The case of the fine-sand crystal bed in `directory` (`fine_sand_crystal`): 1 m/s^2 along x,
+/// fluid steps up to 20 us (3.9 drag relaxation times of its pore water), added mass on.
+fn fine_sand_case(directory: &Path) -> std::path::PathBuf {
+    let ([width, depth], diameter) = fine_sand_crystal(directory);
     let text = format!(
         "[domain]\nsize = [{width}, {depth}, 0.0125]\ncells = [2, 1, 24]\n\
          [boundaries]\nx = \"periodic\"\ny = \"periodic\"\nbottom = \"no_slip\"\ntop = \"free_slip\"\n\
@@ -333,7 +325,21 @@ fn pore_water_oscillating_in_a_packed_fine_sand_is_diagnosed_with_advice_that_ho
          [time]\nend = 0.03\nmax_dt = 2e-5\n\
          [output]\nevery = 0.005\nwriters = [\"series\", \"checkpoint\"]\n"
     );
-    let path = common::write_case(&directory, &text);
+    common::write_case(directory, &text)
+}
+
+/// The pore water of a densely packed fine sand oscillates from one fluid step to the next
+/// when the fluid step is long against its drag relaxation time rho eps / K (the fluid takes
+/// d(eps)/dt one step late, docs/theory.md §7), and the overlap guard that stops the run says
+/// so: the fast pore water, the step, the relaxation time, a `time.max_dt` of 0.4 of it and,
+/// for this bed, no added mass; under that advice the bed's pore water stays slow. In this
+/// crystal bed the pore water grows from 5 mm/s to about 1.6 m/s within 0.004 s under
+/// steps of 20 us (3 relaxation times). When the coupling is made stable for any step, this
+/// test is to become the check that the pore water stays at the seepage speed.
+#[test]
+fn pore_water_oscillating_in_a_packed_fine_sand_is_diagnosed_with_advice_that_holds() {
+    let directory = scratch("guards", "fine-sand");
+    let path = fine_sand_case(&directory);
     let loaded = case::load(&path, &[]).expect("the fine-sand case loads");
     let mut simulation = Simulation::from_case(&loaded, Some(&directory)).expect("it builds");
     simulation.settle().unwrap();
@@ -380,6 +386,39 @@ fn pore_water_oscillating_in_a_packed_fine_sand_is_diagnosed_with_advice_that_ho
         .expect("the advised run finishes");
     let fastest = fastest_packed_water(&simulation);
     println!("advised: the fastest water in a packed cell moves at {fastest:.2e} m/s");
+    assert!(fastest < 0.01, "{fastest} m/s");
+    std::fs::remove_dir_all(&directory).unwrap();
+}
+
+/// With the porosity rate taken in the same step (`coupling.porosity_rate = "same_step"`,
+/// docs/theory.md §7) the crystal bed that oscillates above keeps its pore water slow under the
+/// same fixed 20 us steps (3.9 drag relaxation times) with the added mass on: the fastest water
+/// next to a packed cell, where the bed's top cells meet the forced flow, stays at 5.3 mm/s
+/// over 0.015 s (2026-12-24), where the previous step's rate lets it reach 0.5-2 m/s. The
+/// bound, 1 cm/s, is below the forced flow's mean speed at that time (1.4 cm/s) and fifty times
+/// below the oscillation.
+#[test]
+fn a_packed_crystal_keeps_its_pore_water_slow_when_the_rate_is_taken_in_the_same_step() {
+    let directory = scratch("guards", "fine-sand-same-step");
+    let path = fine_sand_case(&directory);
+    let overrides = [
+        String::from("coupling.porosity_rate=\"same_step\""),
+        String::from("time.dt=2e-5"),
+        String::from("time.end=0.015"),
+    ];
+    let loaded = case::load(&path, &overrides).expect("the same-step case loads");
+    let mut simulation = Simulation::from_case(&loaded, Some(&directory)).expect("it builds");
+    simulation.settle().unwrap();
+    let end = 0.015;
+    let mut fastest: f64 = 0.0;
+    while simulation.model.fluid.time < end * (1.0 - 1e-9) {
+        let dt = simulation
+            .step_towards(end)
+            .unwrap_or_else(|error| panic!("the same-step run is unstable: {error}"));
+        assert!((dt - 2e-5).abs() < 1e-12 || simulation.model.fluid.time >= end * (1.0 - 1e-9));
+        fastest = fastest.max(fastest_packed_water(&simulation));
+    }
+    println!("same step: the fastest water in a packed cell moved at {fastest:.2e} m/s");
     assert!(fastest < 0.01, "{fastest} m/s");
     std::fs::remove_dir_all(&directory).unwrap();
 }

@@ -200,8 +200,8 @@ fn a_report_carries_over_the_rows_whose_runs_are_gone() {
     assert!(
         first.contains(
             "i1_quick: a machine; sheetflow 0.1.0 (abc); fluid.turbulence = mixing_length, \
-         coupling.seen_fluid = kernel, contact.wet_collisions = dry (the recipe's, in a run \
-         evaluated before 2026-12-24) (carried over"
+         coupling.seen_fluid = kernel, contact.wet_collisions = dry, coupling.porosity_rate = \
+         previous_step (the recipe's, in a run evaluated before 2026-12-24) (carried over"
         ),
         "{first}"
     );

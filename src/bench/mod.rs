@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use crate::communicator::{Communicator, SingleProcess};
 use crate::coupling::drag::DragModel;
-use crate::coupling::{Coupling, CouplingMode, CouplingParameters, SeenFluid};
+use crate::coupling::{Coupling, CouplingMode, CouplingParameters, PorosityRate, SeenFluid};
 use crate::fluid::pressure::SolverChoice;
 use crate::fluid::turbulence::{Turbulence, TurbulenceConstants};
 use crate::fluid::{FluidModel, FluidParameters};
@@ -667,6 +667,7 @@ fn coupled_simulation(
             mode: CouplingMode::FourWay,
             kernel_width: 0.0,
             seen_fluid: SeenFluid::Kernel,
+            porosity_rate: PorosityRate::PreviousStep,
             min_porosity: 0.25,
             added_mass: 0.5,
             lift: false,

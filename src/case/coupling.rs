@@ -64,6 +64,7 @@ pub fn coupling_parameters(case: &Case) -> Option<CouplingParameters> {
         mode: coupling.mode,
         kernel_width: coupling.kernel_width * diameter,
         seen_fluid: coupling.seen_fluid,
+        porosity_rate: coupling.porosity_rate,
         min_porosity: coupling.min_porosity,
         added_mass: coupling.added_mass,
         lift: coupling.lift,

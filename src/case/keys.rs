@@ -896,6 +896,13 @@ pub const KEYS: &[Key] = &[
         meaning: "Where a grain takes the fluid velocity, pressure gradient and vorticity it feels: \"kernel\" (default), the porosity kernel's average around it; \"local\", interpolated from the grid at its own centre (trilinear), while the kernel still builds the porosity and spreads the reaction (docs/theory.md §3, \"The fluid a grain sees\").",
     },
     Key {
+        path: "coupling.porosity_rate",
+        unit: "",
+        default: KeyDefault::Code,
+        interval: None,
+        meaning: "Where the fluid's continuity takes the porosity rate d(eps)/dt from: \"previous_step\" (default), the porosity's change over the previous fluid step, which sums exactly to the porosity's change but lets a packed bed's pore water oscillate under steps longer than 0.4 of its drag relaxation time rho eps / K; \"same_step\", the change over the coming step along the grains' velocities at its start, at the drag's time level, stable to about 4 relaxation times (the automatic step keeps below 2 of them) (docs/theory.md §7, \"A packed bed's pore water\").",
+    },
+    Key {
         path: "coupling.min_porosity",
         unit: "-",
         default: KeyDefault::Number(0.25),

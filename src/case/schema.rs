@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::keys;
 use crate::coupling::drag::DragModel;
-use crate::coupling::{CouplingMode, SeenFluid};
+use crate::coupling::{CouplingMode, PorosityRate, SeenFluid};
 use crate::fluid::pressure::SolverChoice;
 use crate::fluid::turbulence::Turbulence;
 use crate::particles::contact::WetCollisions;
@@ -667,6 +667,9 @@ pub struct CouplingSpec {
     /// `coupling.seen_fluid` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "seen_through_the_kernel")]
     pub seen_fluid: SeenFluid,
+    /// `coupling.porosity_rate` (unit, default, range and meaning: `case::keys::KEYS`).
+    #[serde(default = "rate_of_the_previous_step")]
+    pub porosity_rate: PorosityRate,
     /// `coupling.min_porosity` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "min_porosity")]
     pub min_porosity: f64,
@@ -700,6 +703,7 @@ impl Default for CouplingSpec {
             mode: four_way(),
             kernel_width: kernel_width(),
             seen_fluid: seen_through_the_kernel(),
+            porosity_rate: rate_of_the_previous_step(),
             min_porosity: min_porosity(),
             added_mass: added_mass(),
             lift: false,
@@ -720,6 +724,9 @@ fn four_way() -> CouplingMode {
 }
 fn seen_through_the_kernel() -> SeenFluid {
     SeenFluid::Kernel
+}
+fn rate_of_the_previous_step() -> PorosityRate {
+    PorosityRate::PreviousStep
 }
 fn unit_factor() -> f64 {
     keys::default_number("coupling.drag_factor")

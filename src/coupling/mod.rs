@@ -48,6 +48,13 @@
 //! grain's `-V grad p'` is then the kernel's average (the exact pair above) plus the difference
 //! to its centre's value, which is exchanged like the drag, so the ledger stays exact.
 //!
+//! The fluid's continuity takes the porosity rate d(eps)/dt of step 1 from the grains'
+//! displacement over the previous fluid step (`coupling.porosity_rate = "previous_step"`, the
+//! default) or, under [`PorosityRate::SameStep`], from their velocities at the step's start: the
+//! porosity the kernel builds at `x_a + dt v_a` minus that at `x_a`, over `dt`. The second is
+//! the time level of the semi-implicit drag's `U_s`, so a packed bed's pore water no longer
+//! answers its grains one step late (docs/theory.md §7, "A packed bed's pore water").
+//!
 //! In one-way mode the fluid keeps eps = 1 and feels nothing; the grains see the kernel porosity.
 
 pub mod dispersion;
@@ -92,6 +99,41 @@ pub enum SeenFluid {
     Local,
 }
 
+/// Where the fluid's continuity takes the porosity rate d(eps)/dt from (`coupling.porosity_rate`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PorosityRate {
+    /// "previous_step": the change of the porosity over the previous fluid step, from the
+    /// grains' positions then and now (0.2.0 and before; the default). Over a run the rates sum
+    /// exactly to the porosity's change, but the water answers its grains one step late: in a
+    /// packed bed whose pore water relaxes to its grains within a step the lag feeds back with
+    /// a gain near (1 - eps) / eps, and that water oscillates unless the fluid step stays below
+    /// [`PREVIOUS_STEP_STABLE_RELAXATION_TIMES`] drag relaxation times.
+    PreviousStep,
+    /// "same_step": the porosity's change over the coming step along the grains' velocities at
+    /// its start, `(eps(x + dt v) - eps(x)) / dt`, at the time level of the drag's `U_s`. The
+    /// rates sum to the porosity's change up to the displacement `dt (v_end - v_start) / 2` of
+    /// the run's first and last steps (a trapezoid against a left sum): bounded, not growing.
+    /// Stable to [`SAME_STEP_STABLE_RELAXATION_TIMES`] with a margin of two.
+    SameStep,
+}
+
+/// The longest fluid step, in drag relaxation times `rho eps / K` of a packed bed's pore water,
+/// that kept the FA5010 column's bed (0.13 mm sand, porosity 0.26-0.30) stable under
+/// [`PorosityRate::PreviousStep`] in 0.1.0-dev.16: 0.3 and 0.4 were stable, 0.7 and 1 were
+/// not (validation/README.md). A crystal of the same sand (porosity 0.26) was stable under 0.4
+/// only without added mass.
+pub const PREVIOUS_STEP_STABLE_RELAXATION_TIMES: f64 = 0.4;
+
+/// The longest fluid step, in drag relaxation times `rho eps / K` of the pore water, that the
+/// automatic step takes under [`PorosityRate::SameStep`]: half the largest measured stable. A
+/// crystal of 0.13 mm sand (face-centred cubic, porosity 0.26, rho eps / K = 5.1 us, added mass
+/// on; the test `a_packed_crystal_keeps_its_pore_water_slow_when_the_rate_is_taken_in_the_same_step`)
+/// kept its grains at 2e-9 m/s under fixed steps of 2.8, 5 and 10 us, 5e-7 m/s under 20 us (3.9
+/// relaxation times), 0.02 m/s under 25 us (4.9) and blew up under 30 us (5.8); with the
+/// previous step's rate it oscillated at 0.5 m/s under 20 us (2026-12-24).
+pub const SAME_STEP_STABLE_RELAXATION_TIMES: f64 = 2.0;
+
 /// Parameters of the coupling (`[coupling]`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CouplingParameters {
@@ -103,6 +145,8 @@ pub struct CouplingParameters {
     pub kernel_width: f64,
     /// Where a grain takes the fluid it feels: the kernel average or its own centre.
     pub seen_fluid: SeenFluid,
+    /// Where the fluid's continuity takes d(eps)/dt from: the previous step or the coming one.
+    pub porosity_rate: PorosityRate,
     /// Smallest porosity the fluid sees (-), (0, 1); default 0.25.
     pub min_porosity: f64,
     /// Added-mass coefficient C_M (-), 0 switches it off; default 0.5 (a sphere).
@@ -332,20 +376,67 @@ impl Coupling {
         comm: &dyn Communicator,
     ) -> [Vec<f64>; 4] {
         let mut solid: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; grid.len()]);
-        let cell_volume = grid.cell_volume();
-        let stencils = &self.stencils;
         let radius = &dem.particles.radius;
         // One field per task, each summed over the grains in their order: the same sums on
         // any number of threads.
         solid.par_iter_mut().enumerate().for_each(|(set, field)| {
-            let face_axis = set.checked_sub(1);
-            for (stencil, radius) in stencils.iter().zip(radius) {
-                let volume = sphere_volume(*radius) / cell_volume;
-                stencil.for_each_node(grid, face_axis, |n, weight| field[n] += volume * weight);
-            }
+            deposit_volumes(grid, &self.stencils, radius, set.checked_sub(1), field);
         });
         sum_deposits(grid, &mut solid, slabs, comm);
         solid
+    }
+
+    /// The porosity of the cells (padded, clamped at `min_porosity`) that the grains would
+    /// build after moving on for `dt` (s) at their present velocities, from the kernel's
+    /// stencils at `x + dt v`.
+    fn porosity_ahead(
+        &self,
+        grid: &Grid,
+        dem: &DemModel,
+        dt: f64,
+        slabs: Option<&FluidSlabs>,
+        comm: &dyn Communicator,
+    ) -> Vec<f64> {
+        let particles = &dem.particles;
+        let ahead: Vec<[f64; 3]> = particles
+            .position
+            .par_iter()
+            .zip(&particles.velocity)
+            .map(|(x, v)| add(*x, scale(*v, dt)))
+            .collect();
+        let stencils = stencils_at(&self.kernel, &ahead);
+        let mut solid = [vec![0.0; grid.len()]];
+        deposit_volumes(grid, &stencils, &particles.radius, None, &mut solid[0]);
+        sum_deposits(grid, &mut solid, slabs, comm);
+        let min = self.parameters.min_porosity;
+        let [solid] = solid;
+        solid.into_iter().map(|phi| (1.0 - phi).max(min)).collect()
+    }
+
+    /// d(eps)/dt of the cells (compact) for the fluid's continuity in the coming step of `dt`
+    /// (s), the grains at the anchor building `cell` (padded) now ([`PorosityRate`]).
+    fn porosity_rate(
+        &self,
+        fluid: &FluidModel,
+        dem: &DemModel,
+        cell: &[f64],
+        dt: f64,
+        previous_dt: Option<f64>,
+        comm: &dyn Communicator,
+    ) -> Vec<f64> {
+        let grid = &fluid.grid;
+        match self.parameters.porosity_rate {
+            PorosityRate::PreviousStep => match (&self.previous_porosity, previous_dt) {
+                (Some(previous), Some(interval)) => {
+                    compact(grid, |n| (cell[n] - previous[n]) / interval)
+                }
+                _ => vec![0.0; grid.cell_count()],
+            },
+            PorosityRate::SameStep => {
+                let ahead = self.porosity_ahead(grid, dem, dt, fluid.slabs.as_ref(), comm);
+                compact(grid, |n| (ahead[n] - cell[n]) / dt)
+            }
+        }
     }
 
     /// Every grain's stencils at its anchor, written over the last ones where there are as
@@ -428,12 +519,7 @@ impl Coupling {
         let (cell, face, clamped) = self.porosity(&grid, dem, &fluid.slabs, comm);
         self.clamped_cells = clamped;
         if self.four_way() {
-            let rate = match (&self.previous_porosity, previous_dt) {
-                (Some(previous), Some(interval)) => {
-                    compact(&grid, |n| (cell[n] - previous[n]) / interval)
-                }
-                _ => vec![0.0; grid.cell_count()],
-            };
+            let rate = self.porosity_rate(fluid, dem, &cell, dt, previous_dt, comm);
             fluid.update_porosity(&cell, &face, &rate, comm);
         }
         let at_grains: Vec<(f64, [f64; 3])> = self
@@ -702,6 +788,22 @@ impl Coupling {
             .enumerate()
             .map(|(n, value)| grid.fraction_above(n / plane, z) * value)
             .sum()
+    }
+}
+
+/// Add the volume of each grain (radius in m), in cell volumes, to `field` through its stencil:
+/// on the cell centres (`face_axis` None) or on the faces normal to an axis.
+fn deposit_volumes(
+    grid: &Grid,
+    stencils: &[Stencil],
+    radius: &[f64],
+    face_axis: Option<usize>,
+    field: &mut [f64],
+) {
+    let cell_volume = grid.cell_volume();
+    for (stencil, radius) in stencils.iter().zip(radius) {
+        let volume = sphere_volume(*radius) / cell_volume;
+        stencil.for_each_node(grid, face_axis, |n, weight| field[n] += volume * weight);
     }
 }
 

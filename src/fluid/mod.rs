@@ -902,6 +902,31 @@ impl FluidModel {
             .reduce(f64::min)
     }
 
+    /// The largest drag rate `K / (rho eps)` (1/s) over the faces, the inverse of the shortest
+    /// drag relaxation time of the pore water ([`FluidModel::drag_relaxation_time`]); 0 without
+    /// an exchange.
+    pub fn max_drag_rate(&self) -> f64 {
+        let Some(exchange) = &self.exchange else {
+            return 0.0;
+        };
+        let density = self.parameters.density;
+        let grid = &self.grid;
+        let mut largest: f64 = 0.0;
+        for axis in 0..3 {
+            let (coefficient, eps) = (&exchange.coefficient[axis], &self.porosity_face[axis]);
+            let ranges = grid.unknown_ranges(axis);
+            for k in ranges[2].0..=ranges[2].1 {
+                for j in ranges[1].0..=ranges[1].1 {
+                    for i in ranges[0].0..=ranges[0].1 {
+                        let n = grid.idx(i, j, k);
+                        largest = max_or_nan(largest, coefficient[n] / (density * eps[n]));
+                    }
+                }
+            }
+        }
+        largest
+    }
+
     /// Largest kinematic viscosity nu + nu_t (m^2/s) over the cells.
     pub fn max_total_viscosity(&self) -> f64 {
         let nu = self.parameters.kinematic_viscosity();

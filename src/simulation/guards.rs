@@ -6,6 +6,9 @@ use std::time::Instant;
 
 use super::{RunError, SNAPSHOT_OVERHEAD, Simulation, agreed_flag};
 use crate::communicator::Communicator;
+use crate::coupling::{
+    PREVIOUS_STEP_STABLE_RELAXATION_TIMES, PorosityRate, SAME_STEP_STABLE_RELAXATION_TIMES,
+};
 use crate::particles::DeepestOverlap;
 
 pub use crate::particles::checks::MAX_OVERLAP;
@@ -13,12 +16,6 @@ pub use crate::particles::checks::MAX_OVERLAP;
 /// A cell of lower porosity holds a packed bed (-), for the overlap guard's account of the
 /// fluid there: a random loose packing of spheres has about 0.45, a fluidised bed more.
 pub const PACKED_POROSITY: f64 = 0.5;
-
-/// The longest fluid step, in drag relaxation times of a packed bed's pore water, that kept the
-/// FA5010 column's bed (0.13 mm sand, porosity 0.26-0.30) stable in 0.1.0-dev.16: 0.3 and 0.4
-/// were stable, 0.7 and 1 were not (validation/README.md). A crystal of the same sand
-/// (porosity 0.26) was stable under 0.4 only without added mass.
-pub const STABLE_STEP_IN_RELAXATION_TIMES: f64 = 0.4;
 
 impl Simulation {
     /// Stop on a non-finite state or an advective Courant number above 1.
@@ -115,10 +112,10 @@ impl Simulation {
     /// when no cell is packed. A packed bed's pore water moves with its grains, within the
     /// seepage speed, so water there far faster than the grains of the overlap points to an
     /// unstable coupling step rather than to the contacts. Where that cell's pore water relaxes
-    /// to its grains within 1 / [`STABLE_STEP_IN_RELAXATION_TIMES`] fluid steps (its drag
-    /// relaxation time `rho eps / K`, [`crate::fluid::FluidModel::drag_relaxation_time`]), the
-    /// words say so and name the fluid step (and, with added mass, the setting) that kept such
-    /// a bed stable.
+    /// to its grains faster than the case's porosity rate keeps stable (its drag relaxation
+    /// time `rho eps / K`, [`crate::fluid::FluidModel::drag_relaxation_time`], against
+    /// [`Simulation::describe_coupling_step`]'s bound), the words say so and name the fluid step
+    /// and the settings that keep such a bed stable.
     fn describe_packed_fluid(&self) -> String {
         let fluid = &self.model.fluid;
         let grid = &fluid.grid;
@@ -147,29 +144,7 @@ impl Simulation {
             return String::new();
         };
         let relaxation = match (fluid.drag_relaxation_time(n), self.model.previous_dt) {
-            (Some(relaxation), Some(dt)) if dt > STABLE_STEP_IN_RELAXATION_TIMES * relaxation => {
-                let has_added_mass = self
-                    .model
-                    .coupling
-                    .as_ref()
-                    .is_some_and(|coupling| coupling.parameters.added_mass > 0.0);
-                let added_mass = if has_added_mass {
-                    " and switch the added mass off (coupling.added_mass = 0: on the pore \
-                     water's acceleration, which grows as the step shrinks, it lets such a bed \
-                     oscillate too)"
-                } else {
-                    ""
-                };
-                format!(
-                    "; the fluid step {dt:.3e} s is {:.1} times the drag relaxation time \
-                     rho eps / K = {relaxation:.3e} s of that pore water, and the fluid takes \
-                     d(eps)/dt one step late, which lets a packed bed's pore water oscillate \
-                     (docs/theory.md §7): hold the step below \
-                     {STABLE_STEP_IN_RELAXATION_TIMES} of it (time.max_dt = {:.1e}){added_mass}",
-                    dt / relaxation,
-                    STABLE_STEP_IN_RELAXATION_TIMES * relaxation
-                )
-            }
+            (Some(relaxation), Some(dt)) => self.describe_coupling_step(dt, relaxation),
             _ => String::new(),
         };
         format!(
@@ -178,6 +153,52 @@ impl Simulation {
              {porosity:.3}: pore water far faster than the grains named points to an unstable \
              coupling step, not to the contacts{relaxation}",
             grid.z_centre(k)
+        )
+    }
+
+    /// The fluid step `dt` (s) against the drag relaxation time `relaxation` (s) of the pore
+    /// water found fast, in words, with the step (and the settings) that keep such a bed
+    /// stable under the case's porosity rate; empty where the step is within that bound.
+    fn describe_coupling_step(&self, dt: f64, relaxation: f64) -> String {
+        let Some(coupling) = &self.model.coupling else {
+            return String::new();
+        };
+        let ratio = dt / relaxation;
+        let stable = match coupling.parameters.porosity_rate {
+            PorosityRate::PreviousStep => PREVIOUS_STEP_STABLE_RELAXATION_TIMES,
+            PorosityRate::SameStep => SAME_STEP_STABLE_RELAXATION_TIMES,
+        };
+        if ratio <= stable {
+            return String::new();
+        }
+        let advice = match coupling.parameters.porosity_rate {
+            PorosityRate::PreviousStep => {
+                let added_mass = if coupling.parameters.added_mass > 0.0 {
+                    " and switch the added mass off (coupling.added_mass = 0: on the pore \
+                     water's acceleration, which grows as the step shrinks, it lets such a bed \
+                     oscillate too)"
+                } else {
+                    ""
+                };
+                format!(
+                    "the fluid takes d(eps)/dt one step late, which lets a packed bed's pore \
+                     water oscillate (docs/theory.md §7): take the rate in the same step \
+                     (coupling.porosity_rate = \"same_step\", whose automatic step keeps below \
+                     {SAME_STEP_STABLE_RELAXATION_TIMES} of it), or hold the step below {stable} of \
+                     it (time.max_dt = {:.1e}){added_mass}",
+                    stable * relaxation
+                )
+            }
+            PorosityRate::SameStep => format!(
+                "with the porosity rate taken in the same step such a bed stays stable to about \
+                 4 of them (docs/theory.md §7): let the automatic step keep below {stable} of it \
+                 (time.dt = \"auto\") or hold it there (time.max_dt = {:.1e})",
+                stable * relaxation
+            ),
+        };
+        format!(
+            "; the fluid step {dt:.3e} s is {ratio:.1} times the drag relaxation time rho eps / \
+             K = {relaxation:.3e} s of that pore water, and {advice}"
         )
     }
 

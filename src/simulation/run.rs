@@ -5,7 +5,7 @@ use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use crate::communicator::{Communicator, SingleProcess};
-use crate::coupling::Coupling;
+use crate::coupling::{Coupling, PorosityRate, SAME_STEP_STABLE_RELAXATION_TIMES};
 use crate::diagnostics;
 use crate::output::write_atomic;
 use crate::particles::bed;
@@ -205,9 +205,24 @@ impl Simulation {
                 let h = self.model.fluid.grid.h;
                 let (dt, _) = crate::fluid::automatic_step(cfl, rate, viscosity, h, max_dt);
                 let growth = self.model.previous_dt.map_or(f64::INFINITY, |dt| 1.2 * dt);
-                dt.min(growth)
+                dt.min(growth).min(self.pore_water_limit(comm))
             }
         }
+    }
+
+    /// The longest fluid step that keeps a packed bed's pore water stable when the porosity
+    /// rate is taken in the same step: [`SAME_STEP_STABLE_RELAXATION_TIMES`] drag relaxation
+    /// times of the fastest-relaxing pore water (s); unbounded otherwise.
+    fn pore_water_limit(&self, comm: &dyn Communicator) -> f64 {
+        let same_step =
+            self.model.coupling.as_ref().is_some_and(|coupling| {
+                coupling.parameters.porosity_rate == PorosityRate::SameStep
+            });
+        if !same_step {
+            return f64::INFINITY;
+        }
+        let rate = self.fluid_max(comm, self.model.fluid.max_drag_rate());
+        SAME_STEP_STABLE_RELAXATION_TIMES / rate
     }
 
     /// The step that the next call of [`Simulation::step_towards`] takes towards `target`.

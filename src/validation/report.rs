@@ -123,8 +123,8 @@ pub fn machine() -> String {
     format!("{model} ({cores} cores{vector})")
 }
 
-/// The closure, the fluid a grain sees and the collisions of a run's case, as its keys name
-/// them.
+/// The closure, the fluid a grain sees, the collisions and the porosity rate of a run's case, as
+/// its keys name them.
 fn model_choices(case: &crate::case::Case) -> String {
     let name = |value: serde_json::Value| value.as_str().unwrap_or("?").to_string();
     let closure = name(serde_json::to_value(case.fluid.turbulence).unwrap_or_default());
@@ -134,9 +134,12 @@ fn model_choices(case: &crate::case::Case) -> String {
     let collisions = case.contact.as_ref().map_or("-".to_string(), |contact| {
         name(serde_json::to_value(contact.wet_collisions).unwrap_or_default())
     });
+    let rate = case.coupling.as_ref().map_or("-".to_string(), |coupling| {
+        name(serde_json::to_value(coupling.porosity_rate).unwrap_or_default())
+    });
     format!(
         "fluid.turbulence = {closure}, coupling.seen_fluid = {seen}, contact.wet_collisions = \
-         {collisions}"
+         {collisions}, coupling.porosity_rate = {rate}"
     )
 }
 

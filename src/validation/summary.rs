@@ -256,7 +256,8 @@ pub fn write_summary(
         };
         let model = if evaluation.model.is_empty() {
             "fluid.turbulence = mixing_length, coupling.seen_fluid = kernel, contact.wet_collisions \
-             = dry (the recipe's, in a run evaluated before 2026-12-24)"
+             = dry, coupling.porosity_rate = previous_step (the recipe's, in a run evaluated \
+             before 2026-12-24)"
         } else {
             &evaluation.model
         };
