@@ -62,6 +62,12 @@ pub struct Request {
     /// --quick 8 x 4): a variant for the sensitivity to the domain's size.
     #[arg(long, value_name = "XxY")]
     pub plan: Option<String>,
+    /// Grains of a log-normal spread of sizes, its geometric standard deviation by mass
+    /// (1-2; sieved sands state 1.29-1.33), around the source's D50 by mass, in place of
+    /// equal spheres: a variant for the packing of the bed (run into `RUN.LABEL/` beside the
+    /// case's run, e.g. `--out DIR/b8_quick.spread_1.3`, for `--all --report` to list it).
+    #[arg(long, value_name = "SIGMA_G")]
+    pub size_spread: Option<f64>,
     /// Override a value of the recipe's case file, e.g. --set contact.impact_speed=0.4
     /// (repeatable): a variant for a sensitivity study, recorded in the case file.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
@@ -152,10 +158,11 @@ pub fn validate(request: &Request, run: Runner) -> Result<(), String> {
         );
     }
     if request.all {
-        if request.plan.is_some() || !request.overrides.is_empty() {
+        if request.plan.is_some() || request.size_spread.is_some() || !request.overrides.is_empty()
+        {
             return Err(
-                "--plan and --set make a variant of one case (`sheetflow validate NAME --plan \
-                 ... --out DIR`); --all runs the recipe as it is"
+                "--plan, --size-spread and --set make a variant of one case (`sheetflow \
+                 validate NAME --plan ... --out DIR`); --all runs the recipe as it is"
                     .into(),
             );
         }
@@ -166,6 +173,7 @@ pub fn validate(request: &Request, run: Runner) -> Result<(), String> {
     };
     let mut case = validation::find(name, request.quick, &data)?;
     case.column.plan_grains = request.plan.as_deref().map(parse_plan).transpose()?;
+    case.column.size_spread = request.size_spread.map(check_size_spread).transpose()?;
     let default = Path::new("runs")
         .join("validation")
         .join(directory_name(&case, request.quick));
@@ -180,6 +188,23 @@ pub fn validate(request: &Request, run: Runner) -> Result<(), String> {
         .map_err(|failure| failure.message)?;
     print_evaluation(&evaluation, &directory);
     Ok(())
+}
+
+/// Largest geometric standard deviation of `--size-spread`: beyond it the log-normal's clipped
+/// tails (sigma_g^-2 to sigma_g^2 times its median) hold grains of more than 16 times each
+/// other's size, for which one contact stiffness and DEM step do not serve.
+const MAX_SIZE_SPREAD: f64 = 2.0;
+
+/// `--size-spread`'s value, if it lies in [1, MAX_SIZE_SPREAD].
+fn check_size_spread(sigma_g: f64) -> Result<f64, String> {
+    if (1.0..=MAX_SIZE_SPREAD).contains(&sigma_g) {
+        Ok(sigma_g)
+    } else {
+        Err(format!(
+            "--size-spread {sigma_g}: the geometric standard deviation must lie in [1, \
+             {MAX_SIZE_SPREAD}] (sieved sands state 1.29-1.33)"
+        ))
+    }
 }
 
 fn directory_name(case: &ValidationCase, quick: bool) -> String {

@@ -40,6 +40,8 @@ pub const MIN_IMPACT_SPEED: f64 = 0.3;
 pub const IMPACT_FRICTION_VELOCITIES: f64 = 5.0;
 /// Impact speed of the target overlap as a fraction of the peak free stream (oscillatory rows).
 pub const IMPACT_FREE_STREAM_FRACTION: f64 = 0.5;
+/// The neighbour lists' skin, in diameters of the grains' contact distance (`particles.skin`).
+pub const SKIN: f64 = 0.25;
 /// Periods compared after the one period of spin-up.
 pub const PERIODS: usize = 3;
 
@@ -116,6 +118,9 @@ pub struct Column {
     /// The plan in grain diameters (x, y) when a run asks for another than the recipe's
     /// (`validate --plan`, for the sensitivity to the domain's size); None: the recipe's.
     pub plan_grains: Option<[f64; 2]>,
+    /// The geometric standard deviation sigma_g of the grains' sizes by mass when a run asks
+    /// for a spread (`validate --size-spread`, [`SizeSpread`]); None: equal spheres of D.
+    pub size_spread: Option<f64>,
 }
 
 /// Expected sheet-layer thickness delta_s and erosion depth d_c (m) at Shields number `theta`
@@ -183,6 +188,94 @@ pub fn upcrossing_phase(u1: f64, u2: f64) -> f64 {
 }
 
 /// Number of mobile grains of a bed `depth` deep over `area`.
+/// A spread of grain sizes as a sieve analysis states it: log-normal by mass around the
+/// source's D50 (m) with the geometric standard deviation `sigma_g` (-), in
+/// [`SPREAD_CLASSES`] sieve classes half a `ln sigma_g` wide, centred at D50 sigma_g^-1,
+/// sigma_g^-1/2, D50, sigma_g^1/2 and sigma_g, each holding the log-normal's mass between its
+/// edges, over the central 79 % of the mass (D11 to D89; renormalised). Sieved quartz sands
+/// state sigma_g = 1.29-1.33 (Dohmen-Janssen et al. 2001, Table 1: 1.30, 1.29 and 1.33 for
+/// their 0.13, 0.21 and 0.32 mm sands). The classes are symmetric about D50 by mass, so the
+/// median by mass is D50; the largest grain is D50 sigma_g, 1.3 D50 at 1.3, so that three of
+/// them fit across the quick plan's 4 D50 (the periodic minimum image needs that), and the
+/// smallest pair's contact time is 0.67 of two D50 grains'.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SizeSpread {
+    /// Median diameter by mass D50 (m).
+    pub d50: f64,
+    /// Geometric standard deviation (-), at least 1.
+    pub sigma_g: f64,
+}
+
+/// Sieve classes of a [`SizeSpread`].
+pub const SPREAD_CLASSES: usize = 5;
+
+/// Width of a sieve class of a [`SizeSpread`] in units of `ln sigma_g`.
+const SPREAD_CLASS_WIDTH: f64 = 0.5;
+
+impl SizeSpread {
+    /// The classes as [diameter (m), fraction by number] pairs, the program's
+    /// `particles.size_distribution.list`.
+    pub fn classes(&self) -> Vec<[f64; 2]> {
+        let by_mass = self.mass_fractions();
+        let numbers: Vec<f64> = by_mass
+            .iter()
+            .map(|[diameter, mass]| mass / diameter.powi(3))
+            .collect();
+        let total: f64 = numbers.iter().sum();
+        by_mass
+            .iter()
+            .zip(numbers)
+            .map(|([diameter, _], number)| [*diameter, number / total])
+            .collect()
+    }
+
+    /// The classes as [diameter (m), fraction by mass] pairs.
+    pub fn mass_fractions(&self) -> Vec<[f64; 2]> {
+        let half = (SPREAD_CLASSES / 2) as f64;
+        let pairs: Vec<[f64; 2]> = (0..SPREAD_CLASSES)
+            .map(|class| {
+                let centre = (class as f64 - half) * SPREAD_CLASS_WIDTH;
+                let edges = [
+                    centre - 0.5 * SPREAD_CLASS_WIDTH,
+                    centre + 0.5 * SPREAD_CLASS_WIDTH,
+                ];
+                let diameter = self.d50 * self.sigma_g.powf(centre);
+                [diameter, standard_normal_mass(edges)]
+            })
+            .collect();
+        let total: f64 = pairs.iter().map(|pair| pair[1]).sum();
+        pairs.iter().map(|&[d, mass]| [d, mass / total]).collect()
+    }
+
+    /// The mean grain volume by number over that of a D50 grain (-).
+    pub fn mean_volume_fraction(&self) -> f64 {
+        self.classes()
+            .iter()
+            .map(|[diameter, number]| number * (diameter / self.d50).powi(3))
+            .sum()
+    }
+
+    /// The median diameter by number (m), as the program takes it from the list.
+    pub fn number_median(&self) -> f64 {
+        crate::particles::bed::SizeDistribution::list(&self.classes()).median()
+    }
+}
+
+/// The standard normal distribution's probability between `edges` (Simpson's rule on 400
+/// intervals: exact to 1e-12 over a bin of half a standard deviation).
+fn standard_normal_mass(edges: [f64; 2]) -> f64 {
+    let intervals = 400;
+    let step = (edges[1] - edges[0]) / intervals as f64;
+    let density = |z: f64| (-0.5 * z * z).exp() / std::f64::consts::TAU.sqrt();
+    let inner: f64 = (1..intervals)
+        .map(|i| {
+            let weight = if i % 2 == 1 { 4.0 } else { 2.0 };
+            weight * density(edges[0] + i as f64 * step)
+        })
+        .sum();
+    step / 3.0 * (density(edges[0]) + inner + density(edges[1]))
+}
+
 pub fn grain_count(diameter: f64, depth: f64, area: f64) -> usize {
     let grain = std::f64::consts::PI / 6.0 * diameter.powi(3);
     (BED_PACKING * depth * area / grain).round() as usize
@@ -212,12 +305,21 @@ impl Column {
             .max(IMPACT_FREE_STREAM_FRACTION * peak_free_stream)
     }
 
-    /// The plan in grain diameters: `plan_grains`, or the recipe's (`--quick`: the small one).
+    /// The plan in grain diameters: `plan_grains`, or the recipe's (`--quick`: the small one),
+    /// widened where a size spread's largest grains need more room: the periodic minimum image
+    /// needs three of the largest grains' list reach (their diameter times 1 + [`SKIN`])
+    /// across, 4.9 D50 for sigma_g = 1.3, so the quick plan becomes 8 x 5 D50 under it.
     pub fn plan_in_grains(&self) -> [f64; 2] {
-        match (self.plan_grains, self.quick) {
+        let plan = match (self.plan_grains, self.quick) {
             (Some(grains), _) => grains,
             (None, true) => QUICK_PLAN_GRAINS,
             (None, false) => PLAN_GRAINS,
+        };
+        let largest = self.size_spread.map_or(1.0, |sigma_g| sigma_g);
+        let least = (3.0 * (1.0 + SKIN) * largest).ceil();
+        match self.plan_grains {
+            Some(_) => plan,
+            None => plan.map(|grains| grains.max(least)),
         }
     }
 
@@ -259,7 +361,29 @@ impl Column {
         let height = layers as f64 * dz;
         let cells =
             plan.map(|size| ((size / (HORIZONTAL_CELL_GRAINS * d)).round() as usize).max(1));
-        let count = grain_count(d, bed, plan[0] * plan[1]);
+        let spread = self
+            .size_spread
+            .map(|sigma_g| SizeSpread { d50: d, sigma_g });
+        let equal_count = grain_count(d, bed, plan[0] * plan[1]);
+        let count = match spread {
+            Some(spread) => (equal_count as f64 / spread.mean_volume_fraction()).round() as usize,
+            None => equal_count,
+        };
+        // The kernel's half-width stays 2 D50, in the case's unit of its number median.
+        let (sizes, kernel_width) = match spread {
+            Some(spread) => {
+                let classes: Vec<String> = spread
+                    .classes()
+                    .iter()
+                    .map(|[diameter, number]| format!("[{diameter}, {number}]"))
+                    .collect();
+                (
+                    format!("size_distribution = {{ list = [{}] }}", classes.join(", ")),
+                    2.0 * d / spread.number_median(),
+                )
+            }
+            None => (format!("diameter = {d}"), 2.0),
+        };
         let end = self.end_time();
         let (forcing, output) = self.forcing_and_output(end);
         let initial = if self.log_law_start {
@@ -282,12 +406,12 @@ impl Column {
              [boundaries]\nx = \"periodic\"\ny = \"periodic\"\nbottom = \"no_slip\"\ntop = \"free_slip\"\n\n\
              [fluid]\ndensity = {}\nviscosity = {}\nturbulence = \"mixing_length\"\n{initial}\n\
              {forcing}\n\
-             [particles]\ndiameter = {d}\ndensity = {}\ncount = {count}\ninsert_between = [{}, {}]\n\
-             rough_bed = \"hexagonal\"\nskin = 0.25\n\n\
+             [particles]\n{sizes}\ndensity = {}\ncount = {count}\ninsert_between = [{}, {}]\n\
+             rough_bed = \"hexagonal\"\nskin = {SKIN}\n\n\
              [contact]\ntarget_overlap = {TARGET_OVERLAP}\nimpact_speed = {impact_speed}\n\
              restitution = {}\ntangential_restitution = {}\nfriction = {}\n\n\
              [settle]\ndamping = 100.0\ntolerance = 1e-4\nmin_time = 0.02\nmax_time = 2.0\n\n\
-             [coupling]\ndrag = \"di_felice\"\nkernel_width = 2.0\ndrag_factor = {}\nturbulent_dispersion = true\n\n\
+             [coupling]\ndrag = \"di_felice\"\nkernel_width = {kernel_width:?}\ndrag_factor = {}\nturbulent_dispersion = true\n\n\
              [time]\nend = {end}\ndt = \"auto\"\ncfl = 0.4\nmax_dt = 2.0e-4\n\n\
              {output}",
             plan[0],
@@ -415,6 +539,7 @@ mod tests {
             end: 0.0,
             quick: true,
             plan_grains: None,
+            size_spread: None,
         };
         assert!((5.0 * wave.friction_velocity() - 0.4921).abs() < 1e-3);
         assert!((wave.impact_speed() - 0.975).abs() < 1e-12);
@@ -469,6 +594,7 @@ mod tests {
         assert_eq!([cells[0], cells[1]], [2, 1]);
         let wide = Column {
             plan_grains: Some([16.0, 4.0]),
+            size_spread: None,
             ..quick
         };
         let (wide_size, wide_cells, wide_count) = domain_of(&wide.case_text("b8"));
@@ -477,5 +603,87 @@ mod tests {
         assert_eq!(wide_cells, [4, 1, cells[2]]);
         // Twice the plan, twice the grains (to the rounding of the count).
         assert!((wide_count as f64 / count as f64 - 2.0).abs() < 2.0 / count as f64);
+    }
+
+    /// A spread's classes hold the log-normal's mass between their edges: at sigma_g = 1.3
+    /// the middle class (D50) takes 0.251 of the mass of the central 79 %, the next 0.218 and
+    /// the outer 0.156 each (the normal's 0.1974, 0.1747 and 0.1210 over 0.7887); by number the
+    /// small grains dominate, and the mean grain holds the classes' mean volume.
+    #[test]
+    fn a_size_spread_holds_the_log_normals_mass_in_its_sieve_classes() {
+        let spread = SizeSpread {
+            d50: 2.1e-4,
+            sigma_g: 1.3,
+        };
+        let by_mass = spread.mass_fractions();
+        let expected = [0.1210, 0.1747, 0.1974, 0.1747, 0.1210].map(|p| p / 0.7887);
+        for ([diameter, mass], expected) in by_mass.iter().zip(expected) {
+            assert!(
+                (mass - expected).abs() < 2e-4,
+                "{diameter}: {mass} against {expected}"
+            );
+        }
+        assert!((by_mass[2][0] - spread.d50).abs() < 1e-18);
+        assert!((by_mass[4][0] / spread.d50 - 1.3).abs() < 1e-12);
+        let classes = spread.classes();
+        let total: f64 = classes.iter().map(|pair| pair[1]).sum();
+        assert!((total - 1.0).abs() < 1e-12);
+        assert!(classes[0][1] > classes[2][1] && classes[2][1] > classes[4][1]);
+        // The mass median is D50: below the middle class lie 0.373 of the mass.
+        let below: f64 = by_mass[..2].iter().map(|pair| pair[1]).sum();
+        assert!(below < 0.5 && below + by_mass[2][1] > 0.5, "{below}");
+        let mean: f64 = classes
+            .iter()
+            .map(|[d, n]| n * (d / spread.d50).powi(3))
+            .sum();
+        assert!((spread.mean_volume_fraction() - mean).abs() < 1e-15);
+        assert!(spread.mean_volume_fraction() > 0.8 && spread.mean_volume_fraction() < 0.9);
+    }
+
+    /// A column of a size spread keeps the recipe's bed: as many grains more as its mean grain
+    /// is smaller, the kernel at 2 D50, the plan wide enough for its largest grains.
+    #[test]
+    fn a_size_spread_keeps_the_beds_depth_and_the_kernels_width() {
+        let quick = crate::validation::quick_column("b8");
+        let d = quick.material.diameter;
+        let spread = Column {
+            size_spread: Some(1.3),
+            ..quick
+        };
+        let text = spread.case_text("b8");
+        let table: toml::Table = toml::from_str(&text).unwrap();
+        let particles = &table["particles"];
+        assert!(particles.get("diameter").is_none());
+        let listed = particles["size_distribution"]["list"].as_array().unwrap();
+        assert_eq!(listed.len(), SPREAD_CLASSES);
+        let largest = listed[SPREAD_CLASSES - 1].as_array().unwrap()[0]
+            .as_float()
+            .unwrap();
+        assert!((largest / d - 1.3).abs() < 1e-12);
+        let median = SizeSpread {
+            d50: d,
+            sigma_g: 1.3,
+        }
+        .number_median();
+        let kernel = table["coupling"]["kernel_width"].as_float().unwrap();
+        assert!((kernel * median / d - 2.0).abs() < 1e-12);
+        // The quick plan widens to 8 x 5 D50 for the largest grains (1.3 D50).
+        assert_eq!(spread.plan_in_grains(), [8.0, 5.0]);
+        let same_plan = Column {
+            plan_grains: Some([8.0, 5.0]),
+            ..quick
+        };
+        let (_, _, equal) = domain_of(&same_plan.case_text("b8"));
+        let (size, _, count) = domain_of(&text);
+        assert!((size[1] / d - 5.0).abs() < 1e-9);
+        let fraction = SizeSpread {
+            d50: d,
+            sigma_g: 1.3,
+        }
+        .mean_volume_fraction();
+        assert!((count as f64 * fraction / equal as f64 - 1.0).abs() < 2e-3);
+        let parsed = crate::case::parse(&text, &[], "b8 with a size spread").unwrap();
+        let resolved = crate::case::resolve(parsed, std::path::Path::new("."));
+        assert!(resolved.is_ok(), "{:?}", resolved.err());
     }
 }

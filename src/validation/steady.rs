@@ -95,6 +95,7 @@ pub(super) fn revil_baudard_2015(quick: bool) -> ValidationCase {
             end: if quick { 3.0 } else { 40.0 },
             quick,
             plan_grains: None,
+            size_spread: None,
         },
         kind: Kind::Steady(ProfileReference {
             source: RB_PHI,
@@ -148,6 +149,7 @@ pub(super) fn bedload_turb_dem(quick: bool) -> ValidationCase {
             end: if quick { 4.0 } else { 20.0 },
             quick,
             plan_grains: None,
+            size_spread: None,
         },
         kind: Kind::Steady(ProfileReference {
             source: YADE_BEDLOAD,
@@ -204,6 +206,7 @@ pub(super) fn maurin_2016(quick: bool) -> ValidationCase {
             end: if quick { 4.0 } else { 20.0 },
             quick,
             plan_grains: None,
+            size_spread: None,
         },
         kind: Kind::Steady(ProfileReference {
             source: MAURIN_PROFILE,
@@ -279,6 +282,7 @@ pub fn sweep_case(theta: f64, quick: bool) -> ValidationCase {
             end: if quick { 0.5 } else { SWEEP_END },
             quick,
             plan_grains: None,
+            size_spread: None,
         },
         kind: Kind::Band,
     }

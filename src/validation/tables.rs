@@ -210,6 +210,7 @@ pub fn tunnel_case(row: &TunnelRow, quick: bool) -> ValidationCase {
             end: 0.0,
             quick,
             plan_grains: None,
+            size_spread: None,
         },
         kind: Kind::Tunnel {
             closed_1dv: row.closed_1dv,
@@ -357,6 +358,7 @@ pub fn erosion_case(row: &ErosionRow, quick: bool) -> ValidationCase {
             end: 0.0,
             quick,
             plan_grains: None,
+            size_spread: None,
         },
         kind: Kind::Erosion,
     }
