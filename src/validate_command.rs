@@ -652,6 +652,7 @@ mod tests {
             data: None,
             results: None,
             plan: None,
+            size_spread: None,
             overrides: Vec::new(),
             jobs: 2,
             threads: None,

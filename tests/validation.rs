@@ -126,7 +126,7 @@ fn variants_are_made_one_case_at_a_time_on_a_plan_of_whole_cells() {
     let message = String::from_utf8_lossy(&all.stderr);
     assert!(!all.status.success());
     assert!(
-        message.contains("--plan and --set make a variant of one case"),
+        message.contains("--plan, --size-spread and --set make a variant of one case"),
         "{message}"
     );
     let narrow = common::sheetflow(&["validate", "maurin_2016", "--plan", "2x4", "--out", out]);
