@@ -125,18 +125,19 @@ fn check_hand_values(name: &str, hand_tolerance: f64) {
     }
 }
 
-const DRAG_LAWS: [(&str, DragModel); 5] = [
-    ("koch_hill", DragModel::KochHill),
-    ("ergun_wen_yu", DragModel::ErgunWenYu),
-    ("di_felice", DragModel::DiFelice),
-    ("beetstra", DragModel::Beetstra),
-    ("schiller_naumann", DragModel::SchillerNaumann),
-];
+/// A drag law's name in a case file (`coupling.drag`), from its serde name.
+fn drag_name(law: DragModel) -> String {
+    serde_json::to_value(law)
+        .ok()
+        .and_then(|value| value.as_str().map(str::to_string))
+        .expect("a drag law serialises to its name")
+}
 
 #[test]
 fn drag_laws_reproduce_their_golden_values() {
     let mut rows = Vec::new();
-    for (name, law) in DRAG_LAWS {
+    for law in DragModel::ALL {
+        let name = drag_name(law);
         for porosity in [0.4, 0.6, 0.9, 0.99, 1.0] {
             for slip in [1e-4, 1e-2, 0.1, 1.0] {
                 let input = DragInput {
