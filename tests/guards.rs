@@ -277,7 +277,7 @@ fn a_run_on_ranks_that_a_guard_stops_checkpoints_its_last_good_state() {
 /// A bed of equal 0.13 mm grains in the densest packing (face-centred cubic, porosity 0.26),
 /// 16 cubic cells high on a smooth floor in a periodic box of 6 x 3 cells (1.1 x 0.55 mm), as
 /// `bed.csv` in `directory`: the state that the FA5010 column's bed compacted into
-/// (validation/README.md, "The pore water of the packed fine sand oscillates").
+/// (validation/cases/fa5010.md, "The pore water of the packed fine sand oscillates").
 fn fine_sand_crystal(directory: &Path) -> ([f64; 2], f64) {
     let diameter = 1.3e-4;
     let cell = std::f64::consts::SQRT_2 * diameter * 1.0005;

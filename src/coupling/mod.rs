@@ -121,8 +121,8 @@ pub enum PorosityRate {
 /// The longest fluid step, in drag relaxation times `rho eps / K` of a packed bed's pore water,
 /// that kept the FA5010 column's bed (0.13 mm sand, porosity 0.26-0.30) stable under
 /// [`PorosityRate::PreviousStep`] in 0.1.0-dev.16: 0.3 and 0.4 were stable, 0.7 and 1 were
-/// not (validation/README.md). A crystal of the same sand (porosity 0.26) was stable under 0.4
-/// only without added mass.
+/// not (validation/cases/fa5010.md). A crystal of the same sand (porosity 0.26) was stable
+/// under 0.4 only without added mass.
 pub const PREVIOUS_STEP_STABLE_RELAXATION_TIMES: f64 = 0.4;
 
 /// The longest fluid step, in drag relaxation times `rho eps / K` of the pore water, that the
