@@ -5,6 +5,7 @@
 //! (`assets/fonts/`, so no system font is needed), and encoded by the `png` crate.
 
 use plotters::coord::Shift;
+use plotters::coord::combinators::BindKeyPoints;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
@@ -272,6 +273,141 @@ impl LinePlot {
     }
 }
 
+/// Empty rows below a [`RatioChart`]'s checks, where its legend goes.
+const LEGEND_ROWS: f64 = 2.0;
+
+/// Ratios of model to measurement, one row per named check, on a logarithmic axis: each model
+/// its own series of dots, the bands of agreement as vertical lines (the validation summary).
+/// A ratio at or below zero (the wrong sign) is drawn as a cross at the axis's low end.
+pub struct RatioChart {
+    pub title: String,
+    /// The checks' names, bottom to top (row i at height i).
+    pub rows: Vec<String>,
+    /// Each model's ratios as (row, model / measured).
+    pub series: Vec<Series>,
+    /// Ratios drawn as vertical reference lines (1 and the band's edges).
+    pub guides: Vec<f64>,
+}
+
+/// The ratios 1, 2 and 5 times the powers of ten between `low` and `high`: the ticks of a
+/// logarithmic ratio axis.
+fn ratio_ticks(low: f64, high: f64) -> Vec<f64> {
+    (-3..=3)
+        .flat_map(|power| [1.0, 2.0, 5.0].map(|step| step * 10f64.powi(power)))
+        .filter(|tick| (low..=high).contains(tick))
+        .collect()
+}
+
+impl RatioChart {
+    /// The ratio axis: the positive ratios and the guides, widened by a factor 1.5, at least
+    /// from 0.2 to 5.
+    fn ratio_range(&self) -> (f64, f64) {
+        let positive = self
+            .series
+            .iter()
+            .flat_map(|series| series.points.iter().map(|p| p.1))
+            .chain(self.guides.iter().copied())
+            .filter(|r| r.is_finite() && *r > 0.0);
+        let (low, high) = positive.fold((0.2_f64, 5.0_f64), |(l, h), r| {
+            (l.min(r / 1.5), h.max(r * 1.5))
+        });
+        (low, high)
+    }
+
+    /// Render to a PNG of `WIDTH` x `HEIGHT` pixels.
+    pub fn render(&self) -> Result<Vec<u8>, String> {
+        let (low, high) = self.ratio_range();
+        let rows = self.rows.len().max(1) as f64;
+        let names = self.rows.clone();
+        render_with(|root| {
+            let failed = |error: DrawingAreaErrorKind<_>| error.to_string();
+            root.fill(&WHITE).map_err(failed)?;
+            let name_of = move |y: &f64| {
+                let index = y.round();
+                if (y - index).abs() < 1e-6 && index >= 0.0 {
+                    names.get(index as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            };
+            let mut chart = ChartBuilder::on(root)
+                .caption(&self.title, (FAMILY, 22))
+                .margin(14)
+                .x_label_area_size(48)
+                .y_label_area_size(185)
+                .build_cartesian_2d(
+                    (low..high)
+                        .log_scale()
+                        .with_key_points(ratio_ticks(low, high)),
+                    -LEGEND_ROWS - 0.5..rows - 0.5,
+                )
+                .map_err(failed)?;
+            chart
+                .configure_mesh()
+                .x_desc("model / measured")
+                .label_style((FAMILY, 13))
+                .axis_desc_style((FAMILY, 17))
+                .x_label_formatter(&|x| label(*x))
+                .y_labels(self.rows.len() + LEGEND_ROWS as usize)
+                .y_label_formatter(&name_of)
+                .light_line_style(RGBColor(238, 238, 238))
+                .draw()
+                .map_err(failed)?;
+            for guide in &self.guides {
+                let style = if (*guide - 1.0).abs() < 1e-12 {
+                    BLACK.stroke_width(2)
+                } else {
+                    RGBColor(150, 150, 150).stroke_width(1)
+                };
+                chart
+                    .draw_series(LineSeries::new(
+                        [(*guide, -LEGEND_ROWS - 0.5), (*guide, rows - 0.5)],
+                        style,
+                    ))
+                    .map_err(failed)?;
+            }
+            for (index, series) in self.series.iter().enumerate() {
+                let colour = rgb(PALETTE[index % PALETTE.len()]);
+                // Side by side within a row: each series a little higher than the last.
+                let offset = 0.15 * (index as f64 - 0.5 * (self.series.len() as f64 - 1.0));
+                let points: Vec<(f64, f64)> = series
+                    .points
+                    .iter()
+                    .filter(|(_, ratio)| ratio.is_finite())
+                    .map(|&(row, ratio)| (ratio, row + offset))
+                    .collect();
+                chart
+                    .draw_series(
+                        points
+                            .iter()
+                            .filter(|(ratio, _)| *ratio > 0.0)
+                            .map(|&p| Circle::new(p, 5, colour.filled())),
+                    )
+                    .map_err(failed)?
+                    .label(&series.label)
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
+                chart
+                    .draw_series(
+                        points
+                            .iter()
+                            .filter(|(ratio, _)| *ratio <= 0.0)
+                            .map(|&(_, row)| Cross::new((low, row), 6, colour.stroke_width(2))),
+                    )
+                    .map_err(failed)?;
+            }
+            chart
+                .configure_series_labels()
+                .label_font((FAMILY, 15))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::LowerRight)
+                .draw()
+                .map_err(failed)?;
+            Ok(())
+        })
+    }
+}
+
 impl ColouredScatter {
     /// The range of the values (a unit span around a single value).
     fn value_range(&self) -> (f64, f64) {
@@ -366,6 +502,33 @@ mod tests {
         let mut buffer = vec![0; reader.output_buffer_size().unwrap()];
         reader.next_frame(&mut buffer).unwrap();
         buffer
+    }
+
+    /// A ratio chart draws a PNG of the figure size whatever its ratios, wrong signs and
+    /// non-finite values included, and its axis spans the ratios it holds.
+    #[test]
+    fn a_ratio_chart_spans_its_ratios_and_draws() {
+        let chart = RatioChart {
+            title: "model / measured".into(),
+            rows: vec!["b8 net".into(), "i1 erosion".into(), "d12 net".into()],
+            series: vec![
+                Series {
+                    label: "sheetflow".into(),
+                    points: vec![(0.0, 1.1), (1.0, 12.0), (2.0, -0.5)],
+                },
+                Series {
+                    label: "1DV".into(),
+                    points: vec![(0.0, 1.2), (2.0, 0.47), (1.0, f64::NAN)],
+                },
+            ],
+            guides: vec![0.7, 1.0, 1.3],
+        };
+        let (low, high) = chart.ratio_range();
+        assert!(
+            (low - 0.2).abs() < 1e-12 && (high - 18.0).abs() < 1e-9,
+            "{low} {high}"
+        );
+        assert_eq!(decoded_size(&chart.render().unwrap()), (WIDTH, HEIGHT));
     }
 
     #[test]

@@ -36,6 +36,11 @@ pub struct CheckResult {
     pub relative_error: f64,
     pub tolerance: String,
     pub pass: bool,
+    /// The value the source's own model gives for the check, where it states one (a tunnel
+    /// row's 1DV model of a closed tunnel, Kranenburg et al. 2013), for the summary figure;
+    /// None in a summary written before 2026-12-24.
+    #[serde(default)]
+    pub reference_model: Option<f64>,
 }
 
 /// A run set beside its measurements.
@@ -94,6 +99,7 @@ fn judge(check: &Check, measured: f64, model: f64) -> CheckResult {
         },
         tolerance: check.tolerance.describe(check.unit),
         pass: check.tolerance.passes(measured, model),
+        reference_model: None,
     }
 }
 
@@ -852,7 +858,10 @@ fn tunnel(
         .levels(period, metrics::VISIBLE_MOTION_SPEED);
     levels_notes(run, &levels, evaluation)?;
     if let Some(check) = check(case, "net_transport") {
-        evaluation.checks.push(judge(check, check.measured, model));
+        evaluation.checks.push(CheckResult {
+            reference_model: Some(closed_1dv),
+            ..judge(check, check.measured, model)
+        });
         let measured = check.measured;
         let last = compared.last().map_or(1.0, |(i, _)| *i);
         let line = |label: &str, value: f64| Series {

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use super::report::Evaluation;
 use super::variants::Variant;
-use crate::output::plot::{LinePlot, Series};
+use crate::output::plot::{RatioChart, Series};
 use crate::output::write_atomic;
 
 fn format_value(value: f64) -> String {
@@ -210,7 +210,8 @@ pub fn write_summary(
          recipe or the model.\n\n| case | check | measured | model | error | \
          tolerance | result | grains | wall time (s) |\n|---|---|---|---|---|---|---|---|---|\n",
     );
-    let mut ratio_points = Vec::new();
+    let (mut ratio_rows, mut ratio_points, mut reference_points) =
+        (Vec::new(), Vec::new(), Vec::new());
     for (evaluation, _) in evaluations {
         for check in &evaluation.checks {
             let unit = if check.unit.is_empty() {
@@ -236,10 +237,12 @@ pub fn write_summary(
                 evaluation.wall_seconds
             ));
             if check.measured != 0.0 {
-                ratio_points.push((
-                    ratio_points.len() as f64 + 1.0,
-                    check.model / check.measured,
-                ));
+                let row = ratio_rows.len() as f64;
+                ratio_rows.push(format!("{} {}", evaluation.name, check.key));
+                ratio_points.push((row, check.model / check.measured));
+                if let Some(reference) = check.reference_model {
+                    reference_points.push((row, reference / check.measured));
+                }
             }
         }
     }
@@ -291,22 +294,30 @@ pub fn write_summary(
             text.push_str(&format!("![{copy}]({copy})\n"));
         }
     }
-    let count = ratio_points.len() as f64;
-    let band = |label: &str, value: f64| Series {
-        label: label.to_string(),
-        points: vec![(0.5, value), (count + 0.5, value)],
+    // The chart's rows run upwards: the table's first check at the top.
+    let top = ratio_rows.len() as f64 - 1.0;
+    ratio_rows.reverse();
+    let downwards = |points: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+        points
+            .into_iter()
+            .map(|(row, ratio)| (top - row, ratio))
+            .collect()
     };
-    let plot = LinePlot {
-        title: "model / measured, every check".into(),
-        x_label: "check (in the order of the table)".into(),
-        y_label: "model / measured".into(),
-        series: vec![band("1", 1.0), band("0.7", 0.7), band("1.3", 1.3)],
-        log_x: false,
-        dots: false,
-        measured: vec![Series {
-            label: "sheetflow".into(),
-            points: ratio_points,
-        }],
+    let (ratio_points, reference_points) = (downwards(ratio_points), downwards(reference_points));
+    let plot = RatioChart {
+        title: "model / measured, every check (log scale)".into(),
+        rows: ratio_rows,
+        series: vec![
+            Series {
+                label: "sheetflow".into(),
+                points: ratio_points,
+            },
+            Series {
+                label: "1DV model, closed tunnel (Kranenburg et al. 2013)".into(),
+                points: reference_points,
+            },
+        ],
+        guides: vec![0.7, 1.0, 1.3],
     };
     let image = plot
         .render()
