@@ -423,6 +423,48 @@ fn a_packed_crystal_keeps_its_pore_water_slow_when_the_rate_is_taken_in_the_same
     std::fs::remove_dir_all(&directory).unwrap();
 }
 
+/// Under the same step's porosity rate the automatic fluid step keeps below
+/// `SAME_STEP_STABLE_RELAXATION_TIMES` drag relaxation times of the fastest-relaxing pore water:
+/// with `time.max_dt` at 100 us the crystal's steps, from the second on, rise to that bound and
+/// no further.
+#[test]
+fn the_automatic_step_keeps_below_the_same_step_bound_of_the_pore_water() {
+    use sheetflow::coupling::SAME_STEP_STABLE_RELAXATION_TIMES;
+    let directory = scratch("guards", "fine-sand-step-bound");
+    let path = fine_sand_case(&directory);
+    let end = 0.003;
+    let overrides = [
+        String::from("coupling.porosity_rate=\"same_step\""),
+        String::from("time.max_dt=1e-4"),
+        format!("time.end={end}"),
+    ];
+    let loaded = case::load(&path, &overrides).expect("the case loads");
+    let mut simulation = Simulation::from_case(&loaded, None).expect("it builds");
+    simulation.settle().unwrap();
+    // The first step knows no drag yet (the coupling hands the fluid its drag in the step).
+    simulation.step_towards(end).expect("the first step");
+    let (mut largest, mut worst_ratio): (f64, f64) = (0.0, 0.0);
+    while simulation.model.fluid.time < end * (1.0 - 1e-9) {
+        let drag_rate = simulation.model.fluid.max_drag_rate();
+        let dt = simulation.step_towards(end).expect("the run is stable");
+        if simulation.model.fluid.time < end * (1.0 - 1e-9) {
+            largest = largest.max(dt);
+            worst_ratio = worst_ratio.max(dt * drag_rate);
+        }
+    }
+    println!("largest step {largest:.3e} s, {worst_ratio:.3} relaxation times");
+    assert!(
+        worst_ratio <= SAME_STEP_STABLE_RELAXATION_TIMES * (1.0 + 1e-9),
+        "{worst_ratio}"
+    );
+    assert!(
+        worst_ratio > 0.9 * SAME_STEP_STABLE_RELAXATION_TIMES,
+        "{worst_ratio}"
+    );
+    assert!(largest < 5e-5, "{largest}");
+    std::fs::remove_dir_all(&directory).unwrap();
+}
+
 /// The largest face speed next to a cell of porosity below 0.5 (m/s).
 fn fastest_packed_water(simulation: &Simulation) -> f64 {
     let fluid = &simulation.model.fluid;
