@@ -36,6 +36,7 @@ pub mod k_epsilon;
 pub mod momentum;
 pub mod pressure;
 pub mod slab;
+mod spectral;
 pub mod turbulence;
 
 use rayon::prelude::*;
