@@ -33,10 +33,12 @@ use serde::{Deserialize, Serialize};
 pub mod boundary;
 pub mod column;
 pub mod k_epsilon;
+mod measures;
 pub mod momentum;
 pub mod pressure;
 pub mod slab;
 mod spectral;
+mod state;
 pub mod turbulence;
 
 use rayon::prelude::*;
@@ -46,6 +48,8 @@ use k_epsilon::{ColumnFlow, KEpsilonColumn, KEpsilonConstants};
 use pressure::{PressureSolver, SolveFailure, SolveReport, SolverChoice};
 use slab::{FluidSlabs, Ranks};
 use turbulence::{Turbulence, TurbulenceConstants};
+
+pub use state::FluidState;
 
 use crate::communicator::{Communicator, SingleProcess};
 use crate::grid::{BoundaryKind, Grid};
@@ -163,51 +167,6 @@ impl Exchange {
     }
 }
 
-/// Everything of a [`FluidModel`] that evolves in time: with the grid and parameters (from the
-/// case) it continues the run bit for bit (see `output::checkpoint`).
-#[derive(Clone, Serialize, Deserialize)]
-pub struct FluidState {
-    velocity: [Vec<f64>; 3],
-    pressure: Vec<f64>,
-    porosity: Vec<f64>,
-    porosity_face: [Vec<f64>; 3],
-    porosity_rate: Vec<f64>,
-    eddy_viscosity: Vec<f64>,
-    time: f64,
-    steps: u64,
-    last_solve: SolveReport,
-    exchange: Option<Exchange>,
-    previous_tendency: [Vec<f64>; 3],
-    previous_dt: Option<f64>,
-    correction: Vec<f64>,
-    turbulence_column: Option<KEpsilonColumn>,
-}
-
-impl FluidState {
-    /// Simulated time of the state (s).
-    pub fn time(&self) -> f64 {
-        self.time
-    }
-
-    /// The padded fields of the state, in a fixed order.
-    fn padded_fields_mut(&mut self) -> Vec<&mut Vec<f64>> {
-        let mut fields: Vec<&mut Vec<f64>> = Vec::new();
-        fields.extend(&mut self.velocity);
-        fields.push(&mut self.pressure);
-        fields.push(&mut self.porosity);
-        fields.extend(&mut self.porosity_face);
-        fields.push(&mut self.eddy_viscosity);
-        fields.extend(&mut self.previous_tendency);
-        fields.push(&mut self.correction);
-        if let Some(exchange) = &mut self.exchange {
-            fields.extend(&mut exchange.coefficient);
-            fields.extend(&mut exchange.source);
-            fields.extend(&mut exchange.applied);
-        }
-        fields
-    }
-}
-
 /// The fluid model: grid, fields and the work arrays of the time step.
 pub struct FluidModel {
     /// The grid of the fields: the whole box, or this rank's slab of it (`slabs`).
@@ -280,167 +239,6 @@ impl FluidModel {
         };
         model.set_porosity(|_, _, _| 1.0);
         model
-    }
-
-    /// A copy of the evolving state.
-    pub fn state(&self) -> FluidState {
-        FluidState {
-            velocity: self.velocity.clone(),
-            pressure: self.pressure.clone(),
-            porosity: self.porosity.clone(),
-            porosity_face: self.porosity_face.clone(),
-            porosity_rate: self.porosity_rate.clone(),
-            eddy_viscosity: self.eddy_viscosity.clone(),
-            time: self.time,
-            steps: self.steps,
-            last_solve: self.last_solve,
-            exchange: self.exchange.clone(),
-            previous_tendency: self.previous_tendency.clone(),
-            previous_dt: self.previous_dt,
-            correction: self.correction.clone(),
-            turbulence_column: self.turbulence_column.clone(),
-        }
-    }
-
-    /// Continue from `state` (taken from a model on the same grid); an error names what does
-    /// not fit.
-    pub fn restore(&mut self, state: FluidState) -> Result<(), String> {
-        self.restore_on(state, &SingleProcess)
-    }
-
-    /// [`FluidModel::restore`] on every rank together, each with the state of its own slab.
-    pub fn restore_on(&mut self, state: FluidState, comm: &dyn Communicator) -> Result<(), String> {
-        let (len, cells) = (self.grid.len(), self.grid.cell_count());
-        let fits = state.velocity.iter().all(|v| v.len() == len)
-            && state.porosity_face.iter().all(|v| v.len() == len)
-            && state.previous_tendency.iter().all(|v| v.len() == len)
-            && [
-                &state.pressure,
-                &state.porosity,
-                &state.eddy_viscosity,
-                &state.correction,
-            ]
-            .iter()
-            .all(|v| v.len() == len)
-            && state.porosity_rate.len() == cells
-            && state
-                .turbulence_column
-                .as_ref()
-                .is_none_or(|column| column.k.len() == self.grid.n[2]);
-        if !fits {
-            return Err(format!(
-                "the fluid state does not fit the grid of {cells} cells"
-            ));
-        }
-        self.velocity = state.velocity;
-        self.pressure = state.pressure;
-        self.porosity = state.porosity;
-        self.porosity_face = state.porosity_face;
-        self.porosity_rate = state.porosity_rate;
-        self.eddy_viscosity = state.eddy_viscosity;
-        self.time = state.time;
-        self.steps = state.steps;
-        self.last_solve = state.last_solve;
-        self.exchange = state.exchange;
-        self.previous_tendency = state.previous_tendency;
-        self.previous_dt = state.previous_dt;
-        self.correction = state.correction;
-        self.turbulence_column = state.turbulence_column;
-        self.solver.update_porosity(
-            &self.grid,
-            &self.porosity,
-            &self.porosity_face,
-            Ranks::of(&self.slabs, comm),
-        );
-        Ok(())
-    }
-
-    /// The whole grid, of which `grid` is this rank's slab on slabs.
-    pub fn whole_grid(&self) -> &Grid {
-        self.slabs.as_ref().map_or(&self.grid, |slabs| &slabs.whole)
-    }
-
-    /// Cells of the whole grid (of every rank's slab together).
-    pub fn whole_cells(&self) -> usize {
-        self.whole_grid().cell_count()
-    }
-
-    /// Turn plane averages over this rank's slab into plane averages over the whole grid (the
-    /// slabs' averages weighted by their cells, summed in rank order); every rank calls it
-    /// together. Nothing to do for a whole fluid.
-    pub fn whole_plane_averages(&self, averages: &mut [f64], comm: &dyn Communicator) {
-        let Some(slabs) = &self.slabs else {
-            return;
-        };
-        let share = self.grid.n[0] as f64 / slabs.whole.n[0] as f64;
-        averages.iter_mut().for_each(|average| *average *= share);
-        comm.sum(averages);
-    }
-
-    /// This rank's slab of the whole model `self`, which every rank holds alike: the fluid cut
-    /// along x into `comm.size()` slabs (`fluid::slab`), to be stepped with
-    /// [`FluidModel::step_on`] by every rank together. An error when there are fewer cells along
-    /// x than ranks.
-    pub fn slab_on(&self, comm: &dyn Communicator) -> Result<FluidModel, String> {
-        assert!(self.slabs.is_none(), "a slab is cut from the whole fluid");
-        let slabs = FluidSlabs::new(&self.grid, comm.size(), comm.rank())?;
-        let mut state = self.state();
-        for field in state.padded_fields_mut() {
-            *field = slabs.cut_padded(field);
-        }
-        state.porosity_rate = slabs.cut_compact(&state.porosity_rate);
-        let mut model = FluidModel::new(slabs.grid(), self.parameters.clone());
-        model.slabs = Some(slabs);
-        model.restore_on(state, comm)?;
-        Ok(model)
-    }
-
-    /// The whole model on rank 0, put together from every rank's slab (every rank calls it;
-    /// None on the others). A whole model returns a copy of itself.
-    pub fn gather_on(&self, comm: &dyn Communicator) -> Option<FluidModel> {
-        let whole_copy = || {
-            let mut whole = FluidModel::new(self.grid.clone(), self.parameters.clone());
-            whole
-                .restore(self.state())
-                .expect("a state fits its own grid");
-            whole
-        };
-        let Some(slabs) = &self.slabs else {
-            return Some(whole_copy());
-        };
-        let mut state = self.state();
-        let mut message: Vec<f64> = Vec::new();
-        for field in state.padded_fields_mut() {
-            message.extend_from_slice(field);
-        }
-        message.extend_from_slice(&state.porosity_rate);
-        let parts = slab::gather_to_first(&message, comm)?;
-        let [_, ny, nz] = self.grid.n;
-        let mut offsets: Vec<usize> = vec![0; parts.len()];
-        let mut whole_state = state.clone();
-        for field in whole_state.padded_fields_mut() {
-            let pieces: Vec<&[f64]> = (0..parts.len())
-                .map(|rank| {
-                    let len = slabs.slab_grid(rank).len();
-                    let piece = &parts[rank][offsets[rank]..offsets[rank] + len];
-                    offsets[rank] += len;
-                    piece
-                })
-                .collect();
-            *field = slabs.assemble_padded(&pieces);
-        }
-        let pieces: Vec<&[f64]> = (0..parts.len())
-            .map(|rank| &parts[rank][offsets[rank]..])
-            .collect();
-        debug_assert!(
-            (0..parts.len()).all(|r| pieces[r].len() == slabs.slab_grid(r).n[0] * ny * nz)
-        );
-        whole_state.porosity_rate = slabs.assemble_compact(&pieces);
-        let mut whole = FluidModel::new(slabs.whole.clone(), self.parameters.clone());
-        whole
-            .restore(whole_state)
-            .expect("the gathered state fits the whole grid");
-        Some(whole)
     }
 
     /// Set the porosity from a function of the cell-centre position (m) and rebuild the
@@ -810,128 +608,6 @@ impl FluidModel {
             });
         }
         self.fill_velocity(ranks);
-    }
-
-    /// The first interior cell (x fastest, then y, z) whose velocity faces or pressure hold a
-    /// NaN or infinity: the field's name and the cell's 1-based indices.
-    pub fn first_non_finite(&self) -> Option<(&'static str, [usize; 3])> {
-        let grid = &self.grid;
-        let fields = [
-            ("velocity u", &self.velocity[0]),
-            ("velocity v", &self.velocity[1]),
-            ("velocity w", &self.velocity[2]),
-            ("pressure", &self.pressure),
-        ];
-        if fields
-            .iter()
-            .all(|(_, field)| field.iter().all(|value| value.is_finite()))
-        {
-            return None;
-        }
-        for k in 1..=grid.n[2] {
-            for j in 1..=grid.n[1] {
-                for i in 1..=grid.n[0] {
-                    let n = grid.idx(i, j, k);
-                    if let Some((name, _)) = fields.iter().find(|(_, field)| !field[n].is_finite())
-                    {
-                        return Some((name, [i, j, k]));
-                    }
-                }
-            }
-        }
-        Some(("ghost values", [0, 0, 0]))
-    }
-
-    /// Largest |div(eps u) + d(eps)/dt| over the cells (1/s).
-    pub fn max_divergence(&self) -> f64 {
-        self.max_over_cells(|n, compact| {
-            (divergence_at(&self.grid, &self.velocity, &self.porosity_face, n)
-                + self.porosity_rate[compact])
-                .abs()
-        })
-    }
-
-    /// Largest advective Courant number rate sum_d |u_d|/h_d over the cells (1/s).
-    pub fn max_advective_rate(&self) -> f64 {
-        let grid = &self.grid;
-        self.max_over_cells(|n, _| {
-            (0..3)
-                .map(|d| {
-                    let face_speed = self.velocity[d][n].abs();
-                    face_speed.max(self.velocity[d][n - grid.stride[d]].abs()) / grid.h[d]
-                })
-                .sum()
-        })
-    }
-
-    /// Maximum of `value(padded index, compact index)` over the interior cells.
-    /// Largest `value(padded index, compact index)` over the interior cells; NaN if any value
-    /// is NaN (so that the stability guard sees it).
-    fn max_over_cells(&self, value: impl Fn(usize, usize) -> f64 + Sync) -> f64 {
-        let grid = &self.grid;
-        let [nx, ny, nz] = grid.n;
-        let per_plane: Vec<f64> = (1..nz + 1)
-            .into_par_iter()
-            .with_min_len(grid.min_len(1))
-            .map(|k| {
-                let mut worst: f64 = 0.0;
-                for j in 1..=ny {
-                    for i in 1..=nx {
-                        let compact = (i - 1) + nx * (j - 1) + nx * ny * (k - 1);
-                        worst = max_or_nan(worst, value(grid.idx(i, j, k), compact));
-                    }
-                }
-                worst
-            })
-            .collect();
-        per_plane.into_iter().fold(0.0, max_or_nan)
-    }
-
-    /// The drag relaxation time `rho eps / K` (s) of the pore water in the cell at padded index
-    /// `n`: the shortest over its six faces, where the grains' drag coefficient K (per unit
-    /// volume, [`Exchange`]) pulls the water towards their velocity; None without an exchange or
-    /// grains there.
-    pub fn drag_relaxation_time(&self, n: usize) -> Option<f64> {
-        let exchange = self.exchange.as_ref()?;
-        let density = self.parameters.density;
-        (0..3)
-            .flat_map(|axis| [(axis, n), (axis, n - self.grid.stride[axis])])
-            .filter(|&(axis, face)| exchange.coefficient[axis][face] > 0.0)
-            .map(|(axis, face)| {
-                density * self.porosity_face[axis][face] / exchange.coefficient[axis][face]
-            })
-            .reduce(f64::min)
-    }
-
-    /// The largest drag rate `K / (rho eps)` (1/s) over the faces, the inverse of the shortest
-    /// drag relaxation time of the pore water ([`FluidModel::drag_relaxation_time`]); 0 without
-    /// an exchange.
-    pub fn max_drag_rate(&self) -> f64 {
-        let Some(exchange) = &self.exchange else {
-            return 0.0;
-        };
-        let density = self.parameters.density;
-        let grid = &self.grid;
-        let mut largest: f64 = 0.0;
-        for axis in 0..3 {
-            let (coefficient, eps) = (&exchange.coefficient[axis], &self.porosity_face[axis]);
-            let ranges = grid.unknown_ranges(axis);
-            for k in ranges[2].0..=ranges[2].1 {
-                for j in ranges[1].0..=ranges[1].1 {
-                    for i in ranges[0].0..=ranges[0].1 {
-                        let n = grid.idx(i, j, k);
-                        largest = max_or_nan(largest, coefficient[n] / (density * eps[n]));
-                    }
-                }
-            }
-        }
-        largest
-    }
-
-    /// Largest kinematic viscosity nu + nu_t (m^2/s) over the cells.
-    pub fn max_total_viscosity(&self) -> f64 {
-        let nu = self.parameters.kinematic_viscosity();
-        nu + self.eddy_viscosity.iter().copied().fold(0.0, f64::max)
     }
 }
 
