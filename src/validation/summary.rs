@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::report::Evaluation;
+use super::report::{CheckResult, Evaluation};
 use super::variants::Variant;
 use crate::output::plot::{RatioChart, Series};
 use crate::output::write_atomic;
@@ -201,6 +201,35 @@ pub fn write_summary(
     let figures = directory.join("figures");
     std::fs::create_dir_all(&figures)
         .map_err(|error| format!("cannot create {}: {error}", figures.display()))?;
+    let mut text = results_table(evaluations, failures);
+    text.push_str(&sensitivity_table(evaluations, variants));
+    text.push_str(&model_choices(evaluations));
+    text.push_str(&notes_per_case(evaluations, directory)?);
+    let image = ratio_chart(evaluations)
+        .render()
+        .map_err(|error| format!("cannot draw the summary figure: {error}"))?;
+    write_atomic(&figures.join("validation_summary.png"), &image)
+        .map_err(|error| format!("cannot write the summary figure: {error}"))?;
+    text.push_str("\n![figures/validation_summary.png](figures/validation_summary.png)\n");
+    let json =
+        serde_json::to_string_pretty(&evaluations.iter().map(|(e, _)| e).collect::<Vec<_>>())
+            .map_err(|error| format!("cannot encode summary.json: {error}"))?;
+    let variants_json = serde_json::to_string_pretty(variants)
+        .map_err(|error| format!("cannot encode {VARIANTS_FILE}: {error}"))?;
+    for (name, bytes) in [
+        ("RESULTS.md", text.into_bytes()),
+        (SUMMARY_FILE, json.into_bytes()),
+        (VARIANTS_FILE, variants_json.into_bytes()),
+    ] {
+        let path = directory.join(name);
+        write_atomic(&path, &bytes)
+            .map_err(|error| format!("cannot write {}: {error}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// RESULTS.md's head and its table: one row per check, then the cases that did not run.
+fn results_table(evaluations: &[(Evaluation, PathBuf)], failures: &[(String, String)]) -> String {
     let mut text = String::from(
         "# Validation results\n\nMade by `sheetflow validate --all` (see docs/validation.md); \
          every case is built by one recipe (`src/validation/recipe.rs`), with no \
@@ -210,8 +239,6 @@ pub fn write_summary(
          recipe or the model.\n\n| case | check | measured | model | error | \
          tolerance | result | grains | wall time (s) |\n|---|---|---|---|---|---|---|---|---|\n",
     );
-    let (mut ratio_rows, mut ratio_points, mut reference_points) =
-        (Vec::new(), Vec::new(), Vec::new());
     for (evaluation, _) in evaluations {
         for check in &evaluation.checks {
             let unit = if check.unit.is_empty() {
@@ -236,21 +263,17 @@ pub fn write_summary(
                 evaluation.grains,
                 evaluation.wall_seconds
             ));
-            if check.measured != 0.0 {
-                let row = ratio_rows.len() as f64;
-                ratio_rows.push(format!("{} {}", evaluation.name, check.key));
-                ratio_points.push((row, check.model / check.measured));
-                if let Some(reference) = check.reference_model {
-                    reference_points.push((row, reference / check.measured));
-                }
-            }
         }
     }
     for (name, error) in failures {
         text.push_str(&format!("| {name} | {error} | | | | | not run | | |\n"));
     }
-    text.push_str(&sensitivity_table(evaluations, variants));
-    text.push_str("\nMachine, program and model choices of each run:\n\n");
+    text
+}
+
+/// The list of each run's machine, program and model choices.
+fn model_choices(evaluations: &[(Evaluation, PathBuf)]) -> String {
+    let mut text = String::from("\nMachine, program and model choices of each run:\n\n");
     for (evaluation, _) in evaluations {
         let carried = if evaluation.carried {
             " (carried over from the previous summary: its run directory was not at hand)"
@@ -269,7 +292,15 @@ pub fn write_summary(
             evaluation.name, evaluation.machine, evaluation.program
         ));
     }
-    text.push_str("\n## Notes per case\n");
+    text
+}
+
+/// Each case's notes and figures, the figures copied into `directory`'s `figures/`.
+fn notes_per_case(
+    evaluations: &[(Evaluation, PathBuf)],
+    directory: &Path,
+) -> Result<String, String> {
+    let mut text = String::from("\n## Notes per case\n");
     for (evaluation, run) in evaluations {
         text.push_str(&format!(
             "\n### {}\n\n{}\n\n",
@@ -294,50 +325,47 @@ pub fn write_summary(
             text.push_str(&format!("![{copy}]({copy})\n"));
         }
     }
-    // The chart's rows run upwards: the table's first check at the top.
-    let top = ratio_rows.len() as f64 - 1.0;
-    ratio_rows.reverse();
-    let downwards = |points: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
-        points
-            .into_iter()
-            .map(|(row, ratio)| (top - row, ratio))
-            .collect()
-    };
-    let (ratio_points, reference_points) = (downwards(ratio_points), downwards(reference_points));
-    let plot = RatioChart {
+    Ok(text)
+}
+
+/// The summary figure: every check with a measured value other than zero on its own row, the
+/// table's first at the top, with its model / measured and, for a tunnel row, the source's 1DV
+/// model's.
+fn ratio_chart(evaluations: &[(Evaluation, PathBuf)]) -> RatioChart {
+    let checks: Vec<(&Evaluation, &CheckResult)> = evaluations
+        .iter()
+        .flat_map(|(evaluation, _)| {
+            evaluation
+                .checks
+                .iter()
+                .map(move |check| (evaluation, check))
+        })
+        .filter(|(_, check)| check.measured != 0.0)
+        .collect();
+    let top = checks.len() as f64 - 1.0;
+    let (mut rows, mut ratios, mut references) = (Vec::new(), Vec::new(), Vec::new());
+    for (index, (evaluation, check)) in checks.iter().enumerate() {
+        let row = top - index as f64;
+        rows.push(format!("{} {}", evaluation.name, check.key));
+        ratios.push((row, check.model / check.measured));
+        if let Some(reference) = check.reference_model {
+            references.push((row, reference / check.measured));
+        }
+    }
+    rows.reverse();
+    RatioChart {
         title: "model / measured, every check (log scale)".into(),
-        rows: ratio_rows,
+        rows,
         series: vec![
             Series {
                 label: "sheetflow".into(),
-                points: ratio_points,
+                points: ratios,
             },
             Series {
                 label: "1DV model, closed tunnel (Kranenburg et al. 2013)".into(),
-                points: reference_points,
+                points: references,
             },
         ],
         guides: vec![0.7, 1.0, 1.3],
-    };
-    let image = plot
-        .render()
-        .map_err(|error| format!("cannot draw the summary figure: {error}"))?;
-    write_atomic(&figures.join("validation_summary.png"), &image)
-        .map_err(|error| format!("cannot write the summary figure: {error}"))?;
-    text.push_str("\n![figures/validation_summary.png](figures/validation_summary.png)\n");
-    let json =
-        serde_json::to_string_pretty(&evaluations.iter().map(|(e, _)| e).collect::<Vec<_>>())
-            .map_err(|error| format!("cannot encode summary.json: {error}"))?;
-    let variants_json = serde_json::to_string_pretty(variants)
-        .map_err(|error| format!("cannot encode {VARIANTS_FILE}: {error}"))?;
-    for (name, bytes) in [
-        ("RESULTS.md", text.into_bytes()),
-        (SUMMARY_FILE, json.into_bytes()),
-        (VARIANTS_FILE, variants_json.into_bytes()),
-    ] {
-        let path = directory.join(name);
-        write_atomic(&path, &bytes)
-            .map_err(|error| format!("cannot write {}: {error}", path.display()))?;
     }
-    Ok(())
 }
