@@ -231,3 +231,55 @@ pub fn porosity_at(porosity: &Porosity, z: f64) -> f64 {
         }
     }
 }
+
+/// The initial fluid velocity of a case (`fluid.initial_velocity`) as component (0-2) and face
+/// position (m) to velocity (m/s): at rest, linear up to a moving lid, the forcing's free stream
+/// `free_stream` (m/s) or a uniform stream along x, the log law u*/kappa ln((z - bed)/z0) above
+/// a bed, or a Taylor–Green vortex.
+pub fn initial_velocity(case: &Case, free_stream: f64) -> impl Fn(usize, [f64; 3]) -> f64 {
+    let size = case.domain.size;
+    let initial = case.fluid.initial_velocity;
+    let top_velocity = match case.boundaries.top {
+        FaceCondition::MovingWall(v) => v,
+        _ => [0.0; 3],
+    };
+    let kappa = case.fluid.von_karman_constant;
+    move |component, [x, y, z]| match initial {
+        InitialVelocity::Rest => 0.0,
+        InitialVelocity::Linear => top_velocity[component] * z / size[2],
+        InitialVelocity::FreeStream => {
+            if component == 0 {
+                free_stream
+            } else {
+                0.0
+            }
+        }
+        InitialVelocity::Uniform(u) => {
+            if component == 0 {
+                u
+            } else {
+                0.0
+            }
+        }
+        InitialVelocity::LogLaw {
+            friction_velocity,
+            bed,
+            roughness,
+        } => {
+            if component == 0 && z - bed > roughness {
+                friction_velocity / kappa * ((z - bed) / roughness).ln()
+            } else {
+                0.0
+            }
+        }
+        InitialVelocity::TaylorGreen(amplitude) => {
+            let kx = std::f64::consts::TAU / size[0];
+            let ky = std::f64::consts::TAU / size[1];
+            match component {
+                0 => amplitude * (kx * x).sin() * (ky * y).cos(),
+                1 => -amplitude * kx / ky * (kx * x).cos() * (ky * y).sin(),
+                _ => 0.0,
+            }
+        }
+    }
+}

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 pub use derived::{Derived, derive};
 use fluid::check_fluid;
-pub use fluid::{fluid_parameters, porosity_at};
+pub use fluid::{fluid_parameters, initial_velocity, porosity_at};
 use forcing::check_forcing;
 pub use forcing::{body_force, current_control};
 pub use schema::Case;

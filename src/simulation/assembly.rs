@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use crate::case;
-use crate::case::schema::{InitialVelocity, TimeStep, Writer};
+use crate::case::schema::{TimeStep, Writer};
 use crate::case::{CaseError, LoadedCase};
 use crate::coupling::Coupling;
 use crate::diagnostics::phase::{ConcentrationLag, PeriodIntegrals, PhaseAverager};
@@ -27,53 +27,9 @@ impl Simulation {
         let mut model = FluidModel::new(grid, case::fluid_parameters(spec));
         let porosity = spec.fluid.porosity.clone();
         model.set_porosity(|_, _, z| case::porosity_at(&porosity, z));
-        let size = spec.domain.size;
-        let initial = spec.fluid.initial_velocity;
-        let top_velocity = match spec.boundaries.top {
-            case::schema::FaceCondition::MovingWall(v) => v,
-            _ => [0.0; 3],
-        };
         let free_stream = body_force.free_stream(0.0).unwrap_or(0.0);
-        let kappa = spec.fluid.von_karman_constant;
         model
-            .set_velocity(|component, [x, y, z]| match initial {
-                InitialVelocity::Rest => 0.0,
-                InitialVelocity::Linear => top_velocity[component] * z / size[2],
-                InitialVelocity::FreeStream => {
-                    if component == 0 {
-                        free_stream
-                    } else {
-                        0.0
-                    }
-                }
-                InitialVelocity::Uniform(u) => {
-                    if component == 0 {
-                        u
-                    } else {
-                        0.0
-                    }
-                }
-                InitialVelocity::LogLaw {
-                    friction_velocity,
-                    bed,
-                    roughness,
-                } => {
-                    if component == 0 && z - bed > roughness {
-                        friction_velocity / kappa * ((z - bed) / roughness).ln()
-                    } else {
-                        0.0
-                    }
-                }
-                InitialVelocity::TaylorGreen(amplitude) => {
-                    let kx = std::f64::consts::TAU / size[0];
-                    let ky = std::f64::consts::TAU / size[1];
-                    match component {
-                        0 => amplitude * (kx * x).sin() * (ky * y).cos(),
-                        1 => -amplitude * kx / ky * (kx * x).cos() * (ky * y).sin(),
-                        _ => 0.0,
-                    }
-                }
-            })
+            .set_velocity(case::initial_velocity(spec, free_stream))
             .map_err(|failure| CaseError {
                 messages: vec![format!("initial velocity: {failure}")],
             })?;
@@ -107,22 +63,7 @@ impl Simulation {
                 .map(PeriodIntegrals::new);
         }
         if let Some(directory) = directory {
-            let every = spec
-                .output
-                .every
-                .unwrap_or_else(|| case::keys::default_for_end("output.every", spec.time.end));
-            simulation.set_output(OutputPlan {
-                directory: directory.to_path_buf(),
-                every,
-                every_steps: spec.output.every_steps,
-                writers: spec.output.writers.clone(),
-                vtk_every: spec.output.vtk_every.unwrap_or(every),
-                phase_bins: spec.output.phase_bins,
-                spin_up_periods: spec.output.spin_up_periods,
-                resolved_case: case::to_toml(spec),
-                checkpoint_every: spec.output.checkpoint_every,
-                checkpoint_wall_seconds: 60.0 * spec.output.checkpoint_wall_minutes,
-            });
+            simulation.set_output(output_plan(spec, directory));
         }
         Ok(simulation)
     }
@@ -186,5 +127,25 @@ impl Simulation {
             checkpoint_schedule,
             wall_checkpoint_schedule,
         });
+    }
+}
+
+/// The output plan of a case writing into `directory`.
+fn output_plan(spec: &case::Case, directory: &Path) -> OutputPlan {
+    let every = spec
+        .output
+        .every
+        .unwrap_or_else(|| case::keys::default_for_end("output.every", spec.time.end));
+    OutputPlan {
+        directory: directory.to_path_buf(),
+        every,
+        every_steps: spec.output.every_steps,
+        writers: spec.output.writers.clone(),
+        vtk_every: spec.output.vtk_every.unwrap_or(every),
+        phase_bins: spec.output.phase_bins,
+        spin_up_periods: spec.output.spin_up_periods,
+        resolved_case: case::to_toml(spec),
+        checkpoint_every: spec.output.checkpoint_every,
+        checkpoint_wall_seconds: 60.0 * spec.output.checkpoint_wall_minutes,
     }
 }
