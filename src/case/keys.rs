@@ -900,7 +900,7 @@ pub const KEYS: &[Key] = &[
         unit: "",
         default: KeyDefault::Code,
         interval: None,
-        meaning: "Where the fluid's continuity takes the porosity rate d(eps)/dt from: \"previous_step\" (default), the porosity's change over the previous fluid step, which sums exactly to the porosity's change but lets a packed bed's pore water oscillate under steps longer than 0.4 of its drag relaxation time rho eps / K; \"same_step\", the change over the coming step along the grains' velocities at its start, at the drag's time level, stable to about 4 relaxation times (the automatic step keeps below 2 of them) (docs/theory.md §7, \"A packed bed's pore water\").",
+        meaning: "Where the fluid's continuity takes the porosity rate d(eps)/dt from: \"previous_step\" (default), the porosity's change over the previous fluid step, which sums exactly to the porosity's change but lets a packed bed's pore water oscillate under steps longer than 0.4 of its drag relaxation time rho eps / K; \"same_step\", the change over the coming step along the grains' velocities at its start, at the drag's time level, stable to about 4 relaxation times in a packed bed of fine sand (the automatic step keeps below 2 of them), but unstable in a bed of light coarse beads (3 mm PMMA, Revil-Baudard's row) at every fluid step tried, where \"previous_step\" is stable: experimental (docs/theory.md §7, \"A packed bed's pore water\").",
     },
     Key {
         path: "coupling.min_porosity",

@@ -117,7 +117,9 @@ pub enum PorosityRate {
     /// its start, `(eps(x + dt v) - eps(x)) / dt`, at the time level of the drag's `U_s`. The
     /// rates sum to the porosity's change up to the displacement `dt (v_end - v_start) / 2` of
     /// the run's first and last steps (a trapezoid against a left sum): bounded, not growing.
-    /// Stable to [`SAME_STEP_STABLE_RELAXATION_TIMES`] with a margin of two.
+    /// Stable to [`SAME_STEP_STABLE_RELAXATION_TIMES`] with a margin of two in a packed bed of
+    /// fine sand, but not in a bed of light coarse beads (3 mm PMMA: unstable at every fluid
+    /// step tried, the sooner the shorter the step; docs/theory.md §7): experimental.
     SameStep,
 }
 
