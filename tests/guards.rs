@@ -399,26 +399,41 @@ fn pore_water_oscillating_in_a_packed_fine_sand_is_diagnosed_with_advice_that_ho
 /// below the oscillation.
 #[test]
 fn a_packed_crystal_keeps_its_pore_water_slow_when_the_rate_is_taken_in_the_same_step() {
-    let directory = scratch("guards", "fine-sand-same-step");
+    crystal_pore_water_stays_slow("same_step", 2e-5);
+}
+
+/// The centred rate (`coupling.porosity_rate = "centred"`, the mean of the previous step's and
+/// the coming step's) keeps the same crystal's pore water slow under fixed steps of 40 us (7.8
+/// relaxation times), where the same step's rate alone blew up from 30 us: its grains at
+/// 1.7e-4 m/s, the fastest water next to a packed cell 5.4 mm/s (2026-12-24).
+#[test]
+fn a_packed_crystal_keeps_its_pore_water_slow_under_the_centred_rate_at_long_steps() {
+    crystal_pore_water_stays_slow("centred", 4e-5);
+}
+
+/// The crystal bed under the porosity rate `rate` and fixed fluid steps of `dt` (s) for
+/// 0.015 s: the fastest water next to a packed cell stays under 1 cm/s.
+fn crystal_pore_water_stays_slow(rate: &str, dt: f64) {
+    let directory = scratch("guards", &format!("fine-sand-{rate}"));
     let path = fine_sand_case(&directory);
     let overrides = [
-        String::from("coupling.porosity_rate=\"same_step\""),
-        String::from("time.dt=2e-5"),
+        format!("coupling.porosity_rate=\"{rate}\""),
+        format!("time.dt={dt}"),
         String::from("time.end=0.015"),
     ];
-    let loaded = case::load(&path, &overrides).expect("the same-step case loads");
+    let loaded = case::load(&path, &overrides).expect("the crystal case loads");
     let mut simulation = Simulation::from_case(&loaded, Some(&directory)).expect("it builds");
     simulation.settle().unwrap();
     let end = 0.015;
     let mut fastest: f64 = 0.0;
     while simulation.model.fluid.time < end * (1.0 - 1e-9) {
-        let dt = simulation
+        let taken = simulation
             .step_towards(end)
-            .unwrap_or_else(|error| panic!("the same-step run is unstable: {error}"));
-        assert!((dt - 2e-5).abs() < 1e-12 || simulation.model.fluid.time >= end * (1.0 - 1e-9));
+            .unwrap_or_else(|error| panic!("the {rate} run is unstable: {error}"));
+        assert!((taken - dt).abs() < 1e-12 || simulation.model.fluid.time >= end * (1.0 - 1e-9));
         fastest = fastest.max(fastest_packed_water(&simulation));
     }
-    println!("same step: the fastest water in a packed cell moved at {fastest:.2e} m/s");
+    println!("{rate}: the fastest water in a packed cell moved at {fastest:.2e} m/s");
     assert!(fastest < 0.01, "{fastest} m/s");
     std::fs::remove_dir_all(&directory).unwrap();
 }

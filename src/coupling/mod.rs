@@ -121,6 +121,12 @@ pub enum PorosityRate {
     /// fine sand, but not in a bed of light coarse beads (3 mm PMMA: unstable at every fluid
     /// step tried, the sooner the shorter the step; docs/theory.md §7): experimental.
     SameStep,
+    /// "centred": the mean of the two, half the previous step's change and half the coming
+    /// step's along the grains' velocities (the coming step's alone at a run's first step).
+    /// Stable where each of the others failed: the fine-sand crystal under fixed steps of 20,
+    /// 30 and 40 us (7.8 relaxation times) and the 3 mm PMMA bed, at rest and under its flow
+    /// (docs/theory.md §7). The automatic step keeps the same step's bound.
+    Centred,
 }
 
 /// The longest fluid step, in drag relaxation times `rho eps / K` of a packed bed's pore water,

@@ -6,6 +6,7 @@
 //! phi_n = sum_a w_n(x_a) V_a / V_cell,   eps_n = max(1 - phi_n, min_porosity)
 //! d(eps)/dt = (eps^n - eps^(n-1)) / dt^(n-1)             "previous_step"
 //! d(eps)/dt = (eps(x^n + dt v^n) - eps(x^n)) / dt        "same_step"
+//! d(eps)/dt = the mean of the two                        "centred"
 //! ```
 //!
 //! The first face inside a wall also takes the share of the wall's own face, so its porosity is
@@ -93,6 +94,18 @@ impl Coupling {
             PorosityRate::SameStep => {
                 let ahead = self.porosity_ahead(grid, dem, dt, fluid.slabs.as_ref(), comm);
                 compact(grid, |n| (ahead[n] - cell[n]) / dt)
+            }
+            PorosityRate::Centred => {
+                let ahead = self.porosity_ahead(grid, dem, dt, fluid.slabs.as_ref(), comm);
+                compact(grid, |n| {
+                    let coming = (ahead[n] - cell[n]) / dt;
+                    match (&self.previous_porosity, previous_dt) {
+                        (Some(previous), Some(interval)) => {
+                            0.5 * (coming + (cell[n] - previous[n]) / interval)
+                        }
+                        _ => coming,
+                    }
+                })
             }
         }
     }

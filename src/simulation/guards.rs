@@ -166,7 +166,7 @@ impl Simulation {
         let ratio = dt / relaxation;
         let stable = match coupling.parameters.porosity_rate {
             PorosityRate::PreviousStep => PREVIOUS_STEP_STABLE_RELAXATION_TIMES,
-            PorosityRate::SameStep => SAME_STEP_STABLE_RELAXATION_TIMES,
+            PorosityRate::SameStep | PorosityRate::Centred => SAME_STEP_STABLE_RELAXATION_TIMES,
         };
         if ratio <= stable {
             return String::new();
@@ -182,16 +182,16 @@ impl Simulation {
                 };
                 format!(
                     "the fluid takes d(eps)/dt one step late, which lets a packed bed's pore \
-                     water oscillate (docs/theory.md §7): take the rate in the same step \
-                     (coupling.porosity_rate = \"same_step\", whose automatic step keeps below \
+                     water oscillate (docs/theory.md §7): take the rate centred on the step \
+                     (coupling.porosity_rate = \"centred\", whose automatic step keeps below \
                      {SAME_STEP_STABLE_RELAXATION_TIMES} of it), or hold the step below {stable} of \
                      it (time.max_dt = {:.1e}){added_mass}",
                     stable * relaxation
                 )
             }
-            PorosityRate::SameStep => format!(
-                "with the porosity rate taken in the same step such a bed stays stable to about \
-                 4 of them (docs/theory.md §7): let the automatic step keep below {stable} of it \
+            PorosityRate::SameStep | PorosityRate::Centred => format!(
+                "with the porosity rate taken in the same step or centred such a bed stays \
+                 stable to about 4 of them (docs/theory.md §7): let the automatic step keep below {stable} of it \
                  (time.dt = \"auto\") or hold it there (time.max_dt = {:.1e})",
                 stable * relaxation
             ),

@@ -211,14 +211,13 @@ impl Simulation {
     }
 
     /// The longest fluid step that keeps a packed bed's pore water stable when the porosity
-    /// rate is taken in the same step: [`SAME_STEP_STABLE_RELAXATION_TIMES`] drag relaxation
+    /// rate is taken in the same step, or centred: [`SAME_STEP_STABLE_RELAXATION_TIMES`] drag relaxation
     /// times of the fastest-relaxing pore water (s), from the drag the fluid took in the last
     /// step (so from a run's second step on: the first knows none yet); unbounded otherwise.
     fn pore_water_limit(&self, comm: &dyn Communicator) -> f64 {
-        let same_step =
-            self.model.coupling.as_ref().is_some_and(|coupling| {
-                coupling.parameters.porosity_rate == PorosityRate::SameStep
-            });
+        let same_step = self.model.coupling.as_ref().is_some_and(|coupling| {
+            coupling.parameters.porosity_rate != PorosityRate::PreviousStep
+        });
         if !same_step {
             return f64::INFINITY;
         }
