@@ -195,9 +195,10 @@ pub fn upcrossing_phase(u1: f64, u2: f64) -> f64 {
 /// edges, over the central 79 % of the mass (D11 to D89; renormalised). Sieved quartz sands
 /// state sigma_g = 1.29-1.33 (Dohmen-Janssen et al. 2001, Table 1: 1.30, 1.29 and 1.33 for
 /// their 0.13, 0.21 and 0.32 mm sands). The classes are symmetric about D50 by mass, so the
-/// median by mass is D50; the largest grain is D50 sigma_g, 1.3 D50 at 1.3, so that three of
-/// them fit across the quick plan's 4 D50 (the periodic minimum image needs that), and the
-/// smallest pair's contact time is 0.67 of two D50 grains'.
+/// median by mass is D50; the largest grain is D50 sigma_g, 1.3 D50 at 1.3, for which the quick
+/// plan widens to 8 x 5 D50 ([`Column::plan_in_grains`]); under one contact stiffness the
+/// smallest pair's contact time is 0.67 of two D50 grains' (t_c grows as the square root of
+/// the pair's mass).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SizeSpread {
     /// Median diameter by mass D50 (m).
@@ -262,7 +263,8 @@ impl SizeSpread {
 }
 
 /// The standard normal distribution's probability between `edges` (Simpson's rule on 400
-/// intervals: exact to 1e-12 over a bin of half a standard deviation).
+/// intervals over a bin of half a standard deviation: its error, of order h^4, lies far below
+/// the 2e-4 to which the test compares the bins with the normal's tabulated masses).
 fn standard_normal_mass(edges: [f64; 2]) -> f64 {
     let intervals = 400;
     let step = (edges[1] - edges[0]) / intervals as f64;
