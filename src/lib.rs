@@ -4,10 +4,11 @@
 //! and its flag matrix; `fluid` the volume-averaged incompressible flow solver; `forcing` the
 //! driving body force a(t); `diagnostics` the derived flow quantities; `output` the file
 //! writers; `simulation` the time loop that joins them; `parallel` the decomposition over
-//! processes (MPI ranks); `bench` the throughput benchmarks.
+//! processes (MPI ranks). The program on top of it, `src/bin/sheetflow/` (the command line, the
+//! validation harness and the benchmarks), uses nothing that a script cannot reach through this
+//! library: `case::load`, then `simulation::Simulation::prepare`, `start` and `run`.
 //! Physics modules do no I/O and know no clock.
 
-pub mod bench;
 pub mod case;
 pub mod communicator;
 pub mod coupling;
@@ -20,7 +21,6 @@ pub mod output;
 pub mod parallel;
 pub mod particles;
 pub mod simulation;
-pub mod validation;
 
 /// Program name, version and the git commit it was built from (`build.rs`), as written into
 /// checkpoints and `provenance.toml`.

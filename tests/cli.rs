@@ -478,3 +478,60 @@ fn formula_prints_values_tables_and_clear_errors() {
         );
     }
 }
+
+/// `series.csv` without its `wall_time` column (the one value two runs of a case differ in).
+fn series_without_wall_time(directory: &std::path::Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(directory.join("series.csv")).unwrap();
+    let rows: Vec<Vec<String>> = text
+        .lines()
+        .map(|line| line.split(',').map(String::from).collect())
+        .collect();
+    let wall = rows[0].iter().position(|name| name == "wall_time").unwrap();
+    rows.into_iter()
+        .map(|mut row| {
+            row.remove(wall);
+            row
+        })
+        .collect()
+}
+
+/// A program that drives a run through the library alone (`Simulation::prepare`, `start`,
+/// `run`, as a script or a Python binding would) writes what `sheetflow run` writes, and the
+/// prepared directory is protected as the command line's is: a second fresh run into it is
+/// refused.
+#[test]
+fn a_run_driven_through_the_library_writes_what_the_command_line_writes() {
+    use sheetflow::simulation::Simulation;
+    let directory = common::scratch("cli", "library_run");
+    let path = good().write(&directory);
+    let by_command = directory.join("by_command");
+    sheetflow_ok(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        by_command.to_str().unwrap(),
+    ]);
+    let by_library = directory.join("by_library");
+    let loaded = sheetflow::case::load(&path, &[]).unwrap();
+    {
+        let mut prepared = Simulation::prepare(&loaded, &by_library, None, false, &[]).unwrap();
+        prepared.simulation.start(None).unwrap();
+        let summary = prepared.simulation.run(&mut |_| {}).unwrap();
+        assert_eq!(summary.steps, 10);
+    }
+    assert_eq!(
+        series_without_wall_time(&by_library),
+        series_without_wall_time(&by_command)
+    );
+    for file in ["profiles.nc", "case.toml", "vtk/fluid_000005.vti"] {
+        assert_eq!(
+            std::fs::read(by_library.join(file)).unwrap(),
+            std::fs::read(by_command.join(file)).unwrap(),
+            "{file}"
+        );
+    }
+    let Err(refused) = Simulation::prepare(&loaded, &by_library, None, false, &[]) else {
+        panic!("a second fresh run into a directory that holds a run was let in");
+    };
+    assert!(refused.contains("--overwrite"), "{refused}");
+}

@@ -104,16 +104,14 @@ fn medium_sand_grain_four_way() {
 }
 
 /// Non-spherical grains: with the drag factor that `sheetflow validate` derives from a measured
-/// settling velocity (3 mm PMMA of Revil-Baudard et al. 2015, 0.056-0.059 m/s), one grain in
-/// still water settles at that velocity (four-way, cells of 4 D: within 3 %, as above), while
-/// the sphere alone settles at about 0.1 m/s.
+/// settling velocity (3 mm PMMA of Revil-Baudard et al. 2015, 0.056-0.059 m/s, the recipe's
+/// 0.0575), one grain in still water settles at that velocity (four-way, cells of 4 D: within
+/// 3 %, as above), while the sphere alone settles at about 0.1 m/s.
 #[test]
 fn a_pmma_grain_with_its_drag_factor_settles_at_the_measured_velocity() {
-    let data = sheetflow::validation::data::data_directory(None);
-    let case = sheetflow::validation::find("revil_baudard_2015", false, &data).unwrap();
-    let material = case.column.material;
-    let measured = material.settling_velocity.unwrap();
-    let factor = material.drag_factor();
+    let measured = 0.0575;
+    let factor = sheetflow::coupling::drag::DragModel::DiFelice
+        .factor_for_settling_velocity(3e-3, 1190.0, measured, 1000.0, 1e-3);
     let drag = ("di_felice", factor);
     let settled = settle_with(3e-3, 1190.0, drag, "four_way", "pmma", 0.6, 1e-3);
     let sphere = settle_with(

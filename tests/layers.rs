@@ -66,14 +66,15 @@ fn every_arrow_between_the_rooms_points_down() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = Vec::new();
     sources(&src, &mut files);
-    // The program on top of the library: main.rs, allocator.rs and the `*_command.rs` files.
-    let program = ["main", "allocator", "lib"];
+    // The program on top of the library, src/bin/sheetflow/ (the command line, its commands,
+    // the validation harness and the benchmarks), and the library's root, lib.rs.
+    let program = ["bin", "lib"];
     let mut upward = Vec::new();
     let mut rooms_seen = std::collections::BTreeSet::new();
     for file in &files {
         let relative = file.strip_prefix(&src).unwrap();
         let room = room_of(relative);
-        if program.contains(&room.as_str()) || room.ends_with("_command") {
+        if program.contains(&room.as_str()) {
             continue;
         }
         rooms_seen.insert(room.clone());

@@ -12,88 +12,124 @@
 //! - YADE turbulent bedload, 6 mm glass on a 5 % slope: theta within 0.45-0.75 of the
 //!   reference's 0.6, and q* within 50 % of its 2.34.
 //!
-//! With the measured data at hand (`../shared`, the default data directory) the test also
-//! reads `validation.json` back and checks that every check and figure is there; without it,
-//! the case file is built by the library and run with `sheetflow run`, and only the run's own
-//! numbers are checked.
+//! The measured data files are third-party and not in the repository: where they are missing
+//! below the default data directory (`../shared`), these tests say they are skipped (and fail
+//! where `SHEETFLOW_REQUIRE` names `data`, as in CI).
 
 mod common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use sheetflow::validation::{self, data, metrics};
+/// The default data directory of `sheetflow validate` (its `--data`), from the repository root.
+const DATA: &str = "../shared";
 
+/// A case as `sheetflow validate --list` lists it: how many checks, and its data files.
+struct Listed {
+    checks: usize,
+    data_files: Vec<String>,
+}
+
+/// The case `name` of `sheetflow validate --list`: its line "NAME | what | check; check ..."
+/// and the "data: FILE (columns)" lines under it.
+fn listed(name: &str) -> Listed {
+    let list = common::sheetflow_ok(&["validate", "--list"]);
+    let mut lines = list
+        .lines()
+        .skip_while(|line| !line.starts_with(&format!("{name} |")));
+    let head = lines
+        .next()
+        .unwrap_or_else(|| panic!("{name} is not listed:\n{list}"));
+    let checks = head.rsplit(" | ").next().unwrap().split("; ").count();
+    let data_files = lines
+        .take_while(|line| line.starts_with("    "))
+        .filter_map(|line| line.trim().strip_prefix("data: "))
+        .map(|data| data.split(" (").next().unwrap().to_string())
+        .collect();
+    Listed { checks, data_files }
+}
+
+/// Whether the measured data of `case` are below the default data directory (a test that
+/// needs them is skipped without them, unless they are required).
+fn have_data(case: &Listed) -> bool {
+    let present = case
+        .data_files
+        .iter()
+        .all(|file| Path::new(DATA).join(file).is_file());
+    common::available(
+        "data",
+        present,
+        &format!("the measured data files below {DATA} (sheetflow validate --data DIR)"),
+    )
+}
+
+/// Mean of the finite `values` whose `times` lie in [start, end].
+fn time_mean(times: &[f64], values: &[f64], [start, end]: [f64; 2]) -> f64 {
+    let inside: Vec<f64> = times
+        .iter()
+        .zip(values)
+        .filter(|(t, v)| **t >= start && **t <= end && v.is_finite())
+        .map(|(_, v)| *v)
+        .collect();
+    inside.iter().sum::<f64>() / inside.len() as f64
+}
+
+/// The run's mean Shields number and transport over the second half of its `end` (s).
 fn model_numbers(directory: &Path, end: f64) -> (f64, f64) {
-    let text = std::fs::read_to_string(directory.join("series.csv")).unwrap();
-    let series = data::Table::parse(&text, "series.csv").unwrap();
-    let times = series.numbers("time").unwrap();
+    let series = common::SeriesTable::read(&directory.join("series.csv"));
+    let times = series.column("time");
     let window = [0.5 * end, end];
     (
-        metrics::time_mean(&times, &series.numbers("theta").unwrap(), window),
-        metrics::time_mean(&times, &series.numbers("phi").unwrap(), window),
+        time_mean(&times, &series.column("theta"), window),
+        time_mean(&times, &series.column("phi"), window),
     )
 }
 
-/// Where the measured data files are looked for, and how to provide them.
-fn data_hint(data: &std::path::Path) -> String {
-    format!(
-        "the measured data files below {} (sheetflow validate --data DIR)",
-        data.display()
-    )
-}
-
-/// Run the quick case `name`; returns the run directory.
-fn run_quick(name: &str) -> std::path::PathBuf {
+/// Run the quick case `name` and check its `validation.json`; the run directory, or None
+/// where the measured data are missing.
+fn run_quick(name: &str) -> Option<PathBuf> {
+    let case = listed(name);
+    if !have_data(&case) {
+        return None;
+    }
     let directory = common::scratch("validation", name);
-    let data = data::data_directory(None);
-    let case = validation::find(name, true, &data).unwrap();
-    let have_data = case
-        .sources
-        .iter()
-        .all(|source| data::read(&data, source).is_ok());
     let out = directory.to_str().unwrap();
-    if common::available("data", have_data, &data_hint(&data)) {
-        common::sheetflow_ok(&["validate", name, "--quick", "--out", out]);
-        let json = std::fs::read_to_string(directory.join("validation.json")).unwrap();
-        let evaluation: serde_json::Value = serde_json::from_str(&json).unwrap();
-        let checks = evaluation["checks"].as_array().unwrap();
-        assert_eq!(checks.len(), case.checks.len(), "{json}");
-        for check in checks {
-            let model = check["model"].as_f64().expect("a model value");
-            assert!(model.is_finite(), "{check}");
-            // A relative tolerance's verdict follows from the numbers: the error is
-            // model / measured - 1, and the check passes exactly where it is within 30 %.
-            if check["tolerance"] == "within 30 %" {
-                let measured = check["measured"].as_f64().expect("a measured value");
-                let relative = model / measured - 1.0;
-                let reported = check["relative_error"].as_f64().expect("an error");
-                assert!((reported - relative).abs() < 1e-9, "{check}");
-                assert_eq!(
-                    check["pass"].as_bool(),
-                    Some(relative.abs() <= 0.3),
-                    "{check}"
-                );
-            }
-        }
-        for figure in evaluation["figures"].as_array().unwrap() {
-            assert!(
-                directory.join(figure.as_str().unwrap()).is_file(),
-                "{figure}"
+    common::sheetflow_ok(&["validate", name, "--quick", "--out", out]);
+    let json = std::fs::read_to_string(directory.join("validation.json")).unwrap();
+    let evaluation: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let checks = evaluation["checks"].as_array().unwrap();
+    assert_eq!(checks.len(), case.checks, "{json}");
+    for check in checks {
+        let model = check["model"].as_f64().expect("a model value");
+        assert!(model.is_finite(), "{check}");
+        // A relative tolerance's verdict follows from the numbers: the error is
+        // model / measured - 1, and the check passes exactly where it is within 30 %.
+        if check["tolerance"] == "within 30 %" {
+            let measured = check["measured"].as_f64().expect("a measured value");
+            let relative = model / measured - 1.0;
+            let reported = check["relative_error"].as_f64().expect("an error");
+            assert!((reported - relative).abs() < 1e-9, "{check}");
+            assert_eq!(
+                check["pass"].as_bool(),
+                Some(relative.abs() <= 0.3),
+                "{check}"
             );
         }
-        assert!(directory.join("validation.md").is_file());
-    } else {
-        eprintln!("running the case alone, without its measurements");
-        let path = directory.join(format!("{name}.toml"));
-        std::fs::write(&path, case.column.case_text(&case.title)).unwrap();
-        common::sheetflow_ok(&["run", path.to_str().unwrap(), "--out", out]);
     }
-    directory
+    for figure in evaluation["figures"].as_array().unwrap() {
+        assert!(
+            directory.join(figure.as_str().unwrap()).is_file(),
+            "{figure}"
+        );
+    }
+    assert!(directory.join("validation.md").is_file());
+    Some(directory)
 }
 
 #[test]
 fn quick_revil_baudard_is_bedload_at_the_source_shields_number() {
-    let directory = run_quick("revil_baudard_2015");
+    let Some(directory) = run_quick("revil_baudard_2015") else {
+        return;
+    };
     let (theta, q_star) = model_numbers(&directory, 3.0);
     println!("quick Revil-Baudard: theta = {theta:.3}, q* = {q_star:.3}");
     assert!((0.35..0.65).contains(&theta), "theta = {theta}");
@@ -110,7 +146,9 @@ fn quick_revil_baudard_is_bedload_at_the_source_shields_number() {
 
 #[test]
 fn quick_yade_bedload_carries_the_reference_transport() {
-    let directory = run_quick("bedload_turb_dem");
+    let Some(directory) = run_quick("bedload_turb_dem") else {
+        return;
+    };
     let (theta, q_star) = model_numbers(&directory, 4.0);
     println!("quick YADE bedload: theta = {theta:.3}, q* = {q_star:.3}");
     assert!((0.45..0.75).contains(&theta), "theta = {theta}");
@@ -227,13 +265,7 @@ fn a_report_carries_over_the_rows_whose_runs_are_gone() {
 #[test]
 fn a_stopped_validation_run_says_how_to_continue_it() {
     let name = "revil_baudard_2015";
-    let data = data::data_directory(None);
-    let case = validation::find(name, true, &data).unwrap();
-    let have_data = case
-        .sources
-        .iter()
-        .all(|source| data::read(&data, source).is_ok());
-    if !common::available("data", have_data, &data_hint(&data)) {
+    if !have_data(&listed(name)) {
         return;
     }
     let directory = common::scratch("validation", "stopped");

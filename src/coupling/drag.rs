@@ -220,6 +220,31 @@ impl DragModel {
             DragModel::SchillerNaumann => SchillerNaumann.coefficient(input),
         }
     }
+
+    /// The factor on this law that makes one grain of `diameter` (m) and `grain_density`
+    /// (kg/m^3) settle at the measured `settling_velocity` (m/s) in clear water of `density`
+    /// (kg/m^3) and dynamic `viscosity` (Pa s): its buoyant weight over the law's drag at that
+    /// velocity, `(rho_s - rho) g pi D^3 / 6 / (K_a w_s)` (a shape factor for non-spherical
+    /// grains, as SedFoam's; `coupling.drag_factor`).
+    pub fn factor_for_settling_velocity(
+        self,
+        diameter: f64,
+        grain_density: f64,
+        settling_velocity: f64,
+        density: f64,
+        viscosity: f64,
+    ) -> f64 {
+        let volume = std::f64::consts::PI / 6.0 * diameter.powi(3);
+        let weight = (grain_density - density) * crate::forcing::GRAVITY * volume;
+        let drag = self.coefficient(&DragInput {
+            porosity: 1.0,
+            slip: settling_velocity,
+            diameter,
+            density,
+            viscosity,
+        }) * settling_velocity;
+        weight / drag
+    }
 }
 
 #[cfg(test)]

@@ -216,6 +216,39 @@ pub fn remove_stray_temporaries(directory: &Path) -> usize {
     removed
 }
 
+/// Take `directory` for a run: create it, lock it against a second writer, refuse (or with
+/// `overwrite` clear) an earlier run there when this one is `fresh`, and remove the temporary
+/// files a killed run left. Returns the lock, held until it is dropped, and what was found on
+/// the way (a lock taken over, temporaries removed), for the log.
+pub fn claim(
+    directory: &Path,
+    fresh: bool,
+    overwrite: bool,
+) -> Result<(RunLock, Vec<String>), String> {
+    std::fs::create_dir_all(directory).map_err(|error| {
+        format!(
+            "cannot create the output directory {}: {error}",
+            directory.display()
+        )
+    })?;
+    let lock = lock(directory)?;
+    let mut notes = Vec::new();
+    if !lock.note.is_empty() {
+        notes.push(format!("{}: {}", directory.display(), lock.note));
+    }
+    if fresh {
+        claim_for_fresh_run(directory, overwrite)?;
+    }
+    let removed = remove_stray_temporaries(directory);
+    if removed > 0 {
+        notes.push(format!(
+            "{}: removed {removed} temporary file(s) left by an interrupted write",
+            directory.display()
+        ));
+    }
+    Ok((lock, notes))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

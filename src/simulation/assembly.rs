@@ -1,5 +1,6 @@
 //! Assembly of a simulation from a case: the model with its fluid, grains, coupling and
-//! forcing, the step policy, and the output plan.
+//! forcing, the step policy, and the output plan; and a run prepared in its output directory
+//! ([`Simulation::prepare`]), for any program that drives one (the command line, a script).
 
 use std::path::Path;
 
@@ -10,12 +11,73 @@ use crate::coupling::Coupling;
 use crate::diagnostics::phase::{ConcentrationLag, PeriodIntegrals, PhaseAverager};
 use crate::fluid::FluidModel;
 use crate::output::CsvSeries;
+use crate::output::run_directory::{self, RunLock};
 
 use super::schedule::Schedule;
 use super::{OutputPlan, Simulation, StepPolicy, Writers};
 use crate::diagnostics::column_balance::ColumnState;
 
+/// A simulation ready to start in its output directory.
+pub struct PreparedRun {
+    pub simulation: Simulation,
+    /// Keeps a second run out of the directory while it lives.
+    pub lock: RunLock,
+    /// What was found on the way, for the caller to show: the case's warnings, a lock taken
+    /// over, temporary files of an interrupted write removed.
+    pub notes: Vec<String>,
+}
+
 impl Simulation {
+    /// Everything a run does before its time loop, in `directory`: claim the directory (lock
+    /// it; a fresh run, `restart` None, refuses an earlier run there unless `overwrite`, which
+    /// clears it), check that the case fits the memory and the disk, build the simulation with
+    /// its writers, and record the provenance (`command`, the thread count, and the run
+    /// directory and time a restart continues from). Then [`Simulation::start`] (the settling
+    /// stage, or the checkpointed state) and [`Simulation::run`]:
+    ///
+    /// ```no_run
+    /// # fn main() -> Result<(), String> {
+    /// use sheetflow::simulation::Simulation;
+    /// let loaded = sheetflow::case::load(std::path::Path::new("cases/channel.toml"), &[])
+    ///     .map_err(|error| error.to_string())?;
+    /// let directory = std::path::Path::new("runs/channel");
+    /// let mut prepared = Simulation::prepare(&loaded, directory, None, false, &[])?;
+    /// prepared.simulation.start(None)?;
+    /// prepared.simulation.run(&mut |_| {}).map_err(|error| error.to_string())?;
+    /// # Ok(())
+    /// # }
+    /// ```
+    pub fn prepare(
+        loaded: &LoadedCase,
+        directory: &Path,
+        restart: Option<(&Path, f64)>,
+        overwrite: bool,
+        command: &[String],
+    ) -> Result<PreparedRun, String> {
+        let (lock, mut notes) = run_directory::claim(directory, restart.is_none(), overwrite)?;
+        notes.extend(
+            case::warnings(&loaded.case)
+                .into_iter()
+                .map(|warning| format!("warning: {warning}")),
+        );
+        case::memory::check_case_fits(&loaded.case, &loaded.directory)?;
+        let simulation =
+            Simulation::from_case(loaded, Some(directory)).map_err(|error| error.to_string())?;
+        crate::output::preflight(directory, simulation.output_estimate())?;
+        crate::output::record_provenance(directory, command, rayon::current_num_threads(), restart)
+            .map_err(|error| {
+                format!(
+                    "cannot write {}/provenance.toml: {error}",
+                    directory.display()
+                )
+            })?;
+        Ok(PreparedRun {
+            simulation,
+            lock,
+            notes,
+        })
+    }
+
     /// Build the simulation of a loaded case, writing into `directory` (None: no output).
     pub fn from_case(
         loaded: &LoadedCase,

@@ -29,6 +29,7 @@ pub mod schedule;
 mod state;
 
 use crate::diagnostics::column_balance::ColumnState;
+pub use assembly::PreparedRun;
 pub use guards::MAX_OVERLAP;
 pub use model::{CoupledModel, StepReport, fluid_cut_with_grains};
 pub use run::Start;

@@ -144,12 +144,12 @@ impl SeriesTable {
         SeriesTable { header, rows }
     }
 
-    /// The column `name`, one value per row.
     /// The column names, in file order.
     pub fn names(&self) -> &[String] {
         &self.header
     }
 
+    /// The column `name`, one value per row.
     pub fn column(&self, name: &str) -> Vec<f64> {
         let index = self
             .header

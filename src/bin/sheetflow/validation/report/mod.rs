@@ -13,10 +13,10 @@ use super::metrics::{self, PeriodLevels};
 use super::profiles::{self, FineProfiles};
 use super::recipe::{Drive, PERIODS};
 use super::{Check, Kind, MovingReference, ProfileReference, ValidationCase};
-use crate::diagnostics::sediment::{self, GrainProfiles};
-use crate::fluid::turbulence::{TurbulenceConstants, column_eddy_viscosities};
-use crate::output::plot::{LinePlot, Series};
-use crate::output::write_atomic;
+use sheetflow::diagnostics::sediment::{self, GrainProfiles};
+use sheetflow::fluid::turbulence::{TurbulenceConstants, column_eddy_viscosities};
+use sheetflow::output::plot::{LinePlot, Series};
+use sheetflow::output::write_atomic;
 
 mod steady;
 mod waves;
@@ -85,12 +85,6 @@ fn number<'de, D: Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
     Ok(Option::<f64>::deserialize(deserializer)?.unwrap_or(f64::NAN))
 }
 
-impl Evaluation {
-    pub fn passed(&self) -> bool {
-        self.checks.iter().all(|check| check.pass)
-    }
-}
-
 fn judge(check: &Check, measured: f64, model: f64) -> CheckResult {
     CheckResult {
         key: check.key.to_string(),
@@ -137,7 +131,7 @@ pub fn machine() -> String {
 
 /// The closure, the fluid a grain sees, the collisions and the porosity rate of a run's case, as
 /// its keys name them.
-fn model_choices(case: &crate::case::Case) -> String {
+fn model_choices(case: &sheetflow::case::Case) -> String {
     let name = |value: serde_json::Value| value.as_str().unwrap_or("?").to_string();
     let closure = name(serde_json::to_value(case.fluid.turbulence).unwrap_or_default());
     let seen = case.coupling.as_ref().map_or("-".to_string(), |coupling| {
@@ -159,7 +153,7 @@ fn model_choices(case: &crate::case::Case) -> String {
 /// `provenance.toml`; this program where there is none.
 fn run_program(run: &Path) -> String {
     let Ok(text) = std::fs::read_to_string(run.join("provenance.toml")) else {
-        return crate::PROGRAM.to_string();
+        return sheetflow::PROGRAM.to_string();
     };
     let value = |line: &str, key: &str| {
         line.strip_prefix(key).map(|rest| {
@@ -178,7 +172,7 @@ fn run_program(run: &Path) -> String {
         }
     }
     if runs.is_empty() {
-        crate::PROGRAM.to_string()
+        sheetflow::PROGRAM.to_string()
     } else {
         runs.join("; then ")
     }
@@ -194,7 +188,7 @@ fn read_table(path: &Path) -> Result<Table, String> {
 struct Run {
     directory: PathBuf,
     series: Table,
-    case: crate::case::Case,
+    case: sheetflow::case::Case,
 }
 
 impl Run {
@@ -203,7 +197,7 @@ impl Run {
         let case_path = directory.join("case.toml");
         let text = std::fs::read_to_string(&case_path)
             .map_err(|error| format!("cannot read {}: {error}", case_path.display()))?;
-        let case = crate::case::parse(&text, &[], &case_path.display().to_string())
+        let case = sheetflow::case::parse(&text, &[], &case_path.display().to_string())
             .map_err(|error| error.messages.join("; "))?;
         Ok(Run {
             directory: directory.to_path_buf(),
@@ -362,7 +356,7 @@ fn check<'a>(case: &'a ValidationCase, key: &str) -> Option<&'a Check> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::output::netcdf::{self, ProfileVariable};
+    use sheetflow::output::netcdf::{self, ProfileVariable};
 
     /// In clear water over a wall, a log-law profile u = (u* / kappa) ln(z / z0) under a
     /// free-slip top at h has the closure's stress u*^2 (1 - z / h) (the open-channel stress

@@ -22,7 +22,7 @@ pub(super) fn profile_numbers(
         sheet_top: metrics::highest_crossing(
             phi_z,
             phi,
-            crate::diagnostics::sediment::SHEET_TOP_CONCENTRATION,
+            sheetflow::diagnostics::sediment::SHEET_TOP_CONCENTRATION,
         ),
     }
 }
@@ -280,7 +280,7 @@ pub(super) fn stress_figure(
     evaluation: &mut Evaluation,
 ) -> Result<(), String> {
     let fluid = &run.case.fluid;
-    if fluid.turbulence != crate::fluid::turbulence::Turbulence::MixingLength {
+    if fluid.turbulence != sheetflow::fluid::turbulence::Turbulence::MixingLength {
         evaluation
             .notes
             .push("no Reynolds stress figure: the run does not use the mixing length".into());
@@ -295,7 +295,7 @@ pub(super) fn stress_figure(
     let measured_stress = table.numbers(stress_column)?;
     let (z, u) = run.mean_profile("u", window)?;
     let (_, c) = run.mean_profile("c", window)?;
-    let constants = crate::case::fluid_parameters(&run.case).turbulence_constants;
+    let constants = sheetflow::case::fluid_parameters(&run.case).turbulence_constants;
     let model_stress = closure_reynolds_stress(&z, &u, &c, &constants);
     evaluation.notes.push(format!(
         "Reynolds shear stress: largest {:.2e} m^2/s^2 (model, the mixing length's l^2 (dU/dz)^2 of the mean flow), {:.2e} m^2/s^2 (measured)",
@@ -380,8 +380,8 @@ pub(super) fn band(
     let phi = metrics::time_mean(&times, &run.column("phi")?, window);
     let theta = metrics::time_mean(&times, &run.column("theta")?, window);
     let (low, high) = (
-        crate::formulae::steady::wong_parker(theta),
-        crate::formulae::steady::meyer_peter_muller(theta),
+        sheetflow::formulae::steady::wong_parker(theta),
+        sheetflow::formulae::steady::meyer_peter_muller(theta),
     );
     evaluation.notes.push(format!(
         "averaged over t = {:.2} to {:.2} s: theta = {theta:.3} (target {}), Phi = {phi:.3}; Wong & Parker {low:.3}, Meyer-Peter & Mueller {high:.3} at that theta",

@@ -11,8 +11,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use sheetflow::case::{self, LoadedCase};
 use sheetflow::communicator::Communicator;
-use sheetflow::output::{self, checkpoint};
-use sheetflow::simulation::{Progress, RunError, Simulation, SimulationState, Start};
+use sheetflow::output::checkpoint;
+use sheetflow::simulation::{PreparedRun, Progress, RunError, Simulation, SimulationState, Start};
 
 use crate::{Failure, load};
 
@@ -278,39 +278,6 @@ fn shell_word(word: &str) -> String {
     }
 }
 
-/// Take the run directory for this run: create it, lock it against a second writer, refuse
-/// (or with `overwrite` clear) an earlier run there when this one is `fresh`, and remove the
-/// temporary files a killed run left. The lock is held until the returned value is dropped.
-fn claim_directory(
-    directory: &Path,
-    fresh: bool,
-    overwrite: bool,
-    say: &dyn Fn(String),
-) -> Result<output::run_directory::RunLock, String> {
-    use output::run_directory;
-    std::fs::create_dir_all(directory).map_err(|error| {
-        format!(
-            "cannot create the output directory {}: {error}",
-            directory.display()
-        )
-    })?;
-    let lock = run_directory::lock(directory)?;
-    if !lock.note.is_empty() {
-        say(format!("{}: {}", directory.display(), lock.note));
-    }
-    if fresh {
-        run_directory::claim_for_fresh_run(directory, overwrite)?;
-    }
-    let removed = run_directory::remove_stray_temporaries(directory);
-    if removed > 0 {
-        say(format!(
-            "{}: removed {removed} temporary file(s) left by an interrupted write",
-            directory.display()
-        ));
-    }
-    Ok(lock)
-}
-
 /// `sheetflow run`: on one process, or on the ranks of `world` (rank 0 writes the outputs and
 /// prints; every rank reads the case and the checkpoint). A non-empty `label` begins every
 /// line it prints and rules out the progress bar: several runs share the terminal
@@ -340,28 +307,23 @@ pub fn run(
     if world.rank() != 0 {
         return run_follower(&loaded, state, axis, world);
     }
-    let _lock = claim_directory(&directory, state.is_none(), request.overwrite, &say)?;
-    let derived = case::derive(&loaded.case);
-    for warning in case::warnings(&loaded.case) {
-        say(format!("warning: {warning}"));
-    }
-    case::memory::check_case_fits(&loaded.case, &loaded.directory)?;
-    let mut simulation =
-        Simulation::from_case(&loaded, Some(&directory)).map_err(|error| error.to_string())?;
-    output::preflight(&directory, simulation.output_estimate())?;
     let restart_time = state.as_ref().map(SimulationState::time);
-    output::record_provenance(
+    let command: Vec<String> = std::env::args().collect();
+    let PreparedRun {
+        mut simulation,
+        lock: _lock,
+        notes,
+    } = Simulation::prepare(
+        &loaded,
         &directory,
-        &std::env::args().collect::<Vec<_>>(),
-        rayon::current_num_threads(),
         restart.as_deref().zip(restart_time),
-    )
-    .map_err(|error| {
-        format!(
-            "cannot write {}/provenance.toml: {error}",
-            directory.display()
-        )
-    })?;
+        request.overwrite,
+        &command,
+    )?;
+    for note in notes {
+        say(note);
+    }
+    let derived = case::derive(&loaded.case);
     say_what_runs(&simulation, &loaded, &derived, &directory, &say);
     report_start(simulation.start(state)?, &say);
     if world.size() > 1 {

@@ -234,11 +234,11 @@ pub const SWEEP_END: f64 = 10.0;
 pub fn sweep_case(theta: f64, quick: bool) -> ValidationCase {
     let diameter = 2.5e-4;
     let depth = 40.0 * diameter;
-    let reduced = (QUARTZ - WATER) * crate::forcing::GRAVITY * diameter;
+    let reduced = (QUARTZ - WATER) * sheetflow::forcing::GRAVITY * diameter;
     let acceleration = theta * reduced / (WATER * depth);
     let (wong_parker, mpm) = (
-        crate::formulae::steady::wong_parker(theta),
-        crate::formulae::steady::meyer_peter_muller(theta),
+        sheetflow::formulae::steady::wong_parker(theta),
+        sheetflow::formulae::steady::meyer_peter_muller(theta),
     );
     ValidationCase {
         name: format!("shields_{}", format!("{theta:.1}").replace('.', "_")),

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use super::report::{CheckResult, Evaluation};
 use super::variants::Variant;
-use crate::output::plot::{RatioChart, Series};
-use crate::output::write_atomic;
+use sheetflow::output::plot::{RatioChart, Series};
+use sheetflow::output::write_atomic;
 
 fn format_value(value: f64) -> String {
     if !value.is_finite() {
@@ -232,7 +232,7 @@ pub fn write_summary(
 fn results_table(evaluations: &[(Evaluation, PathBuf)], failures: &[(String, String)]) -> String {
     let mut text = String::from(
         "# Validation results\n\nMade by `sheetflow validate --all` (see docs/validation.md); \
-         every case is built by one recipe (`src/validation/recipe.rs`), with no \
+         every case is built by one recipe (`src/bin/sheetflow/validation/recipe.rs`), with no \
          parameter tuned per case. A case that misses its tolerance stays here as a FAIL, with \
          what was found about why in its notes. Each run names the program that made it (the \
          list below the table); validation/README.md tells which runs predate a change of the \

@@ -60,7 +60,7 @@ pub const VISIBLE_MOTION_SPEED: f64 = 0.01;
 
 /// Grain speed that counts as moving, as a fraction of the profile's largest velocity (the
 /// still-bed criterion of the run diagnostics).
-pub const MOVING_FRACTION: f64 = crate::diagnostics::sediment::MOVING_FRACTION;
+pub const MOVING_FRACTION: f64 = sheetflow::diagnostics::sediment::MOVING_FRACTION;
 
 /// The still-bed level (m) of a grain-velocity profile `u(z)`: going up from the bottom, the
 /// first height where `u` reaches `MOVING_FRACTION` of `reference_speed` (interpolated); NaN
@@ -110,26 +110,6 @@ pub fn time_mean(times: &[f64], values: &[f64], [start, end]: [f64; 2]) -> f64 {
         .filter(|(t, v)| **t >= start && **t <= end && v.is_finite())
         .fold((0.0, 0), |(sum, count), (_, v)| (sum + v, count + 1));
     sum / count as f64
-}
-
-/// Flux integral `int phi u dz` (m^2/s) by the trapezoid rule on the phi samples, with `u`
-/// interpolated onto them (outside the velocity record the integrand is dropped).
-pub fn flux_integral(phi_z: &[f64], phi: &[f64], u_z: &[f64], u: &[f64]) -> f64 {
-    let integrand: Vec<f64> = phi_z
-        .iter()
-        .zip(phi)
-        .map(|(z, p)| {
-            let velocity = interpolate(u_z, u, *z);
-            if velocity.is_finite() {
-                p * velocity
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    (1..phi_z.len())
-        .map(|k| 0.5 * (integrand[k] + integrand[k - 1]) * (phi_z[k] - phi_z[k - 1]))
-        .sum()
 }
 
 /// Still-bed levels (m) of one wave period.
@@ -290,7 +270,7 @@ mod tests {
     }
 
     #[test]
-    fn rms_flux_and_means_match_hand_values() {
+    fn rms_and_means_match_hand_values() {
         let z = [0.0, 1.0, 2.0, 3.0];
         let (rms, count) = rms_difference(
             &z,
@@ -301,9 +281,6 @@ mod tests {
         );
         assert_eq!(count, 3);
         assert!((rms - (10.0_f64 / 3.0).sqrt()).abs() < 1e-15);
-        // phi = 0.5, u = z: int_0^3 0.5 z dz = 2.25 (exact for the trapezoid rule).
-        let flux = flux_integral(&z, &[0.5; 4], &[0.0, 3.0], &[0.0, 3.0]);
-        assert!((flux - 2.25).abs() < 1e-15);
         let mean = time_mean(
             &[0.0, 1.0, 2.0, 3.0],
             &[5.0, f64::NAN, 1.0, 3.0],

@@ -8,10 +8,10 @@ use std::path::Path;
 use std::time::Instant;
 
 use super::{BenchResult, settled_tile, tile};
-use crate::communicator::Communicator;
-use crate::output::write_atomic;
-use crate::parallel::DecomposedDem;
-use crate::particles::DemModel;
+use sheetflow::communicator::Communicator;
+use sheetflow::output::write_atomic;
+use sheetflow::parallel::DecomposedDem;
+use sheetflow::particles::DemModel;
 
 /// What `bench ranks` times.
 #[derive(Clone, Debug, Default)]

@@ -192,9 +192,9 @@ mod tests {
         for quick in [false, true] {
             for case in registry(quick) {
                 let text = case.column.case_text(&case.title);
-                let parsed = crate::case::parse(&text, &[], &case.name)
+                let parsed = sheetflow::case::parse(&text, &[], &case.name)
                     .unwrap_or_else(|error| panic!("{}: {:?}\n{text}", case.name, error.messages));
-                crate::case::resolve(parsed, std::path::Path::new("."))
+                sheetflow::case::resolve(parsed, std::path::Path::new("."))
                     .unwrap_or_else(|error| panic!("{}: {:?}\n{text}", case.name, error.messages));
             }
         }
@@ -218,8 +218,8 @@ mod tests {
         assert_eq!(case.column.material.diameter, 2.1e-4);
         assert_eq!(case.column.material.grain_density, 2650.0);
         let text = case.column.case_text(&case.title);
-        let parsed = crate::case::parse(&text, &[], "b8").unwrap();
-        let resolved = crate::case::resolve(parsed, std::path::Path::new(".")).unwrap();
+        let parsed = sheetflow::case::parse(&text, &[], "b8").unwrap();
+        let resolved = sheetflow::case::resolve(parsed, std::path::Path::new(".")).unwrap();
         // 16 x 8 grains in plan, 4 D cells, a 31.65 D bed at packing 0.6, 4 periods.
         assert!((resolved.domain.size[0] - 16.0 * 2.1e-4).abs() < 1e-15);
         assert_eq!(&resolved.domain.cells[..2], &[4, 2]);
@@ -229,7 +229,7 @@ mod tests {
             recipe::grain_count(2.1e-4, 31.65 * 2.1e-4, 16.0 * 8.0 * 2.1e-4 * 2.1e-4)
         );
         assert_eq!(resolved.time.end, 26.0);
-        let body = crate::case::body_force(&resolved, std::path::Path::new(".")).unwrap();
+        let body = sheetflow::case::body_force(&resolved, std::path::Path::new(".")).unwrap();
         let free_stream: Vec<f64> = (0..6500)
             .map(|k| body.free_stream(k as f64 * 1e-3).unwrap())
             .collect();

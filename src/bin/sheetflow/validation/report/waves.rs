@@ -324,7 +324,7 @@ pub(super) fn erosion(
         let top = metrics::highest_crossing(
             &z,
             &c,
-            crate::diagnostics::sediment::SHEET_TOP_CONCENTRATION,
+            sheetflow::diagnostics::sediment::SHEET_TOP_CONCENTRATION,
         );
         let crest_bed = levels.iter().map(|level| level.crest).sum::<f64>() / levels.len() as f64;
         evaluation.notes.push(format!(

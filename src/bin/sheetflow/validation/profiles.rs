@@ -303,7 +303,7 @@ mod tests {
 
     #[test]
     fn a_snapshot_reads_back_what_the_writer_wrote() {
-        use crate::output::vtk::{PointArray, encode_particles};
+        use sheetflow::output::vtk::{PointArray, encode_particles};
         let points = [[1.0, 2.0, 3.0], [4.0, 5.0, 6.5]];
         let bytes = encode_particles(
             &points,

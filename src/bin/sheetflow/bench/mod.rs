@@ -3,19 +3,18 @@
 
 use std::time::Instant;
 
-use crate::communicator::{Communicator, SingleProcess};
-use crate::coupling::drag::DragModel;
-use crate::coupling::{Coupling, CouplingMode, CouplingParameters, PorosityRate, SeenFluid};
-use crate::fluid::pressure::SolverChoice;
-use crate::fluid::turbulence::{Turbulence, TurbulenceConstants};
-use crate::fluid::{FluidModel, FluidParameters};
-use crate::forcing::{BodyForce, Forcing};
-use crate::grid::{BoundaryKind, Grid};
-use crate::particles::bed::{self, Random, SizeDistribution};
-use crate::particles::contact::dot;
-use crate::particles::contact::{ContactModel, LinearSpringDashpot};
-use crate::particles::{DemModel, ParticleBox, Particles, Wall};
-use crate::simulation::{PhaseTimes, Simulation, StepPolicy, StepTimes};
+use sheetflow::communicator::{Communicator, SingleProcess};
+use sheetflow::coupling::drag::DragModel;
+use sheetflow::coupling::{Coupling, CouplingMode, CouplingParameters, PorosityRate, SeenFluid};
+use sheetflow::fluid::pressure::SolverChoice;
+use sheetflow::fluid::turbulence::{Turbulence, TurbulenceConstants};
+use sheetflow::fluid::{FluidModel, FluidParameters};
+use sheetflow::forcing::{BodyForce, Forcing};
+use sheetflow::grid::{BoundaryKind, Grid};
+use sheetflow::particles::bed::{self, Random, SizeDistribution};
+use sheetflow::particles::contact::{ContactModel, LinearSpringDashpot};
+use sheetflow::particles::{DemModel, ParticleBox, Particles, Wall};
+use sheetflow::simulation::{PhaseTimes, Simulation, StepPolicy, StepTimes};
 
 pub mod ranks;
 
@@ -405,7 +404,7 @@ pub fn coupled(report: &mut dyn FnMut(&BenchResult)) {
     coupled_on(report, &SingleProcess);
 }
 
-/// [`coupled`] on the ranks of `comm`, the grains in slabs along x (`crate::parallel`); rank 0
+/// [`coupled`] on the ranks of `comm`, the grains in slabs along x (`sheetflow::parallel`); rank 0
 /// reports, with the slowest rank's wall time.
 pub fn coupled_on(report: &mut dyn FnMut(&BenchResult), comm: &dyn Communicator) {
     let dem = settled_tile();
@@ -541,7 +540,7 @@ pub fn sheetflow(report: &mut dyn FnMut(&BenchResult)) {
             dem.particles
                 .velocity
                 .iter()
-                .map(|v| dot(*v, *v).sqrt())
+                .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
                 .fold(0.0, f64::max)
         });
         let versus_rest = match rest_rate {

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::report::Evaluation;
-use crate::case::{self, dem};
+use sheetflow::case::{self, dem};
 
 /// One variant of a case's run, evaluated.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]

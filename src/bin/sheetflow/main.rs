@@ -1,11 +1,13 @@
 //! The `sheetflow` command line (docs/design.md §3): run, check, bench, formula, validate.
 
 mod allocator;
+mod bench;
 mod bench_command;
 mod check_command;
 mod formula_command;
 mod run_command;
 mod validate_command;
+mod validation;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -16,7 +18,7 @@ use bench_command::bench;
 use check_command::check;
 use run_command::{RunRequest, run};
 
-use sheetflow::bench::ranks::RankBench;
+use crate::bench::ranks::RankBench;
 use sheetflow::case::{self, LoadedCase};
 use sheetflow::communicator::{Communicator, SingleProcess};
 

@@ -22,7 +22,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use sheetflow::output::checkpoint;
 
-use sheetflow::validation::{self, ValidationCase, data, report, variants};
+use crate::validation::{self, ValidationCase, data, report, variants};
 
 /// What `validate` was asked to do (its command-line arguments).
 #[derive(clap::Args)]
@@ -670,7 +670,7 @@ mod tests {
         let mut only = request(false, false);
         only.only = vec!["B8".into(), "c11".into()];
         let rows = rows_of_all(&only, &root, &root).unwrap();
-        let set = sheetflow::validation::registry(true).len();
+        let set = crate::validation::registry(true).len();
         assert_eq!(rows.len(), set, "every case of the set has its row");
         let (mut fresh, mut evaluated, mut missing) = (Vec::new(), Vec::new(), 0);
         for row in &rows {

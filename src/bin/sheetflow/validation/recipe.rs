@@ -69,18 +69,13 @@ impl Material {
         let Some(velocity) = self.settling_velocity else {
             return 1.0;
         };
-        let volume = std::f64::consts::PI / 6.0 * self.diameter.powi(3);
-        let weight = (self.grain_density - self.fluid_density) * crate::forcing::GRAVITY * volume;
-        let drag = crate::coupling::drag::DragModel::DiFelice.coefficient(
-            &crate::coupling::drag::DragInput {
-                porosity: 1.0,
-                slip: velocity,
-                diameter: self.diameter,
-                density: self.fluid_density,
-                viscosity: self.viscosity,
-            },
-        ) * velocity;
-        weight / drag
+        sheetflow::coupling::drag::DragModel::DiFelice.factor_for_settling_velocity(
+            self.diameter,
+            self.grain_density,
+            velocity,
+            self.fluid_density,
+            self.viscosity,
+        )
     }
 }
 
@@ -258,7 +253,7 @@ impl SizeSpread {
 
     /// The median diameter by number (m), as the program takes it from the list.
     pub fn number_median(&self) -> f64 {
-        crate::particles::bed::SizeDistribution::list(&self.classes()).median()
+        sheetflow::particles::bed::SizeDistribution::list(&self.classes()).median()
     }
 }
 
@@ -287,7 +282,7 @@ impl Column {
     /// Friction velocity sqrt(theta (s - 1) g D) of the source's Shields number (m/s).
     pub fn friction_velocity(&self) -> f64 {
         let m = &self.material;
-        let reduced = (m.grain_density / m.fluid_density - 1.0) * crate::forcing::GRAVITY;
+        let reduced = (m.grain_density / m.fluid_density - 1.0) * sheetflow::forcing::GRAVITY;
         (self.shields * reduced * m.diameter).sqrt()
     }
 
@@ -402,7 +397,7 @@ impl Column {
         let insert = [rough + 0.75 * d, (rough + 2.0 * bed).min(height - 0.6 * d)];
         format!(
             "# {title}\n# Built by `sheetflow validate` from the validation recipe \
-             (src/validation/recipe.rs); every number below comes from the source's conditions \
+             (src/bin/sheetflow/validation/recipe.rs); every number below comes from the source's conditions \
              or from that recipe.\n\n\
              [domain]\nsize = [{}, {}, {height}]\ncells = [{}, {}, {layers}]\n\n\
              [boundaries]\nx = \"periodic\"\ny = \"periodic\"\nbottom = \"no_slip\"\ntop = \"free_slip\"\n\n\
@@ -684,8 +679,8 @@ mod tests {
         }
         .mean_volume_fraction();
         assert!((count as f64 * fraction / equal as f64 - 1.0).abs() < 2e-3);
-        let parsed = crate::case::parse(&text, &[], "b8 with a size spread").unwrap();
-        let resolved = crate::case::resolve(parsed, std::path::Path::new("."));
+        let parsed = sheetflow::case::parse(&text, &[], "b8 with a size spread").unwrap();
+        let resolved = sheetflow::case::resolve(parsed, std::path::Path::new("."));
         assert!(resolved.is_ok(), "{:?}", resolved.err());
     }
 }
