@@ -182,7 +182,14 @@ fn malformed_particle_input_fails_with_a_clear_message() {
         (
             "linear with modulus",
             settling().set("contact.young_modulus", 1e9).text(),
-            "does not apply to contact.law = \"linear\"",
+            "contact.young_modulus does not apply to contact.law = \"linear\" (it is read by \
+             \"hertz_mindlin\")",
+        ),
+        (
+            "a law not registered",
+            settling().set("contact.law", "hooke").text(),
+            "contact.law = \"hooke\" is not a contact law: one of \"linear\", \
+             \"hertz_mindlin\", \"linear_rolling\"",
         ),
         (
             "rolling law without its coefficient",

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use sheetflow::coupling::drag::{DragInput, DragModel};
 use sheetflow::particles::contact::{
-    ContactForce, ContactGeometry, ContactLaw, HertzMindlin, LinearRolling, LinearSpringDashpot,
+    ContactForce, ContactGeometry, ContactLaw, ContactModel, ContactParameters,
 };
 
 const TOLERANCE: f64 = 1e-12;
@@ -236,22 +236,22 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 #[test]
 fn contact_laws_reproduce_their_golden_values() {
-    let linear = LinearSpringDashpot::new(10.0, 10.0 * 2.0 / 7.0, 0.9, 0.9, 0.4);
-    let hertz = HertzMindlin {
-        young_modulus: 5e6,
-        poisson_ratio: 0.3,
+    // Every registered law, in the registry's order, from one set of numbers (each law takes
+    // the ones it reads): k_n = 10 N/m, k_t = 2/7 k_n, e = e_t = 0.9, mu = 0.4, E = 5 MPa,
+    // nu = 0.3, mu_r = 0.1.
+    let parameters = ContactParameters {
+        normal_stiffness: 10.0,
+        tangential_stiffness: Some(10.0 * 2.0 / 7.0),
         restitution: 0.9,
+        tangential_restitution: 0.9,
         friction: 0.4,
+        young_modulus: Some(5e6),
+        poisson_ratio: Some(0.3),
+        rolling_friction: Some(0.1),
     };
-    let rolling = LinearRolling {
-        linear,
-        rolling_friction: 0.1,
-    };
-    let laws: [(&str, &dyn ContactLaw); 3] = [
-        ("linear", &linear),
-        ("hertz_mindlin", &hertz),
-        ("linear_rolling", &rolling),
-    ];
+    let laws = ContactModel::NAMES
+        .iter()
+        .map(|name| (*name, ContactModel::build(name, &parameters).unwrap()));
     let inputs: [ContactInputs; 5] = [
         // The hand-checked contact: normal along z, sticking.
         [1e-6, 0.0, 0.01, 0.02, 5.55e-9, 5e-5, 0.0, 1e-6],
@@ -267,7 +267,7 @@ fn contact_laws_reproduce_their_golden_values() {
     let mut rows = Vec::new();
     for (name, law) in laws {
         for (n, input) in inputs.iter().enumerate() {
-            rows.push((format!("{name}/{n}"), contact_row(law, *input)));
+            rows.push((format!("{name}/{n}"), contact_row(law.law(), *input)));
         }
     }
     check_rows("contact_laws.txt", &rows, 8);

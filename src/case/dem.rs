@@ -4,15 +4,15 @@
 use std::path::Path;
 
 use super::schema::{
-    Case, ContactLawName, ContactSpec, FaceCondition, Packing, ParticlesSpec, RoughBed, SettleSpec,
+    Case, ContactSpec, FaceCondition, Packing, ParticlesSpec, RoughBed, SettleSpec,
     SizeDistributionSpec, TimeStep,
 };
 use super::{CaseError, Checks};
 use crate::particles::bed::{self, Random, SizeDistribution};
 use crate::particles::checks;
 use crate::particles::contact::{
-    ContactLaw, ContactModel, HertzMindlin, LinearRolling, LinearSpringDashpot, WetCollisions,
-    WetRestitution,
+    ContactLaw, ContactModel, ContactParameters, LAW_KEYS, LinearSpringDashpot,
+    RegisteredContactLaw, WetCollisions, WetRestitution,
 };
 use crate::particles::{DemModel, ParticleBox, Particles, Wall};
 
@@ -273,44 +273,40 @@ fn check_contact(contact: &ContactSpec, checks: &mut Checks) {
     if let Some(mu) = contact.wall_friction {
         checks.key("contact.wall_friction", mu);
     }
-    let linear_keys = [
-        ("normal_stiffness", contact.normal_stiffness.is_some()),
-        ("target_overlap", contact.target_overlap.is_some()),
-        (
-            "tangential_stiffness",
-            contact.tangential_stiffness.is_some(),
-        ),
-    ];
-    let hertz_keys = [
-        ("young_modulus", contact.young_modulus.is_some()),
-        ("poisson_ratio", contact.poisson_ratio.is_some()),
-    ];
-    let law_name = match contact.law {
-        ContactLawName::Linear => "linear",
-        ContactLawName::HertzMindlin => "hertz_mindlin",
-        ContactLawName::LinearRolling => "linear_rolling",
+    let Some((keys, required)) = ContactModel::keys_of(&contact.law) else {
+        let names: Vec<String> = ContactModel::NAMES
+            .iter()
+            .map(|name| format!("\"{name}\""))
+            .collect();
+        checks.fail(format!(
+            "contact.law = \"{}\" is not a contact law: one of {}",
+            contact.law,
+            names.join(", ")
+        ));
+        return;
     };
-    let (forbidden, required_rolling): (&[(&str, bool)], bool) = match contact.law {
-        ContactLawName::Linear => (&hertz_keys, false),
-        ContactLawName::LinearRolling => (&hertz_keys, true),
-        ContactLawName::HertzMindlin => (&linear_keys, false),
-    };
-    for (key, present) in forbidden {
-        if *present {
-            checks.fail(format!(
-                "contact.{key} does not apply to contact.law = \"{law_name}\""
-            ));
+    let law = &contact.law;
+    let given = law_keys_given(contact);
+    for (key, value) in given {
+        match value {
+            Some(value) if keys.contains(&key) => checks.key(key, value),
+            Some(_) => checks.fail(format!(
+                "{key} does not apply to contact.law = \"{law}\" (it is read by {})",
+                quoted_names(&ContactModel::readers_of(key))
+            )),
+            None => {}
         }
     }
-    match (contact.rolling_friction, required_rolling) {
-        (Some(mu_r), true) => checks.key("contact.rolling_friction", mu_r),
-        (None, true) => checks.fail(
-            "contact.law = \"linear_rolling\" needs contact.rolling_friction, in [0, 1]".into(),
-        ),
-        (Some(_), false) => checks.fail(format!(
-            "contact.rolling_friction does not apply to contact.law = \"{law_name}\" (use \"linear_rolling\")"
-        )),
-        (None, false) => {}
+    let missing: Vec<&str> = given
+        .iter()
+        .filter(|(key, value)| value.is_none() && required.contains(key))
+        .map(|(key, _)| *key)
+        .collect();
+    if !missing.is_empty() {
+        checks.fail(format!(
+            "contact.law = \"{law}\" needs {}",
+            missing.join(" and ")
+        ));
     }
     if contact.wet_collisions == WetCollisions::Legendre && contact.restitution >= 1.0 {
         checks.fail(format!(
@@ -319,28 +315,31 @@ fn check_contact(contact: &ContactSpec, checks: &mut Checks) {
             contact.restitution
         ));
     }
-    if contact.law == ContactLawName::HertzMindlin {
-        match (contact.young_modulus, contact.poisson_ratio) {
-            (Some(e), Some(nu)) => {
-                checks.key("contact.young_modulus", e);
-                checks.key("contact.poisson_ratio", nu);
-            }
-            _ => checks.fail("contact.law = \"hertz_mindlin\" needs contact.young_modulus and contact.poisson_ratio".into()),
-        }
-        return;
-    }
-    match (contact.normal_stiffness, contact.target_overlap) {
-        (Some(_), Some(_)) => checks.fail(
+    if contact.normal_stiffness.is_some() && contact.target_overlap.is_some() {
+        checks.fail(
             "contact.normal_stiffness and contact.target_overlap exclude each other: give one"
                 .into(),
-        ),
-        (Some(k), None) => checks.key("contact.normal_stiffness", k),
-        (None, Some(overlap)) => checks.key("contact.target_overlap", overlap),
-        (None, None) => {}
+        );
     }
-    if let Some(k) = contact.tangential_stiffness {
-        checks.key("contact.tangential_stiffness", k);
-    }
+}
+
+/// The keys of [`LAW_KEYS`] with the value the case gives each (None where absent).
+fn law_keys_given(contact: &ContactSpec) -> [(&'static str, Option<f64>); 6] {
+    let values = [
+        contact.normal_stiffness,
+        contact.target_overlap,
+        contact.tangential_stiffness,
+        contact.young_modulus,
+        contact.poisson_ratio,
+        contact.rolling_friction,
+    ];
+    std::array::from_fn(|n| (LAW_KEYS[n], values[n]))
+}
+
+/// `"a"`, `"a" or "b"`, for a message.
+fn quoted_names(names: &[&str]) -> String {
+    let quoted: Vec<String> = names.iter().map(|name| format!("\"{name}\"")).collect();
+    quoted.join(" or ")
 }
 
 /// The grains of the particle file `file` (in `directory`), each checked against `domain`
@@ -383,40 +382,34 @@ fn normal_stiffness(contact: &ContactSpec, spec: &ParticlesSpec) -> f64 {
 pub fn linear_normal_stiffness(case: &Case) -> Option<f64> {
     let spec = case.particles.as_ref()?;
     let contact = case.contact.clone().unwrap_or_else(default_contact);
-    (contact.law != ContactLawName::HertzMindlin).then(|| normal_stiffness(&contact, spec))
+    ContactModel::keys_of(&contact.law)
+        .is_some_and(|(keys, _)| keys.contains(&"contact.normal_stiffness"))
+        .then(|| normal_stiffness(&contact, spec))
 }
 
 /// The contact laws (particles, walls) of a valid case with particles.
 pub fn contact_models(case: &Case) -> (ContactModel, ContactModel) {
     let spec = case.particles.as_ref().expect("a case with particles");
     let contact = case.contact.clone().unwrap_or_else(default_contact);
-    let linear = |friction: f64| {
-        let kn = normal_stiffness(&contact, spec);
-        LinearSpringDashpot::new(
-            kn,
-            contact.tangential_stiffness.unwrap_or(2.0 / 7.0 * kn),
-            contact.restitution,
-            contact.tangential_restitution,
-            friction,
-        )
+    let parameters = ContactParameters {
+        normal_stiffness: normal_stiffness(&contact, spec),
+        tangential_stiffness: contact.tangential_stiffness,
+        restitution: contact.restitution,
+        tangential_restitution: contact.tangential_restitution,
+        friction: contact.friction,
+        young_modulus: contact.young_modulus,
+        poisson_ratio: contact.poisson_ratio,
+        rolling_friction: contact.rolling_friction,
     };
-    let law = |friction: f64| match contact.law {
-        ContactLawName::Linear => ContactModel::Linear(linear(friction)),
-        ContactLawName::LinearRolling => ContactModel::LinearRolling(LinearRolling {
-            linear: linear(friction),
-            rolling_friction: contact.rolling_friction.unwrap_or(0.0),
-        }),
-        ContactLawName::HertzMindlin => ContactModel::HertzMindlin(HertzMindlin {
-            young_modulus: contact.young_modulus.unwrap_or(f64::NAN),
-            poisson_ratio: contact.poisson_ratio.unwrap_or(f64::NAN),
-            restitution: contact.restitution,
-            friction,
-        }),
+    let walls = ContactParameters {
+        friction: contact.wall_friction.unwrap_or(contact.friction),
+        ..parameters
     };
-    (
-        law(contact.friction),
-        law(contact.wall_friction.unwrap_or(contact.friction)),
-    )
+    let law = |parameters: &ContactParameters| {
+        ContactModel::build(&contact.law, parameters)
+            .expect("a checked case names a registered law")
+    };
+    (law(&parameters), law(&walls))
 }
 
 /// The wet restitution of a case with `contact.wet_collisions = "legendre"`: the contacts'
@@ -450,7 +443,7 @@ pub fn dem_dt(case: &Case) -> f64 {
 pub fn expected_overlap(case: &Case) -> Option<f64> {
     let spec = case.particles.as_ref()?;
     let contact = case.contact.clone().unwrap_or_else(default_contact);
-    if contact.law != ContactLawName::Linear {
+    if contact.law != LinearSpringDashpot::NAME {
         return None;
     }
     let kn = normal_stiffness(&contact, spec);

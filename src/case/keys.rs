@@ -1116,6 +1116,26 @@ pub fn reference_markdown() -> String {
 mod tests {
     use super::*;
 
+    /// The meanings of `contact.law` and `coupling.drag` name every law of the registries
+    /// (`particles::contact::registry`, `coupling::drag`), so that the reference lists a new
+    /// law with its registration.
+    #[test]
+    fn the_law_keys_name_every_registered_law() {
+        let contact = key("contact.law").meaning;
+        for name in crate::particles::contact::ContactModel::NAMES {
+            assert!(
+                contact.contains(&format!("\"{name}\"")),
+                "{name}: {contact}"
+            );
+        }
+        let drag = key("coupling.drag").meaning;
+        for law in crate::coupling::drag::DragModel::ALL {
+            let name = toml::Value::try_from(law).unwrap();
+            let name = name.as_str().unwrap();
+            assert!(drag.contains(&format!("\"{name}\"")), "{name}: {drag}");
+        }
+    }
+
     #[test]
     fn every_key_is_listed_once_and_every_number_default_lies_in_its_interval() {
         for (n, key) in KEYS.iter().enumerate() {

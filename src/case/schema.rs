@@ -543,22 +543,14 @@ fn default_skin() -> f64 {
     keys::default_number("particles.skin")
 }
 
-/// Contact law name.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum ContactLawName {
-    Linear,
-    HertzMindlin,
-    LinearRolling,
-}
-
 /// `[contact]`: the contact law and its parameters.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ContactSpec {
     /// `contact.law` (unit, default, range and meaning: `case::keys::KEYS`).
+    /// A name of `particles::contact::ContactModel::NAMES` (checked with the case).
     #[serde(default = "linear_law")]
-    pub law: ContactLawName,
+    pub law: String,
     /// `contact.normal_stiffness` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normal_stiffness: Option<f64>,
@@ -597,8 +589,9 @@ pub struct ContactSpec {
     pub wet_collisions: WetCollisions,
 }
 
-fn linear_law() -> ContactLawName {
-    ContactLawName::Linear
+fn linear_law() -> String {
+    use crate::particles::contact::{LinearSpringDashpot, RegisteredContactLaw};
+    LinearSpringDashpot::NAME.to_string()
 }
 fn impact_speed() -> f64 {
     keys::default_number("contact.impact_speed")

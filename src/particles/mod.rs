@@ -45,7 +45,9 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use contact::{ContactHistory, ContactLaw, ContactModel, WetRestitution, add, scale, sub};
+use contact::{
+    ContactHistory, ContactLaw, ContactLawVisitor, ContactModel, WetRestitution, add, scale, sub,
+};
 use force_loop::{
     ChunkOutputs, Ending, ExchangeOutputs, FluidInputs, ForceLoop, StepStart, chunk_impulses,
 };
@@ -145,6 +147,24 @@ pub struct DemModel {
     /// enter [`DemModel::statistics`]: a decomposed model's own grains, not its ghosts.
     #[serde(skip)]
     pub counted_grains: Option<usize>,
+}
+
+/// [`DemModel::forces_with`] as the work the grains' law is dispatched to by its own type
+/// ([`ContactModel::dispatch`]), so that the pair kernel is compiled for each law.
+struct ForcesWith<'a> {
+    dem: &'a mut DemModel,
+    wall_law: &'a ContactModel,
+    dt: f64,
+    ending: Ending,
+}
+
+impl ContactLawVisitor for ForcesWith<'_> {
+    type Output = ContactStatistics;
+
+    fn visit<L: ContactLaw>(self, law: &L) -> ContactStatistics {
+        self.dem
+            .forces_with(law, self.wall_law, self.dt, self.ending)
+    }
 }
 
 impl DemModel {
@@ -458,12 +478,13 @@ impl DemModel {
     fn compute_forces(&mut self, dt: f64, ending: Ending) {
         // The grains' law by type, for the pair kernel; the walls' law through its enum (a
         // few contacts per step, where a match costs nothing).
-        let wall_law = self.wall_law;
-        self.statistics = match self.law {
-            ContactModel::Linear(law) => self.forces_with(&law, &wall_law, dt, ending),
-            ContactModel::HertzMindlin(law) => self.forces_with(&law, &wall_law, dt, ending),
-            ContactModel::LinearRolling(law) => self.forces_with(&law, &wall_law, dt, ending),
-        };
+        let (law, wall_law) = (self.law, self.wall_law);
+        self.statistics = law.dispatch(ForcesWith {
+            dem: self,
+            wall_law: &wall_law,
+            dt,
+            ending,
+        });
         self.forces_current = true;
     }
 

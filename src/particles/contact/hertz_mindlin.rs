@@ -2,7 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{ContactForce, ContactGeometry, ContactLaw, contact_force, damping_ratio, dot};
+use super::{
+    ContactForce, ContactGeometry, ContactLaw, ContactParameters, RegisteredContactLaw,
+    contact_force, damping_ratio, dot,
+};
 
 /// Hertz–Mindlin without micro-slip (Tsuji et al. 1992; Di Renzo & Di Maio 2004):
 /// `F_n = (4/3) E* sqrt(R* delta_n) delta_n + 2 sqrt(5/6) beta(e) sqrt(S_n m*) v_n`,
@@ -27,6 +30,21 @@ impl HertzMindlin {
     }
     fn effective_shear(&self) -> f64 {
         self.young_modulus / (4.0 * (2.0 - self.poisson_ratio) * (1.0 + self.poisson_ratio))
+    }
+}
+
+impl RegisteredContactLaw for HertzMindlin {
+    const NAME: &'static str = "hertz_mindlin";
+    const KEYS: &'static [&'static str] = &["contact.young_modulus", "contact.poisson_ratio"];
+    const REQUIRED: &'static [&'static str] = &["contact.young_modulus", "contact.poisson_ratio"];
+
+    fn from_parameters(parameters: &ContactParameters) -> HertzMindlin {
+        HertzMindlin {
+            young_modulus: parameters.young_modulus.unwrap_or(f64::NAN),
+            poisson_ratio: parameters.poisson_ratio.unwrap_or(f64::NAN),
+            restitution: parameters.restitution,
+            friction: parameters.friction,
+        }
     }
 }
 

@@ -2,7 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{ContactForce, ContactGeometry, ContactLaw, contact_force, damping_ratio, dot};
+use super::{
+    ContactForce, ContactGeometry, ContactLaw, ContactParameters, RegisteredContactLaw,
+    contact_force, damping_ratio, dot,
+};
 
 /// Linear spring-dashpot with a Coulomb slider (Hoomans 1999, Van der Hoef 2006):
 /// `F_n = -k_n delta_n n - eta_n v_n`, `F_t = -k_t delta_t - eta_t v_t` capped at `mu |F_n|`,
@@ -38,6 +41,30 @@ impl LinearSpringDashpot {
                 * (2.0 / 7.0 * tangential_stiffness).sqrt()
                 * damping_ratio(tangential_restitution),
         }
+    }
+}
+
+impl RegisteredContactLaw for LinearSpringDashpot {
+    const NAME: &'static str = "linear";
+    const KEYS: &'static [&'static str] = &[
+        "contact.normal_stiffness",
+        "contact.target_overlap",
+        "contact.tangential_stiffness",
+    ];
+    const REQUIRED: &'static [&'static str] = &[];
+
+    /// k_t defaults to 2/7 k_n (equal normal and tangential periods).
+    fn from_parameters(parameters: &ContactParameters) -> LinearSpringDashpot {
+        let normal_stiffness = parameters.normal_stiffness;
+        LinearSpringDashpot::new(
+            normal_stiffness,
+            parameters
+                .tangential_stiffness
+                .unwrap_or(2.0 / 7.0 * normal_stiffness),
+            parameters.restitution,
+            parameters.tangential_restitution,
+            parameters.friction,
+        )
     }
 }
 

@@ -15,7 +15,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{ContactForce, ContactGeometry, ContactLaw, LinearSpringDashpot, dot, scale, sub};
+use super::{
+    ContactForce, ContactGeometry, ContactLaw, ContactParameters, LinearSpringDashpot,
+    RegisteredContactLaw, dot, scale, sub,
+};
 
 /// [`LinearSpringDashpot`] with a rolling-resistance torque.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -24,6 +27,24 @@ pub struct LinearRolling {
     pub linear: LinearSpringDashpot,
     /// Coefficient of rolling friction mu_r (-), [0, 1].
     pub rolling_friction: f64,
+}
+
+impl RegisteredContactLaw for LinearRolling {
+    const NAME: &'static str = "linear_rolling";
+    const KEYS: &'static [&'static str] = &[
+        "contact.normal_stiffness",
+        "contact.target_overlap",
+        "contact.tangential_stiffness",
+        "contact.rolling_friction",
+    ];
+    const REQUIRED: &'static [&'static str] = &["contact.rolling_friction"];
+
+    fn from_parameters(parameters: &ContactParameters) -> LinearRolling {
+        LinearRolling {
+            linear: LinearSpringDashpot::from_parameters(parameters),
+            rolling_friction: parameters.rolling_friction.unwrap_or(0.0),
+        }
+    }
 }
 
 impl ContactLaw for LinearRolling {

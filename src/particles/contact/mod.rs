@@ -1,6 +1,6 @@
 //! Contact laws of the soft-sphere DEM (docs/theory.md §2; thesis 4.2), as small sub-models behind
 //! the [`ContactLaw`] trait, one file each, and chosen by name (`linear`, `hertz_mindlin`,
-//! `linear_rolling`).
+//! `linear_rolling`) through the one line each has in the [`registry`].
 //!
 //! Conventions: `n` is the unit normal from particle a to particle b (or to the wall),
 //! `delta_n > 0` the overlap, `v` the velocity of a's contact point relative to b's,
@@ -15,11 +15,15 @@ use serde::{Deserialize, Serialize};
 mod hertz_mindlin;
 mod linear;
 mod linear_rolling;
+pub mod registry;
 pub mod wet;
 
 pub use hertz_mindlin::HertzMindlin;
 pub use linear::LinearSpringDashpot;
 pub use linear_rolling::LinearRolling;
+pub use registry::{
+    ContactLawVisitor, ContactModel, ContactParameters, LAW_KEYS, RegisteredContactLaw,
+};
 pub use wet::{WetCollisions, WetRestitution};
 
 /// What a contact carries from one step to the next; all zero while the two do not touch.
@@ -250,54 +254,6 @@ pub(crate) fn rotate_by_series(stretch: [f64; 3], n: [f64; 3]) -> ([f64; 3], boo
 #[inline(always)]
 pub(crate) fn select(condition: bool, a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     if condition { a } else { b }
-}
-
-/// The contact laws available by name. A new law is its [`ContactLaw`] type, a variant here,
-/// its arm in [`ContactModel::law`], and its arm in the force loop's one match on the grains'
-/// law (`DemModel::compute_forces`, which hands the law to the loop by type so that the pair
-/// kernel is compiled for it); the walls' law is called through [`ContactModel::law`].
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub enum ContactModel {
-    Linear(LinearSpringDashpot),
-    HertzMindlin(HertzMindlin),
-    LinearRolling(LinearRolling),
-}
-
-impl ContactModel {
-    /// The law itself.
-    pub fn law(&self) -> &dyn ContactLaw {
-        match self {
-            ContactModel::Linear(law) => law,
-            ContactModel::HertzMindlin(law) => law,
-            ContactModel::LinearRolling(law) => law,
-        }
-    }
-}
-
-impl ContactLaw for ContactModel {
-    fn force(&self, contact: &ContactGeometry, history: &mut [f64; 3], dt: f64) -> ContactForce {
-        self.law().force(contact, history, dt)
-    }
-
-    fn contact_time(&self, effective_mass: f64, effective_radius: f64, impact_speed: f64) -> f64 {
-        self.law()
-            .contact_time(effective_mass, effective_radius, impact_speed)
-    }
-
-    fn resists_rolling(&self) -> bool {
-        self.law().resists_rolling()
-    }
-
-    fn rolling_torque(
-        &self,
-        normal: [f64; 3],
-        normal_force: f64,
-        effective_radius: f64,
-        relative_spin: [f64; 3],
-    ) -> [f64; 3] {
-        self.law()
-            .rolling_torque(normal, normal_force, effective_radius, relative_spin)
-    }
 }
 
 #[cfg(test)]

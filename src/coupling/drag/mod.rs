@@ -64,135 +64,52 @@ pub fn schiller_naumann_cd_re(reynolds: f64) -> f64 {
     }
 }
 
-/// Koch & Hill (2001) with the coefficients of Van der Hoef et al. (2005), as the thesis uses
-/// it (docs/theory.md §3): with `phi = 1 - eps` and `Re_p = eps rho |u - v| D / mu`,
-/// `beta = 18 mu eps^2 phi / D^2 (F0(phi) + 0.5 F3(phi) Re_p)`,
-/// `F0 = (1 + 3 sqrt(phi/2) + (135/64) phi ln phi + 16.14 phi) / (1 + 0.681 phi - 8.48 phi^2 + 8.16 phi^3)`
-/// for phi < 0.4, `F0 = 10 phi / eps^3` above, `F3 = 0.0673 + 0.212 phi + 0.0232 / eps^5`.
-/// The thesis prints the denominator's 8.48 term as 8.48 (1 - eps^2); the published form is
-/// 8.48 phi^2. 16.14 is Van der Hoef's (and CFDEMcoupling's) coefficient; MFiX uses 17.14.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct KochHill;
+mod beetstra;
+mod di_felice;
+mod ergun_wen_yu;
+mod koch_hill;
+mod schiller_naumann;
 
-impl KochHill {
-    /// `F0(phi)` (-).
-    pub fn f0(solid_fraction: f64) -> f64 {
-        let phi = solid_fraction;
-        if phi < 0.4 {
-            let log_term = if phi > 0.0 { phi * phi.ln() } else { 0.0 };
-            (1.0 + 3.0 * (phi / 2.0).sqrt() + 135.0 / 64.0 * log_term + 16.14 * phi)
-                / (1.0 + 0.681 * phi - 8.48 * phi * phi + 8.16 * phi.powi(3))
-        } else {
-            10.0 * phi / (1.0 - phi).powi(3)
+pub use beetstra::Beetstra;
+pub use di_felice::DiFelice;
+pub use ergun_wen_yu::ErgunWenYu;
+pub use koch_hill::KochHill;
+pub use schiller_naumann::SchillerNaumann;
+
+/// The registry of drag laws: one line per law, its [`DragLaw`] type, which is also its variant
+/// of [`DragModel`] and, in snake_case, its name in `coupling.drag`. It makes the enum,
+/// [`DragModel::ALL`] and the dispatch of [`DragModel::coefficient`]. A new law: its file with
+/// its type and [`DragLaw`] impl, its `mod` and `pub use` lines above, its line here, and its
+/// name in the key table's meaning of `coupling.drag` (a test checks that every registered
+/// name is there).
+macro_rules! drag_laws {
+    ($($law:ident),+ $(,)?) => {
+        /// The drag laws by name (`coupling.drag`), one per line of the registry (`drag_laws!`
+        /// in this module).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+        #[serde(rename_all = "snake_case")]
+        pub enum DragModel {
+            $($law),+
         }
-    }
 
-    /// `F3(phi)` (-).
-    pub fn f3(solid_fraction: f64) -> f64 {
-        let eps = 1.0 - solid_fraction;
-        0.0673 + 0.212 * solid_fraction + 0.0232 / eps.powi(5)
-    }
-}
+        /// How many laws are registered.
+        const DRAG_LAW_COUNT: usize = [$(stringify!($law)),+].len();
 
-impl DragLaw for KochHill {
-    fn coefficient(&self, input: &DragInput) -> f64 {
-        let eps = input.porosity;
-        let phi = 1.0 - eps;
-        let reynolds = eps * input.reynolds();
-        // K = V beta / phi = (pi D^3 / 6) 18 mu eps^2 / D^2 (F0 + F3 Re / 2)
-        input.stokes() * eps * eps * (Self::f0(phi) + 0.5 * Self::f3(phi) * reynolds)
-    }
-}
+        impl DragModel {
+            /// Every law, in the registry's order, for listings and tests.
+            pub const ALL: [DragModel; DRAG_LAW_COUNT] = [$(DragModel::$law),+];
 
-/// Ergun (1952) in the dense range and Wen & Yu (1966) in the dilute range, switched at
-/// eps = 0.8 (Gidaspow 1994): with `phi = 1 - eps`,
-/// `beta = 150 phi^2 mu / (eps D^2) + 1.75 phi rho |u - v| / D` for eps < 0.8 (Ergun), and
-/// `beta = (3/4) C_d phi eps rho |u - v| eps^-2.65 / D` above, `C_d` Schiller–Naumann at
-/// `Re = eps rho |u - v| D / mu`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ErgunWenYu;
-
-impl DragLaw for ErgunWenYu {
-    fn coefficient(&self, input: &DragInput) -> f64 {
-        let eps = input.porosity;
-        let phi = 1.0 - eps;
-        let volume = PI / 6.0 * input.diameter.powi(3);
-        if eps < 0.8 {
-            let d = input.diameter;
-            let beta = 150.0 * phi * phi * input.viscosity / (eps * d * d)
-                + 1.75 * phi * input.density * input.slip / d;
-            volume * beta / phi
-        } else {
-            let reynolds = eps * input.reynolds();
-            // (3/4) C_d rho |u - v| eps^-1.65 / D = (3/4) (C_d Re) mu eps^-2.65 / D^2
-            0.75 * schiller_naumann_cd_re(reynolds) * input.viscosity * eps.powf(-2.65)
-                / input.diameter.powi(2)
-                * volume
+            /// `K_a` (kg/s) of this law.
+            pub fn coefficient(self, input: &DragInput) -> f64 {
+                match self {
+                    $(DragModel::$law => $law.coefficient(input)),+
+                }
+            }
         }
-    }
+    };
 }
 
-/// Di Felice (1994): `F = (1/2) C_d rho (pi D^2/4) eps^2 |u - v| (u - v) eps^-chi`, with
-/// `C_d = (0.63 + 4.8 / sqrt(Re))^2`, `chi = 3.7 - 0.65 exp(-(1.5 - log10 Re)^2 / 2)` and
-/// `Re = eps rho |u - v| D / mu`. Its low-Re limit is `C_d Re = 23.04`, 4 % below Stokes.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct DiFelice;
-
-impl DragLaw for DiFelice {
-    fn coefficient(&self, input: &DragInput) -> f64 {
-        let eps = input.porosity;
-        let reynolds = eps * input.reynolds();
-        // C_d |u - v| written without dividing by Re: (0.63 sqrt(s) + 4.8 sqrt(mu / (eps rho D)))^2
-        let cd_slip = (0.63 * input.slip.sqrt()
-            + 4.8 * (input.viscosity / (eps * input.density * input.diameter)).sqrt())
-        .powi(2);
-        let exponent = if reynolds > 0.0 {
-            3.7 - 0.65 * (-(1.5 - reynolds.log10()).powi(2) / 2.0).exp()
-        } else {
-            3.7
-        };
-        PI / 8.0 * input.density * input.diameter.powi(2) * cd_slip * eps.powf(2.0 - exponent)
-    }
-}
-
-/// Beetstra, Van der Hoef & Kuipers (2007), in the form of OpenFOAM's `Beetstra` drag model:
-/// with `phi = 1 - eps` and `Re_s = eps rho |u - v| D / mu`,
-/// `C_d Re = 24 eps (F0 + F1)`, `F0 = 10 phi / eps^2 + eps^2 (1 + 1.5 sqrt(phi))`,
-/// `F1 = 0.413 Re_s / (24 eps^2) (1/eps + 3 phi eps + 8.4 Re_s^-0.343) / (1 + 10^(3 phi) Re_s^-(1 + 4 phi)/2)`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Beetstra;
-
-impl DragLaw for Beetstra {
-    fn coefficient(&self, input: &DragInput) -> f64 {
-        let eps = input.porosity;
-        let phi = 1.0 - eps;
-        let reynolds = (eps * input.reynolds()).max(1e-12);
-        let f0 = 10.0 * phi / (eps * eps) + eps * eps * (1.0 + 1.5 * phi.sqrt());
-        let f1 = 0.413 * reynolds / (24.0 * eps * eps)
-            * (1.0 / eps + 3.0 * phi * eps + 8.4 * reynolds.powf(-0.343))
-            / (1.0 + 10f64.powf(3.0 * phi) * reynolds.powf(-(1.0 + 4.0 * phi) / 2.0));
-        input.per_cd_re() * 24.0 * eps * (f0 + f1)
-    }
-}
-
-/// A single sphere in an unbounded fluid, Schiller & Naumann (1933), `Re = rho |u - v| D / mu`;
-/// the porosity is ignored (for settling tests and dilute suspensions).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct SchillerNaumann;
-
-impl DragLaw for SchillerNaumann {
-    fn coefficient(&self, input: &DragInput) -> f64 {
-        input.per_cd_re() * schiller_naumann_cd_re(input.reynolds())
-    }
-}
-
-/// The drag laws, read from a case file's `[coupling] drag` by their snake_case names
-/// ("koch_hill", "ergun_wen_yu", "di_felice", "beetstra", "schiller_naumann"). A new law is
-/// its [`DragLaw`] type, a variant here, its arm in [`DragModel::coefficient`] and its entry
-/// in [`DragModel::ALL`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum DragModel {
+drag_laws! {
     KochHill,
     ErgunWenYu,
     DiFelice,
@@ -201,26 +118,6 @@ pub enum DragModel {
 }
 
 impl DragModel {
-    /// Every law, for listings and tests.
-    pub const ALL: [DragModel; 5] = [
-        DragModel::KochHill,
-        DragModel::ErgunWenYu,
-        DragModel::DiFelice,
-        DragModel::Beetstra,
-        DragModel::SchillerNaumann,
-    ];
-
-    /// `K_a` (kg/s) of this law.
-    pub fn coefficient(self, input: &DragInput) -> f64 {
-        match self {
-            DragModel::KochHill => KochHill.coefficient(input),
-            DragModel::ErgunWenYu => ErgunWenYu.coefficient(input),
-            DragModel::DiFelice => DiFelice.coefficient(input),
-            DragModel::Beetstra => Beetstra.coefficient(input),
-            DragModel::SchillerNaumann => SchillerNaumann.coefficient(input),
-        }
-    }
-
     /// The factor on this law that makes one grain of `diameter` (m) and `grain_density`
     /// (kg/m^3) settle at the measured `settling_velocity` (m/s) in clear water of `density`
     /// (kg/m^3) and dynamic `viscosity` (Pa s): its buoyant weight over the law's drag at that
