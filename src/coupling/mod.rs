@@ -59,8 +59,10 @@
 
 pub mod dispersion;
 pub mod drag;
+mod fields;
 pub mod kernel;
 pub mod lift;
+mod parameters;
 mod porosity;
 
 use rayon::prelude::*;
@@ -71,104 +73,20 @@ use crate::fluid::boundary::FieldKind;
 use crate::fluid::slab::{FluidSlabs, Ranks};
 use crate::fluid::{Exchange, FluidModel};
 use crate::grid::Grid;
-use crate::particles::contact::{add, dot, scale, sub};
+use crate::particles::contact::{add, scale, sub};
 use crate::particles::{DemModel, FluidLoad};
-use drag::{DragInput, DragModel};
+use drag::DragInput;
+pub use fields::vorticity;
+use fields::{
+    fluid_velocity_at, local_kernel, norm, pressure_gradients, renew, stencils_at, sum_deposits,
+};
 use kernel::{Kernel, Stencil};
+pub use parameters::{
+    CouplingMode, CouplingParameters, PREVIOUS_STEP_STABLE_RELAXATION_TIMES, PorosityRate,
+    SAME_STEP_STABLE_RELAXATION_TIMES, SeenFluid,
+};
 pub use porosity::face_cells;
 use porosity::per_face_volume;
-
-/// Which way the phases act on each other (`[coupling] mode` in a case file).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum CouplingMode {
-    /// "one_way": the fluid acts on the particles, not back (diagnosis).
-    OneWay,
-    /// "four_way": both ways, with the grains' volume in the fluid (default).
-    FourWay,
-}
-
-/// How the fluid's velocity, pressure gradient and vorticity reach a grain (`coupling.seen_fluid`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SeenFluid {
-    /// "kernel": averaged with the porosity kernel's weights, the same weights that build the
-    /// porosity and spread the reaction (0.2.0 and before; the default).
-    Kernel,
-    /// "local": interpolated from the grid at the grain's centre (one-cell hats: trilinear
-    /// between the nodes around it). The porosity kernel still builds the porosity and its
-    /// rate and spreads the reaction. A grain just above the bed top then sees the velocity at
-    /// its own height, not a kernel average reaching into the bed below.
-    Local,
-}
-
-/// Where the fluid's continuity takes the porosity rate d(eps)/dt from (`coupling.porosity_rate`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PorosityRate {
-    /// "previous_step": the change of the porosity over the previous fluid step, from the
-    /// grains' positions then and now (0.2.0 and before; the default). Over a run the rates sum
-    /// exactly to the porosity's change, but the water answers its grains one step late: in a
-    /// packed bed whose pore water relaxes to its grains within a step the lag feeds back with
-    /// a gain near (1 - eps) / eps, and that water oscillates unless the fluid step stays below
-    /// [`PREVIOUS_STEP_STABLE_RELAXATION_TIMES`] drag relaxation times.
-    PreviousStep,
-    /// "same_step": the porosity's change over the coming step along the grains' velocities at
-    /// its start, `(eps(x + dt v) - eps(x)) / dt`, at the time level of the drag's `U_s`. The
-    /// rates sum to the porosity's change up to the displacement `dt (v_end - v_start) / 2` of
-    /// the run's first and last steps (a trapezoid against a left sum): bounded, not growing.
-    /// Stable to [`SAME_STEP_STABLE_RELAXATION_TIMES`] with a margin of two in a packed bed of
-    /// fine sand, but not in a bed of light coarse beads (3 mm PMMA: unstable at every fluid
-    /// step tried, the sooner the shorter the step; docs/theory.md §7): experimental.
-    SameStep,
-    /// "centred": the mean of the two, half the previous step's change and half the coming
-    /// step's along the grains' velocities (the coming step's alone at a run's first step).
-    /// Stable where each of the others failed: the fine-sand crystal under fixed steps of 20,
-    /// 30 and 40 us (7.8 relaxation times) and the 3 mm PMMA bed, at rest and under its flow
-    /// (docs/theory.md §7). The automatic step keeps the same step's bound.
-    Centred,
-}
-
-/// The longest fluid step, in drag relaxation times `rho eps / K` of a packed bed's pore water,
-/// that kept the FA5010 column's bed (0.13 mm sand, porosity 0.26-0.30) stable under
-/// [`PorosityRate::PreviousStep`] in 0.1.0-dev.16: 0.3 and 0.4 were stable, 0.7 and 1 were
-/// not (validation/cases/fa5010.md). A crystal of the same sand (porosity 0.26) was stable
-/// under 0.4 only without added mass.
-pub const PREVIOUS_STEP_STABLE_RELAXATION_TIMES: f64 = 0.4;
-
-/// The longest fluid step, in drag relaxation times `rho eps / K` of the pore water, that the
-/// automatic step takes under [`PorosityRate::SameStep`]: half the largest measured stable. A
-/// crystal of 0.13 mm sand (face-centred cubic, porosity 0.26, rho eps / K = 5.1 us, added mass
-/// on; the test `a_packed_crystal_keeps_its_pore_water_slow_when_the_rate_is_taken_in_the_same_step`)
-/// kept its grains at 2e-9 m/s under fixed steps of 2.8, 5 and 10 us, 5e-7 m/s under 20 us (3.9
-/// relaxation times), 0.02 m/s under 25 us (4.9) and blew up under 30 us (5.8); with the
-/// previous step's rate it oscillated at 0.5 m/s under 20 us (2026-12-24).
-pub const SAME_STEP_STABLE_RELAXATION_TIMES: f64 = 2.0;
-
-/// Parameters of the coupling (`[coupling]`).
-#[derive(Clone, Debug, PartialEq)]
-pub struct CouplingParameters {
-    /// Drag law.
-    pub drag: DragModel,
-    /// One-way or four-way.
-    pub mode: CouplingMode,
-    /// Kernel half-width (m); at least one cell is always used.
-    pub kernel_width: f64,
-    /// Where a grain takes the fluid it feels: the kernel average or its own centre.
-    pub seen_fluid: SeenFluid,
-    /// Where the fluid's continuity takes d(eps)/dt from: the previous step or the coming one.
-    pub porosity_rate: PorosityRate,
-    /// Smallest porosity the fluid sees (-), (0, 1); default 0.25.
-    pub min_porosity: f64,
-    /// Added-mass coefficient C_M (-), 0 switches it off; default 0.5 (a sphere).
-    pub added_mass: f64,
-    /// Saffman–Mei shear lift on or off.
-    pub lift: bool,
-    /// Factor on the drag law's force (1 for spheres).
-    pub drag_factor: f64,
-    /// Seed of the turbulent dispersion's random walk, when it is on (`dispersion`).
-    pub dispersion_seed: Option<u64>,
-}
 
 /// The coupling state between fluid steps.
 pub struct Coupling {
@@ -694,106 +612,4 @@ impl Coupling {
             .map(|(n, value)| grid.fraction_above(n / plane, z) * value)
             .sum()
     }
-}
-
-/// Complete fields that every rank spread its own grains onto: summed over the ranks when
-/// every rank holds the whole grid, or with the ghost layers' shares added to the neighbours'
-/// cells on slabs (`FluidSlabs::fold_halos`).
-fn sum_deposits(
-    grid: &Grid,
-    fields: &mut [Vec<f64>],
-    slabs: Option<&FluidSlabs>,
-    comm: &dyn Communicator,
-) {
-    match slabs {
-        Some(slabs) => {
-            let mut fields: Vec<&mut [f64]> = fields.iter_mut().map(|f| f.as_mut_slice()).collect();
-            slabs.fold_halos(grid, &mut fields, comm);
-        }
-        None => fields.iter_mut().for_each(|field| comm.sum(field)),
-    }
-}
-
-/// The one-cell hat `one_cell` where the grains see the fluid at their centres and the
-/// porosity `kernel` is wider than a cell along some axis; None otherwise (the kernel's own
-/// weights are then those of the one-cell hat, and a second set would repeat them).
-fn local_kernel(kernel: &Kernel, one_cell: Kernel, seen_fluid: SeenFluid) -> Option<Kernel> {
-    (seen_fluid == SeenFluid::Local && one_cell.half_width != kernel.half_width).then_some(one_cell)
-}
-
-/// Every stencil of `kernel` at `positions`, written over `stencils` where there are as many.
-fn renew(kernel: &Kernel, positions: &[[f64; 3]], stencils: &mut Vec<Stencil>) {
-    if stencils.len() == positions.len() {
-        stencils
-            .par_iter_mut()
-            .zip(positions)
-            .for_each(|(stencil, x)| kernel.write_stencil(*x, stencil));
-    } else {
-        *stencils = stencils_at(kernel, positions);
-    }
-}
-
-/// The stencils of `kernel` at `positions`.
-fn stencils_at(kernel: &Kernel, positions: &[[f64; 3]]) -> Vec<Stencil> {
-    positions.par_iter().map(|x| kernel.stencil(*x)).collect()
-}
-
-/// The fluid velocity at a grain: every component from its own faces.
-fn fluid_velocity_at(stencil: &Stencil, grid: &Grid, fluid: &FluidModel) -> [f64; 3] {
-    std::array::from_fn(|axis| stencil.interpolate(grid, &fluid.velocity[axis], Some(axis)))
-}
-
-/// grad p' on the faces (padded, one array per component): the face difference of the
-/// pressure, as the fluid's predictor and projection use it.
-fn pressure_gradients(grid: &Grid, pressure: &[f64]) -> [Vec<f64>; 3] {
-    std::array::from_fn(|axis| {
-        let stride = grid.stride[axis];
-        let inv_h = 1.0 / grid.h[axis];
-        (0..grid.len())
-            .map(|n| {
-                if n + stride < pressure.len() {
-                    (pressure[n + stride] - pressure[n]) * inv_h
-                } else {
-                    0.0
-                }
-            })
-            .collect()
-    })
-}
-
-/// curl u at the cell centres (padded; interior filled), from central differences of the
-/// cell-centred velocities.
-pub fn vorticity(grid: &Grid, velocity: &[Vec<f64>; 3]) -> [Vec<f64>; 3] {
-    let centred: [Vec<f64>; 3] = std::array::from_fn(|axis| {
-        let s = grid.stride[axis];
-        (0..grid.len())
-            .map(|n| {
-                if n >= s {
-                    0.5 * (velocity[axis][n] + velocity[axis][n - s])
-                } else {
-                    0.0
-                }
-            })
-            .collect()
-    });
-    let mut out: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; grid.len()]);
-    let derivative = |component: usize, along: usize, n: usize| {
-        let s = grid.stride[along];
-        (centred[component][n + s] - centred[component][n - s]) / (2.0 * grid.h[along])
-    };
-    for k in 1..=grid.n[2] {
-        for j in 1..=grid.n[1] {
-            for i in 1..=grid.n[0] {
-                let n = grid.idx(i, j, k);
-                out[0][n] = derivative(2, 1, n) - derivative(1, 2, n);
-                out[1][n] = derivative(0, 2, n) - derivative(2, 0, n);
-                out[2][n] = derivative(1, 0, n) - derivative(0, 1, n);
-            }
-        }
-    }
-    out
-}
-
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
 }

@@ -28,6 +28,7 @@ mod lubrication;
 pub mod migration;
 pub mod neighbours;
 mod pairs;
+mod particle_file;
 mod sieve;
 pub mod skin;
 mod store;
