@@ -437,6 +437,26 @@ impl Coupling {
         exchange
     }
 
+    /// The grains' fluid load of the last step (zero at the first), its turbulent velocities
+    /// advanced over `dt` (s) by the walk where the turbulent dispersion is on.
+    fn dispersed_load(
+        &self,
+        fluid: &FluidModel,
+        dem: &mut DemModel,
+        dt: f64,
+        comm: &dyn Communicator,
+    ) -> FluidLoad {
+        let mut load = dem
+            .fluid
+            .take()
+            .unwrap_or_else(|| FluidLoad::zero(self.anchor.len()));
+        if let Some(seed) = self.parameters.dispersion_seed {
+            let profile = dispersion::EddyProfile::of_on(fluid, comm);
+            dispersion::advance(&mut load, &dem.particles, &profile, dt, seed);
+        }
+        load
+    }
+
     /// Step 3: the fluid at the grains after the fluid step of `dt` (s), driven by `acceleration`
     /// (m/s^2 along x): the grains' load for the sub-steps.
     pub fn after_fluid_step(
@@ -453,37 +473,17 @@ impl Coupling {
         let stencils = &self.stencils;
         let seen_stencils = self.seen_stencils();
         let local = self.local_kernel.is_some();
-        let positions = &self.anchor;
-        let density = fluid.parameters.density;
-        let viscosity = fluid.parameters.viscosity;
+        let (density, viscosity) = (fluid.parameters.density, fluid.parameters.viscosity);
         let gradients = pressure_gradients(grid, &fluid.pressure);
         let gradient_at = |stencil: &Stencil| -> [f64; 3] {
             std::array::from_fn(|axis| stencil.interpolate(grid, &gradients[axis], Some(axis)))
         };
-        let curl = self.parameters.lift.then(|| {
-            let mut curl = vorticity(grid, &fluid.velocity);
-            if fluid.slabs.is_some() {
-                let [x, y, z] = &mut curl;
-                Ranks::of(&fluid.slabs, comm).fill_all(
-                    grid,
-                    &mut [
-                        (x, FieldKind::Scalar),
-                        (y, FieldKind::Scalar),
-                        (z, FieldKind::Scalar),
-                    ],
-                );
-            }
-            curl
-        });
-        let mut load = dem
-            .fluid
-            .take()
-            .unwrap_or_else(|| FluidLoad::zero(positions.len()));
+        let curl = self
+            .parameters
+            .lift
+            .then(|| vorticity_with_halos(fluid, comm));
+        let mut load = self.dispersed_load(fluid, dem, dt, comm);
         let particles = &dem.particles;
-        if let Some(seed) = self.parameters.dispersion_seed {
-            let profile = dispersion::EddyProfile::of_on(fluid, comm);
-            dispersion::advance(&mut load, particles, &profile, dt, seed);
-        }
         let added_mass_coefficient = self.parameters.added_mass;
         let before = &self.fluid_velocity_before;
         let turbulence = &load.turbulent_velocity;
@@ -501,11 +501,13 @@ impl Coupling {
                     // exactly (same weights as the face porosity).
                     let pressure_gradient = gradient_at(&stencils[i]);
                     let volume = sphere_volume(particles.radius[i]);
-                    // -V grad p' - rho V g + rho V a e_x
-                    let mut force = scale(pressure_gradient, -volume);
-                    force = sub(force, scale(gravity, density * volume));
-                    force[0] += density * volume * acceleration;
-                    *external = force;
+                    *external = pressure_and_body_force(
+                        pressure_gradient,
+                        volume,
+                        density,
+                        gravity,
+                        acceleration,
+                    );
                     *added_mass = added_mass_coefficient * density * volume;
                     let fluid_acceleration = scale(sub(*fluid_velocity, before[i]), 1.0 / dt);
                     let mut exchange_force = scale(fluid_acceleration, *added_mass);
@@ -520,13 +522,8 @@ impl Coupling {
                         let omega: [f64; 3] =
                             std::array::from_fn(|d| seen.interpolate(grid, &curl[d], None));
                         let slip = sub(*fluid_velocity, particles.velocity[i]);
-                        let lift = lift::saffman_mei(
-                            2.0 * particles.radius[i],
-                            slip,
-                            omega,
-                            density,
-                            viscosity,
-                        );
+                        let diameter = 2.0 * particles.radius[i];
+                        let lift = lift::saffman_mei(diameter, slip, omega, density, viscosity);
                         exchange_force = add(exchange_force, lift);
                     }
                     *exchange = exchange_force;
@@ -612,4 +609,37 @@ impl Coupling {
             .map(|(n, value)| grid.fraction_above(n / plane, z) * value)
             .sum()
     }
+}
+
+/// The fluid's vorticity (1/s) for the grains' lift, its halos filled on slabs.
+fn vorticity_with_halos(fluid: &FluidModel, comm: &dyn Communicator) -> [Vec<f64>; 3] {
+    let grid = &fluid.grid;
+    let mut curl = vorticity(grid, &fluid.velocity);
+    if fluid.slabs.is_some() {
+        let [x, y, z] = &mut curl;
+        Ranks::of(&fluid.slabs, comm).fill_all(
+            grid,
+            &mut [
+                (x, FieldKind::Scalar),
+                (y, FieldKind::Scalar),
+                (z, FieldKind::Scalar),
+            ],
+        );
+    }
+    curl
+}
+
+/// The pressure-gradient and body forces on a grain of `volume` (m^3) in fluid of `density`
+/// (kg/m^3): `-V grad p' - rho V g + rho V a e_x` (N), with the driving `acceleration` along x.
+fn pressure_and_body_force(
+    pressure_gradient: [f64; 3],
+    volume: f64,
+    density: f64,
+    gravity: [f64; 3],
+    acceleration: f64,
+) -> [f64; 3] {
+    let mut force = scale(pressure_gradient, -volume);
+    force = sub(force, scale(gravity, density * volume));
+    force[0] += density * volume * acceleration;
+    force
 }

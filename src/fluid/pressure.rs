@@ -242,9 +242,7 @@ impl PressureSolver {
         ranks: Ranks,
     ) -> Result<SolveReport, SolveFailure> {
         let plane = grid.n[0] * grid.n[1];
-        let cells = self.whole_cells;
         let min_len = self.min_len;
-        let elements = self.element_min_len;
         if self.exact_spectral
             && let Some(spectral) = &self.spectral
         {
@@ -255,25 +253,12 @@ impl PressureSolver {
         }
         // Preconditioned conjugate gradients on A = -L (positive semi-definite) with b = -f:
         // residual r = b - A phi = L phi - f, search direction updates with q = A p = -L p.
-        let mut rhs_norm = dot(plane, min_len, rhs, rhs, ranks).sqrt();
+        let rhs_norm = dot(plane, min_len, rhs, rhs, ranks).sqrt();
         if rhs_norm == 0.0 {
             phi.iter_mut().for_each(|value| *value = 0.0);
             return Ok(SolveReport::default());
         }
-        apply_operator(grid, eps_face, phi, &mut self.product, ranks);
-        self.residual
-            .par_iter_mut()
-            .zip(rhs.par_iter().zip(self.product.par_iter()))
-            .with_min_len(elements)
-            .for_each(|(r, (f, lphi))| *r = lphi - f);
-        if self.singular {
-            remove_mean(plane, min_len, &mut self.residual, cells, ranks);
-            let mut consistent = rhs.to_vec();
-            remove_mean(plane, min_len, &mut consistent, cells, ranks);
-            rhs_norm = dot(plane, min_len, &consistent, &consistent, ranks)
-                .sqrt()
-                .max(f64::MIN_POSITIVE);
-        }
+        let rhs_norm = self.start_residual(grid, eps_face, rhs, phi, rhs_norm, ranks);
         self.precondition(ranks);
         self.direction.copy_from_slice(&self.preconditioned);
         let mut rho = dot(plane, min_len, &self.residual, &self.preconditioned, ranks);
@@ -292,51 +277,107 @@ impl PressureSolver {
                 });
             }
             iterations += 1;
-            scatter_interior(grid, &self.direction, &mut self.direction_padded);
-            apply_operator(
-                grid,
-                eps_face,
-                &mut self.direction_padded,
-                &mut self.product,
-                ranks,
-            );
-            // product = L p, so (-L p) . p = -product . p.
-            let curvature = -dot(plane, min_len, &self.product, &self.direction, ranks);
-            let alpha = rho / curvature;
-            if !alpha.is_finite() {
+            let Some((rho_next, residual)) =
+                self.iterate(grid, eps_face, phi, rho, rhs_norm, ranks)
+            else {
                 return Err(SolveFailure {
                     iterations,
                     relative_residual,
                     tolerance: self.tolerance,
                 });
-            }
-            let direction = &self.direction;
-            let product = &self.product;
-            phi_update(grid, phi, direction, alpha);
-            self.residual
-                .par_iter_mut()
-                .zip(product.par_iter())
-                .with_min_len(elements)
-                .for_each(|(r, lp)| *r += alpha * lp);
-            if self.singular {
-                remove_mean(plane, min_len, &mut self.residual, cells, ranks);
-            }
-            relative_residual =
-                dot(plane, min_len, &self.residual, &self.residual, ranks).sqrt() / rhs_norm;
-            self.precondition(ranks);
-            let rho_next = dot(plane, min_len, &self.residual, &self.preconditioned, ranks);
-            let beta = rho_next / rho;
+            };
             rho = rho_next;
-            self.direction
-                .par_iter_mut()
-                .zip(self.preconditioned.par_iter())
-                .with_min_len(elements)
-                .for_each(|(p, z)| *p = z + beta * *p);
+            relative_residual = residual;
         }
         Ok(SolveReport {
             iterations,
             relative_residual,
         })
+    }
+
+    /// The starting residual r = L phi - f (mean-free for a singular operator) into
+    /// `self.residual`; returns the norm of f the convergence is measured against (of its
+    /// consistent, mean-free part for a singular operator).
+    fn start_residual(
+        &mut self,
+        grid: &Grid,
+        eps_face: &[Vec<f64>; 3],
+        rhs: &[f64],
+        phi: &mut [f64],
+        rhs_norm: f64,
+        ranks: Ranks,
+    ) -> f64 {
+        let plane = grid.n[0] * grid.n[1];
+        let (cells, min_len, elements) = (self.whole_cells, self.min_len, self.element_min_len);
+        let mut rhs_norm = rhs_norm;
+        apply_operator(grid, eps_face, phi, &mut self.product, ranks);
+        self.residual
+            .par_iter_mut()
+            .zip(rhs.par_iter().zip(self.product.par_iter()))
+            .with_min_len(elements)
+            .for_each(|(r, (f, lphi))| *r = lphi - f);
+        if self.singular {
+            remove_mean(plane, min_len, &mut self.residual, cells, ranks);
+            let mut consistent = rhs.to_vec();
+            remove_mean(plane, min_len, &mut consistent, cells, ranks);
+            rhs_norm = dot(plane, min_len, &consistent, &consistent, ranks)
+                .sqrt()
+                .max(f64::MIN_POSITIVE);
+        }
+        rhs_norm
+    }
+
+    /// One conjugate-gradient iteration from the search direction in `self.direction` and
+    /// rho = r . M^-1 r: phi and the residual step along it, the preconditioned residual and the
+    /// next direction are formed. Returns the next rho and the relative residual, or None where
+    /// the step length is not finite (a breakdown).
+    fn iterate(
+        &mut self,
+        grid: &Grid,
+        eps_face: &[Vec<f64>; 3],
+        phi: &mut [f64],
+        rho: f64,
+        rhs_norm: f64,
+        ranks: Ranks,
+    ) -> Option<(f64, f64)> {
+        let plane = grid.n[0] * grid.n[1];
+        let (cells, min_len, elements) = (self.whole_cells, self.min_len, self.element_min_len);
+        scatter_interior(grid, &self.direction, &mut self.direction_padded);
+        apply_operator(
+            grid,
+            eps_face,
+            &mut self.direction_padded,
+            &mut self.product,
+            ranks,
+        );
+        // product = L p, so (-L p) . p = -product . p.
+        let curvature = -dot(plane, min_len, &self.product, &self.direction, ranks);
+        let alpha = rho / curvature;
+        if !alpha.is_finite() {
+            return None;
+        }
+        let direction = &self.direction;
+        let product = &self.product;
+        phi_update(grid, phi, direction, alpha);
+        self.residual
+            .par_iter_mut()
+            .zip(product.par_iter())
+            .with_min_len(elements)
+            .for_each(|(r, lp)| *r += alpha * lp);
+        if self.singular {
+            remove_mean(plane, min_len, &mut self.residual, cells, ranks);
+        }
+        let relative_residual =
+            dot(plane, min_len, &self.residual, &self.residual, ranks).sqrt() / rhs_norm;
+        self.precondition(ranks);
+        let rho_next = dot(plane, min_len, &self.residual, &self.preconditioned, ranks);
+        let beta = rho_next / rho;
+        self.direction
+            .par_iter_mut()
+            .zip(self.preconditioned.par_iter())
+            .with_min_len(elements)
+            .for_each(|(p, z)| *p = z + beta * *p);
+        Some((rho_next, relative_residual))
     }
 
     /// preconditioned = M^-1 residual, with M an approximation of -L.

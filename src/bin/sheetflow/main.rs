@@ -149,7 +149,24 @@ fn main() -> ExitCode {
         }
         return ExitCode::from(2);
     }
-    let result: Result<(), Failure> = match cli.command {
+    let result = dispatch(cli.command, &*world, several_ranks);
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(failure) => {
+            eprintln!("error: {}", failure.message);
+            ExitCode::from(failure.code)
+        }
+    }
+}
+
+/// Carry out one command of the command line on the ranks of `world` (`several_ranks`: their
+/// number where there are more than one).
+fn dispatch(
+    command: Command,
+    world: &dyn Communicator,
+    several_ranks: Option<usize>,
+) -> Result<(), Failure> {
+    match command {
         Command::Run {
             case,
             out,
@@ -167,7 +184,7 @@ fn main() -> ExitCode {
                 restart,
                 overwrite,
             };
-            run(&request, axis, &*world, "")
+            run(&request, axis, world, "")
         }),
         Command::Check {
             case,
@@ -183,31 +200,7 @@ fn main() -> ExitCode {
         )
         .map_err(Failure::from),
         Command::Check { .. } => Ok(()),
-        Command::Validate(request) => {
-            let overwrite = request.overwrite;
-            let runner = |case: &Path, directory: &Path, restart: bool, label: &str| {
-                let request = RunRequest {
-                    path: case,
-                    out: Some(directory.to_path_buf()),
-                    overrides: &[],
-                    restart: restart.then(|| directory.to_path_buf()),
-                    overwrite,
-                };
-                run(&request, 0, &SingleProcess, label).map_err(|failure| {
-                    validate_command::RunFailure {
-                        interrupted: failure.code > 128,
-                        message: failure.message,
-                    }
-                })
-            };
-            let validate = || validate_command::validate(&request, &runner).map_err(Failure::from);
-            if request.jobs > 1 {
-                // Each job starts its own pool of workers (validate_command::run_concurrently).
-                validate()
-            } else {
-                on_threads(request.threads, validate)
-            }
-        }
+        Command::Validate(request) => validate(&request),
         Command::Bench {
             name,
             threads,
@@ -225,7 +218,7 @@ fn main() -> ExitCode {
                 name.as_deref(),
                 max_particles.unwrap_or(usize::MAX),
                 &ranks,
-                &*world,
+                world,
             )
             .map_err(Failure::from)
         }),
@@ -243,13 +236,31 @@ fn main() -> ExitCode {
                 }
             })
             .map_err(Failure::from),
+    }
+}
+
+/// `sheetflow validate`: its cases run as `sheetflow run` runs a case, on one process.
+fn validate(request: &validate_command::Request) -> Result<(), Failure> {
+    let overwrite = request.overwrite;
+    let runner = |case: &Path, directory: &Path, restart: bool, label: &str| {
+        let request = RunRequest {
+            path: case,
+            out: Some(directory.to_path_buf()),
+            overrides: &[],
+            restart: restart.then(|| directory.to_path_buf()),
+            overwrite,
+        };
+        run(&request, 0, &SingleProcess, label).map_err(|failure| validate_command::RunFailure {
+            interrupted: failure.code > 128,
+            message: failure.message,
+        })
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(failure) => {
-            eprintln!("error: {}", failure.message);
-            ExitCode::from(failure.code)
-        }
+    let validate = || validate_command::validate(request, &runner).map_err(Failure::from);
+    if request.jobs > 1 {
+        // Each job starts its own pool of workers (validate_command::run_concurrently).
+        validate()
+    } else {
+        on_threads(request.threads, validate)
     }
 }
 

@@ -27,27 +27,12 @@ pub(super) fn profile_numbers(
     }
 }
 
-pub(super) fn steady(
-    case: &ValidationCase,
+/// The measured profile of a steady case: heights (m, in the source's axis), solid fraction,
+/// and its still-bed level and sheet top from the grains' velocities.
+fn measured_profile(
     reference: &ProfileReference,
-    run: &Run,
     data: &Path,
-    evaluation: &mut Evaluation,
-) -> Result<(), String> {
-    let diameter = case.column.material.diameter;
-    let end = run.end();
-    let window = [0.5 * case.column.end_time().min(end), end];
-    evaluation.notes.push(format!(
-        "averaged over t = {:.2} to {:.2} s",
-        window[0], window[1]
-    ));
-    let times = run.column("time")?;
-    let q_star = metrics::time_mean(&times, &run.column("phi")?, window);
-    let theta = metrics::time_mean(&times, &run.column("theta")?, window);
-    evaluation.notes.push(format!(
-        "model: bed Shields number theta = {theta:.3} (tau_bed at the initial still bed), q* = {q_star:.3}"
-    ));
-    // Measured profile.
+) -> Result<(Vec<f64>, Vec<f64>, ProfileNumbers), String> {
     let table = data::read(data, &reference.source)?;
     let measured_z: Vec<f64> = table
         .numbers(reference.z)?
@@ -70,7 +55,18 @@ pub(super) fn steady(
         &grain_u,
         metrics::largest(&grain_u),
     );
-    // Model profile, grain-resolved.
+    Ok((measured_z, measured_phi, measured))
+}
+
+/// The model's grain-resolved profile of a steady case averaged over `window` (s), and its
+/// still-bed level and sheet top.
+fn model_profile(
+    case: &ValidationCase,
+    reference: &ProfileReference,
+    run: &Run,
+    window: [f64; 2],
+) -> Result<(profiles::FineProfiles, ProfileNumbers), String> {
+    let diameter = case.column.material.diameter;
     let size = run.case.domain.size;
     let fine = profiles::averaged_profiles(
         &run.directory,
@@ -90,6 +86,30 @@ pub(super) fn steady(
         &fine.grain_velocity,
         model_speed,
     );
+    Ok((fine, model))
+}
+
+pub(super) fn steady(
+    case: &ValidationCase,
+    reference: &ProfileReference,
+    run: &Run,
+    data: &Path,
+    evaluation: &mut Evaluation,
+) -> Result<(), String> {
+    let end = run.end();
+    let window = [0.5 * case.column.end_time().min(end), end];
+    evaluation.notes.push(format!(
+        "averaged over t = {:.2} to {:.2} s",
+        window[0], window[1]
+    ));
+    let times = run.column("time")?;
+    let q_star = metrics::time_mean(&times, &run.column("phi")?, window);
+    let theta = metrics::time_mean(&times, &run.column("theta")?, window);
+    evaluation.notes.push(format!(
+        "model: bed Shields number theta = {theta:.3} (tau_bed at the initial still bed), q* = {q_star:.3}"
+    ));
+    let (measured_z, measured_phi, measured) = measured_profile(reference, data)?;
+    let (fine, model) = model_profile(case, reference, run, window)?;
     let model_height = (model.sheet_top - model.still_bed) * 1e3;
     let measured_height = (measured.sheet_top - measured.still_bed) * 1e3;
     evaluation.notes.push(format!(
