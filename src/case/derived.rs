@@ -100,51 +100,74 @@ pub fn derive(case: &Case) -> Derived {
     }
 }
 
-/// A velocity scale for the time-step estimate and the Reynolds number.
+/// A velocity scale for the time-step estimate and the Reynolds number: the largest of the
+/// case's velocities (the first of equal ones), and what it is.
 fn velocity_scale(case: &Case, nu: f64) -> (f64, String) {
     let mut scale = 0.0_f64;
     let mut source = "fluid at rest".to_string();
-    let mut consider = |value: f64, what: String| {
+    let candidates = [
+        wall_velocities(case),
+        initial_velocity(case),
+        free_stream_velocities(case),
+        driven_layer_velocity(case, nu),
+    ];
+    for (value, what) in candidates.into_iter().flatten() {
         if value.abs() > scale {
             scale = value.abs();
             source = what;
         }
-    };
+    }
+    (scale, source)
+}
+
+/// The velocities of moving walls and inflows at the bottom and the top.
+fn wall_velocities(case: &Case) -> Vec<(f64, String)> {
+    let mut velocities = Vec::new();
     for (name, condition) in [
         ("bottom", case.boundaries.bottom),
         ("top", case.boundaries.top),
     ] {
         if let FaceCondition::MovingWall(v) = condition {
-            consider(v[0].hypot(v[1]), format!("{name} wall velocity"));
+            velocities.push((v[0].hypot(v[1]), format!("{name} wall velocity")));
         }
         if let FaceCondition::Inflow(w) = condition {
-            consider(w.abs(), format!("{name} inflow velocity"));
+            velocities.push((w.abs(), format!("{name} inflow velocity")));
         }
     }
+    velocities
+}
+
+/// The scale of the initial velocity field, where it has one.
+fn initial_velocity(case: &Case) -> Vec<(f64, String)> {
     match case.fluid.initial_velocity {
-        InitialVelocity::Uniform(u) => consider(u, "initial velocity".into()),
-        InitialVelocity::TaylorGreen(u) => consider(u, "Taylor-Green amplitude".into()),
+        InitialVelocity::Uniform(u) => vec![(u, "initial velocity".into())],
+        InitialVelocity::TaylorGreen(u) => vec![(u, "Taylor-Green amplitude".into())],
         InitialVelocity::LogLaw {
             friction_velocity,
             bed,
             roughness,
-        } => consider(
+        } => vec![(
             friction_velocity / case.fluid.von_karman_constant
                 * ((case.domain.size[2] - bed).max(roughness) / roughness).ln(),
             "log-law velocity at the top".into(),
-        ),
-        _ => {}
+        )],
+        _ => Vec::new(),
     }
+}
+
+/// The free stream's amplitude of an oscillatory forcing, and with a held current their sum.
+fn free_stream_velocities(case: &Case) -> Vec<(f64, String)> {
     let forcing = &case.forcing;
+    let mut velocities = Vec::new();
     match forcing.kind {
-        ForcingKind::Sinusoidal => consider(
+        ForcingKind::Sinusoidal => velocities.push((
             forcing.amplitude.unwrap_or(0.0),
             "free-stream amplitude".into(),
-        ),
-        ForcingKind::Stokes2 => consider(
+        )),
+        ForcingKind::Stokes2 => velocities.push((
             forcing.u1.unwrap_or(0.0).abs() + forcing.u2.unwrap_or(0.0).abs(),
             "free-stream amplitude U1 + U2".into(),
-        ),
+        )),
         _ => {}
     }
     if let Some(current) = forcing.current {
@@ -155,11 +178,19 @@ fn velocity_scale(case: &Case, nu: f64) -> (f64, String) {
             }
             _ => 0.0,
         };
-        consider(
+        velocities.push((
             current.abs() + amplitude,
             "held current plus the free-stream amplitude".into(),
-        );
+        ));
     }
+    velocities
+}
+
+/// The velocity of a layer driven by a steady body force (constant, mean or slope): its
+/// laminar centreline velocity, capped by a turbulent estimate of 20 friction velocities
+/// u* = sqrt(a H).
+fn driven_layer_velocity(case: &Case, nu: f64) -> Vec<(f64, String)> {
+    let forcing = &case.forcing;
     let steady = forcing.mean_acceleration
         + crate::forcing::tilted_gravity(forcing.slope)[0]
         + if forcing.kind == ForcingKind::Constant {
@@ -167,31 +198,29 @@ fn velocity_scale(case: &Case, nu: f64) -> (f64, String) {
         } else {
             0.0
         };
-    if steady != 0.0 {
-        // Laminar centreline velocity of the driven layer, capped by a turbulent estimate of
-        // 20 friction velocities u* = sqrt(a H).
-        let depth = case.domain.size[2];
-        let closed_top = matches!(
-            case.boundaries.top,
-            FaceCondition::NoSlip | FaceCondition::MovingWall(_)
-        );
-        let laminar = if closed_top {
-            steady.abs() * depth * depth / (8.0 * nu)
-        } else {
-            steady.abs() * depth * depth / (2.0 * nu)
-        };
-        let turbulent = 20.0 * (steady.abs() * depth).sqrt();
-        if laminar <= turbulent {
-            consider(
-                laminar,
-                "laminar velocity of the body-force driven layer".into(),
-            );
-        } else {
-            consider(
-                turbulent,
-                "20 u* of the body-force driven layer, u* = sqrt(a H)".into(),
-            );
-        }
+    if steady == 0.0 {
+        return Vec::new();
     }
-    (scale, source)
+    let depth = case.domain.size[2];
+    let closed_top = matches!(
+        case.boundaries.top,
+        FaceCondition::NoSlip | FaceCondition::MovingWall(_)
+    );
+    let laminar = if closed_top {
+        steady.abs() * depth * depth / (8.0 * nu)
+    } else {
+        steady.abs() * depth * depth / (2.0 * nu)
+    };
+    let turbulent = 20.0 * (steady.abs() * depth).sqrt();
+    if laminar <= turbulent {
+        vec![(
+            laminar,
+            "laminar velocity of the body-force driven layer".into(),
+        )]
+    } else {
+        vec![(
+            turbulent,
+            "20 u* of the body-force driven layer, u* = sqrt(a H)".into(),
+        )]
+    }
 }

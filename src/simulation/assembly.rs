@@ -5,17 +5,14 @@
 use std::path::Path;
 
 use crate::case;
-use crate::case::schema::{TimeStep, Writer};
+use crate::case::schema::TimeStep;
 use crate::case::{CaseError, LoadedCase};
 use crate::coupling::Coupling;
-use crate::diagnostics::phase::{ConcentrationLag, PeriodIntegrals, PhaseAverager};
+use crate::diagnostics::phase::PeriodIntegrals;
 use crate::fluid::FluidModel;
-use crate::output::CsvSeries;
 use crate::output::run_directory::{self, RunLock};
 
-use super::schedule::Schedule;
 use super::{OutputPlan, Simulation, StepPolicy, Writers};
-use crate::diagnostics::column_balance::ColumnState;
 
 /// A simulation ready to start in its output directory.
 pub struct PreparedRun {
@@ -133,62 +130,12 @@ impl Simulation {
     /// Attach output writers.
     pub fn set_output(&mut self, plan: OutputPlan) {
         let has_free_stream = self.model.body_force.free_stream(0.0).is_some();
-        let schedule = |writer: Writer, interval: f64| match (
-            plan.writers.contains(&writer),
-            plan.every_steps,
-        ) {
-            (false, _) => Schedule::Never,
-            (true, Some(steps)) if writer != Writer::Vtk => Schedule::steps(steps),
-            (true, _) => Schedule::simulated_time(interval),
-        };
-        let (series_schedule, profiles_schedule, vtk_schedule) = (
-            schedule(Writer::Series, plan.every),
-            schedule(Writer::Profiles, plan.every),
-            schedule(Writer::Vtk, plan.vtk_every),
-        );
-        let checkpoints = plan.writers.contains(&Writer::Checkpoint);
-        let checkpoint_schedule = match plan.checkpoint_every {
-            Some(every) if checkpoints => Schedule::SimulatedTime {
-                interval: every,
-                next: every,
-            },
-            _ => Schedule::Never,
-        };
-        let wall_checkpoint_schedule = if checkpoints {
-            Schedule::wall_time(plan.checkpoint_wall_seconds)
-        } else {
-            Schedule::Never
-        };
-        let phase_average = match (self.model.body_force.period(), &self.model.dem) {
-            (Some(period), Some(_)) => Some(PhaseAverager::new(
-                period,
-                plan.phase_bins,
-                plan.spin_up_periods * period,
-            )),
-            _ => None,
-        };
-        let concentration_lag = phase_average
-            .as_ref()
-            .map(|averager| ConcentrationLag::new(averager.period, averager.start));
-        self.writers = Some(Writers {
-            concentration_lag,
-            plan,
-            series: CsvSeries::default(),
-            has_free_stream,
-            column: ColumnState::default(),
-            phase_average,
-            sediment_samples: Vec::new(),
-            periods: CsvSeries::default(),
-            profile_times: Vec::new(),
-            profile_rows: Vec::new(),
-            vtk_entries: Vec::new(),
-            particle_vtk_entries: Vec::new(),
-            series_schedule,
-            profiles_schedule,
-            vtk_schedule,
-            checkpoint_schedule,
-            wall_checkpoint_schedule,
-        });
+        let period = self
+            .model
+            .body_force
+            .period()
+            .filter(|_| self.model.dem.is_some());
+        self.writers = Some(Writers::new(plan, has_free_stream, period));
     }
 }
 

@@ -7,18 +7,13 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicUsize;
 use std::time::{Duration, Instant};
 
-use serde::{Deserialize, Serialize};
-
 use crate::case::schema::{SettleSpec, Writer};
-use crate::diagnostics::phase::{ConcentrationLag, PeriodIntegrals, PeriodSummary, PhaseAverager};
-use crate::diagnostics::summary::SedimentSample;
+use crate::diagnostics::phase::{PeriodIntegrals, PeriodSummary};
 use crate::fluid::FluidModel;
 use crate::fluid::pressure::SolveFailure;
 use crate::forcing::BodyForce;
-use crate::output::CsvSeries;
 use crate::parallel::Slabs;
 use crate::particles::DemTimes;
-use schedule::Schedule;
 
 mod assembly;
 mod guards;
@@ -27,14 +22,15 @@ mod outputs;
 mod run;
 pub mod schedule;
 mod state;
+mod writers;
 
-use crate::diagnostics::column_balance::ColumnState;
 pub use assembly::PreparedRun;
 pub use guards::MAX_OVERLAP;
 pub use model::{CoupledModel, StepReport, fluid_cut_with_grains};
 pub use run::Start;
 use run::agreed_flag;
 pub use state::SimulationState;
+use writers::Writers;
 
 /// How the fluid time step is chosen.
 #[derive(Clone, Copy, Debug)]
@@ -138,64 +134,6 @@ pub struct OutputPlan {
     /// Checkpoint intervals: simulated time (s; None: none) and wall-clock time (s).
     pub checkpoint_every: Option<f64>,
     pub checkpoint_wall_seconds: f64,
-}
-
-/// Output state between writes (all of it but the plan goes into checkpoints).
-#[derive(Clone, Serialize, Deserialize)]
-struct Writers {
-    #[serde(skip)]
-    plan: OutputPlan,
-    series: CsvSeries,
-    has_free_stream: bool,
-    /// Column state of the last output, for the momentum-balance bed shear stress.
-    column: ColumnState,
-    /// Phase-binned profiles and the lag of c(z) (periodic forcing with particles).
-    phase_average: Option<PhaseAverager>,
-    concentration_lag: Option<ConcentrationLag>,
-    /// Rows of `periods.csv`.
-    periods: CsvSeries,
-    /// The sediment diagnostics of every output, for the run summary.
-    sediment_samples: Vec<SedimentSample>,
-    profile_times: Vec<f64>,
-    /// Rows (one per output time) of each profile variable, in the order of `profile_variables`.
-    profile_rows: Vec<Vec<Vec<f64>>>,
-    vtk_entries: Vec<(f64, String)>,
-    particle_vtk_entries: Vec<(f64, String)>,
-    /// When each writer acts next: series rows, profiles, VTK frames and checkpoints by
-    /// simulated time, and checkpoints by wall time (on this process's clock: not saved).
-    series_schedule: Schedule,
-    profiles_schedule: Schedule,
-    vtk_schedule: Schedule,
-    checkpoint_schedule: Schedule,
-    /// Not saved: a restored state takes it from the case's plan.
-    #[serde(skip)]
-    wall_checkpoint_schedule: Schedule,
-}
-
-impl Writers {
-    /// The schedules of the writers that run after a step.
-    fn output_schedules(&self) -> [Schedule; 3] {
-        [
-            self.series_schedule,
-            self.profiles_schedule,
-            self.vtk_schedule,
-        ]
-    }
-
-    /// The next simulated time (s) a writer is due at: the run lands a step on it.
-    fn next_time(&self) -> f64 {
-        self.output_schedules()
-            .iter()
-            .map(Schedule::next_time)
-            .fold(f64::INFINITY, f64::min)
-    }
-
-    /// Whether a writer is due after the step to `step` (landing on `next_time` if `lands`).
-    fn due_after_step(&self, step: u64, lands: bool) -> bool {
-        self.output_schedules()
-            .iter()
-            .any(|schedule| schedule.due_after_step(step, lands))
-    }
 }
 
 /// Share of wall time the in-memory copy of the last good state may cost.

@@ -16,7 +16,7 @@ use crate::parallel::Slabs;
 use crate::particles::DemModel;
 
 use super::run::agreed_flag;
-use super::schedule::{Clock, Schedule, next_multiple};
+use super::schedule::Clock;
 use super::{RunError, Simulation, Writers};
 
 /// Everything that evolves in a simulation: with the case it was built from, it continues the
@@ -132,30 +132,16 @@ impl Simulation {
         }
         self.model.current = state.current;
         if let (Some(writers), Some(mut saved)) = (&mut self.writers, state.writers) {
-            saved.plan = std::mem::take(&mut writers.plan);
-            // The checkpoint being restored was written at this time: the next one is due
-            // an interval on. The wall clock starts again with this process.
-            saved.checkpoint_schedule = writers.checkpoint_schedule;
-            if let Schedule::SimulatedTime { interval, next } = &mut saved.checkpoint_schedule {
-                *next = next_multiple(*interval, self.model.fluid.time * (1.0 + 1e-12));
-            }
-            saved.wall_checkpoint_schedule = writers.wall_checkpoint_schedule;
-            // Output intervals the restart changed (or writers it switched on or off) take
-            // effect from here; unchanged ones go on as saved.
+            // The checkpoint being restored was written at this time: the next one is due an
+            // interval on, and the wall clock starts again with this process. Output intervals
+            // the restart changed (or writers it switched on or off) take effect from here;
+            // unchanged ones go on as saved.
             let clock = Clock {
                 time: self.model.time(),
                 step: self.model.fluid.steps,
                 wall: 0.0,
             };
-            saved.series_schedule = writers
-                .series_schedule
-                .continued_from(saved.series_schedule, &clock);
-            saved.profiles_schedule = writers
-                .profiles_schedule
-                .continued_from(saved.profiles_schedule, &clock);
-            saved.vtk_schedule = writers
-                .vtk_schedule
-                .continued_from(saved.vtk_schedule, &clock);
+            saved.continue_with(writers, &clock);
             *writers = saved;
         }
         self.restored = true;

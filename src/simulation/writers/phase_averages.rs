@@ -1,0 +1,84 @@
+//! `phase_averages.nc`: the profiles of `profiles.nc` averaged in bins of the forcing's phase
+//! after the spin-up, and the lag of the concentration behind the free stream at each height
+//! (`phase_lags.csv`, written with the summary), under a periodic forcing with grains.
+
+use serde::{Deserialize, Serialize};
+
+use crate::diagnostics::phase::{ConcentrationLag, PhaseAverager};
+use crate::output::netcdf::{self, ProfileVariable};
+
+use super::super::schedule::Schedule;
+use super::profiles::{PROFILE_VARIABLES, heights, profile_rows};
+use super::{OutputWriter, RunError, WriteContext, io_error};
+
+/// The writer of `phase_averages.nc`, on the schedule of the profiles.
+#[derive(Clone, Serialize, Deserialize)]
+pub(in crate::simulation) struct PhaseAverageWriter {
+    averager: PhaseAverager,
+    /// The lag of c(z) behind the free stream, for `phase_lags.csv`.
+    pub concentration_lag: ConcentrationLag,
+    schedule: Schedule,
+}
+
+impl PhaseAverageWriter {
+    /// Averages in `bins` bins of the forcing's `period` (s) from `start` (s) on.
+    pub fn new(schedule: Schedule, period: f64, bins: usize, start: f64) -> PhaseAverageWriter {
+        let averager = PhaseAverager::new(period, bins, start);
+        PhaseAverageWriter {
+            concentration_lag: ConcentrationLag::new(averager.period, averager.start),
+            averager,
+            schedule,
+        }
+    }
+}
+
+impl OutputWriter for PhaseAverageWriter {
+    fn schedule(&self) -> &Schedule {
+        &self.schedule
+    }
+
+    fn schedule_mut(&mut self) -> &mut Schedule {
+        &mut self.schedule
+    }
+
+    /// The present profiles into their phase's bin and the concentration's lag, then
+    /// `phase_averages.nc` rewritten.
+    fn write(&mut self, context: &mut WriteContext) -> Result<(), RunError> {
+        let model = context.model;
+        let fluid = &model.fluid;
+        let time = fluid.time;
+        let latest = profile_rows(fluid, model.dem.as_ref());
+        self.averager.add(time, &latest);
+        if let Some(concentration) = latest.get(2) {
+            let free_stream = model.body_force.free_stream(time).unwrap_or(0.0);
+            self.concentration_lag.add(time, concentration, free_stream);
+        }
+        let heights = heights(fluid);
+        let averages = self.averager.averages(latest.len(), heights.len());
+        let variables: Vec<ProfileVariable> = PROFILE_VARIABLES
+            .iter()
+            .zip(averages)
+            .map(|((name, units, long_name), rows)| ProfileVariable {
+                name: name.to_string(),
+                units: units.to_string(),
+                long_name: format!("phase-averaged {long_name}"),
+                rows,
+            })
+            .collect();
+        let phases = self.averager.phases();
+        let axis = netcdf::Axis {
+            name: "phase",
+            units: "degree",
+            long_name: "phase of the forcing period (bin centre)",
+            values: &phases,
+        };
+        netcdf::write_on(
+            &context.directory.join("phase_averages.nc"),
+            "sheetflow phase-averaged profiles",
+            &axis,
+            &heights,
+            &variables,
+        )
+        .map_err(|error| io_error("phase_averages.nc", error))
+    }
+}
