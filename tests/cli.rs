@@ -103,6 +103,12 @@ fn bad_case_files_fail_with_a_clear_message_and_no_panic() {
             "forcing.period does not apply",
         ),
         (
+            "a length limit without k-epsilon",
+            good().set("fluid.bed_length_limit", true).text(),
+            "fluid.bed_length_limit = true bounds the k–ε closure's length scale: it needs \
+             fluid.turbulence = \"k_epsilon\"",
+        ),
+        (
             "sinusoid without period",
             good()
                 .without("forcing.acceleration")

@@ -312,13 +312,28 @@ const CHANNEL_ACCELERATION: f64 = 0.2;
 /// `closure`, run 30 s to its steady state; asserts the momentum balance that holds whatever
 /// the closure: the wall carries the driving force rho a h (within 1e-3).
 fn open_channel_at_steady_state(closure: &str) -> sheetflow::simulation::Simulation {
+    open_channel_case_at_steady_state(
+        closure,
+        TestCase::periodic_box(
+            [0.002, 0.002, CHANNEL_DEPTH],
+            [1, 1, 40],
+            "no_slip",
+            "free_slip",
+        ),
+    )
+}
+
+/// The open channel of `case` (a box of `CHANNEL_DEPTH`) under `closure`, run to steady state.
+fn open_channel_case_at_steady_state(
+    closure: &str,
+    case: TestCase,
+) -> sheetflow::simulation::Simulation {
     let (depth, acceleration) = (CHANNEL_DEPTH, CHANNEL_ACCELERATION);
-    let mut simulation =
-        TestCase::periodic_box([0.002, 0.002, depth], [1, 1, 40], "no_slip", "free_slip")
-            .set("fluid.turbulence", closure)
-            .constant_forcing(acceleration)
-            .set("time.end", 30.0)
-            .simulation();
+    let mut simulation = case
+        .set("fluid.turbulence", closure)
+        .constant_forcing(acceleration)
+        .set("time.end", 30.0)
+        .simulation();
     advance_to(&mut simulation, 30.0);
     let model = &simulation.model.fluid;
     let wall = diagnostics::bottom_shear_stress(model);
@@ -394,9 +409,28 @@ fn mixing_length_open_channel_gives_the_log_law_and_carries_the_driving_force() 
 /// up to 6 %).
 #[test]
 fn k_epsilon_open_channel_carries_the_driving_force_and_matches_the_reference_solution() {
+    check_k_epsilon_channel(open_channel_at_steady_state("k_epsilon"));
+}
+
+/// The same channel with the bed's length limit (`fluid.bed_length_limit`): over a clear
+/// channel's floor the bed is the floor, where the log layer's length kappa z already holds,
+/// so the limit leaves the closure's solution within the same bounds of the reference.
+#[test]
+fn the_bed_length_limit_leaves_the_clear_open_channel_as_it_was() {
+    let case = TestCase::periodic_box(
+        [0.002, 0.002, CHANNEL_DEPTH],
+        [1, 1, 40],
+        "no_slip",
+        "free_slip",
+    )
+    .set("fluid.bed_length_limit", true);
+    check_k_epsilon_channel(open_channel_case_at_steady_state("k_epsilon", case));
+}
+
+/// The k–ε channel's k and nu_t against the reference solution (see above).
+fn check_k_epsilon_channel(simulation: sheetflow::simulation::Simulation) {
     let constants = sheetflow::fluid::k_epsilon::KEpsilonConstants::STANDARD;
     let kappa = constants.von_karman();
-    let simulation = open_channel_at_steady_state("k_epsilon");
     let model = &simulation.model.fluid;
     let depth = CHANNEL_DEPTH;
     let friction_velocity = (CHANNEL_ACCELERATION * depth).sqrt();

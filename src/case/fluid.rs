@@ -13,6 +13,7 @@ pub(super) fn check_fluid(case: &Case, checks: &mut Checks) {
     checks.key("fluid.von_karman_constant", fluid.von_karman_constant);
     check_closure_boundaries(case, checks);
     check_stratification(case, checks);
+    check_bed_length_limit(case, checks);
     checks.key("fluid.pressure_tolerance", fluid.pressure_tolerance);
     check_porosity(&fluid.porosity, checks);
     check_initial_velocity(case, checks);
@@ -61,6 +62,17 @@ pub(super) fn check_stratification(case: &Case, checks: &mut Checks) {
         checks.fail(
             "fluid.stratification_damping = true needs grains coupled to the fluid (a \
              [particles] and a [coupling] table): their concentration sets the stratification"
+                .into(),
+        );
+    }
+}
+
+/// The bed's length limit bounds the k–ε closure's length scale.
+pub(super) fn check_bed_length_limit(case: &Case, checks: &mut Checks) {
+    if case.fluid.bed_length_limit && case.fluid.turbulence != Turbulence::KEpsilon {
+        checks.fail(
+            "fluid.bed_length_limit = true bounds the k–ε closure's length scale: it needs \
+             fluid.turbulence = \"k_epsilon\""
                 .into(),
         );
     }
@@ -185,6 +197,7 @@ pub fn fluid_parameters(case: &Case) -> FluidParameters {
             von_karman: fluid.von_karman_constant,
             stratification: stratification(case),
             grains: coupled_grains(case),
+            bed_length_limit: fluid.bed_length_limit,
         },
         solver: fluid.pressure_solver,
         pressure_tolerance: fluid.pressure_tolerance,

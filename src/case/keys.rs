@@ -203,6 +203,13 @@ pub const KEYS: &[Key] = &[
         meaning: "Damp the mixing length where suspended grains stratify the flow: nu_t (1 + 10 Ri)^-1/2 for a gradient Richardson number Ri > 0 of the grains' concentration (Munk & Anderson 1948; `fluid::turbulence::Stratification`); needs fluid.turbulence = \"mixing_length\" and coupled grains.",
     },
     Key {
+        path: "fluid.bed_length_limit",
+        unit: "",
+        default: KeyDefault::Code,
+        interval: None,
+        meaning: "Hold the k–ε closure's length scale C_mu^(3/4) k^(3/2) / ε to kappa zeta, zeta the height above the bottom counted through the fluid part of the column (the mixing length's): a mobile bed's top bounds the eddies as a wall does (docs/theory.md §5, \"The length scale over a mobile bed\"); needs fluid.turbulence = \"k_epsilon\". Off by default (false).",
+    },
+    Key {
         path: "fluid.initial_velocity",
         unit: "",
         default: KeyDefault::Code,

@@ -167,8 +167,16 @@ impl KEpsilonColumn {
     }
 
     /// Advance k and ε over `dt` (s) under `flow`: both equations implicit in their diffusion
-    /// and sinks (Patankar's positive linearisation), their sources from the state at the start.
-    pub fn step(&mut self, dt: f64, flow: &ColumnFlow, constants: &KEpsilonConstants) {
+    /// and sinks (Patankar's positive linearisation), their sources from the state at the start;
+    /// with `bed_length_limit` the length scale is then held to the height above the bed
+    /// ([`KEpsilonColumn::limit_length`]).
+    pub fn step(
+        &mut self,
+        dt: f64,
+        flow: &ColumnFlow,
+        constants: &KEpsilonConstants,
+        bed_length_limit: bool,
+    ) {
         let layers = self.k.len();
         let nu_t = self.eddy_viscosity(constants);
         let production = production(flow, &nu_t);
@@ -205,6 +213,32 @@ impl KEpsilonColumn {
         for (k, e) in self.k.iter_mut().zip(&mut self.dissipation) {
             *k = k.max(MIN_K);
             *e = e.max(MIN_DISSIPATION);
+        }
+        if bed_length_limit {
+            self.limit_length(flow, constants);
+        }
+    }
+
+    /// Hold the length scale `l = C_mu^(3/4) k^(3/2) / ε` of every layer to `kappa zeta`, with
+    /// `zeta` the layer's height above the bottom counted through the fluid part of the column
+    /// (the mixing length's height, `turbulence::column_fluid_heights`): ε is raised to
+    /// `C_mu^(3/4) k^(3/2) / (kappa zeta)` where it is below. A wall bounds the eddies near it
+    /// to kappa times the distance from it (the log layer's l = kappa z, which the floor's
+    /// wall function gives the first layer); a mobile bed has no wall function at its top, and
+    /// without this bound the length scale there stays that of the flow above it, so nu_t is
+    /// too large at the bed top and the shear, and the velocity over the bed, too small
+    /// (validation/cases/revil_baudard_2015.md). In a log layer `l = kappa z` already, so the
+    /// bound holds there and acts only where the length outgrows the distance to the bed.
+    fn limit_length(&mut self, flow: &ColumnFlow, constants: &KEpsilonConstants) {
+        let porosity: Vec<f64> = flow.solid_fraction.iter().map(|c| 1.0 - c).collect();
+        let heights = super::turbulence::column_fluid_heights(&porosity, flow.dz);
+        let kappa = constants.von_karman();
+        let scale = constants.c_mu.powf(0.75);
+        // A layer of packed bed (zeta = 0) is left to the drag damping of its grains.
+        for ((k, e), zeta) in self.k.iter().zip(&mut self.dissipation).zip(heights) {
+            if zeta > 0.0 {
+                *e = e.max(scale * k.powf(1.5) / (kappa * zeta));
+            }
         }
     }
 
@@ -388,7 +422,7 @@ mod tests {
         let mut time = 0.0;
         let mut samples = Vec::new();
         for step in 1..=200_000 {
-            column.step(dt, &flow, &constants);
+            column.step(dt, &flow, &constants, false);
             time += dt;
             if step == 20_000 || step == 200_000 {
                 // t measured from the virtual origin t_0 = k_0 / ((C_2 - 1) ε_0).
@@ -437,7 +471,7 @@ mod tests {
                 dissipation: vec![1e-3; 3],
             };
             for _ in 0..5000 {
-                column.step(2e-6, &flow, &constants);
+                column.step(2e-6, &flow, &constants, false);
             }
             column.k[1]
         };
@@ -485,7 +519,7 @@ mod tests {
                 .collect(),
         };
         for _ in 0..2000 {
-            column.step(1e-3, &flow, &constants);
+            column.step(1e-3, &flow, &constants, false);
         }
         let nu_t = column.eddy_viscosity(&constants);
         for n in 2..30 {
@@ -496,6 +530,88 @@ mod tests {
                 1e3 * z[n]
             );
             assert!((ratio - 1.0).abs() < 0.05 && (k_ratio - 1.0).abs() < 0.05);
+        }
+    }
+
+    /// A sheared column over a packed bed (20 layers at c = 0.6, their drag killing the
+    /// eddies): above the bed top the velocity follows the log law of u* = 0.05 m/s over
+    /// zeta, the height above the bed (z_0 = 0.1 mm), and the closure starts with eddies of 20
+    /// mm everywhere. Nothing at the bed top tells the closure it is a wall, so without the
+    /// limit the length scale just above the bed stays several times the distance to it (the
+    /// defect of docs/theory.md §1, "The length scale over a mobile bed"); with it, the length
+    /// is at most kappa zeta in every layer over the bed, and the eddy viscosity a few layers up
+    /// comes near the log layer's kappa u* zeta (within 35 %: the velocity profile is held
+    /// fixed, not the stress, so the layers are not in exact equilibrium).
+    #[test]
+    fn the_bed_length_limit_holds_the_length_scale_to_the_height_above_the_bed() {
+        let constants = KEpsilonConstants::STANDARD;
+        let kappa = constants.von_karman();
+        let (layers, bed, dz, friction_velocity) = (60, 20, 1e-3, 0.05);
+        let zeta = |n: usize| (n as f64 - bed as f64 + 0.5) * dz;
+        let u: Vec<f64> = (0..layers)
+            .map(|n| {
+                if n < bed {
+                    0.0
+                } else {
+                    friction_velocity / kappa * (zeta(n) / 1e-4).ln()
+                }
+            })
+            .collect();
+        let solid: Vec<f64> = (0..layers)
+            .map(|n| if n < bed { 0.6 } else { 0.0 })
+            .collect();
+        let drag: Vec<f64> = solid
+            .iter()
+            .map(|c| if *c > 0.0 { 1e3 } else { 0.0 })
+            .collect();
+        let v = vec![0.0; layers];
+        let flow = ColumnFlow {
+            dz,
+            viscosity: 1e-6,
+            velocity: [&u, &v],
+            solid_fraction: &solid,
+            drag_rate: &drag,
+            grains: Some(GrainProperties {
+                density_ratio: 2.65,
+                gravity: 9.81,
+            }),
+            wall_below: None,
+        };
+        let start = KEpsilonColumn {
+            k: vec![friction_velocity.powi(2) / constants.c_mu.sqrt(); layers],
+            dissipation: vec![friction_velocity.powi(3) / (kappa * 0.02); layers],
+        };
+        let scale = constants.c_mu.powf(0.75);
+        let run = |limit: bool| {
+            let mut column = start.clone();
+            for _ in 0..3000 {
+                column.step(1e-3, &flow, &constants, limit);
+            }
+            let length: Vec<f64> = (0..layers)
+                .map(|n| scale * column.k[n].powf(1.5) / column.dissipation[n])
+                .collect();
+            (length, column.eddy_viscosity(&constants))
+        };
+        let (free, _) = run(false);
+        let (limited, nu_t) = run(true);
+        for n in bed..bed + 6 {
+            println!(
+                "zeta {:.1} mm: length {:.2} mm free, {:.2} mm limited, kappa zeta {:.2} mm; \
+                 nu_t / (kappa u* zeta) {:.3}",
+                1e3 * zeta(n),
+                1e3 * free[n],
+                1e3 * limited[n],
+                1e3 * kappa * zeta(n),
+                nu_t[n] / (kappa * friction_velocity * zeta(n))
+            );
+        }
+        assert!(free[bed] > 3.0 * kappa * zeta(bed), "{}", free[bed]);
+        for n in bed..layers {
+            assert!(limited[n] <= kappa * zeta(n) * (1.0 + 1e-9), "layer {n}");
+        }
+        for n in bed + 3..bed + 10 {
+            let ratio = nu_t[n] / (kappa * friction_velocity * zeta(n));
+            assert!((ratio - 1.0).abs() < 0.35, "zeta {}: {ratio}", zeta(n));
         }
     }
 }

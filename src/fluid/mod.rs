@@ -479,7 +479,12 @@ impl FluidModel {
             );
             KEpsilonColumn::equilibrium(&mixing, &shear, flow.viscosity, constants)
         });
-        column.step(dt, &flow, constants);
+        column.step(
+            dt,
+            &flow,
+            constants,
+            self.parameters.turbulence_constants.bed_length_limit,
+        );
         // The explicit stresses of this step stay stable up to 1 / (4 dt sum 1/h^2) (see
         // `case::derived`): a transient beyond it is held there for the step. The automatic
         // step keeps 0.9 of that limit, so nu_t may still grow by a ninth per step where the

@@ -59,6 +59,9 @@ pub struct TurbulenceConstants {
     /// The coupled grains' density ratio and gravity, for the k–ε closure's drag damping and
     /// buoyancy; `None` without coupled grains.
     pub grains: Option<GrainProperties>,
+    /// Hold the k–ε closure's length scale to kappa times the height above the bed
+    /// (`fluid.bed_length_limit`, `KEpsilonColumn::limit_length`); false: off (the default).
+    pub bed_length_limit: bool,
 }
 
 impl TurbulenceConstants {
@@ -69,6 +72,7 @@ impl TurbulenceConstants {
         von_karman: 0.41,
         stratification: None,
         grains: None,
+        bed_length_limit: false,
     };
 }
 
@@ -240,6 +244,23 @@ fn fluid_weight(porosity: f64) -> f64 {
 /// the column (cells weighted by `1 - c / c_max`), `h` is the column's fluid depth.
 pub fn column_mixing_lengths(porosity: &[f64], dz: f64, kappa: f64) -> Vec<f64> {
     let depth: f64 = porosity.iter().map(|&eps| fluid_weight(eps) * dz).sum();
+    column_fluid_heights(porosity, dz)
+        .into_iter()
+        .map(|zeta| {
+            if depth > 0.0 {
+                kappa * zeta * (1.0 - zeta / depth).max(0.0).sqrt()
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// The height `zeta` (m) of each layer's centre above the bottom of a column of layers `dz`
+/// (m) high with the porosities `porosity` (bottom first), counted through the fluid part of
+/// the column (each layer weighted by `1 - c / c_max`): zero through a packed bed, the height
+/// above its top over it.
+pub fn column_fluid_heights(porosity: &[f64], dz: f64) -> Vec<f64> {
     let mut below = 0.0;
     porosity
         .iter()
@@ -247,11 +268,7 @@ pub fn column_mixing_lengths(porosity: &[f64], dz: f64, kappa: f64) -> Vec<f64> 
             let weight = fluid_weight(eps);
             let zeta = below + 0.5 * weight * dz;
             below += weight * dz;
-            if depth > 0.0 {
-                kappa * zeta * (1.0 - zeta / depth).max(0.0).sqrt()
-            } else {
-                0.0
-            }
+            zeta
         })
         .collect()
 }

@@ -166,6 +166,9 @@ pub struct Fluid {
     /// `fluid.stratification_damping` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default)]
     pub stratification_damping: bool,
+    /// `fluid.bed_length_limit` (unit, default, range and meaning: `case::keys::KEYS`).
+    #[serde(default)]
+    pub bed_length_limit: bool,
     /// `fluid.initial_velocity` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "rest")]
     pub initial_velocity: InitialVelocity,
@@ -221,6 +224,7 @@ impl Default for Fluid {
             vreman_constant: vreman_constant(),
             von_karman_constant: von_karman_constant(),
             stratification_damping: false,
+            bed_length_limit: false,
             initial_velocity: rest(),
             porosity: clear_fluid(),
             pressure_solver: auto_solver(),
