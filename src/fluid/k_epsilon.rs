@@ -606,8 +606,8 @@ mod tests {
             );
         }
         assert!(free[bed] > 3.0 * kappa * zeta(bed), "{}", free[bed]);
-        for n in bed..layers {
-            assert!(limited[n] <= kappa * zeta(n) * (1.0 + 1e-9), "layer {n}");
+        for (n, length) in limited.iter().enumerate().skip(bed) {
+            assert!(*length <= kappa * zeta(n) * (1.0 + 1e-9), "layer {n}");
         }
         for n in bed + 3..bed + 10 {
             let ratio = nu_t[n] / (kappa * friction_velocity * zeta(n));
