@@ -609,8 +609,8 @@ mod tests {
         for (n, length) in limited.iter().enumerate().skip(bed) {
             assert!(*length <= kappa * zeta(n) * (1.0 + 1e-9), "layer {n}");
         }
-        for n in bed + 3..bed + 10 {
-            let ratio = nu_t[n] / (kappa * friction_velocity * zeta(n));
+        for (n, nu_t) in nu_t.iter().enumerate().take(bed + 10).skip(bed + 3) {
+            let ratio = nu_t / (kappa * friction_velocity * zeta(n));
             assert!((ratio - 1.0).abs() < 0.35, "zeta {}: {ratio}", zeta(n));
         }
     }
