@@ -447,6 +447,12 @@ fn describe(condition: FaceCondition) -> String {
 pub const MAX_STEPS: f64 = 1e10;
 
 fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
+    check_time(case, checks);
+    check_output(case, checks);
+}
+
+/// `[time]`: the end, the steps and their count; fills in `time.max_dt`'s default.
+fn check_time(case: &mut Case, checks: &mut Checks) {
     let end = case.time.end;
     checks.key("time.end", end);
     checks.key("time.cfl", case.time.cfl);
@@ -477,6 +483,11 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
              at most {MAX_STEPS:.0e}; give a larger step"
         ));
     }
+}
+
+/// `[output]`: the intervals and the writers; fills in the defaults that follow `time.end`.
+fn check_output(case: &mut Case, checks: &mut Checks) {
+    let end = case.time.end;
     if let Some(steps) = case.output.every_steps {
         checks.key("output.every_steps", steps as f64);
         if case.output.every.is_some() {
@@ -535,7 +546,6 @@ fn check_time_and_output(case: &mut Case, checks: &mut Checks) {
     }
 }
 
-/// Reject a fixed time step beyond the explicit viscous stability limit.
 /// The output intervals of a case that are longer than its run: each writes only at the
 /// start (and the end), which is allowed (a case shortened with `--set time.end=...`) but said.
 fn intervals_beyond_the_end(case: &Case) -> Vec<String> {

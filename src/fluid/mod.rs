@@ -419,13 +419,11 @@ impl FluidModel {
         result
     }
 
-    /// Advance the k–ε column over `dt` (s) from the plane averages of the whole grid (every rank
-    /// together) and set `nu_t` of every cell of a layer to the layer's value. The first step
-    /// starts the column in equilibrium with the mixing length (`KEpsilonColumn::equilibrium`).
-    fn update_turbulence_column(&mut self, dt: f64, ranks: &Ranks) {
+    /// The plane means of u, v, eps and the drag coefficient K (x faces) of every layer over
+    /// the whole grid (every rank together), in that order, each `grid.n[2]` long.
+    fn column_means(&self, ranks: &Ranks) -> Vec<f64> {
         let grid = &self.grid;
         let layers = grid.n[2];
-        // Plane sums of u, v, eps and the drag coefficient K (x faces), in that order.
         let mut sums = vec![0.0; 4 * layers];
         for k in 1..=layers {
             for j in 1..=grid.n[1] {
@@ -443,7 +441,17 @@ impl FluidModel {
         ranks.sum_all(&mut sums);
         let whole = ranks.whole_grid(grid);
         let cells_per_layer = (whole.n[0] * whole.n[1]) as f64;
-        let means: Vec<f64> = sums.iter().map(|sum| sum / cells_per_layer).collect();
+        sums.iter().map(|sum| sum / cells_per_layer).collect()
+    }
+
+    /// Advance the k–ε column over `dt` (s) from the plane averages of the whole grid (every rank
+    /// together) and set `nu_t` of every cell of a layer to the layer's value. The first step
+    /// starts the column in equilibrium with the mixing length (`KEpsilonColumn::equilibrium`).
+    fn update_turbulence_column(&mut self, dt: f64, ranks: &Ranks) {
+        let grid = &self.grid;
+        let layers = grid.n[2];
+        let whole = ranks.whole_grid(grid);
+        let means = self.column_means(ranks);
         let (u, rest) = means.split_at(layers);
         let (v, rest) = rest.split_at(layers);
         let (porosity, drag) = rest.split_at(layers);

@@ -156,30 +156,10 @@ pub fn random_insertion(
     z_range: [f64; 2],
     random: &mut Random,
 ) -> Result<(), String> {
-    let max_d = sizes.max_diameter();
-    let cell = max_d * 1.0001;
-    let counts = [
-        ((domain.size[0] / cell).floor() as usize).max(1),
-        ((domain.size[1] / cell).floor() as usize).max(1),
-        (((z_range[1] - z_range[0]) / cell).floor() as usize + 1).max(1),
-    ];
-    let cell_size = [
-        domain.size[0] / counts[0] as f64,
-        domain.size[1] / counts[1] as f64,
-        cell,
-    ];
-    let mut grid: Vec<Vec<usize>> = vec![Vec::new(); counts[0] * counts[1] * counts[2]];
+    let mut grid = InsertionGrid::new(domain, sizes.max_diameter(), z_range);
     // Existing grains (e.g. a fixed layer) take part in the overlap check.
-    let locate = |p: [f64; 3]| -> [usize; 3] {
-        [
-            ((p[0] / cell_size[0]) as usize).min(counts[0] - 1),
-            ((p[1] / cell_size[1]) as usize).min(counts[1] - 1),
-            (((p[2] - z_range[0]).max(0.0) / cell_size[2]) as usize).min(counts[2] - 1),
-        ]
-    };
     for i in 0..particles.len() {
-        let c = locate(particles.position[i]);
-        grid[c[0] + counts[0] * (c[1] + counts[1] * c[2])].push(i);
+        grid.add(particles.position[i], i);
     }
     let mut next_id = particles.id.iter().copied().max().map_or(0, |id| id + 1);
     let mut attempts = 0usize;
@@ -198,43 +178,106 @@ pub fn random_insertion(
             random.uniform() * domain.size[1],
             z_range[0] + random.uniform() * (z_range[1] - z_range[0]),
         ];
-        let c = locate(p);
-        let mut free = true;
-        'search: for dz in -1..=1isize {
-            for dy in -1..=1isize {
-                for dx in -1..=1isize {
-                    let neighbour = [c[0] as isize + dx, c[1] as isize + dy, c[2] as isize + dz];
-                    let mut index = [0usize; 3];
-                    for d in 0..3 {
-                        let n = counts[d] as isize;
-                        let value = neighbour[d];
-                        index[d] = if d < 2 && domain.periodic[d] {
-                            value.rem_euclid(n) as usize
-                        } else if value < 0 || value >= n {
-                            continue;
-                        } else {
-                            value as usize
-                        };
-                    }
-                    for &j in &grid[index[0] + counts[0] * (index[1] + counts[1] * index[2])] {
-                        let r = domain.minimum_image(sub(particles.position[j], p));
-                        let reach = 0.5 * diameter + particles.radius[j];
-                        if dot(r, r) < reach * reach {
-                            free = false;
-                            break 'search;
-                        }
-                    }
-                }
-            }
-        }
-        if free {
-            grid[c[0] + counts[0] * (c[1] + counts[1] * c[2])].push(particles.len());
+        if grid.is_free(p, diameter, particles, domain) {
+            grid.add(p, particles.len());
             particles.push(next_id, p, diameter, density, false);
             next_id += 1;
             inserted += 1;
         }
     }
     Ok(())
+}
+
+/// The cells of the random insertion: cubes at least a largest grain wide over the insertion
+/// region, each listing the grains whose centres lie in it, so that a new grain is checked
+/// against the grains of its own and the 26 neighbouring cells only.
+struct InsertionGrid {
+    cells: Vec<Vec<usize>>,
+    counts: [usize; 3],
+    cell_size: [f64; 3],
+    z_low: f64,
+    periodic: [bool; 2],
+}
+
+impl InsertionGrid {
+    fn new(domain: &ParticleBox, max_diameter: f64, z_range: [f64; 2]) -> InsertionGrid {
+        let cell = max_diameter * 1.0001;
+        let counts = [
+            ((domain.size[0] / cell).floor() as usize).max(1),
+            ((domain.size[1] / cell).floor() as usize).max(1),
+            (((z_range[1] - z_range[0]) / cell).floor() as usize + 1).max(1),
+        ];
+        InsertionGrid {
+            cells: vec![Vec::new(); counts[0] * counts[1] * counts[2]],
+            counts,
+            cell_size: [
+                domain.size[0] / counts[0] as f64,
+                domain.size[1] / counts[1] as f64,
+                cell,
+            ],
+            z_low: z_range[0],
+            periodic: [domain.periodic[0], domain.periodic[1]],
+        }
+    }
+
+    /// The cell of a position (clamped into the grid).
+    fn locate(&self, p: [f64; 3]) -> [usize; 3] {
+        [
+            ((p[0] / self.cell_size[0]) as usize).min(self.counts[0] - 1),
+            ((p[1] / self.cell_size[1]) as usize).min(self.counts[1] - 1),
+            (((p[2] - self.z_low).max(0.0) / self.cell_size[2]) as usize).min(self.counts[2] - 1),
+        ]
+    }
+
+    fn flat(&self, cell: [usize; 3]) -> usize {
+        cell[0] + self.counts[0] * (cell[1] + self.counts[1] * cell[2])
+    }
+
+    /// List grain `index` at `p` in its cell.
+    fn add(&mut self, p: [f64; 3], index: usize) {
+        let cell = self.flat(self.locate(p));
+        self.cells[cell].push(index);
+    }
+
+    /// The cell `offset` away from `cell`, wrapped where the box is periodic; None beyond a
+    /// side that is not.
+    fn neighbour(&self, cell: [usize; 3], offset: [isize; 3]) -> Option<[usize; 3]> {
+        let mut index = [0usize; 3];
+        for d in 0..3 {
+            let n = self.counts[d] as isize;
+            let value = cell[d] as isize + offset[d];
+            index[d] = if d < 2 && self.periodic[d] {
+                value.rem_euclid(n) as usize
+            } else if (0..n).contains(&value) {
+                value as usize
+            } else {
+                return None;
+            };
+        }
+        Some(index)
+    }
+
+    /// Whether a grain of `diameter` at `p` overlaps none of the listed grains.
+    fn is_free(
+        &self,
+        p: [f64; 3],
+        diameter: f64,
+        particles: &Particles,
+        domain: &ParticleBox,
+    ) -> bool {
+        let cell = self.locate(p);
+        let offsets = (-1..=1isize).flat_map(|dz| {
+            (-1..=1isize).flat_map(move |dy| (-1..=1isize).map(move |dx| [dx, dy, dz]))
+        });
+        offsets
+            .filter_map(|offset| self.neighbour(cell, offset))
+            .flat_map(|neighbour| &self.cells[self.flat(neighbour)])
+            .all(|&j| {
+                let r = domain.minimum_image(sub(particles.position[j], p));
+                let reach = 0.5 * diameter + particles.radius[j];
+                dot(r, r) >= reach * reach
+            })
+    }
 }
 
 /// The thesis's "neatly ordered" start (fig. 5.6a): grains of one size on a simple cubic

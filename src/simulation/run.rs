@@ -359,6 +359,25 @@ impl Simulation {
         self.run_on(&SingleProcess, report)
     }
 
+    /// Where a SIGINT or SIGTERM reached any rank: checkpoint the state and stop with
+    /// [`RunError::Interrupted`] (every rank together).
+    fn stop_on_signal(&mut self, comm: &dyn Communicator) -> Result<(), RunError> {
+        let signal = comm.max(self.interrupted().map_or(0.0, f64::from));
+        if signal <= 0.0 {
+            return Ok(());
+        }
+        let mut written = None;
+        self.on_whole(comm, |s| {
+            written = Some(s.write_checkpoint()?);
+            Ok(())
+        })?;
+        Err(RunError::Interrupted {
+            signal: signal as i32,
+            time: self.model.fluid.time,
+            checkpoint: written.unwrap_or_default(),
+        })
+    }
+
     /// [`Simulation::run`] of a model decomposed over the ranks of `comm`
     /// ([`CoupledModel::decompose`](super::CoupledModel::decompose)), every rank together: rank 0 holds the outputs and decides
     /// when they are due, the others follow its decisions and send it their grains for each
@@ -395,20 +414,7 @@ impl Simulation {
                     return Err(self.fail_on(comm, error));
                 }
             }
-            let signal = self.interrupted().map_or(0.0, f64::from);
-            let signal = comm.max(signal);
-            if signal > 0.0 {
-                let mut written = None;
-                self.on_whole(comm, |s| {
-                    written = Some(s.write_checkpoint()?);
-                    Ok(())
-                })?;
-                return Err(RunError::Interrupted {
-                    signal: signal as i32,
-                    time: self.model.fluid.time,
-                    checkpoint: written.unwrap_or_default(),
-                });
-            }
+            self.stop_on_signal(comm)?;
             let clock = Clock {
                 time: self.model.fluid.time,
                 step: self.model.fluid.steps,

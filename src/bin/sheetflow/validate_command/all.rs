@@ -78,19 +78,7 @@ pub(super) fn validate_all(request: &Request, data: &Path, run: Runner) -> Resul
         };
         work.run_and_evaluate(case, directory, leg, &label)
     });
-    let interrupted: Vec<String> = to_run
-        .iter()
-        .zip(&outcomes)
-        .filter(|(_, outcome)| matches!(outcome, Some(Err(failure)) if failure.interrupted))
-        .map(|((_, directory, _), _)| file_name(directory))
-        .collect();
-    if !interrupted.is_empty() {
-        return Err(format!(
-            "validate --all stopped by a signal; {} checkpointed: `sheetflow validate --all \
-             --restart` with the same options continues them and runs the cases not finished",
-            interrupted.join(", ")
-        ));
-    }
+    refuse_interrupted(&to_run, &outcomes)?;
     let mut outcomes = outcomes.into_iter();
     let mut evaluations = Vec::new();
     let mut variants = Vec::new();
@@ -130,6 +118,27 @@ pub(super) fn validate_all(request: &Request, data: &Path, run: Runner) -> Resul
     validation::summary::write_summary(&evaluations, &variants, &failures, &results)?;
     println!("summary: {}", results.join("RESULTS.md").display());
     Ok(())
+}
+
+/// An error naming the runs a signal stopped (each checkpointed), with how to continue them.
+fn refuse_interrupted<T>(
+    to_run: &[(&ValidationCase, &Path, Leg)],
+    outcomes: &[Option<Result<T, RunFailure>>],
+) -> Result<(), String> {
+    let interrupted: Vec<String> = to_run
+        .iter()
+        .zip(outcomes)
+        .filter(|(_, outcome)| matches!(outcome, Some(Err(failure)) if failure.interrupted))
+        .map(|((_, directory, _), _)| file_name(directory))
+        .collect();
+    if interrupted.is_empty() {
+        return Ok(());
+    }
+    Err(format!(
+        "validate --all stopped by a signal; {} checkpointed: `sheetflow validate --all \
+         --restart` with the same options continues them and runs the cases not finished",
+        interrupted.join(", ")
+    ))
 }
 
 /// Every case of the set as `--all` treats it: run where the request runs it (every case,
