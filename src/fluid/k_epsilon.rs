@@ -169,7 +169,7 @@ impl KEpsilonColumn {
     /// Advance k and ε over `dt` (s) under `flow`: both equations implicit in their diffusion
     /// and sinks (Patankar's positive linearisation), their sources from the state at the start;
     /// with `bed_length_limit` the length scale is then held to the height above the bed
-    /// ([`KEpsilonColumn::limit_length`]).
+    /// (`KEpsilonColumn::limit_length`).
     pub fn step(
         &mut self,
         dt: f64,
