@@ -314,6 +314,18 @@ impl RatioChart {
         (low, high)
     }
 
+    /// The finite points of series `index` as (ratio, row), side by side within a row: each
+    /// series a little higher than the last.
+    fn plotted_points(&self, index: usize) -> Vec<(f64, f64)> {
+        let offset = 0.15 * (index as f64 - 0.5 * (self.series.len() as f64 - 1.0));
+        self.series[index]
+            .points
+            .iter()
+            .filter(|(_, ratio)| ratio.is_finite())
+            .map(|&(row, ratio)| (ratio, row + offset))
+            .collect()
+    }
+
     /// Render to a PNG of `WIDTH` x `HEIGHT` pixels.
     pub fn render(&self) -> Result<Vec<u8>, String> {
         let (low, high) = self.ratio_range();
@@ -354,28 +366,16 @@ impl RatioChart {
                 .draw()
                 .map_err(failed)?;
             for guide in &self.guides {
-                let style = if (*guide - 1.0).abs() < 1e-12 {
-                    BLACK.stroke_width(2)
-                } else {
-                    RGBColor(150, 150, 150).stroke_width(1)
-                };
                 chart
                     .draw_series(LineSeries::new(
                         [(*guide, -LEGEND_ROWS - 0.5), (*guide, rows - 0.5)],
-                        style,
+                        guide_style(*guide),
                     ))
                     .map_err(failed)?;
             }
             for (index, series) in self.series.iter().enumerate() {
                 let colour = rgb(PALETTE[index % PALETTE.len()]);
-                // Side by side within a row: each series a little higher than the last.
-                let offset = 0.15 * (index as f64 - 0.5 * (self.series.len() as f64 - 1.0));
-                let points: Vec<(f64, f64)> = series
-                    .points
-                    .iter()
-                    .filter(|(_, ratio)| ratio.is_finite())
-                    .map(|&(row, ratio)| (ratio, row + offset))
-                    .collect();
+                let points = self.plotted_points(index);
                 chart
                     .draw_series(
                         points
@@ -405,6 +405,15 @@ impl RatioChart {
                 .map_err(failed)?;
             Ok(())
         })
+    }
+}
+
+/// The line of a guide ratio: the one of equality (1) bold and black, the others thin and grey.
+fn guide_style(guide: f64) -> ShapeStyle {
+    if (guide - 1.0).abs() < 1e-12 {
+        BLACK.stroke_width(2)
+    } else {
+        RGBColor(150, 150, 150).stroke_width(1)
     }
 }
 

@@ -344,6 +344,30 @@ impl Column {
         }
     }
 
+    /// The `[particles]` line of the grains' sizes, their number over a bed `bed` (m) deep on
+    /// the plan `plan` (m), and the porosity kernel's half-width in the case's unit of
+    /// diameters: equal spheres of D, or the size spread's sieve classes (more grains for the
+    /// same bed, the kernel still 2 D50 wide in the unit of their number median).
+    fn grain_sizes(&self, bed: f64, plan: [f64; 2]) -> (String, usize, f64) {
+        let d = self.material.diameter;
+        let equal_count = grain_count(d, bed, plan[0] * plan[1]);
+        let Some(sigma_g) = self.size_spread else {
+            return (format!("diameter = {d}"), equal_count, 2.0);
+        };
+        let spread = SizeSpread { d50: d, sigma_g };
+        let count = (equal_count as f64 / spread.mean_volume_fraction()).round() as usize;
+        let classes: Vec<String> = spread
+            .classes()
+            .iter()
+            .map(|[diameter, number]| format!("[{diameter}, {number}]"))
+            .collect();
+        (
+            format!("size_distribution = {{ list = [{}] }}", classes.join(", ")),
+            count,
+            2.0 * d / spread.number_median(),
+        )
+    }
+
     /// The case file text.
     pub fn case_text(&self, title: &str) -> String {
         let m = &self.material;
@@ -358,29 +382,7 @@ impl Column {
         let height = layers as f64 * dz;
         let cells =
             plan.map(|size| ((size / (HORIZONTAL_CELL_GRAINS * d)).round() as usize).max(1));
-        let spread = self
-            .size_spread
-            .map(|sigma_g| SizeSpread { d50: d, sigma_g });
-        let equal_count = grain_count(d, bed, plan[0] * plan[1]);
-        let count = match spread {
-            Some(spread) => (equal_count as f64 / spread.mean_volume_fraction()).round() as usize,
-            None => equal_count,
-        };
-        // The kernel's half-width stays 2 D50, in the case's unit of its number median.
-        let (sizes, kernel_width) = match spread {
-            Some(spread) => {
-                let classes: Vec<String> = spread
-                    .classes()
-                    .iter()
-                    .map(|[diameter, number]| format!("[{diameter}, {number}]"))
-                    .collect();
-                (
-                    format!("size_distribution = {{ list = [{}] }}", classes.join(", ")),
-                    2.0 * d / spread.number_median(),
-                )
-            }
-            None => (format!("diameter = {d}"), 2.0),
-        };
+        let (sizes, count, kernel_width) = self.grain_sizes(bed, plan);
         let end = self.end_time();
         let (forcing, output) = self.forcing_and_output(end);
         let initial = if self.log_law_start {

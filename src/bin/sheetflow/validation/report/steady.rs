@@ -164,6 +164,32 @@ pub(super) fn steady(
     )
 }
 
+/// The measured velocity profiles of a steady case, on heights above the measured still bed
+/// `still_bed` (m) in mm.
+fn measured_velocities(
+    reference: &ProfileReference,
+    data: &Path,
+    still_bed: f64,
+) -> Result<Vec<Series>, String> {
+    let mut series = Vec::new();
+    for (source, z_column, u_column, label) in &reference.velocities {
+        let table = data::read(data, source)?;
+        let z = table.numbers(z_column)?;
+        let u = table.numbers(u_column)?;
+        series.push(Series {
+            label: (*label).to_string(),
+            points: z
+                .iter()
+                .zip(&u)
+                .map(|(z, u)| (*u, (z * reference.z_scale - still_bed) * 1e3))
+                // A DEM profile writes 0 where it has no grains: above the bed that is no datum.
+                .filter(|(u, height)| *u != 0.0 || *height <= 0.0)
+                .collect(),
+        });
+    }
+    Ok(series)
+}
+
 pub(super) fn steady_figures(
     reference: &ProfileReference,
     data: &Path,
@@ -185,27 +211,7 @@ pub(super) fn steady_figures(
         (&measured_z, &measured_phi, measured.still_bed),
     );
     let (fluid_z, fluid_u) = run.mean_profile("u", window)?;
-    let mut velocity_measured = Vec::new();
-    for (source, z_column, u_column, label) in &reference.velocities {
-        let table = data::read(data, source)?;
-        let z = table.numbers(z_column)?;
-        let u = table.numbers(u_column)?;
-        velocity_measured.push(Series {
-            label: (*label).to_string(),
-            points: z
-                .iter()
-                .zip(&u)
-                .map(|(z, u)| {
-                    (
-                        *u,
-                        millimetres_above(z * reference.z_scale, measured.still_bed),
-                    )
-                })
-                // A DEM profile writes 0 where it has no grains: above the bed that is no datum.
-                .filter(|(u, height)| *u != 0.0 || *height <= 0.0)
-                .collect(),
-        });
-    }
+    let velocity_measured = measured_velocities(reference, data, measured.still_bed)?;
     let velocity_plot = LinePlot {
         title: format!("{}: velocity", evaluation.name),
         x_label: "u (m/s)".into(),
