@@ -11,7 +11,7 @@
 //! - `vtk/`: [`VtkWriter`].
 //!
 //! A new output: its file here with its type and [`OutputWriter`] impl, its field in
-//! [`Writers`] and its line in [`Writers::scheduled`], and its construction in
+//! [`Writers`] and its line in [`Writers::scheduled`] and [`Writers::schedules`], and its construction in
 //! [`Writers::new`]. The checkpoints (by simulated and by wall-clock time) are written by the
 //! simulation itself, which alone holds the whole state; `periods.csv` follows the periods of
 //! the forcing, not a schedule.
@@ -142,14 +142,15 @@ impl Writers {
         writers
     }
 
-    /// The schedules of the writers that write after a step.
+    /// The schedules of the writers that write after a step, in the order of
+    /// [`Writers::scheduled`].
     fn schedules(&self) -> Vec<Schedule> {
-        let mut schedules = vec![*self.series.schedule(), *self.profiles.schedule()];
-        if let Some(phase_averages) = &self.phase_averages {
-            schedules.push(*phase_averages.schedule());
-        }
-        schedules.push(*self.vtk.schedule());
-        schedules
+        let phase_averages = self.phase_averages.as_ref().map(|w| *w.schedule());
+        [*self.series.schedule(), *self.profiles.schedule()]
+            .into_iter()
+            .chain(phase_averages)
+            .chain([*self.vtk.schedule()])
+            .collect()
     }
 
     /// The next simulated time (s) a writer is due at: the run lands a step on it.
