@@ -14,7 +14,7 @@ use crate::particles::contact::{
     ContactLaw, ContactModel, ContactParameters, LAW_KEYS, LinearSpringDashpot,
     RegisteredContactLaw, WetCollisions, WetRestitution,
 };
-use crate::particles::{DemModel, ParticleBox, Particles, Wall};
+use crate::particles::{DemModel, ParticleBox, Particles, Sleep, SleepParameters, Wall};
 
 /// Thesis table 4.1 normal stiffness (N/m), the default of the linear law.
 const THESIS_NORMAL_STIFFNESS: f64 = 5000.0;
@@ -62,6 +62,9 @@ pub(super) fn check(case: &Case, directory: &Path, checks: &mut Checks) {
     check_particle_boundaries(case, checks);
     checks.key("particles.lattice_spacing", spec.lattice_spacing);
     checks.key("particles.skin", spec.skin);
+    checks.key("particles.sleep_speed", spec.sleep_speed);
+    checks.key("particles.sleep_time", spec.sleep_time);
+    checks.key("particles.wake_load", spec.wake_load);
     check_placement(case, spec, directory, checks);
     let diameter = median_diameter(spec);
     if !checks.messages.is_empty() || !diameter.is_finite() {
@@ -552,6 +555,13 @@ pub fn dem_model(case: &Case, directory: &Path) -> Result<Option<DemModel>, Case
     let mut model = DemModel::new(particles, domain, law, spec.skin * diameter);
     model.wall_law = wall_law;
     model.wet_restitution = wet_restitution(case);
+    model.sleep = spec.sleep.then(|| {
+        Sleep::new(SleepParameters {
+            speed: spec.sleep_speed,
+            time: spec.sleep_time,
+            wake_load: spec.wake_load,
+        })
+    });
     model.gravity = crate::forcing::tilted_gravity(case.forcing.slope);
     Ok(Some(model))
 }

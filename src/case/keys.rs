@@ -685,6 +685,46 @@ pub const KEYS: &[Key] = &[
         meaning: "Verlet skin.",
     },
     Key {
+        path: "particles.sleep",
+        unit: "",
+        default: KeyDefault::Code,
+        interval: None,
+        meaning: "Let calm grains sleep: a grain that, with every grain listed with it, has stayed slower than particles.sleep_speed for particles.sleep_time is held as a fixed grain (still in the porosity and the drag) until a moving neighbour reaches it or its fluid force changes by particles.wake_load of its weight (docs/theory.md §2, \"Sleeping grains\"); runs in one process, not over MPI ranks. Off by default (false).",
+    },
+    Key {
+        path: "particles.sleep_speed",
+        unit: "m/s",
+        default: KeyDefault::Number(1e-3),
+        interval: Some(Interval {
+            low: 0.0,
+            high: 1.0,
+            low_open: true,
+        }),
+        meaning: "Speed below which a grain is calm, for its velocity and its surface speed R |w| (particles.sleep).",
+    },
+    Key {
+        path: "particles.sleep_time",
+        unit: "s",
+        default: KeyDefault::Number(0.1),
+        interval: Some(Interval {
+            low: 0.0,
+            high: 100.0,
+            low_open: true,
+        }),
+        meaning: "Time a grain and its listed neighbours stay calm before it sleeps (particles.sleep).",
+    },
+    Key {
+        path: "particles.wake_load",
+        unit: "-",
+        default: KeyDefault::Number(0.1),
+        interval: Some(Interval {
+            low: 0.0,
+            high: 10.0,
+            low_open: true,
+        }),
+        meaning: "Change of a sleeping grain's fluid force since it fell asleep, in its weights m |g|, that wakes it (particles.sleep).",
+    },
+    Key {
         path: "contact.law",
         unit: "",
         default: KeyDefault::Code,

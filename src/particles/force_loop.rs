@@ -32,12 +32,12 @@ pub(super) enum Ending {
 pub(super) type ChunkMotion<'a> = (&'a mut [[f64; 3]], &'a mut [[f64; 3]], &'a mut [[f64; 3]]);
 
 /// What the first part of a velocity-Verlet step reads for every grain: the box and the step
-/// (s), the fixed flags, 1 / (mass + added mass) (1/kg), the moments of inertia (kg m^2), and the
+/// (s), the held flags (fixed or asleep), 1 / (mass + added mass) (1/kg), the moments of inertia (kg m^2), and the
 /// list's reference positions and slab centres for the rebuild test (`skin`).
 pub(super) struct StepStart<'a> {
     pub(super) domain: &'a ParticleBox,
     pub(super) dt: f64,
-    pub(super) fixed: &'a [bool],
+    pub(super) held: &'a [bool],
     pub(super) inverse_mass: &'a [f64],
     pub(super) inertia: &'a [f64],
     pub(super) reference: &'a [[f64; 3]],
@@ -46,10 +46,10 @@ pub(super) struct StepStart<'a> {
 
 impl StepStart<'_> {
     /// Begin the step for the chunk of grains from `first`, under the chunk's `loads` (force N,
-    /// torque N m): book the first half of the exchange impulse, then for every mobile grain
+    /// torque N m): book the first half of the exchange impulse, then for every grain not held
     /// v(t + dt/2) = v + (dt/2) F/m, x += dt v(t + dt/2) (wrapped into the box), the predicted
     /// v* = v(t + dt/2) + (dt/2) F/m and w += dt T/I; record every grain's displacement since
-    /// the last list build (fixed grains with zero).
+    /// the last list build (held grains with zero).
     pub(super) fn chunk(
         &self,
         first: usize,
@@ -68,7 +68,7 @@ impl StepStart<'_> {
         for local in 0..position.len() {
             let i = first + local;
             let x = &mut position[local];
-            if !self.fixed[i] {
+            if !self.held[i] {
                 let (v, w) = (&mut velocity[local], &mut spin[local]);
                 let dv = scale(force[local], half * self.inverse_mass[i]);
                 let half_step = add(*v, dv);
@@ -186,12 +186,12 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
     }
 
     /// Body force and torque on grain i: gravity and the extra body force, the settling
-    /// damping, the fluid's forces (`exchange_force` with the external ones); zero on a fixed
-    /// grain.
+    /// damping, the fluid's forces (`exchange_force` with the external ones); zero on a held
+    /// grain (fixed or asleep), whose exchange force still reaches the fluid.
     #[inline(always)]
     fn body_force(&self, i: usize, exchange_force: [f64; 3]) -> ([f64; 3], [f64; 3]) {
         let particles = self.particles;
-        if particles.fixed[i] {
+        if particles.held[i] {
             return ([0.0; 3], [0.0; 3]);
         }
         let mass = particles.mass[i];
@@ -367,7 +367,7 @@ impl<L: ContactLaw, W: ContactLaw> ForceLoop<'_, L, W> {
     ) -> ([f64; 3], [f64; 3]) {
         let i = first + local;
         let history = &mut out.wall_history[local];
-        if self.particles.fixed[i] || !self.near_a_wall(i, history) {
+        if self.particles.held[i] || !self.near_a_wall(i, history) {
             return (force, torque);
         }
         // Copies, so that the sums' own variables stay in registers.

@@ -200,7 +200,7 @@ impl DemModel {
     }
 
     /// Make `grains`, in this order, the model's grains, without a neighbour list (the next
-    /// step builds one, with zero histories). The forces stay current.
+    /// step builds one, with zero histories), every grain awake. The forces stay current.
     pub fn set_grains(&mut self, grains: &[GrainState]) {
         let mut particles = Particles::default();
         let coupled = grains.first().is_some_and(|grain| grain.load.is_some());
@@ -219,6 +219,7 @@ impl DemModel {
             particles.mass.push(grain.mass);
             particles.inertia.push(grain.inertia);
             particles.fixed.push(grain.fixed);
+            particles.held.push(grain.fixed);
             self.wall_history.push(grain.wall_history);
             self.previous_force.push(grain.previous_force);
             self.previous_torque.push(grain.previous_torque);
@@ -241,6 +242,9 @@ impl DemModel {
             self.fluid = Some(load.unwrap_or_else(|| FluidLoad::zero(grains.len())));
         }
         self.update_inverse_mass();
+        if let Some(sleep) = &mut self.sleep {
+            sleep.restart(grains.len());
+        }
         self.neighbours.clear();
         self.slab_scratch.clear();
         self.slab_centres.clear();

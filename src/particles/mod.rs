@@ -31,6 +31,7 @@ mod pairs;
 mod particle_file;
 mod sieve;
 pub mod skin;
+mod sleep;
 mod store;
 
 pub use diagnosis::DeepestOverlap;
@@ -39,6 +40,7 @@ pub use following::Following;
 use geometry::{Grain, pair_contact, wall_contact, wall_gap};
 pub use geometry::{ParticleBox, Wall};
 pub use lubrication::Lubrication;
+pub use sleep::{Sleep, SleepChanges, SleepParameters};
 use store::permute;
 pub use store::{Particles, morton_key};
 
@@ -125,6 +127,9 @@ pub struct DemModel {
     /// Wet collisions: each contact's normal dashpot is fixed at first touch by the restitution
     /// of its Stokes number (`contact::wet`), when switched on.
     pub wet_restitution: Option<WetRestitution>,
+    /// Sleeping grains (`sleep`), when switched on: calm grains deep in a bed are held until
+    /// disturbed.
+    pub sleep: Option<Sleep>,
     /// 1 / (m + added mass) of mobile grains, 0 for fixed ones (1/kg).
     inverse_mass: Vec<f64>,
     /// Wall contact histories, per particle: [bottom, top].
@@ -192,6 +197,7 @@ impl DemModel {
             fluid: None,
             lubrication: None,
             wet_restitution: None,
+            sleep: None,
             inverse_mass: Vec::new(),
             wall_history: vec![[ContactHistory::NONE; 2]; count],
             previous_force: vec![[0.0; 3]; count],
@@ -226,6 +232,9 @@ impl DemModel {
         permute(&mut self.previous_torque, &order);
         if let Some(load) = &mut self.fluid {
             load.permute(&order);
+        }
+        if let Some(sleep) = &mut self.sleep {
+            sleep.permute(&order);
         }
         self.neighbours.permute(&order);
         self.sorted_at_step = self.steps;
@@ -431,7 +440,7 @@ impl DemModel {
         let start = StepStart {
             domain: &self.domain,
             dt,
-            fixed: &p.fixed,
+            held: &p.held,
             inverse_mass: &self.inverse_mass,
             inertia: &p.inertia,
             reference: self.neighbours.reference_positions(),
@@ -603,14 +612,14 @@ impl DemModel {
             position,
             velocity,
             angular_velocity,
-            fixed,
+            held,
             inertia,
             ..
         } = &mut self.particles;
         let start = StepStart {
             domain: &self.domain,
             dt,
-            fixed,
+            held,
             inverse_mass: &self.inverse_mass,
             inertia,
             reference: self.neighbours.reference_positions(),
@@ -641,10 +650,9 @@ impl DemModel {
                         torque[local] = add(torque[local], value.torque);
                     }
                     let first = chunk * CHUNK;
-                    for (local, fixed) in start.fixed[first..first + force.len()].iter().enumerate()
-                    {
+                    for (local, held) in start.held[first..first + force.len()].iter().enumerate() {
                         let i = first + local;
-                        if *fixed {
+                        if *held {
                             force[local] = [0.0; 3];
                             torque[local] = [0.0; 3];
                         } else if correct {

@@ -113,11 +113,11 @@ struct CellGrid {
     size: [f64; 3],
     /// The grains of cell c are the sorted slots `start[c]..start[c + 1]`.
     start: Vec<usize>,
-    /// Per sorted slot: the grain's index, id, centre and radius ([x, y, z, R], m), fixed flag.
+    /// Per sorted slot: the grain's index, id, centre and radius ([x, y, z, R], m), held flag.
     particle: Vec<u32>,
     id: Vec<u64>,
     sphere: Vec<[f64; 4]>,
-    fixed: Vec<bool>,
+    held: Vec<bool>,
 }
 
 impl CellGrid {
@@ -148,7 +148,7 @@ impl CellGrid {
             particle: vec![0; n],
             id: vec![0; n],
             sphere: vec![[0.0; 4]; n],
-            fixed: vec![false; n],
+            held: vec![false; n],
         };
         for (i, &c) in cell_of.iter().enumerate() {
             let slot = fill[c];
@@ -157,7 +157,7 @@ impl CellGrid {
             grid.particle[slot] = i as u32;
             grid.id[slot] = particles.id[i];
             grid.sphere[slot] = [x, y, z, particles.radius[i]];
-            grid.fixed[slot] = particles.fixed[i];
+            grid.held[slot] = particles.held[i];
         }
         grid
     }
@@ -433,7 +433,8 @@ impl NeighbourList {
 }
 
 /// Append the partners of particle i — neighbours within R_i + R_j + skin with a larger id — to
-/// `found` as (id, index); pairs of two fixed grains are left out, since they never move.
+/// `found` as (id, index); pairs of two held grains (fixed or asleep) are left out, since
+/// neither moves.
 fn collect_neighbours(
     particles: &Particles,
     domain: &ParticleBox,
@@ -450,7 +451,7 @@ fn collect_neighbours(
     let (zs, z_count) = cells.neighbour_coordinates(at[2], 2, false);
     let reach_from_i = particles.radius[i] + skin;
     let id = particles.id[i];
-    let fixed = particles.fixed[i];
+    let held = particles.held[i];
     // Every candidate is written and kept only if it qualifies: the tests are unpredictable
     // branches otherwise.
     let mut kept = found.len();
@@ -467,7 +468,7 @@ fn collect_neighbours(
                     let r = domain.minimum_image(super::contact::sub([x, y, z], p));
                     let reach = reach_from_i + radius;
                     let partner = (cells.id[slot] > id)
-                        & !(fixed & cells.fixed[slot])
+                        & !(held & cells.held[slot])
                         & (super::contact::dot(r, r) < reach * reach);
                     found[kept] = (cells.id[slot], cells.particle[slot]);
                     kept += partner as usize;
@@ -520,7 +521,7 @@ mod tests {
         for i in 0..particles.len() {
             for j in 0..particles.len() {
                 let (a, b) = (particles.id[i], particles.id[j]);
-                if a >= b || (particles.fixed[i] && particles.fixed[j]) {
+                if a >= b || (particles.held[i] && particles.held[j]) {
                     continue;
                 }
                 let r = super::super::skin::displacement(

@@ -47,8 +47,8 @@ pub struct PairBatch {
     partner_radius: [f64; BATCH],
     owner_mass: [f64; BATCH],
     partner_mass: [f64; BATCH],
-    owner_fixed: [bool; BATCH],
-    partner_fixed: [bool; BATCH],
+    owner_held: [bool; BATCH],
+    partner_held: [bool; BATCH],
     /// Tangential stretch (m): read before, the updated one after (zero if not touching).
     history: [[f64; BATCH]; 3],
     /// The factor on the normal dashpot ([`ContactHistory::damping_scale`]): read before, the
@@ -87,8 +87,8 @@ impl PairBatch {
             partner_radius: [0.0; BATCH],
             owner_mass: [0.0; BATCH],
             partner_mass: [0.0; BATCH],
-            owner_fixed: [false; BATCH],
-            partner_fixed: [false; BATCH],
+            owner_held: [false; BATCH],
+            partner_held: [false; BATCH],
             history: [[0.0; BATCH]; 3],
             damping_scale: [0.0; BATCH],
             normal: [[0.0; BATCH]; 3],
@@ -105,7 +105,7 @@ impl PairBatch {
     }
 
     /// The rest of the kept lanes' inputs: both grains' velocities, spins, radii, masses and
-    /// fixed flags (the chunk's grains begin at `first`), the pairs' contact histories from
+    /// held flags (fixed or asleep; the chunk's grains begin at `first`), the pairs' contact histories from
     /// the chunk's `history`, and with `rolling` the difference of the spins.
     #[inline(always)]
     pub fn gather(
@@ -146,8 +146,8 @@ impl PairBatch {
             self.partner_radius[lane] = partner_radius;
             self.owner_mass[lane] = particles.mass[owner];
             self.partner_mass[lane] = particles.mass[partner];
-            self.owner_fixed[lane] = particles.fixed[owner];
-            self.partner_fixed[lane] = particles.fixed[partner];
+            self.owner_held[lane] = particles.held[owner];
+            self.partner_held[lane] = particles.held[partner];
         }
     }
 
@@ -251,7 +251,7 @@ impl PairBatch {
         );
         let (owner_mass, partner_mass) = (self.owner_mass[lane], self.partner_mass[lane]);
         let both_mobile = owner_mass * partner_mass / (owner_mass + partner_mass);
-        self.effective_mass[lane] = match (self.owner_fixed[lane], self.partner_fixed[lane]) {
+        self.effective_mass[lane] = match (self.owner_held[lane], self.partner_held[lane]) {
             (false, true) => owner_mass,
             (true, false) => partner_mass,
             _ => both_mobile,

@@ -28,6 +28,11 @@ pub struct Particles {
     pub inertia: Vec<f64>,
     /// Immobile grain (rough bed).
     pub fixed: Vec<bool>,
+    /// Held in place for the coming steps: a fixed grain, or a grain asleep (`super::sleep`).
+    /// The DEM's loops read this where a grain's being immobile matters (its integration, its
+    /// body forces, its walls, the effective mass of its contacts, the list's pairs); the rest
+    /// of the program reads `fixed`.
+    pub held: Vec<bool>,
 }
 
 impl Particles {
@@ -55,6 +60,17 @@ impl Particles {
         self.mass.push(mass);
         self.inertia.push(0.4 * mass * radius * radius);
         self.fixed.push(fixed);
+        self.held.push(fixed);
+    }
+
+    /// Whether grain i is asleep: held, though not fixed.
+    pub fn is_asleep(&self, i: usize) -> bool {
+        self.held[i] && !self.fixed[i]
+    }
+
+    /// Number of grains asleep.
+    pub fn asleep_count(&self) -> usize {
+        (0..self.len()).filter(|&i| self.is_asleep(i)).count()
     }
 
     /// Number of mobile (not fixed) particles.
@@ -124,11 +140,12 @@ impl Particles {
         permute(&mut self.mass, order);
         permute(&mut self.inertia, order);
         permute(&mut self.fixed, order);
+        permute(&mut self.held, order);
     }
 
     /// Bytes held per particle by this storage.
     pub fn bytes_per_particle() -> usize {
-        8 + 5 * 24 + 3 * 8 + 1
+        8 + 5 * 24 + 3 * 8 + 2
     }
 }
 

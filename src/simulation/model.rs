@@ -8,7 +8,8 @@
 //! 2. the coupling spreads the grains onto the grid (porosity, drag coefficients, exchange);
 //! 3. the fluid takes its step (predictor and projection) under a(t + dt/2);
 //! 4. the coupling interpolates the new fluid to the grains;
-//! 5. the grains take whole DEM sub-steps of at most `dem_dt` covering dt;
+//! 5. calm grains fall asleep and disturbed ones wake (`particles.sleep`), then the grains
+//!    take whole DEM sub-steps of at most `dem_dt` covering dt;
 //! 6. the coupling books the momentum the grains exchanged; the grains are re-sorted in space
 //!    when due.
 
@@ -117,6 +118,12 @@ impl CoupledModel {
     /// only (an error names that).
     pub fn decompose_along(&mut self, comm: &dyn Communicator, axis: usize) -> Result<(), String> {
         if let Some(dem) = &mut self.dem {
+            if dem.sleep.is_some() {
+                return Err(String::from(
+                    "particles.sleep = true runs in one process (on threads), not over MPI \
+                     ranks: a grain's sleep does not travel between ranks yet",
+                ));
+            }
             let mut slabs = Slabs::new(dem, axis, comm);
             slabs.shed_ghosts(dem);
             self.slabs = Some(slabs);
@@ -219,7 +226,10 @@ impl CoupledModel {
         let h = dt / substeps as f64;
         match &mut self.slabs {
             Some(slabs) => slabs.advance_coupled(dem, h, substeps, comm),
-            None => dem.advance(h, substeps),
+            None => {
+                dem.update_sleep(dt);
+                dem.advance(h, substeps)
+            }
         }
         Some(h)
     }

@@ -81,6 +81,18 @@ pub struct ParticlesSpec {
     /// `particles.skin` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "default_skin")]
     pub skin: f64,
+    /// `particles.sleep` (unit, default, range and meaning: `case::keys::KEYS`).
+    #[serde(default)]
+    pub sleep: bool,
+    /// `particles.sleep_speed` (unit, default, range and meaning: `case::keys::KEYS`).
+    #[serde(default = "default_sleep_speed")]
+    pub sleep_speed: f64,
+    /// `particles.sleep_time` (unit, default, range and meaning: `case::keys::KEYS`).
+    #[serde(default = "default_sleep_time")]
+    pub sleep_time: f64,
+    /// `particles.wake_load` (unit, default, range and meaning: `case::keys::KEYS`).
+    #[serde(default = "default_wake_load")]
+    pub wake_load: f64,
 }
 
 fn quartz_density() -> f64 {
@@ -100,6 +112,15 @@ fn default_seed() -> u64 {
 }
 fn default_skin() -> f64 {
     keys::default_number("particles.skin")
+}
+fn default_sleep_speed() -> f64 {
+    keys::default_number("particles.sleep_speed")
+}
+fn default_sleep_time() -> f64 {
+    keys::default_number("particles.sleep_time")
+}
+fn default_wake_load() -> f64 {
+    keys::default_number("particles.wake_load")
 }
 
 /// `[contact]`: the contact law and its parameters.

@@ -79,6 +79,10 @@ impl SeriesWriter {
                 2.0 * statistics.pair_contacts as f64 / mobile,
             ),
         ]);
+        if dem.sleep.is_some() {
+            let asleep = dem.particles.asleep_count() as f64 / mobile;
+            columns.push(Column::new("asleep", "-", asleep));
+        }
         columns
     }
 }

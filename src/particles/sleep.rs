@@ -1,0 +1,347 @@
+//! Sleeping grains (`particles.sleep`; docs/theory.md §2, "Sleeping grains").
+//!
+//! Grains deep in a packed bed, below the deepest erosion of a run, do not move, yet each costs
+//! as much as a grain of the sheet. As rapier and Box2D let resting bodies sleep, a grain falls
+//! asleep once it and every grain listed with it (within `R_a + R_b + skin` at the list's
+//! build) have stayed calm for the time `T_sleep`:
+//!
+//! ```text
+//! calm_a  <=>  |v_a| < v_sleep  and  R_a |w_a| < v_sleep
+//! ```
+//!
+//! A sleeping grain is held: its velocity and spin are zero, it is a fixed grain for its
+//! neighbours (the effective mass of a contact with it is the other grain's), it is not
+//! integrated, and the list leaves out its pairs with other held grains, so that a bed asleep
+//! costs nothing in the force loop. It still counts in the porosity and the drag: its exchange
+//! force `K (u - 0)` reaches the fluid as a fixed grain's does. It wakes when
+//! - a listed neighbour that is awake moves faster than `v_sleep` (a grain of the sheet
+//!   that reaches it, or the erosion front coming down), or
+//! - its fluid force `F = F_external + F_exchange + K u` has changed since it fell asleep by
+//!   more than `wake_load` times its weight: `|F - F_asleep| > wake_load m |g|`.
+//!
+//! The test runs once per fluid step, between the fluid's step and the grains' sub-steps (the
+//! fluid force is then the step's new one); a test that changes any grain rebuilds the list. A
+//! grain that wakes so brings back its pairs with held grains, with zero tangential stretch: a
+//! pair of two held grains is not listed, so its history is not kept (the normal force, a
+//! function of the overlap alone, is unchanged). A sleeping grain's wall contacts keep their
+//! history.
+
+use serde::{Deserialize, Serialize};
+
+use super::contact::{add, dot, scale, sub};
+use super::{DemModel, FluidLoad, permute};
+
+/// When grains sleep and wake (`particles.sleep_speed`, `particles.sleep_time`,
+/// `particles.wake_load`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SleepParameters {
+    /// Speed below which a grain is calm: its velocity and its surface speed `R |w|` (m/s);
+    /// in (0, 1], default 1e-3.
+    pub speed: f64,
+    /// Time a grain and every listed neighbour must stay calm before it falls asleep (s);
+    /// in (0, 100], default 0.1.
+    pub time: f64,
+    /// Change of a sleeping grain's fluid force since it fell asleep, in its weights `m |g|`,
+    /// that wakes it (-); in (0, 10], default 0.1.
+    pub wake_load: f64,
+}
+
+/// The sleep of the grains: the parameters and, per grain, how long it has been calm and the
+/// fluid force it fell asleep under.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sleep {
+    pub parameters: SleepParameters,
+    /// Time each grain and its listed neighbours have stayed calm (s).
+    calm_for: Vec<f64>,
+    /// The fluid force on each sleeping grain when it fell asleep (N).
+    load_asleep: Vec<[f64; 3]>,
+    /// Scratch: whether each grain moves, and whether a listed neighbour (or itself) does.
+    #[serde(skip)]
+    moving: Vec<bool>,
+    #[serde(skip)]
+    disturbed: Vec<bool>,
+}
+
+/// How many grains fell asleep and woke in one test.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SleepChanges {
+    pub fallen_asleep: usize,
+    pub woken: usize,
+}
+
+impl Sleep {
+    /// Every grain awake and not yet calm.
+    pub fn new(parameters: SleepParameters) -> Sleep {
+        Sleep {
+            parameters,
+            calm_for: Vec::new(),
+            load_asleep: Vec::new(),
+            moving: Vec::new(),
+            disturbed: Vec::new(),
+        }
+    }
+
+    /// Put grain `order[new]`'s record at position `new`.
+    pub(super) fn permute(&mut self, order: &[usize]) {
+        if self.calm_for.len() == order.len() {
+            permute(&mut self.calm_for, order);
+            permute(&mut self.load_asleep, order);
+        }
+    }
+
+    /// Forget every grain's record: `count` grains, none calm, each asleep under no fluid force
+    /// (after the grains were replaced).
+    pub(super) fn restart(&mut self, count: usize) {
+        self.calm_for = vec![0.0; count];
+        self.load_asleep = vec![[0.0; 3]; count];
+    }
+}
+
+/// The fluid force on grain i held at rest: `F_external + F_exchange + K u` (N); zero without
+/// a fluid.
+fn fluid_force_at_rest(load: Option<&FluidLoad>, i: usize) -> [f64; 3] {
+    load.map_or([0.0; 3], |load| {
+        add(
+            add(load.external[i], load.exchange[i]),
+            scale(load.fluid_velocity[i], load.drag_coefficient[i]),
+        )
+    })
+}
+
+impl DemModel {
+    /// Let calm grains fall asleep and wake the disturbed ones, after `elapsed` (s) since the
+    /// last test (see the module's text); does nothing without `particles.sleep` or before the
+    /// first list. Any change rebuilds the list (a grain that falls asleep leaves it its pairs
+    /// with held grains, one that wakes takes them back) and has the forces evaluated afresh
+    /// before the next step.
+    pub fn update_sleep(&mut self, elapsed: f64) -> SleepChanges {
+        let count = self.particles.len();
+        let Some(mut sleep) = self.sleep.take() else {
+            return SleepChanges::default();
+        };
+        if self.neighbours.reference_positions().len() != count {
+            self.sleep = Some(sleep);
+            return SleepChanges::default();
+        }
+        if sleep.calm_for.len() != count {
+            sleep.restart(count);
+            for i in (0..count).filter(|&i| self.particles.is_asleep(i)) {
+                sleep.load_asleep[i] = fluid_force_at_rest(self.fluid.as_ref(), i);
+            }
+        }
+        self.mark_disturbed(&mut sleep);
+        let changes = self.fall_asleep_or_wake(&mut sleep, elapsed);
+        self.sleep = Some(sleep);
+        if changes != SleepChanges::default() {
+            self.build_list();
+            self.forces_current = false;
+        }
+        changes
+    }
+
+    /// `moving`: the grains awake and not calm; `disturbed`: those and every grain listed with
+    /// one of them.
+    fn mark_disturbed(&self, sleep: &mut Sleep) {
+        let p = &self.particles;
+        let speed = sleep.parameters.speed;
+        let speed_squared = speed * speed;
+        sleep.moving.clear();
+        sleep.moving.extend((0..p.len()).map(|i| {
+            let spin = scale(p.angular_velocity[i], p.radius[i]);
+            !p.held[i]
+                && (dot(p.velocity[i], p.velocity[i]) >= speed_squared
+                    || dot(spin, spin) >= speed_squared)
+        }));
+        sleep.disturbed.clone_from(&sleep.moving);
+        for (chunk, list) in self.neighbours.chunks.iter().enumerate() {
+            for (local, range) in list.offsets.windows(2).enumerate() {
+                let i = chunk * super::CHUNK + local;
+                for &j in &list.neighbours[range[0]..range[1]] {
+                    let j = j as usize;
+                    sleep.disturbed[j] |= sleep.moving[i];
+                    sleep.disturbed[i] |= sleep.moving[j];
+                }
+            }
+        }
+    }
+
+    /// Wake each sleeping grain that is disturbed or whose fluid force changed by more than
+    /// the wake load; add `elapsed` to the calm time of each undisturbed grain awake, and put
+    /// it to sleep once that reaches the sleep time.
+    fn fall_asleep_or_wake(&mut self, sleep: &mut Sleep, elapsed: f64) -> SleepChanges {
+        let SleepParameters {
+            time, wake_load, ..
+        } = sleep.parameters;
+        let weight = dot(self.gravity, self.gravity).sqrt();
+        let mut changes = SleepChanges::default();
+        let p = &mut self.particles;
+        let load = self.fluid.as_ref();
+        for i in 0..p.len() {
+            if p.fixed[i] {
+                continue;
+            }
+            if p.held[i] {
+                let change = sub(fluid_force_at_rest(load, i), sleep.load_asleep[i]);
+                let limit = wake_load * p.mass[i] * weight;
+                if sleep.disturbed[i] || dot(change, change) > limit * limit {
+                    p.held[i] = false;
+                    sleep.calm_for[i] = 0.0;
+                    changes.woken += 1;
+                }
+            } else if sleep.disturbed[i] {
+                sleep.calm_for[i] = 0.0;
+            } else {
+                sleep.calm_for[i] += elapsed;
+                if sleep.calm_for[i] >= time {
+                    p.held[i] = true;
+                    p.velocity[i] = [0.0; 3];
+                    p.angular_velocity[i] = [0.0; 3];
+                    sleep.load_asleep[i] = fluid_force_at_rest(load, i);
+                    changes.fallen_asleep += 1;
+                }
+            }
+        }
+        changes
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::particles::contact::{ContactModel, LinearSpringDashpot};
+    use crate::particles::{ParticleBox, Particles, Wall};
+
+    const DIAMETER: f64 = 1e-3;
+
+    /// A square of 4 x 4 grains of 1 mm resting on the floor of a periodic box, settled, with
+    /// the sleep of `parameters`.
+    fn resting_layer(parameters: SleepParameters) -> (DemModel, f64) {
+        let domain = ParticleBox {
+            size: [4e-3, 4e-3, 0.02],
+            periodic: [true, true],
+            bottom: Some(Wall {
+                height: 0.0,
+                velocity: [0.0; 3],
+            }),
+            top: None,
+        };
+        let mut particles = Particles::default();
+        for k in 0..16 {
+            let position = [
+                (0.5 + (k % 4) as f64) * DIAMETER,
+                (0.5 + (k / 4) as f64) * DIAMETER,
+                0.5 * DIAMETER,
+            ];
+            particles.push(k, position, DIAMETER, 2650.0, false);
+        }
+        let law = ContactModel::Linear(LinearSpringDashpot::new(
+            10.0,
+            10.0 * 2.0 / 7.0,
+            0.5,
+            0.5,
+            0.4,
+        ));
+        let mut model = DemModel::new(particles, domain, law, 0.1 * DIAMETER);
+        let dt = model.contact_time(0.1) / 20.0;
+        model.advance(dt, 4000);
+        model.sleep = Some(Sleep::new(parameters));
+        (model, dt)
+    }
+
+    fn parameters() -> SleepParameters {
+        SleepParameters {
+            speed: 1e-3,
+            time: 0.01,
+            wake_load: 0.1,
+        }
+    }
+
+    /// Advance `steps` DEM steps of `dt` in blocks of 20, testing the sleep between blocks as
+    /// a coupled run does between fluid steps.
+    fn run(model: &mut DemModel, dt: f64, blocks: usize) {
+        for _ in 0..blocks {
+            model.update_sleep(20.0 * dt);
+            model.advance(dt, 20);
+        }
+    }
+
+    /// Grains at rest fall asleep once calm for the sleep time, not before, and stay where they
+    /// were; asleep, their pairs leave the list.
+    #[test]
+    fn a_resting_layer_falls_asleep_after_the_sleep_time_and_stays_put() {
+        let (mut model, dt) = resting_layer(parameters());
+        let start = model.particles.position.clone();
+        let blocks_to_sleep = (0.01 / (20.0 * dt)).ceil() as usize;
+        run(&mut model, dt, blocks_to_sleep - 1);
+        assert_eq!(model.particles.asleep_count(), 0);
+        run(&mut model, dt, 2);
+        assert_eq!(model.particles.asleep_count(), 16);
+        run(&mut model, dt, 50);
+        for (before, after) in start.iter().zip(&model.particles.position) {
+            let moved = sub(*after, *before);
+            assert!(
+                dot(moved, moved).sqrt() < 1e-3 * DIAMETER,
+                "moved {moved:?}"
+            );
+        }
+        let listed: usize = model
+            .neighbours
+            .chunks
+            .iter()
+            .map(|chunk| chunk.neighbours.len())
+            .sum();
+        assert_eq!(listed, 0, "pairs of sleeping grains stay listed");
+    }
+
+    /// A grain dropped into a hollow of the sleeping layer wakes the four grains it reaches; it
+    /// comes to rest in the hollow, on top of the layer, and all seventeen then sleep again.
+    #[test]
+    fn a_grain_falling_on_a_sleeping_layer_wakes_it() {
+        let (mut model, dt) = resting_layer(parameters());
+        run(&mut model, dt, 200);
+        assert_eq!(model.particles.asleep_count(), 16);
+        let position = [DIAMETER, DIAMETER, 1.8 * DIAMETER];
+        model.particles.push(16, position, DIAMETER, 2650.0, false);
+        model.particles.velocity[16] = [0.0, 0.0, -0.2];
+        let mut model = rebuilt(model);
+        let mut woken = 0;
+        for _ in 0..400 {
+            woken = woken.max(16 - model.particles.asleep_count());
+            model.update_sleep(20.0 * dt);
+            model.advance(dt, 20);
+        }
+        assert!(woken >= 4, "only {woken} grains woke");
+        let top = model.particles.position[model.particles.len() - 1][2];
+        let hollow = (0.5 + 0.5f64.sqrt()) * DIAMETER;
+        assert!(
+            (top - hollow).abs() < 0.02 * DIAMETER,
+            "the dropped grain rests at z = {top}"
+        );
+        assert_eq!(model.particles.asleep_count(), 17);
+    }
+
+    /// The same model with the grains it holds now (a new list, histories and loads sized).
+    fn rebuilt(model: DemModel) -> DemModel {
+        let mut fresh = DemModel::new(model.particles.clone(), model.domain, model.law, 0.1e-3);
+        fresh.sleep = model.sleep.clone();
+        fresh
+    }
+
+    /// A sleeping grain wakes when its fluid force changes by more than the wake load, not
+    /// when it changes by less.
+    #[test]
+    fn a_change_of_the_fluid_force_wakes_a_sleeping_grain() {
+        let (mut model, dt) = resting_layer(parameters());
+        model.set_fluid_load(FluidLoad::zero(16));
+        run(&mut model, dt, 200);
+        assert_eq!(model.particles.asleep_count(), 16);
+        let weight = model.particles.mass[3] * 9.81;
+        let load = model.fluid.as_mut().unwrap();
+        load.external[3] = [0.05 * weight, 0.0, 0.0];
+        load.external[5] = [0.0, 0.0, 0.15 * weight];
+        let changes = model.update_sleep(20.0 * dt);
+        assert_eq!(changes.woken, 1);
+        assert!(model.particles.is_asleep(3));
+        assert!(!model.particles.is_asleep(5));
+    }
+}
