@@ -16,8 +16,19 @@
 //! force `K (u - 0)` reaches the fluid as a fixed grain's does. It wakes when
 //! - a listed neighbour that is awake moves faster than `v_sleep` (a grain of the sheet
 //!   that reaches it, or the erosion front coming down), or
-//! - its fluid force `F = F_external + F_exchange + K u` has changed since it fell asleep by
-//!   more than `wake_load` times its weight: `|F - F_asleep| > wake_load m |g|`.
+//! - the local part of its fluid force, the drag at rest and the other exchange forces
+//!   `F = F_exchange + K u`, has changed since it fell asleep by more than `wake_load` times
+//!   its weight: `|F - F_asleep| > wake_load m |g|`.
+//!
+//! The pressure's forces (buoyancy, the driving and the dynamic pressure gradient) are left out
+//! of that test: they act on every grain of a packed bed alike, and its skeleton carries them
+//! to the floor through its contacts unless the whole bed slides as a plug, which needs a
+//! Sleath number `S = rho a / ((rho_s - rho) g)` of about 0.3 or more (Sleath 1999; the
+//! tunnels' B8 has 0.09). Inside a packed bed the drag follows the same pressure gradient (the
+//! pore water is nearly locked to the grains), at n / (1 - n) of its force on a grain: at
+//! B8's accelerations that swings by about 8 % of a grain's weight from crest to trough, below
+//! the default `wake_load` of 0.1, while the drag on a grain at the bed's top reaches 0.1 of
+//! its weight at a Shields number of about 0.08 (`tau D^2 / (m g) = 1.19 theta` for quartz).
 //!
 //! The test runs once per fluid step, between the fluid's step and the grains' sub-steps (the
 //! fluid force is then the step's new one); a test that changes any grain rebuilds the list. A
@@ -41,8 +52,8 @@ pub struct SleepParameters {
     /// Time a grain and every listed neighbour must stay calm before it falls asleep (s);
     /// in (0, 100], default 0.1.
     pub time: f64,
-    /// Change of a sleeping grain's fluid force since it fell asleep, in its weights `m |g|`,
-    /// that wakes it (-); in (0, 10], default 0.1.
+    /// Change of a sleeping grain's drag and other exchange forces since it fell asleep, in its
+    /// weights `m |g|`, that wakes it (-); in (0, 10], default 0.1.
     pub wake_load: f64,
 }
 
@@ -53,7 +64,7 @@ pub struct Sleep {
     pub parameters: SleepParameters,
     /// Time each grain and its listed neighbours have stayed calm (s).
     calm_for: Vec<f64>,
-    /// The fluid force on each sleeping grain when it fell asleep (N).
+    /// The local part of the fluid force on each sleeping grain when it fell asleep (N).
     load_asleep: Vec<[f64; 3]>,
     /// Scratch: whether each grain moves, and whether a listed neighbour (or itself) does.
     #[serde(skip)]
@@ -97,12 +108,12 @@ impl Sleep {
     }
 }
 
-/// The fluid force on grain i held at rest: `F_external + F_exchange + K u` (N); zero without
-/// a fluid.
-fn fluid_force_at_rest(load: Option<&FluidLoad>, i: usize) -> [f64; 3] {
+/// The local part of the fluid force on grain i held at rest, its exchange forces
+/// `F_exchange + K u` (N; the pressure's forces left out); zero without a fluid.
+fn local_fluid_force_at_rest(load: Option<&FluidLoad>, i: usize) -> [f64; 3] {
     load.map_or([0.0; 3], |load| {
         add(
-            add(load.external[i], load.exchange[i]),
+            load.exchange[i],
             scale(load.fluid_velocity[i], load.drag_coefficient[i]),
         )
     })
@@ -126,7 +137,7 @@ impl DemModel {
         if sleep.calm_for.len() != count {
             sleep.restart(count);
             for i in (0..count).filter(|&i| self.particles.is_asleep(i)) {
-                sleep.load_asleep[i] = fluid_force_at_rest(self.fluid.as_ref(), i);
+                sleep.load_asleep[i] = local_fluid_force_at_rest(self.fluid.as_ref(), i);
             }
         }
         self.mark_disturbed(&mut sleep);
@@ -181,7 +192,7 @@ impl DemModel {
                 continue;
             }
             if p.held[i] {
-                let change = sub(fluid_force_at_rest(load, i), sleep.load_asleep[i]);
+                let change = sub(local_fluid_force_at_rest(load, i), sleep.load_asleep[i]);
                 let limit = wake_load * p.mass[i] * weight;
                 if sleep.disturbed[i] || dot(change, change) > limit * limit {
                     p.held[i] = false;
@@ -196,7 +207,7 @@ impl DemModel {
                     p.held[i] = true;
                     p.velocity[i] = [0.0; 3];
                     p.angular_velocity[i] = [0.0; 3];
-                    sleep.load_asleep[i] = fluid_force_at_rest(load, i);
+                    sleep.load_asleep[i] = local_fluid_force_at_rest(load, i);
                     changes.fallen_asleep += 1;
                 }
             }
@@ -327,21 +338,25 @@ mod tests {
         fresh
     }
 
-    /// A sleeping grain wakes when its fluid force changes by more than the wake load, not
-    /// when it changes by less.
+    /// A sleeping grain wakes when its drag changes by more than the wake load, not when it
+    /// changes by less, nor when the pressure's force on it changes (the bed carries that).
     #[test]
-    fn a_change_of_the_fluid_force_wakes_a_sleeping_grain() {
+    fn a_change_of_the_drag_wakes_a_sleeping_grain() {
         let (mut model, dt) = resting_layer(parameters());
         model.set_fluid_load(FluidLoad::zero(16));
         run(&mut model, dt, 200);
         assert_eq!(model.particles.asleep_count(), 16);
         let weight = model.particles.mass[3] * 9.81;
         let load = model.fluid.as_mut().unwrap();
-        load.external[3] = [0.05 * weight, 0.0, 0.0];
-        load.external[5] = [0.0, 0.0, 0.15 * weight];
+        load.drag_coefficient[3] = 1e-3;
+        load.fluid_velocity[3] = [0.05 * weight / 1e-3, 0.0, 0.0];
+        load.drag_coefficient[5] = 1e-3;
+        load.fluid_velocity[5] = [0.15 * weight / 1e-3, 0.0, 0.0];
+        load.external[7] = [0.5 * weight, 0.0, 0.0];
         let changes = model.update_sleep(20.0 * dt);
         assert_eq!(changes.woken, 1);
         assert!(model.particles.is_asleep(3));
         assert!(!model.particles.is_asleep(5));
+        assert!(model.particles.is_asleep(7));
     }
 }
