@@ -482,6 +482,59 @@ pub fn overlap_limit(case: &Case) -> f64 {
     )
 }
 
+/// Insert the case's `particles.count` grains (if any) above the floor at height `floor` (m)
+/// into `particles`, at random or on a lattice.
+fn insert_grains(
+    case: &Case,
+    spec: &ParticlesSpec,
+    (domain, floor): (&ParticleBox, f64),
+    particles: &mut Particles,
+    random: &mut Random,
+) -> Result<(), String> {
+    let Some(count) = spec.count else {
+        return Ok(());
+    };
+    let diameter = median_diameter(spec);
+    let largest = size_distribution(spec).max_diameter();
+    let [low, high] = spec
+        .insert_between
+        .unwrap_or([floor + 0.75 * largest, case.domain.size[2] - 0.55 * largest]);
+    match spec.packing {
+        Packing::Random => bed::random_insertion(
+            particles,
+            domain,
+            &size_distribution(spec),
+            spec.density,
+            count,
+            [low, high],
+            random,
+        ),
+        Packing::Lattice => bed::lattice(
+            particles,
+            domain,
+            &bed::LatticeStart {
+                diameter,
+                density: spec.density,
+                count,
+                spacing: spec.lattice_spacing * diameter,
+                z_low: low - 0.5 * diameter,
+            },
+            random,
+        ),
+    }
+}
+
+/// The grains' sleep of `particles.sleep` and its keys, when switched on.
+fn sleep(spec: &ParticlesSpec) -> Option<Sleep> {
+    spec.sleep.then(|| {
+        Sleep::new(SleepParameters {
+            speed: spec.sleep_speed,
+            time: spec.sleep_time,
+            wake_load: spec.wake_load,
+        })
+    })
+}
+
 /// The DEM model of a valid case, or None without particles.
 pub fn dem_model(case: &Case, directory: &Path) -> Result<Option<DemModel>, CaseError> {
     let Some(spec) = &case.particles else {
@@ -512,36 +565,8 @@ pub fn dem_model(case: &Case, directory: &Path) -> Result<Option<DemModel>, Case
     } else {
         0.0
     };
-    if let Some(count) = spec.count {
-        let largest = size_distribution(spec).max_diameter();
-        let [low, high] = spec
-            .insert_between
-            .unwrap_or([floor + 0.75 * largest, case.domain.size[2] - 0.55 * largest]);
-        match spec.packing {
-            Packing::Random => bed::random_insertion(
-                &mut particles,
-                &domain,
-                &size_distribution(spec),
-                spec.density,
-                count,
-                [low, high],
-                &mut random,
-            ),
-            Packing::Lattice => bed::lattice(
-                &mut particles,
-                &domain,
-                &bed::LatticeStart {
-                    diameter,
-                    density: spec.density,
-                    count,
-                    spacing: spec.lattice_spacing * diameter,
-                    z_low: low - 0.5 * diameter,
-                },
-                &mut random,
-            ),
-        }
+    insert_grains(case, spec, (&domain, floor), &mut particles, &mut random)
         .map_err(|message| fail(format!("[particles]: {message}")))?;
-    }
     if particles.is_empty() {
         return Err(fail(format!(
             "[particles] holds no grain (particles.count = {:?}, particles.file = {:?}, \
@@ -555,13 +580,7 @@ pub fn dem_model(case: &Case, directory: &Path) -> Result<Option<DemModel>, Case
     let mut model = DemModel::new(particles, domain, law, spec.skin * diameter);
     model.wall_law = wall_law;
     model.wet_restitution = wet_restitution(case);
-    model.sleep = spec.sleep.then(|| {
-        Sleep::new(SleepParameters {
-            speed: spec.sleep_speed,
-            time: spec.sleep_time,
-            wake_load: spec.wake_load,
-        })
-    });
+    model.sleep = sleep(spec);
     model.gravity = crate::forcing::tilted_gravity(case.forcing.slope);
     Ok(Some(model))
 }

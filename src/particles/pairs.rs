@@ -433,37 +433,22 @@ pub(super) mod tests {
                         touching += 1;
                         contact.damping_scale =
                             dashpot_factor(histories[k].damping_scale, wet, &contact);
-                        let mut stretch = rotate_into_plane(histories[k].stretch, contact.normal);
-                        let expected = law.force(&contact, &mut stretch, dt);
-                        let spin = cross(contact.normal, expected.tangential);
-                        let partner_radius = particles.radius[2 * k + 1];
-                        let (mut owner_expected, mut partner_expected) =
-                            (scale(spin, owner.radius), scale(spin, partner_radius));
-                        if law.resists_rolling() {
-                            let rolling = law.rolling_torque(
-                                contact.normal,
-                                dot(expected.total, contact.normal),
-                                contact.effective_radius,
-                                sub(
-                                    particles.angular_velocity[2 * k],
-                                    particles.angular_velocity[2 * k + 1],
-                                ),
-                            );
-                            assert!(dot(rolling, rolling) > 0.0, "pair {k}: no rolling torque");
-                            owner_expected = add(owner_expected, rolling);
-                            partner_expected = sub(partner_expected, rolling);
-                        }
+                        let expected =
+                            one_pair_loads(law, &particles, k, &contact, histories[k], dt);
                         assert!(batch.touching[lane], "pair {k}");
-                        assert_eq!(force, expected.total, "pair {k}");
-                        assert_eq!(owner_torque, owner_expected, "pair {k}");
-                        assert_eq!(partner_torque, partner_expected, "pair {k}");
-                        assert_eq!(history[lane].stretch, stretch, "pair {k}");
+                        assert_eq!(
+                            (force, owner_torque),
+                            (expected[0], expected[1]),
+                            "pair {k}"
+                        );
+                        assert_eq!(partner_torque, expected[2], "pair {k}");
+                        assert_eq!(history[lane].stretch, expected[3], "pair {k}");
                         assert_eq!(
                             history[lane].damping_scale, contact.damping_scale,
                             "pair {k}"
                         );
                         assert!(contact.damping_scale > 0.0, "pair {k}");
-                        let smaller = owner.radius.min(partner_radius);
+                        let smaller = owner.radius.min(particles.radius[2 * k + 1]);
                         let relative = contact.overlap / (2.0 * smaller);
                         assert_eq!(batch.relative_overlap[lane], relative, "pair {k}");
                     }
@@ -482,6 +467,40 @@ pub(super) mod tests {
             touching > cases / 4 && touching < 3 * cases / 4,
             "{touching} of {cases}"
         );
+    }
+
+    /// What the law gives one pair at a time for pair k (grains 2k and 2k + 1) in `contact`,
+    /// from its `history`: the force on the owner, the owner's and the partner's torques and
+    /// the new tangential stretch.
+    fn one_pair_loads<L: ContactLaw>(
+        law: &L,
+        particles: &Particles,
+        k: usize,
+        contact: &ContactGeometry,
+        history: ContactHistory,
+        dt: f64,
+    ) -> [[f64; 3]; 4] {
+        let mut stretch = rotate_into_plane(history.stretch, contact.normal);
+        let expected = law.force(contact, &mut stretch, dt);
+        let spin = cross(contact.normal, expected.tangential);
+        let (owner_radius, partner_radius) = (particles.radius[2 * k], particles.radius[2 * k + 1]);
+        let (mut owner_torque, mut partner_torque) =
+            (scale(spin, owner_radius), scale(spin, partner_radius));
+        if law.resists_rolling() {
+            let rolling = law.rolling_torque(
+                contact.normal,
+                dot(expected.total, contact.normal),
+                contact.effective_radius,
+                sub(
+                    particles.angular_velocity[2 * k],
+                    particles.angular_velocity[2 * k + 1],
+                ),
+            );
+            assert!(dot(rolling, rolling) > 0.0, "pair {k}: no rolling torque");
+            owner_torque = add(owner_torque, rolling);
+            partner_torque = sub(partner_torque, rolling);
+        }
+        [expected.total, owner_torque, partner_torque, stretch]
     }
 
     /// Grain i's centre and radius.
