@@ -160,7 +160,7 @@ pub const KEYS: &[Key] = &[
         unit: "",
         default: KeyDefault::Code,
         interval: None,
-        meaning: "Sub-grid closure: \"none\", \"smagorinsky\", \"vreman\", or one of the column closures for columns too coarse to resolve eddies, which need a wall bottom and an open top: \"mixing_length\" or \"k_epsilon\" (two-phase k–ε of the horizontally averaged column, with the grains' drag damping and buoyancy; `fluid::k_epsilon`, docs/theory.md §1).",
+        meaning: "Sub-grid closure: \"none\", \"smagorinsky\", \"vreman\", or one of the column closures for columns too coarse to resolve eddies, which need a wall bottom and an open top: \"mixing_length\" or \"k_epsilon\" (two-phase k–ε of the horizontally averaged column, with the grains' drag damping and buoyancy; `fluid::turbulence::k_epsilon`, docs/theory.md §1).",
     },
     Key {
         path: "fluid.smagorinsky_constant",
@@ -1163,9 +1163,9 @@ pub fn reference_markdown() -> String {
 mod tests {
     use super::*;
 
-    /// The meanings of `contact.law` and `coupling.drag` name every law of the registries
-    /// (`particles::contact::registry`, `coupling::drag`), so that the reference lists a new
-    /// law with its registration.
+    /// The meanings of `contact.law`, `coupling.drag` and `fluid.turbulence` name every law and
+    /// closure of the registries (`particles::contact::registry`, `coupling::drag`,
+    /// `fluid::turbulence`), so that the reference lists a new one with its registration.
     #[test]
     fn the_law_keys_name_every_registered_law() {
         let contact = key("contact.law").meaning;
@@ -1180,6 +1180,15 @@ mod tests {
             let name = toml::Value::try_from(law).unwrap();
             let name = name.as_str().unwrap();
             assert!(drag.contains(&format!("\"{name}\"")), "{name}: {drag}");
+        }
+        let turbulence = key("fluid.turbulence").meaning;
+        for closure in crate::fluid::turbulence::Turbulence::ALL {
+            let name = toml::Value::try_from(closure).unwrap();
+            let name = name.as_str().unwrap();
+            assert!(
+                turbulence.contains(&format!("\"{name}\"")),
+                "{name}: {turbulence}"
+            );
         }
     }
 

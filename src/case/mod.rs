@@ -24,7 +24,7 @@ use schema::{
 };
 
 use crate::fluid::FluidParameters;
-use crate::fluid::k_epsilon::GrainProperties;
+use crate::fluid::turbulence::k_epsilon::GrainProperties;
 use crate::fluid::turbulence::{Stratification, Turbulence, TurbulenceConstants};
 use crate::forcing::{BodyForce, Forcing, ForcingTable, TableColumn};
 use crate::grid::{BoundaryKind, Grid};

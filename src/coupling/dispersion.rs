@@ -52,7 +52,7 @@ use rayon::prelude::*;
 
 use crate::communicator::{Communicator, SingleProcess};
 use crate::fluid::FluidModel;
-use crate::fluid::k_epsilon::{KEpsilonColumn, KEpsilonConstants};
+use crate::fluid::turbulence::k_epsilon::{KEpsilonColumn, KEpsilonConstants};
 use crate::fluid::turbulence::{Turbulence, column_eddy_viscosities, column_gradient};
 use crate::particles::{FluidLoad, Following, Particles};
 

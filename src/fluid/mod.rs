@@ -32,7 +32,6 @@ use serde::{Deserialize, Serialize};
 
 pub mod boundary;
 pub mod column;
-pub mod k_epsilon;
 mod measures;
 pub mod momentum;
 pub mod pressure;
@@ -40,6 +39,8 @@ pub mod slab;
 mod spectral;
 mod state;
 pub mod turbulence;
+
+pub use turbulence::k_epsilon;
 
 use rayon::prelude::*;
 

@@ -1,47 +1,107 @@
-//! Sub-grid turbulence: eddy viscosity `nu_t` (m^2/s) at cell centres.
+//! Turbulence closures: the eddy viscosity `nu_t` (m^2/s) at cell centres, one file per
+//! closure, each registered by one line of `turbulence_closures!` (its variant of
+//! [`Turbulence`], which in snake_case is its name in `fluid.turbulence`, and its type):
 //!
-//! - Smagorinsky (1963): `nu_t = (C_s Delta)^2 |S|`, `|S| = sqrt(2 S_ij S_ij)`,
-//!   `S_ij = (du_i/dx_j + du_j/dx_i)/2`, `Delta = (dx dy dz)^(1/3)`.
-//! - Vreman (2004), Phys. Fluids 16:3670: `nu_t = c sqrt(B / (alpha_ij alpha_ij))` with
-//!   `alpha_ij = du_j/dx_i`, `beta_ij = sum_m Delta_m^2 alpha_mi alpha_mj` and
-//!   `B = b11 b22 - b12^2 + b11 b33 - b13^2 + b22 b33 - b23^2`; `c ~ 2.5 C_s^2` (0.07 for C_s = 0.17).
-//!   It vanishes in pure shear and near walls without damping functions.
-//! - Mixing length (Prandtl 1925), a closure for grids too coarse to resolve the eddies (the
-//!   sheet-flow columns, a few cells wide): `nu_t = l^2 |S|` with
-//!   `l = kappa zeta sqrt(1 - zeta / h)`, where `zeta = int_0^z (1 - c / c_max) dz'` is the height
-//!   above the bottom wall counted only through the fluid-filled part of the column (c = 1 - eps,
-//!   c_max = 0.6: the length does not grow inside a packed bed, Li & Sawamoto 1995, Coast. Eng.
-//!   Japan 38:157; Dong & Zhang 1999, Coast. Eng. 36:87) and `h` is `zeta` at the top. In a clear
-//!   open channel (no-slip bottom, free-slip top) driven by a body force the stress is
-//!   `rho u*^2 (1 - z/h)` and this length gives the log law `du/dz = u* / (kappa z)` over the whole
-//!   depth (Nezu & Rodi 1986's parabolic `nu_t = kappa u* z (1 - z/h)`); in the 1DV sheet-flow
-//!   models of docs/theory.md 5 it is `nu_e = (kappa z)^2 |du/dz|`. It needs a wall at the bottom and an
-//!   open (free-slip or pressure) top; each column (i, j) has its own `zeta`.
+//! - `none`: no eddy viscosity ([`Laminar`], here);
+//! - `smagorinsky`: Smagorinsky (1963), `nu_t = (C_s Delta)^2 |S|` (`smagorinsky`);
+//! - `vreman`: Vreman (2004), which vanishes in pure shear and near walls (`vreman`);
+//! - `mixing_length`: Prandtl's mixing length through the fluid part of a column, with the
+//!   optional damping by a stable suspension (`mixing_length`);
+//! - `k_epsilon`: the two-phase k–ε of the horizontally averaged column (`k_epsilon`).
+//!
+//! Each closure gives the cell pass its value from the velocity gradient ([`CellClosure`]); the
+//! column closures then finish column by column (the mixing length here, in
+//! [`update_eddy_viscosity`]; k–ε in `FluidModel`, layer by layer).
 //!
 //! Gradients at the centre: normal derivatives from the two faces of the cell, cross derivatives
-//! by central differences of the cell-centred velocities.
+//! by central differences of the cell-centred velocities; `|S| = sqrt(2 S_ij S_ij)`,
+//! `S_ij = (du_i/dx_j + du_j/dx_i)/2`.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::k_epsilon::GrainProperties;
 use crate::grid::Grid;
+use k_epsilon::GrainProperties;
 
-/// The sub-grid model, as `fluid.turbulence` names it; its constants are
-/// [`TurbulenceConstants`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Turbulence {
+pub mod k_epsilon;
+mod mixing_length;
+mod smagorinsky;
+mod vreman;
+
+pub use mixing_length::{
+    MixingLength, PACKED_SOLID_FRACTION, Stratification, column_eddy_viscosities,
+    column_fluid_heights, column_mixing_lengths,
+};
+pub use smagorinsky::Smagorinsky;
+pub use vreman::Vreman;
+
+/// A closure's part in the cell pass: `nu_t` (m^2/s) at one cell centre from the velocity
+/// gradient `g[i][j] = du_j/dx_i` on cells of size `h` (m). A column closure gives what its
+/// column pass starts from: `|S|` for the mixing length, 0 for k–ε.
+pub trait CellClosure {
+    fn cell_viscosity(constants: &TurbulenceConstants, g: &[[f64; 3]; 3], h: [f64; 3]) -> f64;
+}
+
+/// No eddy viscosity (`fluid.turbulence = "none"`).
+pub struct Laminar;
+
+impl CellClosure for Laminar {
+    fn cell_viscosity(_: &TurbulenceConstants, _: &[[f64; 3]; 3], _: [f64; 3]) -> f64 {
+        0.0
+    }
+}
+
+/// The registry of closures: one line per closure, `Variant: Type`, the variant of
+/// [`Turbulence`] (in snake_case its name in `fluid.turbulence`) and the type that gives its
+/// cell value ([`CellClosure`]). It makes the enum, [`Turbulence::ALL`] and the dispatch of
+/// [`Turbulence::cell_viscosity`]. A new closure: its file with its type, its `mod` line
+/// above, its line here, and its name in the key table's meaning of `fluid.turbulence` (a test
+/// checks that every registered name is there).
+macro_rules! turbulence_closures {
+    ($($(#[doc = $doc:literal])* $variant:ident: $closure:ty),+ $(,)?) => {
+        /// The turbulence closure, as `fluid.turbulence` names it, one per line of the registry
+        /// (`turbulence_closures!` in this module); its constants are [`TurbulenceConstants`].
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+        #[serde(rename_all = "snake_case")]
+        pub enum Turbulence {
+            $($(#[doc = $doc])* $variant),+
+        }
+
+        /// How many closures are registered.
+        const CLOSURE_COUNT: usize = [$(stringify!($variant)),+].len();
+
+        impl Turbulence {
+            /// Every closure, in the registry's order, for listings and tests.
+            pub const ALL: [Turbulence; CLOSURE_COUNT] = [$(Turbulence::$variant),+];
+
+            /// This closure's value at one cell centre ([`CellClosure`]).
+            pub fn cell_viscosity(
+                self,
+                constants: &TurbulenceConstants,
+                g: &[[f64; 3]; 3],
+                h: [f64; 3],
+            ) -> f64 {
+                match self {
+                    $(Turbulence::$variant => {
+                        <$closure as CellClosure>::cell_viscosity(constants, g, h)
+                    }),+
+                }
+            }
+        }
+    };
+}
+
+turbulence_closures! {
     /// No eddy viscosity.
-    None,
+    None: Laminar,
     /// Smagorinsky, constant `C_s`.
-    Smagorinsky,
+    Smagorinsky: Smagorinsky,
     /// Vreman, constant `c`.
-    Vreman,
+    Vreman: Vreman,
     /// Mixing length, von Karman constant `kappa`.
-    MixingLength,
-    /// Two-phase k–ε of the horizontally averaged column (`fluid::k_epsilon`).
-    KEpsilon,
+    MixingLength: MixingLength,
+    /// Two-phase k–ε of the horizontally averaged column (`k_epsilon`).
+    KEpsilon: k_epsilon::KEpsilon,
 }
 
 /// The constants of the sub-grid models (each used by its own model only).
@@ -76,63 +136,6 @@ impl TurbulenceConstants {
     };
 }
 
-/// Stable stratification by suspended grains, which damps the mixing (Munk & Anderson 1948,
-/// J. Mar. Res. 7:276, the damping function of the 1DV sediment-transport models):
-///
-/// ```text
-/// N^2 = -(s - 1) g (dc/dz) / (1 + (s - 1) c)      buoyancy frequency of the mixture (1/s^2)
-/// Ri  = N^2 / (dU/dz)^2                            gradient Richardson number
-/// nu_t -> nu_t (1 + 10 Ri)^(-1/2)                  for Ri > 0; unchanged where Ri <= 0
-/// ```
-///
-/// with c = 1 - eps the solid fraction and s the grain-to-fluid density ratio. In a sheet the
-/// shear is large and Ri small (0.01-0.03 at an E2 crest, a factor of about 0.9); over
-/// suspended grains it reaches 1-3 and the factor 0.2-0.3.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Stratification {
-    /// s - 1 (-): grain density over fluid density, minus one.
-    pub density_excess: f64,
-    /// Gravity g (m/s^2).
-    pub gravity: f64,
-}
-
-impl Stratification {
-    /// Ri at solid fraction `c` (-) with gradient `dc_dz` (1/m) and shear rate `shear` (1/s):
-    /// 0 without a gradient, infinite for a stable gradient without shear.
-    pub fn richardson(&self, c: f64, dc_dz: f64, shear: f64) -> f64 {
-        let excess = self.density_excess;
-        let buoyancy = -excess * self.gravity * dc_dz / (1.0 + excess * c);
-        if buoyancy == 0.0 {
-            0.0
-        } else {
-            buoyancy / (shear * shear)
-        }
-    }
-
-    /// The factor (1 + 10 Ri)^(-1/2) on the eddy viscosity, 1 where Ri <= 0.
-    pub fn damping(&self, c: f64, dc_dz: f64, shear: f64) -> f64 {
-        let richardson = self.richardson(c, dc_dz, shear);
-        if richardson > 0.0 {
-            (1.0 + 10.0 * richardson).powf(-0.5)
-        } else {
-            1.0
-        }
-    }
-
-    /// The factors of a column of cells `dz` (m) high with porosities `porosity` and shear
-    /// rates `shear` (1/s), bottom first: dc/dz by central differences, one-sided at the ends.
-    pub fn column_damping(&self, porosity: &[f64], shear: &[f64], dz: f64) -> Vec<f64> {
-        let porosity_gradient = column_gradient(porosity, dz);
-        (0..porosity.len())
-            .map(|k| self.damping(1.0 - porosity[k], -porosity_gradient[k], shear[k]))
-            .collect()
-    }
-}
-
-/// Solid fraction `c_max` of a packed bed, at which the mixing length stops growing (random
-/// loose packing of sand, 0.6; Li & Sawamoto 1995).
-pub const PACKED_SOLID_FRACTION: f64 = 0.6;
-
 /// Velocity gradient `g[i][j] = du_j/dx_i` at the centre of padded cell `n`.
 fn gradient_at(grid: &Grid, velocity: &[Vec<f64>; 3], n: usize) -> [[f64; 3]; 3] {
     let s = grid.stride;
@@ -155,7 +158,7 @@ fn gradient_at(grid: &Grid, velocity: &[Vec<f64>; 3], n: usize) -> [[f64; 3]; 3]
 }
 
 /// Strain-rate magnitude `|S| = sqrt(2 S_ij S_ij)` (1/s) of a velocity gradient `g[i][j] = du_j/dx_i`.
-fn strain_rate(g: &[[f64; 3]; 3]) -> f64 {
+pub(super) fn strain_rate(g: &[[f64; 3]; 3]) -> f64 {
     let mut strain_squared = 0.0;
     for (i, row) in g.iter().enumerate() {
         for (j, value) in row.iter().enumerate() {
@@ -164,46 +167,6 @@ fn strain_rate(g: &[[f64; 3]; 3]) -> f64 {
         }
     }
     (2.0 * strain_squared).sqrt()
-}
-
-/// Eddy viscosity from a velocity gradient `g[i][j] = du_j/dx_i` on cells of size `h`; for the
-/// mixing length this is `|S|`, to be multiplied by `l^2` (see `apply_mixing_length`).
-pub fn eddy_viscosity(
-    model: Turbulence,
-    constants: &TurbulenceConstants,
-    g: &[[f64; 3]; 3],
-    h: [f64; 3],
-) -> f64 {
-    match model {
-        Turbulence::None => 0.0,
-        Turbulence::Smagorinsky => {
-            let delta = (h[0] * h[1] * h[2]).cbrt();
-            (constants.smagorinsky * delta).powi(2) * strain_rate(g)
-        }
-        Turbulence::MixingLength => strain_rate(g),
-        // The column closure sets nu_t layer by layer (`FluidModel`), not cell by cell.
-        Turbulence::KEpsilon => 0.0,
-        Turbulence::Vreman => {
-            let mut alpha_squared = 0.0;
-            let mut beta = [[0.0; 3]; 3];
-            for i in 0..3 {
-                for j in 0..3 {
-                    alpha_squared += g[i][j] * g[i][j];
-                    for (m, row) in g.iter().enumerate() {
-                        beta[i][j] += h[m] * h[m] * row[i] * row[j];
-                    }
-                }
-            }
-            if alpha_squared == 0.0 {
-                return 0.0;
-            }
-            let b = beta[0][0] * beta[1][1] - beta[0][1].powi(2) + beta[0][0] * beta[2][2]
-                - beta[0][2].powi(2)
-                + beta[1][1] * beta[2][2]
-                - beta[1][2].powi(2);
-            constants.vreman * (b.max(0.0) / alpha_squared).sqrt()
-        }
-    }
 }
 
 /// Fill `nu_t` at the interior cell centres from the (ghost-filled) velocity field and the cell
@@ -225,52 +188,13 @@ pub fn update_eddy_viscosity(
                 for i in 1..=grid.n[0] {
                     let n = grid.idx(i, j, k);
                     let g = gradient_at(grid, velocity, n);
-                    values[n - k * plane] = eddy_viscosity(model, constants, &g, grid.h);
+                    values[n - k * plane] = model.cell_viscosity(constants, &g, grid.h);
                 }
             }
         });
     if model == Turbulence::MixingLength {
-        apply_mixing_length(grid, constants, porosity, nu_t);
+        mixing_length::apply_mixing_length(grid, constants, porosity, nu_t);
     }
-}
-
-/// Weight of a cell of porosity `eps` in the mixing-length height `zeta`: `1 - c / c_max`, in [0, 1].
-fn fluid_weight(porosity: f64) -> f64 {
-    (1.0 - (1.0 - porosity) / PACKED_SOLID_FRACTION).clamp(0.0, 1.0)
-}
-
-/// Mixing lengths `l = kappa zeta sqrt(1 - zeta / h)` (m) of a column of cells `dz` (m) high
-/// with the porosities `porosity` (bottom first): `zeta` is counted through the fluid part of
-/// the column (cells weighted by `1 - c / c_max`), `h` is the column's fluid depth.
-pub fn column_mixing_lengths(porosity: &[f64], dz: f64, kappa: f64) -> Vec<f64> {
-    let depth: f64 = porosity.iter().map(|&eps| fluid_weight(eps) * dz).sum();
-    column_fluid_heights(porosity, dz)
-        .into_iter()
-        .map(|zeta| {
-            if depth > 0.0 {
-                kappa * zeta * (1.0 - zeta / depth).max(0.0).sqrt()
-            } else {
-                0.0
-            }
-        })
-        .collect()
-}
-
-/// The height `zeta` (m) of each layer's centre above the bottom of a column of layers `dz`
-/// (m) high with the porosities `porosity` (bottom first), counted through the fluid part of
-/// the column (each layer weighted by `1 - c / c_max`): zero through a packed bed, the height
-/// above its top over it.
-pub fn column_fluid_heights(porosity: &[f64], dz: f64) -> Vec<f64> {
-    let mut below = 0.0;
-    porosity
-        .iter()
-        .map(|&eps| {
-            let weight = fluid_weight(eps);
-            let zeta = below + 0.5 * weight * dz;
-            below += weight * dz;
-            zeta
-        })
-        .collect()
 }
 
 /// d/dz of a column profile `u` (dU/dz in 1/s for a velocity) on layers `dz` (m) apart:
@@ -283,47 +207,6 @@ pub fn column_gradient(u: &[f64], dz: f64) -> Vec<f64> {
             (u[above] - u[below]) / ((above - below).max(1) as f64 * dz)
         })
         .collect()
-}
-
-/// Eddy viscosities `l^2 |S|` (m^2/s) of a column of cells `dz` (m) high with porosities
-/// `porosity` and shear rates `shear` = |S| (1/s), bottom first, times the stratification
-/// damping where `constants` has it on.
-pub fn column_eddy_viscosities(
-    porosity: &[f64],
-    shear: &[f64],
-    dz: f64,
-    constants: &TurbulenceConstants,
-) -> Vec<f64> {
-    let lengths = column_mixing_lengths(porosity, dz, constants.von_karman);
-    let damping = constants
-        .stratification
-        .map(|stratification| stratification.column_damping(porosity, shear, dz));
-    lengths
-        .iter()
-        .zip(shear)
-        .enumerate()
-        .map(|(k, (l, s))| l * l * s * damping.as_ref().map_or(1.0, |factors| factors[k]))
-        .collect()
-}
-
-/// Turn `|S|` in `nu_t` into the mixing length's eddy viscosity, column by column.
-fn apply_mixing_length(
-    grid: &Grid,
-    constants: &TurbulenceConstants,
-    porosity: &[f64],
-    nu_t: &mut [f64],
-) {
-    for j in 1..=grid.n[1] {
-        for i in 1..=grid.n[0] {
-            let column: Vec<usize> = (1..=grid.n[2]).map(|k| grid.idx(i, j, k)).collect();
-            let eps: Vec<f64> = column.iter().map(|&n| porosity[n]).collect();
-            let shear: Vec<f64> = column.iter().map(|&n| nu_t[n]).collect();
-            let values = column_eddy_viscosities(&eps, &shear, grid.h[2], constants);
-            for (n, value) in column.into_iter().zip(values) {
-                nu_t[n] = value;
-            }
-        }
-    }
 }
 
 #[cfg(test)]
@@ -518,7 +401,7 @@ mod tests {
     fn vreman_is_positive_in_three_dimensional_flow() {
         let g = [[0.1, 0.5, -0.3], [0.2, -0.4, 0.7], [0.6, 0.1, 0.3]];
         let constants = TurbulenceConstants::STANDARD;
-        let nu = eddy_viscosity(Turbulence::Vreman, &constants, &g, [1e-3; 3]);
+        let nu = Turbulence::Vreman.cell_viscosity(&constants, &g, [1e-3; 3]);
         assert!(nu > 0.0);
         // Vreman's bound: nu_t <= c * Delta^2 * |alpha| (B <= beta-trace^2 / 3 ... loosely).
         let norm: f64 = g.iter().flatten().map(|x| x * x).sum::<f64>().sqrt();

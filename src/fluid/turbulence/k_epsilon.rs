@@ -42,7 +42,17 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::turbulence::column_gradient;
+use super::{CellClosure, TurbulenceConstants, column_gradient};
+
+/// The k–ε closure (`fluid.turbulence = "k_epsilon"`) in the cell pass: zero, for the column
+/// closure sets `nu_t` layer by layer (`FluidModel`), not cell by cell.
+pub struct KEpsilon;
+
+impl CellClosure for KEpsilon {
+    fn cell_viscosity(_: &TurbulenceConstants, _: &[[f64; 3]; 3], _: [f64; 3]) -> f64 {
+        0.0
+    }
+}
 
 /// The constants of the closure (see the module documentation for their sources).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -231,7 +241,7 @@ impl KEpsilonColumn {
     /// bound holds there and acts only where the length outgrows the distance to the bed.
     fn limit_length(&mut self, flow: &ColumnFlow, constants: &KEpsilonConstants) {
         let porosity: Vec<f64> = flow.solid_fraction.iter().map(|c| 1.0 - c).collect();
-        let heights = super::turbulence::column_fluid_heights(&porosity, flow.dz);
+        let heights = super::column_fluid_heights(&porosity, flow.dz);
         let kappa = constants.von_karman();
         let scale = constants.c_mu.powf(0.75);
         // A layer of packed bed (zeta = 0) is left to the drag damping of its grains.
