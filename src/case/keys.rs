@@ -689,7 +689,7 @@ pub const KEYS: &[Key] = &[
         unit: "",
         default: KeyDefault::Code,
         interval: None,
-        meaning: "Let calm grains sleep: a grain that, with every grain listed with it, has stayed slower than particles.sleep_speed for particles.sleep_time is held as a fixed grain (still in the porosity and the drag) until a moving neighbour reaches it or its drag changes by particles.wake_load of its weight (docs/theory.md §2, \"Sleeping grains\"); runs in one process, not over MPI ranks. Off by default (false).",
+        meaning: "Let calm grains sleep: a grain that, with every grain listed with it, has stayed slower than particles.sleep_speed for particles.sleep_time is held as a fixed grain (still in the porosity and the drag) until a moving neighbour reaches it or the mean flow's drag on it changes by particles.wake_load of its weight (docs/theory.md §2, \"Sleeping grains\"); runs in one process, not over MPI ranks. Off by default (false).",
     },
     Key {
         path: "particles.sleep_speed",
@@ -722,7 +722,7 @@ pub const KEYS: &[Key] = &[
             high: 10.0,
             low_open: true,
         }),
-        meaning: "Change of a sleeping grain's drag and other exchange forces (the pressure's forces left out: the bed carries them) since it fell asleep, in its weights m |g|, that wakes it (particles.sleep).",
+        meaning: "Change of the mean flow's drag K (u - u') on a sleeping grain since it fell asleep (the pressure's forces, the turbulent walk, lift and added mass left out), in its weights m |g|, that wakes it (particles.sleep).",
     },
     Key {
         path: "contact.law",

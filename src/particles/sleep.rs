@@ -16,31 +16,43 @@
 //! force `K (u - 0)` reaches the fluid as a fixed grain's does. It wakes when
 //! - a listed neighbour that is awake moves faster than `v_sleep` (a grain of the sheet
 //!   that reaches it, or the erosion front coming down), or
-//! - the local part of its fluid force, the drag at rest and the other exchange forces
-//!   `F = F_exchange + K u`, has changed since it fell asleep by more than `wake_load` times
-//!   its weight: `|F - F_asleep| > wake_load m |g|`.
+//! - the mean flow's drag on it at rest, `F = K (u - u')`, has changed since it fell asleep
+//!   by more than `wake_load` times its weight: `|F - F_asleep| > wake_load m |g|`.
 //!
-//! The pressure's forces (buoyancy, the driving and the dynamic pressure gradient) are left out
-//! of that test: they act on every grain of a packed bed alike, and its skeleton carries them
-//! to the floor through its contacts unless the whole bed slides as a plug, which needs a
-//! Sleath number `S = rho a / ((rho_s - rho) g)` of about 0.3 or more (Sleath 1999; the
-//! tunnels' B8 has 0.09). Inside a packed bed the drag follows the same pressure gradient (the
-//! pore water is nearly locked to the grains), at n / (1 - n) of its force on a grain: at
-//! B8's accelerations that swings by about 8 % of a grain's weight from crest to trough, below
-//! the default `wake_load` of 0.1, while the drag on a grain at the bed's top reaches 0.1 of
-//! its weight at a Shields number of about 0.08 (`tau D^2 / (m g) = 1.19 theta` for quartz).
+//! That test watches the mean drag alone, what grows as the flow takes hold of a bed's top:
+//! there it reaches 0.1 of a grain's weight at a Shields number of about 0.08
+//! (`tau D^2 / (m g) = 1.19 theta` for quartz in water). It leaves out
+//! - the pressure's forces (buoyancy, the driving and the dynamic pressure gradient): they act
+//!   on every grain of a packed bed alike, and its skeleton carries them to the floor through
+//!   its contacts unless the whole bed slides as a plug, which needs a Sleath number
+//!   `S = rho a / ((rho_s - rho) g)` of about 0.3 or more (Sleath 1999; the tunnels' B8 has
+//!   0.09). Inside a packed bed the mean drag follows the same pressure gradient (the pore water
+//!   is nearly locked to the grains) at n / (1 - n) of its force on a grain: at B8's
+//!   accelerations it swings by about 8 % of a grain's weight from crest to trough, below the
+//!   default `wake_load` of 0.1;
+//! - the turbulent walk's fluctuation u' (`coupling::dispersion`): in a packed bed the drag
+//!   coefficient K is so large that a fluctuation of 0.2 mm/s is 0.1 of a 0.21 mm grain's
+//!   weight, and the walk's draws woke the deep bed at every fluid step;
+//! - the added mass and the lift: the added mass's fluid acceleration `(u - u_before) / dt`
+//!   is an impulse spread over the step, large for the short step that lands on an output
+//!   time (B8's deep bed woke at every output time with it in).
 //!
 //! The test runs once per fluid step, between the fluid's step and the grains' sub-steps (the
-//! fluid force is then the step's new one); a test that changes any grain rebuilds the list. A
-//! grain that wakes so brings back its pairs with held grains, with zero tangential stretch: a
-//! pair of two held grains is not listed, so its history is not kept (the normal force, a
-//! function of the overlap alone, is unchanged). A sleeping grain's wall contacts keep their
-//! history.
+//! fluid force is then the step's new one); a test that changes any grain rebuilds the list. The
+//! pairs that the rebuild leaves out because both their grains are now held keep their contact
+//! histories aside, by the grains' ids; a grain that wakes gets its pairs back with those
+//! histories, so that its contacts hold it by friction as they did when it fell asleep (without
+//! them a woken grain slid on its zero tangential springs, moved, and woke its neighbours: one
+//! wake spread through B8's whole bed within a few fluid steps). A sleeping grain's wall
+//! contacts keep their history in place.
+
+use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::contact::{add, dot, scale, sub};
-use super::{DemModel, FluidLoad, permute};
+use super::contact::{ContactHistory, dot, scale, sub};
+use super::neighbours::NeighbourList;
+use super::{DemModel, FluidLoad, Particles, permute};
 
 /// When grains sleep and wake (`particles.sleep_speed`, `particles.sleep_time`,
 /// `particles.wake_load`).
@@ -52,8 +64,8 @@ pub struct SleepParameters {
     /// Time a grain and every listed neighbour must stay calm before it falls asleep (s);
     /// in (0, 100], default 0.1.
     pub time: f64,
-    /// Change of a sleeping grain's drag and other exchange forces since it fell asleep, in its
-    /// weights `m |g|`, that wakes it (-); in (0, 10], default 0.1.
+    /// Change of the mean flow's drag on a sleeping grain since it fell asleep, in its weights
+    /// `m |g|`, that wakes it (-); in (0, 10], default 0.1.
     pub wake_load: f64,
 }
 
@@ -64,13 +76,19 @@ pub struct Sleep {
     pub parameters: SleepParameters,
     /// Time each grain and its listed neighbours have stayed calm (s).
     calm_for: Vec<f64>,
-    /// The local part of the fluid force on each sleeping grain when it fell asleep (N).
+    /// The mean flow's drag on each sleeping grain when it fell asleep (N).
     load_asleep: Vec<[f64; 3]>,
+    /// The contact histories of the pairs of two held grains (not both fixed), which the list
+    /// leaves out, keyed by the grains' ids (smaller first, the list's owner).
+    dormant: BTreeMap<(u64, u64), ContactHistory>,
     /// Scratch: whether each grain moves, and whether a listed neighbour (or itself) does.
     #[serde(skip)]
     moving: Vec<bool>,
     #[serde(skip)]
     disturbed: Vec<bool>,
+    /// Scratch: whether each grain woke in this test.
+    #[serde(skip)]
+    woke: Vec<bool>,
 }
 
 /// How many grains fell asleep and woke in one test.
@@ -78,6 +96,8 @@ pub struct Sleep {
 pub struct SleepChanges {
     pub fallen_asleep: usize,
     pub woken: usize,
+    /// Of those woken, how many by their drag's change alone (not by a moving neighbour).
+    pub woken_by_drag: usize,
 }
 
 impl Sleep {
@@ -87,8 +107,10 @@ impl Sleep {
             parameters,
             calm_for: Vec::new(),
             load_asleep: Vec::new(),
+            dormant: BTreeMap::new(),
             moving: Vec::new(),
             disturbed: Vec::new(),
+            woke: Vec::new(),
         }
     }
 
@@ -105,17 +127,64 @@ impl Sleep {
     pub(super) fn restart(&mut self, count: usize) {
         self.calm_for = vec![0.0; count];
         self.load_asleep = vec![[0.0; 3]; count];
+        self.dormant.clear();
+    }
+
+    /// Keep aside the history of every listed pair whose grains are both held now (not both
+    /// fixed): the list's next build leaves it out.
+    fn keep_dormant_histories(&mut self, list: &NeighbourList, particles: &Particles) {
+        for_each_listed_pair(list, |i, j, history| {
+            let both_held = particles.held[i] && particles.held[j];
+            let both_fixed = particles.fixed[i] && particles.fixed[j];
+            if both_held && !both_fixed && *history != ContactHistory::NONE {
+                let key = (particles.id[i], particles.id[j]);
+                self.dormant.insert(key, *history);
+            }
+        });
+    }
+
+    /// Give each listed pair of a grain that woke in this test its history kept aside.
+    fn restore_dormant_histories(&mut self, list: &mut NeighbourList, particles: &Particles) {
+        for (chunk, pairs) in list.chunks.iter_mut().enumerate() {
+            for (local, range) in pairs.offsets.windows(2).enumerate() {
+                let i = chunk * super::CHUNK + local;
+                for pair in range[0]..range[1] {
+                    let j = pairs.neighbours[pair] as usize;
+                    if !(self.woke[i] || self.woke[j]) {
+                        continue;
+                    }
+                    if let Some(history) = self.dormant.remove(&(particles.id[i], particles.id[j]))
+                    {
+                        pairs.history[pair] = history;
+                    }
+                }
+            }
+        }
     }
 }
 
-/// The local part of the fluid force on grain i held at rest, its exchange forces
-/// `F_exchange + K u` (N; the pressure's forces left out); zero without a fluid.
-fn local_fluid_force_at_rest(load: Option<&FluidLoad>, i: usize) -> [f64; 3] {
+/// Call `visit(i, j, history)` for every listed pair, owner i first.
+fn for_each_listed_pair(
+    list: &NeighbourList,
+    mut visit: impl FnMut(usize, usize, &ContactHistory),
+) {
+    for (chunk, pairs) in list.chunks.iter().enumerate() {
+        for (local, range) in pairs.offsets.windows(2).enumerate() {
+            let i = chunk * super::CHUNK + local;
+            for pair in range[0]..range[1] {
+                visit(i, pairs.neighbours[pair] as usize, &pairs.history[pair]);
+            }
+        }
+    }
+}
+
+/// The drag of the mean flow on grain i held at rest, `K (u - u')` (N): the turbulent walk's
+/// fluctuation u', the exchange forces (lift, added mass) and the pressure's forces left out;
+/// zero without a fluid.
+fn mean_drag_at_rest(load: Option<&FluidLoad>, i: usize) -> [f64; 3] {
     load.map_or([0.0; 3], |load| {
-        add(
-            load.exchange[i],
-            scale(load.fluid_velocity[i], load.drag_coefficient[i]),
-        )
+        let mean_flow = sub(load.fluid_velocity[i], load.turbulent_velocity[i]);
+        scale(mean_flow, load.drag_coefficient[i])
     })
 }
 
@@ -137,16 +206,18 @@ impl DemModel {
         if sleep.calm_for.len() != count {
             sleep.restart(count);
             for i in (0..count).filter(|&i| self.particles.is_asleep(i)) {
-                sleep.load_asleep[i] = local_fluid_force_at_rest(self.fluid.as_ref(), i);
+                sleep.load_asleep[i] = mean_drag_at_rest(self.fluid.as_ref(), i);
             }
         }
         self.mark_disturbed(&mut sleep);
         let changes = self.fall_asleep_or_wake(&mut sleep, elapsed);
-        self.sleep = Some(sleep);
         if changes != SleepChanges::default() {
+            sleep.keep_dormant_histories(&self.neighbours, &self.particles);
             self.build_list();
+            sleep.restore_dormant_histories(&mut self.neighbours, &self.particles);
             self.forces_current = false;
         }
+        self.sleep = Some(sleep);
         changes
     }
 
@@ -164,16 +235,11 @@ impl DemModel {
                     || dot(spin, spin) >= speed_squared)
         }));
         sleep.disturbed.clone_from(&sleep.moving);
-        for (chunk, list) in self.neighbours.chunks.iter().enumerate() {
-            for (local, range) in list.offsets.windows(2).enumerate() {
-                let i = chunk * super::CHUNK + local;
-                for &j in &list.neighbours[range[0]..range[1]] {
-                    let j = j as usize;
-                    sleep.disturbed[j] |= sleep.moving[i];
-                    sleep.disturbed[i] |= sleep.moving[j];
-                }
-            }
-        }
+        let (moving, disturbed) = (&sleep.moving, &mut sleep.disturbed);
+        for_each_listed_pair(&self.neighbours, |i, j, _| {
+            disturbed[j] |= moving[i];
+            disturbed[i] |= moving[j];
+        });
     }
 
     /// Wake each sleeping grain that is disturbed or whose fluid force changed by more than
@@ -186,18 +252,23 @@ impl DemModel {
         let weight = dot(self.gravity, self.gravity).sqrt();
         let mut changes = SleepChanges::default();
         let p = &mut self.particles;
+        sleep.woke.clear();
+        sleep.woke.resize(p.len(), false);
         let load = self.fluid.as_ref();
         for i in 0..p.len() {
             if p.fixed[i] {
                 continue;
             }
             if p.held[i] {
-                let change = sub(local_fluid_force_at_rest(load, i), sleep.load_asleep[i]);
+                let change = sub(mean_drag_at_rest(load, i), sleep.load_asleep[i]);
                 let limit = wake_load * p.mass[i] * weight;
-                if sleep.disturbed[i] || dot(change, change) > limit * limit {
+                let by_drag = dot(change, change) > limit * limit;
+                if sleep.disturbed[i] || by_drag {
                     p.held[i] = false;
                     sleep.calm_for[i] = 0.0;
+                    sleep.woke[i] = true;
                     changes.woken += 1;
+                    changes.woken_by_drag += usize::from(by_drag && !sleep.disturbed[i]);
                 }
             } else if sleep.disturbed[i] {
                 sleep.calm_for[i] = 0.0;
@@ -207,7 +278,7 @@ impl DemModel {
                     p.held[i] = true;
                     p.velocity[i] = [0.0; 3];
                     p.angular_velocity[i] = [0.0; 3];
-                    sleep.load_asleep[i] = local_fluid_force_at_rest(load, i);
+                    sleep.load_asleep[i] = mean_drag_at_rest(load, i);
                     changes.fallen_asleep += 1;
                 }
             }
@@ -331,6 +402,69 @@ mod tests {
         assert_eq!(model.particles.asleep_count(), 17);
     }
 
+    /// A grain that wakes gets back its contacts' histories as they were when it fell asleep:
+    /// a random bed of 120 grains settled on the floor (friction holds it, so its tangential
+    /// springs are stretched) sleeps, then every grain is woken by a drag change.
+    #[test]
+    fn a_woken_bed_gets_its_contact_histories_back() {
+        let domain = ParticleBox {
+            size: [4e-3, 4e-3, 0.02],
+            periodic: [true, true],
+            bottom: Some(Wall {
+                height: 0.0,
+                velocity: [0.0; 3],
+            }),
+            top: None,
+        };
+        let mut particles = Particles::default();
+        let sizes = crate::particles::bed::SizeDistribution::Uniform(DIAMETER);
+        let mut random = crate::particles::bed::Random::new(7);
+        crate::particles::bed::random_insertion(
+            &mut particles,
+            &domain,
+            &sizes,
+            2650.0,
+            120,
+            [0.6e-3, 0.015],
+            &mut random,
+        )
+        .unwrap();
+        let law = ContactModel::Linear(LinearSpringDashpot::new(
+            10.0,
+            10.0 * 2.0 / 7.0,
+            0.5,
+            0.5,
+            0.4,
+        ));
+        let mut model = DemModel::new(particles, domain, law, 0.1 * DIAMETER);
+        let dt = model.contact_time(0.1) / 20.0;
+        model.settling_damping = 20.0;
+        model.advance(dt, 30_000);
+        model.settling_damping = 0.0;
+        model.set_fluid_load(FluidLoad::zero(120));
+        model.sleep = Some(Sleep::new(parameters()));
+        let asleep_before = |model: &DemModel| model.particles.asleep_count();
+        let mut before = None;
+        for _ in 0..400 {
+            if asleep_before(&model) == 0 {
+                before = Some(model.histories_by_id());
+            }
+            run(&mut model, dt, 1);
+        }
+        let before = before.unwrap();
+        assert_eq!(model.particles.asleep_count(), 120);
+        let stretched = before.values().filter(|h| h.stretch != [0.0; 3]).count();
+        assert!(stretched > 100, "only {stretched} stretched contacts");
+        let load = model.fluid.as_mut().unwrap();
+        load.drag_coefficient.fill(1.0);
+        load.fluid_velocity.fill([1.0, 0.0, 0.0]);
+        assert_eq!(model.update_sleep(20.0 * dt).woken, 120);
+        let after = model.histories_by_id();
+        for (pair, history) in &before {
+            assert_eq!(after.get(pair), Some(history), "pair {pair:?}");
+        }
+    }
+
     /// The same model with the grains it holds now (a new list, histories and loads sized).
     fn rebuilt(model: DemModel) -> DemModel {
         let mut fresh = DemModel::new(model.particles.clone(), model.domain, model.law, 0.1e-3);
@@ -338,8 +472,9 @@ mod tests {
         fresh
     }
 
-    /// A sleeping grain wakes when its drag changes by more than the wake load, not when it
-    /// changes by less, nor when the pressure's force on it changes (the bed carries that).
+    /// A sleeping grain wakes when the mean flow's drag on it changes by more than the wake
+    /// load, not when it changes by less, nor when the pressure's force, the exchange forces or
+    /// the turbulent walk's fluctuation change.
     #[test]
     fn a_change_of_the_drag_wakes_a_sleeping_grain() {
         let (mut model, dt) = resting_layer(parameters());
@@ -353,10 +488,15 @@ mod tests {
         load.drag_coefficient[5] = 1e-3;
         load.fluid_velocity[5] = [0.15 * weight / 1e-3, 0.0, 0.0];
         load.external[7] = [0.5 * weight, 0.0, 0.0];
+        load.exchange[9] = [0.5 * weight, 0.0, 0.0];
+        load.drag_coefficient[11] = 1e-3;
+        load.turbulent_velocity[11] = [0.0, 0.5 * weight / 1e-3, 0.0];
+        load.fluid_velocity[11] = load.turbulent_velocity[11];
         let changes = model.update_sleep(20.0 * dt);
-        assert_eq!(changes.woken, 1);
-        assert!(model.particles.is_asleep(3));
+        assert_eq!((changes.woken, changes.woken_by_drag), (1, 1));
         assert!(!model.particles.is_asleep(5));
-        assert!(model.particles.is_asleep(7));
+        for calm in [3, 7, 9, 11] {
+            assert!(model.particles.is_asleep(calm), "grain {calm} woke");
+        }
     }
 }
