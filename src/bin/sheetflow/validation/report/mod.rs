@@ -129,8 +129,8 @@ pub fn machine() -> String {
     format!("{model} ({cores} cores{vector})")
 }
 
-/// The closure, the fluid a grain sees, the collisions and the porosity rate of a run's case, as
-/// its keys name them.
+/// The closure, the fluid a grain sees, the collisions, the porosity rate, the k–ε closure's
+/// bed length limit and the grains' sleep of a run's case, as its keys name them.
 fn model_choices(case: &sheetflow::case::Case) -> String {
     let name = |value: serde_json::Value| value.as_str().unwrap_or("?").to_string();
     let closure = name(serde_json::to_value(case.fluid.turbulence).unwrap_or_default());
@@ -143,9 +143,15 @@ fn model_choices(case: &sheetflow::case::Case) -> String {
     let rate = case.coupling.as_ref().map_or("-".to_string(), |coupling| {
         name(serde_json::to_value(coupling.porosity_rate).unwrap_or_default())
     });
+    let limit = case.fluid.bed_length_limit;
+    let sleep = case
+        .particles
+        .as_ref()
+        .is_some_and(|particles| particles.sleep);
     format!(
         "fluid.turbulence = {closure}, coupling.seen_fluid = {seen}, contact.wet_collisions = \
-         {collisions}, coupling.porosity_rate = {rate}"
+         {collisions}, coupling.porosity_rate = {rate}, fluid.bed_length_limit = {limit}, \
+         particles.sleep = {sleep}"
     )
 }
 
