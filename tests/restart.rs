@@ -70,14 +70,15 @@ fn assert_same_outputs(a: &Path, b: &Path) {
 
 #[test]
 fn a_run_split_by_a_restart_writes_what_the_whole_run_writes() {
-    split_run_equals_whole_run("split", &[]);
+    let directory = split_run_equals_whole_run("split", &[]);
+    std::fs::remove_dir_all(&directory).unwrap();
 }
 
 /// The Langevin walk of turbulent dispersion (per-grain states and draws) and the controller of a held
 /// current carry their state through a checkpoint too.
 #[test]
 fn a_split_run_with_dispersion_and_a_held_current_is_the_whole_run() {
-    split_run_equals_whole_run(
+    let directory = split_run_equals_whole_run(
         "dispersion",
         &[
             "--set",
@@ -86,9 +87,43 @@ fn a_split_run_with_dispersion_and_a_held_current_is_the_whole_run() {
             "forcing.current=0.1",
         ],
     );
+    std::fs::remove_dir_all(&directory).unwrap();
 }
 
-fn split_run_equals_whole_run(name: &str, physics: &[&str]) {
+/// Sleeping grains carry their state through a checkpoint: each grain's held flag, calm time
+/// and drag at sleep, and the histories kept aside (`particles.sleep`; a gentler, slower-sleeping
+/// version of the small case, in which grains fall asleep and wake within the run).
+#[test]
+fn a_split_run_with_sleeping_grains_is_the_whole_run() {
+    let sleep = [
+        "--set",
+        "forcing.amplitude=0.1",
+        "--set",
+        "particles.sleep=true",
+        "--set",
+        "particles.sleep_time=0.01",
+        "--set",
+        "particles.sleep_speed=0.01",
+    ];
+    let directory = split_run_equals_whole_run("sleep", &sleep);
+    let series = std::fs::read_to_string(directory.join("whole/series.csv")).unwrap();
+    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    let column = header.iter().position(|name| *name == "asleep").unwrap();
+    let most_asleep = series
+        .lines()
+        .skip(1)
+        .map(|line| line.split(',').nth(column).unwrap().parse::<f64>().unwrap())
+        .fold(0.0, f64::max);
+    assert!(
+        most_asleep > 0.05,
+        "at most {most_asleep} of the grains asleep"
+    );
+    std::fs::remove_dir_all(&directory).unwrap();
+}
+
+/// Run the small case whole and split at t = 0.15 s under `physics`, check that both write the
+/// same files, and return the scratch directory (`whole/` and `split/`).
+fn split_run_equals_whole_run(name: &str, physics: &[&str]) -> std::path::PathBuf {
     let directory = scratch("restart", name);
     let (whole, split) = (directory.join("whole"), directory.join("split"));
     let case = small_oscillatory();
@@ -130,7 +165,7 @@ fn split_run_equals_whole_run(name: &str, physics: &[&str]) {
     assert_eq!(provenance.matches("[[run]]").count(), 2, "{provenance}");
     assert!(provenance.contains("restart_time = 1.5e-1"), "{provenance}");
     assert!(provenance.contains(sheetflow::PROGRAM), "{provenance}");
-    std::fs::remove_dir_all(&directory).unwrap();
+    directory
 }
 
 #[test]
