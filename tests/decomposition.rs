@@ -15,7 +15,7 @@ use sheetflow::parallel::DecomposedDem;
 use sheetflow::particles::bed::{self, Random, SizeDistribution};
 use sheetflow::particles::contact::{ContactModel, LinearSpringDashpot, WetRestitution};
 use sheetflow::particles::migration::GrainState;
-use sheetflow::particles::{DemModel, ParticleBox, Particles, Wall};
+use sheetflow::particles::{DemModel, ParticleBox, Particles};
 
 const DIAMETER: f64 = 2e-4;
 const DENSITY: f64 = 2650.0;
@@ -67,15 +67,7 @@ fn random_grains(
 /// shear: every grain moves in x at 0.3 m/s per mm of height, so that grains cross the slab
 /// faces, collide and slide.
 fn sheared_bed() -> DemModel {
-    let domain = ParticleBox {
-        size: [4e-3, 2e-3, 0.01],
-        periodic: [true, true],
-        bottom: Some(Wall {
-            height: 0.0,
-            velocity: [0.0; 3],
-        }),
-        top: None,
-    };
+    let domain = ParticleBox::periodic_over_floor([4e-3, 2e-3, 0.01]);
     let mut particles = random_grains(&domain, 1500, [1.1e-4, 6e-3], &mut Random::new(91));
     particles.sort_spatially(DIAMETER);
     let mut model = DemModel::new(particles, domain, law(10.0), 0.1 * DIAMETER);

@@ -3,7 +3,7 @@
 
 use sheetflow::particles::bed::{self, Random, SizeDistribution};
 use sheetflow::particles::contact::{ContactModel, LinearSpringDashpot};
-use sheetflow::particles::{DemModel, ParticleBox, Particles, Wall};
+use sheetflow::particles::{DemModel, ParticleBox, Particles};
 
 const DIAMETER: f64 = 2e-4;
 const DENSITY: f64 = 2650.0;
@@ -20,15 +20,7 @@ fn law(friction: f64) -> ContactModel {
 }
 
 fn domain(width: f64) -> ParticleBox {
-    ParticleBox {
-        size: [width, width, 0.01],
-        periodic: [true, true],
-        bottom: Some(Wall {
-            height: 0.0,
-            velocity: [0.0; 3],
-        }),
-        top: None,
-    }
+    ParticleBox::periodic_over_floor([width, width, 0.01])
 }
 
 /// `count` grains poured into a periodic box of `width`, on a rough layer when asked.

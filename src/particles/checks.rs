@@ -157,18 +157,9 @@ fn neighbour_offsets() -> impl Iterator<Item = [i64; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::particles::Wall;
 
     fn column() -> ParticleBox {
-        ParticleBox {
-            size: [0.004, 0.004, 0.012],
-            periodic: [true, true],
-            bottom: Some(Wall {
-                height: 0.0,
-                velocity: [0.0; 3],
-            }),
-            top: None,
-        }
+        ParticleBox::periodic_over_floor([0.004, 0.004, 0.012])
     }
 
     fn grains(positions: &[[f64; 3]], diameter: f64) -> Particles {

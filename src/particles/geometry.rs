@@ -28,6 +28,20 @@ pub struct ParticleBox {
 }
 
 impl ParticleBox {
+    /// A box of `size` (m), periodic in x and y, over a wall at rest at z = 0, open at the top:
+    /// the column of a bed on its floor.
+    pub fn periodic_over_floor(size: [f64; 3]) -> ParticleBox {
+        ParticleBox {
+            size,
+            periodic: [true, true],
+            bottom: Some(Wall {
+                height: 0.0,
+                velocity: [0.0; 3],
+            }),
+            top: None,
+        }
+    }
+
     /// Minimum-image form of a separation vector: L is subtracted beyond L/2 and added below
     /// -L/2, without a branch (in a narrow column half the listed pairs cross a periodic side,
     /// so a branch would be mispredicted often); `value - L * (+1, 0 or -1)` rounds exactly as

@@ -346,7 +346,7 @@ fn lane_of(values: &[[f64; BATCH]; 3], lane: usize) -> [f64; 3] {
 #[cfg(test)]
 pub(super) mod tests {
     use super::super::sieve::Sieve;
-    use super::super::{Grain, ParticleBox, Wall, pair_contact};
+    use super::super::{Grain, ParticleBox, pair_contact};
     use super::*;
     use crate::particles::bed::Random;
     use crate::particles::contact::{
@@ -359,15 +359,7 @@ pub(super) mod tests {
     pub(in crate::particles) fn pairs_near_contact(
         count: usize,
     ) -> (Particles, ParticleBox, Vec<ContactHistory>) {
-        let domain = ParticleBox {
-            size: [2e-3, 2e-3, 2e-2],
-            periodic: [true, true],
-            bottom: Some(Wall {
-                height: 0.0,
-                velocity: [0.0; 3],
-            }),
-            top: None,
-        };
+        let domain = ParticleBox::periodic_over_floor([2e-3, 2e-3, 2e-2]);
         let mut random = Random::new(17);
         let mut particles = Particles::default();
         let mut histories = Vec::new();

@@ -28,11 +28,12 @@
 //!   `S = rho a / ((rho_s - rho) g)` of about 0.3 or more (Sleath 1999; the tunnels' B8 has
 //!   0.09). Inside a packed bed the mean drag follows the same pressure gradient (the pore water
 //!   is nearly locked to the grains) at n / (1 - n) of its force on a grain: at B8's
-//!   accelerations it swings by about 8 % of a grain's weight from crest to trough, below the
-//!   default `wake_load` of 0.1;
+//!   largest acceleration, 1.5 m/s^2, that estimate swings by about 8 % of a grain's weight
+//!   from crest to trough (n = 0.4), below the default `wake_load` of 0.1 (in the first 16 s of
+//!   B8 with this test, no fluid step woke more than 30 of its 1161 mobile grains);
 //! - the turbulent walk's fluctuation u' (`coupling::dispersion`): in a packed bed the drag
 //!   coefficient K is so large that a fluctuation of 0.2 mm/s is 0.1 of a 0.21 mm grain's
-//!   weight, and the walk's draws woke the deep bed at every fluid step;
+//!   weight, so the walk's draws would wake packed grains at random;
 //! - the added mass and the lift: the added mass's fluid acceleration `(u - u_before) / dt`
 //!   is an impulse spread over the step, large for the short step that lands on an output
 //!   time (B8's deep bed woke at every output time with it in).
@@ -291,22 +292,14 @@ impl DemModel {
 mod tests {
     use super::*;
     use crate::particles::contact::{ContactModel, LinearSpringDashpot};
-    use crate::particles::{ParticleBox, Particles, Wall};
+    use crate::particles::{ParticleBox, Particles};
 
     const DIAMETER: f64 = 1e-3;
 
     /// A square of 4 x 4 grains of 1 mm resting on the floor of a periodic box, settled, with
     /// the sleep of `parameters`.
     fn resting_layer(parameters: SleepParameters) -> (DemModel, f64) {
-        let domain = ParticleBox {
-            size: [4e-3, 4e-3, 0.02],
-            periodic: [true, true],
-            bottom: Some(Wall {
-                height: 0.0,
-                velocity: [0.0; 3],
-            }),
-            top: None,
-        };
+        let domain = ParticleBox::periodic_over_floor([4e-3, 4e-3, 0.02]);
         let mut particles = Particles::default();
         for k in 0..16 {
             let position = [
@@ -407,15 +400,7 @@ mod tests {
     /// springs are stretched) sleeps, then every grain is woken by a drag change.
     #[test]
     fn a_woken_bed_gets_its_contact_histories_back() {
-        let domain = ParticleBox {
-            size: [4e-3, 4e-3, 0.02],
-            periodic: [true, true],
-            bottom: Some(Wall {
-                height: 0.0,
-                velocity: [0.0; 3],
-            }),
-            top: None,
-        };
+        let domain = ParticleBox::periodic_over_floor([4e-3, 4e-3, 0.02]);
         let mut particles = Particles::default();
         let sizes = crate::particles::bed::SizeDistribution::Uniform(DIAMETER);
         let mut random = crate::particles::bed::Random::new(7);

@@ -13,7 +13,7 @@ use sheetflow::forcing::{BodyForce, Forcing};
 use sheetflow::grid::{BoundaryKind, Grid};
 use sheetflow::particles::bed::{self, Random, SizeDistribution};
 use sheetflow::particles::contact::{ContactModel, LinearSpringDashpot};
-use sheetflow::particles::{DemModel, ParticleBox, Particles, Wall};
+use sheetflow::particles::{DemModel, ParticleBox, Particles};
 use sheetflow::simulation::{PhaseTimes, Simulation, StepPolicy, StepTimes};
 
 pub mod ranks;
@@ -271,15 +271,7 @@ const PEER_DENSITY: f64 = 2650.0;
 
 /// A settled bed of 10^4 grains on a 5 mm x 2.5 mm periodic floor (the peer bed's areal density).
 pub fn settled_tile() -> DemModel {
-    let domain = ParticleBox {
-        size: [5e-3, 2.5e-3, 0.02],
-        periodic: [true, true],
-        bottom: Some(Wall {
-            height: 0.0,
-            velocity: [0.0; 3],
-        }),
-        top: None,
-    };
+    let domain = ParticleBox::periodic_over_floor([5e-3, 2.5e-3, 0.02]);
     let mut particles = Particles::default();
     let mut random = Random::new(4928459);
     bed::random_insertion(
