@@ -202,7 +202,10 @@ mod tests {
 
     #[test]
     fn a_tunnel_row_becomes_its_case() {
-        let b8 = named_tunnel_rows().remove(0);
+        let b8 = named_tunnel_rows()
+            .into_iter()
+            .find(|row| row.condition == "B8")
+            .unwrap();
         let case = tunnel_case(&b8, false);
         let Drive::Oscillatory {
             u1,

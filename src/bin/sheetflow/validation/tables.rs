@@ -75,74 +75,56 @@ impl TunnelRow {
     }
 }
 
-/// The tunnel rows in the validation set, as the source states them (the run reads the data
-/// file; a test checks that both agree).
+/// The tunnel rows of the development set (Kranenburg et al. 2013, Table 1, in the table's
+/// order), as the source states them: the run reads the data file, and a test checks that both
+/// agree. The table's other tunnel rows are a hold-out: `validate NAME` runs any of them, but the
+/// set does not, so no choice of the model is made on them.
 pub fn named_tunnel_rows() -> Vec<TunnelRow> {
-    let row = |condition: &str,
-               period,
-               z_match_mm,
-               mean_velocity,
-               u_on,
-               u_off,
-               theta_max,
-               measured,
-               closed_1dv,
-               open_1dv,
-               publication: &str| TunnelRow {
-        condition: condition.into(),
-        period,
-        d50_mm: 0.21,
-        z_match_mm,
-        mean_velocity,
-        u_on,
-        u_off,
-        theta_max,
-        measured,
-        closed_1dv,
-        open_1dv,
-        publication: publication.into(),
-    };
-    vec![
-        row(
-            "B8",
-            6.5,
-            200.0,
-            0.038,
-            1.27,
-            -0.74,
-            1.90,
-            38.9,
-            46.5,
-            31.6,
-            "Ribberink and Al-Salem (1994)",
-        ),
-        row(
-            "B11",
-            9.1,
-            200.0,
-            0.022,
-            1.23,
-            -0.71,
-            1.64,
-            44.8,
-            53.6,
-            36.2,
-            "Ribberink and Al-Salem (1994)",
-        ),
-        row(
-            "C11",
-            6.5,
-            108.0,
-            -0.023,
-            1.40,
-            -0.84,
-            2.23,
-            51.5,
-            37.7,
-            30.6,
-            "Ribberink and Al-Salem (1995)",
-        ),
-    ]
+    #[rustfmt::skip]
+    let rows = [
+        // condition, T (s), D50 (mm), z_match (mm), U0, u_on, u_off (m/s), theta_max,
+        // measured, closed-tunnel 1DV, open 1DV (1e-6 m^2/s), source
+        ("B7", 6.5, 0.21, 200.0, 0.048, 0.9, -0.55, 1.03, 12.4, 17.7, 9.6, "Ribberink and Al-Salem (1994)"),
+        ("B8", 6.5, 0.21, 200.0, 0.038, 1.27, -0.74, 1.9, 38.9, 46.5, 31.6, "Ribberink and Al-Salem (1994)"),
+        ("B10", 9.1, 0.21, 200.0, 0.02, 0.94, -0.55, 1.02, 18.6, 20.5, 12.0, "Ribberink and Al-Salem (1994)"),
+        ("B11", 9.1, 0.21, 200.0, 0.022, 1.23, -0.71, 1.64, 44.8, 53.6, 36.2, "Ribberink and Al-Salem (1994)"),
+        ("B15", 5.0, 0.21, 200.0, 0.03, 0.95, -0.57, 1.22, 15.2, 17.9, 11.5, "Ribberink and Al-Salem (1994)"),
+        ("C11", 6.5, 0.21, 108.0, -0.023, 1.4, -0.84, 2.23, 51.5, 37.7, 30.6, "Ribberink and Al-Salem (1995)"),
+        ("MA5010", 5.0, 0.27, 80.0, 0.03, 1.38, -0.91, 1.89, 53.0, 44.2, 29.0, "O'Donoghue and Wright (2004)"),
+        ("D12", 6.5, 0.128, 250.0, 0.062, 1.54, -1.0, 3.9, -228.3, -107.5, -113.9, "Ribberink and Chen (1993)"),
+        ("FA5010", 5.0, 0.13, 80.0, 0.03, 1.38, -0.91, 3.33, -128.0, -57.0, -71.4, "O'Donoghue and Wright (2004)"),
+    ];
+    rows.iter()
+        .map(
+            |&(
+                condition,
+                period,
+                d50_mm,
+                z_match_mm,
+                mean_velocity,
+                u_on,
+                u_off,
+                theta_max,
+                measured,
+                closed_1dv,
+                open_1dv,
+                publication,
+            )| TunnelRow {
+                condition: condition.into(),
+                period,
+                d50_mm,
+                z_match_mm,
+                mean_velocity,
+                u_on,
+                u_off,
+                theta_max,
+                measured,
+                closed_1dv,
+                open_1dv,
+                publication: publication.into(),
+            },
+        )
+        .collect()
 }
 
 /// The validation case of a tunnel row.

@@ -487,7 +487,11 @@ mod tests {
 
     #[test]
     fn a_tunnel_run_is_judged_on_the_periods_after_the_spin_up() {
-        let case = super::super::tunnel_case(&super::super::named_tunnel_rows()[0], false);
+        let b8 = super::super::named_tunnel_rows()
+            .into_iter()
+            .find(|row| row.condition == "B8")
+            .unwrap();
+        let case = super::super::tunnel_case(&b8, false);
         let directory =
             std::env::temp_dir().join(format!("sheetflow-report-tunnel-{}", std::process::id()));
         // Spin-up period 0 is left out: the mean of 40, 36 and 44 (x 1e-6 m^2/s) is 40.
