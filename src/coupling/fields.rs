@@ -43,13 +43,25 @@ pub(super) fn local_kernel(
     (seen_fluid == SeenFluid::Local && one_cell.half_width != kernel.half_width).then_some(one_cell)
 }
 
-/// Every stencil of `kernel` at `positions`, written over `stencils` where there are as many.
-pub(super) fn renew(kernel: &Kernel, positions: &[[f64; 3]], stencils: &mut Vec<Stencil>) {
-    if stencils.len() == positions.len() {
+/// Every stencil of `kernel` at `positions`, given `stencils` made at `anchor`: where there
+/// are as many, only the stencils of the grains that moved are written again (a grain at its
+/// anchor bit for bit, as a held grain is, keeps the same weights), else all of them afresh.
+pub(super) fn renew(
+    kernel: &Kernel,
+    anchor: &[[f64; 3]],
+    positions: &[[f64; 3]],
+    stencils: &mut Vec<Stencil>,
+) {
+    if stencils.len() == positions.len() && anchor.len() == positions.len() {
         stencils
             .par_iter_mut()
+            .zip(anchor)
             .zip(positions)
-            .for_each(|(stencil, x)| kernel.write_stencil(*x, stencil));
+            .for_each(|((stencil, anchor), x)| {
+                if anchor != x {
+                    kernel.write_stencil(*x, stencil);
+                }
+            });
     } else {
         *stencils = stencils_at(kernel, positions);
     }

@@ -295,13 +295,15 @@ impl Coupling {
         self.parameters.mode == CouplingMode::FourWay
     }
 
-    /// Every grain's stencils at its anchor, written over the last ones where there are as
-    /// many (as `update_stencils` would make them afresh).
-    fn renew_stencils(&mut self) {
-        renew(&self.kernel, &self.anchor, &mut self.stencils);
+    /// Move the anchors to `positions`, with every grain's stencils: only those of the grains
+    /// that moved are written again.
+    fn renew_stencils(&mut self, positions: &[[f64; 3]]) {
+        renew(&self.kernel, &self.anchor, positions, &mut self.stencils);
         if let Some(kernel) = &self.local_kernel {
-            renew(kernel, &self.anchor, &mut self.local_stencils);
+            renew(kernel, &self.anchor, positions, &mut self.local_stencils);
         }
+        self.anchor.clear();
+        self.anchor.extend_from_slice(positions);
     }
 
     /// The kernels' weights at the anchor positions, unless they are there already.
@@ -337,8 +339,7 @@ impl Coupling {
         comm: &dyn Communicator,
     ) {
         let grid = fluid.grid.clone();
-        self.anchor.clone_from(&dem.particles.position);
-        self.renew_stencils();
+        self.renew_stencils(&dem.particles.position);
         let (cell, face, clamped) = self.porosity(&grid, dem, &fluid.slabs, comm);
         self.clamped_cells = clamped;
         if self.four_way() {

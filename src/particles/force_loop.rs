@@ -65,6 +65,9 @@ impl StepStart<'_> {
             }
         }
         slabs.clear();
+        // The slab where a held grain at rest (d = 0) was last recorded: recording d = 0
+        // again in the same slab changes no bound, so it is skipped.
+        let mut resting_slab = usize::MAX;
         for local in 0..position.len() {
             let i = first + local;
             let x = &mut position[local];
@@ -77,7 +80,15 @@ impl StepStart<'_> {
                 *w = add(*w, scale(torque[local], dt / self.inertia[i]));
             }
             if let Some(built) = self.reference.get(i) {
-                slabs.add(x[2], skin::displacement(domain, *x, *built), self.centres);
+                let displacement = skin::displacement(domain, *x, *built);
+                if self.held[i] && displacement == [0.0; 3] {
+                    let slab = slabs.slab_of(x[2]);
+                    if slab == resting_slab {
+                        continue;
+                    }
+                    resting_slab = slab;
+                }
+                slabs.add(x[2], displacement, self.centres);
             }
         }
     }

@@ -89,7 +89,7 @@ impl SlabDisplacements {
     /// The slab of height z (m), clamped into the box (the cast sends negative values and NaN
     /// to 0).
     #[inline(always)]
-    fn slab_of(&self, z: f64) -> usize {
+    pub fn slab_of(&self, z: f64) -> usize {
         ((z / self.height) as usize).min(self.len() - 1)
     }
 
