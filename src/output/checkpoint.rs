@@ -31,8 +31,9 @@ use super::write_atomic;
 /// longer stores its cross-chunk loads (they are derived from the list); 8 since each contact's
 /// history holds its dashpot's factor; 9 since each output writer saves its own state (the
 /// writers as plug-ins, `simulation/writers/`); 10 since each grain carries whether it is held
-/// (fixed or asleep) and the model its grains' sleep (`particles.sleep`).
-pub const FORMAT_VERSION: u32 = 10;
+/// (fixed or asleep) and the model its grains' sleep (`particles.sleep`); 11 since the output
+/// writers are saved as one list, each under its registered name.
+pub const FORMAT_VERSION: u32 = 11;
 
 const MAGIC: &[u8; 16] = b"SHEETFLOW-CKPT\0\0";
 const HEADER_LEN: usize = 36;

@@ -132,7 +132,9 @@ impl Simulation {
         let free_stream = free_stream(&self.model.body_force.forcing, self.model.current.as_ref());
         let mut summary = Summary::new(
             sediment,
-            &writers.series.sediment_samples,
+            writers
+                .series()
+                .map_or(&[][..], |series| &series.sediment_samples),
             &self.period_summaries,
             writers.plan.spin_up_periods,
             free_stream,
@@ -141,11 +143,7 @@ impl Simulation {
         );
         summary.phase_seconds = cost.phases.clone();
         let directory = &writers.plan.directory;
-        if let Some(lag) = writers
-            .phase_averages
-            .as_ref()
-            .map(|w| &w.concentration_lag)
-        {
+        if let Some(lag) = writers.phase_averages().map(|w| &w.concentration_lag) {
             let mut table = CsvSeries::default();
             let path = directory.join("phase_lags.csv");
             for (k, (mean, lag)) in lag.lags().into_iter().enumerate() {

@@ -10,11 +10,13 @@
 //! - `phase_averages.nc`: [`PhaseAverageWriter`], under a periodic forcing with grains;
 //! - `vtk/`: [`VtkWriter`].
 //!
-//! A new output: its file here with its type and [`OutputWriter`] impl, its field in
-//! [`Writers`] and its line in [`Writers::scheduled`] and [`Writers::schedules`], and its construction in
-//! [`Writers::new`]. The checkpoints (by simulated and by wall-clock time) are written by the
-//! simulation itself, which alone holds the whole state; `periods.csv` follows the periods of
-//! the forcing, not a schedule.
+//! A new output: its file here with its type and [`OutputWriter`] impl (which builds it from
+//! the case's [`WriterSetup`]), and its line in the registration `output_writers!` below. The
+//! checkpoints are not writers of this kind: a checkpoint holds the whole state, these writers'
+//! included, and every rank must agree to write one, so the simulation writes them itself
+//! (`simulation/state.rs`) on the two schedules kept here. The guards are not outputs but tests
+//! that may stop the run (`simulation/guards.rs`). `periods.csv` follows the periods of the
+//! forcing, not a schedule.
 
 use std::path::Path;
 
@@ -52,8 +54,34 @@ pub(super) struct WriteContext<'a> {
     pub period_integrals: Option<&'a mut PeriodIntegrals>,
 }
 
+/// What a writer is built from: the case's output plan, whether the forcing has a free stream,
+/// and the period (s) of a periodic forcing that drives grains.
+pub(super) struct WriterSetup<'a> {
+    pub plan: &'a OutputPlan,
+    pub has_free_stream: bool,
+    pub period: Option<f64>,
+}
+
+impl WriterSetup<'_> {
+    /// The schedule of `writer` writing every `interval` (s): by simulated time, or every
+    /// `output.every_steps` fluid steps where the case asks (VTK frames always by time);
+    /// `Never` where the case does not ask for the writer.
+    pub fn schedule(&self, writer: Writer, interval: f64) -> Schedule {
+        match (self.plan.writers.contains(&writer), self.plan.every_steps) {
+            (false, _) => Schedule::Never,
+            (true, Some(steps)) if writer != Writer::Vtk => Schedule::steps(steps),
+            (true, _) => Schedule::simulated_time(interval),
+        }
+    }
+}
+
 /// An output written on a schedule.
 pub(super) trait OutputWriter {
+    /// The writer as the case sets it up; None where the run cannot have this output at all
+    /// (one the case merely does not ask for is there with the schedule `Never`).
+    fn from_setup(setup: &WriterSetup) -> Option<Self>
+    where
+        Self: Sized;
     /// When it writes next (saved in the checkpoint with the writer).
     fn schedule(&self) -> &Schedule;
     fn schedule_mut(&mut self) -> &mut Schedule;
@@ -66,16 +94,67 @@ pub(super) fn io_error(what: &str, error: std::io::Error) -> RunError {
     RunError::Output(format!("cannot write {what}: {error}"))
 }
 
+/// The registration of the output writers: one line `Name(WriterType)` each, in the order they
+/// write after a step. It makes [`ScheduledOutput`], one variant per writer (a checkpoint saves
+/// each writer under its name), with the static dispatch to each writer and
+/// [`ScheduledOutput::all`], the writers a case sets up.
+macro_rules! output_writers {
+    ($($variant:ident($writer:ty)),+ $(,)?) => {
+        /// One output on its schedule: a registered writer.
+        #[derive(Clone, Serialize, Deserialize)]
+        pub(super) enum ScheduledOutput {
+            $($variant($writer)),+
+        }
+
+        impl ScheduledOutput {
+            /// Every registered writer that `setup`'s run can have, in the registration's order.
+            fn all(setup: &WriterSetup) -> Vec<ScheduledOutput> {
+                let mut outputs = Vec::new();
+                $(
+                    if let Some(writer) = <$writer as OutputWriter>::from_setup(setup) {
+                        outputs.push(ScheduledOutput::$variant(writer));
+                    }
+                )+
+                outputs
+            }
+
+            fn writer(&self) -> &dyn OutputWriter {
+                match self {
+                    $(ScheduledOutput::$variant(writer) => writer),+
+                }
+            }
+
+            fn writer_mut(&mut self) -> &mut dyn OutputWriter {
+                match self {
+                    $(ScheduledOutput::$variant(writer) => writer),+
+                }
+            }
+        }
+    };
+}
+
+output_writers! {
+    Series(SeriesWriter),
+    Profiles(ProfilesWriter),
+    PhaseAverages(PhaseAverageWriter),
+    Vtk(VtkWriter),
+}
+
+impl ScheduledOutput {
+    /// Whether `other` is the same output (the same registered writer).
+    fn same_output(&self, other: &ScheduledOutput) -> bool {
+        std::mem::discriminant(self) == std::mem::discriminant(other)
+    }
+}
+
 /// The output writers of a run and what it writes besides (all of it but the plan and the
 /// wall-clock schedule goes into checkpoints).
 #[derive(Clone, Serialize, Deserialize)]
 pub(super) struct Writers {
     #[serde(skip)]
     pub plan: OutputPlan,
-    pub series: SeriesWriter,
-    pub profiles: ProfilesWriter,
-    pub phase_averages: Option<PhaseAverageWriter>,
-    pub vtk: VtkWriter,
+    /// The writers on a schedule, in the order they write after a step.
+    pub outputs: Vec<ScheduledOutput>,
     /// Rows of `periods.csv`, one per completed period of the forcing.
     pub periods: CsvSeries,
     /// When the next checkpoint is due by simulated time.
@@ -87,19 +166,15 @@ pub(super) struct Writers {
 }
 
 impl Writers {
-    /// The writers of `plan`: a schedule by simulated time (or every `every_steps` fluid
-    /// steps, VTK frames aside) for each the case asks for, `Never` for the others; the phase
-    /// averages with `period` (s), the forcing's period where a periodic forcing drives grains.
+    /// The writers of `plan` (every registered one the run can have, each on the schedule the
+    /// case gives it), with `has_free_stream` and the forcing's `period` (s) where a periodic
+    /// forcing drives grains; the checkpoints' schedules.
     pub fn new(plan: OutputPlan, has_free_stream: bool, period: Option<f64>) -> Writers {
-        let schedule = |writer: Writer, interval: f64| match (
-            plan.writers.contains(&writer),
-            plan.every_steps,
-        ) {
-            (false, _) => Schedule::Never,
-            (true, Some(steps)) if writer != Writer::Vtk => Schedule::steps(steps),
-            (true, _) => Schedule::simulated_time(interval),
-        };
-        let profiles_schedule = schedule(Writer::Profiles, plan.every);
+        let outputs = ScheduledOutput::all(&WriterSetup {
+            plan: &plan,
+            has_free_stream,
+            period,
+        });
         let checkpoints = plan.writers.contains(&Writer::Checkpoint);
         let checkpoint_schedule = match plan.checkpoint_every {
             Some(every) if checkpoints => Schedule::SimulatedTime {
@@ -114,17 +189,7 @@ impl Writers {
             Schedule::Never
         };
         Writers {
-            series: SeriesWriter::new(schedule(Writer::Series, plan.every), has_free_stream),
-            profiles: ProfilesWriter::new(profiles_schedule),
-            phase_averages: period.map(|period| {
-                PhaseAverageWriter::new(
-                    profiles_schedule,
-                    period,
-                    plan.phase_bins,
-                    plan.spin_up_periods * period,
-                )
-            }),
-            vtk: VtkWriter::new(schedule(Writer::Vtk, plan.vtk_every)),
+            outputs,
             periods: CsvSeries::default(),
             checkpoint_schedule,
             wall_checkpoint_schedule,
@@ -132,45 +197,41 @@ impl Writers {
         }
     }
 
-    /// The writers on a schedule, in the order they write after a step.
-    pub fn scheduled(&mut self) -> Vec<&mut dyn OutputWriter> {
-        let mut writers: Vec<&mut dyn OutputWriter> = vec![&mut self.series, &mut self.profiles];
-        if let Some(phase_averages) = &mut self.phase_averages {
-            writers.push(phase_averages);
-        }
-        writers.push(&mut self.vtk);
-        writers
+    /// The writer of `series.csv`, whose sediment samples the run summary averages.
+    pub fn series(&self) -> Option<&SeriesWriter> {
+        self.outputs.iter().find_map(|output| match output {
+            ScheduledOutput::Series(writer) => Some(writer),
+            _ => None,
+        })
     }
 
-    /// The schedules of the writers that write after a step, in the order of
-    /// [`Writers::scheduled`].
-    fn schedules(&self) -> Vec<Schedule> {
-        let phase_averages = self.phase_averages.as_ref().map(|w| *w.schedule());
-        [*self.series.schedule(), *self.profiles.schedule()]
-            .into_iter()
-            .chain(phase_averages)
-            .chain([*self.vtk.schedule()])
-            .collect()
+    /// The writer of `phase_averages.nc`, whose concentration lags the summary writes.
+    pub fn phase_averages(&self) -> Option<&PhaseAverageWriter> {
+        self.outputs.iter().find_map(|output| match output {
+            ScheduledOutput::PhaseAverages(writer) => Some(writer),
+            _ => None,
+        })
     }
 
     /// The next simulated time (s) a writer is due at: the run lands a step on it.
     pub fn next_time(&self) -> f64 {
-        self.schedules()
+        self.outputs
             .iter()
-            .map(Schedule::next_time)
+            .map(|output| output.writer().schedule().next_time())
             .fold(f64::INFINITY, f64::min)
     }
 
     /// Whether a writer is due after the step to `step` (landing on `next_time` if `lands`).
     pub fn due_after_step(&self, step: u64, lands: bool) -> bool {
-        self.schedules()
+        self.outputs
             .iter()
-            .any(|schedule| schedule.due_after_step(step, lands))
+            .any(|output| output.writer().schedule().due_after_step(step, lands))
     }
 
     /// Write every output that is due at `clock`, each on its own schedule.
     pub fn write_due(&mut self, clock: &Clock, context: &mut WriteContext) -> Result<(), RunError> {
-        for writer in self.scheduled() {
+        for output in &mut self.outputs {
+            let writer = output.writer_mut();
             if writer.schedule_mut().take(clock) {
                 writer.write(context)?;
             }
@@ -180,9 +241,10 @@ impl Writers {
 
     /// Take over the schedules of `case`, the writers the case now asks for, in these writers
     /// restored from a checkpoint written at `clock`: an interval the restart did not change
-    /// goes on as saved, a changed one (or a writer switched on or off) from here; the
-    /// checkpoints' schedules are the case's, the next one an interval after `clock`. The plan
-    /// is the case's.
+    /// goes on as saved, a changed one (or a writer switched on or off) from here; a writer
+    /// the case has and the checkpoint has not starts afresh, one the case no longer has goes.
+    /// The checkpoints' schedules are the case's, the next one an interval after `clock`. The
+    /// plan is the case's.
     pub fn continue_with(&mut self, case: &mut Writers, clock: &Clock) {
         self.plan = std::mem::take(&mut case.plan);
         self.checkpoint_schedule = case.checkpoint_schedule;
@@ -190,23 +252,53 @@ impl Writers {
             *next = super::schedule::next_multiple(*interval, clock.time * (1.0 + 1e-12));
         }
         self.wall_checkpoint_schedule = case.wall_checkpoint_schedule;
-        let continued = |saved: &mut dyn OutputWriter, asked: &dyn OutputWriter| {
-            let schedule = asked.schedule().continued_from(*saved.schedule(), clock);
-            *saved.schedule_mut() = schedule;
-        };
-        continued(&mut self.series, &case.series);
-        continued(&mut self.profiles, &case.profiles);
-        continued(&mut self.vtk, &case.vtk);
-        match (&mut self.phase_averages, &case.phase_averages) {
-            (Some(saved), Some(asked)) => continued(saved, asked),
-            (saved, asked) => saved.clone_from(asked),
-        }
+        let mut saved: Vec<Option<ScheduledOutput>> = std::mem::take(&mut self.outputs)
+            .into_iter()
+            .map(Some)
+            .collect();
+        self.outputs = std::mem::take(&mut case.outputs)
+            .into_iter()
+            .map(|asked| {
+                let kept = saved
+                    .iter_mut()
+                    .find(|saved| saved.as_ref().is_some_and(|s| s.same_output(&asked)))
+                    .and_then(Option::take);
+                match kept {
+                    Some(mut kept) => {
+                        let schedule = asked
+                            .writer()
+                            .schedule()
+                            .continued_from(*kept.writer().schedule(), clock);
+                        *kept.writer_mut().schedule_mut() = schedule;
+                        kept
+                    }
+                    None => asked,
+                }
+            })
+            .collect();
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The schedule of each writer, by its registered name.
+    fn schedules(writers: &Writers) -> Vec<(&'static str, Schedule)> {
+        writers
+            .outputs
+            .iter()
+            .map(|output| {
+                let name = match output {
+                    ScheduledOutput::Series(_) => "series",
+                    ScheduledOutput::Profiles(_) => "profiles",
+                    ScheduledOutput::PhaseAverages(_) => "phase_averages",
+                    ScheduledOutput::Vtk(_) => "vtk",
+                };
+                (name, *output.writer().schedule())
+            })
+            .collect()
+    }
 
     fn plan(writers: Vec<Writer>, every_steps: Option<u64>) -> OutputPlan {
         OutputPlan {
@@ -229,10 +321,15 @@ mod tests {
     fn each_writer_takes_the_schedule_the_plan_gives_it() {
         let asked = vec![Writer::Series, Writer::Vtk, Writer::Checkpoint];
         let writers = Writers::new(plan(asked.clone(), None), false, None);
-        assert_eq!(*writers.series.schedule(), Schedule::simulated_time(0.1));
-        assert_eq!(*writers.profiles.schedule(), Schedule::Never);
-        assert_eq!(*writers.vtk.schedule(), Schedule::simulated_time(0.5));
-        assert!(writers.phase_averages.is_none());
+        assert_eq!(
+            schedules(&writers),
+            [
+                ("series", Schedule::simulated_time(0.1)),
+                ("profiles", Schedule::Never),
+                ("vtk", Schedule::simulated_time(0.5)),
+            ]
+        );
+        assert!(writers.phase_averages().is_none());
         assert_eq!(
             writers.checkpoint_schedule,
             Schedule::SimulatedTime {
@@ -241,10 +338,21 @@ mod tests {
             }
         );
         let by_steps = Writers::new(plan(asked, Some(3)), false, Some(5.0));
-        assert_eq!(*by_steps.series.schedule(), Schedule::steps(3));
-        assert_eq!(*by_steps.vtk.schedule(), Schedule::simulated_time(0.5));
-        let phase = by_steps.phase_averages.as_ref().unwrap();
-        assert_eq!(phase.schedule(), by_steps.profiles.schedule());
+        assert_eq!(
+            schedules(&by_steps),
+            [
+                ("series", Schedule::steps(3)),
+                ("profiles", Schedule::Never),
+                ("phase_averages", Schedule::Never),
+                ("vtk", Schedule::simulated_time(0.5)),
+            ],
+            "the phase averages follow the profiles"
+        );
+        let with_profiles = Writers::new(plan(vec![Writer::Profiles], Some(3)), false, Some(5.0));
+        assert_eq!(
+            schedules(&with_profiles)[2],
+            ("phase_averages", Schedule::steps(3))
+        );
         assert_eq!(by_steps.next_time(), 0.0);
     }
 
@@ -259,18 +367,29 @@ mod tests {
         };
         let asked = vec![Writer::Series, Writer::Profiles, Writer::Checkpoint];
         let mut saved = Writers::new(plan(asked.clone(), None), false, None);
-        saved.series.schedule_mut().advance(&clock);
-        let series_saved = *saved.series.schedule();
-        let mut case = Writers::new(plan(asked, None), false, None);
-        *case.profiles.schedule_mut() = Schedule::simulated_time(0.2);
-        saved.continue_with(&mut case, &clock);
-        assert_eq!(*saved.series.schedule(), series_saved);
-        assert_eq!(
-            *saved.profiles.schedule(),
-            Schedule::SimulatedTime {
-                interval: 0.2,
-                next: 1.0
+        saved.outputs[0].writer_mut().schedule_mut().advance(&clock);
+        let series_saved = *saved.outputs[0].writer().schedule();
+        // The restart asks for the profiles every 0.2 s, and now has a period to average over.
+        let mut case = Writers::new(plan(asked, None), false, Some(5.0));
+        for output in &mut case.outputs {
+            if let ScheduledOutput::Profiles(_) | ScheduledOutput::PhaseAverages(_) = output {
+                *output.writer_mut().schedule_mut() = Schedule::simulated_time(0.2);
             }
+        }
+        saved.continue_with(&mut case, &clock);
+        let continued = Schedule::SimulatedTime {
+            interval: 0.2,
+            next: 1.0,
+        };
+        assert_eq!(
+            schedules(&saved),
+            [
+                ("series", series_saved),
+                ("profiles", continued),
+                ("phase_averages", Schedule::simulated_time(0.2)),
+                ("vtk", Schedule::Never),
+            ],
+            "an unchanged schedule goes on, a changed one from the restart, a new writer afresh"
         );
         assert_eq!(
             saved.checkpoint_schedule,
@@ -280,5 +399,11 @@ mod tests {
             }
         );
         assert_eq!(saved.plan.checkpoint_wall_seconds, 600.0);
+        let mut without_period = Writers::new(plan(vec![Writer::Series], None), false, None);
+        saved.continue_with(&mut without_period, &clock);
+        assert!(
+            saved.phase_averages().is_none(),
+            "a writer the case no longer has goes"
+        );
     }
 }

@@ -9,7 +9,8 @@ use crate::output::netcdf::{self, ProfileVariable};
 
 use super::super::schedule::Schedule;
 use super::profiles::{PROFILE_VARIABLES, heights, profile_rows};
-use super::{OutputWriter, RunError, WriteContext, io_error};
+use super::{OutputWriter, RunError, WriteContext, WriterSetup, io_error};
+use crate::case::schema::Writer;
 
 /// The writer of `phase_averages.nc`, on the schedule of the profiles.
 #[derive(Clone, Serialize, Deserialize)]
@@ -33,6 +34,19 @@ impl PhaseAverageWriter {
 }
 
 impl OutputWriter for PhaseAverageWriter {
+    /// Under a periodic forcing with grains only, on the schedule of the profiles.
+    fn from_setup(setup: &WriterSetup) -> Option<PhaseAverageWriter> {
+        let plan = setup.plan;
+        setup.period.map(|period| {
+            PhaseAverageWriter::new(
+                setup.schedule(Writer::Profiles, plan.every),
+                period,
+                plan.phase_bins,
+                plan.spin_up_periods * period,
+            )
+        })
+    }
+
     fn schedule(&self) -> &Schedule {
         &self.schedule
     }

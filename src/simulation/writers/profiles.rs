@@ -9,7 +9,8 @@ use crate::output::netcdf::{self, ProfileVariable};
 use crate::particles::DemModel;
 
 use super::super::schedule::Schedule;
-use super::{OutputWriter, RunError, WriteContext, io_error};
+use super::{OutputWriter, RunError, WriteContext, WriterSetup, io_error};
+use crate::case::schema::Writer;
 
 /// Names, units and descriptions of the variables of `profiles.nc`, in writing order: the
 /// first three always; `u_s`, `flux` and `temperature` with particles.
@@ -83,6 +84,12 @@ impl ProfilesWriter {
 }
 
 impl OutputWriter for ProfilesWriter {
+    fn from_setup(setup: &WriterSetup) -> Option<ProfilesWriter> {
+        Some(ProfilesWriter::new(
+            setup.schedule(Writer::Profiles, setup.plan.every),
+        ))
+    }
+
     fn schedule(&self) -> &Schedule {
         &self.schedule
     }

@@ -10,7 +10,8 @@ use crate::forcing::CurrentControl;
 use crate::output::{Column, CsvSeries};
 
 use super::super::schedule::Schedule;
-use super::{OutputWriter, RunError, WriteContext, io_error};
+use super::{OutputWriter, RunError, WriteContext, WriterSetup, io_error};
+use crate::case::schema::Writer;
 
 /// The writer of `series.csv`.
 #[derive(Clone, Serialize, Deserialize)]
@@ -88,6 +89,11 @@ impl SeriesWriter {
 }
 
 impl OutputWriter for SeriesWriter {
+    fn from_setup(setup: &WriterSetup) -> Option<SeriesWriter> {
+        let schedule = setup.schedule(Writer::Series, setup.plan.every);
+        Some(SeriesWriter::new(schedule, setup.has_free_stream))
+    }
+
     fn schedule(&self) -> &Schedule {
         &self.schedule
     }

@@ -10,7 +10,8 @@ use crate::output::write_atomic;
 use crate::particles::DemModel;
 
 use super::super::schedule::Schedule;
-use super::{OutputWriter, RunError, WriteContext, io_error};
+use super::{OutputWriter, RunError, WriteContext, WriterSetup, io_error};
+use crate::case::schema::Writer;
 
 /// The writer of the VTK frames.
 #[derive(Clone, Serialize, Deserialize)]
@@ -32,6 +33,12 @@ impl VtkWriter {
 }
 
 impl OutputWriter for VtkWriter {
+    fn from_setup(setup: &WriterSetup) -> Option<VtkWriter> {
+        Some(VtkWriter::new(
+            setup.schedule(Writer::Vtk, setup.plan.vtk_every),
+        ))
+    }
+
     fn schedule(&self) -> &Schedule {
         &self.schedule
     }
