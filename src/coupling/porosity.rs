@@ -63,7 +63,23 @@ impl Coupling {
             .zip(&particles.velocity)
             .map(|(x, v)| add(*x, scale(*v, dt)))
             .collect();
-        let stencils = stencils_at(&self.kernel, &ahead);
+        // A grain that stays where it is (a held one) keeps its stencil at the anchor.
+        let stencils: Vec<Stencil> = if self.stencils.len() == ahead.len() {
+            ahead
+                .par_iter()
+                .zip(&self.anchor)
+                .zip(&self.stencils)
+                .map(|((ahead, anchor), now)| {
+                    if ahead == anchor {
+                        *now
+                    } else {
+                        self.kernel.stencil(*ahead)
+                    }
+                })
+                .collect()
+        } else {
+            stencils_at(&self.kernel, &ahead)
+        };
         let mut solid = [vec![0.0; grid.len()]];
         deposit_volumes(grid, &stencils, &particles.radius, None, &mut solid[0]);
         sum_deposits(grid, &mut solid, slabs, comm);
