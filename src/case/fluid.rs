@@ -14,6 +14,7 @@ pub(super) fn check_fluid(case: &Case, checks: &mut Checks) {
     check_closure_boundaries(case, checks);
     check_stratification(case, checks);
     check_bed_length_limit(case, checks);
+    check_bed_wall_damping(case, checks);
     checks.key("fluid.pressure_tolerance", fluid.pressure_tolerance);
     check_porosity(&fluid.porosity, checks);
     check_initial_velocity(case, checks);
@@ -62,6 +63,27 @@ pub(super) fn check_stratification(case: &Case, checks: &mut Checks) {
         checks.fail(
             "fluid.stratification_damping = true needs grains coupled to the fluid (a \
              [particles] and a [coupling] table): their concentration sets the stratification"
+                .into(),
+        );
+    }
+}
+
+/// The bed's wall damping refines the bed's length limit, and its roughness is the grains'.
+pub(super) fn check_bed_wall_damping(case: &Case, checks: &mut Checks) {
+    if !case.fluid.bed_wall_damping {
+        return;
+    }
+    if !case.fluid.bed_length_limit {
+        checks.fail(
+            "fluid.bed_wall_damping = true damps the k–ε closure's length over the bed: it \
+             needs fluid.bed_length_limit = true"
+                .into(),
+        );
+    }
+    if case.particles.is_none() || case.coupling.is_none() {
+        checks.fail(
+            "fluid.bed_wall_damping = true needs grains coupled to the fluid (a [particles] \
+             and a [coupling] table): their size sets the bed's roughness"
                 .into(),
         );
     }
@@ -198,6 +220,7 @@ pub fn fluid_parameters(case: &Case) -> FluidParameters {
             stratification: stratification(case),
             grains: coupled_grains(case),
             bed_length_limit: fluid.bed_length_limit,
+            bed_wall_roughness: bed_wall_roughness(case),
         },
         solver: fluid.pressure_solver,
         pressure_tolerance: fluid.pressure_tolerance,
@@ -212,6 +235,15 @@ pub(super) fn stratification(case: &Case) -> Option<Stratification> {
         density_excess: particles.density / case.fluid.density - 1.0,
         gravity: crate::forcing::GRAVITY,
     })
+}
+
+/// The roughness k_s = 2.5 D50 (m) of the bed's grains (Nikuradse's flat bed of grains), when
+/// `fluid.bed_wall_damping` is on (a validated case has grains then).
+fn bed_wall_roughness(case: &Case) -> Option<f64> {
+    let particles = case.particles.as_ref()?;
+    case.fluid
+        .bed_wall_damping
+        .then(|| 2.5 * super::dem::median_diameter(particles))
 }
 
 /// The coupled grains' density ratio and gravity, which the k–ε closure's drag damping and

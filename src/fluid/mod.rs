@@ -45,7 +45,7 @@ pub use turbulence::k_epsilon;
 use rayon::prelude::*;
 
 use boundary::{FieldKind, fill_ghosts};
-use k_epsilon::{ColumnFlow, KEpsilonColumn, KEpsilonConstants};
+use k_epsilon::{BedLimit, ColumnFlow, KEpsilonColumn, KEpsilonConstants};
 use pressure::{PressureSolver, SolveFailure, SolveReport, SolverChoice};
 use slab::{FluidSlabs, Ranks};
 use turbulence::{Turbulence, TurbulenceConstants};
@@ -488,12 +488,11 @@ impl FluidModel {
             );
             KEpsilonColumn::equilibrium(&mixing, &shear, flow.viscosity, constants)
         });
-        column.step(
-            dt,
-            &flow,
-            constants,
-            self.parameters.turbulence_constants.bed_length_limit,
-        );
+        let turbulence = &self.parameters.turbulence_constants;
+        let bed = turbulence.bed_length_limit.then_some(BedLimit {
+            wall_roughness: turbulence.bed_wall_roughness,
+        });
+        column.step(dt, &flow, constants, bed);
         // The explicit stresses of this step stay stable up to 1 / (4 dt sum 1/h^2) (see
         // `case::derived`): a transient beyond it is held there for the step. The automatic
         // step keeps 0.9 of that limit, so nu_t may still grow by a ninth per step where the

@@ -169,6 +169,9 @@ pub struct Fluid {
     /// `fluid.bed_length_limit` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default)]
     pub bed_length_limit: bool,
+    /// `fluid.bed_wall_damping` (unit, default, range and meaning: `case::keys::KEYS`).
+    #[serde(default)]
+    pub bed_wall_damping: bool,
     /// `fluid.initial_velocity` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "rest")]
     pub initial_velocity: InitialVelocity,
@@ -225,6 +228,7 @@ impl Default for Fluid {
             von_karman_constant: von_karman_constant(),
             stratification_damping: false,
             bed_length_limit: false,
+            bed_wall_damping: false,
             initial_velocity: rest(),
             porosity: clear_fluid(),
             pressure_solver: auto_solver(),

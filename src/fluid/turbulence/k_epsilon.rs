@@ -178,14 +178,14 @@ impl KEpsilonColumn {
 
     /// Advance k and ε over `dt` (s) under `flow`: both equations implicit in their diffusion
     /// and sinks (Patankar's positive linearisation), their sources from the state at the start;
-    /// with `bed_length_limit` the length scale is then held to the height above the bed
+    /// with a `bed` limit the length scale is then held to the height above the bed
     /// (`KEpsilonColumn::limit_length`).
     pub fn step(
         &mut self,
         dt: f64,
         flow: &ColumnFlow,
         constants: &KEpsilonConstants,
-        bed_length_limit: bool,
+        bed: Option<BedLimit>,
     ) {
         let layers = self.k.len();
         let nu_t = self.eddy_viscosity(constants);
@@ -224,8 +224,8 @@ impl KEpsilonColumn {
             *k = k.max(MIN_K);
             *e = e.max(MIN_DISSIPATION);
         }
-        if bed_length_limit {
-            self.limit_length(flow, constants);
+        if let Some(bed) = bed {
+            self.limit_length(flow, constants, bed);
         }
     }
 
@@ -239,15 +239,39 @@ impl KEpsilonColumn {
     /// too large at the bed top and the shear, and the velocity over the bed, too small
     /// (validation/cases/revil_baudard_2015.md). In a log layer `l = kappa z` already, so the
     /// bound holds there and acts only where the length outgrows the distance to the bed.
-    fn limit_length(&mut self, flow: &ColumnFlow, constants: &KEpsilonConstants) {
+    ///
+    /// With the bed's `wall_roughness` k_s the eddy viscosity over the bed is also held to van
+    /// Driest's mixing length over a wall of that roughness, `nu_t <= l^2 |S|`
+    /// ([`bed_wall_length`], u* of the bed's top): ε is raised to `C_mu k^2 / nu_t,max` where
+    /// it is below. In the log layer over a smooth bed l = kappa zeta and the bound is the
+    /// limit above; near the bed's top it gives the wall's viscous and buffer layers, which an
+    /// undamped length fills with eddies (so a bed of fine sand acted as a wall of k_s 12-17
+    /// D: validation/cases/steady_sweep.md).
+    fn limit_length(&mut self, flow: &ColumnFlow, constants: &KEpsilonConstants, bed: BedLimit) {
         let porosity: Vec<f64> = flow.solid_fraction.iter().map(|c| 1.0 - c).collect();
         let heights = super::column_fluid_heights(&porosity, flow.dz);
         let kappa = constants.von_karman();
         let scale = constants.c_mu.powf(0.75);
+        let wall = bed.wall_roughness.map(|roughness| {
+            let nu_t = self.eddy_viscosity(constants);
+            let shear = layer_shear(flow, &nu_t);
+            let friction_velocity = bed_friction_velocity(flow, &nu_t, &shear);
+            (roughness, shear, friction_velocity)
+        });
         // A layer of packed bed (zeta = 0) is left to the drag damping of its grains.
-        for ((k, e), zeta) in self.k.iter().zip(&mut self.dissipation).zip(heights) {
-            if zeta > 0.0 {
-                *e = e.max(scale * k.powf(1.5) / (kappa * zeta));
+        for (n, zeta) in heights.into_iter().enumerate() {
+            if zeta <= 0.0 {
+                continue;
+            }
+            let (k, e) = (self.k[n], &mut self.dissipation[n]);
+            *e = e.max(scale * k.powf(1.5) / (kappa * zeta));
+            if let Some((roughness, shear, friction_velocity)) = &wall {
+                let length =
+                    bed_wall_length(zeta, *roughness, *friction_velocity, flow.viscosity, kappa);
+                let largest = length * length * shear[n];
+                if largest > 0.0 {
+                    *e = e.max(constants.c_mu * k * k / largest);
+                }
             }
         }
     }
@@ -276,6 +300,17 @@ impl KEpsilonColumn {
 /// none under the lid. In a log layer this is exactly u*^3 / (kappa z), where the layer's own
 /// velocity difference would overstate the first layers' production by 12-46 %.
 fn production(flow: &ColumnFlow, nu_t: &[f64]) -> Vec<f64> {
+    layer_stress_squared(flow, nu_t)
+        .iter()
+        .zip(nu_t)
+        .map(|(stress_squared, nu_t)| nu_t * stress_squared / (flow.viscosity + nu_t).powi(2))
+        .collect()
+}
+
+/// The square of each layer's stress per unit density (m^4/s^4): of the mean of the stresses
+/// on its two faces, `(nu + nu_t,f) (U_(n+1) - U_n) / dz` with the faces' arithmetic mean
+/// nu_t,f, the floor's stress below the first layer and none under the lid.
+fn layer_stress_squared(flow: &ColumnFlow, nu_t: &[f64]) -> Vec<f64> {
     let layers = nu_t.len();
     let wall = flow.wall_below;
     // The stress (per unit density, x and y) on face n, below layer n; face `layers` is the lid.
@@ -296,8 +331,9 @@ fn production(flow: &ColumnFlow, nu_t: &[f64]) -> Vec<f64> {
     (0..layers)
         .map(|n| {
             let (below, above) = (face_stress(n), face_stress(n + 1));
-            let stress_squared: f64 = (0..2).map(|a| (0.5 * (below[a] + above[a])).powi(2)).sum();
-            nu_t[n] * stress_squared / (flow.viscosity + nu_t[n]).powi(2)
+            (0..2)
+                .map(|a| (0.5 * (below[a] + above[a])).powi(2))
+                .sum::<f64>()
         })
         .collect()
 }
@@ -310,6 +346,71 @@ fn wall_friction_velocity(flow: &ColumnFlow, nu_t: &[f64], wall: [f64; 2]) -> f6
     let cross = flow.velocity[1][0] - wall[1];
     let stress = (flow.viscosity + nu_t[0]) * 2.0 * slip.hypot(cross) / flow.dz;
     stress.sqrt()
+}
+
+/// How [`KEpsilonColumn::step`] bounds the length scale over a mobile bed
+/// (`fluid.bed_length_limit`): to kappa times the height above the bed, and with
+/// `wall_roughness` also as near a wall of that roughness (`fluid.bed_wall_damping`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BedLimit {
+    /// The bed's roughness k_s (m): 2.5 D50 (Nikuradse's flat bed of grains); None: the
+    /// height bound alone.
+    pub wall_roughness: Option<f64>,
+}
+
+/// The mixing length (m) at the height `zeta` (m) over a wall of roughness `roughness` k_s (m)
+/// under the friction velocity u* (m/s) in a fluid of kinematic `viscosity` nu (m^2/s), by van
+/// Driest's (1956) damping with the shift of Cebeci & Chang (1978) for a rough wall:
+///
+/// ```text
+/// l = kappa (zeta + dz) (1 - exp(-(zeta + dz) u* / (26 nu))),   dz = dy+ nu / u*,
+/// dy+ = 0.9 (sqrt(k_s+) - k_s+ exp(-k_s+ / 6))  for k_s+ = k_s u* / nu > 4.535, else 0.
+/// ```
+///
+/// Integrated through the wall layer (tested) it gives the smooth wall's law with B = 5.3, and
+/// over a rough one Nikuradse's `u+ = ln(z / k_s) / kappa + 8.5` (Cebeci & Chang 1978, AIAA J.
+/// 16(7), 730-735).
+pub fn bed_wall_length(
+    zeta: f64,
+    roughness: f64,
+    friction_velocity: f64,
+    viscosity: f64,
+    kappa: f64,
+) -> f64 {
+    let roughness_plus = roughness * friction_velocity / viscosity;
+    let shift_plus = if roughness_plus > 4.535 {
+        0.9 * (roughness_plus.sqrt() - roughness_plus * (-roughness_plus / 6.0).exp())
+    } else {
+        0.0
+    };
+    let height_plus = zeta * friction_velocity / viscosity + shift_plus;
+    let height = height_plus * viscosity / friction_velocity.max(f64::MIN_POSITIVE);
+    kappa * height * (1.0 - (-height_plus / VAN_DRIEST_A).exp())
+}
+
+/// Van Driest's damping constant A+ (-).
+const VAN_DRIEST_A: f64 = 26.0;
+
+/// The shear rate |dU/dz| of each layer (1/s): its stress (the mean of its two faces', as
+/// [`production`] takes it) over `nu + nu_t`.
+fn layer_shear(flow: &ColumnFlow, nu_t: &[f64]) -> Vec<f64> {
+    layer_stress_squared(flow, nu_t)
+        .iter()
+        .zip(nu_t)
+        .map(|(stress_squared, nu_t)| stress_squared.sqrt() / (flow.viscosity + nu_t))
+        .collect()
+}
+
+/// The friction velocity (m/s) of the bed's top: the square root of the largest stress in
+/// the column (the stress grows from the lid down and is taken up by the bed's grains, so it
+/// peaks at the bed's top).
+fn bed_friction_velocity(flow: &ColumnFlow, nu_t: &[f64], shear: &[f64]) -> f64 {
+    shear
+        .iter()
+        .zip(nu_t)
+        .map(|(shear, nu_t)| (flow.viscosity + nu_t) * shear)
+        .fold(0.0, f64::max)
+        .sqrt()
 }
 
 /// The buoyancy term B of each layer (m^2/s^3), negative where the grains stratify the column
@@ -432,7 +533,7 @@ mod tests {
         let mut time = 0.0;
         let mut samples = Vec::new();
         for step in 1..=200_000 {
-            column.step(dt, &flow, &constants, false);
+            column.step(dt, &flow, &constants, None);
             time += dt;
             if step == 20_000 || step == 200_000 {
                 // t measured from the virtual origin t_0 = k_0 / ((C_2 - 1) ε_0).
@@ -481,7 +582,7 @@ mod tests {
                 dissipation: vec![1e-3; 3],
             };
             for _ in 0..5000 {
-                column.step(2e-6, &flow, &constants, false);
+                column.step(2e-6, &flow, &constants, None);
             }
             column.k[1]
         };
@@ -529,7 +630,7 @@ mod tests {
                 .collect(),
         };
         for _ in 0..2000 {
-            column.step(1e-3, &flow, &constants, false);
+            column.step(1e-3, &flow, &constants, None);
         }
         let nu_t = column.eddy_viscosity(&constants);
         for n in 2..30 {
@@ -595,7 +696,14 @@ mod tests {
         let run = |limit: bool| {
             let mut column = start.clone();
             for _ in 0..3000 {
-                column.step(1e-3, &flow, &constants, limit);
+                column.step(
+                    1e-3,
+                    &flow,
+                    &constants,
+                    limit.then_some(BedLimit {
+                        wall_roughness: None,
+                    }),
+                );
             }
             let length: Vec<f64> = (0..layers)
                 .map(|n| scale * column.k[n].powf(1.5) / column.dissipation[n])
@@ -623,5 +731,51 @@ mod tests {
             let ratio = nu_t / (kappa * friction_velocity * zeta(n));
             assert!((ratio - 1.0).abs() < 0.35, "zeta {}: {ratio}", zeta(n));
         }
+    }
+    /// u+ at y+ over a wall whose mixing length is `bed_wall_length` (u* = 1, nu = 1, so
+    /// lengths are in wall units): the wall layer's `du+/dy+ = 2 / (1 + sqrt(1 + 4 l+^2))`
+    /// (total stress u*^2 = (1 + l+^2 du+/dy+) du+/dy+) integrated from the wall by the
+    /// trapezoid rule on a logarithmic grid.
+    fn law_of_the_wall(roughness_plus: f64, top: f64) -> f64 {
+        let points = 200_000;
+        let (low, high) = (1e-5_f64.ln(), top.ln());
+        let slope = |y: f64| {
+            let l = bed_wall_length(y, roughness_plus, 1.0, 1.0, 0.41);
+            2.0 / (1.0 + (1.0 + 4.0 * l * l).sqrt())
+        };
+        let mut u = 0.0;
+        let mut previous = (0.0, slope(0.0));
+        for i in 0..=points {
+            let y = (low + (high - low) * i as f64 / points as f64).exp();
+            let here = (y, slope(y));
+            u += 0.5 * (here.1 + previous.1) * (here.0 - previous.0);
+            previous = here;
+        }
+        u
+    }
+
+    /// The bed's wall length reproduces the law of the wall: over a smooth wall (k_s+ below
+    /// 4.535) u+ = ln(y+) / kappa + B with B = 5.0-5.5 (Coles 1956; van Driest's own 5.3 for
+    /// kappa = 0.41), and over fully rough walls Nikuradse's (1933) u+ = ln(y / k_s) / kappa +
+    /// 8.5, within 0.5 (the scatter of Nikuradse's points about his line and Cebeci & Chang's
+    /// fit to them), for k_s+ from 70 to 500; the transitional wall lies between.
+    #[test]
+    fn the_bed_wall_length_gives_the_smooth_and_the_rough_law_of_the_wall() {
+        let (kappa, top) = (0.41, 5000.0_f64);
+        let smooth = law_of_the_wall(2.0, top) - top.ln() / kappa;
+        assert!((5.0..5.5).contains(&smooth), "smooth B = {smooth}");
+        for roughness_plus in [70.0, 100.0, 200.0, 500.0] {
+            let rough = law_of_the_wall(roughness_plus, top) - (top / roughness_plus).ln() / kappa;
+            assert!((rough - 8.5).abs() < 0.5, "k_s+ {roughness_plus}: {rough}");
+        }
+        let transitional = law_of_the_wall(12.8, top) - top.ln() / kappa;
+        let rough_law = 8.5 - 12.8_f64.ln() / kappa;
+        assert!(
+            (rough_law..smooth).contains(&transitional),
+            "k_s+ 12.8 lies between the smooth wall and the rough law's {rough_law:.2}: {transitional}"
+        );
+        // In wall units the length tends to kappa y far from a smooth wall.
+        let far = bed_wall_length(1000.0, 1.0, 1.0, 1.0, 0.41);
+        assert!((far / (0.41 * 1000.0) - 1.0).abs() < 1e-12);
     }
 }

@@ -122,6 +122,9 @@ pub struct TurbulenceConstants {
     /// Hold the k–ε closure's length scale to kappa times the height above the bed
     /// (`fluid.bed_length_limit`, `KEpsilonColumn::limit_length`); false: off (the default).
     pub bed_length_limit: bool,
+    /// The bed's roughness k_s (m) for van Driest's damping of that limit near the bed's top
+    /// (`fluid.bed_wall_damping`, `k_epsilon::bed_wall_length`); None: off (the default).
+    pub bed_wall_roughness: Option<f64>,
 }
 
 impl TurbulenceConstants {
@@ -133,6 +136,7 @@ impl TurbulenceConstants {
         stratification: None,
         grains: None,
         bed_length_limit: false,
+        bed_wall_roughness: None,
     };
 }
 
