@@ -207,14 +207,14 @@ pub const KEYS: &[Key] = &[
         unit: "",
         default: KeyDefault::Code,
         interval: None,
-        meaning: "Hold the k–ε closure's length scale C_mu^(3/4) k^(3/2) / ε to kappa zeta, zeta the height above the bottom counted through the fluid part of the column (the mixing length's): a mobile bed's top bounds the eddies as a wall does (docs/theory.md §5, \"The length scale over a mobile bed\"); needs fluid.turbulence = \"k_epsilon\". Off by default (false).",
+        meaning: "Hold the k–ε closure's length scale C_mu^(3/4) k^(3/2) / ε to kappa zeta, zeta the height above the bottom counted through the fluid part of the column (the mixing length's): a mobile bed's top bounds the eddies as a wall does (docs/theory.md §1, \"The length scale over a mobile bed\"); needs fluid.turbulence = \"k_epsilon\". Off by default (false).",
     },
     Key {
         path: "fluid.bed_wall_damping",
         unit: "",
         default: KeyDefault::Code,
         interval: None,
-        meaning: "With fluid.bed_length_limit, also hold the k–ε eddy viscosity over the bed to van Driest's mixing length over a wall of the grains' roughness k_s = 2.5 D50, (kappa zeta f)^2 |dU/dz| with f = 1 - exp(-(zeta u*/nu + dy+)/26) and Cebeci & Chang's (1978) shift dy+ for k_s: the bed's top then has the viscous and buffer layers of a wall of its roughness (docs/theory.md §5, \"The bed's top as a wall\"); needs fluid.bed_length_limit = true and grains. Off by default (false).",
+        meaning: "With fluid.bed_length_limit, also hold the k–ε eddy viscosity over the bed to van Driest's mixing length over a wall of the grains' roughness k_s = 2.5 D50, (kappa zeta f)^2 |dU/dz| with f = 1 - exp(-(zeta u*/nu + dy+)/26) and Cebeci & Chang's (1978) shift dy+ for k_s: the bed's top then has the viscous and buffer layers of a wall of its roughness (docs/theory.md §1, \"The bed's top as a wall\"); needs fluid.bed_length_limit = true and grains. Off by default (false).",
     },
     Key {
         path: "fluid.initial_velocity",
