@@ -235,11 +235,7 @@ impl<'a> Sieve<'a> {
         cursor: &mut SiftCursor,
     ) -> bool {
         use std::arch::x86_64::*;
-        let SiftCursor {
-            mut owner,
-            mut pair,
-            mut slot,
-        } = *cursor;
+        let (mut owner, mut pair, mut slot) = (cursor.owner, cursor.pair, cursor.slot);
         let lane_numbers = _mm_setr_epi32(0, 1, 2, 3);
         let (first, count) = (self.first as i32, self.count as i32);
         let (chunk_below, chunk_end) = (_mm_set1_epi32(first - 1), _mm_set1_epi32(first + count));
