@@ -214,7 +214,7 @@ pub const KEYS: &[Key] = &[
         unit: "",
         default: KeyDefault::Code,
         interval: None,
-        meaning: "With fluid.bed_length_limit, also hold the k–ε eddy viscosity over the bed to van Driest's mixing length over a wall of the grains' roughness k_s = 2.5 D50, (kappa zeta f)^2 |dU/dz| with f = 1 - exp(-(zeta u*/nu + dy+)/26) and Cebeci & Chang's (1978) shift dy+ for k_s: the bed's top then has the viscous and buffer layers of a wall of its roughness (docs/theory.md §1, \"The bed's top as a wall\"); needs fluid.bed_length_limit = true and grains. Off by default (false).",
+        meaning: "With fluid.bed_length_limit, also hold the k–ε eddy viscosity over the bed to van Driest's mixing length over a wall of the grains' roughness k_s = 2.5 D50, l^2 |dU/dz| with l = kappa (zeta + dz) (1 - exp(-(zeta + dz) u*/(26 nu))), u* of the bed's top and Cebeci & Chang's (1978) shift dz for k_s: the bed's top then has the viscous and buffer layers of a wall of its roughness (docs/theory.md §1, \"The bed's top as a wall\"); needs fluid.bed_length_limit = true and grains. Off by default (false).",
     },
     Key {
         path: "fluid.initial_velocity",
