@@ -109,6 +109,17 @@ fn bad_case_files_fail_with_a_clear_message_and_no_panic() {
              fluid.turbulence = \"k_epsilon\"",
         ),
         (
+            "a wall damping without the length limit",
+            good().set("fluid.bed_wall_damping", true).text(),
+            "fluid.bed_wall_damping = true damps the k–ε closure's length over the bed: it \
+             needs fluid.bed_length_limit = true",
+        ),
+        (
+            "a wall damping without grains",
+            good().set("fluid.bed_wall_damping", true).text(),
+            "fluid.bed_wall_damping = true needs grains coupled to the fluid",
+        ),
+        (
             "sinusoid without period",
             good()
                 .without("forcing.acceleration")
