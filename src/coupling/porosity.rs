@@ -15,7 +15,7 @@
 use rayon::prelude::*;
 
 use super::kernel::Stencil;
-use super::{Coupling, PorosityRate, sphere_volume, stencils_at, sum_deposits};
+use super::{Coupling, PorosityRate, sphere_volume, sum_deposits};
 use crate::communicator::Communicator;
 use crate::fluid::FluidModel;
 use crate::fluid::boundary::FieldKind;
@@ -57,28 +57,26 @@ impl Coupling {
         comm: &dyn Communicator,
     ) -> Vec<f64> {
         let particles = &dem.particles;
-        let ahead: Vec<[f64; 3]> = particles
-            .position
-            .par_iter()
-            .zip(&particles.velocity)
-            .map(|(x, v)| add(*x, scale(*v, dt)))
-            .collect();
-        // A grain that stays where it is (a held one) keeps its stencil at the anchor.
-        let stencils: Vec<Stencil> = if self.stencils.len() == ahead.len() {
-            ahead
-                .par_iter()
+        let moving = particles.position.par_iter().zip(&particles.velocity);
+        let ahead = |(x, v): (&[f64; 3], &[f64; 3])| add(*x, scale(*v, dt));
+        let stencils: Vec<Stencil> = if self.stencils.len() == particles.len() {
+            // A grain that stays at its anchor (a held one) keeps its stencil there.
+            moving
                 .zip(&self.anchor)
                 .zip(&self.stencils)
-                .map(|((ahead, anchor), now)| {
-                    if ahead == anchor {
+                .map(|((grain, anchor), now)| {
+                    let ahead = ahead(grain);
+                    if ahead == *anchor {
                         *now
                     } else {
-                        self.kernel.stencil(*ahead)
+                        self.kernel.stencil(ahead)
                     }
                 })
                 .collect()
         } else {
-            stencils_at(&self.kernel, &ahead)
+            moving
+                .map(|grain| self.kernel.stencil(ahead(grain)))
+                .collect()
         };
         let mut solid = [vec![0.0; grid.len()]];
         deposit_volumes(grid, &stencils, &particles.radius, None, &mut solid[0]);

@@ -254,8 +254,18 @@ impl KEpsilonColumn {
         let scale = constants.c_mu.powf(0.75);
         let wall = bed.wall_roughness.map(|roughness| {
             let nu_t = self.eddy_viscosity(constants);
-            let shear = layer_shear(flow, &nu_t);
-            let friction_velocity = bed_friction_velocity(flow, &nu_t, &shear);
+            let stress: Vec<f64> = layer_stress_squared(flow, &nu_t)
+                .iter()
+                .map(|squared| squared.sqrt())
+                .collect();
+            // The stress grows from the lid down and the bed's grains take it up, so its
+            // largest value is the bed top's u*^2.
+            let friction_velocity = stress.iter().copied().fold(0.0, f64::max).sqrt();
+            let shear: Vec<f64> = stress
+                .iter()
+                .zip(&nu_t)
+                .map(|(stress, nu_t)| stress / (flow.viscosity + nu_t))
+                .collect();
             (roughness, shear, friction_velocity)
         });
         // A layer of packed bed (zeta = 0) is left to the drag damping of its grains.
@@ -390,28 +400,6 @@ pub fn bed_wall_length(
 
 /// Van Driest's damping constant A+ (-).
 const VAN_DRIEST_A: f64 = 26.0;
-
-/// The shear rate |dU/dz| of each layer (1/s): its stress (the mean of its two faces', as
-/// [`production`] takes it) over `nu + nu_t`.
-fn layer_shear(flow: &ColumnFlow, nu_t: &[f64]) -> Vec<f64> {
-    layer_stress_squared(flow, nu_t)
-        .iter()
-        .zip(nu_t)
-        .map(|(stress_squared, nu_t)| stress_squared.sqrt() / (flow.viscosity + nu_t))
-        .collect()
-}
-
-/// The friction velocity (m/s) of the bed's top: the square root of the largest stress in
-/// the column (the stress grows from the lid down and is taken up by the bed's grains, so it
-/// peaks at the bed's top).
-fn bed_friction_velocity(flow: &ColumnFlow, nu_t: &[f64], shear: &[f64]) -> f64 {
-    shear
-        .iter()
-        .zip(nu_t)
-        .map(|(shear, nu_t)| (flow.viscosity + nu_t) * shear)
-        .fold(0.0, f64::max)
-        .sqrt()
-}
 
 /// The buoyancy term B of each layer (m^2/s^3), negative where the grains stratify the column
 /// stably and zero elsewhere.
@@ -693,25 +681,21 @@ mod tests {
             dissipation: vec![friction_velocity.powi(3) / (kappa * 0.02); layers],
         };
         let scale = constants.c_mu.powf(0.75);
-        let run = |limit: bool| {
+        let run = |flow: &ColumnFlow, bed: Option<BedLimit>| {
             let mut column = start.clone();
             for _ in 0..3000 {
-                column.step(
-                    1e-3,
-                    &flow,
-                    &constants,
-                    limit.then_some(BedLimit {
-                        wall_roughness: None,
-                    }),
-                );
+                column.step(1e-3, flow, &constants, bed);
             }
             let length: Vec<f64> = (0..layers)
                 .map(|n| scale * column.k[n].powf(1.5) / column.dissipation[n])
                 .collect();
             (length, column.eddy_viscosity(&constants))
         };
-        let (free, _) = run(false);
-        let (limited, nu_t) = run(true);
+        let limit = BedLimit {
+            wall_roughness: None,
+        };
+        let (free, _) = run(&flow, None);
+        let (limited, nu_t) = run(&flow, Some(limit));
         for n in bed..bed + 6 {
             println!(
                 "zeta {:.1} mm: length {:.2} mm free, {:.2} mm limited, kappa zeta {:.2} mm; \
@@ -731,6 +715,34 @@ mod tests {
             let ratio = nu_t / (kappa * friction_velocity * zeta(n));
             assert!((ratio - 1.0).abs() < 0.35, "zeta {}: {ratio}", zeta(n));
         }
+        // With the wall damping over a smooth bed (k_s = 1 um) of a fluid with nu = 1e-5
+        // m^2/s, the first layer lies at y+ = 2.5, in the viscous layer, where van Driest's
+        // length is 0.09 kappa zeta and nu_t at most a hundredth of the log layer's; 30 mm
+        // up (y+ = 150, a damping of 0.997) nu_t is the length limit's.
+        let viscous = ColumnFlow {
+            viscosity: 1e-5,
+            ..flow
+        };
+        let (_, limited) = run(&viscous, Some(limit));
+        let (_, damped) = run(
+            &viscous,
+            Some(BedLimit {
+                wall_roughness: Some(1e-6),
+            }),
+        );
+        let log_layer = |n: usize| kappa * friction_velocity * zeta(n);
+        assert!(
+            damped[bed] < 0.05 * log_layer(bed),
+            "nu_t / (kappa u* zeta) at y+ 2.5: {}",
+            damped[bed] / log_layer(bed)
+        );
+        let far = bed + 30;
+        assert!(
+            (damped[far] / limited[far] - 1.0).abs() < 0.05,
+            "{} against {}",
+            damped[far],
+            limited[far]
+        );
     }
     /// u+ at y+ over a wall whose mixing length is `bed_wall_length` (u* = 1, nu = 1, so
     /// lengths are in wall units): the wall layer's `du+/dy+ = 2 / (1 + sqrt(1 + 4 l+^2))`
