@@ -167,6 +167,11 @@ impl EddyProfile {
         EddyProfile::from_profiles(z, &nu_t, &u, grid.h[2])
     }
 
+    /// The rms fluctuation per component at height `z`, sigma (m/s).
+    pub fn spread_at(&self, z: f64) -> f64 {
+        self.at(z).variance.max(0.0).sqrt()
+    }
+
     /// The statistics at height `z`: sigma^2 and T linear between layers (so d(sigma^2)/dz is
     /// the slope of the layer pair around `z`), constant beyond the end layers.
     pub fn at(&self, z: f64) -> EddyStatistics {

@@ -438,6 +438,14 @@ impl Coupling {
         exchange
     }
 
+    /// The turbulent walk's statistics over the column of `fluid` now, where the walk is on
+    /// (a sleeping grain's wake test reads its spread).
+    pub fn walk_profile(&self, fluid: &FluidModel) -> Option<dispersion::EddyProfile> {
+        self.parameters
+            .dispersion_seed
+            .map(|_| dispersion::EddyProfile::of(fluid))
+    }
+
     /// The grains' fluid load of the last step (zero at the first), its turbulent velocities
     /// advanced over `dt` (s) by the walk where the turbulent dispersion is on.
     fn dispersed_load(

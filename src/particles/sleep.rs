@@ -17,11 +17,20 @@
 //! - a listed neighbour that is awake moves faster than `v_sleep` (a grain of the sheet
 //!   that reaches it, or the erosion front coming down), or
 //! - the mean flow's drag on it at rest, `F = K (u - u')`, has changed since it fell asleep
-//!   by more than `wake_load` times its weight: `|F - F_asleep| > wake_load m |g|`.
+//!   by more than `wake_load` times its weight: `|F - F_asleep| > wake_load m |g|`, or
+//! - the turbulent walk's drag on it swings by more than that: `K sigma(z_a) > wake_load m |g|`,
+//!   with `sigma` the walk's rms fluctuation per component at the grain's height
+//!   (`coupling::dispersion`). A grain so shaken does not fall asleep either.
 //!
-//! That test watches the mean drag alone, what grows as the flow takes hold of a bed's top:
+//! The first test watches the mean drag, what grows as the flow takes hold of a bed's top:
 //! there it reaches 0.1 of a grain's weight at a Shields number of about 0.08
-//! (`tau D^2 / (m g) = 1.19 theta` for quartz in water). It leaves out
+//! (`tau D^2 / (m g) = 1.19 theta` for quartz in water). The second watches the walk's spread
+//! rather than its draws, which would wake packed grains at random (below): near the threshold
+//! of motion it is the walk's rare strong kicks that move the grains of the bed's top, and a
+//! top grain that slept through a calm spell would never meet them (at theta = 0.1, 2026-12-24,
+//! sleep without this test lowered Phi by 27 %). Deep in a packed bed the walk's spread dies
+//! out (k–ε's drag damping, the mixing length's vanishing shear) and the grains sleep. It
+//! leaves out
 //! - the pressure's forces (buoyancy, the driving and the dynamic pressure gradient): they act
 //!   on every grain of a packed bed alike, and its skeleton carries them to the floor through
 //!   its contacts unless the whole bed slides as a plug, which needs a Sleath number
@@ -31,9 +40,9 @@
 //!   largest acceleration, 1.5 m/s^2, that estimate swings by about 8 % of a grain's weight
 //!   from crest to trough (n = 0.4), below the default `wake_load` of 0.1 (in the first 16 s of
 //!   B8 with this test, no fluid step woke more than 30 of its 1161 mobile grains);
-//! - the turbulent walk's fluctuation u' (`coupling::dispersion`): in a packed bed the drag
-//!   coefficient K is so large that a fluctuation of 0.2 mm/s is 0.1 of a 0.21 mm grain's
-//!   weight, so the walk's draws would wake packed grains at random;
+//! - the turbulent walk's draw u' itself: in a packed bed the drag coefficient K is so large
+//!   that a fluctuation of 0.2 mm/s is 0.1 of a 0.21 mm grain's weight, so the draws would
+//!   wake packed grains at random where the spread test sees a steady sigma;
 //! - the added mass and the lift: the added mass's fluid acceleration `(u - u_before) / dt`
 //!   is an impulse spread over the step, large for the short step that lands on an output
 //!   time (B8's deep bed woke at every output time with it in).
@@ -87,6 +96,9 @@ pub struct Sleep {
     moving: Vec<bool>,
     #[serde(skip)]
     disturbed: Vec<bool>,
+    /// Scratch: whether the walk's drag on each grain swings by more than the wake load.
+    #[serde(skip)]
+    shaken: Vec<bool>,
     /// Scratch: whether each grain woke in this test.
     #[serde(skip)]
     woke: Vec<bool>,
@@ -97,7 +109,8 @@ pub struct Sleep {
 pub struct SleepChanges {
     pub fallen_asleep: usize,
     pub woken: usize,
-    /// Of those woken, how many by their drag's change alone (not by a moving neighbour).
+    /// Of those woken, how many by their drag alone, its mean's change or the walk's swing
+    /// (not by a moving neighbour).
     pub woken_by_drag: usize,
 }
 
@@ -111,6 +124,7 @@ impl Sleep {
             dormant: BTreeMap::new(),
             moving: Vec::new(),
             disturbed: Vec::new(),
+            shaken: Vec::new(),
             woke: Vec::new(),
         }
     }
@@ -191,11 +205,12 @@ fn mean_drag_at_rest(load: Option<&FluidLoad>, i: usize) -> [f64; 3] {
 
 impl DemModel {
     /// Let calm grains fall asleep and wake the disturbed ones, after `elapsed` (s) since the
-    /// last test (see the module's text); does nothing without `particles.sleep` or before the
-    /// first list. Any change rebuilds the list (a grain that falls asleep leaves it its pairs
-    /// with held grains, one that wakes takes them back) and has the forces evaluated afresh
-    /// before the next step.
-    pub fn update_sleep(&mut self, elapsed: f64) -> SleepChanges {
+    /// last test, under the turbulent walk's rms fluctuation per component `walk_spread(z)`
+    /// (m/s) at height z (zero without the walk; see the module's text); does nothing without
+    /// `particles.sleep` or before the first list. Any change rebuilds the list (a grain that
+    /// falls asleep leaves it its pairs with held grains, one that wakes takes them back) and
+    /// has the forces evaluated afresh before the next step.
+    pub fn update_sleep(&mut self, elapsed: f64, walk_spread: impl Fn(f64) -> f64) -> SleepChanges {
         let count = self.particles.len();
         let Some(mut sleep) = self.sleep.take() else {
             return SleepChanges::default();
@@ -210,7 +225,7 @@ impl DemModel {
                 sleep.load_asleep[i] = mean_drag_at_rest(self.fluid.as_ref(), i);
             }
         }
-        self.mark_disturbed(&mut sleep);
+        self.mark_disturbed(&mut sleep, walk_spread);
         let changes = self.fall_asleep_or_wake(&mut sleep, elapsed);
         if changes != SleepChanges::default() {
             sleep.keep_dormant_histories(&self.neighbours, &self.particles);
@@ -223,11 +238,22 @@ impl DemModel {
     }
 
     /// `moving`: the grains awake and not calm; `disturbed`: those and every grain listed with
-    /// one of them.
-    fn mark_disturbed(&self, sleep: &mut Sleep) {
+    /// one of them; `shaken`: the grains whose walk's drag swings by more than the wake load,
+    /// `K sigma(z) > wake_load m |g|`.
+    fn mark_disturbed(&self, sleep: &mut Sleep, walk_spread: impl Fn(f64) -> f64) {
         let p = &self.particles;
         let speed = sleep.parameters.speed;
         let speed_squared = speed * speed;
+        let weight = dot(self.gravity, self.gravity).sqrt();
+        let wake_load = sleep.parameters.wake_load;
+        sleep.shaken.clear();
+        sleep.shaken.extend((0..p.len()).map(|i| {
+            let drag_coefficient = self
+                .fluid
+                .as_ref()
+                .map_or(0.0, |load| load.drag_coefficient[i]);
+            drag_coefficient * walk_spread(p.position[i][2]) > wake_load * p.mass[i] * weight
+        }));
         sleep.moving.clear();
         sleep.moving.extend((0..p.len()).map(|i| {
             let spin = scale(p.angular_velocity[i], p.radius[i]);
@@ -263,7 +289,7 @@ impl DemModel {
             if p.held[i] {
                 let change = sub(mean_drag_at_rest(load, i), sleep.load_asleep[i]);
                 let limit = wake_load * p.mass[i] * weight;
-                let by_drag = dot(change, change) > limit * limit;
+                let by_drag = dot(change, change) > limit * limit || sleep.shaken[i];
                 if sleep.disturbed[i] || by_drag {
                     p.held[i] = false;
                     sleep.calm_for[i] = 0.0;
@@ -271,7 +297,7 @@ impl DemModel {
                     changes.woken += 1;
                     changes.woken_by_drag += usize::from(by_drag && !sleep.disturbed[i]);
                 }
-            } else if sleep.disturbed[i] {
+            } else if sleep.disturbed[i] || sleep.shaken[i] {
                 sleep.calm_for[i] = 0.0;
             } else {
                 sleep.calm_for[i] += elapsed;
@@ -331,11 +357,26 @@ mod tests {
         }
     }
 
+    /// No turbulent walk: its spread is zero at every height.
+    fn no_walk(_height: f64) -> f64 {
+        0.0
+    }
+
     /// Advance `steps` DEM steps of `dt` in blocks of 20, testing the sleep between blocks as
     /// a coupled run does between fluid steps.
     fn run(model: &mut DemModel, dt: f64, blocks: usize) {
+        run_under_walk(model, dt, blocks, no_walk);
+    }
+
+    /// [`run`] under a walk of spread `walk_spread(z)` (m/s).
+    fn run_under_walk(
+        model: &mut DemModel,
+        dt: f64,
+        blocks: usize,
+        walk_spread: impl Fn(f64) -> f64,
+    ) {
         for _ in 0..blocks {
-            model.update_sleep(20.0 * dt);
+            model.update_sleep(20.0 * dt, &walk_spread);
             model.advance(dt, 20);
         }
     }
@@ -382,7 +423,7 @@ mod tests {
         let mut woken = 0;
         for _ in 0..400 {
             woken = woken.max(16 - model.particles.asleep_count());
-            model.update_sleep(20.0 * dt);
+            model.update_sleep(20.0 * dt, no_walk);
             model.advance(dt, 20);
         }
         assert!(woken >= 4, "only {woken} grains woke");
@@ -443,7 +484,7 @@ mod tests {
         let load = model.fluid.as_mut().unwrap();
         load.drag_coefficient.fill(1.0);
         load.fluid_velocity.fill([1.0, 0.0, 0.0]);
-        assert_eq!(model.update_sleep(20.0 * dt).woken, 120);
+        assert_eq!(model.update_sleep(20.0 * dt, no_walk).woken, 120);
         let after = model.histories_by_id();
         for (pair, history) in &before {
             assert_eq!(after.get(pair), Some(history), "pair {pair:?}");
@@ -477,11 +518,36 @@ mod tests {
         load.drag_coefficient[11] = 1e-3;
         load.turbulent_velocity[11] = [0.0, 0.5 * weight / 1e-3, 0.0];
         load.fluid_velocity[11] = load.turbulent_velocity[11];
-        let changes = model.update_sleep(20.0 * dt);
+        let changes = model.update_sleep(20.0 * dt, no_walk);
         assert_eq!((changes.woken, changes.woken_by_drag), (1, 1));
         assert!(!model.particles.is_asleep(5));
         for calm in [3, 7, 9, 11] {
             assert!(model.particles.is_asleep(calm), "grain {calm} woke");
         }
+    }
+
+    /// The walk's spread keeps a grain awake where its drag's swing `K sigma` exceeds the wake
+    /// load and lets it sleep below (grain by grain: half the layer has a tenth of the drag
+    /// coefficient), and wakes a sleeping grain once the swing grows past the wake load.
+    #[test]
+    fn a_grain_the_walk_shakes_does_not_sleep() {
+        let (mut model, dt) = resting_layer(parameters());
+        model.set_fluid_load(FluidLoad::zero(16));
+        let weight = model.particles.mass[0] * 9.81;
+        let load = model.fluid.as_mut().unwrap();
+        for (i, coefficient) in load.drag_coefficient.iter_mut().enumerate() {
+            *coefficient = if i % 2 == 0 { 1e-3 } else { 1e-4 };
+        }
+        // K sigma: 0.15 weight for the even grains, 0.015 for the odd ones.
+        let shaking = |_height: f64| 0.15 * weight / 1e-3;
+        run_under_walk(&mut model, dt, 200, shaking);
+        for i in 0..16 {
+            assert_eq!(model.particles.is_asleep(i), i % 2 == 1, "grain {i}");
+        }
+        let calming = |_height: f64| 0.05 * weight / 1e-3;
+        run_under_walk(&mut model, dt, 200, calming);
+        assert_eq!(model.particles.asleep_count(), 16);
+        let changes = model.update_sleep(20.0 * dt, shaking);
+        assert_eq!((changes.woken, changes.woken_by_drag), (8, 8));
     }
 }

@@ -227,7 +227,11 @@ impl CoupledModel {
         match &mut self.slabs {
             Some(slabs) => slabs.advance_coupled(dem, h, substeps, comm),
             None => {
-                dem.update_sleep(dt);
+                let walk = match (&dem.sleep, &self.coupling) {
+                    (Some(_), Some(coupling)) => coupling.walk_profile(&self.fluid),
+                    _ => None,
+                };
+                dem.update_sleep(dt, |z| walk.as_ref().map_or(0.0, |walk| walk.spread_at(z)));
                 dem.advance(h, substeps)
             }
         }
