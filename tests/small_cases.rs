@@ -30,7 +30,7 @@ fn check_outputs(case: &std::path::Path, out: &std::path::Path) {
         }
     }
     let mut profiles = netcdf3::FileReader::open(out.join("profiles.nc")).unwrap();
-    for variable in ["u", "p", "c", "u_s", "flux", "temperature"] {
+    for variable in ["u", "p", "c", "u_s", "flux", "temperature", "nu_t"] {
         let values = profiles.read_var_f64(variable).unwrap();
         assert!(
             values.iter().all(|v| v.is_finite()),
@@ -132,4 +132,56 @@ fn every_small_case_runs_and_writes_readable_outputs() {
         ]);
         check_outputs(case, &out);
     }
+}
+
+/// Under the k–ε column closure `profiles.nc` carries the closure's state, k and epsilon, NaN
+/// only at the start (before its first step), and its `nu_t` is theirs: C_mu k^2 / epsilon
+/// (C_mu = 0.09), or less where the explicit stresses' stability bound holds it.
+#[test]
+fn under_k_epsilon_the_profiles_carry_the_closure_state() {
+    let case =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/small/steady_sheetflow.toml");
+    let out = common::scratch("small", "k_epsilon_profiles");
+    sheetflow_ok(&[
+        "run",
+        case.to_str().unwrap(),
+        "--set",
+        "fluid.turbulence=k_epsilon",
+        "--set",
+        "time.end=0.02",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let mut profiles = netcdf3::FileReader::open(out.join("profiles.nc")).unwrap();
+    let layers = profiles.read_var_f64("z").unwrap().len();
+    let [k, epsilon, nu_t] =
+        ["k", "epsilon", "nu_t"].map(|name| profiles.read_var_f64(name).unwrap());
+    assert!(k.len() >= 3 * layers, "{} values", k.len());
+    assert!(
+        k[..layers]
+            .iter()
+            .chain(&epsilon[..layers])
+            .all(|v| v.is_nan())
+    );
+    let mut equal = 0;
+    for n in layers..k.len() {
+        assert!(
+            k[n] > 0.0 && epsilon[n] > 0.0,
+            "k {} epsilon {}",
+            k[n],
+            epsilon[n]
+        );
+        let closure = 0.09 * k[n] * k[n] / epsilon[n];
+        assert!(
+            nu_t[n] <= closure * (1.0 + 1e-12),
+            "nu_t {} against {closure}",
+            nu_t[n]
+        );
+        equal += usize::from((nu_t[n] / closure - 1.0).abs() < 1e-9);
+    }
+    assert!(
+        2 * equal >= k.len() - layers,
+        "{equal} of {} equal",
+        k.len() - layers
+    );
 }

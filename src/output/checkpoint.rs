@@ -32,8 +32,10 @@ use super::write_atomic;
 /// history holds its dashpot's factor; 9 since each output writer saves its own state (the
 /// writers as plug-ins, `simulation/writers/`); 10 since each grain carries whether it is held
 /// (fixed or asleep) and the model its grains' sleep (`particles.sleep`); 11 since the output
-/// writers are saved as one list, each under its registered name.
-pub const FORMAT_VERSION: u32 = 11;
+/// writers are saved as one list, each under its registered name; 12 since `profiles.nc` and
+/// `phase_averages.nc` carry the turbulence's profiles (`nu_t`, and `k` and `epsilon` under
+/// k–ε), of which a writer saved under 11 holds no rows.
+pub const FORMAT_VERSION: u32 = 12;
 
 const MAGIC: &[u8; 16] = b"SHEETFLOW-CKPT\0\0";
 const HEADER_LEN: usize = 36;

@@ -8,7 +8,7 @@ use crate::diagnostics::phase::{ConcentrationLag, PhaseAverager};
 use crate::output::netcdf::{self, ProfileVariable};
 
 use super::super::schedule::Schedule;
-use super::profiles::{PROFILE_VARIABLES, heights, profile_rows};
+use super::profiles::{heights, profile_rows};
 use super::{OutputWriter, RunError, WriteContext, WriterSetup, io_error};
 use crate::case::schema::Writer;
 
@@ -62,20 +62,25 @@ impl OutputWriter for PhaseAverageWriter {
         let fluid = &model.fluid;
         let time = fluid.time;
         let latest = profile_rows(fluid, model.dem.as_ref());
-        self.averager.add(time, &latest);
-        if let Some(concentration) = latest.get(2) {
+        let values: Vec<Vec<f64>> = latest
+            .iter()
+            .map(|profile| profile.values.clone())
+            .collect();
+        self.averager.add(time, &values);
+        if let Some(concentration) = latest.iter().find(|profile| profile.name == "c") {
             let free_stream = model.body_force.free_stream(time).unwrap_or(0.0);
-            self.concentration_lag.add(time, concentration, free_stream);
+            self.concentration_lag
+                .add(time, &concentration.values, free_stream);
         }
         let heights = heights(fluid);
         let averages = self.averager.averages(latest.len(), heights.len());
-        let variables: Vec<ProfileVariable> = PROFILE_VARIABLES
+        let variables: Vec<ProfileVariable> = latest
             .iter()
             .zip(averages)
-            .map(|((name, units, long_name), rows)| ProfileVariable {
-                name: name.to_string(),
-                units: units.to_string(),
-                long_name: format!("phase-averaged {long_name}"),
+            .map(|(profile, rows)| ProfileVariable {
+                name: profile.name.to_string(),
+                units: profile.units.to_string(),
+                long_name: format!("phase-averaged {}", profile.long_name),
                 rows,
             })
             .collect();

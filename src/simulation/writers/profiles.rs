@@ -5,6 +5,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::diagnostics::{self, sediment};
 use crate::fluid::FluidModel;
+use crate::fluid::turbulence::Turbulence;
+use crate::fluid::turbulence::k_epsilon::KEpsilonColumn;
 use crate::output::netcdf::{self, ProfileVariable};
 use crate::particles::DemModel;
 
@@ -12,46 +14,98 @@ use super::super::schedule::Schedule;
 use super::{OutputWriter, RunError, WriteContext, WriterSetup, io_error};
 use crate::case::schema::Writer;
 
-/// Names, units and descriptions of the variables of `profiles.nc`, in writing order: the
-/// first three always; `u_s`, `flux` and `temperature` with particles.
-pub(super) const PROFILE_VARIABLES: [(&str, &str, &str); 6] = [
-    ("u", "m s-1", "plane-averaged fluid x-velocity"),
-    (
-        "p",
-        "Pa",
-        "plane-averaged dynamic pressure p - p_hydrostatic",
-    ),
-    ("c", "1", "plane-averaged solid volume fraction"),
-    (
-        "u_s",
-        "m s-1",
-        "plane-averaged particle x-velocity (volume-weighted)",
-    ),
-    ("flux", "m s-1", "sediment flux density c * u_s"),
-    (
-        "temperature",
-        "m2 s-2",
-        "granular temperature (velocity variance / 3)",
-    ),
-];
+/// One plane-averaged profile of `profiles.nc`: its variable's name, units and description,
+/// and one value per layer.
+pub(super) struct Profile {
+    pub name: &'static str,
+    pub units: &'static str,
+    pub long_name: &'static str,
+    pub values: Vec<f64>,
+}
 
-/// The present profile of each variable of [`PROFILE_VARIABLES`] (one value per layer).
-pub(super) fn profile_rows(fluid: &FluidModel, dem: Option<&DemModel>) -> Vec<Vec<f64>> {
+/// The present profiles, in writing order: `u`, `p` and `c` always; `u_s`, `flux` and
+/// `temperature` with particles; `nu_t` always; `k` and `epsilon` under the k–ε column
+/// closure.
+pub(super) fn profile_rows(fluid: &FluidModel, dem: Option<&DemModel>) -> Vec<Profile> {
+    let profile = |name, units, long_name, values| Profile {
+        name,
+        units,
+        long_name,
+        values,
+    };
     let mut rows = vec![
-        diagnostics::velocity_profile(fluid),
-        diagnostics::profile(fluid, &fluid.pressure),
+        profile(
+            "u",
+            "m s-1",
+            "plane-averaged fluid x-velocity",
+            diagnostics::velocity_profile(fluid),
+        ),
+        profile(
+            "p",
+            "Pa",
+            "plane-averaged dynamic pressure p - p_hydrostatic",
+            diagnostics::profile(fluid, &fluid.pressure),
+        ),
     ];
+    let concentration = "plane-averaged solid volume fraction";
     match dem {
         Some(dem) => {
             let grains = sediment::grain_profiles(&fluid.grid, &dem.particles);
             rows.extend([
-                grains.concentration,
-                grains.velocity,
-                grains.flux,
-                grains.temperature,
+                profile("c", "1", concentration, grains.concentration),
+                profile(
+                    "u_s",
+                    "m s-1",
+                    "plane-averaged particle x-velocity (volume-weighted)",
+                    grains.velocity,
+                ),
+                profile(
+                    "flux",
+                    "m s-1",
+                    "sediment flux density c * u_s",
+                    grains.flux,
+                ),
+                profile(
+                    "temperature",
+                    "m2 s-2",
+                    "granular temperature (velocity variance / 3)",
+                    grains.temperature,
+                ),
             ]);
         }
-        None => rows.push(diagnostics::solid_fraction_profile(fluid)),
+        None => rows.push(profile(
+            "c",
+            "1",
+            concentration,
+            diagnostics::solid_fraction_profile(fluid),
+        )),
+    }
+    rows.push(profile(
+        "nu_t",
+        "m2 s-1",
+        "plane-averaged eddy viscosity of the turbulence closure",
+        diagnostics::profile(fluid, &fluid.eddy_viscosity),
+    ));
+    if fluid.parameters.turbulence == Turbulence::KEpsilon {
+        // The closure's state exists from its first step on; NaN at the start.
+        let column = fluid.turbulence_column.as_ref();
+        let state = |field: fn(&KEpsilonColumn) -> &Vec<f64>| {
+            column.map_or_else(|| vec![f64::NAN; fluid.grid.n[2]], |c| field(c).clone())
+        };
+        rows.extend([
+            profile(
+                "k",
+                "m2 s-2",
+                "turbulent kinetic energy of the k-epsilon column closure (NaN at the start)",
+                state(|column| &column.k),
+            ),
+            profile(
+                "epsilon",
+                "m2 s-3",
+                "dissipation rate of the k-epsilon column closure (NaN at the start)",
+                state(|column| &column.dissipation),
+            ),
+        ]);
     }
     rows
 }
@@ -68,7 +122,7 @@ pub(super) fn heights(fluid: &FluidModel) -> Vec<f64> {
 pub(in crate::simulation) struct ProfilesWriter {
     times: Vec<f64>,
     /// Rows (one per output time) of each profile variable, in the order of
-    /// [`PROFILE_VARIABLES`].
+    /// [`profile_rows`].
     rows: Vec<Vec<Vec<f64>>>,
     schedule: Schedule,
 }
@@ -102,19 +156,19 @@ impl OutputWriter for ProfilesWriter {
     fn write(&mut self, context: &mut WriteContext) -> Result<(), RunError> {
         let fluid = &context.model.fluid;
         self.times.push(fluid.time);
-        let rows = profile_rows(fluid, context.model.dem.as_ref());
-        self.rows.resize(rows.len(), Vec::new());
-        for (variable, row) in self.rows.iter_mut().zip(rows) {
-            variable.push(row);
-        }
-        let variables: Vec<ProfileVariable> = PROFILE_VARIABLES
-            .iter()
-            .zip(&self.rows)
-            .map(|((name, units, long_name), rows)| ProfileVariable {
-                name: name.to_string(),
-                units: units.to_string(),
-                long_name: long_name.to_string(),
-                rows: rows.clone(),
+        let latest = profile_rows(fluid, context.model.dem.as_ref());
+        self.rows.resize(latest.len(), Vec::new());
+        let variables: Vec<ProfileVariable> = latest
+            .into_iter()
+            .zip(&mut self.rows)
+            .map(|(profile, rows)| {
+                rows.push(profile.values);
+                ProfileVariable {
+                    name: profile.name.to_string(),
+                    units: profile.units.to_string(),
+                    long_name: profile.long_name.to_string(),
+                    rows: rows.clone(),
+                }
             })
             .collect();
         netcdf::write(
