@@ -729,7 +729,7 @@ pub const KEYS: &[Key] = &[
             high: 10.0,
             low_open: true,
         }),
-        meaning: "Change of the mean flow's drag K (u - u') on a sleeping grain since it fell asleep (the pressure's forces, the turbulent walk, lift and added mass left out), in its weights m |g|, that wakes it (particles.sleep).",
+        meaning: "Change of the mean flow's drag K (u - u') on a sleeping grain since it fell asleep (the pressure's forces, the turbulent walk's draws, lift and added mass left out), in its weights m |g|, that wakes it; a grain whose turbulent walk swings its drag by more than this, K sigma > wake_load m |g|, stays awake (particles.sleep).",
     },
     Key {
         path: "contact.law",
