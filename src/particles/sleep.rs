@@ -27,10 +27,9 @@
 //! (`tau D^2 / (m g) = 1.19 theta` for quartz in water). The second watches the walk's spread
 //! rather than its draws, which would wake packed grains at random (below): near the threshold
 //! of motion it is the walk's rare strong kicks that move the grains of the bed's top, and a
-//! top grain that slept through a calm spell would never meet them (at theta = 0.1, 2026-12-24,
-//! sleep without this test lowered Phi by 27 %). Deep in a packed bed the walk's spread dies
-//! out (k–ε's drag damping, the mixing length's vanishing shear) and the grains sleep. It
-//! leaves out
+//! top grain that slept through a calm spell would never meet them. Deep in a packed bed the
+//! walk's spread dies out (k–ε's drag damping, the mixing length's vanishing shear) and the
+//! grains sleep. It leaves out
 //! - the pressure's forces (buoyancy, the driving and the dynamic pressure gradient): they act
 //!   on every grain of a packed bed alike, and its skeleton carries them to the floor through
 //!   its contacts unless the whole bed slides as a plug, which needs a Sleath number
