@@ -549,4 +549,60 @@ mod tests {
         let changes = model.update_sleep(20.0 * dt, shaking);
         assert_eq!((changes.woken, changes.woken_by_drag), (8, 8));
     }
+
+    /// Sleep's bookkeeping changes nothing until a grain falls asleep: 120 grains poured onto
+    /// the floor, landing and piling up, once with a sleep time no grain reaches and once
+    /// without sleep, are at the same positions and velocities after 2000 steps, bit for bit.
+    #[test]
+    fn sleep_that_never_holds_a_grain_leaves_the_run_bit_for_bit() {
+        let poured = || {
+            let domain = ParticleBox::periodic_over_floor([4e-3, 4e-3, 0.02]);
+            let mut particles = Particles::default();
+            let sizes = crate::particles::bed::SizeDistribution::Uniform(DIAMETER);
+            let mut random = crate::particles::bed::Random::new(11);
+            crate::particles::bed::random_insertion(
+                &mut particles,
+                &domain,
+                &sizes,
+                2650.0,
+                120,
+                [0.6e-3, 0.015],
+                &mut random,
+            )
+            .unwrap();
+            let law = ContactModel::Linear(LinearSpringDashpot::new(
+                10.0,
+                10.0 * 2.0 / 7.0,
+                0.5,
+                0.5,
+                0.4,
+            ));
+            DemModel::new(particles, domain, law, 0.1 * DIAMETER)
+        };
+        let (mut without, mut with) = (poured(), poured());
+        with.sleep = Some(Sleep::new(SleepParameters {
+            time: 1e9,
+            ..parameters()
+        }));
+        let dt = without.contact_time(0.1) / 20.0;
+        run(&mut without, dt, 100);
+        run_under_walk(&mut with, dt, 100, |_height| 1.0);
+        assert_eq!(with.particles.asleep_count(), 0);
+        let moving = without
+            .particles
+            .velocity
+            .iter()
+            .filter(|v| dot(**v, **v) > 1e-6)
+            .count();
+        let touching = without.histories_by_id().len();
+        println!("{moving} of 120 grains faster than 1 mm/s, {touching} contacts with a history");
+        assert!(moving > 10, "only {moving} grains still moving");
+        assert!(touching > 20, "only {touching} contacts");
+        assert_eq!(with.particles.position, without.particles.position);
+        assert_eq!(with.particles.velocity, without.particles.velocity);
+        assert_eq!(
+            with.particles.angular_velocity,
+            without.particles.angular_velocity
+        );
+    }
 }
