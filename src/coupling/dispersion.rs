@@ -88,6 +88,13 @@ pub struct EddyStatistics {
     pub correlation_time: f64,
 }
 
+impl EddyStatistics {
+    /// The rms fluctuation per component, sigma (m/s).
+    pub fn spread(&self) -> f64 {
+        self.variance.max(0.0).sqrt()
+    }
+}
+
 impl EddyProfile {
     /// The profile from plane averages of the eddy viscosity `nu_t` (m^2/s) and the velocity `u`
     /// (m/s) on layers `dz` (m) apart at heights `z`.
@@ -169,7 +176,7 @@ impl EddyProfile {
 
     /// The rms fluctuation per component at height `z`, sigma (m/s).
     pub fn spread_at(&self, z: f64) -> f64 {
-        self.at(z).variance.max(0.0).sqrt()
+        self.at(z).spread()
     }
 
     /// The statistics at height `z`: sigma^2 and T linear between layers (so d(sigma^2)/dz is
@@ -237,7 +244,7 @@ pub fn advance_fluctuation(
     (first, grain_velocity): (bool, f64),
     following: &mut Following,
 ) -> ([f64; 3], [f64; 3]) {
-    let sigma = statistics.variance.max(0.0).sqrt();
+    let sigma = statistics.spread();
     let times = crossing.map(|factor| statistics.correlation_time * factor);
     let decays = times.map(|time| (-dt / time).exp());
     let (time, decay) = (times[2], decays[2]);
@@ -324,7 +331,7 @@ pub fn advance(
             let crossing = if profile.crossing_trajectories {
                 let slip: [f64; 3] =
                     std::array::from_fn(|d| particles.velocity[i][d] - fluid_velocity[i][d]);
-                crossing_factors(slip, statistics.variance.max(0.0).sqrt())
+                crossing_factors(slip, statistics.spread())
             } else {
                 [1.0; 3]
             };

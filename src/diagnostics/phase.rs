@@ -48,7 +48,7 @@ impl PhaseAverager {
     }
 
     /// Add the profiles `rows` (one per variable) sampled at `time`; ignored before the start.
-    pub fn add(&mut self, time: f64, rows: &[Vec<f64>]) {
+    pub fn add(&mut self, time: f64, rows: &[&[f64]]) {
         if time < self.start {
             return;
         }
@@ -58,7 +58,7 @@ impl PhaseAverager {
             *sums = rows.iter().map(|row| vec![0.0; row.len()]).collect();
         }
         for (sum, row) in sums.iter_mut().zip(rows) {
-            for (s, value) in sum.iter_mut().zip(row) {
+            for (s, value) in sum.iter_mut().zip(row.iter()) {
                 *s += value;
             }
         }
@@ -306,10 +306,10 @@ mod tests {
     #[test]
     fn phase_bins_average_samples_of_the_same_phase() {
         let mut averager = PhaseAverager::new(2.0, 4, 2.0);
-        averager.add(1.0, &[vec![100.0]]); // before the spin-up ends: ignored
-        averager.add(2.1, &[vec![1.0]]); // phase 0.05 -> bin 0
-        averager.add(4.2, &[vec![3.0]]); // phase 0.1 -> bin 0
-        averager.add(3.1, &[vec![5.0]]); // phase 0.55 -> bin 2
+        averager.add(1.0, &[&[100.0]]); // before the spin-up ends: ignored
+        averager.add(2.1, &[&[1.0]]); // phase 0.05 -> bin 0
+        averager.add(4.2, &[&[3.0]]); // phase 0.1 -> bin 0
+        averager.add(3.1, &[&[5.0]]); // phase 0.55 -> bin 2
         let averages = averager.averages(1, 1);
         assert_eq!(averages[0][0], vec![2.0]);
         assert_eq!(averages[0][2], vec![5.0]);

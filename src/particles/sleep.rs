@@ -334,18 +334,42 @@ mod tests {
             ];
             particles.push(k, position, DIAMETER, 2650.0, false);
         }
-        let law = ContactModel::Linear(LinearSpringDashpot::new(
+        let mut model = DemModel::new(particles, domain, soft_law(), 0.1 * DIAMETER);
+        let dt = model.contact_time(0.1) / 20.0;
+        model.advance(dt, 4000);
+        model.sleep = Some(Sleep::new(parameters));
+        (model, dt)
+    }
+
+    /// The soft linear law of these tests: k_n 10 N/m, k_t 2/7 of it, e = e_t = 0.5, mu 0.4.
+    fn soft_law() -> ContactModel {
+        ContactModel::Linear(LinearSpringDashpot::new(
             10.0,
             10.0 * 2.0 / 7.0,
             0.5,
             0.5,
             0.4,
-        ));
-        let mut model = DemModel::new(particles, domain, law, 0.1 * DIAMETER);
-        let dt = model.contact_time(0.1) / 20.0;
-        model.advance(dt, 4000);
-        model.sleep = Some(Sleep::new(parameters));
-        (model, dt)
+        ))
+    }
+
+    /// 120 grains of 1 mm poured at random (draws of `seed`) into the lowest 15 mm of a
+    /// periodic box over a floor, still in the air.
+    fn poured(seed: u64) -> DemModel {
+        let domain = ParticleBox::periodic_over_floor([4e-3, 4e-3, 0.02]);
+        let mut particles = Particles::default();
+        let sizes = crate::particles::bed::SizeDistribution::Uniform(DIAMETER);
+        let mut random = crate::particles::bed::Random::new(seed);
+        crate::particles::bed::random_insertion(
+            &mut particles,
+            &domain,
+            &sizes,
+            2650.0,
+            120,
+            [0.6e-3, 0.015],
+            &mut random,
+        )
+        .unwrap();
+        DemModel::new(particles, domain, soft_law(), 0.1 * DIAMETER)
     }
 
     fn parameters() -> SleepParameters {
@@ -440,28 +464,7 @@ mod tests {
     /// springs are stretched) sleeps, then every grain is woken by a drag change.
     #[test]
     fn a_woken_bed_gets_its_contact_histories_back() {
-        let domain = ParticleBox::periodic_over_floor([4e-3, 4e-3, 0.02]);
-        let mut particles = Particles::default();
-        let sizes = crate::particles::bed::SizeDistribution::Uniform(DIAMETER);
-        let mut random = crate::particles::bed::Random::new(7);
-        crate::particles::bed::random_insertion(
-            &mut particles,
-            &domain,
-            &sizes,
-            2650.0,
-            120,
-            [0.6e-3, 0.015],
-            &mut random,
-        )
-        .unwrap();
-        let law = ContactModel::Linear(LinearSpringDashpot::new(
-            10.0,
-            10.0 * 2.0 / 7.0,
-            0.5,
-            0.5,
-            0.4,
-        ));
-        let mut model = DemModel::new(particles, domain, law, 0.1 * DIAMETER);
+        let mut model = poured(7);
         let dt = model.contact_time(0.1) / 20.0;
         model.settling_damping = 20.0;
         model.advance(dt, 30_000);
@@ -555,31 +558,7 @@ mod tests {
     /// without sleep, are at the same positions and velocities after 2000 steps, bit for bit.
     #[test]
     fn sleep_that_never_holds_a_grain_leaves_the_run_bit_for_bit() {
-        let poured = || {
-            let domain = ParticleBox::periodic_over_floor([4e-3, 4e-3, 0.02]);
-            let mut particles = Particles::default();
-            let sizes = crate::particles::bed::SizeDistribution::Uniform(DIAMETER);
-            let mut random = crate::particles::bed::Random::new(11);
-            crate::particles::bed::random_insertion(
-                &mut particles,
-                &domain,
-                &sizes,
-                2650.0,
-                120,
-                [0.6e-3, 0.015],
-                &mut random,
-            )
-            .unwrap();
-            let law = ContactModel::Linear(LinearSpringDashpot::new(
-                10.0,
-                10.0 * 2.0 / 7.0,
-                0.5,
-                0.5,
-                0.4,
-            ));
-            DemModel::new(particles, domain, law, 0.1 * DIAMETER)
-        };
-        let (mut without, mut with) = (poured(), poured());
+        let (mut without, mut with) = (poured(11), poured(11));
         with.sleep = Some(Sleep::new(SleepParameters {
             time: 1e9,
             ..parameters()

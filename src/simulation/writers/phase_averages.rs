@@ -62,9 +62,9 @@ impl OutputWriter for PhaseAverageWriter {
         let fluid = &model.fluid;
         let time = fluid.time;
         let latest = profile_rows(fluid, model.dem.as_ref());
-        let values: Vec<Vec<f64>> = latest
+        let values: Vec<&[f64]> = latest
             .iter()
-            .map(|profile| profile.values.clone())
+            .map(|profile| profile.values.as_slice())
             .collect();
         self.averager.add(time, &values);
         if let Some(concentration) = latest.iter().find(|profile| profile.name == "c") {
