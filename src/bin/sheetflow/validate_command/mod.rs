@@ -20,6 +20,7 @@ use std::path::{Path, PathBuf};
 
 use sheetflow::output::checkpoint;
 
+use crate::validation::recipe::Drive;
 use crate::validation::{self, ValidationCase, data, report};
 
 mod all;
@@ -69,6 +70,13 @@ pub struct Request {
     /// case's run, e.g. `--out DIR/b8_quick.spread_1.3`, for `--all --report` to list it).
     #[arg(long, value_name = "SIGMA_G")]
     pub size_spread: Option<f64>,
+    /// The lid's height over the bed's top, in mm, or `z_match`: the height where the source
+    /// measured the free stream and the mean current that the run holds under its lid (a
+    /// tunnel row of Kranenburg et al.'s table), in place of the recipe's twice the wave
+    /// boundary layer: a variant for where the held current stands (oscillatory cases; run
+    /// into `RUN.LABEL/`, e.g. `--out DIR/b7_quick.lid_z_match`).
+    #[arg(long, value_name = "MM|z_match")]
+    pub lid: Option<String>,
     /// Override a value of the recipe's case file, e.g. --set contact.impact_speed=0.4
     /// (repeatable): a variant for a sensitivity study, recorded in the case file.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
@@ -159,10 +167,13 @@ pub fn validate(request: &Request, run: Runner) -> Result<(), String> {
         );
     }
     if request.all {
-        if request.plan.is_some() || request.size_spread.is_some() || !request.overrides.is_empty()
+        if request.plan.is_some()
+            || request.size_spread.is_some()
+            || request.lid.is_some()
+            || !request.overrides.is_empty()
         {
             return Err(
-                "--plan, --size-spread and --set make a variant of one case (`sheetflow \
+                "--plan, --size-spread, --lid and --set make a variant of one case (`sheetflow \
                  validate NAME --plan ... --out DIR`); --all runs the recipe as it is"
                     .into(),
             );
@@ -175,6 +186,9 @@ pub fn validate(request: &Request, run: Runner) -> Result<(), String> {
     let mut case = validation::find(name, request.quick, &data)?;
     case.column.plan_grains = request.plan.as_deref().map(parse_plan).transpose()?;
     case.column.size_spread = request.size_spread.map(check_size_spread).transpose()?;
+    if let Some(lid) = &request.lid {
+        case.column.water_depth = Some(lid_water(lid, &case)?);
+    }
     let default = Path::new("runs")
         .join("validation")
         .join(directory_name(&case, request.quick));
@@ -189,6 +203,46 @@ pub fn validate(request: &Request, run: Runner) -> Result<(), String> {
         .map_err(|failure| failure.message)?;
     print_evaluation(&evaluation, &directory);
     Ok(())
+}
+
+/// Lowest and highest `--lid` (m over the bed's top): the recipe's least water, and a metre.
+const LID_RANGE: [f64; 2] = [0.02, 1.0];
+
+/// The water over the bed (m) that `--lid` asks of an oscillatory case: `z_match` where its
+/// source states that height, else a height in mm within [`LID_RANGE`].
+fn lid_water(text: &str, case: &ValidationCase) -> Result<f64, String> {
+    let Drive::Oscillatory {
+        matching_height, ..
+    } = case.column.drive
+    else {
+        return Err(format!(
+            "--lid {text}: {} is a steady case, whose water depth is its source's",
+            case.name
+        ));
+    };
+    if text.eq_ignore_ascii_case("z_match") {
+        return matching_height.ok_or_else(|| {
+            format!(
+                "--lid z_match: the source of {} states no height for its velocities; give the \
+                 lid's height over the bed in mm",
+                case.name
+            )
+        });
+    }
+    let [lowest, highest] = LID_RANGE;
+    text.trim()
+        .parse::<f64>()
+        .ok()
+        .map(|millimetres| millimetres * 1e-3)
+        .filter(|height| (lowest..=highest).contains(height))
+        .ok_or_else(|| {
+            format!(
+                "--lid {text}: expected the lid's height over the bed in mm, from {} to {}, or \
+                 z_match",
+                lowest * 1e3,
+                highest * 1e3
+            )
+        })
 }
 
 /// Largest geometric standard deviation of `--size-spread`: beyond it the log-normal's clipped
@@ -357,7 +411,7 @@ fn print_list() {
 #[cfg(test)]
 mod tests {
     use super::all::{Row, rows_of_all, run_concurrently};
-    use super::{Leg, Request, RunFailure, parse_plan, validate};
+    use super::{Leg, Request, RunFailure, lid_water, parse_plan, validate};
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     fn request(report_only: bool, restart: bool) -> Request {
@@ -374,6 +428,7 @@ mod tests {
             results: None,
             plan: None,
             size_spread: None,
+            lid: None,
             overrides: Vec::new(),
             jobs: 2,
             threads: None,
@@ -542,5 +597,50 @@ mod tests {
                 "{bad}: {error}"
             );
         }
+    }
+
+    /// `--lid z_match` puts a tunnel row's lid where its source measured the current (B7:
+    /// 200 mm over the bed's top, within one layer of the column); a height in mm sets it; a
+    /// source with no stated height, a steady case and a height out of range are refused.
+    #[test]
+    fn the_lid_variant_stands_where_it_is_asked() {
+        let case = |name: &str| {
+            crate::validation::registry(true)
+                .into_iter()
+                .find(|case| case.name == name)
+                .expect("a case of the set")
+        };
+        let mut b7 = case("b7");
+        assert_eq!(lid_water("z_match", &b7), Ok(0.2));
+        assert_eq!(lid_water("150", &b7), Ok(0.15));
+        b7.column.water_depth = Some(lid_water("z_match", &b7).unwrap());
+        let text = b7.column.case_text(&b7.title);
+        let parsed = sheetflow::case::parse(&text, &[], "b7").unwrap();
+        let resolved = sheetflow::case::resolve(parsed, std::path::Path::new(".")).unwrap();
+        let diameter = 2.1e-4;
+        let bed_top = diameter + crate::validation::recipe::bed_depth(diameter, 1.03);
+        let layer = resolved.domain.size[2] / resolved.domain.cells[2] as f64;
+        let lid_over_bed = resolved.domain.size[2] - bed_top;
+        assert!(
+            (0.0..layer).contains(&(lid_over_bed - 0.2)),
+            "{lid_over_bed} m over the bed"
+        );
+        for refused in ["5", "2000", "high"] {
+            let error = lid_water(refused, &b7).unwrap_err();
+            assert!(error.contains("in mm, from 20 to 1000"), "{error}");
+        }
+        let i1 = case("i1");
+        assert!(
+            lid_water("z_match", &i1)
+                .unwrap_err()
+                .contains("states no height")
+        );
+        assert_eq!(lid_water("100", &i1), Ok(0.1));
+        let steady = case("shields_0_1");
+        assert!(
+            lid_water("100", &steady)
+                .unwrap_err()
+                .contains("steady case")
+        );
     }
 }

@@ -212,6 +212,7 @@ mod tests {
             u2,
             period,
             current,
+            ..
         } = case.column.drive
         else {
             panic!("a tunnel case is oscillatory");
@@ -258,6 +259,7 @@ mod tests {
             u2,
             period,
             current,
+            ..
         } = case.column.drive
         else {
             panic!("an erosion case is oscillatory");

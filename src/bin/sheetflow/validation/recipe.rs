@@ -18,7 +18,7 @@
 //! | turbulence | mixing length, free-slip lid; turbulent dispersion of the grains by the closure's well-mixed Langevin walk (`coupling.turbulent_dispersion`) |
 //! | time steps | fluid: CFL 0.4, at most 2e-4 s; DEM: t_c / 10 (the default `time.dem_fraction`; t_c / 20 before version 0.2.0) |
 //! | oscillatory runs | one period of spin-up, then `PERIODS` periods compared |
-//! | water above the bed in a tunnel column | max(20 mm, 2 delta_w), delta_w = 0.09 k_s (a / k_s)^0.82 the wave boundary layer (Fredsoe 1984 fit), k_s = 2.5 D, a = U_1 T / 2 pi |
+//! | water above the bed in a tunnel column | max(20 mm, 2 delta_w), delta_w = 0.09 k_s (a / k_s)^0.82 the wave boundary layer (Fredsoe 1984 fit), k_s = 2.5 D, a = U_1 T / 2 pi; the held current is the top layer's, so it stands there and not at the source's z_match (`validate --lid` for the variant) |
 
 /// Plan of the column in grain diameters (x, y).
 pub const PLAN_GRAINS: [f64; 2] = [16.0, 8.0];
@@ -92,6 +92,10 @@ pub enum Drive {
         u2: f64,
         period: f64,
         current: f64,
+        /// The height above the bed (m) where the source measured the free stream and its mean
+        /// `current` (Kranenburg et al.'s z_match), for `validate --lid z_match`; None where the
+        /// source does not state it.
+        matching_height: Option<f64>,
     },
 }
 
@@ -324,7 +328,8 @@ impl Column {
         self.plan_in_grains().map(|g| g * self.material.diameter)
     }
 
-    /// Water depth above the bed (m).
+    /// Water depth above the bed (m): the case's, else for an oscillatory drive twice the wave
+    /// boundary layer (at least 20 mm).
     pub fn water(&self) -> f64 {
         match (self.water_depth, self.drive) {
             (Some(depth), _) => depth,
@@ -453,6 +458,7 @@ impl Column {
                 u2,
                 period,
                 current,
+                ..
             } => {
                 let phase = upcrossing_phase(u1, u2);
                 let current = if current == 0.0 {
@@ -531,6 +537,7 @@ mod tests {
                 u2: 0.0,
                 period: 7.2,
                 current: 0.25,
+                matching_height: None,
             },
             shields: 1.87,
             water_depth: None,
