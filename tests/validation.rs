@@ -160,13 +160,17 @@ fn quick_yade_bedload_carries_the_reference_transport() {
 fn variants_are_made_one_case_at_a_time_on_a_plan_of_whole_cells() {
     let directory = common::scratch("validation", "variant_errors");
     let out = directory.to_str().unwrap();
-    let all = common::sheetflow(&["validate", "--all", "--plan", "16x4", "--out", out]);
-    let message = String::from_utf8_lossy(&all.stderr);
-    assert!(!all.status.success());
-    assert!(
-        message.contains("--plan, --size-spread and --set make a variant of one case"),
-        "{message}"
-    );
+    for variant in [["--plan", "16x4"], ["--lid", "z_match"]] {
+        let mut arguments = vec!["validate", "--all", "--out", out];
+        arguments.extend(variant);
+        let all = common::sheetflow(&arguments);
+        let message = String::from_utf8_lossy(&all.stderr);
+        assert!(!all.status.success());
+        assert!(
+            message.contains("--plan, --size-spread, --lid and --set make a variant of one case"),
+            "{message}"
+        );
+    }
     let narrow = common::sheetflow(&["validate", "maurin_2016", "--plan", "2x4", "--out", out]);
     let message = String::from_utf8_lossy(&narrow.stderr);
     assert!(!narrow.status.success());
