@@ -91,14 +91,13 @@ pub fn friction(sediment: &Sediment, cycle: &WaveCycle) -> (f64, f64) {
 /// about 3, periods 4–12 s).
 pub fn ribberink_wave(sediment: &Sediment, cycle: &WaveCycle, critical: f64) -> f64 {
     let (friction_factor, _) = friction(sediment, cycle);
-    cycle.mean(|u| {
-        excess_shields_power(
-            wave_shields(sediment, friction_factor, u),
-            critical,
-            11.0,
-            1.65,
-        )
-    })
+    cycle.mean(|u| ribberink_wave_rate(wave_shields(sediment, friction_factor, u), critical))
+}
+
+/// Ribberink's (1998) law at one instant, the integrand of [`ribberink_wave`]:
+/// `Phi(t) = 11 (|theta'(t)| - theta_cr)^1.65 sign(theta'(t))`.
+pub fn ribberink_wave_rate(theta: f64, critical: f64) -> f64 {
+    excess_shields_power(theta, critical, 11.0, 1.65)
 }
 
 /// Madsen & Grant (1976) net transport rate (m^2/s): `q_s(t) = 40 w_s D50 theta'(t)^3`, with

@@ -112,6 +112,52 @@ pub fn time_mean(times: &[f64], values: &[f64], [start, end]: [f64; 2]) -> f64 {
     sum / count as f64
 }
 
+/// Phase average of `values` over the periods from `start` (s) on: the mean of the finite
+/// samples in each of `bins` equal bins of the phase `((t - start) mod period) / period`; NaN
+/// for a bin without samples.
+pub fn phase_average(
+    times: &[f64],
+    values: &[f64],
+    period: f64,
+    start: f64,
+    bins: usize,
+) -> Vec<f64> {
+    let mut sums = vec![(0.0, 0usize); bins];
+    for (t, v) in times.iter().zip(values) {
+        if *t < start || !v.is_finite() {
+            continue;
+        }
+        let phase = ((t - start) / period).fract();
+        let bin = ((phase * bins as f64) as usize).min(bins - 1);
+        sums[bin].0 += v;
+        sums[bin].1 += 1;
+    }
+    sums.iter()
+        .map(|(sum, count)| sum / *count as f64)
+        .collect()
+}
+
+/// Least-squares fit of `y = coefficient x^exponent` in log-log to the pairs with x > 0 and
+/// y > 0: `Some((coefficient, exponent))`, or None with fewer than two distinct x.
+pub fn power_law_fit(x: &[f64], y: &[f64]) -> Option<(f64, f64)> {
+    let logs: Vec<(f64, f64)> = x
+        .iter()
+        .zip(y)
+        .filter(|(x, y)| **x > 0.0 && **y > 0.0 && x.is_finite() && y.is_finite())
+        .map(|(x, y)| (x.ln(), y.ln()))
+        .collect();
+    let count = logs.len() as f64;
+    let mean_x = logs.iter().map(|(x, _)| x).sum::<f64>() / count;
+    let mean_y = logs.iter().map(|(_, y)| y).sum::<f64>() / count;
+    let spread: f64 = logs.iter().map(|(x, _)| (x - mean_x).powi(2)).sum();
+    if logs.len() < 2 || spread <= 0.0 {
+        return None;
+    }
+    let covariance: f64 = logs.iter().map(|(x, y)| (x - mean_x) * (y - mean_y)).sum();
+    let exponent = covariance / spread;
+    Some(((mean_y - exponent * mean_x).exp(), exponent))
+}
+
 /// Still-bed levels (m) of one wave period.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PeriodLevels {
@@ -340,5 +386,38 @@ mod tests {
         };
         assert!(band.passes(3.0, 1.5) && band.passes(3.0, 5.1));
         assert!(!band.passes(3.0, 1.3) && !band.passes(3.0, 5.3));
+    }
+
+    #[test]
+    fn the_phase_average_bins_the_periods_after_the_start() {
+        // A value that is the phase bin's index plus 10 times the period's: every bin of the
+        // periods 1 and 2 (from start = 1 period) averages to its index + 15.
+        let period = 2.0;
+        let times: Vec<f64> = (0..600).map(|k| (k as f64 + 0.5) * 0.01).collect();
+        let values: Vec<f64> = times
+            .iter()
+            .map(|t| ((t % period) / period * 4.0).floor() + 10.0 * (t / period).floor())
+            .collect();
+        let average = phase_average(&times, &values, period, period, 4);
+        for (bin, value) in average.iter().enumerate() {
+            assert!(
+                (value - (bin as f64 + 15.0)).abs() < 1e-12,
+                "{bin}: {value}"
+            );
+        }
+        assert!(phase_average(&times, &values, period, 10.0, 4)[0].is_nan());
+    }
+
+    #[test]
+    fn a_power_law_is_recovered_from_its_samples() {
+        let x: Vec<f64> = (1..40).map(|k| 0.1 * k as f64).collect();
+        let y: Vec<f64> = x.iter().map(|x| 8.7 * x.powf(1.53)).collect();
+        let (coefficient, exponent) = power_law_fit(&x, &y).unwrap();
+        assert!((coefficient - 8.7).abs() < 1e-10 && (exponent - 1.53).abs() < 1e-12);
+        // Pairs with a zero or negative side are left out; one distinct x fits nothing.
+        let (with_zeros, _) = power_law_fit(&[0.0, 1.0, 2.0, 3.0], &[5.0, 2.0, 8.0, -1.0]).unwrap();
+        assert!((with_zeros - 2.0).abs() < 1e-12);
+        assert!(power_law_fit(&[1.0, 1.0], &[2.0, 3.0]).is_none());
+        assert!(power_law_fit(&[], &[]).is_none());
     }
 }

@@ -522,6 +522,60 @@ mod tests {
         std::fs::remove_dir_all(&directory).unwrap();
     }
 
+    /// A skewed free stream U1 cos + U2 cos 2 (B8's amplitudes) whose bed Shields number follows
+    /// the quadratic law, theta = 1.5 u |u|, and whose Einstein number is 8.7 |theta|^1.53:
+    /// the fits give m and n back on both half-cycles, the crest-to-trough ratio of theta is
+    /// the free stream's u|u| ratio, and Ribberink's net is the mean of his law on the
+    /// samples. The spin-up period, with theta doubled, is left out.
+    #[test]
+    fn the_transport_law_of_a_run_is_read_back_from_its_series() {
+        let (period, u1, u2) = (6.5, 1.0042, 0.2658);
+        let times: Vec<f64> = (0..=4 * 72).map(|k| k as f64 * period / 72.0).collect();
+        let free_stream: Vec<f64> = times
+            .iter()
+            .map(|t| {
+                let phase = std::f64::consts::TAU * t / period;
+                u1 * phase.cos() + u2 * (2.0 * phase).cos()
+            })
+            .collect();
+        let theta: Vec<f64> = times
+            .iter()
+            .zip(&free_stream)
+            .map(|(t, u)| if *t < period { 3.0 } else { 1.5 } * u * u.abs())
+            .collect();
+        let phi: Vec<f64> = theta
+            .iter()
+            .map(|theta| 8.7 * theta.abs().powf(1.53) * theta.signum())
+            .collect();
+        let law = transport_law(&times, &theta, &phi, &free_stream, period);
+        for (m, n) in [law.onshore_fit.unwrap(), law.offshore_fit.unwrap()] {
+            assert!(
+                (m - 8.7).abs() < 1e-9 && (n - 1.53).abs() < 1e-12,
+                "{m} {n}"
+            );
+        }
+        let ratio = law.crest_shields / -law.trough_shields;
+        assert!((ratio - law.quadratic_ratio).abs() < 1e-12, "{ratio}");
+        // The skewed stream's crest-to-trough ratio of u|u| lies near (1.27 / 0.74)^2 = 2.95,
+        // below it by the 15-degree bins' averaging.
+        assert!(law.quadratic_ratio > 2.6 && law.quadratic_ratio < 2.95);
+        let compared: Vec<f64> = times
+            .iter()
+            .zip(&theta)
+            .filter(|(t, _)| **t >= period)
+            .map(|(_, theta)| sheetflow::formulae::oscillatory::ribberink_wave_rate(*theta, 0.05))
+            .collect();
+        let expected = compared.iter().sum::<f64>() / compared.len() as f64;
+        assert!((law.ribberink_phi - expected).abs() < 1e-12 && expected > 0.0);
+        // A run whose theta never changes sign fits no offshore law.
+        let onshore = vec![1.0; times.len()];
+        assert!(
+            transport_law(&times, &onshore, &onshore, &free_stream, period)
+                .offshore_fit
+                .is_none()
+        );
+    }
+
     #[test]
     fn an_erosion_run_gives_the_crest_erosion_and_the_sheet_thickness() {
         let case = super::super::erosion_case(&super::super::named_erosion_rows()[0], false);

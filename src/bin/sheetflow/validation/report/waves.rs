@@ -2,6 +2,7 @@
 //! erosion depth and sheet thickness at crest and trough, the phase figure.
 
 use super::*;
+use sheetflow::formulae::oscillatory::ribberink_wave_rate;
 
 /// Period of an oscillatory case (s).
 pub(super) fn period_of(case: &ValidationCase) -> Result<f64, String> {
@@ -142,6 +143,9 @@ pub(super) fn tunnel(
         .output_profiles()?
         .levels(period, metrics::VISIBLE_MOTION_SPEED);
     levels_notes(run, &levels, evaluation)?;
+    if let Ok(note) = transport_law_note(case, run, period) {
+        evaluation.notes.push(note);
+    }
     if let Some(check) = check(case, "net_transport") {
         evaluation.checks.push(CheckResult {
             reference_model: Some(closed_1dv),
@@ -177,6 +181,120 @@ pub(super) fn tunnel(
         )?;
     }
     phase_figure(run, period, evaluation)
+}
+
+/// The bed stress and the transport law of a run's compared periods (after the first), from its
+/// series: the phase-averaged bed Shields number at the crest and the trough against the same
+/// ratio of the free stream's `u |u|` (the quasi-steady quadratic law's), the fits `Phi = m
+/// |theta|^n` on the onshore and the offshore half-cycles, and the net Einstein number that
+/// Ribberink's (1998) wave law gives from the run's own `theta(t)`.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct TransportLaw {
+    /// Largest and smallest phase-averaged bed Shields number (-).
+    pub(super) crest_shields: f64,
+    pub(super) trough_shields: f64,
+    /// Largest over minus smallest phase-averaged `u |u|` of the free stream (-).
+    pub(super) quadratic_ratio: f64,
+    /// `(m, n)` of `Phi = m |theta|^n` where `theta > FIT_SHIELDS` and where
+    /// `theta < -FIT_SHIELDS`; None with too few samples.
+    pub(super) onshore_fit: Option<(f64, f64)>,
+    pub(super) offshore_fit: Option<(f64, f64)>,
+    /// Mean Einstein number of the samples, and of Ribberink's law on their theta (-).
+    pub(super) mean_phi: f64,
+    pub(super) ribberink_phi: f64,
+}
+
+/// The smallest |theta| the transport-law fits take: near flow reversal Phi is a few grains'
+/// motion and its logarithm is noise.
+const FIT_SHIELDS: f64 = 0.3;
+
+/// The phase bins of the transport law's averages: 15 degrees, about three outputs each at 72
+/// outputs a period.
+const LAW_PHASE_BINS: usize = 24;
+
+/// Ribberink's (1998) critical Shields number, as in the run summaries' formula table.
+const RIBBERINK_CRITICAL: f64 = 0.05;
+
+pub(super) fn transport_law(
+    times: &[f64],
+    theta: &[f64],
+    phi: &[f64],
+    free_stream: &[f64],
+    period: f64,
+) -> TransportLaw {
+    let compared: Vec<usize> = (0..times.len())
+        .filter(|&i| times[i] >= period && theta[i].is_finite() && phi[i].is_finite())
+        .collect();
+    let pick = |values: &[f64]| -> Vec<f64> { compared.iter().map(|&i| values[i]).collect() };
+    let (times, theta, phi) = (pick(times), pick(theta), pick(phi));
+    let quadratic: Vec<f64> = compared
+        .iter()
+        .map(|&i| free_stream[i] * free_stream[i].abs())
+        .collect();
+    let extremes = |values: &[f64]| {
+        let average = metrics::phase_average(&times, values, period, period, LAW_PHASE_BINS);
+        let finite = average.iter().copied().filter(|v| v.is_finite());
+        (
+            finite.clone().fold(f64::NEG_INFINITY, f64::max),
+            finite.fold(f64::INFINITY, f64::min),
+        )
+    };
+    let (crest_shields, trough_shields) = extremes(&theta);
+    let (quadratic_crest, quadratic_trough) = extremes(&quadratic);
+    let fit = |sign: f64| {
+        let (x, y): (Vec<f64>, Vec<f64>) = theta
+            .iter()
+            .zip(&phi)
+            .filter(|(theta, _)| sign * **theta > FIT_SHIELDS)
+            .map(|(theta, phi)| (sign * theta, sign * phi))
+            .unzip();
+        metrics::power_law_fit(&x, &y)
+    };
+    let mean = |values: &[f64]| values.iter().sum::<f64>() / values.len() as f64;
+    let ribberink: Vec<f64> = theta
+        .iter()
+        .map(|theta| ribberink_wave_rate(*theta, RIBBERINK_CRITICAL))
+        .collect();
+    TransportLaw {
+        crest_shields,
+        trough_shields,
+        quadratic_ratio: quadratic_crest / -quadratic_trough,
+        onshore_fit: fit(1.0),
+        offshore_fit: fit(-1.0),
+        mean_phi: mean(&phi),
+        ribberink_phi: mean(&ribberink),
+    }
+}
+
+/// The note of [`transport_law`] for a tunnel run, its Einstein numbers in 1e-6 m^2/s.
+fn transport_law_note(case: &ValidationCase, run: &Run, period: f64) -> Result<String, String> {
+    let law = transport_law(
+        &run.column("time")?,
+        &run.column("theta")?,
+        &run.column("phi")?,
+        &run.column("u_free_stream")?,
+        period,
+    );
+    let material = &case.column.material;
+    let reduced_gravity =
+        (material.grain_density / material.fluid_density - 1.0) * sheetflow::forcing::GRAVITY;
+    let scale = (reduced_gravity * material.diameter.powi(3)).sqrt() * 1e6;
+    let fit = |fit: Option<(f64, f64)>| {
+        fit.map_or("too few samples".to_string(), |(m, n)| {
+            format!("Phi = {m:.2} |theta|^{n:.2}")
+        })
+    };
+    Ok(format!(
+        "bed stress and transport law over the compared periods: phase-averaged bed Shields number {:+.2} at the crest, {:+.2} at the trough (ratio {:.2}; the free stream's u|u| {:.2}, the quasi-steady quadratic law's); onshore {}, offshore {} (least squares where |theta| > {FIT_SHIELDS}); Ribberink's (1998) wave law on the run's own theta(t) (theta_cr {RIBBERINK_CRITICAL}; its theta' is a skin friction, the run's the total stress at the still bed) gives a net {:+.2}, the run's samples {:+.2} x 1e-6 m^2/s",
+        law.crest_shields,
+        law.trough_shields,
+        law.crest_shields / -law.trough_shields,
+        law.quadratic_ratio,
+        fit(law.onshore_fit),
+        fit(law.offshore_fit),
+        law.ribberink_phi * scale,
+        law.mean_phi * scale,
+    ))
 }
 
 /// Notes on the still-bed levels, erosion depth and sheet thickness at crest and trough, and
