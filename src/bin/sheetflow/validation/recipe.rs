@@ -63,6 +63,16 @@ pub struct Material {
 }
 
 impl Material {
+    /// Reduced gravity (s - 1) g of the grains in the fluid (m/s^2).
+    pub fn reduced_gravity(&self) -> f64 {
+        (self.grain_density / self.fluid_density - 1.0) * sheetflow::forcing::GRAVITY
+    }
+
+    /// The transport-rate scale sqrt((s - 1) g D^3) (m^2/s): q_s = Phi times this.
+    pub fn transport_scale(&self) -> f64 {
+        (self.reduced_gravity() * self.diameter.powi(3)).sqrt()
+    }
+
     /// The factor on the Di Felice drag that makes one grain settle at the measured velocity:
     /// its buoyant weight over the drag at that velocity in clear water (1 without one).
     pub fn drag_factor(&self) -> f64 {
@@ -285,9 +295,7 @@ pub fn grain_count(diameter: f64, depth: f64, area: f64) -> usize {
 impl Column {
     /// Friction velocity sqrt(theta (s - 1) g D) of the source's Shields number (m/s).
     pub fn friction_velocity(&self) -> f64 {
-        let m = &self.material;
-        let reduced = (m.grain_density / m.fluid_density - 1.0) * sheetflow::forcing::GRAVITY;
-        (self.shields * reduced * m.diameter).sqrt()
+        (self.shields * self.material.reduced_gravity() * self.material.diameter).sqrt()
     }
 
     /// The impact speed at which contacts overlap by [`TARGET_OVERLAP`] (m/s):
@@ -559,6 +567,22 @@ mod tests {
             ..steady
         };
         assert_eq!(gentle.impact_speed(), MIN_IMPACT_SPEED);
+    }
+
+    /// 0.21 mm quartz (2650 kg/m^3) in water (1000 kg/m^3): (s - 1) g = 1.65 x 9.81 =
+    /// 16.1865 m/s^2, and sqrt((s - 1) g D^3) = 1.2243e-5 m^2/s.
+    #[test]
+    fn the_transport_scale_is_that_of_the_grain_in_its_fluid() {
+        let material = Material {
+            diameter: 2.1e-4,
+            grain_density: 2650.0,
+            fluid_density: 1000.0,
+            ..crate::validation::quick_column("b8").material
+        };
+        assert!((material.reduced_gravity() - 1.65 * 9.81).abs() < 1e-12);
+        let expected = (1.65 * 9.81 * 2.1e-4_f64.powi(3)).sqrt();
+        assert!((material.transport_scale() / expected - 1.0).abs() < 1e-12);
+        assert!((expected - 1.2243e-5).abs() < 1e-9);
     }
 
     #[test]

@@ -275,10 +275,7 @@ fn transport_law_note(case: &ValidationCase, run: &Run, period: f64) -> Result<S
         &run.column("u_free_stream")?,
         period,
     );
-    let material = &case.column.material;
-    let reduced_gravity =
-        (material.grain_density / material.fluid_density - 1.0) * sheetflow::forcing::GRAVITY;
-    let scale = (reduced_gravity * material.diameter.powi(3)).sqrt() * 1e6;
+    let scale = case.column.material.transport_scale() * 1e6;
     let fit = |fit: Option<(f64, f64)>| {
         fit.map_or("too few samples".to_string(), |(m, n)| {
             format!("Phi = {m:.2} |theta|^{n:.2}")
