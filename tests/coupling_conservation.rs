@@ -70,6 +70,25 @@ fn momentum_is_conserved_when_grains_see_the_fluid_at_their_centres() {
     );
 }
 
+/// The same with the vertical stresses stepped implicitly (`time.vertical_diffusion =
+/// "implicit"`) under an eddy viscosity in a sheared start: the tridiagonal solve carries the
+/// drag's implicit coefficient, and the drag the fluid took is taken again at the solved
+/// velocity, so the balance still holds to round-off.
+#[test]
+fn momentum_is_conserved_with_implicit_vertical_stresses() {
+    momentum_is_conserved(
+        |case| {
+            case.set("time.vertical_diffusion", "implicit")
+                .set("fluid.turbulence", "smagorinsky")
+                .set_toml(
+                    "fluid.initial_velocity",
+                    "{ log_law = { friction_velocity = 0.02, bed = 0.0, roughness = 1e-5 } }",
+                )
+        },
+        "implicit",
+    );
+}
+
 /// Run the colliding grains between free-slip walls under a body force, with `variant`'s keys
 /// on top, and check the momentum balance of fluid plus grains.
 fn momentum_is_conserved(variant: fn(TestCase) -> TestCase, name: &str) -> Simulation {

@@ -23,7 +23,7 @@ use sheetflow::communicator::Communicator;
 use sheetflow::communicator::threads::ThreadRanks;
 use sheetflow::fluid::pressure::SolverChoice;
 use sheetflow::fluid::turbulence::{Turbulence, TurbulenceConstants};
-use sheetflow::fluid::{FluidModel, FluidParameters};
+use sheetflow::fluid::{FluidModel, FluidParameters, VerticalDiffusion};
 use sheetflow::grid::{BoundaryKind, Grid};
 
 const STEPS: usize = 12;
@@ -49,6 +49,7 @@ fn whole_fluid(
         turbulence_constants: TurbulenceConstants::STANDARD,
         solver: SolverChoice::Auto,
         pressure_tolerance: 1e-12,
+        vertical_diffusion: VerticalDiffusion::Explicit,
     };
     let mut fluid = FluidModel::new(grid, parameters);
     fluid.set_porosity(porosity);

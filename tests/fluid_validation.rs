@@ -64,6 +64,29 @@ fn couette_startup_matches_the_series_on_the_thesis_grid() {
     }
 }
 
+/// The thesis's Couette start-up with the vertical stresses stepped implicitly, under the
+/// moving lid's wall condition, at steps of 0.2 s: 5.5 times the explicit viscous limit of the
+/// grid (0.036 s), beyond which explicit stepping is unstable. From tau = 0.05 on the series holds to the
+/// explicit test's 1 % of v0 (backward Euler's error, first order in the step, was 0.16 % at
+/// tau = 0.05 and falls as the start-up decays; measured 2026-12-25).
+#[test]
+fn couette_startup_holds_with_implicit_vertical_stresses_beyond_the_explicit_limit() {
+    let mut simulation = couette_case(2, 50, 0.2)
+        .set("time.vertical_diffusion", "implicit")
+        .simulation();
+    let nu = simulation.model.fluid.parameters.kinematic_viscosity();
+    let h = simulation.model.fluid.grid.h;
+    let explicit_limit = 1.0 / (4.0 * nu * h.iter().map(|h| 1.0 / (h * h)).sum::<f64>());
+    assert!(0.2 > 5.0 * explicit_limit, "limit {explicit_limit} s");
+    let b2_over_nu = 0.02 * 0.02 / nu;
+    for tau in [0.05, 0.2, 1.0] {
+        advance_to(&mut simulation, tau * b2_over_nu);
+        let error = couette_error(&simulation);
+        println!("tau = {tau}: max error {:.3e} v0", error);
+        assert!(error < 0.01, "tau = {tau}: error {error} v0");
+    }
+}
+
 #[test]
 fn couette_converges_at_second_order() {
     let mut errors = Vec::new();
@@ -83,22 +106,25 @@ fn couette_converges_at_second_order() {
     }
 }
 
-#[test]
-fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
-    // U0 = U cos(w t), T = 2 s: delta = sqrt(2 nu / w) = 0.80 mm; 16 delta deep, delta / 10 cells.
+/// The Stokes layer under U0 = U cos(w t), T = 2 s (delta = sqrt(2 nu / w) = 0.80 mm), 16 delta
+/// deep on `nz` layers, stepped at T / 4000 with `time.vertical_diffusion = vertical_diffusion`:
+/// over the fourth period, the largest complex-amplitude error of u over 0 < z < 5 delta (in
+/// U), the bed shear stress's lead over the free stream (degrees) and its amplitude over the
+/// exact sqrt(2) rho nu U / delta.
+fn stokes_layer(nz: u32, vertical_diffusion: &str) -> (f64, f64, f64) {
     let period = 2.0;
     let amplitude = 0.1;
     let nu = 1.0e-3 / 998.0;
     let omega = std::f64::consts::TAU / period;
     let delta = (2.0 * nu / omega).sqrt();
     let depth = 16.0 * delta;
-    let nz = 160;
     let mut simulation =
         TestCase::periodic_box([0.002, 0.002, depth], [1, 1, nz], "no_slip", "free_slip")
             .set("fluid.initial_velocity", "free_stream")
             .set("forcing.kind", "sinusoidal")
             .set("forcing.amplitude", amplitude)
             .set("forcing.period", period)
+            .set("time.vertical_diffusion", vertical_diffusion)
             .time(8.0, period / 4000.0)
             .simulation();
     advance_to(&mut simulation, 3.0 * period);
@@ -143,23 +169,61 @@ fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
         let error = ((coefficient.0 - exact.0).powi(2) + (coefficient.1 - exact.1).powi(2)).sqrt();
         worst = worst.max(error / amplitude);
     }
-    println!("largest complex-amplitude error over 0 < z < 5 delta: {worst:.3e} U");
-    assert!(worst < 0.02, "velocity amplitude/phase error {worst} U");
     let lead = stress_coefficient
         .1
         .atan2(stress_coefficient.0)
         .to_degrees();
     let magnitude = stress_coefficient.0.hypot(stress_coefficient.1);
     let exact_magnitude = 2.0_f64.sqrt() * 998.0 * nu * amplitude / delta;
+    let ratio = magnitude / exact_magnitude;
     println!(
-        "bed shear stress leads by {lead:.3} deg, amplitude ratio {:.4}",
-        magnitude / exact_magnitude
+        "{vertical_diffusion}, {nz} layers: largest complex-amplitude error over 0 < z < 5 delta \
+         {worst:.3e} U; bed shear stress leads by {lead:.3} deg, amplitude ratio {ratio:.4}"
     );
+    (worst, lead, ratio)
+}
+
+/// The Stokes layer's amplitude and phase against the exact solution, its bed stress's 45
+/// degree lead and amplitude, on layers of delta / 10 (2 % and 2 degrees).
+#[test]
+fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
+    let (worst, lead, ratio) = stokes_layer(160, "explicit");
+    assert!(worst < 0.02, "velocity amplitude/phase error {worst} U");
     assert!(
         (lead - 45.0).abs() < 2.0,
         "bed shear stress leads by {lead} deg"
     );
-    assert!((magnitude / exact_magnitude - 1.0).abs() < 0.02);
+    assert!(
+        (ratio - 1.0).abs() < 0.02,
+        "bed shear stress amplitude ratio {ratio}"
+    );
+}
+
+/// The same Stokes layer with the vertical stresses stepped implicitly, on layers of delta / 40
+/// whose explicit viscous limit, 1 / (4 nu sum_d 1/h_d^2) = 0.1 ms, is a fifth of the step of
+/// T / 4000 = 0.5 ms (where explicit stepping is unstable): backward Euler's phase error at
+/// w dt = 1.6e-3 is far below the tolerances, which are the explicit test's.
+#[test]
+fn implicit_vertical_stresses_hold_the_stokes_layer_at_five_times_the_explicit_limit() {
+    let nz = 640;
+    let nu = 1.0e-3 / 998.0;
+    let delta = (2.0 * nu / (std::f64::consts::TAU / 2.0)).sqrt();
+    let dz = 16.0 * delta / nz as f64;
+    let explicit_limit = 1.0 / (4.0 * nu * (2.0 / 0.002_f64.powi(2) + 1.0 / (dz * dz)));
+    assert!(
+        2.0 / 4000.0 > 4.5 * explicit_limit,
+        "limit {explicit_limit} s"
+    );
+    let (worst, lead, ratio) = stokes_layer(nz as u32, "implicit");
+    assert!(worst < 0.02, "velocity amplitude/phase error {worst} U");
+    assert!(
+        (lead - 45.0).abs() < 2.0,
+        "bed shear stress leads by {lead} deg"
+    );
+    assert!(
+        (ratio - 1.0).abs() < 0.02,
+        "bed shear stress amplitude ratio {ratio}"
+    );
 }
 
 /// A channel of 5 mm driven by a = 1e-3 m/s^2 through the porosity `porosity` (TOML text).
@@ -471,13 +535,71 @@ fn check_k_epsilon_channel(simulation: sheetflow::simulation::Simulation) {
 /// Jensen's range widened by 5 degrees each side.
 #[test]
 fn k_epsilon_oscillatory_boundary_layer_follows_the_wave_friction_factor() {
+    let layer = oscillatory_boundary_layer(1.0, "explicit");
+    println!(
+        "f_w {:.4} (Swart {:.4}, Soulsby {:.4}); phase lead {:.1} deg",
+        layer.friction_factor, layer.swart, layer.soulsby, layer.lead
+    );
+    // Measured 2026-12-24: f_w 0.0137 (Swart 0.0164, Soulsby 0.0151), lead 17.4 degrees.
+    for formula in [layer.swart, layer.soulsby] {
+        assert!(
+            (layer.friction_factor / formula - 1.0).abs() < 0.25,
+            "f_w {} against {formula}",
+            layer.friction_factor
+        );
+    }
+    assert!(
+        (5.0..25.0).contains(&layer.lead),
+        "phase lead {} degrees",
+        layer.lead
+    );
+}
+
+/// The same boundary layer in a column ten layers wide, where the vertical stresses alone set
+/// the explicit step, with them stepped implicitly: the step grows to the advective limit
+/// (7.6 times fewer steps, measured 2026-12-25: 38 069 and 4978), and the friction factor and
+/// the phase lead stay those of the explicit run to 1 % and 1 degree (measured 0.07 % and 0.11
+/// degrees; the implicit run's steps are 0.29 degrees apart).
+#[test]
+fn k_epsilon_oscillatory_boundary_layer_keeps_its_friction_with_implicit_vertical_stresses() {
+    let explicit = oscillatory_boundary_layer(10.0, "explicit");
+    let implicit = oscillatory_boundary_layer(10.0, "implicit");
+    println!("explicit {explicit:?}\nimplicit {implicit:?}");
+    assert!(
+        implicit.steps * 5 < explicit.steps,
+        "steps {} implicit, {} explicit",
+        implicit.steps,
+        explicit.steps
+    );
+    let ratio = implicit.friction_factor / explicit.friction_factor;
+    assert!((ratio - 1.0).abs() < 0.01, "f_w ratio {ratio}");
+    assert!(
+        (implicit.lead - explicit.lead).abs() < 1.0,
+        "leads {implicit:?} {explicit:?}"
+    );
+}
+
+/// The wave friction factor of a k–ε oscillatory boundary layer, the formulae's and the bed
+/// stress's lead, with the number of steps the run took.
+#[derive(Debug)]
+struct OscillatoryLayer {
+    friction_factor: f64,
+    swart: f64,
+    soulsby: f64,
+    lead: f64,
+    steps: u64,
+}
+
+/// The rough turbulent oscillatory boundary layer described above, in a column `width` layers
+/// wide along x and y, under `time.vertical_diffusion = vertical_diffusion`.
+fn oscillatory_boundary_layer(width: f64, vertical_diffusion: &str) -> OscillatoryLayer {
     let (amplitude, period, dz, cells) = (1.0_f64, 5.0_f64, 7.25e-4, 110);
     let omega = 2.0 * std::f64::consts::PI / period;
     let excursion = amplitude / omega;
     let roughness_length = 0.5 * dz / std::f64::consts::E;
     let roughness = 30.0 * roughness_length;
     let mut simulation = TestCase::periodic_box(
-        [dz, dz, dz * cells as f64],
+        [width * dz, width * dz, dz * cells as f64],
         [1, 1, cells as u32],
         "no_slip",
         "free_slip",
@@ -487,6 +609,7 @@ fn k_epsilon_oscillatory_boundary_layer_follows_the_wave_friction_factor() {
     .set("forcing.amplitude", amplitude)
     .set("forcing.period", period)
     .set("fluid.initial_velocity", "free_stream")
+    .set("time.vertical_diffusion", vertical_diffusion)
     .set("time.end", 4.0 * period)
     .simulation();
     let mut samples = Vec::new();
@@ -503,20 +626,12 @@ fn k_epsilon_oscillatory_boundary_layer_follows_the_wave_friction_factor() {
         .copied()
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .unwrap();
-    let friction_factor = 2.0 * peak / (density * amplitude * amplitude);
-    let swart = (5.213 * (roughness / excursion).powf(0.194) - 5.977).exp();
-    let soulsby = 1.39 * (excursion / roughness_length).powf(-0.52);
-    // The free stream peaks at t = 4 T (cos); the stress before it leads.
-    let lead = (4.0 * period - peak_time) / period * 360.0;
-    println!(
-        "f_w {friction_factor:.4} (Swart {swart:.4}, Soulsby {soulsby:.4}); phase lead {lead:.1} deg"
-    );
-    // Measured 2026-12-24: f_w 0.0137 (Swart 0.0164, Soulsby 0.0151), lead 17.4 degrees.
-    for formula in [swart, soulsby] {
-        assert!(
-            (friction_factor / formula - 1.0).abs() < 0.25,
-            "f_w {friction_factor} against {formula}"
-        );
+    OscillatoryLayer {
+        friction_factor: 2.0 * peak / (density * amplitude * amplitude),
+        swart: (5.213 * (roughness / excursion).powf(0.194) - 5.977).exp(),
+        soulsby: 1.39 * (excursion / roughness_length).powf(-0.52),
+        // The free stream peaks at t = 4 T (cos); the stress before it leads.
+        lead: (4.0 * period - peak_time) / period * 360.0,
+        steps: simulation.model.fluid.steps,
     }
-    assert!((5.0..25.0).contains(&lead), "phase lead {lead} degrees");
 }

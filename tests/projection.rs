@@ -3,7 +3,7 @@
 
 use sheetflow::fluid::pressure::SolverChoice;
 use sheetflow::fluid::turbulence::{Turbulence, TurbulenceConstants};
-use sheetflow::fluid::{FluidModel, FluidParameters};
+use sheetflow::fluid::{FluidModel, FluidParameters, VerticalDiffusion};
 use sheetflow::grid::{BoundaryKind, Grid};
 
 fn model(top: BoundaryKind, solver: SolverChoice, tolerance: f64) -> FluidModel {
@@ -25,6 +25,7 @@ fn model(top: BoundaryKind, solver: SolverChoice, tolerance: f64) -> FluidModel 
         turbulence_constants: TurbulenceConstants::STANDARD,
         solver,
         pressure_tolerance: tolerance,
+        vertical_diffusion: VerticalDiffusion::Explicit,
     };
     FluidModel::new(grid, parameters)
 }

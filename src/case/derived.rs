@@ -53,7 +53,8 @@ pub fn derive(case: &Case) -> Derived {
     } else {
         f64::INFINITY
     };
-    let viscous_dt = 1.0 / (4.0 * nu * h.iter().map(|h| 1.0 / (h * h)).sum::<f64>());
+    let inverse_h2 = case.time.vertical_diffusion.explicit_inverse_h2(h);
+    let viscous_dt = 1.0 / (4.0 * nu * inverse_h2);
     let max_dt = case
         .time
         .max_dt
@@ -62,8 +63,13 @@ pub fn derive(case: &Case) -> Derived {
         TimeStep::Fixed(dt) => (dt, "time.dt".to_string()),
         TimeStep::Auto(_) => {
             // The run's own rule, at the case's velocity scale.
-            let (dt, limit) =
-                crate::fluid::automatic_step(case.time.cfl, velocity_scale / min_h, nu, h, max_dt);
+            let (dt, limit) = crate::fluid::automatic_step(
+                case.time.cfl,
+                velocity_scale / min_h,
+                nu,
+                inverse_h2,
+                max_dt,
+            );
             let reason = match limit {
                 StepLimit::Advective => {
                     format!("advective CFL {} (adapted during the run)", case.time.cfl)

@@ -224,6 +224,7 @@ pub fn fluid_parameters(case: &Case) -> FluidParameters {
         },
         solver: fluid.pressure_solver,
         pressure_tolerance: fluid.pressure_tolerance,
+        vertical_diffusion: case.time.vertical_diffusion,
     }
 }
 

@@ -23,9 +23,9 @@ use schema::{
     FaceCondition, ForcingKind, InitialVelocity, Porosity, TableColumnName, TimeStep, Writer,
 };
 
-use crate::fluid::FluidParameters;
 use crate::fluid::turbulence::k_epsilon::GrainProperties;
 use crate::fluid::turbulence::{Stratification, Turbulence, TurbulenceConstants};
+use crate::fluid::{FluidParameters, VerticalDiffusion};
 use crate::forcing::{BodyForce, Forcing, ForcingTable, TableColumn};
 use crate::grid::{BoundaryKind, Grid};
 
@@ -103,13 +103,14 @@ pub struct CaseChange {
 /// consistent, the trajectory continues with the new steps), the finished settle stage, and the
 /// output settings except those that shape the phase-average accumulators.
 pub fn restart_may_change(key: &str) -> bool {
-    const TIME: [&str; 6] = [
+    const TIME: [&str; 7] = [
         "time.end",
         "time.dt",
         "time.cfl",
         "time.max_dt",
         "time.dem_dt",
         "time.dem_fraction",
+        "time.vertical_diffusion",
     ];
     TIME.contains(&key)
         || key.starts_with("settle.")
@@ -158,7 +159,7 @@ pub fn load_for_restart(
         return Err(CaseError::one(format!(
             "the case differs from the one the checkpoint was written with in {}; a restart may \
              change only time.end, the time-step settings (time.dt, time.cfl, time.max_dt, \
-             time.dem_dt, time.dem_fraction), settle.* and the output settings other than \
+             time.dem_dt, time.dem_fraction, time.vertical_diffusion), settle.* and the output settings other than \
              output.phase_bins and output.spin_up_periods: start a new run for the others",
             refused.join(", ")
         )));
@@ -403,6 +404,21 @@ fn check_boundaries(case: &Case, checks: &mut Checks) {
                  for the water to leave (top is {})",
                 describe(b.top)
             ));
+        }
+    }
+    if case.time.vertical_diffusion == VerticalDiffusion::Implicit {
+        for (key, condition) in [("bottom", b.bottom), ("top", b.top)] {
+            if !matches!(
+                condition,
+                FaceCondition::NoSlip | FaceCondition::FreeSlip | FaceCondition::MovingWall(_)
+            ) {
+                checks.fail(format!(
+                    "time.vertical_diffusion = \"implicit\" needs a wall at boundaries.{key} \
+                     (\"no_slip\", \"free_slip\" or {{ moving_wall = [ux, uy, 0] }}), not {}: \
+                     use \"explicit\" there",
+                    describe(condition)
+                ));
+            }
         }
     }
     if let FaceCondition::Inflow(_) = b.top {

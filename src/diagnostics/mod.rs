@@ -191,9 +191,9 @@ pub fn fluid_mean_on(fluid: &FluidModel, comm: &dyn Communicator, value: f64) ->
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fluid::FluidParameters;
     use crate::fluid::pressure::SolverChoice;
     use crate::fluid::turbulence::{Turbulence, TurbulenceConstants};
+    use crate::fluid::{FluidParameters, VerticalDiffusion};
     use crate::grid::{BoundaryKind, Grid};
 
     #[test]
@@ -217,6 +217,7 @@ mod tests {
             turbulence_constants: TurbulenceConstants::STANDARD,
             solver: SolverChoice::Auto,
             pressure_tolerance: 1e-10,
+            vertical_diffusion: VerticalDiffusion::Explicit,
         };
         let mut model = FluidModel::new(grid, parameters);
         model

@@ -69,6 +69,8 @@ pub struct FluidParameters {
     pub solver: SolverChoice,
     /// Relative residual at which the iterative pressure solve stops.
     pub pressure_tolerance: f64,
+    /// How the vertical stresses are stepped; explicit by default.
+    pub vertical_diffusion: VerticalDiffusion,
 }
 
 impl FluidParameters {
@@ -87,6 +89,40 @@ fn max_or_nan(a: f64, b: f64) -> f64 {
     }
 }
 
+/// How the vertical part of the viscous stresses is stepped (`time.vertical_diffusion`,
+/// docs/theory.md §1, "The vertical stresses in time").
+///
+/// The fluid's stresses `div(eps nu_e grad u)` go with advection under second-order
+/// Adams–Bashforth, whose step is bound by `1 / (4 nu_e sum_d 1/h_d^2)`. In a column run the
+/// layers are thin (about one grain) and the eddy viscosity of the current above the wave
+/// boundary layer large (1-3e-4 m^2/s in a tunnel's 200 mm column), so the vertical term alone
+/// sets the step: 50 us on layers of 0.21 mm. Stepping the z-derivative part
+/// `d/dz (eps nu_e d u_q / dz)` (twice that for w) by backward Euler, one tridiagonal system per
+/// column and velocity component solved with the drag's implicit coefficient on its diagonal,
+/// removes that bound; the horizontal parts and the cross terms stay explicit. This is
+/// Oceananigans.jl's `VerticallyImplicitTimeDiscretization` (first order in time for that part).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VerticalDiffusion {
+    /// With the other stresses, explicit (the default).
+    #[default]
+    Explicit,
+    /// Backward Euler in z (walls or a free-slip lid at the bottom and top only).
+    Implicit,
+}
+
+impl VerticalDiffusion {
+    /// `sum_d 1/h_d^2` (1/m^2) over the axes whose stresses are stepped explicitly, for the
+    /// viscous limit of the step on cells of sides `h` (m).
+    pub fn explicit_inverse_h2(self, h: [f64; 3]) -> f64 {
+        let axes = match self {
+            VerticalDiffusion::Explicit => 3,
+            VerticalDiffusion::Implicit => 2,
+        };
+        h[..axes].iter().map(|h| 1.0 / (h * h)).sum()
+    }
+}
+
 /// Which limit sets the automatic fluid step ([`automatic_step`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StepLimit {
@@ -101,14 +137,15 @@ pub enum StepLimit {
 /// The automatic fluid step (`time.dt = "auto"`, docs/theory.md §1) and the limit that sets it:
 /// the smallest of the advective limit `cfl / advective_rate` (the rate max sum_d |u_d| / h_d,
 /// 1/s; none at rest), 0.9 of the explicit viscous limit `1 / (4 nu sum_d 1/h_d^2)` at the
-/// largest (molecular plus turbulent) kinematic viscosity `viscosity` (m^2/s) on cells of sides
-/// `h` (m), and `max_dt` (s). `sheetflow check` takes it from the case's velocity scale, a run
-/// from its flow at every step.
+/// largest (molecular plus turbulent) kinematic viscosity `viscosity` (m^2/s), where
+/// `inverse_h2` (1/m^2) is `sum_d 1/h_d^2` over the explicitly stepped axes
+/// ([`VerticalDiffusion::explicit_inverse_h2`]), and `max_dt` (s). `sheetflow check` takes it
+/// from the case's velocity scale, a run from its flow at every step.
 pub fn automatic_step(
     cfl: f64,
     advective_rate: f64,
     viscosity: f64,
-    h: [f64; 3],
+    inverse_h2: f64,
     max_dt: f64,
 ) -> (f64, StepLimit) {
     let advective = if advective_rate > 0.0 {
@@ -116,7 +153,6 @@ pub fn automatic_step(
     } else {
         f64::INFINITY
     };
-    let inverse_h2: f64 = h.iter().map(|h| 1.0 / (h * h)).sum();
     let viscous = 0.9 / (4.0 * viscosity * inverse_h2);
     let dt = advective.min(viscous).min(max_dt);
     let limit = if dt == advective {
@@ -204,6 +240,7 @@ pub struct FluidModel {
     previous_tendency: [Vec<f64>; 3],
     previous_dt: Option<f64>,
     diffusivity: Vec<f64>,
+    vertical_scratch: momentum::VerticalScratch,
     rhs: Vec<f64>,
     correction: Vec<f64>,
 }
@@ -232,6 +269,7 @@ impl FluidModel {
             previous_tendency: [zeros(), zeros(), zeros()],
             previous_dt: None,
             diffusivity: zeros(),
+            vertical_scratch: momentum::VerticalScratch::default(),
             rhs: vec![0.0; cells],
             correction: zeros(),
             grid,
@@ -384,9 +422,12 @@ impl FluidModel {
             });
         let [tx, ty, tz] = &mut self.tendency;
         let (velocity, eps_face) = (&self.velocity, &self.porosity_face);
-        momentum::tendency::<0>(grid, velocity, eps_face, &self.diffusivity, tx);
-        momentum::tendency::<1>(grid, velocity, eps_face, &self.diffusivity, ty);
-        momentum::tendency::<2>(grid, velocity, eps_face, &self.diffusivity, tz);
+        let implicit = self.parameters.vertical_diffusion == VerticalDiffusion::Implicit;
+        let vertical_stress = if implicit { 0.0 } else { 1.0 };
+        let diffusivity = &self.diffusivity;
+        momentum::tendency::<0>(grid, velocity, eps_face, diffusivity, vertical_stress, tx);
+        momentum::tendency::<1>(grid, velocity, eps_face, diffusivity, vertical_stress, ty);
+        momentum::tendency::<2>(grid, velocity, eps_face, diffusivity, vertical_stress, tz);
         let (current, previous) = match self.previous_dt {
             Some(previous_dt) => {
                 let ratio = dt / previous_dt;
@@ -398,6 +439,9 @@ impl FluidModel {
         for axis in 0..3 {
             let body_force = if axis == 0 { acceleration } else { 0.0 };
             self.predict(axis, dt, current, previous, body_force, density);
+        }
+        if implicit {
+            self.diffuse_vertically(dt);
         }
         self.fill_velocity(ranks);
         std::mem::swap(&mut self.tendency, &mut self.previous_tendency);
@@ -497,7 +541,10 @@ impl FluidModel {
         // `case::derived`): a transient beyond it is held there for the step. The automatic
         // step keeps 0.9 of that limit, so nu_t may still grow by a ninth per step where the
         // viscous limit sets the step, and the hold never binds in a settled flow.
-        let inverse_h2: f64 = grid.h.iter().map(|h| 1.0 / (h * h)).sum();
+        let inverse_h2 = self
+            .parameters
+            .vertical_diffusion
+            .explicit_inverse_h2(grid.h);
         let stable = 1.0 / (4.0 * dt * inverse_h2) - flow.viscosity;
         let nu_t: Vec<f64> = column
             .eddy_viscosity(constants)
@@ -551,6 +598,58 @@ impl FluidModel {
                         / (1.0 + dt * coefficient[n] / inertia);
                 });
                 let velocity = &*velocity;
+                update_unknown_faces(grid, axis, &mut exchange.applied[axis], |n, value| {
+                    *value = source[n] - coefficient[n] * velocity[n];
+                });
+            }
+        }
+    }
+
+    /// The vertical stresses of the three components by backward Euler over `dt` (s), from the
+    /// predictor u* ([`momentum::diffuse_vertically`]), and the drag the step applied
+    /// (`S - K u`) at the new velocity.
+    fn diffuse_vertically(&mut self, dt: f64) {
+        let grid = &self.grid;
+        let density = self.parameters.density;
+        for axis in 0..3 {
+            let drag = self
+                .exchange
+                .as_ref()
+                .map(|exchange| (exchange.coefficient[axis].as_slice(), density));
+            let (velocity, eps_face) = (&mut self.velocity[axis], &self.porosity_face[axis]);
+            let (diffusivity, scratch) = (&self.diffusivity, &mut self.vertical_scratch);
+            match axis {
+                0 => momentum::diffuse_vertically::<0>(
+                    grid,
+                    velocity,
+                    eps_face,
+                    diffusivity,
+                    drag,
+                    dt,
+                    scratch,
+                ),
+                1 => momentum::diffuse_vertically::<1>(
+                    grid,
+                    velocity,
+                    eps_face,
+                    diffusivity,
+                    drag,
+                    dt,
+                    scratch,
+                ),
+                _ => momentum::diffuse_vertically::<2>(
+                    grid,
+                    velocity,
+                    eps_face,
+                    diffusivity,
+                    drag,
+                    dt,
+                    scratch,
+                ),
+            }
+            if let Some(exchange) = &mut self.exchange {
+                let (coefficient, source) = (&exchange.coefficient[axis], &exchange.source[axis]);
+                let velocity = &self.velocity[axis];
                 update_unknown_faces(grid, axis, &mut exchange.applied[axis], |n, value| {
                     *value = source[n] - coefficient[n] * velocity[n];
                 });
@@ -662,19 +761,109 @@ fn divergence_at(grid: &Grid, velocity: &[Vec<f64>; 3], eps_face: &[Vec<f64>; 3]
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fluid::pressure::SolverChoice;
+    use crate::fluid::turbulence::TurbulenceConstants;
+
+    /// With the vertical stresses stepped implicitly, one step's change of the fluid's x
+    /// momentum between free-slip walls is the drag it applied, `S - K u` at the solved
+    /// velocity, to round-off: the tridiagonal's fluxes telescope and its drag term is the
+    /// same `K u` the exchange books. A sheared flow of nu = 1e-3 m^2/s on layers of 1 mm under
+    /// steps of 1 ms (nu dt / dz^2 = 1) with a drag of K = 2e4 kg m^-3 s^-1 towards 0.3 m/s in
+    /// the lower half: a drag booked at the predictor's velocity instead misses by 2.5 % of it
+    /// (tried 2026-12-25).
+    #[test]
+    fn an_implicit_vertical_step_books_the_drag_it_applied() {
+        let faces = [
+            BoundaryKind::Periodic,
+            BoundaryKind::Periodic,
+            BoundaryKind::Periodic,
+            BoundaryKind::Periodic,
+            BoundaryKind::FreeSlip,
+            BoundaryKind::FreeSlip,
+        ];
+        let (height, layers) = (0.016, 16);
+        let grid = Grid::new([0.002, 0.002, height], [2, 2, layers], faces);
+        let parameters = FluidParameters {
+            density: 1000.0,
+            viscosity: 1.0,
+            turbulence: Turbulence::None,
+            turbulence_constants: TurbulenceConstants::STANDARD,
+            solver: SolverChoice::Auto,
+            pressure_tolerance: 1e-12,
+            vertical_diffusion: VerticalDiffusion::Implicit,
+        };
+        let mut model = FluidModel::new(grid, parameters);
+        model.set_porosity(|_, _, z| 0.45 + 0.5 * z / height);
+        model
+            .set_velocity(|axis, position| {
+                let shape = (std::f64::consts::PI * position[2] / height).cos();
+                if axis == 0 { 0.5 + 0.4 * shape } else { 0.0 }
+            })
+            .unwrap();
+        let mut exchange = Exchange::zero(&model.grid);
+        for (n, (coefficient, source)) in exchange.coefficient[0]
+            .iter_mut()
+            .zip(&mut exchange.source[0])
+            .enumerate()
+        {
+            let k = n / model.grid.plane_len();
+            if (1..=layers / 2).contains(&k) {
+                (*coefficient, *source) = (2e4, 2e4 * 0.3);
+            }
+        }
+        model.exchange = Some(exchange);
+        let momentum = |model: &FluidModel| {
+            let grid = &model.grid;
+            let mut sum = 0.0;
+            for k in 1..=grid.n[2] {
+                for j in 1..=grid.n[1] {
+                    for i in 1..=grid.n[0] {
+                        let n = grid.idx(i, j, k);
+                        sum += model.porosity_face[0][n] * model.velocity[0][n];
+                    }
+                }
+            }
+            sum * model.parameters.density * grid.cell_volume()
+        };
+        let before = momentum(&model);
+        let dt = 1e-3;
+        model.step(dt, 0.0).unwrap();
+        let grid = &model.grid;
+        let exchange = model.exchange.as_ref().unwrap();
+        let mut applied = 0.0;
+        for k in 1..=grid.n[2] {
+            for j in 1..=grid.n[1] {
+                for i in 1..=grid.n[0] {
+                    applied += exchange.applied[0][grid.idx(i, j, k)];
+                }
+            }
+        }
+        let booked = dt * applied * grid.cell_volume();
+        let change = momentum(&model) - before;
+        println!("change {change:.6e}, booked {booked:.6e} kg m/s");
+        assert!(
+            (change - booked).abs() < 1e-12 * booked.abs(),
+            "momentum change {change:e} against the drag booked {booked:e}"
+        );
+    }
 
     /// Each limit binds where it is the smallest: water (nu = 1e-6 m^2/s) in cells of 1 mm,
     /// whose viscous limit is 0.9 / (4 nu 3 / h^2) = 0.075 s.
     #[test]
     fn the_automatic_step_is_the_smallest_limit() {
         let (h, nu) = ([1e-3; 3], 1e-6);
-        let (dt, limit) = automatic_step(0.5, 100.0, nu, h, 1.0);
+        let inverse_h2 = VerticalDiffusion::Explicit.explicit_inverse_h2(h);
+        let (dt, limit) = automatic_step(0.5, 100.0, nu, inverse_h2, 1.0);
         assert_eq!((dt, limit), (0.005, StepLimit::Advective));
-        let (dt, limit) = automatic_step(0.5, 1.0, nu, h, 1.0);
+        let (dt, limit) = automatic_step(0.5, 1.0, nu, inverse_h2, 1.0);
         assert!((dt - 0.075).abs() < 1e-15 && limit == StepLimit::Viscous);
         assert_eq!(
-            automatic_step(0.5, 0.0, nu, h, 0.01),
+            automatic_step(0.5, 0.0, nu, inverse_h2, 0.01),
             (0.01, StepLimit::MaxDt)
         );
+        // Stepped implicitly in z the vertical side leaves the limit: 0.9 / (4 nu 2 / h^2).
+        let implicit = VerticalDiffusion::Implicit.explicit_inverse_h2(h);
+        let (dt, limit) = automatic_step(0.5, 1.0, nu, implicit, 1.0);
+        assert!((dt - 0.1125).abs() < 1e-15 && limit == StepLimit::Viscous);
     }
 }

@@ -202,8 +202,13 @@ impl Simulation {
             StepPolicy::Auto { cfl, max_dt } => {
                 let rate = self.advective_rate(comm);
                 let viscosity = self.fluid_max(comm, self.model.fluid.max_total_viscosity());
-                let h = self.model.fluid.grid.h;
-                let (dt, _) = crate::fluid::automatic_step(cfl, rate, viscosity, h, max_dt);
+                let fluid = &self.model.fluid;
+                let inverse_h2 = fluid
+                    .parameters
+                    .vertical_diffusion
+                    .explicit_inverse_h2(fluid.grid.h);
+                let (dt, _) =
+                    crate::fluid::automatic_step(cfl, rate, viscosity, inverse_h2, max_dt);
                 let growth = self.model.previous_dt.map_or(f64::INFINITY, |dt| 1.2 * dt);
                 dt.min(growth).min(self.pore_water_limit(comm))
             }

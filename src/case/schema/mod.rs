@@ -10,6 +10,7 @@ use super::keys;
 mod grains;
 use crate::coupling::drag::DragModel;
 use crate::coupling::{CouplingMode, PorosityRate, SeenFluid};
+use crate::fluid::VerticalDiffusion;
 use crate::fluid::pressure::SolverChoice;
 use crate::fluid::turbulence::Turbulence;
 pub use grains::{ContactSpec, Packing, ParticlesSpec, RoughBed, SettleSpec, SizeDistributionSpec};
@@ -365,6 +366,9 @@ pub struct Time {
     /// `time.dem_fraction` (unit, default, range and meaning: `case::keys::KEYS`).
     #[serde(default = "dem_fraction")]
     pub dem_fraction: f64,
+    /// `time.vertical_diffusion` (unit, default, range and meaning: `case::keys::KEYS`).
+    #[serde(default)]
+    pub vertical_diffusion: VerticalDiffusion,
 }
 
 fn dem_fraction() -> f64 {

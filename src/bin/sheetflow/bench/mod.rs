@@ -8,7 +8,7 @@ use sheetflow::coupling::drag::DragModel;
 use sheetflow::coupling::{Coupling, CouplingMode, CouplingParameters, PorosityRate, SeenFluid};
 use sheetflow::fluid::pressure::SolverChoice;
 use sheetflow::fluid::turbulence::{Turbulence, TurbulenceConstants};
-use sheetflow::fluid::{FluidModel, FluidParameters};
+use sheetflow::fluid::{FluidModel, FluidParameters, VerticalDiffusion};
 use sheetflow::forcing::{BodyForce, Forcing};
 use sheetflow::grid::{BoundaryKind, Grid};
 use sheetflow::particles::bed::{self, Random, SizeDistribution};
@@ -127,6 +127,7 @@ fn benchmark_model(
         turbulence_constants: TurbulenceConstants::STANDARD,
         solver: SolverChoice::Auto,
         pressure_tolerance: 1e-8,
+        vertical_diffusion: VerticalDiffusion::Explicit,
     };
     let mut model = FluidModel::new(grid, parameters);
     let [lx, ly, lz] = size;
@@ -425,6 +426,7 @@ pub fn coupled_on(report: &mut dyn FnMut(&BenchResult), comm: &dyn Communicator)
             turbulence_constants: TurbulenceConstants::STANDARD,
             solver: SolverChoice::Auto,
             pressure_tolerance: 1e-8,
+            vertical_diffusion: VerticalDiffusion::Explicit,
         },
     );
     let dt = COUPLED_FLUID_STEP;
@@ -619,6 +621,7 @@ fn sheetflow_simulation(tile: &DemModel, crest: bool) -> Simulation {
             turbulence_constants: TurbulenceConstants::STANDARD,
             solver: SolverChoice::Auto,
             pressure_tolerance: 1e-8,
+            vertical_diffusion: VerticalDiffusion::Explicit,
         },
     );
     if crest {
