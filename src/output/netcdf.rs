@@ -199,9 +199,6 @@ mod tests {
             values: &times,
         };
         let data_set = definition("test", &axis, &heights, &variables).unwrap();
-        let failed = |what: &str, error: &dyn std::fmt::Debug| {
-            std::io::Error::other(format!("{what}: {error:?}"))
-        };
         let directory =
             std::env::temp_dir().join(format!("sheetflow-netcdf-{}", std::process::id()));
         std::fs::create_dir_all(&directory).unwrap();
