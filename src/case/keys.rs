@@ -457,7 +457,7 @@ pub const KEYS: &[Key] = &[
         unit: "",
         default: KeyDefault::Code,
         interval: None,
-        meaning: "How the vertical part of the fluid's viscous stresses, d/dz (eps nu_e du/dz), is stepped: \"explicit\" (default), with the other stresses, so that the automatic step keeps below the viscous limit 0.9 / (4 nu_e sum_d 1/h_d^2) over all three cell sides; \"implicit\", by backward Euler in z (one tridiagonal system per column and velocity component, with the drag's implicit coefficient), so that only the horizontal sides bound the step: in a column run, whose thin layers under a current's eddy viscosity set the step, a step two to four times longer. Needs walls (\"no_slip\", \"free_slip\" or a moving wall) at boundaries.bottom and boundaries.top (docs/theory.md §1, \"The vertical stresses in time\"). A restart may change it.",
+        meaning: "How the vertical part of the fluid's viscous stresses, d/dz (eps nu_e du/dz), is stepped: \"explicit\" (default), with the other stresses, so that the automatic step keeps below the viscous limit 0.9 / (4 nu_e sum_d 1/h_d^2) over all three cell sides; \"implicit\", by backward Euler in z (one tridiagonal system per column and velocity component, with the drag's implicit coefficient), so that only the horizontal sides bound the step: in a column run, whose thin layers under a current's eddy viscosity set the step, a step two to five times longer. Needs walls (\"no_slip\", \"free_slip\" or a moving wall) at boundaries.bottom and boundaries.top (docs/theory.md §1, \"The vertical stresses in time\"). A restart may change it.",
     },
     Key {
         path: "time.dem_dt",
