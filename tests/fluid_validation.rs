@@ -183,11 +183,9 @@ fn stokes_layer(nz: u32, vertical_diffusion: &str) -> (f64, f64, f64) {
     (worst, lead, ratio)
 }
 
-/// The Stokes layer's amplitude and phase against the exact solution, its bed stress's 45
-/// degree lead and amplitude, on layers of delta / 10 (2 % and 2 degrees).
-#[test]
-fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
-    let (worst, lead, ratio) = stokes_layer(160, "explicit");
+/// The Stokes layer's errors ([`stokes_layer`]) within 2 % of U, 2 degrees of the 45 degree lead
+/// and 2 % of the stress's amplitude.
+fn assert_exact_stokes_layer((worst, lead, ratio): (f64, f64, f64)) {
     assert!(worst < 0.02, "velocity amplitude/phase error {worst} U");
     assert!(
         (lead - 45.0).abs() < 2.0,
@@ -197,6 +195,13 @@ fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
         (ratio - 1.0).abs() < 0.02,
         "bed shear stress amplitude ratio {ratio}"
     );
+}
+
+/// The Stokes layer's amplitude and phase against the exact solution, its bed stress's 45
+/// degree lead and amplitude, on layers of delta / 10 (2 % and 2 degrees).
+#[test]
+fn stokes_oscillatory_layer_amplitude_phase_and_bed_shear_stress() {
+    assert_exact_stokes_layer(stokes_layer(160, "explicit"));
 }
 
 /// The same Stokes layer with the vertical stresses stepped implicitly, on layers of delta / 40
@@ -214,16 +219,7 @@ fn implicit_vertical_stresses_hold_the_stokes_layer_at_five_times_the_explicit_l
         2.0 / 4000.0 > 4.5 * explicit_limit,
         "limit {explicit_limit} s"
     );
-    let (worst, lead, ratio) = stokes_layer(nz as u32, "implicit");
-    assert!(worst < 0.02, "velocity amplitude/phase error {worst} U");
-    assert!(
-        (lead - 45.0).abs() < 2.0,
-        "bed shear stress leads by {lead} deg"
-    );
-    assert!(
-        (ratio - 1.0).abs() < 0.02,
-        "bed shear stress amplitude ratio {ratio}"
-    );
+    assert_exact_stokes_layer(stokes_layer(nz as u32, "implicit"));
 }
 
 /// A channel of 5 mm driven by a = 1e-3 m/s^2 through the porosity `porosity` (TOML text).

@@ -618,35 +618,15 @@ impl FluidModel {
                 .map(|exchange| (exchange.coefficient[axis].as_slice(), density));
             let (velocity, eps_face) = (&mut self.velocity[axis], &self.porosity_face[axis]);
             let (diffusivity, scratch) = (&self.diffusivity, &mut self.vertical_scratch);
-            match axis {
-                0 => momentum::diffuse_vertically::<0>(
-                    grid,
-                    velocity,
-                    eps_face,
-                    diffusivity,
-                    drag,
-                    dt,
-                    scratch,
-                ),
-                1 => momentum::diffuse_vertically::<1>(
-                    grid,
-                    velocity,
-                    eps_face,
-                    diffusivity,
-                    drag,
-                    dt,
-                    scratch,
-                ),
-                _ => momentum::diffuse_vertically::<2>(
-                    grid,
-                    velocity,
-                    eps_face,
-                    diffusivity,
-                    drag,
-                    dt,
-                    scratch,
-                ),
-            }
+            momentum::diffuse_vertically(
+                grid,
+                (axis, velocity),
+                eps_face,
+                diffusivity,
+                drag,
+                dt,
+                scratch,
+            );
             if let Some(exchange) = &mut self.exchange {
                 let (coefficient, source) = (&exchange.coefficient[axis], &exchange.source[axis]);
                 let velocity = &self.velocity[axis];

@@ -192,7 +192,7 @@ pub struct VerticalScratch {
     right: Vec<f64>,
 }
 
-/// Backward-Euler step of the vertical stresses of velocity component `Q` over `dt` (s), in
+/// Backward-Euler step of the vertical stresses of velocity component `axis` over `dt` (s), in
 /// place on `velocity`, which holds the explicit predictor u* (ghosts and wall faces as
 /// filled for it) on entry:
 ///
@@ -206,9 +206,9 @@ pub struct VerticalScratch {
 /// the walls of the z-faces as the ghosts set them: a tangential velocity mirrored about the
 /// wall's (no slip) or copied (free slip), the normal one known on the wall face. The bottom
 /// and top must be walls (no slip or free slip); the case's checks refuse others.
-pub fn diffuse_vertically<const Q: usize>(
+pub fn diffuse_vertically(
     grid: &Grid,
-    velocity: &mut [f64],
+    (axis, velocity): (usize, &mut [f64]),
     porosity_face: &[f64],
     diffusivity: &[f64],
     drag: Option<(&[f64], f64)>,
@@ -218,14 +218,14 @@ pub fn diffuse_vertically<const Q: usize>(
     let len = grid.len();
     scratch.upper.resize(len, 0.0);
     scratch.right.resize(len, 0.0);
-    let ranges = grid.unknown_ranges(Q);
+    let ranges = grid.unknown_ranges(axis);
     let (k_lo, k_hi) = ranges[2];
     let sz = grid.stride[2];
-    let sq = grid.stride[Q];
+    let sq = grid.stride[axis];
     let ratio = dt / (grid.h[2] * grid.h[2]);
     // eps nu_e where the flux leaves the face's cell upwards (edge k + 1/2, or centre k + 1 for w).
     let upper_diffusivity = |n: usize| {
-        if Q == 2 {
+        if axis == 2 {
             2.0 * diffusivity[n + sz]
         } else {
             0.25 * (diffusivity[n]
@@ -237,7 +237,7 @@ pub fn diffuse_vertically<const Q: usize>(
     // The wall's share of a tangential component's flux through the bottom or top: the mirror
     // ghost of no slip doubles the coupling to the first value and adds the wall's velocity.
     let wall = |face: BoundaryKind| match face {
-        BoundaryKind::NoSlip { wall_velocity } => (2.0, 2.0 * wall_velocity[Q]),
+        BoundaryKind::NoSlip { wall_velocity } => (2.0, 2.0 * wall_velocity[axis]),
         BoundaryKind::FreeSlip => (0.0, 0.0),
         other => panic!(
             "time.vertical_diffusion = \"implicit\" needs walls at the bottom and top, not {other:?}"
@@ -258,7 +258,7 @@ pub fn diffuse_vertically<const Q: usize>(
                 if k > k_lo {
                     diagonal += below;
                     lower = -below;
-                } else if Q == 2 {
+                } else if axis == 2 {
                     diagonal += below;
                     right += below * velocity[n - sz];
                 } else {
@@ -269,7 +269,7 @@ pub fn diffuse_vertically<const Q: usize>(
                 if k < k_hi {
                     diagonal += above;
                     upper = -above;
-                } else if Q == 2 {
+                } else if axis == 2 {
                     diagonal += above;
                     right += above * velocity[n + sz];
                 } else {
