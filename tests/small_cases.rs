@@ -136,7 +136,8 @@ fn every_small_case_runs_and_writes_readable_outputs() {
 
 /// Under the k–ε column closure `profiles.nc` carries the closure's state, k and epsilon, NaN
 /// only at the start (before its first step), and its `nu_t` is theirs: C_mu k^2 / epsilon
-/// (C_mu = 0.09), or less where the explicit stresses' stability bound holds it.
+/// (C_mu = 0.09), or less where the explicit stresses' stability bound holds it; and the
+/// terms of its k budget.
 #[test]
 fn under_k_epsilon_the_profiles_carry_the_closure_state() {
     let case =
@@ -184,4 +185,24 @@ fn under_k_epsilon_the_profiles_carry_the_closure_state() {
         "{equal} of {} equal",
         k.len() - layers
     );
+    // The k budget: NaN at the start like the state; then production and the drag damping are
+    // sources and sinks of one sign, the buoyancy a sink, and the transport only moves k (its
+    // column integral vanishes at every output).
+    let [production, damping, buoyancy, transport] = [
+        "k_production",
+        "k_drag_damping",
+        "k_buoyancy",
+        "k_transport",
+    ]
+    .map(|name| profiles.read_var_f64(name).unwrap());
+    assert!(transport[..layers].iter().all(|v| v.is_nan()));
+    for n in layers..k.len() {
+        assert!(production[n] >= 0.0 && damping[n] >= 0.0 && buoyancy[n] <= 0.0);
+    }
+    for row in transport[layers..].chunks(layers) {
+        let integral: f64 = row.iter().sum();
+        let scale: f64 = row.iter().map(|t| t.abs()).sum();
+        assert!(integral.abs() <= 1e-9 * scale, "{integral} of {scale}");
+    }
+    assert!(damping[layers..].iter().any(|d| *d > 0.0));
 }

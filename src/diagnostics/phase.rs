@@ -86,6 +86,11 @@ impl PhaseAverager {
             .collect()
     }
 
+    /// The number of variables of the samples so far (0 before the first).
+    pub fn variables(&self) -> usize {
+        self.sums.iter().map(Vec::len).max().unwrap_or(0)
+    }
+
     /// Samples so far.
     pub fn samples(&self) -> usize {
         self.counts.iter().sum()

@@ -45,7 +45,9 @@ pub use turbulence::k_epsilon;
 use rayon::prelude::*;
 
 use boundary::{FieldKind, fill_ghosts};
-use k_epsilon::{BedLimit, ColumnFlow, KEpsilonColumn, KEpsilonConstants};
+use k_epsilon::{
+    BedLimit, ColumnFlow, GrainProperties, KBudget, KEpsilonColumn, KEpsilonConstants,
+};
 use pressure::{PressureSolver, SolveFailure, SolveReport, SolverChoice};
 use slab::{FluidSlabs, Ranks};
 use turbulence::{Turbulence, TurbulenceConstants};
@@ -489,30 +491,29 @@ impl FluidModel {
         sums.iter().map(|sum| sum / cells_per_layer).collect()
     }
 
-    /// Advance the k–ε column over `dt` (s) from the plane averages of the whole grid (every rank
-    /// together) and set `nu_t` of every cell of a layer to the layer's value. The first step
-    /// starts the column in equilibrium with the mixing length (`KEpsilonColumn::equilibrium`).
-    fn update_turbulence_column(&mut self, dt: f64, ranks: &Ranks) {
+    /// The column's mean flow and grains (`ColumnInputs`) over the whole grid (every rank
+    /// together).
+    fn column_inputs(&self, ranks: &Ranks) -> ColumnInputs {
         let grid = &self.grid;
         let layers = grid.n[2];
         let whole = ranks.whole_grid(grid);
-        let means = self.column_means(ranks);
-        let (u, rest) = means.split_at(layers);
-        let (v, rest) = rest.split_at(layers);
-        let (porosity, drag) = rest.split_at(layers);
+        let mut means = self.column_means(ranks);
+        let drag = means.split_off(3 * layers);
+        let porosity = means.split_off(2 * layers);
+        let v = means.split_off(layers);
         let density = self.parameters.density;
-        let solid_fraction: Vec<f64> = porosity.iter().map(|eps| 1.0 - eps).collect();
-        let drag_rate: Vec<f64> = drag
+        let drag_rate = drag
             .iter()
-            .zip(porosity)
+            .zip(&porosity)
             .map(|(coefficient, eps)| coefficient / (density * eps.max(1e-6)))
             .collect();
-        let flow = ColumnFlow {
+        ColumnInputs {
             dz: grid.h[2],
             viscosity: self.parameters.kinematic_viscosity(),
-            velocity: [u, v],
-            solid_fraction: &solid_fraction,
-            drag_rate: &drag_rate,
+            velocity: [means, v],
+            solid_fraction: porosity.iter().map(|eps| 1.0 - eps).collect(),
+            porosity,
+            drag_rate,
             grains: self.parameters.turbulence_constants.grains,
             wall_below: match whole.faces[4] {
                 BoundaryKind::NoSlip { wall_velocity } => {
@@ -520,12 +521,31 @@ impl FluidModel {
                 }
                 _ => None,
             },
-        };
+        }
+    }
+
+    /// The terms of the k–ε column's k equation in every layer at the present state, from this
+    /// fluid's own cells (the whole column of a single process) and the drag of its last step;
+    /// None under the other closures and before the column's first step.
+    pub fn turbulence_budget(&self) -> Option<KBudget> {
+        let column = self.turbulence_column.as_ref()?;
+        let inputs = self.column_inputs(&Ranks::One);
+        Some(column.budget(&inputs.flow(), &KEpsilonConstants::STANDARD))
+    }
+
+    /// Advance the k–ε column over `dt` (s) from the plane averages of the whole grid (every rank
+    /// together) and set `nu_t` of every cell of a layer to the layer's value. The first step
+    /// starts the column in equilibrium with the mixing length (`KEpsilonColumn::equilibrium`).
+    fn update_turbulence_column(&mut self, dt: f64, ranks: &Ranks) {
+        let grid = &self.grid;
+        let layers = grid.n[2];
+        let inputs = self.column_inputs(ranks);
+        let flow = inputs.flow();
         let constants = &KEpsilonConstants::STANDARD;
         let column = self.turbulence_column.get_or_insert_with(|| {
-            let shear = turbulence::column_gradient(u, grid.h[2]);
+            let shear = turbulence::column_gradient(&inputs.velocity[0], grid.h[2]);
             let mixing = turbulence::column_eddy_viscosities(
-                porosity,
+                &inputs.porosity,
                 &shear,
                 grid.h[2],
                 &self.parameters.turbulence_constants,
@@ -736,6 +756,32 @@ fn divergence_at(grid: &Grid, velocity: &[Vec<f64>; 3], eps_face: &[Vec<f64>; 3]
             (eps_face[d][n] * velocity[d][n] - eps_face[d][n - s] * velocity[d][n - s]) / grid.h[d];
     }
     divergence
+}
+
+/// The owned inputs of a [`ColumnFlow`]: the plane means of one step.
+struct ColumnInputs {
+    dz: f64,
+    viscosity: f64,
+    velocity: [Vec<f64>; 2],
+    porosity: Vec<f64>,
+    solid_fraction: Vec<f64>,
+    drag_rate: Vec<f64>,
+    grains: Option<GrainProperties>,
+    wall_below: Option<[f64; 2]>,
+}
+
+impl ColumnInputs {
+    fn flow(&self) -> ColumnFlow<'_> {
+        ColumnFlow {
+            dz: self.dz,
+            viscosity: self.viscosity,
+            velocity: [&self.velocity[0], &self.velocity[1]],
+            solid_fraction: &self.solid_fraction,
+            drag_rate: &self.drag_rate,
+            grains: self.grains,
+            wall_below: self.wall_below,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -286,6 +286,24 @@ impl KEpsilonColumn {
         }
     }
 
+    /// The terms of the k equation of every layer at the present state under `flow`, as
+    /// [`KEpsilonColumn::step`] takes them ([`KBudget`]).
+    pub fn budget(&self, flow: &ColumnFlow, constants: &KEpsilonConstants) -> KBudget {
+        let layers = self.k.len();
+        let nu_t = self.eddy_viscosity(constants);
+        let transport =
+            Diffusion::new(flow, &nu_t, constants.sigma_k, f64::INFINITY).flux_divergence(&self.k);
+        KBudget {
+            production: production(flow, &nu_t),
+            dissipation: self.dissipation.clone(),
+            drag_damping: (0..layers)
+                .map(|n| self.drag_damping(n, flow, constants) * self.k[n])
+                .collect(),
+            buoyancy: buoyancy(flow, &nu_t, constants),
+            transport,
+        }
+    }
+
     /// The drag damping rate 2 (1 - t_mf) Γ of layer `n` (1/s).
     fn drag_damping(&self, n: usize, flow: &ColumnFlow, constants: &KEpsilonConstants) -> f64 {
         let rate = flow.drag_rate[n];
@@ -300,6 +318,43 @@ impl KEpsilonColumn {
         let eddy_time = self.k[n] / (6.0 * self.dissipation[n]);
         let following = (-constants.following * response_time / eddy_time).exp();
         2.0 * (1.0 - following) * rate
+    }
+}
+
+/// The k equation's terms of each layer of a column (m^2/s^3), bottom first, at one state:
+///
+/// ```text
+/// dk/dt = transport + production - dissipation - drag_damping + buoyancy
+/// ```
+///
+/// with `transport = d/dz[(nu + nu_t/sigma_k) dk/dz]` (zero flux at both ends of the column),
+/// `production` P, `dissipation` ε, `drag_damping` 2 (1 - t_mf) Γ k (a sink, counted positive)
+/// and `buoyancy` B (negative where the grains stratify the column stably), each as the step
+/// takes it. In a steady column the terms cancel in every layer, except the first over a no-slip
+/// floor (its k is the wall function's) and layers whose ε the bed's length limit raised.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KBudget {
+    /// Shear production P (m^2/s^3).
+    pub production: Vec<f64>,
+    /// Dissipation ε (m^2/s^3).
+    pub dissipation: Vec<f64>,
+    /// The grains' drag damping 2 (1 - t_mf) Γ k (m^2/s^3), a sink.
+    pub drag_damping: Vec<f64>,
+    /// The suspended grains' buoyancy term B (m^2/s^3).
+    pub buoyancy: Vec<f64>,
+    /// Turbulent and viscous transport d/dz[(nu + nu_t/sigma_k) dk/dz] (m^2/s^3).
+    pub transport: Vec<f64>,
+}
+
+impl KBudget {
+    /// The rate of change of k each layer's terms add up to (m^2/s^3).
+    pub fn net(&self) -> Vec<f64> {
+        (0..self.production.len())
+            .map(|n| {
+                self.transport[n] + self.production[n] - self.dissipation[n] - self.drag_damping[n]
+                    + self.buoyancy[n]
+            })
+            .collect()
     }
 }
 
@@ -461,6 +516,18 @@ impl Diffusion {
         system
     }
 
+    /// The diffusive flux divergence `d/dz[D dx/dz]` of the profile `x` under the system's face
+    /// diffusivities, for a system built with an infinite step (nothing else on its diagonal).
+    fn flux_divergence(&self, x: &[f64]) -> Vec<f64> {
+        (0..x.len())
+            .map(|n| {
+                let below = if n > 0 { self.lower[n] * x[n - 1] } else { 0.0 };
+                let above = x.get(n + 1).map_or(0.0, |next| self.upper[n] * next);
+                -(below + self.diagonal[n] * x[n] + above)
+            })
+            .collect()
+    }
+
     /// Prescribe the first layer's value.
     fn fix_first(&mut self, value: f64) {
         self.diagonal[0] = 1.0;
@@ -578,6 +645,64 @@ mod tests {
         let expected = (-2.0_f64 * 50.0 * 0.01).exp();
         println!("k with / without grains {ratio:.6} against {expected:.6}");
         assert!((ratio / expected - 1.0).abs() < 1e-3, "{ratio}");
+    }
+
+    /// The budget closes: a sheared column of grains (drag damping, a stable stratification,
+    /// zero flux at both ends) stepped to its steady state under a held velocity profile has
+    /// terms that cancel in every layer, to 1e-9 of the largest (the implicit steps reach the
+    /// steady state to roundoff). The transport moves energy and creates none: its column
+    /// integral is zero.
+    #[test]
+    fn the_k_budget_of_a_steady_column_cancels_in_every_layer() {
+        let constants = KEpsilonConstants::STANDARD;
+        let (layers, dz) = (40, 1e-3);
+        let z: Vec<f64> = (0..layers).map(|n| (n as f64 + 0.5) * dz).collect();
+        let u: Vec<f64> = z.iter().map(|z| 0.5 * (z / 0.01).tanh()).collect();
+        let v = vec![0.0; layers];
+        let solid: Vec<f64> = z.iter().map(|z| 0.3 * (-z / 0.005).exp()).collect();
+        let rate: Vec<f64> = solid.iter().map(|c| 400.0 * c).collect();
+        let flow = ColumnFlow {
+            dz,
+            viscosity: 1e-6,
+            velocity: [&u, &v],
+            solid_fraction: &solid,
+            drag_rate: &rate,
+            grains: Some(GrainProperties {
+                density_ratio: 2.65,
+                gravity: 9.81,
+            }),
+            wall_below: None,
+        };
+        let mut column = KEpsilonColumn {
+            k: vec![1e-3; layers],
+            dissipation: vec![1e-3; layers],
+        };
+        for _ in 0..20000 {
+            column.step(0.05, &flow, &constants, None);
+        }
+        let budget = column.budget(&flow, &constants);
+        let largest = [
+            &budget.production,
+            &budget.dissipation,
+            &budget.drag_damping,
+            &budget.buoyancy,
+            &budget.transport,
+        ]
+        .iter()
+        .flat_map(|term| term.iter())
+        .fold(0.0_f64, |a, b| a.max(b.abs()));
+        let worst = budget.net().iter().fold(0.0_f64, |a, b| a.max(b.abs()));
+        let stratified = budget.buoyancy.iter().filter(|b| **b < 0.0).count();
+        let damped = budget.drag_damping.iter().filter(|d| **d > 0.0).count();
+        let transported: f64 = budget.transport.iter().sum::<f64>() * dz;
+        let transport_scale = budget.transport.iter().map(|t| t.abs()).sum::<f64>() * dz;
+        println!(
+            "largest term {largest:.3e}, worst net {worst:.3e}; {stratified} layers stratified, \
+             {damped} damped; transport integral {transported:.3e} of {transport_scale:.3e}"
+        );
+        assert!(stratified > 10 && damped > 10);
+        assert!(worst < 1e-9 * largest, "{worst} of {largest}");
+        assert!(transported.abs() < 1e-12 * transport_scale);
     }
 
     /// Under a log-law profile of constant stress u*^2 (the discrete one the momentum equation

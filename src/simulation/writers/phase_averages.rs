@@ -8,7 +8,7 @@ use crate::diagnostics::phase::{ConcentrationLag, PhaseAverager};
 use crate::output::netcdf::{self, ProfileVariable};
 
 use super::super::schedule::Schedule;
-use super::profiles::{heights, profile_rows};
+use super::profiles::{continued, heights, profile_rows};
 use super::{OutputWriter, RunError, WriteContext, WriterSetup, io_error};
 use crate::case::schema::Writer;
 
@@ -61,7 +61,10 @@ impl OutputWriter for PhaseAverageWriter {
         let model = context.model;
         let fluid = &model.fluid;
         let time = fluid.time;
-        let latest = profile_rows(fluid, model.dem.as_ref());
+        let latest = continued(
+            profile_rows(fluid, model.dem.as_ref()),
+            self.averager.variables(),
+        );
         let values: Vec<&[f64]> = latest
             .iter()
             .map(|profile| profile.values.as_slice())

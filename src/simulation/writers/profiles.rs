@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::diagnostics::{self, sediment};
 use crate::fluid::FluidModel;
 use crate::fluid::turbulence::Turbulence;
-use crate::fluid::turbulence::k_epsilon::KEpsilonColumn;
+use crate::fluid::turbulence::k_epsilon::{KBudget, KEpsilonColumn};
 use crate::output::netcdf::{self, ProfileVariable};
 use crate::particles::DemModel;
 
@@ -24,8 +24,8 @@ pub(super) struct Profile {
 }
 
 /// The present profiles, in writing order: `u`, `p` and `c` always; `u_s`, `flux` and
-/// `temperature` with particles; `nu_t` always; `k` and `epsilon` under the k–ε column
-/// closure.
+/// `temperature` with particles; `nu_t` always; `k`, `epsilon` and the k budget under the k–ε
+/// column closure.
 pub(super) fn profile_rows(fluid: &FluidModel, dem: Option<&DemModel>) -> Vec<Profile> {
     let profile = |name, units, long_name, values| Profile {
         name,
@@ -106,8 +106,60 @@ pub(super) fn profile_rows(fluid: &FluidModel, dem: Option<&DemModel>) -> Vec<Pr
                 state(|column| &column.dissipation),
             ),
         ]);
+        rows.extend(budget_rows(fluid));
     }
     rows
+}
+
+/// The k equation's budget of the k–ε column closure ([`KBudget`]), NaN at the start:
+/// `k_production`, `k_drag_damping`, `k_buoyancy` and `k_transport` (with `epsilon`, the terms
+/// whose sum is dk/dt).
+fn budget_rows(fluid: &FluidModel) -> Vec<Profile> {
+    let budget = fluid.turbulence_budget();
+    let term = |field: fn(&KBudget) -> &Vec<f64>| {
+        budget
+            .as_ref()
+            .map_or_else(|| vec![f64::NAN; fluid.grid.n[2]], |b| field(b).clone())
+    };
+    let profile = |name, long_name, values| Profile {
+        name,
+        units: "m2 s-3",
+        long_name,
+        values,
+    };
+    vec![
+        profile(
+            "k_production",
+            "shear production of k, nu_t (dU/dz)^2 (NaN at the start)",
+            term(|budget| &budget.production),
+        ),
+        profile(
+            "k_drag_damping",
+            "the grains' drag damping of k, 2 (1 - t_mf) Gamma k, a sink (NaN at the start)",
+            term(|budget| &budget.drag_damping),
+        ),
+        profile(
+            "k_buoyancy",
+            "buoyancy term of k under a stable stratification of grains (NaN at the start)",
+            term(|budget| &budget.buoyancy),
+        ),
+        profile(
+            "k_transport",
+            "turbulent and viscous transport of k, d/dz[(nu + nu_t/sigma_k) dk/dz] (NaN at the \
+             start)",
+            term(|budget| &budget.transport),
+        ),
+    ]
+}
+
+/// The profiles a writer continues: all of `latest`, or, for a writer restored from a
+/// checkpoint of a program that wrote fewer (the k budget came on 2026-12-25, at the end of the
+/// list), the ones its files already have, so that every variable keeps a row at every time.
+pub(super) fn continued(mut latest: Vec<Profile>, written: usize) -> Vec<Profile> {
+    if written > 0 {
+        latest.truncate(written);
+    }
+    latest
 }
 
 /// The heights of the layers' centres (m).
@@ -156,7 +208,10 @@ impl OutputWriter for ProfilesWriter {
     fn write(&mut self, context: &mut WriteContext) -> Result<(), RunError> {
         let fluid = &context.model.fluid;
         self.times.push(fluid.time);
-        let latest = profile_rows(fluid, context.model.dem.as_ref());
+        let latest = continued(
+            profile_rows(fluid, context.model.dem.as_ref()),
+            self.rows.len(),
+        );
         self.rows.resize(latest.len(), Vec::new());
         let variables: Vec<ProfileVariable> = latest
             .into_iter()
