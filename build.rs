@@ -17,7 +17,18 @@ fn main() {
         .is_some_and(|status| !status.is_empty());
     let suffix = if modified { "-modified" } else { "" };
     println!("cargo:rustc-env=SHEETFLOW_GIT_COMMIT={commit}{suffix}");
-    for path in [".git/HEAD", ".git/index"] {
+    // A new commit (the reflog), a new index, and any change to what the program is built
+    // from: without the sources here a build from an edited tree kept the clean commit's name,
+    // for cargo reran this script only when .git changed.
+    for path in [
+        ".git/HEAD",
+        ".git/index",
+        ".git/logs/HEAD",
+        "src",
+        "build.rs",
+        "Cargo.toml",
+        "Cargo.lock",
+    ] {
         if std::path::Path::new(path).exists() {
             println!("cargo:rerun-if-changed={path}");
         }

@@ -4,8 +4,10 @@ the trough of its phase averages.
 
     python3 scripts/k_budget.py RUN [RUN...]
 
-RUN is a run directory with a `phase_averages.nc` written under `fluid.turbulence =
-"k_epsilon"` by a program of 2026-12-25 or later (which writes the budget terms). For each run
+RUN is a run directory written under `fluid.turbulence = "k_epsilon"` by a program of
+2026-12-25 or later (which writes the budget terms): its `phase_averages.nc`, or for a run
+without grains (which writes none) its `profiles.nc` averaged here over 12 phase bins of the
+forcing period of its `case.toml`, after its first `--skip-periods` periods (2). For each run
 the script takes the phase bins of the largest onshore and offshore velocity of the top layer
 (crest and trough), finds the bed's top there (the highest layer of solid fraction above
 `--top-fraction`, 0.3 by default), and prints, at heights over that top, the layer's solid
@@ -17,6 +19,7 @@ over a fixed bed (no grains) is read the same way, its bed top being its floor.
 
 import argparse
 import sys
+import tomllib
 
 import numpy as np
 import xarray as xr
@@ -75,8 +78,25 @@ def rows(data, phase_bin, top):
     return out
 
 
-def report(path, fraction):
-    data = xr.open_dataset(f"{path}/phase_averages.nc")
+def phase_averages(path, skip_periods, bins=12):
+    """The run's phase averages: its own file, or its profiles averaged over `bins` phase bins
+    after `skip_periods` periods."""
+    try:
+        return xr.open_dataset(f"{path}/phase_averages.nc")
+    except FileNotFoundError:
+        pass
+    with open(f"{path}/case.toml", "rb") as case:
+        period = tomllib.load(case)["forcing"]["period"]
+    profiles = xr.open_dataset(f"{path}/profiles.nc")
+    profiles = profiles.sel(time=profiles.time >= skip_periods * period)
+    phase_bin = ((profiles.time.values / period) % 1.0 * bins).astype(int)
+    profiles = profiles.assign_coords(phase_bin=("time", phase_bin))
+    averages = profiles.groupby("phase_bin").mean("time").rename({"phase_bin": "phase"})
+    return averages.assign_coords(phase=(averages.phase.values + 0.5) * 360.0 / bins)
+
+
+def report(path, fraction, skip_periods):
+    data = phase_averages(path, skip_periods)
     missing = [term for term in TERMS if term not in data]
     if missing:
         sys.exit(f"{path}: phase_averages.nc has no {', '.join(missing)} (a program before 2026-12-25?)")
@@ -103,9 +123,10 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+")
     parser.add_argument("--top-fraction", type=float, default=0.3)
+    parser.add_argument("--skip-periods", type=float, default=2.0)
     arguments = parser.parse_args()
     for run in arguments.runs:
-        report(run, arguments.top_fraction)
+        report(run, arguments.top_fraction, arguments.skip_periods)
 
 
 if __name__ == "__main__":
