@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::diagnostics::{self, sediment};
 use crate::fluid::FluidModel;
 use crate::fluid::turbulence::Turbulence;
-use crate::fluid::turbulence::k_epsilon::{KBudget, KEpsilonColumn};
+use crate::fluid::turbulence::k_epsilon::KEpsilonColumn;
 use crate::output::netcdf::{self, ProfileVariable};
 use crate::particles::DemModel;
 
@@ -111,15 +111,19 @@ pub(super) fn profile_rows(fluid: &FluidModel, dem: Option<&DemModel>) -> Vec<Pr
     rows
 }
 
-/// The k equation's budget of the k–ε column closure ([`KBudget`]), NaN at the start:
+/// The k equation's budget of the k–ε column closure (`FluidModel::turbulence_budget`), NaN at
+/// the start:
 /// `k_production`, `k_drag_damping`, `k_buoyancy` and `k_transport` (with `epsilon`, the terms
 /// whose sum is dk/dt).
 fn budget_rows(fluid: &FluidModel) -> Vec<Profile> {
-    let budget = fluid.turbulence_budget();
-    let term = |field: fn(&KBudget) -> &Vec<f64>| {
-        budget
-            .as_ref()
-            .map_or_else(|| vec![f64::NAN; fluid.grid.n[2]], |b| field(b).clone())
+    let [production, drag_damping, buoyancy, transport] = match fluid.turbulence_budget() {
+        Some(budget) => [
+            budget.production,
+            budget.drag_damping,
+            budget.buoyancy,
+            budget.transport,
+        ],
+        None => std::array::from_fn(|_| vec![f64::NAN; fluid.grid.n[2]]),
     };
     let profile = |name, long_name, values| Profile {
         name,
@@ -131,23 +135,23 @@ fn budget_rows(fluid: &FluidModel) -> Vec<Profile> {
         profile(
             "k_production",
             "shear production of k, nu_t (dU/dz)^2 (NaN at the start)",
-            term(|budget| &budget.production),
+            production,
         ),
         profile(
             "k_drag_damping",
             "the grains' drag damping of k, 2 (1 - t_mf) Gamma k, a sink (NaN at the start)",
-            term(|budget| &budget.drag_damping),
+            drag_damping,
         ),
         profile(
             "k_buoyancy",
             "buoyancy term of k under a stable stratification of grains (NaN at the start)",
-            term(|budget| &budget.buoyancy),
+            buoyancy,
         ),
         profile(
             "k_transport",
             "turbulent and viscous transport of k, d/dz[(nu + nu_t/sigma_k) dk/dz] (NaN at the \
              start)",
-            term(|budget| &budget.transport),
+            transport,
         ),
     ]
 }
@@ -234,5 +238,35 @@ impl OutputWriter for ProfilesWriter {
             &variables,
         )
         .map_err(|error| io_error("profiles.nc", error))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn named(names: &[&'static str]) -> Vec<Profile> {
+        names
+            .iter()
+            .map(|name| Profile {
+                name,
+                units: "1",
+                long_name: "",
+                values: vec![0.0],
+            })
+            .collect()
+    }
+
+    /// A fresh writer takes every profile; one restored with fewer written variables (a
+    /// checkpoint from before the k budget) keeps those, in their order.
+    #[test]
+    fn a_continued_writer_keeps_the_variables_its_files_began_with() {
+        let latest = || named(&["u", "k", "epsilon", "k_production", "k_transport"]);
+        let names = |profiles: Vec<Profile>| -> Vec<&str> {
+            profiles.into_iter().map(|profile| profile.name).collect()
+        };
+        assert_eq!(names(continued(latest(), 0)).len(), 5);
+        assert_eq!(names(continued(latest(), 3)), ["u", "k", "epsilon"]);
+        assert_eq!(names(continued(latest(), 5)).len(), 5);
     }
 }
