@@ -392,23 +392,25 @@ fn pore_water_oscillating_in_a_packed_fine_sand_is_diagnosed_with_advice_that_ho
 
 /// With the porosity rate taken in the same step (`coupling.porosity_rate = "same_step"`,
 /// docs/theory.md §7) the crystal bed that oscillates above keeps its pore water slow under the
-/// same fixed 20 us steps (3.9 drag relaxation times) with the added mass on: the fastest water
-/// next to a packed cell, where the bed's top cells meet the forced flow, stays at 5.3 mm/s
-/// over 0.015 s (2026-12-24), where the previous step's rate lets it reach 0.5-2 m/s. The
-/// bound, 1 cm/s, is below the forced flow's mean speed at that time (1.4 cm/s) and fifty times
-/// below the oscillation.
+/// same fixed 20 us steps (2.3 drag relaxation times of the shortest over the faces, 8.5 us;
+/// twice the automatic step's bound) with the added mass on: the fastest water next to a
+/// packed cell, where the bed's top cells meet the forced flow, stays at 5.3 mm/s over 0.015 s
+/// (2026-12-24), where the previous step's rate lets it reach 0.5-2 m/s. The bound, 1 cm/s, is
+/// below the forced flow's mean speed at that time (1.4 cm/s) and fifty times below the
+/// oscillation.
 #[test]
 fn a_packed_crystal_keeps_its_pore_water_slow_when_the_rate_is_taken_in_the_same_step() {
     crystal_pore_water_stays_slow("same_step", 2e-5);
 }
 
 /// The centred rate (`coupling.porosity_rate = "centred"`, the mean of the previous step's and
-/// the coming step's) keeps the same crystal's pore water slow under fixed steps of 40 us (7.8
-/// relaxation times), where the same step's rate alone blew up from 30 us: its grains at
-/// 1.7e-4 m/s, the fastest water next to a packed cell 5.4 mm/s (2026-12-24).
+/// the coming step's) keeps the same crystal's pore water slow under fixed steps of 50 us (5.9
+/// relaxation times, twice the automatic step's bound `CENTRED_STABLE_RELAXATION_TIMES`),
+/// where the same step's rate alone blew up from 30 us (3.5); under 70 us (8.3) the centred
+/// rate blows up too (2026-12-25).
 #[test]
 fn a_packed_crystal_keeps_its_pore_water_slow_under_the_centred_rate_at_long_steps() {
-    crystal_pore_water_stays_slow("centred", 4e-5);
+    crystal_pore_water_stays_slow("centred", 5e-5);
 }
 
 /// The crystal bed under the porosity rate `rate` and fixed fluid steps of `dt` (s) for
@@ -438,46 +440,66 @@ fn crystal_pore_water_stays_slow(rate: &str, dt: f64) {
     std::fs::remove_dir_all(&directory).unwrap();
 }
 
-/// Under the same step's porosity rate the automatic fluid step keeps below
-/// `SAME_STEP_STABLE_RELAXATION_TIMES` drag relaxation times of the fastest-relaxing pore water:
-/// with `time.max_dt` at 100 us the crystal's steps, from the second on, rise to that bound and
-/// no further.
+/// Under the same step's and the centred porosity rate the automatic fluid step keeps below
+/// the rate's `PorosityRate::stable_relaxation_times` drag relaxation times of the
+/// fastest-relaxing pore water: with `time.max_dt` at 100 us the crystal's steps, from the
+/// second on, rise to that bound and no further, and the run's account of its steps names the
+/// pore water's bound for most of them.
 #[test]
-fn the_automatic_step_keeps_below_the_same_step_bound_of_the_pore_water() {
-    use sheetflow::coupling::SAME_STEP_STABLE_RELAXATION_TIMES;
-    let directory = scratch("guards", "fine-sand-step-bound");
-    let path = fine_sand_case(&directory);
-    let end = 0.003;
-    let overrides = [
-        String::from("coupling.porosity_rate=\"same_step\""),
-        String::from("time.max_dt=1e-4"),
-        format!("time.end={end}"),
-    ];
-    let loaded = case::load(&path, &overrides).expect("the case loads");
-    let mut simulation = Simulation::from_case(&loaded, None).expect("it builds");
-    simulation.settle().unwrap();
-    // The first step knows no drag yet (the coupling hands the fluid its drag in the step).
-    simulation.step_towards(end).expect("the first step");
-    let (mut largest, mut worst_ratio): (f64, f64) = (0.0, 0.0);
-    while simulation.model.fluid.time < end * (1.0 - 1e-9) {
-        let drag_rate = simulation.model.fluid.max_drag_rate();
-        let dt = simulation.step_towards(end).expect("the run is stable");
-        if simulation.model.fluid.time < end * (1.0 - 1e-9) {
-            largest = largest.max(dt);
-            worst_ratio = worst_ratio.max(dt * drag_rate);
+fn the_automatic_step_keeps_below_the_porosity_rate_bound_of_the_pore_water() {
+    use sheetflow::coupling::PorosityRate;
+    use sheetflow::simulation::StepBound;
+    for (name, rate) in [
+        ("same_step", PorosityRate::SameStep),
+        ("centred", PorosityRate::Centred),
+    ] {
+        let bound = rate.stable_relaxation_times();
+        let directory = scratch("guards", &format!("fine-sand-step-bound-{name}"));
+        let path = fine_sand_case(&directory);
+        let end = 0.003;
+        let overrides = [
+            format!("coupling.porosity_rate=\"{name}\""),
+            String::from("time.max_dt=1e-4"),
+            format!("time.end={end}"),
+        ];
+        let loaded = case::load(&path, &overrides).expect("the case loads");
+        let mut simulation = Simulation::from_case(&loaded, None).expect("it builds");
+        simulation.settle().unwrap();
+        // The first step knows no drag yet (the coupling hands the fluid its drag in the step).
+        simulation.step_towards(end).expect("the first step");
+        let counted = simulation.step_bounds;
+        let (mut largest, mut worst_ratio, mut steps): (f64, f64, u64) = (0.0, 0.0, 0);
+        while simulation.model.fluid.time < end * (1.0 - 1e-9) {
+            let drag_rate = simulation.model.fluid.max_drag_rate();
+            let dt = simulation.step_towards(end).expect("the run is stable");
+            steps += 1;
+            if simulation.model.fluid.time < end * (1.0 - 1e-9) {
+                largest = largest.max(dt);
+                worst_ratio = worst_ratio.max(dt * drag_rate);
+            }
         }
+        println!("{name}: largest step {largest:.3e} s, {worst_ratio:.3} relaxation times");
+        assert!(worst_ratio <= bound * (1.0 + 1e-9), "{name}: {worst_ratio}");
+        assert!(worst_ratio > 0.9 * bound, "{name}: {worst_ratio}");
+        assert!(largest < 5e-5, "{name}: {largest}");
+        // Past the first steps' growth every step but the last, which lands on the end, is
+        // set by the pore water.
+        let bounds = simulation.step_bounds.since(&counted);
+        let by = |wanted: StepBound| {
+            bounds
+                .iter()
+                .find(|(bound, _)| *bound == wanted.name())
+                .map_or(0, |(_, steps)| *steps)
+        };
+        assert_eq!(
+            bounds.iter().map(|(_, n)| n).sum::<u64>(),
+            steps,
+            "{bounds:?}"
+        );
+        assert!(by(StepBound::PoreWater) + 10 >= steps, "{name}: {bounds:?}");
+        assert_eq!(by(StepBound::MaxDt), 0, "{name}: {bounds:?}");
+        std::fs::remove_dir_all(&directory).unwrap();
     }
-    println!("largest step {largest:.3e} s, {worst_ratio:.3} relaxation times");
-    assert!(
-        worst_ratio <= SAME_STEP_STABLE_RELAXATION_TIMES * (1.0 + 1e-9),
-        "{worst_ratio}"
-    );
-    assert!(
-        worst_ratio > 0.9 * SAME_STEP_STABLE_RELAXATION_TIMES,
-        "{worst_ratio}"
-    );
-    assert!(largest < 5e-5, "{largest}");
-    std::fs::remove_dir_all(&directory).unwrap();
 }
 
 /// The largest face speed next to a cell of porosity below 0.5 (m/s).

@@ -82,8 +82,9 @@ use fields::{
 };
 use kernel::{Kernel, Stencil};
 pub use parameters::{
-    CouplingMode, CouplingParameters, PREVIOUS_STEP_STABLE_RELAXATION_TIMES, PorosityRate,
-    SAME_STEP_STABLE_RELAXATION_TIMES, SeenFluid,
+    CENTRED_STABLE_RELAXATION_TIMES, CouplingMode, CouplingParameters,
+    PREVIOUS_STEP_STABLE_RELAXATION_TIMES, PorosityRate, SAME_STEP_STABLE_RELAXATION_TIMES,
+    SeenFluid,
 };
 pub use porosity::face_cells;
 use porosity::per_face_volume;

@@ -43,16 +43,30 @@ pub enum PorosityRate {
     /// its start, `(eps(x + dt v) - eps(x)) / dt`, at the time level of the drag's `U_s`. The
     /// rates sum to the porosity's change up to the displacement `dt (v_end - v_start) / 2` of
     /// the run's first and last steps (a trapezoid against a left sum): bounded, not growing.
-    /// Stable to [`SAME_STEP_STABLE_RELAXATION_TIMES`] with a margin of two in a packed bed of
+    /// Stable to twice [`SAME_STEP_STABLE_RELAXATION_TIMES`] in a packed bed of
     /// fine sand, but not in a bed of light coarse beads (3 mm PMMA: unstable at every fluid
     /// step tried, the sooner the shorter the step; docs/theory.md §7): experimental.
     SameStep,
     /// "centred": the mean of the two, half the previous step's change and half the coming
     /// step's along the grains' velocities (the coming step's alone at a run's first step).
-    /// Stable where each of the others failed: the fine-sand crystal under fixed steps of 20,
-    /// 30 and 40 us (7.8 relaxation times) and the 3 mm PMMA bed, at rest and under its flow
-    /// (docs/theory.md §7). The automatic step keeps the same step's bound.
+    /// Stable where each of the others failed: the fine-sand crystal under fixed steps of 20
+    /// to 50 us (5.9 relaxation times) and the 3 mm PMMA bed, at rest and under its flow
+    /// (docs/theory.md §7). The automatic step keeps below [`CENTRED_STABLE_RELAXATION_TIMES`].
     Centred,
+}
+
+impl PorosityRate {
+    /// The longest fluid step, in drag relaxation times of the fastest-relaxing pore water,
+    /// that keeps a packed bed stable under this rate with a margin: the bound the automatic
+    /// step keeps to under "same_step" and "centred", and the advice of the overlap guard under
+    /// every rate.
+    pub fn stable_relaxation_times(self) -> f64 {
+        match self {
+            PorosityRate::PreviousStep => PREVIOUS_STEP_STABLE_RELAXATION_TIMES,
+            PorosityRate::SameStep => SAME_STEP_STABLE_RELAXATION_TIMES,
+            PorosityRate::Centred => CENTRED_STABLE_RELAXATION_TIMES,
+        }
+    }
 }
 
 /// The longest fluid step, in drag relaxation times `rho eps / K` of a packed bed's pore water,
@@ -63,13 +77,26 @@ pub enum PorosityRate {
 pub const PREVIOUS_STEP_STABLE_RELAXATION_TIMES: f64 = 0.4;
 
 /// The longest fluid step, in drag relaxation times `rho eps / K` of the pore water, that the
-/// automatic step takes under [`PorosityRate::SameStep`]: half the largest measured stable. A
-/// crystal of 0.13 mm sand (face-centred cubic, porosity 0.26, rho eps / K = 5.1 us, added mass
-/// on; the test `a_packed_crystal_keeps_its_pore_water_slow_when_the_rate_is_taken_in_the_same_step`)
-/// kept its grains at 2e-9 m/s under fixed steps of 2.8, 5 and 10 us, 5e-7 m/s under 20 us (3.9
-/// relaxation times), 0.02 m/s under 25 us (4.9) and blew up under 30 us (5.8); with the
-/// previous step's rate it oscillated at 0.5 m/s under 20 us (2026-12-24).
-pub const SAME_STEP_STABLE_RELAXATION_TIMES: f64 = 2.0;
+/// automatic step takes under [`PorosityRate::SameStep`]: about half the largest step at which
+/// a packed crystal stayed calm. The relaxation time is the automatic step's own measure, the
+/// shortest `rho eps / K` over the faces ([`crate::fluid::FluidModel::max_drag_rate`]): 8.5 us in
+/// a crystal of 0.13 mm sand (face-centred cubic, porosity 0.26, added mass on; the test
+/// `a_packed_crystal_keeps_its_pore_water_slow_when_the_rate_is_taken_in_the_same_step`). Under
+/// fixed steps of 20 us (2.3 of them) its pore water stayed at the forced flow's 1 cm/s, under
+/// 25 us (2.9) it reached 0.14 m/s, under 30 us (3.5) it blew up (2026-12-24 and 2026-12-25).
+/// Before 2026-12-25 the bound was 2, from the same runs counted in a cell's relaxation time
+/// (5.1 us), which left a margin of 1.15, not two.
+pub const SAME_STEP_STABLE_RELAXATION_TIMES: f64 = 1.2;
+
+/// The longest fluid step, in drag relaxation times `rho eps / K` of the pore water (the
+/// automatic step's measure, as for [`SAME_STEP_STABLE_RELAXATION_TIMES`]), that the automatic
+/// step takes under [`PorosityRate::Centred`]: half the largest step at which the fine-sand
+/// crystal stayed calm. Under fixed steps of 40 and 50 us (4.7 and 5.9 of its 8.5 us) its pore
+/// water stayed at the forced flow's 1 cm/s over 0.03 s, under 60 us (7.1) it reached 1.7 cm/s,
+/// under 70 us (8.3) it blew up within 0.004 s (2026-12-25; the test
+/// `a_packed_crystal_keeps_its_pore_water_slow_under_the_centred_rate_at_long_steps`). Until
+/// 2026-12-25 the centred rate's automatic step kept the same step's bound.
+pub const CENTRED_STABLE_RELAXATION_TIMES: f64 = 2.9;
 
 /// Parameters of the coupling (`[coupling]`).
 #[derive(Clone, Debug, PartialEq)]

@@ -54,6 +54,9 @@ pub struct Summary {
     pub particle_steps_per_second: f64,
     /// Wall time of the run by phase (s), by name (empty when not measured).
     pub phase_seconds: Vec<(&'static str, f64)>,
+    /// Fluid steps by the bound that set their length, by name (empty when not counted;
+    /// `simulation::StepBound`).
+    pub step_bounds: Vec<(&'static str, u64)>,
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
@@ -213,6 +216,7 @@ impl Summary {
             wall_seconds,
             particle_steps_per_second,
             phase_seconds: Vec::new(),
+            step_bounds: Vec::new(),
             sediment,
         }
     }
@@ -254,6 +258,7 @@ impl Summary {
             self.mean_thickness, self.max_erosion, self.wall_seconds, self.particle_steps_per_second
         ));
         text.push_str(&phase_line(&self.phase_seconds, self.wall_seconds));
+        text.push_str(&step_bound_line(&self.step_bounds));
         text
     }
 
@@ -266,7 +271,7 @@ impl Summary {
             .map(|(name, phi)| format!("    {{\"name\": \"{name}\", \"phi\": {}}}", number(*phi)))
             .collect();
         format!(
-            "{{\n  \"d50\": {},\n  \"grain_density\": {},\n  \"d_star\": {},\n  \"critical_shields\": {},\n  \"shields\": {},\n  \"settling_velocity\": {},\n  \"settling_over_friction_velocity\": {},\n  \"window\": \"{}\",\n  \"q_s\": {},\n  \"phi\": {},\n  \"formulae\": [\n{}\n  ],\n  \"mean_delta_s\": {},\n  \"max_erosion_depth\": {},\n  \"wall_seconds\": {},\n  \"particle_steps_per_second\": {},\n  \"phase_seconds\": {{{}}}\n}}\n",
+            "{{\n  \"d50\": {},\n  \"grain_density\": {},\n  \"d_star\": {},\n  \"critical_shields\": {},\n  \"shields\": {},\n  \"settling_velocity\": {},\n  \"settling_over_friction_velocity\": {},\n  \"window\": \"{}\",\n  \"q_s\": {},\n  \"phi\": {},\n  \"formulae\": [\n{}\n  ],\n  \"mean_delta_s\": {},\n  \"max_erosion_depth\": {},\n  \"wall_seconds\": {},\n  \"particle_steps_per_second\": {},\n  \"phase_seconds\": {{{}}},\n  \"fluid_steps_by_bound\": {{{}}}\n}}\n",
             number(self.sediment.d50),
             number(self.sediment.grain_density),
             number(self.dimensionless_diameter),
@@ -283,6 +288,7 @@ impl Summary {
             number(self.wall_seconds),
             number(self.particle_steps_per_second),
             phase_fields(&self.phase_seconds),
+            step_bound_fields(&self.step_bounds),
         )
     }
 }
@@ -310,6 +316,8 @@ pub struct FlowSummary {
     pub cell_steps_per_second: f64,
     /// Wall time by phase (s), named as in [`Summary::phase_seconds`].
     pub phase_seconds: Vec<(&'static str, f64)>,
+    /// Fluid steps by the bound that set their length, as in [`Summary::step_bounds`].
+    pub step_bounds: Vec<(&'static str, u64)>,
 }
 
 impl FlowSummary {
@@ -365,6 +373,7 @@ impl FlowSummary {
             self.wall_seconds, self.cell_steps_per_second
         ));
         text.push_str(&phase_line(&self.phase_seconds, self.wall_seconds));
+        text.push_str(&step_bound_line(&self.step_bounds));
         text
     }
 
@@ -386,6 +395,10 @@ impl FlowSummary {
         fields.push(format!(
             "  \"phase_seconds\": {{{}}}",
             phase_fields(&self.phase_seconds)
+        ));
+        fields.push(format!(
+            "  \"fluid_steps_by_bound\": {{{}}}",
+            step_bound_fields(&self.step_bounds)
         ));
         format!("{{\n{}\n}}\n", fields.join(",\n"))
     }
@@ -424,6 +437,35 @@ fn phase_line(phases: &[(&'static str, f64)], wall_seconds: f64) -> String {
     format!("- wall time by phase: {}\n", phases.join(", "))
 }
 
+/// `"name": steps` pairs of the fluid steps by the bound that set them.
+fn step_bound_fields(bounds: &[(&'static str, u64)]) -> String {
+    bounds
+        .iter()
+        .map(|(name, steps)| format!("\"{name}\": {steps}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The markdown line of the fluid steps by the bound that set their length, with each bound's
+/// share; empty without counts.
+fn step_bound_line(bounds: &[(&'static str, u64)]) -> String {
+    let total: u64 = bounds.iter().map(|(_, steps)| steps).sum();
+    if total == 0 {
+        return String::new();
+    }
+    let bounds: Vec<String> = bounds
+        .iter()
+        .map(|(name, steps)| {
+            let share = 100.0 * *steps as f64 / total as f64;
+            format!("{name} {steps} ({share:.0} %)")
+        })
+        .collect();
+    format!(
+        "- fluid steps: {total}, their length set by: {}\n",
+        bounds.join(", ")
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -441,6 +483,7 @@ mod tests {
             wall_seconds: 3.0,
             cell_steps_per_second: 1e7,
             phase_seconds: vec![("fluid", 2.5), ("outputs_and_rest", 0.5)],
+            step_bounds: vec![("advective", 30), ("landing", 10)],
         };
         // u* = sqrt(0.4 / 1000) = 0.02 m/s; Re = 0.2 * 0.05 / 1e-6 = 1e4; Re_tau = 1000.
         assert!((summary.friction_velocity() - 0.02).abs() < 1e-15);
@@ -461,6 +504,13 @@ mod tests {
         assert!(
             markdown.contains("friction Reynolds number")
                 && markdown.contains("fluid 2.5 s (83 %)")
+                && markdown.contains(
+                    "fluid steps: 40, their length set by: advective 30 (75 %), landing 10 (25 %)"
+                )
+        );
+        assert!(
+            json.contains("\"fluid_steps_by_bound\": {\"advective\": 30, \"landing\": 10}"),
+            "{json}"
         );
     }
 

@@ -6,9 +6,7 @@ use std::time::Instant;
 
 use super::{RunError, SNAPSHOT_OVERHEAD, Simulation, agreed_flag};
 use crate::communicator::Communicator;
-use crate::coupling::{
-    PREVIOUS_STEP_STABLE_RELAXATION_TIMES, PorosityRate, SAME_STEP_STABLE_RELAXATION_TIMES,
-};
+use crate::coupling::{CENTRED_STABLE_RELAXATION_TIMES, PorosityRate};
 use crate::particles::DeepestOverlap;
 
 pub use crate::particles::checks::MAX_OVERLAP;
@@ -164,10 +162,7 @@ impl Simulation {
             return String::new();
         };
         let ratio = dt / relaxation;
-        let stable = match coupling.parameters.porosity_rate {
-            PorosityRate::PreviousStep => PREVIOUS_STEP_STABLE_RELAXATION_TIMES,
-            PorosityRate::SameStep | PorosityRate::Centred => SAME_STEP_STABLE_RELAXATION_TIMES,
-        };
+        let stable = coupling.parameters.porosity_rate.stable_relaxation_times();
         if ratio <= stable {
             return String::new();
         }
@@ -184,15 +179,15 @@ impl Simulation {
                     "the fluid takes d(eps)/dt one step late, which lets a packed bed's pore \
                      water oscillate (docs/theory.md §7): take the rate centred on the step \
                      (coupling.porosity_rate = \"centred\", whose automatic step keeps below \
-                     {SAME_STEP_STABLE_RELAXATION_TIMES} of it), or hold the step below {stable} of \
+                     {CENTRED_STABLE_RELAXATION_TIMES} of it), or hold the step below {stable} of \
                      it (time.max_dt = {:.1e}){added_mass}",
                     stable * relaxation
                 )
             }
             PorosityRate::SameStep | PorosityRate::Centred => format!(
-                "with the porosity rate taken in the same step or centred such a bed stays \
-                 stable to about 4 of them (docs/theory.md §7): let the automatic step keep below {stable} of it \
-                 (time.dt = \"auto\") or hold it there (time.max_dt = {:.1e})",
+                "a packed crystal of fine sand stayed calm under this porosity rate to about \
+                 twice {stable} of them (docs/theory.md §7): let the automatic step keep below \
+                 {stable} of it (time.dt = \"auto\") or hold it there (time.max_dt = {:.1e})",
                 stable * relaxation
             ),
         };

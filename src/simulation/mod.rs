@@ -42,6 +42,79 @@ pub enum StepPolicy {
     Auto { cfl: f64, max_dt: f64 },
 }
 
+/// What set the length of a fluid step: one of the automatic step's bounds, the case's fixed
+/// step, or the landing on an output time or the end (a step cut short to meet it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepBound {
+    /// `time.dt` fixed.
+    Fixed,
+    /// The advective Courant number `time.cfl`.
+    Advective,
+    /// 0.9 of the explicit viscous limit.
+    Viscous,
+    /// `time.max_dt`.
+    MaxDt,
+    /// At most 1.2 times the previous step.
+    Growth,
+    /// The porosity rate's bound on a packed bed's pore water
+    /// ([`crate::coupling::PorosityRate::stable_relaxation_times`]).
+    PoreWater,
+    /// Cut short to land on an output time or the end.
+    Landing,
+}
+
+impl StepBound {
+    /// Every bound, in the order the run's summary lists them.
+    pub const ALL: [StepBound; 7] = [
+        StepBound::Fixed,
+        StepBound::Advective,
+        StepBound::Viscous,
+        StepBound::MaxDt,
+        StepBound::Growth,
+        StepBound::PoreWater,
+        StepBound::Landing,
+    ];
+
+    /// The bound's name in `summary.md` and `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            StepBound::Fixed => "fixed",
+            StepBound::Advective => "advective",
+            StepBound::Viscous => "viscous",
+            StepBound::MaxDt => "max_dt",
+            StepBound::Growth => "growth",
+            StepBound::PoreWater => "pore_water",
+            StepBound::Landing => "landing",
+        }
+    }
+}
+
+/// How many fluid steps each [`StepBound`] has set so far in this process (a continued run
+/// counts from its restart, as its wall time does).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StepBoundCounts {
+    counts: [u64; StepBound::ALL.len()],
+}
+
+impl StepBoundCounts {
+    /// Count one step set by `bound`.
+    pub fn add(&mut self, bound: StepBound) {
+        self.counts[bound as usize] += 1;
+    }
+
+    /// The steps each bound set since `start`, by name, the bounds that set none left out.
+    pub fn since(&self, start: &StepBoundCounts) -> Vec<(&'static str, u64)> {
+        StepBound::ALL
+            .iter()
+            .map(|&bound| {
+                let index = bound as usize;
+                (bound.name(), self.counts[index] - start.counts[index])
+            })
+            .filter(|&(_, steps)| steps > 0)
+            .collect()
+    }
+}
+
 /// Why a run stopped early.
 #[derive(Debug)]
 pub enum RunError {
@@ -153,6 +226,8 @@ pub struct Simulation {
     pub policy: StepPolicy,
     writers: Option<Writers>,
     advective_rate: Option<f64>,
+    /// How many fluid steps each bound has set (for the summary's account of the cost).
+    pub step_bounds: StepBoundCounts,
     /// Set to a signal number by a SIGINT/SIGTERM handler: the run checkpoints and stops.
     pub interrupt: Option<Arc<AtomicUsize>>,
     /// Contact time of two median grains (s), for the diagnosis of a failed run.
@@ -220,6 +295,7 @@ impl Simulation {
             policy,
             writers: None,
             advective_rate: None,
+            step_bounds: StepBoundCounts::default(),
             interrupt: None,
             contact_time: f64::NAN,
             overlap_limit: MAX_OVERLAP,

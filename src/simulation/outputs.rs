@@ -110,6 +110,7 @@ impl Simulation {
                 cell_steps_per_second: cost.fluid_steps as f64 * model.grid.cell_count() as f64
                     / cost.wall_seconds.max(1e-9),
                 phase_seconds: cost.phases.clone(),
+                step_bounds: cost.step_bounds.clone(),
             };
             return write_summary_files(
                 &writers.plan.directory,
@@ -142,6 +143,7 @@ impl Simulation {
             dem_steps as f64 * particles.len() as f64 / wall_seconds.max(1e-9),
         );
         summary.phase_seconds = cost.phases.clone();
+        summary.step_bounds = cost.step_bounds.clone();
         let directory = &writers.plan.directory;
         if let Some(lag) = writers.phase_averages().map(|w| &w.concentration_lag) {
             let mut table = CsvSeries::default();
@@ -219,6 +221,8 @@ pub(super) struct RunCost {
     pub(super) dem_steps: u64,
     /// Wall time by phase (s), as `PhaseTimes::since` names them.
     pub(super) phases: Vec<(&'static str, f64)>,
+    /// Fluid steps by the bound that set their length, as `StepBoundCounts::since` names them.
+    pub(super) step_bounds: Vec<(&'static str, u64)>,
 }
 
 /// Writes `summary.md` and `summary.json` into `directory`.

@@ -5,15 +5,18 @@ use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use crate::communicator::{Communicator, SingleProcess};
-use crate::coupling::{Coupling, PorosityRate, SAME_STEP_STABLE_RELAXATION_TIMES};
+use crate::coupling::{Coupling, PorosityRate};
 use crate::diagnostics;
+use crate::fluid::StepLimit;
 use crate::output::write_atomic;
 use crate::particles::bed;
 use crate::particles::bed::SettleReport;
 
 use super::outputs::RunCost;
 use super::schedule::Clock;
-use super::{Progress, RunError, RunSummary, Simulation, SimulationState, StepPolicy, Writers};
+use super::{
+    Progress, RunError, RunSummary, Simulation, SimulationState, StepBound, StepPolicy, Writers,
+};
 
 /// How a simulation began ([`Simulation::start`]).
 #[derive(Clone, Copy, Debug)]
@@ -195,10 +198,10 @@ impl Simulation {
         diagnostics::fluid_mean_on(&self.model.fluid, comm, value)
     }
 
-    /// The next step size at the current state.
-    pub(super) fn choose_dt(&mut self, comm: &dyn Communicator) -> f64 {
+    /// The next step size at the current state and the bound that set it.
+    pub(super) fn choose_dt(&mut self, comm: &dyn Communicator) -> (f64, StepBound) {
         match self.policy {
-            StepPolicy::Fixed(dt) => dt,
+            StepPolicy::Fixed(dt) => (dt, StepBound::Fixed),
             StepPolicy::Auto { cfl, max_dt } => {
                 let rate = self.advective_rate(comm);
                 let viscosity = self.fluid_max(comm, self.model.fluid.max_total_viscosity());
@@ -207,37 +210,62 @@ impl Simulation {
                     .parameters
                     .vertical_diffusion
                     .explicit_inverse_h2(fluid.grid.h);
-                let (dt, _) =
+                let (dt, limit) =
                     crate::fluid::automatic_step(cfl, rate, viscosity, inverse_h2, max_dt);
+                let bound = match limit {
+                    StepLimit::Advective => StepBound::Advective,
+                    StepLimit::Viscous => StepBound::Viscous,
+                    StepLimit::MaxDt => StepBound::MaxDt,
+                };
                 let growth = self.model.previous_dt.map_or(f64::INFINITY, |dt| 1.2 * dt);
-                dt.min(growth).min(self.pore_water_limit(comm))
+                let pore_water = self.pore_water_limit(comm);
+                [
+                    (growth, StepBound::Growth),
+                    (pore_water, StepBound::PoreWater),
+                ]
+                .into_iter()
+                .fold((dt, bound), |shortest, candidate| {
+                    if candidate.0 < shortest.0 {
+                        candidate
+                    } else {
+                        shortest
+                    }
+                })
             }
         }
     }
 
     /// The longest fluid step that keeps a packed bed's pore water stable when the porosity
-    /// rate is taken in the same step, or centred: [`SAME_STEP_STABLE_RELAXATION_TIMES`] drag relaxation
-    /// times of the fastest-relaxing pore water (s), from the drag the fluid took in the last
-    /// step (so from a run's second step on: the first knows none yet); unbounded otherwise.
+    /// rate is taken in the same step, or centred: the rate's
+    /// [`PorosityRate::stable_relaxation_times`] drag relaxation times of the fastest-relaxing
+    /// pore water (s), from the drag the fluid took in the last step (so from a run's second
+    /// step on: the first knows none yet); unbounded otherwise.
     fn pore_water_limit(&self, comm: &dyn Communicator) -> f64 {
-        let same_step = self.model.coupling.as_ref().is_some_and(|coupling| {
-            coupling.parameters.porosity_rate != PorosityRate::PreviousStep
-        });
-        if !same_step {
+        let Some(coupling) = &self.model.coupling else {
+            return f64::INFINITY;
+        };
+        let porosity_rate = coupling.parameters.porosity_rate;
+        if porosity_rate == PorosityRate::PreviousStep {
             return f64::INFINITY;
         }
         let rate = self.fluid_max(comm, self.model.fluid.max_drag_rate());
-        SAME_STEP_STABLE_RELAXATION_TIMES / rate
+        porosity_rate.stable_relaxation_times() / rate
     }
 
-    /// The step that the next call of [`Simulation::step_towards`] takes towards `target`.
-    pub(super) fn next_dt(&mut self, target: f64, comm: &dyn Communicator) -> f64 {
-        let dt = self.choose_dt(comm);
+    /// The step that the next call of [`Simulation::step_towards`] takes towards `target`, and
+    /// the bound that set it.
+    pub(super) fn next_dt(&mut self, target: f64, comm: &dyn Communicator) -> (f64, StepBound) {
+        let (dt, bound) = self.choose_dt(comm);
         let remaining = target - self.model.fluid.time;
         if remaining <= dt * (1.0 + 1e-9) {
-            remaining
+            let landing = if remaining < dt {
+                StepBound::Landing
+            } else {
+                bound
+            };
+            (remaining, landing)
         } else {
-            dt
+            (dt, bound)
         }
     }
 
@@ -254,7 +282,8 @@ impl Simulation {
         target: f64,
         comm: &dyn Communicator,
     ) -> Result<f64, RunError> {
-        let dt = self.next_dt(target, comm);
+        let (dt, bound) = self.next_dt(target, comm);
+        self.step_bounds.add(bound);
         let report = self.model.step_on(dt, comm).map_err(RunError::Pressure)?;
         let rate = self.fluid_max(comm, self.model.fluid.max_advective_rate());
         self.advective_rate = Some(rate);
@@ -350,7 +379,7 @@ impl Simulation {
             .as_ref()
             .map_or(f64::INFINITY, Writers::next_time)
             .min(self.end_time);
-        let lands = self.next_dt(target, comm) >= target - self.model.fluid.time;
+        let lands = self.next_dt(target, comm).0 >= target - self.model.fluid.time;
         let next_step = self.model.fluid.steps + 1;
         let output_due = self
             .writers
@@ -396,6 +425,7 @@ impl Simulation {
         let start_steps = self.model.fluid.steps;
         let start_dem_steps = self.model.dem.as_ref().map_or(0, |dem| dem.steps);
         let start_times = self.phase_times();
+        let start_bounds = self.step_bounds;
         let cells = self.model.fluid.whole_cells() as f64;
         self.on_whole(comm, Simulation::open_outputs)?;
         let mut last_report = Instant::now();
@@ -449,6 +479,7 @@ impl Simulation {
             fluid_steps: steps,
             dem_steps: self.model.dem.as_ref().map_or(0, |dem| dem.steps) - start_dem_steps,
             phases: self.phase_times().since(&start_times, wall_seconds),
+            step_bounds: self.step_bounds.since(&start_bounds),
         };
         if let Err(error) = self.on_whole(comm, |s| s.write_final_outputs(&cost)) {
             return Err(self.fail_on(comm, error));
