@@ -65,8 +65,9 @@ fn couette_startup_matches_the_series_on_the_thesis_grid() {
 }
 
 /// The thesis's Couette start-up with the vertical stresses stepped implicitly, under the
-/// moving lid's wall condition, at steps of 0.2 s: 5.5 times the explicit viscous limit of the
-/// grid (0.036 s), beyond which explicit stepping is unstable. From tau = 0.05 on the series holds to the
+/// moving lid's wall condition, at steps of 0.2 s: 5.0 times the explicit viscous limit of the
+/// grid (0.040 s, over x and z: the slice's one cell between free-slip walls leaves y uniform),
+/// beyond which explicit stepping is unstable. From tau = 0.05 on the series holds to the
 /// explicit test's 1 % of v0 (backward Euler's error, first order in the step, was 0.16 % at
 /// tau = 0.05 and falls as the start-up decays; measured 2026-12-25).
 #[test]
@@ -76,8 +77,8 @@ fn couette_startup_holds_with_implicit_vertical_stresses_beyond_the_explicit_lim
         .simulation();
     let nu = simulation.model.fluid.parameters.kinematic_viscosity();
     let h = simulation.model.fluid.grid.h;
-    let explicit_limit = 1.0 / (4.0 * nu * h.iter().map(|h| 1.0 / (h * h)).sum::<f64>());
-    assert!(0.2 > 5.0 * explicit_limit, "limit {explicit_limit} s");
+    let explicit_limit = 1.0 / (4.0 * nu * (1.0 / (h[0] * h[0]) + 1.0 / (h[2] * h[2])));
+    assert!(0.2 > 4.9 * explicit_limit, "limit {explicit_limit} s");
     let b2_over_nu = 0.02 * 0.02 / nu;
     for tau in [0.05, 0.2, 1.0] {
         advance_to(&mut simulation, tau * b2_over_nu);
@@ -553,8 +554,9 @@ fn k_epsilon_oscillatory_boundary_layer_follows_the_wave_friction_factor() {
 
 /// The same boundary layer in a column ten layers wide, where the vertical stresses alone set
 /// the explicit step, with them stepped implicitly: the step grows to the advective limit
-/// (7.6 times fewer steps, measured 2026-12-25: 38 069 and 4978), and the friction factor and
-/// the phase lead stay those of the explicit run to 1 % and 1 degree (measured 0.07 % and 0.11
+/// (7.5 times fewer steps, measured 2026-12-25: 37 322 and 4978; the explicit run took 38 069
+/// while its limit also counted the column's uniform x and y), and the friction factor and
+/// the phase lead stay those of the explicit run to 1 % and 1 degree (measured 0.07 % and 0.12
 /// degrees; the implicit run's steps are 0.29 degrees apart).
 #[test]
 fn k_epsilon_oscillatory_boundary_layer_keeps_its_friction_with_implicit_vertical_stresses() {

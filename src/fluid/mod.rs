@@ -114,14 +114,18 @@ pub enum VerticalDiffusion {
 }
 
 impl VerticalDiffusion {
-    /// `sum_d 1/h_d^2` (1/m^2) over the axes whose stresses are stepped explicitly, for the
-    /// viscous limit of the step on cells of sides `h` (m).
-    pub fn explicit_inverse_h2(self, h: [f64; 3]) -> f64 {
+    /// `sum_d 1/h_d^2` (1/m^2) over the axes whose stresses are stepped explicitly and along
+    /// which the flow can vary (`varying`, [`crate::grid::varying_axes`]), for the viscous limit
+    /// of the step on cells of sides `h` (m).
+    pub fn explicit_inverse_h2(self, h: [f64; 3], varying: [bool; 3]) -> f64 {
         let axes = match self {
             VerticalDiffusion::Explicit => 3,
             VerticalDiffusion::Implicit => 2,
         };
-        h[..axes].iter().map(|h| 1.0 / (h * h)).sum()
+        (0..axes)
+            .filter(|&axis| varying[axis])
+            .map(|axis| 1.0 / (h[axis] * h[axis]))
+            .fold(0.0, |sum, term| sum + term)
     }
 }
 
@@ -564,7 +568,7 @@ impl FluidModel {
         let inverse_h2 = self
             .parameters
             .vertical_diffusion
-            .explicit_inverse_h2(grid.h);
+            .explicit_inverse_h2(grid.h, grid.varying_axes());
         let stable = 1.0 / (4.0 * dt * inverse_h2) - flow.viscosity;
         let nu_t: Vec<f64> = column
             .eddy_viscosity(constants)
@@ -873,12 +877,81 @@ mod tests {
         );
     }
 
+    /// A velocity across x alternating along x on a grid of two cells periodic in x (+-0.1
+    /// m/s, uniform along the other axes, so divergence free and without advection) is the
+    /// explicit stresses' fastest mode: its rate is 4 nu / h_x^2, and an axis of one cell
+    /// between periodic or free-slip faces adds nothing. Under Adams–Bashforth it decays at 0.9
+    /// of the viscous limit that counts x alone (the step the automatic rule takes there,
+    /// amplification 0.87 per step) and grows at 1.1 of it (1.13 per step), so that limit is the
+    /// scheme's own; a sum over every axis would have halved the step or less. Two layouts: a
+    /// column run's (y one periodic cell, z four layers between free-slip walls stepped
+    /// implicitly, the mode in v) and a slice's (y one cell between free-slip walls, z one
+    /// periodic cell stepped explicitly, the mode in w).
+    #[test]
+    fn the_viscous_limit_counts_only_the_axes_along_which_the_flow_varies() {
+        use BoundaryKind::{FreeSlip, Periodic};
+        let column = [Periodic, Periodic, Periodic, Periodic, FreeSlip, FreeSlip];
+        assert_viscous_limit_of_x_alone(column, 4, VerticalDiffusion::Implicit, 1);
+        let slice = [Periodic, Periodic, FreeSlip, FreeSlip, Periodic, Periodic];
+        assert_viscous_limit_of_x_alone(slice, 1, VerticalDiffusion::Explicit, 2);
+    }
+
+    /// The mode of the test above in velocity `component` on a 2 x 1 x `layers` grid of cubes
+    /// of 1 mm with `faces`.
+    fn assert_viscous_limit_of_x_alone(
+        faces: [BoundaryKind; 6],
+        layers: usize,
+        vertical_diffusion: VerticalDiffusion,
+        component: usize,
+    ) {
+        let h = 1e-3;
+        let grid = Grid::new([2.0 * h, h, layers as f64 * h], [2, 1, layers], faces);
+        assert_eq!(grid.varying_axes(), [true, false, layers > 1]);
+        let parameters = FluidParameters {
+            density: 1000.0,
+            viscosity: 1.0,
+            turbulence: Turbulence::None,
+            turbulence_constants: TurbulenceConstants::STANDARD,
+            solver: SolverChoice::Auto,
+            pressure_tolerance: 1e-12,
+            vertical_diffusion,
+        };
+        let nu = parameters.kinematic_viscosity();
+        let inverse_h2 = vertical_diffusion.explicit_inverse_h2(grid.h, grid.varying_axes());
+        assert!((inverse_h2 - 1.0 / (h * h)).abs() < 1e-9 / (h * h));
+        let limit = 1.0 / (4.0 * nu * inverse_h2);
+        let amplitude_after = |fraction: f64| {
+            let mut model = FluidModel::new(grid.clone(), parameters.clone());
+            model
+                .set_velocity(|axis, position| {
+                    let sign = if position[0] < h { 1.0 } else { -1.0 };
+                    if axis == component { 0.1 * sign } else { 0.0 }
+                })
+                .unwrap();
+            for _ in 0..100 {
+                model.step(fraction * limit, 0.0).unwrap();
+            }
+            let grid = &model.grid;
+            (1..=grid.n[2])
+                .flat_map(|k| (1..=grid.n[0]).map(move |i| (i, k)))
+                .map(|(i, k)| model.velocity[component][grid.idx(i, 1, k)].abs())
+                .fold(0.0, f64::max)
+        };
+        let below = amplitude_after(0.9);
+        let above = amplitude_after(1.1);
+        println!(
+            "{faces:?}: after 100 steps {below:.3e} m/s at 0.9 of the limit, {above:.3e} at 1.1"
+        );
+        assert!(below < 1e-3, "{faces:?}: decays below the limit: {below}");
+        assert!(above > 10.0, "{faces:?}: grows beyond it: {above}");
+    }
+
     /// Each limit binds where it is the smallest: water (nu = 1e-6 m^2/s) in cells of 1 mm,
     /// whose viscous limit is 0.9 / (4 nu 3 / h^2) = 0.075 s.
     #[test]
     fn the_automatic_step_is_the_smallest_limit() {
         let (h, nu) = ([1e-3; 3], 1e-6);
-        let inverse_h2 = VerticalDiffusion::Explicit.explicit_inverse_h2(h);
+        let inverse_h2 = VerticalDiffusion::Explicit.explicit_inverse_h2(h, [true; 3]);
         let (dt, limit) = automatic_step(0.5, 100.0, nu, inverse_h2, 1.0);
         assert_eq!((dt, limit), (0.005, StepLimit::Advective));
         let (dt, limit) = automatic_step(0.5, 1.0, nu, inverse_h2, 1.0);
@@ -888,7 +961,7 @@ mod tests {
             (0.01, StepLimit::MaxDt)
         );
         // Stepped implicitly in z the vertical side leaves the limit: 0.9 / (4 nu 2 / h^2).
-        let implicit = VerticalDiffusion::Implicit.explicit_inverse_h2(h);
+        let implicit = VerticalDiffusion::Implicit.explicit_inverse_h2(h, [true; 3]);
         let (dt, limit) = automatic_step(0.5, 1.0, nu, implicit, 1.0);
         assert!((dt - 0.1125).abs() < 1e-15 && limit == StepLimit::Viscous);
     }

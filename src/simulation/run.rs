@@ -209,7 +209,7 @@ impl Simulation {
                 let inverse_h2 = fluid
                     .parameters
                     .vertical_diffusion
-                    .explicit_inverse_h2(fluid.grid.h);
+                    .explicit_inverse_h2(fluid.grid.h, fluid.grid.varying_axes());
                 let (dt, limit) =
                     crate::fluid::automatic_step(cfl, rate, viscosity, inverse_h2, max_dt);
                 let bound = match limit {

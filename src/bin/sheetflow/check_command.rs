@@ -44,7 +44,13 @@ pub fn check(
         "advective dt     = {:.4e} s at CFL {}",
         derived.advective_dt, case.time.cfl
     );
-    println!("viscous limit dt = {:.4e} s", derived.viscous_dt);
+    if derived.viscous_dt.is_finite() {
+        println!("viscous limit dt = {:.4e} s", derived.viscous_dt);
+    } else {
+        println!(
+            "viscous limit dt = none (no explicitly stepped axis along which the flow varies)"
+        );
+    }
     println!(
         "time step        = {:.4e} s, set by {}",
         derived.dt, derived.dt_reason
