@@ -69,3 +69,69 @@ fn the_python_example_reads_a_sheet_flow_run() {
     }
     std::fs::remove_dir_all(&directory).unwrap();
 }
+
+/// `scripts/sheet_depth.py` sets a run's crest erosion depth and sheet thickness (the mean of
+/// `periods.csv` after the spin-up) beside Dohmen-Janssen et al.'s (2001) fits, d_c = 4.5
+/// theta_w D50 and delta_s = 13 theta_w D50 for 0.21 mm sand. For E2 its wave Shields number
+/// (Swart's friction factor at k_s = D50) lies within 2 % of the source's tabulated 2.02, and
+/// its line carries the ratios of a periods file with known depths.
+#[test]
+fn the_sheet_depth_script_sets_a_run_beside_the_erosion_fits() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared");
+    let table = data.join(
+        "validation/dohmen-janssen-2001-erosion-depth/dohmen-janssen2001_table2_conditions_erosion_depth.csv",
+    );
+    if !common::available("python", python3_present(), "python3")
+        || !common::available(
+            "data",
+            table.is_file(),
+            "the measured data files below ../shared",
+        )
+    {
+        return;
+    }
+    let run = common::scratch("python", "sheet_depth").join("e2_quick");
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::write(
+        run.join("periods.csv"),
+        "period,time_end,net_q_s,net_phi,q_s_lag_degrees,max_delta_s,max_erosion_depth\n\
+         0,7.2,0,0,0,9e-3,9e-3\n1,14.4,0,0,0,5.0e-3,2.0e-3\n2,21.6,0,0,0,6.0e-3,2.2e-3\n",
+    )
+    .unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/sheet_depth.py");
+    let output = Command::new("python3")
+        .arg(&script)
+        .arg("--data")
+        .arg(&data)
+        .arg(&run)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    println!("{stdout}");
+    // E2: D50 0.21 mm, T 7.2 s, u_a 1.47 m/s.
+    let (d50, period, velocity) = (0.21e-3_f64, 7.2_f64, 1.47_f64);
+    let excursion = velocity * period / std::f64::consts::TAU;
+    let friction = (5.213 * (d50 / excursion).powf(0.194) - 5.977).exp();
+    let theta = friction * velocity * velocity / (2.0 * 1.65 * 9.81 * d50);
+    assert!((theta / 2.02 - 1.0).abs() < 0.02, "theta_w {theta}");
+    let (erosion_fit, sheet_fit) = (4.5 * theta * d50 * 1e3, 13.0 * theta * d50 * 1e3);
+    let expected = format!(
+        "E2 | 0.210 | {theta:.3} | 2 | 2.10 / {erosion_fit:.2} ({:.2}) | 5.50 / {sheet_fit:.2} ({:.2})",
+        2.1 / erosion_fit,
+        5.5 / sheet_fit
+    );
+    assert!(stdout.contains(&expected), "`{expected}` not in:\n{stdout}");
+    std::fs::remove_dir_all(run.parent().unwrap()).unwrap();
+}
+
+fn python3_present() -> bool {
+    Command::new("python3")
+        .arg("--version")
+        .output()
+        .is_ok_and(|output| output.status.success())
+}

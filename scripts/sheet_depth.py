@@ -1,0 +1,131 @@
+#!/usr/bin/env python3
+"""The crest erosion depth and sheet thickness of oscillatory tunnel runs beside the fits of
+Dohmen-Janssen et al. (2001) to their measurements.
+
+    python3 scripts/sheet_depth.py [--data DIR] RUN [RUN...]
+
+RUN is a run directory written by `sheetflow validate ROW` for a tunnel row of Kranenburg et
+al.'s (2013) Table 1 (B7, B8, C11, MA5010, D12, ...) or an erosion condition of Dohmen-Janssen et
+al. (I1, I2, E2); the row is read from the directory's name (`b7_quick.lid_z_match` -> B7) or
+given as `ROW=RUN`. From the run's `periods.csv` the script takes the mean over the compared
+periods (every period but the first, the spin-up) of `max_erosion_depth` (the deepest still
+bed below the initial bed top in the period: the crest's) and of `max_delta_s` (the thickest
+sheet, from the still bed up to the level of solid fraction 0.08).
+
+Dohmen-Janssen et al. (2001, J. Geophys. Res. 106(C11), their Fig. 11 and 12) fit the
+measured crest erosion depth and sheet thickness of their own and the B-series sands as
+linear in the crest's wave Shields number:
+
+    d_c = 4.5 theta_w D50,   delta_s = 13 theta_w D50       (D50 0.21 mm and coarser)
+    d_c = 7.8 theta_w D50,   delta_s = 35 theta_w D50       (D50 0.13 mm, a thicker sheet)
+
+with theta_w = f_w u_on^2 / (2 (s - 1) g D50), f_w Swart's (1974) friction factor
+exp(5.213 (k_s / a)^0.194 - 5.977) at the roughness k_s = D50 and the excursion
+a = u_on T / (2 pi), u_on the crest's velocity amplitude (`u_on_red_m_s` of Table 1; for I1, I2
+and E2 the wave's amplitude u_a of their Table 2, which gives their theta_w within 2 %), s =
+2.65. The script prints, per run, theta_w, the fits' d_c and delta_s, the model's and their
+ratios.
+"""
+
+import argparse
+import csv
+import math
+import os
+import re
+import sys
+
+GRAVITY = 9.81
+RELATIVE_DENSITY = 2.65
+TUNNEL_TABLE = "validation/kranenburg-2013-net-transport/kranenburg2013_table1.csv"
+EROSION_TABLE = (
+    "validation/dohmen-janssen-2001-erosion-depth/"
+    "dohmen-janssen2001_table2_conditions_erosion_depth.csv"
+)
+
+
+def read_rows(path):
+    with open(path, newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def conditions(data):
+    """Each row's (D50 m, period s, crest velocity m/s) by its upper-case name."""
+    table = {}
+    for row in read_rows(os.path.join(data, TUNNEL_TABLE)):
+        table[row["condition"].upper()] = (
+            float(row["d50_mm"]) * 1e-3,
+            float(row["T_s"]),
+            float(row["u_on_red_m_s"]),
+        )
+    erosion = os.path.join(data, EROSION_TABLE)
+    if os.path.exists(erosion):
+        for row in read_rows(erosion):
+            table.setdefault(
+                row["condition"].upper(),
+                (
+                    float(row["D50_mm"]) * 1e-3,
+                    float(row["T_s"]),
+                    float(row["u_a_m_s"]),
+                ),
+            )
+    return table
+
+
+def wave_shields(d50, period, crest_velocity):
+    """Swart's friction factor at k_s = D50 and the crest's wave Shields number."""
+    excursion = crest_velocity * period / (2.0 * math.pi)
+    friction = math.exp(5.213 * (d50 / excursion) ** 0.194 - 5.977)
+    return friction * crest_velocity**2 / (2.0 * (RELATIVE_DENSITY - 1.0) * GRAVITY * d50)
+
+
+def fit_coefficients(d50):
+    """Dohmen-Janssen et al.'s (d_c, delta_s) per theta_w D50 for the sand's size."""
+    return (7.8, 35.0) if d50 < 0.17e-3 else (4.5, 13.0)
+
+
+def model_depths(run):
+    """Mean over the compared periods of the crest erosion depth and sheet thickness (m)."""
+    rows = read_rows(os.path.join(run, "periods.csv"))[1:]
+    if not rows:
+        raise SystemExit(f"{run}: periods.csv holds no compared period")
+    erosion = [float(row["max_erosion_depth"]) for row in rows]
+    sheet = [float(row["max_delta_s"]) for row in rows]
+    return sum(erosion) / len(erosion), sum(sheet) / len(sheet), len(rows)
+
+
+def row_and_run(argument):
+    if "=" in argument:
+        name, run = argument.split("=", 1)
+        return name.upper(), run
+    name = re.split(r"[._]", os.path.basename(os.path.normpath(argument)))[0]
+    return name.upper(), argument
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("runs", nargs="+", help="RUN or ROW=RUN")
+    parser.add_argument("--data", default="../shared", help="the measured data (../shared)")
+    arguments = parser.parse_args()
+    table = conditions(arguments.data)
+    print(
+        "row | D50 mm | theta_w | periods | d_c model / fit mm (ratio) | "
+        "delta_s model / fit mm (ratio)"
+    )
+    for argument in arguments.runs:
+        name, run = row_and_run(argument)
+        if name not in table:
+            sys.exit(f"{run}: no row {name} in the tables")
+        d50, period, crest_velocity = table[name]
+        theta = wave_shields(d50, period, crest_velocity)
+        erosion_per, sheet_per = fit_coefficients(d50)
+        erosion_fit, sheet_fit = erosion_per * theta * d50, sheet_per * theta * d50
+        erosion, sheet, periods = model_depths(run)
+        print(
+            f"{name} | {d50 * 1e3:.3f} | {theta:.3f} | {periods} | "
+            f"{erosion * 1e3:.2f} / {erosion_fit * 1e3:.2f} ({erosion / erosion_fit:.2f}) | "
+            f"{sheet * 1e3:.2f} / {sheet_fit * 1e3:.2f} ({sheet / sheet_fit:.2f})"
+        )
+
+
+if __name__ == "__main__":
+    main()
