@@ -1,7 +1,8 @@
 //! Faults and bad input that must lose nothing and say why (docs/user-guide.md §3): a used
 //! run directory, a second writer, values out of range or inconsistent across keys, a case
 //! larger than the memory, an allocation that fails all the same, a cut particle file, a damaged checkpoint beside a good one, a disk
-//! that fills mid-run, and a kill inside a checkpoint write.
+//! that fills mid-run, a kill inside a checkpoint write, and a last output lost to the steps'
+//! rounding.
 
 mod common;
 
@@ -541,4 +542,38 @@ fn a_kill_inside_a_checkpoint_write_loses_no_checkpoint() {
         return;
     }
     panic!("no kill of 40 landed inside a checkpoint write");
+}
+
+/// A run under fixed steps of 0.1 ms writing every 0.05 s to t = 30 s: the steps' sum drifts
+/// from the output times by rounding (by more than 1e-9 of a step from t = 25 s on), and a step
+/// that fell short by that much left a sliver of about 1e-13 s for a step of its own, and at the
+/// end stopped the run within the end's tolerance without its last row (a complete run then
+/// read as incomplete). Every row lands on its output time, the last on the end, and no row's
+/// step is a sliver.
+#[test]
+fn a_run_lands_every_output_and_its_end_without_slivers() {
+    let directory = scratch("faults", "landing");
+    let path =
+        common::TestCase::periodic_box([0.01, 0.01, 0.01], [1, 1, 2], "no_slip", "free_slip")
+            .time(30.0, 1e-4)
+            .set("output.every", 0.05)
+            .write(&directory);
+    let out = directory.join("run");
+    sheetflow_ok(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let series = common::SeriesTable::read(&out.join("series.csv"));
+    let (times, steps) = (series.column("time"), series.column("dt"));
+    assert_eq!(times.len(), 601, "rows");
+    for (row, (time, dt)) in times.iter().zip(&steps).enumerate().skip(1) {
+        assert!(
+            (time - 0.05 * row as f64).abs() < 1e-9,
+            "row {row} at t = {time}"
+        );
+        assert!(*dt > 0.5e-4, "row {row} at t = {time}: a step of {dt} s");
+    }
+    std::fs::remove_dir_all(&directory).unwrap();
 }

@@ -257,7 +257,11 @@ impl Simulation {
     pub(super) fn next_dt(&mut self, target: f64, comm: &dyn Communicator) -> (f64, StepBound) {
         let (dt, bound) = self.choose_dt(comm);
         let remaining = target - self.model.fluid.time;
-        if remaining <= dt * (1.0 + 1e-9) {
+        // The steps' sum drifts from the target by rounding (about 2e-13 s after 500 steps at
+        // t = 29 s): within the run's time tolerance of a full step the step lands, where it
+        // would have left a sliver of that size for a step of its own, restarted the growth
+        // bound from it, and at the end stopped the run short of its last output.
+        if remaining <= dt * (1.0 + 1e-9) + time_tolerance(target) {
             let landing = if remaining < dt {
                 StepBound::Landing
             } else {
@@ -429,8 +433,7 @@ impl Simulation {
         let cells = self.model.fluid.whole_cells() as f64;
         self.on_whole(comm, Simulation::open_outputs)?;
         let mut last_report = Instant::now();
-        let tolerance = 1e-12 * self.end_time.max(1.0);
-        while self.model.fluid.time < self.end_time - tolerance {
+        while self.model.fluid.time < self.end_time - time_tolerance(self.end_time) {
             let (target, output_due) = self.next_target(comm);
             let [target, output_due] =
                 agreed_values(comm, [target, f64::from(u8::from(output_due))]);
@@ -490,6 +493,12 @@ impl Simulation {
             cell_steps_per_second: steps as f64 * cells / wall_seconds.max(1e-9),
         })
     }
+}
+
+/// How close (s) a simulated time counts as on `time` (s): 1e-12 of it, at least 1e-12 s. The run
+/// ends within it of its end, and a step within it of a full step lands on its target.
+pub(super) fn time_tolerance(time: f64) -> f64 {
+    1e-12 * time.abs().max(1.0)
 }
 
 /// Rank 0's `values`, on every rank (the decisions rank 0 takes for all).
