@@ -7,14 +7,14 @@ Dohmen-Janssen et al. (2001) to their measurements.
 RUN is a run directory written by `sheetflow validate ROW` for a tunnel row of Kranenburg et
 al.'s (2013) Table 1 (B7, B8, C11, MA5010, D12, ...) or an erosion condition of Dohmen-Janssen et
 al. (I1, I2, E2); the row is read from the directory's name (`b7_quick.lid_z_match` -> B7) or
-given as `ROW=RUN`. From the run's `periods.csv` the script takes the mean over the compared
-periods (every period but the first, the spin-up) of `max_erosion_depth` (the deepest still
-bed below the initial bed top in the period: the crest's) and of `max_delta_s` (the thickest
-sheet, from the still bed up to the level of solid fraction 0.08).
+given as `ROW=RUN`. From the period notes of the run's `validation.json` (its compared periods)
+the script takes the mean crest erosion depth (the still bed at flow reversal minus the still
+bed at the crest, grains faster than 1 cm/s moving, as the I1 and E2 checks take it) and the
+mean crest sheet thickness (the still bed to the instantaneous c = 0.08 at the crest).
 
-Dohmen-Janssen et al. (2001, J. Geophys. Res. 106(C11), their Fig. 11 and 12) fit the
-measured crest erosion depth and sheet thickness of their own and the B-series sands as
-linear in the crest's wave Shields number:
+Dohmen-Janssen et al. (2001, J. Geophys. Res. 106(C11), 27103-27115, their eqs. 4-7) fit the
+measured crest erosion depth as linear in the crest's wave Shields number, and the sheet
+thickness by its measured ratio to it (2.9 for 0.21 and 0.32 mm, 4.5 for 0.13 mm):
 
     d_c = 4.5 theta_w D50,   delta_s = 13 theta_w D50       (D50 0.21 mm and coarser)
     d_c = 7.8 theta_w D50,   delta_s = 35 theta_w D50       (D50 0.13 mm, a thicker sheet)
@@ -29,6 +29,7 @@ ratios.
 
 import argparse
 import csv
+import json
 import math
 import os
 import re
@@ -83,14 +84,22 @@ def fit_coefficients(d50):
     return (7.8, 35.0) if d50 < 0.17e-3 else (4.5, 13.0)
 
 
+PERIOD_NOTE = re.compile(
+    r"^period (\d+): erosion depth ([-\d.]+) mm at the crest, [-\d.]+ mm at the trough; "
+    r"delta_s ([-\d.]+) mm at the crest"
+)
+
+
 def model_depths(run):
     """Mean over the compared periods of the crest erosion depth and sheet thickness (m)."""
-    rows = read_rows(os.path.join(run, "periods.csv"))[1:]
-    if not rows:
-        raise SystemExit(f"{run}: periods.csv holds no compared period")
-    erosion = [float(row["max_erosion_depth"]) for row in rows]
-    sheet = [float(row["max_delta_s"]) for row in rows]
-    return sum(erosion) / len(erosion), sum(sheet) / len(sheet), len(rows)
+    with open(os.path.join(run, "validation.json")) as handle:
+        notes = json.load(handle)["notes"]
+    periods = [match for match in map(PERIOD_NOTE.match, notes) if match]
+    if not periods:
+        raise SystemExit(f"{run}: validation.json holds no period's levels")
+    erosion = [float(match.group(2)) * 1e-3 for match in periods]
+    sheet = [float(match.group(3)) * 1e-3 for match in periods]
+    return sum(erosion) / len(erosion), sum(sheet) / len(sheet), len(periods)
 
 
 def row_and_run(argument):

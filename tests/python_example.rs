@@ -71,10 +71,10 @@ fn the_python_example_reads_a_sheet_flow_run() {
 }
 
 /// `scripts/sheet_depth.py` sets a run's crest erosion depth and sheet thickness (the mean of
-/// `periods.csv` after the spin-up) beside Dohmen-Janssen et al.'s (2001) fits, d_c = 4.5
+/// the compared periods' levels in `validation.json`) beside Dohmen-Janssen et al.'s (2001) fits, d_c = 4.5
 /// theta_w D50 and delta_s = 13 theta_w D50 for 0.21 mm sand. For E2 its wave Shields number
 /// (Swart's friction factor at k_s = D50) lies within 2 % of the source's tabulated 2.02, and
-/// its line carries the ratios of a periods file with known depths.
+/// its line carries the ratios of period notes with known depths.
 #[test]
 fn the_sheet_depth_script_sets_a_run_beside_the_erosion_fits() {
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared");
@@ -92,10 +92,20 @@ fn the_sheet_depth_script_sets_a_run_beside_the_erosion_fits() {
     }
     let run = common::scratch("python", "sheet_depth").join("e2_quick");
     std::fs::create_dir_all(&run).unwrap();
+    let period = |n: u32, erosion: f64, sheet: f64| {
+        format!(
+            "\"period {n}: erosion depth {erosion:.2} mm at the crest, 0.50 mm at the trough; \
+             delta_s {sheet:.2} mm at the crest, 3.00 mm at the trough; bed Shields number 2.00 \
+             at the crest, -1.50 at the trough\""
+        )
+    };
     std::fs::write(
-        run.join("periods.csv"),
-        "period,time_end,net_q_s,net_phi,q_s_lag_degrees,max_delta_s,max_erosion_depth\n\
-         0,7.2,0,0,0,9e-3,9e-3\n1,14.4,0,0,0,5.0e-3,2.0e-3\n2,21.6,0,0,0,6.0e-3,2.2e-3\n",
+        run.join("validation.json"),
+        format!(
+            "{{\"name\": \"e2_quick\", \"notes\": [{}, {}, \"bed levels: grains moving faster than 1 cm/s\"]}}",
+            period(1, 2.0, 5.0),
+            period(2, 2.2, 6.0)
+        ),
     )
     .unwrap();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/sheet_depth.py");
