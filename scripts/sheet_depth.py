@@ -10,7 +10,10 @@ al. (I1, I2, E2); the row is read from the directory's name (`b7_quick.lid_z_mat
 given as `ROW=RUN`. From the period notes of the run's `validation.json` (its compared periods)
 the script takes the mean crest erosion depth (the still bed at flow reversal minus the still
 bed at the crest, grains faster than 1 cm/s moving, as the I1 and E2 checks take it) and the
-mean crest sheet thickness (the still bed to the instantaneous c = 0.08 at the crest).
+mean crest sheet thickness (the still bed to the instantaneous c = 0.08 at the crest). The source
+measured delta_s to the level of the *time-averaged* c = 0.08 (the I1 and E2 checks take it so),
+which lies lower in a sheet that collapses between the crests, so the delta_s ratio is an
+indication; the erosion depth is defined as the source's.
 
 Dohmen-Janssen et al. (2001, J. Geophys. Res. 106(C11), 27103-27115, their eqs. 4-7) fit the
 measured crest erosion depth as linear in the crest's wave Shields number, and the sheet
