@@ -89,16 +89,6 @@ pub const FLAG_INTERIOR: u8 = 1;
 /// Flag code of edge and corner ghost cells.
 pub const FLAG_CORNER: u8 = 7;
 
-/// The axes of a grid of `cells` along which a field can vary: every axis but one of a single
-/// cell between periodic or free-slip faces (`mirrored`), whose ghosts repeat that cell (the
-/// normal velocity is zero on both free-slip faces), so that every difference along it, and
-/// the stresses and advection it carries, is zero: a column run's 2 x 1 x N grid is uniform in
-/// y, as is the thesis's slice of one cell between free-slip side walls. The viscous limit of
-/// the step sums only these axes.
-pub fn varying_axes(cells: [usize; 3], mirrored: [bool; 3]) -> [bool; 3] {
-    std::array::from_fn(|axis| !(cells[axis] == 1 && mirrored[axis]))
-}
-
 /// Uniform staggered grid with one ghost layer.
 #[derive(Clone, Debug)]
 pub struct Grid {
@@ -207,16 +197,21 @@ impl Grid {
         self.faces[2 * axis] == BoundaryKind::Periodic
     }
 
-    /// The axes along which a field can vary ([`varying_axes`]).
+    /// The axes along which a field can vary: every axis but one of a single cell between
+    /// periodic or free-slip faces, whose ghosts repeat that cell (the normal velocity is zero
+    /// on both free-slip faces), so that every difference along it, and the stresses and
+    /// advection it carries, is zero: a column run's 2 x 1 x N grid is uniform in y, as is the
+    /// thesis's slice of one cell between free-slip side walls. The viscous limit of the step
+    /// sums only these axes.
     pub fn varying_axes(&self) -> [bool; 3] {
         let mirrored =
             |face: BoundaryKind| matches!(face, BoundaryKind::Periodic | BoundaryKind::FreeSlip);
-        varying_axes(
-            self.n,
-            std::array::from_fn(|axis| {
-                mirrored(self.faces[2 * axis]) && mirrored(self.faces[2 * axis + 1])
-            }),
-        )
+        std::array::from_fn(|axis| {
+            let uniform = self.n[axis] == 1
+                && mirrored(self.faces[2 * axis])
+                && mirrored(self.faces[2 * axis + 1]);
+            !uniform
+        })
     }
 
     /// Padded index range (inclusive) of the face-velocity unknowns of component `axis` along its

@@ -53,16 +53,7 @@ pub fn derive(case: &Case) -> Derived {
     } else {
         f64::INFINITY
     };
-    let mirrored =
-        |face: FaceCondition| matches!(face, FaceCondition::Periodic | FaceCondition::FreeSlip);
-    let varying = crate::grid::varying_axes(
-        cells,
-        [
-            mirrored(case.boundaries.x),
-            mirrored(case.boundaries.y),
-            mirrored(case.boundaries.bottom) && mirrored(case.boundaries.top),
-        ],
-    );
+    let varying = super::grid(case).varying_axes();
     let inverse_h2 = case.time.vertical_diffusion.explicit_inverse_h2(h, varying);
     let viscous_dt = 1.0 / (4.0 * nu * inverse_h2);
     let max_dt = case

@@ -115,7 +115,7 @@ pub enum VerticalDiffusion {
 
 impl VerticalDiffusion {
     /// `sum_d 1/h_d^2` (1/m^2) over the axes whose stresses are stepped explicitly and along
-    /// which the flow can vary (`varying`, [`crate::grid::varying_axes`]), for the viscous limit
+    /// which the flow can vary (`varying`, [`Grid::varying_axes`]), for the viscous limit
     /// of the step on cells of sides `h` (m).
     pub fn explicit_inverse_h2(self, h: [f64; 3], varying: [bool; 3]) -> f64 {
         let axes = match self {
