@@ -32,19 +32,7 @@ fn the_python_example_reads_a_sheet_flow_run() {
         "--out",
         directory.to_str().unwrap(),
     ]);
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/read_outputs.py");
-    let output = Command::new("python3")
-        .arg(&script)
-        .arg(&directory)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        output.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    println!("{stdout}");
+    let stdout = run_script("read_outputs.py", &[directory.as_os_str()]);
     // What the script read must be what the files hold.
     let rows = |file: &str| {
         std::fs::read_to_string(directory.join(file))
@@ -108,21 +96,10 @@ fn the_sheet_depth_script_sets_a_run_beside_the_erosion_fits() {
         ),
     )
     .unwrap();
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/sheet_depth.py");
-    let output = Command::new("python3")
-        .arg(&script)
-        .arg("--data")
-        .arg(&data)
-        .arg(&run)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        output.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&output.stderr)
+    let stdout = run_script(
+        "sheet_depth.py",
+        &["--data".as_ref(), data.as_os_str(), run.as_os_str()],
     );
-    println!("{stdout}");
     // E2: D50 0.21 mm, T 7.2 s, u_a 1.47 m/s.
     let (d50, period, velocity) = (0.21e-3_f64, 7.2_f64, 1.47_f64);
     let excursion = velocity * period / std::f64::consts::TAU;
@@ -137,6 +114,26 @@ fn the_sheet_depth_script_sets_a_run_beside_the_erosion_fits() {
     );
     assert!(stdout.contains(&expected), "`{expected}` not in:\n{stdout}");
     std::fs::remove_dir_all(run.parent().unwrap()).unwrap();
+}
+
+/// Run `scripts/NAME` with `args` under python3, expect success and return its output.
+fn run_script(name: &str, args: &[&std::ffi::OsStr]) -> String {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scripts")
+        .join(name);
+    let output = Command::new("python3")
+        .arg(&script)
+        .args(args)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+    assert!(
+        output.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    println!("{stdout}");
+    stdout
 }
 
 fn python3_present() -> bool {

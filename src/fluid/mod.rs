@@ -794,6 +794,20 @@ mod tests {
     use crate::fluid::pressure::SolverChoice;
     use crate::fluid::turbulence::TurbulenceConstants;
 
+    /// A fluid of 1000 kg/m^3 and 1 Pa s (nu = 1e-3 m^2/s) without turbulence, its pressure
+    /// solved to 1e-12, under `vertical_diffusion`.
+    fn viscous_parameters(vertical_diffusion: VerticalDiffusion) -> FluidParameters {
+        FluidParameters {
+            density: 1000.0,
+            viscosity: 1.0,
+            turbulence: Turbulence::None,
+            turbulence_constants: TurbulenceConstants::STANDARD,
+            solver: SolverChoice::Auto,
+            pressure_tolerance: 1e-12,
+            vertical_diffusion,
+        }
+    }
+
     /// With the vertical stresses stepped implicitly, one step's change of the fluid's x
     /// momentum between free-slip walls is the drag it applied, `S - K u` at the solved
     /// velocity, to round-off: the tridiagonal's fluxes telescope and its drag term is the
@@ -813,16 +827,7 @@ mod tests {
         ];
         let (height, layers) = (0.016, 16);
         let grid = Grid::new([0.002, 0.002, height], [2, 2, layers], faces);
-        let parameters = FluidParameters {
-            density: 1000.0,
-            viscosity: 1.0,
-            turbulence: Turbulence::None,
-            turbulence_constants: TurbulenceConstants::STANDARD,
-            solver: SolverChoice::Auto,
-            pressure_tolerance: 1e-12,
-            vertical_diffusion: VerticalDiffusion::Implicit,
-        };
-        let mut model = FluidModel::new(grid, parameters);
+        let mut model = FluidModel::new(grid, viscous_parameters(VerticalDiffusion::Implicit));
         model.set_porosity(|_, _, z| 0.45 + 0.5 * z / height);
         model
             .set_velocity(|axis, position| {
@@ -907,15 +912,7 @@ mod tests {
         let h = 1e-3;
         let grid = Grid::new([2.0 * h, h, layers as f64 * h], [2, 1, layers], faces);
         assert_eq!(grid.varying_axes(), [true, false, layers > 1]);
-        let parameters = FluidParameters {
-            density: 1000.0,
-            viscosity: 1.0,
-            turbulence: Turbulence::None,
-            turbulence_constants: TurbulenceConstants::STANDARD,
-            solver: SolverChoice::Auto,
-            pressure_tolerance: 1e-12,
-            vertical_diffusion,
-        };
+        let parameters = viscous_parameters(vertical_diffusion);
         let nu = parameters.kinematic_viscosity();
         let inverse_h2 = vertical_diffusion.explicit_inverse_h2(grid.h, grid.varying_axes());
         assert!((inverse_h2 - 1.0 / (h * h)).abs() < 1e-9 / (h * h));
