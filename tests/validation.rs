@@ -264,8 +264,9 @@ fn a_report_carries_over_the_rows_whose_runs_are_gone() {
 }
 
 /// A validation run that a guard stops says how to continue it as a validation run, besides
-/// the plain `sheetflow run` of its case (here a fixed fluid step of 50 ms breaks the CFL limit
-/// a few steps after the settling).
+/// the plain `sheetflow run` of its case (here a fixed fluid step of 50 ms, with the outputs
+/// half a second apart so that no output time cuts the step short, breaks the CFL limit at the
+/// first step after the settling).
 #[test]
 fn a_stopped_validation_run_says_how_to_continue_it() {
     let name = "revil_baudard_2015";
@@ -280,6 +281,10 @@ fn a_stopped_validation_run_says_how_to_continue_it() {
         "--quick",
         "--set",
         "time.dt=0.05",
+        "--set",
+        "output.every=0.5",
+        "--set",
+        "output.vtk_every=0.5",
         "--out",
         out,
     ];

@@ -72,9 +72,10 @@ pub struct Request {
     pub size_spread: Option<f64>,
     /// The lid's height over the bed's top, in mm, or `z_match`: the height where the source
     /// measured the free stream and the mean current that the run holds under its lid (a
-    /// tunnel row of Kranenburg et al.'s table), in place of the recipe's twice the wave
-    /// boundary layer: a variant for where the held current stands (oscillatory cases; run
-    /// into `RUN.LABEL/`, e.g. `--out DIR/b7_quick.lid_z_match`).
+    /// tunnel row of Kranenburg et al.'s table, where the recipe puts it since version 0.3.0),
+    /// in place of the recipe's (z_match, or twice the wave boundary layer where the source
+    /// states none): a variant for where the held current stands (oscillatory cases; run into
+    /// `RUN.LABEL/`, e.g. `--out DIR/b7_quick.lid_50`).
     #[arg(long, value_name = "MM|z_match")]
     pub lid: Option<String>,
     /// Override a value of the recipe's case file, e.g. --set contact.impact_speed=0.4

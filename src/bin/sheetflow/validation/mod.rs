@@ -247,6 +247,26 @@ mod tests {
             free_stream[0].abs() < 1e-12,
             "the run starts at a zero up-crossing"
         );
+        // The lid stands at the source's z_match (200 mm) over the bed's top, rounded up to
+        // whole layers of 2 D, over the rough layer (D) and the mobile bed.
+        let bed_top = 2.1e-4 + recipe::bed_depth(2.1e-4, b8.theta_max);
+        let water = resolved.domain.size[2] - bed_top;
+        assert!(
+            (0.2 - 1e-12..0.2 + 2.0 * 2.1e-4).contains(&water),
+            "{water}"
+        );
+        let table: toml::Table = toml::from_str(&text).unwrap();
+        for (section, key, value) in [
+            ("fluid", "turbulence", "k_epsilon"),
+            ("coupling", "seen_fluid", "local"),
+            ("coupling", "porosity_rate", "centred"),
+            ("contact", "wet_collisions", "legendre"),
+            ("time", "vertical_diffusion", "implicit"),
+        ] {
+            assert_eq!(table[section][key].as_str(), Some(value), "{section}.{key}");
+        }
+        assert_eq!(table["particles"]["sleep"].as_bool(), Some(true));
+        assert_eq!(table["time"]["max_dt"].as_float(), Some(1e-3));
     }
 
     #[test]
@@ -265,6 +285,11 @@ mod tests {
             panic!("an erosion case is oscillatory");
         };
         assert_eq!((u1, u2, period, current), (1.47, 0.0, 7.2, 0.26));
+        // Its source states no height for the free stream: the lid stays at twice the wave
+        // boundary layer of the orbital amplitude U1 T / 2 pi over k_s = 2.5 D (0.32 mm).
+        let excursion = 1.47 * 7.2 / std::f64::consts::TAU;
+        let expected = 2.0 * recipe::wave_boundary_layer(excursion, 3.2e-4);
+        assert!(expected > 0.02 && (case.column.water() - expected).abs() < 1e-15);
         assert_eq!(
             erosion_case(&named_erosion_rows()[1], false).checks.len(),
             1

@@ -12,13 +12,16 @@
 //! | porosity kernel | hat of half-width 2 D (at least a cell): narrower kernels on cells of 1 D let d(eps)/dt drive metre-per-second vertical velocities in the bed as grains cross the thin cells |
 //! | expected sheet layer and erosion | Dohmen-Janssen et al. (2001) eqs. 4-7: delta_s = 13 theta D and d_c = 4.5 theta D (35 and 7.8 for D < 0.2 mm) |
 //! | mobile bed | max(10 D, 3 d_c + 6 D) deep, at a packing of 0.6, on a hexagonal rough layer of fixed grains, poured and settled |
-//! | contacts | linear spring-dashpot, k_n from an overlap of 4 % of D (`target_overlap`; 2 % before version 0.2.0) at an impact speed of max(0.3 m/s, 5 u*, U_max / 2), u* = sqrt(theta (s - 1) g D), U_max the peak free stream of an oscillatory row (grains thrown up into the wave boundary layer come down at up to about half of it: at 5 u* alone the I2 and E2 columns met overlaps of 5-6 % at the crest and stopped at the overlap guard); k_t = 2/7 k_n; restitution 0.9 and friction 0.4 unless the source gives them |
+//! | contacts | linear spring-dashpot, k_n from an overlap of 4 % of D (`target_overlap`; 2 % before version 0.2.0) at an impact speed of max(0.3 m/s, 5 u*, U_max / 2), u* = sqrt(theta (s - 1) g D), U_max the peak free stream of an oscillatory row (grains thrown up into the wave boundary layer come down at up to about half of it: at 5 u* alone the I2 and E2 columns met overlaps of 5-6 % at the crest and stopped at the overlap guard); k_t = 2/7 k_n; restitution 0.9 and friction 0.4 unless the source gives them, the restitution falling with the collision's Stokes number in the fluid (`contact.wet_collisions = "legendre"`, e = e_dry exp(-35/St), since version 0.3.0) |
 //! | start | steady runs: the log law of u* over the bed (z0 = 2.5 D / 30), so the flow does not jolt the bed; oscillatory runs: at rest, at the free stream's zero up-crossing |
 //! | drag | Di Felice (1994), valid from Stokes flow to Re_p of 10^4 (the validation spans Re_p = 5 to 500); where the source measured the settling velocity w_s of its (non-spherical) grains, the drag is scaled by the factor that makes one grain settle at w_s in still water (`coupling.drag_factor`), as SedFoam's shape factor does |
-//! | turbulence | mixing length, free-slip lid; turbulent dispersion of the grains by the closure's well-mixed Langevin walk (`coupling.turbulent_dispersion`) |
-//! | time steps | fluid: CFL 0.4, at most 2e-4 s; DEM: t_c / 10 (the default `time.dem_fraction`; t_c / 20 before version 0.2.0) |
+//! | turbulence | the two-phase k-epsilon column closure (`fluid.turbulence = "k_epsilon"`; the mixing length before version 0.3.0), free-slip lid; turbulent dispersion of the grains by a well-mixed Langevin walk of sigma^2 = 2k/3 (`coupling.turbulent_dispersion`) |
+//! | the fluid a grain sees | interpolated at the grain's own centre from the grid (`coupling.seen_fluid = "local"`; the porosity kernel's average before version 0.3.0); the porosity and the reaction keep the wide kernel |
+//! | pore water | the porosity rate of the fluid's continuity centred on the step (`coupling.porosity_rate = "centred"`), with its own step bound of 2.9 drag relaxation times |
+//! | bed | grains that stay calm with every neighbour sleep as fixed grains (`particles.sleep = true`) and wake when touched or when their drag changes |
+//! | time steps | fluid: CFL 0.4, at most `MAX_FLUID_STEP` = 1 ms (0.2 ms before version 0.3.0), the vertical viscous stresses implicit (`time.vertical_diffusion = "implicit"`); DEM: t_c / 10 (the default `time.dem_fraction`; t_c / 20 before version 0.2.0) |
 //! | oscillatory runs | one period of spin-up, then `PERIODS` periods compared |
-//! | water above the bed in a tunnel column | max(20 mm, 2 delta_w), delta_w = 0.09 k_s (a / k_s)^0.82 the wave boundary layer (Fredsoe 1984 fit), k_s = 2.5 D, a = U_1 T / 2 pi; the held current is the top layer's, so it stands there and not at the source's z_match (`validate --lid` for the variant) |
+//! | water above the bed in a tunnel column | up to z_match, the height where the source measured its free stream and mean current, so that the current held under the lid stands where it was measured (since version 0.3.0; 200 mm for the B rows, 108 mm for C11, 80 mm for MA5010 and FA5010, 250 mm for D12); where the source states none (the mobile-bed rows of Dohmen-Janssen et al.), max(20 mm, 2 delta_w), delta_w = 0.09 k_s (a / k_s)^0.82 the wave boundary layer (Fredsoe 1984 fit), k_s = 2.5 D, a = U_1 T / 2 pi (`validate --lid` for a variant) |
 
 /// Plan of the column in grain diameters (x, y).
 pub const PLAN_GRAINS: [f64; 2] = [16.0, 8.0];
@@ -44,6 +47,12 @@ pub const IMPACT_FREE_STREAM_FRACTION: f64 = 0.5;
 pub const SKIN: f64 = 0.25;
 /// Periods compared after the one period of spin-up.
 pub const PERIODS: usize = 3;
+/// Largest fluid step (s), `time.max_dt`: 1 ms since version 0.3.0 (0.2 ms before). Under it
+/// the automatic step is set by the CFL number, the pore water's bound of the centred porosity
+/// rate and the step's growth limit; B8 on the quick plan carried 27.29 +- 2.19 (three seeds)
+/// under it against 27.83 +- 1.26 under 0.2 ms (validation/README.md, "The pore water's step
+/// bound, ...").
+pub const MAX_FLUID_STEP: f64 = 1.0e-3;
 
 /// The grains and fluid of a condition.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -336,11 +345,20 @@ impl Column {
         self.plan_in_grains().map(|g| g * self.material.diameter)
     }
 
-    /// Water depth above the bed (m): the case's, else for an oscillatory drive twice the wave
-    /// boundary layer (at least 20 mm).
+    /// Water depth above the bed (m): the case's; else for an oscillatory drive the height
+    /// where the source measured its free stream and mean current (a tunnel row's z_match,
+    /// since version 0.3.0), or, where it states none, twice the wave boundary layer (at least
+    /// 20 mm).
     pub fn water(&self) -> f64 {
         match (self.water_depth, self.drive) {
             (Some(depth), _) => depth,
+            (
+                None,
+                Drive::Oscillatory {
+                    matching_height: Some(height),
+                    ..
+                },
+            ) => height,
             (None, Drive::Oscillatory { u1, u2, period, .. }) => {
                 let excursion = (u1 + u2) * period / std::f64::consts::TAU;
                 (2.0 * wave_boundary_layer(excursion, self.material.diameter)).max(0.02)
@@ -416,15 +434,15 @@ impl Column {
              or from that recipe.\n\n\
              [domain]\nsize = [{}, {}, {height}]\ncells = [{}, {}, {layers}]\n\n\
              [boundaries]\nx = \"periodic\"\ny = \"periodic\"\nbottom = \"no_slip\"\ntop = \"free_slip\"\n\n\
-             [fluid]\ndensity = {}\nviscosity = {}\nturbulence = \"mixing_length\"\n{initial}\n\
+             [fluid]\ndensity = {}\nviscosity = {}\nturbulence = \"k_epsilon\"\n{initial}\n\
              {forcing}\n\
              [particles]\n{sizes}\ndensity = {}\ncount = {count}\ninsert_between = [{}, {}]\n\
-             rough_bed = \"hexagonal\"\nskin = {SKIN}\n\n\
+             rough_bed = \"hexagonal\"\nskin = {SKIN}\nsleep = true\n\n\
              [contact]\ntarget_overlap = {TARGET_OVERLAP}\nimpact_speed = {impact_speed}\n\
-             restitution = {}\ntangential_restitution = {}\nfriction = {}\n\n\
+             restitution = {}\ntangential_restitution = {}\nfriction = {}\nwet_collisions = \"legendre\"\n\n\
              [settle]\ndamping = 100.0\ntolerance = 1e-4\nmin_time = 0.02\nmax_time = 2.0\n\n\
-             [coupling]\ndrag = \"di_felice\"\nkernel_width = {kernel_width:?}\ndrag_factor = {}\nturbulent_dispersion = true\n\n\
-             [time]\nend = {end}\ndt = \"auto\"\ncfl = 0.4\nmax_dt = 2.0e-4\n\n\
+             [coupling]\ndrag = \"di_felice\"\nkernel_width = {kernel_width:?}\ndrag_factor = {}\nturbulent_dispersion = true\nseen_fluid = \"local\"\nporosity_rate = \"centred\"\n\n\
+             [time]\nend = {end}\ndt = \"auto\"\ncfl = 0.4\nmax_dt = {MAX_FLUID_STEP:e}\nvertical_diffusion = \"implicit\"\n\n\
              {output}",
             plan[0],
             plan[1],
