@@ -137,6 +137,69 @@ fn a_bed_on_fixed_grains_does_not_slide_as_a_block() {
     );
 }
 
+/// The contact stress on a plane is what the grains above it weigh and what they are pushed
+/// with: a bed on fixed grains at rest under its weight and a horizontal body force of 0.2 g
+/// (below the friction limit, so it holds) has sigma_c(h) = sum_{above h} m g / A and
+/// tau_c(h) = sum_{above h} 0.2 m g / A on every plane through it, where the balance of the
+/// grains above h leaves the contacts across h to carry both (no fluid, so no buoyancy). The
+/// settling stage's drag damps the elastic waves the push starts (without it the bed rings and
+/// the planes carry 1-2 % more or less than the grains above weigh at a given instant); the
+/// bed then creeps at 2e-6 m/s and every plane carries its load to within 0.06 % of the bed's
+/// whole weight per unit area (2026-12-25): 0.2 % is allowed.
+#[test]
+fn the_contact_stress_on_a_plane_carries_the_grains_above_it() {
+    let mut model = poured_bed(700, 10.0 * DIAMETER, 0.4, true, 0.1 * DIAMETER);
+    settle(&mut model);
+    let push = 0.2 * 9.81;
+    model.body_acceleration = [push, 0.0, 0.0];
+    // The settling stage's drag damps the elastic waves the push starts; at rest it is zero.
+    model.settling_damping = 200.0;
+    let dt = model.contact_time(0.0) / 20.0;
+    let start = model.time;
+    while model.time - start < 0.05 {
+        model.step(dt);
+    }
+    let speed = mean_velocity(&model);
+    println!("mean velocity after the push: {speed:.3e} m/s");
+    let p = &model.particles;
+    let mobile: Vec<usize> = (0..p.len()).filter(|&i| !p.fixed[i]).collect();
+    let top = mobile.iter().map(|&i| p.position[i][2]).fold(0.0, f64::max);
+    let area = model.domain.size[0] * model.domain.size[1];
+    // Planes from the top of the rough layer (its centres at about D / 2) up through the bed,
+    // and one above every grain.
+    let planes: Vec<f64> = (0..12)
+        .map(|k| 1.2 * DIAMETER + k as f64 * (top - 1.2 * DIAMETER) / 11.0)
+        .chain([top + DIAMETER])
+        .collect();
+    let stress = model.contact_stress(&planes);
+    for (k, &plane) in planes.iter().enumerate() {
+        let above: f64 = mobile
+            .iter()
+            .filter(|&&i| p.position[i][2] >= plane)
+            .map(|&i| p.mass[i])
+            .sum();
+        let (weight, load) = (above * 9.81 / area, above * push / area);
+        println!(
+            "h = {:.2} D: sigma_c {:.5} Pa (weight {weight:.5}), tau_c {:.5} Pa (load {load:.5})",
+            plane / DIAMETER,
+            stress.normal[k],
+            stress.shear[k]
+        );
+        let scale = 9.81 * p.mass.iter().sum::<f64>() / area;
+        assert!(
+            (stress.normal[k] - weight).abs() < 2e-3 * scale,
+            "plane {k}: sigma_c {} against {weight}",
+            stress.normal[k]
+        );
+        assert!(
+            (stress.shear[k] - load).abs() < 2e-3 * scale,
+            "plane {k}: tau_c {} against {load}",
+            stress.shear[k]
+        );
+    }
+    assert_eq!(stress.normal[planes.len() - 1], 0.0);
+}
+
 /// Mean x-velocity of the mobile grains (m/s).
 fn mean_velocity(model: &DemModel) -> f64 {
     let p = &model.particles;

@@ -30,7 +30,17 @@ fn check_outputs(case: &std::path::Path, out: &std::path::Path) {
         }
     }
     let mut profiles = netcdf3::FileReader::open(out.join("profiles.nc")).unwrap();
-    for variable in ["u", "p", "c", "u_s", "flux", "temperature", "nu_t"] {
+    for variable in [
+        "u",
+        "p",
+        "c",
+        "u_s",
+        "flux",
+        "temperature",
+        "nu_t",
+        "contact_shear_stress",
+        "contact_normal_stress",
+    ] {
         let values = profiles.read_var_f64(variable).unwrap();
         assert!(
             values.iter().all(|v| v.is_finite()),

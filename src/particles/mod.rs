@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 pub mod bed;
 pub mod checks;
 pub mod contact;
+mod contact_stress;
 mod diagnosis;
 mod fluid_load;
 mod following;
@@ -34,6 +35,7 @@ pub mod skin;
 mod sleep;
 mod store;
 
+pub use contact_stress::ContactStress;
 pub use diagnosis::DeepestOverlap;
 pub use fluid_load::FluidLoad;
 pub use following::Following;

@@ -25,7 +25,7 @@ pub(super) struct Profile {
 
 /// The present profiles, in writing order: `u`, `p` and `c` always; `u_s`, `flux` and
 /// `temperature` with particles; `nu_t` always; `k`, `epsilon` and the k budget under the k–ε
-/// column closure.
+/// column closure; the contact stresses with particles.
 pub(super) fn profile_rows(fluid: &FluidModel, dem: Option<&DemModel>) -> Vec<Profile> {
     let profile = |name, units, long_name, values| Profile {
         name,
@@ -108,7 +108,31 @@ pub(super) fn profile_rows(fluid: &FluidModel, dem: Option<&DemModel>) -> Vec<Pr
         ]);
         rows.extend(budget_rows(fluid));
     }
+    if let Some(dem) = dem {
+        rows.extend(contact_stress_rows(fluid, dem));
+    }
     rows
+}
+
+/// The grains' contact stress on the planes through the layers' centres
+/// (`DemModel::contact_stress`): `contact_shear_stress` and `contact_normal_stress`, after every
+/// other profile so that a writer restored from an older checkpoint keeps its variables.
+fn contact_stress_rows(fluid: &FluidModel, dem: &DemModel) -> Vec<Profile> {
+    let stress = dem.contact_stress(&heights(fluid));
+    vec![
+        Profile {
+            name: "contact_shear_stress",
+            units: "Pa",
+            long_name: "x shear stress the grains above the plane exert on those below through their contacts",
+            values: stress.shear,
+        },
+        Profile {
+            name: "contact_normal_stress",
+            units: "Pa",
+            long_name: "normal stress across the plane through the grains' contacts, compressive positive",
+            values: stress.normal,
+        },
+    ]
 }
 
 /// The k equation's budget of the k–ε column closure (`FluidModel::turbulence_budget`), NaN at
