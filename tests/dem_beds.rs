@@ -3,7 +3,7 @@
 
 use sheetflow::particles::bed::{self, Random, SizeDistribution};
 use sheetflow::particles::contact::{ContactModel, LinearSpringDashpot};
-use sheetflow::particles::{DemModel, ParticleBox, Particles};
+use sheetflow::particles::{DemModel, ParticleBox, Particles, Sleep, SleepParameters};
 
 const DIAMETER: f64 = 2e-4;
 const DENSITY: f64 = 2650.0;
@@ -145,7 +145,8 @@ fn a_bed_on_fixed_grains_does_not_slide_as_a_block() {
 /// settling stage's drag damps the elastic waves the push starts (without it the bed rings and
 /// the planes carry 1-2 % more or less than the grains above weigh at a given instant); the
 /// bed then creeps at 2e-6 m/s and every plane carries its load to within 0.06 % of the bed's
-/// whole weight per unit area (2026-12-25): 0.2 % is allowed.
+/// whole weight per unit area (2026-12-25): 0.2 % is allowed. The same holds with most of the
+/// bed asleep, where the pairs of two sleeping grains are not in the neighbour list.
 #[test]
 fn the_contact_stress_on_a_plane_carries_the_grains_above_it() {
     let mut model = poured_bed(700, 10.0 * DIAMETER, 0.4, true, 0.1 * DIAMETER);
@@ -171,7 +172,25 @@ fn the_contact_stress_on_a_plane_carries_the_grains_above_it() {
         .map(|k| 1.2 * DIAMETER + k as f64 * (top - 1.2 * DIAMETER) / 11.0)
         .chain([top + DIAMETER])
         .collect();
+    // The same bed asleep: the list leaves out the pairs of two sleeping grains, whose
+    // histories the sleep keeps aside; the planes must carry the same loads through them.
+    let mut asleep = model.clone();
+    asleep.sleep = Some(Sleep::new(SleepParameters {
+        speed: 1e-3,
+        time: 0.002,
+        wake_load: 0.1,
+    }));
+    for _ in 0..2000 {
+        asleep.step(dt);
+        asleep.update_sleep(dt, |_| 0.0);
+    }
+    let sleeping = (0..p.len())
+        .filter(|&i| asleep.particles.is_asleep(i))
+        .count();
+    println!("{sleeping} of {} mobile grains asleep", mobile.len());
+    assert!(sleeping > mobile.len() / 2, "{sleeping} asleep");
     let stress = model.contact_stress(&planes);
+    let stress_asleep = asleep.contact_stress(&planes);
     for (k, &plane) in planes.iter().enumerate() {
         let above: f64 = mobile
             .iter()
@@ -195,6 +214,13 @@ fn the_contact_stress_on_a_plane_carries_the_grains_above_it() {
             (stress.shear[k] - load).abs() < 2e-3 * scale,
             "plane {k}: tau_c {} against {load}",
             stress.shear[k]
+        );
+        assert!(
+            (stress_asleep.normal[k] - weight).abs() < 2e-3 * scale
+                && (stress_asleep.shear[k] - load).abs() < 2e-3 * scale,
+            "plane {k} asleep: sigma_c {} against {weight}, tau_c {} against {load}",
+            stress_asleep.normal[k],
+            stress_asleep.shear[k]
         );
     }
     assert_eq!(stress.normal[planes.len() - 1], 0.0);

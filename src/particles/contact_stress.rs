@@ -18,8 +18,12 @@
 //!
 //! Each contact's force is the law's for the present state with the stored tangential stretch
 //! (no further integration), so the diagnostic changes nothing; pairs of two fixed grains (the
-//! rough layer) carry nothing and are left out. Sleeping grains keep the overlaps and stretches
-//! they fell asleep with, and so the static forces they had.
+//! rough layer) carry nothing and are left out. The pairs of two sleeping grains, which the
+//! neighbour list leaves out while both sleep, are taken from the histories the sleep keeps
+//! aside for them: sleeping grains keep the overlaps and stretches they fell asleep with, and so
+//! the static forces they had.
+
+use std::collections::HashMap;
 
 use super::contact::{ContactHistory, ContactLaw, dashpot_factor, rotate_into_plane};
 use super::{DemModel, Grain, neighbours, pair_contact, wall_contact};
@@ -58,6 +62,21 @@ impl DemModel {
                     let Some(force) = self.present_force(law, &owner, j, history) else {
                         continue;
                     };
+                    let heights_of = [owner.position[2], particles.position[j][2]];
+                    stress.add_across(heights, heights_of, force);
+                }
+            }
+        }
+        if let Some(sleep) = &self.sleep {
+            // The pairs of two sleeping grains, which the list leaves out while both sleep.
+            let index: HashMap<u64, usize> =
+                (0..particles.len()).map(|i| (particles.id[i], i)).collect();
+            for (&(first, second), history) in sleep.dormant_pairs() {
+                let (Some(&i), Some(&j)) = (index.get(&first), index.get(&second)) else {
+                    continue;
+                };
+                let owner = Grain::of(particles, i);
+                if let Some(force) = self.present_force(law, &owner, j, history) {
                     let heights_of = [owner.position[2], particles.position[j][2]];
                     stress.add_across(heights, heights_of, force);
                 }

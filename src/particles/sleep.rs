@@ -144,6 +144,12 @@ impl Sleep {
         self.dormant.clear();
     }
 
+    /// The pairs of two held grains (not both fixed) that the list leaves out, by the grains'
+    /// ids (the owner first), with the histories they fell asleep with.
+    pub(super) fn dormant_pairs(&self) -> impl Iterator<Item = (&(u64, u64), &ContactHistory)> {
+        self.dormant.iter()
+    }
+
     /// Keep aside the history of every listed pair whose grains are both held now (not both
     /// fixed): the list's next build leaves it out.
     fn keep_dormant_histories(&mut self, list: &NeighbourList, particles: &Particles) {
