@@ -1,5 +1,5 @@
 //! The Python example `scripts/read_outputs.py` reads a run directory with pandas and xarray
-//! as docs/outputs.md documents it. Skipped, with a message, where python3 or its packages are
+//! as docs/outputs.md documents it, and the analysis scripts read what the program writes. Skipped, with a message, where python3 or its packages are
 //! missing (`python3 -m pip install pandas xarray scipy`), and failed there where
 //! `SHEETFLOW_REQUIRE` names `python` (`.ci/run` does once it has installed them).
 
@@ -55,7 +55,51 @@ fn the_python_example_reads_a_sheet_flow_run() {
     ] {
         assert!(stdout.contains(needle), "{needle} missing: {stdout}");
     }
+    the_granular_stress_script_reads_the_run(&directory);
     std::fs::remove_dir_all(&directory).unwrap();
+}
+
+/// `scripts/granular_stress.py` on the same run: its crest is the phase bin of the top layer's
+/// largest velocity in `phase_averages.nc`, and the contact shear stress it gives at the crest's
+/// still bed is the file's at that height.
+fn the_granular_stress_script_reads_the_run(directory: &Path) {
+    let stdout = run_script("granular_stress.py", &[directory.as_os_str()]);
+    let mut file = netcdf3::FileReader::open(directory.join("phase_averages.nc")).unwrap();
+    let z = file.read_var_f64("z").unwrap();
+    let velocity = file.read_var_f64("u").unwrap();
+    let shear = file.read_var_f64("contact_shear_stress").unwrap();
+    let layers = z.len();
+    let bins = velocity.len() / layers;
+    let top = |bin: usize| velocity[bin * layers + layers - 1];
+    let crest = (0..bins)
+        .max_by(|&a, &b| top(a).total_cmp(&top(b)))
+        .unwrap();
+    assert!(
+        stdout.contains(&format!("crest in phase bin {crest} ")),
+        "crest {crest}: {stdout}"
+    );
+    let line = stdout
+        .lines()
+        .find(|line| line.contains("crest still bed"))
+        .expect("a crest still-bed line");
+    let number_after = |label: &str| -> f64 {
+        let rest = &line[line.find(label).unwrap() + label.len()..];
+        rest.split_whitespace().next().unwrap().parse().unwrap()
+    };
+    let (level, stress) = (number_after("z_b = "), number_after("tau_c = "));
+    let layer = (0..layers)
+        .min_by(|&a, &b| {
+            (z[a] * 1e3 - level)
+                .abs()
+                .total_cmp(&(z[b] * 1e3 - level).abs())
+        })
+        .unwrap();
+    assert!((z[layer] * 1e3 - level).abs() < 1e-3, "{line}");
+    assert!(
+        (shear[crest * layers + layer] - stress).abs() < 1e-3,
+        "{line}: the file has {}",
+        shear[crest * layers + layer]
+    );
 }
 
 /// `scripts/sheet_depth.py` sets a run's crest erosion depth and sheet thickness (the mean of
