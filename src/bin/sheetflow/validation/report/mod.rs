@@ -440,13 +440,17 @@ mod tests {
             .map(|z| (0.6 * (0.016 - z) / 0.006).clamp(0.0, 0.6))
             .collect();
         let mut series =
-            String::from("time,u_free_stream,q_s,phi,theta,still_bed,delta_s,wall_time\n");
+            String::from("time,u_free_stream,q_s,phi,theta,still_bed,delta_s,tau_bed,wall_time\n");
         let (mut times, mut velocity_rows) = (Vec::new(), Vec::new());
         for k in 0..=samples {
             let t = k as f64 * end / samples as f64;
             let u = (std::f64::consts::TAU * t / period).sin();
             let bed = 0.01 - if u > 0.0 { 0.002 * u } else { -0.001 * u };
-            series.push_str(&format!("{t},{u},{},1,1,{bed},0.004,{t}\n", 1e-5 * u));
+            series.push_str(&format!(
+                "{t},{u},{},1,1,{bed},0.004,{},{t}\n",
+                1e-5 * u,
+                0.4 * u
+            ));
             times.push(t);
             velocity_rows.push(
                 z.iter()
@@ -471,9 +475,18 @@ mod tests {
             long_name: name.into(),
             rows,
         };
+        // A bed whose contacts carry the weight of a packing of 0.6 above each height and half
+        // of it in shear: a mobilised friction of 0.5 everywhere.
+        let normal: Vec<f64> = z
+            .iter()
+            .map(|z| 1650.0 * 9.81 * 0.6 * (0.016 - z).max(0.0))
+            .collect();
+        let shear: Vec<f64> = normal.iter().map(|sigma| 0.5 * sigma).collect();
         let variables = [
             variable("c", "1", vec![c; times.len()]),
             variable("u_s", "m s-1", velocity_rows),
+            variable("contact_shear_stress", "Pa", vec![shear; times.len()]),
+            variable("contact_normal_stress", "Pa", vec![normal; times.len()]),
         ];
         netcdf::write(
             &directory.join("profiles.nc"),
@@ -600,6 +613,19 @@ mod tests {
                 "2.00 mm with 0.5 cm/s, 2.00 mm with 2.0 cm/s; 2.00 mm with the series' still bed"
             ),
             "{sensitivity}"
+        );
+        // The contacts at the crest's still bed (9 mm): sigma_c = 1650 g 0.6 (16 - 9) mm =
+        // 67.98 Pa, tau_c half of it, under the series' bed stress 0.4 Pa at the crest.
+        let friction = evaluation
+            .notes
+            .iter()
+            .find(|note| note.starts_with("crest contact stress"))
+            .unwrap();
+        assert!(
+            friction.contains(
+                "tau_c 33.99 Pa (the bed stress tau_bed 0.40 Pa), sigma_c 67.98 Pa; mobilised friction tau_c / sigma_c 0.50 (per period 0.50, 0.50, 0.50)"
+            ),
+            "{friction}"
         );
         // The time-mean c = 0.08 at 15.2 mm, the crest's still bed at 8 + 1 mm.
         let thickness = &evaluation.checks[1];

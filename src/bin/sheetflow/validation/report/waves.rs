@@ -334,7 +334,55 @@ pub(super) fn levels_notes(
         "bed levels: grains moving faster than {:.0} cm/s (the same at every phase); delta_s per period from the still bed to the instantaneous c = 0.08",
         metrics::VISIBLE_MOTION_SPEED * 100.0
     ));
+    if let Some(note) = crest_friction_note(run, levels) {
+        evaluation.notes.push(note);
+    }
     Ok(())
+}
+
+/// The grains' contact stress at the crest's still bed of each compared period, where
+/// profiles.nc holds it (programs of 2026-12-25 on; None otherwise): tau_c and sigma_c
+/// interpolated to the still bed at the crest's output, beside the series' bed stress there, and
+/// the mobilised friction tau_c / sigma_c at which the bed yields (docs/theory.md §4).
+fn crest_friction_note(run: &Run, levels: &WaveLevels) -> Option<String> {
+    let [z, shear, normal] = run
+        .profile_variables(["z", "contact_shear_stress", "contact_normal_stress"])
+        .ok()?;
+    let (times, bed_stress) = (run.column("time").ok()?, run.column("tau_bed").ok()?);
+    let layers = z.len();
+    let crests: Vec<[f64; 3]> = levels
+        .periods
+        .iter()
+        .filter_map(|level| {
+            let output = (0..levels.times.len()).min_by(|&a, &b| {
+                let distance = |k: usize| (levels.times[k] - level.crest_time).abs();
+                distance(a).total_cmp(&distance(b))
+            })?;
+            let rows = output * layers..(output + 1) * layers;
+            let still_bed = levels.still_bed[output];
+            Some([
+                metrics::interpolate(&z, &shear[rows.clone()], still_bed),
+                metrics::interpolate(&z, &normal[rows], still_bed),
+                metrics::interpolate(&times, &bed_stress, level.crest_time),
+            ])
+        })
+        .collect();
+    if crests.is_empty() {
+        return None;
+    }
+    let mean = |index: usize| crests.iter().map(|c| c[index]).sum::<f64>() / crests.len() as f64;
+    let frictions: Vec<String> = crests
+        .iter()
+        .map(|[shear, normal, _]| format!("{:.2}", shear / normal))
+        .collect();
+    Some(format!(
+        "crest contact stress at the still bed: tau_c {:.2} Pa (the bed stress tau_bed {:.2} Pa), sigma_c {:.2} Pa; mobilised friction tau_c / sigma_c {:.2} (per period {})",
+        mean(0),
+        mean(2),
+        mean(1),
+        mean(0) / mean(1),
+        frictions.join(", ")
+    ))
 }
 
 /// Phase-averaged q_s(t) beside the free stream, over the periods after the first. U0 is
