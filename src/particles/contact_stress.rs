@@ -26,7 +26,8 @@
 use std::collections::HashMap;
 
 use super::contact::{ContactHistory, ContactLaw, dashpot_factor, rotate_into_plane};
-use super::{DemModel, Grain, neighbours, pair_contact, wall_contact};
+use super::sleep::for_each_listed_pair;
+use super::{DemModel, Grain, pair_contact, wall_contact};
 
 /// The contact stresses on planes at given heights.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -46,39 +47,26 @@ impl DemModel {
         };
         let particles = &self.particles;
         let law = self.law.law();
-        for (chunk_index, chunk) in self.neighbours.chunks.iter().enumerate() {
-            for local in 0..chunk.offsets.len().saturating_sub(1) {
-                let i = chunk_index * neighbours::CHUNK + local;
-                let owner = Grain::of(particles, i);
-                let listed = chunk.offsets[local]..chunk.offsets[local + 1];
-                for (&j, history) in chunk.neighbours[listed.clone()]
-                    .iter()
-                    .zip(&chunk.history[listed])
-                {
-                    let j = j as usize;
-                    if owner.fixed && particles.fixed[j] {
-                        continue;
-                    }
-                    let Some(force) = self.present_force(law, &owner, j, history) else {
-                        continue;
-                    };
-                    let heights_of = [owner.position[2], particles.position[j][2]];
-                    stress.add_across(heights, heights_of, force);
-                }
+        let mut book_pair = |i: usize, j: usize, history: &ContactHistory| {
+            let owner = Grain::of(particles, i);
+            if let Some(force) = self.present_force(law, &owner, j, history) {
+                let heights_of = [owner.position[2], particles.position[j][2]];
+                stress.add_across(heights, heights_of, force);
             }
-        }
+        };
+        for_each_listed_pair(&self.neighbours, |i, j, history| {
+            // Two fixed grains (the rough layer) carry nothing between them.
+            if !(particles.fixed[i] && particles.fixed[j]) {
+                book_pair(i, j, history);
+            }
+        });
         if let Some(sleep) = &self.sleep {
             // The pairs of two sleeping grains, which the list leaves out while both sleep.
             let index: HashMap<u64, usize> =
                 (0..particles.len()).map(|i| (particles.id[i], i)).collect();
             for (&(first, second), history) in sleep.dormant_pairs() {
-                let (Some(&i), Some(&j)) = (index.get(&first), index.get(&second)) else {
-                    continue;
-                };
-                let owner = Grain::of(particles, i);
-                if let Some(force) = self.present_force(law, &owner, j, history) {
-                    let heights_of = [owner.position[2], particles.position[j][2]];
-                    stress.add_across(heights, heights_of, force);
+                if let (Some(&i), Some(&j)) = (index.get(&first), index.get(&second)) {
+                    book_pair(i, j, history);
                 }
             }
         }

@@ -184,7 +184,7 @@ impl Sleep {
 }
 
 /// Call `visit(i, j, history)` for every listed pair, owner i first.
-fn for_each_listed_pair(
+pub(super) fn for_each_listed_pair(
     list: &NeighbourList,
     mut visit: impl FnMut(usize, usize, &ContactHistory),
 ) {

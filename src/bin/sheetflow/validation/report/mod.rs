@@ -424,6 +424,15 @@ mod tests {
     /// level, so they reach 1 cm/s 1 mm above it: a still bed 2 mm lower at the crest than at
     /// flow reversal, and 1 mm lower at the trough. c(z) = 0.6 up to 10 mm and falls linearly
     /// to 0 at 16 mm, through 0.08 at 15.2 mm. Net transports per period are given.
+    /// The note of `evaluation` that starts with `prefix`.
+    fn note_starting<'a>(evaluation: &'a Evaluation, prefix: &str) -> &'a str {
+        evaluation
+            .notes
+            .iter()
+            .find(|note| note.starts_with(prefix))
+            .unwrap_or_else(|| panic!("no note `{prefix}...` in {:?}", evaluation.notes))
+    }
+
     fn synthetic_run(case: &ValidationCase, directory: &Path, net: &[f64]) {
         std::fs::create_dir_all(directory).unwrap();
         std::fs::write(
@@ -519,11 +528,7 @@ mod tests {
                 .join("plots/validation_net_transport.png")
                 .is_file()
         );
-        let crest = evaluation
-            .notes
-            .iter()
-            .find(|note| note.starts_with("period 1: erosion"))
-            .unwrap();
+        let crest = note_starting(&evaluation, "period 1: erosion");
         assert!(
             crest.contains("2.00 mm at the crest, 1.00 mm at the trough"),
             "{crest}"
@@ -603,11 +608,7 @@ mod tests {
         assert!((erosion.model - 2.0).abs() < 1e-3, "{}", erosion.model);
         assert!(erosion.pass);
         // The bed's levels shift with the speed that counts as moving, its drop does not.
-        let sensitivity = evaluation
-            .notes
-            .iter()
-            .find(|note| note.starts_with("mean crest erosion depth"))
-            .unwrap();
+        let sensitivity = note_starting(&evaluation, "mean crest erosion depth");
         assert!(
             sensitivity.contains(
                 "2.00 mm with 0.5 cm/s, 2.00 mm with 2.0 cm/s; 2.00 mm with the series' still bed"
@@ -616,11 +617,7 @@ mod tests {
         );
         // The contacts at the crest's still bed (9 mm): sigma_c = 1650 g 0.6 (16 - 9) mm =
         // 67.98 Pa, tau_c half of it, under the series' bed stress 0.4 Pa at the crest.
-        let friction = evaluation
-            .notes
-            .iter()
-            .find(|note| note.starts_with("crest contact stress"))
-            .unwrap();
+        let friction = note_starting(&evaluation, "crest contact stress");
         assert!(
             friction.contains(
                 "tau_c 33.99 Pa (the bed stress tau_bed 0.40 Pa), sigma_c 67.98 Pa; mobilised friction tau_c / sigma_c 0.50 (per period 0.50, 0.50, 0.50)"
